@@ -1,0 +1,23 @@
+//! # geartol — tolerance allocation for gear–bearing drive systems
+//!
+//! Pipeline (each stage knows only the one above it):
+//!
+//! ```text
+//! study file (TOML) ─► study::Study ─► model::GearBearing (physics) ─► simulate (time series + metrics)
+//!       ─► evaluator (rayon, cached) ─► interval::ChebyshevSurrogate (bounds, sensitivity)
+//!       ─► allocate (min cost s.t. interval bounds ≤ limits; clarabel) ─► report (JSON, SVG/PNG, HTML)
+//! ```
+//!
+//! Units: SI inside the library (m, kg, s, N, rad). Study files and the CLI use engineering units only
+//! where the key says so (`half_backlash_um`, `face_width_mm`, rpm), converted once at load.
+//!
+//! References: Song et al., Sci. Rep. 2025 (the seed paper); Yi et al., MSSP 132 (2019) 18–34;
+//! Wu et al., Appl. Math. Model. 37 (2013) (Chebyshev interval method); Sainsot et al., J. Mech. Des.
+//! 126 (2004) (fillet foundation).
+
+pub mod allocate;
+pub mod interval;
+pub mod model;
+pub mod report;
+pub mod simulate;
+pub mod study;
