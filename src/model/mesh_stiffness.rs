@@ -1,0 +1,1 @@
+//! Potential-energy mesh stiffness (stub: being written).
