@@ -1,4 +1,13 @@
-//! The deterministic gear–bearing model (MODEL.md §1–8).
+//! The deterministic gear–bearing model (MODEL.md §1–8): parameters and presets, geometry, mesh
+//! stiffness, bearings, equations of motion, static equilibrium and natural frequencies.
 
+pub mod bearing;
+pub mod dynamics;
 pub mod geometry;
 pub mod mesh_stiffness;
+pub mod modal;
+pub mod params;
+pub mod statics;
+
+pub use dynamics::{GearBearing, ModelError};
+pub use params::{ModelParams, Preset};

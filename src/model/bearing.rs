@@ -1,0 +1,215 @@
+//! Gear supports: deep-groove ball bearings with radial clearance and a rotating cage (paper eq 12,
+//! MODEL.md §5), or isotropic linear spring–dampers.
+//!
+//! ```text
+//! θ_k = ω_c t + 2π(k − 1)/N_b,   ω_c = ω_shaft r_i/(r_i + r_o)        (outer race fixed)
+//! δ_k = x cos θ_k + y sin θ_k − δ0,   F_b = K_b Σ_k max(δ_k, 0)^{3/2} [cos θ_k, sin θ_k]
+//! gap_k = max(0, δ0 − (x cos θ_k + y sin θ_k))                        (a ball's "bearing clearance")
+//! ```
+//!
+//! plus viscous damping c_b on x and y. Symbols: x, y journal-centre displacement [m]; δ0 radial clearance
+//! [m]; K_b Hertz constant per ball [N/m^1.5]; N_b ball count. The force returned by [`Support::force`]
+//! is the force *on the gear* (−F_b − c_b v), as it enters eq 4.
+//!
+//! The linearised stiffness used for natural frequencies is the analytic tangent
+//! ∂F_b/∂(x, y) = (3/2) K_b Σ_k max(δ_k, 0)^{1/2} n_k n_kᵀ, n_k = (cos θ_k, sin θ_k).
+
+/// A ball bearing with radial clearance.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BallBearing {
+    /// Hertz contact stiffness per ball K_b [N/m^1.5].
+    pub hertz_stiffness: f64,
+    /// Radial clearance δ0 [m].
+    pub clearance: f64,
+    /// Ball count N_b.
+    pub balls: usize,
+    /// Signed cage angular speed ω_c [rad/s] (negative for the clockwise gear).
+    pub cage_speed: f64,
+    /// cos and sin of the ball pitch angle 2π/N_b.
+    cos_pitch: f64,
+    sin_pitch: f64,
+}
+
+impl BallBearing {
+    /// `shaft_speed` is the signed shaft angular speed [rad/s] in the x–y frame.
+    pub fn new(
+        hertz_stiffness: f64,
+        clearance: f64,
+        balls: usize,
+        inner_radius: f64,
+        outer_radius: f64,
+        shaft_speed: f64,
+    ) -> Self {
+        let pitch = std::f64::consts::TAU / balls as f64;
+        Self {
+            hertz_stiffness,
+            clearance,
+            balls,
+            cage_speed: shaft_speed * inner_radius / (inner_radius + outer_radius),
+            cos_pitch: pitch.cos(),
+            sin_pitch: pitch.sin(),
+        }
+    }
+
+    /// Angle of ball 1 at time t [rad].
+    #[inline]
+    pub fn cage_angle(&self, t: f64) -> f64 {
+        self.cage_speed * t
+    }
+
+    /// Calls `f(k, cos θ_k, sin θ_k)` for every ball, by rotating (cos, sin) of ball 1 through the pitch.
+    #[inline]
+    fn for_each_ball(&self, t: f64, mut f: impl FnMut(usize, f64, f64)) {
+        let (mut s, mut c) = self.cage_angle(t).sin_cos();
+        for k in 0..self.balls {
+            f(k, c, s);
+            let c_next = c * self.cos_pitch - s * self.sin_pitch;
+            s = s * self.cos_pitch + c * self.sin_pitch;
+            c = c_next;
+        }
+    }
+
+    /// Hertz force F_b = K_b Σ max(δ_k, 0)^{3/2} n_k [N] (the bearing's elastic reaction magnitude).
+    #[inline]
+    pub fn hertz_force(&self, t: f64, x: f64, y: f64) -> (f64, f64) {
+        let (mut fx, mut fy) = (0.0, 0.0);
+        self.for_each_ball(t, |_, c, s| {
+            let d = x * c + y * s - self.clearance;
+            if d > 0.0 {
+                let f = self.hertz_stiffness * d * d.sqrt();
+                fx += f * c;
+                fy += f * s;
+            }
+        });
+        (fx, fy)
+    }
+
+    /// Tangent stiffness ∂F_b/∂(x, y) [N/m] as [[kxx, kxy], [kyx, kyy]].
+    pub fn tangent_stiffness(&self, t: f64, x: f64, y: f64) -> [[f64; 2]; 2] {
+        let mut k = [[0.0; 2]; 2];
+        self.for_each_ball(t, |_, c, s| {
+            let d = x * c + y * s - self.clearance;
+            if d > 0.0 {
+                let kk = 1.5 * self.hertz_stiffness * d.sqrt();
+                k[0][0] += kk * c * c;
+                k[0][1] += kk * c * s;
+                k[1][1] += kk * s * s;
+            }
+        });
+        k[1][0] = k[0][1];
+        k
+    }
+
+    /// Gap of ball `k` (0-based) to the outer race, max(0, δ0 − (x cos θ_k + y sin θ_k)) [m].
+    pub fn ball_gap(&self, t: f64, ball: usize, x: f64, y: f64) -> f64 {
+        let theta = self.cage_angle(t) + std::f64::consts::TAU * ball as f64 / self.balls as f64;
+        (self.clearance - (x * theta.cos() + y * theta.sin())).max(0.0)
+    }
+
+    /// Number of loaded balls (δ_k > 0).
+    pub fn loaded_balls(&self, t: f64, x: f64, y: f64) -> usize {
+        let mut n = 0;
+        self.for_each_ball(t, |_, c, s| {
+            if x * c + y * s > self.clearance {
+                n += 1;
+            }
+        });
+        n
+    }
+}
+
+/// The support of one gear.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Support {
+    /// Ball bearing with viscous damping c [N s/m].
+    Ball { bearing: BallBearing, damping: f64 },
+    /// Linear isotropic spring k [N/m] and damper c [N s/m].
+    Linear { stiffness: f64, damping: f64 },
+}
+
+impl Support {
+    /// Force on the gear [N]: −F_b(x, y) − c (ẋ, ẏ).
+    #[inline]
+    pub fn force(&self, t: f64, x: f64, y: f64, vx: f64, vy: f64) -> (f64, f64) {
+        match self {
+            Support::Ball { bearing, damping } => {
+                let (fx, fy) = bearing.hertz_force(t, x, y);
+                (-fx - damping * vx, -fy - damping * vy)
+            }
+            Support::Linear { stiffness, damping } => {
+                (-stiffness * x - damping * vx, -stiffness * y - damping * vy)
+            }
+        }
+    }
+
+    /// Elastic reaction magnitude |F_b| [N] (no damping), for the bearing-force metric.
+    #[inline]
+    pub fn elastic_force(&self, t: f64, x: f64, y: f64) -> (f64, f64) {
+        match self {
+            Support::Ball { bearing, .. } => bearing.hertz_force(t, x, y),
+            Support::Linear { stiffness, .. } => (stiffness * x, stiffness * y),
+        }
+    }
+
+    /// Tangent stiffness of the elastic reaction [N/m].
+    pub fn tangent_stiffness(&self, t: f64, x: f64, y: f64) -> [[f64; 2]; 2] {
+        match self {
+            Support::Ball { bearing, .. } => bearing.tangent_stiffness(t, x, y),
+            Support::Linear { stiffness, .. } => [[*stiffness, 0.0], [0.0, *stiffness]],
+        }
+    }
+
+    /// Gap of ball 1 to the outer race [m]; for a linear support, NaN (no balls).
+    pub fn ball1_gap(&self, t: f64, x: f64, y: f64) -> f64 {
+        match self {
+            Support::Ball { bearing, .. } => bearing.ball_gap(t, 0, x, y),
+            Support::Linear { .. } => f64::NAN,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn bearing() -> BallBearing {
+        BallBearing::new(5e9, 30e-6, 10, 0.010, 0.0235, 104.72)
+    }
+
+    #[test]
+    fn no_force_inside_the_clearance() {
+        let b = bearing();
+        assert_eq!(b.hertz_force(0.01, 20e-6, -10e-6), (0.0, 0.0));
+        assert_eq!(b.loaded_balls(0.01, 20e-6, -10e-6), 0);
+    }
+
+    #[test]
+    fn tangent_matches_finite_difference() {
+        let b = bearing();
+        let (x, y, t) = (30e-6, -55e-6, 0.0123);
+        let k = b.tangent_stiffness(t, x, y);
+        let h = 1e-10;
+        let fxp = b.hertz_force(t, x + h, y);
+        let fxm = b.hertz_force(t, x - h, y);
+        let kxx = (fxp.0 - fxm.0) / (2.0 * h);
+        let kyx = (fxp.1 - fxm.1) / (2.0 * h);
+        assert!((kxx - k[0][0]).abs() < 1e-5 * k[0][0].abs());
+        assert!((kyx - k[1][0]).abs() < 1e-5 * k[0][0].abs());
+    }
+
+    #[test]
+    fn ball_rotation_matches_direct_angles() {
+        let b = bearing();
+        let t = 0.037;
+        let mut fx = 0.0;
+        let (x, y) = (10e-6, -60e-6);
+        for k in 0..10 {
+            let th = b.cage_angle(t) + std::f64::consts::TAU * k as f64 / 10.0;
+            let d = x * th.cos() + y * th.sin() - 30e-6;
+            if d > 0.0 {
+                fx += 5e9 * d.powf(1.5) * th.cos();
+            }
+        }
+        assert!((fx - b.hertz_force(t, x, y).0).abs() < 1e-9 * fx.abs().max(1.0));
+    }
+}

@@ -1,0 +1,352 @@
+//! Equations of motion of the 6-DOF gear pair on its supports (paper eq 4 with eqs 8–15; MODEL.md §1–6).
+//!
+//! ```text
+//! M q̈ + C q̇ = F_w + F_m + F_Tg − F_b,      M = diag(m_p, m_p, J_p, m_g, m_g, J_g)
+//! q = [x_p, y_p, θ_p, x_g, y_g, θ_g]
+//! δ = (x_p − x_g) sin ψ + (y_p − y_g) cos ψ + r_bp θ_p − r_bg θ_g − e_a sin(z_p ω_p t)       (13)
+//! b = b0 + R [inv α − inv α0]                                                                 (15)
+//! δ >  b:  F = k_m (δ − b) + c_m (δ̇ − ḃ),  g = ∇δ − ∇b
+//! δ < −b:  F = k_m (δ + b) + c_m (δ̇ + ḃ),  g = ∇δ + ∇b          F_m = −F g                (10, 11)
+//! c_m = 2 ξ_m sqrt(k_m J_p J_g / (J_g r_bp² + J_p r_bg²))                                    (14)
+//! F_Tg = [0, −m_p g, T_p, 0, −m_g g, −T_g],  T = T_o + T_a sin(ω t)                           (8)
+//! F_w  = [m_p ρ_p θ̇_p² cos φ_p, m_p ρ_p θ̇_p² sin φ_p, 0, m_g ρ_g θ̇_g² cos φ_g, −m_g ρ_g θ̇_g² sin φ_g, 0]  (9)
+//! ```
+//!
+//! with G_ψ = (x_p − x_g) cos ψ − (y_p − y_g) sin ψ,
+//! ∇δ = (sin ψ + G_ψ ψ_xp, cos ψ + G_ψ ψ_yp, r_bp, −sin ψ + G_ψ ψ_xg, −cos ψ + G_ψ ψ_yg, −r_bg) and
+//! ∇b = R tan²α ∇α on the translations (`mesh_gradient = full`); `frozen` drops the G_ψ and ∇b terms.
+//!
+//! **Rotation about the nominal motion.** The integrated angles are ϑ_p = θ_p − ω_p t and
+//! ϑ_g = θ_g − ω_g t with ω_g = ω_p z_p/z_g. Because r_bp ω_p = r_bg ω_g exactly, δ depends on ϑ only;
+//! integrating ϑ instead of θ (which grows by ~100 rad/s) keeps the µm-level transmission error free of
+//! round-off. The change of variables is exact: θ̈ = ϑ̈.
+
+use super::bearing::{BallBearing, Support};
+use super::geometry::{CentreKinematics, GearPair, GeometryError};
+use super::mesh_stiffness::MeshStiffness;
+use super::params::{MeshGradient, MeshPhase, MeshStiffnessModel, ModelParams, SupportModel};
+use thiserror::Error;
+
+/// Number of degrees of freedom.
+pub const DOF: usize = 6;
+
+/// Errors building the model from parameters.
+#[derive(Debug, Error)]
+pub enum ModelError {
+    #[error(transparent)]
+    Param(#[from] super::params::ParamError),
+    #[error("impossible geometry: {0}")]
+    Geometry(#[from] GeometryError),
+    #[error("mesh stiffness: {0}")]
+    MeshStiffness(String),
+    #[error("speed {0} rpm is out of range: allowed (0, 100000] rpm")]
+    Speed(f64),
+}
+
+/// Which flank pair is in contact.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Contact {
+    /// δ > b: drive flanks.
+    Drive,
+    /// |δ| ≤ b: teeth separated.
+    Separated,
+    /// δ < −b: back (coast) flanks.
+    Back,
+}
+
+/// Everything the mesh contributes at one instant.
+#[derive(Debug, Clone, Copy)]
+pub struct MeshState {
+    pub kin: CentreKinematics,
+    /// Dynamic transmission error δ [m].
+    pub dte: f64,
+    /// Dynamic half backlash b [m].
+    pub half_backlash: f64,
+    /// Mesh stiffness k_m [N/m] and damping c_m [N s/m].
+    pub stiffness: f64,
+    pub damping: f64,
+    /// Mesh force F [N] (positive on the drive flanks).
+    pub force: f64,
+    /// Generalised direction g (∂(δ ∓ b)/∂q).
+    pub direction: [f64; DOF],
+    pub contact: Contact,
+}
+
+/// The deterministic gear–bearing model at one operating speed.
+#[derive(Debug, Clone)]
+pub struct GearBearing {
+    pub params: ModelParams,
+    pub pair: GearPair,
+    pub mesh: MeshStiffness,
+    /// Pinion speed [rpm] and the nominal angular speeds ω_p, ω_g [rad/s].
+    pub speed_rpm: f64,
+    pub omega_p: f64,
+    pub omega_g: f64,
+    /// Diagonal of the mass matrix M.
+    pub mass: [f64; DOF],
+    /// c_m = mesh_damping_factor · sqrt(k_m).
+    mesh_damping_factor: f64,
+    pub pinion_support: Support,
+    pub gear_support: Support,
+}
+
+impl GearBearing {
+    /// Builds and validates the model at a pinion speed [rpm].
+    pub fn new(params: &ModelParams, speed_rpm: f64) -> Result<Self, ModelError> {
+        params.validate()?;
+        if !(speed_rpm.is_finite() && speed_rpm > 0.0 && speed_rpm <= 1e5) {
+            return Err(ModelError::Speed(speed_rpm));
+        }
+        let p = params;
+        let pair = GearPair::new(
+            p.pinion_teeth,
+            p.gear_teeth,
+            p.module,
+            p.pressure_angle,
+            p.centre_distance,
+        )?;
+        let mesh = build_mesh_stiffness(p, &pair)?;
+        let omega_p = speed_rpm * std::f64::consts::TAU / 60.0;
+        let omega_g = omega_p * p.pinion_teeth / p.gear_teeth;
+        let j_p = p.pinion_inertia_effective();
+        let j_g = p.gear_inertia_effective();
+        let m_eq = j_p * j_g / (j_g * pair.r_bp * pair.r_bp + j_p * pair.r_bg * pair.r_bg);
+        let support = |k_lin: f64, clearance: f64, shaft_speed: f64| match p.support {
+            SupportModel::HertzBall => Support::Ball {
+                bearing: BallBearing::new(
+                    p.hertz_stiffness,
+                    clearance,
+                    p.ball_count.round() as usize,
+                    p.bearing_inner_radius,
+                    p.bearing_outer_radius,
+                    shaft_speed,
+                ),
+                damping: p.bearing_damping,
+            },
+            SupportModel::Linear => Support::Linear {
+                stiffness: k_lin,
+                damping: p.bearing_damping,
+            },
+        };
+        Ok(Self {
+            params: p.clone(),
+            pair,
+            mesh,
+            speed_rpm,
+            omega_p,
+            omega_g,
+            mass: [
+                p.pinion_mass,
+                p.pinion_mass,
+                j_p,
+                p.gear_mass,
+                p.gear_mass,
+                j_g,
+            ],
+            mesh_damping_factor: 2.0 * p.mesh_damping_ratio * m_eq.sqrt(),
+            // The pinion turns CCW (+), the gear CW: its cage turns the other way in the x–y frame.
+            pinion_support: support(
+                p.pinion_support_stiffness,
+                p.pinion_bearing_clearance,
+                omega_p,
+            ),
+            gear_support: support(p.gear_support_stiffness, p.gear_bearing_clearance, -omega_g),
+        })
+    }
+
+    /// Mesh phase [rad of pinion rotation] at time t for relative pinion angle ϑ_p.
+    #[inline]
+    pub fn mesh_phase(&self, t: f64, rel_theta_p: f64) -> f64 {
+        match self.params.mesh_phase {
+            MeshPhase::Actual => self.omega_p * t + rel_theta_p,
+            MeshPhase::Nominal => self.omega_p * t,
+        }
+    }
+
+    /// Static transmission error e(t) and its rate.
+    #[inline]
+    fn static_te(&self, t: f64) -> (f64, f64) {
+        let w = self.pair.z_p * self.omega_p;
+        let (s, c) = (w * t).sin_cos();
+        let ea = self.params.static_te_amplitude;
+        (ea * s, ea * w * c)
+    }
+
+    /// Mesh state at time t for positions q and velocities v (relative angles).
+    ///
+    /// `stiffness` overrides k_m (statics uses the period-mean stiffness); `with_te` switches e(t).
+    #[inline]
+    pub fn mesh_state(
+        &self,
+        t: f64,
+        q: &[f64; DOF],
+        v: &[f64; DOF],
+        stiffness: Option<f64>,
+        with_te: bool,
+    ) -> Result<MeshState, GeometryError> {
+        let kin = CentreKinematics::new(&self.pair, q[0], q[1], q[3], q[4])?;
+        let (sp, cp) = kin.psi_rad.sin_cos();
+        let u = q[0] - q[3];
+        let w = q[1] - q[4];
+        let (e, e_dot) = if with_te {
+            self.static_te(t)
+        } else {
+            (0.0, 0.0)
+        };
+        let dte = u * sp + w * cp + self.pair.r_bp * q[2] - self.pair.r_bg * q[5] - e;
+        let half_backlash = self
+            .pair
+            .half_backlash(self.params.half_backlash, kin.alpha_rad);
+        let mut gd = [sp, cp, self.pair.r_bp, -sp, -cp, -self.pair.r_bg];
+        let mut gb = [0.0; DOF];
+        if self.params.mesh_gradient == MeshGradient::Full {
+            let g_psi = u * cp - w * sp;
+            let ta = kin.alpha_rad.tan();
+            let db = self.pair.base_radius_sum() * ta * ta;
+            for (i, idx) in [0usize, 1, 3, 4].into_iter().enumerate() {
+                gd[idx] += g_psi * kin.grad_psi[i];
+                gb[idx] = db * kin.grad_alpha[i];
+            }
+        }
+        let dot = |g: &[f64; DOF]| g.iter().zip(v).map(|(a, b)| a * b).sum::<f64>();
+        let dte_dot = dot(&gd) - e_dot;
+        let b_dot = dot(&gb);
+        let k = stiffness.unwrap_or_else(|| {
+            self.mesh
+                .stiffness(self.mesh_phase(t, q[2]), kin.centre_distance_m)
+        });
+        let c = self.mesh_damping_factor * k.sqrt();
+        let (contact, force, sign) = if dte > half_backlash {
+            (
+                Contact::Drive,
+                k * (dte - half_backlash) + c * (dte_dot - b_dot),
+                -1.0,
+            )
+        } else if dte < -half_backlash {
+            (
+                Contact::Back,
+                k * (dte + half_backlash) + c * (dte_dot + b_dot),
+                1.0,
+            )
+        } else {
+            (Contact::Separated, 0.0, 0.0)
+        };
+        let mut direction = [0.0; DOF];
+        for i in 0..DOF {
+            direction[i] = gd[i] + sign * gb[i];
+        }
+        Ok(MeshState {
+            kin,
+            dte,
+            half_backlash,
+            stiffness: k,
+            damping: c,
+            force,
+            direction,
+            contact,
+        })
+    }
+
+    /// Generalised forces (right-hand side of eq 4 minus C q̇ terms included) at time t.
+    ///
+    /// With `statics`, the torques are their means, e(t) = 0, damping and unbalance are off and k_m
+    /// is the period-mean stiffness at the current centre distance.
+    #[inline]
+    pub fn generalized_force(
+        &self,
+        t: f64,
+        q: &[f64; DOF],
+        v: &[f64; DOF],
+        statics: bool,
+    ) -> Result<([f64; DOF], MeshState), GeometryError> {
+        let p = &self.params;
+        let stiffness = if statics {
+            let l = CentreKinematics::new(&self.pair, q[0], q[1], q[3], q[4])?.centre_distance_m;
+            Some(self.mesh.mean_stiffness(l))
+        } else {
+            None
+        };
+        let ms = self.mesh_state(t, q, v, stiffness, !statics)?;
+        let mut f = [0.0; DOF];
+        for i in 0..DOF {
+            f[i] = -ms.force * ms.direction[i];
+        }
+        let (tp, tg) = if statics {
+            (p.pinion_torque_mean, p.gear_torque_mean)
+        } else {
+            (
+                p.pinion_torque_mean + p.pinion_torque_amplitude * (self.omega_p * t).sin(),
+                p.gear_torque_mean + p.gear_torque_amplitude * (self.omega_g * t).sin(),
+            )
+        };
+        f[1] -= self.mass[0] * p.gravity;
+        f[4] -= self.mass[3] * p.gravity;
+        f[2] += tp;
+        f[5] -= tg;
+        let (vs_p, vs_g) = if statics {
+            ([0.0; 2], [0.0; 2])
+        } else {
+            ([v[0], v[1]], [v[3], v[4]])
+        };
+        let (bx, by) = self.pinion_support.force(t, q[0], q[1], vs_p[0], vs_p[1]);
+        f[0] += bx;
+        f[1] += by;
+        let (bx, by) = self.gear_support.force(t, q[3], q[4], vs_g[0], vs_g[1]);
+        f[3] += bx;
+        f[4] += by;
+        if !statics && (p.pinion_eccentricity != 0.0 || p.gear_eccentricity != 0.0) {
+            let wp = self.omega_p + v[2];
+            let wg = self.omega_g + v[5];
+            let phi_p = self.omega_p * t + q[2] + p.pinion_unbalance_phase;
+            let phi_g = self.omega_g * t + q[5] + p.gear_unbalance_phase;
+            let up = self.mass[0] * p.pinion_eccentricity * wp * wp;
+            let ug = self.mass[3] * p.gear_eccentricity * wg * wg;
+            f[0] += up * phi_p.cos();
+            f[1] += up * phi_p.sin();
+            f[3] += ug * phi_g.cos();
+            f[4] -= ug * phi_g.sin();
+        }
+        Ok((f, ms))
+    }
+
+    /// State derivative: y = [q; v] (relative angles), dy = [v; M⁻¹ F].
+    #[inline]
+    pub fn rhs(
+        &self,
+        t: f64,
+        y: &[f64; 2 * DOF],
+        dy: &mut [f64; 2 * DOF],
+    ) -> Result<(), GeometryError> {
+        let q: &[f64; DOF] = y[..DOF].try_into().expect("6 positions");
+        let v: &[f64; DOF] = y[DOF..].try_into().expect("6 velocities");
+        let (f, _) = self.generalized_force(t, q, v, false)?;
+        for i in 0..DOF {
+            dy[i] = v[i];
+            dy[DOF + i] = f[i] / self.mass[i];
+        }
+        Ok(())
+    }
+
+    /// The period-mean mesh stiffness at the nominal centre distance [N/m].
+    pub fn mean_mesh_stiffness(&self, centre_distance_m: f64) -> f64 {
+        self.mesh.mean_stiffness(centre_distance_m)
+    }
+}
+
+/// Builds the mesh stiffness model selected by `mesh_stiffness`.
+pub fn build_mesh_stiffness(p: &ModelParams, pair: &GearPair) -> Result<MeshStiffness, ModelError> {
+    match p.mesh_stiffness {
+        MeshStiffnessModel::Constant => Ok(MeshStiffness::Constant(p.constant_mesh_stiffness)),
+        MeshStiffnessModel::SquareWave => {
+            let eps0 = pair.contact_ratio(pair.centre_distance0_m)?;
+            Ok(MeshStiffness::SquareWave {
+                pair: *pair,
+                mean: eps0 * p.face_width * p.youngs_modulus / 18.0,
+                amplitude_ratio: p.square_wave_amplitude_ratio,
+            })
+        }
+        MeshStiffnessModel::PotentialEnergy => Err(ModelError::MeshStiffness(
+            "potential-energy stiffness not yet available".into(),
+        )),
+    }
+}
