@@ -106,8 +106,13 @@ fn initial_guess(model: &GearBearing) -> SVector<f64, 5> {
         f0 * s,
         f0 * c - model.mass[3] * p.gravity,
     );
-    let proj = (xp - xg) * s + (yp - yg) * c;
-    let arc = p.half_backlash + f0 / k_mesh - proj;
+    // Pinion twist: put the teeth in contact with the static compression F/k, using δ and b of the
+    // guessed centre positions (the backlash grows with the centre distance).
+    let q = [xp, yp, 0.0, xg, yg, 0.0];
+    let arc = match model.mesh_state(0.0, &q, &[0.0; DOF], Some(k_mesh), false) {
+        Ok(ms) => ms.half_backlash - ms.dte + f0 / k_mesh,
+        Err(_) => p.half_backlash + f0 / k_mesh - ((xp - xg) * s + (yp - yg) * c),
+    };
     SVector::<f64, 5>::new(xp, yp, arc, xg, yg) / SCALE
 }
 

@@ -1,0 +1,172 @@
+//! Uniformly sampled time series of the steady window, by named channel.
+//!
+//! Channel names (with units) are a contract: study files choose envelopes by these names and the CSV
+//! export writes them as column headers.
+
+use crate::model::dynamics::{Contact, GearBearing, DOF};
+use crate::model::geometry::GeometryError;
+
+/// One recorded channel: name, unit and what it is.
+pub struct ChannelSpec {
+    pub name: &'static str,
+    pub unit: &'static str,
+    pub doc: &'static str,
+}
+
+macro_rules! channels {
+    ($($id:ident = ($name:literal, $unit:literal, $doc:literal)),* $(,)?) => {
+        /// Index of each channel in [`CHANNELS`].
+        #[allow(non_camel_case_types)]
+        #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+        #[repr(usize)]
+        pub enum Channel { $($id),* }
+        /// Every channel, in [`Channel`] order.
+        pub static CHANNELS: &[ChannelSpec] = &[$(ChannelSpec { name: $name, unit: $unit, doc: $doc }),*];
+    };
+}
+
+channels! {
+    PinionX = ("x_p_um", "µm", "pinion centre displacement x"),
+    PinionY = ("y_p_um", "µm", "pinion centre displacement y"),
+    GearX = ("x_g_um", "µm", "gear centre displacement x"),
+    GearY = ("y_g_um", "µm", "gear centre displacement y"),
+    Dte = ("dte_um", "µm", "dynamic transmission error δ"),
+    HalfBacklash = ("half_backlash_um", "µm", "dynamic half backlash b (gear clearance)"),
+    MeshForce = ("mesh_force_n", "N", "mesh force F"),
+    MeshStiffness = ("mesh_stiffness_n_per_m", "N/m", "mesh stiffness k_m"),
+    CentreDistance = ("centre_distance_mm", "mm", "centre distance L"),
+    PressureAngle = ("pressure_angle_deg", "deg", "operating pressure angle α"),
+    DeflectionAngle = ("deflection_angle_deg", "deg", "deflection angle β of the line of centres"),
+    ContactRatio = ("contact_ratio", "-", "contact ratio ε(L)"),
+    PinionBall1Gap = ("pinion_ball1_gap_um", "µm", "gap of ball 1 to the outer race, pinion bearing"),
+    GearBall1Gap = ("gear_ball1_gap_um", "µm", "gap of ball 1 to the outer race, gear bearing"),
+    PinionBearingForce = ("pinion_bearing_force_n", "N", "elastic reaction of the pinion support |F_b|"),
+    GearBearingForce = ("gear_bearing_force_n", "N", "elastic reaction of the gear support |F_b|"),
+    ContactState = ("contact_state", "-", "1 drive flanks, 0 separated, −1 back flanks"),
+}
+
+impl Channel {
+    pub const COUNT: usize = CHANNELS.len();
+
+    /// Looks a channel up by name.
+    pub fn from_name(name: &str) -> Option<Channel> {
+        CHANNELS
+            .iter()
+            .position(|c| c.name == name)
+            .map(|i| Self::ALL[i])
+    }
+
+    pub fn spec(self) -> &'static ChannelSpec {
+        &CHANNELS[self as usize]
+    }
+
+    pub const ALL: [Channel; 17] = [
+        Channel::PinionX,
+        Channel::PinionY,
+        Channel::GearX,
+        Channel::GearY,
+        Channel::Dte,
+        Channel::HalfBacklash,
+        Channel::MeshForce,
+        Channel::MeshStiffness,
+        Channel::CentreDistance,
+        Channel::PressureAngle,
+        Channel::DeflectionAngle,
+        Channel::ContactRatio,
+        Channel::PinionBall1Gap,
+        Channel::GearBall1Gap,
+        Channel::PinionBearingForce,
+        Channel::GearBearingForce,
+        Channel::ContactState,
+    ];
+}
+
+/// The steady-window time series: `t[i]` and `values[channel][i]`.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct TimeSeries {
+    /// Sample times [s].
+    pub t: Vec<f64>,
+    /// One vector per channel, in [`Channel`] order.
+    pub values: Vec<Vec<f64>>,
+}
+
+impl TimeSeries {
+    pub fn with_capacity(n: usize) -> Self {
+        Self {
+            t: Vec::with_capacity(n),
+            values: (0..Channel::COUNT).map(|_| Vec::with_capacity(n)).collect(),
+        }
+    }
+
+    pub fn len(&self) -> usize {
+        self.t.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.t.is_empty()
+    }
+
+    pub fn channel(&self, c: Channel) -> &[f64] {
+        &self.values[c as usize]
+    }
+
+    /// Records the observables of state (q, v) at time t.
+    pub fn push(
+        &mut self,
+        model: &GearBearing,
+        t: f64,
+        q: &[f64; DOF],
+        v: &[f64; DOF],
+    ) -> Result<(), GeometryError> {
+        let ms = model.mesh_state(t, q, v, None, true)?;
+        let eps = model.pair.contact_ratio(ms.kin.centre_distance_m)?;
+        let (fpx, fpy) = model.pinion_support.elastic_force(t, q[0], q[1]);
+        let (fgx, fgy) = model.gear_support.elastic_force(t, q[3], q[4]);
+        let row = [
+            q[0] * 1e6,
+            q[1] * 1e6,
+            q[3] * 1e6,
+            q[4] * 1e6,
+            ms.dte * 1e6,
+            ms.half_backlash * 1e6,
+            ms.force,
+            ms.stiffness,
+            ms.kin.centre_distance_m * 1e3,
+            ms.kin.alpha_rad.to_degrees(),
+            ms.kin.beta_rad.to_degrees(),
+            eps,
+            model.pinion_support.ball1_gap(t, q[0], q[1]) * 1e6,
+            model.gear_support.ball1_gap(t, q[3], q[4]) * 1e6,
+            fpx.hypot(fpy),
+            fgx.hypot(fgy),
+            match ms.contact {
+                Contact::Drive => 1.0,
+                Contact::Separated => 0.0,
+                Contact::Back => -1.0,
+            },
+        ];
+        self.t.push(t);
+        for (col, x) in self.values.iter_mut().zip(row) {
+            col.push(x);
+        }
+        Ok(())
+    }
+
+    /// CSV text with a header row naming each channel and its unit.
+    pub fn to_csv(&self) -> String {
+        let mut s = String::from("t_s");
+        for c in CHANNELS {
+            s.push(',');
+            s.push_str(c.name);
+        }
+        s.push('\n');
+        for i in 0..self.len() {
+            s.push_str(&format!("{:.9}", self.t[i]));
+            for col in &self.values {
+                s.push_str(&format!(",{:.9e}", col[i]));
+            }
+            s.push('\n');
+        }
+        s
+    }
+}
