@@ -1,0 +1,144 @@
+//! Command-line interface: argument parsing, the commands, and the mapping of errors to exit codes.
+//!
+//! Exit codes: 0 ok; 2 bad input (file, key, value, unit or geometry); 3 infeasible (no tolerance design
+//! meets the limits); 4 numerical failure (a simulation diverged, a solver failed).
+//! Data goes to stdout (tables or `--json`), messages and progress to stderr.
+
+pub mod model_cmds;
+
+use clap::{Parser, Subcommand};
+use std::fmt;
+
+/// An error with the exit code it maps to.
+#[derive(Debug)]
+pub struct CliError {
+    pub code: i32,
+    pub message: String,
+}
+
+impl CliError {
+    pub fn bad_input(message: impl fmt::Display) -> Self {
+        Self {
+            code: 2,
+            message: message.to_string(),
+        }
+    }
+    #[allow(dead_code)] // used once the allocator is wired in
+    pub fn infeasible(message: impl fmt::Display) -> Self {
+        Self {
+            code: 3,
+            message: message.to_string(),
+        }
+    }
+    pub fn numerical(message: impl fmt::Display) -> Self {
+        Self {
+            code: 4,
+            message: message.to_string(),
+        }
+    }
+}
+
+impl fmt::Display for CliError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.message)
+    }
+}
+
+impl From<geartol::model::ModelError> for CliError {
+    fn from(e: geartol::model::ModelError) -> Self {
+        CliError::bad_input(e)
+    }
+}
+
+impl From<geartol::model::params::ParamError> for CliError {
+    fn from(e: geartol::model::params::ParamError) -> Self {
+        CliError::bad_input(e)
+    }
+}
+
+impl From<geartol::simulate::SimError> for CliError {
+    fn from(e: geartol::simulate::SimError) -> Self {
+        match e {
+            geartol::simulate::SimError::BadSetting { .. } => CliError::bad_input(e),
+            _ => CliError::numerical(e),
+        }
+    }
+}
+
+impl From<geartol::model::statics::StaticsError> for CliError {
+    fn from(e: geartol::model::statics::StaticsError) -> Self {
+        CliError::numerical(e)
+    }
+}
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "geartol",
+    version,
+    about = "Tolerance allocation for gear–bearing drive systems (Chebyshev interval surrogates of a 6-DOF gear–bearing model)",
+    long_about = "Without a command, runs the embedded default allocation study and writes reports/default/."
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Option<Command>,
+}
+
+/// Model selection shared by `modes` and `simulate`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct ModelArgs {
+    /// Model preset (see `geartol presets`).
+    #[arg(long, default_value = "song2025")]
+    pub preset: String,
+    /// Override a parameter or switch, in the key's unit (repeatable), e.g. --set half_backlash_um=60.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub sets: Vec<String>,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// List the model presets and every parameter key with its unit and range.
+    Presets,
+    /// Natural frequencies at the static equilibrium.
+    Modes {
+        #[command(flatten)]
+        model: ModelArgs,
+        /// Print JSON on stdout.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Simulate the steady response at one speed and print its metrics.
+    Simulate {
+        #[command(flatten)]
+        model: ModelArgs,
+        /// Pinion speed [rpm].
+        #[arg(long, default_value_t = 1000.0)]
+        rpm: f64,
+        /// Print JSON on stdout.
+        #[arg(long)]
+        json: bool,
+        /// Write the steady-window time series to this CSV file.
+        #[arg(long, value_name = "FILE")]
+        csv: Option<std::path::PathBuf>,
+    },
+}
+
+/// Runs the parsed command.
+pub fn run(cli: Cli) -> Result<(), CliError> {
+    match cli.command {
+        Some(Command::Presets) => model_cmds::presets(),
+        Some(Command::Modes { model, json }) => model_cmds::modes(&model, json),
+        Some(Command::Simulate {
+            model,
+            rpm,
+            json,
+            csv,
+        }) => model_cmds::simulate(&model, rpm, json, csv.as_deref()),
+        None => model_cmds::modes(
+            &ModelArgs {
+                preset: "song2025".into(),
+                sets: vec![],
+            },
+            false,
+        ),
+    }
+}

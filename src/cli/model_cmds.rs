@@ -1,0 +1,132 @@
+//! `presets`, `modes` and `simulate`: the deterministic model from the command line.
+
+use super::{CliError, ModelArgs};
+use geartol::model::modal::natural_frequencies;
+use geartol::model::params::{PARAMETERS, SWITCHES};
+use geartol::model::{GearBearing, ModelParams, Preset};
+use geartol::simulate::metrics::METRICS;
+use geartol::simulate::{simulate as run_simulation, SimSettings};
+use serde_json::json;
+use std::path::Path;
+
+/// Parameters of a preset with `--set` overrides applied.
+pub fn params_from(args: &ModelArgs) -> Result<ModelParams, CliError> {
+    let preset = Preset::from_name(&args.preset)?;
+    let mut p = preset.params();
+    p.apply_assignments(&args.sets)?;
+    p.validate()?;
+    Ok(p)
+}
+
+pub fn presets() -> Result<(), CliError> {
+    println!("Presets:");
+    for p in Preset::ALL {
+        println!("  {:<16} {}", p.name(), p.description());
+    }
+    let song = ModelParams::song2025();
+    println!("\nParameter keys (value in the key's unit; song2025 value; allowed range):");
+    for s in PARAMETERS {
+        let v = (s.get)(&song) / s.scale;
+        println!(
+            "  {:<34} {:>12.6} {:<8} {:<18} {}",
+            s.key,
+            v,
+            s.unit,
+            s.allowed(),
+            s.doc
+        );
+    }
+    println!("\nSwitches:");
+    for s in SWITCHES {
+        println!(
+            "  {:<34} {:>12} {:<27} {}",
+            s.key,
+            (s.get)(&song),
+            s.allowed,
+            s.doc
+        );
+    }
+    Ok(())
+}
+
+pub fn modes(args: &ModelArgs, json_out: bool) -> Result<(), CliError> {
+    let p = params_from(args)?;
+    let model = GearBearing::new(&p, 1000.0)?;
+    let modes = natural_frequencies(&model)?;
+    if json_out {
+        let v = json!({
+            "preset": args.preset,
+            "sets": args.sets,
+            "natural_frequencies_hz": modes.natural_frequencies_hz,
+            "rigid_body_hz": modes.rigid_body_hz,
+            "mesh_stiffness_n_per_m": modes.mesh_stiffness_n_per_m,
+            "pinion_support_stiffness_n_per_m": modes.pinion_support_stiffness_n_per_m,
+            "gear_support_stiffness_n_per_m": modes.gear_support_stiffness_n_per_m,
+            "line_of_action_angle_rad": modes.line_of_action_angle_rad,
+            "static_residual_rel": modes.static_residual_rel,
+        });
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&v).expect("JSON of numbers")
+        );
+    } else {
+        println!(
+            "Natural frequencies, preset {} (linearised at the static equilibrium)",
+            args.preset
+        );
+        for (i, f) in modes.natural_frequencies_hz.iter().enumerate() {
+            println!("  f{}  {:>10.2} Hz", i + 1, f);
+        }
+        println!(
+            "  mean mesh stiffness {:.4e} N/m; static residual {:.1e} of the load",
+            modes.mesh_stiffness_n_per_m, modes.static_residual_rel
+        );
+    }
+    Ok(())
+}
+
+pub fn simulate(
+    args: &ModelArgs,
+    rpm: f64,
+    json_out: bool,
+    csv: Option<&Path>,
+) -> Result<(), CliError> {
+    let p = params_from(args)?;
+    let model = GearBearing::new(&p, rpm)?;
+    let settings = SimSettings::default();
+    let r = run_simulation(&model, &settings)?;
+    if let Some(path) = csv {
+        std::fs::write(path, r.series.to_csv()).map_err(|e| {
+            CliError::bad_input(format!("cannot write CSV file {}: {e}", path.display()))
+        })?;
+        eprintln!("wrote {} samples to {}", r.series.len(), path.display());
+    }
+    if json_out {
+        let v = json!({
+            "preset": args.preset,
+            "sets": args.sets,
+            "speed_rpm": rpm,
+            "metrics": r.metrics,
+            "window_s": [r.window_s.0, r.window_s.1],
+            "sample_dt_s": r.sample_dt_s,
+            "static_residual_rel": r.equilibrium.residual_rel,
+            "stats": r.stats,
+        });
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&v).expect("JSON of numbers")
+        );
+    } else {
+        println!(
+            "Steady response, preset {} at {rpm} rpm (window {:.4}–{:.4} s, {} samples)",
+            args.preset,
+            r.window_s.0,
+            r.window_s.1,
+            r.series.len()
+        );
+        for m in METRICS {
+            println!("  {:<34} {:>14.6} {}", m.name, r.metrics.0[m.name], m.unit);
+        }
+    }
+    Ok(())
+}
