@@ -1,1 +1,59 @@
-fn main() {}
+//! Model benchmarks: wall time of single simulations (`cargo bench --bench model`).
+//!
+//! Prints a table; targets from issue 2: yi2019 at 1000 rpm, 0.3 s simulated ≤ 17 ms wall
+//! (1000× the Python ROSS package's 16.9 s on this machine kind); song2025 ≤ 20 ms CPU per simulated second.
+
+use geartol::model::{GearBearing, Preset};
+use geartol::simulate::{simulate, SimSettings};
+use std::time::Instant;
+
+fn time_case(name: &str, preset: Preset, rpm: f64, simulated_s: f64) {
+    let params = preset.params();
+    let model = match GearBearing::new(&params, rpm) {
+        Ok(m) => m,
+        Err(e) => {
+            println!("{name:<28} skipped: {e}");
+            return;
+        }
+    };
+    // Window of one revolution; transient chosen so that the total simulated time is `simulated_s`.
+    let rev = 60.0 / rpm;
+    let settings = SimSettings {
+        transient_s: (simulated_s - rev).max(0.0),
+        ..SimSettings::default()
+    };
+    let _ = simulate(&model, &settings); // warm-up
+    let reps = 5;
+    let mut best = f64::INFINITY;
+    let mut stats = None;
+    for _ in 0..reps {
+        let t = Instant::now();
+        match simulate(&model, &settings) {
+            Ok(r) => stats = Some(r.stats),
+            Err(e) => {
+                println!("{name:<28} failed: {e}");
+                return;
+            }
+        }
+        best = best.min(t.elapsed().as_secs_f64());
+    }
+    let s = stats.expect("ran");
+    println!(
+        "{name:<28} {:>9.3} s {:>10.2} ms {:>12.2} ms/s {:>10} {:>10}",
+        s.simulated_s,
+        best * 1e3,
+        best * 1e3 / s.simulated_s,
+        s.accepted_steps,
+        s.rhs_evaluations
+    );
+}
+
+fn main() {
+    println!(
+        "{:<28} {:>11} {:>13} {:>15} {:>10} {:>10}",
+        "case", "simulated", "wall (best)", "per sim. s", "steps", "rhs evals"
+    );
+    time_case("yi2019 1000 rpm", Preset::Yi2019, 1000.0, 0.3);
+    time_case("song2025 1000 rpm", Preset::Song2025, 1000.0, 0.3);
+    time_case("song2025 4000 rpm", Preset::Song2025, 4000.0, 0.3);
+}

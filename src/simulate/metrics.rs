@@ -3,7 +3,8 @@
 //! The names (with units) are a contract used by study files, constraints and results.json.
 //! Means are sample means over the uniformly sampled window (t_0 + i·Δt, i = 0 … n − 1, which covers the
 //! window exactly once, so they equal time averages to the sampling accuracy); peak-to-peak values and
-//! extremes are taken over the samples.
+//! extremes are taken over the samples. A metric that does not apply to the model (ball gaps with linear
+//! supports) is NaN, written as `null` in JSON.
 
 use super::series::{Channel, TimeSeries};
 use serde::Serialize;
@@ -173,7 +174,16 @@ struct Stats {
     rms: f64,
 }
 
+/// Statistics of a channel; all NaN if the channel is not defined (e.g. ball gaps of a linear support).
 fn stats(x: &[f64]) -> Stats {
+    if x.iter().any(|v| v.is_nan()) {
+        return Stats {
+            mean: f64::NAN,
+            min: f64::NAN,
+            max: f64::NAN,
+            rms: f64::NAN,
+        };
+    }
     let n = x.len().max(1) as f64;
     let mean = x.iter().sum::<f64>() / n;
     let min = x.iter().copied().fold(f64::INFINITY, f64::min);
