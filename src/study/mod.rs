@@ -1,1 +1,4 @@
-//! (stub: to be written)
+//! Studies: the file schema, validation, true-model evaluation through the cache, and the runner.
+
+pub mod cache;
+pub mod evaluate;

@@ -1,0 +1,230 @@
+//! True-model evaluations at parameter points: parallel (rayon), in input order, through the cache.
+//!
+//! A *point* assigns values (in their keys' units) to the toleranced parameter keys on top of a base
+//! parameter set. Its record holds the natural frequencies and, for a response evaluation, every metric
+//! and the requested time-series channels of the steady window. Results come back in input order, and
+//! each one is computed from its own inputs alone, so they are identical for any thread count.
+
+use super::cache::{Cache, Lookup};
+use crate::model::modal::natural_frequencies;
+use crate::model::{GearBearing, ModelParams};
+use crate::simulate::metrics::METRICS;
+use crate::simulate::series::Channel;
+use crate::simulate::{simulate, SimSettings};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use serde_json::json;
+use std::collections::BTreeMap;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use thiserror::Error;
+
+/// What is computed at each point.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum EvalKind {
+    /// Static equilibrium and natural frequencies only.
+    Modes,
+    /// Natural frequencies plus the simulated steady response.
+    Response,
+}
+
+/// Everything shared by the points of one batch.
+#[derive(Debug, Clone)]
+pub struct EvalContext {
+    pub base: ModelParams,
+    pub speed_rpm: f64,
+    pub settings: SimSettings,
+    /// The parameter keys a point assigns, in point order.
+    pub keys: Vec<String>,
+    pub kind: EvalKind,
+    /// Channels to keep (response only), sampled every `series_stride`-th simulation sample.
+    pub channels: Vec<Channel>,
+    pub series_stride: usize,
+}
+
+/// The stored result of one point.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PointRecord {
+    pub natural_frequencies_hz: Vec<f64>,
+    /// Metric values by name (response only); `None` where the metric does not apply.
+    pub metrics: BTreeMap<String, Option<f64>>,
+    /// Window start [s], sample spacing [s] and the kept channels.
+    pub series_t0_s: f64,
+    pub series_dt_s: f64,
+    pub series: BTreeMap<String, Vec<f64>>,
+    pub static_residual_rel: f64,
+    pub rhs_evaluations: u64,
+}
+
+impl PointRecord {
+    /// A metric's value, if defined.
+    pub fn metric(&self, name: &str) -> Option<f64> {
+        self.metrics.get(name).copied().flatten()
+    }
+}
+
+/// Failure at one point, naming it.
+#[derive(Debug, Error, Clone, PartialEq)]
+#[error("evaluation {index} at {} ({speed_rpm} rpm) failed: {message}", describe(.point))]
+pub struct PointError {
+    pub index: usize,
+    pub point: Vec<(String, f64)>,
+    pub speed_rpm: f64,
+    pub message: String,
+}
+
+fn describe(point: &[(String, f64)]) -> String {
+    point
+        .iter()
+        .map(|(k, v)| format!("{k} = {v}"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+impl EvalContext {
+    /// The model parameters at a point.
+    pub fn params_at(&self, point: &[f64]) -> Result<ModelParams, String> {
+        let mut p = self.base.clone();
+        for (k, v) in self.keys.iter().zip(point) {
+            p.set(k, *v).map_err(|e| e.to_string())?;
+        }
+        Ok(p)
+    }
+
+    /// The cache key of a point: everything its result depends on.
+    pub fn cache_key(&self, params: &ModelParams) -> serde_json::Value {
+        json!({
+            "format": super::cache::CACHE_FORMAT,
+            "crate_version": env!("CARGO_PKG_VERSION"),
+            "kind": self.kind,
+            "params": params,
+            "speed_rpm": self.speed_rpm,
+            "settings": if self.kind == EvalKind::Response { json!(self.settings) } else { json!(null) },
+            "channels": self.channels.iter().map(|c| c.spec().name).collect::<Vec<_>>(),
+            "series_stride": self.series_stride,
+        })
+    }
+
+    /// Computes one point without the cache.
+    pub fn compute(&self, params: &ModelParams) -> Result<PointRecord, String> {
+        let model = GearBearing::new(params, self.speed_rpm).map_err(|e| e.to_string())?;
+        let modes = natural_frequencies(&model).map_err(|e| e.to_string())?;
+        let mut rec = PointRecord {
+            natural_frequencies_hz: modes.natural_frequencies_hz,
+            metrics: BTreeMap::new(),
+            series_t0_s: 0.0,
+            series_dt_s: 0.0,
+            series: BTreeMap::new(),
+            static_residual_rel: modes.static_residual_rel,
+            rhs_evaluations: 0,
+        };
+        if self.kind == EvalKind::Response {
+            let r = simulate(&model, &self.settings).map_err(|e| e.to_string())?;
+            for m in METRICS {
+                let v = r.metrics.0[m.name];
+                rec.metrics
+                    .insert(m.name.to_string(), v.is_finite().then_some(v));
+            }
+            let stride = self.series_stride.max(1);
+            rec.series_t0_s = r.window_s.0;
+            rec.series_dt_s = r.sample_dt_s * stride as f64;
+            for c in &self.channels {
+                let v: Vec<f64> = r
+                    .series
+                    .channel(*c)
+                    .iter()
+                    .step_by(stride)
+                    .copied()
+                    .collect();
+                if v.iter().any(|x| !x.is_finite()) {
+                    return Err(format!(
+                        "channel {} is not defined for this model (e.g. ball gaps with linear supports)",
+                        c.spec().name
+                    ));
+                }
+                rec.series.insert(c.spec().name.to_string(), v);
+            }
+            rec.rhs_evaluations = r.stats.rhs_evaluations as u64;
+        }
+        Ok(rec)
+    }
+}
+
+/// Counts of how a batch was answered.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+pub struct BatchStats {
+    pub points: usize,
+    pub cache_hits: usize,
+    pub computed: usize,
+    pub corrupt_entries_recomputed: usize,
+    pub failed: usize,
+}
+
+/// Evaluates `points` (each a value per key of `ctx.keys`) in parallel, in input order.
+///
+/// `progress(done, total)` is called from worker threads as points finish.
+pub fn evaluate_points(
+    ctx: &EvalContext,
+    points: &[Vec<f64>],
+    cache: Option<&Cache>,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> (Vec<Result<PointRecord, PointError>>, BatchStats) {
+    let done = AtomicUsize::new(0);
+    let hits = AtomicUsize::new(0);
+    let corrupt = AtomicUsize::new(0);
+    let total = points.len();
+    let results: Vec<Result<PointRecord, PointError>> = points
+        .par_iter()
+        .enumerate()
+        .map(|(index, point)| {
+            let fail = |message: String| PointError {
+                index,
+                point: ctx
+                    .keys
+                    .iter()
+                    .cloned()
+                    .zip(point.iter().copied())
+                    .collect(),
+                speed_rpm: ctx.speed_rpm,
+                message,
+            };
+            let params = ctx.params_at(point).map_err(fail)?;
+            let key = ctx.cache_key(&params);
+            if let Some(cache) = cache {
+                match cache.get::<PointRecord>(&key) {
+                    Lookup::Hit(rec) => {
+                        hits.fetch_add(1, Ordering::Relaxed);
+                        progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
+                        return Ok(rec);
+                    }
+                    Lookup::Corrupt(_) => {
+                        corrupt.fetch_add(1, Ordering::Relaxed);
+                    }
+                    Lookup::Miss => {}
+                }
+            }
+            let rec = ctx.compute(&params).map_err(fail);
+            if let (Some(cache), Ok(rec)) = (cache, &rec) {
+                // A failed cache write loses only time, never a result: report it and go on.
+                if let Err(e) = cache.put(&key, rec) {
+                    eprintln!(
+                        "warning: cannot write cache entry in {}: {e}",
+                        cache.dir().display()
+                    );
+                }
+            }
+            progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
+            rec
+        })
+        .collect();
+    let failed = results.iter().filter(|r| r.is_err()).count();
+    let cache_hits = hits.into_inner();
+    let stats = BatchStats {
+        points: total,
+        cache_hits,
+        computed: total - cache_hits,
+        corrupt_entries_recomputed: corrupt.into_inner(),
+        failed,
+    };
+    (results, stats)
+}
