@@ -81,6 +81,12 @@ impl Channel {
     ];
 }
 
+impl serde::Serialize for Channel {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.spec().name)
+    }
+}
+
 /// The steady-window time series: `t[i]` and `values[channel][i]`.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct TimeSeries {

@@ -2,3 +2,7 @@
 
 pub mod cache;
 pub mod evaluate;
+pub mod schema;
+pub mod validate;
+
+pub use validate::Study;

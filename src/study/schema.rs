@@ -1,0 +1,318 @@
+//! The study file (TOML): wire types with `deny_unknown_fields`, and the errors that name the file, the
+//! line and the key.
+//!
+//! ```toml
+//! schema_version = 1
+//! name = "paper-fig5-6-backlash"
+//! [model]
+//! preset = "song2025"
+//! set = { bearing_clearance_um = 30 }        # any `geartol presets` key, in its unit, or a switch
+//! [operating]
+//! speeds_rpm = [1000]
+//! [[uncertain]]
+//! parameter = "half_backlash_um"
+//! deviation_rates = [0.01, 0.02, 0.05, 0.08, 0.10, 0.15, 0.20]   # or interval = [lo, hi] / half_width
+//! [surrogate]
+//! order = 4
+//! [analyses.response_envelopes]
+//! channels = ["centre_distance_mm", "half_backlash_um"]
+//! [analyses.mean_value_intervals]
+//! metrics = ["half_backlash_mean_um"]
+//! ```
+
+use crate::simulate::SimSettings;
+use serde::Deserialize;
+use std::collections::BTreeMap;
+use std::fmt;
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+use toml::Spanned;
+
+/// The schema version this build reads.
+pub const SCHEMA_VERSION: u32 = 1;
+
+/// A study-file error: file, line (when known), key and what is wrong.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StudyError {
+    pub file: PathBuf,
+    pub line: Option<usize>,
+    pub key: String,
+    pub message: String,
+}
+
+impl fmt::Display for StudyError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.line {
+            Some(l) => write!(
+                f,
+                "{}:{}: {}: {}",
+                self.file.display(),
+                l,
+                self.key,
+                self.message
+            ),
+            None => write!(f, "{}: {}: {}", self.file.display(), self.key, self.message),
+        }
+    }
+}
+
+impl std::error::Error for StudyError {}
+
+/// Where in the source text a span starts (1-based line).
+pub fn line_of(source: &str, span: &Range<usize>) -> usize {
+    let end = span.start.min(source.len());
+    source.as_bytes()[..end]
+        .iter()
+        .filter(|&&b| b == b'\n')
+        .count()
+        + 1
+}
+
+/// The dotted key at a line: the last `[table]` header above it plus the `key =` on the line.
+fn key_at_line(source: &str, line: usize) -> String {
+    let lines: Vec<&str> = source.lines().collect();
+    let Some(text) = lines.get(line.saturating_sub(1)) else {
+        return "(end of file)".into();
+    };
+    let table = lines[..line.saturating_sub(1)]
+        .iter()
+        .rev()
+        .map(|l| l.trim())
+        .find(|l| l.starts_with('['))
+        .map(|l| l.trim_matches(|c| c == '[' || c == ']').trim().to_string());
+    let key = text.split_once('=').map(|(k, _)| k.trim().to_string());
+    match (table, key) {
+        (Some(t), Some(k)) => format!("{t}.{k}"),
+        (None, Some(k)) => k,
+        (Some(t), None) => t,
+        (None, None) => text.trim().chars().take(40).collect(),
+    }
+}
+
+/// Text of a study file and where it came from.
+pub struct Source<'a> {
+    pub path: &'a Path,
+    pub text: &'a str,
+}
+
+impl Source<'_> {
+    /// An error at a span.
+    pub fn error_at(
+        &self,
+        span: &Range<usize>,
+        key: &str,
+        message: impl fmt::Display,
+    ) -> StudyError {
+        StudyError {
+            file: self.path.to_path_buf(),
+            line: Some(line_of(self.text, span)),
+            key: key.to_string(),
+            message: message.to_string(),
+        }
+    }
+
+    /// An error without a position (a missing key).
+    pub fn error(&self, key: &str, message: impl fmt::Display) -> StudyError {
+        StudyError {
+            file: self.path.to_path_buf(),
+            line: None,
+            key: key.to_string(),
+            message: message.to_string(),
+        }
+    }
+
+    /// Parses the wire form, turning TOML and serde errors into [`StudyError`]s with line and key.
+    pub fn parse(&self) -> Result<StudyFile, StudyError> {
+        toml::from_str::<StudyFile>(self.text).map_err(|e| {
+            let line = e.span().map(|s| line_of(self.text, &s));
+            let message = e.message().trim().to_string();
+            // serde names unknown or missing fields in its message; otherwise read the key off the line.
+            let key = extract_backticked(&message)
+                .or_else(|| line.map(|l| key_at_line(self.text, l)))
+                .unwrap_or_else(|| "(document)".into());
+            StudyError {
+                file: self.path.to_path_buf(),
+                line,
+                key,
+                message,
+            }
+        })
+    }
+}
+
+fn extract_backticked(message: &str) -> Option<String> {
+    if !(message.starts_with("unknown field") || message.starts_with("missing field")) {
+        return None;
+    }
+    let start = message.find('`')? + 1;
+    let end = message[start..].find('`')? + start;
+    Some(message[start..end].to_string())
+}
+
+/// A parameter override value: a number in the key's unit, or a switch's text.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(untagged)]
+pub enum SetValue {
+    Number(f64),
+    Text(String),
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StudyFile {
+    pub schema_version: Spanned<u32>,
+    pub name: Spanned<String>,
+    #[serde(default)]
+    pub title: Option<String>,
+    #[serde(default)]
+    pub description: Option<String>,
+    /// Report folder; default `reports/<name>`.
+    #[serde(default)]
+    pub output_dir: Option<Spanned<String>>,
+    pub model: ModelSection,
+    pub operating: OperatingSection,
+    #[serde(default)]
+    pub simulation: Option<Spanned<SimSettings>>,
+    #[serde(default)]
+    pub uncertain: Vec<UncertainSpec>,
+    #[serde(default)]
+    pub surrogate: SurrogateSpec,
+    #[serde(default)]
+    pub analyses: AnalysesSpec,
+    /// What to do when a point's simulation fails: stop (default) or exclude and report it.
+    #[serde(default)]
+    pub on_failure: OnFailure,
+}
+
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum OnFailure {
+    #[default]
+    Fail,
+    Exclude,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelSection {
+    pub preset: Spanned<String>,
+    #[serde(default)]
+    pub set: BTreeMap<Spanned<String>, Spanned<SetValue>>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OperatingSection {
+    pub speeds_rpm: Spanned<Vec<f64>>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct UncertainSpec {
+    pub parameter: Spanned<String>,
+    /// Nominal in the key's unit (default: the model's value).
+    #[serde(default)]
+    pub nominal: Option<Spanned<f64>>,
+    /// Relative deviations r: boxes nominal·(1 ± r).
+    #[serde(default)]
+    pub deviation_rates: Option<Spanned<Vec<f64>>>,
+    /// Explicit interval [lo, hi] in the key's unit.
+    #[serde(default)]
+    pub interval: Option<Spanned<[f64; 2]>>,
+    /// Nominal ± half_width, in the key's unit.
+    #[serde(default)]
+    pub half_width: Option<Spanned<f64>>,
+}
+
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum BasisKind {
+    #[default]
+    Tensor,
+    TotalDegree,
+}
+
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum FitKind {
+    /// Gauss–Chebyshev tensor collocation (eq 18).
+    #[default]
+    Collocation,
+    /// Least squares (eq 20) on a low-discrepancy design.
+    LeastSquares,
+}
+
+#[derive(Debug, Clone, Deserialize, serde::Serialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SurrogateSpec {
+    /// Polynomial order k.
+    pub order: Spanned<u32>,
+    pub basis: BasisKind,
+    pub fit: FitKind,
+    /// Least squares: points = oversampling × number of terms.
+    pub oversampling: f64,
+    /// Validate the surrogate against brute-force true-model evaluations at the widest box.
+    pub validation: bool,
+    /// Brute-force points per parameter in 1-D (≥ 9); for m ≤ 3, a 5^m grid plus `random_points`.
+    pub brute_force_points: u32,
+    pub random_points: u32,
+    /// Relative fit error above which an output is flagged.
+    pub warn_relative_error: f64,
+}
+
+impl Default for SurrogateSpec {
+    fn default() -> Self {
+        Self {
+            order: Spanned::new(0..0, 4),
+            basis: BasisKind::Tensor,
+            fit: FitKind::Collocation,
+            oversampling: 2.0,
+            validation: true,
+            brute_force_points: 9,
+            random_points: 50,
+            warn_relative_error: 0.01,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AnalysesSpec {
+    #[serde(default)]
+    pub natural_frequencies: Option<NaturalFrequenciesSpec>,
+    #[serde(default)]
+    pub response_envelopes: Option<EnvelopesSpec>,
+    #[serde(default)]
+    pub mean_value_intervals: Option<MeanValuesSpec>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NaturalFrequenciesSpec {
+    /// Which modes to plot (1-based); all five are always computed.
+    #[serde(default = "all_modes")]
+    pub modes: Spanned<Vec<u32>>,
+}
+
+fn all_modes() -> Spanned<Vec<u32>> {
+    Spanned::new(0..0, vec![1, 2, 3, 4, 5])
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EnvelopesSpec {
+    pub channels: Spanned<Vec<String>>,
+    /// Points per mesh period kept for the envelopes (divides the simulation's samples per period).
+    #[serde(default = "default_envelope_samples")]
+    pub samples_per_mesh_period: Spanned<u32>,
+}
+
+fn default_envelope_samples() -> Spanned<u32> {
+    Spanned::new(0..0, 32)
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MeanValuesSpec {
+    pub metrics: Spanned<Vec<String>>,
+}

@@ -1,0 +1,437 @@
+//! From the wire form to a validated [`Study`]: every key, unit, range, metric and channel is checked
+//! here, before anything runs, and each error names the file, the line and the key.
+
+use super::schema::{
+    BasisKind, FitKind, OnFailure, SetValue, Source, StudyError, StudyFile, SCHEMA_VERSION,
+};
+use crate::model::params::{ParamSpec, Preset};
+use crate::model::{GearBearing, ModelParams};
+use crate::simulate::metrics::metric_spec;
+use crate::simulate::series::Channel;
+use crate::simulate::SimSettings;
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+
+/// One uncertain (or toleranced) parameter.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Uncertain {
+    /// Parameter key (with its unit in the name).
+    pub key: String,
+    pub unit: &'static str,
+    /// Nominal value in the key's unit.
+    pub nominal: f64,
+    /// The analysis boxes, narrowest first: (lo, hi) in the key's unit, with their deviation rates
+    /// (relative half-width; for explicit intervals, half-width / |nominal|).
+    pub boxes: Vec<(f64, f64)>,
+    pub rates: Vec<f64>,
+}
+
+/// A validated study.
+#[derive(Debug, Clone, Serialize)]
+pub struct Study {
+    pub name: String,
+    pub title: String,
+    pub description: String,
+    pub source_path: PathBuf,
+    pub preset: String,
+    /// Overrides as given (for the report).
+    pub overrides: Vec<(String, String)>,
+    #[serde(skip)]
+    pub params: ModelParams,
+    pub speeds_rpm: Vec<f64>,
+    pub settings: SimSettings,
+    pub uncertain: Vec<Uncertain>,
+    pub order: u32,
+    pub basis: BasisKind,
+    pub fit: FitKind,
+    pub oversampling: f64,
+    pub validation: bool,
+    pub brute_force_points: u32,
+    pub random_points: u32,
+    pub warn_relative_error: f64,
+    pub natural_frequency_modes: Option<Vec<u32>>,
+    pub envelope_channels: Vec<Channel>,
+    pub envelope_stride: usize,
+    pub mean_value_metrics: Vec<String>,
+    pub on_failure: OnFailure,
+    pub output_dir: PathBuf,
+}
+
+impl Study {
+    /// Reads and validates a study file.
+    pub fn load(path: &Path) -> Result<Study, StudyError> {
+        let text = std::fs::read_to_string(path).map_err(|e| StudyError {
+            file: path.to_path_buf(),
+            line: None,
+            key: "(file)".into(),
+            message: format!("cannot read: {e}"),
+        })?;
+        Self::from_text(path, &text)
+    }
+
+    /// Validates study text (`path` is used in messages and to resolve nothing else).
+    pub fn from_text(path: &Path, text: &str) -> Result<Study, StudyError> {
+        let src = Source { path, text };
+        let f = src.parse()?;
+        validate(&src, f)
+    }
+
+    /// Number of analysis boxes (deviation-rate groups).
+    pub fn box_count(&self) -> usize {
+        self.uncertain.first().map_or(0, |u| u.boxes.len())
+    }
+
+    /// The widest box (the surrogate's fit box): (lo, hi) per uncertain parameter.
+    pub fn widest_box(&self) -> Vec<(f64, f64)> {
+        self.uncertain
+            .iter()
+            .map(|u| *u.boxes.last().expect("validated: at least one box"))
+            .collect()
+    }
+
+    pub fn keys(&self) -> Vec<String> {
+        self.uncertain.iter().map(|u| u.key.clone()).collect()
+    }
+}
+
+fn validate(src: &Source, f: StudyFile) -> Result<Study, StudyError> {
+    if *f.schema_version.get_ref() != SCHEMA_VERSION {
+        return Err(src.error_at(
+            &f.schema_version.span(),
+            "schema_version",
+            format!(
+                "this build reads schema_version = {SCHEMA_VERSION}, the file says {}",
+                f.schema_version.get_ref()
+            ),
+        ));
+    }
+    let name = f.name.get_ref().trim().to_string();
+    if name.is_empty()
+        || !name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
+    {
+        return Err(src.error_at(
+            &f.name.span(),
+            "name",
+            format!("'{name}' must be non-empty and use only letters, digits, '-' and '_' (it names the report folder)"),
+        ));
+    }
+    let preset = Preset::from_name(f.model.preset.get_ref())
+        .map_err(|e| src.error_at(&f.model.preset.span(), "model.preset", e))?;
+    let mut params = preset.params();
+    let mut overrides = Vec::new();
+    for (k, v) in &f.model.set {
+        let key = format!("model.set.{}", k.get_ref());
+        let r = match v.get_ref() {
+            SetValue::Number(x) => params.set(k.get_ref(), *x),
+            SetValue::Text(t) => params.set_text(k.get_ref(), t),
+        };
+        r.map_err(|e| src.error_at(&k.span(), &key, e))?;
+        overrides.push((
+            k.get_ref().clone(),
+            match v.get_ref() {
+                SetValue::Number(x) => x.to_string(),
+                SetValue::Text(t) => t.clone(),
+            },
+        ));
+    }
+    params.validate().map_err(|e| src.error("model.set", e))?;
+
+    let speeds = f.operating.speeds_rpm.get_ref().clone();
+    if speeds.is_empty() {
+        return Err(src.error_at(
+            &f.operating.speeds_rpm.span(),
+            "operating.speeds_rpm",
+            "give at least one speed",
+        ));
+    }
+    for s in &speeds {
+        GearBearing::new(&params, *s)
+            .map_err(|e| src.error_at(&f.operating.speeds_rpm.span(), "operating.speeds_rpm", e))?;
+    }
+
+    let settings = match &f.simulation {
+        Some(s) => {
+            s.get_ref()
+                .validate()
+                .map_err(|e| src.error_at(&s.span(), "simulation", e))?;
+            s.get_ref().clone()
+        }
+        None => SimSettings::default(),
+    };
+
+    let mut uncertain = Vec::new();
+    for u in &f.uncertain {
+        let key = u.parameter.get_ref();
+        let spec = ParamSpec::find(key)
+            .map_err(|e| src.error_at(&u.parameter.span(), "uncertain.parameter", e))?;
+        let nominal = match &u.nominal {
+            Some(n) => {
+                spec.check(*n.get_ref())
+                    .map_err(|e| src.error_at(&n.span(), "uncertain.nominal", e))?;
+                *n.get_ref()
+            }
+            None => (spec.get)(&params) / spec.scale,
+        };
+        let given = [
+            u.deviation_rates.is_some(),
+            u.interval.is_some(),
+            u.half_width.is_some(),
+        ]
+        .iter()
+        .filter(|&&b| b)
+        .count();
+        if given != 1 {
+            return Err(src.error_at(
+                &u.parameter.span(),
+                "uncertain",
+                format!(
+                    "parameter {key}: give exactly one of deviation_rates, interval or half_width"
+                ),
+            ));
+        }
+        let (boxes, rates): (Vec<(f64, f64)>, Vec<f64>) = if let Some(r) = &u.deviation_rates {
+            let mut rates = r.get_ref().clone();
+            if rates.is_empty() {
+                return Err(src.error_at(
+                    &r.span(),
+                    "uncertain.deviation_rates",
+                    "give at least one rate",
+                ));
+            }
+            for &x in &rates {
+                if !(x.is_finite() && x > 0.0 && x < 1.0) {
+                    return Err(src.error_at(
+                        &r.span(),
+                        "uncertain.deviation_rates",
+                        format!("rate {x} must be in (0, 1) (a relative half-width, 0.2 = ±20 %)"),
+                    ));
+                }
+            }
+            if nominal == 0.0 {
+                return Err(src.error_at(&r.span(), "uncertain.deviation_rates", format!("parameter {key} has nominal 0: deviation rates need a non-zero nominal; give half_width instead")));
+            }
+            rates.sort_by(f64::total_cmp);
+            rates.dedup();
+            let boxes = rates
+                .iter()
+                .map(|r| {
+                    let a = nominal * (1.0 - r);
+                    let b = nominal * (1.0 + r);
+                    (a.min(b), a.max(b))
+                })
+                .collect();
+            (boxes, rates)
+        } else if let Some(iv) = &u.interval {
+            let [lo, hi] = *iv.get_ref();
+            if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+                return Err(src.error_at(
+                    &iv.span(),
+                    "uncertain.interval",
+                    format!("interval [{lo}, {hi}] must have lo < hi"),
+                ));
+            }
+            let half = 0.5 * (hi - lo);
+            (
+                vec![(lo, hi)],
+                vec![if nominal != 0.0 {
+                    half / nominal.abs()
+                } else {
+                    f64::NAN
+                }],
+            )
+        } else {
+            let h = u.half_width.as_ref().expect("one of three");
+            let hw = *h.get_ref();
+            if !(hw.is_finite() && hw > 0.0) {
+                return Err(src.error_at(
+                    &h.span(),
+                    "uncertain.half_width",
+                    format!("half_width {hw} must be > 0"),
+                ));
+            }
+            (
+                vec![(nominal - hw, nominal + hw)],
+                vec![if nominal != 0.0 {
+                    hw / nominal.abs()
+                } else {
+                    f64::NAN
+                }],
+            )
+        };
+        // Every corner of the widest box must be a valid parameter value.
+        let (lo, hi) = *boxes.last().expect("non-empty");
+        for v in [lo, hi] {
+            spec.check(v).map_err(|e| {
+                src.error_at(
+                    &u.parameter.span(),
+                    "uncertain",
+                    format!("the box of {key} leaves the allowed range: {e}"),
+                )
+            })?;
+        }
+        if uncertain.iter().any(|x: &Uncertain| x.key == *key) {
+            return Err(src.error_at(
+                &u.parameter.span(),
+                "uncertain.parameter",
+                format!("{key} is listed twice"),
+            ));
+        }
+        uncertain.push(Uncertain {
+            key: key.clone(),
+            unit: spec.unit,
+            nominal,
+            boxes,
+            rates,
+        });
+    }
+    if let Some(first) = uncertain.first() {
+        if uncertain.iter().any(|u| u.boxes.len() != first.boxes.len()) {
+            return Err(src.error(
+                "uncertain",
+                "every uncertain parameter must have the same number of boxes (deviation rates)",
+            ));
+        }
+    }
+    if uncertain.len() > 6 {
+        return Err(src.error(
+            "uncertain",
+            format!(
+                "{} uncertain parameters: at most 6 are supported",
+                uncertain.len()
+            ),
+        ));
+    }
+
+    let sur = &f.surrogate;
+    let order = *sur.order.get_ref();
+    if !(1..=12).contains(&order) {
+        return Err(src.error_at(
+            &sur.order.span(),
+            "surrogate.order",
+            format!("order {order} must be in 1..=12"),
+        ));
+    }
+    if !(sur.oversampling.is_finite() && sur.oversampling >= 1.5) {
+        return Err(src.error(
+            "surrogate.oversampling",
+            format!("{} must be >= 1.5", sur.oversampling),
+        ));
+    }
+    if sur.brute_force_points < 9 {
+        return Err(src.error(
+            "surrogate.brute_force_points",
+            format!("{} must be >= 9", sur.brute_force_points),
+        ));
+    }
+    if !(sur.warn_relative_error > 0.0 && sur.warn_relative_error < 1.0) {
+        return Err(src.error(
+            "surrogate.warn_relative_error",
+            format!("{} must be in (0, 1)", sur.warn_relative_error),
+        ));
+    }
+
+    let nf_modes = match &f.analyses.natural_frequencies {
+        Some(nf) => {
+            let modes = nf.modes.get_ref().clone();
+            if modes.is_empty() || modes.iter().any(|m| !(1..=5).contains(m)) {
+                return Err(src.error_at(
+                    &nf.modes.span(),
+                    "analyses.natural_frequencies.modes",
+                    "modes are 1..=5",
+                ));
+            }
+            Some(modes)
+        }
+        None => None,
+    };
+    let (channels, stride) = match &f.analyses.response_envelopes {
+        Some(env) => {
+            let mut cs = Vec::new();
+            for name in env.channels.get_ref() {
+                let c = Channel::from_name(name).ok_or_else(|| {
+                    let known: Vec<&str> = crate::simulate::series::CHANNELS
+                        .iter()
+                        .map(|c| c.name)
+                        .collect();
+                    src.error_at(
+                        &env.channels.span(),
+                        "analyses.response_envelopes.channels",
+                        format!("unknown channel '{name}' (known: {})", known.join(", ")),
+                    )
+                })?;
+                cs.push(c);
+            }
+            if cs.is_empty() {
+                return Err(src.error_at(
+                    &env.channels.span(),
+                    "analyses.response_envelopes.channels",
+                    "give at least one channel",
+                ));
+            }
+            let per = *env.samples_per_mesh_period.get_ref();
+            if per == 0 || settings.samples_per_mesh_period % per != 0 {
+                return Err(src.error_at(
+                    &env.samples_per_mesh_period.span(),
+                    "analyses.response_envelopes.samples_per_mesh_period",
+                    format!(
+                        "{per} must divide the simulation's samples_per_mesh_period = {}",
+                        settings.samples_per_mesh_period
+                    ),
+                ));
+            }
+            (cs, (settings.samples_per_mesh_period / per) as usize)
+        }
+        None => (Vec::new(), 1),
+    };
+    let mut metrics = Vec::new();
+    if let Some(mv) = &f.analyses.mean_value_intervals {
+        for m in mv.metrics.get_ref() {
+            if metric_spec(m).is_none() {
+                return Err(src.error_at(
+                    &mv.metrics.span(),
+                    "analyses.mean_value_intervals.metrics",
+                    format!("unknown metric '{m}' (see the metric list in the README)"),
+                ));
+            }
+            metrics.push(m.clone());
+        }
+    }
+    if (nf_modes.is_some() || !channels.is_empty() || !metrics.is_empty()) && uncertain.is_empty() {
+        return Err(src.error(
+            "uncertain",
+            "the analyses need at least one [[uncertain]] parameter",
+        ));
+    }
+    let output_dir = match &f.output_dir {
+        Some(d) => PathBuf::from(d.get_ref()),
+        None => PathBuf::from("reports").join(&name),
+    };
+    Ok(Study {
+        title: f.title.clone().unwrap_or_else(|| name.clone()),
+        name,
+        description: f.description.clone().unwrap_or_default(),
+        source_path: src.path.to_path_buf(),
+        preset: preset.name().to_string(),
+        overrides,
+        params,
+        speeds_rpm: speeds,
+        settings,
+        uncertain,
+        order,
+        basis: sur.basis,
+        fit: sur.fit,
+        oversampling: sur.oversampling,
+        validation: sur.validation,
+        brute_force_points: sur.brute_force_points,
+        random_points: sur.random_points,
+        warn_relative_error: sur.warn_relative_error,
+        natural_frequency_modes: nf_modes,
+        envelope_channels: channels,
+        envelope_stride: stride,
+        mean_value_metrics: metrics,
+        on_failure: f.on_failure,
+        output_dir,
+    })
+}
