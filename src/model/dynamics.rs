@@ -185,7 +185,7 @@ impl GearBearing {
         with_te: bool,
     ) -> Result<MeshState, GeometryError> {
         let kin = CentreKinematics::new(&self.pair, q[0], q[1], q[3], q[4])?;
-        let (sp, cp) = kin.psi_rad.sin_cos();
+        let (sp, cp) = (kin.sin_psi, kin.cos_psi);
         let u = q[0] - q[3];
         let w = q[1] - q[4];
         let (e, e_dot) = if with_te {
@@ -201,7 +201,7 @@ impl GearBearing {
         let mut gb = [0.0; DOF];
         if self.params.mesh_gradient == MeshGradient::Full {
             let g_psi = u * cp - w * sp;
-            let ta = kin.alpha_rad.tan();
+            let ta = kin.sin_alpha / kin.cos_alpha;
             let db = self.pair.base_radius_sum() * ta * ta;
             for (i, idx) in [0usize, 1, 3, 4].into_iter().enumerate() {
                 gd[idx] += g_psi * kin.grad_psi[i];

@@ -211,16 +211,23 @@ impl GearPair {
 
 /// Instantaneous meshing parameters and their gradients with respect to the centre translations
 /// (x_p, y_p, x_g, y_g), in that order.
+///
+/// Evaluated in the ODE right-hand side, so it avoids `atan2`: ψ's sine and cosine come from
+/// sin(α − β) with cos α = R/L, sin β = D_y/L, cos β = D_x/L; β itself is computed on demand.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CentreKinematics {
     /// Centre distance L [m].
     pub centre_distance_m: f64,
-    /// Deflection angle β [rad] of the line of centres.
-    pub beta_rad: f64,
-    /// Operating pressure angle α [rad].
+    /// Line of centres D = (D_x, D_y) [m].
+    pub dx: f64,
+    pub dy: f64,
+    /// Operating pressure angle α [rad] and its sine and cosine.
     pub alpha_rad: f64,
-    /// ψ = α − β [rad], the angle of the line of action.
-    pub psi_rad: f64,
+    pub sin_alpha: f64,
+    pub cos_alpha: f64,
+    /// sin ψ and cos ψ, ψ = α − β the angle of the line of action.
+    pub sin_psi: f64,
+    pub cos_psi: f64,
     /// ∂α/∂(x_p, y_p, x_g, y_g) [rad/m].
     pub grad_alpha: [f64; 4],
     /// ∂ψ/∂(x_p, y_p, x_g, y_g) [rad/m].
@@ -241,10 +248,12 @@ impl CentreKinematics {
         let dy = y_g - y_p;
         let l = dx.hypot(dy);
         let alpha = pair.pressure_angle(l)?;
-        let beta = dy.atan2(dx);
         let r = pair.base_radius_sum();
-        let dalpha_dl = r / (l * (l * l - r * r).sqrt());
         let inv_l = 1.0 / l;
+        let cos_alpha = r * inv_l;
+        let sin_alpha = (1.0 - cos_alpha * cos_alpha).sqrt();
+        let (sin_beta, cos_beta) = (dy * inv_l, dx * inv_l);
+        let dalpha_dl = cos_alpha / (l * sin_alpha);
         let inv_l2 = inv_l * inv_l;
         let grad_l = [-dx * inv_l, -dy * inv_l, dx * inv_l, dy * inv_l];
         let grad_beta = [dy * inv_l2, -dx * inv_l2, -dy * inv_l2, dx * inv_l2];
@@ -256,12 +265,26 @@ impl CentreKinematics {
         }
         Ok(Self {
             centre_distance_m: l,
-            beta_rad: beta,
+            dx,
+            dy,
             alpha_rad: alpha,
-            psi_rad: alpha - beta,
+            sin_alpha,
+            cos_alpha,
+            sin_psi: sin_alpha * cos_beta - cos_alpha * sin_beta,
+            cos_psi: cos_alpha * cos_beta + sin_alpha * sin_beta,
             grad_alpha,
             grad_psi,
         })
+    }
+
+    /// Deflection angle β of the line of centres [rad].
+    pub fn beta_rad(&self) -> f64 {
+        self.dy.atan2(self.dx)
+    }
+
+    /// ψ = α − β [rad].
+    pub fn psi_rad(&self) -> f64 {
+        self.alpha_rad - self.beta_rad()
     }
 }
 
@@ -287,10 +310,12 @@ mod tests {
             let kp = CentreKinematics::new(&p, qp[0], qp[1], qp[2], qp[3]).unwrap();
             let km = CentreKinematics::new(&p, qm[0], qm[1], qm[2], qm[3]).unwrap();
             let fd_alpha = (kp.alpha_rad - km.alpha_rad) / (2.0 * h);
-            let fd_psi = (kp.psi_rad - km.psi_rad) / (2.0 * h);
+            let fd_psi = (kp.psi_rad() - km.psi_rad()) / (2.0 * h);
             assert!((fd_alpha - k.grad_alpha[i]).abs() < 1e-5 * k.grad_alpha[i].abs().max(1.0));
             assert!((fd_psi - k.grad_psi[i]).abs() < 1e-5 * k.grad_psi[i].abs().max(1.0));
         }
+        let psi = k.psi_rad();
+        assert!((psi.sin() - k.sin_psi).abs() < 1e-14 && (psi.cos() - k.cos_psi).abs() < 1e-14);
     }
 
     #[test]

@@ -139,7 +139,7 @@ impl TimeSeries {
             ms.stiffness,
             ms.kin.centre_distance_m * 1e3,
             ms.kin.alpha_rad.to_degrees(),
-            ms.kin.beta_rad.to_degrees(),
+            ms.kin.beta_rad().to_degrees(),
             eps,
             model.pinion_support.ball1_gap(t, q[0], q[1]) * 1e6,
             model.gear_support.ball1_gap(t, q[3], q[4]) * 1e6,
