@@ -1,0 +1,513 @@
+//! Multivariate Chebyshev bases: multi-index sets, evaluation, derivatives, and exact changes of
+//! one-dimensional basis (re-expansion on a sub-interval, conversion to Legendre).
+//!
+//! A basis of order `k` in `m` unit variables `x ∈ [−1, 1]^m` is a *downward-closed* set `I` of
+//! multi-indices `i = (i_1, …, i_m)`:
+//!
+//! ```text
+//! tensor:        I = { i : max_l i_l ≤ k }     (k+1)^m terms
+//! total degree:  I = { i : Σ_l i_l ≤ k }       C(m+k, k) terms
+//! p(x) = Σ_{i∈I} c_i Π_l T_{i_l}(x_l)
+//! ```
+//!
+//! Terms are stored in lexicographic order (first index slowest), so the constant term is term 0.
+//! The coefficients `c_i` are those of the products of `T` *as written*: the halving of eq. 18's
+//! constant terms (`2^{−p(i)}`) is already applied by the fit.
+//!
+//! Chebyshev polynomials and their derivatives follow the three-term recurrences (stable on [−1, 1]):
+//!
+//! ```text
+//! T_0 = 1,  T_1 = x,  T_{n+1} = 2x T_n − T_{n−1}
+//! T'_{n+1}  = 2 T_n  + 2x T'_n  − T'_{n−1}
+//! T''_{n+1} = 4 T'_n + 2x T''_n − T''_{n−1}
+//! ```
+//!
+//! Evaluation tabulates `T_j(x_l)` per dimension (`m(k+1)` numbers in a caller-owned
+//! [`BasisScratch`]) and sums the products: `O(|I|·m)` for the value, `O(|I|·m²)` with the Hessian,
+//! without allocation.
+
+use serde::{Deserialize, Serialize};
+
+use super::error::{IntervalError, Result};
+
+/// Largest supported order.
+pub const MAX_ORDER: usize = 64;
+/// Largest supported number of basis terms.
+pub const MAX_TERMS: usize = 200_000;
+const NONE: u32 = u32::MAX;
+
+/// Which multi-indices a basis contains.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum BasisKind {
+    /// Every index `≤ k`: `(k+1)^m` terms (the paper's grid, eq. 18).
+    Tensor,
+    /// Index sum `≤ k`: `C(m+k, k)` terms; for many parameters.
+    TotalDegree,
+}
+
+impl BasisKind {
+    /// Name for messages.
+    pub fn name(self) -> &'static str {
+        match self {
+            BasisKind::Tensor => "tensor",
+            BasisKind::TotalDegree => "total-degree",
+        }
+    }
+}
+
+/// A Chebyshev basis: kind, dimension, order and its enumerated multi-indices.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Basis {
+    kind: BasisKind,
+    dim: usize,
+    order: usize,
+    /// `n_terms × dim`, row-major.
+    indices: Vec<u16>,
+    /// `n_terms × dim`: the term whose index is this one's with `i_l + 1`, or `u32::MAX`.
+    up: Vec<u32>,
+}
+
+/// Number of terms of a basis, as a wide integer (no overflow).
+pub fn term_count(kind: BasisKind, dim: usize, order: usize) -> u128 {
+    match kind {
+        BasisKind::Tensor => {
+            let mut n: u128 = 1;
+            for _ in 0..dim {
+                n = n.saturating_mul(order as u128 + 1);
+            }
+            n
+        }
+        BasisKind::TotalDegree => {
+            // C(m + k, k), computed incrementally: exact at each step.
+            let mut n: u128 = 1;
+            for j in 1..=order as u128 {
+                n = n.saturating_mul(dim as u128 + j) / j;
+            }
+            n
+        }
+    }
+}
+
+impl Basis {
+    /// Builds the basis. Errors: order 0 or above [`MAX_ORDER`] ([`IntervalError::InvalidOrder`]),
+    /// `dim == 0` ([`IntervalError::EmptyBox`]), more than [`MAX_TERMS`] terms.
+    pub fn new(kind: BasisKind, dim: usize, order: usize) -> Result<Self> {
+        if order == 0 || order > MAX_ORDER {
+            return Err(IntervalError::InvalidOrder {
+                order,
+                max: MAX_ORDER,
+            });
+        }
+        if dim == 0 {
+            return Err(IntervalError::EmptyBox);
+        }
+        let terms = term_count(kind, dim, order);
+        if terms > MAX_TERMS as u128 {
+            return Err(IntervalError::TooManyTerms {
+                kind: kind.name(),
+                dim,
+                order,
+                terms,
+                limit: MAX_TERMS,
+            });
+        }
+        let n = terms as usize;
+        let mut indices = Vec::with_capacity(n * dim);
+        let mut cur = vec![0usize; dim];
+        loop {
+            indices.extend(cur.iter().map(|&v| v as u16));
+            // Lexicographic successor within the set (last index fastest).
+            let mut l = dim;
+            let advanced = loop {
+                if l == 0 {
+                    break false;
+                }
+                l -= 1;
+                cur[l] += 1;
+                let ok = match kind {
+                    BasisKind::Tensor => cur[l] <= order,
+                    BasisKind::TotalDegree => cur.iter().sum::<usize>() <= order,
+                };
+                if ok {
+                    break true;
+                }
+                cur[l] = 0;
+            };
+            if !advanced {
+                break;
+            }
+        }
+        debug_assert_eq!(indices.len(), n * dim);
+        // Neighbour table through a dense (k+1)^m map when small, else a hash map.
+        let mut up = vec![NONE; n * dim];
+        let mut map = std::collections::HashMap::with_capacity(n);
+        for t in 0..n {
+            map.insert(&indices[t * dim..(t + 1) * dim], t as u32);
+        }
+        let mut key = vec![0u16; dim];
+        for t in 0..n {
+            for l in 0..dim {
+                key.copy_from_slice(&indices[t * dim..(t + 1) * dim]);
+                key[l] += 1;
+                if let Some(&u) = map.get(key.as_slice()) {
+                    up[t * dim + l] = u;
+                }
+            }
+        }
+        Ok(Self {
+            kind,
+            dim,
+            order,
+            indices,
+            up,
+        })
+    }
+
+    /// Basis kind.
+    pub fn kind(&self) -> BasisKind {
+        self.kind
+    }
+    /// Number of parameters `m`.
+    pub fn dim(&self) -> usize {
+        self.dim
+    }
+    /// Order `k`.
+    pub fn order(&self) -> usize {
+        self.order
+    }
+    /// Number of terms `|I|`.
+    pub fn len(&self) -> usize {
+        self.indices.len() / self.dim
+    }
+    /// Always false (a basis has at least the constant and the linear terms).
+    pub fn is_empty(&self) -> bool {
+        self.indices.is_empty()
+    }
+    /// Multi-index of term `t`.
+    #[inline]
+    pub fn multi_index(&self, t: usize) -> &[u16] {
+        &self.indices[t * self.dim..(t + 1) * self.dim]
+    }
+    /// All multi-indices, `len() × dim()` row-major.
+    pub fn indices(&self) -> &[u16] {
+        &self.indices
+    }
+    /// Iterator over the multi-indices.
+    pub fn multi_indices(&self) -> impl Iterator<Item = &[u16]> {
+        self.indices.chunks_exact(self.dim)
+    }
+    /// Degree of term `t` as the basis counts it: the largest index (tensor) or the index sum
+    /// (total degree). Shells of equal degree give the coefficient-tail decay.
+    pub fn degree(&self, t: usize) -> usize {
+        let i = self.multi_index(t);
+        match self.kind {
+            BasisKind::Tensor => i.iter().copied().max().unwrap_or(0) as usize,
+            BasisKind::TotalDegree => i.iter().map(|&v| v as usize).sum(),
+        }
+    }
+    /// Term with index `i_l + 1` along `l`, if in the set.
+    #[inline]
+    pub(crate) fn up(&self, t: usize, l: usize) -> Option<usize> {
+        let u = self.up[t * self.dim + l];
+        (u != NONE).then_some(u as usize)
+    }
+
+    /// Scratch space sized for this basis.
+    pub fn scratch(&self) -> BasisScratch {
+        BasisScratch::new(self.dim, self.order)
+    }
+
+    /// Value `p(x) = Σ c_t Π T_{i_l}(x_l)` at a unit point. No allocation.
+    ///
+    /// `coeffs.len() == len()` and `x.len() == dim()` (debug-checked).
+    pub fn eval(&self, coeffs: &[f64], x: &[f64], s: &mut BasisScratch) -> f64 {
+        debug_assert_eq!(coeffs.len(), self.len());
+        debug_assert_eq!(x.len(), self.dim);
+        let k1 = self.order + 1;
+        for l in 0..self.dim {
+            chebyshev_t(x[l], &mut s.t[l * k1..(l + 1) * k1]);
+        }
+        let mut sum = 0.0;
+        for (c, idx) in coeffs.iter().zip(self.indices.chunks_exact(self.dim)) {
+            let mut p = *c;
+            for (l, &i) in idx.iter().enumerate() {
+                p *= s.t[l * k1 + i as usize];
+            }
+            sum += p;
+        }
+        sum
+    }
+
+    /// Values of all basis functions at a unit point (one row of the collocation matrix).
+    pub fn eval_basis(&self, x: &[f64], s: &mut BasisScratch, out: &mut [f64]) {
+        debug_assert_eq!(out.len(), self.len());
+        let k1 = self.order + 1;
+        for l in 0..self.dim {
+            chebyshev_t(x[l], &mut s.t[l * k1..(l + 1) * k1]);
+        }
+        for (o, idx) in out.iter_mut().zip(self.indices.chunks_exact(self.dim)) {
+            let mut p = 1.0;
+            for (l, &i) in idx.iter().enumerate() {
+                p *= s.t[l * k1 + i as usize];
+            }
+            *o = p;
+        }
+    }
+
+    /// Value and gradient `∂p/∂x_l` (unit coordinates) at a unit point. No allocation.
+    pub fn eval_grad(
+        &self,
+        coeffs: &[f64],
+        x: &[f64],
+        s: &mut BasisScratch,
+        grad: &mut [f64],
+    ) -> f64 {
+        debug_assert_eq!(grad.len(), self.dim);
+        let m = self.dim;
+        let k1 = self.order + 1;
+        for l in 0..m {
+            chebyshev_t_d(
+                x[l],
+                &mut s.t[l * k1..(l + 1) * k1],
+                &mut s.dt[l * k1..(l + 1) * k1],
+            );
+        }
+        grad.iter_mut().for_each(|g| *g = 0.0);
+        let mut sum = 0.0;
+        let (pre, suf) = s.prod.split_at_mut(m + 1);
+        for (c, idx) in coeffs.iter().zip(self.indices.chunks_exact(m)) {
+            // prefix/suffix products of T values: product without factor l = pre[l]·suf[l+1].
+            pre[0] = 1.0;
+            for l in 0..m {
+                pre[l + 1] = pre[l] * s.t[l * k1 + idx[l] as usize];
+            }
+            suf[m] = 1.0;
+            for l in (0..m).rev() {
+                suf[l] = suf[l + 1] * s.t[l * k1 + idx[l] as usize];
+            }
+            sum += c * pre[m];
+            for l in 0..m {
+                let i = idx[l] as usize;
+                if i > 0 {
+                    grad[l] += c * s.dt[l * k1 + i] * pre[l] * suf[l + 1];
+                }
+            }
+        }
+        sum
+    }
+
+    /// Value, gradient and Hessian (row-major `m × m`) in unit coordinates. No allocation.
+    pub fn eval_hess(
+        &self,
+        coeffs: &[f64],
+        x: &[f64],
+        s: &mut BasisScratch,
+        grad: &mut [f64],
+        hess: &mut [f64],
+    ) -> f64 {
+        let m = self.dim;
+        debug_assert_eq!(grad.len(), m);
+        debug_assert_eq!(hess.len(), m * m);
+        let k1 = self.order + 1;
+        for l in 0..m {
+            chebyshev_t_d2(
+                x[l],
+                &mut s.t[l * k1..(l + 1) * k1],
+                &mut s.dt[l * k1..(l + 1) * k1],
+                &mut s.ddt[l * k1..(l + 1) * k1],
+            );
+        }
+        grad.iter_mut().for_each(|g| *g = 0.0);
+        hess.iter_mut().for_each(|h| *h = 0.0);
+        let mut sum = 0.0;
+        let (pre, suf) = s.prod.split_at_mut(m + 1);
+        for (c, idx) in coeffs.iter().zip(self.indices.chunks_exact(m)) {
+            if *c == 0.0 {
+                continue;
+            }
+            pre[0] = 1.0;
+            for l in 0..m {
+                pre[l + 1] = pre[l] * s.t[l * k1 + idx[l] as usize];
+            }
+            suf[m] = 1.0;
+            for l in (0..m).rev() {
+                suf[l] = suf[l + 1] * s.t[l * k1 + idx[l] as usize];
+            }
+            sum += c * pre[m];
+            for l in 0..m {
+                let il = idx[l] as usize;
+                if il == 0 {
+                    continue;
+                }
+                let excl = pre[l] * suf[l + 1];
+                grad[l] += c * s.dt[l * k1 + il] * excl;
+                if il > 1 {
+                    hess[l * m + l] += c * s.ddt[l * k1 + il] * excl;
+                }
+                // Off-diagonal: product of T over indices other than l and q.
+                let dl = c * s.dt[l * k1 + il];
+                let mut mid = 1.0; // Π_{l < r < q} T
+                for q in l + 1..m {
+                    let iq = idx[q] as usize;
+                    if iq > 0 {
+                        let v = dl * s.dt[q * k1 + iq] * pre[l] * mid * suf[q + 1];
+                        hess[l * m + q] += v;
+                    }
+                    mid *= s.t[q * k1 + iq];
+                }
+            }
+        }
+        for l in 0..m {
+            for q in l + 1..m {
+                hess[q * m + l] = hess[l * m + q];
+            }
+        }
+        sum
+    }
+
+    /// Applies one-dimensional changes of basis along every dimension:
+    /// `B_i(x_l) = Σ_{j ≤ i} M_l[i][j] B'_j(u_l)`, with `M_l` lower-triangular `(k+1)×(k+1)`,
+    /// row-major in `mats[l·(k+1)²..]`. Because the index set is downward closed the result lives in
+    /// the same basis. `tmp` must have `len()` entries; the result is written to `out`.
+    pub(crate) fn transform(&self, coeffs: &[f64], mats: &[f64], out: &mut [f64], tmp: &mut [f64]) {
+        let n = self.len();
+        let m = self.dim;
+        let k1 = self.order + 1;
+        debug_assert_eq!(mats.len(), m * k1 * k1);
+        out.copy_from_slice(coeffs);
+        for l in 0..m {
+            tmp.copy_from_slice(out);
+            let mat = &mats[l * k1 * k1..(l + 1) * k1 * k1];
+            for j in 0..n {
+                let jl = self.indices[j * m + l] as usize;
+                let mut acc = 0.0;
+                let mut t = j;
+                loop {
+                    let il = self.indices[t * m + l] as usize;
+                    acc += mat[il * k1 + jl] * tmp[t];
+                    match self.up(t, l) {
+                        Some(u) => t = u,
+                        None => break,
+                    }
+                }
+                out[j] = acc;
+            }
+        }
+    }
+}
+
+/// Caller-owned scratch for allocation-free evaluation.
+#[derive(Debug, Clone)]
+pub struct BasisScratch {
+    t: Vec<f64>,
+    dt: Vec<f64>,
+    ddt: Vec<f64>,
+    prod: Vec<f64>,
+}
+
+impl BasisScratch {
+    /// Scratch for `dim` parameters and order `order`.
+    pub fn new(dim: usize, order: usize) -> Self {
+        let n = dim * (order + 1);
+        Self {
+            t: vec![0.0; n],
+            dt: vec![0.0; n],
+            ddt: vec![0.0; n],
+            prod: vec![0.0; 2 * (dim + 1)],
+        }
+    }
+}
+
+/// `out[j] = T_j(x)` for `j < out.len()`.
+#[inline]
+pub fn chebyshev_t(x: f64, out: &mut [f64]) {
+    let n = out.len();
+    if n == 0 {
+        return;
+    }
+    out[0] = 1.0;
+    if n == 1 {
+        return;
+    }
+    out[1] = x;
+    for j in 2..n {
+        out[j] = 2.0 * x * out[j - 1] - out[j - 2];
+    }
+}
+
+/// `t[j] = T_j(x)`, `d[j] = T'_j(x)`.
+#[inline]
+pub fn chebyshev_t_d(x: f64, t: &mut [f64], d: &mut [f64]) {
+    let n = t.len();
+    chebyshev_t(x, t);
+    if n == 0 {
+        return;
+    }
+    d[0] = 0.0;
+    if n == 1 {
+        return;
+    }
+    d[1] = 1.0;
+    for j in 2..n {
+        d[j] = 2.0 * t[j - 1] + 2.0 * x * d[j - 1] - d[j - 2];
+    }
+}
+
+/// `t[j] = T_j(x)`, `d[j] = T'_j(x)`, `dd[j] = T''_j(x)`.
+#[inline]
+pub fn chebyshev_t_d2(x: f64, t: &mut [f64], d: &mut [f64], dd: &mut [f64]) {
+    let n = t.len();
+    chebyshev_t_d(x, t, d);
+    if n == 0 {
+        return;
+    }
+    dd[0] = 0.0;
+    if n == 1 {
+        return;
+    }
+    dd[1] = 0.0;
+    for j in 2..n {
+        dd[j] = 4.0 * d[j - 1] + 2.0 * x * dd[j - 1] - dd[j - 2];
+    }
+}
+
+/// Matrix of the affine re-expansion `T_i(α + β u) = Σ_{j ≤ i} M[i][j] T_j(u)`, `i, j ≤ k`,
+/// row-major `(k+1)²` into `out`. Built by the recurrence
+/// `T_{i+1}(α+βu) = 2α T_i + 2β u T_i − T_{i−1}` with `u T_j = (T_{j+1} + T_{|j−1|})/2`.
+pub(crate) fn affine_matrix(alpha: f64, beta: f64, k: usize, out: &mut [f64]) {
+    let k1 = k + 1;
+    debug_assert_eq!(out.len(), k1 * k1);
+    out.iter_mut().for_each(|v| *v = 0.0);
+    out[0] = 1.0;
+    if k == 0 {
+        return;
+    }
+    out[k1] = alpha;
+    out[k1 + 1] = beta;
+    for i in 1..k {
+        // row i+1 = 2α row_i + 2β (u · row_i) − row_{i−1}
+        for j in 0..=i + 1 {
+            let mut v = 0.0;
+            if j <= i {
+                v += 2.0 * alpha * out[i * k1 + j];
+            }
+            // (u · row_i)_j = ½ row_i[j−1] + ½ row_i[j+1]
+            let mut u = 0.0;
+            if j >= 1 && j - 1 <= i {
+                u += 0.5 * out[i * k1 + j - 1];
+            }
+            if j < i {
+                u += 0.5 * out[i * k1 + j + 1];
+            }
+            if j == 1 {
+                // u·T_0 = T_1 (full weight): the ½ above counted only half of it.
+                u += 0.5 * out[i * k1];
+            }
+            v += 2.0 * beta * u;
+            if j < i {
+                v -= out[(i - 1) * k1 + j];
+            }
+            out[(i + 1) * k1 + j] = v;
+        }
+    }
+}

@@ -1,0 +1,247 @@
+//! Fit quality: leave-one-out error, coefficient-tail decay and typed warnings.
+//!
+//! Both fits are linear least-squares projections `f̂ = H f` on the design (the quadrature fit is
+//! the least-squares fit on its grid, see [`crate::interval::fit`]), so the leave-one-out residual
+//! is exact without refitting (PRESS):
+//!
+//! ```text
+//! e_(p) = (f_p − f̂_p) / (1 − h_pp)
+//! ```
+//!
+//! It is defined when every `h_pp < 1 − 1e-8`, i.e. when the design has more points than the basis
+//! has terms (an interpolating fit with `n = k + 1` nodes and a tensor basis has `h ≡ 1` and no
+//! held-out information). The estimated error of an output is `max_p |e_(p)|`; without
+//! leave-one-out it is the last coefficient shell (`Σ|c_i|` over terms of the top degree), the usual
+//! truncation heuristic, which cannot tell an exactly resolved polynomial from a poor fit — so that
+//! case is reported as [`FitWarning::Unverified`], not as a large error.
+//!
+//! The coefficient tail: shell `d` is `s_d = Σ_{deg(i) = d} |c_i|` (degree = largest index for the
+//! tensor basis, index sum for total degree), and `tail_ratio = s_k / max_{1≤d≤k} s_d`. A smooth
+//! (analytic) response decays geometrically (`tail_ratio ≪ 1`); a kink or contact loss decays
+//! algebraically. The warning suggests raising the order when the tail decays
+//! (`tail_ratio < 0.1`), otherwise splitting the box along the parameter carrying most of the
+//! high-order content (`Σ_i |c_i| (i_l/k)²`).
+
+use nalgebra::DMatrix;
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+use super::basis::Basis;
+use super::boxes::ParamBox;
+
+/// Where an error estimate comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum ErrorSource {
+    /// Exact leave-one-out residuals (PRESS).
+    LeaveOneOut,
+    /// Sum of the top-degree coefficient shell (no held-out information).
+    CoefficientTail,
+}
+
+/// Quality figures of one output.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct OutputQuality {
+    /// Output index.
+    pub output: usize,
+    /// `max − min` of the values at the design points (output units).
+    pub range: f64,
+    /// Largest fit residual at the design points.
+    pub residual_max: f64,
+    /// RMS leave-one-out error, when defined.
+    pub loo_rms: Option<f64>,
+    /// Largest leave-one-out error, when defined.
+    pub loo_max: Option<f64>,
+    /// Coefficient shells `s_0..s_k` (L1 norm per degree).
+    pub shell_norms: Vec<f64>,
+    /// `s_k / max_{1≤d≤k} s_d` (0 when all non-constant shells vanish).
+    pub tail_ratio: f64,
+    /// Estimated error (output units).
+    pub estimated_error: f64,
+    /// `estimated_error / range` (0 for an exactly constant output, ∞ for a non-zero error on a
+    /// zero range).
+    pub relative_error: f64,
+    /// Which estimate `estimated_error` is.
+    pub source: ErrorSource,
+    /// Index of the parameter with the most high-order coefficient content.
+    pub worst_parameter: usize,
+}
+
+/// What to do about a poor fit.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize, Error)]
+pub enum Suggestion {
+    /// The tail decays: more terms should help.
+    #[error("raise the order from {order} to {suggested} (the coefficients decay)")]
+    RaiseOrder { order: usize, suggested: usize },
+    /// The tail does not decay (non-smooth response, e.g. contact loss): split the box.
+    #[error(
+        "split the box along `{param}` (#{index}): the coefficients decay slowly, as for a \
+         non-smooth response (e.g. contact loss), so raising the order converges slowly"
+    )]
+    SplitBox { param: String, index: usize },
+}
+
+/// A typed fit-quality warning.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Error)]
+pub enum FitWarning {
+    /// The estimated error exceeds the threshold relative to the output's range.
+    #[error(
+        "output {output}: estimated surrogate error {estimated_error:.3e} ({estimate:?}) is \
+         {:.2}% of the output range {range:.3e}, above the {:.2}% threshold; {suggestion}",
+        100.0 * relative, 100.0 * threshold
+    )]
+    LargeError {
+        output: usize,
+        estimated_error: f64,
+        range: f64,
+        relative: f64,
+        threshold: f64,
+        estimate: ErrorSource,
+        suggestion: Suggestion,
+    },
+    /// No held-out information and a large last coefficient shell: the error cannot be verified.
+    #[error(
+        "output {output}: the fit interpolates (no held-out points) and the last coefficient shell \
+         is {tail:.3e} = {:.2}% of the range {range:.3e}; the error cannot be verified: use at least \
+         order + 2 nodes per dimension or an oversampled least-squares design",
+        100.0 * relative
+    )]
+    Unverified {
+        output: usize,
+        tail: f64,
+        range: f64,
+        relative: f64,
+        threshold: f64,
+    },
+}
+
+impl FitWarning {
+    /// The output the warning is about.
+    pub fn output(&self) -> usize {
+        match self {
+            FitWarning::LargeError { output, .. } | FitWarning::Unverified { output, .. } => {
+                *output
+            }
+        }
+    }
+}
+
+/// Shell norms `s_d` of one coefficient vector.
+pub fn shell_norms(basis: &Basis, coeffs: &[f64]) -> Vec<f64> {
+    let mut s = vec![0.0; basis.order() + 1];
+    for (t, c) in coeffs.iter().enumerate() {
+        s[basis.degree(t)] += c.abs();
+    }
+    s
+}
+
+pub(crate) fn assess(
+    bx: &ParamBox,
+    basis: &Basis,
+    coeffs: &[f64],
+    f: &DMatrix<f64>,
+    resid: &DMatrix<f64>,
+    hat: &[f64],
+    threshold: f64,
+) -> (Vec<OutputQuality>, Vec<FitWarning>) {
+    let nt = basis.len();
+    let k = basis.order();
+    let m = basis.dim();
+    let npts = f.nrows();
+    let loo_ok = hat.iter().all(|&h| h < 1.0 - 1e-8);
+    let mut qualities = Vec::with_capacity(f.ncols());
+    let mut warnings = Vec::new();
+    for o in 0..f.ncols() {
+        let c = &coeffs[o * nt..(o + 1) * nt];
+        let col = f.column(o);
+        let range = col.max() - col.min();
+        let rcol = resid.column(o);
+        let residual_max = rcol.amax();
+        let (loo_rms, loo_max) = if loo_ok {
+            let mut sq = 0.0;
+            let mut mx: f64 = 0.0;
+            for p in 0..npts {
+                let e = rcol[p] / (1.0 - hat[p]);
+                sq += e * e;
+                mx = mx.max(e.abs());
+            }
+            (Some((sq / npts as f64).sqrt()), Some(mx))
+        } else {
+            (None, None)
+        };
+        let shells = shell_norms(basis, c);
+        let top = shells[1..].iter().copied().fold(0.0, f64::max);
+        let tail_ratio = if top > 0.0 { shells[k] / top } else { 0.0 };
+        let (estimated_error, source) = match loo_max {
+            Some(e) => (e, ErrorSource::LeaveOneOut),
+            None => (shells[k], ErrorSource::CoefficientTail),
+        };
+        let relative_error = if range > 0.0 {
+            estimated_error / range
+        } else if estimated_error == 0.0 {
+            0.0
+        } else {
+            f64::INFINITY
+        };
+        let mut content = vec![0.0; m];
+        for t in 1..nt {
+            let idx = basis.multi_index(t);
+            for l in 0..m {
+                let r = idx[l] as f64 / k as f64;
+                content[l] += c[t].abs() * r * r;
+            }
+        }
+        let worst_parameter = (0..m)
+            .max_by(|&a, &b| content[a].total_cmp(&content[b]))
+            .unwrap_or(0);
+        // A constant output of round-off size is not a fit problem.
+        let scale = col.amax().max(f64::MIN_POSITIVE);
+        let negligible = range <= 1e-12 * scale && estimated_error <= 1e-12 * scale;
+        if relative_error > threshold && !negligible {
+            match source {
+                ErrorSource::LeaveOneOut => {
+                    let suggestion = if tail_ratio < 0.1 {
+                        Suggestion::RaiseOrder {
+                            order: k,
+                            suggested: k + 2,
+                        }
+                    } else {
+                        Suggestion::SplitBox {
+                            param: bx.params()[worst_parameter].name.clone(),
+                            index: worst_parameter,
+                        }
+                    };
+                    warnings.push(FitWarning::LargeError {
+                        output: o,
+                        estimated_error,
+                        range,
+                        relative: relative_error,
+                        threshold,
+                        estimate: source,
+                        suggestion,
+                    });
+                }
+                ErrorSource::CoefficientTail => warnings.push(FitWarning::Unverified {
+                    output: o,
+                    tail: estimated_error,
+                    range,
+                    relative: relative_error,
+                    threshold,
+                }),
+            }
+        }
+        qualities.push(OutputQuality {
+            output: o,
+            range,
+            residual_max,
+            loo_rms,
+            loo_max,
+            shell_norms: shells,
+            tail_ratio,
+            estimated_error,
+            relative_error,
+            source,
+            worst_parameter,
+        });
+    }
+    (qualities, warnings)
+}
