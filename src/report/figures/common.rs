@@ -1,0 +1,328 @@
+//! Chart scaffolding shared by the figure functions: a titled Cartesian chart with unit-
+//! carrying axis descriptions and clean tick labels, legends, category labels, "no data".
+
+use std::ops::Range;
+
+use plotters::coord::types::RangedCoordf64;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+
+use crate::report::error::{draw_err, ReportError};
+use crate::report::numfmt::format_tick;
+use crate::report::style::{Theme, GRID, INK};
+
+/// The coordinate system of every figure: f64 × f64.
+pub type Xy = Cartesian2d<RangedCoordf64, RangedCoordf64>;
+
+/// Description of one Cartesian chart.
+pub struct Axes<'s> {
+    /// Title above the chart.
+    pub title: &'s str,
+    /// x-axis description (with unit).
+    pub x_desc: &'s str,
+    /// y-axis description (with unit).
+    pub y_desc: &'s str,
+    /// x range.
+    pub x: Range<f64>,
+    /// y range.
+    pub y: Range<f64>,
+    /// Extra left space for category names (horizontal bar charts); `None` for numeric y.
+    pub category_width: Option<u32>,
+}
+
+/// Fill `area` white, draw the title, axes, grid and tick labels, and return the chart.
+pub fn xy_chart<'a, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, Shift>,
+    theme: &Theme,
+    axes: &Axes<'_>,
+) -> Result<ChartContext<'a, DB, Xy>, ReportError> {
+    area.fill(&WHITE).map_err(draw_err)?;
+    let x_span = axes.x.end - axes.x.start;
+    let y_span = axes.y.end - axes.y.start;
+    let tick_style = theme.font(theme.tick);
+    let desc_style = theme.font(theme.axis_desc);
+
+    // Width of the y label area: widest tick label + gap + rotated axis description.
+    let desc_h = text_size(area, "Ag", &desc_style)?.1;
+    let y_area = match axes.category_width {
+        Some(w) => w + theme.px(16.0),
+        None => {
+            let mut widest = 0;
+            for i in 0..=10 {
+                let v = axes.y.start + y_span * i as f64 / 10.0;
+                widest = widest.max(text_size(area, &format_tick(v, y_span), &tick_style)?.0);
+            }
+            widest + desc_h + theme.px(30.0)
+        }
+    };
+    let tick_h = text_size(area, "0", &tick_style)?.1;
+    let x_area = tick_h + desc_h + theme.px(30.0);
+
+    let mut builder = ChartBuilder::on(area);
+    builder
+        .margin(theme.margin)
+        .margin_right(theme.px(36.0))
+        .x_label_area_size(x_area)
+        .y_label_area_size(y_area);
+    if !axes.title.is_empty() {
+        builder.caption(axes.title, theme.title_style());
+    }
+    let mut chart = builder
+        .build_cartesian_2d(axes.x.clone(), axes.y.clone())
+        .map_err(draw_err)?;
+
+    let xf = move |v: &f64| format_tick(*v, x_span);
+    let yf = move |v: &f64| format_tick(*v, y_span);
+    let blank = |_: &f64| String::new();
+    let mut mesh = chart.configure_mesh();
+    mesh.bold_line_style(GRID)
+        .light_line_style(GRID.mix(0.35))
+        .max_light_lines(1)
+        .axis_style(INK.stroke_width(theme.px(1.5)))
+        .label_style(tick_style.clone())
+        .axis_desc_style(desc_style.clone())
+        .x_labels(9)
+        .x_label_formatter(&xf)
+        .x_desc(axes.x_desc);
+    if axes.category_width.is_some() {
+        mesh.y_labels(0).y_label_formatter(&blank).disable_y_mesh();
+    } else {
+        mesh.y_labels(8).y_label_formatter(&yf).y_desc(axes.y_desc);
+    }
+    mesh.draw().map_err(draw_err)?;
+    Ok(chart)
+}
+
+/// Size of `text` in `style` on `area`.
+pub fn text_size<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    text: &str,
+    style: &TextStyle<'_>,
+) -> Result<(u32, u32), ReportError> {
+    area.estimate_text_size(text, style).map_err(draw_err)
+}
+
+/// Shorten `text` with an ellipsis until it fits in `max_w` pixels.
+pub fn fit_text<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    text: &str,
+    style: &TextStyle<'_>,
+    max_w: u32,
+) -> Result<String, ReportError> {
+    if text_size(area, text, style)?.0 <= max_w {
+        return Ok(text.to_string());
+    }
+    let chars: Vec<char> = text.chars().collect();
+    let mut n = chars.len();
+    while n > 1 {
+        n -= 1;
+        let s: String = chars[..n].iter().collect::<String>() + "…";
+        if text_size(area, &s, style)?.0 <= max_w {
+            return Ok(s);
+        }
+    }
+    Ok("…".into())
+}
+
+/// Width to reserve for category names: the widest name, capped at 35 % of the area.
+/// Returns the reserved width and the (possibly shortened) names.
+pub fn category_labels<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    theme: &Theme,
+    names: &[String],
+) -> Result<(u32, Vec<String>), ReportError> {
+    let style = theme.font(theme.tick);
+    let cap = (area.dim_in_pixel().0 as f64 * 0.35) as u32;
+    let mut out = Vec::with_capacity(names.len());
+    let mut widest = theme.px(40.0);
+    for n in names {
+        let s = fit_text(area, n, &style, cap)?;
+        widest = widest.max(text_size(area, &s, &style)?.0);
+        out.push(s);
+    }
+    Ok((widest.min(cap), out))
+}
+
+/// Draw category names right-aligned left of the plot at the given y positions.
+pub fn draw_category_names<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    chart: &ChartContext<'_, DB, Xy>,
+    theme: &Theme,
+    names: &[(String, f64)],
+) -> Result<(), ReportError> {
+    let style = theme
+        .font(theme.tick)
+        .pos(Pos::new(HPos::Right, VPos::Center));
+    let x0 = chart.x_range().start;
+    let (ox, oy) = area.get_base_pixel();
+    for (name, y) in names {
+        let (px, py) = chart.backend_coord(&(x0, *y));
+        area.draw_text(name, &style, (px - ox - theme.px(10.0) as i32, py - oy))
+            .map_err(draw_err)?;
+    }
+    Ok(())
+}
+
+/// Draw the legend of labelled series at `pos`.
+pub fn draw_legend<'a, DB: DrawingBackend + 'a>(
+    chart: &mut ChartContext<'a, DB, Xy>,
+    theme: &Theme,
+    pos: SeriesLabelPosition,
+) -> Result<(), ReportError> {
+    chart
+        .configure_series_labels()
+        .position(pos)
+        .margin(theme.px(12.0))
+        .legend_area_size(theme.px(34.0))
+        .label_font(theme.font(theme.legend))
+        .background_style(WHITE.mix(0.88))
+        .border_style(INK.mix(0.5))
+        .draw()
+        .map_err(draw_err)
+}
+
+/// Write "No data" in the middle of the plotting area.
+pub fn draw_no_data<DB: DrawingBackend>(
+    chart: &ChartContext<'_, DB, Xy>,
+    theme: &Theme,
+) -> Result<(), ReportError> {
+    let x = chart.x_range();
+    let y = chart.y_range();
+    let mid = (0.5 * (x.start + x.end), 0.5 * (y.start + y.end));
+    let grey = INK.mix(0.6);
+    let style = theme.centered(theme.axis_desc).color(&grey);
+    chart
+        .plotting_area()
+        .draw(&Text::new("No data", mid, style))
+        .map_err(draw_err)
+}
+
+/// Normalise a point to the unit square of the chart's ranges (for legend placement).
+pub fn normalise(x: &Range<f64>, y: &Range<f64>, p: (f64, f64)) -> (f64, f64) {
+    (
+        (p.0 - x.start) / (x.end - x.start),
+        (p.1 - y.start) / (y.end - y.start),
+    )
+}
+
+/// Legend entry as a filled square.
+pub fn legend_box(
+    color: RGBColor,
+    alpha: f64,
+    theme: &Theme,
+) -> impl Fn((i32, i32)) -> Rectangle<(i32, i32)> {
+    let h = theme.px(7.0) as i32;
+    let w = theme.px(24.0) as i32;
+    move |(x, y)| Rectangle::new([(x, y - h), (x + w, y + h)], color.mix(alpha).filled())
+}
+
+/// Legend entry as a line segment.
+pub fn legend_line(
+    color: RGBColor,
+    width: u32,
+    theme: &Theme,
+) -> impl Fn((i32, i32)) -> PathElement<(i32, i32)> {
+    let w = theme.px(24.0) as i32;
+    move |(x, y)| PathElement::new(vec![(x, y), (x + w, y)], color.stroke_width(width))
+}
+
+/// Legend entry as a marker.
+pub fn legend_marker(
+    color: RGBColor,
+    r: u32,
+    theme: &Theme,
+) -> impl Fn((i32, i32)) -> Circle<(i32, i32), u32> {
+    let w = theme.px(12.0) as i32;
+    move |(x, y)| Circle::new((x + w, y), r, color.filled())
+}
+
+/// How a legend entry's swatch is drawn in a [`header`] legend row.
+#[derive(Debug, Clone, Copy)]
+pub enum Swatch {
+    /// Filled box of a colour with an opacity.
+    Box(RGBColor, f64),
+    /// Outlined box.
+    Outline(RGBColor),
+    /// Horizontal line.
+    Line(RGBColor),
+    /// Dashed horizontal line.
+    Dashed(RGBColor),
+}
+
+/// Draw the title and a centred, wrapping legend row at the top of `area`; return the area
+/// left for the chart. Used by the bar charts, where an in-plot legend would hide bars.
+pub fn header<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    theme: &Theme,
+    title: &str,
+    entries: &[(String, Swatch)],
+) -> Result<DrawingArea<DB, Shift>, ReportError> {
+    area.fill(&WHITE).map_err(draw_err)?;
+    let mut body = area.margin(theme.margin, 0, 0, 0);
+    if !title.is_empty() {
+        body = body.titled(title, theme.title_style()).map_err(draw_err)?;
+    }
+    if entries.is_empty() {
+        return Ok(body);
+    }
+    let style = theme.font(theme.legend);
+    let (w, _) = body.dim_in_pixel();
+    let sw = theme.px(26.0) as i32;
+    let gap = theme.px(8.0) as i32;
+    let spacing = theme.px(34.0) as i32;
+    let line_h = (text_size(&body, "Ag", &style)?.1 as i32).max(sw / 2) + theme.px(10.0) as i32;
+    // Lay entries out in lines no wider than 90 % of the area.
+    let max_w = (w as f64 * 0.9) as i32;
+    let mut lines: Vec<Vec<(usize, i32)>> = vec![Vec::new()];
+    let mut cur = 0;
+    for (i, (label, _)) in entries.iter().enumerate() {
+        let ew = sw + gap + text_size(&body, label, &style)?.0 as i32;
+        let last = lines.last_mut().expect("lines is never empty");
+        if !last.is_empty() && cur + spacing + ew > max_w {
+            lines.push(vec![(i, ew)]);
+            cur = ew;
+        } else {
+            cur += if last.is_empty() { ew } else { spacing + ew };
+            last.push((i, ew));
+        }
+    }
+    let text_style = style.pos(Pos::new(HPos::Left, VPos::Center));
+    for (li, line) in lines.iter().enumerate() {
+        let total: i32 =
+            line.iter().map(|(_, ew)| ew).sum::<i32>() + spacing * (line.len() as i32 - 1);
+        let mut x = (w as i32 - total) / 2;
+        let y = line_h * li as i32 + line_h / 2;
+        for &(i, ew) in line {
+            let (label, swatch) = &entries[i];
+            let h = theme.px(7.0) as i32;
+            let r = [(x, y - h), (x + sw, y + h)];
+            match *swatch {
+                Swatch::Box(c, a) => body.draw(&Rectangle::new(r, c.mix(a).filled())),
+                Swatch::Outline(c) => {
+                    body.draw(&Rectangle::new(r, c.stroke_width(theme.px(2.5))))
+                }
+                Swatch::Line(c) => body.draw(&PathElement::new(
+                    vec![(x, y), (x + sw, y)],
+                    c.stroke_width(theme.px(2.5)),
+                )),
+                Swatch::Dashed(c) => body.draw(&PathElement::new(
+                    vec![(x, y), (x + sw * 2 / 5, y)],
+                    c.stroke_width(theme.px(2.5)),
+                ))
+                .and_then(|_| {
+                    body.draw(&PathElement::new(
+                        vec![(x + sw * 3 / 5, y), (x + sw, y)],
+                        c.stroke_width(theme.px(2.5)),
+                    ))
+                }),
+            }
+            .map_err(draw_err)?;
+            body.draw_text(label, &text_style, (x + sw + gap, y))
+                .map_err(draw_err)?;
+            x += ew + spacing;
+        }
+    }
+    let used = line_h * lines.len() as i32 + theme.px(6.0) as i32;
+    Ok(body.margin(used, 0, 0, 0))
+}

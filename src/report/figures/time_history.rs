@@ -1,0 +1,173 @@
+//! Time history of an output with its interval envelope shaded and the nominal response.
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use super::common::{
+    draw_legend, draw_no_data, legend_box, legend_line, normalise, xy_chart, Axes,
+};
+use super::reference::{check_references, draw_references, ReferenceSeries};
+use crate::report::data::{
+    check_finite, check_len, decimate_band, decimate_line, padded_range_with,
+};
+use crate::report::error::{draw_err, ReportError};
+use crate::report::fonts::ensure_fonts;
+use crate::report::style::{color, legend_corner, Theme, INK};
+
+/// Data of a time-history figure.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TimeHistoryData {
+    /// Figure title.
+    pub title: String,
+    /// y-axis description with unit, e.g. "Dynamic mesh force [N]".
+    pub y_label: String,
+    /// x-axis description; `None` gives "Time t [s]".
+    #[serde(default)]
+    pub x_label: Option<String>,
+    /// Time stamps [s].
+    pub t: Vec<f64>,
+    /// Lower bound at each time (same length as `t`).
+    pub lower: Vec<f64>,
+    /// Nominal response (same length as `t`, or empty for none).
+    pub nominal: Vec<f64>,
+    /// Upper bound at each time (same length as `t`).
+    pub upper: Vec<f64>,
+    /// Legend label of the envelope; `None` gives "Interval bounds".
+    #[serde(default)]
+    pub envelope_label: Option<String>,
+    /// Legend label of the nominal line; `None` gives "Nominal".
+    #[serde(default)]
+    pub nominal_label: Option<String>,
+    /// Extra series, e.g. digitised literature curves.
+    #[serde(default)]
+    pub references: Vec<ReferenceSeries>,
+}
+
+impl TimeHistoryData {
+    /// Time history with default labels and no reference series.
+    pub fn new(
+        title: impl Into<String>,
+        y_label: impl Into<String>,
+        t: Vec<f64>,
+        lower: Vec<f64>,
+        nominal: Vec<f64>,
+        upper: Vec<f64>,
+    ) -> Self {
+        TimeHistoryData {
+            title: title.into(),
+            y_label: y_label.into(),
+            x_label: None,
+            t,
+            lower,
+            nominal,
+            upper,
+            envelope_label: None,
+            nominal_label: None,
+            references: Vec::new(),
+        }
+    }
+
+    /// Check lengths and finiteness; errors name the offending series.
+    pub fn validate(&self) -> Result<(), ReportError> {
+        let n = self.t.len();
+        check_len("lower", &self.lower, "t", n)?;
+        check_len("upper", &self.upper, "t", n)?;
+        if !self.nominal.is_empty() {
+            check_len("nominal", &self.nominal, "t", n)?;
+        }
+        check_finite("t", &self.t)?;
+        check_finite("lower", &self.lower)?;
+        check_finite("nominal", &self.nominal)?;
+        check_finite("upper", &self.upper)?;
+        check_references(&self.references)
+    }
+}
+
+/// Draw a time history: shaded envelope between `lower` and `upper`, bound lines, nominal line
+/// and optional reference series, with legend.
+pub fn draw_time_history<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    data: &TimeHistoryData,
+) -> Result<(), ReportError> {
+    ensure_fonts()?;
+    data.validate()?;
+    let (w, h) = area.dim_in_pixel();
+    let theme = Theme::for_size(w, h);
+
+    let ref_x = data.references.iter().flat_map(|r| r.points.iter().map(|p| p.0));
+    let ref_y = data.references.iter().flat_map(|r| r.points.iter().map(|p| p.1));
+    let x = padded_range_with(data.t.iter().copied().chain(ref_x), 0.0);
+    let y = padded_range_with(
+        data.lower
+            .iter()
+            .chain(&data.upper)
+            .chain(&data.nominal)
+            .copied()
+            .chain(ref_y),
+        0.08,
+    );
+    let x_label = data.x_label.as_deref().unwrap_or("Time t [s]");
+    let mut chart = xy_chart(
+        area,
+        &theme,
+        &Axes {
+            title: &data.title,
+            x_desc: x_label,
+            y_desc: &data.y_label,
+            x: x.clone(),
+            y: y.clone(),
+            category_width: None,
+        },
+    )?;
+    if data.t.is_empty() && data.references.iter().all(|r| r.points.is_empty()) {
+        return draw_no_data(&chart, &theme);
+    }
+
+    // Decimate to about two points per pixel column; the band stays conservative.
+    let buckets = w as usize;
+    let band = color(0);
+    if !data.t.is_empty() {
+        let (tt, lo, hi) = decimate_band(&data.t, &data.lower, &data.upper, buckets);
+        let mut poly: Vec<(f64, f64)> = tt.iter().copied().zip(hi.iter().copied()).collect();
+        poly.extend(tt.iter().copied().zip(lo.iter().copied()).rev());
+        let env_label = data.envelope_label.as_deref().unwrap_or("Interval bounds");
+        chart
+            .draw_series(std::iter::once(Polygon::new(poly, band.mix(0.22).filled())))
+            .map_err(draw_err)?
+            .label(env_label)
+            .legend(legend_box(band, 0.35, &theme));
+        for ys in [&hi, &lo] {
+            chart
+                .draw_series(LineSeries::new(
+                    tt.iter().copied().zip(ys.iter().copied()),
+                    band.stroke_width(theme.px(1.5)),
+                ))
+                .map_err(draw_err)?;
+        }
+        if !data.nominal.is_empty() {
+            let nominal = decimate_line(&data.t, &data.nominal, buckets);
+            let nom_label = data.nominal_label.as_deref().unwrap_or("Nominal");
+            chart
+                .draw_series(LineSeries::new(nominal, INK.stroke_width(theme.line)))
+                .map_err(draw_err)?
+                .label(nom_label)
+                .legend(legend_line(INK, theme.line, &theme));
+        }
+    }
+    draw_references(&mut chart, &theme, &data.references, |i| color(i + 1))?;
+
+    // Legend where the data is sparsest (sample the series for the decision).
+    let step = (data.t.len() / 400).max(1);
+    let pts = (0..data.t.len()).step_by(step).flat_map(|i| {
+        [
+            normalise(&x, &y, (data.t[i], data.upper[i])),
+            normalise(&x, &y, (data.t[i], data.lower[i])),
+        ]
+    });
+    let refs = data
+        .references
+        .iter()
+        .flat_map(|r| r.points.iter().map(|&p| normalise(&x, &y, p)));
+    draw_legend(&mut chart, &theme, legend_corner(pts.chain(refs)))
+}

@@ -1,0 +1,201 @@
+//! Surrogate-versus-true validation: one scatter panel per output with the y = x line and the
+//! fit statistics (R², largest absolute error) in the panel title.
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use super::common::{draw_legend, draw_no_data, legend_line, legend_marker, xy_chart, Axes};
+use crate::report::data::{check_finite, check_len, padded_range};
+use crate::report::error::{draw_err, ReportError};
+use crate::report::fonts::ensure_fonts;
+use crate::report::numfmt::format_sig;
+use crate::report::style::{color, Theme, INK};
+
+/// One output: pairs of (true model, surrogate) values at the same sample points.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ValidationPanel {
+    /// Output name, e.g. "Mean mesh force".
+    pub output: String,
+    /// Unit of the output, e.g. "N" (may be empty).
+    #[serde(default)]
+    pub unit: String,
+    /// True-model values.
+    pub truth: Vec<f64>,
+    /// Surrogate values at the same points.
+    pub surrogate: Vec<f64>,
+}
+
+impl ValidationPanel {
+    /// Coefficient of determination of the surrogate against the truth, `None` if the truth
+    /// has no spread or there are no points.
+    pub fn r_squared(&self) -> Option<f64> {
+        let n = self.truth.len();
+        if n == 0 {
+            return None;
+        }
+        let mean = self.truth.iter().sum::<f64>() / n as f64;
+        let ss_tot: f64 = self.truth.iter().map(|t| (t - mean).powi(2)).sum();
+        let ss_res: f64 = self
+            .truth
+            .iter()
+            .zip(&self.surrogate)
+            .map(|(t, s)| (s - t).powi(2))
+            .sum();
+        (ss_tot > 0.0).then(|| 1.0 - ss_res / ss_tot)
+    }
+
+    /// Largest |surrogate − truth|, `None` without points.
+    pub fn max_abs_error(&self) -> Option<f64> {
+        self.truth
+            .iter()
+            .zip(&self.surrogate)
+            .map(|(t, s)| (s - t).abs())
+            .reduce(f64::max)
+    }
+}
+
+/// Data of a validation figure.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ValidationData {
+    /// Figure title.
+    pub title: String,
+    /// One panel per output.
+    pub panels: Vec<ValidationPanel>,
+}
+
+impl ValidationData {
+    /// Check lengths and finiteness; errors name the output.
+    pub fn validate(&self) -> Result<(), ReportError> {
+        for p in &self.panels {
+            let t = format!("{} truth", p.output);
+            let s = format!("{} surrogate", p.output);
+            check_len(&s, &p.surrogate, &t, p.truth.len())?;
+            check_finite(&t, &p.truth)?;
+            check_finite(&s, &p.surrogate)?;
+        }
+        Ok(())
+    }
+}
+
+fn grid(k: usize) -> (usize, usize) {
+    match k {
+        0 | 1 => (1, 1),
+        2 => (1, 2),
+        3 | 4 => (2, 2),
+        5 | 6 => (2, 3),
+        _ => {
+            let cols = (k as f64).sqrt().ceil() as usize;
+            (k.div_ceil(cols), cols)
+        }
+    }
+}
+
+fn with_unit(desc: &str, unit: &str) -> String {
+    if unit.is_empty() {
+        desc.to_string()
+    } else {
+        format!("{desc} [{unit}]")
+    }
+}
+
+/// Draw the validation panels under a common title.
+pub fn draw_validation<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    data: &ValidationData,
+) -> Result<(), ReportError> {
+    ensure_fonts()?;
+    data.validate()?;
+    let (w, h) = area.dim_in_pixel();
+    let theme = Theme::for_size(w, h);
+    area.fill(&WHITE).map_err(draw_err)?;
+    let body = if data.title.is_empty() {
+        area.clone()
+    } else {
+        area.titled(&data.title, theme.title_style())
+            .map_err(draw_err)?
+    };
+    let (rows, cols) = grid(data.panels.len());
+    let cells = body.split_evenly((rows, cols));
+    let (pw, ph) = cells[0].dim_in_pixel();
+    let mut pt = Theme::for_size(
+        (pw as f64 * 1.5) as u32,
+        (ph as f64 * 1.5) as u32,
+    );
+    if pt.scale > theme.scale {
+        pt = theme;
+    }
+    pt.title = pt.axis_desc;
+
+    if data.panels.is_empty() {
+        let chart = xy_chart(
+            &cells[0],
+            &pt,
+            &Axes {
+                title: "",
+                x_desc: "True model",
+                y_desc: "Surrogate",
+                x: 0.0..1.0,
+                y: 0.0..1.0,
+                category_width: None,
+            },
+        )?;
+        return draw_no_data(&chart, &pt);
+    }
+    for (p, cell) in data.panels.iter().zip(&cells) {
+        let r = padded_range(p.truth.iter().chain(&p.surrogate).copied());
+        let mut stats = Vec::new();
+        if let Some(r2) = p.r_squared() {
+            stats.push(format!("R² = {}", format_sig(r2, 4)));
+        }
+        if let Some(e) = p.max_abs_error() {
+            let unit = if p.unit.is_empty() { String::new() } else { format!(" {}", p.unit) };
+            stats.push(format!("max |err| = {}{unit}", format_sig(e, 3)));
+        }
+        let title = if stats.is_empty() {
+            p.output.clone()
+        } else {
+            format!("{}: {}", p.output, stats.join(", "))
+        };
+        let x_desc = with_unit("True model", &p.unit);
+        let y_desc = with_unit("Surrogate", &p.unit);
+        let mut chart = xy_chart(
+            cell,
+            &pt,
+            &Axes {
+                title: &title,
+                x_desc: &x_desc,
+                y_desc: &y_desc,
+                x: r.clone(),
+                y: r.clone(),
+                category_width: None,
+            },
+        )?;
+        if p.truth.is_empty() {
+            draw_no_data(&chart, &pt)?;
+            continue;
+        }
+        chart
+            .draw_series(LineSeries::new(
+                [(r.start, r.start), (r.end, r.end)],
+                INK.mix(0.7).stroke_width(pt.px(2.0)),
+            ))
+            .map_err(draw_err)?
+            .label("y = x")
+            .legend(legend_line(INK, pt.px(2.0), &pt));
+        let c = color(0);
+        chart
+            .draw_series(
+                p.truth
+                    .iter()
+                    .zip(&p.surrogate)
+                    .map(|(&t, &s)| Circle::new((t, s), pt.marker, c.mix(0.65).filled())),
+            )
+            .map_err(draw_err)?
+            .label("Samples")
+            .legend(legend_marker(c, pt.marker, &pt));
+        // Points hug the diagonal: the upper-left corner is free.
+        draw_legend(&mut chart, &pt, SeriesLabelPosition::UpperLeft)?;
+    }
+    Ok(())
+}

@@ -1,0 +1,92 @@
+//! Number formatting shared by tables, tick labels and value annotations.
+
+/// Format `x` to `sig` significant digits (at least 1).
+///
+/// Fixed notation for magnitudes in `[1e-4, 10^max(sig,6))`, scientific (`1.23e-5`)
+/// otherwise. Zero is `0`, NaN is `NaN`, infinities are `inf` / `-inf`. Trailing zeros are
+/// kept: they carry the stated precision (`format_sig(2.0, 3) == "2.00"`).
+pub fn format_sig(x: f64, sig: usize) -> String {
+    let sig = sig.clamp(1, 17);
+    if x.is_nan() {
+        return "NaN".into();
+    }
+    if x.is_infinite() {
+        return if x > 0.0 { "inf".into() } else { "-inf".into() };
+    }
+    if x == 0.0 {
+        return "0".into();
+    }
+    // Round in scientific notation first so the exponent reflects the rounded value
+    // (9.9996 to 3 digits is 10.0, exponent 1).
+    let sci = format!("{:.*e}", sig - 1, x);
+    let exp: i32 = sci
+        .rsplit_once('e')
+        .and_then(|(_, e)| e.parse().ok())
+        .unwrap_or(0);
+    let upper = (sig as i32).max(6);
+    if (-4..upper).contains(&exp) {
+        let decimals = (sig as i32 - 1 - exp).max(0) as usize;
+        format!("{:.*}", decimals, x)
+    } else {
+        sci
+    }
+}
+
+/// Format an axis tick value given the span of the axis: enough decimals to tell ticks apart,
+/// no floating-point noise (`0.30000000000000004` → `0.3`).
+pub fn format_tick(v: f64, span: f64) -> String {
+    if !v.is_finite() {
+        return format_sig(v, 3);
+    }
+    let span = span.abs();
+    let mag = v.abs().max(span);
+    if mag == 0.0 || !span.is_finite() || span == 0.0 {
+        return format_sig(v, 3);
+    }
+    if !(1e-3..1e6).contains(&mag) {
+        // Very large or very small: scientific with enough digits to separate ticks.
+        let digits = ((mag / span).log10().ceil() as i32 + 2).clamp(2, 8) as usize;
+        return format_sig(v, digits);
+    }
+    // Ticks are about span/10 apart; show one digit below that.
+    let decimals = (1 - (span / 10.0).log10().floor() as i32).clamp(0, 10) as usize;
+    let s = format!("{:.*}", decimals, v);
+    let s = if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    };
+    if s == "-0" {
+        "0".into()
+    } else {
+        s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn significant_digits() {
+        assert_eq!(format_sig(0.0, 3), "0");
+        assert_eq!(format_sig(1234.5678, 3), "1235");
+        assert_eq!(format_sig(12.345, 3), "12.3");
+        assert_eq!(format_sig(2.0, 3), "2.00");
+        assert_eq!(format_sig(9.9996, 3), "10.0");
+        assert_eq!(format_sig(-0.012345, 2), "-0.012");
+        assert_eq!(format_sig(1.5e-7, 3), "1.50e-7");
+        assert_eq!(format_sig(6.02e23, 3), "6.02e23");
+        assert_eq!(format_sig(f64::NAN, 3), "NaN");
+        assert_eq!(format_sig(f64::NEG_INFINITY, 3), "-inf");
+    }
+
+    #[test]
+    fn ticks() {
+        assert_eq!(format_tick(0.30000000000000004, 1.0), "0.3");
+        assert_eq!(format_tick(250.0, 1000.0), "250");
+        assert_eq!(format_tick(-0.0, 1.0), "0");
+        assert_eq!(format_tick(1.25, 0.5), "1.25");
+        assert_eq!(format_tick(2.5e-6, 1e-5), "2.5e-6");
+    }
+}
