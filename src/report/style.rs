@@ -53,12 +53,14 @@ impl Theme {
     /// Theme for a drawing area of `w`×`h` pixels.
     pub fn for_size(w: u32, h: u32) -> Self {
         let scale = (w as f64 / 1200.0).min(h as f64 / 800.0).clamp(0.35, 4.0);
+        // Text shrinks less than the canvas so small figures stay readable.
+        let text = if scale < 1.0 { scale.sqrt() } else { scale };
         Theme {
             scale,
-            title: 34.0 * scale,
-            axis_desc: 25.0 * scale,
-            tick: 20.0 * scale,
-            legend: 20.0 * scale,
+            title: 34.0 * text,
+            axis_desc: 25.0 * text,
+            tick: 20.0 * text,
+            legend: 20.0 * text,
             line: ((2.5 * scale).round() as u32).max(1),
             marker: ((4.5 * scale).round() as u32).max(2),
             margin: ((18.0 * scale).round() as u32).max(4),
@@ -97,6 +99,13 @@ impl Theme {
 /// box covers 40 % × 35 % of the plot; ties go to upper-right, upper-left, lower-right,
 /// lower-left in that order.
 pub fn legend_corner(points: impl IntoIterator<Item = (f64, f64)>) -> SeriesLabelPosition {
+    legend_corner_count(points).0
+}
+
+/// [`legend_corner`] and the number of data points in the chosen corner box.
+pub fn legend_corner_count(
+    points: impl IntoIterator<Item = (f64, f64)>,
+) -> (SeriesLabelPosition, usize) {
     let mut counts = [0usize; 4]; // UR, UL, LR, LL
     for (x, y) in points {
         if !(x.is_finite() && y.is_finite()) {
@@ -120,10 +129,11 @@ pub fn legend_corner(points: impl IntoIterator<Item = (f64, f64)>) -> SeriesLabe
         }
     }
     let best = (0..4).min_by_key(|&i| counts[i]).unwrap_or(0);
-    match best {
+    let pos = match best {
         0 => SeriesLabelPosition::UpperRight,
         1 => SeriesLabelPosition::UpperLeft,
         2 => SeriesLabelPosition::LowerRight,
         _ => SeriesLabelPosition::LowerLeft,
-    }
+    };
+    (pos, counts[best])
 }

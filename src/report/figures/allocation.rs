@@ -140,7 +140,9 @@ pub fn draw_allocation<DB: DrawingBackend>(
             .map_err(draw_err)?;
         if digits > 0 {
             let gap = theme.px(6.0) as i32;
-            let font = theme.font(theme.tick * if k > 2 { 0.8 } else { 1.0 });
+            let size = theme.tick * if k > 2 { 0.8 } else { 1.0 };
+            let font = theme.font(size);
+            let dy = super::common::center_nudge::<DB>(size);
             chart
                 .draw_series(s.values.iter().enumerate().map(|(i, &v)| {
                     let (hp, dx) = if v >= 0.0 {
@@ -151,7 +153,7 @@ pub fn draw_allocation<DB: DrawingBackend>(
                     EmptyElement::at((v, y_hi(i) - sub * 0.46))
                         + Text::new(
                             format_sig(v, digits),
-                            (dx, 0),
+                            (dx, dy),
                             font.clone().pos(Pos::new(hp, VPos::Center)),
                         )
                 }))

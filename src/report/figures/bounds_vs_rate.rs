@@ -4,12 +4,12 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::common::{draw_legend, draw_no_data, normalise, xy_chart, Axes};
+use super::common::{densify, draw_legend, draw_no_data, legend_room, xy_chart, Axes};
 use super::reference::{check_references, draw_references, ReferenceSeries};
 use crate::report::data::{check_finite, check_len, padded_range_with};
 use crate::report::error::{draw_err, ReportError};
 use crate::report::fonts::ensure_fonts;
-use crate::report::style::{color, legend_corner, Theme};
+use crate::report::style::{color, Theme};
 
 /// One metric's band: lower/upper bound (and optionally nominal) at each rate.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -65,7 +65,8 @@ impl BoundsVsRateData {
     }
 }
 
-/// Draw each band as a shaded region with dashed bound lines and a nominal line with markers.
+/// Draw each band as a shaded region between dashed bound lines (▲ upper, × lower) with a
+/// solid nominal line with dots; one legend entry per band plus one explaining the markers.
 pub fn draw_bounds_vs_rate<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     data: &BoundsVsRateData,
@@ -88,6 +89,29 @@ pub fn draw_bounds_vs_rate<DB: DrawingBackend>(
             .chain(ref_pts().map(|p| p.1)),
         0.08,
     );
+
+    // Order points by rate so lines and polygons do not zig-zag.
+    let mut order: Vec<usize> = (0..data.rates.len()).collect();
+    order.sort_by(|&a, &b| data.rates[a].total_cmp(&data.rates[b]));
+    let line = |v: &[f64]| -> Vec<(f64, f64)> {
+        order.iter().map(|&i| (data.rates[i], v[i])).collect()
+    };
+    let empty = data.rates.is_empty() || data.bands.is_empty();
+    let bands: Vec<&RateBand> = if empty { Vec::new() } else { data.bands.iter().collect() };
+
+    const MARKER_NOTE: &str = "Upper / lower bound";
+    let mut labels: Vec<&str> = bands.iter().map(|b| b.label.as_str()).collect();
+    if !bands.is_empty() {
+        labels.push(MARKER_NOTE);
+    }
+    labels.extend(data.references.iter().map(|r| r.label.as_str()));
+    let mut pts: Vec<(f64, f64)> = ref_pts().collect();
+    for b in &bands {
+        pts.extend(densify(&line(&b.upper), 12));
+        pts.extend(densify(&line(&b.lower), 12));
+    }
+    let (y, legend_pos) = legend_room(area, &theme, &x, y, pts, &labels)?;
+
     let x_label = data.x_label.as_deref().unwrap_or("Deviation rate [%]");
     let mut chart = xy_chart(
         area,
@@ -96,93 +120,77 @@ pub fn draw_bounds_vs_rate<DB: DrawingBackend>(
             title: &data.title,
             x_desc: x_label,
             y_desc: &data.y_label,
-            x: x.clone(),
-            y: y.clone(),
+            x,
+            y,
             category_width: None,
         },
     )?;
-    let empty = data.rates.is_empty() || data.bands.is_empty();
-    if empty && ref_pts().next().is_none() {
+    if bands.is_empty() && ref_pts().next().is_none() {
         return draw_no_data(&chart, &theme);
     }
 
-    // Order points by rate so lines and polygons do not zig-zag.
-    let mut order: Vec<usize> = (0..data.rates.len()).collect();
-    order.sort_by(|&a, &b| data.rates[a].total_cmp(&data.rates[b]));
-    let r = |i: usize| data.rates[i];
     let m = theme.marker;
-    for (k, b) in data.bands.iter().enumerate() {
-        if empty {
-            break;
-        }
+    let lw = theme.px(24.0) as i32;
+    for (k, b) in bands.iter().enumerate() {
         let c = color(k);
-        let mut poly: Vec<(f64, f64)> = order.iter().map(|&i| (r(i), b.upper[i])).collect();
-        poly.extend(order.iter().rev().map(|&i| (r(i), b.lower[i])));
+        let (upper, lower) = (line(&b.upper), line(&b.lower));
+        let mut poly = upper.clone();
+        poly.extend(lower.iter().rev());
+        let has_nominal = !b.nominal.is_empty();
         chart
             .draw_series(std::iter::once(Polygon::new(poly, c.mix(0.16).filled())))
-            .map_err(draw_err)?;
-        let bound_style = c.stroke_width(theme.px(2.0));
-        for (bound, upper) in [(&b.upper, true), (&b.lower, false)] {
-            let pts: Vec<(f64, f64)> = order.iter().map(|&i| (r(i), bound[i])).collect();
+            .map_err(draw_err)?
+            .label(b.label.as_str())
+            .legend(move |(x, y)| {
+                // The nominal line and dot are invisible for a band without nominal.
+                let nc = c.mix(if has_nominal { 1.0 } else { 0.0 });
+                EmptyElement::at((x, y))
+                    + Rectangle::new([(0, -7), (lw, 7)], c.mix(0.3).filled())
+                    + PathElement::new(vec![(0, 0), (lw, 0)], nc.stroke_width(3))
+                    + Circle::new((lw / 2, 0), 4, nc.filled())
+            });
+        for bound in [&upper, &lower] {
             chart
                 .draw_series(DashedLineSeries::new(
-                    pts.iter().copied(),
+                    bound.iter().copied(),
                     theme.px(10.0),
                     theme.px(6.0),
-                    bound_style,
+                    c.stroke_width(theme.px(2.0)),
                 ))
                 .map_err(draw_err)?;
-            let series = chart
-                .draw_series(pts.iter().map(|&p| {
-                    if upper {
-                        TriangleMarker::new(p, m + 2, c.filled()).into_dyn()
-                    } else {
-                        Cross::new(p, m + 1, c.stroke_width(2)).into_dyn()
-                    }
-                }))
-                .map_err(draw_err)?;
-            if upper {
-                let lw = theme.px(24.0) as i32;
-                series
-                    .label(format!("{} bounds", b.label))
-                    .legend(move |(x, y)| {
-                        Rectangle::new([(x, y - 6), (x + lw, y + 6)], c.mix(0.3).filled())
-                    });
-            }
         }
-        if !b.nominal.is_empty() {
-            let pts: Vec<(f64, f64)> = order.iter().map(|&i| (r(i), b.nominal[i])).collect();
+        chart
+            .draw_series(upper.iter().map(|&p| TriangleMarker::new(p, m + 2, c.filled())))
+            .map_err(draw_err)?;
+        chart
+            .draw_series(lower.iter().map(|&p| Cross::new(p, m + 1, c.stroke_width(2))))
+            .map_err(draw_err)?;
+        if has_nominal {
+            let nominal = line(&b.nominal);
             chart
                 .draw_series(LineSeries::new(
-                    pts.iter().copied(),
+                    nominal.iter().copied(),
                     c.stroke_width(theme.line),
                 ))
                 .map_err(draw_err)?;
-            let lw = theme.px(24.0) as i32;
             chart
-                .draw_series(pts.iter().map(|&p| Circle::new(p, m, c.filled())))
-                .map_err(draw_err)?
-                .label(format!("{} nominal", b.label))
-                .legend(move |(x, y)| {
-                    EmptyElement::at((x, y))
-                        + PathElement::new(vec![(0, 0), (lw, 0)], c.stroke_width(3))
-                        + Circle::new((lw / 2, 0), 4, c.filled())
-                });
+                .draw_series(nominal.iter().map(|&p| Circle::new(p, m, c.filled())))
+                .map_err(draw_err)?;
         }
     }
-    let nb = data.bands.len();
+    if !bands.is_empty() {
+        let grey = RGBColor(110, 110, 110);
+        chart
+            .draw_series(std::iter::empty::<Circle<(f64, f64), u32>>())
+            .map_err(draw_err)?
+            .label(MARKER_NOTE)
+            .legend(move |(x, y)| {
+                EmptyElement::at((x, y))
+                    + TriangleMarker::new((lw / 4, -1), 6, grey.filled())
+                    + Cross::new((3 * lw / 4, 0), 5, grey.stroke_width(2))
+            });
+    }
+    let nb = bands.len();
     draw_references(&mut chart, &theme, &data.references, |i| color(nb + i))?;
-
-    let pts = data.bands.iter().flat_map(|b| {
-        order.iter().flat_map(move |&i| {
-            [(r(i), b.upper[i]), (r(i), b.lower[i])]
-                .into_iter()
-                .chain(b.nominal.get(i).map(|&v| (r(i), v)))
-        })
-    });
-    let pts = pts
-        .chain(ref_pts())
-        .map(|p| normalise(&x, &y, p))
-        .collect::<Vec<_>>();
-    draw_legend(&mut chart, &theme, legend_corner(pts))
+    draw_legend(&mut chart, &theme, legend_pos)
 }

@@ -158,7 +158,8 @@ pub fn draw_category_names<DB: DrawingBackend>(
     let (ox, oy) = area.get_base_pixel();
     for (name, y) in names {
         let (px, py) = chart.backend_coord(&(x0, *y));
-        area.draw_text(name, &style, (px - ox - theme.px(10.0) as i32, py - oy))
+        let dy = center_nudge::<DB>(theme.tick);
+        area.draw_text(name, &style, (px - ox - theme.px(10.0) as i32, py - oy + dy))
             .map_err(draw_err)?;
     }
     Ok(())
@@ -318,11 +319,89 @@ pub fn header<DB: DrawingBackend>(
                 }),
             }
             .map_err(draw_err)?;
-            body.draw_text(label, &text_style, (x + sw + gap, y))
+            let dy = center_nudge::<DB>(theme.legend);
+            body.draw_text(label, &text_style, (x + sw + gap, y + dy))
                 .map_err(draw_err)?;
             x += ew + spacing;
         }
     }
     let used = line_h * lines.len() as i32 + theme.px(6.0) as i32;
     Ok(body.margin(used, 0, 0, 0))
+}
+
+/// Choose where the in-plot legend goes and, if it would cover data in every corner, raise
+/// the top of the y range so that the legend sits above the data instead of on it.
+///
+/// `points` are raw data coordinates (densify lines with [`densify`] first), `labels` the
+/// legend labels. The legend box size is estimated as plotters lays it out.
+pub fn legend_room<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    theme: &Theme,
+    x: &Range<f64>,
+    y: Range<f64>,
+    points: impl IntoIterator<Item = (f64, f64)>,
+    labels: &[&str],
+) -> Result<(Range<f64>, SeriesLabelPosition), ReportError> {
+    let (w, h) = area.dim_in_pixel();
+    let style = theme.font(theme.legend);
+    let mut text_w = 0;
+    for l in labels {
+        text_w = text_w.max(text_size(area, l, &style)?.0);
+    }
+    let line_h = text_size(area, "Ag", &style)?.1 as f64 * 1.25;
+    let legend_w = text_w as f64 + 58.0 * theme.scale;
+    let legend_h = labels.len() as f64 * line_h + 34.0 * theme.scale;
+    let plot_w = (w as f64 - 140.0 * theme.scale).max(50.0);
+    let plot_h = (h as f64 - 150.0 * theme.scale).max(50.0);
+    let wf = (legend_w / plot_w).min(1.0);
+    let hf = (legend_h / plot_h).clamp(0.05, 0.6);
+
+    let mut counts = [0usize; 4]; // UR, UL, LR, LL
+    for p in points {
+        let (u, v) = normalise(x, &y, p);
+        let (right, left) = (u >= 1.0 - wf, u <= wf);
+        let (top, bottom) = (v >= 1.0 - hf, v <= hf);
+        counts[0] += usize::from(top && right);
+        counts[1] += usize::from(top && left);
+        counts[2] += usize::from(bottom && right);
+        counts[3] += usize::from(bottom && left);
+    }
+    let corner = |i: usize| match i {
+        0 => SeriesLabelPosition::UpperRight,
+        1 => SeriesLabelPosition::UpperLeft,
+        2 => SeriesLabelPosition::LowerRight,
+        _ => SeriesLabelPosition::LowerLeft,
+    };
+    if let Some(i) = (0..4).find(|&i| counts[i] == 0) {
+        return Ok((y, corner(i)));
+    }
+    let end = y.start + (y.end - y.start) / (1.0 - hf);
+    Ok((y.start..end, SeriesLabelPosition::UpperRight))
+}
+
+/// Points along a polyline, `per_segment` per segment, for legend-overlap tests.
+pub fn densify(points: &[(f64, f64)], per_segment: usize) -> Vec<(f64, f64)> {
+    let mut out = Vec::with_capacity(points.len() * per_segment.max(1));
+    for w in points.windows(2) {
+        let ((x0, y0), (x1, y1)) = (w[0], w[1]);
+        for k in 0..per_segment.max(1) {
+            let f = k as f64 / per_segment.max(1) as f64;
+            out.push((x0 + f * (x1 - x0), y0 + f * (y1 - y0)));
+        }
+    }
+    out.extend(points.last().copied());
+    out
+}
+
+/// Vertical correction for text drawn with `VPos::Center` on a bitmap backend.
+///
+/// plotters' `ab_glyph` rasteriser places centred text about a quarter of the font size too
+/// high (the SVG backend lets the viewer centre it, correctly), so text we position ourselves
+/// next to a swatch or bar is nudged down on bitmap backends only.
+pub fn center_nudge<DB: DrawingBackend>(size: f64) -> i32 {
+    if std::any::type_name::<DB>().contains("BitMapBackend") {
+        (size * 0.22).round() as i32
+    } else {
+        0
+    }
 }

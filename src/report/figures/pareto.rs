@@ -5,11 +5,13 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use serde::{Deserialize, Serialize};
 
-use super::common::{draw_legend, draw_no_data, legend_marker, normalise, xy_chart, Axes};
+use super::common::{
+    densify, draw_legend, draw_no_data, legend_marker, legend_room, xy_chart, Axes,
+};
 use crate::report::data::{check_finite_points, padded_range_with};
 use crate::report::error::{draw_err, ReportError};
 use crate::report::fonts::ensure_fonts;
-use crate::report::style::{color, legend_corner, Theme, ACCENT};
+use crate::report::style::{color, Theme, ACCENT};
 
 /// The design picked from the front.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -75,6 +77,21 @@ pub fn draw_pareto<DB: DrawingBackend>(
     };
     let x = padded_range_with(all().map(|p| p.0), 0.06);
     let y = padded_range_with(all().map(|p| p.1), 0.1);
+    let front_label = data.front_label.as_deref().unwrap_or("Pareto front");
+    let mut front = data.front.clone();
+    front.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut labels = Vec::new();
+    if !data.dominated.is_empty() {
+        labels.push("Other designs");
+    }
+    if !front.is_empty() {
+        labels.push(front_label);
+    }
+    if let Some(c) = &data.chosen {
+        labels.push(c.label.as_str());
+    }
+    let pts = densify(&front, 10).into_iter().chain(all());
+    let (y, legend_pos) = legend_room(area, &theme, &x, y, pts, &labels)?;
     let mut chart = xy_chart(
         area,
         &theme,
@@ -83,7 +100,7 @@ pub fn draw_pareto<DB: DrawingBackend>(
             x_desc: &data.x_label,
             y_desc: &data.y_label,
             x: x.clone(),
-            y: y.clone(),
+            y,
             category_width: None,
         },
     )?;
@@ -104,15 +121,13 @@ pub fn draw_pareto<DB: DrawingBackend>(
     }
     let c = color(0);
     if !data.front.is_empty() {
-        let mut front = data.front.clone();
-        front.sort_by(|a, b| a.0.total_cmp(&b.0));
         chart
             .draw_series(LineSeries::new(front.iter().copied(), c.stroke_width(theme.line)))
             .map_err(draw_err)?;
         chart
             .draw_series(front.iter().map(|&p| Circle::new(p, theme.marker + 1, c.filled())))
             .map_err(draw_err)?
-            .label(data.front_label.as_deref().unwrap_or("Pareto front"))
+            .label(front_label)
             .legend(legend_marker(c, theme.marker + 1, &theme));
     }
     if let Some(ch) = &data.chosen {
@@ -144,6 +159,5 @@ pub fn draw_pareto<DB: DrawingBackend>(
             ))
             .map_err(draw_err)?;
     }
-    let pts: Vec<(f64, f64)> = all().map(|p| normalise(&x, &y, p)).collect();
-    draw_legend(&mut chart, &theme, legend_corner(pts))
+    draw_legend(&mut chart, &theme, legend_pos)
 }

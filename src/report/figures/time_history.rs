@@ -5,7 +5,7 @@ use plotters::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::common::{
-    draw_legend, draw_no_data, legend_box, legend_line, normalise, xy_chart, Axes,
+    draw_legend, draw_no_data, legend_box, legend_line, legend_room, xy_chart, Axes,
 };
 use super::reference::{check_references, draw_references, ReferenceSeries};
 use crate::report::data::{
@@ -13,7 +13,7 @@ use crate::report::data::{
 };
 use crate::report::error::{draw_err, ReportError};
 use crate::report::fonts::ensure_fonts;
-use crate::report::style::{color, legend_corner, Theme, INK};
+use crate::report::style::{color, Theme, INK};
 
 /// Data of a time-history figure.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -107,6 +107,20 @@ pub fn draw_time_history<DB: DrawingBackend>(
             .chain(ref_y),
         0.08,
     );
+    // Legend placement: sample the series; raise the y range if every corner has data.
+    let step = (data.t.len() / 600).max(1);
+    let sample = (0..data.t.len())
+        .step_by(step)
+        .flat_map(|i| [(data.t[i], data.upper[i]), (data.t[i], data.lower[i])]);
+    let refs = data.references.iter().flat_map(|r| r.points.iter().copied());
+    let env_label = data.envelope_label.as_deref().unwrap_or("Interval bounds");
+    let nom_label = data.nominal_label.as_deref().unwrap_or("Nominal");
+    let mut labels = vec![env_label];
+    if !data.nominal.is_empty() {
+        labels.push(nom_label);
+    }
+    labels.extend(data.references.iter().map(|r| r.label.as_str()));
+    let (y, legend_pos) = legend_room(area, &theme, &x, y, sample.chain(refs), &labels)?;
     let x_label = data.x_label.as_deref().unwrap_or("Time t [s]");
     let mut chart = xy_chart(
         area,
@@ -115,8 +129,8 @@ pub fn draw_time_history<DB: DrawingBackend>(
             title: &data.title,
             x_desc: x_label,
             y_desc: &data.y_label,
-            x: x.clone(),
-            y: y.clone(),
+            x,
+            y,
             category_width: None,
         },
     )?;
@@ -131,7 +145,6 @@ pub fn draw_time_history<DB: DrawingBackend>(
         let (tt, lo, hi) = decimate_band(&data.t, &data.lower, &data.upper, buckets);
         let mut poly: Vec<(f64, f64)> = tt.iter().copied().zip(hi.iter().copied()).collect();
         poly.extend(tt.iter().copied().zip(lo.iter().copied()).rev());
-        let env_label = data.envelope_label.as_deref().unwrap_or("Interval bounds");
         chart
             .draw_series(std::iter::once(Polygon::new(poly, band.mix(0.22).filled())))
             .map_err(draw_err)?
@@ -147,7 +160,6 @@ pub fn draw_time_history<DB: DrawingBackend>(
         }
         if !data.nominal.is_empty() {
             let nominal = decimate_line(&data.t, &data.nominal, buckets);
-            let nom_label = data.nominal_label.as_deref().unwrap_or("Nominal");
             chart
                 .draw_series(LineSeries::new(nominal, INK.stroke_width(theme.line)))
                 .map_err(draw_err)?
@@ -157,17 +169,5 @@ pub fn draw_time_history<DB: DrawingBackend>(
     }
     draw_references(&mut chart, &theme, &data.references, |i| color(i + 1))?;
 
-    // Legend where the data is sparsest (sample the series for the decision).
-    let step = (data.t.len() / 400).max(1);
-    let pts = (0..data.t.len()).step_by(step).flat_map(|i| {
-        [
-            normalise(&x, &y, (data.t[i], data.upper[i])),
-            normalise(&x, &y, (data.t[i], data.lower[i])),
-        ]
-    });
-    let refs = data
-        .references
-        .iter()
-        .flat_map(|r| r.points.iter().map(|&p| normalise(&x, &y, p)));
-    draw_legend(&mut chart, &theme, legend_corner(pts.chain(refs)))
+    draw_legend(&mut chart, &theme, legend_pos)
 }

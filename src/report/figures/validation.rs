@@ -109,10 +109,11 @@ pub fn draw_validation<DB: DrawingBackend>(
     let (w, h) = area.dim_in_pixel();
     let theme = Theme::for_size(w, h);
     area.fill(&WHITE).map_err(draw_err)?;
+    let top = area.margin(theme.margin, 0, 0, 0);
     let body = if data.title.is_empty() {
-        area.clone()
+        top
     } else {
-        area.titled(&data.title, theme.title_style())
+        top.titled(&data.title, theme.title_style())
             .map_err(draw_err)?
     };
     let (rows, cols) = grid(data.panels.len());

@@ -1,0 +1,173 @@
+//! Sample data shared by the report tests (realistic shapes, made up numbers).
+#![allow(dead_code)]
+
+use geartol::report::*;
+
+pub fn time_history() -> TimeHistoryData {
+    let n = 2000;
+    let t: Vec<f64> = (0..n).map(|i| i as f64 * 2e-5).collect();
+    let nominal: Vec<f64> = t
+        .iter()
+        .map(|&t| 1500.0 + 180.0 * (2.0 * std::f64::consts::PI * 1250.0 * t).sin())
+        .collect();
+    let lower: Vec<f64> = nominal.iter().map(|v| v - 60.0 - 0.05 * (v - 1500.0).abs()).collect();
+    let upper: Vec<f64> = nominal.iter().map(|v| v + 70.0 + 0.08 * (v - 1500.0).abs()).collect();
+    let mut d = TimeHistoryData::new(
+        "Dynamic mesh force, 5 % deviation rate",
+        "Mesh force F_m [N]",
+        t,
+        lower,
+        nominal,
+        upper,
+    );
+    d.references.push(ReferenceSeries::markers(
+        "Song et al. 2025, Fig. 6 (digitised)",
+        vec![(0.0002, 1780.0), (0.0006, 1260.0), (0.001, 1760.0), (0.0014, 1240.0)],
+    ));
+    d
+}
+
+pub fn bounds_vs_rate() -> BoundsVsRateData {
+    let rates = vec![1.0, 2.0, 3.0, 4.0, 5.0];
+    let band = |base: f64, slope: f64, label: &str| RateBand {
+        label: label.into(),
+        lower: rates.iter().map(|r| base - slope * r).collect(),
+        nominal: rates.iter().map(|_| base).collect(),
+        upper: rates.iter().map(|r| base + 1.2 * slope * r).collect(),
+    };
+    BoundsVsRateData {
+        title: "Natural frequency bounds vs deviation rate".into(),
+        x_label: None,
+        y_label: "Natural frequency [Hz]".into(),
+        rates: rates.clone(),
+        bands: vec![
+            band(1250.0, 14.0, "f1"),
+            band(2100.0, 22.0, "f3"),
+            band(2900.0, 30.0, "f5"),
+        ],
+        references: vec![],
+    }
+}
+
+pub fn tornado() -> TornadoData {
+    TornadoData {
+        title: "Sensitivity of the RMS transmission error".into(),
+        x_label: "RMS transmission error [µm]".into(),
+        nominal: 4.2,
+        bars: vec![
+            TornadoBar { name: "Half backlash b [µm]".into(), low: 4.0, high: 4.5 },
+            TornadoBar { name: "Mesh stiffness k_m [N/m]".into(), low: 3.1, high: 5.6 },
+            TornadoBar { name: "Bearing clearance c_b [µm]".into(), low: 4.1, high: 4.25 },
+            TornadoBar { name: "Eccentricity e_p [µm]".into(), low: 3.8, high: 4.9 },
+            TornadoBar { name: "Damping ratio ζ [-]".into(), low: 4.35, high: 4.1 },
+            TornadoBar { name: "A very long parameter name that must be shortened to fit the chart".into(), low: 4.15, high: 4.27 },
+        ],
+        max_bars: None,
+        low_label: None,
+        high_label: None,
+    }
+}
+
+pub fn validation() -> ValidationData {
+    let panel = |name: &str, unit: &str, scale: f64, noise: f64| {
+        let truth: Vec<f64> = (0..60).map(|i| scale * (1.0 + 0.3 * ((i as f64) * 0.7).sin())).collect();
+        let surrogate = truth
+            .iter()
+            .enumerate()
+            .map(|(i, t)| t + noise * scale * ((i as f64) * 1.3).cos())
+            .collect();
+        ValidationPanel { output: name.into(), unit: unit.into(), truth, surrogate }
+    };
+    ValidationData {
+        title: "Chebyshev surrogate vs true model (60 Sobol points)".into(),
+        panels: vec![
+            panel("Mean mesh force", "N", 1500.0, 0.004),
+            panel("RMS TE", "µm", 4.0, 0.02),
+            panel("f1", "Hz", 1250.0, 0.001),
+        ],
+    }
+}
+
+pub fn range_comparison() -> RangeComparisonData {
+    let item = |name: &str, b: (f64, f64), r: (f64, f64), n: f64| RangeItem {
+        name: name.into(),
+        bound: b,
+        reference: r,
+        nominal: Some(n),
+    };
+    RangeComparisonData {
+        title: "Interval bound vs brute-force range of the mean mesh force".into(),
+        x_label: "Mean mesh force [N]".into(),
+        items: vec![
+            item("1 % deviation", (1480.0, 1522.0), (1483.0, 1519.0), 1500.0),
+            item("3 % deviation", (1440.0, 1566.0), (1447.0, 1556.0), 1500.0),
+            item("5 % deviation", (1402.0, 1610.0), (1398.0, 1595.0), 1500.0),
+        ],
+        bound_label: None,
+        reference_label: None,
+    }
+}
+
+pub fn pareto() -> ParetoData {
+    let front: Vec<(f64, f64)> = (0..12)
+        .map(|i| {
+            let x = 4.0 + i as f64 * 1.0;
+            (x, 20.0 + 400.0 / x)
+        })
+        .collect();
+    let dominated = (0..30)
+        .map(|i| {
+            let x = 4.5 + (i % 11) as f64;
+            (x, 30.0 + 400.0 / x + (i as f64 * 3.7) % 25.0)
+        })
+        .collect();
+    ParetoData {
+        title: "Cost vs limit on the RMS transmission error".into(),
+        x_label: "Limit on RMS TE [µm]".into(),
+        y_label: "Relative manufacturing cost [-]".into(),
+        front,
+        dominated,
+        chosen: Some(ChosenDesign { x: 8.0, y: 70.0, label: "Chosen: 8 µm, cost 70".into() }),
+        front_label: None,
+    }
+}
+
+pub fn allocation() -> AllocationData {
+    AllocationData {
+        title: "Allocated tolerances".into(),
+        x_label: "Half-width / allowed range [%]".into(),
+        categories: vec![
+            "Half backlash b".into(),
+            "Mesh stiffness k_m".into(),
+            "Bearing clearance c_b".into(),
+            "Eccentricity e_p".into(),
+        ],
+        series: vec![
+            BarSeries { label: "Equal split".into(), values: vec![50.0, 50.0, 50.0, 50.0] },
+            BarSeries { label: "Allocated".into(), values: vec![82.0, 12.5, 95.0, 33.3] },
+        ],
+        reference: Some(ReferenceLine { value: 100.0, label: "Allowed range".into() }),
+        value_digits: None,
+    }
+}
+
+/// One figure of each type.
+pub fn all_figures() -> Vec<Figure> {
+    vec![
+        Figure::new("time_history", "Mesh force envelope.", FigureKind::TimeHistory(time_history())),
+        Figure::new("bounds_vs_rate", "Bounds vs rate.", FigureKind::BoundsVsRate(bounds_vs_rate())),
+        Figure::new("tornado", "Tornado.", FigureKind::Tornado(tornado())),
+        Figure::new("validation", "Surrogate validation.", FigureKind::Validation(validation())),
+        Figure::new("range_comparison", "Bound vs brute force.", FigureKind::RangeComparison(range_comparison())),
+        Figure::new("pareto", "Pareto front.", FigureKind::Pareto(pareto())),
+        Figure::new("allocation", "Allocation.", FigureKind::Allocation(allocation())),
+    ]
+}
+
+/// Write the PNGs to `$REPORT_DUMP_DIR` if set (for looking at them by eye).
+pub fn dump(name: &str, bytes: &[u8]) {
+    if let Ok(dir) = std::env::var("REPORT_DUMP_DIR") {
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(std::path::Path::new(&dir).join(name), bytes).unwrap();
+    }
+}
