@@ -1,5 +1,5 @@
 //! The yi2019 preset against the ROSS reproduction of Yi et al. (2019) (MODEL.md §9) and Yi's digitised
-//! curves (`../shared/reference/yi2019_*.csv`).
+//! curves (`reference/yi2019_*.csv`, copied from the shared reference folder).
 
 use geartol::model::{GearBearing, Preset};
 use geartol::simulate::series::Channel;
@@ -26,7 +26,7 @@ fn rel(a: f64, b: f64) -> f64 {
 
 #[test]
 fn yi2019_means_within_half_percent_of_ross() {
-    // ROSS test-suite means at 1000 rpm, no gravity (../shared/reference/paper_values.toml,
+    // ROSS test-suite means at 1000 rpm, no gravity (reference/paper_values.toml,
     // [yi2019_reference_means]). The issue asks for 0.5 %.
     let r = yi_response(0.0, &SimSettings::default());
     let m = &r.metrics;
@@ -71,7 +71,7 @@ fn yi2019_steady_ranges_within_1um_of_ross() {
 
 fn reference_csv(name: &str) -> Vec<(f64, f64)> {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../shared/reference")
+        .join("reference")
         .join(name);
     let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     text.lines()

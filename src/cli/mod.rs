@@ -5,6 +5,7 @@
 //! Data goes to stdout (tables or `--json`), messages and progress to stderr.
 
 pub mod model_cmds;
+pub mod study_cmds;
 
 use clap::{Parser, Subcommand};
 use std::fmt;
@@ -120,6 +121,21 @@ pub enum Command {
         #[arg(long, value_name = "FILE")]
         csv: Option<std::path::PathBuf>,
     },
+    /// Validate a study file without running it.
+    Check {
+        /// Study file (TOML).
+        file: std::path::PathBuf,
+    },
+    /// Run a study and write its report folder (results.json, figures, report.html, CSVs).
+    Run {
+        /// Study file (TOML).
+        file: std::path::PathBuf,
+        #[command(flatten)]
+        cache: study_cmds::CacheArgs,
+        /// Print a JSON summary on stdout.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 /// Runs the parsed command.
@@ -133,6 +149,8 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
             json,
             csv,
         }) => model_cmds::simulate(&model, rpm, json, csv.as_deref()),
+        Some(Command::Check { file }) => study_cmds::check(&file),
+        Some(Command::Run { file, cache, json }) => study_cmds::run(&file, &cache, json),
         None => model_cmds::modes(
             &ModelArgs {
                 preset: "song2025".into(),

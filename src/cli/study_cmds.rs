@@ -1,0 +1,134 @@
+//! `check` and `run`: study files from the command line, with progress bars on stderr.
+
+use super::CliError;
+use geartol::study::cache::Cache;
+use geartol::study::run::{run_study, RunError};
+use geartol::study::Study;
+use indicatif::{ProgressBar, ProgressStyle};
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+/// Cache options shared by the commands that evaluate the model.
+#[derive(clap::Args, Debug, Clone)]
+pub struct CacheArgs {
+    /// Do not read or write the evaluation cache.
+    #[arg(long)]
+    pub no_cache: bool,
+    /// Cache folder (default: $GEARTOL_CACHE_DIR, else .geartol-cache).
+    #[arg(long, value_name = "DIR")]
+    pub cache_dir: Option<PathBuf>,
+    /// No progress bars.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+impl CacheArgs {
+    pub fn cache(&self) -> Option<Cache> {
+        (!self.no_cache).then(|| Cache::locate(self.cache_dir.as_deref()))
+    }
+}
+
+pub fn load(path: &Path) -> Result<Study, CliError> {
+    Study::load(path).map_err(CliError::bad_input)
+}
+
+pub fn check(path: &Path) -> Result<(), CliError> {
+    let s = load(path)?;
+    eprintln!(
+        "{}: ok — study '{}', {} uncertain parameter(s), {} speed(s), report folder {}",
+        path.display(),
+        s.name,
+        s.uncertain.len(),
+        s.speeds_rpm.len(),
+        s.output_dir.display()
+    );
+    Ok(())
+}
+
+/// A progress reporter: one bar per stage, on stderr.
+pub struct Bars {
+    quiet: bool,
+    current: Mutex<Option<(String, ProgressBar)>>,
+}
+
+impl Bars {
+    pub fn new(quiet: bool) -> Self {
+        Self {
+            quiet,
+            current: Mutex::new(None),
+        }
+    }
+
+    pub fn update(&self, stage: &str, done: usize, total: usize) {
+        if self.quiet {
+            return;
+        }
+        let mut cur = self.current.lock().unwrap_or_else(|e| e.into_inner());
+        let same = cur.as_ref().is_some_and(|(s, _)| s == stage);
+        if !same {
+            if let Some((_, bar)) = cur.take() {
+                bar.finish();
+            }
+            let bar = ProgressBar::new(total as u64);
+            bar.set_style(
+                ProgressStyle::with_template(
+                    "{msg:<40} [{bar:30}] {pos}/{len} evaluations, ETA {eta}",
+                )
+                .expect("valid template")
+                .progress_chars("=> "),
+            );
+            bar.set_message(stage.to_string());
+            *cur = Some((stage.to_string(), bar));
+        }
+        if let Some((_, bar)) = cur.as_ref() {
+            bar.set_position(done as u64);
+        }
+    }
+
+    pub fn finish(&self) {
+        if let Some((_, bar)) = self
+            .current
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .take()
+        {
+            bar.finish();
+        }
+    }
+}
+
+pub fn run(path: &Path, cache_args: &CacheArgs, json_out: bool) -> Result<(), CliError> {
+    let study = load(path)?;
+    let cache = cache_args.cache();
+    let bars = Bars::new(cache_args.quiet);
+    let result = run_study(&study, cache.as_ref(), &|s, d, t| bars.update(s, d, t));
+    bars.finish();
+    let summary = result.map_err(|e| match e {
+        RunError::Report(_) => CliError::numerical(e),
+        RunError::Analysis(ref a) => match a {
+            geartol::study::analysis::AnalysisError::Setup(_) => CliError::bad_input(e),
+            _ => CliError::numerical(e),
+        },
+    })?;
+    if json_out {
+        let v = serde_json::json!({
+            "study": study.name,
+            "report_dir": summary.written.dir,
+            "files": summary.written.files,
+            "flags": summary.flags,
+        });
+        println!("{}", serde_json::to_string_pretty(&v).expect("JSON"));
+    } else {
+        eprintln!(
+            "wrote {} ({} files){}",
+            summary.written.dir.display(),
+            summary.written.files.len(),
+            if summary.flags > 0 {
+                format!("; {} flag(s): see report.html", summary.flags)
+            } else {
+                String::new()
+            }
+        );
+    }
+    Ok(())
+}

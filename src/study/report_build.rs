@@ -1,0 +1,532 @@
+//! Turns a study's results into the report folder's content: results.json, figures (SVG + PNG),
+//! report.html and envelope CSVs. Reads results only; runs no model and no solver.
+
+use super::analysis::{AnalysisResults, BoundSeries, SpeedResults};
+use super::paper::PaperRow;
+use super::validate::Study;
+use crate::report::{
+    envelope_csv, BoundsVsRateData, Cell, Comparison, ComparisonRow, CsvFile, Figure, FigureKind,
+    Flag, KeyValueTable, RangeComparisonData, RangeItem, RateBand, Report, ReportBundle,
+    ResultsJson, Section, Table, TimeHistoryData, TornadoBar, TornadoData, ValidationData,
+    ValidationPanel,
+};
+use crate::simulate::metrics::metric_spec;
+use serde_json::json;
+
+/// Human label of an output name.
+pub fn output_label(name: &str) -> String {
+    if let Some(i) = name.strip_prefix('f').and_then(|s| s.strip_suffix("_hz")) {
+        return format!("natural frequency f{i}");
+    }
+    metric_spec(name).map_or_else(|| name.to_string(), |m| m.doc.to_string())
+}
+
+fn rates_pct(r: &AnalysisResults) -> Vec<f64> {
+    r.rates.iter().map(|x| x * 100.0).collect()
+}
+
+fn band(s: &BoundSeries) -> RateBand {
+    RateBand {
+        label: s.name.clone(),
+        lower: s.lower.clone(),
+        nominal: vec![s.nominal; s.lower.len()],
+        upper: s.upper.clone(),
+    }
+}
+
+fn rate_figure(
+    name: String,
+    title: String,
+    unit: &str,
+    r: &AnalysisResults,
+    s: &BoundSeries,
+) -> Figure {
+    Figure::new(
+        name,
+        format!("{title}: scan bounds of the Chebyshev surrogate over nominal·(1 ± r), true-model nominal line."),
+        FigureKind::BoundsVsRate(BoundsVsRateData {
+            title,
+            x_label: Some(format!("Deviation rate of {} [%]", r.parameters.iter().map(|p| p.key.as_str()).collect::<Vec<_>>().join(", "))),
+            y_label: format!("{} [{unit}]", output_label(&s.name)),
+            rates: rates_pct(r),
+            bands: vec![band(s)],
+            references: vec![],
+        }),
+    )
+}
+
+fn speed_tag(sp: &SpeedResults) -> String {
+    format!("{:.0}rpm", sp.speed_rpm)
+}
+
+/// The figures of a study.
+pub fn figures(study: &Study, r: &AnalysisResults) -> Vec<Figure> {
+    let mut figs = Vec::new();
+    for sp in &r.speeds {
+        let tag = speed_tag(sp);
+        if let Some(modes) = &study.natural_frequency_modes {
+            for &m in modes {
+                let s = &sp.natural_frequencies[(m - 1) as usize];
+                figs.push(rate_figure(
+                    format!("natural_frequency_f{m}"),
+                    format!("Natural frequency f{m} vs deviation rate"),
+                    "Hz",
+                    r,
+                    s,
+                ));
+            }
+        }
+        for s in &sp.mean_values {
+            figs.push(rate_figure(
+                format!("mean_{}_{tag}", s.name),
+                format!("{} at {:.0} rpm", output_label(&s.name), sp.speed_rpm),
+                &s.unit,
+                r,
+                s,
+            ));
+        }
+        for e in &sp.envelopes {
+            let mut th = TimeHistoryData::new(
+                format!(
+                    "{} envelope, ±{:.0} %, {:.0} rpm",
+                    e.channel,
+                    e.rate * 100.0,
+                    sp.speed_rpm
+                ),
+                format!("{} [{}]", e.channel, e.unit),
+                e.t_s.clone(),
+                e.lower.clone(),
+                e.nominal.clone(),
+                e.upper.clone(),
+            );
+            th.envelope_label = Some(format!("interval bounds (±{:.0} %)", e.rate * 100.0));
+            th.nominal_label = Some("nominal (true model)".into());
+            figs.push(Figure::new(
+                format!("envelope_{}_{tag}", e.channel),
+                format!(
+                    "Pointwise envelope of {} over the steady window at the widest deviation rate.",
+                    e.channel
+                ),
+                FigureKind::TimeHistory(th),
+            ));
+        }
+        // Tornado: with one parameter, rank the outputs by relative width; with several, rank the
+        // parameters' one-at-a-time widths of the first output.
+        let scalar: Vec<_> = sp
+            .sensitivity
+            .iter()
+            .filter(|s| {
+                study.natural_frequency_modes.is_some() && s.output.ends_with("_hz")
+                    || study.mean_value_metrics.contains(&s.output)
+            })
+            .collect();
+        if !scalar.is_empty() {
+            let bars = if study.uncertain.len() == 1 {
+                scalar
+                    .iter()
+                    .map(|s| {
+                        let (_, lo, hi) = &s.one_at_a_time[0];
+                        TornadoBar {
+                            name: s.output.clone(),
+                            low: (lo / s.nominal - 1.0) * 100.0,
+                            high: (hi / s.nominal - 1.0) * 100.0,
+                        }
+                    })
+                    .collect()
+            } else {
+                scalar[0]
+                    .one_at_a_time
+                    .iter()
+                    .map(|(k, lo, hi)| TornadoBar {
+                        name: k.clone(),
+                        low: (lo / scalar[0].nominal - 1.0) * 100.0,
+                        high: (hi / scalar[0].nominal - 1.0) * 100.0,
+                    })
+                    .collect()
+            };
+            figs.push(Figure::new(
+                format!("tornado_{tag}"),
+                "Sensitivity ranking at the widest deviation rate: change of each output relative to its nominal.",
+                FigureKind::Tornado(TornadoData {
+                    title: format!("Sensitivity at ±{:.0} %, {:.0} rpm", r.rates.last().unwrap_or(&0.0) * 100.0, sp.speed_rpm),
+                    x_label: "Change relative to nominal [%]".into(),
+                    nominal: 0.0,
+                    bars,
+                    max_bars: Some(12),
+                    low_label: Some("lower bound".into()),
+                    high_label: Some("upper bound".into()),
+                }),
+            ));
+        }
+        if !sp.validation.is_empty() {
+            figs.push(Figure::new(
+                format!("validation_{tag}"),
+                "Surrogate against the true model at the brute-force validation points (widest deviation rate).",
+                FigureKind::Validation(ValidationData {
+                    title: format!("Surrogate vs true model, {:.0} rpm", sp.speed_rpm),
+                    panels: sp
+                        .validation
+                        .iter()
+                        .take(6)
+                        .map(|v| ValidationPanel {
+                            output: v.output.clone(),
+                            unit: v.unit.clone(),
+                            truth: v.true_values.clone(),
+                            surrogate: v.surrogate_values.clone(),
+                        })
+                        .collect(),
+                }),
+            ));
+            figs.push(Figure::new(
+                format!("bounds_vs_brute_force_{tag}"),
+                "Interval bound (surrogate scan) against the brute-force range of the true model, relative to the nominal.",
+                FigureKind::RangeComparison(RangeComparisonData {
+                    title: format!("Bounds vs brute force, {:.0} rpm", sp.speed_rpm),
+                    x_label: "Relative to nominal [%]".into(),
+                    items: sp
+                        .validation
+                        .iter()
+                        .map(|v| {
+                            let nom = sp
+                                .sensitivity
+                                .iter()
+                                .find(|s| s.output == v.output)
+                                .map_or(1.0, |s| s.nominal);
+                            let rel = |x: f64| (x / nom - 1.0) * 100.0;
+                            RangeItem {
+                                name: v.output.clone(),
+                                bound: (rel(v.surrogate_lower), rel(v.surrogate_upper)),
+                                reference: (rel(v.true_lower), rel(v.true_upper)),
+                                nominal: Some(0.0),
+                            }
+                        })
+                        .collect(),
+                    bound_label: None,
+                    reference_label: None,
+                }),
+            ));
+        }
+    }
+    figs
+}
+
+fn bound_table(caption: String, rates: &[f64], series: &[BoundSeries]) -> Table {
+    let mut rows = Vec::new();
+    for s in series {
+        for (i, r) in rates.iter().enumerate() {
+            rows.push(vec![
+                Cell::from(s.name.clone()),
+                Cell::from(s.unit.clone()),
+                Cell::from(r * 100.0),
+                Cell::from(s.lower[i]),
+                Cell::from(s.nominal),
+                Cell::from(s.upper[i]),
+                Cell::from(s.inclusion_lower[i]),
+                Cell::from(s.inclusion_upper[i]),
+            ]);
+        }
+    }
+    Table {
+        caption,
+        headers: ["output", "unit", "rate [%]", "lower", "nominal", "upper", "inclusion lower (eq 24)", "inclusion upper (eq 25)"]
+            .map(String::from)
+            .to_vec(),
+        rows,
+        precision: 6,
+        note: Some("lower/upper: scan bounds of the surrogate over the sub-box; inclusion: eqs 24–25 re-expanded on the sub-box (guaranteed to contain the polynomial's range, wider).".into()),
+    }
+}
+
+/// Flags for the top of the report.
+pub fn flags(r: &AnalysisResults) -> Vec<Flag> {
+    let mut f = Vec::new();
+    for sp in &r.speeds {
+        for w in &sp.fit_warnings {
+            f.push(Flag::warning(format!(
+                "{} rpm: fit quality: {w}",
+                sp.speed_rpm
+            )));
+        }
+        for v in sp.validation.iter().filter(|v| !v.ok) {
+            f.push(Flag::warning(format!(
+                "{} rpm: {} bound differs from the brute-force range by {:.2} % of its width (+1 % nominal): surrogate [{:.6}, {:.6}] vs true [{:.6}, {:.6}]",
+                sp.speed_rpm, v.output, v.relative_error * 100.0, v.surrogate_lower, v.surrogate_upper, v.true_lower, v.true_upper
+            )));
+        }
+        for e in &sp.excluded_points {
+            f.push(Flag::warning(format!("excluded point: {e}")));
+        }
+    }
+    f
+}
+
+/// Everything that goes into the report folder.
+pub fn bundle(
+    study: &Study,
+    r: &AnalysisResults,
+    paper: &[PaperRow],
+    extra: serde_json::Value,
+) -> ReportBundle {
+    let figs = figures(study, r);
+    let mut tables = Vec::new();
+    for sp in &r.speeds {
+        if study.natural_frequency_modes.is_some() {
+            tables.push(bound_table(
+                format!(
+                    "Natural-frequency bounds vs deviation rate ({} rpm linearisation)",
+                    sp.speed_rpm
+                ),
+                &r.rates,
+                &sp.natural_frequencies,
+            ));
+        }
+        if !sp.mean_values.is_empty() {
+            tables.push(bound_table(
+                format!(
+                    "Mean-value intervals vs deviation rate, {} rpm",
+                    sp.speed_rpm
+                ),
+                &r.rates,
+                &sp.mean_values,
+            ));
+        }
+        if !sp.validation.is_empty() {
+            tables.push(Table {
+                caption: format!("Validation at the widest rate, {} rpm: surrogate bound vs brute-force range of the true model", sp.speed_rpm),
+                headers: ["output", "unit", "surrogate lower", "surrogate upper", "true lower", "true upper", "error [% of width + 1 % nominal]", "ok"].map(String::from).to_vec(),
+                rows: sp
+                    .validation
+                    .iter()
+                    .map(|v| {
+                        vec![
+                            Cell::from(v.output.clone()),
+                            Cell::from(v.unit.clone()),
+                            Cell::from(v.surrogate_lower),
+                            Cell::from(v.surrogate_upper),
+                            Cell::from(v.true_lower),
+                            Cell::from(v.true_upper),
+                            Cell::from(v.relative_error * 100.0),
+                            Cell::from(if v.ok { "yes" } else { "NO" }),
+                        ]
+                    })
+                    .collect(),
+                precision: 6,
+                note: Some(format!("{} true-model points; flagged above {:.1} %.", sp.validation.first().map_or(0, |v| v.true_values.len()), study.warn_relative_error * 100.0)),
+            });
+        }
+        let sens: Vec<_> = sp.sensitivity.iter().collect();
+        if !sens.is_empty() {
+            let mut headers = vec![
+                "output".to_string(),
+                "unit".into(),
+                "nominal".into(),
+                "relative width [%]".into(),
+            ];
+            for u in &study.uncertain {
+                headers.push(format!("main effect {}", u.key));
+                headers.push(format!("total effect {}", u.key));
+            }
+            tables.push(Table {
+                caption: format!("Sensitivity at the widest rate, {} rpm (relative width of the bound; Sobol indices of the surrogate, uniform measure)", sp.speed_rpm),
+                headers,
+                rows: sens
+                    .iter()
+                    .map(|s| {
+                        let mut row = vec![Cell::from(s.output.clone()), Cell::from(s.unit.clone()), Cell::from(s.nominal), Cell::from(s.relative_width * 100.0)];
+                        for (a, b) in s.main_effect.iter().zip(&s.total_effect) {
+                            row.push(Cell::from(*a));
+                            row.push(Cell::from(*b));
+                        }
+                        row
+                    })
+                    .collect(),
+                precision: 5,
+                note: None,
+            });
+        }
+        let stats: Vec<_> = sp.evaluations.iter().collect();
+        tables.push(Table {
+            caption: format!(
+                "True-model evaluations, {} rpm (nominal, surrogate design, validation)",
+                sp.speed_rpm
+            ),
+            headers: [
+                "batch",
+                "points",
+                "from cache",
+                "computed",
+                "corrupt entries recomputed",
+                "failed",
+            ]
+            .map(String::from)
+            .to_vec(),
+            rows: stats
+                .iter()
+                .zip(["nominal", "surrogate design", "validation"])
+                .map(|(s, n)| {
+                    vec![
+                        Cell::from(n),
+                        Cell::from(s.points),
+                        Cell::from(s.cache_hits),
+                        Cell::from(s.computed),
+                        Cell::from(s.corrupt_entries_recomputed),
+                        Cell::from(s.failed),
+                    ]
+                })
+                .collect(),
+            precision: 4,
+            note: None,
+        });
+    }
+    let mut csv_files = Vec::new();
+    for sp in &r.speeds {
+        for e in &sp.envelopes {
+            if let Ok(text) = envelope_csv(&e.unit, &e.t_s, &e.lower, &e.nominal, &e.upper) {
+                csv_files.push(CsvFile {
+                    name: format!("envelope_{}_{}", e.channel, speed_tag(sp)),
+                    contents: text,
+                });
+            }
+        }
+    }
+    let mut inputs = vec![KeyValueTable {
+        caption: "Study".into(),
+        rows: vec![
+            (
+                "file".into(),
+                Cell::from(study.source_path.display().to_string()),
+            ),
+            ("model preset".into(), Cell::from(study.preset.clone())),
+            (
+                "speeds [rpm]".into(),
+                Cell::from(
+                    study
+                        .speeds_rpm
+                        .iter()
+                        .map(|s| s.to_string())
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                ),
+            ),
+            (
+                "surrogate".into(),
+                Cell::from(format!(
+                    "order {} {} basis, {} fit",
+                    r.order, r.basis, r.fit_method
+                )),
+            ),
+            (
+                "transient / window".into(),
+                Cell::from(format!(
+                    "{} s / {} revolution(s), {} samples per mesh period",
+                    study.settings.transient_s,
+                    study.settings.window_revolutions,
+                    study.settings.samples_per_mesh_period
+                )),
+            ),
+            (
+                "integrator tolerances".into(),
+                Cell::from(format!(
+                    "rtol {:e}, atol {:e} (scaled state)",
+                    study.settings.rtol, study.settings.atol
+                )),
+            ),
+        ],
+        precision: 6,
+    }];
+    if !study.overrides.is_empty() {
+        inputs.push(KeyValueTable {
+            caption: "Parameter overrides".into(),
+            rows: study
+                .overrides
+                .iter()
+                .map(|(k, v)| (k.clone(), Cell::from(v.clone())))
+                .collect(),
+            precision: 6,
+        });
+    }
+    inputs.push(KeyValueTable {
+        caption: "Uncertain parameters (key unit)".into(),
+        rows: study
+            .uncertain
+            .iter()
+            .map(|u| {
+                (
+                    format!("{} [{}]", u.key, u.unit),
+                    Cell::from(format!(
+                        "nominal {}; rates {:?}; widest box [{}, {}]",
+                        u.nominal,
+                        u.rates,
+                        u.boxes.last().map_or(0.0, |b| b.0),
+                        u.boxes.last().map_or(0.0, |b| b.1)
+                    )),
+                )
+            })
+            .collect(),
+        precision: 6,
+    });
+    let report = Report {
+        title: study.title.clone(),
+        subtitle: Some(format!(
+            "Study '{}' — geartol {}",
+            study.name,
+            env!("CARGO_PKG_VERSION")
+        )),
+        flags: flags(r),
+        inputs,
+        method: method_sections(study),
+        tables,
+        figures: vec![],
+        comparison: (!paper.is_empty()).then(|| Comparison {
+            caption: "Comparison with Song et al. (2025)".into(),
+            rows: paper
+                .iter()
+                .map(|p| ComparisonRow {
+                    quantity: p.quantity.clone(),
+                    unit: p.unit.clone(),
+                    ours: p.ours,
+                    theirs: p.theirs,
+                    why: p.why.clone(),
+                })
+                .collect(),
+            precision: 5,
+        }),
+        footer: None,
+    };
+    let results = json!({
+        "geartol_version": env!("CARGO_PKG_VERSION"),
+        "study": study,
+        "analyses": r,
+        "paper_comparison": paper,
+        "flags": flags(r).iter().map(|f| f.message.clone()).collect::<Vec<_>>(),
+        "extra": extra,
+    });
+    ReportBundle {
+        results_json: Some(ResultsJson::Value(results)),
+        figures: figs,
+        report: Some(report),
+        csv_files,
+    }
+}
+
+/// The method and assumptions section.
+pub fn method_sections(study: &Study) -> Vec<Section> {
+    vec![
+        Section {
+            heading: "Model".into(),
+            paragraphs: vec![
+                "6-DOF spur gear pair (x, y, θ of pinion and gear) on its supports, paper eq 4, with the readings of MODEL.md: module 10 mm (Table 1 prints 30), speeds in rpm, half backlash b = b0 + R[inv α − inv α0] (eq 15), mesh force with the full gradient of δ ∓ b (eq 10), mesh damping eq 14 with the stray R read as a fraction bar.".into(),
+                "Mesh stiffness by the potential energy method (Hertz, bending, shear, axial compression, Sainsot fillet foundation, root-below-base-circle correction), tabulated over mesh phase and centre distance; ball bearings with radial clearance and rotating cage (eq 12), K_b = 5e9 N/m^1.5 calibrated (Table 1's 2e8 gives ~230 µm mean backlash against the paper's ~84 µm).".into(),
+                format!("Preset '{}'. Each simulation starts at the static equilibrium, discards a {} s transient and evaluates a whole number of pinion and gear revolutions.", study.preset, study.settings.transient_s),
+            ],
+        },
+        Section {
+            heading: "Interval method".into(),
+            paragraphs: vec![
+                "Chebyshev interval method (Wu et al. 2013; paper eqs 16–25): a Chebyshev polynomial surrogate of every output is fitted over the widest box; the bounds of each narrower box are the scan bounds of the same polynomial on that centred sub-box (a dense grid plus projected-Newton polishing). The inclusion bound of eqs 24–25 is listed beside them: it always contains the polynomial's range but overestimates it.".into(),
+                "Envelopes of time histories are pointwise bounds at each sample time of the steady window, fitted with the same design.".into(),
+                "Validation: at the widest rate the true model is evaluated by brute force and its range compared with the surrogate bound; outputs whose error exceeds the threshold are flagged at the top of this page.".into(),
+            ],
+        },
+    ]
+}
