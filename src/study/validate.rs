@@ -137,6 +137,24 @@ fn validate(src: &Source, f: StudyFile) -> Result<Study, StudyError> {
         ));
     }
     params.validate().map_err(|e| src.error("model.set", e))?;
+    // Geometry (eq 3 defined, contact ratio ≥ 1): blame the first geometric override, else the preset.
+    if let Err(e) = crate::model::geometry::GearPair::new(
+        params.pinion_teeth,
+        params.gear_teeth,
+        params.module,
+        params.pressure_angle,
+        params.centre_distance,
+    ) {
+        let geometric = ["module_mm", "pinion_teeth", "gear_teeth", "pressure_angle_deg", "centre_distance_mm"];
+        let (span, key) = f
+            .model
+            .set
+            .keys()
+            .find(|k| geometric.contains(&k.get_ref().as_str()))
+            .map(|k| (k.span(), format!("model.set.{}", k.get_ref())))
+            .unwrap_or((f.model.preset.span(), "model.preset".into()));
+        return Err(src.error_at(&span, &key, format!("impossible geometry: {e}")));
+    }
 
     let speeds = f.operating.speeds_rpm.get_ref().clone();
     if speeds.is_empty() {

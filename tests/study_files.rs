@@ -1,0 +1,120 @@
+//! Study files end to end: bad files are rejected with file, line and key (exit 2, nothing written);
+//! a valid study writes its report folder.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn temp_dir(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("geartol-study-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn geartol(dir: &Path, args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_geartol"))
+        .current_dir(dir)
+        .args(args)
+        .output()
+        .expect("run geartol");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+const GOOD: &str = r#"schema_version = 1
+name = "t"
+[model]
+preset = "yi2019"
+[operating]
+speeds_rpm = [1000]
+[[uncertain]]
+parameter = "half_backlash_um"
+deviation_rates = [0.1, 0.2]
+[analyses.mean_value_intervals]
+metrics = ["half_backlash_mean_um"]
+"#;
+
+/// (description, file text, expected line, text the message must contain)
+fn bad_cases() -> Vec<(&'static str, String, usize, &'static str)> {
+    vec![
+        ("unknown key", GOOD.replace("speeds_rpm = [1000]", "speeds_rpm = [1000]\nbogus = 3"), 7, "bogus"),
+        ("wrong type", GOOD.replace("[1000]", "\"fast\""), 6, "speeds_rpm"),
+        ("negative rate", GOOD.replace("[0.1, 0.2]", "[0.1, -0.2]"), 9, "deviation_rates"),
+        ("unknown metric", GOOD.replace("half_backlash_mean_um\"]", "nope\"]"), 11, "unknown metric 'nope'"),
+        ("unknown channel", format!("{GOOD}[analyses.response_envelopes]\nchannels = [\"warp\"]\n"), 13, "unknown channel 'warp'"),
+        ("unknown parameter", GOOD.replace("\"half_backlash_um\"\n", "\"half_backlash\"\n"), 8, "half_backlash_um"),
+        ("unknown preset", GOOD.replace("yi2019", "nope"), 4, "unknown preset"),
+        ("bad override", GOOD.replace("preset = \"yi2019\"", "preset = \"yi2019\"\nset = { pinion_mass_kg = -2 }"), 5, "pinion_mass_kg"),
+        ("schema version", GOOD.replace("schema_version = 1", "schema_version = 7"), 1, "schema_version"),
+        ("impossible geometry", GOOD.replace("preset = \"yi2019\"", "preset = \"yi2019\"\nset = { module_mm = 30 }"), 5, "model.set.module_mm"),
+        ("truncated", GOOD[..40].to_string(), 3, "t"),
+    ]
+}
+
+#[test]
+fn bad_study_files_name_file_line_and_key_and_write_nothing() {
+    let dir = temp_dir("bad");
+    for (what, text, line, needle) in bad_cases() {
+        let file = dir.join("study.toml");
+        std::fs::write(&file, &text).unwrap();
+        for cmd in ["check", "run"] {
+            let (code, _, err) = geartol(&dir, &[cmd, "study.toml", "--quiet"][..if cmd == "check" { 2 } else { 3 }]);
+            assert_eq!(code, 2, "{what} ({cmd}): exit {code}, stderr {err}");
+            assert!(err.contains("study.toml"), "{what}: no file name in '{err}'");
+            assert!(err.contains(needle), "{what}: '{err}' lacks '{needle}'");
+            if what != "truncated" {
+                assert!(err.contains(&format!("study.toml:{line}:")), "{what}: expected line {line} in '{err}'");
+            }
+            assert!(!err.contains("panicked"), "{err}");
+            assert!(!dir.join("reports").exists(), "{what}: a report folder was written");
+        }
+    }
+}
+
+#[test]
+fn a_valid_study_writes_results_figures_and_report() {
+    let dir = temp_dir("good");
+    std::fs::write(dir.join("study.toml"), GOOD).unwrap();
+    let (code, _, err) = geartol(&dir, &["check", "study.toml"]);
+    assert_eq!(code, 0, "{err}");
+    let (code, _, err) = geartol(&dir, &["run", "study.toml", "--quiet", "--cache-dir", "cache"]);
+    assert_eq!(code, 0, "{err}");
+    let out = dir.join("reports/t");
+    let results: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
+    let rates = results["analyses"]["rates"].as_array().unwrap();
+    assert_eq!(rates.len(), 2);
+    let mv = &results["analyses"]["speeds"][0]["mean_values"][0];
+    assert_eq!(mv["name"], "half_backlash_mean_um");
+    let lo = mv["lower"].as_array().unwrap();
+    let hi = mv["upper"].as_array().unwrap();
+    let nominal = mv["nominal"].as_f64().unwrap();
+    // b grows one-for-one with b0: ±10 % and ±20 % of 50 µm around the nominal.
+    for (i, dev) in [5.0, 10.0].iter().enumerate() {
+        assert!((hi[i].as_f64().unwrap() - nominal - dev).abs() < 0.05, "{mv}");
+        assert!((nominal - lo[i].as_f64().unwrap() - dev).abs() < 0.05, "{mv}");
+    }
+    for f in ["report.html", "mean_half_backlash_mean_um_1000rpm.svg", "mean_half_backlash_mean_um_1000rpm.png"] {
+        assert!(out.join(f).exists(), "{f} missing");
+    }
+    // A rerun answers every evaluation from the cache.
+    let (code, _, err) = geartol(&dir, &["run", "study.toml", "--quiet", "--cache-dir", "cache"]);
+    assert_eq!(code, 0, "{err}");
+    let again: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
+    let strip = |v: &serde_json::Value| {
+        let mut v = v["analyses"].clone();
+        for sp in v["speeds"].as_array_mut().unwrap() {
+            sp.as_object_mut().unwrap().remove("evaluations");
+        }
+        v
+    };
+    assert_eq!(strip(&again), strip(&results), "a cached rerun changed the results");
+    let ev = &again["analyses"]["speeds"][0]["evaluations"];
+    for batch in ev.as_array().unwrap() {
+        assert_eq!(batch["computed"], 0, "rerun recomputed: {ev}");
+    }
+}
