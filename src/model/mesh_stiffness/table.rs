@@ -1,0 +1,355 @@
+//! k_m(φ, L) table with the contact-switch jump kept sharp.
+//!
+//! Layout: for each centre-distance node L_i (uniform, L_lo … L_hi) one row of
+//! `n_a + 1` samples of the (n+1)-pair piece φ ∈ [0, φ_s(L_i)] followed by `n_b + 1` samples of the
+//! n-pair piece φ ∈ [φ_s(L_i), θ_m], both uniform in a normalised coordinate t ∈ [0, 1], where
+//! φ_s(L) = (ε(L) − n) θ_m. The end samples are one-sided limits, so the jump at φ_s and the jump at the
+//! period wrap are represented exactly. Lookup: u = frac(φ/θ_m), u_s = ε(L) − n from one sqrt,
+//! piece select, t = (u − u0)/(width), bilinear in (t, L).
+
+use super::tooth::{PairComponents, PairModel, ToothModel};
+use super::{frac, MeshStiffnessError, PemSettings, PemWarning, ToothStiffnessInputs, Wheel};
+use crate::model::geometry::GearPair;
+
+/// Tabulated potential-energy mesh stiffness k_m(φ, L). Built once; `stiffness` allocates nothing.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MeshStiffnessTable {
+    model: PairModel,
+    settings: PemSettings,
+    /// Nominal centre distance L0 [m].
+    l0: f64,
+    /// Mesh angle θ_m and its inverse.
+    theta_m: f64,
+    inv_theta_m: f64,
+    /// 1 / p_b [1/m].
+    inv_pb: f64,
+    /// p_b [m].
+    pb: f64,
+    /// s_E + sqrt(r_ag² − r_bg²) [m]: ε(L) p_b = this − T1T2(L).
+    s_e_plus_cg: f64,
+    /// s_E [m].
+    s_e: f64,
+    /// sqrt(r_ag² − r_bg²) [m].
+    c_g: f64,
+    /// n: pairs in the short piece are n + 1, in the long piece n.
+    n_pairs: usize,
+    /// Table range in L [m] and node spacing.
+    l_lo: f64,
+    l_hi: f64,
+    dl: f64,
+    inv_dl: f64,
+    n_l: usize,
+    /// Intervals per piece.
+    n_a: usize,
+    n_b: usize,
+    stride: usize,
+    values: Vec<f64>,
+    warnings: Vec<PemWarning>,
+}
+
+impl MeshStiffnessTable {
+    /// Validates the inputs and builds the table.
+    pub fn new(
+        pair: &GearPair,
+        inputs: &ToothStiffnessInputs,
+        settings: &PemSettings,
+    ) -> Result<Self, MeshStiffnessError> {
+        settings.validate()?;
+        inputs.validate(pair)?;
+        let mut warnings = Vec::new();
+        let model = PairModel::new(pair, inputs, settings, &mut warnings);
+
+        let l0 = pair.centre_distance0_m;
+        let l_lo = l0 - settings.centre_distance_below_m;
+        let l_hi = l0 + settings.centre_distance_above_m;
+        let loa_lo = pair.line_of_action(l_lo)?;
+        let loa_hi = pair.line_of_action(l_hi)?;
+        let loa_0 = pair.line_of_action(l0)?;
+
+        // Path of contact must stay inside (0, T1T2) over the span: s_A smallest and T1T2 smallest at L_lo.
+        if loa_lo.s_start_m <= 0.0 || loa_lo.s_end_m >= loa_lo.t1t2_m {
+            return Err(MeshStiffnessError::Interference {
+                centre_distance_m: l_lo,
+                s_start_m: loa_lo.s_start_m,
+                s_end_m: loa_lo.s_end_m,
+                t1t2_m: loa_lo.t1t2_m,
+            });
+        }
+        // ε decreases with L: ε_max at L_lo, ε_min at L_hi. Need n < ε ≤ n + 1 throughout, n ≥ 1.
+        let eps_max = loa_lo.contact_ratio;
+        let eps_min = loa_hi.contact_ratio;
+        let n_pairs = (eps_max.ceil() as usize).saturating_sub(1);
+        if n_pairs < 1 || eps_min <= n_pairs as f64 {
+            return Err(MeshStiffnessError::ContactRatioSpan {
+                contact_ratio_min: eps_min,
+                contact_ratio_max: eps_max,
+                centre_distance_lo_m: l_lo,
+                centre_distance_hi_m: l_hi,
+            });
+        }
+        // Tip contacts must see a positive tooth thickness (α1 is largest at the own tip).
+        let c_g = (pair.r_ag * pair.r_ag - pair.r_bg * pair.r_bg).sqrt();
+        let s_e = loa_0.s_end_m;
+        check_tip(&model.pinion, Wheel::Pinion, s_e / pair.r_bp)?;
+        check_tip(&model.gear, Wheel::Gear, c_g / pair.r_bg)?;
+
+        let pb = loa_0.base_pitch_m;
+        let theta_m = pair.mesh_angle();
+        let frac0 = loa_0.contact_ratio - n_pairs as f64;
+        let n_a = ((settings.phase_points as f64 * frac0).round() as usize).max(4);
+        let n_b = settings.phase_points.saturating_sub(n_a).max(4);
+        let stride = n_a + n_b + 2;
+        let n_l = settings.centre_distance_points;
+        let dl = (l_hi - l_lo) / (n_l - 1) as f64;
+
+        let mut values = Vec::with_capacity(stride * n_l);
+        for i in 0..n_l {
+            let l = if i + 1 == n_l {
+                l_hi
+            } else {
+                l_lo + i as f64 * dl
+            };
+            let t1t2 = model.t1t2(l);
+            let s_a = t1t2 - c_g;
+            let u_s = (s_e - s_a) / pb - n_pairs as f64;
+            let km = |u: f64, pairs: usize| -> f64 {
+                (0..pairs)
+                    .map(|j| {
+                        let s = (s_a + pb * (u + j as f64)).clamp(s_a, s_e);
+                        model.pair_stiffness(s, t1t2)
+                    })
+                    .sum()
+            };
+            for k in 0..=n_a {
+                let u = u_s * k as f64 / n_a as f64;
+                values.push(km(u, n_pairs + 1));
+            }
+            for k in 0..=n_b {
+                let u = u_s + (1.0 - u_s) * k as f64 / n_b as f64;
+                values.push(km(u, n_pairs));
+            }
+        }
+
+        Ok(Self {
+            model,
+            settings: settings.clone(),
+            l0,
+            theta_m,
+            inv_theta_m: 1.0 / theta_m,
+            inv_pb: 1.0 / pb,
+            pb,
+            s_e_plus_cg: s_e + c_g,
+            s_e,
+            c_g,
+            n_pairs,
+            l_lo,
+            l_hi,
+            dl,
+            inv_dl: 1.0 / dl,
+            n_l,
+            n_a,
+            n_b,
+            stride,
+            values,
+            warnings,
+        })
+    }
+
+    /// k_m [N/m] at mesh phase φ [rad] (pinion angle, any real; wrapped by θ_m) and centre distance L [m].
+    /// L is clamped to [`Self::centre_distance_range`]. Allocation free, O(1).
+    #[inline]
+    pub fn stiffness(&self, phase_rad: f64, centre_distance_m: f64) -> f64 {
+        let x = ((centre_distance_m - self.l_lo) * self.inv_dl).clamp(0.0, (self.n_l - 1) as f64);
+        let i = (x as usize).min(self.n_l - 2);
+        let w = x - i as f64;
+        let u_s = self.switch_fraction_at_x(x);
+        let u = frac(phase_rad * self.inv_theta_m);
+        let in_a = u < u_s;
+        let (num, den, off, n) = if in_a {
+            (u, u_s, 0, self.n_a)
+        } else {
+            (u - u_s, 1.0 - u_s, self.n_a + 1, self.n_b)
+        };
+        let nf = n as f64;
+        let y = (num / den * nf).clamp(0.0, nf);
+        let j = (y as usize).min(n - 1);
+        let v = y - j as f64;
+        let k0 = i * self.stride + off + j;
+        let k1 = k0 + self.stride;
+        let vals = &self.values;
+        let lo = vals[k0] + v * (vals[k0 + 1] - vals[k0]);
+        let hi = vals[k1] + v * (vals[k1 + 1] - vals[k1]);
+        lo + w * (hi - lo)
+    }
+
+    /// u_s = ε(L) − n at the normalised table coordinate x (L = L_lo + x ΔL).
+    #[inline]
+    fn switch_fraction_at_x(&self, x: f64) -> f64 {
+        let l = self.l_lo + x * self.dl;
+        (self.s_e_plus_cg - self.model.t1t2(l)) * self.inv_pb - self.n_pairs as f64
+    }
+
+    /// Number of pairs in contact at (φ, L), consistent with [`Self::stiffness`] (L clamped likewise).
+    #[inline]
+    pub fn contact_pairs(&self, phase_rad: f64, centre_distance_m: f64) -> usize {
+        let x = ((centre_distance_m - self.l_lo) * self.inv_dl).clamp(0.0, (self.n_l - 1) as f64);
+        let u = frac(phase_rad * self.inv_theta_m);
+        if u < self.switch_fraction_at_x(x) {
+            self.n_pairs + 1
+        } else {
+            self.n_pairs
+        }
+    }
+
+    /// True when more than the minimum number of pairs is in contact (double contact for 1 < ε < 2).
+    #[inline]
+    pub fn double_contact(&self, phase_rad: f64, centre_distance_m: f64) -> bool {
+        self.contact_pairs(phase_rad, centre_distance_m) > self.n_pairs
+    }
+
+    /// Share of the mesh period with n + 1 pairs, ε(L) − n, at the (clamped) centre distance.
+    pub fn multi_contact_share(&self, centre_distance_m: f64) -> f64 {
+        let l = self.clamp_l(centre_distance_m);
+        (self.s_e_plus_cg - self.model.t1t2(l)) * self.inv_pb - self.n_pairs as f64
+    }
+
+    /// Contact ratio ε(L) at the (clamped) centre distance.
+    pub fn contact_ratio(&self, centre_distance_m: f64) -> f64 {
+        self.multi_contact_share(centre_distance_m) + self.n_pairs as f64
+    }
+
+    /// Minimum number of pairs in contact n (the long piece); n + 1 in the short piece.
+    pub fn min_pairs(&self) -> usize {
+        self.n_pairs
+    }
+
+    /// Mesh period in pinion angle θ_m = 2π/z_p [rad].
+    pub fn mesh_angle(&self) -> f64 {
+        self.theta_m
+    }
+
+    /// Tabulated centre-distance range [L_lo, L_hi] [m]; outside it lookups are clamped.
+    pub fn centre_distance_range(&self) -> (f64, f64) {
+        (self.l_lo, self.l_hi)
+    }
+
+    /// Whether L lies inside the tabulated range.
+    #[inline]
+    pub fn contains(&self, centre_distance_m: f64) -> bool {
+        (self.l_lo..=self.l_hi).contains(&centre_distance_m)
+    }
+
+    /// Nominal centre distance L0 [m].
+    pub fn nominal_centre_distance(&self) -> f64 {
+        self.l0
+    }
+
+    /// Settings the table was built with.
+    pub fn settings(&self) -> &PemSettings {
+        &self.settings
+    }
+
+    /// Phase intervals of the (n+1)-pair and n-pair pieces.
+    pub fn phase_intervals(&self) -> (usize, usize) {
+        (self.n_a, self.n_b)
+    }
+
+    /// Warnings recorded while building (Sainsot h_f clamped, …).
+    pub fn warnings(&self) -> &[PemWarning] {
+        &self.warnings
+    }
+
+    fn clamp_l(&self, centre_distance_m: f64) -> f64 {
+        centre_distance_m.clamp(self.l_lo, self.l_hi)
+    }
+
+    /// Exact k_m(φ, L) by direct summation over the active pairs (no table; for tests and reports).
+    /// L is clamped to the table range (where the path of contact was validated).
+    pub fn direct_stiffness(&self, phase_rad: f64, centre_distance_m: f64) -> f64 {
+        let l = self.clamp_l(centre_distance_m);
+        let t1t2 = self.model.t1t2(l);
+        let s_a = t1t2 - self.c_g;
+        let u = frac(phase_rad * self.inv_theta_m);
+        (0..=self.n_pairs + 1)
+            .map(|j| s_a + self.pb * (u + j as f64))
+            .filter(|&s| s <= self.s_e)
+            .map(|s| self.model.pair_stiffness(s, t1t2))
+            .sum()
+    }
+
+    /// Single-pair stiffness k_pair(s, L) [N/m] at contact position s [m from T1] (L clamped).
+    pub fn pair_stiffness(&self, position_m: f64, centre_distance_m: f64) -> f64 {
+        self.model
+            .pair_stiffness(position_m, self.model.t1t2(self.clamp_l(centre_distance_m)))
+    }
+
+    /// Component breakdown of one pair at contact position s [m from T1] and centre distance L (clamped).
+    pub fn pair_components(&self, position_m: f64, centre_distance_m: f64) -> PairComponents {
+        self.model
+            .components(position_m, self.model.t1t2(self.clamp_l(centre_distance_m)))
+    }
+
+    /// Component breakdown at the pitch point of the nominal centre distance,
+    /// s = T1T2(L0) r_bp/(r_bp + r_bg).
+    pub fn pitch_point_components(&self) -> PairComponents {
+        let t1t2 = self.model.t1t2(self.l0);
+        let r_bp = self.model.pinion.r_b;
+        let s = t1t2 * r_bp / (r_bp + self.model.gear.r_b);
+        self.model.components(s, t1t2)
+    }
+
+    /// Mean k_m over one mesh period [N/m] from the exact integral (1/p_b) ∫_{s_A}^{s_E} k_pair ds
+    /// (Gauss–Legendre, not the table). L is clamped to the table range. Costs ~10⁴ integrand evaluations.
+    pub fn mean_stiffness(&self, centre_distance_m: f64) -> f64 {
+        let l = self.clamp_l(centre_distance_m);
+        let t1t2 = self.model.t1t2(l);
+        let s_a = t1t2 - self.c_g;
+        // Two panels per base pitch keep the rule far inside its convergence region.
+        let panels = 2 * (self.n_pairs + 1);
+        let h = (self.s_e - s_a) / panels as f64;
+        (0..panels)
+            .map(|p| {
+                let a = s_a + p as f64 * h;
+                self.model
+                    .gl
+                    .integrate(a, a + h, |s| self.model.pair_stiffness(s, t1t2))
+            })
+            .sum::<f64>()
+            * self.inv_pb
+    }
+
+    /// Minimum and maximum of k_m over one mesh period at L (from the table nodes of both pieces).
+    pub fn stiffness_range(&self, centre_distance_m: f64) -> (f64, f64) {
+        let n = 4 * (self.n_a + self.n_b);
+        (0..n)
+            .map(|k| self.stiffness(self.theta_m * k as f64 / n as f64, centre_distance_m))
+            .chain([
+                self.stiffness(
+                    self.theta_m * (self.multi_contact_share(centre_distance_m) - 1e-12),
+                    centre_distance_m,
+                ),
+                self.stiffness(self.theta_m * (1.0 - 1e-12), centre_distance_m),
+            ])
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), k| {
+                (lo.min(k), hi.max(k))
+            })
+    }
+}
+
+fn check_tip(
+    tooth: &ToothModel,
+    wheel: Wheel,
+    tan_alpha_tip: f64,
+) -> Result<(), MeshStiffnessError> {
+    let alpha1 = tan_alpha_tip - tooth.alpha2;
+    let s = tooth.half_thickness(-alpha1);
+    if s > 0.0 && s.is_finite() {
+        Ok(())
+    } else {
+        Err(MeshStiffnessError::PointedTooth {
+            wheel,
+            half_thickness_ratio: s,
+            alpha1_rad: alpha1,
+        })
+    }
+}
