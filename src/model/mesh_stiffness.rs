@@ -453,16 +453,49 @@ impl MeshStiffness {
     }
 }
 
-/// Fractional part in [0, 1) of x (branch-light floor valid for |x| < 2^53).
+/// Fractional part in [0, 1) of x, for |x| < 2^51 (no int conversion: round to nearest by adding and
+/// subtracting 1.5·2^52, then step down where that rounded up). NaN stays NaN.
 #[inline(always)]
 pub(crate) fn frac(x: f64) -> f64 {
-    let t = x as i64 as f64;
-    let fl = if t > x { t - 1.0 } else { t };
+    const MAGIC: f64 = 6_755_399_441_055_744.0; // 1.5 · 2^52
+    let r = (x + MAGIC) - MAGIC;
+    let fl = if r > x { r - 1.0 } else { r };
     let f = x - fl;
-    // Guard the rounding case x = −tiny → f = 1.0.
+    // x − fl can round to 1.0 for x = −tiny.
     if f >= 1.0 {
         0.0
     } else {
         f
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::frac;
+
+    #[test]
+    fn frac_wraps_into_unit_interval() {
+        for (x, want) in [
+            (0.0, 0.0),
+            (0.25, 0.25),
+            (1.0, 0.0),
+            (3.75, 0.75),
+            (-0.25, 0.75),
+            (-1.0, 0.0),
+            (-3.5, 0.5),
+            (1e9 + 0.5, 0.5),
+            (2.5, 0.5),
+            (-2.5, 0.5),
+        ] {
+            assert_eq!(frac(x), want, "frac({x})");
+        }
+        assert_eq!(frac(-1e-300), 0.0);
+        assert!(frac(f64::NAN).is_nan());
+        for k in 0..10_000 {
+            let x = (k as f64 - 5000.0) * 0.013_7;
+            let f = frac(x);
+            assert!((0.0..1.0).contains(&f), "frac({x}) = {f}");
+            assert!(((x - f) - (x - f).round()).abs() < 1e-9);
+        }
     }
 }

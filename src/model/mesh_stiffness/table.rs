@@ -4,8 +4,10 @@
 //! `n_a + 1` samples of the (n+1)-pair piece φ ∈ [0, φ_s(L_i)] followed by `n_b + 1` samples of the
 //! n-pair piece φ ∈ [φ_s(L_i), θ_m], both uniform in a normalised coordinate t ∈ [0, 1], where
 //! φ_s(L) = (ε(L) − n) θ_m. The end samples are one-sided limits, so the jump at φ_s and the jump at the
-//! period wrap are represented exactly. Lookup: u = frac(φ/θ_m), u_s = ε(L) − n from one sqrt,
-//! piece select, t = (u − u0)/(width), bilinear in (t, L).
+//! period wrap are represented exactly. For the lookup the samples are packed per (L cell, piece interval)
+//! as the four bilinear corners, and per L cell u_s = ε − n, 1/u_s and 1/(1 − u_s) are stored as quadratics
+//! in the cell coordinate (through the exact values at both ends and the middle; error ~1e-10 of a period).
+//! Lookup: u = frac(φ/θ_m), piece select u < u_s(L), t = (u − u0) / width, bilinear in (t, L).
 
 use super::tooth::{PairComponents, PairModel, ToothModel};
 use super::{frac, MeshStiffnessError, PemSettings, PemWarning, ToothStiffnessInputs, Wheel};
@@ -36,14 +38,22 @@ pub struct MeshStiffnessTable {
     /// Table range in L [m] and node spacing.
     l_lo: f64,
     l_hi: f64,
-    dl: f64,
     inv_dl: f64,
     n_l: usize,
-    /// Intervals per piece.
+    /// (n_l − 1) as f64 and the last cell index n_l − 2.
+    x_max: f64,
+    cell_max: i64,
+    /// Intervals per piece, as integers and floats.
     n_a: usize,
     n_b: usize,
-    stride: usize,
-    values: Vec<f64>,
+    n_a_f: f64,
+    n_b_f: f64,
+    /// Four bilinear corners [v(i, j), v(i, j+1), v(i+1, j), v(i+1, j+1)] per L cell i and interval j;
+    /// cell i occupies entries i (n_a + n_b) … with the (n+1)-pair piece first.
+    corners: Vec<[f64; 4]>,
+    /// Per L cell, quadratics in the cell coordinate w ∈ [0, 1] (through w = 0, ½, 1, from the exact
+    /// geometry) of u_s = ε − n, 1/u_s and 1/(1 − u_s): `[a, b, c]` for a + w(b + w c), three of them.
+    cells: Vec<[f64; 9]>,
     warnings: Vec<PemWarning>,
 }
 
@@ -130,6 +140,34 @@ impl MeshStiffnessTable {
             }
         }
 
+        let mut corners = Vec::with_capacity((n_l - 1) * (n_a + n_b));
+        for i in 0..n_l - 1 {
+            let row = |k: usize| i * stride + k;
+            for (start, n) in [(0, n_a), (n_a + 1, n_b)] {
+                for j in 0..n {
+                    let k0 = row(start + j);
+                    let k1 = k0 + stride;
+                    corners.push([values[k0], values[k0 + 1], values[k1], values[k1 + 1]]);
+                }
+            }
+        }
+
+        let u_s_at = |l: f64| (s_e + c_g - model.t1t2(l)) / pb - n_pairs as f64;
+        let quad = |f0: f64, fm: f64, f1: f64| {
+            let c = 2.0 * (f0 + f1 - 2.0 * fm);
+            [f0, f1 - f0 - c, c]
+        };
+        let cells = (0..n_l - 1)
+            .map(|i| {
+                let x0 = l_lo + i as f64 * dl;
+                let [u0, um, u1] = [x0, x0 + 0.5 * dl, (x0 + dl).min(l_hi)].map(u_s_at);
+                let [a0, a1, a2] = quad(u0, um, u1);
+                let [b0, b1, b2] = quad(1.0 / u0, 1.0 / um, 1.0 / u1);
+                let [c0, c1, c2] = quad(1.0 / (1.0 - u0), 1.0 / (1.0 - um), 1.0 / (1.0 - u1));
+                [a0, a1, a2, b0, b1, b2, c0, c1, c2]
+            })
+            .collect();
+
         Ok(Self {
             model,
             settings: settings.clone(),
@@ -144,13 +182,16 @@ impl MeshStiffnessTable {
             n_pairs,
             l_lo,
             l_hi,
-            dl,
             inv_dl: 1.0 / dl,
             n_l,
+            x_max: (n_l - 1) as f64,
+            cell_max: n_l as i64 - 2,
             n_a,
             n_b,
-            stride,
-            values,
+            n_a_f: n_a as f64,
+            n_b_f: n_b as f64,
+            corners,
+            cells,
             warnings,
         })
     }
@@ -159,42 +200,53 @@ impl MeshStiffnessTable {
     /// L is clamped to [`Self::centre_distance_range`]. Allocation free, O(1).
     #[inline]
     pub fn stiffness(&self, phase_rad: f64, centre_distance_m: f64) -> f64 {
-        let x = ((centre_distance_m - self.l_lo) * self.inv_dl).clamp(0.0, (self.n_l - 1) as f64);
-        let i = (x as usize).min(self.n_l - 2);
-        let w = x - i as f64;
-        let u_s = self.switch_fraction_at_x(x);
+        let (i, w) = self.cell(centre_distance_m);
+        let c = &self.cells[i];
+        let u_s = c[0] + w * (c[1] + w * c[2]);
         let u = frac(phase_rad * self.inv_theta_m);
-        let in_a = u < u_s;
-        let (num, den, off, n) = if in_a {
-            (u, u_s, 0, self.n_a)
+        let (num, q, off, nf, j_max) = if u < u_s {
+            (u, 3, 0, self.n_a_f, self.n_a as i64 - 1)
         } else {
-            (u - u_s, 1.0 - u_s, self.n_a + 1, self.n_b)
+            (u - u_s, 6, self.n_a, self.n_b_f, self.n_b as i64 - 1)
         };
-        let nf = n as f64;
-        let y = (num / den * nf).clamp(0.0, nf);
-        let j = (y as usize).min(n - 1);
+        let inv_width = c[q] + w * (c[q + 1] + w * c[q + 2]);
+        // max/min rather than clamp: no assertion, and NaN maps to 0.
+        let y = (num * inv_width * nf).max(0.0).min(nf);
+        let j = (y as i64).min(j_max);
         let v = y - j as f64;
-        let k0 = i * self.stride + off + j;
-        let k1 = k0 + self.stride;
-        let vals = &self.values;
-        let lo = vals[k0] + v * (vals[k0 + 1] - vals[k0]);
-        let hi = vals[k1] + v * (vals[k1 + 1] - vals[k1]);
+        let idx = i
+            .wrapping_mul(self.n_a + self.n_b)
+            .wrapping_add(off)
+            .wrapping_add(j as usize);
+        let k = &self.corners[idx];
+        let lo = k[0] + v * (k[1] - k[0]);
+        let hi = k[2] + v * (k[3] - k[2]);
         lo + w * (hi - lo)
     }
 
-    /// u_s = ε(L) − n at the normalised table coordinate x (L = L_lo + x ΔL).
+    /// Cell index i ∈ [0, n_l − 2] and coordinate w ∈ [0, 1] of the clamped L (NaN → cell 0).
+    #[inline(always)]
+    fn cell(&self, centre_distance_m: f64) -> (usize, f64) {
+        let x = ((centre_distance_m - self.l_lo) * self.inv_dl)
+            .max(0.0)
+            .min(self.x_max);
+        let i = (x as i64).min(self.cell_max);
+        (i as usize, x - i as f64)
+    }
+
+    /// u_s = ε(L) − n at the (clamped) L, as used by the lookup.
     #[inline]
-    fn switch_fraction_at_x(&self, x: f64) -> f64 {
-        let l = self.l_lo + x * self.dl;
-        (self.s_e_plus_cg - self.model.t1t2(l)) * self.inv_pb - self.n_pairs as f64
+    fn switch_fraction(&self, centre_distance_m: f64) -> f64 {
+        let (i, w) = self.cell(centre_distance_m);
+        let c = &self.cells[i];
+        c[0] + w * (c[1] + w * c[2])
     }
 
     /// Number of pairs in contact at (φ, L), consistent with [`Self::stiffness`] (L clamped likewise).
     #[inline]
     pub fn contact_pairs(&self, phase_rad: f64, centre_distance_m: f64) -> usize {
-        let x = ((centre_distance_m - self.l_lo) * self.inv_dl).clamp(0.0, (self.n_l - 1) as f64);
         let u = frac(phase_rad * self.inv_theta_m);
-        if u < self.switch_fraction_at_x(x) {
+        if u < self.switch_fraction(centre_distance_m) {
             self.n_pairs + 1
         } else {
             self.n_pairs

@@ -129,6 +129,21 @@ pub struct PairComponents {
     pub pair_n_per_m: f64,
 }
 
+/// The dimensions of one gear the tooth model needs.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct GearBlank {
+    pub(super) wheel: Wheel,
+    /// Tooth count z.
+    pub(super) z: f64,
+    /// Standard pressure angle α0 [rad].
+    pub(super) alpha0: f64,
+    /// Base and root radius [m].
+    pub(super) r_b: f64,
+    pub(super) r_f: f64,
+    /// Bore radius [m].
+    pub(super) bore_radius: f64,
+}
+
 /// Constants of one gear's tooth model.
 #[derive(Debug, Clone, PartialEq)]
 pub(super) struct ToothModel {
@@ -157,16 +172,19 @@ pub(super) struct ToothModel {
 impl ToothModel {
     /// Builds the tooth model of one gear; records a warning if h_f is clamped.
     pub(super) fn new(
-        wheel: Wheel,
-        z: f64,
-        alpha0: f64,
-        r_b: f64,
-        r_f: f64,
-        bore_radius: f64,
+        gear: &GearBlank,
         poisson: f64,
         settings: &PemSettings,
         warnings: &mut Vec<PemWarning>,
     ) -> Self {
+        let GearBlank {
+            wheel,
+            z,
+            alpha0,
+            r_b,
+            r_f,
+            bore_radius,
+        } = *gear;
         let alpha2 = std::f64::consts::PI / (2.0 * z) + involute(alpha0);
         // Straight segment between r_f and r_b (half thickness r_b sin α2); α3 is where it meets
         // the root circle.
@@ -282,23 +300,27 @@ impl PairModel {
         warnings: &mut Vec<PemWarning>,
     ) -> Self {
         let pinion = ToothModel::new(
-            Wheel::Pinion,
-            pair.z_p,
-            pair.alpha0_rad,
-            pair.r_bp,
-            pair.r_fp,
-            inputs.bore_radius_p_m,
+            &GearBlank {
+                wheel: Wheel::Pinion,
+                z: pair.z_p,
+                alpha0: pair.alpha0_rad,
+                r_b: pair.r_bp,
+                r_f: pair.r_fp,
+                bore_radius: inputs.bore_radius_p_m,
+            },
             inputs.poisson,
             settings,
             warnings,
         );
         let gear = ToothModel::new(
-            Wheel::Gear,
-            pair.z_g,
-            pair.alpha0_rad,
-            pair.r_bg,
-            pair.r_fg,
-            inputs.bore_radius_g_m,
+            &GearBlank {
+                wheel: Wheel::Gear,
+                z: pair.z_g,
+                alpha0: pair.alpha0_rad,
+                r_b: pair.r_bg,
+                r_f: pair.r_fg,
+                bore_radius: inputs.bore_radius_g_m,
+            },
             inputs.poisson,
             settings,
             warnings,
