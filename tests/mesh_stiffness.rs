@@ -770,3 +770,204 @@ fn bench_lookup_ns() {
     time_lookups("SquareWave::stiffness", |phi, l| sw.stiffness(phi, l));
     time_lookups("baseline (phi + l)", |phi, l| phi + l);
 }
+
+#[test]
+fn high_contact_ratio_pair_has_three_and_two_pair_pieces() {
+    // z = 60/80, α0 = 14.5°: ε ≈ 2.227, so 3 pairs for the first (ε − 2) of the period, 2 for the rest.
+    let p = GearPair::new(60.0, 80.0, 0.005, 14.5f64.to_radians(), 0.350).unwrap();
+    let inp = ToothStiffnessInputs {
+        bore_radius_p_m: 0.05,
+        bore_radius_g_m: 0.06,
+        ..inputs(0.0)
+    };
+    let t = MeshStiffnessTable::new(&p, &inp, &PemSettings::default()).unwrap();
+    assert_eq!(t.min_pairs(), 2);
+    let eps = p.contact_ratio(0.350).unwrap();
+    assert!((2.2..2.3).contains(&eps), "ε = {eps}");
+    let th = p.mesh_angle();
+    let n = 100_000;
+    let mut three = 0;
+    let mut max_err: f64 = 0.0;
+    for k in 0..n {
+        let phi = th * (k as f64 + 0.5) / n as f64;
+        let pairs = t.contact_pairs(phi, 0.350);
+        assert!(pairs == 2 || pairs == 3);
+        three += (pairs == 3) as usize;
+        if k % 97 == 0 {
+            let d = t.direct_stiffness(phi, 0.350);
+            max_err = max_err.max((t.stiffness(phi, 0.350) / d - 1.0).abs());
+        }
+    }
+    assert!((three as f64 / n as f64 - (eps - 2.0)).abs() < 1e-4);
+    assert!(max_err < 2e-5, "{max_err:e}");
+    // The mean is exact and agrees with the table average.
+    let avg = (0..n)
+        .map(|k| t.stiffness(th * (k as f64 + 0.5) / n as f64, 0.350))
+        .sum::<f64>()
+        / n as f64;
+    assert_rel(avg, t.mean_stiffness(0.350), 2e-5, "mean");
+}
+
+#[test]
+fn root_above_base_circle_needs_no_root_segment() {
+    // z = 50/80, m = 10 mm: r_f = 237.5 mm > r_b = 234.9 mm (pinion), so the switch has no effect.
+    let p = GearPair::new(50.0, 80.0, 0.010, 20f64.to_radians(), 0.650).unwrap();
+    assert!(p.r_fp > p.r_bp);
+    let inp = ToothStiffnessInputs {
+        bore_radius_p_m: 0.08,
+        bore_radius_g_m: 0.12,
+        ..inputs(0.0)
+    };
+    let with = MeshStiffnessTable::new(&p, &inp, &PemSettings::default()).unwrap();
+    let without = MeshStiffnessTable::new(
+        &p,
+        &inp,
+        &PemSettings {
+            root_correction: false,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    assert_eq!(with.mean_stiffness(0.650), without.mean_stiffness(0.650));
+}
+
+#[test]
+fn contact_below_the_base_circle_is_an_error() {
+    // z = 10/100, m = 1 mm: the gear tip reaches past T1 (s_A < 0).
+    let p = GearPair::new(10.0, 100.0, 0.001, 20f64.to_radians(), 0.055).unwrap();
+    let inp = ToothStiffnessInputs {
+        bore_radius_p_m: 0.002,
+        bore_radius_g_m: 0.01,
+        ..inputs(0.0)
+    };
+    match MeshStiffnessTable::new(&p, &inp, &PemSettings::default()) {
+        Err(MeshStiffnessError::Interference { s_start_m, .. }) => assert!(s_start_m < 0.0),
+        other => panic!("expected Interference, got {other:?}"),
+    }
+}
+
+/// Prints the numbers quoted in reports (run with `-- --ignored --nocapture report_numbers`).
+#[test]
+#[ignore]
+fn report_numbers() {
+    for form in [RootSegmentForm::Consistent, RootSegmentForm::NotesScript] {
+        for rule in [FilletAngleRule::Alpha3, FilletAngleRule::MaCutter] {
+            let s = PemSettings {
+                root_segment_form: form,
+                fillet_angle: rule,
+                ..Default::default()
+            };
+            let c = table(0.025, &s).pitch_point_components();
+            println!(
+                "{form:?}/{rule:?} pitch (bore 25): k_b {:.3e} k_s {:.3e} k_a {:.3e} k_h {:.3e} k_f {:.3e} k_pair {:.3e}",
+                c.pinion.bending_n_per_m,
+                c.pinion.shear_n_per_m,
+                c.pinion.axial_n_per_m,
+                c.hertz_n_per_m,
+                c.pinion.fillet_n_per_m,
+                c.pair_n_per_m
+            );
+            for bore in [0.025, 0.040, 0.03345] {
+                let t = table(bore, &s);
+                let (lo, hi) = t.stiffness_range(L0);
+                let m0 = t.mean_stiffness(L0);
+                let m1 = t.mean_stiffness(L0 + 100e-6);
+                let nf = table(
+                    bore,
+                    &PemSettings {
+                        fillet: false,
+                        ..s.clone()
+                    },
+                )
+                .mean_stiffness(L0);
+                println!(
+                    "   bore {:.2} mm: single min {lo:.3e} double max {hi:.3e} mean {m0:.4e} (+100 µm: {:+.3} %), no fillet mean {nf:.3e}",
+                    bore * 1e3,
+                    (m1 / m0 - 1.0) * 100.0
+                );
+            }
+            let yi = ToothStiffnessInputs {
+                youngs_pa: 200e9,
+                face_width_m: 0.030,
+                ..inputs(0.03345)
+            };
+            let m = |s: &PemSettings| {
+                MeshStiffnessTable::new(&pair(), &yi, s)
+                    .unwrap()
+                    .mean_stiffness(L0)
+            };
+            println!(
+                "   B 30 mm, E 200 GPa, bore 33.45: mean {:.4e} (no root correction {:.4e})",
+                m(&s),
+                m(&PemSettings {
+                    root_correction: false,
+                    ..s.clone()
+                })
+            );
+        }
+    }
+    let c = table(
+        0.025,
+        &PemSettings {
+            root_correction: false,
+            ..Default::default()
+        },
+    )
+    .pitch_point_components();
+    println!("no root correction: k_b {:.3e}", c.pinion.bending_n_per_m);
+    // Quadrature convergence and table error.
+    let a = table(0.033, &PemSettings::default());
+    let b = table(
+        0.033,
+        &PemSettings {
+            quadrature_points: 64,
+            ..Default::default()
+        },
+    );
+    let loa = pair().line_of_action(L0).unwrap();
+    let mut dmax: f64 = 0.0;
+    for k in 0..=200 {
+        let s = loa.s_start_m + (loa.s_end_m - loa.s_start_m) * k as f64 / 200.0;
+        let (x, y) = (a.pair_components(s, L0), b.pair_components(s, L0));
+        for (u, v) in [
+            (x.pinion.bending_n_per_m, y.pinion.bending_n_per_m),
+            (x.pinion.shear_n_per_m, y.pinion.shear_n_per_m),
+            (x.pinion.axial_n_per_m, y.pinion.axial_n_per_m),
+            (x.gear.bending_n_per_m, y.gear.bending_n_per_m),
+        ] {
+            dmax = dmax.max((u / v - 1.0).abs());
+        }
+    }
+    println!("GL 32 vs 64: max relative change of a compliance {dmax:.2e}");
+    for (pp, nl) in [(256, 13), (512, 13), (256, 25)] {
+        let t = table(
+            0.033,
+            &PemSettings {
+                phase_points: pp,
+                centre_distance_points: nl,
+                ..Default::default()
+            },
+        );
+        let (l_lo, l_hi) = t.centre_distance_range();
+        let mut e: f64 = 0.0;
+        let mut e_l0: f64 = 0.0;
+        for k in 0..50_000u32 {
+            let phi = t.mesh_angle() * ((k as f64 * 0.618_033_988_75) % 1.0);
+            let l = l_lo + (l_hi - l_lo) * ((k as f64 * 0.754_877_666_2) % 1.0);
+            let d = t.direct_stiffness(phi, l);
+            e = e.max((t.stiffness(phi, l) / d - 1.0).abs());
+            let d0 = t.direct_stiffness(phi, L0 + 17e-6);
+            e_l0 = e_l0.max((t.stiffness(phi, L0 + 17e-6) / d0 - 1.0).abs());
+        }
+        println!("table {pp} phase x {nl} L points: max rel error {e:.2e} (at L0 + 17 µm: {e_l0:.2e}); pieces {:?}", t.phase_intervals());
+    }
+    let start = std::time::Instant::now();
+    let _ = table(0.033, &PemSettings::default());
+    println!("table build: {:.1} ms", start.elapsed().as_secs_f64() * 1e3);
+    let start = std::time::Instant::now();
+    let _ = a.mean_stiffness(L0);
+    println!(
+        "mean_stiffness: {:.1} µs",
+        start.elapsed().as_secs_f64() * 1e6
+    );
+}

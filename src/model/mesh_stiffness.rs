@@ -52,7 +52,7 @@
 //! s_j = s_A(L) + r_bp φ + j p_b  (j = 0, 1, …),  pair j active iff s_A ≤ s_j ≤ s_E
 //! k_m(φ, L) = Σ_active k_pair(s_j, L)
 //! ```
-//! φ = 0 is the instant a new pair enters at s_A. With n = ⌈ε⌉ − 1 there are n + 1 pairs for
+//! φ = 0 is the instant a new pair enters at s_A. With n = ⌊ε⌋ there are n + 1 pairs for
 //! φ ∈ [0, (ε − n)θ_m] and n pairs for the rest (for 1 < ε < 2: double contact for the first (ε − 1) of each
 //! mesh period). The period mean is exact: k̄(L) = (1/p_b) ∫_{s_A}^{s_E} k_pair(s, L) ds.
 //!
@@ -125,7 +125,7 @@ pub enum MeshStiffnessError {
         t1t2_m: f64,
     },
     /// The table needs a fixed number of pairs per piece over its centre-distance span.
-    #[error("contact ratio runs from {contact_ratio_max} (L = {centre_distance_lo_m} m) to {contact_ratio_min} (L = {centre_distance_hi_m} m): it must stay in (n, n+1] for one integer n ≥ 1; narrow the centre-distance span")]
+    #[error("contact ratio runs from {contact_ratio_max} (L = {centre_distance_lo_m} m) to {contact_ratio_min} (L = {centre_distance_hi_m} m): it must stay strictly between n and n + 1 for one integer n ≥ 1; narrow the centre-distance span")]
     ContactRatioSpan {
         contact_ratio_min: f64,
         contact_ratio_max: f64,

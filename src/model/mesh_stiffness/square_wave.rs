@@ -28,7 +28,7 @@ impl SquareWave {
     /// Default amplitude ratio a = 0.275 (double/single = 1 ± 0.55 (…) in ROSS).
     pub const DEFAULT_AMPLITUDE_RATIO: f64 = 0.275;
 
-    /// Square wave with mean ε(L0) B E / 18 (B face width [m], E Young's modulus [Pa]).
+    /// Square wave with mean ε(L0) B E / 18, with face width B in m and Young's modulus E in Pa.
     pub fn new(
         pair: &GearPair,
         face_width_m: f64,
@@ -86,7 +86,7 @@ impl SquareWave {
         (self.eps_offset - t1t2 * self.inv_pb).clamp(1.0, 2.0)
     }
 
-    /// k_m [N/m] at mesh phase φ [rad] (any real) and centre distance L [m].
+    /// k_m in N/m at mesh phase φ in rad (any real) and centre distance L in m.
     #[inline]
     pub fn stiffness(&self, phase_rad: f64, centre_distance_m: f64) -> f64 {
         let eps = self.contact_ratio(centre_distance_m);

@@ -39,7 +39,6 @@ pub struct MeshStiffnessTable {
     l_lo: f64,
     l_hi: f64,
     inv_dl: f64,
-    n_l: usize,
     /// (n_l − 1) as f64 and the last cell index n_l − 2.
     x_max: f64,
     cell_max: i64,
@@ -85,10 +84,11 @@ impl MeshStiffnessTable {
                 t1t2_m: loa_lo.t1t2_m,
             });
         }
-        // ε decreases with L: ε_max at L_lo, ε_min at L_hi. Need n < ε ≤ n + 1 throughout, n ≥ 1.
+        // ε decreases with L: ε_max at L_lo, ε_min at L_hi. Need n < ε < n + 1 throughout, n ≥ 1, so that
+        // both pieces have positive length everywhere (u_s = ε − n ∈ (0, 1)).
         let eps_max = loa_lo.contact_ratio;
         let eps_min = loa_hi.contact_ratio;
-        let n_pairs = (eps_max.ceil() as usize).saturating_sub(1);
+        let n_pairs = eps_max.floor().max(0.0) as usize;
         if n_pairs < 1 || eps_min <= n_pairs as f64 {
             return Err(MeshStiffnessError::ContactRatioSpan {
                 contact_ratio_min: eps_min,
@@ -183,7 +183,6 @@ impl MeshStiffnessTable {
             l_lo,
             l_hi,
             inv_dl: 1.0 / dl,
-            n_l,
             x_max: (n_l - 1) as f64,
             cell_max: n_l as i64 - 2,
             n_a,
@@ -370,7 +369,8 @@ impl MeshStiffnessTable {
             * self.inv_pb
     }
 
-    /// Minimum and maximum of k_m over one mesh period at L (from the table nodes of both pieces).
+    /// Minimum and maximum of k_m over one mesh period at L, from table lookups on a grid 4× finer than the
+    /// table plus the one-sided limits at both jumps.
     pub fn stiffness_range(&self, centre_distance_m: f64) -> (f64, f64) {
         let n = 4 * (self.n_a + self.n_b);
         (0..n)
