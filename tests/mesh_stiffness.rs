@@ -706,6 +706,18 @@ fn enum_dispatches_to_each_model() {
         assert!(sw.stiffness(phi, L0) > 0.0);
     }
     assert_eq!(pem.mean_stiffness(L0), t.mean_stiffness(L0));
+    let (cm, w) = MeshStiffness::constant_pem_mean(&p, &inp, &PemSettings::default()).unwrap();
+    assert!(w.is_empty());
+    assert_eq!(cm.stiffness(0.1, L0 + 1e-4), t.mean_stiffness(L0));
+    let yi = ToothStiffnessInputs {
+        youngs_pa: 200e9,
+        face_width_m: 0.030,
+        ..inp
+    };
+    assert_eq!(
+        MeshStiffness::square_wave_from_inputs(&p, &yi, 0.275).unwrap(),
+        sw
+    );
     assert_eq!(c.mean_stiffness(L0 + 1e-4), 5.1845e8);
     assert!(pem.warnings().is_empty() && c.warnings().is_empty());
 }

@@ -18,7 +18,8 @@
 //! 1/k_h = 4(1 − ν²) / (π E B)                                   (Hertz, load independent)
 //! ```
 //! The integrals use a fixed n-point Gauss–Legendre rule (`PemSettings::quadrature_points`, default 32;
-//! doubling it changes every compliance by < 1e-8 relative, see the tests).
+//! doubling it changes every compliance by ~1e-15 relative, see the tests). The integrand is analytic on the
+//! interval; the nearest singularity (S = 0 beyond the tip) is far enough for geometric convergence.
 //!
 //! # Root circle below the base circle (r_f < r_b, z < 42 for standard teeth)
 //! A straight segment of half thickness r_b sin α2 joins the root circle to the base circle:
@@ -57,9 +58,12 @@
 //! mesh period). The period mean is exact: k̄(L) = (1/p_b) ∫_{s_A}^{s_E} k_pair(s, L) ds.
 //!
 //! # Table
-//! [`MeshStiffnessTable`] samples k_m on a grid in L and, per L node, separately on the (n+1)-pair and the
-//! n-pair piece of the period in a normalised coordinate, with the switch (ε(L) − n)θ_m computed exactly at
-//! lookup. Bilinear interpolation therefore never smears the contact-switch jump.
+//! [`MeshStiffnessTable`] samples k_m on a uniform grid in L and, per L node, separately on the (n+1)-pair
+//! and the n-pair piece of the period in a normalised coordinate (end samples are one-sided limits). The
+//! switch u_s(L) = ε(L) − n and the piece widths are evaluated at lookup from per-cell quadratics through the
+//! exact geometry (error ~1e-10 of a period), so bilinear interpolation never smears the contact-switch jump.
+//! Defaults (256 phase points, 13 L nodes over L0 − 100 µm … L0 + 500 µm): max relative error against direct
+//! evaluation 3.4e-6 everywhere, including next to the jumps; a lookup costs ~11 ns and allocates nothing.
 //!
 //! # Square wave (Yi et al., MSSP 132 (2019) 18–34, as reproduced in the ROSS package)
 //! ```text
@@ -70,8 +74,8 @@
 //!
 //! # References
 //! Yang & Lin, J. Mech. Trans. Autom. Des. 109 (1987) 189; Tian, MSc thesis, U. Alberta (2004);
-//! Sainsot, Velex & Duverger, J. Mech. Des. 126 (2004) 748; Ma, Song, Pang, Wen et al., Eng. Fail. Anal.
-//! (2014) (θ_f, root segment); Yi, Huang, Xiong, Sang, MSSP 132 (2019) 18–34; petrobras/ross (square wave).
+//! Sainsot, Velex & Duverger, J. Mech. Des. 126 (2004) 748; Ma et al., Eng. Fail. Anal. (2014), mesh stiffness of
+//! cracked spur gears (θ_f, root segment); Yi, Huang, Xiong, Sang, MSSP 132 (2019) 18–34; petrobras/ross (square wave).
 
 mod square_wave;
 mod table;
@@ -401,6 +405,30 @@ impl MeshStiffness {
             youngs_pa,
             amplitude_ratio,
         )?))
+    }
+
+    /// Yi/ROSS square wave from the PEM inputs (B and E taken from them; the bores are not used).
+    pub fn square_wave_from_inputs(
+        pair: &GearPair,
+        inputs: &ToothStiffnessInputs,
+        amplitude_ratio: f64,
+    ) -> Result<Self, MeshStiffnessError> {
+        Ok(Self::SquareWave(SquareWave::from_inputs(
+            pair,
+            inputs,
+            amplitude_ratio,
+        )?))
+    }
+
+    /// Constant stiffness equal to the exact PEM period mean at L0, with the warnings of the PEM build.
+    pub fn constant_pem_mean(
+        pair: &GearPair,
+        inputs: &ToothStiffnessInputs,
+        settings: &PemSettings,
+    ) -> Result<(Self, Vec<PemWarning>), MeshStiffnessError> {
+        let table = MeshStiffnessTable::new(pair, inputs, settings)?;
+        let k = table.mean_stiffness(pair.centre_distance0_m);
+        Ok((Self::Constant(k), table.warnings().to_vec()))
     }
 
     /// Constant stiffness k > 0 [N/m].

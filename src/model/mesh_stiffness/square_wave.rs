@@ -7,7 +7,7 @@
 //! ```
 //! The period mean is K for every ε: (ε−1)(1 + 2a(2−ε)) + (2−ε)(1 − 2a(ε−1)) = 1. ε(L) is clamped to [1, 2].
 
-use super::{check, frac, MeshStiffnessError};
+use super::{check, frac, MeshStiffnessError, ToothStiffnessInputs};
 use crate::model::geometry::GearPair;
 
 /// Yi/ROSS square-wave mesh stiffness; ε(L) changes only the duty cycle.
@@ -43,6 +43,15 @@ impl SquareWave {
             eps0 * face_width_m * youngs_pa / 18.0,
             amplitude_ratio,
         )
+    }
+
+    /// Square wave with mean ε(L0) B E / 18 from the PEM material inputs (face width and E).
+    pub fn from_inputs(
+        pair: &GearPair,
+        inputs: &ToothStiffnessInputs,
+        amplitude_ratio: f64,
+    ) -> Result<Self, MeshStiffnessError> {
+        Self::new(pair, inputs.face_width_m, inputs.youngs_pa, amplitude_ratio)
     }
 
     /// Square wave with a given period mean K [N/m].
