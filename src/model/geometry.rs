@@ -230,13 +230,7 @@ pub struct CentreKinematics {
 impl CentreKinematics {
     /// Evaluates eqs 1–3 and their gradients at the given centre displacements [m].
     #[inline]
-    pub fn new(
-        pair: &GearPair,
-        x_p: f64,
-        y_p: f64,
-        x_g: f64,
-        y_g: f64,
-    ) -> Result<Self, GeometryError> {
+    pub fn new(pair: &GearPair, x_p: f64, y_p: f64, x_g: f64, y_g: f64) -> Result<Self, GeometryError> {
         let dx = pair.centre_distance0_m + x_g - x_p;
         let dy = y_g - y_p;
         let l = dx.hypot(dy);
