@@ -329,6 +329,22 @@ fn mean_from_exact_integral_agrees_with_the_table_average() {
 }
 
 #[test]
+fn interpolated_mean_agrees_with_the_exact_mean() {
+    let t = table(0.033, &PemSettings::default());
+    let (lo, hi) = t.centre_distance_range();
+    let mut max_err: f64 = 0.0;
+    for k in 0..=120 {
+        let l = lo + (hi - lo) * k as f64 / 120.0;
+        max_err = max_err.max((t.mean_stiffness_interpolated(l) / t.mean_stiffness(l) - 1.0).abs());
+    }
+    assert!(max_err < 1e-5, "{max_err:e}");
+    assert_eq!(
+        t.mean_stiffness_interpolated(hi + 1.0),
+        t.mean_stiffness(hi)
+    );
+}
+
+#[test]
 fn table_interpolation_error_is_small_and_the_jump_is_sharp() {
     let t = table(0.033, &PemSettings::default());
     let th = t.mesh_angle();

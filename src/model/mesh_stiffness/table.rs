@@ -53,6 +53,8 @@ pub struct MeshStiffnessTable {
     /// Per L cell, quadratics in the cell coordinate w ∈ [0, 1] (through w = 0, ½, 1, from the exact
     /// geometry) of u_s = ε − n, 1/u_s and 1/(1 − u_s): `[a, b, c]` for a + w(b + w c), three of them.
     cells: Vec<[f64; 9]>,
+    /// Exact period means at the L nodes [N/m] (for `mean_stiffness_interpolated`).
+    node_means: Vec<f64>,
     warnings: Vec<PemWarning>,
 }
 
@@ -168,7 +170,7 @@ impl MeshStiffnessTable {
             })
             .collect();
 
-        Ok(Self {
+        let mut table = Self {
             model,
             settings: settings.clone(),
             l0,
@@ -191,8 +193,19 @@ impl MeshStiffnessTable {
             n_b_f: n_b as f64,
             corners,
             cells,
+            node_means: Vec::new(),
             warnings,
-        })
+        };
+        table.node_means = (0..n_l)
+            .map(|i| {
+                table.mean_stiffness(if i + 1 == n_l {
+                    l_hi
+                } else {
+                    l_lo + i as f64 * dl
+                })
+            })
+            .collect();
+        Ok(table)
     }
 
     /// k_m [N/m] at mesh phase φ [rad] (pinion angle, any real; wrapped by θ_m) and centre distance L [m].
@@ -367,6 +380,16 @@ impl MeshStiffnessTable {
             })
             .sum::<f64>()
             * self.inv_pb
+    }
+
+    /// Period mean [N/m] by linear interpolation of the exact means at the L nodes (L clamped): O(1), for
+    /// loops such as static-equilibrium iterations. Agrees with [`Self::mean_stiffness`] to ~1e-6 relative
+    /// with the default grid (see the tests).
+    #[inline]
+    pub fn mean_stiffness_interpolated(&self, centre_distance_m: f64) -> f64 {
+        let (i, w) = self.cell(centre_distance_m);
+        let m = &self.node_means[i..i + 2];
+        m[0] + w * (m[1] - m[0])
     }
 
     /// Minimum and maximum of k_m over one mesh period at L, from table lookups on a grid 4× finer than the
