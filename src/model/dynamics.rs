@@ -23,7 +23,7 @@
 
 use super::bearing::{BallBearing, Support};
 use super::geometry::{CentreKinematics, GearPair, GeometryError};
-use super::mesh_stiffness::MeshStiffness;
+use super::mesh_stiffness::{MeshStiffness, PemSettings, ToothStiffnessInputs};
 use super::params::{MeshGradient, MeshPhase, MeshStiffnessModel, ModelParams, SupportModel};
 use thiserror::Error;
 
@@ -262,7 +262,7 @@ impl GearBearing {
         let p = &self.params;
         let stiffness = if statics {
             let l = CentreKinematics::new(&self.pair, q[0], q[1], q[3], q[4])?.centre_distance_m;
-            Some(self.mesh.mean_stiffness(l))
+            Some(self.mesh.mean_stiffness_interpolated(l))
         } else {
             None
         };
@@ -335,18 +335,27 @@ impl GearBearing {
 
 /// Builds the mesh stiffness model selected by `mesh_stiffness`.
 pub fn build_mesh_stiffness(p: &ModelParams, pair: &GearPair) -> Result<MeshStiffness, ModelError> {
+    let err = |e: super::mesh_stiffness::MeshStiffnessError| ModelError::MeshStiffness(e.to_string());
     match p.mesh_stiffness {
-        MeshStiffnessModel::Constant => Ok(MeshStiffness::Constant(p.constant_mesh_stiffness)),
-        MeshStiffnessModel::SquareWave => {
-            let eps0 = pair.contact_ratio(pair.centre_distance0_m)?;
-            Ok(MeshStiffness::SquareWave {
-                pair: *pair,
-                mean: eps0 * p.face_width * p.youngs_modulus / 18.0,
-                amplitude_ratio: p.square_wave_amplitude_ratio,
-            })
-        }
-        MeshStiffnessModel::PotentialEnergy => Err(ModelError::MeshStiffness(
-            "potential-energy stiffness not yet available".into(),
-        )),
+        MeshStiffnessModel::Constant => MeshStiffness::constant(p.constant_mesh_stiffness).map_err(err),
+        MeshStiffnessModel::SquareWave => MeshStiffness::square_wave(
+            pair,
+            p.face_width,
+            p.youngs_modulus,
+            p.square_wave_amplitude_ratio,
+        )
+        .map_err(err),
+        MeshStiffnessModel::PotentialEnergy => MeshStiffness::potential_energy(
+            pair,
+            &ToothStiffnessInputs {
+                youngs_pa: p.youngs_modulus,
+                poisson: p.poisson_ratio,
+                face_width_m: p.face_width,
+                bore_radius_p_m: p.bore_radius,
+                bore_radius_g_m: p.bore_radius,
+            },
+            &PemSettings::default(),
+        )
+        .map_err(err),
     }
 }
