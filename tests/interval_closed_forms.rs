@@ -14,13 +14,24 @@ fn cubic_scan_is_exact_and_inclusion_overestimates() {
     for k in 3..=8 {
         for nodes in [k + 1, k + 3] {
             let design = Design::gauss_chebyshev(&bx, nodes).unwrap();
-            let values =
-                evaluate_fn(&design, |p| vec![p[0].powi(3) - 2.0 * p[0]], &EvalOptions::default())
-                    .unwrap();
+            let values = evaluate_fn(
+                &design,
+                |p| vec![p[0].powi(3) - 2.0 * p[0]],
+                &EvalOptions::default(),
+            )
+            .unwrap();
             let s = fit(&design, &tensor(1, k), &values, &FitSettings::default()).unwrap();
             let b = s.bounds(0, &ScanSettings::default()).unwrap();
-            assert!((b.scan.max - exact).abs() < 1e-6, "k={k}: max {}", b.scan.max);
-            assert!((b.scan.min + exact).abs() < 1e-6, "k={k}: min {}", b.scan.min);
+            assert!(
+                (b.scan.max - exact).abs() < 1e-6,
+                "k={k}: max {}",
+                b.scan.max
+            );
+            assert!(
+                (b.scan.min + exact).abs() < 1e-6,
+                "k={k}: min {}",
+                b.scan.min
+            );
             // arg points: max at x = −sqrt(2/3), min at +sqrt(2/3)
             let xs = (2.0f64 / 3.0).sqrt();
             assert!((b.scan.argmax[0] + xs).abs() < 1e-6, "{:?}", b.scan.argmax);
@@ -64,8 +75,16 @@ fn decay_ode_bounds_match_closed_form() {
     let all = s.bounds_all(&ScanSettings::default()).unwrap();
     for (o, t) in [1.0f64, 2.0].iter().enumerate() {
         let b = &all[o];
-        assert!((b.scan.min - (-1.5 * t).exp()).abs() < 1e-6, "t={t}: {:?}", b.scan);
-        assert!((b.scan.max - (-0.5 * t).exp()).abs() < 1e-6, "t={t}: {:?}", b.scan);
+        assert!(
+            (b.scan.min - (-1.5 * t).exp()).abs() < 1e-6,
+            "t={t}: {:?}",
+            b.scan
+        );
+        assert!(
+            (b.scan.max - (-0.5 * t).exp()).abs() < 1e-6,
+            "t={t}: {:?}",
+            b.scan
+        );
         assert!((b.scan.argmin[0] - 1.5).abs() < 1e-12);
         assert!((b.scan.argmax[0] - 0.5).abs() < 1e-12);
         assert!(b.inclusion.lo <= b.scan.min && b.inclusion.hi >= b.scan.max);
@@ -87,7 +106,11 @@ fn two_dof_frequencies_match_vertex_enumeration() {
             k2 / m2,
         );
         let e = nalgebra::SymmetricEigen::new(a);
-        let mut w: Vec<f64> = e.eigenvalues.iter().map(|l| l.sqrt() / std::f64::consts::TAU).collect();
+        let mut w: Vec<f64> = e
+            .eigenvalues
+            .iter()
+            .map(|l| l.sqrt() / std::f64::consts::TAU)
+            .collect();
         w.sort_by(f64::total_cmp);
         w
     };
@@ -112,8 +135,16 @@ fn two_dof_frequencies_match_vertex_enumeration() {
         assert_eq!(vmin, lo[o]);
         assert_eq!(vmax, hi[o]);
         let b = s.bounds(o, &ScanSettings::default()).unwrap();
-        assert!((b.scan.min - vmin).abs() < 1e-6, "f{o}: {} vs {vmin}", b.scan.min);
-        assert!((b.scan.max - vmax).abs() < 1e-6, "f{o}: {} vs {vmax}", b.scan.max);
+        assert!(
+            (b.scan.min - vmin).abs() < 1e-6,
+            "f{o}: {} vs {vmin}",
+            b.scan.min
+        );
+        assert!(
+            (b.scan.max - vmax).abs() < 1e-6,
+            "f{o}: {} vs {vmax}",
+            b.scan.max
+        );
     }
 }
 
@@ -123,16 +154,25 @@ fn two_dof_frequencies_match_vertex_enumeration() {
 fn cubic_sub_box() {
     let bx = ParamBox::new([("x", -1.5, 1.5)]).unwrap();
     let design = Design::gauss_chebyshev(&bx, 5).unwrap();
-    let values =
-        evaluate_fn(&design, |p| vec![p[0].powi(3) - 2.0 * p[0]], &EvalOptions::default()).unwrap();
+    let values = evaluate_fn(
+        &design,
+        |p| vec![p[0].powi(3) - 2.0 * p[0]],
+        &EvalOptions::default(),
+    )
+    .unwrap();
     let s = fit(&design, &tensor(1, 4), &values, &FitSettings::default()).unwrap();
-    let e = s.sub_box_extremes(0, &[0.0], &[1.5], &ScanSettings::fast()).unwrap();
+    let e = s
+        .sub_box_extremes(0, &[0.0], &[1.5], &ScanSettings::fast())
+        .unwrap();
     let exact = 4.0 / 3.0 * (2.0f64 / 3.0).sqrt();
     assert!((e.min + exact).abs() < 1e-9, "{e:?}");
     assert!((e.max - 0.375).abs() < 1e-9, "{e:?}");
     let mut ws = s.workspace();
     let inc = s.sub_box_inclusion(0, &[0.0], &[1.5], &mut ws).unwrap();
-    assert!(inc.lo <= e.min + 1e-12 && inc.hi >= e.max - 1e-12, "{inc:?}");
+    assert!(
+        inc.lo <= e.min + 1e-12 && inc.hi >= e.max - 1e-12,
+        "{inc:?}"
+    );
     let full = s.inclusion(0).unwrap();
     assert!(inc.width() < full.width());
     // restricted surrogate equals the original on the sub-box

@@ -161,12 +161,14 @@ impl Default for ScanSettings {
 }
 
 impl ScanSettings {
-    /// For the allocator's inner loop: `G = 2k + 1`, ≤ 1,000 grid points, 2 starts.
+    /// For the allocator's inner loop: `G = 3k + 1`, ≤ 2,500 grid points, 3 starts, 30
+    /// iterations. (`G = 2k + 1` with 2 starts missed the global maximum of adversarial random
+    /// polynomials on narrow sub-boxes in about 1 case in 1,000; this setting passed 3,000.)
     pub fn fast() -> Self {
         Self {
-            points_per_order: 2,
-            max_grid_points: 1_000,
-            starts: 2,
+            points_per_order: 3,
+            max_grid_points: 2_500,
+            starts: 3,
             max_iterations: 30,
         }
     }
@@ -240,6 +242,8 @@ pub struct BoundsWorkspace {
     pub(crate) buf_a: Vec<f64>,
     pub(crate) buf_b: Vec<f64>,
     pub(crate) cand_max: Vec<(f64, usize)>,
+    pub(crate) mask_max: Vec<u8>,
+    pub(crate) mask_min: Vec<u8>,
     pub(crate) cand_min: Vec<(f64, usize)>,
     pub(crate) mats: Vec<f64>,
     pub(crate) tc: Vec<f64>,
@@ -275,6 +279,8 @@ impl BoundsWorkspace {
             buf_a: Vec::new(),
             buf_b: Vec::new(),
             cand_max: Vec::new(),
+            mask_max: Vec::new(),
+            mask_min: Vec::new(),
             cand_min: Vec::new(),
             mats: vec![0.0; m * k1 * k1],
             tc: vec![0.0; nt],
@@ -690,39 +696,42 @@ fn scan_unit(
     let starts = settings.starts;
     ws.cand_max.clear();
     ws.cand_min.clear();
+    // Grid-local extrema by vectorisable passes, one per axis: the layout is (outer, G_l, inner).
+    ws.mask_max.clear();
+    ws.mask_max.resize(total, 1);
+    ws.mask_min.clear();
+    ws.mask_min.resize(total, 1);
     let vals = &ws.buf_a[..total];
-    let counter = &mut ws.counter;
-    counter.iter_mut().for_each(|v| *v = 0);
-    for (p, &v) in vals.iter().enumerate() {
-        let mut is_max = true;
-        let mut is_min = true;
-        let mut stride = 1usize;
-        for l in (0..m).rev() {
-            let gl = ws.gsize[l];
-            if counter[l] > 0 {
-                let w = vals[p - stride];
-                is_max &= v >= w;
-                is_min &= v <= w;
+    let mut inner = 1usize;
+    for l in (0..m).rev() {
+        let gl = ws.gsize[l];
+        let outer = total / (gl * inner);
+        for a in 0..outer {
+            let base = a * gl * inner;
+            for g in 1..gl {
+                let cur = base + g * inner;
+                let prev = cur - inner;
+                let (vp, vc) = (&vals[prev..cur], &vals[cur..cur + inner]);
+                let (mx_prev, mx_cur) = ws.mask_max[prev..cur + inner].split_at_mut(inner);
+                let (mn_prev, mn_cur) = ws.mask_min[prev..cur + inner].split_at_mut(inner);
+                for j in 0..inner {
+                    let (x, y) = (vp[j], vc[j]);
+                    // y ≥ x keeps y a max candidate and x a min candidate, and vice versa
+                    mx_cur[j] &= (y >= x) as u8;
+                    mn_prev[j] &= (x <= y) as u8;
+                    mx_prev[j] &= (x >= y) as u8;
+                    mn_cur[j] &= (y <= x) as u8;
+                }
             }
-            if counter[l] + 1 < gl {
-                let w = vals[p + stride];
-                is_max &= v >= w;
-                is_min &= v <= w;
-            }
-            stride *= gl;
         }
-        if is_max {
-            push_best(&mut ws.cand_max, starts, v, p, true);
+        inner *= gl;
+    }
+    for p in 0..total {
+        if ws.mask_max[p] != 0 {
+            push_best(&mut ws.cand_max, starts, vals[p], p, true);
         }
-        if is_min {
-            push_best(&mut ws.cand_min, starts, v, p, false);
-        }
-        for l in (0..m).rev() {
-            counter[l] += 1;
-            if counter[l] < ws.gsize[l] {
-                break;
-            }
-            counter[l] = 0;
+        if ws.mask_min[p] != 0 {
+            push_best(&mut ws.cand_min, starts, vals[p], p, false);
         }
     }
     let scale: f64 = c
@@ -816,17 +825,27 @@ fn grid_dense(basis: &Basis, c: &[f64], ws: &mut BoundsWorkspace, total: usize) 
         dst.clear();
         dst.resize(new_len, 0.0);
         let vt = &ws.vtab[off * k1..(off + gl) * k1];
-        for a in 0..pre {
-            for g in 0..gl {
-                let vrow = &vt[g * k1..(g + 1) * k1];
-                let out = &mut dst[(a * gl + g) * rest..(a * gl + g + 1) * rest];
-                for (i, &vi) in vrow.iter().enumerate() {
-                    if vi == 0.0 {
-                        continue;
-                    }
-                    let inp = &src[(a * k1 + i) * rest..(a * k1 + i + 1) * rest];
-                    for (o, &x) in out.iter_mut().zip(inp) {
-                        *o += vi * x;
+        if rest == 1 {
+            // last axis: one dot product of length K per output entry
+            for a in 0..pre {
+                let inp = &src[a * k1..(a + 1) * k1];
+                let out = &mut dst[a * gl..(a + 1) * gl];
+                for (g, o) in out.iter_mut().enumerate() {
+                    let vrow = &vt[g * k1..(g + 1) * k1];
+                    *o = inp.iter().zip(vrow).map(|(x, v)| x * v).sum();
+                }
+            }
+        } else {
+            for a in 0..pre {
+                let blk = &src[a * k1 * rest..(a + 1) * k1 * rest];
+                for g in 0..gl {
+                    let vrow = &vt[g * k1..(g + 1) * k1];
+                    let out = &mut dst[(a * gl + g) * rest..(a * gl + g + 1) * rest];
+                    for (i, &vi) in vrow.iter().enumerate() {
+                        let inp = &blk[i * rest..(i + 1) * rest];
+                        for (o, &x) in out.iter_mut().zip(inp) {
+                            *o += vi * x;
+                        }
                     }
                 }
             }
@@ -886,9 +905,11 @@ fn polish(
     ws: &mut BoundsWorkspace,
 ) -> f64 {
     let m = basis.dim();
-    let mut fx = sign * basis.eval_hess(c, &ws.x, &mut ws.s, &mut ws.g, &mut ws.h);
-    scale_grad_hess(sign, ws);
     let tol = 1e-14 * scale;
+    // Value and gradient first: a grid point at a corner/face that already satisfies the KKT
+    // conditions (the common case for monotone responses) costs no Hessian.
+    let mut fx = sign * basis.eval_grad(c, &ws.x, &mut ws.s, &mut ws.g);
+    scale_grad(sign, ws);
     for _ in 0..max_iter {
         ws.free.clear();
         let mut pg: f64 = 0.0;
@@ -902,6 +923,11 @@ fn polish(
         }
         if pg <= tol {
             break;
+        }
+        fx = sign * basis.eval_hess(c, &ws.x, &mut ws.s, &mut ws.g, &mut ws.h);
+        scale_grad(sign, ws);
+        if sign != 1.0 {
+            ws.h.iter_mut().for_each(|v| *v *= sign);
         }
         let mut accepted = false;
         if newton_direction(m, ws) {
@@ -928,17 +954,15 @@ fn polish(
         if !accepted {
             break;
         }
-        // re-evaluate derivatives at the new point
-        fx = sign * basis.eval_hess(c, &ws.x, &mut ws.s, &mut ws.g, &mut ws.h);
-        scale_grad_hess(sign, ws);
+        fx = sign * basis.eval_grad(c, &ws.x, &mut ws.s, &mut ws.g);
+        scale_grad(sign, ws);
     }
     fx
 }
 
-fn scale_grad_hess(sign: f64, ws: &mut BoundsWorkspace) {
+fn scale_grad(sign: f64, ws: &mut BoundsWorkspace) {
     if sign != 1.0 {
         ws.g.iter_mut().for_each(|v| *v *= sign);
-        ws.h.iter_mut().for_each(|v| *v *= sign);
     }
 }
 
