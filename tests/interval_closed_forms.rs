@@ -1,5 +1,7 @@
 //! Closed-form checks of the Chebyshev interval engine: bounds against exact ranges.
 
+#![allow(clippy::needless_range_loop)] // index loops mirror the formulas
+
 use geartol::interval::*;
 
 fn tensor(m: usize, k: usize) -> Basis {

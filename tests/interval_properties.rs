@@ -6,6 +6,8 @@
 //! * sub-box bounds lie within the box's bounds;
 //! * evaluation (value, gradient, Hessian) equals a slow reference built on T_n(cos θ) = cos nθ.
 
+#![allow(clippy::needless_range_loop)] // index loops mirror the formulas
+
 use geartol::interval::*;
 use proptest::prelude::*;
 

@@ -78,7 +78,10 @@ pub fn gauss_chebyshev_angle(j0: usize, n: usize) -> f64 {
 }
 
 fn check_count(points: u128) -> Result<usize> {
-    if points == 0 || points > MAX_POINTS as u128 {
+    if points == 0 {
+        return Err(IntervalError::EmptyDesign);
+    }
+    if points > MAX_POINTS as u128 {
         return Err(IntervalError::TooManyPoints {
             points,
             limit: MAX_POINTS,

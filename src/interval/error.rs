@@ -92,6 +92,10 @@ pub enum IntervalError {
         limit: usize,
     },
 
+    /// A design with no points.
+    #[error("a design needs at least one point")]
+    EmptyDesign,
+
     /// A design with too many points.
     #[error("the design would have {points} points, above the limit of {limit}")]
     TooManyPoints { points: u128, limit: usize },

@@ -26,7 +26,7 @@ use super::basis::{Basis, BasisScratch};
 use super::boxes::ParamBox;
 use super::design::{gauss_chebyshev_angle, Design, DesignKind};
 use super::error::{IntervalError, Result};
-use super::quality::{assess, FitWarning, OutputQuality};
+use super::quality::{assess, exceeds, loo_max, warnings, FitWarning, OutputQuality};
 
 /// Fitting method.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -116,10 +116,7 @@ pub fn fit(
         },
         m => m,
     };
-    let (a, coef, hat) = match method {
-        FitMethod::Quadrature => quadrature(design, basis, &f)?,
-        _ => least_squares(design, basis, &f)?,
-    };
+    let (a, coef, hat) = run_method(method, design, basis, &f)?;
     let resid = &f - &a * &coef;
     let q = f.ncols();
     let t = basis.len();
@@ -130,15 +127,30 @@ pub fn fit(
         }
     }
     let bx = design.param_box().clone();
-    let (quality, warnings) = assess(
-        &bx,
-        basis,
-        &coeffs,
-        &f,
-        &resid,
-        &hat,
-        settings.warn_relative_error,
-    );
+    let mut quality = assess(basis, &coeffs, &f, &resid, &hat);
+    // For outputs above the threshold, the gain of the last two orders decides the suggestion.
+    let flagged: Vec<usize> = quality
+        .iter()
+        .filter(|qq| qq.loo_max.is_some() && exceeds(qq, settings.warn_relative_error))
+        .map(|qq| qq.output)
+        .collect();
+    if !flagged.is_empty() && basis.order() >= 2 {
+        let low = Basis::new(
+            basis.kind(),
+            basis.dim(),
+            basis.order().saturating_sub(2).max(1),
+        )?;
+        let fsub = f.select_columns(&flagged);
+        let (al, cl, hl) = run_method(method, design, &low, &fsub)?;
+        let rl = &fsub - &al * &cl;
+        for (j, &o) in flagged.iter().enumerate() {
+            let col: Vec<f64> = rl.column(j).iter().copied().collect();
+            if let (Some(el), Some(ek)) = (loo_max(&col, &hl), quality[o].loo_max) {
+                quality[o].order_gain = Some(if ek > 0.0 { el / ek } else { f64::INFINITY });
+            }
+        }
+    }
+    let warnings = warnings(&bx, basis, &quality, settings.warn_relative_error);
     Ok(Surrogate {
         bx,
         basis: basis.clone(),
@@ -187,6 +199,18 @@ fn values_matrix(design: &Design, values: &[Vec<f64>]) -> Result<DMatrix<f64>> {
 }
 
 type Fitted = (DMatrix<f64>, DMatrix<f64>, Vec<f64>);
+
+fn run_method(
+    method: FitMethod,
+    design: &Design,
+    basis: &Basis,
+    f: &DMatrix<f64>,
+) -> Result<Fitted> {
+    match method {
+        FitMethod::Quadrature => quadrature(design, basis, f),
+        _ => least_squares(design, basis, f),
+    }
+}
 
 /// Eq. 18 on a Gauss–Chebyshev grid. Returns (collocation matrix, coefficients `T × q`, hat
 /// diagonal).

@@ -18,9 +18,11 @@
 //! The coefficient tail: shell `d` is `s_d = Σ_{deg(i) = d} |c_i|` (degree = largest index for the
 //! tensor basis, index sum for total degree), and `tail_ratio = s_k / max_{1≤d≤k} s_d`. A smooth
 //! (analytic) response decays geometrically (`tail_ratio ≪ 1`); a kink or contact loss decays
-//! algebraically. The warning suggests raising the order when the tail decays
-//! (`tail_ratio < 0.1`), otherwise splitting the box along the parameter carrying most of the
-//! high-order content (`Σ_i |c_i| (i_l/k)²`).
+//! algebraically. For an output above the threshold, the same design is also fitted at order
+//! `k − 2` and the gain `e_LOO(k−2)/e_LOO(k)` decides the suggestion: an analytic response gains
+//! about ρ² per two orders (ρ: Bernstein ellipse parameter), a kink only about `k/(k−2)`; at a gain
+//! of at least [`ORDER_GAIN_FOR_RAISE`] raising the order is suggested, otherwise splitting the box
+//! along the parameter carrying most of the high-order content (`Σ_i |c_i| (i_l/k)²`).
 
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
@@ -57,25 +59,32 @@ pub struct OutputQuality {
     pub tail_ratio: f64,
     /// Estimated error (output units).
     pub estimated_error: f64,
-    /// `estimated_error / range` (0 for an exactly constant output, ∞ for a non-zero error on a
-    /// zero range).
+    /// `estimated_error / range` (0 for an exactly constant output, `f64::MAX` for a non-zero
+    /// error on a zero range).
     pub relative_error: f64,
     /// Which estimate `estimated_error` is.
     pub source: ErrorSource,
     /// Index of the parameter with the most high-order coefficient content.
     pub worst_parameter: usize,
+    /// For outputs above the warning threshold: leave-one-out error of the order `k − 2` fit
+    /// (order 1 when `k = 2`) divided by that of order `k` — how much the last two orders gained.
+    pub order_gain: Option<f64>,
+    /// Constant output of round-off size (never warned about).
+    pub negligible: bool,
 }
 
 /// What to do about a poor fit.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize, Error)]
 pub enum Suggestion {
-    /// The tail decays: more terms should help.
-    #[error("raise the order from {order} to {suggested} (the coefficients decay)")]
-    RaiseOrder { order: usize, suggested: usize },
-    /// The tail does not decay (non-smooth response, e.g. contact loss): split the box.
+    /// The error falls quickly with the order: more terms should help.
     #[error(
-        "split the box along `{param}` (#{index}): the coefficients decay slowly, as for a \
-         non-smooth response (e.g. contact loss), so raising the order converges slowly"
+        "raise the order from {order} to {suggested} (the error falls quickly with the order)"
+    )]
+    RaiseOrder { order: usize, suggested: usize },
+    /// Raising the order gains little (non-smooth response, e.g. contact loss): split the box.
+    #[error(
+        "split the box along `{param}` (#{index}): more orders gain little, as for a non-smooth \
+         response (e.g. contact loss)"
     )]
     SplitBox { param: String, index: usize },
 }
@@ -86,8 +95,8 @@ pub enum FitWarning {
     /// The estimated error exceeds the threshold relative to the output's range.
     #[error(
         "output {output}: estimated surrogate error {estimated_error:.3e} ({estimate:?}) is \
-         {:.2}% of the output range {range:.3e}, above the {:.2}% threshold; {suggestion}",
-        100.0 * relative, 100.0 * threshold
+         {:.2}% of the output range {range:.3e}, above the {:.2}% threshold{}; {suggestion}",
+        100.0 * relative, 100.0 * threshold, gain_note(*order_gain)
     )]
     LargeError {
         output: usize,
@@ -96,6 +105,7 @@ pub enum FitWarning {
         relative: f64,
         threshold: f64,
         estimate: ErrorSource,
+        order_gain: Option<f64>,
         suggestion: Suggestion,
     },
     /// No held-out information and a large last coefficient shell: the error cannot be verified.
@@ -125,6 +135,13 @@ impl FitWarning {
     }
 }
 
+fn gain_note(g: Option<f64>) -> String {
+    match g {
+        Some(g) => format!(" (the last two orders reduced the error {g:.2}x)"),
+        None => String::new(),
+    }
+}
+
 /// Shell norms `s_d` of one coefficient vector.
 pub fn shell_norms(basis: &Basis, coeffs: &[f64]) -> Vec<f64> {
     let mut s = vec![0.0; basis.order() + 1];
@@ -134,22 +151,34 @@ pub fn shell_norms(basis: &Basis, coeffs: &[f64]) -> Vec<f64> {
     s
 }
 
+/// Largest leave-one-out residual of one output, if the hat diagonal allows it.
+pub(crate) fn loo_max(resid: &[f64], hat: &[f64]) -> Option<f64> {
+    if !hat.iter().all(|&h| h < 1.0 - 1e-8) {
+        return None;
+    }
+    Some(
+        resid
+            .iter()
+            .zip(hat)
+            .map(|(r, h)| (r / (1.0 - h)).abs())
+            .fold(0.0, f64::max),
+    )
+}
+
+/// Quality figures of every output (no warnings yet).
 pub(crate) fn assess(
-    bx: &ParamBox,
     basis: &Basis,
     coeffs: &[f64],
     f: &DMatrix<f64>,
     resid: &DMatrix<f64>,
     hat: &[f64],
-    threshold: f64,
-) -> (Vec<OutputQuality>, Vec<FitWarning>) {
+) -> Vec<OutputQuality> {
     let nt = basis.len();
     let k = basis.order();
     let m = basis.dim();
     let npts = f.nrows();
     let loo_ok = hat.iter().all(|&h| h < 1.0 - 1e-8);
     let mut qualities = Vec::with_capacity(f.ncols());
-    let mut warnings = Vec::new();
     for o in 0..f.ncols() {
         let c = &coeffs[o * nt..(o + 1) * nt];
         let col = f.column(o);
@@ -180,7 +209,7 @@ pub(crate) fn assess(
         } else if estimated_error == 0.0 {
             0.0
         } else {
-            f64::INFINITY
+            f64::MAX // finite, so that the quality serialises to JSON
         };
         let mut content = vec![0.0; m];
         for t in 1..nt {
@@ -193,42 +222,7 @@ pub(crate) fn assess(
         let worst_parameter = (0..m)
             .max_by(|&a, &b| content[a].total_cmp(&content[b]))
             .unwrap_or(0);
-        // A constant output of round-off size is not a fit problem.
         let scale = col.amax().max(f64::MIN_POSITIVE);
-        let negligible = range <= 1e-12 * scale && estimated_error <= 1e-12 * scale;
-        if relative_error > threshold && !negligible {
-            match source {
-                ErrorSource::LeaveOneOut => {
-                    let suggestion = if tail_ratio < 0.1 {
-                        Suggestion::RaiseOrder {
-                            order: k,
-                            suggested: k + 2,
-                        }
-                    } else {
-                        Suggestion::SplitBox {
-                            param: bx.params()[worst_parameter].name.clone(),
-                            index: worst_parameter,
-                        }
-                    };
-                    warnings.push(FitWarning::LargeError {
-                        output: o,
-                        estimated_error,
-                        range,
-                        relative: relative_error,
-                        threshold,
-                        estimate: source,
-                        suggestion,
-                    });
-                }
-                ErrorSource::CoefficientTail => warnings.push(FitWarning::Unverified {
-                    output: o,
-                    tail: estimated_error,
-                    range,
-                    relative: relative_error,
-                    threshold,
-                }),
-            }
-        }
         qualities.push(OutputQuality {
             output: o,
             range,
@@ -241,7 +235,71 @@ pub(crate) fn assess(
             relative_error,
             source,
             worst_parameter,
+            order_gain: None,
+            negligible: range <= 1e-12 * scale && estimated_error <= 1e-12 * scale,
         });
     }
-    (qualities, warnings)
+    qualities
 }
+
+/// Whether an output's estimate exceeds the threshold (a constant output of round-off size never
+/// does).
+pub(crate) fn exceeds(q: &OutputQuality, threshold: f64) -> bool {
+    q.relative_error > threshold && !q.negligible
+}
+
+/// Warnings for the outputs whose estimate exceeds `threshold`; `order_gain` must already be
+/// filled in for the leave-one-out ones where it could be computed.
+pub(crate) fn warnings(
+    bx: &ParamBox,
+    basis: &Basis,
+    qualities: &[OutputQuality],
+    threshold: f64,
+) -> Vec<FitWarning> {
+    let k = basis.order();
+    let mut out = Vec::new();
+    for q in qualities.iter().filter(|q| exceeds(q, threshold)) {
+        match q.source {
+            ErrorSource::LeaveOneOut => {
+                let raise = match q.order_gain {
+                    Some(g) => g >= ORDER_GAIN_FOR_RAISE,
+                    None => k < 3,
+                };
+                let suggestion = if raise {
+                    Suggestion::RaiseOrder {
+                        order: k,
+                        suggested: k + 2,
+                    }
+                } else {
+                    Suggestion::SplitBox {
+                        param: bx.params()[q.worst_parameter].name.clone(),
+                        index: q.worst_parameter,
+                    }
+                };
+                out.push(FitWarning::LargeError {
+                    output: q.output,
+                    estimated_error: q.estimated_error,
+                    range: q.range,
+                    relative: q.relative_error,
+                    threshold,
+                    estimate: q.source,
+                    order_gain: q.order_gain,
+                    suggestion,
+                });
+            }
+            ErrorSource::CoefficientTail => out.push(FitWarning::Unverified {
+                output: q.output,
+                tail: q.estimated_error,
+                range: q.range,
+                relative: q.relative_error,
+                threshold,
+            }),
+        }
+    }
+    out
+}
+
+/// Error reduction from order `k − 2` to `k` above which raising the order is suggested. An
+/// analytic response with Bernstein ellipse parameter ρ gains about ρ²; a kink gains about
+/// k/(k − 2) (≈ 1.5 at k = 6).
+pub const ORDER_GAIN_FOR_RAISE: f64 = 3.0;
