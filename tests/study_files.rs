@@ -40,16 +40,72 @@ metrics = ["half_backlash_mean_um"]
 /// (description, file text, expected line, text the message must contain)
 fn bad_cases() -> Vec<(&'static str, String, usize, &'static str)> {
     vec![
-        ("unknown key", GOOD.replace("speeds_rpm = [1000]", "speeds_rpm = [1000]\nbogus = 3"), 7, "bogus"),
-        ("wrong type", GOOD.replace("[1000]", "\"fast\""), 6, "speeds_rpm"),
-        ("negative rate", GOOD.replace("[0.1, 0.2]", "[0.1, -0.2]"), 9, "deviation_rates"),
-        ("unknown metric", GOOD.replace("half_backlash_mean_um\"]", "nope\"]"), 11, "unknown metric 'nope'"),
-        ("unknown channel", format!("{GOOD}[analyses.response_envelopes]\nchannels = [\"warp\"]\n"), 13, "unknown channel 'warp'"),
-        ("unknown parameter", GOOD.replace("\"half_backlash_um\"\n", "\"half_backlash\"\n"), 8, "half_backlash_um"),
-        ("unknown preset", GOOD.replace("yi2019", "nope"), 4, "unknown preset"),
-        ("bad override", GOOD.replace("preset = \"yi2019\"", "preset = \"yi2019\"\nset = { pinion_mass_kg = -2 }"), 5, "pinion_mass_kg"),
-        ("schema version", GOOD.replace("schema_version = 1", "schema_version = 7"), 1, "schema_version"),
-        ("impossible geometry", GOOD.replace("preset = \"yi2019\"", "preset = \"yi2019\"\nset = { module_mm = 30 }"), 5, "model.set.module_mm"),
+        (
+            "unknown key",
+            GOOD.replace("speeds_rpm = [1000]", "speeds_rpm = [1000]\nbogus = 3"),
+            7,
+            "bogus",
+        ),
+        (
+            "wrong type",
+            GOOD.replace("[1000]", "\"fast\""),
+            6,
+            "speeds_rpm",
+        ),
+        (
+            "negative rate",
+            GOOD.replace("[0.1, 0.2]", "[0.1, -0.2]"),
+            9,
+            "deviation_rates",
+        ),
+        (
+            "unknown metric",
+            GOOD.replace("half_backlash_mean_um\"]", "nope\"]"),
+            11,
+            "unknown metric 'nope'",
+        ),
+        (
+            "unknown channel",
+            format!("{GOOD}[analyses.response_envelopes]\nchannels = [\"warp\"]\n"),
+            13,
+            "unknown channel 'warp'",
+        ),
+        (
+            "unknown parameter",
+            GOOD.replace("\"half_backlash_um\"\n", "\"half_backlash\"\n"),
+            8,
+            "half_backlash_um",
+        ),
+        (
+            "unknown preset",
+            GOOD.replace("yi2019", "nope"),
+            4,
+            "unknown preset",
+        ),
+        (
+            "bad override",
+            GOOD.replace(
+                "preset = \"yi2019\"",
+                "preset = \"yi2019\"\nset = { pinion_mass_kg = -2 }",
+            ),
+            5,
+            "pinion_mass_kg",
+        ),
+        (
+            "schema version",
+            GOOD.replace("schema_version = 1", "schema_version = 7"),
+            1,
+            "schema_version",
+        ),
+        (
+            "impossible geometry",
+            GOOD.replace(
+                "preset = \"yi2019\"",
+                "preset = \"yi2019\"\nset = { module_mm = 30 }",
+            ),
+            5,
+            "model.set.module_mm",
+        ),
         ("truncated", GOOD[..40].to_string(), 3, "t"),
     ]
 }
@@ -61,15 +117,27 @@ fn bad_study_files_name_file_line_and_key_and_write_nothing() {
         let file = dir.join("study.toml");
         std::fs::write(&file, &text).unwrap();
         for cmd in ["check", "run"] {
-            let (code, _, err) = geartol(&dir, &[cmd, "study.toml", "--quiet"][..if cmd == "check" { 2 } else { 3 }]);
+            let (code, _, err) = geartol(
+                &dir,
+                &[cmd, "study.toml", "--quiet"][..if cmd == "check" { 2 } else { 3 }],
+            );
             assert_eq!(code, 2, "{what} ({cmd}): exit {code}, stderr {err}");
-            assert!(err.contains("study.toml"), "{what}: no file name in '{err}'");
+            assert!(
+                err.contains("study.toml"),
+                "{what}: no file name in '{err}'"
+            );
             assert!(err.contains(needle), "{what}: '{err}' lacks '{needle}'");
             if what != "truncated" {
-                assert!(err.contains(&format!("study.toml:{line}:")), "{what}: expected line {line} in '{err}'");
+                assert!(
+                    err.contains(&format!("study.toml:{line}:")),
+                    "{what}: expected line {line} in '{err}'"
+                );
             }
             assert!(!err.contains("panicked"), "{err}");
-            assert!(!dir.join("reports").exists(), "{what}: a report folder was written");
+            assert!(
+                !dir.join("reports").exists(),
+                "{what}: a report folder was written"
+            );
         }
     }
 }
@@ -80,7 +148,10 @@ fn a_valid_study_writes_results_figures_and_report() {
     std::fs::write(dir.join("study.toml"), GOOD).unwrap();
     let (code, _, err) = geartol(&dir, &["check", "study.toml"]);
     assert_eq!(code, 0, "{err}");
-    let (code, _, err) = geartol(&dir, &["run", "study.toml", "--quiet", "--cache-dir", "cache"]);
+    let (code, _, err) = geartol(
+        &dir,
+        &["run", "study.toml", "--quiet", "--cache-dir", "cache"],
+    );
     assert_eq!(code, 0, "{err}");
     let out = dir.join("reports/t");
     let results: serde_json::Value =
@@ -94,14 +165,27 @@ fn a_valid_study_writes_results_figures_and_report() {
     let nominal = mv["nominal"].as_f64().unwrap();
     // b grows one-for-one with b0: ±10 % and ±20 % of 50 µm around the nominal.
     for (i, dev) in [5.0, 10.0].iter().enumerate() {
-        assert!((hi[i].as_f64().unwrap() - nominal - dev).abs() < 0.05, "{mv}");
-        assert!((nominal - lo[i].as_f64().unwrap() - dev).abs() < 0.05, "{mv}");
+        assert!(
+            (hi[i].as_f64().unwrap() - nominal - dev).abs() < 0.05,
+            "{mv}"
+        );
+        assert!(
+            (nominal - lo[i].as_f64().unwrap() - dev).abs() < 0.05,
+            "{mv}"
+        );
     }
-    for f in ["report.html", "mean_half_backlash_mean_um_1000rpm.svg", "mean_half_backlash_mean_um_1000rpm.png"] {
+    for f in [
+        "report.html",
+        "mean_half_backlash_mean_um_1000rpm.svg",
+        "mean_half_backlash_mean_um_1000rpm.png",
+    ] {
         assert!(out.join(f).exists(), "{f} missing");
     }
     // A rerun answers every evaluation from the cache.
-    let (code, _, err) = geartol(&dir, &["run", "study.toml", "--quiet", "--cache-dir", "cache"]);
+    let (code, _, err) = geartol(
+        &dir,
+        &["run", "study.toml", "--quiet", "--cache-dir", "cache"],
+    );
     assert_eq!(code, 0, "{err}");
     let again: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).unwrap()).unwrap();
@@ -112,7 +196,11 @@ fn a_valid_study_writes_results_figures_and_report() {
         }
         v
     };
-    assert_eq!(strip(&again), strip(&results), "a cached rerun changed the results");
+    assert_eq!(
+        strip(&again),
+        strip(&results),
+        "a cached rerun changed the results"
+    );
     let ev = &again["analyses"]["speeds"][0]["evaluations"];
     for batch in ev.as_array().unwrap() {
         assert_eq!(batch["computed"], 0, "rerun recomputed: {ev}");

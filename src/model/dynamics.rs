@@ -335,9 +335,12 @@ impl GearBearing {
 
 /// Builds the mesh stiffness model selected by `mesh_stiffness`.
 pub fn build_mesh_stiffness(p: &ModelParams, pair: &GearPair) -> Result<MeshStiffness, ModelError> {
-    let err = |e: super::mesh_stiffness::MeshStiffnessError| ModelError::MeshStiffness(e.to_string());
+    let err =
+        |e: super::mesh_stiffness::MeshStiffnessError| ModelError::MeshStiffness(e.to_string());
     match p.mesh_stiffness {
-        MeshStiffnessModel::Constant => MeshStiffness::constant(p.constant_mesh_stiffness).map_err(err),
+        MeshStiffnessModel::Constant => {
+            MeshStiffness::constant(p.constant_mesh_stiffness).map_err(err)
+        }
         MeshStiffnessModel::SquareWave => MeshStiffness::square_wave(
             pair,
             p.face_width,

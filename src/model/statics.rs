@@ -84,7 +84,9 @@ fn initial_guess(model: &GearBearing) -> SVector<f64, 5> {
     let p = &model.params;
     let f0 = p.pinion_torque_mean / model.pair.r_bp;
     let (s, c) = model.pair.alpha0_rad.sin_cos();
-    let k_mesh = model.mesh.mean_stiffness_interpolated(model.pair.centre_distance0_m);
+    let k_mesh = model
+        .mesh
+        .mean_stiffness_interpolated(model.pair.centre_distance0_m);
     let deflect = |support: &super::bearing::Support, fx: f64, fy: f64| {
         let mag = fx.hypot(fy).max(1e-9);
         let d = match support {

@@ -250,7 +250,9 @@ pub fn run_analyses(
                 ));
             }
             (
-                Design::gauss_chebyshev(&bx, order + 1)?,
+                // order + 2 nodes per parameter: the quadrature is then a discrete least-squares
+                // projection, so leave-one-out errors exist and the fit can be checked.
+                Design::gauss_chebyshev(&bx, order + 2)?,
                 FitMethod::Quadrature,
             )
         }
@@ -332,11 +334,7 @@ pub fn run_analyses(
             Design::from_physical(&bx, &kept_points)?
         };
         let sur = fit(&design_used, &basis, &values, &fit_settings)?;
-        let fit_warnings = sur
-            .warnings()
-            .iter()
-            .map(|w| format!("{}: {w}", lay.names[w.output()].0))
-            .collect::<Vec<_>>();
+        let fit_warnings = fit_warnings(&sur, &lay, &nom_out, study);
 
         // Bounds per rate.
         let mut per_rate = Vec::with_capacity(rates.len());
@@ -487,6 +485,45 @@ pub fn run_analyses(
         fit_method: format!("{method:?}"),
         speeds,
     })
+}
+
+/// Fit-quality warnings worth a reader's attention.
+///
+/// Scalar outputs: the engine's warnings, except for outputs that do not vary beyond floating-point
+/// noise (estimated error ≤ 1e-6 of the nominal, the integrator's accuracy), whose bound is the nominal. Envelope channels: one
+/// line per channel, raised only when the largest estimated pointwise error exceeds the threshold
+/// relative to the channel's range over the steady window (what the figure shows).
+fn fit_warnings(sur: &Surrogate, lay: &Layout, nominal: &[f64], study: &Study) -> Vec<String> {
+    let quality = sur.quality();
+    let mut out = Vec::new();
+    let scalar = lay.n_modes + lay.metric_range.len();
+    for w in sur.warnings() {
+        let o = w.output();
+        if o < scalar && quality[o].estimated_error > 1e-6 * nominal[o].abs() {
+            out.push(format!("{}: {w}", lay.names[o].0));
+        }
+    }
+    for &(ci, start, len) in &lay.channels {
+        let c = study.envelope_channels[ci];
+        let window = &nominal[start..start + len];
+        let lo = window.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = window.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let worst = quality[start..start + len]
+            .iter()
+            .map(|q| q.estimated_error)
+            .fold(0.0, f64::max);
+        if worst > study.warn_relative_error * (hi - lo) {
+            out.push(format!(
+                "envelope of {}: largest estimated pointwise surrogate error {worst:.3e} {} exceeds {:.1} % of the channel's range over the window ({:.3e} {}); the shaded band may be inaccurate: raise the order or narrow the box",
+                c.spec().name,
+                c.spec().unit,
+                study.warn_relative_error * 100.0,
+                hi - lo,
+                c.spec().unit
+            ));
+        }
+    }
+    out
 }
 
 /// (output, scan lo, scan hi, inclusion lo, inclusion hi) of the first `n` outputs over a sub-box.

@@ -145,7 +145,13 @@ fn validate(src: &Source, f: StudyFile) -> Result<Study, StudyError> {
         params.pressure_angle,
         params.centre_distance,
     ) {
-        let geometric = ["module_mm", "pinion_teeth", "gear_teeth", "pressure_angle_deg", "centre_distance_mm"];
+        let geometric = [
+            "module_mm",
+            "pinion_teeth",
+            "gear_teeth",
+            "pressure_angle_deg",
+            "centre_distance_mm",
+        ];
         let (span, key) = f
             .model
             .set
