@@ -221,12 +221,45 @@ fn validation_points(study: &Study, bx: &ParamBox) -> Result<Vec<Vec<f64>>, Anal
     Ok(pts)
 }
 
-/// Runs every analysis of `study`.
-pub fn run_analyses(
-    study: &Study,
-    cache: Option<&Cache>,
-    progress: Progress,
-) -> Result<AnalysisResults, AnalysisError> {
+/// The true-model evaluations of one speed: nominal, surrogate design, validation.
+#[derive(Debug, Clone)]
+pub struct SpeedPlan {
+    pub ctx: EvalContext,
+    pub nominal: Vec<f64>,
+    pub design: Vec<Vec<f64>>,
+    pub validation: Vec<Vec<f64>>,
+}
+
+/// Everything a study will evaluate, fixed before anything runs (so that `plan`/`eval --shard` and
+/// `run` agree point for point).
+#[derive(Debug, Clone)]
+pub struct StudyPlan {
+    pub bx: ParamBox,
+    pub basis: Basis,
+    pub design: Design,
+    pub method: FitMethod,
+    pub kind: EvalKind,
+    pub speeds: Vec<SpeedPlan>,
+}
+
+impl StudyPlan {
+    /// Every (context, point) pair, in a fixed order.
+    pub fn evaluations(&self) -> Vec<(&EvalContext, &Vec<f64>)> {
+        let mut v = Vec::new();
+        for sp in &self.speeds {
+            for p in std::iter::once(&sp.nominal)
+                .chain(&sp.design)
+                .chain(&sp.validation)
+            {
+                v.push((&sp.ctx, p));
+            }
+        }
+        v
+    }
+}
+
+/// Fixes the evaluations of a study's analyses.
+pub fn plan(study: &Study) -> Result<StudyPlan, AnalysisError> {
     let m = study.uncertain.len();
     let widest = study.widest_box();
     let bx = ParamBox::new(
@@ -249,9 +282,9 @@ pub fn run_analyses(
                     "collocation (eq 18) needs the tensor basis; use fit = \"least-squares\" with total-degree".into(),
                 ));
             }
+            // order + 2 nodes per parameter: the quadrature is then a discrete least-squares
+            // projection, so leave-one-out errors exist and the fit can be checked.
             (
-                // order + 2 nodes per parameter: the quadrature is then a discrete least-squares
-                // projection, so leave-one-out errors exist and the fit can be checked.
                 Design::gauss_chebyshev(&bx, order + 2)?,
                 FitMethod::Quadrature,
             )
@@ -269,6 +302,58 @@ pub fn run_analyses(
         EvalKind::Modes
     };
     let nominal: Vec<f64> = study.uncertain.iter().map(|u| u.nominal).collect();
+    // Modes do not depend on the speed: compute them at the first speed only, unless responses run.
+    let speed_list: Vec<f64> = if needs_response {
+        study.speeds_rpm.clone()
+    } else {
+        study.speeds_rpm[..1].to_vec()
+    };
+    let validation = if study.validation {
+        validation_points(study, &bx)?
+    } else {
+        Vec::new()
+    };
+    let speeds = speed_list
+        .iter()
+        .map(|&speed| SpeedPlan {
+            ctx: EvalContext {
+                base: study.params.clone(),
+                speed_rpm: speed,
+                settings: study.settings.clone(),
+                keys: study.keys(),
+                kind,
+                channels: study.envelope_channels.clone(),
+                series_stride: study.envelope_stride,
+            },
+            nominal: nominal.clone(),
+            design: design.physical_points(),
+            validation: validation.clone(),
+        })
+        .collect();
+    Ok(StudyPlan {
+        bx,
+        basis,
+        design,
+        method,
+        kind,
+        speeds,
+    })
+}
+
+/// Runs every analysis of `study`.
+pub fn run_analyses(
+    study: &Study,
+    cache: Option<&Cache>,
+    progress: Progress,
+) -> Result<AnalysisResults, AnalysisError> {
+    let StudyPlan {
+        bx,
+        basis,
+        design,
+        method,
+        kind,
+        speeds: plans,
+    } = plan(study)?;
     let scan = ScanSettings::default();
     let fit_settings = FitSettings {
         method,
@@ -276,27 +361,15 @@ pub fn run_analyses(
     };
     let rates = study.uncertain[0].rates.clone();
     let mut speeds = Vec::new();
-    // Modes do not depend on the speed: compute them at the first speed only, unless responses run.
-    let speed_list: Vec<f64> = if needs_response {
-        study.speeds_rpm.clone()
-    } else {
-        study.speeds_rpm[..1].to_vec()
-    };
-    for &speed in &speed_list {
-        let ctx = EvalContext {
-            base: study.params.clone(),
-            speed_rpm: speed,
-            settings: study.settings.clone(),
-            keys: study.keys(),
-            kind,
-            channels: study.envelope_channels.clone(),
-            series_stride: study.envelope_stride,
-        };
+    for sp_plan in &plans {
+        let ctx = &sp_plan.ctx;
+        let speed = ctx.speed_rpm;
+        let nominal = &sp_plan.nominal;
         let label = format!("{speed} rpm");
         let mut evaluations = Vec::new();
         let mut excluded = Vec::new();
         // Nominal point.
-        let (nom, st) = evaluate_points(&ctx, std::slice::from_ref(&nominal), cache, &|d, t| {
+        let (nom, st) = evaluate_points(ctx, std::slice::from_ref(nominal), cache, &|d, t| {
             progress(&format!("{label}: nominal"), d, t)
         });
         evaluations.push(st);
@@ -306,8 +379,8 @@ pub fn run_analyses(
         let nom_out = output_vector(study, &nom_rec, "the nominal point")?;
 
         // Fit design.
-        let pts = design.physical_points();
-        let (recs, st) = evaluate_points(&ctx, &pts, cache, &|d, t| {
+        let pts = &sp_plan.design;
+        let (recs, st) = evaluate_points(ctx, pts, cache, &|d, t| {
             progress(&format!("{label}: surrogate design"), d, t)
         });
         evaluations.push(st);
@@ -385,9 +458,9 @@ pub fn run_analyses(
 
         // Validation at the widest rate.
         let mut validation = Vec::new();
-        if study.validation {
-            let vpts = validation_points(study, &bx)?;
-            let (vrecs, st) = evaluate_points(&ctx, &vpts, cache, &|d, t| {
+        if !sp_plan.validation.is_empty() {
+            let vpts = &sp_plan.validation;
+            let (vrecs, st) = evaluate_points(ctx, vpts, cache, &|d, t| {
                 progress(&format!("{label}: validation"), d, t)
             });
             evaluations.push(st);
@@ -481,7 +554,7 @@ pub fn run_analyses(
         rates,
         parameters: study.uncertain.clone(),
         order: study.order,
-        basis: basis_kind.name(),
+        basis: basis.kind().name(),
         fit_method: format!("{method:?}"),
         speeds,
     })

@@ -68,7 +68,7 @@ pub fn figures(study: &Study, r: &AnalysisResults) -> Vec<Figure> {
             for &m in modes {
                 let s = &sp.natural_frequencies[(m - 1) as usize];
                 figs.push(rate_figure(
-                    format!("natural_frequency_f{m}"),
+                    format!("natural_frequency_f{m}_{tag}"),
                     format!("Natural frequency f{m} vs deviation rate"),
                     "Hz",
                     r,
