@@ -10,3 +10,17 @@ pub mod schema;
 pub mod validate;
 
 pub use validate::Study;
+
+/// Every true-model evaluation a study's `run` will ask for before its optimiser starts, in a fixed
+/// order: the unit of work for `plan` and `eval --shard` (the allocator's verification points depend
+/// on its optimum and are evaluated by `run` itself).
+pub fn planned_evaluations(
+    study: &Study,
+) -> Result<Vec<(evaluate::EvalContext, Vec<f64>)>, analysis::AnalysisError> {
+    let mut out = Vec::new();
+    if !study.uncertain.is_empty() {
+        let plan = analysis::plan(study)?;
+        out.extend(plan.evaluations().into_iter().map(|(c, p)| (c.clone(), p.clone())));
+    }
+    Ok(out)
+}
