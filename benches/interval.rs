@@ -169,6 +169,28 @@ fn main() {
         t,
         "m=3 k=4 (eqs. 24–25 on the sub-box)",
     );
+    let t = median_time(21, || {
+        s.certified_bounds(
+            output,
+            &bx.lower(),
+            &bx.upper(),
+            &CertifySettings::default(),
+        )
+        .unwrap()
+    });
+    let cb = s
+        .certified_bounds(
+            output,
+            &bx.lower(),
+            &bx.upper(),
+            &CertifySettings::default(),
+        )
+        .unwrap();
+    row(
+        "certified bounds (branch and bound, rel. gap 1e-6), 1 output",
+        t,
+        &format!("m=3 k=4, {} boxes, converged {}", cb.boxes, cb.converged),
+    );
     let kappa = centre.clone();
     let t = median_time(2001, || s.value_with(output, &kappa, &mut ws).unwrap());
     row("surrogate value, 1 output", t, "m=3 k=4, 125 terms");
@@ -202,12 +224,21 @@ fn main() {
     );
     let t = median_time(3, || {
         let s6 = fit(&d6, &basis6, &v6, &settings).unwrap();
+        s6.bounds_all(&ScanSettings::default()).unwrap()
+    });
+    row(
+        "m=6 k=4 total degree: fit + bounds (default), 100 outputs",
+        t,
+        "LS fit + 5⁶ grid scans",
+    );
+    let t = median_time(3, || {
+        let s6 = fit(&d6, &basis6, &v6, &settings).unwrap();
         s6.bounds_all(&ScanSettings::fast()).unwrap()
     });
     row(
         "m=6 k=4 total degree: fit + bounds (fast), 100 outputs",
         t,
-        "3⁶ grid... see note",
+        "3⁶ grid (2,500-point cap), 3 starts",
     );
     let c6 = bx6.centre().to_vec();
     let h6: Vec<f64> = bx6.radius().iter().map(|r| 0.6 * r).collect();

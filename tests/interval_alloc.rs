@@ -36,12 +36,22 @@ fn hot_path_is_allocation_free() {
     let d = Design::gauss_chebyshev(&bx, 6).unwrap();
     let v = evaluate_fn(
         &d,
-        |p| vec![p[2] * (-p[0] * 0.1).exp() * (p[1] * 0.02).cos(), p[0] * p[1] - p[2]],
+        |p| {
+            vec![
+                p[2] * (-p[0] * 0.1).exp() * (p[1] * 0.02).cos(),
+                p[0] * p[1] - p[2],
+            ]
+        },
         &EvalOptions::default(),
     )
     .unwrap();
-    let s = fit(&d, &Basis::new(BasisKind::Tensor, 3, 4).unwrap(), &v, &FitSettings::default())
-        .unwrap();
+    let s = fit(
+        &d,
+        &Basis::new(BasisKind::Tensor, 3, 4).unwrap(),
+        &v,
+        &FitSettings::default(),
+    )
+    .unwrap();
     let mut ws = s.workspace();
     let mut out = CentredBounds::new(3);
     let centre = bx.centre().to_vec();
@@ -49,7 +59,8 @@ fn hot_path_is_allocation_free() {
     let fast = ScanSettings::fast();
     let dflt = ScanSettings::default();
     // warm-up at the largest grid the loop will use
-    s.centred_bounds_into(0, &centre, &r, &dflt, &mut ws, &mut out).unwrap();
+    s.centred_bounds_into(0, &centre, &r, &dflt, &mut ws, &mut out)
+        .unwrap();
     let hw: Vec<Vec<f64>> = (1..=20)
         .map(|i| r.iter().map(|x| x * i as f64 / 20.0).collect())
         .collect();
@@ -59,9 +70,11 @@ fn hot_path_is_allocation_free() {
     let mut acc = 0.0;
     for h in &hw {
         for o in 0..2 {
-            s.centred_bounds_into(o, &centre, h, &fast, &mut ws, &mut out).unwrap();
+            s.centred_bounds_into(o, &centre, h, &fast, &mut ws, &mut out)
+                .unwrap();
             acc += out.extremes.max + out.dmax_dt[0];
-            s.centred_bounds_into(o, &centre, h, &dflt, &mut ws, &mut out).unwrap();
+            s.centred_bounds_into(o, &centre, h, &dflt, &mut ws, &mut out)
+                .unwrap();
             acc += out.extremes.min + out.dmin_dt[1];
         }
         acc += s.sub_box_inclusion(1, &lo, &hi, &mut ws).unwrap().hi;
@@ -69,7 +82,12 @@ fn hot_path_is_allocation_free() {
     }
     let after = allocations();
     assert!(acc.is_finite());
-    assert_eq!(after - before, 0, "{} allocations in the hot path", after - before);
+    assert_eq!(
+        after - before,
+        0,
+        "{} allocations in the hot path",
+        after - before
+    );
     // the counter does count: the allocating convenience calls allocate
     let e = s.sub_box_extremes(0, &lo, &hi, &fast).unwrap();
     assert!(allocations() > after && e.max >= e.min);

@@ -23,6 +23,8 @@
 //! 5. **Bounds** ([`bounds`]): inclusion (eqs. 24–25) `c_0 ± Σ_{i≠0}|c_i|`; scanning (grid +
 //!    projected-Newton polish, with arg points); sub-boxes by direct scanning or exact
 //!    re-expansion; the gradient of the sub-box extremes with respect to half-widths.
+//!    Certified outer bounds of the polynomial by branch and bound on the exact re-expansion
+//!    ([`certify`]).
 //! 6. **Quality** ([`quality`]): exact leave-one-out error and coefficient-tail decay per output,
 //!    with typed warnings and suggestions.
 //! 7. **Sensitivity** ([`sensitivity`]): one-at-a-time ranges and Sobol main/total indices under
@@ -69,6 +71,7 @@
 pub mod basis;
 pub mod bounds;
 pub mod boxes;
+pub mod certify;
 pub mod design;
 pub mod error;
 pub mod evaluate;
@@ -82,6 +85,7 @@ pub use bounds::{
     BoundsWorkspace, CentredBounds, Extreme, Extremes, Interval, OutputBounds, ScanSettings,
 };
 pub use boxes::{Param, ParamBox};
+pub use certify::{CertifiedBounds, CertifySettings};
 pub use design::{Design, DesignKind};
 pub use error::{IntervalError, ModelError};
 pub use evaluate::{evaluate, evaluate_fn, evaluate_points, EvalOptions, PointCache, Progress};
