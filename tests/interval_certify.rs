@@ -71,7 +71,7 @@ proptest! {
         let kind = if total { BasisKind::TotalDegree } else { BasisKind::Tensor };
         let basis = Basis::new(kind, m, k).unwrap();
         let c: Vec<f64> = (0..basis.len()).map(|t| (2.0 * rng.next() - 1.0) / (1.0 + basis.degree(t) as f64)).collect();
-        let s = Surrogate::from_coefficients(&bx, &basis, &[c.clone()]).unwrap();
+        let s = Surrogate::from_coefficients(&bx, &basis, std::slice::from_ref(&c)).unwrap();
         let settings = CertifySettings { rel_tol: 1e-4, max_boxes: 20_000, ..CertifySettings::default() };
         let r = s.certified_bounds(0, &bx.lower(), &bx.upper(), &settings).unwrap();
         let l1: f64 = c.iter().map(|v| v.abs()).sum();
