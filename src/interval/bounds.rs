@@ -469,9 +469,19 @@ impl Surrogate {
         scan_unit(&self.basis, self.coeffs_of(output), settings, ws, out);
         // to physical
         let (c, r) = (self.bx.centre(), self.bx.radius());
+        // A unit coordinate on a face maps to exactly that face of the physical sub-box.
+        let phys = |l: usize, u: f64, ws: &BoundsWorkspace| {
+            if u <= ws.ulo[l] {
+                lo[l]
+            } else if u >= ws.uhi[l] {
+                hi[l]
+            } else {
+                (c[l] + r[l] * u).clamp(lo[l], hi[l])
+            }
+        };
         for l in 0..self.dim() {
-            out.argmin[l] = (c[l] + r[l] * out.argmin[l]).clamp(lo[l], hi[l]);
-            out.argmax[l] = (c[l] + r[l] * out.argmax[l]).clamp(lo[l], hi[l]);
+            out.argmin[l] = phys(l, out.argmin[l], ws);
+            out.argmax[l] = phys(l, out.argmax[l], ws);
         }
         Ok(())
     }

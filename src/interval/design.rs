@@ -14,7 +14,7 @@
 //!
 //! The design keeps unit coordinates; [`Design::physical_points`] gives what the model is run at
 //! (`κ = c + r x`, eq. 19), so a caller can evaluate and cache the points itself and then fit with
-//! [`crate::interval::fit`].
+//! [`crate::interval::fit()`].
 
 use serde::{Deserialize, Serialize};
 

@@ -169,7 +169,7 @@ where
 }
 
 impl super::fit::Surrogate {
-    /// Convenience: [`evaluate`] then [`crate::interval::fit`] (evaluation and fitting stay
+    /// Convenience: [`evaluate`] then [`crate::interval::fit()`] (evaluation and fitting stay
     /// separable: use those two directly to cache or distribute the model runs).
     pub fn from_model<F, E>(
         design: &Design,

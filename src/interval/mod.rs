@@ -47,6 +47,25 @@
 //! assert!(s.warnings().is_empty());
 //! ```
 //!
+//! The allocator's inner call (sub-box centred at the nominal, half-widths `t`): extremes, arg
+//! points and `∂ max/∂t`, `∂ min/∂t`, allocation-free with reused buffers:
+//!
+//! ```
+//! # use geartol::interval::*;
+//! # let bx = ParamBox::from_rates([("m", 6.57, 0.2), ("k", 2e8, 0.2)]).unwrap();
+//! # let design = Design::gauss_chebyshev(&bx, 6).unwrap();
+//! # let values = evaluate_fn(&design, |p| vec![(p[1] / p[0]).sqrt()], &EvalOptions::default()).unwrap();
+//! # let s = fit(&design, &Basis::new(BasisKind::Tensor, 2, 4).unwrap(), &values, &FitSettings::default()).unwrap();
+//! let mut ws = s.workspace();
+//! let mut out = CentredBounds::new(s.dim());
+//! let nominal = [6.57, 2e8];
+//! let t = [0.3, 1e7];
+//! s.centred_bounds_into(0, &nominal, &t, &ScanSettings::fast(), &mut ws, &mut out).unwrap();
+//! // √(k/m) is largest at the smallest mass and the largest stiffness
+//! assert_eq!(out.extremes.argmax, vec![nominal[0] - t[0], nominal[1] + t[1]]);
+//! assert!(out.dmax_dt[0] > 0.0 && out.dmax_dt[1] > 0.0 && out.dmin_dt[0] < 0.0);
+//! ```
+//!
 //! ## Determinism
 //!
 //! Parallel loops (model evaluation, bounds of many outputs) collect in input order and every

@@ -1,7 +1,7 @@
 //! Fit quality: leave-one-out error, coefficient-tail decay and typed warnings.
 //!
 //! Both fits are linear least-squares projections `f̂ = H f` on the design (the quadrature fit is
-//! the least-squares fit on its grid, see [`crate::interval::fit`]), so the leave-one-out residual
+//! the least-squares fit on its grid, see [`crate::interval::fit()`]), so the leave-one-out residual
 //! is exact without refitting (PRESS):
 //!
 //! ```text
