@@ -56,7 +56,10 @@ impl BasisKind {
 }
 
 /// A Chebyshev basis: kind, dimension, order and its enumerated multi-indices.
+///
+/// Serialised as `(kind, dim, order)`; deserialisation rebuilds the index tables.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "BasisWire", into = "BasisWire")]
 pub struct Basis {
     kind: BasisKind,
     dim: usize,
@@ -84,6 +87,32 @@ pub fn term_count(kind: BasisKind, dim: usize, order: usize) -> u128 {
                 n = n.saturating_mul(dim as u128 + j) / j;
             }
             n
+        }
+    }
+}
+
+/// Wire form of [`Basis`].
+#[derive(Serialize, Deserialize, Clone)]
+#[serde(deny_unknown_fields)]
+struct BasisWire {
+    kind: BasisKind,
+    dim: usize,
+    order: usize,
+}
+
+impl TryFrom<BasisWire> for Basis {
+    type Error = IntervalError;
+    fn try_from(w: BasisWire) -> Result<Self> {
+        Basis::new(w.kind, w.dim, w.order)
+    }
+}
+
+impl From<Basis> for BasisWire {
+    fn from(b: Basis) -> Self {
+        BasisWire {
+            kind: b.kind,
+            dim: b.dim,
+            order: b.order,
         }
     }
 }

@@ -39,11 +39,34 @@ impl Param {
 }
 
 /// A validated box of named, non-degenerate intervals: the domain of a surrogate.
+///
+/// Serialised as its list of parameters; deserialisation re-validates it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "ParamBoxWire", into = "ParamBoxWire")]
 pub struct ParamBox {
     params: Vec<Param>,
     centre: Vec<f64>,
     radius: Vec<f64>,
+}
+
+/// Wire form of [`ParamBox`].
+#[derive(Serialize, Deserialize, Clone)]
+#[serde(deny_unknown_fields)]
+struct ParamBoxWire {
+    params: Vec<Param>,
+}
+
+impl TryFrom<ParamBoxWire> for ParamBox {
+    type Error = IntervalError;
+    fn try_from(w: ParamBoxWire) -> Result<Self> {
+        ParamBox::from_params(w.params)
+    }
+}
+
+impl From<ParamBox> for ParamBoxWire {
+    fn from(b: ParamBox) -> Self {
+        ParamBoxWire { params: b.params }
+    }
 }
 
 impl ParamBox {

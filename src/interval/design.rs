@@ -57,7 +57,11 @@ impl DesignKind {
 }
 
 /// A set of design points in a box.
+///
+/// Deserialisation re-validates the points (inside [−1, 1], consistent length) and, for a
+/// Gauss–Chebyshev design, that they are the grid's nodes.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "DesignWire", into = "DesignWire")]
 pub struct Design {
     bx: ParamBox,
     kind: DesignKind,
@@ -88,6 +92,61 @@ fn check_count(points: u128) -> Result<usize> {
         });
     }
     Ok(points as usize)
+}
+
+/// Wire form of [`Design`].
+#[derive(Serialize, Deserialize, Clone)]
+#[serde(deny_unknown_fields)]
+struct DesignWire {
+    param_box: ParamBox,
+    kind: DesignKind,
+    unit: Vec<f64>,
+}
+
+impl TryFrom<DesignWire> for Design {
+    type Error = IntervalError;
+    fn try_from(w: DesignWire) -> Result<Self> {
+        let m = w.param_box.dim();
+        if w.unit.is_empty() {
+            return Err(IntervalError::EmptyDesign);
+        }
+        if w.unit.len() % m != 0 {
+            return Err(IntervalError::LengthMismatch {
+                what: "design unit coordinates (a multiple of the dimension)",
+                expected: w.unit.len().div_ceil(m) * m,
+                got: w.unit.len(),
+            });
+        }
+        let points: Vec<Vec<f64>> = w.unit.chunks_exact(m).map(<[f64]>::to_vec).collect();
+        let mut d = Design::from_unit(&w.param_box, &points)?;
+        if let DesignKind::GaussChebyshev { nodes } = w.kind {
+            let grid = Design::gauss_chebyshev(&w.param_box, nodes)?;
+            let same = grid.unit.len() == w.unit.len()
+                && grid
+                    .unit
+                    .iter()
+                    .zip(&w.unit)
+                    .all(|(a, b)| (a - b).abs() <= 1e-12);
+            if !same {
+                return Err(IntervalError::QuadratureNeedsGaussChebyshev {
+                    design: "gauss-chebyshev (stored points are not the grid's nodes)",
+                });
+            }
+            d = grid;
+        }
+        d.kind = w.kind;
+        Ok(d)
+    }
+}
+
+impl From<Design> for DesignWire {
+    fn from(d: Design) -> Self {
+        DesignWire {
+            param_box: d.bx,
+            kind: d.kind,
+            unit: d.unit,
+        }
+    }
 }
 
 impl Design {

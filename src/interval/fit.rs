@@ -74,7 +74,10 @@ impl FitSettings {
 }
 
 /// A fitted (or given) Chebyshev surrogate of `q` outputs over a box.
+///
+/// Serialisable (to cache a fit); deserialisation checks the coefficients against the basis.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "SurrogateWire", into = "SurrogateWire")]
 pub struct Surrogate {
     pub(crate) bx: ParamBox,
     pub(crate) basis: Basis,
@@ -84,6 +87,43 @@ pub struct Surrogate {
     pub(crate) method: Option<FitMethod>,
     pub(crate) quality: Vec<OutputQuality>,
     pub(crate) warnings: Vec<FitWarning>,
+}
+
+/// Wire form of [`Surrogate`].
+#[derive(Serialize, Deserialize, Clone)]
+#[serde(deny_unknown_fields)]
+struct SurrogateWire {
+    param_box: ParamBox,
+    basis: Basis,
+    coefficients: Vec<Vec<f64>>,
+    method: Option<FitMethod>,
+    quality: Vec<OutputQuality>,
+    warnings: Vec<FitWarning>,
+}
+
+impl TryFrom<SurrogateWire> for Surrogate {
+    type Error = IntervalError;
+    fn try_from(w: SurrogateWire) -> Result<Self> {
+        let mut s = Surrogate::from_coefficients(&w.param_box, &w.basis, &w.coefficients)?;
+        s.method = w.method;
+        s.quality = w.quality;
+        s.warnings = w.warnings;
+        Ok(s)
+    }
+}
+
+impl From<Surrogate> for SurrogateWire {
+    fn from(s: Surrogate) -> Self {
+        let t = s.basis.len();
+        SurrogateWire {
+            coefficients: s.coeffs.chunks_exact(t).map(<[f64]>::to_vec).collect(),
+            param_box: s.bx,
+            basis: s.basis,
+            method: s.method,
+            quality: s.quality,
+            warnings: s.warnings,
+        }
+    }
 }
 
 /// Fits a surrogate to `values[p]` = model outputs at design point `p` (physical point
