@@ -110,7 +110,7 @@ impl TryFrom<DesignWire> for Design {
         if w.unit.is_empty() {
             return Err(IntervalError::EmptyDesign);
         }
-        if w.unit.len() % m != 0 {
+        if !w.unit.len().is_multiple_of(m) {
             return Err(IntervalError::LengthMismatch {
                 what: "design unit coordinates (a multiple of the dimension)",
                 expected: w.unit.len().div_ceil(m) * m,
