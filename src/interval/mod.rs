@@ -23,6 +23,8 @@
 //! 5. **Bounds** ([`bounds`]): inclusion (eqs. 24–25) `c_0 ± Σ_{i≠0}|c_i|`; scanning (grid +
 //!    projected-Newton polish, with arg points); sub-boxes by direct scanning or exact
 //!    re-expansion; the gradient of the sub-box extremes with respect to half-widths.
+//!    Certified outer bounds of the polynomial by branch and bound on the exact re-expansion
+//!    ([`certify`]).
 //! 6. **Quality** ([`quality`]): exact leave-one-out error and coefficient-tail decay per output,
 //!    with typed warnings and suggestions.
 //! 7. **Sensitivity** ([`sensitivity`]): one-at-a-time ranges and Sobol main/total indices under
@@ -43,6 +45,25 @@
 //! let b = s.bounds(0, &ScanSettings::default()).unwrap();
 //! assert!((b.scan.max - (-0.5f64).exp()).abs() < 1e-8);
 //! assert!(s.warnings().is_empty());
+//! ```
+//!
+//! The allocator's inner call (sub-box centred at the nominal, half-widths `t`): extremes, arg
+//! points and `∂ max/∂t`, `∂ min/∂t`, allocation-free with reused buffers:
+//!
+//! ```
+//! # use geartol::interval::*;
+//! # let bx = ParamBox::from_rates([("m", 6.57, 0.2), ("k", 2e8, 0.2)]).unwrap();
+//! # let design = Design::gauss_chebyshev(&bx, 6).unwrap();
+//! # let values = evaluate_fn(&design, |p| vec![(p[1] / p[0]).sqrt()], &EvalOptions::default()).unwrap();
+//! # let s = fit(&design, &Basis::new(BasisKind::Tensor, 2, 4).unwrap(), &values, &FitSettings::default()).unwrap();
+//! let mut ws = s.workspace();
+//! let mut out = CentredBounds::new(s.dim());
+//! let nominal = [6.57, 2e8];
+//! let t = [0.3, 1e7];
+//! s.centred_bounds_into(0, &nominal, &t, &ScanSettings::fast(), &mut ws, &mut out).unwrap();
+//! // √(k/m) is largest at the smallest mass and the largest stiffness
+//! assert_eq!(out.extremes.argmax, vec![nominal[0] - t[0], nominal[1] + t[1]]);
+//! assert!(out.dmax_dt[0] > 0.0 && out.dmax_dt[1] > 0.0 && out.dmin_dt[0] < 0.0);
 //! ```
 //!
 //! ## Determinism
@@ -69,6 +90,7 @@
 pub mod basis;
 pub mod bounds;
 pub mod boxes;
+pub mod certify;
 pub mod design;
 pub mod error;
 pub mod evaluate;
@@ -82,6 +104,7 @@ pub use bounds::{
     BoundsWorkspace, CentredBounds, Extreme, Extremes, Interval, OutputBounds, ScanSettings,
 };
 pub use boxes::{Param, ParamBox};
+pub use certify::{CertifiedBounds, CertifySettings};
 pub use design::{Design, DesignKind};
 pub use error::{IntervalError, ModelError};
 pub use evaluate::{evaluate, evaluate_fn, evaluate_points, EvalOptions, PointCache, Progress};
