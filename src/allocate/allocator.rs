@@ -1,0 +1,327 @@
+//! The entry point: continuous SCP, exact enumeration of catalogue grades, result assembly.
+//!
+//! Mixed problems: with catalogue parameters `p = 1…P` (grade sets `G_p`) the problem is solved for
+//! every grade combination `γ ∈ G₁ × … × G_P` with the continuous half-widths optimised by SCP. The
+//! combinations are visited in increasing order of their grade cost `c(γ) = Σ_p c_p(γ_p)`; since every
+//! continuous cost is non-increasing, `c(γ) + Σ_i C_i(t_max,i)` is a lower bound of the total cost of
+//! `γ`, and the visit stops as soon as that bound reaches the best total found (branch and bound with
+//! a single level, exact for the enumerated problem). Ties keep the first combination in
+//! lexicographic grade order, so the result is deterministic.
+
+use std::time::Instant;
+
+use super::bounds::{BoundModel, Evaluator};
+use super::error::AllocError;
+use super::problem::{ParameterKind, Problem};
+use super::result::{Allocation, ConstraintResult, Status, ToleranceResult};
+use super::scp::{self, ScpContext, ScpOutcome};
+use super::settings::{AllocSettings, Start};
+
+/// Solves `problem` with the bound functions of `model`.
+///
+/// Returns an [`Allocation`] whose [`Status`] must be read: only `Optimal` carries an optimum
+/// (`total_cost` is `Some` only then). Errors are reserved for bad input (settings, a model whose
+/// constraint count differs from the problem's, NaN bounds) and failing models.
+///
+/// ```
+/// use geartol::allocate::*;
+/// // min Σ b_i/t_i² s.t. t₁ + t₂ ≤ 0.1
+/// let p = |name: &str, b: f64| {
+///     Parameter::continuous(name, "mm", 0.0, 1e-4, 0.1, CostModel::Power { a: 0.0, b, k: 2.0 })
+/// };
+/// let problem = Problem::new(vec![p("x", 1e-4), p("y", 8e-4)], vec![Constraint::upper("stack", 0.1)])
+///     .unwrap();
+/// let stack = FnBounds::new(1, |_c: &[f64], t: &[f64], v: &mut [f64], g: &mut [Vec<f64>]| {
+///     v[0] = t[0] + t[1];
+///     g[0][0] = 1.0;
+///     g[0][1] = 1.0;
+///     Ok::<(), std::convert::Infallible>(())
+/// });
+/// let a = allocate(&problem, &stack, &AllocSettings::default()).unwrap();
+/// assert_eq!(a.status, Status::Optimal);
+/// // closed form: t_i ∝ b_i^(1/3) → t = (1/3, 2/3)·0.1, C* = (Σ b^(1/3))³/T² = 2.7
+/// assert!((a.total_cost.unwrap() - 2.7).abs() < 1e-6);
+/// ```
+pub fn allocate<M: BoundModel>(
+    problem: &Problem,
+    model: &M,
+    settings: &AllocSettings,
+) -> Result<Allocation, AllocError> {
+    settings.validate()?;
+    let start = Instant::now();
+    let ev = Evaluator::new(problem, model)?;
+    let ctx = ScpContext::new(problem);
+    let s_start = scaled_start(problem, &ctx, &settings.start)?;
+
+    let cat = problem.catalogue_indices();
+    let sizes: Vec<usize> = cat
+        .iter()
+        .map(|&i| match &problem.parameters()[i].kind {
+            ParameterKind::Catalogue(c) => c.grades.len(),
+            ParameterKind::Continuous { .. } => 1,
+        })
+        .collect();
+    let combinations: u128 = sizes.iter().map(|&k| k as u128).product();
+    if combinations > settings.max_combinations as u128 {
+        return Err(AllocError::TooManyCombinations {
+            combinations,
+            limit: settings.max_combinations,
+        });
+    }
+    // all combinations as grade-index vectors, in lexicographic order, then stably by grade cost
+    let mut combos: Vec<(f64, Vec<usize>)> = Vec::with_capacity(combinations as usize);
+    for mut code in 0..combinations as usize {
+        let mut choice = vec![0; cat.len()];
+        for p in (0..cat.len()).rev() {
+            choice[p] = code % sizes[p];
+            code /= sizes[p];
+        }
+        let c = grade_cost(problem, &cat, &choice);
+        combos.push((c, choice));
+    }
+    combos.sort_by(|a, b| a.0.total_cmp(&b.0));
+
+    let cont_lower_bound: f64 = ctx.cost(&vec![1.0; ctx.cont.len()]);
+    let mut best: Option<(f64, Vec<usize>, ScpOutcome)> = None;
+    // least-violated infeasible combination (for the report when nothing is feasible)
+    let mut least_bad: Option<(f64, Vec<usize>, ScpOutcome)> = None;
+    let mut first_failure: Option<(Vec<usize>, ScpOutcome)> = None;
+    let (mut solved, mut pruned, mut failed) = (0usize, 0usize, 0usize);
+    let (mut iterations, mut cl_time, mut cl_solves, mut cl_iters) = (0usize, 0.0, 0usize, 0u64);
+
+    for (k, (gcost, choice)) in combos.iter().enumerate() {
+        if let Some((best_total, _, _)) = &best {
+            if gcost + cont_lower_bound >= *best_total {
+                pruned = combos.len() - k;
+                break;
+            }
+        }
+        let (centre, base_hw) = box_for(problem, &cat, choice);
+        let out = scp::run(&ctx, &ev, &centre, &base_hw, &s_start, settings)?;
+        solved += 1;
+        iterations += out.iterations;
+        cl_time += out.clarabel_time_s;
+        cl_solves += out.clarabel_solves;
+        cl_iters += out.clarabel_iterations;
+        match out.status {
+            Status::Optimal => {
+                let total = gcost + ctx.cost(&out.point.s);
+                if best.as_ref().is_none_or(|(b, _, _)| total < *b) {
+                    best = Some((total, choice.clone(), out));
+                }
+            }
+            Status::Infeasible => {
+                let v = out.point.max_violation();
+                if least_bad.as_ref().is_none_or(|(b, _, _)| v < *b) {
+                    least_bad = Some((v, choice.clone(), out));
+                }
+            }
+            Status::NumericalFailure | Status::IterationLimit => {
+                failed += 1;
+                if first_failure.is_none() {
+                    first_failure = Some((choice.clone(), out));
+                }
+            }
+        }
+    }
+
+    let (choice, out, mut message) = if let Some((_, choice, out)) = best {
+        let msg = out.message.clone();
+        (choice, out, msg)
+    } else if let Some((choice, out)) = first_failure {
+        // some combination could not be decided: do not claim infeasibility
+        let msg = out.message.clone();
+        (choice, out, msg)
+    } else if let Some((_, choice, out)) = least_bad {
+        let msg = if cat.is_empty() {
+            out.message.clone()
+        } else {
+            format!(
+                "no catalogue combination is feasible; least violated combination: {}",
+                out.message
+            )
+        };
+        (choice, out, msg)
+    } else {
+        unreachable!("at least one combination is always solved")
+    };
+    if failed > 0 && out.status == Status::Optimal {
+        message.push_str(&format!(
+            "; warning: {failed} grade combination(s) ended without convergence, so the optimum over \
+             the catalogue is not certain"
+        ));
+    }
+    let mut alloc = assemble(problem, &ctx, &cat, &choice, &out, settings, message);
+    alloc.iterations = iterations;
+    alloc.bound_evaluations = ev.count();
+    alloc.clarabel_time_s = cl_time;
+    alloc.clarabel_solves = cl_solves;
+    alloc.clarabel_iterations = cl_iters;
+    alloc.combinations_solved = solved;
+    alloc.combinations_pruned = pruned;
+    alloc.combinations_failed = failed;
+    alloc.wall_time_s = start.elapsed().as_secs_f64();
+    Ok(alloc)
+}
+
+/// [`allocate`] starting from the given half-widths (one per parameter; catalogue entries ignored),
+/// e.g. a previous solution. Used by the Pareto sweep and the verification loop.
+pub fn allocate_from<M: BoundModel>(
+    problem: &Problem,
+    model: &M,
+    settings: &AllocSettings,
+    half_widths: &[f64],
+) -> Result<Allocation, AllocError> {
+    let s = AllocSettings {
+        start: Start::HalfWidths(half_widths.to_vec()),
+        ..settings.clone()
+    };
+    allocate(problem, model, &s)
+}
+
+fn scaled_start(
+    problem: &Problem,
+    ctx: &ScpContext<'_>,
+    start: &Start,
+) -> Result<Vec<f64>, AllocError> {
+    let n = ctx.cont.len();
+    Ok(match start {
+        Start::Loosest => vec![1.0; n],
+        Start::Tightest => ctx.s_min.clone(),
+        Start::Geometric(f) => ctx.s_min.iter().map(|&s| s.powf(1.0 - f)).collect(),
+        Start::HalfWidths(v) => {
+            if v.len() != problem.parameters().len() {
+                return Err(AllocError::Settings {
+                    field: "start",
+                    value: v.len() as f64,
+                    reason: "needs one half-width per parameter",
+                });
+            }
+            ctx.cont
+                .iter()
+                .enumerate()
+                .map(|(c, &i)| (v[i] / ctx.t_max[c]).clamp(ctx.s_min[c], 1.0))
+                .collect()
+        }
+    })
+}
+
+fn grade_cost(problem: &Problem, cat: &[usize], choice: &[usize]) -> f64 {
+    cat.iter()
+        .zip(choice)
+        .map(|(&i, &g)| match &problem.parameters()[i].kind {
+            ParameterKind::Catalogue(c) => c.grades[g].cost,
+            ParameterKind::Continuous { .. } => 0.0,
+        })
+        .sum()
+}
+
+/// Box centres and half-widths of all parameters for a grade choice (continuous entries: nominal and
+/// a placeholder half-width, overwritten by the SCP).
+fn box_for(problem: &Problem, cat: &[usize], choice: &[usize]) -> (Vec<f64>, Vec<f64>) {
+    let mut centre: Vec<f64> = problem.parameters().iter().map(|p| p.nominal).collect();
+    let mut hw = vec![0.0; centre.len()];
+    for (&i, &g) in cat.iter().zip(choice) {
+        let p = &problem.parameters()[i];
+        if let ParameterKind::Catalogue(c) = &p.kind {
+            let (x, h) = c.grades[g].centre_half_width(p.nominal);
+            centre[i] = x;
+            hw[i] = h;
+        }
+    }
+    (centre, hw)
+}
+
+fn assemble(
+    problem: &Problem,
+    ctx: &ScpContext<'_>,
+    cat: &[usize],
+    choice: &[usize],
+    out: &ScpOutcome,
+    settings: &AllocSettings,
+    message: String,
+) -> Allocation {
+    let (centre, mut hw) = box_for(problem, cat, choice);
+    let mut tolerances = Vec::with_capacity(problem.parameters().len());
+    for (c, &i) in ctx.cont.iter().enumerate() {
+        hw[i] = ctx.t_max[c] * out.point.s[c];
+    }
+    for (i, p) in problem.parameters().iter().enumerate() {
+        let (grade, cost, t_min, t_max, deriv) = match &p.kind {
+            ParameterKind::Continuous { t_min, t_max, cost } => (
+                None,
+                cost.value(hw[i]),
+                Some(*t_min),
+                Some(*t_max),
+                Some(cost.derivative(hw[i])),
+            ),
+            ParameterKind::Catalogue(catalogue) => {
+                let pos = cat.iter().position(|&k| k == i).unwrap_or(0);
+                let g = &catalogue.grades[choice[pos]];
+                (Some(g.name.clone()), g.cost, None, None, None)
+            }
+        };
+        tolerances.push(ToleranceResult {
+            parameter: p.name.clone(),
+            nominal: centre[i],
+            half_width: hw[i],
+            unit: p.unit.clone(),
+            grade,
+            cost,
+            cost_share: 0.0,
+            t_min,
+            t_max,
+            cost_derivative: deriv,
+        });
+    }
+    let total: f64 = tolerances.iter().map(|t| t.cost).sum();
+    for t in &mut tolerances {
+        t.cost_share = if total != 0.0 { t.cost / total } else { 0.0 };
+    }
+    let constraints = problem
+        .constraints()
+        .iter()
+        .enumerate()
+        .map(|(j, c)| {
+            let g = out.point.g[j];
+            let shadow = match (&out.duals, out.status) {
+                (Some(z), Status::Optimal) => Some(-ctx.sign[j] * z[j] / ctx.scale[j]),
+                _ => None,
+            };
+            ConstraintResult {
+                name: c.name.clone(),
+                unit: c.unit.clone(),
+                speed_rpm: c.speed_rpm,
+                bound: c.bound,
+                limit: c.limit,
+                value: g,
+                margin: ctx.sign[j] * (c.limit - g),
+                active: out.point.h[j] >= -settings.active_tol,
+                shadow_price: shadow,
+            }
+        })
+        .collect();
+    Allocation {
+        status: out.status,
+        message,
+        binding_constraints: out
+            .binding
+            .iter()
+            .map(|&j| problem.constraints()[j].name.clone())
+            .collect(),
+        total_cost: (out.status == Status::Optimal).then_some(total),
+        design_cost: total,
+        tolerances,
+        constraints,
+        pareto: Vec::new(),
+        iterations: 0,
+        bound_evaluations: 0,
+        clarabel_solves: 0,
+        clarabel_iterations: 0,
+        clarabel_time_s: 0.0,
+        wall_time_s: 0.0,
+        combinations_solved: 0,
+        combinations_pruned: 0,
+        combinations_failed: 0,
+    }
+}

@@ -1,0 +1,296 @@
+//! A derivative-free cross-check of the SCP with argmin's Nelder–Mead, and a side-by-side report.
+//!
+//! Nelder–Mead (Nelder & Mead, *Comput. J.* 7 (1965) 308–313; argmin's implementation) minimises the
+//! exact-penalty function over the continuous half-widths, with the catalogue grades fixed at the SCP's
+//! choice:
+//!
+//! ```text
+//!   f(y) = Σ_i C_i(t_i(y)) + ρ Σ_j max(0, h_j(t(y))),    t_i(y) = t_min,i^(1−y_i) · t_max,i^(y_i),
+//! ```
+//!
+//! with `y` clamped to `[0, 1]ⁿ` (a logarithmic map that puts all parameters on one scale) and `ρ` as
+//! in the SCP. It is run from several deterministic starts — `y = 1` (loosest), `y = ½`, `y = 0`
+//! (tightest), then Sobol points — and the best feasible end point is kept. It needs no gradients, so it
+//! also checks the bound model's gradients indirectly: a gradient error shows up as the SCP ending
+//! dearer than Nelder–Mead.
+
+use std::cell::{Cell, RefCell};
+use std::time::Instant;
+
+use argmin::core::{CostFunction, Error as ArgminError, Executor, State};
+use argmin::solver::neldermead::NelderMead;
+use serde::Serialize;
+
+use super::allocator::allocate;
+use super::bounds::{BoundModel, Evaluator};
+use super::error::AllocError;
+use super::problem::{ParameterKind, Problem};
+use super::result::Status;
+use super::scp::{self, ScpContext};
+use super::settings::AllocSettings;
+
+/// Settings of the Nelder–Mead cross-check.
+#[derive(Debug, Clone, PartialEq, Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct NelderMeadSettings {
+    /// Number of starts (default 4: loosest, middle, tightest, one Sobol point).
+    pub starts: usize,
+    /// Iterations per start (default 3000).
+    pub max_iters: u64,
+    /// Stop when the standard deviation of the simplex's values is below this (default 1e-12).
+    pub sd_tolerance: f64,
+    /// Edge of the initial simplex in `y` (default 0.1).
+    pub simplex_size: f64,
+    /// Penalty relative to max(1, cost at the loosest design) (default 1e3).
+    pub penalty: f64,
+}
+
+impl Default for NelderMeadSettings {
+    fn default() -> Self {
+        NelderMeadSettings {
+            starts: 4,
+            max_iters: 3000,
+            sd_tolerance: 1e-12,
+            simplex_size: 0.1,
+            penalty: 1e3,
+        }
+    }
+}
+
+/// One method's outcome.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MethodReport {
+    /// `"scp"` or `"nelder_mead"`.
+    pub method: String,
+    /// SCP status, or `"optimal"`/`"infeasible"` for Nelder–Mead's best point by its feasibility.
+    pub status: String,
+    /// Total cost of the method's design.
+    pub total_cost: f64,
+    /// Max normalised violation of its design (≤ feasibility tolerance: feasible).
+    pub max_violation: f64,
+    /// Half-widths of all parameters.
+    pub half_widths: Vec<f64>,
+    /// Bound-model evaluations.
+    pub bound_evaluations: usize,
+    /// Iterations (SCP iterations; Nelder–Mead iterations summed over starts).
+    pub iterations: usize,
+    /// Wall time, s.
+    pub time_s: f64,
+}
+
+/// SCP beside Nelder–Mead.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MethodComparison {
+    /// `[scp, nelder_mead]`.
+    pub methods: Vec<MethodReport>,
+    /// `(cost_NM − cost_SCP)/|cost_SCP|`: ≥ 0 when the SCP is at least as good.
+    pub relative_cost_gap: f64,
+}
+
+struct Penalised<'a, 'b, M: BoundModel> {
+    ctx: &'a ScpContext<'b>,
+    ev: &'a Evaluator<'b, M>,
+    centre: &'a [f64],
+    base_hw: &'a [f64],
+    rho: f64,
+    error: RefCell<Option<AllocError>>,
+    iters: Cell<usize>,
+}
+
+impl<M: BoundModel> Penalised<'_, '_, M> {
+    fn s_of(&self, y: &[f64]) -> Vec<f64> {
+        y.iter()
+            .zip(&self.ctx.s_min)
+            .map(|(&yi, &smin)| smin.powf(1.0 - yi.clamp(0.0, 1.0)))
+            .collect()
+    }
+}
+
+impl<M: BoundModel> CostFunction for Penalised<'_, '_, M> {
+    type Param = Vec<f64>;
+    type Output = f64;
+    fn cost(&self, y: &Vec<f64>) -> Result<f64, ArgminError> {
+        let s = self.s_of(y);
+        match scp::evaluate(self.ctx, self.ev, self.centre, self.base_hw, &s) {
+            Ok(pt) => {
+                Ok(self.ctx.cost(&s) + self.rho * pt.h.iter().map(|&x| x.max(0.0)).sum::<f64>())
+            }
+            Err(e) => {
+                let msg = e.to_string();
+                self.error.borrow_mut().get_or_insert(e);
+                Err(ArgminError::msg(msg))
+            }
+        }
+    }
+}
+
+/// argmin's executor takes its problem by value; this lends it the penalised function.
+struct Lend<'r, T>(&'r T);
+
+impl<T: CostFunction> CostFunction for Lend<'_, T> {
+    type Param = T::Param;
+    type Output = T::Output;
+    fn cost(&self, p: &Self::Param) -> Result<Self::Output, ArgminError> {
+        self.0.cost(p)
+    }
+}
+
+/// Runs the SCP ([`allocate`]) and the Nelder–Mead cross-check on the same problem and reports cost,
+/// feasibility, bound evaluations and iterations of both.
+pub fn compare_methods<M: BoundModel>(
+    problem: &Problem,
+    model: &M,
+    settings: &AllocSettings,
+    nm: &NelderMeadSettings,
+) -> Result<MethodComparison, AllocError> {
+    if nm.starts == 0 {
+        return Err(AllocError::Settings {
+            field: "starts",
+            value: 0.0,
+            reason: "must be ≥ 1",
+        });
+    }
+    if !(nm.simplex_size > 0.0 && nm.simplex_size <= 1.0) {
+        return Err(AllocError::Settings {
+            field: "simplex_size",
+            value: nm.simplex_size,
+            reason: "must be in (0, 1]",
+        });
+    }
+    if !(nm.penalty.is_finite() && nm.penalty > 0.0) {
+        return Err(AllocError::Settings {
+            field: "penalty",
+            value: nm.penalty,
+            reason: "must be finite and > 0",
+        });
+    }
+    let t0 = Instant::now();
+    let a = allocate(problem, model, settings)?;
+    let scp_time = t0.elapsed().as_secs_f64();
+    let scale: Vec<f64> = problem
+        .constraints()
+        .iter()
+        .map(|c| c.effective_scale())
+        .collect();
+    let viol = |cons: &[super::result::ConstraintResult]| {
+        cons.iter()
+            .zip(&scale)
+            .map(|(c, s)| -c.margin / s)
+            .fold(f64::NEG_INFINITY, f64::max)
+    };
+    let scp_report = MethodReport {
+        method: "scp".into(),
+        status: format!("{:?}", a.status).to_lowercase(),
+        total_cost: a.design_cost,
+        max_violation: viol(&a.constraints),
+        half_widths: a.half_widths(),
+        bound_evaluations: a.bound_evaluations,
+        iterations: a.iterations,
+        time_s: scp_time,
+    };
+
+    // Nelder–Mead with the grades of the SCP's design
+    let t1 = Instant::now();
+    let ev = Evaluator::new(problem, model)?;
+    let ctx = ScpContext::new(problem);
+    let centre: Vec<f64> = a.tolerances.iter().map(|t| t.nominal).collect();
+    let base_hw = a.half_widths();
+    let n = ctx.cont.len();
+    let grade_cost: f64 = problem
+        .parameters()
+        .iter()
+        .zip(&a.tolerances)
+        .filter(|(p, _)| matches!(p.kind, ParameterKind::Catalogue(_)))
+        .map(|(_, t)| t.cost)
+        .sum();
+    let rho = nm.penalty * ctx.cost(&vec![1.0; n]).abs().max(1.0);
+    let f = Penalised {
+        ctx: &ctx,
+        ev: &ev,
+        centre: &centre,
+        base_hw: &base_hw,
+        rho,
+        error: RefCell::new(None),
+        iters: Cell::new(0),
+    };
+    let mut best: Option<(f64, Vec<f64>)> = None;
+    if n > 0 {
+        let mut starts: Vec<Vec<f64>> = vec![vec![1.0; n], vec![0.5; n], vec![0.0; n]];
+        let mut sob = sobol::Sobol::<f64>::new(n.max(2), &sobol::params::JoeKuoD6::minimal());
+        while starts.len() < nm.starts {
+            match sob.next() {
+                Some(p) => starts.push(p[..n].to_vec()),
+                None => break,
+            }
+        }
+        starts.truncate(nm.starts);
+        for y0 in starts {
+            let mut simplex = vec![y0.clone()];
+            for c in 0..n {
+                let mut v = y0.clone();
+                v[c] = if v[c] + nm.simplex_size <= 1.0 {
+                    v[c] + nm.simplex_size
+                } else {
+                    v[c] - nm.simplex_size
+                };
+                simplex.push(v);
+            }
+            let solver = NelderMead::new(simplex)
+                .with_sd_tolerance(nm.sd_tolerance)
+                .map_err(|e| AllocError::Argmin {
+                    message: e.to_string(),
+                })?;
+            let res = Executor::new(Lend(&f), solver)
+                .configure(|st| st.max_iters(nm.max_iters))
+                .run();
+            if let Some(e) = f.error.borrow_mut().take() {
+                return Err(e);
+            }
+            let res = res.map_err(|e| AllocError::Argmin {
+                message: e.to_string(),
+            })?;
+            let st = res.state();
+            f.iters.set(f.iters.get() + st.get_iter() as usize);
+            if let Some(y) = st.get_best_param() {
+                let c = st.get_best_cost();
+                if best.as_ref().is_none_or(|(b, _)| c < *b) {
+                    best = Some((c, y.clone()));
+                }
+            }
+        }
+    }
+    let s = match &best {
+        Some((_, y)) => f.s_of(y),
+        None => vec![1.0; n],
+    };
+    let pt = scp::evaluate(&ctx, &ev, &centre, &base_hw, &s)?;
+    let mut hw = base_hw.clone();
+    for (c, &i) in ctx.cont.iter().enumerate() {
+        hw[i] = ctx.t_max[c] * s[c];
+    }
+    let nm_viol = pt.max_violation();
+    let nm_cost = grade_cost + ctx.cost(&s);
+    let nm_report = MethodReport {
+        method: "nelder_mead".into(),
+        status: if nm_viol <= settings.feasibility_tol.max(1e-6) {
+            "optimal".into()
+        } else {
+            "infeasible".into()
+        },
+        total_cost: nm_cost,
+        max_violation: nm_viol,
+        half_widths: hw,
+        bound_evaluations: ev.count(),
+        iterations: f.iters.get(),
+        time_s: t1.elapsed().as_secs_f64(),
+    };
+    let gap = if a.status == Status::Optimal {
+        (nm_cost - a.design_cost) / a.design_cost.abs().max(1e-300)
+    } else {
+        f64::NAN
+    };
+    Ok(MethodComparison {
+        methods: vec![scp_report, nm_report],
+        relative_cost_gap: gap,
+    })
+}

@@ -1,0 +1,373 @@
+//! Cost–tolerance models: value, derivative, validation and exact conic epigraphs.
+//!
+//! Each model gives the manufacturing cost `C(t)` of holding a parameter to the half-width `t` (in the
+//! parameter's unit; the cost unit is the user's, e.g. a relative price). All models are convex and
+//! non-increasing on `t > 0`:
+//!
+//! | `model =`          | `C(t)`                         | coefficients                     |
+//! |--------------------|--------------------------------|----------------------------------|
+//! | `reciprocal`       | `a + b/t`                      | `a ≥ 0`, `b > 0`                 |
+//! | `power`            | `a + b·t^(−k)`                 | `a ≥ 0`, `b > 0`, `k > 0`        |
+//! | `exponential`      | `offset + a·e^(−b·t)`          | `a > 0`, `b > 0`, `offset ≥ 0`   |
+//! | `michael_siddall`  | `a·t^(−k)·e^(−b·t)`            | `a > 0`, `k ≥ 0`, `b ≥ 0`, `k+b > 0` |
+//! | `tabulated`        | piecewise-linear through `(tⱼ, cⱼ)` | `tⱼ` increasing, `cⱼ` non-increasing, slopes non-decreasing |
+//!
+//! References: Chase, Greenwood, Loosli & Hauglund, *Manuf. Rev.* 3 (1990) 49–59 (`A + B/t^k`);
+//! Speckhart, *J. Eng. Ind.* 94 (1972) 447–453 (exponential); Michael & Siddall, *J. Mech. Des.* 104
+//! (1982) 855–860; Wu, ElMaraghy & ElMaraghy, *Manuf. Rev.* 1 (1988) 168–179.
+//!
+//! ## Conic epigraphs (used by the clarabel subproblem)
+//!
+//! The subproblem works in the scaled variable `s = t/t_max ∈ [t_min/t_max, 1]`, and each cost enters
+//! the objective through an epigraph variable `v` that is exact at the optimum (cones as in
+//! [`clarabel`]: `K_exp = cl{(x,y,z): y·e^(x/y) ≤ z, y > 0}`, `K_pow(α) = {(x,y,z): x^α y^(1−α) ≥ |z|}`):
+//!
+//! * power / reciprocal (`k = 1`): `b·t^(−k) = b·t_max^(−k)·s^(−k)` and
+//!   `v ≥ s^(−k)  ⇔  (v, s, 1) ∈ K_pow(1/(1+k))` (since `v^(1/(1+k))·s^(k/(1+k)) ≥ 1 ⇔ v·s^k ≥ 1`);
+//!   objective `a + b·t_max^(−k)·v`.
+//! * exponential: with `β = b·t_max`, `v ≥ e^(−β s)  ⇔  (−β s, 1, v) ∈ K_exp`; objective `offset + a·v`.
+//! * Michael–Siddall: `ln C = ln a − k ln t − b t` is convex; with `w ≤ ln s ⇔ (w, 1, s) ∈ K_exp` and
+//!   `v ≥ e^(−k w − β s) ⇔ (−k w − β s, 1, v) ∈ K_exp` the objective `a·t_max^(−k)·v` equals the cost at
+//!   the optimum (the cost decreases in `w`, so `w = ln s` there). `k = 0` or `b = 0` fall back to the
+//!   single-cone forms above.
+//! * tabulated: `v ≥ cⱼ + mⱼ·(t_max·s − tⱼ)` for every segment `j` (a convex piecewise-linear function is
+//!   the maximum of its segment lines); objective `v`.
+
+use serde::{Deserialize, Serialize};
+
+use super::conic::{Affine, ConicBuilder};
+use super::error::SpecError;
+
+/// A cost–tolerance model `C(t)`; `t` is the half-width in the parameter's unit.
+///
+/// Deserialised from a table tagged by `model`, e.g. `{ model = "power", a = 1.0, b = 0.015, k = 1.5 }`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "model", rename_all = "snake_case", deny_unknown_fields)]
+pub enum CostModel {
+    /// `C = a + b/t` (Chase & Greenwood 1988).
+    Reciprocal {
+        /// Fixed cost per part, `a ≥ 0`.
+        a: f64,
+        /// Tolerance-dependent coefficient, `b > 0` (cost × unit of t).
+        b: f64,
+    },
+    /// `C = a + b·t^(−k)` (Sutherland & Roth 1975; Chase et al. 1990). `k = 2` is Spotts' reciprocal
+    /// squared model.
+    Power {
+        /// Fixed cost per part, `a ≥ 0`.
+        a: f64,
+        /// Coefficient, `b > 0` (cost × unit^k).
+        b: f64,
+        /// Exponent, `k > 0`.
+        k: f64,
+    },
+    /// `C = offset + a·e^(−b·t)` (Speckhart 1972).
+    Exponential {
+        /// Amplitude, `a > 0` (cost).
+        a: f64,
+        /// Rate, `b > 0` (1/unit of t).
+        b: f64,
+        /// Constant cost, `offset ≥ 0` (default 0).
+        #[serde(default)]
+        offset: f64,
+    },
+    /// `C = a·t^(−k)·e^(−b·t)` (Michael & Siddall 1982).
+    MichaelSiddall {
+        /// Amplitude, `a > 0`.
+        a: f64,
+        /// Power exponent, `k ≥ 0`.
+        k: f64,
+        /// Exponential rate, `b ≥ 0` (1/unit of t); `k + b > 0`.
+        b: f64,
+    },
+    /// Convex piecewise-linear interpolation of tabulated points; must cover `[t_min, t_max]`.
+    Tabulated {
+        /// Half-widths `tⱼ`, strictly increasing, `> 0` (unit of the parameter).
+        half_width: Vec<f64>,
+        /// Costs `cⱼ`, non-increasing, `≥ 0`, with non-decreasing segment slopes (convexity).
+        cost: Vec<f64>,
+    },
+}
+
+fn check(
+    field: &str,
+    key: &str,
+    value: f64,
+    ok: bool,
+    reason: &'static str,
+) -> Result<(), SpecError> {
+    if ok && value.is_finite() {
+        Ok(())
+    } else {
+        Err(SpecError::InvalidValue {
+            field: format!("{field}.{key}"),
+            value,
+            reason,
+        })
+    }
+}
+
+impl CostModel {
+    /// Cost at half-width `t` (`t > 0`; tabulated curves extrapolate linearly outside the table).
+    pub fn value(&self, t: f64) -> f64 {
+        match *self {
+            CostModel::Reciprocal { a, b } => a + b / t,
+            CostModel::Power { a, b, k } => a + b * t.powf(-k),
+            CostModel::Exponential { a, b, offset } => offset + a * (-b * t).exp(),
+            CostModel::MichaelSiddall { a, k, b } => a * t.powf(-k) * (-b * t).exp(),
+            CostModel::Tabulated {
+                ref half_width,
+                ref cost,
+            } => {
+                let j = segment(half_width, t);
+                let m = (cost[j + 1] - cost[j]) / (half_width[j + 1] - half_width[j]);
+                cost[j] + m * (t - half_width[j])
+            }
+        }
+    }
+
+    /// Derivative `dC/dt` (≤ 0). For a tabulated curve this is the slope of the segment containing `t`
+    /// (at an interior knot, the segment to its right): a subgradient.
+    pub fn derivative(&self, t: f64) -> f64 {
+        match *self {
+            CostModel::Reciprocal { b, .. } => -b / (t * t),
+            CostModel::Power { b, k, .. } => -k * b * t.powf(-k - 1.0),
+            CostModel::Exponential { a, b, .. } => -a * b * (-b * t).exp(),
+            CostModel::MichaelSiddall { a, k, b } => -a * t.powf(-k) * (-b * t).exp() * (k / t + b),
+            CostModel::Tabulated {
+                ref half_width,
+                ref cost,
+            } => {
+                let j = segment(half_width, t);
+                (cost[j + 1] - cost[j]) / (half_width[j + 1] - half_width[j])
+            }
+        }
+    }
+
+    /// Short model name as used in the `model` tag.
+    pub fn name(&self) -> &'static str {
+        match self {
+            CostModel::Reciprocal { .. } => "reciprocal",
+            CostModel::Power { .. } => "power",
+            CostModel::Exponential { .. } => "exponential",
+            CostModel::MichaelSiddall { .. } => "michael_siddall",
+            CostModel::Tabulated { .. } => "tabulated",
+        }
+    }
+
+    /// Checks the coefficients and, for a tabulated curve, sortedness, monotonicity, convexity and that
+    /// the table covers `[t_min, t_max]`. `field` is the path used in error messages
+    /// (e.g. `parameters[0].cost`).
+    pub fn validate(&self, field: &str, t_min: f64, t_max: f64) -> Result<(), SpecError> {
+        match *self {
+            CostModel::Reciprocal { a, b } => {
+                check(field, "a", a, a >= 0.0, "must be finite and ≥ 0")?;
+                check(field, "b", b, b > 0.0, "must be finite and > 0")
+            }
+            CostModel::Power { a, b, k } => {
+                check(field, "a", a, a >= 0.0, "must be finite and ≥ 0")?;
+                check(field, "b", b, b > 0.0, "must be finite and > 0")?;
+                check(field, "k", k, k > 0.0, "must be finite and > 0")
+            }
+            CostModel::Exponential { a, b, offset } => {
+                check(field, "a", a, a > 0.0, "must be finite and > 0")?;
+                check(field, "b", b, b > 0.0, "must be finite and > 0")?;
+                check(
+                    field,
+                    "offset",
+                    offset,
+                    offset >= 0.0,
+                    "must be finite and ≥ 0",
+                )
+            }
+            CostModel::MichaelSiddall { a, k, b } => {
+                check(field, "a", a, a > 0.0, "must be finite and > 0")?;
+                check(field, "k", k, k >= 0.0, "must be finite and ≥ 0")?;
+                check(field, "b", b, b >= 0.0, "must be finite and ≥ 0")?;
+                check(
+                    field,
+                    "k",
+                    k,
+                    k + b > 0.0,
+                    "k and b cannot both be 0 (constant cost)",
+                )
+            }
+            CostModel::Tabulated {
+                ref half_width,
+                ref cost,
+            } => validate_table(field, half_width, cost, t_min, t_max),
+        }
+    }
+
+    /// Adds the exact epigraph of this cost in the scaled variable `s = t/t_max` (column `s_var`) to
+    /// the builder (see the module docs) and returns the constant part of the cost.
+    pub(crate) fn encode(&self, s_var: usize, t_max: f64, bld: &mut ConicBuilder) -> f64 {
+        match *self {
+            CostModel::Reciprocal { a, b } => {
+                encode_power(s_var, 1.0, b * t_max.powf(-1.0), bld);
+                a
+            }
+            CostModel::Power { a, b, k } => {
+                encode_power(s_var, k, b * t_max.powf(-k), bld);
+                a
+            }
+            CostModel::Exponential { a, b, offset } => {
+                encode_exp(s_var, b * t_max, a, bld);
+                offset
+            }
+            CostModel::MichaelSiddall { a, k, b } => {
+                let coef = a * t_max.powf(-k);
+                if k == 0.0 {
+                    encode_exp(s_var, b * t_max, coef, bld);
+                } else if b == 0.0 {
+                    encode_power(s_var, k, coef, bld);
+                } else {
+                    let w = bld.new_var(0.0);
+                    let v = bld.new_var(coef);
+                    // w ≤ ln s
+                    bld.exp_cone([
+                        Affine::var(w, 1.0),
+                        Affine::constant(1.0),
+                        Affine::var(s_var, 1.0),
+                    ]);
+                    // v ≥ exp(−k w − β s)
+                    bld.exp_cone([
+                        Affine::var(w, -k).plus(s_var, -b * t_max),
+                        Affine::constant(1.0),
+                        Affine::var(v, 1.0),
+                    ]);
+                }
+                0.0
+            }
+            CostModel::Tabulated {
+                ref half_width,
+                ref cost,
+            } => {
+                let v = bld.new_var(1.0);
+                for j in 0..half_width.len() - 1 {
+                    let m = (cost[j + 1] - cost[j]) / (half_width[j + 1] - half_width[j]);
+                    // v − m·t_max·s − (c_j − m t_j) ≥ 0
+                    bld.nonneg(
+                        Affine::var(v, 1.0)
+                            .plus(s_var, -m * t_max)
+                            .plus_const(-(cost[j] - m * half_width[j])),
+                    );
+                }
+                0.0
+            }
+        }
+    }
+}
+
+/// `coef·v` with `v ≥ s^(−k)` as `(v, s, 1) ∈ K_pow(1/(1+k))`.
+fn encode_power(s_var: usize, k: f64, coef: f64, bld: &mut ConicBuilder) {
+    let v = bld.new_var(coef);
+    bld.pow_cone(
+        1.0 / (1.0 + k),
+        [
+            Affine::var(v, 1.0),
+            Affine::var(s_var, 1.0),
+            Affine::constant(1.0),
+        ],
+    );
+}
+
+/// `coef·v` with `v ≥ e^(−β s)` as `(−β s, 1, v) ∈ K_exp`.
+fn encode_exp(s_var: usize, beta: f64, coef: f64, bld: &mut ConicBuilder) {
+    let v = bld.new_var(coef);
+    bld.exp_cone([
+        Affine::var(s_var, -beta),
+        Affine::constant(1.0),
+        Affine::var(v, 1.0),
+    ]);
+}
+
+/// Index `j` of the segment `[t_j, t_{j+1}]` used for `t` (clamped to the first/last segment).
+fn segment(ts: &[f64], t: f64) -> usize {
+    let n = ts.len();
+    // first knot strictly greater than t, minus one, clamped to [0, n-2]
+    let upper = ts.partition_point(|&x| x <= t);
+    upper.saturating_sub(1).min(n - 2)
+}
+
+fn validate_table(
+    field: &str,
+    ts: &[f64],
+    cs: &[f64],
+    t_min: f64,
+    t_max: f64,
+) -> Result<(), SpecError> {
+    if ts.len() < 2 {
+        return Err(SpecError::TooFew {
+            field: format!("{field}.half_width"),
+            min: 2,
+            got: ts.len(),
+        });
+    }
+    if cs.len() != ts.len() {
+        return Err(SpecError::LengthMismatch {
+            field: format!("{field}.cost"),
+            expected: ts.len(),
+            got: cs.len(),
+        });
+    }
+    for (j, (&t, &c)) in ts.iter().zip(cs).enumerate() {
+        check(
+            field,
+            &format!("half_width[{j}]"),
+            t,
+            t > 0.0,
+            "must be finite and > 0",
+        )?;
+        check(
+            field,
+            &format!("cost[{j}]"),
+            c,
+            c >= 0.0,
+            "must be finite and ≥ 0",
+        )?;
+    }
+    for j in 1..ts.len() {
+        if ts[j] <= ts[j - 1] {
+            return Err(SpecError::NotSorted {
+                field: format!("{field}.half_width"),
+                index: j,
+                t_before: ts[j - 1],
+                t_after: ts[j],
+            });
+        }
+        if cs[j] > cs[j - 1] {
+            return Err(SpecError::NotDecreasing {
+                field: format!("{field}.cost"),
+                index: j,
+                cost_before: cs[j - 1],
+                cost_after: cs[j],
+            });
+        }
+    }
+    let slope = |j: usize| (cs[j + 1] - cs[j]) / (ts[j + 1] - ts[j]);
+    for j in 1..ts.len() - 1 {
+        let (before, after) = (slope(j - 1), slope(j));
+        // relative tolerance for round-off in tabulated data that is exactly linear
+        let tol = 1e-12 * before.abs().max(after.abs());
+        if after < before - tol {
+            return Err(SpecError::NotConvex {
+                field: format!("{field}.cost"),
+                index: j,
+                slope_before: before,
+                slope_after: after,
+            });
+        }
+    }
+    let (first, last) = (ts[0], ts[ts.len() - 1]);
+    if first > t_min || last < t_max {
+        return Err(SpecError::TableRange {
+            field: format!("{field}.half_width"),
+            table_min: first,
+            table_max: last,
+            t_min,
+            t_max,
+        });
+    }
+    Ok(())
+}

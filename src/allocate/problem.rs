@@ -1,0 +1,464 @@
+//! The allocation problem: toleranced parameters, their cost models or catalogues, and the bound
+//! constraints with their limits.
+//!
+//! ```text
+//!   minimise   Σ_{i ∈ continuous} C_i(t_i) + Σ_{p ∈ catalogue} c_p(grade_p)
+//!   over       t_i ∈ [t_min,i, t_max,i],  grade_p ∈ catalogue_p
+//!   subject to g_j(x̄, t) ≤ L_j   (bound = upper)   or   g_j(x̄, t) ≥ L_j   (bound = lower)
+//! ```
+//!
+//! `x̄` are the box centres (the fixed nominals; a catalogue grade given as an interval moves its centre),
+//! `t` the half-widths, `g_j` the interval bound of metric `j` over the box `x̄ ± t` (supplied by a
+//! [`crate::allocate::BoundModel`]). Units are the parameter's own (carried as strings for reports); the
+//! bound model must use the same units.
+//!
+//! Internally every constraint is normalised as `h_j = σ_j (g_j − L_j) / scale_j ≤ 0` with `σ = +1` for
+//! upper and `−1` for lower bounds and `scale_j = |L_j|` unless given (`1` when `L_j = 0`), so that
+//! tolerances, penalties and the `active` test are relative.
+
+use serde::{Deserialize, Serialize};
+
+use super::catalogue::{Catalogue, Grade};
+use super::cost::CostModel;
+use super::error::SpecError;
+
+/// Which side of the limit is admissible.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum BoundSide {
+    /// `g ≤ limit` (e.g. the upper bound of a vibration amplitude).
+    Upper,
+    /// `g ≥ limit` (e.g. the lower bound of a clearance, or a reliability share ≥ R).
+    Lower,
+}
+
+impl BoundSide {
+    /// `+1` for upper, `−1` for lower.
+    pub fn sign(self) -> f64 {
+        match self {
+            BoundSide::Upper => 1.0,
+            BoundSide::Lower => -1.0,
+        }
+    }
+}
+
+/// One bound constraint `g_j ≤ limit` or `g_j ≥ limit`.
+///
+/// A reliability requirement (safe-volume share `R(t) ≥ R₀`, or the non-probabilistic index
+/// `η = (ḡ + g̲)/(ḡ − g̲) ≥ η₀`) is just another constraint with `bound = lower`; the bound model supplies
+/// its value and gradient.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Constraint {
+    /// Unique name (used in reports and to pick a Pareto constraint).
+    pub name: String,
+    /// Unit of the metric (for reports).
+    #[serde(default)]
+    pub unit: String,
+    /// Input speed of the operating point this metric belongs to, rpm (optional, for reports).
+    #[serde(default)]
+    pub speed_rpm: Option<f64>,
+    /// Admissible side of the limit.
+    pub bound: BoundSide,
+    /// The limit `L_j` (unit of the metric).
+    pub limit: f64,
+    /// Normalisation of the constraint (unit of the metric, `> 0`); default `|limit|`, or 1 if the
+    /// limit is 0.
+    #[serde(default)]
+    pub scale: Option<f64>,
+}
+
+impl Constraint {
+    /// `g ≤ limit`.
+    pub fn upper(name: impl Into<String>, limit: f64) -> Self {
+        Constraint {
+            name: name.into(),
+            unit: String::new(),
+            speed_rpm: None,
+            bound: BoundSide::Upper,
+            limit,
+            scale: None,
+        }
+    }
+    /// `g ≥ limit`.
+    pub fn lower(name: impl Into<String>, limit: f64) -> Self {
+        Constraint {
+            bound: BoundSide::Lower,
+            ..Constraint::upper(name, limit)
+        }
+    }
+    /// Sets the metric's unit.
+    pub fn with_unit(mut self, unit: impl Into<String>) -> Self {
+        self.unit = unit.into();
+        self
+    }
+    /// Sets the operating speed (rpm).
+    pub fn with_speed_rpm(mut self, rpm: f64) -> Self {
+        self.speed_rpm = Some(rpm);
+        self
+    }
+    /// Sets the normalisation scale.
+    pub fn with_scale(mut self, scale: f64) -> Self {
+        self.scale = Some(scale);
+        self
+    }
+    /// The normalisation actually used.
+    pub fn effective_scale(&self) -> f64 {
+        match self.scale {
+            Some(s) => s,
+            None if self.limit != 0.0 => self.limit.abs(),
+            None => 1.0,
+        }
+    }
+    /// Normalised violation `h = σ (g − L)/scale` (≤ 0 means satisfied).
+    pub fn normalised(&self, g: f64) -> f64 {
+        self.bound.sign() * (g - self.limit) / self.effective_scale()
+    }
+
+    fn validate(&self, field: &str) -> Result<(), SpecError> {
+        if self.name.trim().is_empty() {
+            return Err(SpecError::Invalid {
+                field: format!("{field}.name"),
+                reason: "constraint name is empty".into(),
+            });
+        }
+        if !self.limit.is_finite() {
+            return Err(SpecError::InvalidValue {
+                field: format!("{field}.limit"),
+                value: self.limit,
+                reason: "must be finite",
+            });
+        }
+        if let Some(rpm) = self.speed_rpm {
+            if !(rpm.is_finite() && rpm >= 0.0) {
+                return Err(SpecError::InvalidValue {
+                    field: format!("{field}.speed_rpm"),
+                    value: rpm,
+                    reason: "must be finite and ≥ 0",
+                });
+            }
+        }
+        if let Some(s) = self.scale {
+            if !(s.is_finite() && s > 0.0) {
+                return Err(SpecError::InvalidValue {
+                    field: format!("{field}.scale"),
+                    value: s,
+                    reason: "must be finite and > 0",
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// How a parameter's half-width is chosen.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ParameterKind {
+    /// A continuous half-width `t ∈ [t_min, t_max]` priced by a cost model.
+    Continuous {
+        /// Smallest allowed half-width (unit of the parameter), `> 0`.
+        t_min: f64,
+        /// Largest allowed half-width, `> t_min`.
+        t_max: f64,
+        /// Cost model `C(t)`.
+        cost: CostModel,
+    },
+    /// One grade chosen from a catalogue.
+    Catalogue(Catalogue),
+}
+
+/// A toleranced parameter (validated as part of a [`Problem`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Parameter {
+    /// Unique name.
+    pub name: String,
+    /// Unit of the nominal and the half-width (for reports), e.g. `"m"`, `"µm"`.
+    pub unit: String,
+    /// Nominal value (box centre unless a catalogue grade gives an interval).
+    pub nominal: f64,
+    /// Continuous or catalogue.
+    pub kind: ParameterKind,
+}
+
+impl Parameter {
+    /// A continuous parameter `nominal ± t`, `t ∈ [t_min, t_max]`, priced by `cost`.
+    pub fn continuous(
+        name: impl Into<String>,
+        unit: impl Into<String>,
+        nominal: f64,
+        t_min: f64,
+        t_max: f64,
+        cost: CostModel,
+    ) -> Self {
+        Parameter {
+            name: name.into(),
+            unit: unit.into(),
+            nominal,
+            kind: ParameterKind::Continuous { t_min, t_max, cost },
+        }
+    }
+    /// A catalogue parameter.
+    pub fn catalogue(
+        name: impl Into<String>,
+        unit: impl Into<String>,
+        nominal: f64,
+        grades: Vec<Grade>,
+    ) -> Self {
+        Parameter {
+            name: name.into(),
+            unit: unit.into(),
+            nominal,
+            kind: ParameterKind::Catalogue(Catalogue { grades }),
+        }
+    }
+
+    fn validate(&self, field: &str) -> Result<(), SpecError> {
+        if self.name.trim().is_empty() {
+            return Err(SpecError::Invalid {
+                field: format!("{field}.name"),
+                reason: "parameter name is empty".into(),
+            });
+        }
+        if !self.nominal.is_finite() {
+            return Err(SpecError::InvalidValue {
+                field: format!("{field}.nominal"),
+                value: self.nominal,
+                reason: "must be finite",
+            });
+        }
+        match &self.kind {
+            ParameterKind::Continuous { t_min, t_max, cost } => {
+                let (t_min, t_max) = (*t_min, *t_max);
+                if !(t_min.is_finite() && t_min > 0.0) {
+                    return Err(SpecError::InvalidValue {
+                        field: format!("{field}.t_min"),
+                        value: t_min,
+                        reason: "must be finite and > 0",
+                    });
+                }
+                if !t_max.is_finite() {
+                    return Err(SpecError::InvalidValue {
+                        field: format!("{field}.t_max"),
+                        value: t_max,
+                        reason: "must be finite",
+                    });
+                }
+                if t_min >= t_max {
+                    return Err(SpecError::BadRange {
+                        field: field.to_string(),
+                        t_min,
+                        t_max,
+                    });
+                }
+                cost.validate(&format!("{field}.cost"), t_min, t_max)
+            }
+            ParameterKind::Catalogue(cat) => cat.validate(&format!("{field}.catalogue")),
+        }
+    }
+}
+
+/// Serde form of a parameter: either `t_min`, `t_max` and `cost`, or `catalogue`.
+///
+/// ```toml
+/// [[parameters]]
+/// name = "centre_distance"
+/// unit = "µm"
+/// nominal = 0.0
+/// t_min = 1.0
+/// t_max = 50.0
+/// cost = { model = "power", a = 1.0, b = 20.0, k = 0.8 }
+///
+/// [[parameters]]
+/// name = "radial_clearance"
+/// unit = "µm"
+/// nominal = 12.5
+/// catalogue = { grades = [ { name = "CN", lower = 5.0, upper = 20.0, cost = 1.0 } ] }
+/// ```
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ParameterSpec {
+    /// Unique name.
+    pub name: String,
+    /// Unit string.
+    #[serde(default)]
+    pub unit: String,
+    /// Nominal value.
+    pub nominal: f64,
+    /// Smallest half-width (continuous parameters).
+    #[serde(default)]
+    pub t_min: Option<f64>,
+    /// Largest half-width (continuous parameters).
+    #[serde(default)]
+    pub t_max: Option<f64>,
+    /// Cost model (continuous parameters).
+    #[serde(default)]
+    pub cost: Option<CostModel>,
+    /// Catalogue (discrete parameters).
+    #[serde(default)]
+    pub catalogue: Option<Catalogue>,
+}
+
+/// Serde form of a whole problem.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProblemSpec {
+    /// Toleranced parameters, in the order the bound model expects them.
+    pub parameters: Vec<ParameterSpec>,
+    /// Constraints, in the order the bound model returns them.
+    #[serde(default)]
+    pub constraints: Vec<Constraint>,
+}
+
+impl ProblemSpec {
+    /// Validates and converts to a [`Problem`]; errors name the offending field.
+    pub fn validate(&self) -> Result<Problem, SpecError> {
+        let mut params = Vec::with_capacity(self.parameters.len());
+        for (i, p) in self.parameters.iter().enumerate() {
+            let field = format!("parameters[{i}]");
+            let kind = match (&p.cost, &p.catalogue) {
+                (Some(cost), None) => {
+                    let t_min = p.t_min.ok_or_else(|| SpecError::Invalid {
+                        field: format!("{field}.t_min"),
+                        reason: "missing (required with `cost`)".into(),
+                    })?;
+                    let t_max = p.t_max.ok_or_else(|| SpecError::Invalid {
+                        field: format!("{field}.t_max"),
+                        reason: "missing (required with `cost`)".into(),
+                    })?;
+                    ParameterKind::Continuous {
+                        t_min,
+                        t_max,
+                        cost: cost.clone(),
+                    }
+                }
+                (None, Some(cat)) => {
+                    if p.t_min.is_some() || p.t_max.is_some() {
+                        return Err(SpecError::Invalid {
+                            field: field.clone(),
+                            reason: "t_min/t_max do not apply to a catalogue parameter".into(),
+                        });
+                    }
+                    ParameterKind::Catalogue(cat.clone())
+                }
+                (Some(_), Some(_)) => {
+                    return Err(SpecError::Invalid {
+                        field,
+                        reason: "give either `cost` (continuous) or `catalogue`, not both".into(),
+                    })
+                }
+                (None, None) => {
+                    return Err(SpecError::Invalid {
+                        field,
+                        reason: "needs `cost` (continuous) or `catalogue`".into(),
+                    })
+                }
+            };
+            params.push(Parameter {
+                name: p.name.clone(),
+                unit: p.unit.clone(),
+                nominal: p.nominal,
+                kind,
+            });
+        }
+        Problem::new(params, self.constraints.clone())
+    }
+}
+
+/// A validated allocation problem.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Problem {
+    parameters: Vec<Parameter>,
+    constraints: Vec<Constraint>,
+}
+
+impl Problem {
+    /// Validates the parameters and constraints (every error names its field, e.g.
+    /// `parameters[1].cost.b`).
+    pub fn new(
+        parameters: Vec<Parameter>,
+        constraints: Vec<Constraint>,
+    ) -> Result<Self, SpecError> {
+        if parameters.is_empty() {
+            return Err(SpecError::TooFew {
+                field: "parameters".into(),
+                min: 1,
+                got: 0,
+            });
+        }
+        for (i, p) in parameters.iter().enumerate() {
+            p.validate(&format!("parameters[{i}]"))?;
+            if parameters[..i].iter().any(|o| o.name == p.name) {
+                return Err(SpecError::Duplicate {
+                    field: "parameters".into(),
+                    name: p.name.clone(),
+                });
+            }
+        }
+        for (j, c) in constraints.iter().enumerate() {
+            c.validate(&format!("constraints[{j}]"))?;
+            if constraints[..j].iter().any(|o| o.name == c.name) {
+                return Err(SpecError::Duplicate {
+                    field: "constraints".into(),
+                    name: c.name.clone(),
+                });
+            }
+        }
+        Ok(Problem {
+            parameters,
+            constraints,
+        })
+    }
+
+    /// The parameters, in model order.
+    pub fn parameters(&self) -> &[Parameter] {
+        &self.parameters
+    }
+    /// The constraints, in model order.
+    pub fn constraints(&self) -> &[Constraint] {
+        &self.constraints
+    }
+    /// Index of the constraint called `name`.
+    pub fn constraint_index(&self, name: &str) -> Result<usize, SpecError> {
+        self.constraints
+            .iter()
+            .position(|c| c.name == name)
+            .ok_or_else(|| SpecError::UnknownConstraint { name: name.into() })
+    }
+    /// A copy with constraint `j`'s limit replaced (the normalisation scale is frozen at the original
+    /// value so that tightened or swept limits keep comparable tolerances).
+    pub fn with_limit_at(&self, j: usize, limit: f64) -> Result<Problem, SpecError> {
+        let mut p = self.clone();
+        let c = p
+            .constraints
+            .get_mut(j)
+            .ok_or_else(|| SpecError::UnknownConstraint {
+                name: format!("#{j}"),
+            })?;
+        if !limit.is_finite() {
+            return Err(SpecError::InvalidValue {
+                field: format!("constraints[{j}].limit"),
+                value: limit,
+                reason: "must be finite",
+            });
+        }
+        c.scale = Some(c.effective_scale());
+        c.limit = limit;
+        Ok(p)
+    }
+    /// A copy with the named constraint's limit replaced (see [`Problem::with_limit_at`]).
+    pub fn with_limit(&self, name: &str, limit: f64) -> Result<Problem, SpecError> {
+        self.with_limit_at(self.constraint_index(name)?, limit)
+    }
+    /// Indices of the continuous parameters.
+    pub fn continuous_indices(&self) -> Vec<usize> {
+        (0..self.parameters.len())
+            .filter(|&i| matches!(self.parameters[i].kind, ParameterKind::Continuous { .. }))
+            .collect()
+    }
+    /// Indices of the catalogue parameters.
+    pub fn catalogue_indices(&self) -> Vec<usize> {
+        (0..self.parameters.len())
+            .filter(|&i| matches!(self.parameters[i].kind, ParameterKind::Catalogue(_)))
+            .collect()
+    }
+}

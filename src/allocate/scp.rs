@@ -1,0 +1,510 @@
+//! Sequential convex programming over the continuous half-widths (catalogue grades held fixed).
+//!
+//! Variables: `s_i = t_i / t_max,i ∈ [s_min,i, 1]` (scaling puts every variable on `O(1)`).
+//! Constraints: `h_j(s) = σ_j (g_j(x̄, t(s)) − L_j)/scale_j ≤ 0`.
+//!
+//! Iteration `k` (a trust-region SLP with an exact convex objective; cf. Fletcher's Sℓ₁QP and
+//! Conn, Gould & Toint, *Trust-Region Methods*, SIAM 2000, ch. 15):
+//!
+//! 1. solve the convex subproblem of [`crate::allocate`]'s `subproblem` module at `sᵏ` with trust
+//!    region `Δ` — costs exact (exponential/power cones), bounds linearised, elastic slacks priced `ρ`;
+//! 2. merit `φ(s) = C(s) + ρ Σ_j max(0, h_j(s))`, model `m(s) = C(s) + ρ Σ_j max(0, h_j(sᵏ) + a_j·(s − sᵏ))`;
+//!    predicted reduction `pred = φ(sᵏ) − m(s⁺) ≥ 0`, actual `ared = φ(sᵏ) − φ(s⁺)`;
+//! 3. accept `s⁺` if `ared/pred ≥ η₁` (0.1), doubling `Δ` when the ratio ≥ η₂ (0.75) and the step
+//!    reached the region's edge; otherwise reject and set `Δ ← ¼‖s⁺ − sᵏ‖∞`;
+//! 4. stop (optimal) when `sᵏ` is feasible (`max h ≤ ε_feas`), the trust region does not bind, and
+//!    `pred ≤ ε_opt·max(1, |φ|)` or `‖s⁺ − sᵏ‖∞ ≤ ε_step`. At such a point the subproblem's solution is
+//!    `sᵏ` itself and its duals are the KKT multipliers, which give the shadow prices.
+//!
+//! If the iteration stalls at an infeasible point while the linearisation needs slack, `ρ` is raised
+//! tenfold (a few times); if that does not help the status is `infeasible` (local: the model may be
+//! non-monotone). The global test — is the problem infeasible even at `t = t_min` — is made first,
+//! with one bound evaluation, before any iteration.
+
+use super::bounds::{BoundModel, Evaluator};
+use super::cost::CostModel;
+use super::error::AllocError;
+use super::problem::{ParameterKind, Problem};
+use super::result::Status;
+use super::settings::AllocSettings;
+use super::subproblem::{self, ClarabelTolerances, SubproblemData};
+
+/// Problem-level data of the continuous part.
+pub(crate) struct ScpContext<'a> {
+    pub problem: &'a Problem,
+    /// Indices (in the problem) of the continuous parameters.
+    pub cont: Vec<usize>,
+    /// `(cost, t_max)` per continuous parameter.
+    pub costs: Vec<(&'a CostModel, f64)>,
+    /// `t_min/t_max` per continuous parameter.
+    pub s_min: Vec<f64>,
+    /// `t_max` per continuous parameter.
+    pub t_max: Vec<f64>,
+    /// `σ_j` per constraint.
+    pub sign: Vec<f64>,
+    /// `scale_j` per constraint.
+    pub scale: Vec<f64>,
+}
+
+impl<'a> ScpContext<'a> {
+    pub fn new(problem: &'a Problem) -> Self {
+        let cont = problem.continuous_indices();
+        let mut costs = Vec::new();
+        let mut s_min = Vec::new();
+        let mut t_max = Vec::new();
+        for &i in &cont {
+            if let ParameterKind::Continuous {
+                t_min,
+                t_max: tm,
+                ref cost,
+            } = problem.parameters()[i].kind
+            {
+                costs.push((cost, tm));
+                s_min.push(t_min / tm);
+                t_max.push(tm);
+            }
+        }
+        let sign = problem
+            .constraints()
+            .iter()
+            .map(|c| c.bound.sign())
+            .collect();
+        let scale = problem
+            .constraints()
+            .iter()
+            .map(|c| c.effective_scale())
+            .collect();
+        ScpContext {
+            problem,
+            cont,
+            costs,
+            s_min,
+            t_max,
+            sign,
+            scale,
+        }
+    }
+
+    /// Continuous cost `Σ C_i(t_max,i s_i)`.
+    pub fn cost(&self, s: &[f64]) -> f64 {
+        self.costs
+            .iter()
+            .zip(s)
+            .map(|((c, tm), &si)| c.value(tm * si))
+            .sum()
+    }
+
+    /// Normalised value of constraint `j` for the bound `g`.
+    pub fn normalised(&self, j: usize, g: f64) -> f64 {
+        self.problem.constraints()[j].normalised(g)
+    }
+}
+
+/// The point of a bound evaluation.
+#[derive(Debug, Clone)]
+pub(crate) struct Point {
+    pub s: Vec<f64>,
+    /// Raw bounds `g_j`.
+    pub g: Vec<f64>,
+    /// Normalised `h_j`.
+    pub h: Vec<f64>,
+    /// `a[j][c] = ∂h_j/∂s_c`.
+    pub a: Vec<Vec<f64>>,
+}
+
+impl Point {
+    pub fn max_violation(&self) -> f64 {
+        self.h.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+    }
+}
+
+/// Result of one continuous solve.
+#[derive(Debug, Clone)]
+pub(crate) struct ScpOutcome {
+    pub status: Status,
+    pub message: String,
+    /// Constraint indices named as binding (infeasible status), most violated first.
+    pub binding: Vec<usize>,
+    /// The reported point.
+    pub point: Point,
+    /// Duals of the final subproblem's linearised rows (optimal status with a continuous part).
+    pub duals: Option<Vec<f64>>,
+    pub iterations: usize,
+    pub clarabel_time_s: f64,
+    pub clarabel_solves: usize,
+    pub clarabel_iterations: u64,
+}
+
+/// Evaluates the bounds at scaled half-widths `s` (continuous) with the fixed `centre` and
+/// `half_width` entries of catalogue parameters taken from `base_hw`.
+pub(crate) fn evaluate<M: BoundModel>(
+    ctx: &ScpContext<'_>,
+    ev: &Evaluator<'_, M>,
+    centre: &[f64],
+    base_hw: &[f64],
+    s: &[f64],
+) -> Result<Point, AllocError> {
+    let n_par = centre.len();
+    let m = ctx.sign.len();
+    let mut hw = base_hw.to_vec();
+    for (c, &i) in ctx.cont.iter().enumerate() {
+        hw[i] = ctx.t_max[c] * s[c];
+    }
+    let mut g = vec![0.0; m];
+    let mut grad = vec![vec![0.0; n_par]; m];
+    ev.eval(centre, &hw, &mut g, &mut grad)?;
+    let h = (0..m).map(|j| ctx.normalised(j, g[j])).collect();
+    let a = (0..m)
+        .map(|j| {
+            ctx.cont
+                .iter()
+                .enumerate()
+                .map(|(c, &i)| ctx.sign[j] * ctx.t_max[c] * grad[j][i] / ctx.scale[j])
+                .collect()
+        })
+        .collect();
+    Ok(Point {
+        s: s.to_vec(),
+        g,
+        h,
+        a,
+    })
+}
+
+/// Constraint indices with `h_j > tol`, most violated first.
+pub(crate) fn violated(h: &[f64], tol: f64) -> Vec<usize> {
+    let mut v: Vec<usize> = (0..h.len()).filter(|&j| h[j] > tol).collect();
+    v.sort_by(|&a, &b| h[b].total_cmp(&h[a]).then(a.cmp(&b)));
+    v
+}
+
+fn merit(ctx: &ScpContext<'_>, s: &[f64], h: &[f64], rho: f64) -> f64 {
+    ctx.cost(s) + rho * h.iter().map(|&x| x.max(0.0)).sum::<f64>()
+}
+
+/// Runs the SCP from `start` (scaled, clamped to the box) with catalogue grades fixed in
+/// `centre`/`base_hw`. `tightest` is the already evaluated point at `s = s_min` if available.
+pub(crate) fn run<M: BoundModel>(
+    ctx: &ScpContext<'_>,
+    ev: &Evaluator<'_, M>,
+    centre: &[f64],
+    base_hw: &[f64],
+    start: &[f64],
+    settings: &AllocSettings,
+) -> Result<ScpOutcome, AllocError> {
+    let n = ctx.cont.len();
+    let mut out = ScpOutcome {
+        status: Status::NumericalFailure,
+        message: String::new(),
+        binding: Vec::new(),
+        point: Point {
+            s: Vec::new(),
+            g: Vec::new(),
+            h: Vec::new(),
+            a: Vec::new(),
+        },
+        duals: None,
+        iterations: 0,
+        clarabel_time_s: 0.0,
+        clarabel_solves: 0,
+        clarabel_iterations: 0,
+    };
+    let cons = ctx.problem.constraints();
+    let feas = settings.feasibility_tol;
+
+    // 1. global infeasibility test at the tightest tolerances
+    let tight = evaluate(ctx, ev, centre, base_hw, &ctx.s_min)?;
+    let bad = violated(&tight.h, feas);
+    if !bad.is_empty() {
+        out.status = Status::Infeasible;
+        out.message = format!(
+            "violated even with every tolerance at t_min: {}",
+            bad.iter()
+                .map(|&j| format!(
+                    "'{}' bound {:.6e} vs limit {:.6e} ({})",
+                    cons[j].name,
+                    tight.g[j],
+                    cons[j].limit,
+                    if ctx.sign[j] > 0.0 { "≤" } else { "≥" }
+                ))
+                .collect::<Vec<_>>()
+                .join("; ")
+        );
+        out.binding = bad;
+        out.point = tight;
+        return Ok(out);
+    }
+    if n == 0 {
+        out.status = Status::Optimal;
+        out.message = "no continuous parameters; grades feasible".into();
+        out.point = tight;
+        return Ok(out);
+    }
+
+    // 2. start point
+    let s0: Vec<f64> = (0..n).map(|c| start[c].clamp(ctx.s_min[c], 1.0)).collect();
+    let mut cur = if s0 == ctx.s_min {
+        tight
+    } else {
+        evaluate(ctx, ev, centre, base_hw, &s0)?
+    };
+    let mut rho = settings.penalty * ctx.cost(&cur.s).abs().max(1.0);
+    let mut raises = 0;
+    let mut delta = settings.trust_radius_initial;
+    let mut hess: Option<Vec<Vec<f64>>> = None;
+    let tol = ClarabelTolerances {
+        gap: settings.clarabel_tol,
+        feas: settings.clarabel_tol,
+        max_iter: settings.clarabel_max_iter,
+    };
+    let trace = std::env::var_os("GEARTOL_SCP_TRACE").is_some();
+
+    for iter in 1..=settings.max_iterations {
+        out.iterations = iter;
+        let lo: Vec<f64> = (0..n)
+            .map(|c| (cur.s[c] - delta).max(ctx.s_min[c]))
+            .collect();
+        let hi: Vec<f64> = (0..n).map(|c| (cur.s[c] + delta).min(1.0)).collect();
+        let data = SubproblemData {
+            costs: &ctx.costs,
+            lo: &lo,
+            hi: &hi,
+            s0: &cur.s,
+            h: &cur.h,
+            a: &cur.a,
+            rho,
+            hess: hess.as_deref(),
+        };
+        let sub = subproblem::solve(&data, tol);
+        out.clarabel_time_s += sub.time_s;
+        out.clarabel_solves += sub.solves;
+        out.clarabel_iterations += u64::from(sub.iterations);
+        let sol = match sub.result {
+            Ok(sol) => sol,
+            Err(status) => {
+                out.status = Status::NumericalFailure;
+                out.message = format!(
+                    "clarabel returned {status} in SCP iteration {iter} (after a retry at looser tolerances)"
+                );
+                out.point = cur;
+                return Ok(out);
+            }
+        };
+        let sp = &sol.s;
+        let d: Vec<f64> = (0..n).map(|c| sp[c] - cur.s[c]).collect();
+        let step = d.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        let tr_binds = (0..n).any(|c| {
+            (d[c] >= 0.999 * delta && hi[c] < 1.0)
+                || (-d[c] >= 0.999 * delta && lo[c] > ctx.s_min[c])
+        });
+        let slack_used = sol.slack.iter().any(|&x| x > feas);
+        // Penalty update: a slack used although the trust region does not bind means ρ is too
+        // small to buy feasibility (or the linearisation is infeasible on the whole box): raise it and
+        // re-solve. Without slack keep ρ ≥ 2 max λ so the ℓ₁ merit stays exact.
+        if slack_used && !tr_binds && raises < settings.penalty_increases {
+            rho *= 10.0;
+            raises += 1;
+            continue;
+        }
+        if !slack_used {
+            let zmax = sol.duals.iter().copied().fold(0.0, f64::max);
+            rho = rho.max(2.0 * zmax);
+        }
+        let phi = merit(ctx, &cur.s, &cur.h, rho);
+        let lin_h: Vec<f64> = (0..cur.h.len())
+            .map(|j| cur.h[j] + (0..n).map(|c| cur.a[j][c] * d[c]).sum::<f64>())
+            .collect();
+        let quad = hess.as_ref().map_or(0.0, |b| 0.5 * quad_form(b, &d));
+        let model_val = merit(ctx, sp, &lin_h, rho) + quad;
+        let pred = phi - model_val;
+        let feasible = cur.max_violation() <= feas;
+        let tiny = settings.optimality_tol * phi.abs().max(1.0);
+        let small = pred <= tiny || step <= settings.step_tol;
+        if small && !tr_binds {
+            if feasible {
+                out.status = Status::Optimal;
+                out.message = format!("converged in {iter} SCP iterations");
+                out.duals = Some(sol.duals);
+                out.point = cur;
+                return Ok(out);
+            }
+            if slack_used {
+                let bad = violated(&cur.h, feas);
+                out.status = Status::Infeasible;
+                out.message = format!(
+                    "SCP stalled at an infeasible point with penalty ρ = {rho:.3e} (local \
+                     infeasibility; the tightest design is feasible, so the bound model is not \
+                     monotone in t): {}",
+                    bad.iter()
+                        .map(|&j| format!(
+                            "'{}' normalised violation {:.3e}",
+                            cons[j].name, cur.h[j]
+                        ))
+                        .collect::<Vec<_>>()
+                        .join("; ")
+                );
+                out.binding = bad;
+                out.point = cur;
+                return Ok(out);
+            }
+        }
+        let ratio_of = |phi_trial: f64| {
+            if pred > tiny {
+                (phi - phi_trial) / pred
+            } else if phi_trial <= phi + tiny {
+                // tiny predicted change: accept unless the merit gets worse beyond round-off
+                1.0
+            } else {
+                -1.0
+            }
+        };
+        let mut trial = evaluate(ctx, ev, centre, base_hw, sp)?;
+        let mut ratio = ratio_of(merit(ctx, &trial.s, &trial.h, rho));
+        let mut d = d;
+        let mut duals = sol.duals;
+        if trace {
+            eprintln!(
+                "scp it {iter:3} Δ {delta:.2e} ρ {rho:.2e} φ {phi:.12e} pred {pred:.3e} ratio {ratio:.3} \
+                 step {step:.3e} max h {:.3e} → {:.3e} slack {slack_used} tr {tr_binds}",
+                cur.max_violation(),
+                trial.max_violation()
+            );
+        }
+        // Second-order correction (Fletcher 1982; Nocedal & Wright §15.5): when the step is rejected
+        // because the bounds' curvature makes the trial more infeasible than linearised, shift the
+        // linearisation by the observed error h(s⁺) − [h(sᵏ) + a·d] and re-solve once.
+        let curvature_error: Vec<f64> = (0..cur.h.len()).map(|j| trial.h[j] - lin_h[j]).collect();
+        if ratio < settings.accept_ratio
+            && settings.second_order_correction
+            && curvature_error
+                .iter()
+                .zip(&trial.h)
+                .any(|(&e, &h)| e > 0.0 && h > 0.0)
+        {
+            let h_soc: Vec<f64> = (0..cur.h.len())
+                .map(|j| cur.h[j] + curvature_error[j])
+                .collect();
+            let data = SubproblemData { h: &h_soc, ..data };
+            let sub = subproblem::solve(&data, tol);
+            out.clarabel_time_s += sub.time_s;
+            out.clarabel_solves += sub.solves;
+            out.clarabel_iterations += u64::from(sub.iterations);
+            if let Ok(soc) = sub.result {
+                let t2 = evaluate(ctx, ev, centre, base_hw, &soc.s)?;
+                let r2 = ratio_of(merit(ctx, &t2.s, &t2.h, rho));
+                if trace {
+                    eprintln!(
+                        "       second-order correction: ratio {r2:.3}, max h {:.3e}",
+                        t2.max_violation()
+                    );
+                }
+                if r2 >= settings.accept_ratio {
+                    d = (0..n).map(|c| soc.s[c] - cur.s[c]).collect();
+                    duals = soc.duals;
+                    trial = t2;
+                    ratio = r2;
+                }
+            }
+        }
+        if ratio >= settings.accept_ratio {
+            let step = d.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            if ratio >= settings.expand_ratio && step >= 0.9 * delta {
+                delta = (2.0 * delta).min(settings.trust_radius_max);
+            } else if ratio < 0.25 {
+                delta *= 0.5;
+            }
+            if settings.quasi_newton && !slack_used {
+                // y = ∇_s Σ λ_j h_j (s⁺) − ∇_s Σ λ_j h_j (s)
+                let y: Vec<f64> = (0..n)
+                    .map(|c| {
+                        (0..cur.h.len())
+                            .map(|j| duals[j] * (trial.a[j][c] - cur.a[j][c]))
+                            .sum()
+                    })
+                    .collect();
+                bfgs_update(&mut hess, &d, &y);
+            }
+            cur = trial;
+        } else {
+            delta = 0.25 * step.min(delta);
+        }
+        if delta < settings.trust_radius_min {
+            out.status = Status::NumericalFailure;
+            out.message = format!(
+                "trust region collapsed to {delta:.3e} in SCP iteration {iter} (merit {phi:.9e}, \
+                 max normalised violation {:.3e})",
+                cur.max_violation()
+            );
+            out.point = cur;
+            return Ok(out);
+        }
+    }
+    out.status = Status::IterationLimit;
+    out.message = format!(
+        "{} SCP iterations without convergence (max normalised violation {:.3e})",
+        settings.max_iterations,
+        cur.max_violation()
+    );
+    out.point = cur;
+    Ok(out)
+}
+
+fn quad_form(b: &[Vec<f64>], d: &[f64]) -> f64 {
+    b.iter()
+        .zip(d)
+        .map(|(row, &di)| di * row.iter().zip(d).map(|(x, &dj)| x * dj).sum::<f64>())
+        .sum()
+}
+
+/// Damped BFGS update (Powell 1978; Nocedal & Wright, *Numerical Optimization*, 2nd ed., Procedure
+/// 18.2) of the constraint curvature `B` with step `d` and gradient change `y`. The first update with
+/// `dᵀy > 0` initialises `B = (yᵀy / dᵀy)·I`; until then the model is pure SLP (`B` absent). The damping
+/// keeps `B` positive definite, so the subproblem stays convex even for non-convex bounds.
+fn bfgs_update(b: &mut Option<Vec<Vec<f64>>>, d: &[f64], y: &[f64]) {
+    let n = d.len();
+    let dot = |u: &[f64], v: &[f64]| u.iter().zip(v).map(|(a, b)| a * b).sum::<f64>();
+    let dy = dot(d, y);
+    let dd = dot(d, d);
+    let yy = dot(y, y);
+    if b.is_none() {
+        if dd == 0.0 || dy <= 1e-12 * (dd * yy).sqrt() {
+            return;
+        }
+        let gamma = yy / dy;
+        *b = Some(
+            (0..n)
+                .map(|i| (0..n).map(|j| if i == j { gamma } else { 0.0 }).collect())
+                .collect(),
+        );
+    }
+    let Some(bm) = b.as_mut() else { return };
+    let bd: Vec<f64> = bm.iter().map(|row| dot(row, d)).collect();
+    let dbd = dot(d, &bd);
+    if !(dbd > 0.0 && dbd.is_finite()) {
+        return;
+    }
+    let theta = if dy >= 0.2 * dbd {
+        1.0
+    } else {
+        0.8 * dbd / (dbd - dy)
+    };
+    let r: Vec<f64> = (0..n)
+        .map(|i| theta * y[i] + (1.0 - theta) * bd[i])
+        .collect();
+    let dr = dot(d, &r);
+    if !(dr > 0.0 && dr.is_finite()) {
+        return;
+    }
+    for i in 0..n {
+        for j in 0..n {
+            bm[i][j] += -bd[i] * bd[j] / dbd + r[i] * r[j] / dr;
+        }
+    }
+    for i in 0..n {
+        for j in 0..i {
+            let avg = 0.5 * (bm[i][j] + bm[j][i]);
+            bm[i][j] = avg;
+            bm[j][i] = avg;
+        }
+    }
+}

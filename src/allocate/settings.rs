@@ -1,0 +1,183 @@
+//! Settings of the allocator (one struct, documented defaults, `validate()` naming the field).
+
+use serde::{Deserialize, Serialize};
+
+use super::error::AllocError;
+
+/// Where the SCP iteration starts.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Start {
+    /// All half-widths at `t_max` (the cheapest design; usually infeasible).
+    Loosest,
+    /// All half-widths at `t_min` (the most expensive design; feasible if anything is).
+    Tightest,
+    /// `t = t_min^(1−f)·t_max^f` for every parameter, `0 ≤ f ≤ 1` (geometric interpolation).
+    Geometric(f64),
+    /// Given half-widths, one per parameter (entries of catalogue parameters are ignored); clamped to
+    /// `[t_min, t_max]`.
+    HalfWidths(Vec<f64>),
+}
+
+/// Settings of [`crate::allocate::allocate`] and everything built on it.
+///
+/// Tolerances refer to the scaled variables `s = t/t_max` and the normalised constraints
+/// `h = σ(g − L)/scale` (see [`crate::allocate::Problem`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct AllocSettings {
+    /// Maximum SCP iterations per continuous solve (default 200).
+    pub max_iterations: usize,
+    /// Initial trust-region half-width in scaled variables (default 0.5).
+    pub trust_radius_initial: f64,
+    /// Largest trust region (default 1.0, the whole scaled box).
+    pub trust_radius_max: f64,
+    /// A trust region below this is a numerical failure (default 1e-12).
+    pub trust_radius_min: f64,
+    /// Accept a step when actual/predicted merit reduction ≥ this (default 0.1).
+    pub accept_ratio: f64,
+    /// Enlarge the region when the ratio ≥ this and the step reached the region's edge (default 0.75).
+    pub expand_ratio: f64,
+    /// A point is feasible when every normalised violation ≤ this (default 1e-9).
+    pub feasibility_tol: f64,
+    /// Converged when the predicted merit reduction ≤ this × max(1, |merit|) (default 1e-11).
+    pub optimality_tol: f64,
+    /// Converged when the step (scaled, ∞-norm) ≤ this (default 1e-10).
+    pub step_tol: f64,
+    /// A constraint is reported active when its normalised value ≥ −this (default 1e-6).
+    pub active_tol: f64,
+    /// Initial penalty ρ of the elastic slacks, relative to max(1, cost at the start) (default 10);
+    /// ρ is kept ≥ 2 max λ and raised tenfold when a slack is needed inside the trust region.
+    pub penalty: f64,
+    /// Times ρ may be multiplied by 10 (default 12).
+    pub penalty_increases: usize,
+    /// Add a damped-BFGS estimate of the constraints' curvature to the subproblem (an Sℓ₁QP step
+    /// instead of SLP; default true).
+    pub quasi_newton: bool,
+    /// Try one second-order correction before rejecting a step whose trial point is more infeasible
+    /// than linearised (default true).
+    pub second_order_correction: bool,
+    /// Clarabel gap and feasibility tolerance of the first attempt (default 1e-10).
+    pub clarabel_tol: f64,
+    /// Clarabel iteration limit (default 200).
+    pub clarabel_max_iter: u32,
+    /// Start point (default [`Start::Loosest`]).
+    pub start: Start,
+    /// Largest number of catalogue grade combinations enumerated (default 100 000).
+    pub max_combinations: usize,
+}
+
+impl Default for AllocSettings {
+    fn default() -> Self {
+        AllocSettings {
+            max_iterations: 200,
+            trust_radius_initial: 0.5,
+            trust_radius_max: 1.0,
+            trust_radius_min: 1e-12,
+            accept_ratio: 0.1,
+            expand_ratio: 0.75,
+            feasibility_tol: 1e-9,
+            optimality_tol: 1e-11,
+            step_tol: 1e-10,
+            active_tol: 1e-6,
+            penalty: 10.0,
+            penalty_increases: 12,
+            quasi_newton: true,
+            second_order_correction: true,
+            clarabel_tol: 1e-10,
+            clarabel_max_iter: 200,
+            start: Start::Loosest,
+            max_combinations: 100_000,
+        }
+    }
+}
+
+fn need(field: &'static str, value: f64, ok: bool, reason: &'static str) -> Result<(), AllocError> {
+    if ok && value.is_finite() {
+        Ok(())
+    } else {
+        Err(AllocError::Settings {
+            field,
+            value,
+            reason,
+        })
+    }
+}
+
+impl AllocSettings {
+    /// Checks every field.
+    pub fn validate(&self) -> Result<(), AllocError> {
+        need(
+            "max_iterations",
+            self.max_iterations as f64,
+            self.max_iterations >= 1,
+            "must be ≥ 1",
+        )?;
+        need(
+            "trust_radius_max",
+            self.trust_radius_max,
+            self.trust_radius_max > 0.0,
+            "must be > 0",
+        )?;
+        need(
+            "trust_radius_initial",
+            self.trust_radius_initial,
+            self.trust_radius_initial > 0.0 && self.trust_radius_initial <= self.trust_radius_max,
+            "must be in (0, trust_radius_max]",
+        )?;
+        need(
+            "trust_radius_min",
+            self.trust_radius_min,
+            self.trust_radius_min > 0.0 && self.trust_radius_min < self.trust_radius_initial,
+            "must be in (0, trust_radius_initial)",
+        )?;
+        need(
+            "accept_ratio",
+            self.accept_ratio,
+            self.accept_ratio > 0.0 && self.accept_ratio < 1.0,
+            "must be in (0, 1)",
+        )?;
+        need(
+            "expand_ratio",
+            self.expand_ratio,
+            self.expand_ratio > self.accept_ratio && self.expand_ratio < 1.0,
+            "must be in (accept_ratio, 1)",
+        )?;
+        for (field, v) in [
+            ("feasibility_tol", self.feasibility_tol),
+            ("optimality_tol", self.optimality_tol),
+            ("step_tol", self.step_tol),
+            ("active_tol", self.active_tol),
+            ("clarabel_tol", self.clarabel_tol),
+        ] {
+            need(field, v, v > 0.0, "must be > 0")?;
+        }
+        need("penalty", self.penalty, self.penalty > 0.0, "must be > 0")?;
+        need(
+            "clarabel_max_iter",
+            self.clarabel_max_iter as f64,
+            self.clarabel_max_iter >= 1,
+            "must be ≥ 1",
+        )?;
+        need(
+            "max_combinations",
+            self.max_combinations as f64,
+            self.max_combinations >= 1,
+            "must be ≥ 1",
+        )?;
+        if let Start::Geometric(f) = self.start {
+            need(
+                "start",
+                f,
+                (0.0..=1.0).contains(&f),
+                "geometric fraction must be in [0, 1]",
+            )?;
+        }
+        if let Start::HalfWidths(ref v) = self.start {
+            for &x in v {
+                need("start", x, x > 0.0, "half-widths must be finite and > 0")?;
+            }
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,193 @@
+//! The convex subproblem of one SCP iteration, solved by clarabel.
+//!
+//! At the iterate `s⁰` (scaled half-widths `s = t/t_max` of the continuous parameters) with normalised
+//! constraint values `h_j(s⁰)` and gradients `a_j = ∇_s h_j(s⁰)`:
+//!
+//! ```text
+//!   minimise   Σ_i C_i(t_max,i · s_i)  +  ½ (s − s⁰)ᵀ B (s − s⁰)  +  ρ Σ_j ξ_j
+//!   subject to h_j(s⁰) + a_j·(s − s⁰) ≤ ξ_j,   ξ_j ≥ 0                (linearised bounds, elastic)
+//!              max(s_min,i, s⁰_i − Δ) ≤ s_i ≤ min(1, s⁰_i + Δ)         (box ∩ trust region)
+//! ```
+//!
+//! `B` is a damped-BFGS estimate of the curvature `Σ_j λ_j ∇²h_j` that the linearisation leaves out
+//! (the costs' own curvature is exact). The costs enter exactly through their exponential/power-cone epigraphs (see
+//! [`crate::allocate::CostModel`]); the elastic slacks `ξ` keep the subproblem feasible when the
+//! linearisation is not, at the price `ρ` per unit of normalised violation (an exact ℓ₁ penalty).
+//!
+//! The duals `z_j ≥ 0` of the linearised rows are the sensitivities of the subproblem's optimum to
+//! their right-hand sides: `∂(optimum)/∂b_j = −z_j` with `b_j = a_j·s⁰ − h_j(s⁰)`. Since
+//! `h_j = σ_j(g_j − L_j)/scale_j`, `∂b_j/∂L_j = σ_j/scale_j` and the shadow price of a limit is
+//! `∂C*/∂L_j = −σ_j z_j / scale_j` (cost per unit of the metric).
+//!
+//! Every clarabel status is mapped: only `Solved` is used; `AlmostSolved`, `MaxIterations`,
+//! `InsufficientProgress`, `NumericalError` are retried once at clarabel's default (looser)
+//! tolerances and, if still not `Solved`, returned as a failure carrying the status.
+
+use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus};
+
+use super::conic::{Affine, ConicBuilder};
+use super::cost::CostModel;
+
+/// Data of one subproblem.
+pub(crate) struct SubproblemData<'a> {
+    /// `(cost model, t_max)` of each continuous variable.
+    pub costs: &'a [(&'a CostModel, f64)],
+    /// Lower end of the box ∩ trust region, scaled.
+    pub lo: &'a [f64],
+    /// Upper end of the box ∩ trust region, scaled.
+    pub hi: &'a [f64],
+    /// Linearisation point `s⁰`.
+    pub s0: &'a [f64],
+    /// Normalised constraint values `h_j(s⁰)`.
+    pub h: &'a [f64],
+    /// Normalised gradients `a[j][c] = ∂h_j/∂s_c`.
+    pub a: &'a [Vec<f64>],
+    /// Penalty per unit of normalised violation.
+    pub rho: f64,
+    /// Quasi-Newton curvature `B` of the constraints' part of the Lagrangian (n × n, PSD), adding
+    /// `½ (s − s⁰)ᵀ B (s − s⁰)` to the objective; `None` for a pure SLP model.
+    pub hess: Option<&'a [Vec<f64>]>,
+}
+
+/// A solved subproblem.
+#[derive(Debug, Clone)]
+pub(crate) struct SubproblemSolution {
+    /// Scaled half-widths.
+    pub s: Vec<f64>,
+    /// Elastic slacks `ξ_j`.
+    pub slack: Vec<f64>,
+    /// Duals `z_j` of the linearised rows.
+    pub duals: Vec<f64>,
+}
+
+/// Outcome of one subproblem solve (including any retry).
+#[derive(Debug, Clone)]
+pub(crate) struct SubproblemOutcome {
+    /// `Ok` with the solution when clarabel returned `Solved`; otherwise the last status.
+    pub result: Result<SubproblemSolution, SolverStatus>,
+    /// Clarabel's solve time summed over attempts, s.
+    pub time_s: f64,
+    /// Clarabel iterations summed over attempts.
+    pub iterations: u32,
+    /// Number of clarabel solves (1, or 2 with a retry).
+    pub solves: usize,
+}
+
+/// Clarabel tolerances of the first attempt.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct ClarabelTolerances {
+    pub gap: f64,
+    pub feas: f64,
+    pub max_iter: u32,
+}
+
+pub(crate) fn solve(data: &SubproblemData<'_>, tol: ClarabelTolerances) -> SubproblemOutcome {
+    let n = data.costs.len();
+    let m = data.h.len();
+    let mut bld = ConicBuilder::default();
+    // variables 0..n: scaled half-widths (no direct objective term)
+    for _ in 0..n {
+        bld.new_var(0.0);
+    }
+    // variables n..n+m: elastic slacks
+    let xi0 = bld.n_vars();
+    for _ in 0..m {
+        bld.new_var(data.rho);
+    }
+    // linearised rows first, so their row index in A is j
+    let mut dual_rows = Vec::with_capacity(m);
+    for j in 0..m {
+        let mut e = Affine::constant(-data.h[j]);
+        for c in 0..n {
+            let aj = data.a[j][c];
+            e.constant += aj * data.s0[c];
+            e.terms.push((c, -aj));
+        }
+        e.terms.push((xi0 + j, 1.0));
+        dual_rows.push(bld.nonneg(e));
+    }
+    for j in 0..m {
+        bld.nonneg(Affine::var(xi0 + j, 1.0));
+    }
+    for c in 0..n {
+        bld.nonneg(Affine::var(c, 1.0).plus_const(-data.lo[c]));
+        bld.nonneg(Affine::var(c, -1.0).plus_const(data.hi[c]));
+    }
+    for (c, (cost, t_max)) in data.costs.iter().enumerate() {
+        cost.encode(c, *t_max, &mut bld);
+    }
+    if let Some(b) = data.hess {
+        // ½ (s − s⁰)ᵀB(s − s⁰) = ½ sᵀBs − (B s⁰)ᵀs + const
+        let vars: Vec<usize> = (0..n).collect();
+        bld.add_quadratic(&vars, b);
+        for c in 0..n {
+            let bs0: f64 = (0..n).map(|k| b[c][k] * data.s0[k]).sum();
+            bld.add_linear(c, -bs0);
+        }
+    }
+    let prog = bld.build();
+
+    let mut outcome = SubproblemOutcome {
+        result: Err(SolverStatus::Unsolved),
+        time_s: 0.0,
+        iterations: 0,
+        solves: 0,
+    };
+    let attempts = [
+        (tol.gap, tol.feas, tol.max_iter),
+        // clarabel's defaults (1e-8), more iterations
+        (1e-8, 1e-8, tol.max_iter.max(400)),
+    ];
+    for (gap, feas, max_iter) in attempts {
+        let settings = DefaultSettings {
+            verbose: false,
+            tol_gap_abs: gap,
+            tol_gap_rel: gap,
+            tol_feas: feas,
+            max_iter,
+            ..DefaultSettings::default()
+        };
+        let mut solver =
+            match DefaultSolver::new(&prog.p, &prog.q, &prog.a, &prog.b, &prog.cones, settings) {
+                Ok(s) => s,
+                Err(_) => {
+                    // malformed data cannot become well-formed on retry
+                    outcome.result = Err(SolverStatus::NumericalError);
+                    return outcome;
+                }
+            };
+        solver.solve();
+        let sol = &solver.solution;
+        outcome.time_s += sol.solve_time;
+        outcome.iterations += sol.iterations;
+        outcome.solves += 1;
+        match sol.status {
+            SolverStatus::Solved => {
+                let s: Vec<f64> = (0..n)
+                    .map(|c| sol.x[c].clamp(data.lo[c], data.hi[c]))
+                    .collect();
+                let slack = (0..m).map(|j| sol.x[xi0 + j].max(0.0)).collect();
+                let duals = dual_rows.iter().map(|&r| sol.z[r].max(0.0)).collect();
+                outcome.result = Ok(SubproblemSolution { s, slack, duals });
+                return outcome;
+            }
+            SolverStatus::AlmostSolved
+            | SolverStatus::MaxIterations
+            | SolverStatus::InsufficientProgress
+            | SolverStatus::NumericalError
+            | SolverStatus::MaxTime => outcome.result = Err(sol.status),
+            // the elastic subproblem is always feasible and bounded: these are numerical failures,
+            // not certificates about the allocation problem; do not retry
+            SolverStatus::PrimalInfeasible
+            | SolverStatus::DualInfeasible
+            | SolverStatus::AlmostPrimalInfeasible
+            | SolverStatus::AlmostDualInfeasible
+            | SolverStatus::Unsolved
+            | SolverStatus::CallbackTerminated => {
+                outcome.result = Err(sol.status);
+                return outcome;
+            }
+        }
+    }
+    outcome
+}

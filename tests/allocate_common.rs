@@ -1,0 +1,74 @@
+//! Shared helpers of the allocator tests (included with `#[path]`; no tests of its own).
+#![allow(dead_code)]
+
+use std::convert::Infallible;
+
+use geartol::allocate::*;
+
+/// Four-part problems of COSTS.md §1.
+pub fn params(costs: &[CostModel], t_min: f64, t_max: f64) -> Vec<Parameter> {
+    costs
+        .iter()
+        .enumerate()
+        .map(|(i, c)| Parameter::continuous(format!("x{i}"), "mm", 0.0, t_min, t_max, c.clone()))
+        .collect()
+}
+
+/// Worst-case stack `Σ |S_i| t_i` (one upper constraint).
+pub fn wc_stack(sens: Vec<f64>) -> impl BoundModel<Error = Infallible> {
+    FnBounds::new(
+        1,
+        move |_c: &[f64], t: &[f64], v: &mut [f64], g: &mut [Vec<f64>]| {
+            v[0] = sens.iter().zip(t).map(|(s, t)| s.abs() * t).sum();
+            for (i, s) in sens.iter().enumerate() {
+                g[0][i] = s.abs();
+            }
+            Ok(())
+        },
+    )
+}
+
+/// Root-sum-square stack `√Σ S_i² t_i²` (one upper constraint).
+pub fn rss_stack(sens: Vec<f64>) -> impl BoundModel<Error = Infallible> {
+    FnBounds::new(
+        1,
+        move |_c: &[f64], t: &[f64], v: &mut [f64], g: &mut [Vec<f64>]| {
+            let r = sens
+                .iter()
+                .zip(t)
+                .map(|(s, t)| (s * t).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            v[0] = r;
+            for (i, s) in sens.iter().enumerate() {
+                g[0][i] = s * s * t[i] / r;
+            }
+            Ok(())
+        },
+    )
+}
+
+/// Bisection for an increasing function on a log-spaced bracket.
+pub fn bisect_log(mut lo: f64, mut hi: f64, f: impl Fn(f64) -> f64) -> f64 {
+    for _ in 0..400 {
+        let mid = (lo * hi).sqrt();
+        if f(mid) > 0.0 {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    (lo * hi).sqrt()
+}
+
+pub fn rel(a: f64, b: f64) -> f64 {
+    (a - b).abs() / b.abs()
+}
+
+pub fn assert_rel(what: &str, got: f64, want: f64, tol: f64) {
+    assert!(
+        rel(got, want) <= tol,
+        "{what}: got {got:.9e}, want {want:.9e} (relative error {:.2e} > {tol:.0e})",
+        rel(got, want)
+    );
+}
