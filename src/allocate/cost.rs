@@ -18,19 +18,21 @@
 //!
 //! ## Conic epigraphs (used by the clarabel subproblem)
 //!
-//! The subproblem works in the scaled variable `s = t/t_max ∈ [t_min/t_max, 1]`, and each cost enters
-//! the objective through an epigraph variable `v` that is exact at the optimum (cones as in
-//! [`clarabel`]: `K_exp = cl{(x,y,z): y·e^(x/y) ≤ z, y > 0}`, `K_pow(α) = {(x,y,z): x^α y^(1−α) ≥ |z|}`):
+//! The subproblem works in the relative variable `u = t/t_ref`, where `t_ref` is the current iterate
+//! (so `u = 1` there and every cone entry is `O(1)` near it), and each cost enters the objective through
+//! an epigraph variable `v` that is exact at the optimum (cones as in clarabel:
+//! `K_exp = cl{(x,y,z): y·e^(x/y) ≤ z, y > 0}`, `K_pow(α) = {(x,y,z): x^α y^(1−α) ≥ |z|, x, y ≥ 0}`):
 //!
-//! * power / reciprocal (`k = 1`): `b·t^(−k) = b·t_max^(−k)·s^(−k)` and
-//!   `v ≥ s^(−k)  ⇔  (v, s, 1) ∈ K_pow(1/(1+k))` (since `v^(1/(1+k))·s^(k/(1+k)) ≥ 1 ⇔ v·s^k ≥ 1`);
-//!   objective `a + b·t_max^(−k)·v`.
-//! * exponential: with `β = b·t_max`, `v ≥ e^(−β s)  ⇔  (−β s, 1, v) ∈ K_exp`; objective `offset + a·v`.
-//! * Michael–Siddall: `ln C = ln a − k ln t − b t` is convex; with `w ≤ ln s ⇔ (w, 1, s) ∈ K_exp` and
-//!   `v ≥ e^(−k w − β s) ⇔ (−k w − β s, 1, v) ∈ K_exp` the objective `a·t_max^(−k)·v` equals the cost at
-//!   the optimum (the cost decreases in `w`, so `w = ln s` there). `k = 0` or `b = 0` fall back to the
-//!   single-cone forms above.
-//! * tabulated: `v ≥ cⱼ + mⱼ·(t_max·s − tⱼ)` for every segment `j` (a convex piecewise-linear function is
+//! * power / reciprocal (`k = 1`): `b·t^(−k) = b·t_ref^(−k)·u^(−k)` and
+//!   `v ≥ u^(−k)  ⇔  (v, u, 1) ∈ K_pow(1/(1+k))` (since `v^(1/(1+k))·u^(k/(1+k)) ≥ 1 ⇔ v·u^k ≥ 1`);
+//!   objective `a + b·t_ref^(−k)·v`.
+//! * exponential: with `β = b·t_ref`, `a·e^(−bt) = a·e^(−β)·e^(−β(u−1))` and
+//!   `v ≥ e^(−β(u−1))  ⇔  (−β u + β, 1, v) ∈ K_exp`; objective `offset + a·e^(−β)·v`.
+//! * Michael–Siddall: `ln C = ln a − k ln t − b t` is convex; with `w ≤ ln u ⇔ (w, 1, u) ∈ K_exp` and
+//!   `v ≥ e^(−k w − β(u−1)) ⇔ (−k w − β u + β, 1, v) ∈ K_exp` the objective `a·t_ref^(−k)·e^(−β)·v`
+//!   equals the cost at the optimum (the cost decreases in `w`, so `w = ln u` there). `k = 0` or `b = 0`
+//!   fall back to the single-cone forms above.
+//! * tabulated: `v ≥ cⱼ + mⱼ·(t_ref·u − tⱼ)` for every segment `j` (a convex piecewise-linear function is
 //!   the maximum of its segment lines); objective `v`.
 
 use serde::{Deserialize, Serialize};
@@ -199,40 +201,42 @@ impl CostModel {
         }
     }
 
-    /// Adds the exact epigraph of this cost in the scaled variable `s = t/t_max` (column `s_var`) to
-    /// the builder (see the module docs) and returns the constant part of the cost.
-    pub(crate) fn encode(&self, s_var: usize, t_max: f64, bld: &mut ConicBuilder) -> f64 {
+    /// Adds the exact epigraph of this cost in the relative variable `u = t/t_ref` (column `u_var`) to
+    /// the builder and returns the constant part of the cost. The epigraph variable is normalised at
+    /// `u = 1` (see the module docs), so a subproblem centred on its iterate sees `O(1)` cone entries.
+    pub(crate) fn encode(&self, u_var: usize, t_ref: f64, bld: &mut ConicBuilder) -> f64 {
         match *self {
             CostModel::Reciprocal { a, b } => {
-                encode_power(s_var, 1.0, b * t_max.powf(-1.0), bld);
+                encode_power(u_var, 1.0, b / t_ref, bld);
                 a
             }
             CostModel::Power { a, b, k } => {
-                encode_power(s_var, k, b * t_max.powf(-k), bld);
+                encode_power(u_var, k, b * t_ref.powf(-k), bld);
                 a
             }
             CostModel::Exponential { a, b, offset } => {
-                encode_exp(s_var, b * t_max, a, bld);
+                encode_exp(u_var, b * t_ref, a * (-b * t_ref).exp(), bld);
                 offset
             }
             CostModel::MichaelSiddall { a, k, b } => {
-                let coef = a * t_max.powf(-k);
+                let beta = b * t_ref;
+                let coef = a * t_ref.powf(-k) * (-beta).exp();
                 if k == 0.0 {
-                    encode_exp(s_var, b * t_max, coef, bld);
+                    encode_exp(u_var, beta, coef, bld);
                 } else if b == 0.0 {
-                    encode_power(s_var, k, coef, bld);
+                    encode_power(u_var, k, coef, bld);
                 } else {
                     let w = bld.new_var(0.0);
                     let v = bld.new_var(coef);
-                    // w ≤ ln s
+                    // w ≤ ln u
                     bld.exp_cone([
                         Affine::var(w, 1.0),
                         Affine::constant(1.0),
-                        Affine::var(s_var, 1.0),
+                        Affine::var(u_var, 1.0),
                     ]);
-                    // v ≥ exp(−k w − β s)
+                    // v ≥ exp(−k w − β (u − 1))
                     bld.exp_cone([
-                        Affine::var(w, -k).plus(s_var, -b * t_max),
+                        Affine::var(w, -k).plus(u_var, -beta).plus_const(beta),
                         Affine::constant(1.0),
                         Affine::var(v, 1.0),
                     ]);
@@ -246,10 +250,10 @@ impl CostModel {
                 let v = bld.new_var(1.0);
                 for j in 0..half_width.len() - 1 {
                     let m = (cost[j + 1] - cost[j]) / (half_width[j + 1] - half_width[j]);
-                    // v − m·t_max·s − (c_j − m t_j) ≥ 0
+                    // v − m·t_ref·u − (c_j − m t_j) ≥ 0
                     bld.nonneg(
                         Affine::var(v, 1.0)
-                            .plus(s_var, -m * t_max)
+                            .plus(u_var, -m * t_ref)
                             .plus_const(-(cost[j] - m * half_width[j])),
                     );
                 }
@@ -259,24 +263,24 @@ impl CostModel {
     }
 }
 
-/// `coef·v` with `v ≥ s^(−k)` as `(v, s, 1) ∈ K_pow(1/(1+k))`.
-fn encode_power(s_var: usize, k: f64, coef: f64, bld: &mut ConicBuilder) {
+/// `coef·v` with `v ≥ u^(−k)` as `(v, u, 1) ∈ K_pow(1/(1+k))`.
+fn encode_power(u_var: usize, k: f64, coef: f64, bld: &mut ConicBuilder) {
     let v = bld.new_var(coef);
     bld.pow_cone(
         1.0 / (1.0 + k),
         [
             Affine::var(v, 1.0),
-            Affine::var(s_var, 1.0),
+            Affine::var(u_var, 1.0),
             Affine::constant(1.0),
         ],
     );
 }
 
-/// `coef·v` with `v ≥ e^(−β s)` as `(−β s, 1, v) ∈ K_exp`.
-fn encode_exp(s_var: usize, beta: f64, coef: f64, bld: &mut ConicBuilder) {
+/// `coef·v` with `v ≥ e^(−β (u − 1))` as `(−β u + β, 1, v) ∈ K_exp`.
+fn encode_exp(u_var: usize, beta: f64, coef: f64, bld: &mut ConicBuilder) {
     let v = bld.new_var(coef);
     bld.exp_cone([
-        Affine::var(s_var, -beta),
+        Affine::var(u_var, -beta).plus_const(beta),
         Affine::constant(1.0),
         Affine::var(v, 1.0),
     ]);

@@ -27,7 +27,7 @@ use super::error::AllocError;
 use super::problem::{ParameterKind, Problem};
 use super::result::Status;
 use super::settings::AllocSettings;
-use super::subproblem::{self, ClarabelTolerances, SubproblemData};
+use super::subproblem::{self, ClarabelTolerances, Mode, SubproblemData};
 
 /// Problem-level data of the continuous part.
 pub(crate) struct ScpContext<'a> {
@@ -249,9 +249,9 @@ pub(crate) fn run<M: BoundModel>(
         evaluate(ctx, ev, centre, base_hw, &s0)?
     };
     let mut rho = settings.penalty * ctx.cost(&cur.s).abs().max(1.0);
-    let mut raises = 0;
     let mut delta = settings.trust_radius_initial;
     let mut hess: Option<Vec<Vec<f64>>> = None;
+    let mut sub_failures = 0usize;
     let tol = ClarabelTolerances {
         gap: settings.clarabel_tol,
         feas: settings.clarabel_tol,
@@ -261,10 +261,11 @@ pub(crate) fn run<M: BoundModel>(
 
     for iter in 1..=settings.max_iterations {
         out.iterations = iter;
+        // multiplicative trust region: |ln(s/sᵏ)| ≤ Δ
         let lo: Vec<f64> = (0..n)
-            .map(|c| (cur.s[c] - delta).max(ctx.s_min[c]))
+            .map(|c| (cur.s[c] * (-delta).exp()).max(ctx.s_min[c]))
             .collect();
-        let hi: Vec<f64> = (0..n).map(|c| (cur.s[c] + delta).min(1.0)).collect();
+        let hi: Vec<f64> = (0..n).map(|c| (cur.s[c] * delta.exp()).min(1.0)).collect();
         let data = SubproblemData {
             costs: &ctx.costs,
             lo: &lo,
@@ -272,49 +273,125 @@ pub(crate) fn run<M: BoundModel>(
             s0: &cur.s,
             h: &cur.h,
             a: &cur.a,
-            rho,
+            // the subproblem's own penalty is capped for conditioning: if the multipliers exceed it the
+            // slack is used and phases 1–2 below take over
+            mode: Mode::Elastic(rho.min(settings.penalty_cap * ctx.cost(&cur.s).abs().max(1.0))),
             hess: hess.as_deref(),
         };
-        let sub = subproblem::solve(&data, tol);
-        out.clarabel_time_s += sub.time_s;
-        out.clarabel_solves += sub.solves;
-        out.clarabel_iterations += u64::from(sub.iterations);
-        let sol = match sub.result {
+        let solve = |data: &SubproblemData<'_>, out: &mut ScpOutcome| {
+            let sub = subproblem::solve(data, tol);
+            out.clarabel_time_s += sub.time_s;
+            out.clarabel_solves += sub.solves;
+            out.clarabel_iterations += u64::from(sub.iterations);
+            sub.result
+        };
+        let fail = |status, phase: &str, out: &mut ScpOutcome| {
+            out.status = Status::NumericalFailure;
+            out.message = format!(
+                "clarabel returned {status} for the {phase} subproblem in SCP iteration {iter} \
+                 (after a retry at looser tolerances, and {sub_failures} retries in smaller trust \
+                 regions)"
+            );
+        };
+        let lin = |s_new: &[f64]| -> Vec<f64> {
+            (0..cur.h.len())
+                .map(|j| {
+                    cur.h[j]
+                        + (0..n)
+                            .map(|c| cur.a[j][c] * (s_new[c] - cur.s[c]))
+                            .sum::<f64>()
+                })
+                .collect()
+        };
+        let violation = |h: &[f64]| h.iter().map(|&x| x.max(0.0)).sum::<f64>();
+        let mut sol = match solve(&data, &mut out) {
             Ok(sol) => sol,
             Err(status) => {
-                out.status = Status::NumericalFailure;
-                out.message = format!(
-                    "clarabel returned {status} in SCP iteration {iter} (after a retry at looser tolerances)"
-                );
+                if sub_failures < settings.subproblem_retries {
+                    // a failed subproblem counts as a rejected step: retry in a smaller region
+                    sub_failures += 1;
+                    delta *= 0.25;
+                    continue;
+                }
+                fail(status, "penalty", &mut out);
                 out.point = cur;
                 return Ok(out);
             }
         };
+        let mut slack_used = violation(&lin(&sol.s)) > feas;
+        if slack_used {
+            // phase 1: the least linearised violation reachable in the trust region
+            let fdata = SubproblemData {
+                mode: Mode::Feasibility,
+                ..data
+            };
+            let best = match solve(&fdata, &mut out) {
+                Ok(f) => f,
+                Err(status) => {
+                    if sub_failures < settings.subproblem_retries {
+                        // a failed subproblem counts as a rejected step: retry in a smaller region
+                        sub_failures += 1;
+                        delta *= 0.25;
+                        continue;
+                    }
+                    fail(status, "feasibility", &mut out);
+                    out.point = cur;
+                    return Ok(out);
+                }
+            };
+            let v_best = violation(&lin(&best.s));
+            if violation(&lin(&sol.s)) > v_best + feas {
+                // phase 2: cheapest step with that feasibility progress
+                let caps: Vec<f64> = lin(&best.s)
+                    .iter()
+                    .map(|&x| x.max(0.0) + 0.01 * feas)
+                    .collect();
+                let cdata = SubproblemData {
+                    mode: Mode::Capped(&caps),
+                    ..data
+                };
+                sol = match solve(&cdata, &mut out) {
+                    Ok(s2) => s2,
+                    Err(status) => {
+                        if sub_failures < settings.subproblem_retries {
+                            // a failed subproblem counts as a rejected step: retry in a smaller region
+                            sub_failures += 1;
+                            delta *= 0.25;
+                            continue;
+                        }
+                        fail(status, "capped", &mut out);
+                        out.point = cur;
+                        return Ok(out);
+                    }
+                };
+            }
+            slack_used = violation(&lin(&sol.s)) > feas;
+        }
         let sp = &sol.s;
         let d: Vec<f64> = (0..n).map(|c| sp[c] - cur.s[c]).collect();
-        let step = d.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        let log_step = |from: &[f64], to: &[f64]| {
+            (0..n)
+                .map(|c| (to[c] / from[c]).ln().abs())
+                .fold(0.0f64, f64::max)
+        };
+        let step = log_step(&cur.s, sp);
         let tr_binds = (0..n).any(|c| {
-            (d[c] >= 0.999 * delta && hi[c] < 1.0)
-                || (-d[c] >= 0.999 * delta && lo[c] > ctx.s_min[c])
+            let r = (sp[c] / cur.s[c]).ln();
+            (r >= 0.999 * delta && hi[c] < 1.0) || (-r >= 0.999 * delta && lo[c] > ctx.s_min[c])
         });
-        let slack_used = sol.slack.iter().any(|&x| x > feas);
-        // Penalty update: a slack used although the trust region does not bind means ρ is too
-        // small to buy feasibility (or the linearisation is infeasible on the whole box): raise it and
-        // re-solve. Without slack keep ρ ≥ 2 max λ so the ℓ₁ merit stays exact.
-        if slack_used && !tr_binds && raises < settings.penalty_increases {
-            rho *= 10.0;
-            raises += 1;
-            continue;
-        }
-        if !slack_used {
-            let zmax = sol.duals.iter().copied().fold(0.0, f64::max);
-            rho = rho.max(2.0 * zmax);
+        let lin_h = lin(sp);
+        let quad = hess.as_ref().map_or(0.0, |b| 0.5 * quad_form(b, &d));
+        // Merit penalty: keep ρ ≥ 2 max λ (exactness of the ℓ₁ merit). A phase-2 step may still predict
+        // no merit decrease at that ρ while it buys feasibility; then steer ρ up just enough that half
+        // the feasibility progress pays for the cost rise (Byrd, Nocedal & Waltz 2008).
+        let zmax = sol.duals.iter().copied().fold(0.0, f64::max);
+        rho = rho.max(2.0 * zmax);
+        let progress = violation(&cur.h) - violation(&lin_h);
+        let cost_rise = ctx.cost(sp) + quad - ctx.cost(&cur.s);
+        if cost_rise >= 0.5 * rho * progress && progress > 0.0 {
+            rho = 2.0 * cost_rise / progress;
         }
         let phi = merit(ctx, &cur.s, &cur.h, rho);
-        let lin_h: Vec<f64> = (0..cur.h.len())
-            .map(|j| cur.h[j] + (0..n).map(|c| cur.a[j][c] * d[c]).sum::<f64>())
-            .collect();
-        let quad = hess.as_ref().map_or(0.0, |b| 0.5 * quad_form(b, &d));
         let model_val = merit(ctx, sp, &lin_h, rho) + quad;
         let pred = phi - model_val;
         let feasible = cur.max_violation() <= feas;
@@ -332,7 +409,7 @@ pub(crate) fn run<M: BoundModel>(
                 let bad = violated(&cur.h, feas);
                 out.status = Status::Infeasible;
                 out.message = format!(
-                    "SCP stalled at an infeasible point with penalty ρ = {rho:.3e} (local \
+                    "SCP stalled at a point where no step reduces the linearised violation (local \
                      infeasibility; the tightest design is feasible, so the bound model is not \
                      monotone in t): {}",
                     bad.iter()
@@ -407,7 +484,7 @@ pub(crate) fn run<M: BoundModel>(
             }
         }
         if ratio >= settings.accept_ratio {
-            let step = d.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            let step = log_step(&cur.s, &trial.s);
             if ratio >= settings.expand_ratio && step >= 0.9 * delta {
                 delta = (2.0 * delta).min(settings.trust_radius_max);
             } else if ratio < 0.25 {
@@ -425,6 +502,7 @@ pub(crate) fn run<M: BoundModel>(
                 bfgs_update(&mut hess, &d, &y);
             }
             cur = trial;
+            sub_failures = 0;
         } else {
             delta = 0.25 * step.min(delta);
         }

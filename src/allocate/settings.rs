@@ -28,9 +28,9 @@ pub enum Start {
 pub struct AllocSettings {
     /// Maximum SCP iterations per continuous solve (default 200).
     pub max_iterations: usize,
-    /// Initial trust-region half-width in scaled variables (default 0.5).
+    /// Initial trust region, as the largest allowed `|ln(t/tᵏ)|` (default 1.0: a factor e either way).
     pub trust_radius_initial: f64,
-    /// Largest trust region (default 1.0, the whole scaled box).
+    /// Largest trust region (default 8.0: a factor ≈ 3000).
     pub trust_radius_max: f64,
     /// A trust region below this is a numerical failure (default 1e-12).
     pub trust_radius_min: f64,
@@ -38,19 +38,20 @@ pub struct AllocSettings {
     pub accept_ratio: f64,
     /// Enlarge the region when the ratio ≥ this and the step reached the region's edge (default 0.75).
     pub expand_ratio: f64,
-    /// A point is feasible when every normalised violation ≤ this (default 1e-9).
+    /// A point is feasible when every normalised violation ≤ this (default 1e-8).
     pub feasibility_tol: f64,
     /// Converged when the predicted merit reduction ≤ this × max(1, |merit|) (default 1e-11).
     pub optimality_tol: f64,
-    /// Converged when the step (scaled, ∞-norm) ≤ this (default 1e-10).
+    /// Converged when the step `max |ln(t⁺/tᵏ)|` ≤ this (default 1e-10).
     pub step_tol: f64,
     /// A constraint is reported active when its normalised value ≥ −this (default 1e-6).
     pub active_tol: f64,
     /// Initial penalty ρ of the elastic slacks, relative to max(1, cost at the start) (default 10);
-    /// ρ is kept ≥ 2 max λ and raised tenfold when a slack is needed inside the trust region.
+    /// ρ never decreases, is kept ≥ 2 max λ and is steered up when a step buys feasibility.
     pub penalty: f64,
-    /// Times ρ may be multiplied by 10 (default 12).
-    pub penalty_increases: usize,
+    /// Largest slack price clarabel sees in the penalty subproblem, relative to max(1, cost at the
+    /// iterate) (default 1e3). Larger multipliers are handled by the phase-1/phase-2 subproblems.
+    pub penalty_cap: f64,
     /// Add a damped-BFGS estimate of the constraints' curvature to the subproblem (an Sℓ₁QP step
     /// instead of SLP; default true).
     pub quasi_newton: bool,
@@ -59,6 +60,9 @@ pub struct AllocSettings {
     pub second_order_correction: bool,
     /// Clarabel gap and feasibility tolerance of the first attempt (default 1e-10).
     pub clarabel_tol: f64,
+    /// Consecutive failed subproblems retried with a 4× smaller trust region before the status
+    /// becomes a numerical failure (default 3).
+    pub subproblem_retries: usize,
     /// Clarabel iteration limit (default 200).
     pub clarabel_max_iter: u32,
     /// Start point (default [`Start::Loosest`]).
@@ -71,20 +75,21 @@ impl Default for AllocSettings {
     fn default() -> Self {
         AllocSettings {
             max_iterations: 200,
-            trust_radius_initial: 0.5,
-            trust_radius_max: 1.0,
+            trust_radius_initial: 1.0,
+            trust_radius_max: 8.0,
             trust_radius_min: 1e-12,
             accept_ratio: 0.1,
             expand_ratio: 0.75,
-            feasibility_tol: 1e-9,
+            feasibility_tol: 1e-8,
             optimality_tol: 1e-11,
             step_tol: 1e-10,
             active_tol: 1e-6,
             penalty: 10.0,
-            penalty_increases: 12,
+            penalty_cap: 1e3,
             quasi_newton: true,
             second_order_correction: true,
             clarabel_tol: 1e-10,
+            subproblem_retries: 3,
             clarabel_max_iter: 200,
             start: Start::Loosest,
             max_combinations: 100_000,
@@ -153,6 +158,12 @@ impl AllocSettings {
             need(field, v, v > 0.0, "must be > 0")?;
         }
         need("penalty", self.penalty, self.penalty > 0.0, "must be > 0")?;
+        need(
+            "penalty_cap",
+            self.penalty_cap,
+            self.penalty_cap >= self.penalty,
+            "must be ≥ penalty",
+        )?;
         need(
             "clarabel_max_iter",
             self.clarabel_max_iter as f64,

@@ -19,6 +19,11 @@
 //! `h_j = σ_j(g_j − L_j)/scale_j`, `∂b_j/∂L_j = σ_j/scale_j` and the shadow price of a limit is
 //! `∂C*/∂L_j = −σ_j z_j / scale_j` (cost per unit of the metric).
 //!
+//! Conditioning: clarabel sees the relative variables `u_i = s_i/s⁰_i` (so `u = 1` at the iterate and,
+//! with the multiplicative trust region of the SCP, `u ∈ [e^(−Δ), e^Δ]`), and every cost epigraph is
+//! normalised at `u = 1` (see [`crate::allocate::CostModel`]). Cone entries therefore stay `O(1)` however
+//! small `t_min/t_max` is.
+//!
 //! Every clarabel status is mapped: only `Solved` is used; `AlmostSolved`, `MaxIterations`,
 //! `InsufficientProgress`, `NumericalError` are retried once at clarabel's default (looser)
 //! tolerances and, if still not `Solved`, returned as a failure carrying the status.
@@ -27,6 +32,17 @@ use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus};
 
 use super::conic::{Affine, ConicBuilder};
 use super::cost::CostModel;
+
+/// How the elastic slacks `ξ` enter.
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum Mode<'a> {
+    /// Minimise cost + ρ Σ ξ (the ℓ₁ penalty subproblem).
+    Elastic(f64),
+    /// Minimise Σ ξ alone (phase 1: the least linearised violation reachable in the trust region).
+    Feasibility,
+    /// Minimise the cost with `ξ_j ≤ cap_j` (phase 2 after phase 1; the duals are then multipliers).
+    Capped(&'a [f64]),
+}
 
 /// Data of one subproblem.
 pub(crate) struct SubproblemData<'a> {
@@ -42,8 +58,8 @@ pub(crate) struct SubproblemData<'a> {
     pub h: &'a [f64],
     /// Normalised gradients `a[j][c] = ∂h_j/∂s_c`.
     pub a: &'a [Vec<f64>],
-    /// Penalty per unit of normalised violation.
-    pub rho: f64,
+    /// Objective of the slacks.
+    pub mode: Mode<'a>,
     /// Quasi-Newton curvature `B` of the constraints' part of the Lagrangian (n × n, PSD), adding
     /// `½ (s − s⁰)ᵀ B (s − s⁰)` to the objective; `None` for a pure SLP model.
     pub hess: Option<&'a [Vec<f64>]>,
@@ -54,8 +70,6 @@ pub(crate) struct SubproblemData<'a> {
 pub(crate) struct SubproblemSolution {
     /// Scaled half-widths.
     pub s: Vec<f64>,
-    /// Elastic slacks `ξ_j`.
-    pub slack: Vec<f64>,
     /// Duals `z_j` of the linearised rows.
     pub duals: Vec<f64>,
 }
@@ -84,45 +98,61 @@ pub(crate) struct ClarabelTolerances {
 pub(crate) fn solve(data: &SubproblemData<'_>, tol: ClarabelTolerances) -> SubproblemOutcome {
     let n = data.costs.len();
     let m = data.h.len();
+    let s0 = data.s0;
     let mut bld = ConicBuilder::default();
-    // variables 0..n: scaled half-widths (no direct objective term)
+    // variables 0..n: relative half-widths u = s/s⁰ (no direct objective term)
     for _ in 0..n {
         bld.new_var(0.0);
     }
     // variables n..n+m: elastic slacks
     let xi0 = bld.n_vars();
+    let xi_obj = match data.mode {
+        Mode::Elastic(rho) => rho,
+        Mode::Feasibility => 1.0,
+        Mode::Capped(_) => 0.0,
+    };
     for _ in 0..m {
-        bld.new_var(data.rho);
+        bld.new_var(xi_obj);
     }
-    // linearised rows first, so their row index in A is j
+    // linearised rows first, so their row index in A is j:
+    //   ξ_j − h_j − Σ_c a_jc s⁰_c (u_c − 1) ≥ 0
     let mut dual_rows = Vec::with_capacity(m);
     for j in 0..m {
         let mut e = Affine::constant(-data.h[j]);
         for c in 0..n {
-            let aj = data.a[j][c];
-            e.constant += aj * data.s0[c];
-            e.terms.push((c, -aj));
+            let ajc = data.a[j][c] * s0[c];
+            e.constant += ajc;
+            e.terms.push((c, -ajc));
         }
         e.terms.push((xi0 + j, 1.0));
         dual_rows.push(bld.nonneg(e));
     }
     for j in 0..m {
         bld.nonneg(Affine::var(xi0 + j, 1.0));
+        if let Mode::Capped(cap) = data.mode {
+            bld.nonneg(Affine::var(xi0 + j, -1.0).plus_const(cap[j]));
+        }
     }
     for c in 0..n {
-        bld.nonneg(Affine::var(c, 1.0).plus_const(-data.lo[c]));
-        bld.nonneg(Affine::var(c, -1.0).plus_const(data.hi[c]));
+        bld.nonneg(Affine::var(c, 1.0).plus_const(-data.lo[c] / s0[c]));
+        bld.nonneg(Affine::var(c, -1.0).plus_const(data.hi[c] / s0[c]));
     }
-    for (c, (cost, t_max)) in data.costs.iter().enumerate() {
-        cost.encode(c, *t_max, &mut bld);
+    let with_cost = !matches!(data.mode, Mode::Feasibility);
+    if with_cost {
+        for (c, (cost, t_max)) in data.costs.iter().enumerate() {
+            cost.encode(c, t_max * s0[c], &mut bld);
+        }
     }
-    if let Some(b) = data.hess {
-        // ½ (s − s⁰)ᵀB(s − s⁰) = ½ sᵀBs − (B s⁰)ᵀs + const
+    if let (Some(b), true) = (data.hess, with_cost) {
+        // with D = diag(s⁰): ½ (s − s⁰)ᵀB(s − s⁰) = ½ (u − 1)ᵀ DBD (u − 1)
+        //                   = ½ uᵀ(DBD)u − (DBD·1)ᵀu + const
+        let h: Vec<Vec<f64>> = (0..n)
+            .map(|r| (0..n).map(|c| s0[r] * b[r][c] * s0[c]).collect())
+            .collect();
         let vars: Vec<usize> = (0..n).collect();
-        bld.add_quadratic(&vars, b);
-        for c in 0..n {
-            let bs0: f64 = (0..n).map(|k| b[c][k] * data.s0[k]).sum();
-            bld.add_linear(c, -bs0);
+        bld.add_quadratic(&vars, &h);
+        for (c, row) in h.iter().enumerate() {
+            bld.add_linear(c, -row.iter().sum::<f64>());
         }
     }
     let prog = bld.build();
@@ -140,7 +170,7 @@ pub(crate) fn solve(data: &SubproblemData<'_>, tol: ClarabelTolerances) -> Subpr
     ];
     for (gap, feas, max_iter) in attempts {
         let settings = DefaultSettings {
-            verbose: false,
+            verbose: std::env::var_os("GEARTOL_CLARABEL_VERBOSE").is_some(),
             tol_gap_abs: gap,
             tol_gap_rel: gap,
             tol_feas: feas,
@@ -164,11 +194,10 @@ pub(crate) fn solve(data: &SubproblemData<'_>, tol: ClarabelTolerances) -> Subpr
         match sol.status {
             SolverStatus::Solved => {
                 let s: Vec<f64> = (0..n)
-                    .map(|c| sol.x[c].clamp(data.lo[c], data.hi[c]))
+                    .map(|c| (s0[c] * sol.x[c]).clamp(data.lo[c], data.hi[c]))
                     .collect();
-                let slack = (0..m).map(|j| sol.x[xi0 + j].max(0.0)).collect();
                 let duals = dual_rows.iter().map(|&r| sol.z[r].max(0.0)).collect();
-                outcome.result = Ok(SubproblemSolution { s, slack, duals });
+                outcome.result = Ok(SubproblemSolution { s, duals });
                 return outcome;
             }
             SolverStatus::AlmostSolved
