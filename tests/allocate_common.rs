@@ -1,4 +1,6 @@
 //! Shared helpers of the allocator tests (included with `#[path]`; no tests of its own).
+// index loops mirror the formulas being checked
+#![allow(clippy::needless_range_loop)]
 #![allow(dead_code)]
 
 use std::convert::Infallible;

@@ -4,6 +4,8 @@
 //! bisection) and also compared with the numbers printed in COSTS.md (6 significant digits, so
 //! those checks use 2e-6 relative). The allocator must match the independent oracle to 1e-4 relative
 //! in every half-width and in the cost.
+// index loops mirror the formulas being checked
+#![allow(clippy::needless_range_loop)]
 
 #[path = "allocate_common.rs"]
 mod common;

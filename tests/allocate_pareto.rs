@@ -1,4 +1,6 @@
 //! Pareto fronts (monotone, and on the Lagrange oracle) and shadow prices against finite differences.
+// index loops mirror the formulas being checked
+#![allow(clippy::needless_range_loop)]
 
 #[path = "allocate_common.rs"]
 mod common;

@@ -39,8 +39,9 @@ use super::settings::{AllocSettings, Start};
 /// });
 /// let a = allocate(&problem, &stack, &AllocSettings::default()).unwrap();
 /// assert_eq!(a.status, Status::Optimal);
-/// // closed form: t_i ∝ b_i^(1/3) → t = (1/3, 2/3)·0.1, C* = (Σ b^(1/3))³/T² = 2.7
-/// assert!((a.total_cost.unwrap() - 2.7).abs() < 1e-6);
+/// // closed form: t_i ∝ b_i^(1/3) → t = (1/3, 2/3)·0.1, C* = (Σ b^(1/3))³/T² = 0.27
+/// assert!((a.total_cost.unwrap() - 0.27).abs() < 1e-8);
+/// assert!((a.tolerances[1].half_width - 0.2 / 3.0).abs() < 1e-6);
 /// ```
 pub fn allocate<M: BoundModel>(
     problem: &Problem,
@@ -86,6 +87,9 @@ pub fn allocate<M: BoundModel>(
     // least-violated infeasible combination (for the report when nothing is feasible)
     let mut least_bad: Option<(f64, Vec<usize>, ScpOutcome)> = None;
     let mut first_failure: Option<(Vec<usize>, ScpOutcome)> = None;
+    // in how many infeasible combinations each constraint is violated
+    let mut violated_in = vec![0usize; problem.constraints().len()];
+    let mut infeasible_combos = 0usize;
     let (mut solved, mut pruned, mut failed) = (0usize, 0usize, 0usize);
     let (mut iterations, mut cl_time, mut cl_solves, mut cl_iters) = (0usize, 0.0, 0usize, 0u64);
 
@@ -111,6 +115,10 @@ pub fn allocate<M: BoundModel>(
                 }
             }
             Status::Infeasible => {
+                infeasible_combos += 1;
+                for &j in &out.binding {
+                    violated_in[j] += 1;
+                }
                 let v = out.point.max_violation();
                 if least_bad.as_ref().is_none_or(|(b, _, _)| v < *b) {
                     least_bad = Some((v, choice.clone(), out));
@@ -132,14 +140,38 @@ pub fn allocate<M: BoundModel>(
         // some combination could not be decided: do not claim infeasibility
         let msg = out.message.clone();
         (choice, out, msg)
-    } else if let Some((_, choice, out)) = least_bad {
+    } else if let Some((_, choice, mut out)) = least_bad {
         let msg = if cat.is_empty() {
             out.message.clone()
         } else {
-            format!(
-                "no catalogue combination is feasible; least violated combination: {}",
-                out.message
-            )
+            // name the constraints violated in every combination; if none is, those of the least
+            // violated combination
+            let everywhere: Vec<usize> = (0..violated_in.len())
+                .filter(|&j| violated_in[j] == infeasible_combos)
+                .collect();
+            let names = |js: &[usize]| {
+                js.iter()
+                    .map(|&j| format!("'{}'", problem.constraints()[j].name))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            };
+            let text = if everywhere.is_empty() {
+                format!(
+                    "no catalogue combination is feasible (no single constraint fails in all \
+                     {infeasible_combos}); least violated combination: {}",
+                    out.message
+                )
+            } else {
+                let text = format!(
+                    "no catalogue combination is feasible; {} violated with every tolerance at \
+                     t_min in all {infeasible_combos} combinations; least violated combination: {}",
+                    names(&everywhere),
+                    out.message
+                );
+                out.binding = everywhere;
+                text
+            };
+            text
         };
         (choice, out, msg)
     } else {
@@ -323,5 +355,6 @@ fn assemble(
         combinations_solved: 0,
         combinations_pruned: 0,
         combinations_failed: 0,
+        trace: out.trace.clone(),
     }
 }

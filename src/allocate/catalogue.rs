@@ -163,7 +163,10 @@ pub const ISO5753_GROUPS: [&str; 5] = ["C2", "CN", "C3", "C4", "C5"];
 
 /// ISO 5753-1 deep groove ball bearing radial clearance, µm: `(d_over, d_to, [(min, max); 5])` for
 /// C2, CN, C3, C4, C5 (COSTS.md §2).
-const ISO5753_DEEP_GROOVE: [(f64, f64, [(f64, f64); 5]); 8] = [
+/// One row of the table: bore range `(over, to]` in mm and `(min, max)` clearance per group, µm.
+type ClearanceRow = (f64, f64, [(f64, f64); 5]);
+
+const ISO5753_DEEP_GROOVE: [ClearanceRow; 8] = [
     (
         10.0,
         18.0,

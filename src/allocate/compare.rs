@@ -41,7 +41,7 @@ pub struct NelderMeadSettings {
     pub sd_tolerance: f64,
     /// Edge of the initial simplex in `y` (default 0.1).
     pub simplex_size: f64,
-    /// Penalty relative to max(1, cost at the loosest design) (default 1e3).
+    /// Penalty relative to the cost at the loosest design (default 1e3).
     pub penalty: f64,
 }
 
@@ -203,7 +203,8 @@ pub fn compare_methods<M: BoundModel>(
         .filter(|(p, _)| matches!(p.kind, ParameterKind::Catalogue(_)))
         .map(|(_, t)| t.cost)
         .sum();
-    let rho = nm.penalty * ctx.cost(&vec![1.0; n]).abs().max(1.0);
+    let loosest = ctx.cost(&vec![1.0; n]);
+    let rho = nm.penalty * if loosest > 0.0 { loosest } else { 1.0 };
     let f = Penalised {
         ctx: &ctx,
         ev: &ev,

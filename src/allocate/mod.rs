@@ -40,23 +40,29 @@
 //! iteration solves the convex subproblem
 //!
 //! ```text
-//!   minimise   Σ_i C_i(t_max,i s_i) + ρ Σ_j ξ_j
-//!   subject to h_j(sᵏ) + a_j·(s − sᵏ) ≤ ξ_j,  ξ_j ≥ 0
-//!              max(s_min,i, sᵏ_i − Δ) ≤ s_i ≤ min(1, sᵏ_i + Δ)
+//!   minimise   Σ_i C_i(t_max,i s_i) + ½ dᵀB d + ρ Σ_j ξ_j,            d = s − sᵏ
+//!   subject to h_j(sᵏ) + a_j·d ≤ ξ_j,  ξ_j ≥ 0
+//!              max(s_min,i, sᵏ_i e^(−Δ)) ≤ s_i ≤ min(1, sᵏ_i e^Δ)     (multiplicative trust region)
 //! ```
 //!
 //! with clarabel (Goulart & Chen, *Clarabel: an interior-point solver for conic programs with quadratic
-//! objectives*, arXiv:2405.12762, 2024). The costs are exact: `v ≥ s^(−k)` as `(v, s, 1) ∈ K_pow(1/(1+k))`
-//! for `a + b t^(−k)` (and `a + b/t`), `v ≥ e^(−β s)` as `(−β s, 1, v) ∈ K_exp` for exponential costs, two
-//! exponential cones for Michael–Siddall, one linear row per segment for tabulated curves (details in
-//! [`CostModel`]). The step `s⁺` is accepted when the ℓ₁ merit `φ = C + ρ Σ max(0, h_j)` falls by at
-//! least 10 % of the reduction predicted by the subproblem; the trust region `Δ` doubles after a good
-//! step that reached its edge and shrinks to a quarter of a rejected step (a trust-region SLP with exact
-//! convex objective, cf. Fletcher's Sℓ₁QP; Conn, Gould & Toint, *Trust-Region Methods*, SIAM 2000,
-//! ch. 15). Convergence: the iterate is feasible, the trust region does not bind and the predicted
-//! reduction (or the step) is below tolerance — the subproblem's solution is then the iterate itself
-//! and its duals are the KKT multipliers. Clarabel statuses other than `Solved` are retried once at
-//! looser tolerances and otherwise reported as [`Status::NumericalFailure`], never used.
+//! objectives*, arXiv:2405.12762, 2024), in the variables `u = s/sᵏ` so every cone entry is `O(1)`.
+//! The costs are exact: `v ≥ u^(−k)` as `(v, u, 1) ∈ K_pow(1/(1+k))` for `a + b t^(−k)` (and `a + b/t`),
+//! `v ≥ e^(−β(u−1))` as `(−βu + β, 1, v) ∈ K_exp` for exponential costs, two exponential cones for
+//! Michael–Siddall, one linear row per segment for tabulated curves (details in [`CostModel`]). `B` is a
+//! damped-BFGS estimate of the bounds' curvature `Σ λ_j ∇²h_j` that the linearisation leaves out.
+//!
+//! The step is accepted when the ℓ₁ merit `φ = C + ρ Σ max(0, h_j)` (`ρ ≥ 2 max λ`) falls by at least
+//! 10 % of the predicted reduction, with one second-order correction before a rejection; the trust
+//! region doubles after a good step at its edge and shrinks after a poor or rejected one. When the
+//! linearisation cannot be met inside the region, a feasibility phase (`min Σ ξ`) and a capped phase
+//! (`min cost s.t. ξ ≤ ξ*`) replace a huge penalty (a trust-region Sℓ₁QP with exact convex objective:
+//! Fletcher 1987, ch. 14; Nocedal & Wright 2006, §18.5; Byrd, Nocedal & Waltz 2008 for the penalty
+//! steering). Convergence: the iterate is feasible, the trust region does not bind and the predicted
+//! reduction (or the step) is below tolerance — the subproblem's solution is then the iterate itself and
+//! its duals are the KKT multipliers. Clarabel statuses other than `Solved` are retried once at looser
+//! tolerances, then in smaller trust regions, and otherwise reported as [`Status::NumericalFailure`],
+//! never used as an answer.
 //!
 //! ## Units
 //!
@@ -119,7 +125,9 @@ pub use pareto::{pareto_front, sweep_limits, MonotoneViolation, ParetoFront};
 pub use problem::{
     BoundSide, Constraint, Parameter, ParameterKind, ParameterSpec, Problem, ProblemSpec,
 };
-pub use result::{Allocation, ConstraintResult, ParetoPoint, Status, ToleranceResult};
+pub use result::{
+    Allocation, ConstraintResult, IterationRecord, ParetoPoint, Status, ToleranceResult,
+};
 pub use settings::{AllocSettings, Start};
 pub use verify::{
     allocate_verified, Verification, VerificationRound, VerifiedAllocation, VerifiedConstraint,

@@ -91,6 +91,35 @@ pub struct ParetoPoint {
     pub bound_evaluations: usize,
 }
 
+/// One SCP iteration, recorded when [`crate::allocate::AllocSettings::trace`] is set.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct IterationRecord {
+    /// 1-based SCP iteration.
+    pub iteration: usize,
+    /// Trust region `Δ` (largest `|ln(t/tᵏ)|`) used.
+    pub trust_radius: f64,
+    /// Merit penalty `ρ`.
+    pub penalty: f64,
+    /// Merit `φ(sᵏ)`.
+    pub merit: f64,
+    /// Predicted merit reduction.
+    pub predicted_reduction: f64,
+    /// Actual / predicted reduction of the step finally tried.
+    pub ratio: f64,
+    /// Largest `|ln(t⁺/tᵏ)|` of the subproblem step.
+    pub step: f64,
+    /// Max normalised violation at the iterate.
+    pub max_violation: f64,
+    /// Max normalised violation at the trial point.
+    pub trial_max_violation: f64,
+    /// `"penalty"` or `"capped"` (phase 2 after a feasibility phase).
+    pub phase: &'static str,
+    /// A second-order correction was tried.
+    pub second_order_correction: bool,
+    /// The step was accepted.
+    pub accepted: bool,
+}
+
 /// The outcome of [`crate::allocate::allocate`].
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Allocation {
@@ -129,6 +158,9 @@ pub struct Allocation {
     pub combinations_pruned: usize,
     /// Catalogue grade combinations that ended in a numerical failure or the iteration limit.
     pub combinations_failed: usize,
+    /// SCP iterations of the reported combination (only with `AllocSettings::trace`).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub trace: Vec<IterationRecord>,
 }
 
 impl Allocation {

@@ -1,31 +1,39 @@
 //! Sequential convex programming over the continuous half-widths (catalogue grades held fixed).
 //!
-//! Variables: `s_i = t_i / t_max,i ∈ [s_min,i, 1]` (scaling puts every variable on `O(1)`).
-//! Constraints: `h_j(s) = σ_j (g_j(x̄, t(s)) − L_j)/scale_j ≤ 0`.
+//! Variables: `s_i = t_i / t_max,i ∈ [s_min,i, 1]`. Constraints: `h_j(s) = σ_j (g_j(x̄, t(s)) − L_j)/scale_j
+//! ≤ 0`, with gradients `a_j = ∇_s h_j` from the bound model. Iteration `k` (a trust-region Sℓ₁QP with an
+//! exact convex objective; Fletcher, *Practical Methods of Optimization*, 2nd ed. 1987, ch. 14;
+//! Nocedal & Wright, *Numerical Optimization*, 2nd ed. 2006, §18.5):
 //!
-//! Iteration `k` (a trust-region SLP with an exact convex objective; cf. Fletcher's Sℓ₁QP and
-//! Conn, Gould & Toint, *Trust-Region Methods*, SIAM 2000, ch. 15):
+//! 1. **Subproblem** (module `subproblem`) at `sᵏ` in the multiplicative trust region
+//!    `|ln(s_i/sᵏ_i)| ≤ Δ`: exact costs (cones), linearised bounds with elastic slacks priced `ρ_sub`, and
+//!    `½ dᵀB d` with `B` a damped-BFGS estimate of `Σ λ_j ∇²h_j` (Powell's damping keeps it positive
+//!    definite). If the solution needs slack, phase 1 (`min Σ ξ`) finds the least linearised violation
+//!    `ξ*` reachable, and phase 2 (`min cost s.t. ξ ≤ ξ*`) the cheapest step achieving it; clarabel then
+//!    never sees a huge penalty coefficient (`ρ_sub ≤ penalty_cap·C(sᵏ)`).
+//! 2. **Merit** `φ(s) = C(s) + ρ Σ max(0, h_j(s))` with `ρ ≥ 2 max λ` (exact penalty), raised when needed
+//!    so that the predicted reduction `pred = φ(sᵏ) − [C(s⁺) + ½dᵀBd + ρ Σ max(0, h_j + a_j·d)]` is at
+//!    least half the feasibility progress times `ρ` (steering; Byrd, Nocedal & Waltz, *Math. Program.*
+//!    2008). `ρ` never decreases.
+//! 3. **Acceptance**: `ared/pred ≥ 0.1` accepts; `≥ 0.75` at the region's edge doubles `Δ`; `< 0.25`
+//!    halves it. Before rejecting, one second-order correction re-solves with the linearisation shifted
+//!    by the observed curvature error `h(s⁺) − [h(sᵏ) + a·d]` (avoids the Maratos effect on curved
+//!    bounds). A rejected step sets `Δ ← ¼ min(Δ, step)`; a failed clarabel solve is treated as a
+//!    rejected step a few times before it becomes a numerical failure.
+//! 4. **Stop** (optimal) when `sᵏ` is feasible (`max h ≤ ε_feas`), the region does not bind, and
+//!    `pred ≤ ε_opt·|φ|` or the step is below `ε_step`. The subproblem's solution is then `sᵏ`
+//!    itself and its duals are the KKT multipliers, which give the shadow prices.
 //!
-//! 1. solve the convex subproblem of [`crate::allocate`]'s `subproblem` module at `sᵏ` with trust
-//!    region `Δ` — costs exact (exponential/power cones), bounds linearised, elastic slacks priced `ρ`;
-//! 2. merit `φ(s) = C(s) + ρ Σ_j max(0, h_j(s))`, model `m(s) = C(s) + ρ Σ_j max(0, h_j(sᵏ) + a_j·(s − sᵏ))`;
-//!    predicted reduction `pred = φ(sᵏ) − m(s⁺) ≥ 0`, actual `ared = φ(sᵏ) − φ(s⁺)`;
-//! 3. accept `s⁺` if `ared/pred ≥ η₁` (0.1), doubling `Δ` when the ratio ≥ η₂ (0.75) and the step
-//!    reached the region's edge; otherwise reject and set `Δ ← ¼‖s⁺ − sᵏ‖∞`;
-//! 4. stop (optimal) when `sᵏ` is feasible (`max h ≤ ε_feas`), the trust region does not bind, and
-//!    `pred ≤ ε_opt·max(1, |φ|)` or `‖s⁺ − sᵏ‖∞ ≤ ε_step`. At such a point the subproblem's solution is
-//!    `sᵏ` itself and its duals are the KKT multipliers, which give the shadow prices.
-//!
-//! If the iteration stalls at an infeasible point while the linearisation needs slack, `ρ` is raised
-//! tenfold (a few times); if that does not help the status is `infeasible` (local: the model may be
-//! non-monotone). The global test — is the problem infeasible even at `t = t_min` — is made first,
-//! with one bound evaluation, before any iteration.
+//! Infeasibility: the global test — some constraint violated with every tolerance at `t_min` — is made
+//! first, with one bound evaluation. If the iteration later stalls at an infeasible point where no step
+//! can reduce the linearised violation, the status is `infeasible` as well (local: the model is then not
+//! monotone in `t`).
 
 use super::bounds::{BoundModel, Evaluator};
 use super::cost::CostModel;
 use super::error::AllocError;
 use super::problem::{ParameterKind, Problem};
-use super::result::Status;
+use super::result::{IterationRecord, Status};
 use super::settings::AllocSettings;
 use super::subproblem::{self, ClarabelTolerances, Mode, SubproblemData};
 
@@ -133,6 +141,7 @@ pub(crate) struct ScpOutcome {
     pub clarabel_time_s: f64,
     pub clarabel_solves: usize,
     pub clarabel_iterations: u64,
+    pub trace: Vec<IterationRecord>,
 }
 
 /// Evaluates the bounds at scaled half-widths `s` (continuous) with the fixed `centre` and
@@ -208,6 +217,7 @@ pub(crate) fn run<M: BoundModel>(
         clarabel_time_s: 0.0,
         clarabel_solves: 0,
         clarabel_iterations: 0,
+        trace: Vec::new(),
     };
     let cons = ctx.problem.constraints();
     let feas = settings.feasibility_tol;
@@ -248,7 +258,16 @@ pub(crate) fn run<M: BoundModel>(
     } else {
         evaluate(ctx, ev, centre, base_hw, &s0)?
     };
-    let mut rho = settings.penalty * ctx.cost(&cur.s).abs().max(1.0);
+    // cost reference for the penalty (unit-free: relative to the cost itself)
+    let cost_ref = |s: &[f64]| {
+        let c = ctx.cost(s);
+        if c > 0.0 && c.is_finite() {
+            c
+        } else {
+            1.0
+        }
+    };
+    let mut rho = settings.penalty * cost_ref(&cur.s);
     let mut delta = settings.trust_radius_initial;
     let mut hess: Option<Vec<Vec<f64>>> = None;
     let mut sub_failures = 0usize;
@@ -257,7 +276,6 @@ pub(crate) fn run<M: BoundModel>(
         feas: settings.clarabel_tol,
         max_iter: settings.clarabel_max_iter,
     };
-    let trace = std::env::var_os("GEARTOL_SCP_TRACE").is_some();
 
     for iter in 1..=settings.max_iterations {
         out.iterations = iter;
@@ -275,7 +293,7 @@ pub(crate) fn run<M: BoundModel>(
             a: &cur.a,
             // the subproblem's own penalty is capped for conditioning: if the multipliers exceed it the
             // slack is used and phases 1–2 below take over
-            mode: Mode::Elastic(rho.min(settings.penalty_cap * ctx.cost(&cur.s).abs().max(1.0))),
+            mode: Mode::Elastic(rho.min(settings.penalty_cap * cost_ref(&cur.s))),
             hess: hess.as_deref(),
         };
         let solve = |data: &SubproblemData<'_>, out: &mut ScpOutcome| {
@@ -319,6 +337,7 @@ pub(crate) fn run<M: BoundModel>(
             }
         };
         let mut slack_used = violation(&lin(&sol.s)) > feas;
+        let mut capped = false;
         if slack_used {
             // phase 1: the least linearised violation reachable in the trust region
             let fdata = SubproblemData {
@@ -350,6 +369,7 @@ pub(crate) fn run<M: BoundModel>(
                     mode: Mode::Capped(&caps),
                     ..data
                 };
+                capped = true;
                 sol = match solve(&cdata, &mut out) {
                     Ok(s2) => s2,
                     Err(status) => {
@@ -395,7 +415,7 @@ pub(crate) fn run<M: BoundModel>(
         let model_val = merit(ctx, sp, &lin_h, rho) + quad;
         let pred = phi - model_val;
         let feasible = cur.max_violation() <= feas;
-        let tiny = settings.optimality_tol * phi.abs().max(1.0);
+        let tiny = settings.optimality_tol * phi.abs();
         let small = pred <= tiny || step <= settings.step_tol;
         if small && !tr_binds {
             if feasible {
@@ -439,14 +459,7 @@ pub(crate) fn run<M: BoundModel>(
         let mut ratio = ratio_of(merit(ctx, &trial.s, &trial.h, rho));
         let mut d = d;
         let mut duals = sol.duals;
-        if trace {
-            eprintln!(
-                "scp it {iter:3} Δ {delta:.2e} ρ {rho:.2e} φ {phi:.12e} pred {pred:.3e} ratio {ratio:.3} \
-                 step {step:.3e} max h {:.3e} → {:.3e} slack {slack_used} tr {tr_binds}",
-                cur.max_violation(),
-                trial.max_violation()
-            );
-        }
+        let mut soc_tried = false;
         // Second-order correction (Fletcher 1982; Nocedal & Wright §15.5): when the step is rejected
         // because the bounds' curvature makes the trial more infeasible than linearised, shift the
         // linearisation by the observed error h(s⁺) − [h(sᵏ) + a·d] and re-solve once.
@@ -461,6 +474,7 @@ pub(crate) fn run<M: BoundModel>(
             let h_soc: Vec<f64> = (0..cur.h.len())
                 .map(|j| cur.h[j] + curvature_error[j])
                 .collect();
+            soc_tried = true;
             let data = SubproblemData { h: &h_soc, ..data };
             let sub = subproblem::solve(&data, tol);
             out.clarabel_time_s += sub.time_s;
@@ -469,12 +483,6 @@ pub(crate) fn run<M: BoundModel>(
             if let Ok(soc) = sub.result {
                 let t2 = evaluate(ctx, ev, centre, base_hw, &soc.s)?;
                 let r2 = ratio_of(merit(ctx, &t2.s, &t2.h, rho));
-                if trace {
-                    eprintln!(
-                        "       second-order correction: ratio {r2:.3}, max h {:.3e}",
-                        t2.max_violation()
-                    );
-                }
                 if r2 >= settings.accept_ratio {
                     d = (0..n).map(|c| soc.s[c] - cur.s[c]).collect();
                     duals = soc.duals;
@@ -482,6 +490,22 @@ pub(crate) fn run<M: BoundModel>(
                     ratio = r2;
                 }
             }
+        }
+        if settings.trace {
+            out.trace.push(IterationRecord {
+                iteration: iter,
+                trust_radius: delta,
+                penalty: rho,
+                merit: phi,
+                predicted_reduction: pred,
+                ratio,
+                step,
+                max_violation: cur.max_violation(),
+                trial_max_violation: trial.max_violation(),
+                phase: if capped { "capped" } else { "penalty" },
+                second_order_correction: soc_tried,
+                accepted: ratio >= settings.accept_ratio,
+            });
         }
         if ratio >= settings.accept_ratio {
             let step = log_step(&cur.s, &trial.s);
@@ -578,6 +602,8 @@ fn bfgs_update(b: &mut Option<Vec<Vec<f64>>>, d: &[f64], y: &[f64]) {
             bm[i][j] += -bd[i] * bd[j] / dbd + r[i] * r[j] / dr;
         }
     }
+    // symmetrise against round-off
+    #[allow(clippy::needless_range_loop)]
     for i in 0..n {
         for j in 0..i {
             let avg = 0.5 * (bm[i][j] + bm[j][i]);

@@ -40,17 +40,17 @@ pub struct AllocSettings {
     pub expand_ratio: f64,
     /// A point is feasible when every normalised violation ≤ this (default 1e-8).
     pub feasibility_tol: f64,
-    /// Converged when the predicted merit reduction ≤ this × max(1, |merit|) (default 1e-11).
+    /// Converged when the predicted merit reduction ≤ this × |merit| (default 1e-11).
     pub optimality_tol: f64,
     /// Converged when the step `max |ln(t⁺/tᵏ)|` ≤ this (default 1e-10).
     pub step_tol: f64,
     /// A constraint is reported active when its normalised value ≥ −this (default 1e-6).
     pub active_tol: f64,
-    /// Initial penalty ρ of the elastic slacks, relative to max(1, cost at the start) (default 10);
+    /// Initial penalty ρ of the elastic slacks, relative to the cost at the start (default 10);
     /// ρ never decreases, is kept ≥ 2 max λ and is steered up when a step buys feasibility.
     pub penalty: f64,
-    /// Largest slack price clarabel sees in the penalty subproblem, relative to max(1, cost at the
-    /// iterate) (default 1e3). Larger multipliers are handled by the phase-1/phase-2 subproblems.
+    /// Largest slack price clarabel sees in the penalty subproblem, relative to the cost at the
+    /// iterate (default 1e3). Larger multipliers are handled by the phase-1/phase-2 subproblems.
     pub penalty_cap: f64,
     /// Add a damped-BFGS estimate of the constraints' curvature to the subproblem (an Sℓ₁QP step
     /// instead of SLP; default true).
@@ -69,6 +69,8 @@ pub struct AllocSettings {
     pub start: Start,
     /// Largest number of catalogue grade combinations enumerated (default 100 000).
     pub max_combinations: usize,
+    /// Record every SCP iteration in [`crate::allocate::Allocation::trace`] (default false).
+    pub trace: bool,
 }
 
 impl Default for AllocSettings {
@@ -93,6 +95,7 @@ impl Default for AllocSettings {
             clarabel_max_iter: 200,
             start: Start::Loosest,
             max_combinations: 100_000,
+            trace: false,
         }
     }
 }

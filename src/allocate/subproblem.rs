@@ -119,8 +119,8 @@ pub(crate) fn solve(data: &SubproblemData<'_>, tol: ClarabelTolerances) -> Subpr
     let mut dual_rows = Vec::with_capacity(m);
     for j in 0..m {
         let mut e = Affine::constant(-data.h[j]);
-        for c in 0..n {
-            let ajc = data.a[j][c] * s0[c];
+        for (c, &s0c) in s0.iter().enumerate() {
+            let ajc = data.a[j][c] * s0c;
             e.constant += ajc;
             e.terms.push((c, -ajc));
         }
@@ -133,14 +133,21 @@ pub(crate) fn solve(data: &SubproblemData<'_>, tol: ClarabelTolerances) -> Subpr
             bld.nonneg(Affine::var(xi0 + j, -1.0).plus_const(cap[j]));
         }
     }
-    for c in 0..n {
-        bld.nonneg(Affine::var(c, 1.0).plus_const(-data.lo[c] / s0[c]));
-        bld.nonneg(Affine::var(c, -1.0).plus_const(data.hi[c] / s0[c]));
+    for (c, &s0c) in s0.iter().enumerate() {
+        bld.nonneg(Affine::var(c, 1.0).plus_const(-data.lo[c] / s0c));
+        bld.nonneg(Affine::var(c, -1.0).plus_const(data.hi[c] / s0c));
     }
     let with_cost = !matches!(data.mode, Mode::Feasibility);
+    // the objective's variable part at the iterate (constants such as `a` of a + b/t dropped)
+    let mut obj_at_iterate = 0.0;
     if with_cost {
         for (c, (cost, t_max)) in data.costs.iter().enumerate() {
-            cost.encode(c, t_max * s0[c], &mut bld);
+            let t_ref = t_max * s0[c];
+            let constant = cost.encode(c, t_ref, &mut bld);
+            obj_at_iterate += cost.value(t_ref) - constant;
+        }
+        if let Mode::Elastic(rho) = data.mode {
+            obj_at_iterate += rho * data.h.iter().map(|&x| x.max(0.0)).sum::<f64>();
         }
     }
     if let (Some(b), true) = (data.hess, with_cost) {
@@ -155,7 +162,16 @@ pub(crate) fn solve(data: &SubproblemData<'_>, tol: ClarabelTolerances) -> Subpr
             bld.add_linear(c, -row.iter().sum::<f64>());
         }
     }
-    let prog = bld.build();
+    let mut prog = bld.build();
+    // Divide the objective by its value at the iterate so that clarabel's absolute gap tolerance acts
+    // as a relative one whatever the cost unit (duals are scaled back below).
+    let scale = if obj_at_iterate > 0.0 && obj_at_iterate.is_finite() {
+        obj_at_iterate
+    } else {
+        1.0
+    };
+    prog.q.iter_mut().for_each(|x| *x /= scale);
+    prog.p.nzval.iter_mut().for_each(|x| *x /= scale);
 
     let mut outcome = SubproblemOutcome {
         result: Err(SolverStatus::Unsolved),
@@ -170,7 +186,7 @@ pub(crate) fn solve(data: &SubproblemData<'_>, tol: ClarabelTolerances) -> Subpr
     ];
     for (gap, feas, max_iter) in attempts {
         let settings = DefaultSettings {
-            verbose: std::env::var_os("GEARTOL_CLARABEL_VERBOSE").is_some(),
+            verbose: false,
             tol_gap_abs: gap,
             tol_gap_rel: gap,
             tol_feas: feas,
@@ -196,7 +212,10 @@ pub(crate) fn solve(data: &SubproblemData<'_>, tol: ClarabelTolerances) -> Subpr
                 let s: Vec<f64> = (0..n)
                     .map(|c| (s0[c] * sol.x[c]).clamp(data.lo[c], data.hi[c]))
                     .collect();
-                let duals = dual_rows.iter().map(|&r| sol.z[r].max(0.0)).collect();
+                let duals = dual_rows
+                    .iter()
+                    .map(|&r| scale * sol.z[r].max(0.0))
+                    .collect();
                 outcome.result = Ok(SubproblemSolution { s, duals });
                 return outcome;
             }
