@@ -182,6 +182,105 @@ pub struct StudyFile {
     /// What to do when a point's simulation fails: stop (default) or exclude and report it.
     #[serde(default)]
     pub on_failure: OnFailure,
+    /// Tolerance allocation: the cheapest tolerances whose interval bounds meet the limits.
+    #[serde(default)]
+    pub allocation: Option<AllocationSpec>,
+}
+
+/// `[allocation]`: toleranced parameters with costs, constraints on interval bounds, and the sweeps.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AllocationSpec {
+    pub tolerances: Vec<ToleranceSpec>,
+    pub constraints: Vec<ConstraintSpec>,
+    /// Cost against one constraint's limit (≥ 10 points).
+    #[serde(default)]
+    pub pareto: Option<ParetoSpec>,
+    /// Low-discrepancy true-model points per speed in each verification round (plus the box vertices).
+    #[serde(default = "default_verification_points")]
+    pub verification_points: Spanned<u32>,
+    /// Maximum solve-and-verify rounds.
+    #[serde(default = "default_rounds")]
+    pub verification_rounds: u32,
+    /// Run the derivative-free cross-check (Nelder–Mead from several starts) and report it.
+    #[serde(default = "yes")]
+    pub compare_methods: bool,
+    /// Points per parameter of the grid search reported beside the optimum (0: off).
+    #[serde(default = "default_grid")]
+    pub grid_points: u32,
+}
+
+fn default_verification_points() -> Spanned<u32> {
+    Spanned::new(0..0, 200)
+}
+fn default_rounds() -> u32 {
+    4
+}
+fn yes() -> bool {
+    true
+}
+fn default_grid() -> u32 {
+    5
+}
+
+/// One toleranced parameter: a half-width range and its cost, or a catalogue of grades.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ToleranceSpec {
+    /// Parameter key (its unit is in the name).
+    pub parameter: Spanned<String>,
+    /// Nominal in the key's unit (default: the model's value).
+    #[serde(default)]
+    pub nominal: Option<f64>,
+    /// Half-width range in the key's unit (continuous parameters).
+    #[serde(default)]
+    pub t_min: Option<Spanned<f64>>,
+    #[serde(default)]
+    pub t_max: Option<Spanned<f64>>,
+    /// Cost model, e.g. `{ model = "power", a = 10, b = 50, k = 0.8 }` (see the README).
+    #[serde(default)]
+    pub cost: Option<Spanned<crate::allocate::CostModel>>,
+    /// Discrete grades, e.g. `{ grades = [{ name = "CN", lower = 5, upper = 20, cost = 1.0 }] }`.
+    #[serde(default)]
+    pub catalogue: Option<Spanned<crate::allocate::Catalogue>>,
+}
+
+/// One constraint: the interval bound of an output over the tolerance box against a limit.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ConstraintSpec {
+    /// A metric name (see the README) or a natural frequency `f1_hz` … `f5_hz`.
+    pub output: Spanned<String>,
+    /// `upper`: the upper bound must not exceed the limit; `lower`: the lower bound must not fall below.
+    pub bound: Spanned<String>,
+    /// Limit in the output's unit.
+    pub limit: Spanned<f64>,
+    /// Speeds it applies at (default: every speed; natural frequencies are speed-independent).
+    #[serde(default)]
+    pub speeds_rpm: Option<Spanned<Vec<f64>>>,
+    /// Name in the tables (default `<output>_<bound>[_<speed>rpm]`).
+    #[serde(default)]
+    pub name: Option<String>,
+    /// Why this limit (shown in the report).
+    #[serde(default)]
+    pub reason: Option<String>,
+}
+
+/// `[allocation.pareto]`: sweep one constraint's limit.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ParetoSpec {
+    /// Constraint name (as in the tables).
+    pub constraint: Spanned<String>,
+    /// Limits from tight to loose, in the output's unit.
+    pub from: f64,
+    pub to: f64,
+    #[serde(default = "default_pareto_points")]
+    pub points: Spanned<u32>,
+}
+
+fn default_pareto_points() -> Spanned<u32> {
+    Spanned::new(0..0, 12)
 }
 
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, serde::Serialize)]
