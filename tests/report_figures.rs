@@ -33,7 +33,11 @@ fn every_figure_renders_svg_and_png() {
         assert_eq!(root.attribute("width"), Some("1200"));
         let t = texts(&doc);
         let title = fig.kind.title();
-        assert!(t.iter().any(|s| s == title), "{}: title missing in {t:?}", fig.name);
+        assert!(
+            t.iter().any(|s| s == title),
+            "{}: title missing in {t:?}",
+            fig.name
+        );
 
         let img = image::load_from_memory(&r.png).expect("PNG decodes");
         assert_eq!((img.width(), img.height()), (1200, 800), "{}", fig.name);
@@ -48,12 +52,25 @@ fn time_history_svg_has_envelope_nominal_reference_and_labels() {
     let svg = render_svg(&FigureKind::TimeHistory(d.clone()), (1200, 800)).unwrap();
     let doc = parse(&svg);
     let t = texts(&doc);
-    for want in ["Mesh force F_m [N]", "Time t [s]", "Interval bounds", "Nominal", "Song et al. 2025, Fig. 6 (digitised)"] {
-        assert!(t.iter().any(|s| s == want), "missing text {want:?} in {t:?}");
+    for want in [
+        "Mesh force F_m [N]",
+        "Time t [s]",
+        "Interval bounds",
+        "Nominal",
+        "Song et al. 2025, Fig. 6 (digitised)",
+    ] {
+        assert!(
+            t.iter().any(|s| s == want),
+            "missing text {want:?} in {t:?}"
+        );
     }
     // Envelope polygon + upper + lower + nominal lines.
     assert!(count(&doc, &["polygon"]) >= 1);
-    assert!(count(&doc, &["polyline", "path"]) >= 3, "{}", count(&doc, &["polyline", "path"]));
+    assert!(
+        count(&doc, &["polyline", "path"]) >= 3,
+        "{}",
+        count(&doc, &["polyline", "path"])
+    );
     // Decimation keeps the SVG small for a 2000-point series at 1200 px.
     assert!(svg.len() < 400_000, "{}", svg.len());
 }
@@ -65,7 +82,14 @@ fn bounds_vs_rate_has_one_band_per_metric() {
     let doc = parse(&svg);
     assert!(count(&doc, &["polygon"]) >= 3);
     let t = texts(&doc);
-    for want in ["f1", "f3", "f5", "Upper / lower bound", "Deviation rate [%]", "Natural frequency [Hz]"] {
+    for want in [
+        "f1",
+        "f3",
+        "f5",
+        "Upper / lower bound",
+        "Deviation rate [%]",
+        "Natural frequency [Hz]",
+    ] {
         assert!(t.iter().any(|s| s == want), "missing {want:?}");
     }
 }
@@ -90,7 +114,9 @@ fn tornado_sorts_by_width() {
     assert!(y_of(sorted[0]) < y_of(sorted[1]));
     assert!(y_of(sorted[1]) < y_of(sorted[2]));
     // Long names are shortened, not dropped.
-    assert!(t.iter().any(|s| s.starts_with("A very long") && s.ends_with('…')));
+    assert!(t
+        .iter()
+        .any(|s| s.starts_with("A very long") && s.ends_with('…')));
     // Two rects (low and high segment) per bar, besides the background.
     assert!(count(&doc, &["rect"]) >= 2 * d.bars.len());
 }
@@ -103,7 +129,8 @@ fn validation_has_a_panel_per_output_with_fit_stats() {
     let t = texts(&doc);
     for p in &d.panels {
         assert!(
-            t.iter().any(|s| s.starts_with(&p.output) && s.contains("R² =")),
+            t.iter()
+                .any(|s| s.starts_with(&p.output) && s.contains("R² =")),
             "panel title of {} missing: {t:?}",
             p.output
         );
@@ -141,7 +168,15 @@ fn allocation_prints_values() {
     let svg = render_svg(&FigureKind::Allocation(allocation()), (1200, 800)).unwrap();
     let doc = parse(&svg);
     let t = texts(&doc);
-    for want in ["82.0", "12.5", "95.0", "33.3", "Allocated", "Allowed range", "Half backlash b"] {
+    for want in [
+        "82.0",
+        "12.5",
+        "95.0",
+        "33.3",
+        "Allocated",
+        "Allowed range",
+        "Half backlash b",
+    ] {
         assert!(t.iter().any(|s| s == want), "missing {want:?} in {t:?}");
     }
 }
@@ -152,46 +187,121 @@ fn png_size_follows_the_figure_spec() {
     let r = render(&fig).unwrap();
     let img = image::load_from_memory(&r.png).unwrap();
     assert_eq!((img.width(), img.height()), (640, 400));
-    assert!(render(&Figure::new("x", "", FigureKind::Tornado(tornado())).with_size(0, 10)).is_err());
+    assert!(
+        render(&Figure::new("x", "", FigureKind::Tornado(tornado())).with_size(0, 10)).is_err()
+    );
 }
 
 fn degenerate_figures() -> Vec<FigureKind> {
     let empty_th = TimeHistoryData::new("Empty", "y [N]", vec![], vec![], vec![], vec![]);
-    let flat_th = TimeHistoryData::new("Flat", "y [N]", vec![0.0, 1.0], vec![5.0; 2], vec![5.0; 2], vec![5.0; 2]);
-    let single_th = TimeHistoryData::new("One point", "y [N]", vec![0.0], vec![0.0], vec![], vec![0.0]);
+    let flat_th = TimeHistoryData::new(
+        "Flat",
+        "y [N]",
+        vec![0.0, 1.0],
+        vec![5.0; 2],
+        vec![5.0; 2],
+        vec![5.0; 2],
+    );
+    let single_th = TimeHistoryData::new(
+        "One point",
+        "y [N]",
+        vec![0.0],
+        vec![0.0],
+        vec![],
+        vec![0.0],
+    );
     let flat_rate = BoundsVsRateData {
         title: "Flat".into(),
         x_label: None,
         y_label: "y".into(),
         rates: vec![5.0],
-        bands: vec![RateBand { label: "m".into(), lower: vec![1.0], nominal: vec![], upper: vec![1.0] }],
+        bands: vec![RateBand {
+            label: "m".into(),
+            lower: vec![1.0],
+            nominal: vec![],
+            upper: vec![1.0],
+        }],
         references: vec![],
     };
-    let empty_rate = BoundsVsRateData { rates: vec![], bands: vec![], ..flat_rate.clone() };
-    let empty_tornado = TornadoData { bars: vec![], ..tornado() };
-    let zero_tornado = TornadoData {
-        bars: vec![TornadoBar { name: "p".into(), low: 4.2, high: 4.2 }],
+    let empty_rate = BoundsVsRateData {
+        rates: vec![],
+        bands: vec![],
+        ..flat_rate.clone()
+    };
+    let empty_tornado = TornadoData {
+        bars: vec![],
         ..tornado()
     };
-    let empty_val = ValidationData { title: "none".into(), panels: vec![] };
+    let zero_tornado = TornadoData {
+        bars: vec![TornadoBar {
+            name: "p".into(),
+            low: 4.2,
+            high: 4.2,
+        }],
+        ..tornado()
+    };
+    let empty_val = ValidationData {
+        title: "none".into(),
+        panels: vec![],
+    };
     let flat_val = ValidationData {
         title: "flat".into(),
-        panels: vec![ValidationPanel { output: "o".into(), unit: "".into(), truth: vec![1.0; 3], surrogate: vec![1.0; 3] },
-                     ValidationPanel { output: "e".into(), unit: "".into(), truth: vec![], surrogate: vec![] }],
+        panels: vec![
+            ValidationPanel {
+                output: "o".into(),
+                unit: "".into(),
+                truth: vec![1.0; 3],
+                surrogate: vec![1.0; 3],
+            },
+            ValidationPanel {
+                output: "e".into(),
+                unit: "".into(),
+                truth: vec![],
+                surrogate: vec![],
+            },
+        ],
     };
-    let empty_range = RangeComparisonData { items: vec![], ..range_comparison() };
-    let empty_pareto = ParetoData { front: vec![], dominated: vec![], chosen: None, ..pareto() };
-    let one_pareto = ParetoData { front: vec![(1.0, 1.0)], dominated: vec![], chosen: Some(ChosenDesign { x: 1.0, y: 1.0, label: "c".into() }), ..pareto() };
-    let empty_alloc = AllocationData { categories: vec![], series: vec![], reference: None, ..allocation() };
+    let empty_range = RangeComparisonData {
+        items: vec![],
+        ..range_comparison()
+    };
+    let empty_pareto = ParetoData {
+        front: vec![],
+        dominated: vec![],
+        chosen: None,
+        ..pareto()
+    };
+    let one_pareto = ParetoData {
+        front: vec![(1.0, 1.0)],
+        dominated: vec![],
+        chosen: Some(ChosenDesign {
+            x: 1.0,
+            y: 1.0,
+            label: "c".into(),
+        }),
+        ..pareto()
+    };
+    let empty_alloc = AllocationData {
+        categories: vec![],
+        series: vec![],
+        reference: None,
+        ..allocation()
+    };
     let zero_alloc = AllocationData {
         categories: vec!["a".into()],
-        series: vec![BarSeries { label: "s".into(), values: vec![0.0] }],
+        series: vec![BarSeries {
+            label: "s".into(),
+            values: vec![0.0],
+        }],
         reference: None,
         ..allocation()
     };
     let neg_alloc = AllocationData {
         categories: vec!["a".into(), "b".into()],
-        series: vec![BarSeries { label: "s".into(), values: vec![-3.0, -1.0] }],
+        series: vec![BarSeries {
+            label: "s".into(),
+            values: vec![-3.0, -1.0],
+        }],
         reference: None,
         ..allocation()
     };
@@ -260,11 +370,17 @@ fn nan_is_a_typed_error_naming_the_series() {
 
     let mut p = pareto();
     p.front[0].1 = f64::NAN;
-    assert!(matches!(render_svg(&FigureKind::Pareto(p), (800, 500)), Err(ReportError::NonFinite { .. })));
+    assert!(matches!(
+        render_svg(&FigureKind::Pareto(p), (800, 500)),
+        Err(ReportError::NonFinite { .. })
+    ));
 
     let mut a = allocation();
     a.series[1].values.pop();
-    assert!(matches!(render_svg(&FigureKind::Allocation(a), (800, 500)), Err(ReportError::LengthMismatch { .. })));
+    assert!(matches!(
+        render_svg(&FigureKind::Allocation(a), (800, 500)),
+        Err(ReportError::LengthMismatch { .. })
+    ));
 }
 
 #[test]
@@ -272,6 +388,9 @@ fn no_system_font_stack_is_linked() {
     // plotters is built without `ttf`, so font-kit (system font lookup) is not in the tree.
     // The same check on the command line: `cargo tree -i font-kit` must find nothing.
     let lock = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/Cargo.lock")).unwrap();
-    assert!(!lock.contains("name = \"font-kit\""), "font-kit is in Cargo.lock");
+    assert!(
+        !lock.contains("name = \"font-kit\""),
+        "font-kit is in Cargo.lock"
+    );
     assert!(!lock.contains("name = \"yeslogic-fontconfig-sys\""));
 }

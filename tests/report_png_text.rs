@@ -47,16 +47,28 @@ fn png_titles_are_real_glyphs() {
     let b = with_title("Pareto front: cost vs limit");
     let ia = ink(&a);
     let ib = ink(&b);
-    assert!(ink(&blank).is_empty(), "title strip should be empty without a title");
+    assert!(
+        ink(&blank).is_empty(),
+        "title strip should be empty without a title"
+    );
     assert!(ia.len() > 800, "title has too little ink: {}", ia.len());
 
     // Glyph-like: the ink's bounding box is far from filled (letters have holes and gaps),
     // and the strip has many separate runs of ink along a row (one per letter stroke).
-    let (x0, x1) = (ia.iter().map(|p| p.0).min().unwrap(), ia.iter().map(|p| p.0).max().unwrap());
-    let (y0, y1) = (ia.iter().map(|p| p.1).min().unwrap(), ia.iter().map(|p| p.1).max().unwrap());
+    let (x0, x1) = (
+        ia.iter().map(|p| p.0).min().unwrap(),
+        ia.iter().map(|p| p.0).max().unwrap(),
+    );
+    let (y0, y1) = (
+        ia.iter().map(|p| p.1).min().unwrap(),
+        ia.iter().map(|p| p.1).max().unwrap(),
+    );
     let bbox = ((x1 - x0 + 1) * (y1 - y0 + 1)) as usize;
     let fill = ia.len() as f64 / bbox as f64;
-    assert!(fill < 0.6, "ink fills {fill:.2} of its box: a box, not text");
+    assert!(
+        fill < 0.6,
+        "ink fills {fill:.2} of its box: a box, not text"
+    );
     assert!(x1 - x0 > 300, "title ink only {} px wide", x1 - x0);
     let mid = (y0 + y1) / 2;
     let mut runs = 0;
@@ -70,7 +82,10 @@ fn png_titles_are_real_glyphs() {
         inside = dark;
     }
     eprintln!("title ink: {} px, fill {fill:.2}, {runs} runs", ia.len());
-    assert!(runs >= 15, "only {runs} ink runs across the title: not glyphs");
+    assert!(
+        runs >= 15,
+        "only {runs} ink runs across the title: not glyphs"
+    );
 
     // Different strings, different ink.
     assert_ne!(ia, ib, "two different titles rendered identically");

@@ -124,7 +124,10 @@ pub fn decimate_band(
     let mut lo = Vec::with_capacity(2 * bs.len());
     let mut hi = Vec::with_capacity(2 * bs.len());
     for r in bs {
-        let l = lower[r.clone()].iter().copied().fold(f64::INFINITY, f64::min);
+        let l = lower[r.clone()]
+            .iter()
+            .copied()
+            .fold(f64::INFINITY, f64::min);
         let u = upper[r.clone()]
             .iter()
             .copied()

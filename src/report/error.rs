@@ -52,7 +52,9 @@ pub enum ReportError {
         source: Box<ReportError>,
     },
     /// A file name given for an output file is not a plain, safe name.
-    #[error("invalid output file name '{0}' (use letters, digits, '_', '-', '.'; no path separators)")]
+    #[error(
+        "invalid output file name '{0}' (use letters, digits, '_', '-', '.'; no path separators)"
+    )]
     InvalidName(String),
     /// Two output files would have the same name.
     #[error("duplicate output file name '{0}'")]
@@ -82,7 +84,11 @@ impl ReportError {
         }
     }
 
-    pub(crate) fn io(action: &'static str, path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+    pub(crate) fn io(
+        action: &'static str,
+        path: impl Into<PathBuf>,
+        source: std::io::Error,
+    ) -> Self {
         ReportError::Io {
             action,
             path: path.into(),

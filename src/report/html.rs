@@ -312,10 +312,16 @@ fn safe_svg(svg: &str) -> Option<&str> {
             .chars()
             .take_while(|c| c.is_ascii_alphanumeric() || *c == ':' || *c == '-')
             .collect();
-        if matches!(name.as_str(), "script" | "foreignobject" | "iframe" | "image" | "use") {
+        if matches!(
+            name.as_str(),
+            "script" | "foreignobject" | "iframe" | "image" | "use"
+        ) {
             return None;
         }
-        let attrs: Vec<&str> = tag.split(|c: char| c.is_ascii_whitespace()).skip(1).collect();
+        let attrs: Vec<&str> = tag
+            .split(|c: char| c.is_ascii_whitespace())
+            .skip(1)
+            .collect();
         for a in attrs {
             let key = a.split('=').next().unwrap_or("");
             let value = a.split_once('=').map_or("", |(_, v)| v);
@@ -332,13 +338,21 @@ fn safe_svg(svg: &str) -> Option<&str> {
 
 fn anchor(name: &str) -> String {
     name.chars()
-        .map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '_' { c } else { '-' })
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
+                c
+            } else {
+                '-'
+            }
+        })
         .collect()
 }
 
 /// Build the HTML page.
 pub fn render_html(report: &Report) -> String {
-    let mut h = String::with_capacity(64 * 1024 + report.figures.iter().map(|f| f.svg.len()).sum::<usize>());
+    let mut h = String::with_capacity(
+        64 * 1024 + report.figures.iter().map(|f| f.svg.len()).sum::<usize>(),
+    );
     let title = escape(&report.title);
     // Writing to a String cannot fail; ignore the fmt::Result of write!.
     let _ = write!(

@@ -48,10 +48,10 @@ pub use csv::{envelope_csv, table_csv, time_history_csv};
 pub use error::ReportError;
 pub use figures::{
     draw_allocation, draw_bounds_vs_rate, draw_figure, draw_pareto, draw_range_comparison,
-    draw_time_history, draw_tornado, draw_validation, AllocationData, BarSeries,
-    BoundsVsRateData, ChosenDesign, Figure, FigureKind, ParetoData, RangeComparisonData,
-    RangeItem, RateBand, ReferenceLine, ReferenceSeries, ReferenceStyle, TimeHistoryData,
-    TornadoBar, TornadoData, ValidationData, ValidationPanel,
+    draw_time_history, draw_tornado, draw_validation, AllocationData, BarSeries, BoundsVsRateData,
+    ChosenDesign, Figure, FigureKind, ParetoData, RangeComparisonData, RangeItem, RateBand,
+    ReferenceLine, ReferenceSeries, ReferenceStyle, TimeHistoryData, TornadoBar, TornadoData,
+    ValidationData, ValidationPanel,
 };
 pub use fonts::ensure_fonts;
 pub use html::{
@@ -60,7 +60,6 @@ pub use html::{
 };
 pub use numfmt::format_sig;
 pub use output::{
-    write_folder_atomically, write_report_folder, CsvFile, ReportBundle, ResultsJson,
-    WrittenReport,
+    write_folder_atomically, write_report_folder, CsvFile, ReportBundle, ResultsJson, WrittenReport,
 };
 pub use render::{render, render_png, render_svg, RenderedFigure};

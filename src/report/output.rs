@@ -103,7 +103,10 @@ fn write_file(dir: &Path, name: &str, bytes: &[u8]) -> Result<(), ReportError> {
 }
 
 /// Files produced one at a time into the temporary folder.
-type Producer<'a> = Box<dyn FnMut(&mut dyn FnMut(&str, &[u8]) -> Result<(), ReportError>) -> Result<(), ReportError> + 'a>;
+type Producer<'a> = Box<
+    dyn FnMut(&mut dyn FnMut(&str, &[u8]) -> Result<(), ReportError>) -> Result<(), ReportError>
+        + 'a,
+>;
 
 /// Write `files` (name, bytes) into `target` atomically (see the module docs).
 pub fn write_folder_atomically(

@@ -10,8 +10,14 @@ pub fn time_history() -> TimeHistoryData {
         .iter()
         .map(|&t| 1500.0 + 180.0 * (2.0 * std::f64::consts::PI * 1250.0 * t).sin())
         .collect();
-    let lower: Vec<f64> = nominal.iter().map(|v| v - 60.0 - 0.05 * (v - 1500.0).abs()).collect();
-    let upper: Vec<f64> = nominal.iter().map(|v| v + 70.0 + 0.08 * (v - 1500.0).abs()).collect();
+    let lower: Vec<f64> = nominal
+        .iter()
+        .map(|v| v - 60.0 - 0.05 * (v - 1500.0).abs())
+        .collect();
+    let upper: Vec<f64> = nominal
+        .iter()
+        .map(|v| v + 70.0 + 0.08 * (v - 1500.0).abs())
+        .collect();
     let mut d = TimeHistoryData::new(
         "Dynamic mesh force, 5 % deviation rate",
         "Mesh force F_m [N]",
@@ -22,7 +28,12 @@ pub fn time_history() -> TimeHistoryData {
     );
     d.references.push(ReferenceSeries::markers(
         "Song et al. 2025, Fig. 6 (digitised)",
-        vec![(0.0002, 1780.0), (0.0006, 1260.0), (0.001, 1760.0), (0.0014, 1240.0)],
+        vec![
+            (0.0002, 1780.0),
+            (0.0006, 1260.0),
+            (0.001, 1760.0),
+            (0.0014, 1240.0),
+        ],
     ));
     d
 }
@@ -55,12 +66,36 @@ pub fn tornado() -> TornadoData {
         x_label: "RMS transmission error [µm]".into(),
         nominal: 4.2,
         bars: vec![
-            TornadoBar { name: "Half backlash b [µm]".into(), low: 4.0, high: 4.5 },
-            TornadoBar { name: "Mesh stiffness k_m [N/m]".into(), low: 3.1, high: 5.6 },
-            TornadoBar { name: "Bearing clearance c_b [µm]".into(), low: 4.1, high: 4.25 },
-            TornadoBar { name: "Eccentricity e_p [µm]".into(), low: 3.8, high: 4.9 },
-            TornadoBar { name: "Damping ratio ζ [-]".into(), low: 4.35, high: 4.1 },
-            TornadoBar { name: "A very long parameter name that must be shortened to fit the chart".into(), low: 4.15, high: 4.27 },
+            TornadoBar {
+                name: "Half backlash b [µm]".into(),
+                low: 4.0,
+                high: 4.5,
+            },
+            TornadoBar {
+                name: "Mesh stiffness k_m [N/m]".into(),
+                low: 3.1,
+                high: 5.6,
+            },
+            TornadoBar {
+                name: "Bearing clearance c_b [µm]".into(),
+                low: 4.1,
+                high: 4.25,
+            },
+            TornadoBar {
+                name: "Eccentricity e_p [µm]".into(),
+                low: 3.8,
+                high: 4.9,
+            },
+            TornadoBar {
+                name: "Damping ratio ζ [-]".into(),
+                low: 4.35,
+                high: 4.1,
+            },
+            TornadoBar {
+                name: "A very long parameter name that must be shortened to fit the chart".into(),
+                low: 4.15,
+                high: 4.27,
+            },
         ],
         max_bars: None,
         low_label: None,
@@ -70,13 +105,20 @@ pub fn tornado() -> TornadoData {
 
 pub fn validation() -> ValidationData {
     let panel = |name: &str, unit: &str, scale: f64, noise: f64| {
-        let truth: Vec<f64> = (0..60).map(|i| scale * (1.0 + 0.3 * ((i as f64) * 0.7).sin())).collect();
+        let truth: Vec<f64> = (0..60)
+            .map(|i| scale * (1.0 + 0.3 * ((i as f64) * 0.7).sin()))
+            .collect();
         let surrogate = truth
             .iter()
             .enumerate()
             .map(|(i, t)| t + noise * scale * ((i as f64) * 1.3).cos())
             .collect();
-        ValidationPanel { output: name.into(), unit: unit.into(), truth, surrogate }
+        ValidationPanel {
+            output: name.into(),
+            unit: unit.into(),
+            truth,
+            surrogate,
+        }
     };
     ValidationData {
         title: "Chebyshev surrogate vs true model (60 Sobol points)".into(),
@@ -127,7 +169,11 @@ pub fn pareto() -> ParetoData {
         y_label: "Relative manufacturing cost [-]".into(),
         front,
         dominated,
-        chosen: Some(ChosenDesign { x: 8.0, y: 70.0, label: "Chosen: 8 µm, cost 70".into() }),
+        chosen: Some(ChosenDesign {
+            x: 8.0,
+            y: 70.0,
+            label: "Chosen: 8 µm, cost 70".into(),
+        }),
         front_label: None,
     }
 }
@@ -143,10 +189,19 @@ pub fn allocation() -> AllocationData {
             "Eccentricity e_p".into(),
         ],
         series: vec![
-            BarSeries { label: "Equal split".into(), values: vec![50.0, 50.0, 50.0, 50.0] },
-            BarSeries { label: "Allocated".into(), values: vec![82.0, 12.5, 95.0, 33.3] },
+            BarSeries {
+                label: "Equal split".into(),
+                values: vec![50.0, 50.0, 50.0, 50.0],
+            },
+            BarSeries {
+                label: "Allocated".into(),
+                values: vec![82.0, 12.5, 95.0, 33.3],
+            },
         ],
-        reference: Some(ReferenceLine { value: 100.0, label: "Allowed range".into() }),
+        reference: Some(ReferenceLine {
+            value: 100.0,
+            label: "Allowed range".into(),
+        }),
         value_digits: None,
     }
 }
@@ -154,13 +209,33 @@ pub fn allocation() -> AllocationData {
 /// One figure of each type.
 pub fn all_figures() -> Vec<Figure> {
     vec![
-        Figure::new("time_history", "Mesh force envelope.", FigureKind::TimeHistory(time_history())),
-        Figure::new("bounds_vs_rate", "Bounds vs rate.", FigureKind::BoundsVsRate(bounds_vs_rate())),
+        Figure::new(
+            "time_history",
+            "Mesh force envelope.",
+            FigureKind::TimeHistory(time_history()),
+        ),
+        Figure::new(
+            "bounds_vs_rate",
+            "Bounds vs rate.",
+            FigureKind::BoundsVsRate(bounds_vs_rate()),
+        ),
         Figure::new("tornado", "Tornado.", FigureKind::Tornado(tornado())),
-        Figure::new("validation", "Surrogate validation.", FigureKind::Validation(validation())),
-        Figure::new("range_comparison", "Bound vs brute force.", FigureKind::RangeComparison(range_comparison())),
+        Figure::new(
+            "validation",
+            "Surrogate validation.",
+            FigureKind::Validation(validation()),
+        ),
+        Figure::new(
+            "range_comparison",
+            "Bound vs brute force.",
+            FigureKind::RangeComparison(range_comparison()),
+        ),
         Figure::new("pareto", "Pareto front.", FigureKind::Pareto(pareto())),
-        Figure::new("allocation", "Allocation.", FigureKind::Allocation(allocation())),
+        Figure::new(
+            "allocation",
+            "Allocation.",
+            FigureKind::Allocation(allocation()),
+        ),
     ]
 }
 

@@ -76,7 +76,11 @@ pub fn draw_bounds_vs_rate<DB: DrawingBackend>(
     let (w, h) = area.dim_in_pixel();
     let theme = Theme::for_size(w, h);
 
-    let ref_pts = || data.references.iter().flat_map(|r| r.points.iter().copied());
+    let ref_pts = || {
+        data.references
+            .iter()
+            .flat_map(|r| r.points.iter().copied())
+    };
     let x = padded_range_with(
         data.rates.iter().copied().chain(ref_pts().map(|p| p.0)),
         0.04,
@@ -93,11 +97,14 @@ pub fn draw_bounds_vs_rate<DB: DrawingBackend>(
     // Order points by rate so lines and polygons do not zig-zag.
     let mut order: Vec<usize> = (0..data.rates.len()).collect();
     order.sort_by(|&a, &b| data.rates[a].total_cmp(&data.rates[b]));
-    let line = |v: &[f64]| -> Vec<(f64, f64)> {
-        order.iter().map(|&i| (data.rates[i], v[i])).collect()
-    };
+    let line =
+        |v: &[f64]| -> Vec<(f64, f64)> { order.iter().map(|&i| (data.rates[i], v[i])).collect() };
     let empty = data.rates.is_empty() || data.bands.is_empty();
-    let bands: Vec<&RateBand> = if empty { Vec::new() } else { data.bands.iter().collect() };
+    let bands: Vec<&RateBand> = if empty {
+        Vec::new()
+    } else {
+        data.bands.iter().collect()
+    };
 
     const MARKER_NOTE: &str = "Upper / lower bound";
     let mut labels: Vec<&str> = bands.iter().map(|b| b.label.as_str()).collect();
@@ -160,10 +167,18 @@ pub fn draw_bounds_vs_rate<DB: DrawingBackend>(
                 .map_err(draw_err)?;
         }
         chart
-            .draw_series(upper.iter().map(|&p| TriangleMarker::new(p, m + 2, c.filled())))
+            .draw_series(
+                upper
+                    .iter()
+                    .map(|&p| TriangleMarker::new(p, m + 2, c.filled())),
+            )
             .map_err(draw_err)?;
         chart
-            .draw_series(lower.iter().map(|&p| Cross::new(p, m + 1, c.stroke_width(2))))
+            .draw_series(
+                lower
+                    .iter()
+                    .map(|&p| Cross::new(p, m + 1, c.stroke_width(2))),
+            )
             .map_err(draw_err)?;
         if has_nominal {
             let nominal = line(&b.nominal);

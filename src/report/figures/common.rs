@@ -159,8 +159,12 @@ pub fn draw_category_names<DB: DrawingBackend>(
     for (name, y) in names {
         let (px, py) = chart.backend_coord(&(x0, *y));
         let dy = center_nudge::<DB>(theme.tick);
-        area.draw_text(name, &style, (px - ox - theme.px(10.0) as i32, py - oy + dy))
-            .map_err(draw_err)?;
+        area.draw_text(
+            name,
+            &style,
+            (px - ox - theme.px(10.0) as i32, py - oy + dy),
+        )
+        .map_err(draw_err)?;
     }
     Ok(())
 }
@@ -300,23 +304,22 @@ pub fn header<DB: DrawingBackend>(
             let r = [(x, y - h), (x + sw, y + h)];
             match *swatch {
                 Swatch::Box(c, a) => body.draw(&Rectangle::new(r, c.mix(a).filled())),
-                Swatch::Outline(c) => {
-                    body.draw(&Rectangle::new(r, c.stroke_width(theme.px(2.5))))
-                }
+                Swatch::Outline(c) => body.draw(&Rectangle::new(r, c.stroke_width(theme.px(2.5)))),
                 Swatch::Line(c) => body.draw(&PathElement::new(
                     vec![(x, y), (x + sw, y)],
                     c.stroke_width(theme.px(2.5)),
                 )),
-                Swatch::Dashed(c) => body.draw(&PathElement::new(
-                    vec![(x, y), (x + sw * 2 / 5, y)],
-                    c.stroke_width(theme.px(2.5)),
-                ))
-                .and_then(|_| {
-                    body.draw(&PathElement::new(
-                        vec![(x + sw * 3 / 5, y), (x + sw, y)],
+                Swatch::Dashed(c) => body
+                    .draw(&PathElement::new(
+                        vec![(x, y), (x + sw * 2 / 5, y)],
                         c.stroke_width(theme.px(2.5)),
                     ))
-                }),
+                    .and_then(|_| {
+                        body.draw(&PathElement::new(
+                            vec![(x + sw * 3 / 5, y), (x + sw, y)],
+                            c.stroke_width(theme.px(2.5)),
+                        ))
+                    }),
             }
             .map_err(draw_err)?;
             let dy = center_nudge::<DB>(theme.legend);

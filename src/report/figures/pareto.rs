@@ -110,11 +110,13 @@ pub fn draw_pareto<DB: DrawingBackend>(
     let grey = RGBColor(150, 150, 150);
     if !data.dominated.is_empty() {
         chart
-            .draw_series(
-                data.dominated
-                    .iter()
-                    .map(|&p| Circle::new(p, theme.marker.saturating_sub(1).max(2), grey.mix(0.6).filled())),
-            )
+            .draw_series(data.dominated.iter().map(|&p| {
+                Circle::new(
+                    p,
+                    theme.marker.saturating_sub(1).max(2),
+                    grey.mix(0.6).filled(),
+                )
+            }))
             .map_err(draw_err)?
             .label("Other designs")
             .legend(legend_marker(grey, theme.marker, &theme));
@@ -122,10 +124,17 @@ pub fn draw_pareto<DB: DrawingBackend>(
     let c = color(0);
     if !data.front.is_empty() {
         chart
-            .draw_series(LineSeries::new(front.iter().copied(), c.stroke_width(theme.line)))
+            .draw_series(LineSeries::new(
+                front.iter().copied(),
+                c.stroke_width(theme.line),
+            ))
             .map_err(draw_err)?;
         chart
-            .draw_series(front.iter().map(|&p| Circle::new(p, theme.marker + 1, c.filled())))
+            .draw_series(
+                front
+                    .iter()
+                    .map(|&p| Circle::new(p, theme.marker + 1, c.filled())),
+            )
             .map_err(draw_err)?
             .label(front_label)
             .legend(legend_marker(c, theme.marker + 1, &theme));

@@ -47,10 +47,7 @@ impl RangeComparisonData {
     /// Check finiteness; errors name the row.
     pub fn validate(&self) -> Result<(), ReportError> {
         for it in &self.items {
-            check_finite(
-                &format!("{} bound", it.name),
-                &[it.bound.0, it.bound.1],
-            )?;
+            check_finite(&format!("{} bound", it.name), &[it.bound.0, it.bound.1])?;
             check_finite(
                 &format!("{} reference", it.name),
                 &[it.reference.0, it.reference.1],
@@ -140,7 +137,10 @@ pub fn draw_range_comparison<DB: DrawingBackend>(
     let rect = |y0: f64, y1: f64, (a, b): (f64, f64)| [(a.min(b), y0), (a.max(b), y1)];
     chart
         .draw_series(data.items.iter().enumerate().map(|(i, it)| {
-            Rectangle::new(rect(row(i) + 0.02, row(i) + 0.36, it.bound), bc.mix(0.55).filled())
+            Rectangle::new(
+                rect(row(i) + 0.02, row(i) + 0.36, it.bound),
+                bc.mix(0.55).filled(),
+            )
         }))
         .map_err(draw_err)?;
     chart

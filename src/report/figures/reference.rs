@@ -75,9 +75,7 @@ pub fn draw_references<'a, DB: DrawingBackend + 'a>(
                     )
                     .map_err(draw_err)?
                     .label(r.label.as_str())
-                    .legend(move |(x, y)| {
-                        Cross::new((x + 12, y), m + 1, c.stroke_width(2))
-                    });
+                    .legend(move |(x, y)| Cross::new((x + 12, y), m + 1, c.stroke_width(2)));
             }
             ReferenceStyle::Dashed => {
                 chart

@@ -95,8 +95,14 @@ pub fn draw_time_history<DB: DrawingBackend>(
     let (w, h) = area.dim_in_pixel();
     let theme = Theme::for_size(w, h);
 
-    let ref_x = data.references.iter().flat_map(|r| r.points.iter().map(|p| p.0));
-    let ref_y = data.references.iter().flat_map(|r| r.points.iter().map(|p| p.1));
+    let ref_x = data
+        .references
+        .iter()
+        .flat_map(|r| r.points.iter().map(|p| p.0));
+    let ref_y = data
+        .references
+        .iter()
+        .flat_map(|r| r.points.iter().map(|p| p.1));
     let x = padded_range_with(data.t.iter().copied().chain(ref_x), 0.0);
     let y = padded_range_with(
         data.lower
@@ -112,7 +118,10 @@ pub fn draw_time_history<DB: DrawingBackend>(
     let sample = (0..data.t.len())
         .step_by(step)
         .flat_map(|i| [(data.t[i], data.upper[i]), (data.t[i], data.lower[i])]);
-    let refs = data.references.iter().flat_map(|r| r.points.iter().copied());
+    let refs = data
+        .references
+        .iter()
+        .flat_map(|r| r.points.iter().copied());
     let env_label = data.envelope_label.as_deref().unwrap_or("Interval bounds");
     let nom_label = data.nominal_label.as_deref().unwrap_or("Nominal");
     let mut labels = vec![env_label];

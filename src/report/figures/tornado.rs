@@ -81,8 +81,14 @@ pub fn draw_tornado<DB: DrawingBackend>(
 
     let lo_c = color(0);
     let hi_c = color(1);
-    let low_label = data.low_label.as_deref().unwrap_or("Parameter at lower limit");
-    let high_label = data.high_label.as_deref().unwrap_or("Parameter at upper limit");
+    let low_label = data
+        .low_label
+        .as_deref()
+        .unwrap_or("Parameter at lower limit");
+    let high_label = data
+        .high_label
+        .as_deref()
+        .unwrap_or("Parameter at upper limit");
     let nominal_label = format!("Nominal = {}", format_sig(data.nominal, 4));
     let body = header(
         area,
@@ -123,14 +129,10 @@ pub fn draw_tornado<DB: DrawingBackend>(
     let row = |i: usize| (n - 1 - i) as f64;
     let seg = |i: usize, v: f64| [(data.nominal, row(i) - half), (v, row(i) + half)];
     chart
-        .draw_series(
-            (0..n).map(|i| Rectangle::new(seg(i, bars[i].low), lo_c.mix(0.85).filled())),
-        )
+        .draw_series((0..n).map(|i| Rectangle::new(seg(i, bars[i].low), lo_c.mix(0.85).filled())))
         .map_err(draw_err)?;
     chart
-        .draw_series(
-            (0..n).map(|i| Rectangle::new(seg(i, bars[i].high), hi_c.mix(0.85).filled())),
-        )
+        .draw_series((0..n).map(|i| Rectangle::new(seg(i, bars[i].high), hi_c.mix(0.85).filled())))
         .map_err(draw_err)?;
     let yr = chart.y_range();
     chart

@@ -119,10 +119,7 @@ pub fn draw_validation<DB: DrawingBackend>(
     let (rows, cols) = grid(data.panels.len());
     let cells = body.split_evenly((rows, cols));
     let (pw, ph) = cells[0].dim_in_pixel();
-    let mut pt = Theme::for_size(
-        (pw as f64 * 1.5) as u32,
-        (ph as f64 * 1.5) as u32,
-    );
+    let mut pt = Theme::for_size((pw as f64 * 1.5) as u32, (ph as f64 * 1.5) as u32);
     if pt.scale > theme.scale {
         pt = theme;
     }
@@ -150,7 +147,11 @@ pub fn draw_validation<DB: DrawingBackend>(
             stats.push(format!("R² = {}", format_sig(r2, 4)));
         }
         if let Some(e) = p.max_abs_error() {
-            let unit = if p.unit.is_empty() { String::new() } else { format!(" {}", p.unit) };
+            let unit = if p.unit.is_empty() {
+                String::new()
+            } else {
+                format!(" {}", p.unit)
+            };
             stats.push(format!("max |err| = {}{unit}", format_sig(e, 3)));
         }
         let title = if stats.is_empty() {
