@@ -394,3 +394,53 @@ fn no_system_font_stack_is_linked() {
     );
     assert!(!lock.contains("name = \"yeslogic-fontconfig-sys\""));
 }
+
+#[test]
+fn extreme_magnitudes_do_not_hang_or_panic() {
+    let cases = [
+        (vec![-1e308, 1e308], "huge"),
+        (vec![1e-300, 2e-300], "tiny"),
+        (vec![1e15, 1e15 + 1.0], "offset"),
+        (vec![f64::MAX, f64::MAX], "max"),
+        (vec![-1e250, 1e250], "beyond limit"),
+        (vec![1e199, 1.5e199], "near limit"),
+    ];
+    for (v, what) in cases {
+        let th = TimeHistoryData::new(what, "y", vec![0.0, 1.0], v.clone(), v.clone(), v.clone());
+        let kind = FigureKind::TimeHistory(th);
+        // Either a drawing or a typed error; never a panic or a hang.
+        match render_svg(&kind, (600, 400)) {
+            Ok(svg) => {
+                parse(&svg);
+                render_png(&kind, (600, 400)).unwrap();
+            }
+            Err(e) => {
+                assert!(matches!(e, ReportError::InvalidData(_)), "{what}: {e}");
+                assert!(
+                    ["huge", "max", "beyond limit"].contains(&what),
+                    "{what}: {e}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn long_series_are_decimated_conservatively() {
+    let n = 200_000;
+    let t: Vec<f64> = (0..n).map(|i| i as f64 * 1e-5).collect();
+    let nominal: Vec<f64> = t.iter().map(|t| (t * 3000.0).sin()).collect();
+    let mut upper: Vec<f64> = nominal.iter().map(|v| v + 0.2).collect();
+    upper[123_457] = 5.0; // one spike must survive decimation
+    let lower: Vec<f64> = nominal.iter().map(|v| v - 0.2).collect();
+    let kind = FigureKind::TimeHistory(TimeHistoryData::new(
+        "Long", "y [N]", t, lower, nominal, upper,
+    ));
+    let svg = render_svg(&kind, (1200, 800)).unwrap();
+    assert!(svg.len() < 600_000, "SVG of {} bytes", svg.len());
+    // The y axis reaches the spike.
+    let t = texts(&parse(&svg));
+    assert!(t.iter().any(|s| s == "5"), "{t:?}");
+    let png = render_png(&kind, (1200, 800)).unwrap();
+    dump("long_series.png", &png);
+}

@@ -387,7 +387,7 @@ pub fn render_html(report: &Report) -> String {
     if nav.len() > 1 {
         h.push_str("<nav>");
         for (id, label) in &nav {
-            let _ = write!(h, "<a href=\"#{id}\">{label}</a>");
+            let _ = write!(h, "<a href=\"#{id}\">{}</a>", escape(label));
         }
         h.push_str("</nav>\n");
     }

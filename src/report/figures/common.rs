@@ -3,6 +3,7 @@
 
 use std::ops::Range;
 
+use plotters::chart::SeriesAnno;
 use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -37,6 +38,8 @@ pub fn xy_chart<'a, DB: DrawingBackend>(
     theme: &Theme,
     axes: &Axes<'_>,
 ) -> Result<ChartContext<'a, DB, Xy>, ReportError> {
+    check_range("x", &axes.x)?;
+    check_range("y", &axes.y)?;
     area.fill(&WHITE).map_err(draw_err)?;
     let x_span = axes.x.end - axes.x.start;
     let y_span = axes.y.end - axes.y.start;
@@ -92,6 +95,28 @@ pub fn xy_chart<'a, DB: DrawingBackend>(
     }
     mesh.draw().map_err(draw_err)?;
     Ok(chart)
+}
+
+/// Largest magnitude an axis may reach; beyond it plotters' tick search does not terminate
+/// (spans overflow to infinity). Far outside any engineering quantity in SI units.
+pub const MAX_AXIS_MAGNITUDE: f64 = 1e200;
+
+/// Reject axis ranges plotters cannot draw: non-finite, empty, or beyond
+/// [`MAX_AXIS_MAGNITUDE`].
+pub fn check_range(axis: &str, r: &Range<f64>) -> Result<(), ReportError> {
+    let ok = r.start.is_finite()
+        && r.end.is_finite()
+        && r.end > r.start
+        && (r.end - r.start).is_finite()
+        && r.start.abs().max(r.end.abs()) <= MAX_AXIS_MAGNITUDE;
+    if ok {
+        Ok(())
+    } else {
+        Err(ReportError::InvalidData(format!(
+            "{axis} axis range {}..{} cannot be drawn (values beyond ±{MAX_AXIS_MAGNITUDE:e}?)",
+            r.start, r.end
+        )))
+    }
 }
 
 /// Size of `text` in `style` on `area`.
@@ -407,4 +432,51 @@ pub fn center_nudge<DB: DrawingBackend>(size: f64) -> i32 {
     } else {
         0
     }
+}
+
+/// Whether `DB` is plotters' bitmap backend (whose wide-line rasteriser needs help).
+fn is_bitmap<DB: DrawingBackend>() -> bool {
+    std::any::type_name::<DB>().contains("BitMapBackend")
+}
+
+/// Draw a polyline in chart coordinates; returns the series annotation for legends.
+///
+/// On the SVG backend this is one `<polyline>`. plotters' bitmap rasteriser turns a wide
+/// polyline into one polygon with mitred joins whose inner side is not capped, so a zig-zag
+/// (a dense or decimated signal) throws spikes across the figure, and two consecutive points
+/// on the same pixel give NaN vertices. On bitmaps we therefore draw each segment on its own
+/// (a segment's polygon is a plain rectangle), skip zero-length ones, and round the joins
+/// with small discs.
+pub fn draw_polyline<'a, 'c, DB: DrawingBackend + 'a>(
+    chart: &'c mut ChartContext<'a, DB, Xy>,
+    points: &[(f64, f64)],
+    color: RGBColor,
+    width: u32,
+) -> Result<&'c mut SeriesAnno<'a, DB>, ReportError> {
+    if width <= 1 || !is_bitmap::<DB>() {
+        return chart
+            .draw_series(LineSeries::new(
+                points.iter().copied(),
+                color.stroke_width(width),
+            ))
+            .map_err(draw_err);
+    }
+    let px: Vec<(i32, i32)> = points.iter().map(|p| chart.backend_coord(p)).collect();
+    let mut segments = Vec::with_capacity(points.len());
+    let mut joints = Vec::with_capacity(points.len());
+    let mut last = 0;
+    for i in 1..points.len() {
+        if px[i] != px[last] {
+            segments.push(PathElement::new(
+                vec![points[last], points[i]],
+                color.stroke_width(width),
+            ));
+            if width >= 3 {
+                joints.push(Circle::new(points[i], width / 2, color.filled()));
+            }
+            last = i;
+        }
+    }
+    chart.draw_series(joints).map_err(draw_err)?;
+    chart.draw_series(segments).map_err(draw_err)
 }

@@ -3,7 +3,7 @@
 use plotters::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::common::{legend_line, legend_marker, Xy};
+use super::common::{draw_polyline, legend_line, legend_marker, Xy};
 use crate::report::data::check_finite_points;
 use crate::report::error::{draw_err, ReportError};
 use crate::report::style::Theme;
@@ -90,12 +90,7 @@ pub fn draw_references<'a, DB: DrawingBackend + 'a>(
                     .legend(legend_line(c, theme.line, theme));
             }
             ReferenceStyle::LineMarkers => {
-                chart
-                    .draw_series(LineSeries::new(
-                        r.points.iter().copied(),
-                        c.stroke_width(theme.line),
-                    ))
-                    .map_err(draw_err)?;
+                draw_polyline(chart, &r.points, c, theme.line)?;
                 chart
                     .draw_series(r.points.iter().map(|&p| Circle::new(p, m, c.filled())))
                     .map_err(draw_err)?

@@ -5,7 +5,7 @@ use plotters::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::common::{
-    draw_legend, draw_no_data, legend_box, legend_line, legend_room, xy_chart, Axes,
+    draw_legend, draw_no_data, draw_polyline, legend_box, legend_line, legend_room, xy_chart, Axes,
 };
 use super::reference::{check_references, draw_references, ReferenceSeries};
 use crate::report::data::{
@@ -160,18 +160,12 @@ pub fn draw_time_history<DB: DrawingBackend>(
             .label(env_label)
             .legend(legend_box(band, 0.35, &theme));
         for ys in [&hi, &lo] {
-            chart
-                .draw_series(LineSeries::new(
-                    tt.iter().copied().zip(ys.iter().copied()),
-                    band.stroke_width(theme.px(1.5)),
-                ))
-                .map_err(draw_err)?;
+            let pts: Vec<(f64, f64)> = tt.iter().copied().zip(ys.iter().copied()).collect();
+            draw_polyline(&mut chart, &pts, band, theme.px(1.5))?;
         }
         if !data.nominal.is_empty() {
             let nominal = decimate_line(&data.t, &data.nominal, buckets);
-            chart
-                .draw_series(LineSeries::new(nominal, INK.stroke_width(theme.line)))
-                .map_err(draw_err)?
+            draw_polyline(&mut chart, &nominal, INK, theme.line)?
                 .label(nom_label)
                 .legend(legend_line(INK, theme.line, &theme));
         }
