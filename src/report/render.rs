@@ -75,3 +75,13 @@ pub fn render(figure: &Figure) -> Result<RenderedFigure, ReportError> {
         size: figure.size,
     })
 }
+
+impl From<&RenderedFigure> for super::html::FigureEmbed {
+    fn from(r: &RenderedFigure) -> Self {
+        super::html::FigureEmbed {
+            name: r.name.clone(),
+            caption: r.caption.clone(),
+            svg: r.svg.clone(),
+        }
+    }
+}

@@ -2,9 +2,9 @@
 //!
 //! Every `draw_*` function is generic over the plotters backend, takes a
 //! `&DrawingArea<DB, Shift>` and plain data, validates the data first (a NaN is a
-//! [`ReportError::NonFinite`](crate::report::ReportError::NonFinite) naming the series), pads
+//! [`NonFinite`](crate::report::ReportError::NonFinite) error naming the series), pads
 //! degenerate axis ranges, and returns drawing failures as errors. [`Figure`] bundles a figure's
-//! data with its file name, caption and pixel size for [`render`](crate::report::render).
+//! data with its file name, caption and pixel size for [`render`](crate::report::render()).
 
 use plotters::coord::Shift;
 use plotters::prelude::*;

@@ -20,12 +20,12 @@ use crate::report::style::{color, Theme, INK};
 pub struct TimeHistoryData {
     /// Figure title.
     pub title: String,
-    /// y-axis description with unit, e.g. "Dynamic mesh force [N]".
+    /// y-axis description with unit, e.g. `"Dynamic mesh force [N]"`.
     pub y_label: String,
-    /// x-axis description; `None` gives "Time t [s]".
+    /// x-axis description; `None` gives `"Time t [s]"`.
     #[serde(default)]
     pub x_label: Option<String>,
-    /// Time stamps [s].
+    /// Time stamps in seconds.
     pub t: Vec<f64>,
     /// Lower bound at each time (same length as `t`).
     pub lower: Vec<f64>,

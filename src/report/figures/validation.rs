@@ -144,7 +144,13 @@ pub fn draw_validation<DB: DrawingBackend>(
         let r = padded_range(p.truth.iter().chain(&p.surrogate).copied());
         let mut stats = Vec::new();
         if let Some(r2) = p.r_squared() {
-            stats.push(format!("R² = {}", format_sig(r2, 4)));
+            // Enough digits to show 1 − R² to two significant digits (0.99996, not 1.000).
+            let sig = if r2 < 1.0 && r2 > 0.0 {
+                ((-(1.0 - r2).log10()).ceil() as usize + 1).clamp(4, 10)
+            } else {
+                4
+            };
+            stats.push(format!("R² = {}", format_sig(r2, sig)));
         }
         if let Some(e) = p.max_abs_error() {
             let unit = if p.unit.is_empty() {
