@@ -187,6 +187,12 @@ fn png_size_follows_the_figure_spec() {
     let r = render(&fig).unwrap();
     let img = image::load_from_memory(&r.png).unwrap();
     assert_eq!((img.width(), img.height()), (640, 400));
+    dump("small_tornado.png", &r.png);
+    let small = render(
+        &Figure::new("s", "", FigureKind::BoundsVsRate(bounds_vs_rate())).with_size(640, 400),
+    )
+    .unwrap();
+    dump("small_rate.png", &small.png);
     assert!(
         render(&Figure::new("x", "", FigureKind::Tornado(tornado())).with_size(0, 10)).is_err()
     );

@@ -138,6 +138,13 @@ pub fn draw_bounds_vs_rate<DB: DrawingBackend>(
 
     let m = theme.marker;
     let lw = theme.px(24.0) as i32;
+    let (bh, dot, tri, cross, stroke) = (
+        theme.px(7.0) as i32,
+        theme.px(4.0),
+        theme.px(6.0),
+        theme.px(5.0),
+        theme.px(3.0),
+    );
     for (k, b) in bands.iter().enumerate() {
         let c = color(k);
         let (upper, lower) = (line(&b.upper), line(&b.lower));
@@ -152,9 +159,9 @@ pub fn draw_bounds_vs_rate<DB: DrawingBackend>(
                 // The nominal line and dot are invisible for a band without nominal.
                 let nc = c.mix(if has_nominal { 1.0 } else { 0.0 });
                 EmptyElement::at((x, y))
-                    + Rectangle::new([(0, -7), (lw, 7)], c.mix(0.3).filled())
-                    + PathElement::new(vec![(0, 0), (lw, 0)], nc.stroke_width(3))
-                    + Circle::new((lw / 2, 0), 4, nc.filled())
+                    + Rectangle::new([(0, -bh), (lw, bh)], c.mix(0.3).filled())
+                    + PathElement::new(vec![(0, 0), (lw, 0)], nc.stroke_width(stroke))
+                    + Circle::new((lw / 2, 0), dot, nc.filled())
             });
         for bound in [&upper, &lower] {
             chart
@@ -201,8 +208,8 @@ pub fn draw_bounds_vs_rate<DB: DrawingBackend>(
             .label(MARKER_NOTE)
             .legend(move |(x, y)| {
                 EmptyElement::at((x, y))
-                    + TriangleMarker::new((lw / 4, -1), 6, grey.filled())
-                    + Cross::new((3 * lw / 4, 0), 5, grey.stroke_width(2))
+                    + TriangleMarker::new((lw / 4, -1), tri, grey.filled())
+                    + Cross::new((3 * lw / 4, 0), cross, grey.stroke_width(2))
             });
     }
     let nb = bands.len();

@@ -65,6 +65,7 @@ pub fn draw_references<'a, DB: DrawingBackend + 'a>(
         }
         let c = colors(i);
         let m = theme.marker + 1;
+        let dx = theme.px(12.0) as i32;
         match r.style {
             ReferenceStyle::Markers => {
                 chart
@@ -75,7 +76,7 @@ pub fn draw_references<'a, DB: DrawingBackend + 'a>(
                     )
                     .map_err(draw_err)?
                     .label(r.label.as_str())
-                    .legend(move |(x, y)| Cross::new((x + 12, y), m + 1, c.stroke_width(2)));
+                    .legend(move |(x, y)| Cross::new((x + dx, y), m + 1, c.stroke_width(2)));
             }
             ReferenceStyle::Dashed => {
                 chart
