@@ -129,12 +129,15 @@ fn validation_has_a_panel_per_output_with_fit_stats() {
     let t = texts(&doc);
     for p in &d.panels {
         assert!(
-            t.iter()
-                .any(|s| s.starts_with(&p.output) && s.contains("R² =")),
+            t.iter().any(|s| s == &p.output),
             "panel title of {} missing: {t:?}",
             p.output
         );
     }
+    let stats = t
+        .iter()
+        .filter(|s| s.starts_with("R² = ") && s.contains("max |err| = "));
+    assert_eq!(stats.count(), d.panels.len(), "{t:?}");
     assert!(t.iter().any(|s| s == "True model [µm]"));
     // One marker per sample.
     let n: usize = d.panels.iter().map(|p| p.truth.len()).sum();
@@ -148,7 +151,8 @@ fn range_comparison_flags_a_bound_that_misses() {
     let t = texts(&parse(&svg));
     assert!(t.iter().any(|s| s == "Bound misses part of sampled range"));
     let mut ok = range_comparison();
-    ok.items[2].reference = (1405.0, 1595.0);
+    // A miss of 0.01 % of the sampled width is noise, not a finding.
+    ok.items[2].reference = (1402.0 - 0.019, 1595.0);
     let svg = render_svg(&FigureKind::RangeComparison(ok), (1200, 800)).unwrap();
     let t = texts(&parse(&svg));
     assert!(!t.iter().any(|s| s == "Bound misses part of sampled range"));

@@ -226,6 +226,11 @@ pub fn all_figures() -> Vec<Figure> {
             FigureKind::Validation(validation()),
         ),
         Figure::new(
+            "validation_six",
+            "Six outputs.",
+            FigureKind::Validation(validation_six()),
+        ),
+        Figure::new(
             "range_comparison",
             "Bound vs brute force.",
             FigureKind::RangeComparison(range_comparison()),
@@ -244,5 +249,37 @@ pub fn dump(name: &str, bytes: &[u8]) {
     if let Ok(dir) = std::env::var("REPORT_DUMP_DIR") {
         std::fs::create_dir_all(&dir).unwrap();
         std::fs::write(std::path::Path::new(&dir).join(name), bytes).unwrap();
+    }
+}
+
+/// Six outputs with long names and tiny relative spreads (as real studies give).
+pub fn validation_six() -> ValidationData {
+    let names = [
+        ("centre_distance_mean_mm", "mm", 200.09, 0.008),
+        ("pressure_angle_mean_deg", "deg", 20.076, 0.006),
+        ("deflection_angle_mean_deg", "deg", 0.038, 0.003),
+        ("half_backlash_mean_um", "µm", 83.3, 2.8),
+        ("bearing_clearance_mean_um", "µm", 100.3, 12.0),
+        ("dte_p2p_um", "µm", 26.95, 0.15),
+    ];
+    ValidationData {
+        title: "Surrogate vs true model, 1000 rpm".into(),
+        panels: names
+            .iter()
+            .map(|&(n, u, c, h)| {
+                let truth: Vec<f64> = (0..9).map(|i| c - h + 2.0 * h * i as f64 / 8.0).collect();
+                let surrogate = truth
+                    .iter()
+                    .enumerate()
+                    .map(|(i, t)| t + h * 1e-5 * (i as f64).sin())
+                    .collect();
+                ValidationPanel {
+                    output: n.into(),
+                    unit: u.into(),
+                    truth,
+                    surrogate,
+                }
+            })
+            .collect(),
     }
 }

@@ -62,6 +62,25 @@ pub fn xy_chart<'a, DB: DrawingBackend>(
     let tick_h = text_size(area, "0", &tick_style)?.1;
     let x_area = tick_h + desc_h + theme.px(30.0);
 
+    // As many x labels as fit side by side (plotters picks "nice" values up to this count).
+    let plot_w = area
+        .dim_in_pixel()
+        .0
+        .saturating_sub(y_area + theme.margin + theme.px(36.0));
+    let mut x_labels = 9;
+    while x_labels > 2 {
+        let step = x_span / x_labels as f64;
+        let mut widest = 0;
+        for i in 0..=x_labels {
+            let v = axes.x.start + step * i as f64;
+            widest = widest.max(text_size(area, &format_tick(v, x_span), &tick_style)?.0);
+        }
+        if (widest + theme.px(24.0)) * x_labels as u32 <= plot_w {
+            break;
+        }
+        x_labels -= 1;
+    }
+
     let mut builder = ChartBuilder::on(area);
     builder
         .margin(theme.margin)
@@ -85,7 +104,7 @@ pub fn xy_chart<'a, DB: DrawingBackend>(
         .axis_style(INK.stroke_width(theme.px(1.5)))
         .label_style(tick_style.clone())
         .axis_desc_style(desc_style.clone())
-        .x_labels(9)
+        .x_labels(x_labels)
         .x_label_formatter(&xf)
         .x_desc(axes.x_desc);
     if axes.category_width.is_some() {

@@ -60,7 +60,12 @@ impl RangeComparisonData {
     }
 }
 
-/// Draw the comparison; bounds that do not contain the sampled range get a red outline.
+/// Relative tolerance of the "bound misses" outline: the sampled range must stick out of the
+/// bound by more than this fraction of the sampled range's width.
+pub const MISS_TOLERANCE: f64 = 1e-3;
+
+/// Draw the comparison; bounds that do not contain the sampled range (by more than
+/// [`MISS_TOLERANCE`] of its width) get a red outline.
 pub fn draw_range_comparison<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     data: &RangeComparisonData,
@@ -79,7 +84,9 @@ pub fn draw_range_comparison<DB: DrawingBackend>(
                 it.reference.0.min(it.reference.1),
                 it.reference.0.max(it.reference.1),
             );
-            rl < bl || ru > bu
+            // Misses below 0.1 % of the sampled width are round-off / fit noise, not a finding.
+            let tol = MISS_TOLERANCE * (ru - rl).max(f64::EPSILON * rl.abs().max(ru.abs()));
+            rl < bl - tol || ru > bu + tol
         })
         .collect();
     let mut entries = vec![

@@ -5,7 +5,9 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::common::{draw_legend, draw_no_data, legend_line, legend_marker, xy_chart, Axes};
+use super::common::{
+    draw_legend, draw_no_data, fit_text, legend_line, legend_marker, xy_chart, Axes,
+};
 use crate::report::data::{check_finite, check_len, padded_range};
 use crate::report::error::{draw_err, ReportError};
 use crate::report::fonts::ensure_fonts;
@@ -91,6 +93,20 @@ fn grid(k: usize) -> (usize, usize) {
     }
 }
 
+/// "R² = 0.99987": enough digits to show 1 − R² to two significant digits, at most 7;
+/// closer to 1 than that reads "R² > 0.999999".
+fn r_squared_text(r2: f64) -> String {
+    if r2 < 1.0 && 1.0 - r2 < 1e-6 || r2 == 1.0 {
+        return "R² > 0.999999".into();
+    }
+    let sig = if r2 > 0.0 && r2 < 1.0 {
+        ((-(1.0 - r2).log10()).ceil() as usize + 1).clamp(4, 7)
+    } else {
+        4
+    };
+    format!("R² = {}", format_sig(r2, sig))
+}
+
 fn with_unit(desc: &str, unit: &str) -> String {
     if unit.is_empty() {
         desc.to_string()
@@ -144,13 +160,7 @@ pub fn draw_validation<DB: DrawingBackend>(
         let r = padded_range(p.truth.iter().chain(&p.surrogate).copied());
         let mut stats = Vec::new();
         if let Some(r2) = p.r_squared() {
-            // Enough digits to show 1 − R² to two significant digits (0.99996, not 1.000).
-            let sig = if r2 < 1.0 && r2 > 0.0 {
-                ((-(1.0 - r2).log10()).ceil() as usize + 1).clamp(4, 10)
-            } else {
-                4
-            };
-            stats.push(format!("R² = {}", format_sig(r2, sig)));
+            stats.push(r_squared_text(r2));
         }
         if let Some(e) = p.max_abs_error() {
             let unit = if p.unit.is_empty() {
@@ -160,18 +170,24 @@ pub fn draw_validation<DB: DrawingBackend>(
             };
             stats.push(format!("max |err| = {}{unit}", format_sig(e, 3)));
         }
-        let title = if stats.is_empty() {
-            p.output.clone()
-        } else {
-            format!("{}: {}", p.output, stats.join(", "))
-        };
+        // Two title lines (output, then fit statistics), shortened to the panel width.
+        let (cw, _) = cell.dim_in_pixel();
+        let max_w = cw.saturating_sub(pt.px(20.0));
+        let name_style = pt.bold(pt.axis_desc);
+        let stats_style = pt.font(pt.tick);
+        let name = fit_text(cell, &p.output, &name_style, max_w)?;
+        let mut body = cell.titled(&name, name_style).map_err(draw_err)?;
+        if !stats.is_empty() {
+            let line = fit_text(&body, &stats.join(", "), &stats_style, max_w)?;
+            body = body.titled(&line, stats_style).map_err(draw_err)?;
+        }
         let x_desc = with_unit("True model", &p.unit);
         let y_desc = with_unit("Surrogate", &p.unit);
         let mut chart = xy_chart(
-            cell,
+            &body,
             &pt,
             &Axes {
-                title: &title,
+                title: "",
                 x_desc: &x_desc,
                 y_desc: &y_desc,
                 x: r.clone(),
