@@ -129,12 +129,15 @@ fn validation_has_a_panel_per_output_with_fit_stats() {
     let t = texts(&doc);
     for p in &d.panels {
         assert!(
-            t.iter()
-                .any(|s| s.starts_with(&p.output) && s.contains("R² =")),
+            t.iter().any(|s| s == &p.output),
             "panel title of {} missing: {t:?}",
             p.output
         );
     }
+    let stats = t
+        .iter()
+        .filter(|s| s.starts_with("R² = ") && s.contains("max |err| = "));
+    assert_eq!(stats.count(), d.panels.len(), "{t:?}");
     assert!(t.iter().any(|s| s == "True model [µm]"));
     // One marker per sample.
     let n: usize = d.panels.iter().map(|p| p.truth.len()).sum();
@@ -148,7 +151,8 @@ fn range_comparison_flags_a_bound_that_misses() {
     let t = texts(&parse(&svg));
     assert!(t.iter().any(|s| s == "Bound misses part of sampled range"));
     let mut ok = range_comparison();
-    ok.items[2].reference = (1405.0, 1595.0);
+    // A miss of 0.01 % of the sampled width is noise, not a finding.
+    ok.items[2].reference = (1402.0 - 0.019, 1595.0);
     let svg = render_svg(&FigureKind::RangeComparison(ok), (1200, 800)).unwrap();
     let t = texts(&parse(&svg));
     assert!(!t.iter().any(|s| s == "Bound misses part of sampled range"));
@@ -187,6 +191,12 @@ fn png_size_follows_the_figure_spec() {
     let r = render(&fig).unwrap();
     let img = image::load_from_memory(&r.png).unwrap();
     assert_eq!((img.width(), img.height()), (640, 400));
+    dump("small_tornado.png", &r.png);
+    let small = render(
+        &Figure::new("s", "", FigureKind::BoundsVsRate(bounds_vs_rate())).with_size(640, 400),
+    )
+    .unwrap();
+    dump("small_rate.png", &small.png);
     assert!(
         render(&Figure::new("x", "", FigureKind::Tornado(tornado())).with_size(0, 10)).is_err()
     );
@@ -393,4 +403,54 @@ fn no_system_font_stack_is_linked() {
         "font-kit is in Cargo.lock"
     );
     assert!(!lock.contains("name = \"yeslogic-fontconfig-sys\""));
+}
+
+#[test]
+fn extreme_magnitudes_do_not_hang_or_panic() {
+    let cases = [
+        (vec![-1e308, 1e308], "huge"),
+        (vec![1e-300, 2e-300], "tiny"),
+        (vec![1e15, 1e15 + 1.0], "offset"),
+        (vec![f64::MAX, f64::MAX], "max"),
+        (vec![-1e250, 1e250], "beyond limit"),
+        (vec![1e199, 1.5e199], "near limit"),
+    ];
+    for (v, what) in cases {
+        let th = TimeHistoryData::new(what, "y", vec![0.0, 1.0], v.clone(), v.clone(), v.clone());
+        let kind = FigureKind::TimeHistory(th);
+        // Either a drawing or a typed error; never a panic or a hang.
+        match render_svg(&kind, (600, 400)) {
+            Ok(svg) => {
+                parse(&svg);
+                render_png(&kind, (600, 400)).unwrap();
+            }
+            Err(e) => {
+                assert!(matches!(e, ReportError::InvalidData(_)), "{what}: {e}");
+                assert!(
+                    ["huge", "max", "beyond limit"].contains(&what),
+                    "{what}: {e}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn long_series_are_decimated_conservatively() {
+    let n = 200_000;
+    let t: Vec<f64> = (0..n).map(|i| i as f64 * 1e-5).collect();
+    let nominal: Vec<f64> = t.iter().map(|t| (t * 3000.0).sin()).collect();
+    let mut upper: Vec<f64> = nominal.iter().map(|v| v + 0.2).collect();
+    upper[123_457] = 5.0; // one spike must survive decimation
+    let lower: Vec<f64> = nominal.iter().map(|v| v - 0.2).collect();
+    let kind = FigureKind::TimeHistory(TimeHistoryData::new(
+        "Long", "y [N]", t, lower, nominal, upper,
+    ));
+    let svg = render_svg(&kind, (1200, 800)).unwrap();
+    assert!(svg.len() < 600_000, "SVG of {} bytes", svg.len());
+    // The y axis reaches the spike.
+    let t = texts(&parse(&svg));
+    assert!(t.iter().any(|s| s == "5"), "{t:?}");
+    let png = render_png(&kind, (1200, 800)).unwrap();
+    dump("long_series.png", &png);
 }
