@@ -242,3 +242,28 @@ fn enumeration_limit_is_an_error_not_a_panic() {
         other => panic!("expected TooManyCombinations, got {other:?}"),
     }
 }
+
+#[test]
+fn mixed_pareto_front_is_monotone() {
+    let limits = sweep_limits(1.35, 1.8, 10);
+    let front = pareto_front(
+        &problem(),
+        &model(),
+        "vibration",
+        &limits,
+        &AllocSettings::default(),
+    )
+    .unwrap();
+    assert!(front.monotone, "{:?}", front.violations);
+    let optimal: Vec<_> = front
+        .points
+        .iter()
+        .filter(|p| p.status == Status::Optimal)
+        .collect();
+    assert!(optimal.len() >= 8);
+    for w in optimal.windows(2) {
+        assert!(w[1].total_cost.unwrap() <= w[0].total_cost.unwrap());
+    }
+    // grade choices along the front are reported
+    assert!(optimal.iter().all(|p| p.grades.len() == 2));
+}

@@ -283,3 +283,48 @@ fn unknown_keys_and_models_are_rejected_by_serde() {
     let s: AllocSettings = serde_json::from_str(r#"{"max_iterations": 10}"#).unwrap();
     assert_eq!(s.max_iterations, 10);
 }
+
+#[test]
+fn toml_study_section_parses() {
+    let text = r#"
+[[parameters]]
+name = "centre_distance"
+unit = "µm"
+nominal = 0.0
+t_min = 1.0
+t_max = 50.0
+cost = { model = "power", a = 1.0, b = 20.0, k = 0.8 }
+
+[[parameters]]
+name = "tooth_thickness"
+unit = "µm"
+nominal = 0.0
+t_min = 2.0
+t_max = 40.0
+cost = { model = "tabulated", half_width = [2.0, 10.0, 40.0], cost = [9.0, 3.0, 1.0] }
+
+[[parameters]]
+name = "radial_clearance"
+unit = "µm"
+nominal = 12.5
+catalogue = { grades = [
+  { name = "CN", lower = 5.0, upper = 20.0, cost = 1.0 },
+  { name = "C3", lower = 13.0, upper = 28.0, cost = 1.0 },
+] }
+
+[[constraints]]
+name = "dtf_rms_3000rpm"
+unit = "µm"
+speed_rpm = 3000.0
+bound = "upper"
+limit = 2.5
+"#;
+    let spec: ProblemSpec = toml::from_str(text).unwrap();
+    let p = spec.validate().unwrap();
+    assert_eq!(p.parameters().len(), 3);
+    assert_eq!(p.continuous_indices(), vec![0, 1]);
+    assert_eq!(p.catalogue_indices(), vec![2]);
+    assert_eq!(p.constraints()[0].speed_rpm, Some(3000.0));
+    // a typo in a key is an error, never a silent default
+    assert!(toml::from_str::<ProblemSpec>(&text.replace("speed_rpm", "speed")).is_err());
+}
