@@ -100,6 +100,7 @@ where
 pub(crate) struct Evaluator<'a, M> {
     model: &'a M,
     problem: &'a Problem,
+    continuous: Vec<usize>,
     count: std::cell::Cell<usize>,
 }
 
@@ -113,6 +114,7 @@ impl<'a, M: BoundModel> Evaluator<'a, M> {
         Ok(Evaluator {
             model,
             problem,
+            continuous: problem.continuous_indices(),
             count: std::cell::Cell::new(0),
         })
     }
@@ -152,7 +154,7 @@ impl<'a, M: BoundModel> Evaluator<'a, M> {
                 });
             }
         }
-        for i in self.problem.continuous_indices() {
+        for &i in &self.continuous {
             for (j, row) in grad.iter().enumerate() {
                 let d = row.get(i).copied().unwrap_or(f64::NAN);
                 if !d.is_finite() {

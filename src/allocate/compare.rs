@@ -217,11 +217,16 @@ pub fn compare_methods<M: BoundModel>(
     let mut best: Option<(f64, Vec<f64>)> = None;
     if n > 0 {
         let mut starts: Vec<Vec<f64>> = vec![vec![1.0; n], vec![0.5; n], vec![0.0; n]];
-        let mut sob = sobol::Sobol::<f64>::new(n.max(2), &sobol::params::JoeKuoD6::minimal());
-        while starts.len() < nm.starts {
-            match sob.next() {
-                Some(p) => starts.push(p[..n].to_vec()),
-                None => break,
+        let params = sobol::params::JoeKuoD6::minimal();
+        // further starts from a Sobol sequence (Joe–Kuo D6 directions support up to 100 dimensions;
+        // beyond that only the three deterministic starts are used)
+        if n.max(2) <= sobol::SobolParams::max_dims(&params) {
+            let mut sob = sobol::Sobol::<f64>::new(n.max(2), &params);
+            while starts.len() < nm.starts {
+                match sob.next() {
+                    Some(p) => starts.push(p[..n].to_vec()),
+                    None => break,
+                }
             }
         }
         starts.truncate(nm.starts);

@@ -110,7 +110,8 @@ fn check(
 }
 
 impl CostModel {
-    /// Cost at half-width `t` (`t > 0`; tabulated curves extrapolate linearly outside the table).
+    /// Cost at half-width `t` (`t > 0`; tabulated curves extrapolate linearly outside the table). Call
+    /// on a validated model: an unusable table (fewer than two points) gives NaN.
     pub fn value(&self, t: f64) -> f64 {
         match *self {
             CostModel::Reciprocal { a, b } => a + b / t,
@@ -121,6 +122,9 @@ impl CostModel {
                 ref half_width,
                 ref cost,
             } => {
+                if !table_usable(half_width, cost) {
+                    return f64::NAN;
+                }
                 let j = segment(half_width, t);
                 let m = (cost[j + 1] - cost[j]) / (half_width[j + 1] - half_width[j]);
                 cost[j] + m * (t - half_width[j])
@@ -140,6 +144,9 @@ impl CostModel {
                 ref half_width,
                 ref cost,
             } => {
+                if !table_usable(half_width, cost) {
+                    return f64::NAN;
+                }
                 let j = segment(half_width, t);
                 (cost[j + 1] - cost[j]) / (half_width[j + 1] - half_width[j])
             }
@@ -284,6 +291,12 @@ fn encode_exp(u_var: usize, beta: f64, coef: f64, bld: &mut ConicBuilder) {
         Affine::constant(1.0),
         Affine::var(v, 1.0),
     ]);
+}
+
+/// At least two points and as many costs as half-widths (an unvalidated table evaluates to NaN
+/// instead of panicking).
+fn table_usable(ts: &[f64], cs: &[f64]) -> bool {
+    ts.len() >= 2 && cs.len() == ts.len()
 }
 
 /// Index `j` of the segment `[t_j, t_{j+1}]` used for `t` (clamped to the first/last segment).
