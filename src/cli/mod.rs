@@ -24,7 +24,6 @@ impl CliError {
             message: message.to_string(),
         }
     }
-    #[allow(dead_code)] // used once the allocator is wired in
     pub fn infeasible(message: impl fmt::Display) -> Self {
         Self {
             code: 3,
@@ -151,10 +150,11 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         }) => model_cmds::simulate(&model, rpm, json, csv.as_deref()),
         Some(Command::Check { file }) => study_cmds::check(&file),
         Some(Command::Run { file, cache, json }) => study_cmds::run(&file, &cache, json),
-        None => model_cmds::modes(
-            &ModelArgs {
-                preset: "song2025".into(),
-                sets: vec![],
+        None => study_cmds::run_default(
+            &study_cmds::CacheArgs {
+                no_cache: false,
+                cache_dir: None,
+                quiet: false,
             },
             false,
         ),

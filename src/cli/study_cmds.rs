@@ -97,8 +97,80 @@ impl Bars {
     }
 }
 
+/// The default study, embedded in the binary.
+pub const DEFAULT_STUDY: &str = include_str!("../../studies/default.toml");
+
+/// Runs the embedded default study (`geartol` without a command).
+pub fn run_default(cache_args: &CacheArgs, json_out: bool) -> Result<(), CliError> {
+    let study = Study::from_text(Path::new("studies/default.toml (embedded)"), DEFAULT_STUDY)
+        .map_err(CliError::bad_input)?;
+    run_loaded(study, cache_args, json_out)
+}
+
 pub fn run(path: &Path, cache_args: &CacheArgs, json_out: bool) -> Result<(), CliError> {
-    let study = load(path)?;
+    run_loaded(load(path)?, cache_args, json_out)
+}
+
+/// Prints the allocation table (stdout).
+fn print_allocation(o: &geartol::study::allocation_run::AllocationOutcome) {
+    let a = &o.verified.allocation;
+    println!(
+        "Allocation: status {}, total cost {}",
+        geartol::study::allocation_report::status_word(o),
+        a.total_cost.map_or("—".to_string(), |c| format!("{c:.4}"))
+    );
+    println!(
+        "  {:<24} {:>10} {:>14} {:<6} {:>10} {:>8}",
+        "parameter", "nominal", "± half-width", "unit", "cost", "share"
+    );
+    for t in &a.tolerances {
+        println!(
+            "  {:<24} {:>10.4} {:>14.5} {:<6} {:>10.4} {:>7.1}%",
+            t.parameter,
+            t.nominal,
+            t.half_width,
+            t.unit,
+            t.cost,
+            t.cost_share * 100.0
+        );
+    }
+    println!(
+        "  {:<40} {:>10} {:>12} {:>12} {:>7} {:>12}",
+        "constraint", "limit", "surrogate", "true worst", "active", "shadow price"
+    );
+    for c in &a.constraints {
+        let vc = o
+            .verified
+            .verification
+            .constraints
+            .iter()
+            .find(|x| x.name == c.name);
+        println!(
+            "  {:<40} {:>10.4} {:>12.4} {:>12} {:>7} {:>12}",
+            c.name,
+            vc.map_or(c.limit, |x| x.limit),
+            c.value,
+            vc.map_or("—".into(), |x| format!("{:.4}", x.true_value)),
+            if c.active { "yes" } else { "no" },
+            c.shadow_price.map_or("—".into(), |p| format!("{p:.4}"))
+        );
+    }
+    println!(
+        "  verification: {} true-model samples, max violation {} ({})",
+        o.samples.len(),
+        o.verified
+            .verification
+            .max_violation
+            .map_or("—".into(), |v| format!("{v:.3e}")),
+        if o.verified.verification.passed {
+            "all constraints hold"
+        } else {
+            "NOT verified"
+        }
+    );
+}
+
+fn run_loaded(study: Study, cache_args: &CacheArgs, json_out: bool) -> Result<(), CliError> {
     let cache = cache_args.cache();
     let bars = Bars::new(cache_args.quiet);
     let result = run_study(&study, cache.as_ref(), &|s, d, t| bars.update(s, d, t));
@@ -116,9 +188,14 @@ pub fn run(path: &Path, cache_args: &CacheArgs, json_out: bool) -> Result<(), Cl
             "report_dir": summary.written.dir,
             "files": summary.written.files,
             "flags": summary.flags,
+            "allocation_status": summary.allocation.as_ref().map(geartol::study::allocation_report::status_word),
+            "total_cost": summary.allocation.as_ref().and_then(|o| o.verified.allocation.total_cost),
         });
         println!("{}", serde_json::to_string_pretty(&v).expect("JSON"));
     } else {
+        if let Some(o) = &summary.allocation {
+            print_allocation(o);
+        }
         eprintln!(
             "wrote {} ({} files){}",
             summary.written.dir.display(),
@@ -129,6 +206,15 @@ pub fn run(path: &Path, cache_args: &CacheArgs, json_out: bool) -> Result<(), Cl
                 String::new()
             }
         );
+    }
+    if summary.allocation_failed() {
+        let o = summary.allocation.as_ref().expect("failed allocation");
+        return Err(CliError::infeasible(format!(
+            "no verified tolerance design: allocation status {}: {} (report written to {})",
+            geartol::study::allocation_report::status_word(o),
+            o.verified.allocation.message,
+            summary.written.dir.display()
+        )));
     }
     Ok(())
 }

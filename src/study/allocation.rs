@@ -7,7 +7,9 @@
 //! `[[allocation.constraints]]` entry with several speeds becomes one constraint per speed.
 
 use super::schema::{AllocationSpec, Source, StudyError};
-use crate::allocate::{BoundSide, Catalogue, Constraint, CostModel, ParameterSpec, Problem, ProblemSpec};
+use crate::allocate::{
+    BoundSide, Catalogue, Constraint, CostModel, ParameterSpec, Problem, ProblemSpec,
+};
 use crate::model::params::ParamSpec;
 use crate::model::ModelParams;
 use crate::simulate::metrics::metric_spec;
@@ -17,7 +19,11 @@ use serde::Serialize;
 #[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ToleranceKind {
-    Continuous { t_min: f64, t_max: f64, cost: CostModel },
+    Continuous {
+        t_min: f64,
+        t_max: f64,
+        cost: CostModel,
+    },
     Catalogue(Catalogue),
 }
 
@@ -64,7 +70,11 @@ pub struct AllocationStudy {
 
 /// Whether an output name is a natural frequency, and which (0-based).
 pub fn mode_index(output: &str) -> Option<usize> {
-    let i: usize = output.strip_prefix('f')?.strip_suffix("_hz")?.parse().ok()?;
+    let i: usize = output
+        .strip_prefix('f')?
+        .strip_suffix("_hz")?
+        .parse()
+        .ok()?;
     (1..=5).contains(&i).then(|| i - 1)
 }
 
@@ -83,40 +93,68 @@ pub fn validate_allocation(
     speeds: &[f64],
 ) -> Result<AllocationStudy, StudyError> {
     if spec.tolerances.is_empty() {
-        return Err(src.error("allocation.tolerances", "give at least one toleranced parameter"));
+        return Err(src.error(
+            "allocation.tolerances",
+            "give at least one toleranced parameter",
+        ));
     }
     let mut tolerances: Vec<Toleranced> = Vec::new();
     let mut pspecs = Vec::new();
     for (i, t) in spec.tolerances.iter().enumerate() {
         let key = t.parameter.get_ref();
         let here = |k: &str| format!("allocation.tolerances[{i}].{k}");
-        let ps = ParamSpec::find(key).map_err(|e| src.error_at(&t.parameter.span(), &here("parameter"), e))?;
+        let ps = ParamSpec::find(key)
+            .map_err(|e| src.error_at(&t.parameter.span(), &here("parameter"), e))?;
         if tolerances.iter().any(|x| x.key == *key) {
-            return Err(src.error_at(&t.parameter.span(), &here("parameter"), format!("{key} is toleranced twice")));
+            return Err(src.error_at(
+                &t.parameter.span(),
+                &here("parameter"),
+                format!("{key} is toleranced twice"),
+            ));
         }
         let nominal = t.nominal.unwrap_or((ps.get)(params) / ps.scale);
-        ps.check(nominal).map_err(|e| src.error_at(&t.parameter.span(), &here("nominal"), e))?;
+        ps.check(nominal)
+            .map_err(|e| src.error_at(&t.parameter.span(), &here("nominal"), e))?;
         let (kind, lo, hi) = match (&t.cost, &t.catalogue) {
             (Some(cost), None) => {
                 let (Some(tmin), Some(tmax)) = (&t.t_min, &t.t_max) else {
-                    return Err(src.error_at(&t.parameter.span(), &here("t_min"), "a continuous tolerance needs t_min and t_max"));
+                    return Err(src.error_at(
+                        &t.parameter.span(),
+                        &here("t_min"),
+                        "a continuous tolerance needs t_min and t_max",
+                    ));
                 };
                 let (a, b) = (*tmin.get_ref(), *tmax.get_ref());
                 if !(a.is_finite() && b.is_finite() && a > 0.0 && a < b) {
-                    return Err(src.error_at(&tmin.span(), &here("t_min"), format!("need 0 < t_min < t_max, got t_min = {a}, t_max = {b} {}", ps.unit)));
+                    return Err(src.error_at(
+                        &tmin.span(),
+                        &here("t_min"),
+                        format!(
+                            "need 0 < t_min < t_max, got t_min = {a}, t_max = {b} {}",
+                            ps.unit
+                        ),
+                    ));
                 }
                 cost.get_ref()
                     .validate(&here("cost"), a, b)
                     .map_err(|e| src.error_at(&cost.span(), &here("cost"), e))?;
                 (
-                    ToleranceKind::Continuous { t_min: a, t_max: b, cost: cost.get_ref().clone() },
+                    ToleranceKind::Continuous {
+                        t_min: a,
+                        t_max: b,
+                        cost: cost.get_ref().clone(),
+                    },
                     nominal - b,
                     nominal + b,
                 )
             }
             (None, Some(cat)) => {
                 if t.t_min.is_some() || t.t_max.is_some() {
-                    return Err(src.error_at(&cat.span(), &here("catalogue"), "t_min/t_max do not apply to a catalogue"));
+                    return Err(src.error_at(
+                        &cat.span(),
+                        &here("catalogue"),
+                        "t_min/t_max do not apply to a catalogue",
+                    ));
                 }
                 cat.get_ref()
                     .validate(&here("catalogue"))
@@ -130,12 +168,20 @@ pub fn validate_allocation(
                 (ToleranceKind::Catalogue(cat.get_ref().clone()), lo, hi)
             }
             _ => {
-                return Err(src.error_at(&t.parameter.span(), &here("cost"), "give either `cost` (with t_min, t_max) or `catalogue`"));
+                return Err(src.error_at(
+                    &t.parameter.span(),
+                    &here("cost"),
+                    "give either `cost` (with t_min, t_max) or `catalogue`",
+                ));
             }
         };
         for v in [lo, hi] {
             ps.check(v).map_err(|e| {
-                src.error_at(&t.parameter.span(), &here("t_max"), format!("the widest tolerance box of {key} leaves the allowed range: {e}"))
+                src.error_at(
+                    &t.parameter.span(),
+                    &here("t_max"),
+                    format!("the widest tolerance box of {key} leaves the allowed range: {e}"),
+                )
             })?;
         }
         pspecs.push(ParameterSpec {
@@ -159,7 +205,14 @@ pub fn validate_allocation(
                 _ => None,
             },
         });
-        tolerances.push(Toleranced { key: key.clone(), unit: ps.unit, nominal, kind, box_lo: lo, box_hi: hi });
+        tolerances.push(Toleranced {
+            key: key.clone(),
+            unit: ps.unit,
+            nominal,
+            kind,
+            box_lo: lo,
+            box_hi: hi,
+        });
     }
 
     let mut constraints: Vec<ConstraintDef> = Vec::new();
@@ -167,20 +220,40 @@ pub fn validate_allocation(
         let here = |k: &str| format!("allocation.constraints[{i}].{k}");
         let output = c.output.get_ref();
         let unit = output_unit(output).ok_or_else(|| {
-            src.error_at(&c.output.span(), &here("output"), format!("unknown output '{output}' (a metric name from the README, or f1_hz … f5_hz)"))
+            src.error_at(
+                &c.output.span(),
+                &here("output"),
+                format!(
+                    "unknown output '{output}' (a metric name from the README, or f1_hz … f5_hz)"
+                ),
+            )
         })?;
         let bound = match c.bound.get_ref().as_str() {
             "upper" => BoundSide::Upper,
             "lower" => BoundSide::Lower,
-            other => return Err(src.error_at(&c.bound.span(), &here("bound"), format!("'{other}' is not 'upper' or 'lower'"))),
+            other => {
+                return Err(src.error_at(
+                    &c.bound.span(),
+                    &here("bound"),
+                    format!("'{other}' is not 'upper' or 'lower'"),
+                ))
+            }
         };
         let limit = *c.limit.get_ref();
         if !limit.is_finite() {
-            return Err(src.error_at(&c.limit.span(), &here("limit"), format!("limit {limit} is not a finite number")));
+            return Err(src.error_at(
+                &c.limit.span(),
+                &here("limit"),
+                format!("limit {limit} is not a finite number"),
+            ));
         }
         let speeds_here: Vec<Option<f64>> = if mode_index(output).is_some() {
             if let Some(sp) = &c.speeds_rpm {
-                return Err(src.error_at(&sp.span(), &here("speeds_rpm"), "natural frequencies do not depend on the speed: remove speeds_rpm"));
+                return Err(src.error_at(
+                    &sp.span(),
+                    &here("speeds_rpm"),
+                    "natural frequencies do not depend on the speed: remove speeds_rpm",
+                ));
             }
             vec![None]
         } else {
@@ -188,7 +261,11 @@ pub fn validate_allocation(
                 Some(sp) => {
                     for v in sp.get_ref() {
                         if !speeds.contains(v) {
-                            return Err(src.error_at(&sp.span(), &here("speeds_rpm"), format!("{v} rpm is not one of operating.speeds_rpm {speeds:?}")));
+                            return Err(src.error_at(
+                                &sp.span(),
+                                &here("speeds_rpm"),
+                                format!("{v} rpm is not one of operating.speeds_rpm {speeds:?}"),
+                            ));
                         }
                     }
                     sp.get_ref().iter().map(|v| Some(*v)).collect()
@@ -197,13 +274,28 @@ pub fn validate_allocation(
             }
         };
         for speed in speeds_here {
-            let base = c.name.clone().unwrap_or_else(|| format!("{output}_{}", c.bound.get_ref()));
+            let base = c
+                .name
+                .clone()
+                .unwrap_or_else(|| format!("{output}_{}", c.bound.get_ref()));
             let name = match speed {
-                Some(s) if c.name.is_none() || c.speeds_rpm.as_ref().map_or(speeds.len(), |v| v.get_ref().len()) > 1 => format!("{base}_{s:.0}rpm"),
+                Some(s)
+                    if c.name.is_none()
+                        || c.speeds_rpm
+                            .as_ref()
+                            .map_or(speeds.len(), |v| v.get_ref().len())
+                            > 1 =>
+                {
+                    format!("{base}_{s:.0}rpm")
+                }
                 _ => base,
             };
             if constraints.iter().any(|x| x.name == name) {
-                return Err(src.error_at(&c.output.span(), &here("name"), format!("constraint name '{name}' is used twice")));
+                return Err(src.error_at(
+                    &c.output.span(),
+                    &here("name"),
+                    format!("constraint name '{name}' is used twice"),
+                ));
             }
             constraints.push(ConstraintDef {
                 name,
@@ -244,25 +336,42 @@ pub fn validate_allocation(
             let name = p.constraint.get_ref();
             if !constraints.iter().any(|c| c.name == *name) {
                 let known: Vec<&str> = constraints.iter().map(|c| c.name.as_str()).collect();
-                return Err(src.error_at(&p.constraint.span(), "allocation.pareto.constraint", format!("no constraint named '{name}' (known: {})", known.join(", "))));
+                return Err(src.error_at(
+                    &p.constraint.span(),
+                    "allocation.pareto.constraint",
+                    format!("no constraint named '{name}' (known: {})", known.join(", ")),
+                ));
             }
             let n = *p.points.get_ref();
             if n < 3 || !p.from.is_finite() || !p.to.is_finite() || p.from == p.to {
                 return Err(src.error_at(&p.points.span(), "allocation.pareto", format!("need from ≠ to (finite) and points ≥ 3, got from = {}, to = {}, points = {n}", p.from, p.to)));
             }
-            Some((name.clone(), crate::allocate::sweep_limits(p.from, p.to, n as usize)))
+            Some((
+                name.clone(),
+                crate::allocate::sweep_limits(p.from, p.to, n as usize),
+            ))
         }
         None => None,
     };
     let vp = *spec.verification_points.get_ref();
     if vp < 10 {
-        return Err(src.error_at(&spec.verification_points.span(), "allocation.verification_points", format!("{vp} is too few: at least 10 (200 recommended)")));
+        return Err(src.error_at(
+            &spec.verification_points.span(),
+            "allocation.verification_points",
+            format!("{vp} is too few: at least 10 (200 recommended)"),
+        ));
     }
     if !(1..=20).contains(&spec.verification_rounds) {
-        return Err(src.error("allocation.verification_rounds", format!("{} must be in 1..=20", spec.verification_rounds)));
+        return Err(src.error(
+            "allocation.verification_rounds",
+            format!("{} must be in 1..=20", spec.verification_rounds),
+        ));
     }
     if spec.grid_points == 1 || spec.grid_points > 20 {
-        return Err(src.error("allocation.grid_points", format!("{} must be 0 (off) or 2..=20", spec.grid_points)));
+        return Err(src.error(
+            "allocation.grid_points",
+            format!("{} must be 0 (off) or 2..=20", spec.grid_points),
+        ));
     }
     Ok(AllocationStudy {
         tolerances,

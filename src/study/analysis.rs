@@ -110,8 +110,8 @@ pub struct SpeedResults {
     pub evaluations: Vec<BatchStats>,
 }
 
-/// All analysis results of a study.
-#[derive(Debug, Clone, Serialize)]
+/// All analysis results of a study (empty when the study has no `[analyses]`).
+#[derive(Debug, Clone, Default, Serialize)]
 pub struct AnalysisResults {
     /// Deviation rates (narrowest first) and, per uncertain parameter, its boxes.
     pub rates: Vec<f64>,
@@ -258,17 +258,12 @@ impl StudyPlan {
     }
 }
 
-/// Fixes the evaluations of a study's analyses.
-pub fn plan(study: &Study) -> Result<StudyPlan, AnalysisError> {
-    let m = study.uncertain.len();
-    let widest = study.widest_box();
-    let bx = ParamBox::new(
-        study
-            .keys()
-            .into_iter()
-            .zip(widest.iter())
-            .map(|(k, (a, b))| (k, *a, *b)),
-    )?;
+/// The surrogate's basis, design and fitting method over `bx`, from the study's `[surrogate]`.
+pub fn surrogate_design(
+    study: &Study,
+    bx: &ParamBox,
+) -> Result<(Basis, Design, FitMethod), AnalysisError> {
+    let m = bx.dim();
     let basis_kind = match study.basis {
         StudyBasis::Tensor => BasisKind::Tensor,
         StudyBasis::TotalDegree => BasisKind::TotalDegree,
@@ -285,15 +280,29 @@ pub fn plan(study: &Study) -> Result<StudyPlan, AnalysisError> {
             // order + 2 nodes per parameter: the quadrature is then a discrete least-squares
             // projection, so leave-one-out errors exist and the fit can be checked.
             (
-                Design::gauss_chebyshev(&bx, order + 2)?,
+                Design::gauss_chebyshev(bx, order + 2)?,
                 FitMethod::Quadrature,
             )
         }
         FitKind::LeastSquares => {
             let n = Design::recommended_points(&basis, study.oversampling);
-            (Design::sobol(&bx, n)?, FitMethod::LeastSquares)
+            (Design::sobol(bx, n)?, FitMethod::LeastSquares)
         }
     };
+    Ok((basis, design, method))
+}
+
+/// Fixes the evaluations of a study's analyses.
+pub fn plan(study: &Study) -> Result<StudyPlan, AnalysisError> {
+    let widest = study.widest_box();
+    let bx = ParamBox::new(
+        study
+            .keys()
+            .into_iter()
+            .zip(widest.iter())
+            .map(|(k, (a, b))| (k, *a, *b)),
+    )?;
+    let (basis, design, method) = surrogate_design(study, &bx)?;
     let needs_response =
         !study.mean_value_metrics.is_empty() || !study.envelope_channels.is_empty();
     let kind = if needs_response {

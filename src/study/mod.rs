@@ -1,5 +1,8 @@
 //! Studies: the file schema, validation, true-model evaluation through the cache, and the runner.
 
+pub mod allocation;
+pub mod allocation_report;
+pub mod allocation_run;
 pub mod analysis;
 pub mod cache;
 pub mod evaluate;
@@ -20,7 +23,11 @@ pub fn planned_evaluations(
     let mut out = Vec::new();
     if !study.uncertain.is_empty() {
         let plan = analysis::plan(study)?;
-        out.extend(plan.evaluations().into_iter().map(|(c, p)| (c.clone(), p.clone())));
+        out.extend(
+            plan.evaluations()
+                .into_iter()
+                .map(|(c, p)| (c.clone(), p.clone())),
+        );
     }
     Ok(out)
 }

@@ -1,6 +1,8 @@
 //! Turns a study's results into the report folder's content: results.json, figures (SVG + PNG),
 //! report.html and envelope CSVs. Reads results only; runs no model and no solver.
 
+use super::allocation_report;
+use super::allocation_run::AllocationOutcome;
 use super::analysis::{AnalysisResults, BoundSeries, SpeedResults};
 use super::paper::PaperRow;
 use super::validate::Study;
@@ -263,12 +265,21 @@ pub fn flags(r: &AnalysisResults) -> Vec<Flag> {
 /// Everything that goes into the report folder.
 pub fn bundle(
     study: &Study,
-    r: &AnalysisResults,
+    analyses: Option<&AnalysisResults>,
     paper: &[PaperRow],
-    extra: serde_json::Value,
+    allocation: Option<&AllocationOutcome>,
 ) -> ReportBundle {
-    let figs = figures(study, r);
+    let empty = AnalysisResults::default();
+    let r = analyses.unwrap_or(&empty);
+    let mut figs = Vec::new();
     let mut tables = Vec::new();
+    let mut all_flags = flags(r);
+    if let (Some(o), Some(a)) = (allocation, &study.allocation) {
+        figs.extend(allocation_report::figures(a, o));
+        tables.extend(allocation_report::tables(a, o));
+        all_flags.extend(allocation_report::flags(o));
+    }
+    figs.extend(figures(study, r));
     for sp in &r.speeds {
         if study.natural_frequency_modes.is_some() {
             tables.push(bound_table(
@@ -472,7 +483,7 @@ pub fn bundle(
             study.name,
             env!("CARGO_PKG_VERSION")
         )),
-        flags: flags(r),
+        flags: all_flags.clone(),
         inputs,
         method: method_sections(study),
         tables,
@@ -496,10 +507,13 @@ pub fn bundle(
     let results = json!({
         "geartol_version": env!("CARGO_PKG_VERSION"),
         "study": study,
-        "analyses": r,
+        "analyses": analyses,
+        "allocation": match (allocation, &study.allocation) {
+            (Some(o), Some(a)) => allocation_report::json(a, o),
+            _ => serde_json::Value::Null,
+        },
         "paper_comparison": paper,
-        "flags": flags(r).iter().map(|f| f.message.clone()).collect::<Vec<_>>(),
-        "extra": extra,
+        "flags": all_flags.iter().map(|f| f.message.clone()).collect::<Vec<_>>(),
     });
     ReportBundle {
         results_json: Some(ResultsJson::Value(results)),

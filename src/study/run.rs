@@ -1,5 +1,7 @@
 //! The study runner: analyses → results → report folder, written atomically.
 
+use super::allocation_report;
+use super::allocation_run::{run_allocation, AllocationOutcome};
 use super::analysis::{run_analyses, AnalysisError, Progress};
 use super::cache::Cache;
 use super::paper;
@@ -21,24 +23,49 @@ pub enum RunError {
 #[derive(Debug)]
 pub struct RunSummary {
     pub written: WrittenReport,
-    pub results: super::analysis::AnalysisResults,
+    pub analyses: Option<super::analysis::AnalysisResults>,
+    pub allocation: Option<AllocationOutcome>,
     pub flags: usize,
 }
 
-/// Runs the analyses of `study` and writes its report folder.
+impl RunSummary {
+    /// Whether the study asked for an allocation and it produced no verified design.
+    pub fn allocation_failed(&self) -> bool {
+        self.allocation
+            .as_ref()
+            .is_some_and(|o| !allocation_report::feasible(o))
+    }
+}
+
+/// Runs the analyses and the allocation of `study` and writes its report folder.
+///
+/// An infeasible or unverified allocation still writes a complete report that says so; the caller
+/// maps it to exit code 3.
 pub fn run_study(
     study: &Study,
     cache: Option<&Cache>,
     progress: Progress,
 ) -> Result<RunSummary, RunError> {
-    let results = run_analyses(study, cache, progress)?;
-    let rows = paper::compare(study, &results);
-    let bundle = report_build::bundle(study, &results, &rows, serde_json::Value::Null);
-    let flags = report_build::flags(&results).len();
+    let analyses = if study.uncertain.is_empty() {
+        None
+    } else {
+        Some(run_analyses(study, cache, progress)?)
+    };
+    let allocation = match &study.allocation {
+        Some(a) => Some(run_allocation(study, a, cache, progress)?),
+        None => None,
+    };
+    let rows = analyses
+        .as_ref()
+        .map(|r| paper::compare(study, r))
+        .unwrap_or_default();
+    let bundle = report_build::bundle(study, analyses.as_ref(), &rows, allocation.as_ref());
+    let flags = bundle.report.as_ref().map_or(0, |r| r.flags.len());
     let written = write_report_folder(&study.output_dir, &bundle)?;
     Ok(RunSummary {
         written,
-        results,
+        analyses,
+        allocation,
         flags,
     })
 }

@@ -55,6 +55,7 @@ pub struct Study {
     pub mean_value_metrics: Vec<String>,
     pub on_failure: OnFailure,
     pub output_dir: PathBuf,
+    pub allocation: Option<super::allocation::AllocationStudy>,
 }
 
 impl Study {
@@ -422,6 +423,12 @@ fn validate(src: &Source, f: StudyFile) -> Result<Study, StudyError> {
             metrics.push(m.clone());
         }
     }
+    let allocation = match &f.allocation {
+        Some(a) => Some(super::allocation::validate_allocation(
+            src, a, &params, &speeds,
+        )?),
+        None => None,
+    };
     if (nf_modes.is_some() || !channels.is_empty() || !metrics.is_empty()) && uncertain.is_empty() {
         return Err(src.error(
             "uncertain",
@@ -457,5 +464,6 @@ fn validate(src: &Source, f: StudyFile) -> Result<Study, StudyError> {
         mean_value_metrics: metrics,
         on_failure: f.on_failure,
         output_dir,
+        allocation,
     })
 }

@@ -1,0 +1,610 @@
+//! Running a tolerance allocation: surrogates as the inner evaluator, the allocator, verification on
+//! the true model, Pareto front, grid-search and uniform-design comparisons.
+//!
+//! 1. Per speed, one Chebyshev surrogate of every constrained output over the widest box (every
+//!    continuous tolerance at t_max, every catalogue grade's interval), from one batch of true-model
+//!    evaluations (cached).
+//! 2. The allocator ([`crate::allocate`]) asks only for sub-box bounds: for the box nominal ± t, the
+//!    surrogate's scan maximum (upper constraints) or minimum (lower) and its gradient with respect to
+//!    t, from the arg-extreme point ([`Surrogate::centred_bounds_into`]).
+//! 3. Verification, always: at each round's optimum the true model is evaluated at the 2^m box vertices
+//!    and `verification_points` Sobol points of the optimal box, at every speed; a violated constraint
+//!    has its limit tightened by the observed surrogate error and the problem is re-solved
+//!    ([`allocate_verified`]). A surrogate refitted on the final samples gives a second opinion.
+//! 4. On the surrogate: a Pareto front of cost vs one limit; a grid search over tolerance
+//!    combinations; the tightest uniform design; optionally a Nelder–Mead cross-check.
+
+use super::allocation::{mode_index, AllocationStudy, ToleranceKind};
+use super::analysis::{surrogate_design, AnalysisError, Progress};
+use super::cache::Cache;
+use super::evaluate::{evaluate_points, BatchStats, EvalContext, EvalKind, PointRecord};
+use super::validate::Study;
+use crate::allocate::{
+    allocate_verified, compare_methods, pareto_front, AllocSettings, BoundModel, BoundSide,
+    MethodComparison, NelderMeadSettings, ParetoFront, VerifiedAllocation, VerifySettings,
+};
+use crate::interval::{
+    fit, Basis, BasisKind, BoundsWorkspace, CentredBounds, Design, FitMethod, FitSettings,
+    IntervalError, ParamBox, ScanSettings, Surrogate,
+};
+use serde::Serialize;
+use std::cell::RefCell;
+use std::sync::Mutex;
+
+/// The surrogate of one speed.
+pub struct SpeedSurrogate {
+    pub ctx: EvalContext,
+    /// Output names, in surrogate output order.
+    pub outputs: Vec<String>,
+    pub surrogate: Surrogate,
+    pub design_points: Vec<Vec<f64>>,
+    pub design_values: Vec<Vec<f64>>,
+    pub fit_warnings: Vec<String>,
+}
+
+/// The speeds that need a simulation and the outputs each one carries.
+fn speed_outputs(study: &Study, alloc: &AllocationStudy) -> Vec<(f64, Vec<String>)> {
+    let mut out: Vec<(f64, Vec<String>)> = Vec::new();
+    for &s in &study.speeds_rpm {
+        let mut names: Vec<String> = Vec::new();
+        for c in &alloc.constraints {
+            let here = match c.speed_rpm {
+                Some(v) => v == s,
+                None => s == study.speeds_rpm[0],
+            };
+            if here && !names.contains(&c.output) {
+                names.push(c.output.clone());
+            }
+        }
+        if !names.is_empty() {
+            out.push((s, names));
+        }
+    }
+    out
+}
+
+fn context(study: &Study, alloc: &AllocationStudy, speed: f64, outputs: &[String]) -> EvalContext {
+    let modal_only = outputs.iter().all(|o| mode_index(o).is_some());
+    EvalContext {
+        base: study.params.clone(),
+        speed_rpm: speed,
+        settings: study.settings.clone(),
+        keys: alloc.tolerances.iter().map(|t| t.key.clone()).collect(),
+        kind: if modal_only {
+            EvalKind::Modes
+        } else {
+            EvalKind::Response
+        },
+        channels: vec![],
+        series_stride: 1,
+    }
+}
+
+/// The allocation surrogate's box (covers every admissible tolerance box).
+pub fn allocation_box(alloc: &AllocationStudy) -> Result<ParamBox, IntervalError> {
+    ParamBox::new(
+        alloc
+            .tolerances
+            .iter()
+            .map(|t| (t.key.clone(), t.box_lo, t.box_hi)),
+    )
+}
+
+/// The surrogate-design evaluations of an allocation (for `plan` / `eval --shard`).
+pub fn planned(
+    study: &Study,
+    alloc: &AllocationStudy,
+) -> Result<Vec<(EvalContext, Vec<f64>)>, AnalysisError> {
+    let bx = allocation_box(alloc)?;
+    let (_, design, _) = surrogate_design(study, &bx)?;
+    let pts = design.physical_points();
+    let mut v = Vec::new();
+    for (s, outs) in speed_outputs(study, alloc) {
+        let ctx = context(study, alloc, s, &outs);
+        for p in &pts {
+            v.push((ctx.clone(), p.clone()));
+        }
+    }
+    Ok(v)
+}
+
+fn outputs_of(rec: &PointRecord, outputs: &[String], at: &str) -> Result<Vec<f64>, AnalysisError> {
+    outputs
+        .iter()
+        .map(|o| match mode_index(o) {
+            Some(i) => Ok(rec.natural_frequencies_hz[i]),
+            None => rec.metric(o).ok_or_else(|| {
+                AnalysisError::Setup(format!("output {o} is not defined for this model at {at}"))
+            }),
+        })
+        .collect()
+}
+
+/// Fits the per-speed surrogates.
+pub fn fit_surrogates(
+    study: &Study,
+    alloc: &AllocationStudy,
+    cache: Option<&Cache>,
+    progress: Progress,
+    stats: &mut Vec<(String, BatchStats)>,
+) -> Result<Vec<SpeedSurrogate>, AnalysisError> {
+    let bx = allocation_box(alloc)?;
+    let (basis, design, method) = surrogate_design(study, &bx)?;
+    let pts = design.physical_points();
+    let mut out = Vec::new();
+    for (speed, outputs) in speed_outputs(study, alloc) {
+        let ctx = context(study, alloc, speed, &outputs);
+        let label = format!("{speed} rpm: allocation surrogate");
+        let (recs, st) = evaluate_points(&ctx, &pts, cache, &|d, t| progress(&label, d, t));
+        stats.push((label, st));
+        let mut values = Vec::with_capacity(pts.len());
+        for (p, r) in pts.iter().zip(recs) {
+            values.push(outputs_of(&r?, &outputs, &format!("{p:?}"))?);
+        }
+        let sur = fit(
+            &design,
+            &basis,
+            &values,
+            &FitSettings {
+                method,
+                warn_relative_error: study.warn_relative_error,
+            },
+        )?;
+        let fit_warnings = sur
+            .warnings()
+            .iter()
+            .map(|w| format!("{speed} rpm, {}: {w}", outputs[w.output()]))
+            .collect();
+        out.push(SpeedSurrogate {
+            ctx,
+            outputs,
+            surrogate: sur,
+            design_points: pts.clone(),
+            design_values: values,
+            fit_warnings,
+        });
+    }
+    Ok(out)
+}
+
+/// The surrogates as the allocator's [`BoundModel`].
+pub struct SurrogateBounds<'a> {
+    surrogates: &'a [SpeedSurrogate],
+    /// Per constraint: (surrogate index, output index, side).
+    map: Vec<(usize, usize, BoundSide)>,
+    scan: ScanSettings,
+    work: RefCell<(Vec<BoundsWorkspace>, CentredBounds)>,
+}
+
+impl<'a> SurrogateBounds<'a> {
+    pub fn new(study: &Study, alloc: &AllocationStudy, surrogates: &'a [SpeedSurrogate]) -> Self {
+        let first = study.speeds_rpm[0];
+        let map = alloc
+            .constraints
+            .iter()
+            .map(|c| {
+                let speed = c.speed_rpm.unwrap_or(first);
+                let si = surrogates
+                    .iter()
+                    .position(|s| s.ctx.speed_rpm == speed)
+                    .expect("a surrogate per constrained speed");
+                let oi = surrogates[si]
+                    .outputs
+                    .iter()
+                    .position(|o| *o == c.output)
+                    .expect("constrained output in its surrogate");
+                (si, oi, c.bound)
+            })
+            .collect();
+        let dim = alloc.tolerances.len();
+        Self {
+            surrogates,
+            map,
+            scan: ScanSettings::fast(),
+            work: RefCell::new((
+                surrogates.iter().map(|s| s.surrogate.workspace()).collect(),
+                CentredBounds::new(dim),
+            )),
+        }
+    }
+}
+
+impl BoundModel for SurrogateBounds<'_> {
+    type Error = IntervalError;
+
+    fn n_constraints(&self) -> usize {
+        self.map.len()
+    }
+
+    fn eval(
+        &self,
+        centre: &[f64],
+        half_width: &[f64],
+        values: &mut [f64],
+        grad: &mut [Vec<f64>],
+    ) -> Result<(), IntervalError> {
+        let mut guard = self.work.borrow_mut();
+        let (ws, cb) = &mut *guard;
+        for (j, &(si, oi, side)) in self.map.iter().enumerate() {
+            let s = &self.surrogates[si].surrogate;
+            s.centred_bounds_into(oi, centre, half_width, &self.scan, &mut ws[si], cb)?;
+            let (v, g) = match side {
+                BoundSide::Upper => (cb.extremes.max, &cb.dmax_dt),
+                BoundSide::Lower => (cb.extremes.min, &cb.dmin_dt),
+            };
+            values[j] = v;
+            grad[j].copy_from_slice(g);
+        }
+        Ok(())
+    }
+}
+
+/// One true-model verification sample.
+#[derive(Debug, Clone, Serialize)]
+pub struct VerificationSample {
+    pub round: usize,
+    pub speed_rpm: f64,
+    pub point: Vec<f64>,
+    /// Values of the speed's outputs (surrogate output order).
+    pub true_values: Vec<f64>,
+    pub surrogate_values: Vec<f64>,
+}
+
+/// Verification points of the box centre ± t: the 2^m vertices then `n` Sobol points.
+pub fn verification_points(
+    centre: &[f64],
+    t: &[f64],
+    n: usize,
+) -> Result<Vec<Vec<f64>>, IntervalError> {
+    let m = centre.len();
+    let mut pts = Vec::new();
+    for idx in 0..(1usize << m) {
+        pts.push(
+            (0..m)
+                .map(|l| centre[l] + if idx >> l & 1 == 1 { t[l] } else { -t[l] })
+                .collect(),
+        );
+    }
+    let unit = ParamBox::new((0..m).map(|l| (format!("u{l}"), -1.0, 1.0)))?;
+    let d = Design::sobol(&unit, n)?;
+    for u in d.physical_points() {
+        pts.push((0..m).map(|l| centre[l] + t[l] * u[l]).collect());
+    }
+    Ok(pts)
+}
+
+/// A surrogate refitted on the final verification samples, and its bound per constraint.
+#[derive(Debug, Clone, Serialize)]
+pub struct RefitCheck {
+    pub constraint: String,
+    pub refit_bound: f64,
+    pub limit: f64,
+    /// σ(limit − refit bound): ≥ 0 when the refitted surrogate also meets the limit.
+    pub margin: f64,
+}
+
+/// Result of a grid search over tolerance combinations, judged on the surrogate.
+#[derive(Debug, Clone, Serialize)]
+pub struct GridSearch {
+    pub points_per_parameter: u32,
+    pub combinations: usize,
+    pub feasible: usize,
+    pub best_cost: Option<f64>,
+    pub best_half_widths: Option<Vec<f64>>,
+}
+
+/// The tightest uniform design: every tolerance at t_min (every catalogue at its most expensive grade).
+#[derive(Debug, Clone, Serialize)]
+pub struct UniformDesign {
+    pub cost: f64,
+    pub half_widths: Vec<f64>,
+    pub feasible_on_surrogate: bool,
+}
+
+/// Everything an allocation run produces.
+#[derive(Debug, Serialize)]
+pub struct AllocationOutcome {
+    pub verified: VerifiedAllocation,
+    pub pareto: Option<ParetoFront>,
+    pub comparison: Option<MethodComparison>,
+    pub grid: Option<GridSearch>,
+    pub tightest_uniform: UniformDesign,
+    pub refit: Vec<RefitCheck>,
+    pub samples: Vec<VerificationSample>,
+    pub evaluations: Vec<(String, BatchStats)>,
+    pub fit_warnings: Vec<String>,
+    pub surrogate_points_per_speed: usize,
+    /// Per speed, the surrogate's outputs (the order of `VerificationSample` values).
+    pub speed_outputs: Vec<(f64, Vec<String>)>,
+}
+
+/// Runs the allocation of `study`.
+pub fn run_allocation(
+    study: &Study,
+    alloc: &AllocationStudy,
+    cache: Option<&Cache>,
+    progress: Progress,
+) -> Result<AllocationOutcome, AnalysisError> {
+    let mut evaluations = Vec::new();
+    let surrogates = fit_surrogates(study, alloc, cache, progress, &mut evaluations)?;
+    let bounds = SurrogateBounds::new(study, alloc, &surrogates);
+    let settings = AllocSettings::default();
+    let problem = &alloc.problem;
+    let samples: Mutex<Vec<VerificationSample>> = Mutex::new(Vec::new());
+    let stats = Mutex::new(Vec::new());
+    let round = std::cell::Cell::new(0usize);
+    let first = study.speeds_rpm[0];
+    let verifier = |centre: &[f64], t: &[f64]| -> Result<Vec<f64>, AnalysisError> {
+        round.set(round.get() + 1);
+        let pts = verification_points(centre, t, alloc.verification_points as usize)?;
+        let mut worst: Vec<f64> = alloc
+            .constraints
+            .iter()
+            .map(|c| match c.bound {
+                BoundSide::Upper => f64::NEG_INFINITY,
+                BoundSide::Lower => f64::INFINITY,
+            })
+            .collect();
+        for sp in &surrogates {
+            let label = format!(
+                "{} rpm: verification round {}",
+                sp.ctx.speed_rpm,
+                round.get()
+            );
+            let (recs, st) = evaluate_points(&sp.ctx, &pts, cache, &|d, n| progress(&label, d, n));
+            stats
+                .lock()
+                .unwrap_or_else(|e| e.into_inner())
+                .push((label, st));
+            for (p, r) in pts.iter().zip(recs) {
+                let vals = outputs_of(&r?, &sp.outputs, &format!("{p:?}"))?;
+                let pred = sp.surrogate.values(p)?;
+                for (j, c) in alloc.constraints.iter().enumerate() {
+                    if c.speed_rpm.unwrap_or(first) != sp.ctx.speed_rpm {
+                        continue;
+                    }
+                    let oi = sp
+                        .outputs
+                        .iter()
+                        .position(|o| *o == c.output)
+                        .expect("output");
+                    worst[j] = match c.bound {
+                        BoundSide::Upper => worst[j].max(vals[oi]),
+                        BoundSide::Lower => worst[j].min(vals[oi]),
+                    };
+                }
+                samples
+                    .lock()
+                    .unwrap_or_else(|e| e.into_inner())
+                    .push(VerificationSample {
+                        round: round.get(),
+                        speed_rpm: sp.ctx.speed_rpm,
+                        point: p.clone(),
+                        true_values: vals,
+                        surrogate_values: pred,
+                    });
+            }
+        }
+        Ok(worst)
+    };
+    let verified = allocate_verified(
+        problem,
+        &bounds,
+        verifier,
+        &settings,
+        &VerifySettings {
+            max_rounds: alloc.verification_rounds as usize,
+            ..VerifySettings::default()
+        },
+    )
+    .map_err(|e| AnalysisError::Setup(format!("allocation: {e}")))?;
+    evaluations.extend(stats.into_inner().unwrap_or_else(|e| e.into_inner()));
+    let samples = samples.into_inner().unwrap_or_else(|e| e.into_inner());
+
+    // Second opinion: refit on the last round's samples over the final box.
+    let refit = refit_check(study, alloc, &surrogates, &samples, &verified).unwrap_or_default();
+
+    let pareto = match &alloc.pareto {
+        Some((name, limits)) => Some(
+            pareto_front(problem, &bounds, name, limits, &settings)
+                .map_err(|e| AnalysisError::Setup(format!("Pareto front: {e}")))?,
+        ),
+        None => None,
+    };
+    let comparison = if alloc.compare_methods {
+        compare_methods(problem, &bounds, &settings, &NelderMeadSettings::default()).ok()
+    } else {
+        None
+    };
+    let grid = (alloc.grid_points > 0).then(|| grid_search(alloc, &bounds));
+    let tightest_uniform = uniform_tightest(alloc, &bounds);
+    let fit_warnings = surrogates
+        .iter()
+        .flat_map(|s| s.fit_warnings.clone())
+        .collect();
+    Ok(AllocationOutcome {
+        verified,
+        pareto,
+        comparison,
+        grid,
+        tightest_uniform,
+        refit,
+        samples,
+        evaluations,
+        fit_warnings,
+        surrogate_points_per_speed: surrogates.first().map_or(0, |s| s.design_points.len()),
+        speed_outputs: surrogates
+            .iter()
+            .map(|s| (s.ctx.speed_rpm, s.outputs.clone()))
+            .collect(),
+    })
+}
+
+fn refit_check(
+    study: &Study,
+    alloc: &AllocationStudy,
+    surrogates: &[SpeedSurrogate],
+    samples: &[VerificationSample],
+    verified: &VerifiedAllocation,
+) -> Option<Vec<RefitCheck>> {
+    let last = samples.iter().map(|s| s.round).max()?;
+    let t = verified.allocation.half_widths();
+    let centre: Vec<f64> = alloc.tolerances.iter().map(|p| p.nominal).collect();
+    let m = t.len();
+    let bx = ParamBox::new((0..m).map(|l| {
+        (
+            alloc.tolerances[l].key.clone(),
+            centre[l] - t[l],
+            centre[l] + t[l],
+        )
+    }))
+    .ok()?;
+    let order = (study.order as usize).min(4);
+    let basis = Basis::new(BasisKind::TotalDegree, m, order).ok()?;
+    let first = study.speeds_rpm[0];
+    let mut out = Vec::new();
+    for sp in surrogates {
+        let mine: Vec<&VerificationSample> = samples
+            .iter()
+            .filter(|s| s.round == last && s.speed_rpm == sp.ctx.speed_rpm)
+            .collect();
+        let pts: Vec<Vec<f64>> = mine.iter().map(|s| s.point.clone()).collect();
+        let vals: Vec<Vec<f64>> = mine.iter().map(|s| s.true_values.clone()).collect();
+        let design = Design::from_physical(&bx, &pts).ok()?;
+        let s = fit(
+            &design,
+            &basis,
+            &vals,
+            &FitSettings {
+                method: FitMethod::LeastSquares,
+                warn_relative_error: 0.01,
+            },
+        )
+        .ok()?;
+        let b = s.bounds_all(&ScanSettings::default()).ok()?;
+        for c in &alloc.constraints {
+            if c.speed_rpm.unwrap_or(first) != sp.ctx.speed_rpm {
+                continue;
+            }
+            let oi = sp.outputs.iter().position(|o| *o == c.output)?;
+            let v = match c.bound {
+                BoundSide::Upper => b[oi].scan.max,
+                BoundSide::Lower => b[oi].scan.min,
+            };
+            out.push(RefitCheck {
+                constraint: c.name.clone(),
+                refit_bound: v,
+                limit: c.limit,
+                margin: c.bound.sign() * (c.limit - v),
+            });
+        }
+    }
+    Some(out)
+}
+
+/// Cost of a design and whether the surrogate says it meets every (original) limit.
+fn judge(
+    alloc: &AllocationStudy,
+    bounds: &SurrogateBounds,
+    centre: &[f64],
+    t: &[f64],
+    cost: f64,
+) -> Option<(f64, bool)> {
+    let n = alloc.constraints.len();
+    let mut v = vec![0.0; n];
+    let mut g = vec![vec![0.0; t.len()]; n];
+    bounds.eval(centre, t, &mut v, &mut g).ok()?;
+    let ok = alloc
+        .constraints
+        .iter()
+        .zip(&v)
+        .all(|(c, x)| c.bound.sign() * (x - c.limit) <= 1e-9 * c.limit.abs().max(1e-12));
+    Some((cost, ok))
+}
+
+/// Options of one parameter for the grid: (centre, half-width, cost).
+fn options(alloc: &AllocationStudy, n: u32) -> Vec<Vec<(f64, f64, f64)>> {
+    alloc
+        .tolerances
+        .iter()
+        .map(|p| match &p.kind {
+            ToleranceKind::Continuous { t_min, t_max, cost } => (0..n)
+                .map(|i| {
+                    let t = t_min * (t_max / t_min).powf(i as f64 / (n - 1).max(1) as f64);
+                    (p.nominal, t, cost.value(t))
+                })
+                .collect(),
+            ToleranceKind::Catalogue(cat) => cat
+                .grades
+                .iter()
+                .map(|g| {
+                    let (c, h) = g.centre_half_width(p.nominal);
+                    (c, h, g.cost)
+                })
+                .collect(),
+        })
+        .collect()
+}
+
+fn grid_search(alloc: &AllocationStudy, bounds: &SurrogateBounds) -> GridSearch {
+    let opts = options(alloc, alloc.grid_points);
+    let total: usize = opts.iter().map(Vec::len).product();
+    let mut best: Option<(f64, Vec<f64>)> = None;
+    let mut feasible = 0;
+    for idx in 0..total {
+        let mut rem = idx;
+        let (mut c, mut t, mut cost) = (Vec::new(), Vec::new(), 0.0);
+        for o in &opts {
+            let (cc, tt, k) = o[rem % o.len()];
+            rem /= o.len();
+            c.push(cc);
+            t.push(tt);
+            cost += k;
+        }
+        if let Some((cost, true)) = judge(alloc, bounds, &c, &t, cost) {
+            feasible += 1;
+            if best.as_ref().is_none_or(|b| cost < b.0) {
+                best = Some((cost, t));
+            }
+        }
+    }
+    GridSearch {
+        points_per_parameter: alloc.grid_points,
+        combinations: total,
+        feasible,
+        best_cost: best.as_ref().map(|b| b.0),
+        best_half_widths: best.map(|b| b.1),
+    }
+}
+
+fn uniform_tightest(alloc: &AllocationStudy, bounds: &SurrogateBounds) -> UniformDesign {
+    let mut c = Vec::new();
+    let mut t = Vec::new();
+    let mut cost = 0.0;
+    for p in &alloc.tolerances {
+        match &p.kind {
+            ToleranceKind::Continuous { t_min, cost: m, .. } => {
+                c.push(p.nominal);
+                t.push(*t_min);
+                cost += m.value(*t_min);
+            }
+            ToleranceKind::Catalogue(cat) => {
+                let g = cat
+                    .grades
+                    .iter()
+                    .max_by(|a, b| a.cost.total_cmp(&b.cost))
+                    .expect("validated: non-empty");
+                let (cc, h) = g.centre_half_width(p.nominal);
+                c.push(cc);
+                t.push(h);
+                cost += g.cost;
+            }
+        }
+    }
+    let ok = judge(alloc, bounds, &c, &t, cost).is_some_and(|x| x.1);
+    UniformDesign {
+        cost,
+        half_widths: t,
+        feasible_on_surrogate: ok,
+    }
+}
