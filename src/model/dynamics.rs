@@ -267,10 +267,7 @@ impl GearBearing {
             None
         };
         let ms = self.mesh_state(t, q, v, stiffness, !statics)?;
-        let mut f = [0.0; DOF];
-        for i in 0..DOF {
-            f[i] = -ms.force * ms.direction[i];
-        }
+        let mut f = ms.direction.map(|g| -ms.force * g);
         let (tp, tg) = if statics {
             (p.pinion_torque_mean, p.gear_torque_mean)
         } else {

@@ -431,10 +431,10 @@ pub fn run_analyses(
             name: name.to_string(),
             unit: unit.to_string(),
             nominal: nom_out[i],
-            lower: per_rate.iter().map(|b| b[i].1).collect(),
-            upper: per_rate.iter().map(|b| b[i].2).collect(),
-            inclusion_lower: per_rate.iter().map(|b| b[i].3).collect(),
-            inclusion_upper: per_rate.iter().map(|b| b[i].4).collect(),
+            lower: per_rate.iter().map(|b| b[i].lo).collect(),
+            upper: per_rate.iter().map(|b| b[i].hi).collect(),
+            inclusion_lower: per_rate.iter().map(|b| b[i].inclusion_lo).collect(),
+            inclusion_upper: per_rate.iter().map(|b| b[i].inclusion_hi).collect(),
         };
         let natural_frequencies = (0..lay.n_modes)
             .map(|i| series_of(i, &lay.names[i].0, "Hz"))
@@ -502,7 +502,7 @@ pub fn run_analyses(
                     .collect::<Result<_, _>>()?;
                 let tlo = tv.iter().copied().fold(f64::INFINITY, f64::min);
                 let thi = tv.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-                let (slo, shi) = (widest_b[i].1, widest_b[i].2);
+                let (slo, shi) = (widest_b[i].lo, widest_b[i].hi);
                 let denom = (thi - tlo) + 0.01 * nom_out[i].abs();
                 let err = if denom > 0.0 {
                     (slo - tlo).abs().max((shi - thi).abs()) / denom
@@ -535,7 +535,7 @@ pub fn run_analyses(
                 output: lay.names[i].0.clone(),
                 unit: lay.names[i].1.clone(),
                 nominal: nom_out[i],
-                relative_width: (widest_b[i].2 - widest_b[i].1)
+                relative_width: (widest_b[i].hi - widest_b[i].lo)
                     / nom_out[i].abs().max(f64::MIN_POSITIVE),
                 one_at_a_time: study
                     .uncertain
@@ -608,21 +608,34 @@ fn fit_warnings(sur: &Surrogate, lay: &Layout, nominal: &[f64], study: &Study) -
     out
 }
 
-/// (output, scan lo, scan hi, inclusion lo, inclusion hi) of the first `n` outputs over a sub-box.
+/// Scan and inclusion bounds of one output over a sub-box.
+struct SubBoxBound {
+    lo: f64,
+    hi: f64,
+    inclusion_lo: f64,
+    inclusion_hi: f64,
+}
+
+/// Scan and inclusion bounds of the first `n` outputs over a sub-box.
 fn sub_box_bounds_scalar(
     sur: &Surrogate,
     lo: &[f64],
     hi: &[f64],
     n: usize,
     scan: &ScanSettings,
-) -> Result<Vec<(usize, f64, f64, f64, f64)>, AnalysisError> {
+) -> Result<Vec<SubBoxBound>, AnalysisError> {
     let mut ws = sur.workspace();
     let mut ext = crate::interval::Extremes::new(sur.dim());
     let mut out = Vec::with_capacity(n);
     for o in 0..n {
         let inc = sur.sub_box_inclusion(o, lo, hi, &mut ws)?;
         sur.sub_box_extremes_into(o, lo, hi, scan, &mut ws, &mut ext)?;
-        out.push((o, ext.min, ext.max, inc.lo, inc.hi));
+        out.push(SubBoxBound {
+            lo: ext.min,
+            hi: ext.max,
+            inclusion_lo: inc.lo,
+            inclusion_hi: inc.hi,
+        });
     }
     Ok(out)
 }
