@@ -1,0 +1,171 @@
+//! The default allocation study (studies/default.toml, embedded in the binary): optimal and verified
+//! on the true model, cheaper than the tightest uniform design and a 5³ grid search, shadow prices
+//! equal to finite differences of the optimal cost, and unreachable limits reported as infeasible.
+
+use geartol::allocate::{allocate, AllocSettings, BoundModel, Status};
+use geartol::study::allocation_run::{
+    fit_surrogates, run_allocation, AllocationOutcome, SurrogateBounds,
+};
+use geartol::study::Study;
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+fn default_study() -> Study {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("studies/default.toml");
+    Study::load(&path).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn outcome() -> &'static (Study, AllocationOutcome) {
+    static O: OnceLock<(Study, AllocationOutcome)> = OnceLock::new();
+    O.get_or_init(|| {
+        let s = default_study();
+        let a = s.allocation.clone().expect("default study allocates");
+        let o = run_allocation(&s, &a, None, &|_, _, _| {}).unwrap_or_else(|e| panic!("{e}"));
+        (s, o)
+    })
+}
+
+#[test]
+fn default_study_is_optimal_verified_and_cheaper_than_the_alternatives() {
+    let (_, o) = outcome();
+    let a = &o.verified.allocation;
+    assert_eq!(a.status, Status::Optimal, "{}", a.message);
+    let v = &o.verified.verification;
+    assert!(v.passed, "{}", v.message);
+    let max_violation = v.max_violation.expect("verified");
+    assert!(max_violation <= 0.0, "max violation {max_violation}");
+    // Vertices + 200 Sobol points per speed per round.
+    assert!(o.samples.len() >= 2 * (8 + 200));
+    assert!(
+        a.constraints.iter().any(|c| c.active),
+        "no active constraint"
+    );
+    let cost = a.total_cost.expect("optimal");
+    assert!(
+        cost < o.tightest_uniform.cost,
+        "{cost} vs uniform {}",
+        o.tightest_uniform.cost
+    );
+    let grid = o.grid.as_ref().expect("grid search");
+    let best = grid.best_cost.expect("a feasible grid point");
+    assert!(cost <= best, "{cost} vs 5^3 grid best {best}");
+    // The derivative-free cross-check agrees to 0.1 %.
+    let cmp = o.comparison.as_ref().expect("comparison");
+    assert!(
+        cmp.relative_cost_gap.abs() < 1e-3,
+        "SCP vs Nelder–Mead gap {}",
+        cmp.relative_cost_gap
+    );
+}
+
+#[test]
+fn loosest_tolerances_are_infeasible() {
+    let (s, _) = outcome();
+    let a = s.allocation.as_ref().unwrap();
+    let sur = fit_surrogates(s, a, None, &|_, _, _| {}, &mut Vec::new()).unwrap();
+    let b = SurrogateBounds::new(s, a, &sur);
+    let centre: Vec<f64> = a.tolerances.iter().map(|t| t.nominal).collect();
+    let tmax: Vec<f64> = a
+        .problem
+        .parameters()
+        .iter()
+        .map(|p| match &p.kind {
+            geartol::allocate::ParameterKind::Continuous { t_max, .. } => *t_max,
+            _ => unreachable!(),
+        })
+        .collect();
+    let n = a.constraints.len();
+    let (mut v, mut g) = (vec![0.0; n], vec![vec![0.0; tmax.len()]; n]);
+    b.eval(&centre, &tmax, &mut v, &mut g).unwrap();
+    let violated = a
+        .constraints
+        .iter()
+        .zip(&v)
+        .filter(|(c, x)| c.bound.sign() * (*x - c.limit) > 0.0)
+        .count();
+    assert!(
+        violated >= 1,
+        "the loosest tolerances should violate a limit: {v:?}"
+    );
+}
+
+#[test]
+fn pareto_front_is_monotone_and_shadow_prices_match_finite_differences() {
+    let (s, o) = outcome();
+    let p = o.pareto.as_ref().expect("pareto");
+    assert!(p.points.len() >= 10);
+    let costs: Vec<f64> = p
+        .points
+        .iter()
+        .map(|q| q.total_cost.expect("feasible front"))
+        .collect();
+    for w in costs.windows(2) {
+        assert!(
+            w[1] <= w[0] + 1e-9 * w[0],
+            "a looser limit costs more: {costs:?}"
+        );
+    }
+    // Shadow prices on the surrogate problem: re-solve with each active limit moved by ±2e-5 relative
+    // (small enough that no nearly-active constraint, e.g. the 1000 rpm centre-distance growth 0.007 µm
+    // inside its limit, changes the active set: the price is a derivative at a fixed active set).
+    let a = s.allocation.as_ref().unwrap();
+    let sur = fit_surrogates(s, a, None, &|_, _, _| {}, &mut Vec::new()).unwrap();
+    let b = SurrogateBounds::new(s, a, &sur);
+    let settings = AllocSettings::default();
+    let base = allocate(&a.problem, &b, &settings).unwrap();
+    for c in base.constraints.iter().filter(|c| c.active) {
+        let h = 2e-5 * c.limit.abs();
+        let up = allocate(
+            &a.problem.with_limit(&c.name, c.limit + h).unwrap(),
+            &b,
+            &settings,
+        )
+        .unwrap();
+        let dn = allocate(
+            &a.problem.with_limit(&c.name, c.limit - h).unwrap(),
+            &b,
+            &settings,
+        )
+        .unwrap();
+        let fd = (up.total_cost.unwrap() - dn.total_cost.unwrap()) / (2.0 * h);
+        let sp = c.shadow_price.unwrap();
+        assert!(
+            (fd - sp).abs() <= 0.05 * sp.abs(),
+            "{}: shadow price {sp} vs finite difference {fd}",
+            c.name
+        );
+    }
+}
+
+#[test]
+fn unreachable_limits_exit_3_naming_the_binding_constraint() {
+    // f5 ≤ 2000 Hz cannot hold even at the tightest tolerances (nominal f5 ≈ 2542 Hz).
+    let text =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("studies/default.toml"))
+            .unwrap();
+    let text = text
+        .replace("limit = 2560.0", "limit = 2000.0")
+        .replace("name = \"default\"", "name = \"unreachable\"");
+    let dir = std::env::temp_dir().join(format!("geartol-unreachable-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("s.toml"), text).unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_geartol"))
+        .current_dir(&dir)
+        .args(["run", "s.toml", "--quiet", "--cache-dir", "cache"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(3), "{err}");
+    assert!(
+        err.contains("infeasible") && err.contains("f5_below_2nd_mesh_harmonic_4000rpm"),
+        "{err}"
+    );
+    assert!(!err.contains("panicked"));
+    let results: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.join("reports/unreachable/results.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(results["allocation"]["status"], "infeasible");
+    assert!(results["allocation"]["total_cost"].is_null());
+}
