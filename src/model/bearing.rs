@@ -106,6 +106,16 @@ impl BallBearing {
         (self.clearance - (x * theta.cos() + y * theta.sin())).max(0.0)
     }
 
+    /// Mean gap over all balls, (1/N_b) Σ_k max(0, δ0 − (x cos θ_k + y sin θ_k)) [m]: ball 1's gap
+    /// averaged over a cage revolution, independent of where the balls happen to be.
+    pub fn mean_ball_gap(&self, t: f64, x: f64, y: f64) -> f64 {
+        let mut sum = 0.0;
+        self.for_each_ball(t, |_, c, s| {
+            sum += (self.clearance - (x * c + y * s)).max(0.0);
+        });
+        sum / self.balls as f64
+    }
+
     /// Number of loaded balls (δ_k > 0).
     pub fn loaded_balls(&self, t: f64, x: f64, y: f64) -> usize {
         let mut n = 0;
@@ -156,6 +166,14 @@ impl Support {
         match self {
             Support::Ball { bearing, .. } => bearing.tangent_stiffness(t, x, y),
             Support::Linear { stiffness, .. } => [[*stiffness, 0.0], [0.0, *stiffness]],
+        }
+    }
+
+    /// Mean gap over all balls [m]; for a linear support, NaN.
+    pub fn mean_ball_gap(&self, t: f64, x: f64, y: f64) -> f64 {
+        match self {
+            Support::Ball { bearing, .. } => bearing.mean_ball_gap(t, x, y),
+            Support::Linear { .. } => f64::NAN,
         }
     }
 

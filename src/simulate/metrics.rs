@@ -110,6 +110,11 @@ pub static METRICS: &[MetricSpec] = &[
         doc: "mean ball-1 gap, gear bearing",
     },
     MetricSpec {
+        name: "bearing_clearance_all_balls_mean_um",
+        unit: "µm",
+        doc: "mean gap over all balls and the window, pinion bearing (ball 1 over whole cage revolutions)",
+    },
+    MetricSpec {
         name: "pinion_x_mean_um",
         unit: "µm",
         doc: "mean pinion x displacement",
@@ -242,6 +247,7 @@ pub fn compute(series: &TimeSeries, centre_distance0_mm: f64) -> Metrics {
         gap.mean,
         gap.max,
         s(Channel::GearBall1Gap).mean,
+        s(Channel::PinionMeanBallGap).mean,
         px.mean,
         py.mean,
         px.max - px.min,
@@ -250,6 +256,6 @@ pub fn compute(series: &TimeSeries, centre_distance0_mm: f64) -> Metrics {
         share(0.0),
         share(-1.0),
     ];
-    debug_assert_eq!(values.len(), METRICS.len());
+    assert_eq!(values.len(), METRICS.len(), "one value per metric");
     Metrics(METRICS.iter().map(|m| m.name).zip(values).collect())
 }

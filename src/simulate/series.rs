@@ -40,6 +40,7 @@ channels! {
     ContactRatio = ("contact_ratio", "-", "contact ratio ε(L)"),
     PinionBall1Gap = ("pinion_ball1_gap_um", "µm", "gap of ball 1 to the outer race, pinion bearing"),
     GearBall1Gap = ("gear_ball1_gap_um", "µm", "gap of ball 1 to the outer race, gear bearing"),
+    PinionMeanBallGap = ("pinion_mean_ball_gap_um", "µm", "gap averaged over all balls, pinion bearing"),
     PinionBearingForce = ("pinion_bearing_force_n", "N", "elastic reaction of the pinion support |F_b|"),
     GearBearingForce = ("gear_bearing_force_n", "N", "elastic reaction of the gear support |F_b|"),
     ContactState = ("contact_state", "-", "1 drive flanks, 0 separated, −1 back flanks"),
@@ -60,7 +61,7 @@ impl Channel {
         &CHANNELS[self as usize]
     }
 
-    pub const ALL: [Channel; 17] = [
+    pub const ALL: [Channel; 18] = [
         Channel::PinionX,
         Channel::PinionY,
         Channel::GearX,
@@ -75,6 +76,7 @@ impl Channel {
         Channel::ContactRatio,
         Channel::PinionBall1Gap,
         Channel::GearBall1Gap,
+        Channel::PinionMeanBallGap,
         Channel::PinionBearingForce,
         Channel::GearBearingForce,
         Channel::ContactState,
@@ -143,6 +145,7 @@ impl TimeSeries {
             eps,
             model.pinion_support.ball1_gap(t, q[0], q[1]) * 1e6,
             model.gear_support.ball1_gap(t, q[3], q[4]) * 1e6,
+            model.pinion_support.mean_ball_gap(t, q[0], q[1]) * 1e6,
             fpx.hypot(fpy),
             fgx.hypot(fgy),
             match ms.contact {

@@ -19,7 +19,7 @@ use std::path::{Path, PathBuf};
 
 /// Version of the entry format and of the meaning of the stored numbers. Bump it when the model's
 /// physics or the stored fields change, so old entries are not reused.
-pub const CACHE_FORMAT: u32 = 1;
+pub const CACHE_FORMAT: u32 = 2;
 
 /// What happened on a lookup.
 #[derive(Debug, Clone, PartialEq, Eq)]
