@@ -29,5 +29,8 @@ pub fn planned_evaluations(
                 .map(|(c, p)| (c.clone(), p.clone())),
         );
     }
+    if let Some(a) = &study.allocation {
+        out.extend(allocation_run::planned(study, a)?);
+    }
     Ok(out)
 }
