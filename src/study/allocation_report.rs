@@ -82,6 +82,7 @@ pub fn json(alloc: &AllocationStudy, o: &AllocationOutcome) -> Value {
             "clarabel_time_s": a.clarabel_time_s,
             "wall_time_s": a.wall_time_s,
         },
+        "sensitivity": o.sensitivity,
         "surrogate_points_per_speed": o.surrogate_points_per_speed,
         "evaluations": o.evaluations.iter().map(|(l, s)| json!({"batch": l, "stats": s})).collect::<Vec<_>>(),
         "fit_warnings": o.fit_warnings,
@@ -350,6 +351,39 @@ pub fn figures(alloc: &AllocationStudy, o: &AllocationOutcome) -> Vec<Figure> {
                 high_label: Some("looser limit costs more".into()),
             }),
         ));
+    }
+    // Tornado: the most expensive constraint's bound against each tolerance alone (t_min … t_max).
+    if let Some(top) = a.constraints.iter().filter(|c| c.active).max_by(|x, y| {
+        x.shadow_price
+            .unwrap_or(0.0)
+            .abs()
+            .total_cmp(&y.shadow_price.unwrap_or(0.0).abs())
+    }) {
+        let bars: Vec<TornadoBar> = o
+            .sensitivity
+            .iter()
+            .filter(|s| s.constraint == top.name)
+            .map(|s| TornadoBar {
+                name: s.parameter.clone(),
+                low: s.at_tightest - s.at_optimum,
+                high: s.at_loosest - s.at_optimum,
+            })
+            .collect();
+        if !bars.is_empty() {
+            figs.push(Figure::new(
+                "tornado",
+                format!("Sensitivity of the bound of {} (the constraint with the largest shadow price) to each tolerance alone, from its tightest to its loosest value, the others at the optimum.", top.name),
+                FigureKind::Tornado(TornadoData {
+                    title: format!("What moves the bound of {}", top.name),
+                    x_label: format!("change of the bound [{}]", top.unit),
+                    nominal: 0.0,
+                    bars,
+                    max_bars: Some(12),
+                    low_label: Some("tolerance at t_min".into()),
+                    high_label: Some("tolerance at t_max".into()),
+                }),
+            ));
+        }
     }
     // Surrogate vs true at the verification samples, one panel per speed-output (first 6).
     let mut panels = Vec::new();

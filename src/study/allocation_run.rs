@@ -301,6 +301,78 @@ pub struct UniformDesign {
     pub feasible_on_surrogate: bool,
 }
 
+/// How one constraint's bound moves when one tolerance alone spans its range (others at the optimum).
+#[derive(Debug, Clone, Serialize)]
+pub struct ToleranceSensitivity {
+    pub constraint: String,
+    pub parameter: String,
+    /// Bound at the optimum, and with this tolerance at its tightest and loosest choice.
+    pub at_optimum: f64,
+    pub at_tightest: f64,
+    pub at_loosest: f64,
+}
+
+/// One-at-a-time sensitivity of every constraint's bound to every tolerance, about the optimum.
+fn tolerance_sensitivity(
+    alloc: &AllocationStudy,
+    bounds: &SurrogateBounds,
+    verified: &VerifiedAllocation,
+) -> Vec<ToleranceSensitivity> {
+    let a = &verified.allocation;
+    let t_opt = a.half_widths();
+    let centre: Vec<f64> = a
+        .tolerances
+        .iter()
+        .zip(&alloc.tolerances)
+        .map(|(r, p)| match (&p.kind, &r.grade) {
+            (ToleranceKind::Catalogue(cat), Some(g)) => cat
+                .grades
+                .iter()
+                .find(|x| x.name == *g)
+                .map_or(p.nominal, |x| x.centre_half_width(p.nominal).0),
+            _ => p.nominal,
+        })
+        .collect();
+    let n = alloc.constraints.len();
+    let eval = |c: &[f64], t: &[f64]| -> Option<Vec<f64>> {
+        let mut v = vec![0.0; n];
+        let mut g = vec![vec![0.0; t.len()]; n];
+        bounds.eval(c, t, &mut v, &mut g).ok().map(|_| v)
+    };
+    let Some(base) = eval(&centre, &t_opt) else {
+        return Vec::new();
+    };
+    let opts = options(alloc, 2);
+    let mut out = Vec::new();
+    for (i, p) in alloc.tolerances.iter().enumerate() {
+        let mut ends = Vec::new();
+        for &(c_i, t_i, _) in &opts[i] {
+            let mut c = centre.clone();
+            let mut t = t_opt.clone();
+            c[i] = c_i;
+            t[i] = t_i;
+            if let Some(v) = eval(&c, &t) {
+                ends.push((t_i, v));
+            }
+        }
+        if ends.len() < 2 {
+            continue;
+        }
+        ends.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let (lo, hi) = (&ends[0].1, &ends[ends.len() - 1].1);
+        for (j, c) in alloc.constraints.iter().enumerate() {
+            out.push(ToleranceSensitivity {
+                constraint: c.name.clone(),
+                parameter: p.key.clone(),
+                at_optimum: base[j],
+                at_tightest: lo[j],
+                at_loosest: hi[j],
+            });
+        }
+    }
+    out
+}
+
 /// Everything an allocation run produces.
 #[derive(Debug, Serialize)]
 pub struct AllocationOutcome {
@@ -316,6 +388,8 @@ pub struct AllocationOutcome {
     pub surrogate_points_per_speed: usize,
     /// Per speed, the surrogate's outputs (the order of `VerificationSample` values).
     pub speed_outputs: Vec<(f64, Vec<String>)>,
+    /// One-at-a-time sensitivity of the constraint bounds to the tolerances, about the optimum.
+    pub sensitivity: Vec<ToleranceSensitivity>,
 }
 
 /// Runs the allocation of `study`.
@@ -418,6 +492,7 @@ pub fn run_allocation(
     };
     let grid = (alloc.grid_points > 0).then(|| grid_search(alloc, &bounds));
     let tightest_uniform = uniform_tightest(alloc, &bounds);
+    let sensitivity = tolerance_sensitivity(alloc, &bounds, &verified);
     let fit_warnings = surrogates
         .iter()
         .flat_map(|s| s.fit_warnings.clone())
@@ -437,6 +512,7 @@ pub fn run_allocation(
             .iter()
             .map(|s| (s.ctx.speed_rpm, s.outputs.clone()))
             .collect(),
+        sensitivity,
     })
 }
 
