@@ -169,3 +169,35 @@ fn unreachable_limits_exit_3_naming_the_binding_constraint() {
     assert_eq!(results["allocation"]["status"], "infeasible");
     assert!(results["allocation"]["total_cost"].is_null());
 }
+
+#[test]
+fn catalogue_study_picks_a_clearance_group_and_verifies_it() {
+    // Mixed problem: ISO 5753 clearance groups (discrete, exact enumeration) + two continuous tolerances.
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("studies/catalogue-iso5753.toml");
+    let s = Study::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    let a = s.allocation.clone().unwrap();
+    let o = run_allocation(&s, &a, None, &|_, _, _| {}).unwrap_or_else(|e| panic!("{e}"));
+    let alloc = &o.verified.allocation;
+    assert_eq!(alloc.status, Status::Optimal, "{}", alloc.message);
+    assert!(
+        o.verified.verification.passed,
+        "{}",
+        o.verified.verification.message
+    );
+    let grade = alloc.tolerances[2]
+        .grade
+        .clone()
+        .expect("a clearance group");
+    assert!(["C2", "CN", "C3", "C4"].contains(&grade.as_str()));
+    // The grid search enumerates every group with 5 values of each continuous tolerance.
+    let best = o
+        .grid
+        .as_ref()
+        .and_then(|g| g.best_cost)
+        .expect("feasible grid point");
+    assert!(
+        alloc.total_cost.unwrap() <= best + 1e-9,
+        "{:?} vs grid {best}",
+        alloc.total_cost
+    );
+}
