@@ -59,8 +59,15 @@ impl BallBearing {
 
     /// Calls `f(k, cos θ_k, sin θ_k)` for every ball, by rotating (cos, sin) of ball 1 through the pitch.
     #[inline]
-    fn for_each_ball(&self, t: f64, mut f: impl FnMut(usize, f64, f64)) {
-        let (mut s, mut c) = self.cage_angle(t).sin_cos();
+    fn for_each_ball(&self, t: f64, f: impl FnMut(usize, f64, f64)) {
+        let (s, c) = self.cage_angle(t).sin_cos();
+        self.for_each_ball_from(c, s, f);
+    }
+
+    /// As [`Self::for_each_ball`], from ball 1's (cos θ_1, sin θ_1).
+    #[inline]
+    fn for_each_ball_from(&self, c1: f64, s1: f64, mut f: impl FnMut(usize, f64, f64)) {
+        let (mut s, mut c) = (s1, c1);
         for k in 0..self.balls {
             f(k, c, s);
             let c_next = c * self.cos_pitch - s * self.sin_pitch;
@@ -72,8 +79,16 @@ impl BallBearing {
     /// Hertz force F_b = K_b Σ max(δ_k, 0)^{3/2} n_k [N] (the bearing's elastic reaction magnitude).
     #[inline]
     pub fn hertz_force(&self, t: f64, x: f64, y: f64) -> (f64, f64) {
+        let (s, c) = self.cage_angle(t).sin_cos();
+        self.hertz_force_from(c, s, x, y)
+    }
+
+    /// As [`Self::hertz_force`], from ball 1's (cos θ_1, sin θ_1) (the right-hand side computes the
+    /// cage angle once for both bearings).
+    #[inline]
+    pub fn hertz_force_from(&self, c1: f64, s1: f64, x: f64, y: f64) -> (f64, f64) {
         let (mut fx, mut fy) = (0.0, 0.0);
-        self.for_each_ball(t, |_, c, s| {
+        self.for_each_ball_from(c1, s1, |_, c, s| {
             let d = x * c + y * s - self.clearance;
             if d > 0.0 {
                 let f = self.hertz_stiffness * d * d.sqrt();
@@ -144,6 +159,35 @@ impl Support {
         match self {
             Support::Ball { bearing, damping } => {
                 let (fx, fy) = bearing.hertz_force(t, x, y);
+                (-fx - damping * vx, -fy - damping * vy)
+            }
+            Support::Linear { stiffness, damping } => {
+                (-stiffness * x - damping * vx, -stiffness * y - damping * vy)
+            }
+        }
+    }
+
+    /// Signed cage speed [rad/s] of a ball bearing; `None` for a linear support.
+    pub fn cage_speed(&self) -> Option<f64> {
+        match self {
+            Support::Ball { bearing, .. } => Some(bearing.cage_speed),
+            Support::Linear { .. } => None,
+        }
+    }
+
+    /// As [`Self::force`], with ball 1's (cos, sin) given (ignored by a linear support).
+    #[inline]
+    pub fn force_with_cage(
+        &self,
+        cage: (f64, f64),
+        x: f64,
+        y: f64,
+        vx: f64,
+        vy: f64,
+    ) -> (f64, f64) {
+        match self {
+            Support::Ball { bearing, damping } => {
+                let (fx, fy) = bearing.hertz_force_from(cage.0, cage.1, x, y);
                 (-fx - damping * vx, -fy - damping * vy)
             }
             Support::Linear { stiffness, damping } => {

@@ -194,9 +194,7 @@ impl GearBearing {
             (0.0, 0.0)
         };
         let dte = u * sp + w * cp + self.pair.r_bp * q[2] - self.pair.r_bg * q[5] - e;
-        let half_backlash = self
-            .pair
-            .half_backlash(self.params.half_backlash, kin.alpha_rad);
+        let half_backlash = self.pair.half_backlash_at(self.params.half_backlash, &kin);
         let mut gd = [sp, cp, self.pair.r_bp, -sp, -cp, -self.pair.r_bg];
         let mut gb = [0.0; DOF];
         if self.params.mesh_gradient == MeshGradient::Full {
@@ -271,9 +269,16 @@ impl GearBearing {
         let (tp, tg) = if statics {
             (p.pinion_torque_mean, p.gear_torque_mean)
         } else {
+            let sp = (self.omega_p * t).sin();
+            // Equal tooth counts: ω_g = ω_p, one sine serves both torques.
+            let sg = if self.omega_g == self.omega_p {
+                sp
+            } else {
+                (self.omega_g * t).sin()
+            };
             (
-                p.pinion_torque_mean + p.pinion_torque_amplitude * (self.omega_p * t).sin(),
-                p.gear_torque_mean + p.gear_torque_amplitude * (self.omega_g * t).sin(),
+                p.pinion_torque_mean + p.pinion_torque_amplitude * sp,
+                p.gear_torque_mean + p.gear_torque_amplitude * sg,
             )
         };
         f[1] -= self.mass[0] * p.gravity;
@@ -285,10 +290,29 @@ impl GearBearing {
         } else {
             ([v[0], v[1]], [v[3], v[4]])
         };
-        let (bx, by) = self.pinion_support.force(t, q[0], q[1], vs_p[0], vs_p[1]);
+        // Cage angles: one sin_cos when the gear's cage turns back at the pinion cage's rate.
+        let cage = |w: Option<f64>| {
+            w.map_or((1.0, 0.0), |w| {
+                let (s, c) = (w * t).sin_cos();
+                (c, s)
+            })
+        };
+        let cage_p = cage(self.pinion_support.cage_speed());
+        let cage_g = match (
+            self.pinion_support.cage_speed(),
+            self.gear_support.cage_speed(),
+        ) {
+            (Some(wp), Some(wg)) if wg == -wp => (cage_p.0, -cage_p.1),
+            (_, wg) => cage(wg),
+        };
+        let (bx, by) = self
+            .pinion_support
+            .force_with_cage(cage_p, q[0], q[1], vs_p[0], vs_p[1]);
         f[0] += bx;
         f[1] += by;
-        let (bx, by) = self.gear_support.force(t, q[3], q[4], vs_g[0], vs_g[1]);
+        let (bx, by) = self
+            .gear_support
+            .force_with_cage(cage_g, q[3], q[4], vs_g[0], vs_g[1]);
         f[3] += bx;
         f[4] += by;
         if !statics && (p.pinion_eccentricity != 0.0 || p.gear_eccentricity != 0.0) {

@@ -78,6 +78,8 @@ pub struct GearPair {
     /// Root radii r_fp, r_fg [m] (dedendum 1.25 m).
     pub r_fp: f64,
     pub r_fg: f64,
+    /// inv α0 (precomputed for eq 15).
+    pub inv_alpha0: f64,
 }
 
 /// Where the line of action is engaged at a given centre distance.
@@ -144,6 +146,7 @@ impl GearPair {
             r_ag: r_pg + module_m,
             r_fp: r_pp - 1.25 * module_m,
             r_fg: r_pg - 1.25 * module_m,
+            inv_alpha0: involute(alpha0_rad),
         };
         pair.pressure_angle(centre_distance0_m)?;
         let loa = pair.line_of_action(centre_distance0_m)?;
@@ -185,6 +188,13 @@ impl GearPair {
     #[inline]
     pub fn half_backlash(&self, b0_m: f64, alpha_rad: f64) -> f64 {
         b0_m + self.base_radius_sum() * (involute(alpha_rad) - involute(self.alpha0_rad))
+    }
+
+    /// Eq 15 from the kinematics (tan α = sin α / cos α, no `tan` call in the right-hand side).
+    #[inline]
+    pub fn half_backlash_at(&self, b0_m: f64, kin: &CentreKinematics) -> f64 {
+        let inv = kin.sin_alpha / kin.cos_alpha - kin.alpha_rad;
+        b0_m + self.base_radius_sum() * (inv - self.inv_alpha0)
     }
 
     /// Contact kinematics at centre distance L.
@@ -246,7 +256,8 @@ impl CentreKinematics {
     ) -> Result<Self, GeometryError> {
         let dx = pair.centre_distance0_m + x_g - x_p;
         let dy = y_g - y_p;
-        let l = dx.hypot(dy);
+        // sqrt, not hypot: the centre distance is ~0.2 m, far from overflow or underflow.
+        let l = (dx * dx + dy * dy).sqrt();
         let alpha = pair.pressure_angle(l)?;
         let r = pair.base_radius_sum();
         let inv_l = 1.0 / l;

@@ -373,7 +373,7 @@ impl ToothStiffnessInputs {
 #[derive(Debug, Clone, PartialEq)]
 pub enum MeshStiffness {
     /// Potential energy method, tabulated in (φ, L).
-    PotentialEnergy(Box<MeshStiffnessTable>),
+    PotentialEnergy(std::sync::Arc<MeshStiffnessTable>),
     /// Yi/ROSS square wave.
     SquareWave(SquareWave),
     /// Constant stiffness [N/m].
@@ -382,14 +382,31 @@ pub enum MeshStiffness {
 
 impl MeshStiffness {
     /// PEM table from the pair, material inputs and settings.
+    ///
+    /// Building a table takes milliseconds, and a study evaluates hundreds of points that share the
+    /// gear geometry (only masses, backlash or clearances differ), so tables are kept in a small
+    /// process-wide cache keyed by exactly these inputs (equal inputs give an identical table).
     pub fn potential_energy(
         pair: &GearPair,
         inputs: &ToothStiffnessInputs,
         settings: &PemSettings,
     ) -> Result<Self, MeshStiffnessError> {
-        Ok(Self::PotentialEnergy(Box::new(MeshStiffnessTable::new(
-            pair, inputs, settings,
-        )?)))
+        type Key = (GearPair, ToothStiffnessInputs, PemSettings);
+        type Entry = (Key, std::sync::Arc<MeshStiffnessTable>);
+        static TABLES: std::sync::Mutex<Vec<Entry>> = std::sync::Mutex::new(Vec::new());
+        const KEEP: usize = 16;
+        let key: Key = (*pair, *inputs, settings.clone());
+        let lock = || TABLES.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some((_, t)) = lock().iter().find(|(k, _)| *k == key) {
+            return Ok(Self::PotentialEnergy(t.clone()));
+        }
+        let table = std::sync::Arc::new(MeshStiffnessTable::new(pair, inputs, settings)?);
+        let mut tables = lock();
+        if tables.len() >= KEEP {
+            tables.remove(0);
+        }
+        tables.push((key, table.clone()));
+        Ok(Self::PotentialEnergy(table))
     }
 
     /// Yi/ROSS square wave with mean ε(L0) B E / 18 and amplitude ratio a.

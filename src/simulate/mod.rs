@@ -278,8 +278,8 @@ pub fn simulate(model: &GearBearing, settings: &SimSettings) -> Result<Response,
         OutputType::Dense,
     );
     let result = stepper.integrate();
-    let x_out = stepper.x_out().clone();
-    let y_out = stepper.y_out().clone();
+    let x_out = stepper.x_out();
+    let y_out = stepper.y_out();
     let stats = match &result {
         Ok(s) => SimStats {
             rhs_evaluations: s.num_eval,
@@ -289,7 +289,6 @@ pub fn simulate(model: &GearBearing, settings: &SimSettings) -> Result<Response,
         },
         Err(_) => SimStats::default(),
     };
-    drop(stepper);
     if let Some((t_s, reason)) = failure.take() {
         return Err(SimError::Diverged { t_s, reason });
     }
