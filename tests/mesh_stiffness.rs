@@ -787,7 +787,7 @@ fn time_lookups(name: &str, f: impl Fn(f64, f64) -> f64) {
 #[ignore]
 fn bench_lookup_ns() {
     let t = table(0.033, &PemSettings::default());
-    let m = MeshStiffness::PotentialEnergy(Box::new(t.clone()));
+    let m = MeshStiffness::PotentialEnergy(std::sync::Arc::new(t.clone()));
     let sw = SquareWave::new(&pair(), 0.030, 200e9, 0.275).unwrap();
     time_lookups("MeshStiffnessTable::stiffness", |phi, l| {
         t.stiffness(phi, l)
