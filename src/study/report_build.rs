@@ -1,6 +1,7 @@
 //! Turns a study's results into the report folder's content: results.json, figures (SVG + PNG),
 //! report.html and envelope CSVs. Reads results only; runs no model and no solver.
 
+use super::allocation::ToleranceKind;
 use super::allocation_report;
 use super::allocation_run::AllocationOutcome;
 use super::analysis::{AnalysisResults, BoundSeries, SpeedResults};
@@ -456,6 +457,65 @@ pub fn bundle(
             precision: 6,
         });
     }
+    if let Some(a) = &study.allocation {
+        inputs.push(KeyValueTable {
+            caption: "Toleranced parameters (key unit) and their costs".into(),
+            rows: a
+                .tolerances
+                .iter()
+                .map(|t| {
+                    let what = match &t.kind {
+                        ToleranceKind::Continuous { t_min, t_max, cost } => format!(
+                            "nominal {}; half-width {t_min} … {t_max}; cost {}",
+                            t.nominal,
+                            serde_json::to_string(cost).unwrap_or_default()
+                        ),
+                        ToleranceKind::Catalogue(c) => format!(
+                            "nominal {}; catalogue {}",
+                            t.nominal,
+                            c.grades
+                                .iter()
+                                .map(|g| format!("{} ({})", g.name, g.cost))
+                                .collect::<Vec<_>>()
+                                .join(", ")
+                        ),
+                    };
+                    (format!("{} [{}]", t.key, t.unit), Cell::from(what))
+                })
+                .collect(),
+            precision: 6,
+        });
+        inputs.push(KeyValueTable {
+            caption: "Constraints".into(),
+            rows: a
+                .constraints
+                .iter()
+                .map(|c| {
+                    (
+                        c.name.clone(),
+                        Cell::from(format!(
+                            "{} bound of {} {} {} {}{}; {}",
+                            match c.bound {
+                                crate::allocate::BoundSide::Upper => "upper",
+                                crate::allocate::BoundSide::Lower => "lower",
+                            },
+                            c.output,
+                            match c.bound {
+                                crate::allocate::BoundSide::Upper => "≤",
+                                crate::allocate::BoundSide::Lower => "≥",
+                            },
+                            c.limit,
+                            c.unit,
+                            c.speed_rpm
+                                .map_or(" (equilibrium modes)".into(), |s| format!(" at {s} rpm")),
+                            c.reason
+                        )),
+                    )
+                })
+                .collect(),
+            precision: 6,
+        });
+    }
     inputs.push(KeyValueTable {
         caption: "Uncertain parameters (key unit)".into(),
         rows: study
@@ -542,5 +602,17 @@ pub fn method_sections(study: &Study) -> Vec<Section> {
                 "Validation: at the widest rate the true model is evaluated by brute force and its range compared with the surrogate bound; outputs whose error exceeds the threshold are flagged at the top of this page.".into(),
             ],
         },
+        Section {
+            heading: "Tolerance allocation".into(),
+            paragraphs: vec![
+                "Minimise the sum of the cost models over the half-widths t (and catalogue grades) subject to, for every constraint, the interval bound of its output over the box nominal ± t staying on the right side of its limit. One Chebyshev surrogate per speed over the widest admissible box is the inner evaluator; the optimiser asks it only for sub-box bounds and their gradients with respect to t (from the arg-extreme points).".into(),
+                "Outer optimiser: sequential convex programming; each subproblem is solved by clarabel with the exact convex costs (power and exponential cones), a trust region and slack for infeasible linearisations. Catalogue grades are enumerated exactly. Shadow prices are the duals of the final subproblem.".into(),
+                "Verification, always: the true model is evaluated at the vertices and at low-discrepancy points of the optimal box at every speed; a violated limit is tightened by the observed surrogate error and the problem re-solved. Only a design that passes is reported as feasible. The Pareto front, grid search and uniform design are evaluated on the surrogate.".into(),
+            ],
+        },
     ]
+    .into_iter()
+    .filter(|s| study.allocation.is_some() || s.heading != "Tolerance allocation")
+    .filter(|s| !study.uncertain.is_empty() || s.heading != "Interval method")
+    .collect()
 }
