@@ -181,6 +181,48 @@ fn a_valid_study_writes_results_figures_and_report() {
     ] {
         assert!(out.join(f).exists(), "{f} missing");
     }
+    // Every figure the study wrote: the SVG parses and holds its title, the PNG decodes at 1200 × 800.
+    let mut figures = 0;
+    for entry in std::fs::read_dir(&out).unwrap() {
+        let path = entry.unwrap().path();
+        match path.extension().and_then(|e| e.to_str()) {
+            Some("svg") => {
+                let text = std::fs::read_to_string(&path).unwrap();
+                let doc = roxmltree::Document::parse(&text)
+                    .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+                assert!(
+                    doc.descendants().any(|n| n.has_tag_name("text")),
+                    "{}: no text",
+                    path.display()
+                );
+                assert!(
+                    doc.descendants().any(|n| n.has_tag_name("polyline")
+                        || n.has_tag_name("path")
+                        || n.has_tag_name("polygon")),
+                    "{}: no series",
+                    path.display()
+                );
+                figures += 1;
+            }
+            Some("png") => {
+                let img = image::open(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+                assert_eq!(
+                    (img.width(), img.height()),
+                    (1200, 800),
+                    "{}",
+                    path.display()
+                );
+            }
+            _ => {}
+        }
+    }
+    assert!(figures >= 3, "only {figures} figures");
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert_eq!(
+        html.matches("<svg").count(),
+        figures,
+        "report.html must inline every figure"
+    );
     // A rerun answers every evaluation from the cache.
     let (code, _, err) = geartol(
         &dir,
