@@ -119,7 +119,7 @@ pub fn flags(o: &AllocationOutcome) -> Vec<Flag> {
 }
 
 /// Tables: allocation, constraints, verification rounds, method comparison.
-pub fn tables(alloc: &AllocationStudy, o: &AllocationOutcome) -> Vec<Table> {
+pub fn tables(o: &AllocationOutcome) -> Vec<Table> {
     let a = &o.verified.allocation;
     let v = &o.verified.verification;
     let mut t = vec![Table {
@@ -165,13 +165,12 @@ pub fn tables(alloc: &AllocationStudy, o: &AllocationOutcome) -> Vec<Table> {
     }];
     t.push(Table {
         caption: "Constraints: interval bound over the allocated box against its limit".into(),
-        headers: ["constraint", "speed [rpm]", "bound", "limit", "surrogate bound", "true worst (verification)", "true margin", "active", "shadow price [cost per unit of limit]", "why"].map(String::from).to_vec(),
+        headers: ["constraint", "speed [rpm]", "bound", "limit", "surrogate bound", "true worst (verification)", "true margin", "active", "shadow price [cost per unit of limit]"].map(String::from).to_vec(),
         rows: a
             .constraints
             .iter()
             .map(|c| {
                 let vc = v.constraints.iter().find(|x| x.name == c.name);
-                let def = alloc.constraints.iter().find(|d| d.name == c.name);
                 vec![
                     Cell::from(c.name.clone()),
                     Cell::from(c.speed_rpm),
@@ -184,8 +183,8 @@ pub fn tables(alloc: &AllocationStudy, o: &AllocationOutcome) -> Vec<Table> {
                     Cell::from(vc.map(|x| x.true_value)),
                     Cell::from(vc.map(|x| x.true_margin)),
                     Cell::from(if c.active { "yes" } else { "no" }),
-                    Cell::from(c.shadow_price),
-                    Cell::from(def.map(|d| d.reason.clone())),
+                    // An inactive constraint's dual is zero up to the solver's tolerance.
+                    Cell::from(if c.active { c.shadow_price } else { Some(0.0) }),
                 ]
             })
             .collect(),

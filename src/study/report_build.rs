@@ -7,6 +7,7 @@ use super::allocation_run::AllocationOutcome;
 use super::analysis::{AnalysisResults, BoundSeries, SpeedResults};
 use super::paper::PaperRow;
 use super::validate::Study;
+use crate::report::numfmt::format_sig;
 use crate::report::{
     envelope_csv, BoundsVsRateData, Cell, Comparison, ComparisonRow, CsvFile, Figure, FigureKind,
     Flag, KeyValueTable, RangeComparisonData, RangeItem, RateBand, Report, ReportBundle,
@@ -277,7 +278,7 @@ pub fn bundle(
     let mut all_flags = flags(r);
     if let (Some(o), Some(a)) = (allocation, &study.allocation) {
         figs.extend(allocation_report::figures(a, o));
-        tables.extend(allocation_report::tables(a, o));
+        tables.extend(allocation_report::tables(o));
         all_flags.extend(allocation_report::flags(o));
     }
     figs.extend(figures(study, r));
@@ -423,8 +424,8 @@ pub fn bundle(
             (
                 "surrogate".into(),
                 Cell::from(format!(
-                    "order {} {} basis, {} fit",
-                    r.order, r.basis, r.fit_method
+                    "order {} {:?} basis, {:?} fit",
+                    study.order, study.basis, study.fit
                 )),
             ),
             (
@@ -466,13 +467,15 @@ pub fn bundle(
                 .map(|t| {
                     let what = match &t.kind {
                         ToleranceKind::Continuous { t_min, t_max, cost } => format!(
-                            "nominal {}; half-width {t_min} … {t_max}; cost {}",
-                            t.nominal,
+                            "nominal {}; half-width {} … {}; cost {}",
+                            format_sig(t.nominal, 6),
+                            format_sig(*t_min, 6),
+                            format_sig(*t_max, 6),
                             serde_json::to_string(cost).unwrap_or_default()
                         ),
                         ToleranceKind::Catalogue(c) => format!(
                             "nominal {}; catalogue {}",
-                            t.nominal,
+                            format_sig(t.nominal, 6),
                             c.grades
                                 .iter()
                                 .map(|g| format!("{} ({})", g.name, g.cost))
@@ -516,26 +519,28 @@ pub fn bundle(
             precision: 6,
         });
     }
-    inputs.push(KeyValueTable {
-        caption: "Uncertain parameters (key unit)".into(),
-        rows: study
-            .uncertain
-            .iter()
-            .map(|u| {
-                (
-                    format!("{} [{}]", u.key, u.unit),
-                    Cell::from(format!(
-                        "nominal {}; rates {:?}; widest box [{}, {}]",
-                        u.nominal,
-                        u.rates,
-                        u.boxes.last().map_or(0.0, |b| b.0),
-                        u.boxes.last().map_or(0.0, |b| b.1)
-                    )),
-                )
-            })
-            .collect(),
-        precision: 6,
-    });
+    if !study.uncertain.is_empty() {
+        inputs.push(KeyValueTable {
+            caption: "Uncertain parameters (key unit)".into(),
+            rows: study
+                .uncertain
+                .iter()
+                .map(|u| {
+                    (
+                        format!("{} [{}]", u.key, u.unit),
+                        Cell::from(format!(
+                            "nominal {}; rates {:?}; widest box [{}, {}]",
+                            u.nominal,
+                            u.rates,
+                            u.boxes.last().map_or(0.0, |b| b.0),
+                            u.boxes.last().map_or(0.0, |b| b.1)
+                        )),
+                    )
+                })
+                .collect(),
+            precision: 6,
+        });
+    }
     let report = Report {
         title: study.title.clone(),
         subtitle: Some(format!(
