@@ -4,7 +4,9 @@
 //! meets the limits); 4 numerical failure (a simulation diverged, a solver failed).
 //! Data goes to stdout (tables or `--json`), messages and progress to stderr.
 
+pub mod interrupt;
 pub mod model_cmds;
+pub mod shard_cmds;
 pub mod study_cmds;
 
 use clap::{Parser, Subcommand};
@@ -136,10 +138,44 @@ pub enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// List a study's planned evaluations: index, shard, speed, point and cache hash (cluster runs).
+    Plan {
+        /// Study file (TOML).
+        file: std::path::PathBuf,
+        /// Number of shards to split the evaluations into (evaluation i goes to shard i mod N).
+        #[arg(long, default_value_t = 1, value_name = "N")]
+        shards: usize,
+        /// Which evaluations are already cached is read from here (`--no-cache`: not checked).
+        #[command(flatten)]
+        cache: study_cmds::CacheArgs,
+        /// Print JSON on stdout.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Evaluate one shard of a study's plan into the (shared) cache; `run` then assembles the report.
+    Eval {
+        /// Study file (TOML).
+        file: std::path::PathBuf,
+        /// Shard I of N (0-based), e.g. 3/16; default: from SLURM_ARRAY_TASK_ID and
+        /// SLURM_ARRAY_TASK_COUNT, else the whole plan.
+        #[arg(long, value_name = "I/N")]
+        shard: Option<String>,
+        #[command(flatten)]
+        cache: study_cmds::CacheArgs,
+        /// Print a JSON summary on stdout.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 /// Runs the parsed command.
 pub fn run(cli: Cli) -> Result<(), CliError> {
+    if matches!(
+        cli.command,
+        None | Some(Command::Run { .. }) | Some(Command::Eval { .. })
+    ) {
+        interrupt::install();
+    }
     match cli.command {
         Some(Command::Presets) => model_cmds::presets(),
         Some(Command::Modes { model, json }) => model_cmds::modes(&model, json),
@@ -151,6 +187,18 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         }) => model_cmds::simulate(&model, rpm, json, csv.as_deref()),
         Some(Command::Check { file }) => study_cmds::check(&file),
         Some(Command::Run { file, cache, json }) => study_cmds::run(&file, &cache, json),
+        Some(Command::Plan {
+            file,
+            shards,
+            cache,
+            json,
+        }) => shard_cmds::plan(&file, shards, &cache, json),
+        Some(Command::Eval {
+            file,
+            shard,
+            cache,
+            json,
+        }) => shard_cmds::eval(&file, shard.as_deref(), &cache, json),
         None => model_cmds::modes(
             &ModelArgs {
                 preset: "song2025".into(),

@@ -7,6 +7,7 @@ pub mod paper;
 pub mod report_build;
 pub mod run;
 pub mod schema;
+pub mod shard;
 pub mod validate;
 
 pub use validate::Study;
@@ -20,7 +21,11 @@ pub fn planned_evaluations(
     let mut out = Vec::new();
     if !study.uncertain.is_empty() {
         let plan = analysis::plan(study)?;
-        out.extend(plan.evaluations().into_iter().map(|(c, p)| (c.clone(), p.clone())));
+        out.extend(
+            plan.evaluations()
+                .into_iter()
+                .map(|(c, p)| (c.clone(), p.clone())),
+        );
     }
     Ok(out)
 }

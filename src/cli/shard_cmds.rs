@@ -1,0 +1,226 @@
+//! `plan` and `eval`: a study's evaluations listed and split into cluster shards (see
+//! `geartol::study::shard`).
+//!
+//! ```text
+//! geartol plan FILE [--shards N] [--json] [--cache-dir DIR | --no-cache]
+//! geartol eval FILE [--shard I/N] [--cache-dir DIR] [--quiet] [--json]
+//! ```
+//!
+//! `eval` without `--shard` reads the shard from a Slurm job array (`SLURM_ARRAY_TASK_ID`,
+//! `SLURM_ARRAY_TASK_COUNT`), else evaluates the whole plan. Tables and JSON go to stdout, messages
+//! and progress to stderr.
+
+use super::study_cmds::{load, Bars, CacheArgs};
+use super::CliError;
+use geartol::study::analysis::AnalysisError;
+use geartol::study::shard::{self, ShardError, ShardSpec};
+use serde_json::json;
+use std::path::Path;
+
+impl From<ShardError> for CliError {
+    fn from(e: ShardError) -> Self {
+        match &e {
+            ShardError::Spec(_) | ShardError::Point { .. } => CliError::bad_input(e),
+            ShardError::Plan(AnalysisError::Setup(_)) => CliError::bad_input(e),
+            ShardError::Plan(_) | ShardError::Failed { .. } => CliError::numerical(e),
+        }
+    }
+}
+
+/// Writes to stdout; a closed pipe (`geartol plan … | head`) is not an error.
+fn emit(text: &str) -> Result<(), CliError> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+        Err(e) => Err(CliError::bad_input(format!("cannot write to stdout: {e}"))),
+    }
+}
+
+/// `geartol plan`: every planned evaluation with its shard, point and cache hash.
+pub fn plan(
+    path: &Path,
+    shards: usize,
+    cache_args: &CacheArgs,
+    json_out: bool,
+) -> Result<(), CliError> {
+    let study = load(path)?;
+    let rows = shard::plan_table(&study, shards)?;
+    let cache = cache_args.cache();
+    let cached = match &cache {
+        Some(c) => Some(shard::cached(&study, c)?),
+        None => None,
+    };
+    let mut per_shard = vec![0usize; shards];
+    let mut missing = vec![0usize; shards];
+    for (i, r) in rows.iter().enumerate() {
+        per_shard[r.shard] += 1;
+        if cached.as_ref().is_some_and(|c| !c[i]) {
+            missing[r.shard] += 1;
+        }
+    }
+    let n_cached = cached.as_ref().map(|c| c.iter().filter(|&&b| b).count());
+    if json_out {
+        let evaluations: Vec<serde_json::Value> = rows
+            .iter()
+            .enumerate()
+            .map(|(i, r)| {
+                let point: serde_json::Map<String, serde_json::Value> =
+                    r.point.iter().map(|(k, v)| (k.clone(), json!(v))).collect();
+                json!({
+                    "index": r.index,
+                    "shard": r.shard,
+                    "speed_rpm": r.speed_rpm,
+                    "kind": r.kind,
+                    "point": point,
+                    "hash": r.hash,
+                    "cached": cached.as_ref().map(|c| c[i]),
+                })
+            })
+            .collect();
+        let v = json!({
+            "study": study.name,
+            "shards": shards,
+            "total": rows.len(),
+            "per_shard": per_shard,
+            "cache_dir": cache.as_ref().map(|c| c.dir().display().to_string()),
+            "cached": n_cached,
+            "missing_per_shard": cached.as_ref().map(|_| missing.clone()),
+            "evaluations": evaluations,
+        });
+        emit(&format!(
+            "{}\n",
+            serde_json::to_string_pretty(&v).expect("JSON")
+        ))?;
+    } else {
+        let mut table = format!(
+            "{:>6}  {:>5}  {:>9}  {:<8}  {:<6}  {:<64}  point\n",
+            "index", "shard", "speed_rpm", "kind", "cached", "hash"
+        );
+        for (i, r) in rows.iter().enumerate() {
+            let c = match &cached {
+                Some(c) if c[i] => "yes",
+                Some(_) => "no",
+                None => "-",
+            };
+            let kind = match r.kind {
+                geartol::study::evaluate::EvalKind::Modes => "modes",
+                geartol::study::evaluate::EvalKind::Response => "response",
+            };
+            table.push_str(&format!(
+                "{:>6}  {:>5}  {:>9}  {:<8}  {:<6}  {:<64}  {}\n",
+                r.index,
+                r.shard,
+                r.speed_rpm,
+                kind,
+                c,
+                r.hash,
+                r.point_text()
+            ));
+        }
+        emit(&table)?;
+    }
+    if !cache_args.quiet {
+        let sizes = per_shard
+            .iter()
+            .map(usize::to_string)
+            .collect::<Vec<_>>()
+            .join(", ");
+        let status = match (&cache, n_cached) {
+            (Some(c), Some(k)) => format!(
+                "; {k} already in the cache {} ({} to compute)",
+                c.dir().display(),
+                rows.len() - k
+            ),
+            _ => String::new(),
+        };
+        eprintln!(
+            "plan: {} evaluation(s) of study '{}' in {shards} shard(s) of {sizes}{status}",
+            rows.len(),
+            study.name
+        );
+    }
+    Ok(())
+}
+
+/// The shard to evaluate: `--shard`, else the Slurm job array, else everything.
+fn resolve_shard(arg: Option<&str>, quiet: bool) -> Result<ShardSpec, CliError> {
+    if let Some(a) = arg {
+        return Ok(ShardSpec::parse(a)?);
+    }
+    if let Some(s) = ShardSpec::from_env(|k| std::env::var(k).ok())? {
+        return Ok(s);
+    }
+    if !quiet {
+        eprintln!("eval: no --shard and no Slurm job array: evaluating the whole plan (shard 0/1)");
+    }
+    Ok(ShardSpec::ALL)
+}
+
+/// `geartol eval`: fills the cache with one shard's evaluations.
+pub fn eval(
+    path: &Path,
+    shard_arg: Option<&str>,
+    cache_args: &CacheArgs,
+    json_out: bool,
+) -> Result<(), CliError> {
+    let study = load(path)?;
+    let cache = cache_args.cache().ok_or_else(|| {
+        CliError::bad_input(
+            "eval stores its results in the evaluation cache: --no-cache makes it do nothing",
+        )
+    })?;
+    let spec = resolve_shard(shard_arg, cache_args.quiet)?;
+    let bars = Bars::new(cache_args.quiet);
+    let result = shard::eval_shard(&study, spec, &cache, &|s, d, t| bars.update(s, d, t));
+    bars.finish();
+    let summary = result?;
+    for f in &summary.failures {
+        eprintln!("warning: excluded (on_failure = \"exclude\"): {f}");
+    }
+    let st = &summary.stats;
+    if json_out {
+        let v = json!({
+            "study": study.name,
+            "shard": summary.shard.index,
+            "shards": summary.shard.count,
+            "planned": summary.planned,
+            "evaluations": st.points,
+            "cache_hits": st.cache_hits,
+            "computed": st.computed,
+            "corrupt_entries_recomputed": st.corrupt_entries_recomputed,
+            "failed": st.failed,
+            "failures": summary.failures,
+            "cache_dir": cache.dir().display().to_string(),
+        });
+        emit(&format!(
+            "{}\n",
+            serde_json::to_string_pretty(&v).expect("JSON")
+        ))?;
+    } else if !cache_args.quiet {
+        eprintln!(
+            "shard {}: {} of {} planned evaluation(s): {} computed, {} from the cache{}{}; cache {}",
+            summary.shard,
+            st.points,
+            summary.planned,
+            st.computed - st.failed,
+            st.cache_hits,
+            if st.corrupt_entries_recomputed > 0 {
+                format!(
+                    ", {} corrupt entr(ies) recomputed",
+                    st.corrupt_entries_recomputed
+                )
+            } else {
+                String::new()
+            },
+            if st.failed > 0 {
+                format!(", {} failed", st.failed)
+            } else {
+                String::new()
+            },
+            cache.dir().display()
+        );
+    }
+    Ok(())
+}
