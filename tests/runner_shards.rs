@@ -1,0 +1,191 @@
+//! Cluster shards: `geartol plan --shards N` lists every evaluation with its shard and cache hash;
+//! N `geartol eval --shard I/N` processes running at the same time over one shared cache fill it;
+//! the assembling `geartol run` computes nothing and writes the same results.json as a single run.
+//! Also: the Slurm array environment selects the shard; bad shard specs are bad input (exit 2).
+
+mod runner_support;
+use runner_support::*;
+use std::process::{Command, Stdio};
+use std::time::Duration;
+
+/// Two speeds (response evaluations at each), two parameters: 2 × (1 + 36 + 25 + 5) = 134.
+pub const STUDY: &str = r#"schema_version = 1
+name = "shards"
+output_dir = "out"
+[model]
+preset = "yi2019"
+[operating]
+speeds_rpm = [1000, 2000]
+[[uncertain]]
+parameter = "half_backlash_um"
+deviation_rates = [0.1, 0.2]
+[[uncertain]]
+parameter = "pinion_support_stiffness_n_per_m"
+deviation_rates = [0.1, 0.2]
+[surrogate]
+order = 4
+random_points = 5
+[analyses.mean_value_intervals]
+metrics = ["half_backlash_mean_um", "dte_p2p_um"]
+[analyses.response_envelopes]
+channels = ["half_backlash_um"]
+samples_per_mesh_period = 8
+"#;
+
+const N: usize = 3;
+
+#[test]
+fn shards_in_separate_processes_assemble_to_the_single_run() {
+    let dir = temp_dir("shards");
+    std::fs::write(dir.join("study.toml"), STUDY).unwrap();
+
+    // Single run.
+    ok(
+        geartol(&dir, &["run", "study.toml", "--quiet", "--cache-dir", "single"]),
+        "single run",
+    );
+    let single = read_json(&dir.join("out/results.json"));
+    let [total, ..] = stats_total(&single);
+
+    // The plan.
+    let plan = ok(
+        geartol(
+            &dir,
+            &[
+                "plan",
+                "study.toml",
+                "--shards",
+                &N.to_string(),
+                "--json",
+                "--cache-dir",
+                "shared",
+            ],
+        ),
+        "plan",
+    );
+    let plan: serde_json::Value = serde_json::from_str(&plan.stdout).expect("plan JSON");
+    let evals = plan["evaluations"].as_array().unwrap();
+    assert_eq!(evals.len() as u64, total, "plan and run disagree on the count");
+    assert_eq!(plan["total"], total);
+    assert_eq!(plan["cached"], 0);
+    let per_shard: Vec<u64> = plan["per_shard"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_u64().unwrap())
+        .collect();
+    assert_eq!(per_shard.iter().sum::<u64>(), total);
+    assert!(per_shard.iter().max().unwrap() - per_shard.iter().min().unwrap() <= 1);
+    for (i, e) in evals.iter().enumerate() {
+        assert_eq!(e["index"], i);
+        assert_eq!(e["shard"], i % N);
+        assert_eq!(e["cached"], false);
+        assert_eq!(e["hash"].as_str().unwrap().len(), 64);
+        assert!(e["point"]["half_backlash_um"].is_f64(), "{e}");
+    }
+    // The table form lists the same hashes in the same order.
+    let table = ok(
+        geartol(&dir, &["plan", "study.toml", "--shards", "3", "--no-cache"]),
+        "plan table",
+    );
+    let lines: Vec<&str> = table.stdout.lines().collect();
+    assert_eq!(lines.len() as u64, total + 1, "header + one line per evaluation");
+    for (line, e) in lines[1..].iter().zip(evals) {
+        assert!(line.contains(e["hash"].as_str().unwrap()), "{line}");
+        assert!(line.contains("half_backlash_um="), "{line}");
+    }
+
+    // N shards at once, one process each (one thread each on the 2-core CI), one shared cache.
+    // Shard 2 takes its index from the Slurm job-array environment.
+    let children: Vec<_> = (0..N)
+        .map(|i| {
+            let mut c = Command::new(BIN);
+            c.current_dir(&dir)
+                .args(["eval", "study.toml", "--quiet", "--json", "--cache-dir", "shared"])
+                .env("RAYON_NUM_THREADS", "1")
+                .env_remove("GEARTOL_CACHE_DIR")
+                .stdout(Stdio::piped())
+                .stderr(Stdio::piped());
+            if i == 2 {
+                c.env("SLURM_ARRAY_TASK_ID", "2")
+                    .env("SLURM_ARRAY_TASK_COUNT", N.to_string());
+            } else {
+                c.args(["--shard", &format!("{i}/{N}")]);
+            }
+            c.spawn().expect("spawn eval")
+        })
+        .collect();
+    let mut done = 0;
+    for (i, child) in children.into_iter().enumerate() {
+        let out = ok(
+            wait_with_timeout(child, Duration::from_secs(300), "eval shard"),
+            "eval shard",
+        );
+        let s: serde_json::Value = serde_json::from_str(&out.stdout).expect("eval JSON");
+        assert_eq!(s["shard"], i, "{s}");
+        assert_eq!(s["shards"], N);
+        assert_eq!(s["evaluations"], per_shard[i], "{s}");
+        assert_eq!(s["failed"], 0);
+        done += s["evaluations"].as_u64().unwrap();
+    }
+    assert_eq!(done, total);
+    // Every planned hash has its entry.
+    for e in evals {
+        let h = e["hash"].as_str().unwrap();
+        let p = dir.join("shared").join(&h[..2]).join(format!("{h}.json"));
+        assert!(p.exists(), "missing cache entry {}", p.display());
+    }
+    let plan2 = ok(
+        geartol(
+            &dir,
+            &["plan", "study.toml", "--json", "--cache-dir", "shared"],
+        ),
+        "plan after eval",
+    );
+    let plan2: serde_json::Value = serde_json::from_str(&plan2.stdout).unwrap();
+    assert_eq!(plan2["cached"], total, "not everything is cached");
+
+    // Assemble.
+    std::fs::remove_dir_all(dir.join("out")).unwrap();
+    ok(
+        geartol(&dir, &["run", "study.toml", "--quiet", "--cache-dir", "shared"]),
+        "assembling run",
+    );
+    let assembled = read_json(&dir.join("out/results.json"));
+    for sp in assembled["analyses"]["speeds"].as_array().unwrap() {
+        for b in sp["evaluations"].as_array().unwrap() {
+            assert_eq!(b["computed"], 0, "the assembling run simulated: {b}");
+        }
+    }
+    assert_eq!(
+        without_stats(&assembled),
+        without_stats(&single),
+        "sharded results differ from the single run"
+    );
+}
+
+#[test]
+fn bad_shard_specs_are_bad_input() {
+    let dir = temp_dir("badshard");
+    std::fs::write(dir.join("study.toml"), STUDY).unwrap();
+    for (args, env, needle) in [
+        (vec!["--shard", "3/3"], vec![], "out of range"),
+        (vec!["--shard", "x/3"], vec![], "expected I/N"),
+        (vec!["--shard", "0/0"], vec![], "at least 1"),
+        (vec!["--no-cache"], vec![], "--no-cache"),
+        (
+            vec![],
+            vec![("SLURM_ARRAY_TASK_ID", "5"), ("SLURM_ARRAY_TASK_COUNT", "4")],
+            "out of range",
+        ),
+    ] {
+        let mut a = vec!["eval", "study.toml", "--quiet", "--cache-dir", "c"];
+        a.extend(&args);
+        let out = geartol_env(&dir, &a, &env);
+        assert_eq!(out.code, 2, "{args:?} {env:?}: {}", out.stderr);
+        assert!(out.stderr.contains(needle), "{args:?}: {}", out.stderr);
+    }
+    let out = geartol(&dir, &["plan", "study.toml", "--shards", "0"]);
+    assert_eq!(out.code, 2, "{}", out.stderr);
+    assert!(cache_entries(&dir.join("c")).is_empty(), "a bad spec evaluated something");
+}
