@@ -1,0 +1,202 @@
+//! A real Slurm job array: `../shared/tools/slurm-local.sh` (beside the repository) starts a
+//! single-node cluster, `scripts/slurm-array.sh` runs `geartol eval` as a 4-task array (shards from
+//! SLURM_ARRAY_TASK_ID/COUNT) into one cache, and the assembling `geartol run` computes nothing and
+//! matches a single local run.
+//!
+//! Skipped, saying why on the test's stderr (not captured by the harness), when the tool is absent,
+//! we are not root, `GEARTOL_SKIP_SLURM` is set, or installing Slurm fails (no package mirror); set
+//! `GEARTOL_REQUIRE_SLURM=1` to make those a failure instead. Every step has a timeout and the
+//! cluster is stopped on the way out, pass or fail.
+
+mod runner_support;
+use runner_support::*;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::Duration;
+
+const STUDY: &str = r#"schema_version = 1
+name = "slurm"
+output_dir = "out"
+[model]
+preset = "yi2019"
+[operating]
+speeds_rpm = [1000]
+[[uncertain]]
+parameter = "half_backlash_um"
+deviation_rates = [0.1, 0.2]
+[[uncertain]]
+parameter = "pinion_support_stiffness_n_per_m"
+deviation_rates = [0.1, 0.2]
+[surrogate]
+order = 4
+random_points = 8
+[analyses.mean_value_intervals]
+metrics = ["half_backlash_mean_um", "dte_p2p_um"]
+"#;
+
+const TASKS: usize = 4;
+
+/// Says so on the real stderr (the harness captures only the print macros) and returns.
+fn skip(why: &str) {
+    if std::env::var_os("GEARTOL_REQUIRE_SLURM").is_some() {
+        panic!("Slurm test required (GEARTOL_REQUIRE_SLURM) but: {why}");
+    }
+    let _ = writeln!(
+        std::io::stderr(),
+        "runner_slurm: SKIPPED the real Slurm job-array test: {why}"
+    );
+}
+
+fn is_root() -> bool {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("Uid:"))
+                .and_then(|l| l.split_whitespace().nth(1).map(|u| u == "0"))
+        })
+        .unwrap_or(false)
+}
+
+fn tool(script: &Path, args: &[&str], env: &[(&str, &str)], limit_s: u64) -> Out {
+    let mut c = Command::new("bash");
+    c.arg(script).args(args);
+    for (k, v) in env {
+        c.env(k, v);
+    }
+    let child = c
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawn slurm-local.sh");
+    wait_with_timeout(
+        child,
+        Duration::from_secs(limit_s),
+        &format!("slurm-local.sh {args:?}"),
+    )
+}
+
+/// Stops the cluster when dropped (also when the test panics).
+struct Cluster {
+    script: PathBuf,
+}
+
+impl Drop for Cluster {
+    fn drop(&mut self) {
+        let out = tool(&self.script, &["stop"], &[], 60);
+        let _ = writeln!(
+            std::io::stderr(),
+            "runner_slurm: slurm-local.sh stop: exit {}",
+            out.code
+        );
+    }
+}
+
+#[test]
+fn a_slurm_job_array_fills_the_cache_and_run_assembles_the_single_run_result() {
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let script = repo.join("../shared/tools/slurm-local.sh");
+    if !script.exists() {
+        return skip(&format!("{} not found", script.display()));
+    }
+    if !is_root() {
+        return skip("slurm-local.sh needs root");
+    }
+    if std::env::var_os("GEARTOL_SKIP_SLURM").is_some() {
+        return skip("GEARTOL_SKIP_SLURM is set");
+    }
+    let install = tool(&script, &["install"], &[], 300);
+    if install.code != 0 {
+        return skip(&format!(
+            "slurm-local.sh install failed (exit {}): {}",
+            install.code,
+            install.stderr.trim()
+        ));
+    }
+
+    let dir = temp_dir("slurm");
+    std::fs::write(dir.join("study.toml"), STUDY).unwrap();
+    ok(
+        geartol(&dir, &["run", "study.toml", "--quiet", "--cache-dir", "single"]),
+        "single local run",
+    );
+    let single = read_json(&dir.join("out/results.json"));
+    std::fs::remove_dir_all(dir.join("out")).unwrap();
+
+    let work = dir.join("slurm-work");
+    let work_s = work.display().to_string();
+    let env = [
+        ("SLURM_LOCAL_WORK", work_s.as_str()),
+        ("SLURM_LOCAL_TIMEOUT", "180"),
+    ];
+    let start = tool(&script, &["start"], &env, 120);
+    assert_eq!(
+        start.code, 0,
+        "slurm-local.sh start failed: {}",
+        start.stderr
+    );
+    let cluster = Cluster {
+        script: script.clone(),
+    };
+
+    let cmd = format!(
+        "cd {} && GEARTOL={} bash {} study.toml {}",
+        dir.display(),
+        BIN,
+        repo.join("scripts/slurm-array.sh").display(),
+        dir.join("shared").display()
+    );
+    let array = tool(
+        &script,
+        &["run-array", &TASKS.to_string(), &cmd],
+        &env,
+        240,
+    );
+    drop(cluster);
+    assert_eq!(
+        array.code, 0,
+        "job array failed: {}\n{}",
+        array.stderr, array.stdout
+    );
+
+    // Each task evaluated its own shard (the JSON summaries are in the task logs).
+    let mut evaluated = 0;
+    let mut shards_seen = Vec::new();
+    for e in std::fs::read_dir(&work).unwrap().filter_map(Result::ok) {
+        let name = e.file_name().to_string_lossy().into_owned();
+        if !(name.starts_with("slurm-") && name.ends_with(".log")) {
+            continue;
+        }
+        let log = std::fs::read_to_string(e.path()).unwrap();
+        let json_start = log.find('{').unwrap_or_else(|| panic!("{name}: {log}"));
+        let json_end = log.rfind('}').unwrap() + 1;
+        let s: serde_json::Value = serde_json::from_str(&log[json_start..json_end])
+            .unwrap_or_else(|e| panic!("{name}: {e}: {log}"));
+        assert_eq!(s["shards"], TASKS, "{name}: {s}");
+        assert_eq!(s["failed"], 0, "{name}: {s}");
+        shards_seen.push(s["shard"].as_u64().unwrap());
+        evaluated += s["evaluations"].as_u64().unwrap();
+    }
+    shards_seen.sort();
+    assert_eq!(shards_seen, (0..TASKS as u64).collect::<Vec<_>>());
+    let [total, ..] = stats_total(&single);
+    assert_eq!(evaluated, total);
+
+    ok(
+        geartol(&dir, &["run", "study.toml", "--quiet", "--cache-dir", "shared"]),
+        "assembling run",
+    );
+    let assembled = read_json(&dir.join("out/results.json"));
+    let [points, hits, computed, ..] = stats_total(&assembled);
+    assert_eq!(
+        (hits, computed),
+        (points, 0),
+        "the assembling run simulated"
+    );
+    assert_eq!(
+        without_stats(&assembled),
+        without_stats(&single),
+        "the Slurm-sharded results differ from the single run"
+    );
+}
