@@ -27,7 +27,10 @@ metrics = ["half_backlash_mean_um", "dte_p2p_um"]
 
 fn run(dir: &std::path::Path, what: &str) -> serde_json::Value {
     ok(
-        geartol(dir, &["run", "study.toml", "--quiet", "--cache-dir", "cache"]),
+        geartol(
+            dir,
+            &["run", "study.toml", "--quiet", "--cache-dir", "cache"],
+        ),
         what,
     );
     read_json(&dir.join("reports/cache-test/results.json"))
@@ -131,7 +134,11 @@ fn corrupt_cache_entries_are_recomputed_and_results_are_identical() {
         .find(|(_, c)| c.is_ascii_digit())
         .map(|(i, c)| (at + i, c))
         .unwrap();
-    let flipped = if digit == '9' { '8' } else { (digit as u8 + 1) as char };
+    let flipped = if digit == '9' {
+        '8'
+    } else {
+        (digit as u8 + 1) as char
+    };
     let mut bad = text.clone();
     bad.replace_range(pos..pos + 1, &flipped.to_string());
     assert_ne!(bad, text);

@@ -28,7 +28,9 @@ metrics = ["half_backlash_mean_um", "pinion_y_mean_um"]
 "#;
 
 fn study(lo: &str, on_failure: &str) -> String {
-    STUDY.replace("{LO}", lo).replace("{ON_FAILURE}", on_failure)
+    STUDY
+        .replace("{LO}", lo)
+        .replace("{ON_FAILURE}", on_failure)
 }
 
 #[test]
@@ -37,7 +39,10 @@ fn a_failing_point_stops_the_run_names_the_point_and_keeps_the_previous_report()
     // 1e6 N/m: every point converges (3 mm sag) → a report.
     std::fs::write(dir.join("study.toml"), study("1.0e6", "")).unwrap();
     ok(
-        geartol(&dir, &["run", "study.toml", "--quiet", "--cache-dir", "cache"]),
+        geartol(
+            &dir,
+            &["run", "study.toml", "--quiet", "--cache-dir", "cache"],
+        ),
         "good run",
     );
     let before = snapshot(&dir.join("out"));
@@ -45,8 +50,15 @@ fn a_failing_point_stops_the_run_names_the_point_and_keeps_the_previous_report()
 
     // 1e5 N/m: the validation grid's first point has no static equilibrium.
     std::fs::write(dir.join("study.toml"), study("1.0e5", "")).unwrap();
-    let out = geartol(&dir, &["run", "study.toml", "--quiet", "--cache-dir", "cache"]);
-    assert_eq!(out.code, 4, "numerical failure exit code; stderr: {}", out.stderr);
+    let out = geartol(
+        &dir,
+        &["run", "study.toml", "--quiet", "--cache-dir", "cache"],
+    );
+    assert_eq!(
+        out.code, 4,
+        "numerical failure exit code; stderr: {}",
+        out.stderr
+    );
     assert!(!out.stderr.contains("panicked"), "{}", out.stderr);
     assert!(
         out.stderr
@@ -67,10 +79,14 @@ fn a_failing_point_stops_the_run_names_the_point_and_keeps_the_previous_report()
     assert!(out.stdout.is_empty(), "{}", out.stdout);
 
     // eval (cluster shard) fails the same way, after caching the points that worked.
-    let out = geartol(&dir, &["eval", "study.toml", "--quiet", "--cache-dir", "cache"]);
+    let out = geartol(
+        &dir,
+        &["eval", "study.toml", "--quiet", "--cache-dir", "cache"],
+    );
     assert_eq!(out.code, 4, "{}", out.stderr);
     assert!(
-        out.stderr.contains("pinion_support_stiffness_n_per_m = 100000"),
+        out.stderr
+            .contains("pinion_support_stiffness_n_per_m = 100000"),
         "{}",
         out.stderr
     );
@@ -87,7 +103,14 @@ fn excluded_points_are_reported_and_no_bound_is_nan() {
     let out = ok(
         geartol(
             &dir,
-            &["run", "study.toml", "--quiet", "--json", "--cache-dir", "cache"],
+            &[
+                "run",
+                "study.toml",
+                "--quiet",
+                "--json",
+                "--cache-dir",
+                "cache",
+            ],
         ),
         "run with exclusions",
     );
@@ -115,7 +138,12 @@ fn excluded_points_are_reported_and_no_bound_is_nan() {
     );
     let [_, _, _, _, failed] = stats_total(&results);
     assert_eq!(failed, 1);
-    for group in ["natural_frequencies", "mean_values", "validation", "sensitivity"] {
+    for group in [
+        "natural_frequencies",
+        "mean_values",
+        "validation",
+        "sensitivity",
+    ] {
         let g = &sp[group];
         assert!(!g.as_array().unwrap().is_empty(), "no {group}");
         assert_all_finite(g, group);
@@ -132,7 +160,10 @@ fn an_unwritable_report_folder_is_an_error_naming_it() {
     std::fs::write(dir.join("blocker"), "a file, not a folder").unwrap();
     let text = study("1.0e6", "").replace("output_dir = \"out\"", "output_dir = \"blocker/out\"");
     std::fs::write(dir.join("study.toml"), text).unwrap();
-    let out = geartol(&dir, &["run", "study.toml", "--quiet", "--cache-dir", "cache"]);
+    let out = geartol(
+        &dir,
+        &["run", "study.toml", "--quiet", "--cache-dir", "cache"],
+    );
     assert_ne!(out.code, 0, "{}", out.stderr);
     assert!(
         out.code == 2 || out.code == 4,
@@ -154,7 +185,10 @@ fn an_unwritable_report_folder_is_an_error_naming_it() {
     let text = study("1.0e6", "");
     std::fs::write(dir.join("study.toml"), text).unwrap();
     ok(
-        geartol(&dir, &["run", "study.toml", "--quiet", "--cache-dir", "cache"]),
+        geartol(
+            &dir,
+            &["run", "study.toml", "--quiet", "--cache-dir", "cache"],
+        ),
         "rerun into a writable folder",
     );
     let [points, hits, ..] = stats_total(&read_json(&dir.join("out/results.json")));

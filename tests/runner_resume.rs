@@ -69,7 +69,10 @@ fn killed_and_interrupted_runs_resume_to_the_same_report_and_keep_the_old_one_me
     // Reference: an uninterrupted run with its own cache.
     let t0 = Instant::now();
     ok(
-        geartol(&dir, &["run", "study.toml", "--quiet", "--cache-dir", "ref-cache"]),
+        geartol(
+            &dir,
+            &["run", "study.toml", "--quiet", "--cache-dir", "ref-cache"],
+        ),
         "reference run",
     );
     let uninterrupted = t0.elapsed();
@@ -133,7 +136,10 @@ fn killed_and_interrupted_runs_resume_to_the_same_report_and_keep_the_old_one_me
 
     // 3. Rerun to completion.
     ok(
-        geartol(&dir, &["run", "study.toml", "--quiet", "--cache-dir", "cache"]),
+        geartol(
+            &dir,
+            &["run", "study.toml", "--quiet", "--cache-dir", "cache"],
+        ),
         "resumed run",
     );
     let resumed = read_json(&dir.join("out/results.json"));

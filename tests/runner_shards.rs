@@ -41,7 +41,10 @@ fn shards_in_separate_processes_assemble_to_the_single_run() {
 
     // Single run.
     ok(
-        geartol(&dir, &["run", "study.toml", "--quiet", "--cache-dir", "single"]),
+        geartol(
+            &dir,
+            &["run", "study.toml", "--quiet", "--cache-dir", "single"],
+        ),
         "single run",
     );
     let single = read_json(&dir.join("out/results.json"));
@@ -65,7 +68,11 @@ fn shards_in_separate_processes_assemble_to_the_single_run() {
     );
     let plan: serde_json::Value = serde_json::from_str(&plan.stdout).expect("plan JSON");
     let evals = plan["evaluations"].as_array().unwrap();
-    assert_eq!(evals.len() as u64, total, "plan and run disagree on the count");
+    assert_eq!(
+        evals.len() as u64,
+        total,
+        "plan and run disagree on the count"
+    );
     assert_eq!(plan["total"], total);
     assert_eq!(plan["cached"], 0);
     let per_shard: Vec<u64> = plan["per_shard"]
@@ -89,7 +96,11 @@ fn shards_in_separate_processes_assemble_to_the_single_run() {
         "plan table",
     );
     let lines: Vec<&str> = table.stdout.lines().collect();
-    assert_eq!(lines.len() as u64, total + 1, "header + one line per evaluation");
+    assert_eq!(
+        lines.len() as u64,
+        total + 1,
+        "header + one line per evaluation"
+    );
     for (line, e) in lines[1..].iter().zip(evals) {
         assert!(line.contains(e["hash"].as_str().unwrap()), "{line}");
         assert!(line.contains("half_backlash_um="), "{line}");
@@ -101,7 +112,14 @@ fn shards_in_separate_processes_assemble_to_the_single_run() {
         .map(|i| {
             let mut c = Command::new(BIN);
             c.current_dir(&dir)
-                .args(["eval", "study.toml", "--quiet", "--json", "--cache-dir", "shared"])
+                .args([
+                    "eval",
+                    "study.toml",
+                    "--quiet",
+                    "--json",
+                    "--cache-dir",
+                    "shared",
+                ])
                 .env("RAYON_NUM_THREADS", "1")
                 .env_remove("GEARTOL_CACHE_DIR")
                 .stdout(Stdio::piped())
@@ -148,7 +166,10 @@ fn shards_in_separate_processes_assemble_to_the_single_run() {
     // Assemble.
     std::fs::remove_dir_all(dir.join("out")).unwrap();
     ok(
-        geartol(&dir, &["run", "study.toml", "--quiet", "--cache-dir", "shared"]),
+        geartol(
+            &dir,
+            &["run", "study.toml", "--quiet", "--cache-dir", "shared"],
+        ),
         "assembling run",
     );
     let assembled = read_json(&dir.join("out/results.json"));
@@ -175,7 +196,10 @@ fn bad_shard_specs_are_bad_input() {
         (vec!["--no-cache"], vec![], "--no-cache"),
         (
             vec![],
-            vec![("SLURM_ARRAY_TASK_ID", "5"), ("SLURM_ARRAY_TASK_COUNT", "4")],
+            vec![
+                ("SLURM_ARRAY_TASK_ID", "5"),
+                ("SLURM_ARRAY_TASK_COUNT", "4"),
+            ],
             "out of range",
         ),
     ] {
@@ -187,5 +211,8 @@ fn bad_shard_specs_are_bad_input() {
     }
     let out = geartol(&dir, &["plan", "study.toml", "--shards", "0"]);
     assert_eq!(out.code, 2, "{}", out.stderr);
-    assert!(cache_entries(&dir.join("c")).is_empty(), "a bad spec evaluated something");
+    assert!(
+        cache_entries(&dir.join("c")).is_empty(),
+        "a bad spec evaluated something"
+    );
 }

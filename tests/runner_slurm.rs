@@ -118,7 +118,10 @@ fn a_slurm_job_array_fills_the_cache_and_run_assembles_the_single_run_result() {
     let dir = temp_dir("slurm");
     std::fs::write(dir.join("study.toml"), STUDY).unwrap();
     ok(
-        geartol(&dir, &["run", "study.toml", "--quiet", "--cache-dir", "single"]),
+        geartol(
+            &dir,
+            &["run", "study.toml", "--quiet", "--cache-dir", "single"],
+        ),
         "single local run",
     );
     let single = read_json(&dir.join("out/results.json"));
@@ -147,12 +150,7 @@ fn a_slurm_job_array_fills_the_cache_and_run_assembles_the_single_run_result() {
         repo.join("scripts/slurm-array.sh").display(),
         dir.join("shared").display()
     );
-    let array = tool(
-        &script,
-        &["run-array", &TASKS.to_string(), &cmd],
-        &env,
-        240,
-    );
+    let array = tool(&script, &["run-array", &TASKS.to_string(), &cmd], &env, 240);
     drop(cluster);
     assert_eq!(
         array.code, 0,
@@ -184,7 +182,10 @@ fn a_slurm_job_array_fills_the_cache_and_run_assembles_the_single_run_result() {
     assert_eq!(evaluated, total);
 
     ok(
-        geartol(&dir, &["run", "study.toml", "--quiet", "--cache-dir", "shared"]),
+        geartol(
+            &dir,
+            &["run", "study.toml", "--quiet", "--cache-dir", "shared"],
+        ),
         "assembling run",
     );
     let assembled = read_json(&dir.join("out/results.json"));

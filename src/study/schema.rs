@@ -80,13 +80,27 @@ fn key_at_line(source: &str, line: usize) -> String {
         .map(|l| l.trim())
         .find(|l| l.starts_with('['))
         .map(|l| l.trim_matches(|c| c == '[' || c == ']').trim().to_string());
-    let key = text.split_once('=').map(|(k, _)| k.trim().to_string());
-    match (table, key) {
+    // An empty left-hand side (`= 1`) or header (`[]`) names nothing: fall back to the enclosing
+    // table, the line's text, or the document.
+    let table = table.filter(|t| !t.is_empty());
+    let key = text
+        .split_once('=')
+        .map(|(k, _)| k.trim().to_string())
+        .filter(|k| !k.is_empty());
+    let named = match (table, key) {
         (Some(t), Some(k)) => format!("{t}.{k}"),
         (None, Some(k)) => k,
         (Some(t), None) => t,
         (None, None) => text.trim().chars().take(40).collect(),
+    };
+    if named.is_empty() {
+        return "(document)".into();
     }
+    // A hostile 100,000-level dotted key would otherwise be the whole message.
+    if named.chars().count() > 120 {
+        return format!("{}…", named.chars().take(120).collect::<String>());
+    }
+    named
 }
 
 /// Text of a study file and where it came from.

@@ -43,7 +43,11 @@ pub fn geartol_env(dir: &Path, args: &[&str], env: &[(&str, &str)]) -> Out {
         .stderr(Stdio::piped())
         .spawn()
         .expect("spawn geartol");
-    wait_with_timeout(child, Duration::from_secs(300), &format!("geartol {args:?}"))
+    wait_with_timeout(
+        child,
+        Duration::from_secs(300),
+        &format!("geartol {args:?}"),
+    )
 }
 
 pub fn geartol(dir: &Path, args: &[&str]) -> Out {
@@ -90,7 +94,11 @@ pub fn wait_with_timeout(mut child: Child, limit: Duration, what: &str) -> Out {
 
 /// Asserts success and returns the output.
 pub fn ok(out: Out, what: &str) -> Out {
-    assert_eq!(out.code, 0, "{what}: exit {}, stderr:\n{}", out.code, out.stderr);
+    assert_eq!(
+        out.code, 0,
+        "{what}: exit {}, stderr:\n{}",
+        out.code, out.stderr
+    );
     assert!(!out.stderr.contains("panicked"), "{what}: {}", out.stderr);
     out
 }
