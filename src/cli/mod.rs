@@ -26,7 +26,6 @@ impl CliError {
             message: message.to_string(),
         }
     }
-    #[allow(dead_code)] // used once the allocator is wired in
     pub fn infeasible(message: impl fmt::Display) -> Self {
         Self {
             code: 3,
@@ -199,10 +198,11 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
             cache,
             json,
         }) => shard_cmds::eval(&file, shard.as_deref(), &cache, json),
-        None => model_cmds::modes(
-            &ModelArgs {
-                preset: "song2025".into(),
-                sets: vec![],
+        None => study_cmds::run_default(
+            &study_cmds::CacheArgs {
+                no_cache: false,
+                cache_dir: None,
+                quiet: false,
             },
             false,
         ),

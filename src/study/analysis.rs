@@ -110,8 +110,8 @@ pub struct SpeedResults {
     pub evaluations: Vec<BatchStats>,
 }
 
-/// All analysis results of a study.
-#[derive(Debug, Clone, Serialize)]
+/// All analysis results of a study (empty when the study has no `[analyses]`).
+#[derive(Debug, Clone, Default, Serialize)]
 pub struct AnalysisResults {
     /// Deviation rates (narrowest first) and, per uncertain parameter, its boxes.
     pub rates: Vec<f64>,
@@ -258,17 +258,12 @@ impl StudyPlan {
     }
 }
 
-/// Fixes the evaluations of a study's analyses.
-pub fn plan(study: &Study) -> Result<StudyPlan, AnalysisError> {
-    let m = study.uncertain.len();
-    let widest = study.widest_box();
-    let bx = ParamBox::new(
-        study
-            .keys()
-            .into_iter()
-            .zip(widest.iter())
-            .map(|(k, (a, b))| (k, *a, *b)),
-    )?;
+/// The surrogate's basis, design and fitting method over `bx`, from the study's `[surrogate]`.
+pub fn surrogate_design(
+    study: &Study,
+    bx: &ParamBox,
+) -> Result<(Basis, Design, FitMethod), AnalysisError> {
+    let m = bx.dim();
     let basis_kind = match study.basis {
         StudyBasis::Tensor => BasisKind::Tensor,
         StudyBasis::TotalDegree => BasisKind::TotalDegree,
@@ -285,15 +280,29 @@ pub fn plan(study: &Study) -> Result<StudyPlan, AnalysisError> {
             // order + 2 nodes per parameter: the quadrature is then a discrete least-squares
             // projection, so leave-one-out errors exist and the fit can be checked.
             (
-                Design::gauss_chebyshev(&bx, order + 2)?,
+                Design::gauss_chebyshev(bx, order + 2)?,
                 FitMethod::Quadrature,
             )
         }
         FitKind::LeastSquares => {
             let n = Design::recommended_points(&basis, study.oversampling);
-            (Design::sobol(&bx, n)?, FitMethod::LeastSquares)
+            (Design::sobol(bx, n)?, FitMethod::LeastSquares)
         }
     };
+    Ok((basis, design, method))
+}
+
+/// Fixes the evaluations of a study's analyses.
+pub fn plan(study: &Study) -> Result<StudyPlan, AnalysisError> {
+    let widest = study.widest_box();
+    let bx = ParamBox::new(
+        study
+            .keys()
+            .into_iter()
+            .zip(widest.iter())
+            .map(|(k, (a, b))| (k, *a, *b)),
+    )?;
+    let (basis, design, method) = surrogate_design(study, &bx)?;
     let needs_response =
         !study.mean_value_metrics.is_empty() || !study.envelope_channels.is_empty();
     let kind = if needs_response {
@@ -422,10 +431,10 @@ pub fn run_analyses(
             name: name.to_string(),
             unit: unit.to_string(),
             nominal: nom_out[i],
-            lower: per_rate.iter().map(|b| b[i].1).collect(),
-            upper: per_rate.iter().map(|b| b[i].2).collect(),
-            inclusion_lower: per_rate.iter().map(|b| b[i].3).collect(),
-            inclusion_upper: per_rate.iter().map(|b| b[i].4).collect(),
+            lower: per_rate.iter().map(|b| b[i].lo).collect(),
+            upper: per_rate.iter().map(|b| b[i].hi).collect(),
+            inclusion_lower: per_rate.iter().map(|b| b[i].inclusion_lo).collect(),
+            inclusion_upper: per_rate.iter().map(|b| b[i].inclusion_hi).collect(),
         };
         let natural_frequencies = (0..lay.n_modes)
             .map(|i| series_of(i, &lay.names[i].0, "Hz"))
@@ -493,7 +502,7 @@ pub fn run_analyses(
                     .collect::<Result<_, _>>()?;
                 let tlo = tv.iter().copied().fold(f64::INFINITY, f64::min);
                 let thi = tv.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-                let (slo, shi) = (widest_b[i].1, widest_b[i].2);
+                let (slo, shi) = (widest_b[i].lo, widest_b[i].hi);
                 let denom = (thi - tlo) + 0.01 * nom_out[i].abs();
                 let err = if denom > 0.0 {
                     (slo - tlo).abs().max((shi - thi).abs()) / denom
@@ -526,7 +535,7 @@ pub fn run_analyses(
                 output: lay.names[i].0.clone(),
                 unit: lay.names[i].1.clone(),
                 nominal: nom_out[i],
-                relative_width: (widest_b[i].2 - widest_b[i].1)
+                relative_width: (widest_b[i].hi - widest_b[i].lo)
                     / nom_out[i].abs().max(f64::MIN_POSITIVE),
                 one_at_a_time: study
                     .uncertain
@@ -599,21 +608,34 @@ fn fit_warnings(sur: &Surrogate, lay: &Layout, nominal: &[f64], study: &Study) -
     out
 }
 
-/// (output, scan lo, scan hi, inclusion lo, inclusion hi) of the first `n` outputs over a sub-box.
+/// Scan and inclusion bounds of one output over a sub-box.
+struct SubBoxBound {
+    lo: f64,
+    hi: f64,
+    inclusion_lo: f64,
+    inclusion_hi: f64,
+}
+
+/// Scan and inclusion bounds of the first `n` outputs over a sub-box.
 fn sub_box_bounds_scalar(
     sur: &Surrogate,
     lo: &[f64],
     hi: &[f64],
     n: usize,
     scan: &ScanSettings,
-) -> Result<Vec<(usize, f64, f64, f64, f64)>, AnalysisError> {
+) -> Result<Vec<SubBoxBound>, AnalysisError> {
     let mut ws = sur.workspace();
     let mut ext = crate::interval::Extremes::new(sur.dim());
     let mut out = Vec::with_capacity(n);
     for o in 0..n {
         let inc = sur.sub_box_inclusion(o, lo, hi, &mut ws)?;
         sur.sub_box_extremes_into(o, lo, hi, scan, &mut ws, &mut ext)?;
-        out.push((o, ext.min, ext.max, inc.lo, inc.hi));
+        out.push(SubBoxBound {
+            lo: ext.min,
+            hi: ext.max,
+            inclusion_lo: inc.lo,
+            inclusion_hi: inc.hi,
+        });
     }
     Ok(out)
 }

@@ -1,5 +1,8 @@
 //! Studies: the file schema, validation, true-model evaluation through the cache, and the runner.
 
+pub mod allocation;
+pub mod allocation_report;
+pub mod allocation_run;
 pub mod analysis;
 pub mod cache;
 pub mod evaluate;

@@ -3,7 +3,7 @@
 use plotters::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::common::{legend_line, legend_marker, Xy};
+use super::common::{draw_polyline, legend_line, legend_marker, Xy};
 use crate::report::data::check_finite_points;
 use crate::report::error::{draw_err, ReportError};
 use crate::report::style::Theme;
@@ -65,6 +65,7 @@ pub fn draw_references<'a, DB: DrawingBackend + 'a>(
         }
         let c = colors(i);
         let m = theme.marker + 1;
+        let dx = theme.px(12.0) as i32;
         match r.style {
             ReferenceStyle::Markers => {
                 chart
@@ -75,7 +76,7 @@ pub fn draw_references<'a, DB: DrawingBackend + 'a>(
                     )
                     .map_err(draw_err)?
                     .label(r.label.as_str())
-                    .legend(move |(x, y)| Cross::new((x + 12, y), m + 1, c.stroke_width(2)));
+                    .legend(move |(x, y)| Cross::new((x + dx, y), m + 1, c.stroke_width(2)));
             }
             ReferenceStyle::Dashed => {
                 chart
@@ -90,12 +91,7 @@ pub fn draw_references<'a, DB: DrawingBackend + 'a>(
                     .legend(legend_line(c, theme.line, theme));
             }
             ReferenceStyle::LineMarkers => {
-                chart
-                    .draw_series(LineSeries::new(
-                        r.points.iter().copied(),
-                        c.stroke_width(theme.line),
-                    ))
-                    .map_err(draw_err)?;
+                draw_polyline(chart, &r.points, c, theme.line)?;
                 chart
                     .draw_series(r.points.iter().map(|&p| Circle::new(p, m, c.filled())))
                     .map_err(draw_err)?
