@@ -377,6 +377,30 @@ fn input() -> impl Strategy<Value = String> {
     ]
 }
 
+/// What the cases reached: valid studies, and the keys of the errors.
+#[derive(Default)]
+struct Tally {
+    cases: usize,
+    valid: usize,
+    keys: std::collections::BTreeMap<String, usize>,
+}
+
+static TALLY: std::sync::Mutex<Option<Tally>> = std::sync::Mutex::new(None);
+
+fn tally(r: &Result<Study, StudyError>) {
+    let mut g = TALLY.lock().unwrap_or_else(|e| e.into_inner());
+    let t = g.get_or_insert_with(Tally::default);
+    t.cases += 1;
+    match r {
+        Ok(_) => t.valid += 1,
+        Err(e) => {
+            // Group by the leading dotted component(s), e.g. `model.set.pinion_teeth` → `model.set`.
+            let k: String = e.key.split('.').take(2).collect::<Vec<_>>().join(".");
+            *t.keys.entry(k.chars().take(40).collect()).or_default() += 1;
+        }
+    }
+}
+
 /// The properties every answer must have.
 fn check(text: &str) -> Result<(), TestCaseError> {
     let path = Path::new(FILE);
@@ -385,6 +409,7 @@ fn check(text: &str) -> Result<(), TestCaseError> {
         Ok(r) => r,
         Err(_) => return Err(TestCaseError::fail("Study::from_text panicked")),
     };
+    tally(&r);
     match r {
         Ok(study) => {
             prop_assert!(!study.name.is_empty());
@@ -448,6 +473,36 @@ fn hostile_study_files_never_panic_and_errors_name_file_line_and_key() {
     let outcome = runner.run(&input(), |text| check(&text));
     if let Err(e) = outcome {
         panic!("{e}");
+    }
+    let t = TALLY.lock().unwrap().take().expect("cases ran");
+    let mut top: Vec<(&String, &usize)> = t.keys.iter().collect();
+    top.sort_by(|a, b| b.1.cmp(a.1));
+    println!(
+        "{} cases, {} valid, {} distinct error keys; most frequent: {:?}",
+        t.cases,
+        t.valid,
+        t.keys.len(),
+        &top[..top.len().min(20)]
+    );
+    // The generator must reach the validator, not only the TOML parser.
+    assert!(t.cases >= cases() as usize, "{} cases", t.cases);
+    assert!(
+        t.valid * 50 >= t.cases,
+        "only {} of {} valid",
+        t.valid,
+        t.cases
+    );
+    for k in [
+        "operating.speeds_rpm",
+        "uncertain",
+        "surrogate.order",
+        "model.set",
+    ] {
+        assert!(
+            t.keys.keys().any(|x| x.starts_with(k)),
+            "no case reached {k}: {:?}",
+            t.keys
+        );
     }
 }
 
@@ -528,7 +583,7 @@ fn hostile_values_are_rejected_at_their_line() {
         ),
         (
             "preset = \"yi2019\"",
-            "preset = \"yi2019\"\nset = { ключ = 1 }",
+            "preset = \"yi2019\"\nset = { \"ключ\" = 1 }",
             "model.set.ключ",
             5,
         ),

@@ -12,7 +12,6 @@
 
 use super::study_cmds::{load, Bars, CacheArgs};
 use super::CliError;
-use geartol::study::analysis::AnalysisError;
 use geartol::study::shard::{self, ShardError, ShardSpec};
 use serde_json::json;
 use std::path::Path;
@@ -20,9 +19,12 @@ use std::path::Path;
 impl From<ShardError> for CliError {
     fn from(e: ShardError) -> Self {
         match &e {
-            ShardError::Spec(_) | ShardError::Point { .. } => CliError::bad_input(e),
-            ShardError::Plan(AnalysisError::Setup(_)) => CliError::bad_input(e),
-            ShardError::Plan(_) | ShardError::Failed { .. } => CliError::numerical(e),
+            // Planning builds designs and bases only (no numerics): a failure there is a setting the
+            // study asks for (e.g. a tensor basis too large), i.e. bad input.
+            ShardError::Spec(_) | ShardError::Point { .. } | ShardError::Plan(_) => {
+                CliError::bad_input(e)
+            }
+            ShardError::Failed { .. } => CliError::numerical(e),
         }
     }
 }

@@ -142,6 +142,7 @@ impl Source<'_> {
             let message = e.message().trim().to_string();
             // serde names unknown or missing fields in its message; otherwise read the key off the line.
             let key = extract_backticked(&message)
+                .filter(|k| !k.is_empty())
                 .or_else(|| line.map(|l| key_at_line(self.text, l)))
                 .unwrap_or_else(|| "(document)".into());
             StudyError {
@@ -363,14 +364,14 @@ pub struct SurrogateSpec {
     pub basis: BasisKind,
     pub fit: FitKind,
     /// Least squares: points = oversampling × number of terms.
-    pub oversampling: f64,
+    pub oversampling: Spanned<f64>,
     /// Validate the surrogate against brute-force true-model evaluations at the widest box.
     pub validation: bool,
     /// Brute-force points per parameter in 1-D (≥ 9); for m ≤ 3, a 5^m grid plus `random_points`.
-    pub brute_force_points: u32,
+    pub brute_force_points: Spanned<u32>,
     pub random_points: u32,
     /// Relative fit error above which an output is flagged.
-    pub warn_relative_error: f64,
+    pub warn_relative_error: Spanned<f64>,
 }
 
 impl Default for SurrogateSpec {
@@ -379,11 +380,11 @@ impl Default for SurrogateSpec {
             order: Spanned::new(0..0, 4),
             basis: BasisKind::Tensor,
             fit: FitKind::Collocation,
-            oversampling: 2.0,
+            oversampling: Spanned::new(0..0, 2.0),
             validation: true,
-            brute_force_points: 9,
+            brute_force_points: Spanned::new(0..0, 9),
             random_points: 50,
-            warn_relative_error: 0.01,
+            warn_relative_error: Spanned::new(0..0, 0.01),
         }
     }
 }

@@ -222,6 +222,10 @@ pub struct ShardSummary {
     pub failures: Vec<String>,
 }
 
+/// Consecutive planned evaluations sharing one context: the context, its identity (the cache key of
+/// its base parameters) and the (plan index, point) pairs.
+type Group<'a> = (&'a EvalContext, serde_json::Value, Vec<(usize, Vec<f64>)>);
+
 /// Evaluates shard `shard` of the study's plan through `cache`.
 ///
 /// Every point of the shard is attempted, in parallel within each context. Failed points are not
@@ -237,7 +241,7 @@ pub fn eval_shard(
     let plan = super::planned_evaluations(study)?;
     let planned = plan.len();
     // Consecutive runs of the same context (the plan is ordered context by context).
-    let mut groups: Vec<(&EvalContext, serde_json::Value, Vec<(usize, Vec<f64>)>)> = Vec::new();
+    let mut groups: Vec<Group> = Vec::new();
     for (i, (ctx, point)) in plan.iter().enumerate() {
         if !shard.owns(i) {
             continue;

@@ -338,22 +338,28 @@ fn validate(src: &Source, f: StudyFile) -> Result<Study, StudyError> {
             format!("order {order} must be in 1..=12"),
         ));
     }
-    if !(sur.oversampling.is_finite() && sur.oversampling >= 1.5) {
-        return Err(src.error(
+    let oversampling = *sur.oversampling.get_ref();
+    if !(oversampling.is_finite() && oversampling >= 1.5) {
+        return Err(src.error_at(
+            &sur.oversampling.span(),
             "surrogate.oversampling",
-            format!("{} must be >= 1.5", sur.oversampling),
+            format!("{oversampling} must be >= 1.5"),
         ));
     }
-    if sur.brute_force_points < 9 {
-        return Err(src.error(
+    let brute_force_points = *sur.brute_force_points.get_ref();
+    if brute_force_points < 9 {
+        return Err(src.error_at(
+            &sur.brute_force_points.span(),
             "surrogate.brute_force_points",
-            format!("{} must be >= 9", sur.brute_force_points),
+            format!("{brute_force_points} must be >= 9"),
         ));
     }
-    if !(sur.warn_relative_error > 0.0 && sur.warn_relative_error < 1.0) {
-        return Err(src.error(
+    let warn_relative_error = *sur.warn_relative_error.get_ref();
+    if !(warn_relative_error > 0.0 && warn_relative_error < 1.0) {
+        return Err(src.error_at(
+            &sur.warn_relative_error.span(),
             "surrogate.warn_relative_error",
-            format!("{} must be in (0, 1)", sur.warn_relative_error),
+            format!("{warn_relative_error} must be in (0, 1)"),
         ));
     }
 
@@ -453,11 +459,11 @@ fn validate(src: &Source, f: StudyFile) -> Result<Study, StudyError> {
         order,
         basis: sur.basis,
         fit: sur.fit,
-        oversampling: sur.oversampling,
+        oversampling,
         validation: sur.validation,
-        brute_force_points: sur.brute_force_points,
+        brute_force_points,
         random_points: sur.random_points,
-        warn_relative_error: sur.warn_relative_error,
+        warn_relative_error,
         natural_frequency_modes: nf_modes,
         envelope_channels: channels,
         envelope_stride: stride,
