@@ -152,7 +152,10 @@ fn print_allocation(o: &geartol::study::allocation_run::AllocationOutcome) {
             c.value,
             vc.map_or("—".into(), |x| format!("{:.4}", x.true_value)),
             if c.active { "yes" } else { "no" },
-            c.shadow_price.map_or("—".into(), |p| format!("{:.4}", if p.abs() < 5e-5 { 0.0 } else { p }))
+            c.shadow_price.map_or("—".into(), |p| format!(
+                "{:.4}",
+                if p.abs() < 5e-5 { 0.0 } else { p }
+            ))
         );
     }
     println!(
