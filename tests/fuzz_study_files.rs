@@ -8,13 +8,11 @@
 //! problems (listed in `NO_LINE_KEYS`). A valid result must hold only finite numbers where the model
 //! needs them. Nothing may panic.
 //!
-//! CI runs 12,000 cases (about 10 s). A longer run:
+//! CI runs 12,000 cases (under a second). A longer run (about 50 s per million cases):
 //!
 //! ```sh
 //! PROPTEST_CASES=1000000 cargo test --release --test fuzz_study_files
 //! ```
-//!
-//! (`fuzz/` holds a cargo-fuzz target over the same entry point for coverage-guided runs.)
 
 use geartol::study::schema::StudyError;
 use geartol::study::Study;
@@ -666,4 +664,25 @@ fn hostile_values_are_rejected_at_their_line() {
             }
         }
     }
+}
+
+/// Files that cannot be read as text: invalid UTF-8, a folder, a missing file.
+#[test]
+fn unreadable_files_are_named_errors() {
+    let dir = std::env::temp_dir().join(format!("geartol-fuzz-load-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad_utf8 = dir.join("latin1.toml");
+    std::fs::write(&bad_utf8, b"schema_version = 1\nname = \"caf\xe9\"\n").unwrap();
+    for path in [bad_utf8, dir.clone(), dir.join("missing.toml")] {
+        match Study::load(&path) {
+            Ok(_) => panic!("{} accepted", path.display()),
+            Err(e) => {
+                assert_eq!(e.file, path);
+                assert_eq!(e.key, "(file)");
+                assert!(e.message.starts_with("cannot read"), "{e}");
+            }
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
 }
