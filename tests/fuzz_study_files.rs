@@ -81,6 +81,48 @@ oversampling = 2.5
 [analyses.natural_frequencies]
 "#,
     r#"schema_version = 1
+name = "seed-alloc"
+[model]
+preset = "yi2019"
+[operating]
+speeds_rpm = [1000, 2000]
+[surrogate]
+order = 3
+basis = "total-degree"
+fit = "least-squares"
+[allocation]
+verification_points = 20
+verification_rounds = 2
+grid_points = 3
+compare_methods = false
+pareto = { constraint = "backlash_1000rpm", from = 60.0, to = 70.0, points = 10 }
+[[allocation.tolerances]]
+parameter = "half_backlash_um"
+t_min = 1.0
+t_max = 10.0
+cost = { model = "power", a = 30.0, b = 200.0, k = 0.76 }
+[[allocation.tolerances]]
+parameter = "gear_mass_kg"
+nominal = 6.0
+t_min = 0.01
+t_max = 0.3
+cost = { model = "tabulated", half_width = [0.01, 0.1, 0.3], cost = [10.0, 4.0, 1.0] }
+[[allocation.tolerances]]
+parameter = "mesh_damping_ratio"
+catalogue = { grades = [{ name = "fine", half_width = 0.005, cost = 5.0 }, { name = "coarse", half_width = 0.02, cost = 1.0 }] }
+[[allocation.constraints]]
+name = "backlash"
+output = "half_backlash_min_um"
+bound = "lower"
+limit = 40.0
+speeds_rpm = [1000, 2000]
+reason = "no jamming"
+[[allocation.constraints]]
+output = "f1_hz"
+bound = "lower"
+limit = 100.0
+"#,
+    r#"schema_version = 1
 name = "seed-c"
 [model]
 preset = "yi2019"
@@ -94,6 +136,7 @@ const SLOW_SEEDS: &[&str] = &[
     include_str!("../studies/paper-fig5-6-backlash.toml"),
     include_str!("../studies/paper-fig7-8-bearing-1000.toml"),
     include_str!("../studies/paper-fig9-10-bearing-4000.toml"),
+    include_str!("../studies/default.toml"),
 ];
 
 /// Right-hand sides that are wrong, extreme or hostile.
@@ -203,6 +246,20 @@ const HOSTILE_LINES: &[&str] = &[
     "set = { \"😀\" = 1 }",
     "set = { support = 3 }",
     "set = { mesh_stiffness = \"nope\" }",
+    "[[allocation.tolerances]]\nparameter = \"half_backlash_um\"\nt_min = 5\nt_max = 1\ncost = { model = \"reciprocal\", a = 1, b = 1 }",
+    "[[allocation.tolerances]]\nparameter = \"pinion_mass_kg\"\nt_min = 0\nt_max = inf\ncost = { model = \"power\", a = nan, b = -1, k = 0 }",
+    "[[allocation.tolerances]]\nparameter = \"bearing_clearance_um\"\ncatalogue = { grades = [] }",
+    "[[allocation.tolerances]]\nparameter = \"gear_teeth\"\ncatalogue = { grades = [{ name = \"x\", lower = 1e300, upper = -1e300, cost = nan }] }",
+    "[[allocation.constraints]]\noutput = \"f9_hz\"\nbound = \"sideways\"\nlimit = nan",
+    "[[allocation.constraints]]\noutput = \"dte_p2p_um\"\nbound = \"upper\"\nlimit = 1\nspeeds_rpm = [123]",
+    "[[allocation.constraints]]\nname = \"backlash\"\noutput = \"dte_p2p_um\"\nbound = \"upper\"\nlimit = 1e308",
+    "cost = { model = \"tabulated\", half_width = [1, 1, 1], cost = [3, 2, 1] }",
+    "cost = { model = \"exponential\", a = 1e308, b = 1e308 }",
+    "cost = { model = \"michael_siddall\", a = 0, k = 0, b = 0 }",
+    "pareto = { constraint = \"nope\", from = nan, to = inf, points = 4294967295 }",
+    "verification_points = 0",
+    "verification_points = 4294967295",
+    "grid_points = 4294967295",
     "a.b.c = 1",
     "= 1",
     "[",
@@ -239,6 +296,10 @@ const NO_LINE_KEYS: &[&str] = &[
     "uncertain",
     // The model's own consistency checks over all overrides together.
     "model.set",
+    // An empty tolerance or constraint list, and the allocator's checks of the whole problem.
+    "allocation.tolerances",
+    "allocation.constraints",
+    "allocation",
 ];
 
 #[derive(Debug, Clone)]
@@ -517,7 +578,7 @@ fn seeds_are_valid_studies() {
 /// Hand-picked hostile files with the exact key and line their error must name.
 #[test]
 fn hostile_values_are_rejected_at_their_line() {
-    let base = FAST_SEEDS[2];
+    let base = FAST_SEEDS[FAST_SEEDS.len() - 1];
     let cases: &[(&str, &str, &str, usize)] = &[
         (
             "speeds_rpm = [1000]",

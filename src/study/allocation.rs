@@ -361,16 +361,20 @@ pub fn validate_allocation(
             format!("{vp} is too few: at least 10 (200 recommended)"),
         ));
     }
-    if !(1..=20).contains(&spec.verification_rounds) {
-        return Err(src.error(
+    let verification_rounds = *spec.verification_rounds.get_ref();
+    if !(1..=20).contains(&verification_rounds) {
+        return Err(src.error_at(
+            &spec.verification_rounds.span(),
             "allocation.verification_rounds",
-            format!("{} must be in 1..=20", spec.verification_rounds),
+            format!("{verification_rounds} must be in 1..=20"),
         ));
     }
-    if spec.grid_points == 1 || spec.grid_points > 20 {
-        return Err(src.error(
+    let grid_points = *spec.grid_points.get_ref();
+    if grid_points == 1 || grid_points > 20 {
+        return Err(src.error_at(
+            &spec.grid_points.span(),
             "allocation.grid_points",
-            format!("{} must be 0 (off) or 2..=20", spec.grid_points),
+            format!("{grid_points} must be 0 (off) or 2..=20"),
         ));
     }
     Ok(AllocationStudy {
@@ -378,9 +382,9 @@ pub fn validate_allocation(
         constraints,
         pareto,
         verification_points: vp,
-        verification_rounds: spec.verification_rounds,
+        verification_rounds,
         compare_methods: spec.compare_methods,
-        grid_points: spec.grid_points,
+        grid_points,
         problem,
     })
 }

@@ -216,26 +216,26 @@ pub struct AllocationSpec {
     pub verification_points: Spanned<u32>,
     /// Maximum solve-and-verify rounds.
     #[serde(default = "default_rounds")]
-    pub verification_rounds: u32,
+    pub verification_rounds: Spanned<u32>,
     /// Run the derivative-free cross-check (Nelder–Mead from several starts) and report it.
     #[serde(default = "yes")]
     pub compare_methods: bool,
     /// Points per parameter of the grid search reported beside the optimum (0: off).
     #[serde(default = "default_grid")]
-    pub grid_points: u32,
+    pub grid_points: Spanned<u32>,
 }
 
 fn default_verification_points() -> Spanned<u32> {
     Spanned::new(0..0, 200)
 }
-fn default_rounds() -> u32 {
-    4
+fn default_rounds() -> Spanned<u32> {
+    Spanned::new(0..0, 4)
 }
 fn yes() -> bool {
     true
 }
-fn default_grid() -> u32 {
-    5
+fn default_grid() -> Spanned<u32> {
+    Spanned::new(0..0, 5)
 }
 
 /// One toleranced parameter: a half-width range and its cost, or a catalogue of grades.
