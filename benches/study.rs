@@ -301,8 +301,13 @@ metrics = ["half_backlash_mean_um"]
 fn main() {
     // cargo bench passes `--bench`; ignore arguments.
     let repo = Path::new(env!("CARGO_MANIFEST_DIR"));
+    // Other work on the machine spoils the speed-up figure: show the load alongside.
+    let load = std::fs::read_to_string("/proc/loadavg")
+        .ok()
+        .and_then(|l| l.split_whitespace().next().map(str::to_string))
+        .unwrap_or_else(|| "?".into());
     println!(
-        "Study runner benchmarks (rayon threads: {}); best wall time unless noted\n",
+        "Study runner benchmarks (rayon threads: {}; 1-min load average at start: {load}); best wall time unless noted\n",
         rayon::current_num_threads()
     );
     println!("| case | time | note |");
