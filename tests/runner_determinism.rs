@@ -37,6 +37,7 @@ samples_per_mesh_period = 16
 #[test]
 fn one_and_two_threads_give_byte_identical_reports() {
     let mut folders = Vec::new();
+    let mut dirs = Vec::new(); // kept alive (removed on success) until the comparison is done
     for threads in ["1", "2"] {
         let dir = temp_dir(&format!("threads{threads}"));
         std::fs::write(dir.join("study.toml"), STUDY).unwrap();
@@ -49,6 +50,7 @@ fn one_and_two_threads_give_byte_identical_reports() {
             &format!("run with {threads} thread(s)"),
         );
         folders.push(dir.join("out"));
+        dirs.push(dir);
     }
     let a = std::fs::read(folders[0].join("results.json")).unwrap();
     let b = std::fs::read(folders[1].join("results.json")).unwrap();
