@@ -133,7 +133,16 @@ fn a_slurm_job_array_fills_the_cache_and_run_assembles_the_single_run_result() {
         ("SLURM_LOCAL_WORK", work_s.as_str()),
         ("SLURM_LOCAL_TIMEOUT", "180"),
     ];
-    let start = tool(&script, &["start"], &env, 120);
+    let start = match std::panic::catch_unwind(|| tool(&script, &["start"], &env, 120)) {
+        Ok(out) => out,
+        Err(p) => {
+            // Timed out half-way through starting: stop whatever did start.
+            drop(Cluster {
+                script: script.clone(),
+            });
+            std::panic::resume_unwind(p);
+        }
+    };
     assert_eq!(
         start.code, 0,
         "slurm-local.sh start failed: {}",
