@@ -10,6 +10,7 @@ pub mod paper;
 pub mod report_build;
 pub mod run;
 pub mod schema;
+pub mod shard;
 pub mod validate;
 
 pub use validate::Study;

@@ -80,13 +80,27 @@ fn key_at_line(source: &str, line: usize) -> String {
         .map(|l| l.trim())
         .find(|l| l.starts_with('['))
         .map(|l| l.trim_matches(|c| c == '[' || c == ']').trim().to_string());
-    let key = text.split_once('=').map(|(k, _)| k.trim().to_string());
-    match (table, key) {
+    // An empty left-hand side (`= 1`) or header (`[]`) names nothing: fall back to the enclosing
+    // table, the line's text, or the document.
+    let table = table.filter(|t| !t.is_empty());
+    let key = text
+        .split_once('=')
+        .map(|(k, _)| k.trim().to_string())
+        .filter(|k| !k.is_empty());
+    let named = match (table, key) {
         (Some(t), Some(k)) => format!("{t}.{k}"),
         (None, Some(k)) => k,
         (Some(t), None) => t,
         (None, None) => text.trim().chars().take(40).collect(),
+    };
+    if named.is_empty() {
+        return "(document)".into();
     }
+    // A hostile 100,000-level dotted key would otherwise be the whole message.
+    if named.chars().count() > 120 {
+        return format!("{}…", named.chars().take(120).collect::<String>());
+    }
+    named
 }
 
 /// Text of a study file and where it came from.
@@ -128,6 +142,7 @@ impl Source<'_> {
             let message = e.message().trim().to_string();
             // serde names unknown or missing fields in its message; otherwise read the key off the line.
             let key = extract_backticked(&message)
+                .filter(|k| !k.is_empty())
                 .or_else(|| line.map(|l| key_at_line(self.text, l)))
                 .unwrap_or_else(|| "(document)".into());
             StudyError {
@@ -201,26 +216,26 @@ pub struct AllocationSpec {
     pub verification_points: Spanned<u32>,
     /// Maximum solve-and-verify rounds.
     #[serde(default = "default_rounds")]
-    pub verification_rounds: u32,
+    pub verification_rounds: Spanned<u32>,
     /// Run the derivative-free cross-check (Nelder–Mead from several starts) and report it.
     #[serde(default = "yes")]
     pub compare_methods: bool,
     /// Points per parameter of the grid search reported beside the optimum (0: off).
     #[serde(default = "default_grid")]
-    pub grid_points: u32,
+    pub grid_points: Spanned<u32>,
 }
 
 fn default_verification_points() -> Spanned<u32> {
     Spanned::new(0..0, 200)
 }
-fn default_rounds() -> u32 {
-    4
+fn default_rounds() -> Spanned<u32> {
+    Spanned::new(0..0, 4)
 }
 fn yes() -> bool {
     true
 }
-fn default_grid() -> u32 {
-    5
+fn default_grid() -> Spanned<u32> {
+    Spanned::new(0..0, 5)
 }
 
 /// One toleranced parameter: a half-width range and its cost, or a catalogue of grades.
@@ -349,14 +364,14 @@ pub struct SurrogateSpec {
     pub basis: BasisKind,
     pub fit: FitKind,
     /// Least squares: points = oversampling × number of terms.
-    pub oversampling: f64,
+    pub oversampling: Spanned<f64>,
     /// Validate the surrogate against brute-force true-model evaluations at the widest box.
     pub validation: bool,
     /// Brute-force points per parameter in 1-D (≥ 9); for m ≤ 3, a 5^m grid plus `random_points`.
-    pub brute_force_points: u32,
+    pub brute_force_points: Spanned<u32>,
     pub random_points: u32,
     /// Relative fit error above which an output is flagged.
-    pub warn_relative_error: f64,
+    pub warn_relative_error: Spanned<f64>,
 }
 
 impl Default for SurrogateSpec {
@@ -365,11 +380,11 @@ impl Default for SurrogateSpec {
             order: Spanned::new(0..0, 4),
             basis: BasisKind::Tensor,
             fit: FitKind::Collocation,
-            oversampling: 2.0,
+            oversampling: Spanned::new(0..0, 2.0),
             validation: true,
-            brute_force_points: 9,
+            brute_force_points: Spanned::new(0..0, 9),
             random_points: 50,
-            warn_relative_error: 0.01,
+            warn_relative_error: Spanned::new(0..0, 0.01),
         }
     }
 }
