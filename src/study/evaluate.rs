@@ -156,6 +156,8 @@ pub struct BatchStats {
     pub points: usize,
     pub cache_hits: usize,
     pub computed: usize,
+    /// Points identical to an earlier one in the same batch (answered by it).
+    pub duplicates: usize,
     pub corrupt_entries_recomputed: usize,
     pub failed: usize,
 }
@@ -169,14 +171,31 @@ pub fn evaluate_points(
     cache: Option<&Cache>,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> (Vec<Result<PointRecord, PointError>>, BatchStats) {
+    // Identical points in one batch (e.g. a design's centre and a validation point at the centre)
+    // are computed once: otherwise which copy is computed and which found in the cache would depend
+    // on the thread schedule. Points are matched by the hash of their full cache key.
+    let mut first_of: std::collections::HashMap<String, usize> = std::collections::HashMap::new();
+    let mut owner = Vec::with_capacity(points.len());
+    let mut unique: Vec<usize> = Vec::new();
+    for (i, p) in points.iter().enumerate() {
+        let tag = match ctx.params_at(p) {
+            Ok(params) => Cache::hash_key(&ctx.cache_key(&params)),
+            Err(_) => format!("invalid point {i}"),
+        };
+        let u = *first_of.entry(tag).or_insert_with(|| {
+            unique.push(i);
+            unique.len() - 1
+        });
+        owner.push(u);
+    }
     let done = AtomicUsize::new(0);
     let hits = AtomicUsize::new(0);
     let corrupt = AtomicUsize::new(0);
-    let total = points.len();
-    let results: Vec<Result<PointRecord, PointError>> = points
+    let total = unique.len();
+    let unique_results: Vec<Result<PointRecord, PointError>> = unique
         .par_iter()
-        .enumerate()
-        .map(|(index, point)| {
+        .map(|&index| {
+            let point = &points[index];
             let fail = |message: String| PointError {
                 index,
                 point: ctx
@@ -217,12 +236,15 @@ pub fn evaluate_points(
             rec
         })
         .collect();
+    let results: Vec<Result<PointRecord, PointError>> =
+        owner.iter().map(|&u| unique_results[u].clone()).collect();
     let failed = results.iter().filter(|r| r.is_err()).count();
     let cache_hits = hits.into_inner();
     let stats = BatchStats {
-        points: total,
+        points: points.len(),
         cache_hits,
         computed: total - cache_hits,
+        duplicates: points.len() - total,
         corrupt_entries_recomputed: corrupt.into_inner(),
         failed,
     };
