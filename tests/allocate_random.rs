@@ -124,6 +124,108 @@ proptest! {
     }
 }
 
+/// The shrunk case of a CI failure (also in `allocate_random.proptest-regressions`): from the
+/// tightest start the cost is ≈ 6·10⁴ × the optimum (a `t^(−2.5)` power cost at `t_min`), and the
+/// merit penalty, fixed at 10 × that cost, made the curvature violation of every trial point on the
+/// curved active bound `g2` outweigh its predicted cost decrease: 200 iterations creeping along the
+/// bound. `g0 ≡ 0 ≤ 0` does not depend on `t`; its dual used to be half the slack price (an
+/// interior-point split between two copies of `ξ ≥ 0`), reported as a shadow price and pinning ρ.
+fn regression_case() -> Case {
+    use CostModel::*;
+    Case {
+        sign: 1.0,
+        costs: vec![
+            MichaelSiddall {
+                a: 0.01,
+                k: 0.43817429984178774,
+                b: 0.0,
+            },
+            Power {
+                a: 0.0,
+                b: 0.006437736687009103,
+                k: 2.4980623450238575,
+            },
+            Reciprocal {
+                a: 0.0,
+                b: 0.005245552194188094,
+            },
+            Reciprocal {
+                a: 1.7205932959183299,
+                b: 0.040730364224693505,
+            },
+            Reciprocal { a: 0.0, b: 0.001 },
+            Exponential {
+                a: 1.0,
+                b: 5.0,
+                offset: 0.0,
+            },
+        ],
+        lin: vec![
+            [0.0; N],
+            [0.0; N],
+            [
+                0.0,
+                0.0,
+                0.1192021974140172,
+                0.0,
+                1.3210718565606756,
+                1.4150485840984934,
+            ],
+        ],
+        quad: vec![
+            [0.0; N],
+            [
+                1.870038066864762,
+                0.9920573871001356,
+                0.0,
+                1.6801774527796143,
+                0.8296707397063818,
+                1.6369857699231365,
+            ],
+            [2.002488319440457, 0.0, 0.0, 0.0, 0.0, 0.37708639440124675],
+        ],
+        frac: vec![0.15, 0.42739495532025, 0.15],
+    }
+}
+
+#[test]
+fn expensive_tightest_start_and_constant_bound_converge() {
+    let case = regression_case();
+    check(&case, true).unwrap();
+    let p = build(&case);
+    let c2 = case.clone();
+    let model = FnBounds::new(
+        M,
+        move |_c: &[f64], t: &[f64], v: &mut [f64], gr: &mut [Vec<f64>]| {
+            for j in 0..M {
+                let (val, grad) = g(&c2, j, t);
+                v[j] = val;
+                gr[j].copy_from_slice(&grad);
+            }
+            Ok::<(), Infallible>(())
+        },
+    );
+    let mut prices = Vec::new();
+    for start in [Start::Loosest, Start::Tightest, Start::Geometric(0.5)] {
+        let s = AllocSettings {
+            start: start.clone(),
+            ..AllocSettings::default()
+        };
+        let a = allocate(&p, &model, &s).unwrap();
+        assert_eq!(a.status, Status::Optimal, "{start:?}: {}", a.message);
+        assert!(a.iterations <= 30, "{start:?}: {} iterations", a.iterations);
+        // g0 does not depend on t: loosening its limit changes nothing
+        assert_eq!(a.constraints[0].shadow_price, Some(0.0), "{start:?}");
+        prices.push(a.constraints[2].shadow_price.unwrap());
+    }
+    for p in &prices {
+        assert!(
+            (p - prices[0]).abs() <= 1e-4 * prices[0].abs(),
+            "{prices:?}"
+        );
+    }
+}
+
 fn check(case: &Case, same_from_every_start: bool) -> Result<(), TestCaseError> {
     {
         let case = case.clone();

@@ -52,7 +52,8 @@
 //! Michael–Siddall, one linear row per segment for tabulated curves (details in [`CostModel`]). `B` is a
 //! damped-BFGS estimate of the bounds' curvature `Σ λ_j ∇²h_j` that the linearisation leaves out.
 //!
-//! The step is accepted when the ℓ₁ merit `φ = C + ρ Σ max(0, h_j)` (`ρ ≥ 2 max λ`) falls by at least
+//! The step is accepted when the ℓ₁ merit `φ = C + ρ Σ max(0, h_j)` (`ρ ≥ 2 max λ`; lowered at a
+//! feasible iterate when over 10× what the current cost and multipliers call for) falls by at least
 //! 10 % of the predicted reduction, with one second-order correction before a rejection; the trust
 //! region doubles after a good step at its edge and shrinks after a poor or rejected one. When the
 //! linearisation cannot be met inside the region, a feasibility phase (`min Σ ξ`) and a capped phase

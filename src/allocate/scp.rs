@@ -14,7 +14,11 @@
 //! 2. **Merit** `φ(s) = C(s) + ρ Σ max(0, h_j(s))` with `ρ ≥ 2 max λ` (exact penalty), raised when needed
 //!    so that the predicted reduction `pred = φ(sᵏ) − [C(s⁺) + ½dᵀBd + ρ Σ max(0, h_j + a_j·d)]` is at
 //!    least half the feasibility progress times `ρ` (steering; Byrd, Nocedal & Waltz, *Math. Program.*
-//!    2008). `ρ` never decreases.
+//!    2008). `ρ` only decreases at a feasible iterate (where `φ = C` whatever `ρ` is), when it exceeds
+//!    both `10·penalty·C(sᵏ)` and `20 max λ` (last duals): it is then re-referenced to the larger of
+//!    `penalty·C(sᵏ)` and `2 max λ`, at most 8 times per solve. Without this, a start far more
+//!    expensive than the optimum (the tightest design) leaves `ρ ≫ λ`, and the `ρ·O(d²)` curvature
+//!    violation of trial points on a curved active bound rejects every step longer than `O(λ/ρ)`.
 //! 3. **Acceptance**: `ared/pred ≥ 0.1` accepts; `≥ 0.75` at the region's edge doubles `Δ`; `< 0.25`
 //!    halves it. Before rejecting, one second-order correction re-solves with the linearisation shifted
 //!    by the observed curvature error `h(s⁺) − [h(sᵏ) + a·d]` (avoids the Maratos effect on curved
@@ -268,6 +272,9 @@ pub(crate) fn run<M: BoundModel>(
         }
     };
     let mut rho = settings.penalty * cost_ref(&cur.s);
+    // largest dual of the last solved subproblem (the multiplier estimate behind ρ ≥ 2 max λ)
+    let mut z_last = 0.0f64;
+    let mut penalty_resets = 0usize;
     let mut delta = settings.trust_radius_initial;
     let mut hess: Option<Vec<Vec<f64>>> = None;
     let mut sub_failures = 0usize;
@@ -279,6 +286,22 @@ pub(crate) fn run<M: BoundModel>(
 
     for iter in 1..=settings.max_iterations {
         out.iterations = iter;
+        // Penalty re-referencing. The initial ρ is relative to the cost at the start, which from the
+        // tightest start (or any expensive feasible one) can exceed the optimal cost by orders of
+        // magnitude; a ρ far above what exactness needs turns the O(d²) curvature violation of every
+        // trial point on a curved active bound into a merit increase larger than the O(d) predicted
+        // cost decrease, so steps are rejected, the region shrinks and the iterate creeps along the
+        // bound until the iteration limit. At a feasible iterate φ = C whatever ρ is, so ρ may be
+        // lowered there without changing the merit of the iterate: back to the same rule relative to
+        // the current cost, but never below twice the last multiplier estimate; only when ρ is over
+        // 10× that target, and at most a few times per solve, so ρ is eventually non-decreasing.
+        if cur.max_violation() <= feas && penalty_resets < MAX_PENALTY_RESETS {
+            let target = (settings.penalty * cost_ref(&cur.s)).max(2.0 * z_last);
+            if rho > PENALTY_RESET_FACTOR * target {
+                rho = target;
+                penalty_resets += 1;
+            }
+        }
         // multiplicative trust region: |ln(s/sᵏ)| ≤ Δ
         let lo: Vec<f64> = (0..n)
             .map(|c| (cur.s[c] * (-delta).exp()).max(ctx.s_min[c]))
@@ -405,6 +428,7 @@ pub(crate) fn run<M: BoundModel>(
         // no merit decrease at that ρ while it buys feasibility; then steer ρ up just enough that half
         // the feasibility progress pays for the cost rise (Byrd, Nocedal & Waltz 2008).
         let zmax = sol.duals.iter().copied().fold(0.0, f64::max);
+        z_last = zmax;
         rho = rho.max(2.0 * zmax);
         let progress = violation(&cur.h) - violation(&lin_h);
         let cost_rise = ctx.cost(sp) + quad - ctx.cost(&cur.s);
@@ -550,6 +574,12 @@ pub(crate) fn run<M: BoundModel>(
     out.point = cur;
     Ok(out)
 }
+
+/// The merit penalty ρ is lowered at a feasible iterate only when it exceeds its target (the initial
+/// rule relative to the current cost, or twice the last multiplier estimate) by this factor.
+const PENALTY_RESET_FACTOR: f64 = 10.0;
+/// At most this many penalty reductions per continuous solve.
+const MAX_PENALTY_RESETS: usize = 8;
 
 fn quad_form(b: &[Vec<f64>], d: &[f64]) -> f64 {
     b.iter()

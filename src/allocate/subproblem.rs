@@ -114,10 +114,19 @@ pub(crate) fn solve(data: &SubproblemData<'_>, tol: ClarabelTolerances) -> Subpr
     for _ in 0..m {
         bld.new_var(xi_obj);
     }
-    // linearised rows first, so their row index in A is j:
+    // linearised rows first, so their row index in A is their index in the non-negative block:
     //   ξ_j − h_j − Σ_c a_jc s⁰_c (u_c − 1) ≥ 0
+    // A bound that does not depend on the continuous half-widths (a_j = 0) and holds (h_j ≤ 0) gives
+    // the row ξ_j ≥ h_j, implied by ξ_j ≥ 0 (identical to it when h_j = 0). It is left out: kept, it
+    // would make the dual split between two copies of one constraint arbitrary (an interior-point
+    // solver returns half the slack price), and that artefact would surface as a shadow price and in
+    // the merit penalty's ρ ≥ 2 max λ. Its dual is 0: loosening the limit changes nothing.
     let mut dual_rows = Vec::with_capacity(m);
     for j in 0..m {
+        if data.h[j] <= 0.0 && data.a[j].iter().all(|&x| x == 0.0) {
+            dual_rows.push(None);
+            continue;
+        }
         let mut e = Affine::constant(-data.h[j]);
         for (c, &s0c) in s0.iter().enumerate() {
             let ajc = data.a[j][c] * s0c;
@@ -125,7 +134,7 @@ pub(crate) fn solve(data: &SubproblemData<'_>, tol: ClarabelTolerances) -> Subpr
             e.terms.push((c, -ajc));
         }
         e.terms.push((xi0 + j, 1.0));
-        dual_rows.push(bld.nonneg(e));
+        dual_rows.push(Some(bld.nonneg(e)));
     }
     for j in 0..m {
         bld.nonneg(Affine::var(xi0 + j, 1.0));
@@ -214,7 +223,7 @@ pub(crate) fn solve(data: &SubproblemData<'_>, tol: ClarabelTolerances) -> Subpr
                     .collect();
                 let duals = dual_rows
                     .iter()
-                    .map(|&r| scale * sol.z[r].max(0.0))
+                    .map(|r| r.map_or(0.0, |r| scale * sol.z[r].max(0.0)))
                     .collect();
                 outcome.result = Ok(SubproblemSolution { s, duals });
                 return outcome;
