@@ -316,8 +316,15 @@ fn assemble(
         .enumerate()
         .map(|(j, c)| {
             let g = out.point.g[j];
+            let active = out.point.h[j] >= -settings.active_tol;
             let shadow = match (&out.duals, out.status) {
-                (Some(z), Status::Optimal) => Some(-ctx.sign[j] * z[j] / ctx.scale[j]),
+                // Complementary slackness: an inactive constraint's multiplier is 0. The interior-point
+                // dual of a nearly active row is ≈ μ/slack (clarabel's residual), not a multiplier,
+                // and would otherwise show as a small price on a constraint reported inactive.
+                (Some(z), Status::Optimal) if active && z[j] != 0.0 => {
+                    Some(-ctx.sign[j] * z[j] / ctx.scale[j])
+                }
+                (Some(_), Status::Optimal) => Some(0.0),
                 _ => None,
             };
             ConstraintResult {
@@ -328,7 +335,7 @@ fn assemble(
                 limit: c.limit,
                 value: g,
                 margin: ctx.sign[j] * (c.limit - g),
-                active: out.point.h[j] >= -settings.active_tol,
+                active,
                 shadow_price: shadow,
             }
         })

@@ -66,9 +66,11 @@ pub struct ConstraintResult {
     pub active: bool,
     /// `∂(total cost)/∂(limit)` from the duals of the final subproblem (cost per metric unit); `null`
     /// unless the status is optimal and the problem has a continuous part. Negative for an active
-    /// upper limit (loosening saves cost), positive for an active lower limit. With catalogue
-    /// parameters it holds the chosen grades fixed (a limit change large enough to switch grades moves
-    /// the cost by a jump the derivative does not show).
+    /// upper limit (loosening saves cost), positive for an active lower limit, 0 for an inactive one
+    /// (complementary slackness; the solver's residual dual of a nearly active row is dropped), and
+    /// 0 for a limit the continuous half-widths do not affect (loosening it saves nothing). With
+    /// catalogue parameters it holds the chosen grades fixed (a limit change large enough to switch
+    /// grades moves the cost by a jump the derivative does not show).
     pub shadow_price: Option<f64>,
 }
 
