@@ -8,6 +8,8 @@ use std::convert::Infallible;
 use geartol::allocate::*;
 use proptest::prelude::*;
 
+mod proptest_support;
+
 fn model_strategy() -> impl Strategy<Value = CostModel> {
     prop_oneof![
         (0.0..5.0f64, 1e-3..1.0f64).prop_map(|(a, b)| CostModel::Reciprocal { a, b }),
@@ -23,7 +25,7 @@ fn model_strategy() -> impl Strategy<Value = CostModel> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
+    #![proptest_config(proptest_support::config(200))]
 
     #[test]
     fn derivative_matches_central_difference(m in model_strategy(), t in 0.005..0.2f64) {
@@ -82,7 +84,7 @@ fn check_epigraph(m: &CostModel, t0: f64) -> Result<(), String> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 40, ..ProptestConfig::default() })]
+    #![proptest_config(proptest_support::config(40))]
 
     #[test]
     fn conic_epigraphs_are_exact(m in model_strategy(), t0 in 0.002..0.25f64) {

@@ -10,6 +10,8 @@ use std::convert::Infallible;
 use geartol::allocate::*;
 use proptest::prelude::*;
 
+mod proptest_support;
+
 const N: usize = 6;
 const M: usize = 3;
 
@@ -110,7 +112,7 @@ fn build(case: &Case) -> Problem {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+    #![proptest_config(proptest_support::config(48))]
 
     #[test]
     fn random_convex_problems_satisfy_kkt(case in case_strategy()) {

@@ -3,6 +3,8 @@
 use geartol::interval::*;
 use proptest::prelude::*;
 
+mod proptest_support;
+
 #[test]
 fn cubic_certified_to_tolerance() {
     let exact = 4.0 / 3.0 * (2.0f64 / 3.0).sqrt();
@@ -60,7 +62,7 @@ impl Rng {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+    #![proptest_config(proptest_support::config(24))]
 
     /// Outer bounds contain every sampled value and the inner bounds; they lie inside the
     /// inclusion bound; a converged gap meets the tolerance.

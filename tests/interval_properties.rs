@@ -11,6 +11,8 @@
 use geartol::interval::*;
 use proptest::prelude::*;
 
+mod proptest_support;
+
 /// Small deterministic generator for the data inside one property case.
 struct Rng(u64);
 impl Rng {
@@ -136,7 +138,7 @@ fn sub_box_regression_narrow_face_maximum() {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 40, ..ProptestConfig::default() })]
+    #![proptest_config(proptest_support::config(40))]
 
     /// A fit of order k reproduces a random polynomial in the physical coordinates with the same
     /// index set (monomials Π κ_l^{i_l}), to round-off.
