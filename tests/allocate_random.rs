@@ -10,6 +10,8 @@ use std::convert::Infallible;
 use geartol::allocate::*;
 use proptest::prelude::*;
 
+mod proptest_support;
+
 const N: usize = 6;
 const M: usize = 3;
 
@@ -110,7 +112,7 @@ fn build(case: &Case) -> Problem {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+    #![proptest_config(proptest_support::config(48))]
 
     #[test]
     fn random_convex_problems_satisfy_kkt(case in case_strategy()) {
@@ -122,6 +124,203 @@ proptest! {
         // non-convex: a KKT point, not necessarily the same from every start
         check(&case, false)?;
     }
+}
+
+/// The shrunk case of a CI failure (also in `allocate_random.proptest-regressions`): from the
+/// tightest start the cost is ≈ 6·10⁴ × the optimum (a `t^(−2.5)` power cost at `t_min`), and the
+/// merit penalty, fixed at 10 × that cost, made the curvature violation of every trial point on the
+/// curved active bound `g2` outweigh its predicted cost decrease: 200 iterations creeping along the
+/// bound. `g0 ≡ 0 ≤ 0` does not depend on `t`; its dual used to be half the slack price (an
+/// interior-point split between two copies of `ξ ≥ 0`), reported as a shadow price and pinning ρ.
+fn regression_case() -> Case {
+    use CostModel::*;
+    Case {
+        sign: 1.0,
+        costs: vec![
+            MichaelSiddall {
+                a: 0.01,
+                k: 0.43817429984178774,
+                b: 0.0,
+            },
+            Power {
+                a: 0.0,
+                b: 0.006437736687009103,
+                k: 2.4980623450238575,
+            },
+            Reciprocal {
+                a: 0.0,
+                b: 0.005245552194188094,
+            },
+            Reciprocal {
+                a: 1.7205932959183299,
+                b: 0.040730364224693505,
+            },
+            Reciprocal { a: 0.0, b: 0.001 },
+            Exponential {
+                a: 1.0,
+                b: 5.0,
+                offset: 0.0,
+            },
+        ],
+        lin: vec![
+            [0.0; N],
+            [0.0; N],
+            [
+                0.0,
+                0.0,
+                0.1192021974140172,
+                0.0,
+                1.3210718565606756,
+                1.4150485840984934,
+            ],
+        ],
+        quad: vec![
+            [0.0; N],
+            [
+                1.870038066864762,
+                0.9920573871001356,
+                0.0,
+                1.6801774527796143,
+                0.8296707397063818,
+                1.6369857699231365,
+            ],
+            [2.002488319440457, 0.0, 0.0, 0.0, 0.0, 0.37708639440124675],
+        ],
+        frac: vec![0.15, 0.42739495532025, 0.15],
+    }
+}
+
+#[test]
+fn expensive_tightest_start_and_constant_bound_converge() {
+    let case = regression_case();
+    check(&case, true).unwrap();
+    let p = build(&case);
+    let c2 = case.clone();
+    let model = FnBounds::new(
+        M,
+        move |_c: &[f64], t: &[f64], v: &mut [f64], gr: &mut [Vec<f64>]| {
+            for j in 0..M {
+                let (val, grad) = g(&c2, j, t);
+                v[j] = val;
+                gr[j].copy_from_slice(&grad);
+            }
+            Ok::<(), Infallible>(())
+        },
+    );
+    let mut prices = Vec::new();
+    for start in [Start::Loosest, Start::Tightest, Start::Geometric(0.5)] {
+        let s = AllocSettings {
+            start: start.clone(),
+            ..AllocSettings::default()
+        };
+        let a = allocate(&p, &model, &s).unwrap();
+        assert_eq!(a.status, Status::Optimal, "{start:?}: {}", a.message);
+        assert!(a.iterations <= 30, "{start:?}: {} iterations", a.iterations);
+        // g0 does not depend on t: loosening its limit changes nothing
+        assert_eq!(a.constraints[0].shadow_price, Some(0.0), "{start:?}");
+        prices.push(a.constraints[2].shadow_price.unwrap());
+    }
+    for p in &prices {
+        assert!(
+            (p - prices[0]).abs() <= 1e-4 * prices[0].abs(),
+            "{prices:?}"
+        );
+    }
+}
+
+/// Found with `PROPTEST_RNG_SEED=86`: `g2` ends inactive by a relative margin of 4·10⁻⁵, and the
+/// final subproblem's interior-point dual of its row (≈ μ/slack) used to be reported as a shadow
+/// price of 3·10⁻⁶ on a constraint reported inactive (failing complementary slackness).
+#[test]
+fn nearly_active_constraint_has_zero_price() {
+    use CostModel::*;
+    let case = Case {
+        sign: 1.0,
+        costs: vec![
+            MichaelSiddall {
+                a: 0.29787143421769857,
+                k: 0.390055652100665,
+                b: 2.9771020145894105,
+            },
+            Reciprocal {
+                a: 1.7700404342729812,
+                b: 0.07595780828536244,
+            },
+            Exponential {
+                a: 1.698201751082418,
+                b: 27.6023305354944,
+                offset: 0.0,
+            },
+            MichaelSiddall {
+                a: 0.23275549864176023,
+                k: 1.326124365473012,
+                b: 4.575438722694035,
+            },
+            Reciprocal {
+                a: 0.2905472059788185,
+                b: 0.06599720502586967,
+            },
+            Exponential {
+                a: 2.9711991589857556,
+                b: 8.24599063381602,
+                offset: 0.0,
+            },
+        ],
+        lin: vec![
+            [
+                0.6616338244031851,
+                0.023771995816880304,
+                0.6841798418952827,
+                0.21147608520498565,
+                0.9533643299037857,
+                1.0918546221090204,
+            ],
+            [
+                1.8398989980937128,
+                0.03430830812834502,
+                1.054548275278164,
+                0.7993315655863313,
+                0.07797462503856865,
+                0.6728659947683095,
+            ],
+            [
+                1.7751425081594483,
+                0.8232457048920606,
+                0.7096884479832386,
+                1.81585898308759,
+                1.738098854270477,
+                0.3291886815892747,
+            ],
+        ],
+        quad: vec![
+            [
+                2.6735837692113704,
+                2.344977772572213,
+                1.751522004647648,
+                0.05162584227210481,
+                0.7511677452422743,
+                2.933284298207665,
+            ],
+            [
+                0.5648204478996681,
+                0.5344727290097744,
+                0.8785052709631189,
+                0.8185722179395941,
+                1.989297455445506,
+                0.6032929230245279,
+            ],
+            [
+                2.929927765155533,
+                2.5163700325826444,
+                2.923270855628876,
+                1.8993924177716852,
+                1.0162097408028918,
+                2.3321685832264927,
+            ],
+        ],
+        frac: vec![0.7073986998835078, 0.3157473144750475, 0.2985809143090861],
+    };
+    check(&case, true).unwrap();
 }
 
 fn check(case: &Case, same_from_every_start: bool) -> Result<(), TestCaseError> {
