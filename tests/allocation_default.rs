@@ -201,3 +201,35 @@ fn catalogue_study_picks_a_clearance_group_and_verifies_it() {
         alloc.total_cost
     );
 }
+
+#[test]
+fn the_readme_shows_this_allocation() {
+    // The README's table is the output of `cargo run --release`: its cost and half-widths must be ours.
+    let (_, o) = outcome();
+    let readme =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("README.md")).unwrap();
+    let a = &o.verified.allocation;
+    let cost = format!("total cost {:.4}", a.total_cost.unwrap());
+    assert!(readme.contains(&cost), "README lacks '{cost}'");
+    let uniform = format!(
+        "tightest uniform design costs {:.1}",
+        o.tightest_uniform.cost
+    );
+    assert!(readme.contains(&uniform), "README lacks '{uniform}'");
+    let grid = format!(
+        "5³ grid search costs {:.1}",
+        o.grid.as_ref().unwrap().best_cost.unwrap()
+    );
+    assert!(readme.contains(&grid), "README lacks '{grid}'");
+    for t in &a.tolerances {
+        let hw = format!("{:.5}", t.half_width);
+        let line = readme
+            .lines()
+            .find(|l| l.trim_start().starts_with(&t.parameter))
+            .unwrap_or_else(|| panic!("no README row for {}", t.parameter));
+        assert!(
+            line.contains(&hw),
+            "README row '{line}' lacks half-width {hw}"
+        );
+    }
+}

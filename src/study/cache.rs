@@ -1,7 +1,8 @@
 //! Content-addressed store of true-model evaluations (resume, reruns, cluster shards).
 //!
 //! Every evaluation is stored under the SHA-256 of a canonical JSON *key* that holds everything the
-//! result depends on: the cache format version, the crate version, the full model parameters after the
+//! result depends on: the cache format version, the crate version, a fingerprint of the model and
+//! simulation source code (computed by build.rs), the full model parameters after the
 //! point was applied, the speed, the simulation settings and what was computed. Changing a limit, a cost
 //! or a report setting changes none of these, so reruns simulate nothing.
 //!

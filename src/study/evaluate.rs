@@ -96,6 +96,8 @@ impl EvalContext {
         json!({
             "format": super::cache::CACHE_FORMAT,
             "crate_version": env!("CARGO_PKG_VERSION"),
+            // Fingerprint of the model/simulation source (build.rs): new physics, new entries.
+            "model_source": env!("GEARTOL_MODEL_SOURCE_HASH"),
             "kind": self.kind,
             "params": params,
             "speed_rpm": self.speed_rpm,
