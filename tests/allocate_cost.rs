@@ -92,6 +92,36 @@ proptest! {
     }
 }
 
+/// Found with `PROPTEST_RNG_SEED=206, 220, 392`: exponential costs whose variable part is ~1 % of
+/// the offset. The slack price was 10 × the whole cost, i.e. ~1000 × the (offset-free) objective
+/// the subproblem is normalised by; clarabel then stopped `AlmostSolved` at the final iterate and the
+/// shadow price came from the looser retry, 1.1e-4 off `C'(t₀)`.
+#[test]
+fn epigraph_exact_with_a_large_fixed_cost() {
+    for (a, b, offset, t0) in [
+        (
+            7.25768207485483,
+            32.26291030528225,
+            0.6433470706179285,
+            0.2255430875435616,
+        ),
+        (
+            3.2514231853256836,
+            29.15001939951179,
+            1.823077067418649,
+            0.21270419380429825,
+        ),
+        (
+            1.6584175562182732,
+            36.14589563282154,
+            0.6609221586530812,
+            0.21497585917910433,
+        ),
+    ] {
+        check_epigraph(&CostModel::Exponential { a, b, offset }, t0).unwrap();
+    }
+}
+
 #[test]
 fn tabulated_epigraph_is_exact_inside_a_segment() {
     let m = CostModel::Tabulated {

@@ -323,6 +323,125 @@ fn nearly_active_constraint_has_zero_price() {
     check(&case, true).unwrap();
 }
 
+/// Found with `PROPTEST_RNG_SEED=127` (with the penalty referenced to the t-dependent cost): at a
+/// feasible iterate with a round-off violation of 4e-13, the steering rule divided a cost rise of
+/// ~1e-9 by that "progress" and raised ρ from 24 to 7300; the run then converged with a
+/// stationarity residual of 1.8e-4 (relative). Steering now needs an infeasible iterate.
+#[test]
+fn round_off_violation_does_not_steer_the_penalty() {
+    use CostModel::*;
+    let case = Case {
+        sign: 1.0,
+        costs: vec![
+            Reciprocal {
+                a: 0.10331727206955627,
+                b: 0.09004590277507718,
+            },
+            MichaelSiddall {
+                a: 0.9010768624678962,
+                k: 0.5730642009366954,
+                b: 7.87720679811871,
+            },
+            Reciprocal {
+                a: 0.7375303862371897,
+                b: 0.09513212971622803,
+            },
+            Reciprocal {
+                a: 1.551898531096509,
+                b: 0.07493210602225621,
+            },
+            Power {
+                a: 1.099258668277112,
+                b: 0.001898705527032287,
+                k: 0.6796419377675245,
+            },
+            MichaelSiddall {
+                a: 0.19609038943301074,
+                k: 1.2827585099945813,
+                b: 4.6416939141390685,
+            },
+        ],
+        lin: vec![
+            [
+                0.603012480959727,
+                1.3444167289423403,
+                1.0570531721111567,
+                0.8712142080412587,
+                1.9968902804093376,
+                0.5528059662476095,
+            ],
+            [
+                0.6775751750687239,
+                0.3710435049625124,
+                0.4219139261551785,
+                1.66679226996399,
+                0.8898932096812302,
+                1.2020200051509642,
+            ],
+            [
+                1.318773067839146,
+                1.0179499364598736,
+                0.28815704589406393,
+                0.0009284156168456908,
+                0.9852584117685821,
+                0.7860325952638288,
+            ],
+        ],
+        quad: vec![
+            [
+                2.7463316429383884,
+                0.22097959804579917,
+                1.1842130235368102,
+                1.1133089364746824,
+                1.1486480181073453,
+                1.2336062314568168,
+            ],
+            [
+                0.9666369422930875,
+                0.46628206681425416,
+                0.6903296477311013,
+                0.07444609575217041,
+                2.7234067416562597,
+                0.3066080905866006,
+            ],
+            [
+                1.630534982173313,
+                0.5607946620953784,
+                1.3296191457362636,
+                0.42044518612240367,
+                0.2994021400576482,
+                2.3280349472409907,
+            ],
+        ],
+        frac: vec![0.4423593274769066, 0.1998769146418798, 0.3268248957445968],
+    };
+    check(&case, true).unwrap();
+    let p = build(&case);
+    let c2 = case.clone();
+    let model = FnBounds::new(
+        M,
+        move |_c: &[f64], t: &[f64], v: &mut [f64], gr: &mut [Vec<f64>]| {
+            for j in 0..M {
+                let (val, grad) = g(&c2, j, t);
+                v[j] = val;
+                gr[j].copy_from_slice(&grad);
+            }
+            Ok::<(), Infallible>(())
+        },
+    );
+    let s = AllocSettings {
+        trace: true,
+        ..AllocSettings::default()
+    };
+    let a = allocate(&p, &model, &s).unwrap();
+    let rho_max = a.trace.iter().map(|r| r.penalty).fold(0.0, f64::max);
+    let rho_first = a.trace[0].penalty;
+    assert!(
+        rho_max <= 10.0 * rho_first,
+        "ρ rose from {rho_first} to {rho_max}"
+    );
+}
+
 fn check(case: &Case, same_from_every_start: bool) -> Result<(), TestCaseError> {
     {
         let case = case.clone();

@@ -153,6 +153,17 @@ impl CostModel {
         }
     }
 
+    /// The part of the cost that does not depend on `t` (`a` of `a + b/t` and `a + b·t^(−k)`, the
+    /// `offset` of an exponential, 0 otherwise): the constant [`CostModel::encode`] leaves out of the
+    /// conic objective.
+    pub(crate) fn fixed_part(&self) -> f64 {
+        match *self {
+            CostModel::Reciprocal { a, .. } | CostModel::Power { a, .. } => a,
+            CostModel::Exponential { offset, .. } => offset,
+            CostModel::MichaelSiddall { .. } | CostModel::Tabulated { .. } => 0.0,
+        }
+    }
+
     /// Short model name as used in the `model` tag.
     pub fn name(&self) -> &'static str {
         match self {

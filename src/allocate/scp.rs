@@ -10,13 +10,16 @@
 //!    `½ dᵀB d` with `B` a damped-BFGS estimate of `Σ λ_j ∇²h_j` (Powell's damping keeps it positive
 //!    definite). If the solution needs slack, phase 1 (`min Σ ξ`) finds the least linearised violation
 //!    `ξ*` reachable, and phase 2 (`min cost s.t. ξ ≤ ξ*`) the cheapest step achieving it; clarabel then
-//!    never sees a huge penalty coefficient (`ρ_sub ≤ penalty_cap·C(sᵏ)`).
+//!    never sees a huge penalty coefficient (`ρ_sub ≤ penalty_cap·C̃(sᵏ)`, with `C̃` the part of the
+//!    cost that depends on `t`: fixed costs move no multiplier, and the subproblem's objective is
+//!    normalised by `C̃`).
 //! 2. **Merit** `φ(s) = C(s) + ρ Σ max(0, h_j(s))` with `ρ ≥ 2 max λ` (exact penalty), raised when needed
 //!    so that the predicted reduction `pred = φ(sᵏ) − [C(s⁺) + ½dᵀBd + ρ Σ max(0, h_j + a_j·d)]` is at
 //!    least half the feasibility progress times `ρ` (steering; Byrd, Nocedal & Waltz, *Math. Program.*
-//!    2008). `ρ` only decreases at a feasible iterate (where `φ = C` whatever `ρ` is), when it exceeds
-//!    both `10·penalty·C(sᵏ)` and `20 max λ` (last duals): it is then re-referenced to the larger of
-//!    `penalty·C(sᵏ)` and `2 max λ`, at most 8 times per solve. Without this, a start far more
+//!    2008; only from an infeasible iterate, never on round-off). `ρ` starts at `penalty·C̃(s⁰)` and
+//!    only decreases at a feasible iterate (where `φ = C` whatever `ρ` is), when it exceeds both
+//!    `10·penalty·C̃(sᵏ)` and `20 max λ` (last duals): it is then re-referenced to the larger of
+//!    `penalty·C̃(sᵏ)` and `2 max λ`, at most 8 times per solve. Without this, a start far more
 //!    expensive than the optimum (the tightest design) leaves `ρ ≫ λ`, and the `ρ·O(d²)` curvature
 //!    violation of trial points on a curved active bound rejects every step longer than `O(λ/ρ)`.
 //! 3. **Acceptance**: `ared/pred ≥ 0.1` accepts; `≥ 0.75` at the region's edge doubles `Δ`; `< 0.25`
@@ -103,6 +106,16 @@ impl<'a> ScpContext<'a> {
             .iter()
             .zip(s)
             .map(|((c, tm), &si)| c.value(tm * si))
+            .sum()
+    }
+
+    /// The part of the continuous cost that depends on the half-widths, `Σ C_i − fixed_i` (what the
+    /// subproblem's objective is normalised by).
+    pub fn variable_cost(&self, s: &[f64]) -> f64 {
+        self.costs
+            .iter()
+            .zip(s)
+            .map(|((c, tm), &si)| c.value(tm * si) - c.fixed_part())
             .sum()
     }
 
@@ -262,9 +275,14 @@ pub(crate) fn run<M: BoundModel>(
     } else {
         evaluate(ctx, ev, centre, base_hw, &s0)?
     };
-    // cost reference for the penalty (unit-free: relative to the cost itself)
+    // Cost reference for the penalty (unit-free: relative to the cost itself). Only the part that
+    // depends on t: a fixed cost (the `a` of a + b/t, an exponential's offset) moves no multiplier,
+    // and counted here it would price the slacks far above the multipliers, which both stalls the
+    // merit (see the penalty re-referencing below) and makes the subproblem, normalised by the
+    // variable part, badly scaled (slack price ≫ 1: clarabel then often stops `AlmostSolved`, and the
+    // looser retry's duals are the shadow prices).
     let cost_ref = |s: &[f64]| {
-        let c = ctx.cost(s);
+        let c = ctx.variable_cost(s);
         if c > 0.0 && c.is_finite() {
             c
         } else {
@@ -430,9 +448,12 @@ pub(crate) fn run<M: BoundModel>(
         let zmax = sol.duals.iter().copied().fold(0.0, f64::max);
         z_last = zmax;
         rho = rho.max(2.0 * zmax);
+        // Only from an infeasible iterate: at a feasible one (max h ≤ ε_feas) the "progress" is
+        // round-off (violations of 1e-13 were seen), and dividing a cost rise by it would raise ρ by
+        // orders of magnitude for nothing.
         let progress = violation(&cur.h) - violation(&lin_h);
         let cost_rise = ctx.cost(sp) + quad - ctx.cost(&cur.s);
-        if cost_rise >= 0.5 * rho * progress && progress > 0.0 {
+        if cost_rise >= 0.5 * rho * progress && progress > 0.0 && cur.max_violation() > feas {
             rho = 2.0 * cost_rise / progress;
         }
         let phi = merit(ctx, &cur.s, &cur.h, rho);

@@ -47,9 +47,11 @@ pub struct AllocSettings {
     /// A constraint is reported active when its normalised value ≥ −this (default 1e-6).
     pub active_tol: f64,
     /// Initial penalty ρ of the elastic slacks, relative to the cost at the start (default 10);
-    /// ρ is kept ≥ 2 max λ, is steered up when a step buys feasibility, and is lowered only at a
-    /// feasible iterate where it exceeds 10× the larger of `penalty × cost there` and 2 max λ (then
-    /// reset to that value; at most 8 times per solve).
+    /// ρ is kept ≥ 2 max λ, is steered up when a step from an infeasible point buys feasibility,
+    /// and is lowered only at a feasible iterate where it exceeds 10× the larger of
+    /// `penalty × cost there` and 2 max λ (then reset to that value; at most 8 times per solve).
+    /// "Cost" here and in `penalty_cap` is the part that depends on the half-widths: fixed costs
+    /// (the `a` of `a + b/t`, an exponential's `offset`) are left out.
     pub penalty: f64,
     /// Largest slack price clarabel sees in the penalty subproblem, relative to the cost at the
     /// iterate (default 1e3). Larger multipliers are handled by the phase-1/phase-2 subproblems.

@@ -153,6 +153,7 @@ pub(crate) fn solve(data: &SubproblemData<'_>, tol: ClarabelTolerances) -> Subpr
         for (c, (cost, t_max)) in data.costs.iter().enumerate() {
             let t_ref = t_max * s0[c];
             let constant = cost.encode(c, t_ref, &mut bld);
+            debug_assert_eq!(constant, cost.fixed_part());
             obj_at_iterate += cost.value(t_ref) - constant;
         }
         if let Mode::Elastic(rho) = data.mode {
