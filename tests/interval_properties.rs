@@ -137,6 +137,15 @@ fn sub_box_regression_narrow_face_maximum() {
     check_sub_box(2, 5, false, 18311162841319392292).unwrap();
 }
 
+/// Found with `PROPTEST_RNG_SEED=731`: a biquadratic whose minimum over the sub-box lies on a face at
+/// the end of a valley with slight negative curvature. The free Hessian block was indefinite, so the
+/// polish fell back to steepest descent, zig-zagged and stopped after 30 iterations 0.07 % above the
+/// minimum; the shifted Cholesky (`H + τI`) now reaches it in a few Newton steps.
+#[test]
+fn sub_box_regression_indefinite_valley() {
+    check_sub_box(2, 2, false, 339934345055320757).unwrap();
+}
+
 proptest! {
     #![proptest_config(proptest_support::config(40))]
 

@@ -14,9 +14,10 @@
 //! point) by successive one-dimensional contractions of the dense coefficient tensor (or term by
 //! term when that is cheaper), the best `starts` grid-local maxima (minima) are polished by a
 //! projected Newton method (box constraints by an active set: a variable at a face whose gradient
-//! points outwards is fixed; Cholesky on the free block, projected-gradient fallback with Armijo
-//! back-tracking; written here because argmin's box handling does not fit a 1–10 variable polish in
-//! the µs budget). Polishing only accepts improvements, so the scan bound is a value the polynomial
+//! points outwards is fixed; Cholesky on the free block, shifted by `τI` where it is indefinite;
+//! projected-gradient fallback with Armijo back-tracking; written here because argmin's box
+//! handling does not fit a 1–10 variable polish in the µs budget). Polishing only accepts
+//! improvements, so the scan bound is a value the polynomial
 //! takes: it lies inside the true range of the polynomial and inside the inclusion bound.
 //!
 //! **Sub-boxes** `[κ̲', κ̄'] ⊂ [κ̲, κ̄]` are handled by (a) scanning the sub-box directly (the
@@ -976,34 +977,42 @@ fn scale_grad(sign: f64, ws: &mut BoundsWorkspace) {
     }
 }
 
-/// Newton direction on the free variables by Cholesky of the free Hessian block; false when it is
-/// not positive definite.
+/// Newton direction on the free variables by Cholesky of the free Hessian block `H_FF + τI`, with
+/// `τ = 0` first and, while the block is not positive definite, `τ = 10⁻³·max|H_FF|` doubled until
+/// it is (Nocedal & Wright, *Numerical Optimization*, 2nd ed., Algorithm 3.3). Without the shift an
+/// indefinite block (a saddle, or a valley with slight negative curvature whose minimum lies on a
+/// face) left only projected steepest descent, which zig-zags across the valley and used up the
+/// iteration budget far from the minimum. False when no shift gives a finite direction.
 fn newton_direction(m: usize, ws: &mut BoundsWorkspace) -> bool {
     let nf = ws.free.len();
-    // gather H_FF into chol (nf × nf)
-    for (a, &la) in ws.free.iter().enumerate() {
-        for (b, &lb) in ws.free.iter().enumerate() {
-            ws.chol[a * nf + b] = ws.h[la * m + lb];
-        }
-    }
-    // in-place Cholesky, lower
-    for j in 0..nf {
-        let mut s = ws.chol[j * nf + j];
-        for p in 0..j {
-            s -= ws.chol[j * nf + p] * ws.chol[j * nf + p];
-        }
-        if s.is_nan() || s <= 0.0 {
-            return false;
-        }
-        let d = s.sqrt();
-        ws.chol[j * nf + j] = d;
-        for i in j + 1..nf {
-            let mut s = ws.chol[i * nf + j];
-            for p in 0..j {
-                s -= ws.chol[i * nf + p] * ws.chol[j * nf + p];
+    let hmax = ws
+        .free
+        .iter()
+        .flat_map(|&la| ws.free.iter().map(move |&lb| (la, lb)))
+        .map(|(la, lb)| ws.h[la * m + lb].abs())
+        .fold(0.0f64, f64::max);
+    let tau0 = if hmax > 0.0 && hmax.is_finite() {
+        1e-3 * hmax
+    } else {
+        1.0
+    };
+    let mut tau = 0.0;
+    let mut factored = false;
+    for _ in 0..=MAX_HESSIAN_SHIFTS {
+        // gather H_FF + τI into chol (nf × nf)
+        for (a, &la) in ws.free.iter().enumerate() {
+            for (b, &lb) in ws.free.iter().enumerate() {
+                ws.chol[a * nf + b] = ws.h[la * m + lb] + if a == b { tau } else { 0.0 };
             }
-            ws.chol[i * nf + j] = s / d;
         }
+        if cholesky_in_place(nf, &mut ws.chol) {
+            factored = true;
+            break;
+        }
+        tau = if tau == 0.0 { tau0 } else { 2.0 * tau };
+    }
+    if !factored {
+        return false;
     }
     // solve L y = −g_F, Lᵀ d = y, store into ws.d (full length)
     ws.d.iter_mut().for_each(|v| *v = 0.0);
@@ -1026,6 +1035,33 @@ fn newton_direction(m: usize, ws: &mut BoundsWorkspace) -> bool {
         ws.d[ws.free[i]] = ws.xn[i];
     }
     ws.d.iter().all(|v| v.is_finite())
+}
+
+/// Largest number of diagonal shifts tried by [`newton_direction`] (`τ` up to `2³⁹·10⁻³·max|H|`).
+const MAX_HESSIAN_SHIFTS: usize = 40;
+
+/// In-place lower Cholesky factor of the `n × n` row-major matrix `a`; false when it is not
+/// (numerically) positive definite.
+fn cholesky_in_place(n: usize, a: &mut [f64]) -> bool {
+    for j in 0..n {
+        let mut s = a[j * n + j];
+        for p in 0..j {
+            s -= a[j * n + p] * a[j * n + p];
+        }
+        if s.is_nan() || s <= 0.0 {
+            return false;
+        }
+        let d = s.sqrt();
+        a[j * n + j] = d;
+        for i in j + 1..n {
+            let mut s = a[i * n + j];
+            for p in 0..j {
+                s -= a[i * n + p] * a[j * n + p];
+            }
+            a[i * n + j] = s / d;
+        }
+    }
+    true
 }
 
 /// Armijo back-tracking along the projection arc `P(x + α·step·d)`; on success moves `ws.x`.
