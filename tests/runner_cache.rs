@@ -58,7 +58,11 @@ fn report_level_changes_recompute_nothing_but_simulation_settings_do() {
     for sp in second["analyses"]["speeds"].as_array().unwrap() {
         for batch in sp["evaluations"].as_array().unwrap() {
             assert_eq!(batch["computed"], 0, "recomputed: {batch}");
-            assert_eq!(batch["cache_hits"], batch["points"], "{batch}");
+            assert_eq!(
+                batch["cache_hits"].as_u64().unwrap() + batch["duplicates"].as_u64().unwrap(),
+                batch["points"].as_u64().unwrap(),
+                "{batch}"
+            );
         }
     }
     assert_eq!(second["study"]["title"], "A different title");

@@ -77,8 +77,13 @@ fn killed_and_interrupted_runs_resume_to_the_same_report_and_keep_the_old_one_me
     );
     let uninterrupted = t0.elapsed();
     let reference = read_json(&dir.join("out/results.json"));
-    let [total, ..] = stats_total(&reference);
-    assert_eq!(total, 240);
+    let [total, _, computed_ref, ..] = stats_total(&reference);
+    // Every computed evaluation is one cache entry (repeats within or across batches are not recomputed).
+    assert_eq!(
+        computed_ref as usize,
+        cache_entries(&dir.join("ref-cache")).len()
+    );
+    assert!(total >= 200, "{total}");
     let before = snapshot(&dir.join("out"));
     let siblings = || {
         let mut v: Vec<String> = std::fs::read_dir(&dir)

@@ -164,6 +164,10 @@ pub fn stats_total(results: &Value) -> [u64; 5] {
             {
                 t[i] += b[k].as_u64().unwrap_or_else(|| panic!("{k} in {b}"));
             }
+            // Points repeated within a batch are answered by their first copy: count distinct points.
+            t[0] -= b["duplicates"]
+                .as_u64()
+                .unwrap_or_else(|| panic!("duplicates in {b}"));
         }
     }
     t
