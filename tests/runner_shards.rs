@@ -68,12 +68,17 @@ fn shards_in_separate_processes_assemble_to_the_single_run() {
     );
     let plan: serde_json::Value = serde_json::from_str(&plan.stdout).expect("plan JSON");
     let evals = plan["evaluations"].as_array().unwrap();
+    // The plan lists every planned point, repeats included (the run answers a repeat by its first copy).
+    let planned = planned_total(&single);
     assert_eq!(
         evals.len() as u64,
-        total,
+        planned,
         "plan and run disagree on the count"
     );
-    assert_eq!(plan["total"], total);
+    assert!(planned >= total);
+    assert_eq!(plan["total"], planned);
+    // From here on, counts are of planned evaluations.
+    let total = planned;
     assert_eq!(plan["cached"], 0);
     let per_shard: Vec<u64> = plan["per_shard"]
         .as_array()

@@ -187,8 +187,7 @@ fn a_slurm_job_array_fills_the_cache_and_run_assembles_the_single_run_result() {
     }
     shards_seen.sort();
     assert_eq!(shards_seen, (0..TASKS as u64).collect::<Vec<_>>());
-    let [total, ..] = stats_total(&single);
-    assert_eq!(evaluated, total);
+    assert_eq!(evaluated, planned_total(&single));
 
     ok(
         geartol(

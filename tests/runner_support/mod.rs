@@ -147,7 +147,8 @@ pub fn without_stats(results: &Value) -> Value {
     v
 }
 
-/// The evaluation batches of a results.json: (points, cache_hits, computed, corrupt, failed) summed.
+/// The evaluation batches of a results.json: (distinct points, cache_hits, computed, corrupt, failed)
+/// summed; a point repeated within a batch is answered by its first copy and counted once.
 pub fn stats_total(results: &Value) -> [u64; 5] {
     let mut t = [0u64; 5];
     for sp in results["analyses"]["speeds"].as_array().expect("speeds") {
@@ -234,4 +235,15 @@ pub fn assert_all_finite(v: &Value, path: &str) {
         }
         _ => {}
     }
+}
+
+/// Planned points of a results.json, repeats within a batch included (what `plan` and `eval` count).
+pub fn planned_total(results: &Value) -> u64 {
+    results["analyses"]["speeds"]
+        .as_array()
+        .expect("speeds")
+        .iter()
+        .flat_map(|sp| sp["evaluations"].as_array().expect("evaluations"))
+        .map(|b| b["points"].as_u64().expect("points"))
+        .sum()
 }
