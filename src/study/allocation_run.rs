@@ -471,7 +471,7 @@ pub fn run_allocation(
             ..VerifySettings::default()
         },
     )
-    .map_err(|e| AnalysisError::Setup(format!("allocation: {e}")))?;
+    .map_err(|e| AnalysisError::Allocation(format!("allocation: {e}")))?;
     evaluations.extend(stats.into_inner().unwrap_or_else(|e| e.into_inner()));
     let samples = samples.into_inner().unwrap_or_else(|e| e.into_inner());
 
@@ -481,7 +481,7 @@ pub fn run_allocation(
     let pareto = match &alloc.pareto {
         Some((name, limits)) => Some(
             pareto_front(problem, &bounds, name, limits, &settings)
-                .map_err(|e| AnalysisError::Setup(format!("Pareto front: {e}")))?,
+                .map_err(|e| AnalysisError::Allocation(format!("Pareto front: {e}")))?,
         ),
         None => None,
     };

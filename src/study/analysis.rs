@@ -33,6 +33,9 @@ pub enum AnalysisError {
     Interval(#[from] crate::interval::IntervalError),
     #[error("{0}")]
     Setup(String),
+    /// The allocator failed (a verification simulation failed, a solver error): numerical, not input.
+    #[error("{0}")]
+    Allocation(String),
 }
 
 /// Lower/nominal/upper of one output versus deviation rate.
