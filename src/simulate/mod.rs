@@ -251,75 +251,101 @@ pub fn simulate(model: &GearBearing, settings: &SimSettings) -> Result<Response,
         y0[i] = eq.q[i] * scale[i];
     }
     let failure = RefCell::new(None);
-    let ode = Ode {
-        model,
-        scale,
-        failure: &failure,
-        divergence_limit: settings.divergence_limit_m,
-    };
     let h_max = settings.max_step_mesh_periods * mesh_period;
-    // Dense output from t = 0; the samples before t0 are the transient.
-    let mut stepper = Dopri5::from_param(
-        ode,
-        0.0,
-        t_end + 0.5 * dt,
-        dt,
-        y0,
-        settings.rtol,
-        settings.atol,
-        0.9,
-        0.04,
-        0.2,
-        10.0,
-        h_max,
-        0.0,
-        settings.max_steps,
-        u32::MAX, // stiffness detection off: the step budget catches stiff points
-        OutputType::Dense,
-    );
-    let result = stepper.integrate();
-    let x_out = stepper.x_out();
-    let y_out = stepper.y_out();
-    let stats = match &result {
-        Ok(s) => SimStats {
-            rhs_evaluations: s.num_eval,
-            accepted_steps: s.accepted_steps,
-            rejected_steps: s.rejected_steps,
-            simulated_s: t_end,
-        },
-        Err(_) => SimStats::default(),
+    let budget = std::cell::Cell::new(settings.max_steps);
+    // One integration from t_start, with dense output every dx; returns the samples and statistics.
+    let phase = |t_start: f64,
+                 t_stop: f64,
+                 dx: f64,
+                 y: State|
+     -> Result<(Vec<State>, SimStats), SimError> {
+        let ode = Ode {
+            model,
+            scale,
+            failure: &failure,
+            divergence_limit: settings.divergence_limit_m,
+        };
+        let mut stepper = Dopri5::from_param(
+            ode,
+            t_start,
+            t_stop + 0.5 * dt, // past the last sample: the final dense sample is not extrapolated
+            dx,
+            y,
+            settings.rtol,
+            settings.atol,
+            0.9,
+            0.04,
+            0.2,
+            10.0,
+            h_max,
+            0.0,
+            budget.get(),
+            u32::MAX, // stiffness detection off: the step budget catches stiff points
+            OutputType::Dense,
+        );
+        let result = stepper.integrate();
+        if let Some((t_s, reason)) = failure.take() {
+            return Err(SimError::Diverged { t_s, reason });
+        }
+        let st = match result {
+            Ok(st) => st,
+            Err(IntegrationError::MaxNumStepReached { x, .. }) => {
+                return Err(SimError::StepBudget {
+                    max_steps: settings.max_steps,
+                    t_s: x,
+                })
+            }
+            Err(IntegrationError::StepSizeUnderflow { x })
+            | Err(IntegrationError::StiffnessDetected { x }) => {
+                return Err(SimError::StepTooSmall { t_s: x })
+            }
+        };
+        budget.set(
+            budget
+                .get()
+                .saturating_sub(st.accepted_steps + st.rejected_steps),
+        );
+        Ok((
+            stepper.y_out().clone(),
+            SimStats {
+                rhs_evaluations: st.num_eval,
+                accepted_steps: st.accepted_steps,
+                rejected_steps: st.rejected_steps,
+                simulated_s: t_stop - t_start,
+            },
+        ))
     };
-    if let Some((t_s, reason)) = failure.take() {
-        return Err(SimError::Diverged { t_s, reason });
-    }
-    match result {
-        Ok(_) => {}
-        Err(IntegrationError::MaxNumStepReached { x, .. }) => {
-            return Err(SimError::StepBudget {
-                max_steps: settings.max_steps,
-                t_s: x,
-            })
-        }
-        Err(IntegrationError::StepSizeUnderflow { x }) => {
-            return Err(SimError::StepTooSmall { t_s: x })
-        }
-        Err(IntegrationError::StiffnessDetected { x }) => {
-            return Err(SimError::StepTooSmall { t_s: x })
-        }
-    }
-    if y_out.len() < n_transient + n_window {
+    // The transient needs no samples: dense output only at its end (t0); then the window, sampled.
+    let (y_t0, s1) = if n_transient > 0 {
+        let (ys, s1) = phase(0.0, t0, t0, y0)?;
+        let y = *ys.get(1).ok_or_else(|| SimError::Diverged {
+            t_s: t0,
+            reason: "the transient integration stopped early".into(),
+        })?;
+        (y, s1)
+    } else {
+        (y0, SimStats::default())
+    };
+    let (y_out, s2) = phase(t0, t_end, dt, y_t0)?;
+    let stats = SimStats {
+        rhs_evaluations: s1.rhs_evaluations + s2.rhs_evaluations,
+        accepted_steps: s1.accepted_steps + s2.accepted_steps,
+        rejected_steps: s1.rejected_steps + s2.rejected_steps,
+        simulated_s: t_end,
+    };
+    if y_out.len() < n_window {
         return Err(SimError::Diverged {
-            t_s: x_out.last().copied().unwrap_or(0.0),
+            t_s: t_end,
             reason: format!(
                 "integration stopped early ({} of {} samples)",
                 y_out.len(),
-                n_transient + n_window
+                n_window
             ),
         });
     }
     let mut series = TimeSeries::with_capacity(n_window);
-    for (i, y) in y_out.iter().enumerate().skip(n_transient).take(n_window) {
-        let t = i as f64 * dt;
+    for (i, y) in y_out.iter().enumerate().take(n_window) {
+        let t = (n_transient + i) as f64 * dt;
         let mut q = [0.0; DOF];
         let mut v = [0.0; DOF];
         for k in 0..DOF {
