@@ -37,8 +37,8 @@ pub struct SpeedSurrogate {
     /// Output names, in surrogate output order.
     pub outputs: Vec<String>,
     pub surrogate: Surrogate,
-    pub design_points: Vec<Vec<f64>>,
-    pub design_values: Vec<Vec<f64>>,
+    /// Number of true-model points the surrogate was fitted on.
+    pub design_size: usize,
     pub fit_warnings: Vec<String>,
 }
 
@@ -159,8 +159,7 @@ pub fn fit_surrogates(
             ctx,
             outputs,
             surrogate: sur,
-            design_points: pts.clone(),
-            design_values: values,
+            design_size: pts.len(),
             fit_warnings,
         });
     }
@@ -507,7 +506,7 @@ pub fn run_allocation(
         samples,
         evaluations,
         fit_warnings,
-        surrogate_points_per_speed: surrogates.first().map_or(0, |s| s.design_points.len()),
+        surrogate_points_per_speed: surrogates.first().map_or(0, |s| s.design_size),
         speed_outputs: surrogates
             .iter()
             .map(|s| (s.ctx.speed_rpm, s.outputs.clone()))

@@ -164,6 +164,9 @@ pub struct BatchStats {
     pub failed: usize,
 }
 
+/// A point's parameters and cache key, or why the point is invalid.
+type Prepared = Result<(ModelParams, serde_json::Value), String>;
+
 /// Evaluates `points` (each a value per key of `ctx.keys`) in parallel, in input order.
 ///
 /// `progress(done, total)` is called from worker threads as points finish.
@@ -176,16 +179,21 @@ pub fn evaluate_points(
     // Identical points in one batch (e.g. a design's centre and a validation point at the centre)
     // are computed once: otherwise which copy is computed and which found in the cache would depend
     // on the thread schedule. Points are matched by the hash of their full cache key.
+    // The parameters and cache key of each distinct point are built once, here.
     let mut first_of: std::collections::HashMap<String, usize> = std::collections::HashMap::new();
     let mut owner = Vec::with_capacity(points.len());
-    let mut unique: Vec<usize> = Vec::new();
+    let mut unique: Vec<(usize, Prepared)> = Vec::new();
     for (i, p) in points.iter().enumerate() {
-        let tag = match ctx.params_at(p) {
-            Ok(params) => Cache::hash_key(&ctx.cache_key(&params)),
+        let prepared = ctx.params_at(p).map(|params| {
+            let key = ctx.cache_key(&params);
+            (params, key)
+        });
+        let tag = match &prepared {
+            Ok((_, key)) => Cache::hash_key(key),
             Err(_) => format!("invalid point {i}"),
         };
         let u = *first_of.entry(tag).or_insert_with(|| {
-            unique.push(i);
+            unique.push((i, prepared));
             unique.len() - 1
         });
         owner.push(u);
@@ -196,7 +204,8 @@ pub fn evaluate_points(
     let total = unique.len();
     let unique_results: Vec<Result<PointRecord, PointError>> = unique
         .par_iter()
-        .map(|&index| {
+        .map(|(index, prepared)| {
+            let index = *index;
             let point = &points[index];
             let fail = |message: String| PointError {
                 index,
@@ -209,10 +218,9 @@ pub fn evaluate_points(
                 speed_rpm: ctx.speed_rpm,
                 message,
             };
-            let params = ctx.params_at(point).map_err(fail)?;
-            let key = ctx.cache_key(&params);
+            let (params, key) = prepared.as_ref().map_err(|e| fail(e.clone()))?;
             if let Some(cache) = cache {
-                match cache.get::<PointRecord>(&key) {
+                match cache.get::<PointRecord>(key) {
                     Lookup::Hit(rec) => {
                         hits.fetch_add(1, Ordering::Relaxed);
                         progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
@@ -224,10 +232,10 @@ pub fn evaluate_points(
                     Lookup::Miss => {}
                 }
             }
-            let rec = ctx.compute(&params).map_err(fail);
+            let rec = ctx.compute(params).map_err(fail);
             if let (Some(cache), Ok(rec)) = (cache, &rec) {
                 // A failed cache write loses only time, never a result: report it and go on.
-                if let Err(e) = cache.put(&key, rec) {
+                if let Err(e) = cache.put(key, rec) {
                     eprintln!(
                         "warning: cannot write cache entry in {}: {e}",
                         cache.dir().display()
