@@ -15,7 +15,7 @@
 //! ∂F_b/∂(x, y) = (3/2) K_b Σ_k max(δ_k, 0)^{1/2} n_k n_kᵀ, n_k = (cos θ_k, sin θ_k).
 
 /// A ball bearing with radial clearance.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct BallBearing {
     /// Hertz contact stiffness per ball K_b [N/m^1.5].
     pub hertz_stiffness: f64,
@@ -25,9 +25,8 @@ pub struct BallBearing {
     pub balls: usize,
     /// Signed cage angular speed ω_c [rad/s] (negative for the clockwise gear).
     pub cage_speed: f64,
-    /// cos and sin of the ball pitch angle 2π/N_b.
-    cos_pitch: f64,
-    sin_pitch: f64,
+    /// (cos, sin) of each ball's offset 2π k/N_b from ball 1 (shared: models are cloned per point).
+    offsets: std::sync::Arc<[(f64, f64)]>,
 }
 
 impl BallBearing {
@@ -46,8 +45,12 @@ impl BallBearing {
             clearance,
             balls,
             cage_speed: shaft_speed * inner_radius / (inner_radius + outer_radius),
-            cos_pitch: pitch.cos(),
-            sin_pitch: pitch.sin(),
+            offsets: (0..balls)
+                .map(|k| {
+                    let (s, c) = (pitch * k as f64).sin_cos();
+                    (c, s)
+                })
+                .collect(),
         }
     }
 
@@ -64,15 +67,12 @@ impl BallBearing {
         self.for_each_ball_from(c, s, f);
     }
 
-    /// As [`Self::for_each_ball`], from ball 1's (cos θ_1, sin θ_1).
+    /// As [`Self::for_each_ball`], from ball 1's (cos θ_1, sin θ_1): θ_k = θ_1 + 2π(k − 1)/N_b by the
+    /// angle-sum formulas with the tabulated offsets (independent per ball, no rounding build-up).
     #[inline]
     fn for_each_ball_from(&self, c1: f64, s1: f64, mut f: impl FnMut(usize, f64, f64)) {
-        let (mut s, mut c) = (s1, c1);
-        for k in 0..self.balls {
-            f(k, c, s);
-            let c_next = c * self.cos_pitch - s * self.sin_pitch;
-            s = s * self.cos_pitch + c * self.sin_pitch;
-            c = c_next;
+        for (k, &(ck, sk)) in self.offsets.iter().enumerate() {
+            f(k, c1 * ck - s1 * sk, s1 * ck + c1 * sk);
         }
     }
 
@@ -85,18 +85,24 @@ impl BallBearing {
 
     /// As [`Self::hertz_force`], from ball 1's (cos θ_1, sin θ_1) (the right-hand side computes the
     /// cage angle once for both bearings).
+    ///
+    /// Evaluated in the cage frame: with (a, b) the displacement rotated by −θ_1 and (c_k, s_k) the
+    /// ball offsets, δ_k = a c_k + b s_k − δ0, and the sum Σ f_k (c_k, s_k) is rotated back once.
     #[inline]
     pub fn hertz_force_from(&self, c1: f64, s1: f64, x: f64, y: f64) -> (f64, f64) {
-        let (mut fx, mut fy) = (0.0, 0.0);
-        self.for_each_ball_from(c1, s1, |_, c, s| {
-            let d = x * c + y * s - self.clearance;
+        let a = x * c1 + y * s1;
+        let b = y * c1 - x * s1;
+        let (mut fa, mut fb) = (0.0, 0.0);
+        for &(ck, sk) in self.offsets.iter() {
+            let d = a * ck + b * sk - self.clearance;
             if d > 0.0 {
-                let f = self.hertz_stiffness * d * d.sqrt();
-                fx += f * c;
-                fy += f * s;
+                let f = d * d.sqrt();
+                fa += f * ck;
+                fb += f * sk;
             }
-        });
-        (fx, fy)
+        }
+        let k = self.hertz_stiffness;
+        (k * (c1 * fa - s1 * fb), k * (s1 * fa + c1 * fb))
     }
 
     /// Tangent stiffness ∂F_b/∂(x, y) [N/m] as [[kxx, kxy], [kyx, kyy]].
@@ -121,13 +127,29 @@ impl BallBearing {
         (self.clearance - (x * theta.cos() + y * theta.sin())).max(0.0)
     }
 
+    /// Gap of ball 1 from its (cos θ_1, sin θ_1) [m].
+    #[inline]
+    pub fn ball1_gap_from(&self, c1: f64, s1: f64, x: f64, y: f64) -> f64 {
+        (self.clearance - (x * c1 + y * s1)).max(0.0)
+    }
+
     /// Mean gap over all balls, (1/N_b) Σ_k max(0, δ0 − (x cos θ_k + y sin θ_k)) [m]: ball 1's gap
     /// averaged over a cage revolution, independent of where the balls happen to be.
     pub fn mean_ball_gap(&self, t: f64, x: f64, y: f64) -> f64 {
-        let mut sum = 0.0;
-        self.for_each_ball(t, |_, c, s| {
-            sum += (self.clearance - (x * c + y * s)).max(0.0);
-        });
+        let (s, c) = self.cage_angle(t).sin_cos();
+        self.mean_ball_gap_from(c, s, x, y)
+    }
+
+    /// As [`Self::mean_ball_gap`], from ball 1's (cos θ_1, sin θ_1).
+    pub fn mean_ball_gap_from(&self, c1: f64, s1: f64, x: f64, y: f64) -> f64 {
+        // In the cage frame, as in `hertz_force_from`.
+        let a = x * c1 + y * s1;
+        let b = y * c1 - x * s1;
+        let sum: f64 = self
+            .offsets
+            .iter()
+            .map(|&(ck, sk)| (self.clearance - (a * ck + b * sk)).max(0.0))
+            .sum();
         sum / self.balls as f64
     }
 
@@ -144,7 +166,7 @@ impl BallBearing {
 }
 
 /// The support of one gear.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum Support {
     /// Ball bearing with viscous damping c [N s/m].
     Ball { bearing: BallBearing, damping: f64 },
@@ -156,15 +178,7 @@ impl Support {
     /// Force on the gear [N]: −F_b(x, y) − c (ẋ, ẏ).
     #[inline]
     pub fn force(&self, t: f64, x: f64, y: f64, vx: f64, vy: f64) -> (f64, f64) {
-        match self {
-            Support::Ball { bearing, damping } => {
-                let (fx, fy) = bearing.hertz_force(t, x, y);
-                (-fx - damping * vx, -fy - damping * vy)
-            }
-            Support::Linear { stiffness, damping } => {
-                (-stiffness * x - damping * vx, -stiffness * y - damping * vy)
-            }
-        }
+        self.force_with_cage(self.cage(t), x, y, vx, vy)
     }
 
     /// Signed cage speed [rad/s] of a ball bearing; `None` for a linear support.
@@ -185,22 +199,33 @@ impl Support {
         vx: f64,
         vy: f64,
     ) -> (f64, f64) {
-        match self {
-            Support::Ball { bearing, damping } => {
-                let (fx, fy) = bearing.hertz_force_from(cage.0, cage.1, x, y);
-                (-fx - damping * vx, -fy - damping * vy)
-            }
-            Support::Linear { stiffness, damping } => {
-                (-stiffness * x - damping * vx, -stiffness * y - damping * vy)
-            }
-        }
+        let (fx, fy) = self.elastic_force_with_cage(cage, x, y);
+        let damping = match self {
+            Support::Ball { damping, .. } | Support::Linear { damping, .. } => damping,
+        };
+        (-fx - damping * vx, -fy - damping * vy)
     }
 
-    /// Elastic reaction magnitude |F_b| [N] (no damping), for the bearing-force metric.
+    /// (cos θ_1, sin θ_1) of ball 1 at time t; (1, 0) for a linear support (no balls).
+    #[inline]
+    pub fn cage(&self, t: f64) -> (f64, f64) {
+        self.cage_speed().map_or((1.0, 0.0), |w| {
+            let (s, c) = (w * t).sin_cos();
+            (c, s)
+        })
+    }
+
+    /// Elastic reaction F_b [N] (no damping), for the bearing-force metric.
     #[inline]
     pub fn elastic_force(&self, t: f64, x: f64, y: f64) -> (f64, f64) {
+        self.elastic_force_with_cage(self.cage(t), x, y)
+    }
+
+    /// As [`Self::elastic_force`], with ball 1's (cos, sin) given.
+    #[inline]
+    pub fn elastic_force_with_cage(&self, cage: (f64, f64), x: f64, y: f64) -> (f64, f64) {
         match self {
-            Support::Ball { bearing, .. } => bearing.hertz_force(t, x, y),
+            Support::Ball { bearing, .. } => bearing.hertz_force_from(cage.0, cage.1, x, y),
             Support::Linear { stiffness, .. } => (stiffness * x, stiffness * y),
         }
     }
@@ -213,20 +238,30 @@ impl Support {
         }
     }
 
-    /// Mean gap over all balls [m]; for a linear support, NaN.
-    pub fn mean_ball_gap(&self, t: f64, x: f64, y: f64) -> f64 {
+    /// Mean gap over all balls [m], with ball 1's (cos, sin) given; for a linear support, NaN.
+    pub fn mean_ball_gap_with_cage(&self, cage: (f64, f64), x: f64, y: f64) -> f64 {
         match self {
-            Support::Ball { bearing, .. } => bearing.mean_ball_gap(t, x, y),
+            Support::Ball { bearing, .. } => bearing.mean_ball_gap_from(cage.0, cage.1, x, y),
             Support::Linear { .. } => f64::NAN,
         }
     }
 
-    /// Gap of ball 1 to the outer race [m]; for a linear support, NaN (no balls).
-    pub fn ball1_gap(&self, t: f64, x: f64, y: f64) -> f64 {
+    /// Mean gap over all balls at time t [m]; for a linear support, NaN.
+    pub fn mean_ball_gap(&self, t: f64, x: f64, y: f64) -> f64 {
+        self.mean_ball_gap_with_cage(self.cage(t), x, y)
+    }
+
+    /// Gap of ball 1 to the outer race [m], with its (cos, sin) given; for a linear support, NaN.
+    pub fn ball1_gap_with_cage(&self, cage: (f64, f64), x: f64, y: f64) -> f64 {
         match self {
-            Support::Ball { bearing, .. } => bearing.ball_gap(t, 0, x, y),
+            Support::Ball { bearing, .. } => bearing.ball1_gap_from(cage.0, cage.1, x, y),
             Support::Linear { .. } => f64::NAN,
         }
+    }
+
+    /// Gap of ball 1 to the outer race at time t [m]; for a linear support, NaN (no balls).
+    pub fn ball1_gap(&self, t: f64, x: f64, y: f64) -> f64 {
+        self.ball1_gap_with_cage(self.cage(t), x, y)
     }
 }
 

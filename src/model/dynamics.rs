@@ -23,7 +23,7 @@
 
 use super::bearing::{BallBearing, Support};
 use super::geometry::{CentreKinematics, GearPair, GeometryError};
-use super::mesh_stiffness::{MeshStiffness, PemSettings, ToothStiffnessInputs};
+use super::mesh_stiffness::{MeshPiece, MeshStiffness, PemSettings, ToothStiffnessInputs};
 use super::params::{MeshGradient, MeshPhase, MeshStiffnessModel, ModelParams, SupportModel};
 use thiserror::Error;
 
@@ -54,6 +54,43 @@ pub enum Contact {
     Back,
 }
 
+impl Contact {
+    /// The flank contact at transmission error δ and half backlash b.
+    #[inline]
+    pub fn at(dte: f64, half_backlash: f64) -> Self {
+        if dte > half_backlash {
+            Contact::Drive
+        } else if dte < -half_backlash {
+            Contact::Back
+        } else {
+            Contact::Separated
+        }
+    }
+}
+
+/// The discrete state of the mesh: the piece of the mesh cycle (k_m is smooth on it) and the flank
+/// contact (the mesh force formula). The integrator holds it fixed within a step and switches it
+/// where a guard of [`GearBearing::mode_guards`] crosses zero (`simulate::dopri5`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MeshMode {
+    pub piece: MeshPiece,
+    pub contact: Contact,
+}
+
+/// Guard indices of [`GearBearing::mode_guards`].
+pub const GUARD_PIECE: usize = 0;
+pub const GUARD_CONTACT: usize = 1;
+
+/// The excitations that depend on time alone, evaluated once per instant: static transmission error
+/// e(t) and ė(t) [m, m/s], sin ω t of the two torque fluctuations, and ball 1's (cos, sin) in each
+/// bearing. The integrator evaluates several stages at the same instant and reuses them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Excitation {
+    pub te: (f64, f64),
+    pub torque_sin: (f64, f64),
+    pub cages: ((f64, f64), (f64, f64)),
+}
+
 /// Everything the mesh contributes at one instant.
 #[derive(Debug, Clone, Copy)]
 pub struct MeshState {
@@ -82,8 +119,9 @@ pub struct GearBearing {
     pub speed_rpm: f64,
     pub omega_p: f64,
     pub omega_g: f64,
-    /// Diagonal of the mass matrix M.
+    /// Diagonal of the mass matrix M and its inverse.
     pub mass: [f64; DOF],
+    inv_mass: [f64; DOF],
     /// c_m = mesh_damping_factor · sqrt(k_m).
     mesh_damping_factor: f64,
     pub pinion_support: Support,
@@ -128,6 +166,14 @@ impl GearBearing {
                 damping: p.bearing_damping,
             },
         };
+        let mass = [
+            p.pinion_mass,
+            p.pinion_mass,
+            j_p,
+            p.gear_mass,
+            p.gear_mass,
+            j_g,
+        ];
         Ok(Self {
             params: p.clone(),
             pair,
@@ -135,14 +181,8 @@ impl GearBearing {
             speed_rpm,
             omega_p,
             omega_g,
-            mass: [
-                p.pinion_mass,
-                p.pinion_mass,
-                j_p,
-                p.gear_mass,
-                p.gear_mass,
-                j_g,
-            ],
+            mass,
+            inv_mass: mass.map(|m| 1.0 / m),
             mesh_damping_factor: 2.0 * p.mesh_damping_ratio * m_eq.sqrt(),
             // The pinion turns CCW (+), the gear CW: its cage turns the other way in the x–y frame.
             pinion_support: support(
@@ -172,6 +212,50 @@ impl GearBearing {
         (ea * s, ea * w * c)
     }
 
+    /// The time-only excitations at t ([`Excitation`]).
+    #[inline]
+    pub fn excitation(&self, t: f64) -> Excitation {
+        let sp = (self.omega_p * t).sin();
+        // Equal tooth counts: ω_g = ω_p, one sine serves both torques.
+        let sg = if self.omega_g == self.omega_p {
+            sp
+        } else {
+            (self.omega_g * t).sin()
+        };
+        Excitation {
+            te: self.static_te(t),
+            torque_sin: (sp, sg),
+            cages: self.cages(t),
+        }
+    }
+
+    /// The excitations of the statics: no e(t), mean torques, the cages where they are at t.
+    fn static_excitation(&self, t: f64) -> Excitation {
+        Excitation {
+            te: (0.0, 0.0),
+            torque_sin: (0.0, 0.0),
+            cages: self.cages(t),
+        }
+    }
+
+    /// δ (eq 13, with the static TE (e, ė)) and b (eq 15) for positions q [m]; also returns ė.
+    #[inline(always)]
+    fn dte_and_backlash(
+        &self,
+        q: &[f64; DOF],
+        kin: &CentreKinematics,
+        te: (f64, f64),
+    ) -> (f64, f64, f64) {
+        let dte = (q[0] - q[3]) * kin.sin_psi + (q[1] - q[4]) * kin.cos_psi + self.pair.r_bp * q[2]
+            - self.pair.r_bg * q[5]
+            - te.0;
+        (
+            dte,
+            self.pair.half_backlash_at(self.params.half_backlash, kin),
+            te.1,
+        )
+    }
+
     /// Mesh state at time t for positions q and velocities v (relative angles).
     ///
     /// `stiffness` overrides k_m (statics uses the period-mean stiffness); `with_te` switches e(t).
@@ -184,21 +268,33 @@ impl GearBearing {
         stiffness: Option<f64>,
         with_te: bool,
     ) -> Result<MeshState, GeometryError> {
-        let kin = CentreKinematics::new(&self.pair, q[0], q[1], q[3], q[4])?;
-        let (sp, cp) = (kin.sin_psi, kin.cos_psi);
-        let u = q[0] - q[3];
-        let w = q[1] - q[4];
-        let (e, e_dot) = if with_te {
+        let te = if with_te {
             self.static_te(t)
         } else {
             (0.0, 0.0)
         };
-        let dte = u * sp + w * cp + self.pair.r_bp * q[2] - self.pair.r_bg * q[5] - e;
-        let half_backlash = self.pair.half_backlash_at(self.params.half_backlash, &kin);
+        self.mesh_state_in(t, q, v, stiffness, te, None)
+    }
+
+    /// As [`Self::mesh_state`], with the static TE given as (e, ė) and the mesh piece and flank
+    /// contact held at `mode` (each formula continued past the switch) instead of read from the state.
+    #[inline(always)]
+    pub fn mesh_state_in(
+        &self,
+        t: f64,
+        q: &[f64; DOF],
+        v: &[f64; DOF],
+        stiffness: Option<f64>,
+        te: (f64, f64),
+        mode: Option<MeshMode>,
+    ) -> Result<MeshState, GeometryError> {
+        let kin = CentreKinematics::new(&self.pair, q[0], q[1], q[3], q[4])?;
+        let (sp, cp) = (kin.sin_psi, kin.cos_psi);
+        let (dte, half_backlash, e_dot) = self.dte_and_backlash(q, &kin, te);
         let mut gd = [sp, cp, self.pair.r_bp, -sp, -cp, -self.pair.r_bg];
         let mut gb = [0.0; DOF];
         if self.params.mesh_gradient == MeshGradient::Full {
-            let g_psi = u * cp - w * sp;
+            let g_psi = (q[0] - q[3]) * cp - (q[1] - q[4]) * sp;
             let ta = kin.sin_alpha / kin.cos_alpha;
             let db = self.pair.base_radius_sum() * ta * ta;
             for (i, idx) in [0usize, 1, 3, 4].into_iter().enumerate() {
@@ -210,24 +306,20 @@ impl GearBearing {
         let dte_dot = dot(&gd) - e_dot;
         let b_dot = dot(&gb);
         let k = stiffness.unwrap_or_else(|| {
-            self.mesh
-                .stiffness(self.mesh_phase(t, q[2]), kin.centre_distance_m)
+            let phase = self.mesh_phase(t, q[2]);
+            match mode {
+                Some(m) => self
+                    .mesh
+                    .stiffness_on(m.piece, phase, kin.centre_distance_m),
+                None => self.mesh.stiffness(phase, kin.centre_distance_m),
+            }
         });
         let c = self.mesh_damping_factor * k.sqrt();
-        let (contact, force, sign) = if dte > half_backlash {
-            (
-                Contact::Drive,
-                k * (dte - half_backlash) + c * (dte_dot - b_dot),
-                -1.0,
-            )
-        } else if dte < -half_backlash {
-            (
-                Contact::Back,
-                k * (dte + half_backlash) + c * (dte_dot + b_dot),
-                1.0,
-            )
-        } else {
-            (Contact::Separated, 0.0, 0.0)
+        let contact = mode.map_or_else(|| Contact::at(dte, half_backlash), |m| m.contact);
+        let (force, sign) = match contact {
+            Contact::Drive => (k * (dte - half_backlash) + c * (dte_dot - b_dot), -1.0),
+            Contact::Back => (k * (dte + half_backlash) + c * (dte_dot + b_dot), 1.0),
+            Contact::Separated => (0.0, 0.0),
         };
         let mut direction = [0.0; DOF];
         for i in 0..DOF {
@@ -245,17 +337,113 @@ impl GearBearing {
         })
     }
 
+    /// The mesh mode at time t and positions q, as [`Self::mesh_state`] reads it.
+    pub fn mesh_mode(&self, t: f64, q: &[f64; DOF]) -> Result<MeshMode, GeometryError> {
+        let kin = CentreKinematics::new(&self.pair, q[0], q[1], q[3], q[4])?;
+        let (dte, b, _) = self.dte_and_backlash(q, &kin, self.static_te(t));
+        Ok(MeshMode {
+            piece: self
+                .mesh
+                .piece_at(self.mesh_phase(t, q[2]), kin.centre_distance_m),
+            contact: Contact::at(dte, b),
+        })
+    }
+
+    /// Guards of `mode` at (t, q), each ≥ 0 while the mode holds: [`GUARD_PIECE`] the distance to the
+    /// end of the mesh piece [mesh periods], [`GUARD_CONTACT`] the distance to the contact switch
+    /// (δ − b on the drive flanks, −δ − b on the back flanks, b − |δ| when separated) [m].
+    #[inline]
+    pub fn mode_guards(
+        &self,
+        t: f64,
+        q: &[f64; DOF],
+        mode: MeshMode,
+    ) -> Result<[f64; 2], GeometryError> {
+        self.mode_guards_with(t, q, mode, self.static_te(t))
+    }
+
+    /// As [`Self::mode_guards`], with the static TE (e, ė) at t given.
+    #[inline]
+    pub fn mode_guards_with(
+        &self,
+        t: f64,
+        q: &[f64; DOF],
+        mode: MeshMode,
+        te: (f64, f64),
+    ) -> Result<[f64; 2], GeometryError> {
+        let kin = CentreKinematics::new(&self.pair, q[0], q[1], q[3], q[4])?;
+        let (dte, b, _) = self.dte_and_backlash(q, &kin, te);
+        let piece =
+            self.mesh
+                .piece_guard(mode.piece, self.mesh_phase(t, q[2]), kin.centre_distance_m);
+        let contact = match mode.contact {
+            Contact::Drive => dte - b,
+            Contact::Back => -dte - b,
+            Contact::Separated => b - dte.abs(),
+        };
+        Ok([piece, contact])
+    }
+
+    /// The mode after guard `which` of `mode` crossed zero at (t, q).
+    pub fn next_mode(
+        &self,
+        t: f64,
+        q: &[f64; DOF],
+        mode: MeshMode,
+        which: usize,
+    ) -> Result<MeshMode, GeometryError> {
+        Ok(if which == GUARD_PIECE {
+            MeshMode {
+                piece: mode.piece.next(),
+                ..mode
+            }
+        } else {
+            let contact = match mode.contact {
+                Contact::Drive | Contact::Back => Contact::Separated,
+                Contact::Separated => {
+                    let kin = CentreKinematics::new(&self.pair, q[0], q[1], q[3], q[4])?;
+                    if self.dte_and_backlash(q, &kin, self.static_te(t)).0 > 0.0 {
+                        Contact::Drive
+                    } else {
+                        Contact::Back
+                    }
+                }
+            };
+            MeshMode { contact, ..mode }
+        })
+    }
+
     /// Generalised forces (right-hand side of eq 4 minus C q̇ terms included) at time t.
     ///
     /// With `statics`, the torques are their means, e(t) = 0, damping and unbalance are off and k_m
     /// is the period-mean stiffness at the current centre distance.
-    #[inline]
+    #[inline(always)]
     pub fn generalized_force(
         &self,
         t: f64,
         q: &[f64; DOF],
         v: &[f64; DOF],
         statics: bool,
+        mode: Option<MeshMode>,
+    ) -> Result<([f64; DOF], MeshState), GeometryError> {
+        let ex = if statics {
+            self.static_excitation(t)
+        } else {
+            self.excitation(t)
+        };
+        self.generalized_force_with(t, q, v, statics, mode, &ex)
+    }
+
+    /// As [`Self::generalized_force`], with the time-only excitations at t given.
+    #[inline(always)]
+    pub fn generalized_force_with(
+        &self,
+        t: f64,
+        q: &[f64; DOF],
+        v: &[f64; DOF],
+        statics: bool,
+        mode: Option<MeshMode>,
+        ex: &Excitation,
     ) -> Result<([f64; DOF], MeshState), GeometryError> {
         let p = &self.params;
         let stiffness = if statics {
@@ -264,23 +452,12 @@ impl GearBearing {
         } else {
             None
         };
-        let ms = self.mesh_state(t, q, v, stiffness, !statics)?;
+        let ms = self.mesh_state_in(t, q, v, stiffness, ex.te, mode)?;
         let mut f = ms.direction.map(|g| -ms.force * g);
-        let (tp, tg) = if statics {
-            (p.pinion_torque_mean, p.gear_torque_mean)
-        } else {
-            let sp = (self.omega_p * t).sin();
-            // Equal tooth counts: ω_g = ω_p, one sine serves both torques.
-            let sg = if self.omega_g == self.omega_p {
-                sp
-            } else {
-                (self.omega_g * t).sin()
-            };
-            (
-                p.pinion_torque_mean + p.pinion_torque_amplitude * sp,
-                p.gear_torque_mean + p.gear_torque_amplitude * sg,
-            )
-        };
+        let (tp, tg) = (
+            p.pinion_torque_mean + p.pinion_torque_amplitude * ex.torque_sin.0,
+            p.gear_torque_mean + p.gear_torque_amplitude * ex.torque_sin.1,
+        );
         f[1] -= self.mass[0] * p.gravity;
         f[4] -= self.mass[3] * p.gravity;
         f[2] += tp;
@@ -290,21 +467,7 @@ impl GearBearing {
         } else {
             ([v[0], v[1]], [v[3], v[4]])
         };
-        // Cage angles: one sin_cos when the gear's cage turns back at the pinion cage's rate.
-        let cage = |w: Option<f64>| {
-            w.map_or((1.0, 0.0), |w| {
-                let (s, c) = (w * t).sin_cos();
-                (c, s)
-            })
-        };
-        let cage_p = cage(self.pinion_support.cage_speed());
-        let cage_g = match (
-            self.pinion_support.cage_speed(),
-            self.gear_support.cage_speed(),
-        ) {
-            (Some(wp), Some(wg)) if wg == -wp => (cage_p.0, -cage_p.1),
-            (_, wg) => cage(wg),
-        };
+        let (cage_p, cage_g) = ex.cages;
         let (bx, by) = self
             .pinion_support
             .force_with_cage(cage_p, q[0], q[1], vs_p[0], vs_p[1]);
@@ -330,20 +493,50 @@ impl GearBearing {
         Ok((f, ms))
     }
 
-    /// State derivative: y = [q; v] (relative angles), dy = [v; M⁻¹ F].
+    /// (cos, sin) of ball 1 of the pinion and the gear bearing at time t: one `sin_cos` when the gear's
+    /// cage turns back at the pinion cage's rate (equal bearings).
+    #[inline]
+    pub fn cages(&self, t: f64) -> ((f64, f64), (f64, f64)) {
+        let cage_p = self.pinion_support.cage(t);
+        let cage_g = match (
+            self.pinion_support.cage_speed(),
+            self.gear_support.cage_speed(),
+        ) {
+            (Some(wp), Some(wg)) if wg == -wp => (cage_p.0, -cage_p.1),
+            _ => self.gear_support.cage(t),
+        };
+        (cage_p, cage_g)
+    }
+
+    /// State derivative: y = [q; v] (relative angles), dy = [v; M⁻¹ F]; the mesh mode is read from
+    /// the state, or held at `mode`.
     #[inline]
     pub fn rhs(
         &self,
         t: f64,
         y: &[f64; 2 * DOF],
+        mode: Option<MeshMode>,
+        dy: &mut [f64; 2 * DOF],
+    ) -> Result<(), GeometryError> {
+        self.rhs_with(t, y, mode, &self.excitation(t), dy)
+    }
+
+    /// As [`Self::rhs`], with the time-only excitations at t given.
+    #[inline]
+    pub fn rhs_with(
+        &self,
+        t: f64,
+        y: &[f64; 2 * DOF],
+        mode: Option<MeshMode>,
+        ex: &Excitation,
         dy: &mut [f64; 2 * DOF],
     ) -> Result<(), GeometryError> {
         let q: &[f64; DOF] = y[..DOF].try_into().expect("6 positions");
         let v: &[f64; DOF] = y[DOF..].try_into().expect("6 velocities");
-        let (f, _) = self.generalized_force(t, q, v, false)?;
+        let (f, _) = self.generalized_force_with(t, q, v, false, mode, ex)?;
         for i in 0..DOF {
             dy[i] = v[i];
-            dy[DOF + i] = f[i] / self.mass[i];
+            dy[DOF + i] = f[i] * self.inv_mass[i];
         }
         Ok(())
     }

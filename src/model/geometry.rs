@@ -80,6 +80,10 @@ pub struct GearPair {
     pub r_fg: f64,
     /// inv α0 (precomputed for eq 15).
     pub inv_alpha0: f64,
+    /// α(L0) and its sine and cosine (= R/L0): the reference of [`CentreKinematics::new`]'s α.
+    pub alpha_l0_rad: f64,
+    pub sin_alpha_l0: f64,
+    pub cos_alpha_l0: f64,
 }
 
 /// Where the line of action is engaged at a given centre distance.
@@ -147,8 +151,17 @@ impl GearPair {
             r_fp: r_pp - 1.25 * module_m,
             r_fg: r_pg - 1.25 * module_m,
             inv_alpha0: involute(alpha0_rad),
+            alpha_l0_rad: 0.0,
+            sin_alpha_l0: 0.0,
+            cos_alpha_l0: 0.0,
         };
-        pair.pressure_angle(centre_distance0_m)?;
+        let alpha_l0 = pair.pressure_angle(centre_distance0_m)?;
+        let pair = Self {
+            alpha_l0_rad: alpha_l0,
+            sin_alpha_l0: alpha_l0.sin(),
+            cos_alpha_l0: alpha_l0.cos(),
+            ..pair
+        };
         let loa = pair.line_of_action(centre_distance0_m)?;
         if loa.contact_ratio < 1.0 {
             return Err(GeometryError::ContactRatioBelowOne {
@@ -199,8 +212,12 @@ impl GearPair {
 
     /// Contact kinematics at centre distance L.
     pub fn line_of_action(&self, centre_distance_m: f64) -> Result<LineOfAction, GeometryError> {
-        let alpha = self.pressure_angle(centre_distance_m)?;
-        let t1t2 = centre_distance_m * alpha.sin();
+        let r = self.base_radius_sum();
+        if !(centre_distance_m > r && centre_distance_m.is_finite()) {
+            self.pressure_angle(centre_distance_m)?; // eq 3's error
+        }
+        // T1T2 = L sin α = sqrt(L² − R²).
+        let t1t2 = ((centre_distance_m - r) * (centre_distance_m + r)).sqrt();
         let s_start = t1t2 - (self.r_ag * self.r_ag - self.r_bg * self.r_bg).sqrt();
         let s_end = (self.r_ap * self.r_ap - self.r_bp * self.r_bp).sqrt();
         let base_pitch = std::f64::consts::TAU * self.r_bp / self.z_p;
@@ -246,7 +263,7 @@ pub struct CentreKinematics {
 
 impl CentreKinematics {
     /// Evaluates eqs 1–3 and their gradients at the given centre displacements [m].
-    #[inline]
+    #[inline(always)]
     pub fn new(
         pair: &GearPair,
         x_p: f64,
@@ -257,14 +274,26 @@ impl CentreKinematics {
         let dx = pair.centre_distance0_m + x_g - x_p;
         let dy = y_g - y_p;
         // sqrt, not hypot: the centre distance is ~0.2 m, far from overflow or underflow.
-        let l = (dx * dx + dy * dy).sqrt();
-        let alpha = pair.pressure_angle(l)?;
+        let l2 = dx * dx + dy * dy;
+        let l = l2.sqrt();
         let r = pair.base_radius_sum();
-        let inv_l = 1.0 / l;
+        if !(l > r && l.is_finite()) {
+            // The error of eq 3 itself.
+            pair.pressure_angle(l)?;
+        }
+        // T1T2 = sqrt(L² − R²) alongside L (independent square roots), then one division:
+        // 1/L = T1T2 / (L T1T2), sin α = T1T2/L, cos α = R/L, dα/dL = R/(L T1T2).
+        let t1t2 = (l2 - r * r).sqrt();
+        let inv_l_t12 = 1.0 / (l * t1t2);
+        let inv_l = t1t2 * inv_l_t12;
         let cos_alpha = r * inv_l;
-        let sin_alpha = (1.0 - cos_alpha * cos_alpha).sqrt();
+        let sin_alpha = t1t2 * inv_l;
+        // α = α(L0) + asin(sin(α − α(L0))): the difference is small, and its arcsine series is
+        // cheaper than acos(R/L) at full precision.
+        let alpha = pair.alpha_l0_rad
+            + asin_small(sin_alpha * pair.cos_alpha_l0 - cos_alpha * pair.sin_alpha_l0);
         let (sin_beta, cos_beta) = (dy * inv_l, dx * inv_l);
-        let dalpha_dl = cos_alpha / (l * sin_alpha);
+        let dalpha_dl = r * inv_l_t12;
         let inv_l2 = inv_l * inv_l;
         let grad_l = [-dx * inv_l, -dy * inv_l, dx * inv_l, dy * inv_l];
         let grad_beta = [dy * inv_l2, -dx * inv_l2, -dy * inv_l2, dx * inv_l2];
@@ -299,9 +328,48 @@ impl CentreKinematics {
     }
 }
 
+/// asin x: for |x| ≤ 0.05 its Maclaurin series to x¹¹ (the next term is below 1e-16 |x|), else `asin`.
+#[inline(always)]
+fn asin_small(x: f64) -> f64 {
+    if x.abs() > 0.05 {
+        return x.asin();
+    }
+    let x2 = x * x;
+    x + x
+        * x2
+        * (1.0 / 6.0
+            + x2 * (3.0 / 40.0 + x2 * (5.0 / 112.0 + x2 * (35.0 / 1152.0 + x2 * (63.0 / 2816.0)))))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn small_arcsine_series_matches_asin() {
+        for i in -1000..=1000 {
+            let x = i as f64 * 0.06 / 1000.0;
+            let err = (asin_small(x) - x.asin()).abs();
+            assert!(
+                err <= 2.0 * f64::EPSILON * x.abs().max(1e-300),
+                "x {x}: {err:e}"
+            );
+        }
+    }
+
+    #[test]
+    fn kinematic_pressure_angle_equals_acos_of_eq_3() {
+        let p = pair();
+        for d in [-3e-3, -1e-4, -1e-6, 0.0, 2e-6, 5e-5, 4e-4, 6e-3] {
+            let k = CentreKinematics::new(&p, -d, 0.3 * d, 0.0, 0.0).unwrap();
+            let exact = (p.base_radius_sum() / k.centre_distance_m).acos();
+            assert!(
+                (k.alpha_rad - exact).abs() < 4.0 * f64::EPSILON,
+                "d {d}: {} vs {exact}",
+                k.alpha_rad
+            );
+        }
+    }
 
     fn pair() -> GearPair {
         GearPair::new(20.0, 20.0, 0.010, 20f64.to_radians(), 0.200).unwrap()

@@ -369,6 +369,32 @@ impl ToothStiffnessInputs {
     }
 }
 
+/// A piece of the mesh cycle: mesh period `period` (φ/θ_m ∈ [period, period + 1)) and whether it is
+/// the (n+1)-pair part at its start. k_m is smooth on a piece and jumps between pieces.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MeshPiece {
+    /// Period index ⌊φ/θ_m⌋ (a whole number, kept as f64 for the phase arithmetic).
+    pub period: f64,
+    pub multi_pair: bool,
+}
+
+impl MeshPiece {
+    /// The piece that follows: the n-pair part of the same period, or the next period's start.
+    pub fn next(self) -> Self {
+        if self.multi_pair {
+            Self {
+                multi_pair: false,
+                ..self
+            }
+        } else {
+            Self {
+                period: self.period + 1.0,
+                multi_pair: true,
+            }
+        }
+    }
+}
+
 /// The mesh-stiffness model the dynamics calls (MODEL.md §4 switch `mesh_stiffness`).
 #[derive(Debug, Clone, PartialEq)]
 pub enum MeshStiffness {
@@ -467,6 +493,46 @@ impl MeshStiffness {
             Self::PotentialEnergy(t) => t.stiffness(phase_rad, centre_distance_m),
             Self::SquareWave(s) => s.stiffness(phase_rad, centre_distance_m),
             Self::Constant(k) => *k,
+        }
+    }
+
+    /// The piece of the mesh cycle at (φ, L), consistent with [`Self::stiffness`] (the constant model
+    /// has one endless piece).
+    #[inline]
+    pub fn piece_at(&self, phase_rad: f64, centre_distance_m: f64) -> MeshPiece {
+        let (period, multi_pair) = match self {
+            Self::PotentialEnergy(t) => t.piece_at(phase_rad, centre_distance_m),
+            Self::SquareWave(s) => s.piece_at(phase_rad, centre_distance_m),
+            Self::Constant(_) => (0.0, false),
+        };
+        MeshPiece { period, multi_pair }
+    }
+
+    /// k_m [N/m] on `piece`, continued smoothly past its ends: equal to [`Self::stiffness`] wherever
+    /// [`Self::piece_at`] gives `piece`. An integrator holds the piece over a step (`simulate::dopri5`).
+    #[inline]
+    pub fn stiffness_on(&self, piece: MeshPiece, phase_rad: f64, centre_distance_m: f64) -> f64 {
+        match self {
+            Self::PotentialEnergy(t) => {
+                t.stiffness_on_piece(piece.period, piece.multi_pair, phase_rad, centre_distance_m)
+            }
+            Self::SquareWave(s) => s.stiffness_on_piece(piece.multi_pair, centre_distance_m),
+            Self::Constant(k) => *k,
+        }
+    }
+
+    /// Guard of `piece`: the distance in mesh periods to its end, ≥ 0 while it holds (+∞ for the
+    /// constant model).
+    #[inline]
+    pub fn piece_guard(&self, piece: MeshPiece, phase_rad: f64, centre_distance_m: f64) -> f64 {
+        match self {
+            Self::PotentialEnergy(t) => {
+                t.piece_guard(piece.period, piece.multi_pair, phase_rad, centre_distance_m)
+            }
+            Self::SquareWave(s) => {
+                s.piece_guard(piece.period, piece.multi_pair, phase_rad, centre_distance_m)
+            }
+            Self::Constant(_) => f64::INFINITY,
         }
     }
 

@@ -69,7 +69,7 @@ fn to_q(model: &GearBearing, z: &SVector<f64, 5>) -> [f64; DOF] {
 
 fn residual(model: &GearBearing, z: &SVector<f64, 5>) -> Result<SVector<f64, 5>, GeometryError> {
     let q = to_q(model, z);
-    let (f, _) = model.generalized_force(0.0, &q, &[0.0; DOF], true)?;
+    let (f, _) = model.generalized_force(0.0, &q, &[0.0; DOF], true, None)?;
     Ok(SVector::<f64, 5>::new(
         f[0],
         f[1],
@@ -185,7 +185,7 @@ pub fn equilibrium(model: &GearBearing) -> Result<Equilibrium, StaticsError> {
         });
     }
     let q = to_q(model, &z);
-    let (f, ms) = model.generalized_force(0.0, &q, &[0.0; DOF], true)?;
+    let (f, ms) = model.generalized_force(0.0, &q, &[0.0; DOF], true, None)?;
     if ms.force <= 0.0 {
         return Err(StaticsError::NoMeshContact);
     }

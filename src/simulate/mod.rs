@@ -1,30 +1,31 @@
 //! Time integration of the gear–bearing model and the steady-window response.
 //!
 //! - Start at the static equilibrium ([`crate::model::statics`]) with θ̇_p = ω_p, θ̇_g = ω_p z_p/z_g.
-//! - Integrate with the adaptive Dormand–Prince 5(4) method of the `ode_solvers` crate, using its dense
-//!   output (order 4) to sample uniformly at Δt = T_mesh / `samples_per_mesh_period`.
-//! - The state is scaled so that its components are O(1): translations and arc lengths r_b ϑ in µm,
-//!   velocities in mm/s. `rtol`/`atol` apply to these scaled components.
+//! - Integrate with the adaptive Dormand–Prince 5(4) method of [`dopri5`], which holds the mesh mode
+//!   (mesh-cycle piece and flank contact) fixed within a step and locates each switch on the dense
+//!   output, so that no step straddles a jump of the mesh stiffness or of the mesh-force formula.
+//!   The dense output (order 4) also gives the uniform samples at Δt = T_mesh / `samples_per_mesh_period`.
+//! - The error norm weighs each component by a scale that makes it O(1): translations and arc lengths
+//!   r_b ϑ in µm, velocities as v/ω_ref in µm with ω_ref = `velocity_ref_rad_s` (default 10⁴ rad/s,
+//!   1.6 kHz, the order of the highest natural frequencies of these drives). `rtol`/`atol` apply to
+//!   these scaled components.
 //! - Transient: the first `transient_s` seconds (rounded up to a whole sample) are discarded. The steady
 //!   window is `window_revolutions` × the shortest time after which both gears have made whole
 //!   revolutions (T_p · z_g / gcd(z_p, z_g)); it is also a whole number of mesh periods.
 //! - Divergence, a non-finite state, an impossible geometry reached during the motion or an exhausted
 //!   step budget is a [`SimError`] carrying the time at which it happened.
-//!
-//! Trap handled (DEPENDENCIES.md): the dense output's last sample can be extrapolated when the grid ends
-//! at `x_end`, so we integrate to t_end + Δt/2 and keep samples by index.
+//! - The integration ends exactly at the last sample, so no sample is extrapolated.
 
+pub mod dopri5;
 pub mod metrics;
 pub mod series;
 
-use crate::model::dynamics::{GearBearing, DOF};
+use crate::model::dynamics::{Excitation, GearBearing, MeshMode, DOF};
 use crate::model::statics::{equilibrium, Equilibrium, StaticsError};
+use dopri5::{DenseStep, Failure, SwitchedSystem, Tolerances};
 use metrics::Metrics;
-use ode_solvers::dop_shared::{IntegrationError, OutputType};
-use ode_solvers::{Dopri5, SVector, System};
 use serde::{Deserialize, Serialize};
 use series::TimeSeries;
-use std::cell::RefCell;
 use thiserror::Error;
 
 /// Integrator and window settings.
@@ -37,9 +38,13 @@ pub struct SimSettings {
     pub window_revolutions: u32,
     /// Samples per mesh period in the recorded window.
     pub samples_per_mesh_period: u32,
-    /// Relative and absolute tolerances on the scaled state (µm, mm/s).
+    /// Relative and absolute tolerances on the scaled state (displacements in µm, velocities as
+    /// displacement amplitudes v/ω_ref in µm).
     pub rtol: f64,
     pub atol: f64,
+    /// Reference angular frequency ω_ref [rad/s] of the error norm: a velocity error e_v weighs as
+    /// the displacement error e_v/ω_ref of an oscillation at ω_ref.
+    pub velocity_ref_rad_s: f64,
     /// Largest step as a fraction of the mesh period.
     pub max_step_mesh_periods: f64,
     /// Step budget; exceeding it is an error (a too-stiff or diverging parameter point).
@@ -54,8 +59,9 @@ impl Default for SimSettings {
             transient_s: 0.2,
             window_revolutions: 1,
             samples_per_mesh_period: 256,
-            rtol: 1e-6,
-            atol: 1e-5,
+            rtol: 1e-5,
+            atol: 1e-4,
+            velocity_ref_rad_s: 1e4,
             max_step_mesh_periods: 0.1,
             max_steps: 2_000_000,
             divergence_limit_m: 5e-3,
@@ -95,6 +101,13 @@ impl SimSettings {
         }
         if !(self.atol > 0.0 && self.atol < 1.0) {
             return bad("atol", self.atol, "(0, 1)");
+        }
+        if !(self.velocity_ref_rad_s >= 1.0 && self.velocity_ref_rad_s <= 1e7) {
+            return bad(
+                "velocity_ref_rad_s",
+                self.velocity_ref_rad_s,
+                "[1, 1e7] rad/s",
+            );
         }
         if !(self.max_step_mesh_periods > 0.0 && self.max_step_mesh_periods <= 10.0) {
             return bad(
@@ -138,6 +151,8 @@ pub struct SimStats {
     pub rhs_evaluations: u32,
     pub accepted_steps: u32,
     pub rejected_steps: u32,
+    /// Located switches of the mesh mode (stiffness piece or flank contact).
+    pub mode_switches: u32,
     /// Simulated time [s].
     pub simulated_s: f64,
 }
@@ -154,71 +169,83 @@ pub struct Response {
     pub window_s: (f64, f64),
 }
 
-type State = SVector<f64, { 2 * DOF }>;
-
-/// Scale factors: scaled = physical × scale.
-fn scales(model: &GearBearing) -> [f64; 2 * DOF] {
+/// Scale factors of the error norm: scaled = physical × scale. Translations and arc lengths r_b ϑ are
+/// in µm; a velocity counts as the displacement amplitude v/ω_ref [µm] of an oscillation at ω_ref,
+/// so that position and velocity errors of a mode near ω_ref weigh alike.
+fn scales(model: &GearBearing, velocity_ref_rad_s: f64) -> [f64; 2 * DOF] {
     let (rp, rg) = (model.pair.r_bp, model.pair.r_bg);
     let pos = [1e6, 1e6, 1e6 * rp, 1e6, 1e6, 1e6 * rg];
     let mut s = [0.0; 2 * DOF];
     for i in 0..DOF {
         s[i] = pos[i];
-        s[DOF + i] = pos[i] * 1e-3;
+        s[DOF + i] = pos[i] / velocity_ref_rad_s;
     }
     s
 }
 
-struct Ode<'a> {
+/// The model as a switched system for [`dopri5`]: state [q; v] in SI units, mode = mesh mode.
+struct GearOde<'a> {
     model: &'a GearBearing,
-    scale: [f64; 2 * DOF],
-    failure: &'a RefCell<Option<(f64, String)>>,
-    divergence_limit: f64,
+    /// The last instant's time-only excitations (two stages and the guards share t + h).
+    excitation: std::cell::Cell<(f64, Excitation)>,
 }
 
-impl System<f64, State> for Ode<'_> {
-    fn system(&self, t: f64, y: &State, dy: &mut State) {
-        let mut phys = [0.0; 2 * DOF];
-        for i in 0..2 * DOF {
-            phys[i] = y[i] / self.scale[i];
+impl GearOde<'_> {
+    #[inline]
+    fn excitation(&self, t: f64) -> Excitation {
+        let (t_last, ex) = self.excitation.get();
+        if t_last == t {
+            return ex;
         }
-        let mut d = [0.0; 2 * DOF];
-        match self.model.rhs(t, &phys, &mut d) {
-            Ok(()) => {
-                for i in 0..2 * DOF {
-                    dy[i] = d[i] * self.scale[i];
-                }
-            }
-            Err(e) => {
-                let mut failure = self.failure.borrow_mut();
-                if failure.is_none() {
-                    *failure = Some((t, e.to_string()));
-                }
-                dy.fill(0.0);
-            }
+        let ex = self.model.excitation(t);
+        self.excitation.set((t, ex));
+        ex
+    }
+    fn positions(y: &[f64; 2 * DOF]) -> &[f64; DOF] {
+        y[..DOF].try_into().expect("6 positions")
+    }
+    fn failed(t: f64, e: impl std::fmt::Display) -> SimError {
+        SimError::Diverged {
+            t_s: t,
+            reason: e.to_string(),
         }
     }
+}
 
-    fn solout(&mut self, t: f64, y: &State, _dy: &State) -> bool {
-        let mut failure = self.failure.borrow_mut();
-        if failure.is_some() {
-            return true;
-        }
-        if y.iter().any(|v| !v.is_finite()) {
-            *failure = Some((t, "the state became non-finite".into()));
-            return true;
-        }
-        let limit = self.divergence_limit * 1e6;
-        if [0, 1, 3, 4].iter().any(|&i| y[i].abs() > limit) {
-            *failure = Some((
-                t,
-                format!(
-                    "a gear centre moved more than {:.3} mm from its housing",
-                    self.divergence_limit * 1e3
-                ),
-            ));
-            return true;
-        }
-        false
+impl SwitchedSystem<{ 2 * DOF }, 2> for GearOde<'_> {
+    type Mode = MeshMode;
+    type Error = SimError;
+
+    #[inline]
+    fn rhs(
+        &self,
+        t: f64,
+        y: &[f64; 2 * DOF],
+        mode: MeshMode,
+        dy: &mut [f64; 2 * DOF],
+    ) -> Result<(), SimError> {
+        self.model
+            .rhs_with(t, y, Some(mode), &self.excitation(t), dy)
+            .map_err(|e| Self::failed(t, e))
+    }
+
+    #[inline]
+    fn guards(&self, t: f64, y: &[f64; 2 * DOF], mode: MeshMode) -> Result<[f64; 2], SimError> {
+        self.model
+            .mode_guards_with(t, Self::positions(y), mode, self.excitation(t).te)
+            .map_err(|e| Self::failed(t, e))
+    }
+
+    fn next_mode(
+        &self,
+        t: f64,
+        y: &[f64; 2 * DOF],
+        mode: MeshMode,
+        which: usize,
+    ) -> Result<MeshMode, SimError> {
+        self.model
+            .next_mode(t, Self::positions(y), mode, which)
+            .map_err(|e| Self::failed(t, e))
     }
 }
 
@@ -245,113 +272,85 @@ pub fn simulate(model: &GearBearing, settings: &SimSettings) -> Result<Response,
     let t0 = n_transient as f64 * dt;
     let t_end = (n_transient + n_window) as f64 * dt;
 
-    let scale = scales(model);
-    let mut y0 = State::zeros();
-    for i in 0..DOF {
-        y0[i] = eq.q[i] * scale[i];
-    }
-    let failure = RefCell::new(None);
-    let h_max = settings.max_step_mesh_periods * mesh_period;
-    let budget = std::cell::Cell::new(settings.max_steps);
-    // One integration from t_start, with dense output every dx; returns the samples and statistics.
-    let phase = |t_start: f64,
-                 t_stop: f64,
-                 dx: f64,
-                 y: State|
-     -> Result<(Vec<State>, SimStats), SimError> {
-        let ode = Ode {
-            model,
-            scale,
-            failure: &failure,
-            divergence_limit: settings.divergence_limit_m,
-        };
-        let mut stepper = Dopri5::from_param(
-            ode,
-            t_start,
-            t_stop + 0.5 * dt, // past the last sample: the final dense sample is not extrapolated
-            dx,
-            y,
-            settings.rtol,
-            settings.atol,
-            0.9,
-            0.04,
-            0.2,
-            10.0,
-            h_max,
-            0.0,
-            budget.get(),
-            u32::MAX, // stiffness detection off: the step budget catches stiff points
-            OutputType::Dense,
-        );
-        let result = stepper.integrate();
-        if let Some((t_s, reason)) = failure.take() {
-            return Err(SimError::Diverged { t_s, reason });
+    let scale = scales(model, settings.velocity_ref_rad_s);
+    let tol = Tolerances {
+        rtol: settings.rtol,
+        atol: scale.map(|s| settings.atol / s),
+        h_max: settings.max_step_mesh_periods * mesh_period,
+        max_steps: settings.max_steps,
+    };
+    let mut y0 = [0.0; 2 * DOF];
+    y0[..DOF].copy_from_slice(&eq.q);
+    let ode = GearOde {
+        model,
+        excitation: std::cell::Cell::new((f64::NAN, model.excitation(0.0))),
+    };
+    let mode0 = model
+        .mesh_mode(0.0, &eq.q)
+        .map_err(|e| GearOde::failed(0.0, e))?;
+    let limit = settings.divergence_limit_m;
+    let t_last = (n_transient + n_window - 1) as f64 * dt;
+    let mut samples: Vec<[f64; 2 * DOF]> = Vec::with_capacity(n_window);
+    let observe = |step: &DenseStep<{ 2 * DOF }>, _mode: MeshMode| -> Result<(), SimError> {
+        let y = step.y_end();
+        if y.iter().any(|v| !v.is_finite()) {
+            return Err(GearOde::failed(step.end(), "the state became non-finite"));
         }
-        let st = match result {
-            Ok(st) => st,
-            Err(IntegrationError::MaxNumStepReached { x, .. }) => {
-                return Err(SimError::StepBudget {
-                    max_steps: settings.max_steps,
-                    t_s: x,
-                })
+        if [0, 1, 3, 4].iter().any(|&i| y[i].abs() > limit) {
+            return Err(GearOde::failed(
+                step.end(),
+                format!(
+                    "a gear centre moved more than {:.3} mm from its housing",
+                    limit * 1e3
+                ),
+            ));
+        }
+        // Samples t_i = (n_transient + i) Δt inside this step, from its dense output.
+        while samples.len() < n_window {
+            let t = (n_transient + samples.len()) as f64 * dt;
+            if t > step.end() {
+                break;
             }
-            Err(IntegrationError::StepSizeUnderflow { x })
-            | Err(IntegrationError::StiffnessDetected { x }) => {
-                return Err(SimError::StepTooSmall { t_s: x })
-            }
-        };
-        budget.set(
-            budget
-                .get()
-                .saturating_sub(st.accepted_steps + st.rejected_steps),
-        );
-        Ok((
-            stepper.y_out().clone(),
-            SimStats {
-                rhs_evaluations: st.num_eval,
-                accepted_steps: st.accepted_steps,
-                rejected_steps: st.rejected_steps,
-                simulated_s: t_stop - t_start,
+            samples.push(step.at(t));
+        }
+        Ok(())
+    };
+    let counts = dopri5::integrate(&ode, 0.0, y0, mode0, t_last, &tol, observe)
+        .map_err(|f| match f {
+            Failure::System(e) => e,
+            Failure::StepBudget { t } => SimError::StepBudget {
+                max_steps: settings.max_steps,
+                t_s: t,
             },
-        ))
-    };
-    // The transient needs no samples: dense output only at its end (t0); then the window, sampled.
-    let (y_t0, s1) = if n_transient > 0 {
-        let (ys, s1) = phase(0.0, t0, t0, y0)?;
-        let y = *ys.get(1).ok_or_else(|| SimError::Diverged {
-            t_s: t0,
-            reason: "the transient integration stopped early".into(),
-        })?;
-        (y, s1)
-    } else {
-        (y0, SimStats::default())
-    };
-    let (y_out, s2) = phase(t0, t_end, dt, y_t0)?;
+            Failure::StepTooSmall { t } => SimError::StepTooSmall { t_s: t },
+            Failure::Chattering { t } => SimError::Diverged {
+                t_s: t,
+                reason: "the mesh contact switched back and forth at one instant".into(),
+            },
+        })?
+        .counts;
     let stats = SimStats {
-        rhs_evaluations: s1.rhs_evaluations + s2.rhs_evaluations,
-        accepted_steps: s1.accepted_steps + s2.accepted_steps,
-        rejected_steps: s1.rejected_steps + s2.rejected_steps,
-        simulated_s: t_end,
+        rhs_evaluations: counts.rhs_evaluations,
+        accepted_steps: counts.accepted_steps,
+        rejected_steps: counts.rejected_steps,
+        mode_switches: counts.switches,
+        simulated_s: t_last,
     };
-    if y_out.len() < n_window {
+    if samples.len() < n_window {
         return Err(SimError::Diverged {
-            t_s: t_end,
+            t_s: t_last,
             reason: format!(
                 "integration stopped early ({} of {} samples)",
-                y_out.len(),
+                samples.len(),
                 n_window
             ),
         });
     }
     let mut series = TimeSeries::with_capacity(n_window);
-    for (i, y) in y_out.iter().enumerate().take(n_window) {
+    for (i, y) in samples.iter().enumerate() {
         let t = (n_transient + i) as f64 * dt;
-        let mut q = [0.0; DOF];
-        let mut v = [0.0; DOF];
-        for k in 0..DOF {
-            q[k] = y[k] / scale[k];
-            v[k] = y[DOF + k] / scale[DOF + k];
-        }
+        let q: [f64; DOF] = std::array::from_fn(|k| y[k]);
+        let v: [f64; DOF] = std::array::from_fn(|k| y[DOF + k]);
         if q.iter().chain(&v).any(|x| !x.is_finite()) {
             return Err(SimError::Diverged {
                 t_s: t,

@@ -128,8 +128,10 @@ impl TimeSeries {
     ) -> Result<(), GeometryError> {
         let ms = model.mesh_state(t, q, v, None, true)?;
         let eps = model.pair.contact_ratio(ms.kin.centre_distance_m)?;
-        let (fpx, fpy) = model.pinion_support.elastic_force(t, q[0], q[1]);
-        let (fgx, fgy) = model.gear_support.elastic_force(t, q[3], q[4]);
+        let (cage_p, cage_g) = model.cages(t);
+        let (sp, sg) = (&model.pinion_support, &model.gear_support);
+        let (fpx, fpy) = sp.elastic_force_with_cage(cage_p, q[0], q[1]);
+        let (fgx, fgy) = sg.elastic_force_with_cage(cage_g, q[3], q[4]);
         let row = [
             q[0] * 1e6,
             q[1] * 1e6,
@@ -143,9 +145,9 @@ impl TimeSeries {
             ms.kin.alpha_rad.to_degrees(),
             ms.kin.beta_rad().to_degrees(),
             eps,
-            model.pinion_support.ball1_gap(t, q[0], q[1]) * 1e6,
-            model.gear_support.ball1_gap(t, q[3], q[4]) * 1e6,
-            model.pinion_support.mean_ball_gap(t, q[0], q[1]) * 1e6,
+            sp.ball1_gap_with_cage(cage_p, q[0], q[1]) * 1e6,
+            sg.ball1_gap_with_cage(cage_g, q[3], q[4]) * 1e6,
+            sp.mean_ball_gap_with_cage(cage_p, q[0], q[1]) * 1e6,
             fpx.hypot(fpy),
             fgx.hypot(fgy),
             match ms.contact {

@@ -100,13 +100,52 @@ impl SquareWave {
     pub fn stiffness(&self, phase_rad: f64, centre_distance_m: f64) -> f64 {
         let eps = self.contact_ratio(centre_distance_m);
         let u = frac(phase_rad * self.inv_theta_m);
+        self.level(eps, u < eps - 1.0)
+    }
+
+    /// k_m on the double-contact piece (`multi_pair`) or the single-contact piece at L.
+    #[inline]
+    pub fn stiffness_on_piece(&self, multi_pair: bool, centre_distance_m: f64) -> f64 {
+        self.level(self.contact_ratio(centre_distance_m), multi_pair)
+    }
+
+    #[inline(always)]
+    fn level(&self, eps: f64, multi_pair: bool) -> f64 {
         let two_a = 2.0 * self.amplitude_ratio;
-        let factor = if u < eps - 1.0 {
+        let factor = if multi_pair {
             1.0 + two_a * (2.0 - eps)
         } else {
             1.0 - two_a * (eps - 1.0)
         };
         self.mean_n_per_m * factor
+    }
+
+    /// Period index and piece (double contact?) at (φ, L), consistent with [`Self::stiffness`].
+    #[inline]
+    pub fn piece_at(&self, phase_rad: f64, centre_distance_m: f64) -> (f64, bool) {
+        let x = phase_rad * self.inv_theta_m;
+        let period = x.floor();
+        (
+            period,
+            x - period < self.contact_ratio(centre_distance_m) - 1.0,
+        )
+    }
+
+    /// Distance (in mesh periods) to the end of the piece: ≥ 0 while it holds.
+    #[inline]
+    pub fn piece_guard(
+        &self,
+        period: f64,
+        multi_pair: bool,
+        phase_rad: f64,
+        centre_distance_m: f64,
+    ) -> f64 {
+        let u = phase_rad * self.inv_theta_m - period;
+        if multi_pair {
+            self.contact_ratio(centre_distance_m) - 1.0 - u
+        } else {
+            1.0 - u
+        }
     }
 
     /// Pairs in contact: 2 for the first (ε − 1) of the period, 1 otherwise.

@@ -213,18 +213,50 @@ impl MeshStiffnessTable {
     #[inline]
     pub fn stiffness(&self, phase_rad: f64, centre_distance_m: f64) -> f64 {
         let (i, w) = self.cell(centre_distance_m);
-        let c = &self.cells[i];
-        let u_s = c[0] + w * (c[1] + w * c[2]);
+        let u_s = self.quadratic(i, w, 0);
         let u = frac(phase_rad * self.inv_theta_m);
-        let (num, q, off, nf, j_max) = if u < u_s {
+        self.on_piece(i, w, u_s, u, u < u_s, (0.0, 0.0))
+    }
+
+    /// k_m on the given piece of mesh period `period` (φ/θ_m − period is the position in the period),
+    /// continued linearly by one table interval past the piece's ends, so that an integrator holding
+    /// the piece over a step sees a smooth function (see `simulate::dopri5`).
+    #[inline]
+    pub fn stiffness_on_piece(
+        &self,
+        period: f64,
+        multi_pair: bool,
+        phase_rad: f64,
+        centre_distance_m: f64,
+    ) -> f64 {
+        let (i, w) = self.cell(centre_distance_m);
+        let u_s = self.quadratic(i, w, 0);
+        let u = phase_rad * self.inv_theta_m - period;
+        self.on_piece(i, w, u_s, u, multi_pair, (1.0, 1.0))
+    }
+
+    /// Bilinear lookup at position u of the period on the (n+1)-pair piece (`multi_pair`) or the
+    /// n-pair piece, in L cell (i, w); the normalised piece coordinate is clamped to
+    /// [−pad.0, n + pad.1] intervals (pad 0: the piece itself; pad 1: one interval of linear continuation).
+    #[inline(always)]
+    fn on_piece(
+        &self,
+        i: usize,
+        w: f64,
+        u_s: f64,
+        u: f64,
+        multi_pair: bool,
+        pad: (f64, f64),
+    ) -> f64 {
+        let (num, q, off, nf, j_max) = if multi_pair {
             (u, 3, 0, self.n_a_f, self.n_a as i64 - 1)
         } else {
             (u - u_s, 6, self.n_a, self.n_b_f, self.n_b as i64 - 1)
         };
-        let inv_width = c[q] + w * (c[q + 1] + w * c[q + 2]);
-        // max/min rather than clamp: no assertion, and NaN maps to 0.
-        let y = (num * inv_width * nf).max(0.0).min(nf);
-        let j = (y as i64).min(j_max);
+        let inv_width = self.quadratic(i, w, q);
+        // max/min rather than clamp: no assertion, and NaN maps to −pad.
+        let y = (num * inv_width * nf).max(-pad.0).min(nf + pad.1);
+        let j = (y as i64).clamp(0, j_max);
         let v = y - j as f64;
         let idx = i
             .wrapping_mul(self.n_a + self.n_b)
@@ -234,6 +266,38 @@ impl MeshStiffnessTable {
         let lo = k[0] + v * (k[1] - k[0]);
         let hi = k[2] + v * (k[3] - k[2]);
         lo + w * (hi - lo)
+    }
+
+    /// Quadratic `q` (0: u_s, 3: 1/u_s, 6: 1/(1 − u_s)) of L cell i at cell coordinate w.
+    #[inline(always)]
+    fn quadratic(&self, i: usize, w: f64, q: usize) -> f64 {
+        let c = &self.cells[i];
+        c[q] + w * (c[q + 1] + w * c[q + 2])
+    }
+
+    /// Period index and piece at (φ, L), consistent with [`Self::stiffness`].
+    #[inline]
+    pub fn piece_at(&self, phase_rad: f64, centre_distance_m: f64) -> (f64, bool) {
+        let x = phase_rad * self.inv_theta_m;
+        let period = x.floor();
+        (period, x - period < self.switch_fraction(centre_distance_m))
+    }
+
+    /// How far (in mesh periods) the phase is from the end of the piece: ≥ 0 while the piece holds.
+    #[inline]
+    pub fn piece_guard(
+        &self,
+        period: f64,
+        multi_pair: bool,
+        phase_rad: f64,
+        centre_distance_m: f64,
+    ) -> f64 {
+        let u = phase_rad * self.inv_theta_m - period;
+        if multi_pair {
+            self.switch_fraction(centre_distance_m) - u
+        } else {
+            1.0 - u
+        }
     }
 
     /// Cell index i ∈ [0, n_l − 2] and coordinate w ∈ [0, 1] of the clamped L (NaN → cell 0).
@@ -250,8 +314,7 @@ impl MeshStiffnessTable {
     #[inline]
     fn switch_fraction(&self, centre_distance_m: f64) -> f64 {
         let (i, w) = self.cell(centre_distance_m);
-        let c = &self.cells[i];
-        c[0] + w * (c[1] + w * c[2])
+        self.quadratic(i, w, 0)
     }
 
     /// Number of pairs in contact at (φ, L), consistent with [`Self::stiffness`] (L clamped likewise).

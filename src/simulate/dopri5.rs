@@ -1,0 +1,623 @@
+//! Dormand–Prince 5(4) with dense output and located mode switches, for piecewise-smooth systems.
+//!
+//! The gear mesh is smooth only piecewise: the mesh stiffness jumps where a tooth pair enters or
+//! leaves contact, and the mesh force changes formula where the flanks separate or the back flanks
+//! meet. An error-controlled Runge–Kutta step that straddles such a jump sees a first-order error;
+//! the controller then rejects and shrinks steps until it has crept past the jump, which costs
+//! about as much as the smooth motion itself (measured: 40 % of all right-hand-side evaluations for
+//! `song2025` at 1000 rpm). This integrator avoids that by integrating a *switched system*:
+//!
+//! - the system has a discrete **mode** (here: mesh period, contact piece and flank contact); within
+//!   a step the mode is held fixed and the right-hand side is smooth;
+//! - each mode has **guard** functions g_j(t, y) ≥ 0 while it holds (Hairer, Nørsett & Wanner,
+//!   *Solving ODEs I*, §II.6 "switching functions");
+//! - after an accepted step, a guard that has become negative is traced back to its root on the
+//!   step's dense output (Illinois regula falsi), the step is cut there, the mode changes and the
+//!   integration restarts from the dense-output state with a fresh first stage.
+//!
+//! The method is Dormand & Prince's RK5(4)7M with the order-4 continuous extension and the PI step
+//! control of Hairer's DOPRI5 code (HNW I §II.4–II.5: β = 0.04, safety 0.9, step ratio in [0.2, 10]);
+//! error norm ‖e‖ = sqrt(1/N Σ (e_i / (atol_i + rtol max(|y_i|, |ŷ_i|)))²) with a per-component
+//! absolute tolerance. Without guards it takes the same steps as the `ode_solvers` crate's `Dopri5`
+//! (the same Fortran code).
+
+/// A system ẏ = f(t, y, mode) whose mode changes where a guard function crosses zero.
+pub trait SwitchedSystem<const N: usize, const G: usize> {
+    type Mode: Copy + PartialEq + std::fmt::Debug;
+    type Error;
+
+    /// dy = f(t, y) in `mode` (smooth in t and y for a fixed mode).
+    fn rhs(
+        &self,
+        t: f64,
+        y: &[f64; N],
+        mode: Self::Mode,
+        dy: &mut [f64; N],
+    ) -> Result<(), Self::Error>;
+
+    /// Guard values of `mode` at (t, y): all ≥ 0 while the mode holds.
+    fn guards(&self, t: f64, y: &[f64; N], mode: Self::Mode) -> Result<[f64; G], Self::Error>;
+
+    /// The mode that follows `mode` when guard `which` has crossed zero at (t, y).
+    fn next_mode(
+        &self,
+        t: f64,
+        y: &[f64; N],
+        mode: Self::Mode,
+        which: usize,
+    ) -> Result<Self::Mode, Self::Error>;
+}
+
+/// Tolerances and step limits.
+#[derive(Debug, Clone, Copy)]
+pub struct Tolerances<const N: usize> {
+    pub rtol: f64,
+    /// Absolute tolerance of each component (in its own unit).
+    pub atol: [f64; N],
+    /// Largest step [time unit].
+    pub h_max: f64,
+    /// Budget of attempted steps (accepted + rejected) and mode switches.
+    pub max_steps: u32,
+}
+
+/// Counts of one integration.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Counts {
+    pub rhs_evaluations: u32,
+    pub accepted_steps: u32,
+    pub rejected_steps: u32,
+    /// Located mode switches.
+    pub switches: u32,
+}
+
+/// Where an integration ended: state, mode and counts.
+#[derive(Debug, Clone, Copy)]
+pub struct End<const N: usize, M> {
+    pub y: [f64; N],
+    pub mode: M,
+    pub counts: Counts,
+}
+
+/// Why an integration stopped early.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Failure<E> {
+    /// The right-hand side, a guard or the observer failed.
+    System(E),
+    /// More than `max_steps` steps were attempted.
+    StepBudget { t: f64 },
+    /// The step fell below round-off of t.
+    StepTooSmall { t: f64 },
+    /// The mode kept switching at one instant (a guard that does not leave zero).
+    Chattering { t: f64 },
+}
+
+impl<E> From<E> for Failure<E> {
+    fn from(e: E) -> Self {
+        Failure::System(e)
+    }
+}
+
+/// One accepted step, possibly cut at a mode switch, with its dense output.
+pub struct DenseStep<'a, const N: usize> {
+    t_start: f64,
+    h: f64,
+    t_end: f64,
+    cont: &'a [[f64; N]; 5],
+    y_end: &'a [f64; N],
+}
+
+impl<const N: usize> DenseStep<'_, N> {
+    /// Start and end of the valid interval (the end is the switch time when the step was cut).
+    pub fn start(&self) -> f64 {
+        self.t_start
+    }
+    pub fn end(&self) -> f64 {
+        self.t_end
+    }
+    /// State at the end of the interval.
+    pub fn y_end(&self) -> &[f64; N] {
+        self.y_end
+    }
+    /// Order-4 dense output at t ∈ [start, end].
+    pub fn at(&self, t: f64) -> [f64; N] {
+        dense(self.cont, (t - self.t_start) / self.h)
+    }
+}
+
+/// Hairer's continuous extension: y(θ) = c0 + θ(c1 + (1−θ)(c2 + θ(c3 + (1−θ) c4))).
+#[inline]
+fn dense<const N: usize>(cont: &[[f64; N]; 5], theta: f64) -> [f64; N] {
+    let theta1 = 1.0 - theta;
+    std::array::from_fn(|i| {
+        cont[0][i]
+            + theta
+                * (cont[1][i] + theta1 * (cont[2][i] + theta * (cont[3][i] + theta1 * cont[4][i])))
+    })
+}
+
+// Dormand–Prince RK5(4)7M coefficients (HNW I, Table 5.2) and the dense-output weights of DOPRI5.
+const C2: f64 = 0.2;
+const C3: f64 = 0.3;
+const C4: f64 = 0.8;
+const C5: f64 = 8.0 / 9.0;
+const A21: f64 = 0.2;
+const A31: f64 = 3.0 / 40.0;
+const A32: f64 = 9.0 / 40.0;
+const A41: f64 = 44.0 / 45.0;
+const A42: f64 = -56.0 / 15.0;
+const A43: f64 = 32.0 / 9.0;
+const A51: f64 = 19372.0 / 6561.0;
+const A52: f64 = -25360.0 / 2187.0;
+const A53: f64 = 64448.0 / 6561.0;
+const A54: f64 = -212.0 / 729.0;
+const A61: f64 = 9017.0 / 3168.0;
+const A62: f64 = -355.0 / 33.0;
+const A63: f64 = 46732.0 / 5247.0;
+const A64: f64 = 49.0 / 176.0;
+const A65: f64 = -5103.0 / 18656.0;
+const A71: f64 = 35.0 / 384.0;
+const A73: f64 = 500.0 / 1113.0;
+const A74: f64 = 125.0 / 192.0;
+const A75: f64 = -2187.0 / 6784.0;
+const A76: f64 = 11.0 / 84.0;
+const E1: f64 = 71.0 / 57600.0;
+const E3: f64 = -71.0 / 16695.0;
+const E4: f64 = 71.0 / 1920.0;
+const E5: f64 = -17253.0 / 339200.0;
+const E6: f64 = 22.0 / 525.0;
+const E7: f64 = -1.0 / 40.0;
+const D1: f64 = -12715105075.0 / 11282082432.0;
+const D3: f64 = 87487479700.0 / 32700410799.0;
+const D4: f64 = -10690763975.0 / 1880347072.0;
+const D5: f64 = 701980252875.0 / 199316789632.0;
+const D6: f64 = -1453857185.0 / 822651844.0;
+const D7: f64 = 69997945.0 / 29380423.0;
+
+// Step control of DOPRI5.
+const BETA: f64 = 0.04;
+const EXPO1: f64 = 0.2 - BETA * 0.75;
+const SAFETY: f64 = 0.9;
+/// 1 / (smallest step ratio 0.2) and 1 / (largest step ratio 10).
+const FACC1: f64 = 5.0;
+const FACC2: f64 = 0.1;
+
+/// Root of guard `j` on θ ∈ (0, 1] of `step` given g(0) ≥ 0 > g(1): Illinois regula falsi on the
+/// dense output. Returns θ on the crossed side (g(θ) < 0), within `theta_tol` of the root.
+fn locate<S, const N: usize, const G: usize>(
+    sys: &S,
+    mode: S::Mode,
+    j: usize,
+    step: &DenseStep<N>,
+    (g_a, g_b): (f64, f64),
+    theta_tol: f64,
+) -> Result<f64, S::Error>
+where
+    S: SwitchedSystem<N, G>,
+{
+    let (t, h, cont) = (step.t_start, step.h, step.cont);
+    let (mut a, mut b) = (0.0_f64, 1.0_f64);
+    let (mut ga, mut gb) = (g_a, g_b);
+    let mut side = 0i8;
+    for _ in 0..100 {
+        if b - a <= theta_tol {
+            break;
+        }
+        let mut theta = (a * gb - b * ga) / (gb - ga);
+        if !(theta > a && theta < b) {
+            theta = 0.5 * (a + b);
+        }
+        let g = sys.guards(t + theta * h, &dense(cont, theta), mode)?[j];
+        if g >= 0.0 {
+            a = theta;
+            ga = g;
+            if side == 1 {
+                gb *= 0.5;
+            }
+            side = 1;
+        } else {
+            b = theta;
+            gb = g;
+            if side == -1 {
+                ga *= 0.5;
+            }
+            side = -1;
+        }
+    }
+    Ok(b)
+}
+
+/// Integrates `sys` from (t0, y0) in `mode0` to `t_end`, calling `observe` with every accepted
+/// (or switch-cut) step. Returns the final state, mode and counts.
+pub fn integrate<S, const N: usize, const G: usize>(
+    sys: &S,
+    t0: f64,
+    y0: [f64; N],
+    mode0: S::Mode,
+    t_end: f64,
+    tol: &Tolerances<N>,
+    mut observe: impl FnMut(&DenseStep<N>, S::Mode) -> Result<(), S::Error>,
+) -> Result<End<N, S::Mode>, Failure<S::Error>>
+where
+    S: SwitchedSystem<N, G>,
+{
+    let mut counts = Counts::default();
+    let mut t = t0;
+    let mut y = y0;
+    let mut mode = mode0;
+    let sk = |y: &[f64; N], y1: &[f64; N], i: usize| {
+        tol.atol[i] + tol.rtol * y[i].abs().max(y1[i].abs())
+    };
+
+    // Settle the initial mode: a guard already below zero switches at once.
+    let mut g_old = settle(sys, t, &y, &mut mode, &mut counts)?;
+    let mut k1 = [0.0; N];
+    sys.rhs(t, &y, mode, &mut k1)?;
+    counts.rhs_evaluations += 1;
+    let mut h = initial_step(sys, t, &y, mode, &k1, tol, &mut counts)?;
+    // ln of the previous accepted error (Lund stabilisation), kept as a logarithm: exp/ln are
+    // cheaper than two `powf` per step.
+    let mut ln_fac_old = 1e-4_f64.ln();
+    let mut reject = false;
+    let (mut k2, mut k3, mut k4, mut k5, mut k6, mut k7) =
+        ([0.0; N], [0.0; N], [0.0; N], [0.0; N], [0.0; N], [0.0; N]);
+    let mut y1 = [0.0; N];
+    let mut cont = [[0.0; N]; 5];
+
+    while t < t_end {
+        if counts.accepted_steps + counts.rejected_steps + counts.switches >= tol.max_steps {
+            return Err(Failure::StepBudget { t });
+        }
+        if 0.1 * h.abs() <= f64::EPSILON * t.abs() {
+            return Err(Failure::StepTooSmall { t });
+        }
+        let last = t + 1.01 * h >= t_end;
+        if last {
+            h = t_end - t;
+        }
+        // The stages, written out: fixed-length loops the compiler unrolls and vectorises.
+        for i in 0..N {
+            y1[i] = y[i] + h * (A21 * k1[i]);
+        }
+        sys.rhs(t + C2 * h, &y1, mode, &mut k2)?;
+        for i in 0..N {
+            y1[i] = y[i] + h * (A31 * k1[i] + A32 * k2[i]);
+        }
+        sys.rhs(t + C3 * h, &y1, mode, &mut k3)?;
+        for i in 0..N {
+            y1[i] = y[i] + h * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i]);
+        }
+        sys.rhs(t + C4 * h, &y1, mode, &mut k4)?;
+        for i in 0..N {
+            y1[i] = y[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]);
+        }
+        sys.rhs(t + C5 * h, &y1, mode, &mut k5)?;
+        for i in 0..N {
+            y1[i] =
+                y[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
+        }
+        let t_new = if last { t_end } else { t + h };
+        sys.rhs(t_new, &y1, mode, &mut k6)?;
+        for i in 0..N {
+            y1[i] =
+                y[i] + h * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i] + A76 * k6[i]);
+        }
+        sys.rhs(t_new, &y1, mode, &mut k7)?;
+        counts.rhs_evaluations += 6;
+
+        let mut err = 0.0;
+        for i in 0..N {
+            let e =
+                h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
+            let r = e / sk(&y, &y1, i);
+            err += r * r;
+        }
+        let err = (err / N as f64).sqrt();
+        if !err.is_finite() {
+            // A stage left the domain or overflowed: shrink hard and retry.
+            counts.rejected_steps += 1;
+            h *= 0.2;
+            reject = true;
+            continue;
+        }
+        let ln_err = err.ln();
+        let fac11 = (EXPO1 * ln_err).exp();
+        if err > 1.0 {
+            counts.rejected_steps += 1;
+            h /= FACC1.min(fac11 / SAFETY);
+            reject = true;
+            continue;
+        }
+        // Accepted.
+        counts.accepted_steps += 1;
+        let fac = ((EXPO1 * ln_err - BETA * ln_fac_old).exp() / SAFETY).clamp(FACC2, FACC1);
+        let mut h_new = (h / fac).min(tol.h_max);
+        if reject {
+            h_new = h_new.min(h);
+        }
+        reject = false;
+        ln_fac_old = err.max(1e-4).ln();
+        for i in 0..N {
+            let ydiff = y1[i] - y[i];
+            let bspl = h * k1[i] - ydiff;
+            cont[0][i] = y[i];
+            cont[1][i] = ydiff;
+            cont[2][i] = bspl;
+            cont[3][i] = ydiff - h * k7[i] - bspl;
+            cont[4][i] =
+                h * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i] + D7 * k7[i]);
+        }
+
+        // Mode switch inside the step?
+        let g_new = sys.guards(t_new, &y1, mode)?;
+        let mut first: Option<(f64, usize)> = None;
+        for j in 0..G {
+            if g_old[j] >= 0.0 && g_new[j] < 0.0 {
+                let step = DenseStep {
+                    t_start: t,
+                    h,
+                    t_end: t_new,
+                    cont: &cont,
+                    y_end: &y1,
+                };
+                let theta = locate(sys, mode, j, &step, (g_old[j], g_new[j]), 1e-12)?;
+                if first.is_none_or(|(th, _)| theta < th) {
+                    first = Some((theta, j));
+                }
+            }
+        }
+        match first {
+            None => {
+                observe(
+                    &DenseStep {
+                        t_start: t,
+                        h,
+                        t_end: t_new,
+                        cont: &cont,
+                        y_end: &y1,
+                    },
+                    mode,
+                )?;
+                t = t_new;
+                y = y1;
+                k1 = k7;
+                g_old = g_new;
+                h = h_new;
+            }
+            Some((theta, j)) => {
+                let t_switch = t + theta * h;
+                let y_switch = dense(&cont, theta);
+                observe(
+                    &DenseStep {
+                        t_start: t,
+                        h,
+                        t_end: t_switch,
+                        cont: &cont,
+                        y_end: &y_switch,
+                    },
+                    mode,
+                )?;
+                t = t_switch;
+                y = y_switch;
+                mode = sys.next_mode(t, &y, mode, j)?;
+                counts.switches += 1;
+                g_old = settle(sys, t, &y, &mut mode, &mut counts)?;
+                sys.rhs(t, &y, mode, &mut k1)?;
+                counts.rhs_evaluations += 1;
+                // The step that reached the switch was accurate; keep its size for the next one.
+                h = h.min(h_new);
+            }
+        }
+    }
+    Ok(End { y, mode, counts })
+}
+
+/// Applies immediate switches while a guard of the current mode is below zero; returns the guards.
+fn settle<S, const N: usize, const G: usize>(
+    sys: &S,
+    t: f64,
+    y: &[f64; N],
+    mode: &mut S::Mode,
+    counts: &mut Counts,
+) -> Result<[f64; G], Failure<S::Error>>
+where
+    S: SwitchedSystem<N, G>,
+{
+    for _ in 0..=2 * G + 2 {
+        let g = sys.guards(t, y, *mode)?;
+        match (0..G).find(|&j| g[j] < 0.0) {
+            None => return Ok(g),
+            Some(j) => {
+                *mode = sys.next_mode(t, y, *mode, j)?;
+                counts.switches += 1;
+            }
+        }
+    }
+    Err(Failure::Chattering { t })
+}
+
+/// Hairer's starting step (DOPRI5 `HINIT`, order 5).
+fn initial_step<S, const N: usize, const G: usize>(
+    sys: &S,
+    t: f64,
+    y: &[f64; N],
+    mode: S::Mode,
+    f0: &[f64; N],
+    tol: &Tolerances<N>,
+    counts: &mut Counts,
+) -> Result<f64, S::Error>
+where
+    S: SwitchedSystem<N, G>,
+{
+    let mut dnf = 0.0;
+    let mut dny = 0.0;
+    for i in 0..N {
+        let sk = tol.atol[i] + tol.rtol * y[i].abs();
+        dnf += (f0[i] / sk).powi(2);
+        dny += (y[i] / sk).powi(2);
+    }
+    let mut h = if dnf <= 1e-10 || dny <= 1e-10 {
+        1e-6
+    } else {
+        (dny / dnf).sqrt() * 0.01
+    };
+    h = h.min(tol.h_max);
+    let y1: [f64; N] = std::array::from_fn(|i| y[i] + h * f0[i]);
+    let mut f1 = [0.0; N];
+    sys.rhs(t + h, &y1, mode, &mut f1)?;
+    counts.rhs_evaluations += 1;
+    let mut der2 = 0.0;
+    for i in 0..N {
+        let sk = tol.atol[i] + tol.rtol * y[i].abs();
+        der2 += ((f1[i] - f0[i]) / sk).powi(2);
+    }
+    let der2 = der2.sqrt() / h;
+    let der12 = der2.abs().max(dnf.sqrt());
+    let h1 = if der12 <= 1e-15 {
+        (h.abs() * 1e-3).max(1e-6)
+    } else {
+        (0.01 / der12).powf(0.2)
+    };
+    Ok((100.0 * h).min(h1).min(tol.h_max))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Harmonic oscillator ẍ = −ω² x, one mode, no guards.
+    struct Oscillator(f64);
+    impl SwitchedSystem<2, 0> for Oscillator {
+        type Mode = ();
+        type Error = ();
+        fn rhs(&self, _t: f64, y: &[f64; 2], _m: (), dy: &mut [f64; 2]) -> Result<(), ()> {
+            dy[0] = y[1];
+            dy[1] = -self.0 * self.0 * y[0];
+            Ok(())
+        }
+        fn guards(&self, _t: f64, _y: &[f64; 2], _m: ()) -> Result<[f64; 0], ()> {
+            Ok([])
+        }
+        fn next_mode(&self, _t: f64, _y: &[f64; 2], _m: (), _w: usize) -> Result<(), ()> {
+            Ok(())
+        }
+    }
+
+    fn tol<const N: usize>(rtol: f64, atol: f64) -> Tolerances<N> {
+        Tolerances {
+            rtol,
+            atol: [atol; N],
+            h_max: 1.0,
+            max_steps: 1_000_000,
+        }
+    }
+
+    #[test]
+    fn oscillator_error_falls_with_the_tolerance_at_fifth_order() {
+        let w = 2.0 * std::f64::consts::PI;
+        let errs: Vec<f64> = [1e-6, 1e-8, 1e-10]
+            .iter()
+            .map(|&r| {
+                let y = integrate(
+                    &Oscillator(w),
+                    0.0,
+                    [1.0, 0.0],
+                    (),
+                    10.0,
+                    &tol(r, r),
+                    |_, _| Ok(()),
+                )
+                .unwrap()
+                .y;
+                ((y[0] - (w * 10.0).cos()).powi(2) + (y[1] / w + (w * 10.0).sin()).powi(2)).sqrt()
+            })
+            .collect();
+        // Global error proportional to the tolerance (tolerance proportionality of DOPRI5).
+        assert!(errs[0] < 1e-4 && errs[2] < 1e-8, "{errs:?}");
+        assert!(
+            errs[0] / errs[1] > 30.0 && errs[1] / errs[2] > 30.0,
+            "{errs:?}"
+        );
+    }
+
+    #[test]
+    fn dense_output_is_fourth_order_between_steps() {
+        let w = 2.0 * std::f64::consts::PI;
+        let mut worst: f64 = 0.0;
+        integrate(
+            &Oscillator(w),
+            0.0,
+            [1.0, 0.0],
+            (),
+            2.0,
+            &tol(1e-9, 1e-9),
+            |s, _| {
+                for k in 0..=10 {
+                    let t = s.start() + (s.end() - s.start()) * k as f64 / 10.0;
+                    worst = worst.max((s.at(t)[0] - (w * t).cos()).abs());
+                }
+                Ok(())
+            },
+        )
+        .unwrap();
+        assert!(worst < 1e-7, "{worst}");
+    }
+
+    /// Falling body ÿ = −g with one guard: "above the floor" (y ≥ 0) in mode 0, "below" (−y ≥ 0)
+    /// in mode 1; the switch must sit where y(t) = 1 − g t²/2 reaches zero.
+    struct Falling;
+    impl SwitchedSystem<2, 1> for Falling {
+        type Mode = u32;
+        type Error = ();
+        fn rhs(&self, _t: f64, y: &[f64; 2], _m: u32, dy: &mut [f64; 2]) -> Result<(), ()> {
+            dy[0] = y[1];
+            dy[1] = -9.81;
+            Ok(())
+        }
+        fn guards(&self, _t: f64, y: &[f64; 2], m: u32) -> Result<[f64; 1], ()> {
+            Ok([if m == 0 { y[0] } else { -y[0] }])
+        }
+        fn next_mode(&self, _t: f64, _y: &[f64; 2], m: u32, _w: usize) -> Result<u32, ()> {
+            Ok(m + 1)
+        }
+    }
+
+    #[test]
+    fn a_guard_crossing_is_located_on_the_dense_output() {
+        let mut switch_t = None;
+        let End { mode, counts, .. } = integrate(
+            &Falling,
+            0.0,
+            [1.0, 0.0],
+            0,
+            0.6,
+            &tol(1e-8, 1e-10),
+            |s, m| {
+                if m == 0 {
+                    switch_t = Some(s.end());
+                }
+                Ok(())
+            },
+        )
+        .unwrap();
+        assert_eq!((mode, counts.switches), (1, 1));
+        let exact = (2.0 / 9.81_f64).sqrt();
+        assert!(
+            (switch_t.unwrap() - exact).abs() < 1e-9,
+            "{switch_t:?} vs {exact}"
+        );
+    }
+
+    #[test]
+    fn the_step_budget_is_an_error_with_the_time_reached() {
+        let t = Tolerances {
+            max_steps: 50,
+            ..tol(1e-12, 1e-12)
+        };
+        match integrate(&Oscillator(100.0), 0.0, [1.0, 0.0], (), 10.0, &t, |_, _| {
+            Ok(())
+        }) {
+            Err(Failure::StepBudget { t }) => assert!(t > 0.0 && t < 10.0),
+            other => panic!("{:?}", other.map(|r| r.counts)),
+        }
+    }
+}
