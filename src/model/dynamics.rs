@@ -91,6 +91,17 @@ pub struct Excitation {
     pub cages: ((f64, f64), (f64, f64)),
 }
 
+/// δ, b and their rates and directions at one instant (shared by the mesh force and the guards).
+struct Transmission {
+    kin: CentreKinematics,
+    dte: f64,
+    half_backlash: f64,
+    dte_dot: f64,
+    b_dot: f64,
+    gd: [f64; DOF],
+    gb: [f64; DOF],
+}
+
 /// Everything the mesh contributes at one instant.
 #[derive(Debug, Clone, Copy)]
 pub struct MeshState {
@@ -276,6 +287,41 @@ impl GearBearing {
         self.mesh_state_in(t, q, v, stiffness, te, None)
     }
 
+    /// δ, b, their rates and the generalised directions ∇δ, ∇b at (q, v) with static TE (e, ė)
+    /// (`mesh_gradient = frozen` drops the G_ψ and ∇b terms).
+    #[inline(always)]
+    fn transmission(
+        &self,
+        q: &[f64; DOF],
+        v: &[f64; DOF],
+        te: (f64, f64),
+    ) -> Result<Transmission, GeometryError> {
+        let kin = CentreKinematics::new(&self.pair, q[0], q[1], q[3], q[4])?;
+        let (sp, cp) = (kin.sin_psi, kin.cos_psi);
+        let (dte, half_backlash, e_dot) = self.dte_and_backlash(q, &kin, te);
+        let mut gd = [sp, cp, self.pair.r_bp, -sp, -cp, -self.pair.r_bg];
+        let mut gb = [0.0; DOF];
+        if self.params.mesh_gradient == MeshGradient::Full {
+            let g_psi = (q[0] - q[3]) * cp - (q[1] - q[4]) * sp;
+            let ta = kin.tan_alpha;
+            let db = self.pair.base_radius_sum() * ta * ta;
+            for (i, idx) in [0usize, 1, 3, 4].into_iter().enumerate() {
+                gd[idx] += g_psi * kin.grad_psi[i];
+                gb[idx] = db * kin.grad_alpha[i];
+            }
+        }
+        let dot = |g: &[f64; DOF]| g.iter().zip(v).map(|(a, b)| a * b).sum::<f64>();
+        Ok(Transmission {
+            kin,
+            dte,
+            half_backlash,
+            dte_dot: dot(&gd) - e_dot,
+            b_dot: dot(&gb),
+            gd,
+            gb,
+        })
+    }
+
     /// As [`Self::mesh_state`], with the static TE given as (e, ė) and the mesh piece and flank
     /// contact held at `mode` (each formula continued past the switch) instead of read from the state.
     #[inline(always)]
@@ -288,23 +334,15 @@ impl GearBearing {
         te: (f64, f64),
         mode: Option<MeshMode>,
     ) -> Result<MeshState, GeometryError> {
-        let kin = CentreKinematics::new(&self.pair, q[0], q[1], q[3], q[4])?;
-        let (sp, cp) = (kin.sin_psi, kin.cos_psi);
-        let (dte, half_backlash, e_dot) = self.dte_and_backlash(q, &kin, te);
-        let mut gd = [sp, cp, self.pair.r_bp, -sp, -cp, -self.pair.r_bg];
-        let mut gb = [0.0; DOF];
-        if self.params.mesh_gradient == MeshGradient::Full {
-            let g_psi = (q[0] - q[3]) * cp - (q[1] - q[4]) * sp;
-            let ta = kin.sin_alpha / kin.cos_alpha;
-            let db = self.pair.base_radius_sum() * ta * ta;
-            for (i, idx) in [0usize, 1, 3, 4].into_iter().enumerate() {
-                gd[idx] += g_psi * kin.grad_psi[i];
-                gb[idx] = db * kin.grad_alpha[i];
-            }
-        }
-        let dot = |g: &[f64; DOF]| g.iter().zip(v).map(|(a, b)| a * b).sum::<f64>();
-        let dte_dot = dot(&gd) - e_dot;
-        let b_dot = dot(&gb);
+        let Transmission {
+            kin,
+            dte,
+            half_backlash,
+            dte_dot,
+            b_dot,
+            gd,
+            gb,
+        } = self.transmission(q, v, te)?;
         let k = stiffness.unwrap_or_else(|| {
             let phase = self.mesh_phase(t, q[2]);
             match mode {
@@ -349,17 +387,19 @@ impl GearBearing {
         })
     }
 
-    /// Guards of `mode` at (t, q), each ≥ 0 while the mode holds: [`GUARD_PIECE`] the distance to the
-    /// end of the mesh piece [mesh periods], [`GUARD_CONTACT`] the distance to the contact switch
-    /// (δ − b on the drive flanks, −δ − b on the back flanks, b − |δ| when separated) [m].
+    /// Guards of `mode` at (t, q, v) with their time rates, each value ≥ 0 while the mode holds:
+    /// [`GUARD_PIECE`] the distance to the end of the mesh piece [mesh periods], [`GUARD_CONTACT`] the
+    /// distance to the contact switch (δ − b on the drive flanks, −δ − b on the back flanks,
+    /// b − |δ| when separated) [m].
     #[inline]
     pub fn mode_guards(
         &self,
         t: f64,
         q: &[f64; DOF],
+        v: &[f64; DOF],
         mode: MeshMode,
-    ) -> Result<[f64; 2], GeometryError> {
-        self.mode_guards_with(t, q, mode, self.static_te(t))
+    ) -> Result<[(f64, f64); 2], GeometryError> {
+        self.mode_guards_with(t, q, v, mode, self.static_te(t))
     }
 
     /// As [`Self::mode_guards`], with the static TE (e, ė) at t given.
@@ -368,20 +408,29 @@ impl GearBearing {
         &self,
         t: f64,
         q: &[f64; DOF],
+        v: &[f64; DOF],
         mode: MeshMode,
         te: (f64, f64),
-    ) -> Result<[f64; 2], GeometryError> {
-        let kin = CentreKinematics::new(&self.pair, q[0], q[1], q[3], q[4])?;
-        let (dte, b, _) = self.dte_and_backlash(q, &kin, te);
-        let piece =
-            self.mesh
-                .piece_guard(mode.piece, self.mesh_phase(t, q[2]), kin.centre_distance_m);
-        let contact = match mode.contact {
-            Contact::Drive => dte - b,
-            Contact::Back => -dte - b,
-            Contact::Separated => b - dte.abs(),
+    ) -> Result<[(f64, f64); 2], GeometryError> {
+        let tr = self.transmission(q, v, te)?;
+        let phase = self.mesh_phase(t, q[2]);
+        let piece = self
+            .mesh
+            .piece_guard(mode.piece, phase, tr.kin.centre_distance_m);
+        // The phase advances at ω_p (+ ϑ̇_p): the piece guard falls at that rate in periods.
+        let phase_rate = match self.params.mesh_phase {
+            MeshPhase::Actual => self.omega_p + v[2],
+            MeshPhase::Nominal => self.omega_p,
         };
-        Ok([piece, contact])
+        let piece_rate = -phase_rate / self.pair.mesh_angle();
+        let (d, b, dd, db) = (tr.dte, tr.half_backlash, tr.dte_dot, tr.b_dot);
+        let contact = match mode.contact {
+            Contact::Drive => (d - b, dd - db),
+            Contact::Back => (-d - b, -dd - db),
+            Contact::Separated if d >= 0.0 => (b - d, db - dd),
+            Contact::Separated => (b + d, db + dd),
+        };
+        Ok([(piece, piece_rate), contact])
     }
 
     /// The mode after guard `which` of `mode` crossed zero at (t, q).

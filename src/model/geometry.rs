@@ -80,6 +80,8 @@ pub struct GearPair {
     pub r_fg: f64,
     /// inv α0 (precomputed for eq 15).
     pub inv_alpha0: f64,
+    /// 1/R = 1/(r_bp + r_bg) [1/m].
+    pub inv_base_radius_sum: f64,
     /// α(L0) and its sine and cosine (= R/L0): the reference of [`CentreKinematics::new`]'s α.
     pub alpha_l0_rad: f64,
     pub sin_alpha_l0: f64,
@@ -151,12 +153,14 @@ impl GearPair {
             r_fp: r_pp - 1.25 * module_m,
             r_fg: r_pg - 1.25 * module_m,
             inv_alpha0: involute(alpha0_rad),
+            inv_base_radius_sum: 0.0,
             alpha_l0_rad: 0.0,
             sin_alpha_l0: 0.0,
             cos_alpha_l0: 0.0,
         };
         let alpha_l0 = pair.pressure_angle(centre_distance0_m)?;
         let pair = Self {
+            inv_base_radius_sum: 1.0 / pair.base_radius_sum(),
             alpha_l0_rad: alpha_l0,
             sin_alpha_l0: alpha_l0.sin(),
             cos_alpha_l0: alpha_l0.cos(),
@@ -206,7 +210,7 @@ impl GearPair {
     /// Eq 15 from the kinematics (tan α = sin α / cos α, no `tan` call in the right-hand side).
     #[inline]
     pub fn half_backlash_at(&self, b0_m: f64, kin: &CentreKinematics) -> f64 {
-        let inv = kin.sin_alpha / kin.cos_alpha - kin.alpha_rad;
+        let inv = kin.tan_alpha - kin.alpha_rad;
         b0_m + self.base_radius_sum() * (inv - self.inv_alpha0)
     }
 
@@ -252,6 +256,8 @@ pub struct CentreKinematics {
     pub alpha_rad: f64,
     pub sin_alpha: f64,
     pub cos_alpha: f64,
+    /// tan α = T1T2/R.
+    pub tan_alpha: f64,
     /// sin ψ and cos ψ, ψ = α − β the angle of the line of action.
     pub sin_psi: f64,
     pub cos_psi: f64,
@@ -310,6 +316,7 @@ impl CentreKinematics {
             alpha_rad: alpha,
             sin_alpha,
             cos_alpha,
+            tan_alpha: t1t2 * pair.inv_base_radius_sum,
             sin_psi: sin_alpha * cos_beta - cos_alpha * sin_beta,
             cos_psi: cos_alpha * cos_beta + sin_alpha * sin_beta,
             grad_alpha,
@@ -334,11 +341,13 @@ fn asin_small(x: f64) -> f64 {
     if x.abs() > 0.05 {
         return x.asin();
     }
+    // Estrin's scheme in x²: shorter dependency chain than Horner.
     let x2 = x * x;
-    x + x
-        * x2
-        * (1.0 / 6.0
-            + x2 * (3.0 / 40.0 + x2 * (5.0 / 112.0 + x2 * (35.0 / 1152.0 + x2 * (63.0 / 2816.0)))))
+    let x4 = x2 * x2;
+    let p01 = 1.0 / 6.0 + x2 * (3.0 / 40.0);
+    let p23 = 5.0 / 112.0 + x2 * (35.0 / 1152.0);
+    let p = p01 + x4 * (p23 + x4 * (63.0 / 2816.0));
+    x + x * x2 * p
 }
 
 #[cfg(test)]

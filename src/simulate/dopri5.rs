@@ -35,8 +35,14 @@ pub trait SwitchedSystem<const N: usize, const G: usize> {
         dy: &mut [f64; N],
     ) -> Result<(), Self::Error>;
 
-    /// Guard values of `mode` at (t, y): all ≥ 0 while the mode holds.
-    fn guards(&self, t: f64, y: &[f64; N], mode: Self::Mode) -> Result<[f64; G], Self::Error>;
+    /// Guards of `mode` at (t, y) as (value, time rate): every value ≥ 0 while the mode holds. The
+    /// rates let the integrator notice a guard that dips below zero and recovers within one step.
+    fn guards(
+        &self,
+        t: f64,
+        y: &[f64; N],
+        mode: Self::Mode,
+    ) -> Result<[(f64, f64); G], Self::Error>;
 
     /// The mode that follows `mode` when guard `which` has crossed zero at (t, y).
     fn next_mode(
@@ -181,22 +187,37 @@ const SAFETY: f64 = 0.9;
 const FACC1: f64 = 5.0;
 const FACC2: f64 = 0.1;
 
-/// Root of guard `j` on θ ∈ (0, 1] of `step` given g(0) ≥ 0 > g(1): Illinois regula falsi on the
-/// dense output. Returns θ on the crossed side (g(θ) < 0), within `theta_tol` of the root.
+/// First root of guard `j` on θ ∈ (0, θ_b] of `step`, given g(0) ≥ 0 > g(θ_b): the bracket is
+/// first narrowed to the earliest sign change among three interior points (a guard may cross more
+/// than once in a step), then Illinois regula falsi on the dense output. Returns θ on the crossed
+/// side (g(θ) < 0), within `theta_tol` of the root.
 fn locate<S, const N: usize, const G: usize>(
     sys: &S,
     mode: S::Mode,
     j: usize,
     step: &DenseStep<N>,
-    (g_a, g_b): (f64, f64),
+    g_a: f64,
+    (theta_b, g_b): (f64, f64),
     theta_tol: f64,
 ) -> Result<f64, S::Error>
 where
     S: SwitchedSystem<N, G>,
 {
     let (t, h, cont) = (step.t_start, step.h, step.cont);
-    let (mut a, mut b) = (0.0_f64, 1.0_f64);
+    let guard = |theta: f64| -> Result<f64, S::Error> {
+        Ok(sys.guards(t + theta * h, &dense(cont, theta), mode)?[j].0)
+    };
+    let (mut a, mut b) = (0.0_f64, theta_b);
     let (mut ga, mut gb) = (g_a, g_b);
+    for k in 1..4 {
+        let theta = theta_b * k as f64 / 4.0;
+        let g = guard(theta)?;
+        if g < 0.0 {
+            (b, gb) = (theta, g);
+            break;
+        }
+        (a, ga) = (theta, g);
+    }
     let mut side = 0i8;
     for _ in 0..100 {
         if b - a <= theta_tol {
@@ -206,7 +227,7 @@ where
         if !(theta > a && theta < b) {
             theta = 0.5 * (a + b);
         }
-        let g = sys.guards(t + theta * h, &dense(cont, theta), mode)?[j];
+        let g = guard(theta)?;
         if g >= 0.0 {
             a = theta;
             ga = g;
@@ -224,6 +245,39 @@ where
         }
     }
     Ok(b)
+}
+
+/// Where the cubic Hermite interpolant of a guard over a step (values g0, g1 and rates ġ0, ġ1 times
+/// h at θ = 0, 1) has an interior minimum below zero: that θ, else `None`. A guard positive at both
+/// ends can still dip below zero in between (a brief loss of contact); this finds the candidates
+/// without evaluating the guard inside every step.
+fn hermite_dip((g0, r0): (f64, f64), (g1, r1): (f64, f64), h: f64) -> Option<f64> {
+    let (d0, d1) = (r0 * h, r1 * h);
+    // p(θ) = g0 + d0 θ + c2 θ² + c3 θ³
+    let c2 = 3.0 * (g1 - g0) - 2.0 * d0 - d1;
+    let c3 = 2.0 * (g0 - g1) + d0 + d1;
+    let p = |th: f64| g0 + th * (d0 + th * (c2 + th * c3));
+    // p'(θ) = d0 + 2 c2 θ + 3 c3 θ² = 0
+    let (qa, qb, qc) = (3.0 * c3, 2.0 * c2, d0);
+    let mut best: Option<f64> = None;
+    let mut consider = |th: f64| {
+        if th > 0.0 && th < 1.0 && p(th) < 0.0 && best.is_none_or(|b| p(th) < p(b)) {
+            best = Some(th);
+        }
+    };
+    if qa.abs() < 1e-300 {
+        if qb != 0.0 {
+            consider(-qc / qb);
+        }
+    } else {
+        let disc = qb * qb - 4.0 * qa * qc;
+        if disc >= 0.0 {
+            let sq = disc.sqrt();
+            consider((-qb - sq) / (2.0 * qa));
+            consider((-qb + sq) / (2.0 * qa));
+        }
+    }
+    best
 }
 
 /// Integrates `sys` from (t0, y0) in `mode0` to `t_end`, calling `observe` with every accepted
@@ -347,19 +401,31 @@ where
                 h * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i] + D7 * k7[i]);
         }
 
-        // Mode switch inside the step?
+        // Mode switch inside the step? A guard that ends below zero, or one whose Hermite
+        // interpolant dips below zero and is confirmed on the dense output.
         let g_new = sys.guards(t_new, &y1, mode)?;
         let mut first: Option<(f64, usize)> = None;
+        let step = DenseStep {
+            t_start: t,
+            h,
+            t_end: t_new,
+            cont: &cont,
+            y_end: &y1,
+        };
         for j in 0..G {
-            if g_old[j] >= 0.0 && g_new[j] < 0.0 {
-                let step = DenseStep {
-                    t_start: t,
-                    h,
-                    t_end: t_new,
-                    cont: &cont,
-                    y_end: &y1,
-                };
-                let theta = locate(sys, mode, j, &step, (g_old[j], g_new[j]), 1e-12)?;
+            if g_old[j].0 < 0.0 {
+                continue;
+            }
+            let crossed = if g_new[j].0 < 0.0 {
+                Some((1.0, g_new[j].0))
+            } else if let Some(th) = hermite_dip(g_old[j], g_new[j], h) {
+                let g = sys.guards(t + th * h, &dense(&cont, th), mode)?[j].0;
+                (g < 0.0).then_some((th, g))
+            } else {
+                None
+            };
+            if let Some(end) = crossed {
+                let theta = locate(sys, mode, j, &step, g_old[j].0, end, 1e-12)?;
                 if first.is_none_or(|(th, _)| theta < th) {
                     first = Some((theta, j));
                 }
@@ -367,16 +433,7 @@ where
         }
         match first {
             None => {
-                observe(
-                    &DenseStep {
-                        t_start: t,
-                        h,
-                        t_end: t_new,
-                        cont: &cont,
-                        y_end: &y1,
-                    },
-                    mode,
-                )?;
+                observe(&step, mode)?;
                 t = t_new;
                 y = y1;
                 k1 = k7;
@@ -418,13 +475,13 @@ fn settle<S, const N: usize, const G: usize>(
     y: &[f64; N],
     mode: &mut S::Mode,
     counts: &mut Counts,
-) -> Result<[f64; G], Failure<S::Error>>
+) -> Result<[(f64, f64); G], Failure<S::Error>>
 where
     S: SwitchedSystem<N, G>,
 {
     for _ in 0..=2 * G + 2 {
         let g = sys.guards(t, y, *mode)?;
-        match (0..G).find(|&j| g[j] < 0.0) {
+        match (0..G).find(|&j| g[j].0 < 0.0) {
             None => return Ok(g),
             Some(j) => {
                 *mode = sys.next_mode(t, y, *mode, j)?;
@@ -494,7 +551,7 @@ mod tests {
             dy[1] = -self.0 * self.0 * y[0];
             Ok(())
         }
-        fn guards(&self, _t: f64, _y: &[f64; 2], _m: ()) -> Result<[f64; 0], ()> {
+        fn guards(&self, _t: f64, _y: &[f64; 2], _m: ()) -> Result<[(f64, f64); 0], ()> {
             Ok([])
         }
         fn next_mode(&self, _t: f64, _y: &[f64; 2], _m: (), _w: usize) -> Result<(), ()> {
@@ -573,8 +630,8 @@ mod tests {
             dy[1] = -9.81;
             Ok(())
         }
-        fn guards(&self, _t: f64, y: &[f64; 2], m: u32) -> Result<[f64; 1], ()> {
-            Ok([if m == 0 { y[0] } else { -y[0] }])
+        fn guards(&self, _t: f64, y: &[f64; 2], m: u32) -> Result<[(f64, f64); 1], ()> {
+            Ok([if m == 0 { (y[0], y[1]) } else { (-y[0], -y[1]) }])
         }
         fn next_mode(&self, _t: f64, _y: &[f64; 2], m: u32, _w: usize) -> Result<u32, ()> {
             Ok(m + 1)

@@ -183,14 +183,34 @@ fn scales(model: &GearBearing, velocity_ref_rad_s: f64) -> [f64; 2 * DOF] {
     s
 }
 
-/// The model as a switched system for [`dopri5`]: state [q; v] in SI units, mode = mesh mode.
-struct GearOde<'a> {
+/// The integrator tolerances of `settings` for `model`: per-component absolute tolerances from the
+/// scales of the error norm, and the largest step as a fraction of the mesh period.
+pub fn tolerances(model: &GearBearing, settings: &SimSettings) -> Tolerances<{ 2 * DOF }> {
+    let mesh_period = std::f64::consts::TAU / model.omega_p / model.pair.z_p.round();
+    Tolerances {
+        rtol: settings.rtol,
+        atol: scales(model, settings.velocity_ref_rad_s).map(|s| settings.atol / s),
+        h_max: settings.max_step_mesh_periods * mesh_period,
+        max_steps: settings.max_steps,
+    }
+}
+
+/// The model as a switched system for [`dopri5`]: state [q; v] in SI units (relative angles), mode =
+/// mesh mode, guards [`crate::model::dynamics::GUARD_PIECE`] and `GUARD_CONTACT`.
+pub struct GearSystem<'a> {
     model: &'a GearBearing,
     /// The last instant's time-only excitations (two stages and the guards share t + h).
     excitation: std::cell::Cell<(f64, Excitation)>,
 }
 
-impl GearOde<'_> {
+impl<'a> GearSystem<'a> {
+    pub fn new(model: &'a GearBearing) -> Self {
+        Self {
+            model,
+            excitation: std::cell::Cell::new((f64::NAN, model.excitation(0.0))),
+        }
+    }
+
     #[inline]
     fn excitation(&self, t: f64) -> Excitation {
         let (t_last, ex) = self.excitation.get();
@@ -212,7 +232,7 @@ impl GearOde<'_> {
     }
 }
 
-impl SwitchedSystem<{ 2 * DOF }, 2> for GearOde<'_> {
+impl SwitchedSystem<{ 2 * DOF }, 2> for GearSystem<'_> {
     type Mode = MeshMode;
     type Error = SimError;
 
@@ -230,9 +250,15 @@ impl SwitchedSystem<{ 2 * DOF }, 2> for GearOde<'_> {
     }
 
     #[inline]
-    fn guards(&self, t: f64, y: &[f64; 2 * DOF], mode: MeshMode) -> Result<[f64; 2], SimError> {
+    fn guards(
+        &self,
+        t: f64,
+        y: &[f64; 2 * DOF],
+        mode: MeshMode,
+    ) -> Result<[(f64, f64); 2], SimError> {
+        let v: &[f64; DOF] = y[DOF..].try_into().expect("6 velocities");
         self.model
-            .mode_guards_with(t, Self::positions(y), mode, self.excitation(t).te)
+            .mode_guards_with(t, Self::positions(y), v, mode, self.excitation(t).te)
             .map_err(|e| Self::failed(t, e))
     }
 
@@ -272,32 +298,26 @@ pub fn simulate(model: &GearBearing, settings: &SimSettings) -> Result<Response,
     let t0 = n_transient as f64 * dt;
     let t_end = (n_transient + n_window) as f64 * dt;
 
-    let scale = scales(model, settings.velocity_ref_rad_s);
-    let tol = Tolerances {
-        rtol: settings.rtol,
-        atol: scale.map(|s| settings.atol / s),
-        h_max: settings.max_step_mesh_periods * mesh_period,
-        max_steps: settings.max_steps,
-    };
+    let tol = tolerances(model, settings);
     let mut y0 = [0.0; 2 * DOF];
     y0[..DOF].copy_from_slice(&eq.q);
-    let ode = GearOde {
-        model,
-        excitation: std::cell::Cell::new((f64::NAN, model.excitation(0.0))),
-    };
+    let ode = GearSystem::new(model);
     let mode0 = model
         .mesh_mode(0.0, &eq.q)
-        .map_err(|e| GearOde::failed(0.0, e))?;
+        .map_err(|e| GearSystem::failed(0.0, e))?;
     let limit = settings.divergence_limit_m;
     let t_last = (n_transient + n_window - 1) as f64 * dt;
     let mut samples: Vec<[f64; 2 * DOF]> = Vec::with_capacity(n_window);
     let observe = |step: &DenseStep<{ 2 * DOF }>, _mode: MeshMode| -> Result<(), SimError> {
         let y = step.y_end();
         if y.iter().any(|v| !v.is_finite()) {
-            return Err(GearOde::failed(step.end(), "the state became non-finite"));
+            return Err(GearSystem::failed(
+                step.end(),
+                "the state became non-finite",
+            ));
         }
         if [0, 1, 3, 4].iter().any(|&i| y[i].abs() > limit) {
-            return Err(GearOde::failed(
+            return Err(GearSystem::failed(
                 step.end(),
                 format!(
                     "a gear centre moved more than {:.3} mm from its housing",

@@ -148,8 +148,9 @@ impl TimeSeries {
             sp.ball1_gap_with_cage(cage_p, q[0], q[1]) * 1e6,
             sg.ball1_gap_with_cage(cage_g, q[3], q[4]) * 1e6,
             sp.mean_ball_gap_with_cage(cage_p, q[0], q[1]) * 1e6,
-            fpx.hypot(fpy),
-            fgx.hypot(fgy),
+            // sqrt, not hypot: bearing forces are far from overflow or underflow.
+            (fpx * fpx + fpy * fpy).sqrt(),
+            (fgx * fgx + fgy * fgy).sqrt(),
             match ms.contact {
                 Contact::Drive => 1.0,
                 Contact::Separated => 0.0,
