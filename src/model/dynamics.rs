@@ -110,6 +110,9 @@ pub struct MeshState {
     pub dte: f64,
     /// Dynamic half backlash b [m].
     pub half_backlash: f64,
+    /// Rates δ̇ and ḃ [m/s].
+    pub dte_rate: f64,
+    pub half_backlash_rate: f64,
     /// Mesh stiffness k_m [N/m] and damping c_m [N s/m].
     pub stiffness: f64,
     pub damping: f64,
@@ -367,6 +370,8 @@ impl GearBearing {
             kin,
             dte,
             half_backlash,
+            dte_rate: dte_dot,
+            half_backlash_rate: b_dot,
             stiffness: k,
             damping: c,
             force,
@@ -413,24 +418,40 @@ impl GearBearing {
         te: (f64, f64),
     ) -> Result<[(f64, f64); 2], GeometryError> {
         let tr = self.transmission(q, v, te)?;
+        let rates = (tr.dte_dot, tr.b_dot);
+        Ok(self.guards_of(t, q, v, mode, &tr.kin, (tr.dte, tr.half_backlash), rates))
+    }
+
+    /// The guards from the transmission quantities (δ, b) and their rates at (t, q, v).
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn guards_of(
+        &self,
+        t: f64,
+        q: &[f64; DOF],
+        v: &[f64; DOF],
+        mode: MeshMode,
+        kin: &CentreKinematics,
+        (d, b): (f64, f64),
+        (dd, db): (f64, f64),
+    ) -> [(f64, f64); 2] {
         let phase = self.mesh_phase(t, q[2]);
         let piece = self
             .mesh
-            .piece_guard(mode.piece, phase, tr.kin.centre_distance_m);
+            .piece_guard(mode.piece, phase, kin.centre_distance_m);
         // The phase advances at ω_p (+ ϑ̇_p): the piece guard falls at that rate in periods.
         let phase_rate = match self.params.mesh_phase {
             MeshPhase::Actual => self.omega_p + v[2],
             MeshPhase::Nominal => self.omega_p,
         };
         let piece_rate = -phase_rate / self.pair.mesh_angle();
-        let (d, b, dd, db) = (tr.dte, tr.half_backlash, tr.dte_dot, tr.b_dot);
         let contact = match mode.contact {
             Contact::Drive => (d - b, dd - db),
             Contact::Back => (-d - b, -dd - db),
             Contact::Separated if d >= 0.0 => (b - d, db - dd),
             Contact::Separated => (b + d, db + dd),
         };
-        Ok([(piece, piece_rate), contact])
+        [(piece, piece_rate), contact]
     }
 
     /// The mode after guard `which` of `mode` crossed zero at (t, q).
@@ -588,6 +609,35 @@ impl GearBearing {
             dy[DOF + i] = f[i] * self.inv_mass[i];
         }
         Ok(())
+    }
+
+    /// As [`Self::rhs_with`] with the mesh mode held at `mode`, also returning the guards of `mode` at
+    /// (t, y) (one evaluation of the kinematics for both).
+    #[inline]
+    pub fn rhs_and_guards(
+        &self,
+        t: f64,
+        y: &[f64; 2 * DOF],
+        mode: MeshMode,
+        ex: &Excitation,
+        dy: &mut [f64; 2 * DOF],
+    ) -> Result<[(f64, f64); 2], GeometryError> {
+        let q: &[f64; DOF] = y[..DOF].try_into().expect("6 positions");
+        let v: &[f64; DOF] = y[DOF..].try_into().expect("6 velocities");
+        let (f, ms) = self.generalized_force_with(t, q, v, false, Some(mode), ex)?;
+        for i in 0..DOF {
+            dy[i] = v[i];
+            dy[DOF + i] = f[i] * self.inv_mass[i];
+        }
+        Ok(self.guards_of(
+            t,
+            q,
+            v,
+            mode,
+            &ms.kin,
+            (ms.dte, ms.half_backlash),
+            (ms.dte_rate, ms.half_backlash_rate),
+        ))
     }
 
     /// The period-mean mesh stiffness at the nominal centre distance [N/m].

@@ -44,6 +44,19 @@ pub trait SwitchedSystem<const N: usize, const G: usize> {
         mode: Self::Mode,
     ) -> Result<[(f64, f64); G], Self::Error>;
 
+    /// [`Self::rhs`] and [`Self::guards`] at the same point (the step's last stage); override when
+    /// the two share work.
+    fn rhs_and_guards(
+        &self,
+        t: f64,
+        y: &[f64; N],
+        mode: Self::Mode,
+        dy: &mut [f64; N],
+    ) -> Result<[(f64, f64); G], Self::Error> {
+        self.rhs(t, y, mode, dy)?;
+        self.guards(t, y, mode)
+    }
+
     /// The mode that follows `mode` when guard `which` has crossed zero at (t, y).
     fn next_mode(
         &self,
@@ -251,8 +264,15 @@ where
 /// h at θ = 0, 1) has an interior minimum below zero: that θ, else `None`. A guard positive at both
 /// ends can still dip below zero in between (a brief loss of contact); this finds the candidates
 /// without evaluating the guard inside every step.
+#[inline]
 fn hermite_dip((g0, r0): (f64, f64), (g1, r1): (f64, f64), h: f64) -> Option<f64> {
     let (d0, d1) = (r0 * h, r1 * h);
+    // p(θ) = (1−θ) g0 + θ g1 + θ(1−θ)[(1−θ)(d0 − Δ) − θ(d1 − Δ)], Δ = g1 − g0, so
+    // p ≥ min(g0, g1) − max(|d0 − Δ|, |d1 − Δ|)/4: most steps are cleared here.
+    let delta = g1 - g0;
+    if g0.min(g1) > 0.25 * (d0 - delta).abs().max((d1 - delta).abs()) {
+        return None;
+    }
     // p(θ) = g0 + d0 θ + c2 θ² + c3 θ³
     let c2 = 3.0 * (g1 - g0) - 2.0 * d0 - d1;
     let c3 = 2.0 * (g0 - g1) + d0 + d1;
@@ -355,7 +375,8 @@ where
             y1[i] =
                 y[i] + h * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i] + A76 * k6[i]);
         }
-        sys.rhs(t_new, &y1, mode, &mut k7)?;
+        // The last stage is at the step's end: its guards come with it (used if accepted).
+        let g_new = sys.rhs_and_guards(t_new, &y1, mode, &mut k7)?;
         counts.rhs_evaluations += 6;
 
         let mut err = 0.0;
@@ -403,7 +424,6 @@ where
 
         // Mode switch inside the step? A guard that ends below zero, or one whose Hermite
         // interpolant dips below zero and is confirmed on the dense output.
-        let g_new = sys.guards(t_new, &y1, mode)?;
         let mut first: Option<(f64, usize)> = None;
         let step = DenseStep {
             t_start: t,

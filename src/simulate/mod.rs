@@ -262,6 +262,19 @@ impl SwitchedSystem<{ 2 * DOF }, 2> for GearSystem<'_> {
             .map_err(|e| Self::failed(t, e))
     }
 
+    #[inline]
+    fn rhs_and_guards(
+        &self,
+        t: f64,
+        y: &[f64; 2 * DOF],
+        mode: MeshMode,
+        dy: &mut [f64; 2 * DOF],
+    ) -> Result<[(f64, f64); 2], SimError> {
+        self.model
+            .rhs_and_guards(t, y, mode, &self.excitation(t), dy)
+            .map_err(|e| Self::failed(t, e))
+    }
+
     fn next_mode(
         &self,
         t: f64,
