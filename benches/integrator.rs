@@ -1,5 +1,6 @@
-//! Integrator benchmark: work–precision of our switched Dormand–Prince 5(4) (`src/simulate/dopri5.rs`,
-//! used by `simulate`) against the maintained `ode_solvers::Dopri5` (`cargo bench --bench integrator`).
+//! Integrator benchmark: work–precision of our switched Runge–Kutta 5(4) pairs
+//! (`src/simulate/switched_rk.rs`, used by `simulate`: Tsitouras 5(4), the default, and Dormand–Prince
+//! 5(4)) against the maintained `ode_solvers::Dopri5` (`cargo bench --bench integrator`).
 //!
 //! Why: the project's rules allow our own integrator instead of the maintained crate only if a
 //! benchmark shows a speed-up of at least 2× **at equal accuracy**. This is that benchmark.
@@ -8,8 +9,10 @@
 //! revolution, the transient chosen so that 0.3 s are simulated in all, as in `benches/model.rs`):
 //!
 //! - **reference**: `simulate` at rtol 1e-10, atol 1e-9;
-//! - **ours**: `simulate` with `SimSettings { rtol, atol, ..default }`, which holds the mesh mode fixed
-//!   within a step and locates each mode switch on the dense output;
+//! - **ours**: `simulate` with `SimSettings { rtol, atol, method, ..default }`, which holds the mesh
+//!   mode fixed within a step and locates each mode switch on the dense output; `method` = `tsit5`
+//!   (the default) and `dopri5` (the same pair as ode_solvers: this row isolates what locating the
+//!   switches gains);
 //! - **ode_solvers**: `Dopri5` (the same Hairer DOPRI5 method, PI control β = 0.04, safety 0.9, step
 //!   ratio in [0.2, 10], the same RMS error norm) on the discontinuous right-hand side — the mesh mode is
 //!   read from the state at every evaluation (`mode = None`) — with the same start (static equilibrium,
@@ -29,7 +32,7 @@
 //! configurations of a case, so that load from other processes does not fall on a few of them. The
 //! rhs-evaluation counts are the load-independent part of the cost.
 //!
-//! The summary pairs each of our settings with the cheapest ode_solvers setting that is at least as
+//! The summary pairs each of our settings (for each of our two pairs) with the cheapest ode_solvers setting that is at least as
 //! accurate and prints the time ratio ode_solvers / ours (and the ratio of rhs evaluations): the
 //! speed-up at equal (or better) accuracy. The tolerance grid is a decade wide, so that setting is
 //! often much more accurate than ours, which flatters ours; a second list therefore interpolates the
@@ -41,6 +44,7 @@ use geartol::model::statics::equilibrium;
 use geartol::model::{GearBearing, Preset};
 use geartol::simulate::metrics::{self, Metrics};
 use geartol::simulate::series::TimeSeries;
+use geartol::simulate::switched_rk::Method;
 use geartol::simulate::{simulate, SimSettings};
 use ode_solvers::{Dopri5, OutputType, SVector, System};
 use std::cell::{Cell, RefCell};
@@ -222,12 +226,24 @@ fn simulate_ode_solvers(model: &GearBearing, s: &SimSettings) -> Result<Run, Str
     })
 }
 
-fn simulate_ours(model: &GearBearing, s: &SimSettings) -> Result<Run, String> {
-    let r = simulate(model, s).map_err(|e| e.to_string())?;
+fn simulate_ours_with(model: &GearBearing, s: &SimSettings, method: Method) -> Result<Run, String> {
+    let s = SimSettings {
+        method,
+        ..s.clone()
+    };
+    let r = simulate(model, &s).map_err(|e| e.to_string())?;
     Ok(Run {
         metrics: r.metrics,
         rhs_evaluations: r.stats.rhs_evaluations,
     })
+}
+
+fn simulate_ours_tsit5(model: &GearBearing, s: &SimSettings) -> Result<Run, String> {
+    simulate_ours_with(model, s, Method::Tsit5)
+}
+
+fn simulate_ours_dopri5(model: &GearBearing, s: &SimSettings) -> Result<Run, String> {
+    simulate_ours_with(model, s, Method::Dopri5)
 }
 
 /// Largest relative deviation over all metrics that are defined in the reference, and its metric.
@@ -355,12 +371,13 @@ fn case(name: &str, preset: Preset, rpm: f64) {
         "  {:<12} {:>7} {:>7} {:>10} {:>10} {:>12}  worst metric",
         "integrator", "rtol", "atol", "wall ms", "rhs evals", "max rel.err"
     );
-    let sims: [(&str, Simulator); 2] = [
-        ("ours", simulate_ours),
+    let sims: [(&str, Simulator); 3] = [
+        ("ours tsit5", simulate_ours_tsit5),
+        ("ours dopri5", simulate_ours_dopri5),
         ("ode_solvers", simulate_ode_solvers),
     ];
     let measured = measure_all(&sims, &model, &base, &reference);
-    let mut rows: [Vec<Option<Row>>; 2] = [Vec::new(), Vec::new()];
+    let mut rows: [Vec<Option<Row>>; 3] = [Vec::new(), Vec::new(), Vec::new()];
     for (k, ((label, _), results)) in sims.iter().zip(measured).enumerate() {
         for (tol, r) in TOLERANCES.iter().zip(results) {
             match r {
@@ -393,13 +410,19 @@ fn case(name: &str, preset: Preset, rpm: f64) {
             println!("  reference check: ode_solvers at the reference tolerances failed: {e}")
         }
     }
+    summary("ours tsit5", &rows[0], &rows[2]);
+    summary("ours dopri5", &rows[1], &rows[2]);
+}
+
+/// Speed-up of `ours` over ode_solvers at equal (or better) accuracy, on the grid and interpolated.
+fn summary(label: &str, ours_rows: &[Option<Row>], ode_rows: &[Option<Row>]) {
     // Speed-up at equal (or better) accuracy.
     println!(
-        "  speed-up at equal accuracy (cheapest ode_solvers setting with max rel.err ≤ ours):"
+        "  {label}: speed-up at equal accuracy (cheapest ode_solvers setting with max rel.err ≤ ours):"
     );
-    for (i, ours) in rows[0].iter().enumerate() {
+    for (i, ours) in ours_rows.iter().enumerate() {
         let Some(ours) = ours else { continue };
-        let cheapest = rows[1]
+        let cheapest = ode_rows
             .iter()
             .flatten()
             .filter(|o| o.err <= ours.err)
@@ -428,9 +451,11 @@ fn case(name: &str, preset: Preset, rpm: f64) {
     }
     // The tolerance grid is a decade wide, so the setting above is often much more accurate than
     // ours; interpolating the ode_solvers curve at exactly ours' error is the tighter comparison.
-    println!("  estimate at exactly equal accuracy (ode_solvers ms log–log interpolated at ours' error):");
-    for ours in rows[0].iter().flatten() {
-        match interpolate_ms(&rows[1], ours.err) {
+    println!(
+        "  {label}: estimate at exactly equal accuracy (ode_solvers ms log–log interpolated at ours' error):"
+    );
+    for ours in ours_rows.iter().flatten() {
+        match interpolate_ms(ode_rows, ours.err) {
             Some(ms) => println!(
                 "    ours ({:.0e}, {:.0e}) err {:.2e}, {:.2} ms  vs  ode_solvers ≈ {ms:.2} ms: ratio ≈ {:.2}×",
                 ours.rtol, ours.atol, ours.err, ours.ms, ms / ours.ms
@@ -458,7 +483,7 @@ fn interpolate_ms(rows: &[Option<Row>], err: f64) -> Option<f64> {
 
 fn main() {
     println!(
-        "Integrator work–precision: ours (switched DOPRI5, src/simulate/dopri5.rs) vs ode_solvers::Dopri5; \
+        "Integrator work–precision: ours (switched RK 5(4), src/simulate/switched_rk.rs) vs ode_solvers::Dopri5; \
          {SIMULATED_S} s simulated, wall = best of {REPS}"
     );
     case("song2025 1000 rpm", Preset::Song2025, 1000.0);

@@ -5,7 +5,7 @@
 use geartol::model::dynamics::{Contact, GUARD_CONTACT, GUARD_PIECE};
 use geartol::model::statics::equilibrium;
 use geartol::model::{GearBearing, Preset};
-use geartol::simulate::dopri5::{integrate, SwitchedSystem};
+use geartol::simulate::switched_rk::{integrate, SwitchedSystem};
 use geartol::simulate::{simulate, tolerances, GearSystem, SimSettings};
 
 /// Integrates `model` for `t_end` seconds from its equilibrium with the default tolerances and checks
@@ -21,7 +21,8 @@ fn check_steps(model: &GearBearing, t_end: f64) -> (u32, u32, u32) {
     let mut previous: Option<(geartol::model::dynamics::MeshMode, f64, [f64; 12])> = None;
     let mut piece_switches = 0;
     let mut steps = 0;
-    let end = integrate(&sys, 0.0, y0, mode0, t_end, &tol, |step, mode| {
+    let method = SimSettings::default().method;
+    let end = integrate(&sys, method, 0.0, y0, mode0, t_end, &tol, |step, mode| {
         steps += 1;
         if let Some((prev, t_cut, y_cut)) = previous {
             if prev != mode {

@@ -70,7 +70,7 @@ impl Contact {
 
 /// The discrete state of the mesh: the piece of the mesh cycle (k_m is smooth on it) and the flank
 /// contact (the mesh force formula). The integrator holds it fixed within a step and switches it
-/// where a guard of [`GearBearing::mode_guards`] crosses zero (`simulate::dopri5`).
+/// where a guard of [`GearBearing::mode_guards`] crosses zero (`simulate::switched_rk`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MeshMode {
     pub piece: MeshPiece,

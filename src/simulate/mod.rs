@@ -1,7 +1,7 @@
 //! Time integration of the gear–bearing model and the steady-window response.
 //!
 //! - Start at the static equilibrium ([`crate::model::statics`]) with θ̇_p = ω_p, θ̇_g = ω_p z_p/z_g.
-//! - Integrate with the adaptive Dormand–Prince 5(4) method of [`dopri5`], which holds the mesh mode
+//! - Integrate with the adaptive Runge–Kutta 5(4) pairs of [`switched_rk`] (Tsitouras by default), which hold the mesh mode
 //!   (mesh-cycle piece and flank contact) fixed within a step and locates each switch on the dense
 //!   output, so that no step straddles a jump of the mesh stiffness or of the mesh-force formula.
 //!   The dense output (order 4) also gives the uniform samples at Δt = T_mesh / `samples_per_mesh_period`.
@@ -16,16 +16,16 @@
 //!   step budget is a [`SimError`] carrying the time at which it happened.
 //! - The integration ends exactly at the last sample, so no sample is extrapolated.
 
-pub mod dopri5;
 pub mod metrics;
 pub mod series;
+pub mod switched_rk;
 
 use crate::model::dynamics::{Excitation, GearBearing, MeshMode, DOF};
 use crate::model::statics::{equilibrium, Equilibrium, StaticsError};
-use dopri5::{DenseStep, Failure, SwitchedSystem, Tolerances};
 use metrics::Metrics;
 use serde::{Deserialize, Serialize};
 use series::TimeSeries;
+use switched_rk::{DenseStep, Failure, Method, SwitchedSystem, Tolerances};
 use thiserror::Error;
 
 /// Integrator and window settings.
@@ -42,6 +42,8 @@ pub struct SimSettings {
     /// displacement amplitudes v/ω_ref in µm).
     pub rtol: f64,
     pub atol: f64,
+    /// Runge–Kutta pair: `tsit5` (Tsitouras 5(4), default) or `dopri5` (Dormand–Prince 5(4)).
+    pub method: Method,
     /// Reference angular frequency ω_ref [rad/s] of the error norm: a velocity error e_v weighs as
     /// the displacement error e_v/ω_ref of an oscillation at ω_ref.
     pub velocity_ref_rad_s: f64,
@@ -62,6 +64,7 @@ impl Default for SimSettings {
             rtol: 1e-5,
             atol: 1e-4,
             velocity_ref_rad_s: 1e4,
+            method: Method::Tsit5,
             max_step_mesh_periods: 0.1,
             max_steps: 2_000_000,
             divergence_limit_m: 5e-3,
@@ -195,7 +198,7 @@ pub fn tolerances(model: &GearBearing, settings: &SimSettings) -> Tolerances<{ 2
     }
 }
 
-/// The model as a switched system for [`dopri5`]: state [q; v] in SI units (relative angles), mode =
+/// The model as a switched system for [`switched_rk`]: state [q; v] in SI units (relative angles), mode =
 /// mesh mode, guards [`crate::model::dynamics::GUARD_PIECE`] and `GUARD_CONTACT`.
 pub struct GearSystem<'a> {
     model: &'a GearBearing,
@@ -348,20 +351,21 @@ pub fn simulate(model: &GearBearing, settings: &SimSettings) -> Result<Response,
         }
         Ok(())
     };
-    let counts = dopri5::integrate(&ode, 0.0, y0, mode0, t_last, &tol, observe)
-        .map_err(|f| match f {
-            Failure::System(e) => e,
-            Failure::StepBudget { t } => SimError::StepBudget {
-                max_steps: settings.max_steps,
-                t_s: t,
-            },
-            Failure::StepTooSmall { t } => SimError::StepTooSmall { t_s: t },
-            Failure::Chattering { t } => SimError::Diverged {
-                t_s: t,
-                reason: "the mesh contact switched back and forth at one instant".into(),
-            },
-        })?
-        .counts;
+    let counts =
+        switched_rk::integrate(&ode, settings.method, 0.0, y0, mode0, t_last, &tol, observe)
+            .map_err(|f| match f {
+                Failure::System(e) => e,
+                Failure::StepBudget { t } => SimError::StepBudget {
+                    max_steps: settings.max_steps,
+                    t_s: t,
+                },
+                Failure::StepTooSmall { t } => SimError::StepTooSmall { t_s: t },
+                Failure::Chattering { t } => SimError::Diverged {
+                    t_s: t,
+                    reason: "the mesh contact switched back and forth at one instant".into(),
+                },
+            })?
+            .counts;
     let stats = SimStats {
         rhs_evaluations: counts.rhs_evaluations,
         accepted_steps: counts.accepted_steps,

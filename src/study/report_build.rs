@@ -438,10 +438,17 @@ pub fn bundle(
                 )),
             ),
             (
-                "integrator tolerances".into(),
+                "integrator".into(),
                 Cell::from(format!(
-                    "rtol {:e}, atol {:e} (scaled state)",
-                    study.settings.rtol, study.settings.atol
+                    "{} 5(4) with located mesh switches; rtol {:e}, atol {:e} µm \
+                     (velocities as v/ω_ref, ω_ref = {:e} rad/s)",
+                    match study.settings.method {
+                        crate::simulate::switched_rk::Method::Tsit5 => "Tsitouras",
+                        crate::simulate::switched_rk::Method::Dopri5 => "Dormand–Prince",
+                    },
+                    study.settings.rtol,
+                    study.settings.atol,
+                    study.settings.velocity_ref_rad_s
                 )),
             ),
         ],

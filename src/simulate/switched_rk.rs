@@ -1,4 +1,5 @@
-//! Dormand–Prince 5(4) with dense output and located mode switches, for piecewise-smooth systems.
+//! Explicit Runge–Kutta 5(4) pairs with dense output and located mode switches, for piecewise-smooth
+//! systems.
 //!
 //! The gear mesh is smooth only piecewise: the mesh stiffness jumps where a tooth pair enters or
 //! leaves contact, and the mesh force changes formula where the flanks separate or the back flanks
@@ -11,15 +12,23 @@
 //!   a step the mode is held fixed and the right-hand side is smooth;
 //! - each mode has **guard** functions g_j(t, y) ≥ 0 while it holds (Hairer, Nørsett & Wanner,
 //!   *Solving ODEs I*, §II.6 "switching functions");
-//! - after an accepted step, a guard that has become negative is traced back to its root on the
-//!   step's dense output (Illinois regula falsi), the step is cut there, the mode changes and the
-//!   integration restarts from the dense-output state with a fresh first stage.
+//! - after an accepted step, a guard that has become negative, or whose cubic Hermite interpolant
+//!   (from its values and rates at both ends) dips below zero and is confirmed on the dense output, is
+//!   traced back to its first root (Illinois regula falsi on the dense output); the step is cut there,
+//!   the mode changes and the integration restarts from the dense-output state with a fresh first
+//!   stage.
 //!
-//! The method is Dormand & Prince's RK5(4)7M with the order-4 continuous extension and the PI step
-//! control of Hairer's DOPRI5 code (HNW I §II.4–II.5: β = 0.04, safety 0.9, step ratio in [0.2, 10]);
-//! error norm ‖e‖ = sqrt(1/N Σ (e_i / (atol_i + rtol max(|y_i|, |ŷ_i|)))²) with a per-component
-//! absolute tolerance. Without guards it takes the same steps as the `ode_solvers` crate's `Dopri5`
-//! (the same Fortran code).
+//! Two 7-stage FSAL pairs with order-4 dense output ([`Method`]):
+//! - **Tsitouras 5(4)** (Ch. Tsitouras, *Comput. Math. Appl.* 62 (2011) 770–775), the default: on the
+//!   gear model it needs ~10 % fewer evaluations than Dormand–Prince at the same tolerance, with the
+//!   same accuracy against a tight reference (`tests/simulate_switches.rs`, `benches/integrator.rs`);
+//! - **Dormand–Prince 5(4)** (HNW I, Table 5.2) with Shampine's continuous extension, as in Hairer's
+//!   DOPRI5 code (and the `ode_solvers` crate's `Dopri5`).
+//!
+//! Both use the PI step control of DOPRI5 (HNW I §II.4: β = 0.04, safety 0.9, step ratio in
+//! [0.2, 10]) and the error norm ‖e‖ = sqrt(1/N Σ (e_i / (atol_i + rtol max(|y_i|, |ŷ_i|)))²) with a
+//! per-component absolute tolerance. The dense output is kept in the power basis,
+//! y(t + θh) = y + Σ_{m=1..4} θ^m P_m with P_m = h Σ_i q_im k_i.
 
 /// A system ẏ = f(t, y, mode) whose mode changes where a guard function crosses zero.
 pub trait SwitchedSystem<const N: usize, const G: usize> {
@@ -143,54 +152,249 @@ impl<const N: usize> DenseStep<'_, N> {
     }
 }
 
-/// Hairer's continuous extension: y(θ) = c0 + θ(c1 + (1−θ)(c2 + θ(c3 + (1−θ) c4))).
+/// y(θ) = P0 + θ(P1 + θ(P2 + θ(P3 + θ P4))).
 #[inline]
-fn dense<const N: usize>(cont: &[[f64; N]; 5], theta: f64) -> [f64; N] {
-    let theta1 = 1.0 - theta;
+fn dense<const N: usize>(p: &[[f64; N]; 5], theta: f64) -> [f64; N] {
     std::array::from_fn(|i| {
-        cont[0][i]
-            + theta
-                * (cont[1][i] + theta1 * (cont[2][i] + theta * (cont[3][i] + theta1 * cont[4][i])))
+        p[0][i] + theta * (p[1][i] + theta * (p[2][i] + theta * (p[3][i] + theta * p[4][i])))
     })
 }
 
-// Dormand–Prince RK5(4)7M coefficients (HNW I, Table 5.2) and the dense-output weights of DOPRI5.
-const C2: f64 = 0.2;
-const C3: f64 = 0.3;
-const C4: f64 = 0.8;
-const C5: f64 = 8.0 / 9.0;
-const A21: f64 = 0.2;
-const A31: f64 = 3.0 / 40.0;
-const A32: f64 = 9.0 / 40.0;
-const A41: f64 = 44.0 / 45.0;
-const A42: f64 = -56.0 / 15.0;
-const A43: f64 = 32.0 / 9.0;
-const A51: f64 = 19372.0 / 6561.0;
-const A52: f64 = -25360.0 / 2187.0;
-const A53: f64 = 64448.0 / 6561.0;
-const A54: f64 = -212.0 / 729.0;
-const A61: f64 = 9017.0 / 3168.0;
-const A62: f64 = -355.0 / 33.0;
-const A63: f64 = 46732.0 / 5247.0;
-const A64: f64 = 49.0 / 176.0;
-const A65: f64 = -5103.0 / 18656.0;
-const A71: f64 = 35.0 / 384.0;
-const A73: f64 = 500.0 / 1113.0;
-const A74: f64 = 125.0 / 192.0;
-const A75: f64 = -2187.0 / 6784.0;
-const A76: f64 = 11.0 / 84.0;
-const E1: f64 = 71.0 / 57600.0;
-const E3: f64 = -71.0 / 16695.0;
-const E4: f64 = 71.0 / 1920.0;
-const E5: f64 = -17253.0 / 339200.0;
-const E6: f64 = 22.0 / 525.0;
-const E7: f64 = -1.0 / 40.0;
-const D1: f64 = -12715105075.0 / 11282082432.0;
-const D3: f64 = 87487479700.0 / 32700410799.0;
-const D4: f64 = -10690763975.0 / 1880347072.0;
-const D5: f64 = 701980252875.0 / 199316789632.0;
-const D6: f64 = -1453857185.0 / 822651844.0;
-const D7: f64 = 69997945.0 / 29380423.0;
+/// The Runge–Kutta pair.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Method {
+    /// Tsitouras 5(4) (default).
+    #[default]
+    Tsit5,
+    /// Dormand–Prince 5(4).
+    Dopri5,
+}
+
+/// A 7-stage FSAL 5(4) pair: nodes c, stage matrix a (row 7 = the weights b), error weights e
+/// (b − b̂) and the power-basis dense-output weights q[i][m − 1].
+struct Tableau {
+    c: [f64; 7],
+    a: [[f64; 7]; 7],
+    e: [f64; 7],
+    q: [[f64; 4]; 7],
+}
+
+impl Method {
+    #[cfg(test)]
+    fn tableau(self) -> &'static Tableau {
+        match self {
+            Method::Tsit5 => &TSIT5,
+            Method::Dopri5 => &DOPRI5,
+        }
+    }
+}
+
+/// A pair as a type, so that [`integrate_with`] is compiled once per tableau with its coefficients
+/// as constants (the stage loops unroll and the zero coefficients fold away).
+trait Pair {
+    const TAB: Tableau;
+}
+struct Tsit5Pair;
+impl Pair for Tsit5Pair {
+    const TAB: Tableau = TSIT5;
+}
+struct Dopri5Pair;
+impl Pair for Dopri5Pair {
+    const TAB: Tableau = DOPRI5;
+}
+
+// Dormand–Prince RK5(4)7M (HNW I, Table 5.2) and the dense-output weights d of DOPRI5. Hairer's
+// extension y(θ) = y + θ(c1 + (1−θ)(c2 + θ(c3 + (1−θ)c4))) with c1 = hΣb k, c2 = h k1 − c1,
+// c3 = c1 − h k7 − c2, c4 = hΣd k is, in the power basis, q1 = δ_1, q2 = 3b − 2δ_1 − δ_7 + d,
+// q3 = −2b + δ_1 + δ_7 − 2d, q4 = d.
+const DP_B: [f64; 7] = [
+    35.0 / 384.0,
+    0.0,
+    500.0 / 1113.0,
+    125.0 / 192.0,
+    -2187.0 / 6784.0,
+    11.0 / 84.0,
+    0.0,
+];
+const DP_D: [f64; 7] = [
+    -12715105075.0 / 11282082432.0,
+    0.0,
+    87487479700.0 / 32700410799.0,
+    -10690763975.0 / 1880347072.0,
+    701980252875.0 / 199316789632.0,
+    -1453857185.0 / 822651844.0,
+    69997945.0 / 29380423.0,
+];
+
+const fn dp_q(i: usize) -> [f64; 4] {
+    let d1 = if i == 0 { 1.0 } else { 0.0 };
+    let d7 = if i == 6 { 1.0 } else { 0.0 };
+    let (b, d) = (DP_B[i], DP_D[i]);
+    [
+        d1,
+        3.0 * b - 2.0 * d1 - d7 + d,
+        -2.0 * b + d1 + d7 - 2.0 * d,
+        d,
+    ]
+}
+
+const DOPRI5: Tableau = Tableau {
+    c: [0.0, 0.2, 0.3, 0.8, 8.0 / 9.0, 1.0, 1.0],
+    a: [
+        [0.0; 7],
+        [0.2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        [3.0 / 40.0, 9.0 / 40.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0, 0.0, 0.0, 0.0, 0.0],
+        [
+            19372.0 / 6561.0,
+            -25360.0 / 2187.0,
+            64448.0 / 6561.0,
+            -212.0 / 729.0,
+            0.0,
+            0.0,
+            0.0,
+        ],
+        [
+            9017.0 / 3168.0,
+            -355.0 / 33.0,
+            46732.0 / 5247.0,
+            49.0 / 176.0,
+            -5103.0 / 18656.0,
+            0.0,
+            0.0,
+        ],
+        DP_B,
+    ],
+    e: [
+        71.0 / 57600.0,
+        0.0,
+        -71.0 / 16695.0,
+        71.0 / 1920.0,
+        -17253.0 / 339200.0,
+        22.0 / 525.0,
+        -1.0 / 40.0,
+    ],
+    q: [
+        dp_q(0),
+        dp_q(1),
+        dp_q(2),
+        dp_q(3),
+        dp_q(4),
+        dp_q(5),
+        dp_q(6),
+    ],
+};
+
+// Tsitouras (2011), Table 1, and his interpolant b_i(θ) (the factored forms below, expanded to the
+// power basis); a_i1 = c_i − Σ_{j>1} a_ij.
+const TS_C: [f64; 7] = [0.0, 0.161, 0.327, 0.9, 0.980_025_540_904_509_7, 1.0, 1.0];
+const TS_A32: f64 = 0.335_480_655_492_357;
+const TS_A42: f64 = -6.359_448_489_975_075;
+const TS_A43: f64 = 4.362_295_432_869_581;
+const TS_A52: f64 = -11.748_883_564_062_83;
+const TS_A53: f64 = 7.495_539_342_889_836;
+const TS_A54: f64 = -0.092_495_066_361_755_25;
+const TS_A62: f64 = -12.920_969_317_847_11;
+const TS_A63: f64 = 8.159_367_898_576_159;
+const TS_A64: f64 = -0.071_584_973_281_401;
+const TS_A65: f64 = -0.028_269_050_394_068_38;
+const TS_B: [f64; 7] = [
+    0.096_460_766_818_065_23,
+    0.01,
+    0.479_889_650_414_499_6,
+    1.379_008_574_103_742,
+    -3.290_069_515_436_081,
+    2.324_710_524_099_774,
+    0.0,
+];
+
+/// q of k·θ(θ + p)(θ² + r θ + s): k(p s θ + (s + p r) θ² + (p + r) θ³ + θ⁴).
+const fn ts_q1(k: f64, p: f64, r: f64, s: f64) -> [f64; 4] {
+    [k * p * s, k * (s + p * r), k * (p + r), k]
+}
+/// q of k·θ²(θ² + r θ + s).
+const fn ts_q2(k: f64, r: f64, s: f64) -> [f64; 4] {
+    [0.0, k * s, k * r, k]
+}
+/// q of k·θ²(θ + u)(θ + w).
+const fn ts_q3(k: f64, u: f64, w: f64) -> [f64; 4] {
+    [0.0, k * u * w, k * (u + w), k]
+}
+
+// The published digits, kept as printed (some exceed f64 precision).
+#[allow(clippy::excessive_precision)]
+const TSIT5: Tableau = Tableau {
+    c: TS_C,
+    a: [
+        [0.0; 7],
+        [TS_C[1], 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        [TS_C[2] - TS_A32, TS_A32, 0.0, 0.0, 0.0, 0.0, 0.0],
+        [
+            TS_C[3] - TS_A42 - TS_A43,
+            TS_A42,
+            TS_A43,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+        ],
+        [
+            TS_C[4] - TS_A52 - TS_A53 - TS_A54,
+            TS_A52,
+            TS_A53,
+            TS_A54,
+            0.0,
+            0.0,
+            0.0,
+        ],
+        [
+            TS_C[5] - TS_A62 - TS_A63 - TS_A64 - TS_A65,
+            TS_A62,
+            TS_A63,
+            TS_A64,
+            TS_A65,
+            0.0,
+            0.0,
+        ],
+        TS_B,
+    ],
+    e: [
+        0.001_780_011_052_226,
+        0.000_816_434_459_657,
+        -0.007_880_878_010_262,
+        0.144_711_007_173_263,
+        -0.582_357_165_452_555,
+        0.458_082_105_929_187,
+        -1.0 / 66.0,
+    ],
+    q: [
+        ts_q1(
+            -1.053_088_497_729_021_6,
+            -1.329_989_018_975_141_2,
+            -1.436_402_854_171_635_1,
+            0.713_981_691_707_420_9,
+        ),
+        ts_q2(0.1017, -2.196_656_833_824_975_4, 1.294_985_250_737_463_1),
+        ts_q2(
+            2.490_627_285_651_252_8,
+            -2.385_356_454_720_616_6,
+            1.578_034_682_080_924_9,
+        ),
+        ts_q3(
+            -16.548_102_889_244_903,
+            -1.217_129_272_955_332_4,
+            -0.616_204_060_378_000_9,
+        ),
+        ts_q3(
+            47.379_521_962_819_28,
+            -1.203_071_208_372_362_6,
+            -0.658_047_292_653_547_4,
+        ),
+        ts_q3(-34.870_657_861_496_61, -1.2, -2.0 / 3.0),
+        ts_q3(2.5, -1.0, -0.6),
+    ],
+};
 
 // Step control of DOPRI5.
 const BETA: f64 = 0.04;
@@ -300,9 +504,33 @@ fn hermite_dip((g0, r0): (f64, f64), (g1, r1): (f64, f64), h: f64) -> Option<f64
     best
 }
 
-/// Integrates `sys` from (t0, y0) in `mode0` to `t_end`, calling `observe` with every accepted
-/// (or switch-cut) step. Returns the final state, mode and counts.
+/// Integrates `sys` with `method` from (t0, y0) in `mode0` to `t_end`, calling `observe` with every
+/// accepted (or switch-cut) step. Returns the final state, mode and counts.
+#[allow(clippy::too_many_arguments)]
 pub fn integrate<S, const N: usize, const G: usize>(
+    sys: &S,
+    method: Method,
+    t0: f64,
+    y0: [f64; N],
+    mode0: S::Mode,
+    t_end: f64,
+    tol: &Tolerances<N>,
+    observe: impl FnMut(&DenseStep<N>, S::Mode) -> Result<(), S::Error>,
+) -> Result<End<N, S::Mode>, Failure<S::Error>>
+where
+    S: SwitchedSystem<N, G>,
+{
+    match method {
+        Method::Tsit5 => {
+            integrate_with::<Tsit5Pair, S, N, G>(sys, t0, y0, mode0, t_end, tol, observe)
+        }
+        Method::Dopri5 => {
+            integrate_with::<Dopri5Pair, S, N, G>(sys, t0, y0, mode0, t_end, tol, observe)
+        }
+    }
+}
+
+fn integrate_with<P: Pair, S, const N: usize, const G: usize>(
     sys: &S,
     t0: f64,
     y0: [f64; N],
@@ -324,16 +552,16 @@ where
 
     // Settle the initial mode: a guard already below zero switches at once.
     let mut g_old = settle(sys, t, &y, &mut mode, &mut counts)?;
-    let mut k1 = [0.0; N];
-    sys.rhs(t, &y, mode, &mut k1)?;
+    let tab = &P::TAB;
+    // k[0] is the first stage (FSAL: the previous step's last), k[6] the last.
+    let mut k = [[0.0; N]; 7];
+    sys.rhs(t, &y, mode, &mut k[0])?;
     counts.rhs_evaluations += 1;
-    let mut h = initial_step(sys, t, &y, mode, &k1, tol, &mut counts)?;
+    let mut h = initial_step(sys, t, &y, mode, &k[0], tol, &mut counts)?;
     // ln of the previous accepted error (Lund stabilisation), kept as a logarithm: exp/ln are
     // cheaper than two `powf` per step.
     let mut ln_fac_old = 1e-4_f64.ln();
     let mut reject = false;
-    let (mut k2, mut k3, mut k4, mut k5, mut k6, mut k7) =
-        ([0.0; N], [0.0; N], [0.0; N], [0.0; N], [0.0; N], [0.0; N]);
     let mut y1 = [0.0; N];
     let mut cont = [[0.0; N]; 5];
 
@@ -348,42 +576,39 @@ where
         if last {
             h = t_end - t;
         }
-        // The stages, written out: fixed-length loops the compiler unrolls and vectorises.
-        for i in 0..N {
-            y1[i] = y[i] + h * (A21 * k1[i]);
-        }
-        sys.rhs(t + C2 * h, &y1, mode, &mut k2)?;
-        for i in 0..N {
-            y1[i] = y[i] + h * (A31 * k1[i] + A32 * k2[i]);
-        }
-        sys.rhs(t + C3 * h, &y1, mode, &mut k3)?;
-        for i in 0..N {
-            y1[i] = y[i] + h * (A41 * k1[i] + A42 * k2[i] + A43 * k3[i]);
-        }
-        sys.rhs(t + C4 * h, &y1, mode, &mut k4)?;
-        for i in 0..N {
-            y1[i] = y[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i] + A54 * k4[i]);
-        }
-        sys.rhs(t + C5 * h, &y1, mode, &mut k5)?;
-        for i in 0..N {
-            y1[i] =
-                y[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
-        }
         let t_new = if last { t_end } else { t + h };
-        sys.rhs(t_new, &y1, mode, &mut k6)?;
-        for i in 0..N {
-            y1[i] =
-                y[i] + h * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i] + A76 * k6[i]);
+        // Stages 2–7, written out so that each is a fixed-length loop over constants (the compiler
+        // unrolls it and folds the zero coefficients). Stage 7 is at the new point y1 (row 7 of a
+        // is the weights, FSAL); its guards come with it (used if the step is accepted).
+        macro_rules! stage {
+            ($st:literal: $($j:literal)+) => {
+                for i in 0..N {
+                    y1[i] = y[i] + h * (0.0 $(+ tab.a[$st][$j] * k[$j][i])+);
+                }
+            };
         }
-        // The last stage is at the step's end: its guards come with it (used if accepted).
-        let g_new = sys.rhs_and_guards(t_new, &y1, mode, &mut k7)?;
+        let t_stage = |st: usize| t + tab.c[st] * h;
+        stage!(1: 0);
+        sys.rhs(t_stage(1), &y1, mode, &mut k[1])?;
+        stage!(2: 0 1);
+        sys.rhs(t_stage(2), &y1, mode, &mut k[2])?;
+        stage!(3: 0 1 2);
+        sys.rhs(t_stage(3), &y1, mode, &mut k[3])?;
+        stage!(4: 0 1 2 3);
+        sys.rhs(t_stage(4), &y1, mode, &mut k[4])?;
+        stage!(5: 0 1 2 3 4);
+        sys.rhs(t_new, &y1, mode, &mut k[5])?; // c6 = 1 in both pairs
+        stage!(6: 0 1 2 3 4 5);
+        let g_new = sys.rhs_and_guards(t_new, &y1, mode, &mut k[6])?;
         counts.rhs_evaluations += 6;
 
         let mut err = 0.0;
         for i in 0..N {
-            let e =
-                h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
-            let r = e / sk(&y, &y1, i);
+            let mut e = 0.0;
+            for (ej, kj) in tab.e.iter().zip(&k) {
+                e += ej * kj[i];
+            }
+            let r = h * e / sk(&y, &y1, i);
             err += r * r;
         }
         let err = (err / N as f64).sqrt();
@@ -412,14 +637,14 @@ where
         reject = false;
         ln_fac_old = err.max(1e-4).ln();
         for i in 0..N {
-            let ydiff = y1[i] - y[i];
-            let bspl = h * k1[i] - ydiff;
             cont[0][i] = y[i];
-            cont[1][i] = ydiff;
-            cont[2][i] = bspl;
-            cont[3][i] = ydiff - h * k7[i] - bspl;
-            cont[4][i] =
-                h * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i] + D7 * k7[i]);
+            for m in 0..4 {
+                let mut acc = 0.0;
+                for (qj, kj) in tab.q.iter().zip(&k) {
+                    acc += qj[m] * kj[i];
+                }
+                cont[m + 1][i] = h * acc;
+            }
         }
 
         // Mode switch inside the step? A guard that ends below zero, or one whose Hermite
@@ -456,7 +681,7 @@ where
                 observe(&step, mode)?;
                 t = t_new;
                 y = y1;
-                k1 = k7;
+                k[0] = k[6];
                 g_old = g_new;
                 h = h_new;
             }
@@ -478,7 +703,7 @@ where
                 mode = sys.next_mode(t, &y, mode, j)?;
                 counts.switches += 1;
                 g_old = settle(sys, t, &y, &mut mode, &mut counts)?;
-                sys.rhs(t, &y, mode, &mut k1)?;
+                sys.rhs(t, &y, mode, &mut k[0])?;
                 counts.rhs_evaluations += 1;
                 // The step that reached the switch was accurate; keep its size for the next one.
                 h = h.min(h_new);
@@ -588,55 +813,95 @@ mod tests {
         }
     }
 
+    const METHODS: [Method; 2] = [Method::Tsit5, Method::Dopri5];
+
+    #[test]
+    fn the_tableaus_satisfy_the_order_conditions() {
+        // Σb = 1, Σb c = 1/2, Σb c² = 1/3, Σb c³ = 1/4, Σb c⁴ = 1/5, Σ_j a_ij = c_i, Σe = 0, and the
+        // dense output reproduces the step end (Σ_m q_im = b_i) with y'(0) = k1 (q_i1 = δ_i1).
+        for m in METHODS {
+            let t = m.tableau();
+            let b = t.a[6];
+            for p in 0..5 {
+                let s: f64 = (0..7).map(|i| b[i] * t.c[i].powi(p)).sum();
+                assert!(
+                    (s - 1.0 / (p + 1) as f64).abs() < 1e-14,
+                    "{m:?} order {p}: {s}"
+                );
+            }
+            for (i, &bi) in b.iter().enumerate() {
+                let row: f64 = t.a[i].iter().sum();
+                assert!((row - t.c[i]).abs() < 1e-14, "{m:?} row {i}");
+                let qs: f64 = t.q[i].iter().sum();
+                assert!(
+                    (qs - bi).abs() < 1e-13,
+                    "{m:?} dense weight {i}: {qs} vs {bi}"
+                );
+                assert!(
+                    (t.q[i][0] - f64::from(u8::from(i == 0))).abs() < 1e-14,
+                    "{m:?} q{i}1"
+                );
+            }
+            assert!(t.e.iter().sum::<f64>().abs() < 1e-14, "{m:?} Σe");
+        }
+    }
+
     #[test]
     fn oscillator_error_falls_with_the_tolerance_at_fifth_order() {
         let w = 2.0 * std::f64::consts::PI;
-        let errs: Vec<f64> = [1e-6, 1e-8, 1e-10]
-            .iter()
-            .map(|&r| {
-                let y = integrate(
-                    &Oscillator(w),
-                    0.0,
-                    [1.0, 0.0],
-                    (),
-                    10.0,
-                    &tol(r, r),
-                    |_, _| Ok(()),
-                )
-                .unwrap()
-                .y;
-                ((y[0] - (w * 10.0).cos()).powi(2) + (y[1] / w + (w * 10.0).sin()).powi(2)).sqrt()
-            })
-            .collect();
-        // Global error proportional to the tolerance (tolerance proportionality of DOPRI5).
-        assert!(errs[0] < 1e-4 && errs[2] < 1e-8, "{errs:?}");
-        assert!(
-            errs[0] / errs[1] > 30.0 && errs[1] / errs[2] > 30.0,
-            "{errs:?}"
-        );
+        for method in METHODS {
+            let errs: Vec<f64> = [1e-6, 1e-8, 1e-10]
+                .iter()
+                .map(|&r| {
+                    let y = integrate(
+                        &Oscillator(w),
+                        method,
+                        0.0,
+                        [1.0, 0.0],
+                        (),
+                        10.0,
+                        &tol(r, r),
+                        |_, _| Ok(()),
+                    )
+                    .unwrap()
+                    .y;
+                    ((y[0] - (w * 10.0).cos()).powi(2) + (y[1] / w + (w * 10.0).sin()).powi(2))
+                        .sqrt()
+                })
+                .collect();
+            // Global error proportional to the tolerance (tolerance proportionality).
+            assert!(errs[0] < 1e-4 && errs[2] < 1e-8, "{method:?} {errs:?}");
+            assert!(
+                errs[0] / errs[1] > 30.0 && errs[1] / errs[2] > 30.0,
+                "{method:?} {errs:?}"
+            );
+        }
     }
 
     #[test]
     fn dense_output_is_fourth_order_between_steps() {
         let w = 2.0 * std::f64::consts::PI;
-        let mut worst: f64 = 0.0;
-        integrate(
-            &Oscillator(w),
-            0.0,
-            [1.0, 0.0],
-            (),
-            2.0,
-            &tol(1e-9, 1e-9),
-            |s, _| {
-                for k in 0..=10 {
-                    let t = s.start() + (s.end() - s.start()) * k as f64 / 10.0;
-                    worst = worst.max((s.at(t)[0] - (w * t).cos()).abs());
-                }
-                Ok(())
-            },
-        )
-        .unwrap();
-        assert!(worst < 1e-7, "{worst}");
+        for method in METHODS {
+            let mut worst: f64 = 0.0;
+            integrate(
+                &Oscillator(w),
+                method,
+                0.0,
+                [1.0, 0.0],
+                (),
+                2.0,
+                &tol(1e-9, 1e-9),
+                |s, _| {
+                    for k in 0..=10 {
+                        let t = s.start() + (s.end() - s.start()) * k as f64 / 10.0;
+                        worst = worst.max((s.at(t)[0] - (w * t).cos()).abs());
+                    }
+                    Ok(())
+                },
+            )
+            .unwrap();
+            assert!(worst < 1e-7, "{method:?} {worst}");
+        }
     }
 
     /// Falling body ÿ = −g with one guard: "above the floor" (y ≥ 0) in mode 0, "below" (−y ≥ 0)
@@ -660,28 +925,31 @@ mod tests {
 
     #[test]
     fn a_guard_crossing_is_located_on_the_dense_output() {
-        let mut switch_t = None;
-        let End { mode, counts, .. } = integrate(
-            &Falling,
-            0.0,
-            [1.0, 0.0],
-            0,
-            0.6,
-            &tol(1e-8, 1e-10),
-            |s, m| {
-                if m == 0 {
-                    switch_t = Some(s.end());
-                }
-                Ok(())
-            },
-        )
-        .unwrap();
-        assert_eq!((mode, counts.switches), (1, 1));
-        let exact = (2.0 / 9.81_f64).sqrt();
-        assert!(
-            (switch_t.unwrap() - exact).abs() < 1e-9,
-            "{switch_t:?} vs {exact}"
-        );
+        for method in METHODS {
+            let mut switch_t = None;
+            let End { mode, counts, .. } = integrate(
+                &Falling,
+                method,
+                0.0,
+                [1.0, 0.0],
+                0,
+                0.6,
+                &tol(1e-8, 1e-10),
+                |s, m| {
+                    if m == 0 {
+                        switch_t = Some(s.end());
+                    }
+                    Ok(())
+                },
+            )
+            .unwrap();
+            assert_eq!((mode, counts.switches), (1, 1));
+            let exact = (2.0 / 9.81_f64).sqrt();
+            assert!(
+                (switch_t.unwrap() - exact).abs() < 1e-9,
+                "{method:?} {switch_t:?} vs {exact}"
+            );
+        }
     }
 
     #[test]
@@ -690,9 +958,17 @@ mod tests {
             max_steps: 50,
             ..tol(1e-12, 1e-12)
         };
-        match integrate(&Oscillator(100.0), 0.0, [1.0, 0.0], (), 10.0, &t, |_, _| {
-            Ok(())
-        }) {
+        let r = integrate(
+            &Oscillator(100.0),
+            Method::default(),
+            0.0,
+            [1.0, 0.0],
+            (),
+            10.0,
+            &t,
+            |_, _| Ok(()),
+        );
+        match r {
             Err(Failure::StepBudget { t }) => assert!(t > 0.0 && t < 10.0),
             other => panic!("{:?}", other.map(|r| r.counts)),
         }
