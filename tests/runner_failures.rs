@@ -164,13 +164,8 @@ fn an_unwritable_report_folder_is_an_error_naming_it() {
         &dir,
         &["run", "study.toml", "--quiet", "--cache-dir", "cache"],
     );
-    assert_ne!(out.code, 0, "{}", out.stderr);
-    assert!(
-        out.code == 2 || out.code == 4,
-        "exit {}: {}",
-        out.code,
-        out.stderr
-    );
+    // A folder that cannot be written is a wrong output path: exit 2, like other bad input.
+    assert_eq!(out.code, 2, "{}", out.stderr);
     assert!(!out.stderr.contains("panicked"), "{}", out.stderr);
     assert!(
         out.stderr.contains("blocker") && out.stderr.contains("writing the report failed"),

@@ -180,6 +180,9 @@ fn run_loaded(study: Study, cache_args: &CacheArgs, json_out: bool) -> Result<()
     let result = run_study(&study, cache.as_ref(), &|s, d, t| bars.update(s, d, t));
     bars.finish();
     let summary = result.map_err(|e| match e {
+        // The report folder cannot be written (a file in the way, no permission): the output path
+        // the study names is wrong, like a bad input. Other report errors are internal.
+        RunError::Report(geartol::report::ReportError::Io { .. }) => CliError::bad_input(e),
         RunError::Report(_) => CliError::numerical(e),
         RunError::Analysis(ref a) => match a {
             geartol::study::analysis::AnalysisError::Setup(_) => CliError::bad_input(e),

@@ -20,8 +20,9 @@
 //!
 //! Two 7-stage FSAL pairs with order-4 dense output ([`Method`]):
 //! - **Tsitouras 5(4)** (Ch. Tsitouras, *Comput. Math. Appl.* 62 (2011) 770–775), the default: on the
-//!   gear model it needs ~10 % fewer evaluations than Dormand–Prince at the same tolerance, with the
-//!   same accuracy against a tight reference (`tests/simulate_switches.rs`, `benches/integrator.rs`);
+//!   gear model it needs 8–12 % fewer evaluations than Dormand–Prince at the same tolerance, with
+//!   errors against a tight reference within a factor 3 of Dormand–Prince's either way
+//!   (`benches/integrator.rs`);
 //! - **Dormand–Prince 5(4)** (HNW I, Table 5.2) with Shampine's continuous extension, as in Hairer's
 //!   DOPRI5 code (and the `ode_solvers` crate's `Dopri5`).
 //!
