@@ -195,6 +195,7 @@ pub fn eval(
             "failed": st.failed,
             "failures": summary.failures,
             "cache_dir": cache.dir().display().to_string(),
+            "stale_tmp_removed": cache.stale_tmp_removed(),
         });
         emit(&format!(
             "{}\n",
@@ -202,7 +203,7 @@ pub fn eval(
         ))?;
     } else if !cache_args.quiet {
         eprintln!(
-            "shard {}: {} of {} planned evaluation(s): {} computed, {} from the cache{}{}; cache {}",
+            "shard {}: {} of {} planned evaluation(s): {} computed, {} from the cache{}{}; cache {}{}",
             summary.shard,
             st.points,
             summary.planned,
@@ -221,7 +222,11 @@ pub fn eval(
             } else {
                 String::new()
             },
-            cache.dir().display()
+            cache.dir().display(),
+            match cache.stale_tmp_removed() {
+                0 => String::new(),
+                n => format!(" ({n} stale temporary file(s) removed)"),
+            }
         );
     }
     Ok(())

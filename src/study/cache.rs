@@ -11,16 +11,30 @@
 //! folder, then a rename), so an interrupted run leaves either the complete entry or none. On read, an
 //! entry whose checksum or key does not match is reported as corrupt and recomputed, never trusted.
 //!
+//! Leftovers: a writer killed between creating its temporary file (`.{hash}.{pid}.{thread}.tmp`)
+//! and the rename (SIGKILL, a Slurm time limit) leaves that file behind. Opening a cache
+//! ([`Cache::new`], [`Cache::locate`]) removes, once per process and folder, the temporary files
+//! older than [`STALE_TMP_AGE`]; younger ones are left alone because they may belong to a writer
+//! that is still running (several shards share one cache, possibly across machines whose clocks
+//! differ a little). Cleaning never fails the run: a file another process removed first, or one we
+//! may not delete, is skipped. [`Cache::stale_tmp_removed`] says how many were removed.
+//!
 //! Location: `--cache-dir DIR`, else `$GEARTOL_CACHE_DIR`, else `.geartol-cache/` in the working directory.
 
 use serde::{de::DeserializeOwned, Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::time::{Duration, SystemTime};
 
 /// Version of the entry format and of the meaning of the stored numbers. Bump it when the model's
 /// physics or the stored fields change, so old entries are not reused.
 pub const CACHE_FORMAT: u32 = 2;
+
+/// Age after which a temporary file in an entry folder is taken for the leftover of a killed writer
+/// and removed. A write takes milliseconds, so an hour leaves a wide margin for slow shared
+/// filesystems and clock differences between cluster nodes.
+pub const STALE_TMP_AGE: Duration = Duration::from_secs(3600);
 
 /// What happened on a lookup.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -35,6 +49,8 @@ pub enum Lookup<T> {
 #[derive(Debug, Clone)]
 pub struct Cache {
     dir: PathBuf,
+    /// Stale temporary files removed when this cache was opened.
+    stale_tmp_removed: usize,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -60,11 +76,28 @@ impl Cache {
             .map(Path::to_path_buf)
             .or_else(|| std::env::var_os("GEARTOL_CACHE_DIR").map(PathBuf::from))
             .unwrap_or_else(|| PathBuf::from(".geartol-cache"));
-        Self { dir }
+        Self::new(dir)
     }
 
+    /// Opens the cache folder `dir` (created on the first write). The first time a process opens a
+    /// given folder, stale temporary files are removed from its entry folders (see the module docs).
     pub fn new(dir: impl Into<PathBuf>) -> Self {
-        Self { dir: dir.into() }
+        let dir = dir.into();
+        let stale_tmp_removed = if first_open(&dir) {
+            remove_stale_tmp(&dir, SystemTime::now())
+        } else {
+            0
+        };
+        Self {
+            dir,
+            stale_tmp_removed,
+        }
+    }
+
+    /// How many stale temporary files opening this cache removed (0 if this process had already
+    /// opened the folder).
+    pub fn stale_tmp_removed(&self) -> usize {
+        self.stale_tmp_removed
     }
 
     pub fn dir(&self) -> &Path {
@@ -147,6 +180,56 @@ impl Cache {
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }
+}
+
+/// Whether this process opens the folder `dir` for the first time (and records that it has).
+fn first_open(dir: &Path) -> bool {
+    static OPENED: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::new());
+    let id = dir.canonicalize().unwrap_or_else(|_| dir.to_path_buf());
+    // A poisoned lock only means another thread panicked while pushing: the list is still usable.
+    let mut opened = OPENED.lock().unwrap_or_else(|e| e.into_inner());
+    if opened.contains(&id) {
+        return false;
+    }
+    opened.push(id);
+    true
+}
+
+/// Removes `<dir>/<hh>/.*.tmp` files last modified more than [`STALE_TMP_AGE`] before `now`;
+/// returns how many were removed. Only names and metadata are read; every error is skipped.
+fn remove_stale_tmp(dir: &Path, now: SystemTime) -> usize {
+    let Ok(folders) = std::fs::read_dir(dir) else {
+        return 0;
+    };
+    let is_entry_folder =
+        |name: &str| name.len() == 2 && name.bytes().all(|b| b.is_ascii_hexdigit());
+    let mut removed = 0;
+    for folder in folders.flatten() {
+        if !folder.file_name().to_str().is_some_and(is_entry_folder) {
+            continue;
+        }
+        let Ok(files) = std::fs::read_dir(folder.path()) else {
+            continue;
+        };
+        for file in files.flatten() {
+            let name = file.file_name();
+            if !name
+                .to_str()
+                .is_some_and(|n| n.starts_with('.') && n.ends_with(".tmp"))
+            {
+                continue;
+            }
+            // A modification time in the future (clock skew) counts as young.
+            let stale = file
+                .metadata()
+                .and_then(|m| m.modified())
+                .is_ok_and(|t| now.duration_since(t).is_ok_and(|age| age > STALE_TMP_AGE));
+            if stale && std::fs::remove_file(file.path()).is_ok() {
+                removed += 1;
+            }
+        }
+    }
+    removed
 }
 
 #[cfg(test)]
