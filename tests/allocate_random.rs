@@ -484,14 +484,23 @@ fn check(case: &Case, same_from_every_start: bool) -> Result<(), TestCaseError> 
                     .map(|j| a.constraints[j].shadow_price.unwrap() * grads[j][i])
                     .sum::<f64>();
             let tol = 1e-4 * scale;
-            if t[i] <= T_MIN * (1.0 + 1e-6) {
-                prop_assert!(r >= -tol, "p{i} at t_min with residual {r}");
-            } else if t[i] >= T_MAX * (1.0 - 1e-6) {
-                prop_assert!(r <= tol, "p{i} at t_max with residual {r}");
-            } else {
+            // r > 0 is a multiplier of t ≥ t_min, r < 0 one of t ≤ t_max. Complementarity is checked
+            // in cost units, like the constraints' below: moving t_i onto the bound its multiplier
+            // belongs to would change the cost by r (t_i − bound) to first order, which must be
+            // negligible (an interior-point iterate can stop ~1e-6 inside a bound whose multiplier
+            // is small, where a test of t_i alone would call it interior).
+            let cost_gap = 1e-9 * a.total_cost.unwrap().abs();
+            if r > tol {
                 prop_assert!(
-                    r.abs() <= tol,
-                    "p{i} interior with residual {r} (scale {scale})"
+                    r * (t[i] - T_MIN) <= cost_gap,
+                    "p{i} residual {r} (scale {scale}) but {:e} above t_min",
+                    t[i] - T_MIN
+                );
+            } else if r < -tol {
+                prop_assert!(
+                    -r * (T_MAX - t[i]) <= cost_gap,
+                    "p{i} residual {r} (scale {scale}) but {:e} below t_max",
+                    T_MAX - t[i]
                 );
             }
         }
