@@ -1,0 +1,148 @@
+//! The mesh mode of the switched integration (`simulate::switched_rk`): which piece of the mesh
+//! cycle k_m is on and which flanks are in contact, the guards that say when either changes, and
+//! the mode that follows.
+//!
+//! ```text
+//! piece guard    u_s(L) − u (double-contact piece),  1 − u (single),  u = φ/θ_m − period  [periods]
+//! contact guard  δ − b (drive flanks),  −δ − b (back flanks),  b − |δ| (separated)        [m]
+//! ```
+//!
+//! Each guard comes with its time rate (−φ̇/θ_m; δ̇ ∓ ḃ), which lets the integrator notice a guard
+//! that dips below zero and recovers within one step.
+
+use super::{Contact, GearBearing, DOF};
+use crate::model::geometry::{CentreKinematics, GeometryError};
+use crate::model::mesh_stiffness::MeshPiece;
+use crate::model::params::MeshPhase;
+
+impl Contact {
+    /// The flank contact at transmission error δ and half backlash b.
+    #[inline]
+    pub fn at(dte: f64, half_backlash: f64) -> Self {
+        if dte > half_backlash {
+            Contact::Drive
+        } else if dte < -half_backlash {
+            Contact::Back
+        } else {
+            Contact::Separated
+        }
+    }
+}
+
+/// The discrete state of the mesh: the piece of the mesh cycle (k_m is smooth on it) and the flank
+/// contact (the mesh force formula). The integrator holds it fixed within a step and switches it
+/// where a guard of [`GearBearing::mode_guards`] crosses zero (`simulate::switched_rk`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MeshMode {
+    pub piece: MeshPiece,
+    pub contact: Contact,
+}
+
+/// Guard indices of [`GearBearing::mode_guards`].
+pub const GUARD_PIECE: usize = 0;
+pub const GUARD_CONTACT: usize = 1;
+
+impl GearBearing {
+    /// The mesh mode at time t and positions q, as [`Self::mesh_state`] reads it.
+    pub fn mesh_mode(&self, t: f64, q: &[f64; DOF]) -> Result<MeshMode, GeometryError> {
+        let kin = CentreKinematics::new(&self.pair, q[0], q[1], q[3], q[4])?;
+        let (dte, b, _) = self.dte_and_backlash(q, &kin, self.static_te(t));
+        Ok(MeshMode {
+            piece: self
+                .mesh
+                .piece_at(self.mesh_phase(t, q[2]), kin.centre_distance_m),
+            contact: Contact::at(dte, b),
+        })
+    }
+
+    /// Guards of `mode` at (t, q, v) with their time rates, each value ≥ 0 while the mode holds:
+    /// [`GUARD_PIECE`] the distance to the end of the mesh piece [mesh periods], [`GUARD_CONTACT`] the
+    /// distance to the contact switch (δ − b on the drive flanks, −δ − b on the back flanks,
+    /// b − |δ| when separated) [m].
+    #[inline]
+    pub fn mode_guards(
+        &self,
+        t: f64,
+        q: &[f64; DOF],
+        v: &[f64; DOF],
+        mode: MeshMode,
+    ) -> Result<[(f64, f64); 2], GeometryError> {
+        self.mode_guards_with(t, q, v, mode, self.static_te(t))
+    }
+
+    /// As [`Self::mode_guards`], with the static TE (e, ė) at t given.
+    #[inline]
+    pub fn mode_guards_with(
+        &self,
+        t: f64,
+        q: &[f64; DOF],
+        v: &[f64; DOF],
+        mode: MeshMode,
+        te: (f64, f64),
+    ) -> Result<[(f64, f64); 2], GeometryError> {
+        let tr = self.transmission(q, v, te)?;
+        let rates = (tr.dte_dot, tr.b_dot);
+        Ok(self.guards_of(t, q, v, mode, &tr.kin, (tr.dte, tr.half_backlash), rates))
+    }
+
+    /// The guards from the transmission quantities (δ, b) and their rates at (t, q, v).
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    pub(super) fn guards_of(
+        &self,
+        t: f64,
+        q: &[f64; DOF],
+        v: &[f64; DOF],
+        mode: MeshMode,
+        kin: &CentreKinematics,
+        (d, b): (f64, f64),
+        (dd, db): (f64, f64),
+    ) -> [(f64, f64); 2] {
+        let phase = self.mesh_phase(t, q[2]);
+        let piece = self
+            .mesh
+            .piece_guard(mode.piece, phase, kin.centre_distance_m);
+        // The phase advances at ω_p (+ ϑ̇_p): the piece guard falls at that rate in periods.
+        let phase_rate = match self.params.mesh_phase {
+            MeshPhase::Actual => self.omega_p + v[2],
+            MeshPhase::Nominal => self.omega_p,
+        };
+        let piece_rate = -phase_rate / self.pair.mesh_angle();
+        let contact = match mode.contact {
+            Contact::Drive => (d - b, dd - db),
+            Contact::Back => (-d - b, -dd - db),
+            Contact::Separated if d >= 0.0 => (b - d, db - dd),
+            Contact::Separated => (b + d, db + dd),
+        };
+        [(piece, piece_rate), contact]
+    }
+
+    /// The mode after guard `which` of `mode` crossed zero at (t, q).
+    pub fn next_mode(
+        &self,
+        t: f64,
+        q: &[f64; DOF],
+        mode: MeshMode,
+        which: usize,
+    ) -> Result<MeshMode, GeometryError> {
+        Ok(if which == GUARD_PIECE {
+            MeshMode {
+                piece: mode.piece.next(),
+                ..mode
+            }
+        } else {
+            let contact = match mode.contact {
+                Contact::Drive | Contact::Back => Contact::Separated,
+                Contact::Separated => {
+                    let kin = CentreKinematics::new(&self.pair, q[0], q[1], q[3], q[4])?;
+                    if self.dte_and_backlash(q, &kin, self.static_te(t)).0 > 0.0 {
+                        Contact::Drive
+                    } else {
+                        Contact::Back
+                    }
+                }
+            };
+            MeshMode { contact, ..mode }
+        })
+    }
+}
