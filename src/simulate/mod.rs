@@ -198,8 +198,8 @@ pub fn tolerances(model: &GearBearing, settings: &SimSettings) -> Tolerances<{ 2
     }
 }
 
-/// The model as a switched system for [`switched_rk`]: state [q; v] in SI units (relative angles), mode =
-/// mesh mode, guards [`crate::model::dynamics::GUARD_PIECE`] and `GUARD_CONTACT`.
+/// The model as a switched system for [`switched_rk`]: state [q; v] in SI units (relative angles),
+/// mode = mesh mode, guards [`crate::model::dynamics::GUARD_PIECE`] and `GUARD_CONTACT`.
 pub struct GearSystem<'a> {
     model: &'a GearBearing,
     /// The last instant's time-only excitations (two stages and the guards share t + h).
@@ -224,9 +224,11 @@ impl<'a> GearSystem<'a> {
         self.excitation.set((t, ex));
         ex
     }
+
     fn positions(y: &[f64; 2 * DOF]) -> &[f64; DOF] {
         y[..DOF].try_into().expect("6 positions")
     }
+
     fn failed(t: f64, e: impl std::fmt::Display) -> SimError {
         SimError::Diverged {
             t_s: t,
