@@ -475,14 +475,7 @@ impl GearBearing {
         ex: &Excitation,
         dy: &mut [f64; 2 * DOF],
     ) -> Result<(), GeometryError> {
-        let q: &[f64; DOF] = y[..DOF].try_into().expect("6 positions");
-        let v: &[f64; DOF] = y[DOF..].try_into().expect("6 velocities");
-        let (f, _) = self.generalized_force_with(t, q, v, false, mode, ex)?;
-        for i in 0..DOF {
-            dy[i] = v[i];
-            dy[DOF + i] = f[i] * self.inv_mass[i];
-        }
-        Ok(())
+        self.derivative(t, y, mode, ex, dy).map(|_| ())
     }
 
     /// As [`Self::rhs_with`] with the mesh mode held at `mode`, also returning the guards of `mode` at
@@ -496,13 +489,8 @@ impl GearBearing {
         ex: &Excitation,
         dy: &mut [f64; 2 * DOF],
     ) -> Result<[(f64, f64); 2], GeometryError> {
-        let q: &[f64; DOF] = y[..DOF].try_into().expect("6 positions");
-        let v: &[f64; DOF] = y[DOF..].try_into().expect("6 velocities");
-        let (f, ms) = self.generalized_force_with(t, q, v, false, Some(mode), ex)?;
-        for i in 0..DOF {
-            dy[i] = v[i];
-            dy[DOF + i] = f[i] * self.inv_mass[i];
-        }
+        let ms = self.derivative(t, y, Some(mode), ex, dy)?;
+        let (q, v) = split_state(y);
         Ok(self.guards_of(
             t,
             q,
@@ -514,10 +502,39 @@ impl GearBearing {
         ))
     }
 
+    /// dy = [v; M⁻¹ F] at (t, y), returning the mesh state it used.
+    #[inline(always)]
+    fn derivative(
+        &self,
+        t: f64,
+        y: &[f64; 2 * DOF],
+        mode: Option<MeshMode>,
+        ex: &Excitation,
+        dy: &mut [f64; 2 * DOF],
+    ) -> Result<MeshState, GeometryError> {
+        let (q, v) = split_state(y);
+        let (f, ms) = self.generalized_force_with(t, q, v, false, mode, ex)?;
+        for i in 0..DOF {
+            dy[i] = v[i];
+            dy[DOF + i] = f[i] * self.inv_mass[i];
+        }
+        Ok(ms)
+    }
+
     /// The period-mean mesh stiffness at the nominal centre distance [N/m].
     pub fn mean_mesh_stiffness(&self, centre_distance_m: f64) -> f64 {
         self.mesh.mean_stiffness(centre_distance_m)
     }
+}
+
+/// Positions q and velocities v of the state y = [q; v].
+#[inline(always)]
+pub fn split_state(y: &[f64; 2 * DOF]) -> (&[f64; DOF], &[f64; DOF]) {
+    let (q, v) = y.split_at(DOF);
+    (
+        q.try_into().expect("6 positions"),
+        v.try_into().expect("6 velocities"),
+    )
 }
 
 /// Builds the mesh stiffness model selected by `mesh_stiffness`.

@@ -500,12 +500,31 @@ impl MeshStiffness {
     /// has one endless piece).
     #[inline]
     pub fn piece_at(&self, phase_rad: f64, centre_distance_m: f64) -> MeshPiece {
-        let (period, multi_pair) = match self {
-            Self::PotentialEnergy(t) => t.piece_at(phase_rad, centre_distance_m),
-            Self::SquareWave(s) => s.piece_at(phase_rad, centre_distance_m),
-            Self::Constant(_) => (0.0, false),
-        };
-        MeshPiece { period, multi_pair }
+        match self.piece_split(centre_distance_m) {
+            Some((inv_theta_m, u_s)) => {
+                let x = phase_rad * inv_theta_m;
+                let period = x.floor();
+                MeshPiece {
+                    period,
+                    multi_pair: x - period < u_s,
+                }
+            }
+            None => MeshPiece {
+                period: 0.0,
+                multi_pair: false,
+            },
+        }
+    }
+
+    /// 1/θ_m and the share u_s of the period with n + 1 pairs, where the stiffness jumps; `None`
+    /// for the constant model.
+    #[inline]
+    fn piece_split(&self, centre_distance_m: f64) -> Option<(f64, f64)> {
+        match self {
+            Self::PotentialEnergy(t) => Some(t.piece_split(centre_distance_m)),
+            Self::SquareWave(s) => Some(s.piece_split(centre_distance_m)),
+            Self::Constant(_) => None,
+        }
     }
 
     /// k_m [N/m] on `piece`, continued smoothly past its ends: equal to [`Self::stiffness`] wherever
@@ -525,14 +544,14 @@ impl MeshStiffness {
     /// constant model).
     #[inline]
     pub fn piece_guard(&self, piece: MeshPiece, phase_rad: f64, centre_distance_m: f64) -> f64 {
-        match self {
-            Self::PotentialEnergy(t) => {
-                t.piece_guard(piece.period, piece.multi_pair, phase_rad, centre_distance_m)
-            }
-            Self::SquareWave(s) => {
-                s.piece_guard(piece.period, piece.multi_pair, phase_rad, centre_distance_m)
-            }
-            Self::Constant(_) => f64::INFINITY,
+        let Some((inv_theta_m, u_s)) = self.piece_split(centre_distance_m) else {
+            return f64::INFINITY;
+        };
+        let u = phase_rad * inv_theta_m - piece.period;
+        if piece.multi_pair {
+            u_s - u
+        } else {
+            1.0 - u
         }
     }
 

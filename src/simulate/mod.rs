@@ -20,7 +20,7 @@ pub mod metrics;
 pub mod series;
 pub mod switched_rk;
 
-use crate::model::dynamics::{Excitation, GearBearing, MeshMode, DOF};
+use crate::model::dynamics::{split_state, Excitation, GearBearing, MeshMode, DOF};
 use crate::model::statics::{equilibrium, Equilibrium, StaticsError};
 use metrics::Metrics;
 use serde::{Deserialize, Serialize};
@@ -189,11 +189,10 @@ fn scales(model: &GearBearing, velocity_ref_rad_s: f64) -> [f64; 2 * DOF] {
 /// The integrator tolerances of `settings` for `model`: per-component absolute tolerances from the
 /// scales of the error norm, and the largest step as a fraction of the mesh period.
 pub fn tolerances(model: &GearBearing, settings: &SimSettings) -> Tolerances<{ 2 * DOF }> {
-    let mesh_period = std::f64::consts::TAU / model.omega_p / model.pair.z_p.round();
     Tolerances {
         rtol: settings.rtol,
         atol: scales(model, settings.velocity_ref_rad_s).map(|s| settings.atol / s),
-        h_max: settings.max_step_mesh_periods * mesh_period,
+        h_max: settings.max_step_mesh_periods * mesh_period_s(model),
         max_steps: settings.max_steps,
     }
 }
@@ -223,10 +222,6 @@ impl<'a> GearSystem<'a> {
         let ex = self.model.excitation(t);
         self.excitation.set((t, ex));
         ex
-    }
-
-    fn positions(y: &[f64; 2 * DOF]) -> &[f64; DOF] {
-        y[..DOF].try_into().expect("6 positions")
     }
 
     fn failed(t: f64, e: impl std::fmt::Display) -> SimError {
@@ -261,9 +256,9 @@ impl SwitchedSystem<{ 2 * DOF }, 2> for GearSystem<'_> {
         y: &[f64; 2 * DOF],
         mode: MeshMode,
     ) -> Result<[(f64, f64); 2], SimError> {
-        let v: &[f64; DOF] = y[DOF..].try_into().expect("6 velocities");
+        let (q, v) = split_state(y);
         self.model
-            .mode_guards_with(t, Self::positions(y), v, mode, self.excitation(t).te)
+            .mode_guards(t, q, v, mode, self.excitation(t).te)
             .map_err(|e| Self::failed(t, e))
     }
 
@@ -288,9 +283,14 @@ impl SwitchedSystem<{ 2 * DOF }, 2> for GearSystem<'_> {
         which: usize,
     ) -> Result<MeshMode, SimError> {
         self.model
-            .next_mode(t, Self::positions(y), mode, which)
+            .next_mode(t, split_state(y).0, mode, which)
             .map_err(|e| Self::failed(t, e))
     }
+}
+
+/// Pinion revolution over z_p [s].
+fn mesh_period_s(model: &GearBearing) -> f64 {
+    std::f64::consts::TAU / model.omega_p / model.pair.z_p.round()
 }
 
 fn gcd(a: u64, b: u64) -> u64 {
@@ -308,7 +308,7 @@ pub fn simulate(model: &GearBearing, settings: &SimSettings) -> Result<Response,
     let zp = model.pair.z_p.round() as u64;
     let zg = model.pair.z_g.round() as u64;
     let rev_p = std::f64::consts::TAU / model.omega_p;
-    let mesh_period = rev_p / zp as f64;
+    let mesh_period = mesh_period_s(model);
     let both_whole = rev_p * (zg / gcd(zp, zg)) as f64;
     let dt = mesh_period / settings.samples_per_mesh_period as f64;
     let n_transient = (settings.transient_s / dt).ceil() as usize;

@@ -55,24 +55,12 @@ impl GearBearing {
         })
     }
 
-    /// Guards of `mode` at (t, q, v) with their time rates, each value ≥ 0 while the mode holds:
+    /// Guards of `mode` at (t, q, v), with the static TE (e, ė) at t given, and their time rates, each value ≥ 0 while the mode holds:
     /// [`GUARD_PIECE`] the distance to the end of the mesh piece [mesh periods], [`GUARD_CONTACT`] the
     /// distance to the contact switch (δ − b on the drive flanks, −δ − b on the back flanks,
     /// b − |δ| when separated) [m].
     #[inline]
     pub fn mode_guards(
-        &self,
-        t: f64,
-        q: &[f64; DOF],
-        v: &[f64; DOF],
-        mode: MeshMode,
-    ) -> Result<[(f64, f64); 2], GeometryError> {
-        self.mode_guards_with(t, q, v, mode, self.static_te(t))
-    }
-
-    /// As [`Self::mode_guards`], with the static TE (e, ė) at t given.
-    #[inline]
-    pub fn mode_guards_with(
         &self,
         t: f64,
         q: &[f64; DOF],

@@ -120,32 +120,13 @@ impl SquareWave {
         self.mean_n_per_m * factor
     }
 
-    /// Period index and piece (double contact?) at (φ, L), consistent with [`Self::stiffness`].
+    /// 1/θ_m and ε(L) − 1: where the double-contact piece ends, in mesh periods.
     #[inline]
-    pub fn piece_at(&self, phase_rad: f64, centre_distance_m: f64) -> (f64, bool) {
-        let x = phase_rad * self.inv_theta_m;
-        let period = x.floor();
+    pub(crate) fn piece_split(&self, centre_distance_m: f64) -> (f64, f64) {
         (
-            period,
-            x - period < self.contact_ratio(centre_distance_m) - 1.0,
+            self.inv_theta_m,
+            self.contact_ratio(centre_distance_m) - 1.0,
         )
-    }
-
-    /// Distance (in mesh periods) to the end of the piece: ≥ 0 while it holds.
-    #[inline]
-    pub fn piece_guard(
-        &self,
-        period: f64,
-        multi_pair: bool,
-        phase_rad: f64,
-        centre_distance_m: f64,
-    ) -> f64 {
-        let u = phase_rad * self.inv_theta_m - period;
-        if multi_pair {
-            self.contact_ratio(centre_distance_m) - 1.0 - u
-        } else {
-            1.0 - u
-        }
     }
 
     /// Pairs in contact: 2 for the first (ε − 1) of the period, 1 otherwise.

@@ -275,29 +275,11 @@ impl MeshStiffnessTable {
         c[q] + w * (c[q + 1] + w * c[q + 2])
     }
 
-    /// Period index and piece at (φ, L), consistent with [`Self::stiffness`].
+    /// 1/θ_m and u_s = ε(L) − n: where the (n+1)-pair piece ends, in mesh periods, as the lookup
+    /// splits the period.
     #[inline]
-    pub fn piece_at(&self, phase_rad: f64, centre_distance_m: f64) -> (f64, bool) {
-        let x = phase_rad * self.inv_theta_m;
-        let period = x.floor();
-        (period, x - period < self.switch_fraction(centre_distance_m))
-    }
-
-    /// How far (in mesh periods) the phase is from the end of the piece: ≥ 0 while the piece holds.
-    #[inline]
-    pub fn piece_guard(
-        &self,
-        period: f64,
-        multi_pair: bool,
-        phase_rad: f64,
-        centre_distance_m: f64,
-    ) -> f64 {
-        let u = phase_rad * self.inv_theta_m - period;
-        if multi_pair {
-            self.switch_fraction(centre_distance_m) - u
-        } else {
-            1.0 - u
-        }
+    pub(crate) fn piece_split(&self, centre_distance_m: f64) -> (f64, f64) {
+        (self.inv_theta_m, self.switch_fraction(centre_distance_m))
     }
 
     /// Cell index i ∈ [0, n_l − 2] and coordinate w ∈ [0, 1] of the clamped L (NaN → cell 0).
