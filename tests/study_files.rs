@@ -248,3 +248,44 @@ fn a_valid_study_writes_results_figures_and_report() {
         assert_eq!(batch["computed"], 0, "rerun recomputed: {ev}");
     }
 }
+
+/// A job past the size cap is refused before anything is computed unless `--yes` is given; the
+/// estimate is printed even with `--quiet`.
+#[test]
+fn a_huge_job_needs_yes_and_computes_nothing_without_it() {
+    let dir = temp_dir("huge");
+    let six: String = [
+        "pinion_mass_kg",
+        "gear_mass_kg",
+        "half_backlash_um",
+        "face_width_mm",
+        "pinion_bearing_clearance_um",
+        "gear_bearing_clearance_um",
+    ]
+    .iter()
+    .map(|k| format!("[[uncertain]]\nparameter = \"{k}\"\ndeviation_rates = [0.01]\n"))
+    .collect();
+    let text = GOOD.replace(
+        "[[uncertain]]\nparameter = \"half_backlash_um\"\ndeviation_rates = [0.1, 0.2]\n",
+        &format!("{six}[surrogate]\norder = 6\n"),
+    );
+    std::fs::write(dir.join("huge.toml"), &text).unwrap();
+    let (code, _, err) = geartol(&dir, &["check", "huge.toml"]);
+    assert_eq!(code, 0, "{err}");
+    // The nominal, 8^6 collocation nodes (order + 2 per parameter), 2^6 validation corners and 50
+    // random validation points.
+    let n = 1 + 8usize.pow(6) + 2usize.pow(6) + 50;
+    assert!(
+        err.contains(&format!("{n} true-model evaluations")),
+        "{err}"
+    );
+    let (code, _, err) = geartol(&dir, &["run", "huge.toml", "--quiet"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains(&format!("job: {n} planned true-model evaluations")),
+        "{err}"
+    );
+    assert!(err.contains("rerun with --yes"), "{err}");
+    assert!(!dir.join("reports").exists());
+    assert!(!dir.join(".geartol-cache").exists(), "nothing is cached");
+}

@@ -133,6 +133,8 @@ pub enum Command {
         file: std::path::PathBuf,
         #[command(flatten)]
         cache: study_cmds::CacheArgs,
+        #[command(flatten)]
+        job: study_cmds::JobArgs,
         /// Print a JSON summary on stdout.
         #[arg(long)]
         json: bool,
@@ -185,7 +187,12 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
             csv,
         }) => model_cmds::simulate(&model, rpm, json, csv.as_deref()),
         Some(Command::Check { file }) => study_cmds::check(&file),
-        Some(Command::Run { file, cache, json }) => study_cmds::run(&file, &cache, json),
+        Some(Command::Run {
+            file,
+            cache,
+            job,
+            json,
+        }) => study_cmds::run(&file, &cache, &job, json),
         Some(Command::Plan {
             file,
             shards,

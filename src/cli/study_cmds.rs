@@ -2,6 +2,8 @@
 
 use super::CliError;
 use geartol::study::cache::Cache;
+use geartol::study::job::{estimate, JobSize};
+use geartol::study::limits::NOTICE_WALL_S;
 use geartol::study::run::{run_study, RunError};
 use geartol::study::Study;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -17,9 +19,18 @@ pub struct CacheArgs {
     /// Cache folder (default: $GEARTOL_CACHE_DIR, else .geartol-cache).
     #[arg(long, value_name = "DIR")]
     pub cache_dir: Option<PathBuf>,
-    /// No progress bars.
+    /// No progress bars or notes (a long job's estimate is still printed).
     #[arg(long)]
     pub quiet: bool,
+}
+
+/// Confirmation of a large job.
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct JobArgs {
+    /// Run a job past the size caps (more than 100,000 evaluations to compute, or an estimated
+    /// 8 hours); without it such a job is refused before anything is computed.
+    #[arg(long)]
+    pub yes: bool,
 }
 
 impl CacheArgs {
@@ -34,15 +45,42 @@ pub fn load(path: &Path) -> Result<Study, CliError> {
 
 pub fn check(path: &Path) -> Result<(), CliError> {
     let s = load(path)?;
+    let size = JobSize::of(&s).map_err(CliError::bad_input)?;
     eprintln!(
-        "{}: ok — study '{}', {} uncertain parameter(s), {} speed(s), report folder {}",
+        "{}: ok — study '{}', {} uncertain parameter(s), {} speed(s), report folder {}; at most {} true-model evaluations ({} planned, at most {} for verification)",
         path.display(),
         s.name,
         s.uncertain.len(),
         s.speeds_rpm.len(),
-        s.output_dir.display()
+        s.output_dir.display(),
+        size.total(),
+        size.planned(),
+        size.verification_max()
     );
     Ok(())
+}
+
+/// Before computing: estimates the job (evaluations, measured time) and prints it on stderr — also
+/// with `--quiet` when it is long ([`NOTICE_WALL_S`]) — and refuses a job past the caps of
+/// `Estimate::needs_confirmation` unless `yes` (exit 2).
+pub fn announce_job(
+    study: &Study,
+    cache: Option<&Cache>,
+    quiet: bool,
+    yes: bool,
+) -> Result<(), CliError> {
+    let est = estimate(study, cache).map_err(CliError::numerical)?;
+    let confirm = est.needs_confirmation();
+    if !quiet || est.expected_wall_s > NOTICE_WALL_S || confirm.is_some() {
+        eprintln!("{}", est.summary());
+    }
+    match confirm {
+        Some(why) if !yes => Err(CliError::bad_input(format!(
+            "{}: this job is large ({why}); rerun with --yes to run it, or shrink the study (fewer parameters, a lower surrogate.order, fewer verification_points)",
+            study.source_path.display()
+        ))),
+        _ => Ok(()),
+    }
 }
 
 /// A progress reporter: one bar per stage, on stderr.
@@ -104,11 +142,16 @@ pub const DEFAULT_STUDY: &str = include_str!("../../studies/default.toml");
 pub fn run_default(cache_args: &CacheArgs, json_out: bool) -> Result<(), CliError> {
     let study = Study::from_text(Path::new("studies/default.toml (embedded)"), DEFAULT_STUDY)
         .map_err(CliError::bad_input)?;
-    run_loaded(study, cache_args, json_out)
+    run_loaded(study, cache_args, &JobArgs::default(), json_out)
 }
 
-pub fn run(path: &Path, cache_args: &CacheArgs, json_out: bool) -> Result<(), CliError> {
-    run_loaded(load(path)?, cache_args, json_out)
+pub fn run(
+    path: &Path,
+    cache_args: &CacheArgs,
+    job: &JobArgs,
+    json_out: bool,
+) -> Result<(), CliError> {
+    run_loaded(load(path)?, cache_args, job, json_out)
 }
 
 /// Prints the allocation table (stdout).
@@ -174,8 +217,14 @@ fn print_allocation(o: &geartol::study::allocation_run::AllocationOutcome) {
     );
 }
 
-fn run_loaded(study: Study, cache_args: &CacheArgs, json_out: bool) -> Result<(), CliError> {
+fn run_loaded(
+    study: Study,
+    cache_args: &CacheArgs,
+    job: &JobArgs,
+    json_out: bool,
+) -> Result<(), CliError> {
     let cache = cache_args.cache();
+    announce_job(&study, cache.as_ref(), cache_args.quiet, job.yes)?;
     let bars = Bars::new(cache_args.quiet);
     let result = run_study(&study, cache.as_ref(), &|s, d, t| bars.update(s, d, t));
     bars.finish();

@@ -160,6 +160,14 @@ pub enum ParamError {
         value: String,
         allowed: &'static str,
     },
+    #[error(
+        "'{key}' is a model switch: give one of {allowed} as text, e.g. {key} = \"{example}\""
+    )]
+    SwitchNeedsText {
+        key: String,
+        allowed: &'static str,
+        example: String,
+    },
     #[error("bad --set argument '{0}': expected KEY=VALUE")]
     BadAssignment(String),
     #[error("{0}")]
@@ -314,6 +322,19 @@ impl ModelParams {
 
     /// Sets a numeric parameter by key (value in the key's unit), checking its range.
     pub fn set(&mut self, key: &str, value: f64) -> Result<(), ParamError> {
+        if let Some(sw) = SWITCHES.iter().find(|s| s.key == key) {
+            return Err(ParamError::SwitchNeedsText {
+                key: key.to_string(),
+                allowed: sw.allowed,
+                example: sw
+                    .allowed
+                    .split('|')
+                    .next()
+                    .unwrap_or("")
+                    .trim()
+                    .to_string(),
+            });
+        }
         let spec = ParamSpec::find(key)?;
         spec.check(value)?;
         (spec.set)(self, value * spec.scale);
@@ -395,9 +416,13 @@ impl ParamSpec {
                 .iter()
                 .map(|p| p.key)
                 .chain(SWITCHES.iter().map(|s| s.key))
-                .min_by_key(|k| edit_distance(k, key))
-                .map(|k| format!(" (did you mean '{k}'?)"))
-                .unwrap_or_default();
+                .map(|k| (edit_distance(k, key), k))
+                .min()
+                // Suggest only a key within a third of its length of edits (a typo), never an
+                // unrelated one; the list of keys is in `geartol presets`.
+                .filter(|&(d, k)| d > 0 && d <= (k.chars().count() / 3).max(2))
+                .map(|(_, k)| format!(" (did you mean '{k}'?)"))
+                .unwrap_or_else(|| " (see `geartol presets` for every key)".to_string());
             ParamError::UnknownKey {
                 key: key.to_string(),
                 hint,

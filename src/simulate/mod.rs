@@ -301,18 +301,47 @@ fn gcd(a: u64, b: u64) -> u64 {
     }
 }
 
+/// The time grid of one simulation: the sample step, the discarded transient and the steady window.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sampling {
+    /// Sample step Δt = T_mesh / `samples_per_mesh_period` [s].
+    pub dt: f64,
+    /// Samples of the transient (`transient_s` rounded up to a whole sample).
+    pub n_transient: usize,
+    /// Samples of the steady window (`window_revolutions` × T_p · z_g / gcd(z_p, z_g) / Δt).
+    pub n_window: usize,
+}
+
+impl Sampling {
+    /// The grid of `model` under `settings` (see the module docs).
+    pub fn of(model: &GearBearing, settings: &SimSettings) -> Self {
+        let zp = model.pair.z_p.round() as u64;
+        let zg = model.pair.z_g.round() as u64;
+        let rev_p = std::f64::consts::TAU / model.omega_p;
+        let both_whole = rev_p * (zg / gcd(zp, zg).max(1)) as f64;
+        let dt = mesh_period_s(model) / settings.samples_per_mesh_period as f64;
+        Self {
+            dt,
+            n_transient: (settings.transient_s / dt).ceil() as usize,
+            n_window: (settings.window_revolutions as f64 * both_whole / dt).round() as usize,
+        }
+    }
+
+    /// Simulated time, transient and window [s].
+    pub fn simulated_s(&self) -> f64 {
+        (self.n_transient + self.n_window) as f64 * self.dt
+    }
+}
+
 /// Simulates `model` from its static equilibrium and returns the steady-window response.
 pub fn simulate(model: &GearBearing, settings: &SimSettings) -> Result<Response, SimError> {
     settings.validate()?;
     let eq = equilibrium(model)?;
-    let zp = model.pair.z_p.round() as u64;
-    let zg = model.pair.z_g.round() as u64;
-    let rev_p = std::f64::consts::TAU / model.omega_p;
-    let mesh_period = mesh_period_s(model);
-    let both_whole = rev_p * (zg / gcd(zp, zg)) as f64;
-    let dt = mesh_period / settings.samples_per_mesh_period as f64;
-    let n_transient = (settings.transient_s / dt).ceil() as usize;
-    let n_window = (settings.window_revolutions as f64 * both_whole / dt).round() as usize;
+    let Sampling {
+        dt,
+        n_transient,
+        n_window,
+    } = Sampling::of(model, settings);
     let t0 = n_transient as f64 * dt;
     let t_end = (n_transient + n_window) as f64 * dt;
 

@@ -6,6 +6,7 @@
 //! speed, whose interval bound over the tolerance box must stay on the right side of a limit. One
 //! `[[allocation.constraints]]` entry with several speeds becomes one constraint per speed.
 
+use super::limits::{self, at_most, first_repeat, text_at_most};
 use super::schema::{AllocationSpec, Source, StudyError};
 use crate::allocate::{
     BoundSide, Catalogue, Constraint, CostModel, ParameterSpec, Problem, ProblemSpec,
@@ -98,6 +99,24 @@ pub fn validate_allocation(
             "give at least one toleranced parameter",
         ));
     }
+    at_most(
+        src,
+        &spec.tolerances[0].parameter.span(),
+        "allocation.tolerances",
+        "toleranced parameters",
+        spec.tolerances.len() as u128,
+        limits::MAX_TOLERANCES as u128,
+    )?;
+    if let Some(c) = spec.constraints.first() {
+        at_most(
+            src,
+            &c.output.span(),
+            "allocation.constraints",
+            "constraints",
+            spec.constraints.len() as u128,
+            limits::MAX_CONSTRAINTS as u128,
+        )?;
+    }
     let mut tolerances: Vec<Toleranced> = Vec::new();
     let mut pspecs = Vec::new();
     for (i, t) in spec.tolerances.iter().enumerate() {
@@ -124,6 +143,16 @@ pub fn validate_allocation(
                         "a continuous tolerance needs t_min and t_max",
                     ));
                 };
+                if let crate::allocate::CostModel::Tabulated { half_width, .. } = cost.get_ref() {
+                    at_most(
+                        src,
+                        &cost.span(),
+                        &here("cost.half_width"),
+                        "rows in the cost table",
+                        half_width.len() as u128,
+                        limits::MAX_COST_TABLE_ROWS as u128,
+                    )?;
+                }
                 let (a, b) = (*tmin.get_ref(), *tmax.get_ref());
                 if !(a.is_finite() && b.is_finite() && a > 0.0 && a < b) {
                     return Err(src.error_at(
@@ -156,6 +185,14 @@ pub fn validate_allocation(
                         "t_min/t_max do not apply to a catalogue",
                     ));
                 }
+                at_most(
+                    src,
+                    &cat.span(),
+                    &here("catalogue.grades"),
+                    "grades",
+                    cat.get_ref().grades.len() as u128,
+                    limits::MAX_GRADES as u128,
+                )?;
                 cat.get_ref()
                     .validate(&here("catalogue"))
                     .map_err(|e| src.error_at(&cat.span(), &here("catalogue"), e))?;
@@ -219,6 +256,24 @@ pub fn validate_allocation(
     for (i, c) in spec.constraints.iter().enumerate() {
         let here = |k: &str| format!("allocation.constraints[{i}].{k}");
         let output = c.output.get_ref();
+        if let Some(n) = &c.name {
+            text_at_most(
+                src,
+                &c.output.span(),
+                &here("name"),
+                n,
+                limits::MAX_NAME_CHARS,
+            )?;
+        }
+        if let Some(r) = &c.reason {
+            text_at_most(
+                src,
+                &c.output.span(),
+                &here("reason"),
+                r,
+                limits::MAX_TEXT_CHARS,
+            )?;
+        }
         let unit = output_unit(output).ok_or_else(|| {
             src.error_at(
                 &c.output.span(),
@@ -259,6 +314,21 @@ pub fn validate_allocation(
         } else {
             match &c.speeds_rpm {
                 Some(sp) => {
+                    at_most(
+                        src,
+                        &sp.span(),
+                        &here("speeds_rpm"),
+                        "speeds",
+                        sp.get_ref().len() as u128,
+                        speeds.len() as u128,
+                    )?;
+                    if let Some(dup) = first_repeat(sp.get_ref()) {
+                        return Err(src.error_at(
+                            &sp.span(),
+                            &here("speeds_rpm"),
+                            format!("{dup} rpm is listed twice"),
+                        ));
+                    }
                     for v in sp.get_ref() {
                         if !speeds.contains(v) {
                             return Err(src.error_at(
@@ -343,6 +413,14 @@ pub fn validate_allocation(
                 ));
             }
             let n = *p.points.get_ref();
+            at_most(
+                src,
+                &p.points.span(),
+                "allocation.pareto.points",
+                "Pareto points",
+                n as u128,
+                limits::MAX_PARETO_POINTS as u128,
+            )?;
             if n < 3 || !p.from.is_finite() || !p.to.is_finite() || p.from == p.to {
                 return Err(src.error_at(&p.points.span(), "allocation.pareto", format!("need from ≠ to (finite) and points ≥ 3, got from = {}, to = {}, points = {n}", p.from, p.to)));
             }
@@ -354,6 +432,14 @@ pub fn validate_allocation(
         None => None,
     };
     let vp = *spec.verification_points.get_ref();
+    at_most(
+        src,
+        &spec.verification_points.span(),
+        "allocation.verification_points",
+        "verification points per speed and round",
+        vp as u128,
+        limits::MAX_VERIFICATION_POINTS as u128,
+    )?;
     if vp < 10 {
         return Err(src.error_at(
             &spec.verification_points.span(),

@@ -43,7 +43,8 @@ pub struct SpeedSurrogate {
 }
 
 /// The speeds that need a simulation and the outputs each one carries.
-fn speed_outputs(study: &Study, alloc: &AllocationStudy) -> Vec<(f64, Vec<String>)> {
+/// The speeds that carry a constraint, each with its distinct outputs (frequencies at the first speed).
+pub(crate) fn speed_outputs(study: &Study, alloc: &AllocationStudy) -> Vec<(f64, Vec<String>)> {
     let mut out: Vec<(f64, Vec<String>)> = Vec::new();
     for &s in &study.speeds_rpm {
         let mut names: Vec<String> = Vec::new();

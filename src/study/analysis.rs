@@ -182,6 +182,60 @@ fn output_vector(study: &Study, rec: &PointRecord, point: &str) -> Result<Vec<f6
 }
 
 /// The validation points at the widest box (physical), deterministic.
+/// Points per parameter of the validation grid for 2 ≤ m ≤ 3 parameters.
+const VALIDATION_GRID: usize = 5;
+
+/// How many validation points [`validation_points`] makes for `m` parameters.
+pub fn validation_point_count(study: &Study, m: usize) -> u128 {
+    let random = study.random_points as u128;
+    match m {
+        0 => 0,
+        1 => study.brute_force_points as u128,
+        2 | 3 => (VALIDATION_GRID as u128).pow(m as u32) + random,
+        _ => (1u128 << m.min(100)) + random,
+    }
+}
+
+/// How many points the surrogate design of [`surrogate_design`] has for `m` parameters; `Err` for a
+/// basis over the term limit or a collocation fit on a total-degree basis.
+pub fn design_point_count(study: &Study, m: usize) -> Result<u128, String> {
+    let order = study.order as usize;
+    let kind = basis_kind(study);
+    let terms = crate::interval::basis::term_count(kind, m, order);
+    if terms > crate::interval::basis::MAX_TERMS as u128 {
+        return Err(format!(
+            "a {} basis of order {order} in {m} parameters has {terms} terms: at most {} (lower the order, or use basis = \"total-degree\" with fit = \"least-squares\")",
+            kind.name(),
+            crate::interval::basis::MAX_TERMS
+        ));
+    }
+    match study.fit {
+        FitKind::Collocation => {
+            if kind != BasisKind::Tensor {
+                return Err(COLLOCATION_NEEDS_TENSOR.into());
+            }
+            Ok((collocation_nodes(order) as u128).saturating_pow(m as u32))
+        }
+        FitKind::LeastSquares => Ok((study.oversampling * terms as f64).ceil() as u128),
+    }
+}
+
+const COLLOCATION_NEEDS_TENSOR: &str =
+    "collocation (eq 18) needs the tensor basis; use fit = \"least-squares\" with total-degree";
+
+/// Gauss–Chebyshev nodes per parameter of a collocation fit of `order`: order + 2, so the
+/// quadrature is a discrete least-squares projection and leave-one-out errors exist.
+fn collocation_nodes(order: usize) -> usize {
+    order + 2
+}
+
+fn basis_kind(study: &Study) -> BasisKind {
+    match study.basis {
+        StudyBasis::Tensor => BasisKind::Tensor,
+        StudyBasis::TotalDegree => BasisKind::TotalDegree,
+    }
+}
+
 fn validation_points(study: &Study, bx: &ParamBox) -> Result<Vec<Vec<f64>>, AnalysisError> {
     let m = bx.dim();
     let lo = bx.lower();
@@ -196,7 +250,7 @@ fn validation_points(study: &Study, bx: &ParamBox) -> Result<Vec<Vec<f64>>, Anal
         return Ok(pts);
     }
     if m <= 3 {
-        let g = 5usize;
+        let g = VALIDATION_GRID;
         let total = g.pow(m as u32);
         for idx in 0..total {
             let mut rem = idx;
@@ -267,23 +321,16 @@ pub fn surrogate_design(
     bx: &ParamBox,
 ) -> Result<(Basis, Design, FitMethod), AnalysisError> {
     let m = bx.dim();
-    let basis_kind = match study.basis {
-        StudyBasis::Tensor => BasisKind::Tensor,
-        StudyBasis::TotalDegree => BasisKind::TotalDegree,
-    };
+    let basis_kind = basis_kind(study);
     let order = study.order as usize;
     let basis = Basis::new(basis_kind, m, order)?;
     let (design, method) = match study.fit {
         FitKind::Collocation => {
             if basis_kind != BasisKind::Tensor {
-                return Err(AnalysisError::Setup(
-                    "collocation (eq 18) needs the tensor basis; use fit = \"least-squares\" with total-degree".into(),
-                ));
+                return Err(AnalysisError::Setup(COLLOCATION_NEEDS_TENSOR.into()));
             }
-            // order + 2 nodes per parameter: the quadrature is then a discrete least-squares
-            // projection, so leave-one-out errors exist and the fit can be checked.
             (
-                Design::gauss_chebyshev(bx, order + 2)?,
+                Design::gauss_chebyshev(bx, collocation_nodes(order))?,
                 FitMethod::Quadrature,
             )
         }

@@ -180,6 +180,11 @@ impl Cache {
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }
+
+    /// Whether an entry for `key` exists (not read or verified: for estimates only).
+    pub fn contains(&self, key: &serde_json::Value) -> bool {
+        self.path_of(&Self::hash_key(key)).is_file()
+    }
 }
 
 /// Whether this process opens the folder `dir` for the first time (and records that it has).

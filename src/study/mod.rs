@@ -6,6 +6,8 @@ pub mod allocation_run;
 pub mod analysis;
 pub mod cache;
 pub mod evaluate;
+pub mod job;
+pub mod limits;
 pub mod paper;
 pub mod report_build;
 pub mod run;

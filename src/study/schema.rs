@@ -165,11 +165,35 @@ fn extract_backticked(message: &str) -> Option<String> {
 }
 
 /// A parameter override value: a number in the key's unit, or a switch's text.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(untagged)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum SetValue {
     Number(f64),
     Text(String),
+}
+
+impl<'de> Deserialize<'de> for SetValue {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl serde::de::Visitor<'_> for V {
+            type Value = SetValue;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a number in the key's unit (e.g. half_backlash_um = 60) or a switch's text (e.g. support = \"linear\")")
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<SetValue, E> {
+                Ok(SetValue::Number(v))
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<SetValue, E> {
+                Ok(SetValue::Number(v as f64))
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<SetValue, E> {
+                Ok(SetValue::Number(v as f64))
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<SetValue, E> {
+                Ok(SetValue::Text(v.to_string()))
+            }
+        }
+        d.deserialize_any(V)
+    }
 }
 
 #[derive(Debug, Clone, Deserialize)]

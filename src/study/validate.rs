@@ -1,6 +1,7 @@
 //! From the wire form to a validated [`Study`]: every key, unit, range, metric and channel is checked
 //! here, before anything runs, and each error names the file, the line and the key.
 
+use super::limits::{self, at_most, first_repeat, text_at_most};
 use super::schema::{
     BasisKind, FitKind, OnFailure, SetValue, Source, StudyError, StudyFile, SCHEMA_VERSION,
 };
@@ -61,18 +62,44 @@ pub struct Study {
 impl Study {
     /// Reads and validates a study file.
     pub fn load(path: &Path) -> Result<Study, StudyError> {
-        let text = std::fs::read_to_string(path).map_err(|e| StudyError {
+        let error = |message: String| StudyError {
             file: path.to_path_buf(),
             line: None,
             key: "(file)".into(),
-            message: format!("cannot read: {e}"),
-        })?;
+            message,
+        };
+        // Read at most one byte past the limit: a huge file (or /dev/zero) is refused, not read.
+        let mut bytes = Vec::new();
+        std::fs::File::open(path)
+            .and_then(|f| {
+                use std::io::Read;
+                f.take(limits::MAX_STUDY_FILE_BYTES + 1)
+                    .read_to_end(&mut bytes)
+            })
+            .map_err(|e| error(format!("cannot read: {e}")))?;
+        if bytes.len() as u64 > limits::MAX_STUDY_FILE_BYTES {
+            return Err(error(format!(
+                "the file is larger than {} bytes (256 KiB), geartol's limit for a study file",
+                limits::MAX_STUDY_FILE_BYTES
+            )));
+        }
+        let text = String::from_utf8(bytes)
+            .map_err(|e| error(format!("cannot read: not UTF-8 text: {e}")))?;
         Self::from_text(path, &text)
     }
 
     /// Validates study text (`path` is used in messages and to resolve nothing else).
     pub fn from_text(path: &Path, text: &str) -> Result<Study, StudyError> {
         let src = Source { path, text };
+        if text.len() as u64 > limits::MAX_STUDY_FILE_BYTES {
+            return Err(src.error(
+                "(file)",
+                format!(
+                    "the study text is larger than {} bytes (256 KiB), geartol's limit",
+                    limits::MAX_STUDY_FILE_BYTES
+                ),
+            ));
+        }
         let f = src.parse()?;
         validate(&src, f)
     }
@@ -106,6 +133,13 @@ fn validate(src: &Source, f: StudyFile) -> Result<Study, StudyError> {
             ),
         ));
     }
+    text_at_most(
+        src,
+        &f.name.span(),
+        "name",
+        f.name.get_ref(),
+        limits::MAX_NAME_CHARS,
+    )?;
     let name = f.name.get_ref().trim().to_string();
     if name.is_empty()
         || !name
@@ -117,6 +151,16 @@ fn validate(src: &Source, f: StudyFile) -> Result<Study, StudyError> {
             "name",
             format!("'{name}' must be non-empty and use only letters, digits, '-' and '_' (it names the report folder)"),
         ));
+    }
+    for (key, text) in [("title", &f.title), ("description", &f.description)] {
+        if let Some(t) = text {
+            let max = if key == "title" {
+                limits::MAX_TITLE_CHARS
+            } else {
+                limits::MAX_TEXT_CHARS
+            };
+            text_at_most(src, &(0..0), key, t, max)?;
+        }
     }
     let preset = Preset::from_name(f.model.preset.get_ref())
         .map_err(|e| src.error_at(&f.model.preset.span(), "model.preset", e))?;
@@ -171,9 +215,28 @@ fn validate(src: &Source, f: StudyFile) -> Result<Study, StudyError> {
             "give at least one speed",
         ));
     }
+    let speeds_span = f.operating.speeds_rpm.span();
+    at_most(
+        src,
+        &speeds_span,
+        "operating.speeds_rpm",
+        "speeds",
+        speeds.len() as u128,
+        limits::MAX_SPEEDS as u128,
+    )?;
     for s in &speeds {
         GearBearing::new(&params, *s)
-            .map_err(|e| src.error_at(&f.operating.speeds_rpm.span(), "operating.speeds_rpm", e))?;
+            .map_err(|e| src.error_at(&speeds_span, "operating.speeds_rpm", e))?;
+    }
+    // Report files and constraint names carry the speed in whole rpm: two speeds that round to the
+    // same whole number would overwrite each other's files.
+    let whole_rpm: Vec<String> = speeds.iter().map(|s| format!("{s:.0}")).collect();
+    if let Some(dup) = first_repeat(&whole_rpm) {
+        return Err(src.error_at(
+            &speeds_span,
+            "operating.speeds_rpm",
+            format!("two speeds round to {dup} rpm (each speed must differ by at least 1 rpm: report files are named by whole rpm)"),
+        ));
     }
 
     let settings = match &f.simulation {
@@ -185,7 +248,33 @@ fn validate(src: &Source, f: StudyFile) -> Result<Study, StudyError> {
         }
         None => SimSettings::default(),
     };
+    for &s in &speeds {
+        let model = GearBearing::new(&params, s)
+            .map_err(|e| src.error_at(&speeds_span, "operating.speeds_rpm", e))?;
+        let n = crate::simulate::Sampling::of(&model, &settings).n_window as u128;
+        let (span, key) = match &f.simulation {
+            Some(sim) => (sim.span(), "simulation"),
+            None => (speeds_span.clone(), "operating.speeds_rpm"),
+        };
+        at_most(
+            src,
+            &span,
+            key,
+            &format!("samples in one simulation's steady window at {s} rpm (window_revolutions × samples_per_mesh_period × mesh periods per window; about {} bytes each)", limits::BYTES_PER_WINDOW_SAMPLE),
+            n,
+            limits::MAX_WINDOW_SAMPLES as u128,
+        )?;
+    }
 
+    if f.uncertain.len() > 6 {
+        return Err(src.error(
+            "uncertain",
+            format!(
+                "{} uncertain parameters: at most 6 are supported",
+                f.uncertain.len()
+            ),
+        ));
+    }
     let mut uncertain = Vec::new();
     for u in &f.uncertain {
         let key = u.parameter.get_ref();
@@ -218,6 +307,21 @@ fn validate(src: &Source, f: StudyFile) -> Result<Study, StudyError> {
         }
         let (boxes, rates): (Vec<(f64, f64)>, Vec<f64>) = if let Some(r) = &u.deviation_rates {
             let mut rates = r.get_ref().clone();
+            at_most(
+                src,
+                &r.span(),
+                "uncertain.deviation_rates",
+                "deviation rates",
+                rates.len() as u128,
+                limits::MAX_DEVIATION_RATES as u128,
+            )?;
+            if let Some(dup) = first_repeat(&rates) {
+                return Err(src.error_at(
+                    &r.span(),
+                    "uncertain.deviation_rates",
+                    format!("rate {dup} is listed twice"),
+                ));
+            }
             if rates.is_empty() {
                 return Err(src.error_at(
                     &r.span(),
@@ -238,7 +342,6 @@ fn validate(src: &Source, f: StudyFile) -> Result<Study, StudyError> {
                 return Err(src.error_at(&r.span(), "uncertain.deviation_rates", format!("parameter {key} has nominal 0: deviation rates need a non-zero nominal; give half_width instead")));
             }
             rates.sort_by(f64::total_cmp);
-            rates.dedup();
             let boxes = rates
                 .iter()
                 .map(|r| {
@@ -319,15 +422,6 @@ fn validate(src: &Source, f: StudyFile) -> Result<Study, StudyError> {
             ));
         }
     }
-    if uncertain.len() > 6 {
-        return Err(src.error(
-            "uncertain",
-            format!(
-                "{} uncertain parameters: at most 6 are supported",
-                uncertain.len()
-            ),
-        ));
-    }
 
     let sur = &f.surrogate;
     let order = *sur.order.get_ref();
@@ -339,21 +433,36 @@ fn validate(src: &Source, f: StudyFile) -> Result<Study, StudyError> {
         ));
     }
     let oversampling = *sur.oversampling.get_ref();
-    if !(oversampling.is_finite() && oversampling >= 1.5) {
+    if !(oversampling.is_finite() && (1.5..=limits::MAX_OVERSAMPLING).contains(&oversampling)) {
         return Err(src.error_at(
             &sur.oversampling.span(),
             "surrogate.oversampling",
-            format!("{oversampling} must be >= 1.5"),
+            format!(
+                "{oversampling} must be in [1.5, {}]",
+                limits::MAX_OVERSAMPLING
+            ),
         ));
     }
     let brute_force_points = *sur.brute_force_points.get_ref();
-    if brute_force_points < 9 {
+    if !(9..=limits::MAX_BRUTE_FORCE_POINTS).contains(&brute_force_points) {
         return Err(src.error_at(
             &sur.brute_force_points.span(),
             "surrogate.brute_force_points",
-            format!("{brute_force_points} must be >= 9"),
+            format!(
+                "{brute_force_points} must be in 9..={}",
+                limits::MAX_BRUTE_FORCE_POINTS
+            ),
         ));
     }
+    // `random_points` has no span of its own (a plain integer): name the section.
+    at_most(
+        src,
+        &(0..0),
+        "surrogate.random_points",
+        "random validation points",
+        sur.random_points as u128,
+        limits::MAX_RANDOM_POINTS as u128,
+    )?;
     let warn_relative_error = *sur.warn_relative_error.get_ref();
     if !(warn_relative_error > 0.0 && warn_relative_error < 1.0) {
         return Err(src.error_at(
@@ -366,11 +475,18 @@ fn validate(src: &Source, f: StudyFile) -> Result<Study, StudyError> {
     let nf_modes = match &f.analyses.natural_frequencies {
         Some(nf) => {
             let modes = nf.modes.get_ref().clone();
-            if modes.is_empty() || modes.iter().any(|m| !(1..=5).contains(m)) {
+            if modes.is_empty() || modes.len() > 5 || modes.iter().any(|m| !(1..=5).contains(m)) {
                 return Err(src.error_at(
                     &nf.modes.span(),
                     "analyses.natural_frequencies.modes",
-                    "modes are 1..=5",
+                    "modes are 1..=5, each listed at most once",
+                ));
+            }
+            if let Some(dup) = first_repeat(&modes) {
+                return Err(src.error_at(
+                    &nf.modes.span(),
+                    "analyses.natural_frequencies.modes",
+                    format!("mode {dup} is listed twice"),
                 ));
             }
             Some(modes)
@@ -380,7 +496,23 @@ fn validate(src: &Source, f: StudyFile) -> Result<Study, StudyError> {
     let (channels, stride) = match &f.analyses.response_envelopes {
         Some(env) => {
             let mut cs = Vec::new();
-            for name in env.channels.get_ref() {
+            let names = env.channels.get_ref();
+            at_most(
+                src,
+                &env.channels.span(),
+                "analyses.response_envelopes.channels",
+                "channels",
+                names.len() as u128,
+                crate::simulate::series::CHANNELS.len() as u128,
+            )?;
+            if let Some(dup) = first_repeat(names) {
+                return Err(src.error_at(
+                    &env.channels.span(),
+                    "analyses.response_envelopes.channels",
+                    format!("channel '{dup}' is listed twice"),
+                ));
+            }
+            for name in names {
                 let c = Channel::from_name(name).ok_or_else(|| {
                     let known: Vec<&str> = crate::simulate::series::CHANNELS
                         .iter()
@@ -418,7 +550,23 @@ fn validate(src: &Source, f: StudyFile) -> Result<Study, StudyError> {
     };
     let mut metrics = Vec::new();
     if let Some(mv) = &f.analyses.mean_value_intervals {
-        for m in mv.metrics.get_ref() {
+        let names = mv.metrics.get_ref();
+        at_most(
+            src,
+            &mv.metrics.span(),
+            "analyses.mean_value_intervals.metrics",
+            "metrics",
+            names.len() as u128,
+            crate::simulate::metrics::METRICS.len() as u128,
+        )?;
+        if let Some(dup) = first_repeat(names) {
+            return Err(src.error_at(
+                &mv.metrics.span(),
+                "analyses.mean_value_intervals.metrics",
+                format!("metric '{dup}' is listed twice"),
+            ));
+        }
+        for m in names {
             if metric_spec(m).is_none() {
                 return Err(src.error_at(
                     &mv.metrics.span(),
@@ -442,10 +590,10 @@ fn validate(src: &Source, f: StudyFile) -> Result<Study, StudyError> {
         ));
     }
     let output_dir = match &f.output_dir {
-        Some(d) => PathBuf::from(d.get_ref()),
+        Some(d) => output_dir(src, d)?,
         None => PathBuf::from("reports").join(&name),
     };
-    Ok(Study {
+    let study = Study {
         title: f.title.clone().unwrap_or_else(|| name.clone()),
         name,
         description: f.description.clone().unwrap_or_default(),
@@ -471,5 +619,77 @@ fn validate(src: &Source, f: StudyFile) -> Result<Study, StudyError> {
         on_failure: f.on_failure,
         output_dir,
         allocation,
-    })
+    };
+    check_job_size(src, &f, &study)?;
+    Ok(study)
+}
+
+/// `output_dir`: a folder path whose last component is a plain name (not "", ".", ".." or "/"), so
+/// that the report folder is never the working directory or one of its parents. Whether an existing
+/// folder there may be replaced is decided when the report is written (only a geartol report may).
+fn output_dir(src: &Source, d: &toml::Spanned<String>) -> Result<PathBuf, StudyError> {
+    let text = d.get_ref();
+    if text.len() > limits::MAX_PATH_BYTES {
+        return Err(src.error_at(
+            &d.span(),
+            "output_dir",
+            format!("is longer than {} bytes", limits::MAX_PATH_BYTES),
+        ));
+    }
+    let path = PathBuf::from(text);
+    let last_is_name = matches!(
+        path.components().next_back(),
+        Some(std::path::Component::Normal(_))
+    );
+    if text.trim().is_empty() || !last_is_name || text.ends_with("/.") || text.contains('\0') {
+        return Err(src.error_at(
+            &d.span(),
+            "output_dir",
+            format!("'{text}' must end in a folder name of its own (not \"\", \".\", \"..\" or \"/\"): the report folder is replaced on every run"),
+        ));
+    }
+    Ok(path)
+}
+
+/// The job's size against [`limits::MAX_EVALUATIONS`], and the grid-search cross-check against
+/// [`limits::MAX_GRID_SEARCH_POINTS`], counted without building a point ([`super::job`]).
+fn check_job_size(src: &Source, f: &StudyFile, study: &Study) -> Result<(), StudyError> {
+    let surrogate_span = f.surrogate.order.span();
+    let size = super::job::JobSize::of(study)
+        .map_err(|e| src.error_at(&surrogate_span, "surrogate", e))?;
+    let (span, key) = match &f.allocation {
+        Some(a) if size.verification_max() > size.planned() => (
+            a.verification_points.span(),
+            "allocation.verification_points",
+        ),
+        _ => (surrogate_span, "surrogate.order"),
+    };
+    at_most(
+        src,
+        &span,
+        key,
+        &format!(
+            "true-model evaluations in this job ({} planned, at most {} for verification)",
+            size.planned(),
+            size.verification_max()
+        ),
+        size.total(),
+        limits::MAX_EVALUATIONS,
+    )?;
+    if let (Some(a), Some(spec)) = (&study.allocation, &f.allocation) {
+        let grid = (a.grid_points as u128).saturating_pow(a.tolerances.len() as u32);
+        at_most(
+            src,
+            &spec.grid_points.span(),
+            "allocation.grid_points",
+            &format!(
+                "surrogate points in the grid search ({}^{}; set grid_points = 0 to skip it)",
+                a.grid_points,
+                a.tolerances.len()
+            ),
+            if a.grid_points == 0 { 0 } else { grid },
+            limits::MAX_GRID_SEARCH_POINTS,
+        )?;
+    }
+    Ok(())
 }

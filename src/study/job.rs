@@ -1,0 +1,365 @@
+//! The size of a study's job, known before anything runs, and an estimate of its time.
+//!
+//! **Size** ([`JobSize::of`]) is counted arithmetically from the validated study, without building
+//! a single point, so that a hostile file cannot make the count itself exhaust memory:
+//!
+//! - analyses: per speed (every speed when responses are analysed, else the first), the nominal,
+//!   the surrogate's design ([`analysis::design_point_count`]) and the validation points
+//!   ([`analysis::validation_point_count`]);
+//! - allocation: per speed that carries a constraint, the allocation surrogate's design; then at most
+//!   `verification_rounds` × (2^m vertices + `verification_points`) true-model points per such
+//!   speed for the verification (an upper bound: the allocator stops at the first verified round).
+//!
+//! Repeated points are answered once and cached points cost nothing, so the count is an upper bound.
+//!
+//! **Time** ([`estimate`]) is the count times a *measured* cost. At each of the study's speeds, two
+//! short simulations of the study's own model at its nominal point (the study's settings with one
+//! window revolution, without and with a [`CALIBRATION_TRANSIENT_S`] transient) give the cost of
+//! one evaluation as `fixed + rate × simulated time` (fixed: equilibrium, modes, mesh-stiffness
+//! table; rate: CPU seconds per simulated second), which is applied to the simulated time of each
+//! evaluation (transient + window); a modal evaluation is timed once. The sum is divided by the
+//! worker threads. It is an estimate: the simulation cost varies with the parameter point (contact
+//! loss, backside contact) by tens of percent, and with the machine's other load. The *expected*
+//! time counts one verification round (most allocations verify in the first); the *maximum* counts
+//! every round.
+
+use super::allocation_run::speed_outputs;
+use super::analysis::{design_point_count, validation_point_count};
+use super::cache::Cache;
+use super::evaluate::{EvalContext, EvalKind};
+use super::validate::Study;
+use crate::model::GearBearing;
+use crate::simulate::{Sampling, SimSettings};
+use std::time::Instant;
+
+/// Transient of the second calibration simulation, which measures the cost per simulated second [s].
+pub const CALIBRATION_TRANSIENT_S: f64 = 0.1;
+
+/// True-model evaluations at one speed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SpeedLoad {
+    pub speed_rpm: f64,
+    /// Evaluations that simulate the response (the plan's share).
+    pub response: u128,
+    /// Evaluations of the natural frequencies only.
+    pub modal: u128,
+    /// At most this many verification evaluations (responses) of the allocator, all rounds.
+    pub verification: u128,
+    /// Verification evaluations of one round.
+    pub verification_round: u128,
+    /// Whether the verification at this speed computes natural frequencies only.
+    pub verification_modal: bool,
+    /// Simulated time of one response evaluation [s].
+    pub simulated_s: f64,
+    /// Samples in one simulation's steady window.
+    pub window_samples: u64,
+}
+
+/// The evaluations a study asks for.
+#[derive(Debug, Clone, PartialEq)]
+pub struct JobSize {
+    pub speeds: Vec<SpeedLoad>,
+}
+
+impl JobSize {
+    /// Counts the evaluations of `study` (see the module docs). `Err` only for a model that cannot
+    /// be built at a speed (already excluded by validation).
+    pub fn of(study: &Study) -> Result<Self, String> {
+        let mut speeds: Vec<SpeedLoad> = Vec::new();
+        for &s in &study.speeds_rpm {
+            let model = GearBearing::new(&study.params, s).map_err(|e| e.to_string())?;
+            let sampling = Sampling::of(&model, &study.settings);
+            speeds.push(SpeedLoad {
+                speed_rpm: s,
+                response: 0,
+                modal: 0,
+                verification: 0,
+                verification_round: 0,
+                verification_modal: false,
+                simulated_s: sampling.simulated_s(),
+                window_samples: sampling.n_window as u64,
+            });
+        }
+        let at = |speeds: &mut Vec<SpeedLoad>, s: f64| -> usize {
+            speeds
+                .iter()
+                .position(|l| l.speed_rpm == s)
+                .expect("a study speed")
+        };
+        if !study.uncertain.is_empty() {
+            let m = study.uncertain.len();
+            let per_speed = 1u128
+                .saturating_add(design_point_count(study, m)?)
+                .saturating_add(if study.validation {
+                    validation_point_count(study, m)
+                } else {
+                    0
+                });
+            let responses =
+                !study.mean_value_metrics.is_empty() || !study.envelope_channels.is_empty();
+            if responses {
+                for l in &mut speeds {
+                    l.response = l.response.saturating_add(per_speed);
+                }
+            } else {
+                speeds[0].modal = speeds[0].modal.saturating_add(per_speed);
+            }
+        }
+        if let Some(a) = &study.allocation {
+            let m = a.tolerances.len();
+            let design = design_point_count(study, m)?;
+            let vertices = 1u128 << m.min(100);
+            let round = vertices.saturating_add(a.verification_points as u128);
+            let verification = (a.verification_rounds as u128).saturating_mul(round);
+            for (s, outputs) in speed_outputs(study, a) {
+                let i = at(&mut speeds, s);
+                let modal_only = outputs
+                    .iter()
+                    .all(|o| super::allocation::mode_index(o).is_some());
+                let l = &mut speeds[i];
+                if modal_only {
+                    l.modal = l.modal.saturating_add(design);
+                } else {
+                    l.response = l.response.saturating_add(design);
+                }
+                l.verification = l.verification.saturating_add(verification);
+                l.verification_round = l.verification_round.saturating_add(round);
+                l.verification_modal = modal_only;
+            }
+        }
+        Ok(Self { speeds })
+    }
+
+    /// Evaluations of the plan (analyses and allocation surrogates).
+    pub fn planned(&self) -> u128 {
+        self.speeds.iter().fold(0u128, |n, l| {
+            n.saturating_add(l.response).saturating_add(l.modal)
+        })
+    }
+
+    /// At most this many allocator verification evaluations.
+    pub fn verification_max(&self) -> u128 {
+        self.speeds
+            .iter()
+            .fold(0u128, |n, l| n.saturating_add(l.verification))
+    }
+
+    /// Every evaluation, planned and at most verification.
+    pub fn total(&self) -> u128 {
+        self.planned().saturating_add(self.verification_max())
+    }
+
+    /// The most samples one simulation holds.
+    pub fn max_window_samples(&self) -> u64 {
+        self.speeds
+            .iter()
+            .map(|l| l.window_samples)
+            .max()
+            .unwrap_or(0)
+    }
+}
+
+/// The measured cost of one evaluation at a speed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Cost {
+    pub speed_rpm: f64,
+    /// Cost independent of the simulated time: equilibrium, modes, mesh-stiffness table [s].
+    pub fixed_s: f64,
+    /// CPU seconds per simulated second [s/s].
+    pub per_simulated_s: f64,
+}
+
+/// An estimate of a job's time.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Estimate {
+    pub size: JobSize,
+    /// Planned evaluations already in the cache (counted by entry presence, not verified).
+    pub cached: u128,
+    /// Measured cost of a response evaluation at each speed that simulates.
+    pub costs: Vec<Cost>,
+    /// Measured CPU cost of one modal evaluation [s].
+    pub modal_cost_s: f64,
+    /// Worker threads.
+    pub threads: usize,
+    /// Evaluations to compute: the plan less the cache, plus one verification round.
+    pub expected_evaluations: u128,
+    /// Estimated wall time of those [s].
+    pub expected_wall_s: f64,
+    /// Estimated wall time if every verification round is needed [s].
+    pub max_wall_s: f64,
+}
+
+/// Times one evaluation of `ctx` at the nominal point [s].
+fn time_one(ctx: &EvalContext) -> Result<f64, String> {
+    let start = Instant::now();
+    ctx.compute(&ctx.base)?;
+    Ok(start.elapsed().as_secs_f64())
+}
+
+/// Measures the cost of `study`'s evaluations on this machine and estimates its time (see the
+/// module docs). `cache`: planned evaluations found there are not counted.
+pub fn estimate(study: &Study, cache: Option<&Cache>) -> Result<Estimate, String> {
+    let size = JobSize::of(study)?;
+    let ctx = |speed_rpm: f64, kind: EvalKind, transient_s: f64| EvalContext {
+        base: study.params.clone(),
+        speed_rpm,
+        settings: SimSettings {
+            transient_s,
+            window_revolutions: 1,
+            ..study.settings.clone()
+        },
+        keys: Vec::new(),
+        kind,
+        channels: Vec::new(),
+        series_stride: 1,
+    };
+    let mut costs = Vec::new();
+    for l in size
+        .speeds
+        .iter()
+        .filter(|l| l.response > 0 || l.verification > 0)
+    {
+        let model = GearBearing::new(&study.params, l.speed_rpm).map_err(|e| e.to_string())?;
+        let (short, long) = (
+            ctx(l.speed_rpm, EvalKind::Response, 0.0),
+            ctx(l.speed_rpm, EvalKind::Response, CALIBRATION_TRANSIENT_S),
+        );
+        // The first call warms what a process builds once; the second is timed.
+        time_one(&short)?;
+        let t_short = time_one(&short)?;
+        let t_long = time_one(&long)?;
+        let sim_short = Sampling::of(&model, &short.settings).simulated_s();
+        let sim_long = Sampling::of(&model, &long.settings).simulated_s();
+        let per_simulated_s = ((t_long - t_short) / (sim_long - sim_short).max(1e-9)).max(0.0);
+        costs.push(Cost {
+            speed_rpm: l.speed_rpm,
+            fixed_s: (t_short - per_simulated_s * sim_short).max(0.0),
+            per_simulated_s,
+        });
+    }
+    let modal_cost_s = time_one(&ctx(study.speeds_rpm[0], EvalKind::Modes, 0.0))?;
+    let cached = match cache {
+        Some(c) if size.planned() <= super::limits::CONFIRM_EVALUATIONS => {
+            super::planned_evaluations(study)
+                .map_err(|e| e.to_string())?
+                .iter()
+                .filter(|(ctx, point)| {
+                    ctx.params_at(point)
+                        .is_ok_and(|p| c.contains(&ctx.cache_key(&p)))
+                })
+                .count() as u128
+        }
+        _ => 0,
+    };
+    let threads = rayon::current_num_threads().max(1);
+    // CPU seconds of the plan, and of one and of every verification round.
+    let (mut plan_s, mut round_s, mut rounds_s) = (0.0, 0.0, 0.0);
+    for l in &size.speeds {
+        let response_s = costs
+            .iter()
+            .find(|c| c.speed_rpm == l.speed_rpm)
+            .map_or(0.0, |c| c.fixed_s + c.per_simulated_s * l.simulated_s);
+        let verify_s = if l.verification_modal {
+            modal_cost_s
+        } else {
+            response_s
+        };
+        plan_s += l.response as f64 * response_s + l.modal as f64 * modal_cost_s;
+        round_s += l.verification_round as f64 * verify_s;
+        rounds_s += l.verification as f64 * verify_s;
+    }
+    let planned = size.planned();
+    // Cached evaluations are taken off at the mean cost of a planned one.
+    let uncached_plan_s = plan_s * (1.0 - (cached as f64 / planned.max(1) as f64).min(1.0));
+    let round: u128 = size.speeds.iter().map(|l| l.verification_round).sum();
+    Ok(Estimate {
+        expected_evaluations: planned.saturating_sub(cached).saturating_add(round),
+        expected_wall_s: (uncached_plan_s + round_s) / threads as f64,
+        max_wall_s: (uncached_plan_s + rounds_s) / threads as f64,
+        size,
+        cached,
+        costs,
+        modal_cost_s,
+        threads,
+    })
+}
+
+/// A duration in words: "40 ms", "3.2 s", "12 min", "5.3 h".
+pub fn duration_text(s: f64) -> String {
+    if s < 0.01 {
+        format!("{:.2} ms", s * 1e3)
+    } else if s < 1.0 {
+        format!("{:.0} ms", s * 1e3)
+    } else if s < 120.0 {
+        format!("{s:.1} s")
+    } else if s < 7200.0 {
+        format!("{:.0} min", s / 60.0)
+    } else {
+        format!("{:.1} h", s / 3600.0)
+    }
+}
+
+impl Estimate {
+    /// One line for stderr, e.g. "job: 140 planned true-model evaluations (0 cached) and 416 to 1664
+    /// for verification; estimated 3.1 s on 2 threads, at most 9.0 s (measured: …)".
+    pub fn summary(&self) -> String {
+        let costs: Vec<String> = self
+            .costs
+            .iter()
+            .map(|c| {
+                format!(
+                    "{} + {} per simulated second at {} rpm",
+                    duration_text(c.fixed_s),
+                    duration_text(c.per_simulated_s),
+                    c.speed_rpm
+                )
+            })
+            .collect();
+        let round: u128 = self.size.speeds.iter().map(|l| l.verification_round).sum();
+        let verification = if self.size.verification_max() > 0 {
+            format!(
+                " and {round} to {} for verification",
+                self.size.verification_max()
+            )
+        } else {
+            String::new()
+        };
+        let max = if self.max_wall_s > self.expected_wall_s * 1.05 {
+            format!(", at most {}", duration_text(self.max_wall_s))
+        } else {
+            String::new()
+        };
+        format!(
+            "job: {} planned true-model evaluations ({} cached){verification}; estimated {}{max} on {} thread(s) (measured cost of an evaluation: {})",
+            self.size.planned(),
+            self.cached,
+            duration_text(self.expected_wall_s),
+            self.threads,
+            if costs.is_empty() {
+                format!("{} for the natural frequencies", duration_text(self.modal_cost_s))
+            } else {
+                costs.join("; ")
+            }
+        )
+    }
+
+    /// Whether the job is past the caps that need `--yes` ([`super::limits::CONFIRM_EVALUATIONS`]
+    /// evaluations to compute, or [`super::limits::CONFIRM_WALL_S`] of expected time), and why.
+    pub fn needs_confirmation(&self) -> Option<String> {
+        use super::limits::{CONFIRM_EVALUATIONS, CONFIRM_WALL_S};
+        if self.expected_evaluations > CONFIRM_EVALUATIONS {
+            Some(format!(
+                "{} evaluations to compute exceed {CONFIRM_EVALUATIONS}",
+                self.expected_evaluations
+            ))
+        } else if self.expected_wall_s > CONFIRM_WALL_S {
+            Some(format!(
+                "the estimated {} exceeds {}",
+                duration_text(self.expected_wall_s),
+                duration_text(CONFIRM_WALL_S)
+            ))
+        } else {
+            None
+        }
+    }
+}
