@@ -61,6 +61,7 @@ fn writes_all_files_and_replaces_previous() {
     assert_eq!(
         listing(&target),
         [
+            ".geartol-report.json",
             "mesh_force.png",
             "mesh_force.svg",
             "mesh_force_envelope.csv",
@@ -83,12 +84,17 @@ fn writes_all_files_and_replaces_previous() {
     assert!(csv.starts_with("t_s,lower_N,nominal_N,upper_N\n"));
     assert_eq!(csv.lines().count(), 2001);
 
-    // Success replaces: a stray file from the old folder disappears.
+    // A file someone added makes the folder not ours: refused, and it stays.
     fs::write(target.join("stale.txt"), "old").unwrap();
     let mut b = bundle();
     b.report.as_mut().unwrap().title = "Second run".into();
+    let e = write_report_folder(&target, &b).unwrap_err();
+    assert!(matches!(e, ReportError::ForeignFolder { .. }), "{e}");
+    assert!(e.to_string().contains("stale.txt"), "{e}");
+    assert_eq!(fs::read_to_string(target.join("stale.txt")).unwrap(), "old");
+    // Without it, our own report is replaced.
+    fs::remove_file(target.join("stale.txt")).unwrap();
     write_report_folder(&target, &b).unwrap();
-    assert!(!target.join("stale.txt").exists());
     assert!(fs::read_to_string(target.join("report.html"))
         .unwrap()
         .contains("Second run"));
@@ -181,7 +187,7 @@ fn target_that_is_a_file_is_not_clobbered() {
     let target = root.join("demo");
     fs::write(&target, "precious").unwrap();
     let e = write_folder_atomically(&target, &[("a.txt".into(), b"x".to_vec())]).unwrap_err();
-    assert!(matches!(e, ReportError::Io { .. }), "{e}");
+    assert!(matches!(e, ReportError::ForeignFolder { .. }), "{e}");
     assert_eq!(fs::read_to_string(&target).unwrap(), "precious");
     assert_eq!(listing(&root), ["demo"]);
 }

@@ -70,6 +70,21 @@ pub enum ReportError {
         #[source]
         source: std::io::Error,
     },
+    /// The report would replace something geartol did not write (or that was changed since):
+    /// a folder with foreign or edited files, an empty or unmarked folder, a file, a symbolic
+    /// link. Nothing was touched. `reason` follows the path, e.g. "holds files geartol did not
+    /// write (notes.txt)".
+    #[error(
+        "refusing to write the report to '{}': it {reason}; geartol replaces only a report \
+         folder it wrote and nobody has changed since: move it away or choose another output_dir",
+        path.display()
+    )]
+    ForeignFolder {
+        /// The target folder.
+        path: PathBuf,
+        /// Why it is not a replaceable geartol report.
+        reason: String,
+    },
     /// results.json could not be serialised.
     #[error("serialising results.json: {0}")]
     Json(#[from] serde_json::Error),

@@ -10,7 +10,8 @@
 //! * [`html`]: [`Report`] → one self-contained `report.html` ([`render_html`]).
 //! * [`csv`](mod@csv): envelope and table CSV text.
 //! * [`output`]: [`write_report_folder`] writes everything into a temporary sibling folder
-//!   and renames it into place only when all of it is written.
+//!   and swaps it into place only when all of it is written; it replaces only a folder it
+//!   wrote itself (marked by [`REPORT_MANIFEST`]; [`check_output_target`] checks beforehand).
 //!
 //! Text is drawn with plotters' `ab_glyph` renderer and the embedded DejaVu Sans font
 //! ([`fonts`]); no system fonts are looked up (`cargo tree -i font-kit` finds nothing).
@@ -60,6 +61,7 @@ pub use html::{
 };
 pub use numfmt::format_sig;
 pub use output::{
-    write_folder_atomically, write_report_folder, CsvFile, ReportBundle, ResultsJson, WrittenReport,
+    check_output_target, write_folder_atomically, write_report_folder, CsvFile, ReportBundle,
+    ResultsJson, WrittenReport, REPORT_MANIFEST, STALE_SIBLING_AGE,
 };
 pub use render::{render, render_png, render_svg, RenderedFigure};

@@ -7,7 +7,7 @@ use super::cache::Cache;
 use super::paper;
 use super::report_build;
 use super::validate::Study;
-use crate::report::{write_report_folder, ReportError, WrittenReport};
+use crate::report::{check_output_target, write_report_folder, ReportError, WrittenReport};
 use thiserror::Error;
 
 /// Why a run failed (the previous report folder, if any, is left as it was).
@@ -40,12 +40,14 @@ impl RunSummary {
 /// Runs the analyses and the allocation of `study` and writes its report folder.
 ///
 /// An infeasible or unverified allocation still writes a complete report that says so; the caller
-/// maps it to exit code 3.
+/// maps it to exit code 3. An `output_dir` that is not a replaceable geartol report
+/// ([`check_output_target`]) is refused before anything is computed.
 pub fn run_study(
     study: &Study,
     cache: Option<&Cache>,
     progress: Progress,
 ) -> Result<RunSummary, RunError> {
+    check_output_target(&study.output_dir)?;
     let analyses = if study.uncertain.is_empty() {
         None
     } else {
