@@ -781,7 +781,7 @@ mod tests {
             restore_previous(&target, later).as_deref(),
             Some(old.as_path())
         );
-        assert_eq!(remove_leftovers(&target, later), [tmp.clone()]);
+        assert_eq!(remove_leftovers(&target, later), vec![tmp.clone()]);
         assert!(!tmp.exists() && !old.exists());
         assert!(check_output_target(&target).is_ok());
         assert!(target.join(REPORT_MANIFEST).is_file());
@@ -803,7 +803,7 @@ mod tests {
         // Once the target holds a report of ours, it goes.
         write_folder_atomically(&target, &[("a.txt".into(), b"x".to_vec())]).unwrap();
         assert!(old.is_dir(), "young leftovers of another host are kept");
-        assert_eq!(remove_leftovers(&target, later), [old.clone()]);
+        assert_eq!(remove_leftovers(&target, later), vec![old.clone()]);
         assert!(!old.exists());
         let _ = fs::remove_dir_all(&root);
     }
