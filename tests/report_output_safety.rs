@@ -200,6 +200,13 @@ fn symbolic_links_are_refused_and_their_targets_untouched() {
     let link2 = root.join("link2");
     symlink(&ours, &link2).unwrap();
     refused(&link2, &small("B"), &["symbolic link"]);
+    // Also when named with a trailing slash (lstat would follow the link).
+    let slashed = PathBuf::from(format!("{}/", link2.display()));
+    assert!(matches!(
+        write_report_folder(&slashed, &small("B")),
+        Err(ReportError::ForeignFolder { ref reason, .. }) if reason.contains("symbolic link")
+    ));
+    assert!(check_output_target(&slashed).is_err());
     assert_eq!(tree(&ours), before);
 
     // A link to a file, and a dangling link.
@@ -639,4 +646,22 @@ modes = [1, 2, 3]
         }
     }
     assert_eq!(files(&dir.join("cache")), 0);
+}
+
+#[test]
+fn a_target_without_a_folder_name_is_refused_before_touching_anything() {
+    for t in [".", "/", "", "..", "a/.."] {
+        let p = Path::new(t);
+        assert!(
+            matches!(check_output_target(p), Err(ReportError::InvalidName(_))),
+            "{t}"
+        );
+        assert!(
+            matches!(
+                write_report_folder(p, &small("A")),
+                Err(ReportError::InvalidName(_))
+            ),
+            "{t}"
+        );
+    }
 }

@@ -255,6 +255,11 @@ enum Kind {
     Old,
 }
 
+/// `target` without a trailing `/` or `.` components: `lstat("link/")` would follow the link.
+fn normalised(target: &Path) -> PathBuf {
+    target.components().collect()
+}
+
 fn target_name(target: &Path) -> Result<String, ReportError> {
     match target.file_name() {
         Some(n) => Ok(n.to_string_lossy().into_owned()),
@@ -410,6 +415,7 @@ fn remove_leftovers(target: &Path, now: SystemTime) -> Vec<PathBuf> {
 /// exist, or it is a report folder geartol wrote and nobody changed since (the rules are in the
 /// module docs). Otherwise [`ReportError::ForeignFolder`] says why.
 pub fn check_output_target(target: &Path) -> Result<(), ReportError> {
+    let target = &normalised(target);
     target_name(target)?;
     match fs::symlink_metadata(target) {
         Err(e) if e.kind() == ErrorKind::NotFound || e.kind() == ErrorKind::NotADirectory => {
@@ -482,6 +488,7 @@ fn write_with(
     method: SwapMethod,
     hook: &mut dyn FnMut(Step),
 ) -> Result<WrittenReport, ReportError> {
+    let target = &normalised(target);
     target_name(target)?;
     if let Some(parent) = target.parent().filter(|p| !p.as_os_str().is_empty()) {
         fs::create_dir_all(parent).map_err(|e| ReportError::io("creating", parent, e))?;
