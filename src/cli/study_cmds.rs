@@ -1,6 +1,7 @@
 //! `check` and `run`: study files from the command line, with progress bars on stderr.
 
 use super::CliError;
+use geartol::report::{check_output_target, ReportError};
 use geartol::study::cache::Cache;
 use geartol::study::job::{estimate, JobSize};
 use geartol::study::limits::NOTICE_WALL_S;
@@ -45,12 +46,14 @@ pub fn load(path: &Path) -> Result<Study, CliError> {
 
 pub fn check(path: &Path) -> Result<(), CliError> {
     let s = load(path)?;
+    refuse_foreign_output(&s)?;
     let size = JobSize::of(&s).map_err(CliError::bad_input)?;
     eprintln!(
-        "{}: ok — study '{}', {} uncertain parameter(s), {} speed(s), report folder {}; at most {} true-model evaluations ({} planned, at most {} for verification)",
+        "{}: ok — study '{}', {} uncertain parameter(s), {} toleranced parameter(s), {} speed(s), report folder {}; at most {} true-model evaluations ({} planned, at most {} for verification)",
         path.display(),
         s.name,
         s.uncertain.len(),
+        s.allocation.as_ref().map_or(0, |a| a.tolerances.len()),
         s.speeds_rpm.len(),
         s.output_dir.display(),
         size.total(),
@@ -58,6 +61,14 @@ pub fn check(path: &Path) -> Result<(), CliError> {
         size.verification_max()
     );
     Ok(())
+}
+
+/// Exit 2, naming the study file and `output_dir`, when the report folder exists and is not a
+/// geartol report that may be replaced (see `geartol::report::output`).
+fn refuse_foreign_output(study: &Study) -> Result<(), CliError> {
+    check_output_target(&study.output_dir).map_err(|e| {
+        CliError::bad_input(format!("{}: output_dir: {e}", study.source_path.display()))
+    })
 }
 
 /// Before computing: estimates the job (evaluations, measured time) and prints it on stderr — also
@@ -224,6 +235,7 @@ fn run_loaded(
     json_out: bool,
 ) -> Result<(), CliError> {
     let cache = cache_args.cache();
+    refuse_foreign_output(&study)?;
     announce_job(&study, cache.as_ref(), cache_args.quiet, job.yes)?;
     let bars = Bars::new(cache_args.quiet);
     let result = run_study(&study, cache.as_ref(), &|s, d, t| bars.update(s, d, t));
@@ -231,7 +243,12 @@ fn run_loaded(
     let summary = result.map_err(|e| match e {
         // The report folder cannot be written (a file in the way, no permission): the output path
         // the study names is wrong, like a bad input. Other report errors are internal.
-        RunError::Report(geartol::report::ReportError::Io { .. }) => CliError::bad_input(e),
+        // A folder geartol may not replace is refused the same way.
+        RunError::Report(
+            ReportError::Io { .. }
+            | ReportError::ForeignFolder { .. }
+            | ReportError::InvalidName(_),
+        ) => CliError::bad_input(e),
         RunError::Report(_) => CliError::numerical(e),
         RunError::Analysis(ref a) => match a {
             geartol::study::analysis::AnalysisError::Setup(_) => CliError::bad_input(e),
