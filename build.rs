@@ -2,6 +2,10 @@
 //! (`src/model`, `src/simulate`, `src/study/evaluate.rs`), so that the evaluation cache never serves
 //! results computed by different physics or numerics (even a round-off-level change would otherwise
 //! make a cached run differ from a fresh one).
+//!
+//! Only the code counts: lines that are comments (`//`, `///`, `//!`) and blank lines are left out
+//! and each line is trimmed, so a documentation edit or a reformat keeps every cache entry valid.
+//! (A comment after code on the same line still counts: cheap to be conservative there.)
 
 use std::path::Path;
 
@@ -37,7 +41,13 @@ fn main() {
     let mut hash = 0xcbf2_9ce4_8422_2325u64;
     for f in &files {
         fnv1a(&mut hash, f.to_string_lossy().replace('\\', "/").as_bytes());
-        fnv1a(&mut hash, &std::fs::read(f).unwrap_or_default());
+        let text = std::fs::read_to_string(f).unwrap_or_default();
+        for line in text.lines().map(str::trim) {
+            if !line.is_empty() && !line.starts_with("//") {
+                fnv1a(&mut hash, line.as_bytes());
+                fnv1a(&mut hash, b"\n");
+            }
+        }
     }
     println!("cargo:rustc-env=GEARTOL_MODEL_SOURCE_HASH={hash:016x}");
 }

@@ -1,10 +1,12 @@
 //! # geartol — tolerance allocation for gear–bearing drive systems
 //!
-//! Pipeline (each stage knows only the one above it):
+//! A hub with leaves: the stages `model`, `simulate`, `interval`, `allocate` and `report` import no
+//! later stage (`simulate` uses `model`; `interval`, `allocate` and `report` use none of the others),
+//! and `study` is the hub that connects them for a study file:
 //!
 //! ```text
 //! study file (TOML) ─► study::Study ─► model::GearBearing (physics) ─► simulate (time series + metrics)
-//!       ─► evaluator (rayon, cached) ─► interval::ChebyshevSurrogate (bounds, sensitivity)
+//!       ─► study::evaluate (rayon, cached) ─► interval::Surrogate (bounds, sensitivity)
 //!       ─► allocate (min cost s.t. interval bounds ≤ limits; clarabel) ─► report (JSON, SVG/PNG, HTML)
 //! ```
 //!
