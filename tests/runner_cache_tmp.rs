@@ -109,7 +109,7 @@ fn cleaning_happens_once_per_process_and_folder_and_never_touches_entries() {
         .unwrap();
 
     // Opened the way the CLI opens it.
-    let cache = Cache::locate(Some(&dir.join("c")));
+    let cache = Cache::locate(Some(&dir.join("c"))).unwrap();
     assert_eq!(cache.stale_tmp_removed(), 1);
     assert!(!stale.exists() && fresh.exists() && future.exists());
     assert_eq!(cache.get::<Vec<f64>>(&key), Lookup::Hit(vec![1.0, 2.0]));

@@ -112,28 +112,50 @@ fn shards_in_separate_processes_assemble_to_the_single_run() {
     }
 
     // N shards at once, one process each (one thread each on the 2-core CI), one shared cache.
-    // Shard 2 takes its index from the Slurm job-array environment.
+    // Shard 0: `--shard 0/N`. Shards 1 and 2 run as *resubmitted single Slurm tasks*
+    // (`sbatch --array=I …`: a one-task array, SLURM_ARRAY_TASK_COUNT=1, MIN=MAX=I), which must
+    // evaluate shard I of N, not the whole plan: shard 1 through scripts/slurm-array.sh (count as
+    // its third argument), shard 2 through `eval --shards N`.
+    let script = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scripts/slurm-array.sh");
     let children: Vec<_> = (0..N)
         .map(|i| {
-            let mut c = Command::new(BIN);
-            c.current_dir(&dir)
-                .args([
+            let mut c = if i == 1 {
+                let mut c = Command::new("bash");
+                c.arg(&script)
+                    .args(["study.toml", "shared", &N.to_string()])
+                    .env("GEARTOL", BIN);
+                c
+            } else {
+                let mut c = Command::new(BIN);
+                c.args([
                     "eval",
                     "study.toml",
                     "--quiet",
                     "--json",
                     "--cache-dir",
                     "shared",
-                ])
+                ]);
+                c
+            };
+            c.current_dir(&dir)
                 .env("RAYON_NUM_THREADS", "1")
                 .env_remove("GEARTOL_CACHE_DIR")
+                .env_remove("SLURM_ARRAY_TASK_ID")
+                .env_remove("SLURM_CPUS_PER_TASK")
                 .stdout(Stdio::piped())
                 .stderr(Stdio::piped());
-            if i == 2 {
-                c.env("SLURM_ARRAY_TASK_ID", "2")
-                    .env("SLURM_ARRAY_TASK_COUNT", N.to_string());
-            } else {
+            if i == 0 {
                 c.args(["--shard", &format!("{i}/{N}")]);
+            } else {
+                let id = i.to_string();
+                c.env("SLURM_ARRAY_TASK_ID", &id)
+                    .env("SLURM_ARRAY_TASK_COUNT", "1")
+                    .env("SLURM_ARRAY_TASK_MIN", &id)
+                    .env("SLURM_ARRAY_TASK_MAX", &id)
+                    .env("SLURM_ARRAY_TASK_STEP", "1");
+                if i == 2 {
+                    c.args(["--shards", &N.to_string()]);
+                }
             }
             c.spawn().expect("spawn eval")
         })
@@ -194,19 +216,42 @@ fn shards_in_separate_processes_assemble_to_the_single_run() {
 fn bad_shard_specs_are_bad_input() {
     let dir = temp_dir("badshard");
     std::fs::write(dir.join("study.toml"), STUDY).unwrap();
+    let array = |id: &'static str, count: &'static str| {
+        vec![
+            ("SLURM_ARRAY_TASK_ID", id),
+            ("SLURM_ARRAY_TASK_COUNT", count),
+        ]
+    };
     for (args, env, needle) in [
         (vec!["--shard", "3/3"], vec![], "out of range"),
         (vec!["--shard", "x/3"], vec![], "expected I/N"),
         (vec!["--shard", "0/0"], vec![], "at least 1"),
         (vec!["--no-cache"], vec![], "--no-cache"),
+        (vec!["--shards", "4"], array("5", "6"), "out of range"),
+        (vec!["--shards", "0"], array("0", "1"), "at least 1"),
+        // In a job array the count must be given (the array's own size is not the shard count).
+        (vec![], array("2", "1"), "--shards N"),
+        (vec![], array("2", "4"), "--shards N"),
+        // A count without a job array.
+        (vec!["--shards", "4"], vec![], "--shard I/4"),
+        // Absurd counts: refused with the limit named, before anything is allocated.
         (
+            vec!["--shard", "0/18446744073709551615"],
             vec![],
-            vec![
-                ("SLURM_ARRAY_TASK_ID", "5"),
-                ("SLURM_ARRAY_TASK_COUNT", "4"),
-            ],
-            "out of range",
+            "limit of 100000",
         ),
+        (
+            vec!["--shards", "18446744073709551615"],
+            array("0", "1"),
+            "limit of 100000",
+        ),
+        (
+            vec!["--shards", "100001"],
+            array("0", "1"),
+            "limit of 100000",
+        ),
+        (vec!["--shards", "1e11"], array("0", "1"), "--shards"),
+        (vec!["--shard", "0/2", "--shards", "2"], vec![], "--shards"),
     ] {
         let mut a = vec!["eval", "study.toml", "--quiet", "--cache-dir", "c"];
         a.extend(&args);
@@ -214,10 +259,81 @@ fn bad_shard_specs_are_bad_input() {
         assert_eq!(out.code, 2, "{args:?} {env:?}: {}", out.stderr);
         assert!(out.stderr.contains(needle), "{args:?}: {}", out.stderr);
     }
-    let out = geartol(&dir, &["plan", "study.toml", "--shards", "0"]);
-    assert_eq!(out.code, 2, "{}", out.stderr);
+    for (shards, needle) in [
+        ("0", "at least 1"),
+        ("18446744073709551615", "limit of 100000"),
+        ("100001", "limit of 100000"),
+        ("100000000000", "limit of 100000"),
+        ("1e11", "--shards"),
+    ] {
+        let out = geartol(&dir, &["plan", "study.toml", "--shards", shards]);
+        assert_eq!(out.code, 2, "--shards {shards}: {}", out.stderr);
+        assert!(
+            out.stderr.contains(needle),
+            "--shards {shards}: {}",
+            out.stderr
+        );
+        assert!(!out.stderr.contains("panicked"), "{}", out.stderr);
+    }
+    // The largest count is accepted, and the plan's output does not grow with it beyond the
+    // per-shard counts of its JSON.
+    let out = ok(
+        geartol(
+            &dir,
+            &["plan", "study.toml", "--shards", "100000", "--no-cache"],
+        ),
+        "plan with the largest shard count",
+    );
+    assert!(out.stderr.contains("in 100000 shard(s)"), "{}", out.stderr);
+    assert!(out.stderr.len() < 1000, "{}", out.stderr);
     assert!(
         cache_entries(&dir.join("c")).is_empty(),
         "a bad spec evaluated something"
+    );
+}
+
+/// An empty or blank cache folder (`GEARTOL_CACHE_DIR=""`, `--cache-dir " "`) is bad input naming
+/// the variable or option, for every command that opens the cache; nothing is created in the
+/// working directory.
+#[test]
+fn empty_cache_dirs_are_bad_input() {
+    let dir = temp_dir("emptycache");
+    std::fs::write(dir.join("study.toml"), STUDY).unwrap();
+    let listing = || {
+        let mut v: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .flatten()
+            .map(|e| e.path())
+            .collect();
+        v.sort();
+        v
+    };
+    let before = listing();
+    for cmd in [
+        vec!["run", "study.toml", "--quiet"],
+        vec!["plan", "study.toml", "--quiet"],
+        vec!["eval", "study.toml", "--quiet", "--shard", "0/4"],
+    ] {
+        for value in ["", " ", "\t"] {
+            let out = geartol_env(&dir, &cmd, &[("GEARTOL_CACHE_DIR", value)]);
+            assert_eq!(
+                out.code, 2,
+                "{cmd:?} GEARTOL_CACHE_DIR={value:?}: {}",
+                out.stderr
+            );
+            assert!(out.stderr.contains("GEARTOL_CACHE_DIR"), "{}", out.stderr);
+        }
+        for value in ["", " "] {
+            let mut a = cmd.clone();
+            a.extend(["--cache-dir", value]);
+            let out = geartol(&dir, &a);
+            assert_eq!(out.code, 2, "{a:?}: {}", out.stderr);
+            assert!(out.stderr.contains("--cache-dir"), "{}", out.stderr);
+        }
+    }
+    assert_eq!(
+        listing(),
+        before,
+        "an empty cache folder created files in the working directory"
     );
 }

@@ -1,6 +1,6 @@
 //! A real Slurm job array: `../shared/tools/slurm-local.sh` (beside the repository) starts a
-//! single-node cluster, `scripts/slurm-array.sh` runs `geartol eval` as a 4-task array (shards from
-//! SLURM_ARRAY_TASK_ID/COUNT) into one cache, and the assembling `geartol run` computes nothing and
+//! single-node cluster, `scripts/slurm-array.sh STUDY CACHE 4` runs `geartol eval --shards 4` as a
+//! 4-task array (shard index from SLURM_ARRAY_TASK_ID) into one cache, and the assembling `geartol run` computes nothing and
 //! matches a single local run.
 //!
 //! Skipped, saying why on the test's stderr (not captured by the harness), when the tool is absent,
@@ -152,8 +152,9 @@ fn a_slurm_job_array_fills_the_cache_and_run_assembles_the_single_run_result() {
         script: script.clone(),
     };
 
+    // The script's third argument is the shard count (the array's own size is never used).
     let cmd = format!(
-        "cd {} && GEARTOL={} bash {} study.toml {}",
+        "cd {} && GEARTOL={} bash {} study.toml {} {TASKS}",
         dir.display(),
         BIN,
         repo.join("scripts/slurm-array.sh").display(),

@@ -141,7 +141,8 @@ pub enum Command {
     Plan {
         /// Study file (TOML).
         file: std::path::PathBuf,
-        /// Number of shards to split the evaluations into (evaluation i goes to shard i mod N).
+        /// Number of shards to split the evaluations into (evaluation i goes to shard i mod N;
+        /// at most 100000).
         #[arg(long, default_value_t = 1, value_name = "N")]
         shards: usize,
         /// Which evaluations are already cached is read from here (`--no-cache`: not checked).
@@ -155,10 +156,14 @@ pub enum Command {
     Eval {
         /// Study file (TOML).
         file: std::path::PathBuf,
-        /// Shard I of N (0-based), e.g. 3/16; default: from SLURM_ARRAY_TASK_ID and
-        /// SLURM_ARRAY_TASK_COUNT, else the whole plan.
-        #[arg(long, value_name = "I/N")]
+        /// Shard I of N (0-based), e.g. 3/16. Default: the whole plan (refused inside a Slurm job
+        /// array: give --shards N there).
+        #[arg(long, value_name = "I/N", conflicts_with = "shards")]
         shard: Option<String>,
+        /// In a Slurm job array: N shards, this task's index from SLURM_ARRAY_TASK_ID (submit
+        /// --array=0-(N-1); a resubmitted single task, --array=I, still evaluates shard I of N).
+        #[arg(long, value_name = "N")]
+        shards: Option<usize>,
         #[command(flatten)]
         cache: study_cmds::CacheArgs,
         /// Print a JSON summary on stdout.
@@ -195,9 +200,10 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         Some(Command::Eval {
             file,
             shard,
+            shards,
             cache,
             json,
-        }) => shard_cmds::eval(&file, shard.as_deref(), &cache, json),
+        }) => shard_cmds::eval(&file, shard.as_deref(), shards, &cache, json),
         None => study_cmds::run_default(
             &study_cmds::CacheArgs {
                 no_cache: false,

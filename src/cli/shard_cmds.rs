@@ -3,12 +3,13 @@
 //!
 //! ```text
 //! geartol plan FILE [--shards N] [--json] [--cache-dir DIR | --no-cache]
-//! geartol eval FILE [--shard I/N] [--cache-dir DIR] [--quiet] [--json]
+//! geartol eval FILE [--shard I/N | --shards N] [--cache-dir DIR] [--quiet] [--json]
 //! ```
 //!
-//! `eval` without `--shard` reads the shard from a Slurm job array (`SLURM_ARRAY_TASK_ID`,
-//! `SLURM_ARRAY_TASK_COUNT`), else evaluates the whole plan. Tables and JSON go to stdout, messages
-//! and progress to stderr.
+//! `eval --shards N` takes the shard index from a Slurm job array (`SLURM_ARRAY_TASK_ID`); the
+//! count always comes from the command line, never from the array (see
+//! [`ShardSpec::from_env`]). Without either option `eval` evaluates the whole plan, and refuses
+//! inside a job array. Tables and JSON go to stdout, messages and progress to stderr.
 
 use super::study_cmds::{load, Bars, CacheArgs};
 use super::CliError;
@@ -47,19 +48,28 @@ pub fn plan(
     cache_args: &CacheArgs,
     json_out: bool,
 ) -> Result<(), CliError> {
+    // Checked first: nothing is loaded or allocated for a bad count.
+    ShardSpec::check_count(shards)?;
+    let cache = cache_args.cache()?;
     let study = load(path)?;
     let rows = shard::plan_table(&study, shards)?;
-    let cache = cache_args.cache();
     let cached = match &cache {
         Some(c) => Some(shard::cached(&study, c)?),
         None => None,
     };
-    let mut per_shard = vec![0usize; shards];
-    let mut missing = vec![0usize; shards];
+    // Per-shard counts from the plan's size (no table of `shards` entries: the count may far
+    // exceed the plan); the missing ones only for shards that have any.
+    let size_of = |s: usize| {
+        ShardSpec {
+            index: s,
+            count: shards,
+        }
+        .size_of(rows.len())
+    };
+    let mut missing = std::collections::BTreeMap::<usize, usize>::new();
     for (i, r) in rows.iter().enumerate() {
-        per_shard[r.shard] += 1;
         if cached.as_ref().is_some_and(|c| !c[i]) {
-            missing[r.shard] += 1;
+            *missing.entry(r.shard).or_default() += 1;
         }
     }
     let n_cached = cached.as_ref().map(|c| c.iter().filter(|&&b| b).count());
@@ -85,10 +95,14 @@ pub fn plan(
             "study": study.name,
             "shards": shards,
             "total": rows.len(),
-            "per_shard": per_shard,
+            "per_shard": (0..shards).map(size_of).collect::<Vec<_>>(),
             "cache_dir": cache.as_ref().map(|c| c.dir().display().to_string()),
             "cached": n_cached,
-            "missing_per_shard": cached.as_ref().map(|_| missing.clone()),
+            "missing_per_shard": cached.as_ref().map(|_| {
+                (0..shards)
+                    .map(|s| missing.get(&s).copied().unwrap_or(0))
+                    .collect::<Vec<_>>()
+            }),
             "evaluations": evaluations,
         });
         emit(&format!(
@@ -124,11 +138,14 @@ pub fn plan(
         emit(&table)?;
     }
     if !cache_args.quiet {
-        let sizes = per_shard
-            .iter()
-            .map(usize::to_string)
-            .collect::<Vec<_>>()
-            .join(", ");
+        // Shard sizes differ by at most one: the two sizes and how many shards have each.
+        let (big, small) = (size_of(0), size_of(shards - 1));
+        let n_big = rows.len() % shards;
+        let sizes = if big == small {
+            format!("{big} each")
+        } else {
+            format!("{big} ({n_big} shard(s)) or {small} ({})", shards - n_big)
+        };
         let status = match (&cache, n_cached) {
             (Some(c), Some(k)) => format!(
                 "; {k} already in the cache {} ({} to compute)",
@@ -146,12 +163,17 @@ pub fn plan(
     Ok(())
 }
 
-/// The shard to evaluate: `--shard`, else the Slurm job array, else everything.
-fn resolve_shard(arg: Option<&str>, quiet: bool) -> Result<ShardSpec, CliError> {
+/// The shard to evaluate: `--shard I/N`; else `--shards N` with the index from the Slurm job
+/// array; else everything (refused inside a job array: see [`ShardSpec::from_env`]).
+fn resolve_shard(
+    arg: Option<&str>,
+    shards: Option<usize>,
+    quiet: bool,
+) -> Result<ShardSpec, CliError> {
     if let Some(a) = arg {
         return Ok(ShardSpec::parse(a)?);
     }
-    if let Some(s) = ShardSpec::from_env(|k| std::env::var(k).ok())? {
+    if let Some(s) = ShardSpec::from_env(|k| std::env::var(k).ok(), shards)? {
         return Ok(s);
     }
     if !quiet {
@@ -164,16 +186,18 @@ fn resolve_shard(arg: Option<&str>, quiet: bool) -> Result<ShardSpec, CliError> 
 pub fn eval(
     path: &Path,
     shard_arg: Option<&str>,
+    shards: Option<usize>,
     cache_args: &CacheArgs,
     json_out: bool,
 ) -> Result<(), CliError> {
-    let study = load(path)?;
-    let cache = cache_args.cache().ok_or_else(|| {
+    // The shard and the cache are checked before the study is loaded or anything evaluated.
+    let spec = resolve_shard(shard_arg, shards, cache_args.quiet)?;
+    let cache = cache_args.cache()?.ok_or_else(|| {
         CliError::bad_input(
             "eval stores its results in the evaluation cache: --no-cache makes it do nothing",
         )
     })?;
-    let spec = resolve_shard(shard_arg, cache_args.quiet)?;
+    let study = load(path)?;
     let bars = Bars::new(cache_args.quiet);
     let result = shard::eval_shard(&study, spec, &cache, &|s, d, t| bars.update(s, d, t));
     bars.finish();

@@ -23,8 +23,15 @@ pub struct CacheArgs {
 }
 
 impl CacheArgs {
-    pub fn cache(&self) -> Option<Cache> {
-        (!self.no_cache).then(|| Cache::locate(self.cache_dir.as_deref()))
+    /// The cache to use (`None` with `--no-cache`); an empty `--cache-dir` or `GEARTOL_CACHE_DIR`
+    /// is bad input.
+    pub fn cache(&self) -> Result<Option<Cache>, CliError> {
+        if self.no_cache {
+            return Ok(None);
+        }
+        Cache::locate(self.cache_dir.as_deref())
+            .map(Some)
+            .map_err(CliError::bad_input)
     }
 }
 
@@ -175,7 +182,7 @@ fn print_allocation(o: &geartol::study::allocation_run::AllocationOutcome) {
 }
 
 fn run_loaded(study: Study, cache_args: &CacheArgs, json_out: bool) -> Result<(), CliError> {
-    let cache = cache_args.cache();
+    let cache = cache_args.cache()?;
     let bars = Bars::new(cache_args.quiet);
     let result = run_study(&study, cache.as_ref(), &|s, d, t| bars.update(s, d, t));
     bars.finish();

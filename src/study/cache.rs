@@ -19,13 +19,24 @@
 //! differ a little). Cleaning never fails the run: a file another process removed first, or one we
 //! may not delete, is skipped. [`Cache::stale_tmp_removed`] says how many were removed.
 //!
-//! Location: `--cache-dir DIR`, else `$GEARTOL_CACHE_DIR`, else `.geartol-cache/` in the working directory.
+//! Hostile or broken entries: an entry path that is not a regular file (a symlink, even to a valid
+//! entry, a folder, a FIFO, a device such as `/dev/zero`) is [`Lookup::Corrupt`] without being
+//! opened, and so is a file over [`MAX_ENTRY_BYTES`] (never read past the cap, even if it grows
+//! while being read). [`Cache::put`] then replaces the entry path itself: the rename replaces a
+//! symlink, not its target. `put` refuses to write an entry over the cap (the evaluation is then
+//! simply not cached).
+//!
+//! Location: `--cache-dir DIR`, else `$GEARTOL_CACHE_DIR`, else `.geartol-cache/` in the working
+//! directory. An empty (or blank) `--cache-dir` or `GEARTOL_CACHE_DIR` is an error
+//! ([`CacheDirError`]), not the working directory.
 
 use serde::{de::DeserializeOwned, Deserialize, Serialize};
 use sha2::{Digest, Sha256};
-use std::io::Write;
+use std::ffi::OsString;
+use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, SystemTime};
+use thiserror::Error;
 
 /// Version of the entry format and of the meaning of the stored numbers. Bump it when the model's
 /// physics or the stored fields change, so old entries are not reused.
@@ -35,6 +46,117 @@ pub const CACHE_FORMAT: u32 = 2;
 /// and removed. A write takes milliseconds, so an hour leaves a wide margin for slow shared
 /// filesystems and clock differences between cluster nodes.
 pub const STALE_TMP_AGE: Duration = Duration::from_secs(3600);
+
+/// The largest entry file [`Cache::get`] reads and [`Cache::put`] writes [bytes]: 16 MiB.
+///
+/// Measured (entry = key + natural frequencies + metrics + the kept envelope channels, as JSON):
+/// the largest entry of the shipped studies is 63 KB (`studies/paper-fig5-6-backlash.toml`, five
+/// channels at 32 samples per mesh period); the largest a study can ask for with the default
+/// window (all 18 channels at the full 256 samples per mesh period, song2025, one revolution) is
+/// 1.6 MB. The cap is 10× that and 260× the shipped studies. An entry grows linearly with
+/// `window_revolutions`, so only a study keeping every channel at full resolution over more than
+/// about ten revolutions exceeds it: its evaluations are computed as usual but not cached (a
+/// warning says so).
+pub const MAX_ENTRY_BYTES: u64 = 16 << 20;
+
+/// Why a cache folder cannot be used.
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+pub enum CacheDirError {
+    /// `--cache-dir ""` (or only blanks).
+    #[error("--cache-dir is empty: give a folder (or leave the option out: then $GEARTOL_CACHE_DIR, else .geartol-cache)")]
+    EmptyOption,
+    /// `GEARTOL_CACHE_DIR` is set but empty (or only blanks).
+    #[error("GEARTOL_CACHE_DIR is set but empty: set it to a folder, or unset it to use .geartol-cache in the working directory")]
+    EmptyEnv,
+}
+
+/// The cache folder from an explicit path, the value of `GEARTOL_CACHE_DIR`, or the default.
+fn resolve_dir(explicit: Option<&Path>, env: Option<OsString>) -> Result<PathBuf, CacheDirError> {
+    let blank = |p: &std::ffi::OsStr| p.to_string_lossy().trim().is_empty();
+    if let Some(p) = explicit {
+        if blank(p.as_os_str()) {
+            return Err(CacheDirError::EmptyOption);
+        }
+        return Ok(p.to_path_buf());
+    }
+    match env {
+        Some(v) if blank(&v) => Err(CacheDirError::EmptyEnv),
+        Some(v) => Ok(PathBuf::from(v)),
+        None => Ok(PathBuf::from(".geartol-cache")),
+    }
+}
+
+/// What an entry path holds, for messages.
+fn file_kind(ft: std::fs::FileType) -> &'static str {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if ft.is_fifo() {
+            return "a FIFO";
+        }
+        if ft.is_char_device() || ft.is_block_device() {
+            return "a device";
+        }
+        if ft.is_socket() {
+            return "a socket";
+        }
+    }
+    if ft.is_symlink() {
+        "a symbolic link"
+    } else if ft.is_dir() {
+        "a folder"
+    } else if ft.is_file() {
+        "a regular file"
+    } else {
+        "not a regular file"
+    }
+}
+
+/// Reads an entry file: `Ok(None)` if there is none, `Err(reason)` if the path is not a regular
+/// file or holds more than [`MAX_ENTRY_BYTES`] (neither is read), or cannot be read as text.
+fn read_entry(path: &Path) -> Result<Option<String>, String> {
+    // lstat: a symlink is reported as such, never followed (to /dev/zero, a FIFO, a huge file…).
+    let meta = match std::fs::symlink_metadata(path) {
+        Ok(m) => m,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => return Err(e.to_string()),
+    };
+    if !meta.file_type().is_file() {
+        return Err(format!(
+            "{}, not a regular file: not read",
+            file_kind(meta.file_type())
+        ));
+    }
+    let over =
+        |n: u64| format!("{n} bytes, over the {MAX_ENTRY_BYTES}-byte cap of an entry: not read");
+    if meta.len() > MAX_ENTRY_BYTES {
+        return Err(over(meta.len()));
+    }
+    let file = std::fs::File::open(path).map_err(|e| e.to_string())?;
+    // The file opened must be the regular file just checked (not swapped for something else).
+    let opened = file.metadata().map_err(|e| e.to_string())?;
+    #[cfg(unix)]
+    let same = {
+        use std::os::unix::fs::MetadataExt;
+        opened.dev() == meta.dev() && opened.ino() == meta.ino()
+    };
+    #[cfg(not(unix))]
+    let same = true;
+    if !(opened.file_type().is_file() && same) {
+        return Err("replaced while being opened: not read".into());
+    }
+    // At most cap + 1 bytes, whatever the file grows to meanwhile.
+    let mut bytes = Vec::with_capacity(meta.len() as usize);
+    file.take(MAX_ENTRY_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| e.to_string())?;
+    if bytes.len() as u64 > MAX_ENTRY_BYTES {
+        return Err(over(bytes.len() as u64));
+    }
+    String::from_utf8(bytes)
+        .map(Some)
+        .map_err(|_| "not UTF-8 text".into())
+}
 
 /// What happened on a lookup.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -70,13 +192,11 @@ fn sha256(text: &str) -> String {
 }
 
 impl Cache {
-    /// Resolves the cache folder from an explicit path, the environment, or the default.
-    pub fn locate(explicit: Option<&Path>) -> Self {
-        let dir = explicit
-            .map(Path::to_path_buf)
-            .or_else(|| std::env::var_os("GEARTOL_CACHE_DIR").map(PathBuf::from))
-            .unwrap_or_else(|| PathBuf::from(".geartol-cache"));
-        Self::new(dir)
+    /// Opens the cache folder given explicitly (`--cache-dir`), else by `$GEARTOL_CACHE_DIR`, else
+    /// `.geartol-cache`. An empty or blank explicit path or variable is an error, never the
+    /// working directory.
+    pub fn locate(explicit: Option<&Path>) -> Result<Self, CacheDirError> {
+        resolve_dir(explicit, std::env::var_os("GEARTOL_CACHE_DIR")).map(Self::new)
     }
 
     /// Opens the cache folder `dir` (created on the first write). The first time a process opens a
@@ -117,10 +237,10 @@ impl Cache {
     pub fn get<T: DeserializeOwned>(&self, key: &serde_json::Value) -> Lookup<T> {
         let hash = Self::hash_key(key);
         let path = self.path_of(&hash);
-        let text = match std::fs::read_to_string(&path) {
-            Ok(t) => t,
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Lookup::Miss,
-            Err(e) => return Lookup::Corrupt(format!("{}: {e}", path.display())),
+        let text = match read_entry(&path) {
+            Ok(Some(t)) => t,
+            Ok(None) => return Lookup::Miss,
+            Err(reason) => return Lookup::Corrupt(format!("{}: {reason}", path.display())),
         };
         let entry: Entry = match serde_json::from_str(&text) {
             Ok(e) => e,
@@ -138,12 +258,13 @@ impl Cache {
         }
     }
 
-    /// Stores an evaluation atomically.
+    /// Stores an evaluation atomically: a temporary file, then a rename onto the entry path (which
+    /// replaces whatever is there, a symlink included, never writing through it). An entry over
+    /// [`MAX_ENTRY_BYTES`] is refused (an error; nothing is written).
     pub fn put<T: Serialize>(&self, key: &serde_json::Value, value: &T) -> std::io::Result<()> {
         let hash = Self::hash_key(key);
         let path = self.path_of(&hash);
         let folder = path.parent().expect("entry has a folder");
-        std::fs::create_dir_all(folder)?;
         let payload = serde_json::to_string(value).map_err(std::io::Error::other)?;
         let entry = Entry {
             format: CACHE_FORMAT,
@@ -152,6 +273,17 @@ impl Cache {
             payload,
         };
         let text = serde_json::to_string(&entry).map_err(std::io::Error::other)?;
+        if text.len() as u64 > MAX_ENTRY_BYTES {
+            return Err(std::io::Error::new(
+                std::io::ErrorKind::InvalidInput,
+                format!(
+                    "entry {hash} is {} bytes, over the {MAX_ENTRY_BYTES}-byte cap: not cached \
+                     (fewer envelope channels, samples or revolutions make it smaller)",
+                    text.len()
+                ),
+            ));
+        }
+        std::fs::create_dir_all(folder)?;
         let tmp = folder.join(format!(
             ".{hash}.{}.{:?}.tmp",
             std::process::id(),
@@ -267,5 +399,148 @@ mod tests {
         let a = json!({"x": 1, "y": 2});
         let b: serde_json::Value = serde_json::from_str(r#"{"y": 2, "x": 1}"#).unwrap();
         assert_eq!(Cache::hash_key(&a), Cache::hash_key(&b));
+    }
+
+    #[test]
+    fn empty_cache_dirs_are_refused() {
+        let none: Option<OsString> = None;
+        assert_eq!(
+            resolve_dir(None, none.clone()).unwrap(),
+            PathBuf::from(".geartol-cache")
+        );
+        assert_eq!(
+            resolve_dir(None, Some("/x/c".into())).unwrap(),
+            PathBuf::from("/x/c")
+        );
+        assert_eq!(
+            resolve_dir(Some(Path::new("d")), Some("".into())).unwrap(),
+            PathBuf::from("d")
+        );
+        for blank in ["", " ", "\t \n"] {
+            assert_eq!(
+                resolve_dir(None, Some(blank.into())),
+                Err(CacheDirError::EmptyEnv)
+            );
+            assert_eq!(
+                resolve_dir(Some(Path::new(blank)), none.clone()),
+                Err(CacheDirError::EmptyOption)
+            );
+        }
+        assert!(CacheDirError::EmptyEnv
+            .to_string()
+            .contains("GEARTOL_CACHE_DIR"));
+        assert!(CacheDirError::EmptyOption
+            .to_string()
+            .contains("--cache-dir"));
+    }
+
+    /// `get` on another thread, failing (not hanging) if it blocks, e.g. on opening a FIFO.
+    fn get_within(c: &Cache, key: &serde_json::Value) -> Lookup<Vec<f64>> {
+        let (c, key) = (c.clone(), key.clone());
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            let _ = tx.send(c.get::<Vec<f64>>(&key));
+        });
+        rx.recv_timeout(Duration::from_secs(20))
+            .expect("Cache::get blocked (it opened a FIFO or read a device)")
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn non_regular_entries_are_corrupt_unread_and_replaced_by_put() {
+        use std::os::unix::fs::symlink;
+        let c = temp_cache("nonreg");
+        let key = json!({"nonregular": 1});
+        c.put(&key, &vec![1.0]).unwrap();
+        let path = c.path_of(&Cache::hash_key(&key));
+        let valid = std::fs::read(&path).unwrap();
+        let target = c.dir().join("target.json");
+        // A symlink, even to a byte-identical valid entry: corrupt (not followed).
+        std::fs::write(&target, &valid).unwrap();
+        std::fs::remove_file(&path).unwrap();
+        symlink(&target, &path).unwrap();
+        match get_within(&c, &key) {
+            Lookup::Corrupt(why) => assert!(why.contains("symbolic link"), "{why}"),
+            other => panic!("a symlinked entry was {other:?}"),
+        }
+        // put replaces the symlink itself; its target is untouched.
+        c.put(&key, &vec![2.0]).unwrap();
+        assert!(std::fs::symlink_metadata(&path)
+            .unwrap()
+            .file_type()
+            .is_file());
+        assert_eq!(
+            std::fs::read(&target).unwrap(),
+            valid,
+            "put wrote through the symlink"
+        );
+        assert_eq!(get_within(&c, &key), Lookup::Hit(vec![2.0]));
+        // To /dev/zero (an endless device): corrupt at once.
+        std::fs::remove_file(&path).unwrap();
+        symlink("/dev/zero", &path).unwrap();
+        assert!(matches!(get_within(&c, &key), Lookup::Corrupt(_)));
+        // A folder in the entry's place.
+        std::fs::remove_file(&path).unwrap();
+        std::fs::create_dir(&path).unwrap();
+        match get_within(&c, &key) {
+            Lookup::Corrupt(why) => assert!(why.contains("folder"), "{why}"),
+            other => panic!("a folder entry was {other:?}"),
+        }
+        std::fs::remove_dir(&path).unwrap();
+        // A FIFO (opening it for reading would block until a writer comes).
+        let made = std::process::Command::new("mkfifo")
+            .arg(&path)
+            .status()
+            .is_ok_and(|s| s.success());
+        if made {
+            match get_within(&c, &key) {
+                Lookup::Corrupt(why) => assert!(why.contains("FIFO"), "{why}"),
+                other => panic!("a FIFO entry was {other:?}"),
+            }
+            c.put(&key, &vec![3.0]).unwrap();
+            assert_eq!(get_within(&c, &key), Lookup::Hit(vec![3.0]));
+        }
+    }
+
+    #[test]
+    fn oversized_entries_are_corrupt_unread_and_not_written() {
+        let c = temp_cache("big");
+        let key = json!({"big": 1});
+        c.put(&key, &vec![1.0]).unwrap();
+        let path = c.path_of(&Cache::hash_key(&key));
+        // One byte over the cap (sparse: nothing is really written or read).
+        let f = std::fs::OpenOptions::new().write(true).open(&path).unwrap();
+        f.set_len(MAX_ENTRY_BYTES + 1).unwrap();
+        drop(f);
+        match c.get::<Vec<f64>>(&key) {
+            Lookup::Corrupt(why) => assert!(why.contains("cap"), "{why}"),
+            other => panic!("an oversized entry was {other:?}"),
+        }
+        // Exactly at the cap is read (and here fails its parse: trailing zero bytes).
+        let f = std::fs::OpenOptions::new().write(true).open(&path).unwrap();
+        f.set_len(MAX_ENTRY_BYTES).unwrap();
+        drop(f);
+        match c.get::<Vec<f64>>(&key) {
+            Lookup::Corrupt(why) => assert!(!why.contains("cap"), "{why}"),
+            other => panic!("{other:?}"),
+        }
+        c.put(&key, &vec![2.0]).unwrap();
+        assert_eq!(c.get::<Vec<f64>>(&key), Lookup::Hit(vec![2.0]));
+        // An entry over the cap is refused by put, leaving no file behind.
+        let huge = "x".repeat(MAX_ENTRY_BYTES as usize);
+        let key2 = json!({"huge": 1});
+        let e = c.put(&key2, &huge).unwrap_err();
+        assert!(e.to_string().contains("cap"), "{e}");
+        assert_eq!(c.get::<String>(&key2), Lookup::Miss);
+        let hash2 = Cache::hash_key(&key2);
+        let folder = c.path_of(&hash2);
+        let leftovers = std::fs::read_dir(folder.parent().unwrap())
+            .map(|d| {
+                d.flatten()
+                    .filter(|f| f.file_name().to_string_lossy().contains(&hash2))
+                    .count()
+            })
+            .unwrap_or(0);
+        assert_eq!(leftovers, 0, "put left a file for a refused entry");
     }
 }

@@ -9,7 +9,7 @@
 //!
 //! ```text
 //! geartol plan study.toml --shards 16            # what will run where (index, shard, point, hash)
-//! geartol eval study.toml --shard 3/16           # one shard (or from SLURM_ARRAY_TASK_ID/COUNT)
+//! geartol eval study.toml --shard 3/16           # one shard (or --shards 16: index from SLURM_ARRAY_TASK_ID)
 //! geartol run  study.toml                        # assemble: all cache hits, writes the report
 //! ```
 //!
@@ -61,16 +61,18 @@ pub enum ShardError {
     },
 }
 
+/// The largest shard count accepted (`--shards`, `--shard I/N`). A shard is at least one evaluation
+/// to be useful, and a study plans hundreds to a few thousand (the default study 556); Slurm's
+/// default `MaxArraySize` is 1001. Checked before anything is loaded or allocated.
+pub const MAX_SHARDS: usize = 100_000;
+
 impl ShardSpec {
     /// The whole plan as one shard.
     pub const ALL: ShardSpec = ShardSpec { index: 0, count: 1 };
 
+    /// Shard `index` of `count`; `count` must be in 1..=[`MAX_SHARDS`].
     pub fn new(index: usize, count: usize) -> Result<Self, ShardError> {
-        if count == 0 {
-            return Err(ShardError::Spec(
-                "the shard count must be at least 1".into(),
-            ));
-        }
+        Self::check_count(count)?;
         if index >= count {
             return Err(ShardError::Spec(format!(
                 "shard index {index} is out of range for {count} shard(s): use 0..={}",
@@ -80,11 +82,27 @@ impl ShardSpec {
         Ok(Self { index, count })
     }
 
+    /// Checks a shard count (1..=[`MAX_SHARDS`]).
+    pub fn check_count(count: usize) -> Result<(), ShardError> {
+        if count == 0 {
+            return Err(ShardError::Spec(
+                "the shard count must be at least 1".into(),
+            ));
+        }
+        if count > MAX_SHARDS {
+            return Err(ShardError::Spec(format!(
+                "the shard count {count} exceeds the limit of {MAX_SHARDS} shards \
+                 (a study plans at most a few thousand evaluations)"
+            )));
+        }
+        Ok(())
+    }
+
     /// Parses `I/N` (0-based index I of N shards).
     pub fn parse(text: &str) -> Result<Self, ShardError> {
         let bad = || {
             ShardError::Spec(format!(
-                "--shard '{text}': expected I/N with 0 <= I < N, e.g. 0/4 (shards are numbered from 0)"
+                "--shard '{text}': expected I/N with 0 <= I < N <= {MAX_SHARDS}, e.g. 0/4 (shards are numbered from 0)"
             ))
         };
         let (i, n) = text.trim().split_once('/').ok_or_else(bad)?;
@@ -93,42 +111,60 @@ impl ShardSpec {
         Self::new(i, n)
     }
 
-    /// The shard of a Slurm job-array task: `SLURM_ARRAY_TASK_ID`, `SLURM_ARRAY_TASK_COUNT` and, when
-    /// set, `SLURM_ARRAY_TASK_MIN` and `SLURM_ARRAY_TASK_STEP` (so `--array=1-16` and
-    /// `--array=0-30:2` work too). `Ok(None)` outside a job array.
-    pub fn from_env(get: impl Fn(&str) -> Option<String>) -> Result<Option<Self>, ShardError> {
-        let Some(id) = get("SLURM_ARRAY_TASK_ID") else {
-            return Ok(None);
+    /// The shard of a Slurm job-array task: index `SLURM_ARRAY_TASK_ID`, count `count` (from
+    /// `--shards N`). `Ok(None)` outside a job array when no count is given.
+    ///
+    /// The count is never taken from the array itself: resubmitting one task
+    /// (`sbatch --array=2 …`) makes a one-task array (`SLURM_ARRAY_TASK_COUNT=1`,
+    /// `SLURM_ARRAY_TASK_MIN=2`), whose own size and offset say nothing about the study's split.
+    /// For the same reason the index is the task id itself, not its offset from
+    /// `SLURM_ARRAY_TASK_MIN`: submit the array as `--array=0-(N-1)` (or any subset of it).
+    ///
+    /// Errors (bad input): inside a job array without a count (it says how to pass one), a count
+    /// without a job array, a task id that is not a whole number or not below the count.
+    pub fn from_env(
+        get: impl Fn(&str) -> Option<String>,
+        count: Option<usize>,
+    ) -> Result<Option<Self>, ShardError> {
+        let id = get("SLURM_ARRAY_TASK_ID").filter(|t| !t.trim().is_empty());
+        let (id, count) = match (id, count) {
+            (None, None) => return Ok(None),
+            (None, Some(n)) => {
+                Self::check_count(n)?;
+                return Err(ShardError::Spec(format!(
+                    "--shards {n} takes the shard index from SLURM_ARRAY_TASK_ID, which is not set \
+                     (not a Slurm job-array task): outside Slurm use --shard I/{n}"
+                )));
+            }
+            (Some(id), None) => {
+                return Err(ShardError::Spec(format!(
+                    "inside a Slurm job array (SLURM_ARRAY_TASK_ID = {id}) the shard count must be \
+                     given: geartol eval FILE --shards N (or --shard I/N). The array's own task \
+                     count is not used, because resubmitting one task (sbatch --array={id} …) makes \
+                     a one-task array; scripts/slurm-array.sh STUDY CACHE N passes --shards N"
+                )))
+            }
+            (Some(id), Some(n)) => (id, n),
         };
-        let num = |name: &str, text: &str| -> Result<usize, ShardError> {
-            text.trim()
-                .parse()
-                .map_err(|_| ShardError::Spec(format!("{name} = '{text}' is not a whole number")))
-        };
-        let id = num("SLURM_ARRAY_TASK_ID", &id)?;
-        let count = get("SLURM_ARRAY_TASK_COUNT").ok_or_else(|| {
-            ShardError::Spec("SLURM_ARRAY_TASK_ID is set but SLURM_ARRAY_TASK_COUNT is not".into())
-        })?;
-        let count = num("SLURM_ARRAY_TASK_COUNT", &count)?;
-        let min = match get("SLURM_ARRAY_TASK_MIN") {
-            Some(t) => num("SLURM_ARRAY_TASK_MIN", &t)?,
-            None => 0,
-        };
-        let step = match get("SLURM_ARRAY_TASK_STEP") {
-            Some(t) => num("SLURM_ARRAY_TASK_STEP", &t)?.max(1),
-            None => 1,
-        };
-        let offset = id.checked_sub(min).ok_or_else(|| {
+        Self::check_count(count)?;
+        let id: usize = id.trim().parse().map_err(|_| {
             ShardError::Spec(format!(
-                "SLURM_ARRAY_TASK_ID {id} is below SLURM_ARRAY_TASK_MIN {min}"
+                "SLURM_ARRAY_TASK_ID = '{id}' is not a whole number"
             ))
         })?;
-        if offset % step != 0 {
+        if id >= count {
             return Err(ShardError::Spec(format!(
-                "SLURM_ARRAY_TASK_ID {id} is not on the array's step {step} from {min}"
+                "SLURM_ARRAY_TASK_ID {id} is out of range for --shards {count}: the task id is the \
+                 shard index, so submit the array as --array=0-{}",
+                count - 1
             )));
         }
-        Self::new(offset / step, count).map(Some)
+        Self::new(id, count).map(Some)
+    }
+
+    /// Number of the plan's `total` evaluations that belong to this shard (`⌈(total − index)/count⌉`).
+    pub fn size_of(&self, total: usize) -> usize {
+        total / self.count + usize::from(self.index < total % self.count)
     }
 
     /// Whether evaluation `i` of the plan belongs to this shard.
@@ -326,48 +362,91 @@ mod tests {
     }
 
     #[test]
+    fn shard_counts_are_limited() {
+        assert!(ShardSpec::new(0, MAX_SHARDS).is_ok());
+        for n in [MAX_SHARDS + 1, usize::MAX] {
+            let e = ShardSpec::new(0, n).unwrap_err().to_string();
+            assert!(e.contains("limit of 100000"), "{e}");
+        }
+        let e = ShardSpec::parse("0/18446744073709551615")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("limit of 100000"), "{e}");
+        let e = ShardSpec::from_env(env(&[("SLURM_ARRAY_TASK_ID", "0")]), Some(usize::MAX))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("limit of 100000"), "{e}");
+    }
+
+    #[test]
     fn slurm_environment() {
-        assert_eq!(ShardSpec::from_env(env(&[])).unwrap(), None);
-        let s = ShardSpec::from_env(env(&[
-            ("SLURM_ARRAY_TASK_ID", "2"),
-            ("SLURM_ARRAY_TASK_COUNT", "4"),
-        ]))
+        // Outside an array and no count: nothing.
+        assert_eq!(ShardSpec::from_env(env(&[]), None).unwrap(), None);
+        let s = ShardSpec::from_env(
+            env(&[
+                ("SLURM_ARRAY_TASK_ID", "2"),
+                ("SLURM_ARRAY_TASK_COUNT", "4"),
+            ]),
+            Some(4),
+        )
         .unwrap();
         assert_eq!(s, Some(ShardSpec::new(2, 4).unwrap()));
-        // --array=1-4
-        let s = ShardSpec::from_env(env(&[
-            ("SLURM_ARRAY_TASK_ID", "4"),
-            ("SLURM_ARRAY_TASK_COUNT", "4"),
-            ("SLURM_ARRAY_TASK_MIN", "1"),
-        ]))
-        .unwrap();
-        assert_eq!(s, Some(ShardSpec::new(3, 4).unwrap()));
-        // --array=0-6:2 → 0, 2, 4, 6
-        let s = ShardSpec::from_env(env(&[
-            ("SLURM_ARRAY_TASK_ID", "6"),
-            ("SLURM_ARRAY_TASK_COUNT", "4"),
-            ("SLURM_ARRAY_TASK_MIN", "0"),
-            ("SLURM_ARRAY_TASK_STEP", "2"),
-        ]))
-        .unwrap();
-        assert_eq!(s, Some(ShardSpec::new(3, 4).unwrap()));
-        for bad in [
-            vec![("SLURM_ARRAY_TASK_ID", "2")],
-            vec![
-                ("SLURM_ARRAY_TASK_ID", "x"),
-                ("SLURM_ARRAY_TASK_COUNT", "4"),
-            ],
-            vec![
-                ("SLURM_ARRAY_TASK_ID", "4"),
-                ("SLURM_ARRAY_TASK_COUNT", "4"),
-            ],
-            vec![
-                ("SLURM_ARRAY_TASK_ID", "0"),
-                ("SLURM_ARRAY_TASK_COUNT", "4"),
-                ("SLURM_ARRAY_TASK_MIN", "1"),
-            ],
+        // A resubmitted single task (sbatch --array=2): a one-task array whose size, minimum and
+        // maximum say nothing about the split. The count comes from --shards, the index is the id.
+        let resubmitted = env(&[
+            ("SLURM_ARRAY_TASK_ID", "2"),
+            ("SLURM_ARRAY_TASK_COUNT", "1"),
+            ("SLURM_ARRAY_TASK_MIN", "2"),
+            ("SLURM_ARRAY_TASK_MAX", "2"),
+            ("SLURM_ARRAY_TASK_STEP", "1"),
+        ]);
+        assert_eq!(
+            ShardSpec::from_env(&resubmitted, Some(16)).unwrap(),
+            Some(ShardSpec::new(2, 16).unwrap())
+        );
+        // ... and without a count it is refused, saying how to give one.
+        let e = ShardSpec::from_env(&resubmitted, None)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("--shards N"), "{e}");
+        // A count without an array: refused (the index would be a guess).
+        let e = ShardSpec::from_env(env(&[]), Some(4))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("--shard I/4"), "{e}");
+        for (bad, count) in [
+            (vec![("SLURM_ARRAY_TASK_ID", "x")], Some(4)),
+            (vec![("SLURM_ARRAY_TASK_ID", "4")], Some(4)),
+            (vec![("SLURM_ARRAY_TASK_ID", "-1")], Some(4)),
+            (vec![("SLURM_ARRAY_TASK_ID", "0")], Some(0)),
+            (
+                vec![
+                    ("SLURM_ARRAY_TASK_ID", "0"),
+                    ("SLURM_ARRAY_TASK_COUNT", "4"),
+                ],
+                None,
+            ),
         ] {
-            assert!(ShardSpec::from_env(env(&bad)).is_err(), "{bad:?} accepted");
+            assert!(
+                ShardSpec::from_env(env(&bad), count).is_err(),
+                "{bad:?} {count:?} accepted"
+            );
+        }
+    }
+
+    #[test]
+    fn shard_sizes() {
+        for total in 0..30 {
+            for n in 1..8 {
+                let mut sum = 0;
+                for i in 0..n {
+                    let s = ShardSpec::new(i, n).unwrap();
+                    let counted = (0..total).filter(|&j| s.owns(j)).count();
+                    assert_eq!(s.size_of(total), counted, "{total} in {i}/{n}");
+                    sum += counted;
+                }
+                assert_eq!(sum, total);
+            }
         }
     }
 
