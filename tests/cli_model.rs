@@ -125,3 +125,55 @@ fn bad_input_names_the_key_and_exits_2() {
     assert_bad_input(&["simulate", "--preset", "yi2019", "--rpm=-5"], "rpm");
     assert_bad_input(&["modes", "--set", "support=rubber"], "support");
 }
+
+/// Documented bounds are accepted through `--set` despite the unit round trip
+/// (1000 µm → 1e-3 m → 1000.0000000000001 µm was refused), and absurd values are refused by the
+/// (tightened) ranges with a short message naming the key.
+#[test]
+fn documented_bounds_pass_and_absurd_values_are_bad_input() {
+    let (code, _, err) = geartol(&[
+        "modes",
+        "--preset",
+        "song2025-table2",
+        "--set",
+        "bearing_clearance_um=1000",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    for set in [
+        "pinion_mass_kg=1e-300",
+        "constant_mesh_stiffness_n_per_m=1e-6",
+    ] {
+        let (code, _, err) = geartol(&["modes", "--set", set]);
+        assert_eq!(code, 2, "{set}: {err}");
+        let key = set.split('=').next().unwrap();
+        assert!(err.contains(key) && err.contains("out of range"), "{err}");
+        assert!(err.len() < 300, "{err}");
+    }
+}
+
+/// A physically absurd result is a numerical failure (exit 4) naming the quantity, its bound and
+/// the parameter point, not data: a 1e3 N/m constant mesh stiffness puts the static transmission
+/// error at 3 m, beyond the 110 mm outside radius (it used to print dte_mean_um = 3e6 and more).
+#[test]
+fn absurd_results_are_numerical_failures_naming_the_point() {
+    for cmd in ["modes", "simulate"] {
+        let (code, out, err) = geartol(&[
+            cmd,
+            "--set",
+            "mesh_stiffness=constant",
+            "--set",
+            "constant_mesh_stiffness_n_per_m=1e3",
+            "--json",
+        ]);
+        assert_eq!(code, 4, "{cmd}: {err}");
+        assert!(out.is_empty(), "{cmd}: {out}");
+        for needle in [
+            "physically implausible",
+            "dte_um",
+            "outside radius",
+            "constant_mesh_stiffness_n_per_m=1e3",
+        ] {
+            assert!(err.contains(needle), "{cmd}: no '{needle}' in {err}");
+        }
+    }
+}

@@ -189,3 +189,46 @@ fn an_unwritable_report_folder_is_an_error_naming_it() {
     let [points, hits, ..] = stats_total(&read_json(&dir.join("out/results.json")));
     assert_eq!(hits, points);
 }
+
+/// A study point whose true-model result is physically absurd (a 2–4 kN/m constant mesh stiffness
+/// puts the static transmission error at about 1 m, beyond the gear's 110 mm outside radius) is a
+/// numerical failure naming the quantity and the point (exit 4), never data in a report.
+#[test]
+fn an_implausible_result_is_a_numerical_failure_naming_the_point() {
+    let dir = temp_dir("implausible");
+    let study = r#"schema_version = 1
+name = "implausible"
+output_dir = "out"
+[model]
+preset = "song2025"
+set = { mesh_stiffness = "constant", constant_mesh_stiffness_n_per_m = 3000 }
+[operating]
+speeds_rpm = [1000]
+[[uncertain]]
+parameter = "constant_mesh_stiffness_n_per_m"
+interval = [2000, 4000]
+[surrogate]
+order = 2
+[analyses.natural_frequencies]
+modes = [1, 2]
+"#;
+    std::fs::write(dir.join("study.toml"), study).unwrap();
+    let out = geartol(
+        &dir,
+        &["run", "study.toml", "--quiet", "--cache-dir", "cache"],
+    );
+    assert_eq!(out.code, 4, "{}", out.stderr);
+    assert!(!out.stderr.contains("panicked"), "{}", out.stderr);
+    for needle in [
+        "physically implausible",
+        "dte_um",
+        "constant_mesh_stiffness_n_per_m = ",
+    ] {
+        assert!(out.stderr.contains(needle), "no '{needle}': {}", out.stderr);
+    }
+    assert!(!dir.join("out").exists(), "a report was written");
+    assert!(
+        cache_entries(&dir.join("cache")).is_empty(),
+        "an absurd result was cached"
+    );
+}

@@ -1,11 +1,11 @@
 //! `presets`, `modes` and `simulate`: the deterministic model from the command line.
 
 use super::{CliError, ModelArgs};
-use geartol::model::modal::natural_frequencies;
 use geartol::model::params::{PARAMETERS, SWITCHES};
 use geartol::model::{GearBearing, ModelParams, Preset};
 use geartol::simulate::metrics::METRICS;
-use geartol::simulate::{simulate as run_simulation, SimSettings};
+use geartol::simulate::sanity::checked_modes;
+use geartol::simulate::{simulate as run_simulation, SimError, SimSettings};
 use serde_json::json;
 use std::path::Path;
 
@@ -49,10 +49,27 @@ pub fn presets() -> Result<(), CliError> {
     Ok(())
 }
 
+/// The parameter point of `args` at `rpm`, for messages.
+fn point_of(args: &ModelArgs, rpm: f64) -> String {
+    let mut text = format!("preset {}", args.preset);
+    if !args.sets.is_empty() {
+        text.push_str(&format!(" with {}", args.sets.join(", ")));
+    }
+    format!("{text} ({rpm} rpm)")
+}
+
+/// A simulation error naming the parameter point when it is an implausible result.
+fn named(e: SimError, args: &ModelArgs, rpm: f64) -> SimError {
+    match e {
+        SimError::Implausible(i) => SimError::Implausible(i.at_point(point_of(args, rpm))),
+        e => e,
+    }
+}
+
 pub fn modes(args: &ModelArgs, json_out: bool) -> Result<(), CliError> {
     let p = params_from(args)?;
     let model = GearBearing::new(&p, 1000.0)?;
-    let modes = natural_frequencies(&model)?;
+    let modes = checked_modes(&model).map_err(|e| named(e, args, 1000.0))?;
     if json_out {
         let v = json!({
             "preset": args.preset,
@@ -94,7 +111,7 @@ pub fn simulate(
     let p = params_from(args)?;
     let model = GearBearing::new(&p, rpm)?;
     let settings = SimSettings::default();
-    let r = run_simulation(&model, &settings)?;
+    let r = run_simulation(&model, &settings).map_err(|e| named(e, args, rpm))?;
     if let Some(path) = csv {
         std::fs::write(path, r.series.to_csv()).map_err(|e| {
             CliError::bad_input(format!("cannot write CSV file {}: {e}", path.display()))

@@ -145,7 +145,7 @@ pub enum ParamError {
     UnknownPreset(String),
     #[error("unknown parameter key '{key}'{hint}")]
     UnknownKey { key: String, hint: String },
-    #[error("parameter {key} = {value} is out of range: allowed {allowed} {unit}")]
+    #[error("parameter {key} = {} is out of range: allowed {allowed} {unit}", short_number(*.value))]
     OutOfRange {
         key: String,
         value: f64,
@@ -164,6 +164,16 @@ pub enum ParamError {
     BadAssignment(String),
     #[error("{0}")]
     Inconsistent(String),
+}
+
+/// A number as text: plain decimals, but scientific notation for very small or large magnitudes
+/// (1e-300 rather than 300 digits).
+fn short_number(x: f64) -> String {
+    if x != 0.0 && x.is_finite() && !(1e-4..1e16).contains(&x.abs()) {
+        format!("{x:e}")
+    } else {
+        format!("{x}")
+    }
 }
 
 /// A named preset.
@@ -368,6 +378,9 @@ impl ModelParams {
     }
 }
 
+/// Relative round-off admitted at an inclusive bound by [`ParamSpec::check`]: 8 ulps.
+pub const BOUND_ROUNDOFF: f64 = 8.0 * f64::EPSILON;
+
 /// One numeric parameter key.
 pub struct ParamSpec {
     /// Study-file / `--set` key, with its unit in the name.
@@ -405,14 +418,17 @@ impl ParamSpec {
         })
     }
 
-    /// Checks a value in the key's unit.
+    /// Checks a value in the key's unit. Inclusive bounds admit a relative round-off of
+    /// [`BOUND_ROUNDOFF`] (a few ulps): a documented bound converted to SI and back
+    /// (1000 µm → 1e-3 m → 1000.0000000000001 µm) is still the bound.
     pub fn check(&self, value: f64) -> Result<(), ParamError> {
+        let slack = |b: f64| b.abs() * BOUND_ROUNDOFF;
         let lo_ok = if self.min_exclusive {
             value > self.min
         } else {
-            value >= self.min
+            value >= self.min - slack(self.min)
         };
-        if value.is_finite() && lo_ok && value <= self.max {
+        if value.is_finite() && lo_ok && value <= self.max + slack(self.max) {
             Ok(())
         } else {
             Err(ParamError::OutOfRange {
@@ -429,8 +445,8 @@ impl ParamSpec {
         format!(
             "{}{}, {}]",
             if self.min_exclusive { "(" } else { "[" },
-            self.min,
-            self.max
+            short_number(self.min),
+            short_number(self.max)
         )
     }
 }
@@ -470,7 +486,10 @@ macro_rules! param {
 
 const DEG: f64 = std::f64::consts::PI / 180.0;
 
-/// Every numeric parameter key. Ranges are physical plausibility limits, not design advice.
+/// Every numeric parameter key. Ranges are physical plausibility limits, not design advice: the
+/// lower bounds exclude values no gear drive has (a 1e-300 kg pinion, a 1e-6 N/m mesh) while
+/// admitting micro and plastic gears (module 0.05 mm, 1 g, E 0.1 GPa, stiffnesses from 1e3 N/m).
+/// Both ends are inclusive up to round-off (see [`ParamSpec::check`]).
 pub static PARAMETERS: &[ParamSpec] = &[
     param!(
         "pinion_teeth",
@@ -496,9 +515,9 @@ pub static PARAMETERS: &[ParamSpec] = &[
         "module_mm",
         "mm",
         1e-3,
-        0.0,
+        0.05,
         100.0,
-        true,
+        false,
         "module m",
         module
     ),
@@ -516,9 +535,9 @@ pub static PARAMETERS: &[ParamSpec] = &[
         "face_width_mm",
         "mm",
         1e-3,
-        0.0,
+        0.1,
         2000.0,
-        true,
+        false,
         "face width B",
         face_width
     ),
@@ -526,9 +545,9 @@ pub static PARAMETERS: &[ParamSpec] = &[
         "youngs_modulus_gpa",
         "GPa",
         1e9,
-        0.0,
+        0.1,
         1000.0,
-        true,
+        false,
         "Young's modulus E",
         youngs_modulus
     ),
@@ -546,9 +565,9 @@ pub static PARAMETERS: &[ParamSpec] = &[
         "centre_distance_mm",
         "mm",
         1e-3,
-        0.0,
+        0.1,
         1e5,
-        true,
+        false,
         "nominal centre distance L0",
         centre_distance
     ),
@@ -556,9 +575,9 @@ pub static PARAMETERS: &[ParamSpec] = &[
         "bore_radius_mm",
         "mm",
         1e-3,
-        0.0,
+        0.01,
         1e4,
-        true,
+        false,
         "bore radius of the gear bodies (fillet foundation)",
         bore_radius
     ),
@@ -576,9 +595,9 @@ pub static PARAMETERS: &[ParamSpec] = &[
         "pinion_mass_kg",
         "kg",
         1.0,
-        0.0,
+        1e-3,
         1e5,
-        true,
+        false,
         "pinion mass m_p",
         pinion_mass
     ),
@@ -586,9 +605,9 @@ pub static PARAMETERS: &[ParamSpec] = &[
         "gear_mass_kg",
         "kg",
         1.0,
-        0.0,
+        1e-3,
         1e5,
-        true,
+        false,
         "gear mass m_g",
         gear_mass
     ),
@@ -596,9 +615,9 @@ pub static PARAMETERS: &[ParamSpec] = &[
         "pinion_inertia_kg_m2",
         "kg m²",
         1.0,
-        0.0,
+        1e-9,
         1e5,
-        true,
+        false,
         "pinion polar inertia J_p (at pinion_inertia_mass_kg)",
         pinion_inertia
     ),
@@ -606,9 +625,9 @@ pub static PARAMETERS: &[ParamSpec] = &[
         "gear_inertia_kg_m2",
         "kg m²",
         1.0,
-        0.0,
+        1e-9,
         1e5,
-        true,
+        false,
         "gear polar inertia J_g (at gear_inertia_mass_kg)",
         gear_inertia
     ),
@@ -616,9 +635,9 @@ pub static PARAMETERS: &[ParamSpec] = &[
         "pinion_inertia_mass_kg",
         "kg",
         1.0,
-        0.0,
+        1e-3,
         1e5,
-        true,
+        false,
         "mass at which J_p is given (J ∝ m when inertia_scaling = with-mass)",
         pinion_inertia_mass
     ),
@@ -626,9 +645,9 @@ pub static PARAMETERS: &[ParamSpec] = &[
         "gear_inertia_mass_kg",
         "kg",
         1.0,
-        0.0,
+        1e-3,
         1e5,
-        true,
+        false,
         "mass at which J_g is given",
         gear_inertia_mass
     ),
@@ -746,9 +765,9 @@ pub static PARAMETERS: &[ParamSpec] = &[
         "bearing_inner_radius_mm",
         "mm",
         1e-3,
-        0.0,
+        0.1,
         1e4,
-        true,
+        false,
         "inner raceway radius r_i",
         bearing_inner_radius
     ),
@@ -756,9 +775,9 @@ pub static PARAMETERS: &[ParamSpec] = &[
         "bearing_outer_radius_mm",
         "mm",
         1e-3,
-        0.0,
+        0.1,
         1e4,
-        true,
+        false,
         "outer raceway radius r_o",
         bearing_outer_radius
     ),
@@ -786,9 +805,9 @@ pub static PARAMETERS: &[ParamSpec] = &[
         "hertz_stiffness_n_per_m1_5",
         "N/m^1.5",
         1.0,
-        0.0,
+        1e5,
         1e13,
-        true,
+        false,
         "Hertz contact stiffness per ball K_b",
         hertz_stiffness
     ),
@@ -831,9 +850,9 @@ pub static PARAMETERS: &[ParamSpec] = &[
         "pinion_support_stiffness_n_per_m",
         "N/m",
         1.0,
-        0.0,
+        1e3,
         1e13,
-        true,
+        false,
         "linear support stiffness of the pinion (support = linear)",
         pinion_support_stiffness
     ),
@@ -841,9 +860,9 @@ pub static PARAMETERS: &[ParamSpec] = &[
         "gear_support_stiffness_n_per_m",
         "N/m",
         1.0,
-        0.0,
+        1e3,
         1e13,
-        true,
+        false,
         "linear support stiffness of the gear (support = linear)",
         gear_support_stiffness
     ),
@@ -851,9 +870,9 @@ pub static PARAMETERS: &[ParamSpec] = &[
         "constant_mesh_stiffness_n_per_m",
         "N/m",
         1.0,
-        0.0,
+        1e3,
         1e13,
-        true,
+        false,
         "mesh stiffness when mesh_stiffness = constant",
         constant_mesh_stiffness
     ),
@@ -1006,5 +1025,57 @@ mod tests {
         keys.sort();
         keys.dedup();
         assert_eq!(keys.len(), n);
+    }
+
+    /// Every key's documented bounds (as `presets` prints them) are accepted by `--set` and, read
+    /// back after the conversion to SI, by `ParamSpec::check` (what `validate` applies); values a
+    /// little outside are refused.
+    #[test]
+    fn documented_bounds_are_inclusive_up_to_round_off() {
+        for spec in PARAMETERS {
+            let mut ends = vec![spec.max];
+            if !spec.min_exclusive {
+                ends.push(spec.min);
+            }
+            for end in ends {
+                let text = format!("{end}");
+                let mut p = ModelParams::song2025();
+                p.set_text(spec.key, &text)
+                    .unwrap_or_else(|e| panic!("--set {}={text}: {e}", spec.key));
+                let back = p.get(spec.key).unwrap();
+                spec.check(back)
+                    .unwrap_or_else(|e| panic!("{} read back as {back}: {e}", spec.key));
+                assert!(spec.check(end).is_ok());
+            }
+            let above = spec.max + spec.max.abs().max(1.0) * 1e-9;
+            assert!(spec.check(above).is_err(), "{} = {above}", spec.key);
+            let below = spec.min - spec.min.abs().max(1.0) * 1e-9;
+            assert!(spec.check(below).is_err(), "{} = {below}", spec.key);
+        }
+        // The case reported: 1000 µm → 1000.0000000000001 after the round trip through metres.
+        let mut p = ModelParams::song2025();
+        p.set("bearing_clearance_um", 1000.0).unwrap();
+        p.validate().unwrap();
+    }
+
+    /// The presets' values lie inside the (tightened) ranges; absurd ones do not.
+    #[test]
+    fn ranges_are_physical() {
+        for preset in Preset::ALL {
+            preset.params().validate().unwrap();
+        }
+        let mut p = ModelParams::song2025();
+        for (key, absurd) in [
+            ("pinion_mass_kg", 1e-300),
+            ("gear_inertia_kg_m2", 1e-300),
+            ("module_mm", 1e-300),
+            ("constant_mesh_stiffness_n_per_m", 1e-6),
+            ("pinion_support_stiffness_n_per_m", 1e-6),
+            ("hertz_stiffness_n_per_m1_5", 1e-6),
+            ("youngs_modulus_gpa", 1e-9),
+        ] {
+            let e = p.set(key, absurd).unwrap_err();
+            assert!(e.to_string().contains(key), "{e}");
+        }
     }
 }

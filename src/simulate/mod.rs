@@ -15,8 +15,11 @@
 //! - Divergence, a non-finite state, an impossible geometry reached during the motion or an exhausted
 //!   step budget is a [`SimError`] carrying the time at which it happened.
 //! - The integration ends exactly at the last sample, so no sample is extrapolated.
+//! - The static equilibrium and every sample of the window are checked against physical bounds
+//!   ([`sanity`]): an absurd result is [`SimError::Implausible`], not data.
 
 pub mod metrics;
+pub mod sanity;
 pub mod series;
 pub mod switched_rk;
 
@@ -146,6 +149,9 @@ pub enum SimError {
     StepBudget { max_steps: u32, t_s: f64 },
     #[error("integration step became too small at t = {t_s:.6} s (the system is too stiff for the explicit integrator)")]
     StepTooSmall { t_s: f64 },
+    /// A result outside the physical sanity bounds of [`sanity`] (a numerical failure).
+    #[error(transparent)]
+    Implausible(#[from] sanity::Implausible),
 }
 
 /// Integration statistics.
@@ -305,6 +311,7 @@ fn gcd(a: u64, b: u64) -> u64 {
 pub fn simulate(model: &GearBearing, settings: &SimSettings) -> Result<Response, SimError> {
     settings.validate()?;
     let eq = equilibrium(model)?;
+    sanity::check_equilibrium(model, &eq)?;
     let zp = model.pair.z_p.round() as u64;
     let zg = model.pair.z_g.round() as u64;
     let rev_p = std::f64::consts::TAU / model.omega_p;
@@ -403,6 +410,7 @@ pub fn simulate(model: &GearBearing, settings: &SimSettings) -> Result<Response,
                 reason: e.to_string(),
             })?;
     }
+    sanity::check_series(model, &series)?;
     let metrics = metrics::compute(&series, model.pair.centre_distance0_m * 1e3);
     Ok(Response {
         equilibrium: eq,

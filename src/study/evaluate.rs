@@ -6,9 +6,9 @@
 //! each one is computed from its own inputs alone, so they are identical for any thread count.
 
 use super::cache::{Cache, Lookup};
-use crate::model::modal::natural_frequencies;
 use crate::model::{GearBearing, ModelParams};
 use crate::simulate::metrics::METRICS;
+use crate::simulate::sanity::checked_modes;
 use crate::simulate::series::Channel;
 use crate::simulate::{simulate, SimSettings};
 use rayon::prelude::*;
@@ -110,7 +110,9 @@ impl EvalContext {
     /// Computes one point without the cache.
     pub fn compute(&self, params: &ModelParams) -> Result<PointRecord, String> {
         let model = GearBearing::new(params, self.speed_rpm).map_err(|e| e.to_string())?;
-        let modes = natural_frequencies(&model).map_err(|e| e.to_string())?;
+        // Equilibrium and modes checked against the physical sanity bounds (the simulation checks
+        // its own equilibrium and window): an absurd result is a failure naming the point.
+        let modes = checked_modes(&model).map_err(|e| e.to_string())?;
         let mut rec = PointRecord {
             natural_frequencies_hz: modes.natural_frequencies_hz,
             metrics: BTreeMap::new(),
