@@ -161,6 +161,10 @@ fn a_slurm_job_array_fills_the_cache_and_run_assembles_the_single_run_result() {
         dir.join("shared").display()
     );
     let array = tool(&script, &["run-array", &TASKS.to_string(), &cmd], &env, 240);
+    // Then shard 2 resubmitted alone, as after a failed task: `sbatch --array=2` makes a one-task
+    // array (SLURM_ARRAY_TASK_COUNT=1, MIN=MAX=2), which must still evaluate shard 2 of TASKS (all
+    // cache hits now), not the whole plan.
+    let resubmitted = (array.code == 0).then(|| resubmit_one_task(&work, &cmd, 2));
     drop(cluster);
     assert_eq!(
         array.code, 0,
@@ -189,6 +193,19 @@ fn a_slurm_job_array_fills_the_cache_and_run_assembles_the_single_run_result() {
     shards_seen.sort();
     assert_eq!(shards_seen, (0..TASKS as u64).collect::<Vec<_>>());
     assert_eq!(evaluated, planned_total(&single));
+    let r = resubmitted.expect("the array succeeded");
+    assert_eq!(
+        (r["shard"].as_u64(), r["shards"].as_u64()),
+        (Some(2), Some(TASKS as u64)),
+        "{r}"
+    );
+    let planned = planned_total(&single) as usize;
+    let size2 = (planned / TASKS + usize::from(2 < planned % TASKS)) as u64;
+    assert_eq!(
+        r["evaluations"], size2,
+        "the resubmitted task did not evaluate just its shard: {r}"
+    );
+    assert_eq!(r["computed"], 0, "{r}");
 
     ok(
         geartol(
@@ -209,4 +226,46 @@ fn a_slurm_job_array_fills_the_cache_and_run_assembles_the_single_run_result() {
         without_stats(&single),
         "the Slurm-sharded results differ from the single run"
     );
+}
+
+/// Submits `cmd` as the single array task `task` (`sbatch --array=TASK`) on the running cluster,
+/// waits for it (at most 120 s) and returns the JSON summary from its log.
+fn resubmit_one_task(work: &Path, cmd: &str, task: usize) -> serde_json::Value {
+    let log_pattern = work.join("resubmit-%A_%a.log");
+    let out = Command::new("sbatch")
+        .args(["--parsable", &format!("--array={task}"), "-o"])
+        .arg(&log_pattern)
+        .arg("-D")
+        .arg(work)
+        .args(["--wrap", cmd])
+        .output()
+        .expect("run sbatch");
+    assert!(
+        out.status.success(),
+        "sbatch: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let jid = String::from_utf8_lossy(&out.stdout).trim().to_string();
+    let deadline = std::time::Instant::now() + Duration::from_secs(120);
+    loop {
+        let q = Command::new("squeue")
+            .args(["-h", "-j", &jid, "-o", "%i"])
+            .output()
+            .expect("run squeue");
+        if q.status.success() && q.stdout.iter().all(u8::is_ascii_whitespace) {
+            break;
+        }
+        assert!(
+            std::time::Instant::now() < deadline,
+            "resubmitted task {jid} still queued"
+        );
+        std::thread::sleep(Duration::from_millis(200));
+    }
+    let path = work.join(format!("resubmit-{jid}_{task}.log"));
+    let log = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let (a, b) = (log.find('{'), log.rfind('}'));
+    let (Some(a), Some(b)) = (a, b) else {
+        panic!("no JSON summary in {}: {log}", path.display());
+    };
+    serde_json::from_str(&log[a..=b]).unwrap_or_else(|e| panic!("{e}: {log}"))
 }
