@@ -24,7 +24,9 @@
 //! opened, and so is a file over [`MAX_ENTRY_BYTES`] (never read past the cap, even if it grows
 //! while being read). [`Cache::put`] then replaces the entry path itself: the rename replaces a
 //! symlink, not its target. `put` refuses to write an entry over the cap (the evaluation is then
-//! simply not cached).
+//! simply not cached). What remains: a FIFO swapped in between that check and the open (by
+//! someone who can write to the cache folder, at that instant) could still block the open; the
+//! file opened is checked again (same inode, regular) before anything is read.
 //!
 //! Location: `--cache-dir DIR`, else `$GEARTOL_CACHE_DIR`, else `.geartol-cache/` in the working
 //! directory. An empty (or blank) `--cache-dir` or `GEARTOL_CACHE_DIR` is an error
