@@ -35,8 +35,15 @@ pub struct JobArgs {
 }
 
 impl CacheArgs {
-    pub fn cache(&self) -> Option<Cache> {
-        (!self.no_cache).then(|| Cache::locate(self.cache_dir.as_deref()))
+    /// The cache to use (`None` with `--no-cache`); an empty `--cache-dir` or `GEARTOL_CACHE_DIR`
+    /// is bad input.
+    pub fn cache(&self) -> Result<Option<Cache>, CliError> {
+        if self.no_cache {
+            return Ok(None);
+        }
+        Cache::locate(self.cache_dir.as_deref())
+            .map(Some)
+            .map_err(CliError::bad_input)
     }
 }
 
@@ -71,17 +78,35 @@ fn refuse_foreign_output(study: &Study) -> Result<(), CliError> {
     })
 }
 
+/// What a command will compute of a study's job.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum JobPart {
+    /// The whole job (`run`).
+    Whole,
+    /// One shard of `n` of the plan (`eval`).
+    Shard(usize),
+    /// Nothing: the plan is only listed (`plan`); never refused.
+    Listing,
+}
+
 /// Before computing: estimates the job (evaluations, measured time) and prints it on stderr — also
 /// with `--quiet` when it is long ([`NOTICE_WALL_S`]) — and refuses a job past the caps of
-/// `Estimate::needs_confirmation` unless `yes` (exit 2).
+/// `Estimate::needs_confirmation` unless `yes` (exit 2). A shard is judged by its share.
 pub fn announce_job(
     study: &Study,
     cache: Option<&Cache>,
     quiet: bool,
     yes: bool,
+    part: JobPart,
 ) -> Result<(), CliError> {
-    let est = estimate(study, cache).map_err(CliError::numerical)?;
-    let confirm = est.needs_confirmation();
+    let mut est = estimate(study, cache).map_err(CliError::numerical)?;
+    if let JobPart::Shard(n) = part {
+        est = est.shard_share(n);
+    }
+    let confirm = match part {
+        JobPart::Listing => None,
+        _ => est.needs_confirmation(),
+    };
     if !quiet || est.expected_wall_s > NOTICE_WALL_S || confirm.is_some() {
         eprintln!("{}", est.summary());
     }
@@ -234,9 +259,15 @@ fn run_loaded(
     job: &JobArgs,
     json_out: bool,
 ) -> Result<(), CliError> {
-    let cache = cache_args.cache();
+    let cache = cache_args.cache()?;
     refuse_foreign_output(&study)?;
-    announce_job(&study, cache.as_ref(), cache_args.quiet, job.yes)?;
+    announce_job(
+        &study,
+        cache.as_ref(),
+        cache_args.quiet,
+        job.yes,
+        JobPart::Whole,
+    )?;
     let bars = Bars::new(cache_args.quiet);
     let result = run_study(&study, cache.as_ref(), &|s, d, t| bars.update(s, d, t));
     bars.finish();

@@ -12,11 +12,13 @@
 //!
 //! Repeated points are answered once and cached points cost nothing, so the count is an upper bound.
 //!
-//! **Time** ([`estimate`]) is the count times a *measured* cost. At each of the study's speeds, two
+//! **Time** ([`estimate`]) is the count times a *measured* cost. At each of the study's speeds (at
+//! most [`CALIBRATION_SPEEDS`] of them, spread over the range; the others take the nearest), two
 //! short simulations of the study's own model at its nominal point (the study's settings with one
 //! window revolution, without and with a [`CALIBRATION_TRANSIENT_S`] transient) give the cost of
 //! one evaluation as `fixed + rate × simulated time` (fixed: equilibrium, modes, mesh-stiffness
-//! table; rate: CPU seconds per simulated second), which is applied to the simulated time of each
+//! table; rate: CPU seconds per simulated second; each the fastest of [`CALIBRATION_REPEATS`]
+//! calls), which is applied to the simulated time of each
 //! evaluation (transient + window); a modal evaluation is timed once. The sum is divided by the
 //! worker threads. It is an estimate: the simulation cost varies with the parameter point (contact
 //! loss, backside contact) by tens of percent, and with the machine's other load. The *expected*
@@ -183,10 +185,36 @@ pub struct Estimate {
     pub threads: usize,
     /// Evaluations to compute: the plan less the cache, plus one verification round.
     pub expected_evaluations: u128,
-    /// Estimated wall time of those [s].
+    /// Estimated wall time of the plan less the cache [s].
+    pub plan_wall_s: f64,
+    /// Estimated wall time of one verification round [s].
+    pub round_wall_s: f64,
+    /// Estimated wall time of the plan and one verification round [s].
     pub expected_wall_s: f64,
     /// Estimated wall time if every verification round is needed [s].
     pub max_wall_s: f64,
+    /// The shards the plan is split into (the figures are one shard's share; 1: the whole job).
+    pub shards: usize,
+}
+
+/// Timed calls per calibration simulation (the fastest counts).
+pub const CALIBRATION_REPEATS: usize = 3;
+/// Most speeds calibrated; the others take the cost of the nearest calibrated speed.
+pub const CALIBRATION_SPEEDS: usize = 4;
+
+/// Up to [`CALIBRATION_SPEEDS`] of `speeds`, spread over their range (lowest and highest included).
+fn calibration_speeds(speeds: &[f64]) -> Vec<f64> {
+    let mut sorted = speeds.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    if sorted.len() <= CALIBRATION_SPEEDS {
+        return sorted;
+    }
+    let last = sorted.len() - 1;
+    let mut picked: Vec<f64> = (0..CALIBRATION_SPEEDS)
+        .map(|i| sorted[i * last / (CALIBRATION_SPEEDS - 1)])
+        .collect();
+    picked.dedup();
+    picked
 }
 
 /// Times one evaluation of `ctx` at the nominal point [s].
@@ -213,26 +241,30 @@ pub fn estimate(study: &Study, cache: Option<&Cache>) -> Result<Estimate, String
         channels: Vec::new(),
         series_stride: 1,
     };
-    let mut costs = Vec::new();
-    for l in size
+    let simulating: Vec<f64> = size
         .speeds
         .iter()
         .filter(|l| l.response > 0 || l.verification > 0)
-    {
-        let model = GearBearing::new(&study.params, l.speed_rpm).map_err(|e| e.to_string())?;
+        .map(|l| l.speed_rpm)
+        .collect();
+    let mut costs = Vec::new();
+    for speed_rpm in calibration_speeds(&simulating) {
+        let model = GearBearing::new(&study.params, speed_rpm).map_err(|e| e.to_string())?;
         let (short, long) = (
-            ctx(l.speed_rpm, EvalKind::Response, 0.0),
-            ctx(l.speed_rpm, EvalKind::Response, CALIBRATION_TRANSIENT_S),
+            ctx(speed_rpm, EvalKind::Response, 0.0),
+            ctx(speed_rpm, EvalKind::Response, CALIBRATION_TRANSIENT_S),
         );
-        // The first call warms what a process builds once; the second is timed.
-        time_one(&short)?;
-        let t_short = time_one(&short)?;
-        let t_long = time_one(&long)?;
+        // The fastest of a few calls: the others carry one-time set-up or the machine's other load.
+        let fastest = |c: &EvalContext| -> Result<f64, String> {
+            (0..CALIBRATION_REPEATS).try_fold(f64::INFINITY, |m, _| Ok(m.min(time_one(c)?)))
+        };
+        let t_short = fastest(&short)?;
+        let t_long = fastest(&long)?;
         let sim_short = Sampling::of(&model, &short.settings).simulated_s();
         let sim_long = Sampling::of(&model, &long.settings).simulated_s();
         let per_simulated_s = ((t_long - t_short) / (sim_long - sim_short).max(1e-9)).max(0.0);
         costs.push(Cost {
-            speed_rpm: l.speed_rpm,
+            speed_rpm,
             fixed_s: (t_short - per_simulated_s * sim_short).max(0.0),
             per_simulated_s,
         });
@@ -255,9 +287,14 @@ pub fn estimate(study: &Study, cache: Option<&Cache>) -> Result<Estimate, String
     // CPU seconds of the plan, and of one and of every verification round.
     let (mut plan_s, mut round_s, mut rounds_s) = (0.0, 0.0, 0.0);
     for l in &size.speeds {
+        // The cost measured at the nearest calibrated speed.
         let response_s = costs
             .iter()
-            .find(|c| c.speed_rpm == l.speed_rpm)
+            .min_by(|a, b| {
+                (a.speed_rpm - l.speed_rpm)
+                    .abs()
+                    .total_cmp(&(b.speed_rpm - l.speed_rpm).abs())
+            })
             .map_or(0.0, |c| c.fixed_s + c.per_simulated_s * l.simulated_s);
         let verify_s = if l.verification_modal {
             modal_cost_s
@@ -272,10 +309,14 @@ pub fn estimate(study: &Study, cache: Option<&Cache>) -> Result<Estimate, String
     // Cached evaluations are taken off at the mean cost of a planned one.
     let uncached_plan_s = plan_s * (1.0 - (cached as f64 / planned.max(1) as f64).min(1.0));
     let round: u128 = size.speeds.iter().map(|l| l.verification_round).sum();
+    let threads_f = threads as f64;
     Ok(Estimate {
         expected_evaluations: planned.saturating_sub(cached).saturating_add(round),
-        expected_wall_s: (uncached_plan_s + round_s) / threads as f64,
-        max_wall_s: (uncached_plan_s + rounds_s) / threads as f64,
+        plan_wall_s: uncached_plan_s / threads_f,
+        round_wall_s: round_s / threads_f,
+        expected_wall_s: (uncached_plan_s + round_s) / threads_f,
+        max_wall_s: (uncached_plan_s + rounds_s) / threads_f,
+        shards: 1,
         size,
         cached,
         costs,
@@ -316,7 +357,12 @@ impl Estimate {
             })
             .collect();
         let round: u128 = self.size.speeds.iter().map(|l| l.verification_round).sum();
-        let verification = if self.size.verification_max() > 0 {
+        let verification = if self.shards > 1 {
+            format!(
+                "; this shard of {}: about {} of them",
+                self.shards, self.expected_evaluations
+            )
+        } else if self.size.verification_max() > 0 {
             format!(
                 " and {round} to {} for verification",
                 self.size.verification_max()
@@ -341,6 +387,23 @@ impl Estimate {
                 costs.join("; ")
             }
         )
+    }
+
+    /// The share of one shard of `n` of the plan (`geartol eval`): the planned evaluations and
+    /// their time divided by `n`, no verification (the final `run` does it).
+    pub fn shard_share(mut self, n: usize) -> Self {
+        let n = n.max(1);
+        let round: u128 = self.size.speeds.iter().map(|l| l.verification_round).sum();
+        self.expected_evaluations = self
+            .expected_evaluations
+            .saturating_sub(round)
+            .div_ceil(n as u128);
+        self.plan_wall_s /= n as f64;
+        self.round_wall_s = 0.0;
+        self.expected_wall_s = self.plan_wall_s;
+        self.max_wall_s = self.plan_wall_s;
+        self.shards = n;
+        self
     }
 
     /// Whether the job is past the caps that need `--yes` ([`super::limits::CONFIRM_EVALUATIONS`]
