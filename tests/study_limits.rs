@@ -154,14 +154,30 @@ fn huge_counts_are_refused_by_name_of_their_limit() {
         &replace(
             &replace(&many, "order = 12", "order = 6"),
             "speeds_rpm = [1000]",
-            "speeds_rpm = [1000, 1500, 2000, 2500, 3000, 3500, 4000, 4500]",
+            "speeds_rpm = [1000, 1500, 2000, 2500]",
         ),
         &[
             "surrogate.order",
             "true-model evaluations in this job",
-            "at most 2000000",
+            "at most 1000000",
         ],
     );
+}
+
+#[test]
+fn a_job_whose_records_would_not_fit_in_memory_is_refused() {
+    // 10,010 evaluations each keeping 5 channels of a 20-revolution window at full resolution.
+    let text = replace(
+        &replace(FIG78, "order = 6", "order = 6\nbrute_force_points = 10001"),
+        "[surrogate]",
+        "[simulation]\nwindow_revolutions = 20\n[surrogate]",
+    );
+    let text = replace(
+        &text,
+        "[analyses.mean_value_intervals]",
+        "samples_per_mesh_period = 256\n[analyses.mean_value_intervals]",
+    );
+    refused(&text, &["MiB of memory", "at most 8192 MiB"]);
 }
 
 #[test]

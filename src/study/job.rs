@@ -151,6 +151,24 @@ impl JobSize {
         self.planned().saturating_add(self.verification_max())
     }
 
+    /// Memory the plan and the records need, from [`super::limits`]' per-evaluation sizes and
+    /// the envelope samples the analyses keep [bytes].
+    pub fn memory_bytes(&self, study: &Study) -> u128 {
+        use super::limits::{PLAN_BYTES_PER_EVALUATION, RECORD_BYTES_PER_EVALUATION};
+        let channels = study.envelope_channels.len() as u128;
+        let stride = study.envelope_stride.max(1) as u128;
+        self.speeds.iter().fold(0u128, |m, l| {
+            let series = 8 * channels * (l.window_samples as u128).div_ceil(stride);
+            let plan = l.response.saturating_add(l.modal);
+            m.saturating_add(
+                plan.saturating_mul(
+                    PLAN_BYTES_PER_EVALUATION + RECORD_BYTES_PER_EVALUATION + series,
+                ),
+            )
+            .saturating_add(l.verification.saturating_mul(RECORD_BYTES_PER_EVALUATION))
+        })
+    }
+
     /// The most samples one simulation holds.
     pub fn max_window_samples(&self) -> u64 {
         self.speeds

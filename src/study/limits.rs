@@ -10,10 +10,13 @@
 //!   [`BYTES_PER_WINDOW_SAMPLE`] bytes. [`MAX_WINDOW_SAMPLES`] = 2²⁰ samples is then about 260 MB per
 //!   simulation, so 32 concurrent simulations (32 rayon threads) stay within 8 GiB. The paper's
 //!   studies use 2¹³–2¹⁵ samples.
-//! - **Evaluations.** The plan holds each evaluation's context and point (about 1 kB) and the run its
-//!   record; [`MAX_EVALUATIONS`] = 2 × 10⁶ keeps both within a few GiB. Past
-//!   [`CONFIRM_EVALUATIONS`] (or [`CONFIRM_WALL_S`] of estimated time) a run needs `--yes`
-//!   (see [`super::job`]). The counts are computed arithmetically, before any point is built.
+//! - **Evaluations.** The plan holds each evaluation's context and point (about
+//!   [`PLAN_BYTES_PER_EVALUATION`]) and the run its record (the metrics by name, about
+//!   [`RECORD_BYTES_PER_EVALUATION`], plus the kept envelope samples, 8 bytes per channel and kept
+//!   sample). [`MAX_EVALUATIONS`] = 10⁶ and [`MAX_JOB_MEMORY_BYTES`] = 8 GiB for their sum bound
+//!   both. Past [`CONFIRM_EVALUATIONS`] (or [`CONFIRM_WALL_S`] of estimated time) a run needs
+//!   `--yes` (see [`super::job`]). The counts are computed arithmetically, before any point is
+//!   built.
 //! - **Lengths.** A study file is a few kB; [`MAX_STUDY_FILE_BYTES`] = 256 KiB bounds every list in it
 //!   before it is parsed. Parsing a hostile file of short list entries takes about 160 bytes of heap
 //!   per byte of text (measured: 145 MiB for a 900 kB list of 300,000 entries), so 256 KiB keeps
@@ -67,7 +70,13 @@ pub const BYTES_PER_WINDOW_SAMPLE: u64 = 250;
 /// Most samples in one simulation's steady window.
 pub const MAX_WINDOW_SAMPLES: u64 = 1 << 20;
 /// Most true-model evaluations of one job, even with `--yes`.
-pub const MAX_EVALUATIONS: u128 = 2_000_000;
+pub const MAX_EVALUATIONS: u128 = 1_000_000;
+/// Approximate bytes of one planned evaluation (its context and point).
+pub const PLAN_BYTES_PER_EVALUATION: u128 = 1536;
+/// Approximate bytes of one evaluation's record without its envelope samples.
+pub const RECORD_BYTES_PER_EVALUATION: u128 = 2048;
+/// Most memory the plan and the records of one job may need [bytes], even with `--yes`.
+pub const MAX_JOB_MEMORY_BYTES: u128 = 8 << 30;
 /// Evaluations past which a run needs `--yes`.
 pub const CONFIRM_EVALUATIONS: u128 = 100_000;
 /// Estimated wall time past which a run needs `--yes` [s].

@@ -676,6 +676,18 @@ fn check_job_size(src: &Source, f: &StudyFile, study: &Study) -> Result<(), Stud
         size.total(),
         limits::MAX_EVALUATIONS,
     )?;
+    let memory = size.memory_bytes(study);
+    if memory > limits::MAX_JOB_MEMORY_BYTES {
+        return Err(src.error_at(
+            &span,
+            key,
+            format!(
+                "this job's plan and records would need about {} MiB of memory (envelope samples included): at most {} MiB (geartol's limit; fewer channels, a coarser analyses.response_envelopes.samples_per_mesh_period or fewer evaluations)",
+                memory >> 20,
+                limits::MAX_JOB_MEMORY_BYTES >> 20
+            ),
+        ));
+    }
     if let (Some(a), Some(spec)) = (&study.allocation, &f.allocation) {
         let grid = (a.grid_points as u128).saturating_pow(a.tolerances.len() as u32);
         at_most(
