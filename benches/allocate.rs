@@ -1,4 +1,4 @@
-//! Allocator benchmark: time per solve of the 4-variable oracle problems of COSTS.md §1, with the
+//! Allocator benchmark: time per solve of the 4-variable oracle problems of docs/costs.md §1.3, with the
 //! clarabel share of the time, SCP iterations, clarabel solves and bound evaluations per solve.
 //!
 //! `cargo bench --bench allocate` (criterion timings, then a summary table on stdout).

@@ -7,7 +7,7 @@ use std::convert::Infallible;
 
 use geartol::allocate::*;
 
-/// Four-part problems of COSTS.md §1.
+/// Four-part problems of docs/costs.md §1.3.
 pub fn params(costs: &[CostModel], t_min: f64, t_max: f64) -> Vec<Parameter> {
     costs
         .iter()

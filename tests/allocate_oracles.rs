@@ -1,7 +1,7 @@
-//! Closed-form optima of COSTS.md §1 through the public allocator API with analytic bound models.
+//! Closed-form optima of docs/costs.md §1.3 through the public allocator API with analytic bound models.
 //!
 //! Each oracle is computed here independently (closed form, or the Lagrange condition solved by
-//! bisection) and also compared with the numbers printed in COSTS.md (6 significant digits, so
+//! bisection) and also compared with the numbers printed in docs/costs.md §1.3 (6 significant digits, so
 //! those checks use 2e-6 relative). The allocator must match the independent oracle to 1e-4 relative
 //! in every half-width and in the cost.
 // index loops mirror the formulas being checked
@@ -119,7 +119,7 @@ fn chase_power_worst_case() {
     });
     let t_want = t_of(lam);
     let c_want = chase_cost(&t_want);
-    // COSTS.md (A is per part: the constant is 4)
+    // docs/costs.md §1.3 (A is per part: the constant is 4)
     assert_rel("doc C*", c_want, 11.022769, 2e-6);
     for (w, d) in t_want.iter().zip([0.015421, 0.018887, 0.028219, 0.018511]) {
         assert_rel("doc t", *w, d, 5e-5);

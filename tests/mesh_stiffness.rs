@@ -1,6 +1,7 @@
 //! Potential-energy mesh stiffness, its table, and the square-wave / constant alternatives.
 //!
-//! Reference numbers: notes-gear-model.md §4.4 (the research script `tvms.py`, not provided; its numbers
+//! Reference numbers: the original design notes' magnitudes, tabulated in docs/mesh-stiffness.md §8
+//! (from a research script, `tvms.py`, not provided; its numbers
 //! are given to two significant figures). They are reproduced with `RootSegmentForm::NotesScript` and
 //! θ_f = α3. The default `RootSegmentForm::Consistent` numbers are pinned against an independent
 //! pure-Python re-implementation of the same formulas (40-point Gauss–Legendre, 400 phase samples)
@@ -127,7 +128,7 @@ fn fillet_stiffness_for_the_notes_bore_ratios() {
 
 #[test]
 fn mesh_range_and_mean_match_the_notes_with_alpha3() {
-    // (bore, single-pair min, double-pair max, mean) from notes §4.4.
+    // (bore, single-pair min, double-pair max, mean) from the design notes (docs/mesh-stiffness.md §8).
     for (bore, min, max, mean) in [(0.025, 2.2e8, 3.8e8, 3.1e8), (0.040, 2.6e8, 4.5e8, 3.7e8)] {
         let t = table(bore, &notes());
         let (lo, hi) = t.stiffness_range(L0);
@@ -290,7 +291,7 @@ fn double_contact_share_equals_contact_ratio_minus_one() {
         assert!(t.double_contact(1e-9, l));
         assert!(!t.double_contact(th * (1.0 - 1e-9), l));
     }
-    // ε(L0) = 1.5568 (MODEL.md) and it drops with L.
+    // ε(L0) = 1.5568 (docs/model.md §2) and it drops with L.
     assert_rel(t.contact_ratio(L0), 1.5568, 1e-4, "ε(L0)");
     assert!(t.contact_ratio(L0 + 100e-6) < t.contact_ratio(L0));
 }
@@ -672,7 +673,7 @@ fn square_wave_levels_duty_cycle_and_exact_mean() {
     let sw = SquareWave::new(&p, 0.030, 200e9, SquareWave::DEFAULT_AMPLITUDE_RATIO).unwrap();
     let eps0 = p.contact_ratio(L0).unwrap();
     let k = eps0 * 0.030 * 200e9 / 18.0;
-    // ε B E / 18 = 5.19e8 (notes §4.4) for B = 30 mm, E = 200 GPa.
+    // ε B E / 18 = 5.19e8 (docs/mesh-stiffness.md §7) for B = 30 mm, E = 200 GPa.
     assert_rel(k, 5.19e8, 1e-3, "K");
     assert_rel(sw.mean_stiffness(L0), k, 1e-15, "mean");
     let th = p.mesh_angle();

@@ -1,4 +1,4 @@
-//! Geometry checks from MODEL.md §2 and notes §9: contact ratio, operating pressure angle, backlash.
+//! Geometry checks from docs/model.md §2: contact ratio, operating pressure angle, backlash.
 
 use geartol::model::geometry::{CentreKinematics, GearPair};
 

@@ -5,7 +5,7 @@ use geartol::model::{GearBearing, Preset};
 
 #[test]
 fn table2_is_reproduced_to_0_01_percent() {
-    // Paper Table 2 (../shared/reference/paper_values.toml).
+    // Paper Table 2 (reference/paper_values.toml).
     let table2 = [537.63, 620.92, 2223.98, 2776.85, 3634.98];
     let model = GearBearing::new(&Preset::Song2025Table2.params(), 1000.0).unwrap();
     let modes = natural_frequencies(&model).unwrap();

@@ -34,8 +34,8 @@ fn steady_metrics_move_less_than_0_1_percent_when_tolerances_tighten_tenfold() {
 #[test]
 fn hertz_bearing_equilibrium_carries_the_load() {
     // At equilibrium the pinion bearing's reaction balances the generalised mesh force −F g on the
-    // pinion centre and its weight. With the full gradient (MODEL.md §3) g includes ∇b, so the radial
-    // load is ≈ 2 F sin α rather than F sin α (the design notes' "physics caveat"): |F_b| ≈ 1.16 F.
+    // pinion centre and its weight. With the full gradient (docs/model.md §3) g includes ∇b, so the radial
+    // load is ≈ 2 F sin α rather than F sin α (the caveat in docs/model.md §3): |F_b| ≈ 1.16 F.
     let p = Preset::Song2025.params();
     let model = GearBearing::new(&p, 1000.0).unwrap();
     let eq = geartol::model::statics::equilibrium(&model).unwrap();

@@ -1,4 +1,4 @@
-//! The yi2019 preset against the ROSS reproduction of Yi et al. (2019) (MODEL.md §9) and Yi's digitised
+//! The yi2019 preset against the ROSS reproduction of Yi et al. (2019) (docs/model.md §9) and Yi's digitised
 //! curves (`reference/yi2019_*.csv`, copied from the shared reference folder).
 
 use geartol::model::{GearBearing, Preset};

@@ -112,7 +112,7 @@ fn smooth_metric_bounds_match_brute_force_within_one_percent() {
 #[test]
 fn song2025_gear_clearance_matches_the_paper_and_rises_with_bearing_clearance() {
     // Paper: mean gear clearance 83.5 → 84.5 µm (1000 rpm), 83.9 → 84.9 µm (4000 rpm) as δ0 deviates
-    // 0 → 20 %. K_b = 5e9 N/m^1.5 is calibrated to this level (MODEL.md §7), so the nominal must agree
+    // 0 → 20 %. K_b = 5e9 N/m^1.5 is calibrated to this level (docs/model.md §7), so the nominal must agree
     // to ~1 µm; the rise is ours to report (a finding: larger than the paper's 1 µm).
     for (file, paper_nominal) in [
         ("paper-fig7-8-bearing-1000.toml", 83.5),

@@ -11,9 +11,9 @@
 //! Mixed problems (continuous half-widths plus catalogues) are solved exactly by enumeration of the
 //! grade combinations with a bound (see [`crate::allocate::allocate`]).
 //!
-//! ISO 5753-1 radial internal clearance of deep groove ball bearings (µm, min–max; COSTS.md §2, checked
-//! against three vendor tables): for a 20 mm bore (`d` in 18–24 mm) C2 0–10, CN 5–20, C3 13–28,
-//! C4 20–36, C5 28–48. The relative prices are heuristics (no public source): CN and C3 are stock items
+//! ISO 5753-1 radial internal clearance of deep groove ball bearings (µm, min–max; docs/costs.md
+//! §2.3, checked against three vendor tables): for a 20 mm bore (`d` in 18–24 mm) C2 0–10, CN 5–20,
+//! C3 13–28, C4 20–36, C5 28–48. The relative prices are heuristics (no public source): CN and C3 are stock items
 //! at the same price, C2 and C4 cost about 5–20 % more; keep them user-editable.
 
 use serde::{Deserialize, Serialize};
@@ -162,7 +162,7 @@ impl Catalogue {
 pub const ISO5753_GROUPS: [&str; 5] = ["C2", "CN", "C3", "C4", "C5"];
 
 /// ISO 5753-1 deep groove ball bearing radial clearance, µm: `(d_over, d_to, [(min, max); 5])` for
-/// C2, CN, C3, C4, C5 (COSTS.md §2).
+/// C2, CN, C3, C4, C5 (docs/costs.md §2.3).
 /// One row of the table: bore range `(over, to]` in mm and `(min, max)` clearance per group, µm.
 type ClearanceRow = (f64, f64, [(f64, f64); 5]);
 

@@ -1,5 +1,5 @@
 //! Gear supports: deep-groove ball bearings with radial clearance and a rotating cage (paper eq 12,
-//! MODEL.md §5), or isotropic linear spring–dampers.
+//! docs/model.md §5), or isotropic linear spring–dampers.
 //!
 //! ```text
 //! θ_k = ω_c t + 2π(k − 1)/N_b,   ω_c = ω_shaft r_i/(r_i + r_o)        (outer race fixed)

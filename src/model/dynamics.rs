@@ -1,4 +1,4 @@
-//! Equations of motion of the 6-DOF gear pair on its supports (paper eq 4 with eqs 8–15; MODEL.md §1–6).
+//! Equations of motion of the 6-DOF gear pair on its supports (paper eq 4 with eqs 8–15; docs/model.md §1–6).
 //!
 //! ```text
 //! M q̈ + C q̇ = F_w + F_m + F_Tg − F_b,      M = diag(m_p, m_p, J_p, m_g, m_g, J_g)

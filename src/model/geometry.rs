@@ -1,7 +1,7 @@
 //! Gear-pair geometry: centre distance, deflection angle, operating pressure angle, dynamic half backlash
-//! and the contact kinematics along the line of action (paper eqs 1–3 and 15; MODEL.md §2 and §4).
+//! and the contact kinematics along the line of action (paper eqs 1–3 and 15; docs/model.md §2).
 //!
-//! Coordinates (MODEL.md §1): pinion centre (x_p, y_p), gear centre (L0 + x_g, y_g), +y up.
+//! Coordinates (docs/model.md §1): pinion centre (x_p, y_p), gear centre (L0 + x_g, y_g), +y up.
 //!
 //! ```text
 //! D_x = L0 + x_g − x_p,  D_y = y_g − y_p,  L = hypot(D_x, D_y),  β = atan2(D_y, D_x)          (1, 2)

@@ -1,6 +1,6 @@
 //! Time-varying mesh stiffness k_m(φ, L) of a spur gear pair: the potential energy method (PEM), coupled to
 //! the instantaneous centre distance L, plus the square-wave (Yi 2019 / ROSS) and constant alternatives
-//! (MODEL.md §4 and §9; notes-gear-model.md §4).
+//! (docs/mesh-stiffness.md; docs/model.md §4 and §9).
 //!
 //! # Symbols and units
 //! E Young's modulus [Pa], ν Poisson's ratio [–], B face width [m], z tooth count, m module [m],
@@ -30,9 +30,10 @@
 //! Δ(1/k_a) = sin² α1 (d1/r_b) / (2 E B sin α2)
 //! ```
 //! These follow from U = ∫ M²/(2EI) + 1.2 F_s²/(2GA) + F_a²/(2EA) dx over the segment with
-//! M = F(r_b − x cos α1). The research notes (§4.2) print the shear and axial terms with d1 in metres instead
-//! of d1/r_b; that form is dimensionally inconsistent (it changes when the module is scaled), but it is what
-//! produced the notes' §4.4 magnitudes (k_s ≈ 3.9e9, k_a ≈ 1.6e11, mesh 2.2–4.5e8 N/m). It is available as
+//! M = F(r_b − x cos α1). The project's original design notes printed the shear and axial terms with
+//! d1 in metres instead of d1/r_b; that form is dimensionally inconsistent (it changes when the module
+//! is scaled), but it is what produced the notes' magnitudes (k_s ≈ 3.9e9, k_a ≈ 1.6e11, mesh
+//! 2.2–4.5e8 N/m; see docs/mesh-stiffness.md §3 and §8). It is available as
 //! [`RootSegmentForm::NotesScript`]; the default is [`RootSegmentForm::Consistent`].
 //!
 //! # Fillet foundation (Sainsot, Velex & Duverger, J. Mech. Des. 126 (2004) 748)
@@ -204,8 +205,8 @@ pub enum RootSegmentForm {
     /// d1/r_b (dimensionally consistent, module-invariant; default).
     #[default]
     Consistent,
-    /// d1 in metres, as printed in notes-gear-model.md §4.2; reproduces the notes' §4.4 numbers but
-    /// depends on the unit of length (kept for comparison only).
+    /// d1 in metres, as the original design notes printed it; reproduces their numbers
+    /// (docs/mesh-stiffness.md §8) but depends on the unit of length (kept for comparison only).
     NotesScript,
 }
 
@@ -395,7 +396,7 @@ impl MeshPiece {
     }
 }
 
-/// The mesh-stiffness model the dynamics calls (MODEL.md §4 switch `mesh_stiffness`).
+/// The mesh-stiffness model the dynamics calls (docs/model.md §4, switch `mesh_stiffness`).
 #[derive(Debug, Clone, PartialEq)]
 pub enum MeshStiffness {
     /// Potential energy method, tabulated in (φ, L).

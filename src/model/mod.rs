@@ -1,4 +1,4 @@
-//! The deterministic gear–bearing model (MODEL.md §1–8): parameters and presets, geometry, mesh
+//! The deterministic gear–bearing model (docs/model.md): parameters and presets, geometry, mesh
 //! stiffness, bearings, equations of motion, static equilibrium and natural frequencies.
 
 pub mod bearing;

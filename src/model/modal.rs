@@ -1,4 +1,4 @@
-//! Natural frequencies from the linearisation at the static equilibrium (MODEL.md §8, paper Table 2).
+//! Natural frequencies from the linearisation at the static equilibrium (docs/model.md §8, paper Table 2).
 //!
 //! ```text
 //! K = blockdiag(K_sp, 0, K_sg, 0) + k̄_m v vᵀ,   v = (sin ψ, cos ψ, r_bp, −sin ψ, −cos ψ, −r_bg)

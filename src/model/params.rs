@@ -1,13 +1,13 @@
-//! Model parameters (paper Table 1 as read in MODEL.md §7), switches, presets and the parameter-key
+//! Model parameters (paper Table 1 as read in docs/model.md §7), switches, presets and the parameter-key
 //! registry shared by `--set`, study files and toleranced parameters.
 //!
 //! Every field is SI. Study files and the CLI name parameters by *keys* that carry their engineering unit
 //! (`half_backlash_um`, `face_width_mm`, …); [`PARAMETERS`] lists each key with its unit, its SI scale, its
 //! allowed range and a doc line. A value is converted once, at [`ModelParams::set`].
 //!
-//! Presets ([`Preset`], MODEL.md §9):
+//! Presets ([`Preset`], docs/model.md §9):
 //! - `song2025`: Table 1 with module 10 mm, potential-energy mesh stiffness, Hertz ball bearings with the
-//!   calibrated K_b = 5e9 N/m^1.5 (Table 1 prints 2e8; see MODEL.md §7), δ0 = 30 µm, J ∝ m.
+//!   calibrated K_b = 5e9 N/m^1.5 (Table 1 prints 2e8; see docs/model.md §7), δ0 = 30 µm, J ∝ m.
 //! - `yi2019`: Yi et al. (2019) as reproduced by the ROSS package: linear supports 1e8 N/m, square-wave
 //!   stiffness, B = 30 mm, E = 200 GPa, mesh phase from the nominal rotation.
 //! - `song2025-table2`: the linear modal model that reproduces Table 2: constant k_m = 5.1845e8 N/m,
@@ -17,7 +17,7 @@ use serde::{Deserialize, Serialize};
 use std::fmt;
 use thiserror::Error;
 
-/// How the mesh force's generalised direction is formed (MODEL.md §3).
+/// How the mesh force's generalised direction is formed (docs/model.md §3).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum MeshGradient {
@@ -27,7 +27,7 @@ pub enum MeshGradient {
     Frozen,
 }
 
-/// Which time-varying mesh stiffness model is used (MODEL.md §4).
+/// Which time-varying mesh stiffness model is used (docs/model.md §4).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum MeshStiffnessModel {
@@ -36,7 +36,7 @@ pub enum MeshStiffnessModel {
     Constant,
 }
 
-/// How the gears are supported (MODEL.md §5).
+/// How the gears are supported (docs/model.md §5).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum SupportModel {
@@ -46,7 +46,7 @@ pub enum SupportModel {
     Linear,
 }
 
-/// Whether the polar moment of inertia follows the mass (J = m r_gyr², MODEL.md §8).
+/// Whether the polar moment of inertia follows the mass (J = m r_gyr², docs/model.md §8).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum InertiaScaling {
@@ -247,7 +247,7 @@ impl fmt::Display for Preset {
 }
 
 impl ModelParams {
-    /// Song et al. 2025, Table 1 as read in MODEL.md §7.
+    /// Song et al. 2025, Table 1 as read in docs/model.md §7.
     pub fn song2025() -> Self {
         Self {
             pinion_teeth: 20.0,
@@ -903,7 +903,7 @@ pub struct SwitchSpec {
     pub set: fn(&mut ModelParams, &str) -> Result<(), ()>,
 }
 
-/// Every switch of MODEL.md.
+/// Every model switch (docs/model.md).
 pub static SWITCHES: &[SwitchSpec] = &[
     SwitchSpec {
         key: "mesh_gradient",

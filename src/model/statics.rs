@@ -1,4 +1,4 @@
-//! Static equilibrium under gravity and the mean torques (MODEL.md §1: "solve it; do not guess").
+//! Static equilibrium under gravity and the mean torques (docs/model.md §10: solved for, never guessed).
 //!
 //! Unknowns z = (x_p, y_p, ϑ_p, x_g, y_g) with the gear's rotation fixed (ϑ_g = 0 removes the rigid-body
 //! rotation). Equations: the static generalised forces of [`GearBearing::generalized_force`] with

@@ -6,7 +6,7 @@
 //! - `bearing_clearance_um` uncertain with the clearance means requested, at 1000 or 4000 rpm → the
 //!   paper's mean bearing clearance (71 → 76 µm) and gear clearance (83.5 → 84.5 µm) over 0–20 %.
 //!
-//! The paper's post-processing of its clearance means is not described (MODEL.md §9): we compare our
+//! The paper's post-processing of its clearance means is not described (docs/model.md §9): we compare our
 //! nominal with the paper's value at 0 % and our upper bound at the widest rate with its value at 20 %.
 
 use super::analysis::{AnalysisResults, BoundSeries};
@@ -73,7 +73,7 @@ pub fn compare(study: &Study, results: &AnalysisResults) -> Vec<PaperRow> {
                 ours,
                 theirs: Some(theirs),
                 why: if rel < 1e-4 {
-                    "agrees (linear model of MODEL.md §8: k_m 5.1845e8 N/m, supports 2e9/1e8 N/m)"
+                    "agrees (linear model of docs/model.md §8: k_m 5.1845e8 N/m, supports 2e9/1e8 N/m)"
                         .into()
                 } else {
                     format!(
@@ -148,7 +148,7 @@ pub fn compare(study: &Study, results: &AnalysisResults) -> Vec<PaperRow> {
                 unit: "µm".into(),
                 ours: s.nominal,
                 theirs: Some(theirs[0]),
-                why: "the paper's averaging of its clearance outputs is not described (MODEL.md §9); K_b = 5e9 N/m^1.5 is our calibration of Table 1's 2e8".into(),
+                why: "the paper's averaging of its clearance outputs is not described (docs/model.md §9); K_b = 5e9 N/m^1.5 is our calibration of Table 1's 2e8".into(),
             });
             rows.push(PaperRow {
                 quantity: format!("{label}, upper bound at {:.0} %, {} rpm", results.rates.last().copied().unwrap_or(0.0) * 100.0, sp.speed_rpm),

@@ -601,7 +601,7 @@ pub fn method_sections(study: &Study) -> Vec<Section> {
         Section {
             heading: "Model".into(),
             paragraphs: vec![
-                "6-DOF spur gear pair (x, y, θ of pinion and gear) on its supports, paper eq 4, with the readings of MODEL.md: module 10 mm (Table 1 prints 30), speeds in rpm, half backlash b = b0 + R[inv α − inv α0] (eq 15), mesh force with the full gradient of δ ∓ b (eq 10), mesh damping eq 14 with the stray R read as a fraction bar.".into(),
+                "6-DOF spur gear pair (x, y, θ of pinion and gear) on its supports, paper eq 4, with the readings of docs/model.md: module 10 mm (Table 1 prints 30), speeds in rpm, half backlash b = b0 + R[inv α − inv α0] (eq 15), mesh force with the full gradient of δ ∓ b (eq 10), mesh damping eq 14 with the stray R read as a fraction bar.".into(),
                 "Mesh stiffness by the potential energy method (Hertz, bending, shear, axial compression, Sainsot fillet foundation, root-below-base-circle correction), tabulated over mesh phase and centre distance; ball bearings with radial clearance and rotating cage (eq 12), K_b = 5e9 N/m^1.5 calibrated (Table 1's 2e8 gives ~230 µm mean backlash against the paper's ~84 µm).".into(),
                 format!("Preset '{}'. Each simulation starts at the static equilibrium, discards a {} s transient and evaluates a whole number of pinion and gear revolutions.", study.preset, study.settings.transient_s),
             ],

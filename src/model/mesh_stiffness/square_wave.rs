@@ -1,4 +1,5 @@
-//! Square-wave mesh stiffness of Yi et al. (2019) as reproduced by the ROSS package (MODEL.md §9).
+//! Square-wave mesh stiffness of Yi et al. (2019) as reproduced by the ROSS package
+//! (docs/mesh-stiffness.md §7).
 //!
 //! ```text
 //! K = ε0 B E / 18,  ε0 = ε(L0) fixed;   u = frac(φ/θ_m)
