@@ -181,6 +181,16 @@ fn a_valid_study_writes_results_figures_and_report() {
     ] {
         assert!(out.join(f).exists(), "{f} missing");
     }
+    // The Method section describes the model that ran: yi2019 is square-wave stiffness on linear
+    // supports, not the potential-energy mesh on Hertz ball bearings.
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert!(
+        html.contains("Mesh stiffness as a square wave"),
+        "method text"
+    );
+    assert!(html.contains("Linear isotropic supports"), "method text");
+    assert!(!html.contains("potential energy method"), "method text");
+    assert!(!html.contains("Deep-groove ball bearings"), "method text");
     // Every figure the study wrote: the SVG parses and holds its title, the PNG decodes at 1200 × 800.
     let mut figures = 0;
     for entry in std::fs::read_dir(&out).unwrap() {

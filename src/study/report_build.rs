@@ -595,20 +595,104 @@ pub fn bundle(
     }
 }
 
+/// The surrogate the study fits, in words.
+fn surrogate_text(study: &Study) -> String {
+    use super::schema::{BasisKind, FitKind};
+    let basis = match study.basis {
+        BasisKind::Tensor => "tensor",
+        BasisKind::TotalDegree => "total-degree",
+    };
+    match study.fit {
+        FitKind::Collocation => format!(
+            "{basis} Chebyshev basis of order {}, fitted by Gauss–Chebyshev collocation (eq 18) on {} nodes per parameter",
+            study.order,
+            study.order + 2
+        ),
+        FitKind::LeastSquares => format!(
+            "{basis} Chebyshev basis of order {}, fitted by least squares (eq 20) on a Sobol design of {} × the number of terms",
+            study.order, study.oversampling
+        ),
+    }
+}
+
+/// The model section, built from the parameters and switches that ran (docs/model.md).
+fn model_paragraphs(study: &Study) -> Vec<String> {
+    use crate::model::params::{
+        InertiaScaling, MeshGradient, MeshPhase, MeshStiffnessModel, SupportModel,
+    };
+    let p = &study.params;
+    let gradient = match p.mesh_gradient {
+        MeshGradient::Full => "the full gradient of δ ∓ b (eq 10: the mesh direction, pressure angle and backlash follow the centre positions)",
+        MeshGradient::Frozen => "a frozen gradient (mesh_gradient = frozen: g = (sin ψ, cos ψ, r_bp, −sin ψ, −cos ψ, −r_bg), the dependence of ψ and b on the centre positions left out of the force direction)",
+    };
+    let stiffness = match p.mesh_stiffness {
+        MeshStiffnessModel::PotentialEnergy => "Mesh stiffness by the potential energy method (Hertz, bending, shear, axial compression, Sainsot fillet foundation, root-below-base-circle correction; docs/mesh-stiffness.md), tabulated over mesh phase and centre distance, with the single/double contact jump kept sharp.".to_string(),
+        MeshStiffnessModel::SquareWave => format!("Mesh stiffness as a square wave (mesh_stiffness = square-wave) with amplitude ratio a = {} (single/double contact jump 2a·K), as ROSS models it.", p.square_wave_amplitude_ratio),
+        MeshStiffnessModel::Constant => format!("Constant mesh stiffness (mesh_stiffness = constant) of {:.4e} N/m.", p.constant_mesh_stiffness),
+    };
+    let support = match p.support {
+        SupportModel::HertzBall => {
+            let calibration = if study.preset.starts_with("song2025") && p.hertz_stiffness == 5e9 {
+                " (calibrated: Table 1's 2e8 gives ~230 µm mean backlash against the paper's ~84 µm)"
+            } else {
+                ""
+            };
+            format!(
+                "Deep-groove ball bearings with radial clearance and rotating cage (eq 12): {} balls, K_b = {:.3e} N/m^1.5{calibration}, radial clearance {:.2} µm (pinion) and {:.2} µm (gear).",
+                p.ball_count,
+                p.hertz_stiffness,
+                p.pinion_bearing_clearance * 1e6,
+                p.gear_bearing_clearance * 1e6
+            )
+        }
+        SupportModel::Linear => format!(
+            "Linear isotropic supports (support = linear): {:.3e} N/m (pinion) and {:.3e} N/m (gear) per axis, no bearing clearance.",
+            p.pinion_support_stiffness, p.gear_support_stiffness
+        ),
+    };
+    let inertia = match p.inertia_scaling {
+        InertiaScaling::Fixed => "polar inertias fixed",
+        InertiaScaling::WithMass => "polar inertias scaled with the masses (J = m r_gyr²)",
+    };
+    let phase = match p.mesh_phase {
+        MeshPhase::Actual => "the mesh phase read from the actual pinion angle",
+        MeshPhase::Nominal => "the mesh phase read from the nominal rotation ω_p t (as ROSS)",
+    };
+    let overrides = if study.overrides.is_empty() {
+        String::new()
+    } else {
+        format!(
+            " Overrides: {}.",
+            study
+                .overrides
+                .iter()
+                .map(|(k, v)| format!("{k} = {v}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        )
+    };
+    vec![
+        format!("6-DOF spur gear pair (x, y, θ of pinion and gear) on its supports, paper eq 4, with the readings of docs/model.md: module {:.4} mm, speeds in rpm, half backlash b = b0 + R[inv α − inv α0] (eq 15), mesh force with {gradient}, mesh damping eq 14 with the stray R read as a fraction bar; {inertia}; {phase}; gravity {} m/s².", p.module * 1e3, p.gravity),
+        stiffness,
+        support,
+        format!("Preset '{}'.{overrides} Each simulation starts at the static equilibrium, discards a {} s transient and evaluates {} whole pinion-and-gear revolution(s), sampled {} times per mesh period ({} 5(4), rtol {:e}, atol {:e} µm).", study.preset, study.settings.transient_s, study.settings.window_revolutions, study.settings.samples_per_mesh_period, match study.settings.method {
+            crate::simulate::switched_rk::Method::Tsit5 => "Tsitouras",
+            crate::simulate::switched_rk::Method::Dopri5 => "Dormand–Prince",
+        }, study.settings.rtol, study.settings.atol),
+    ]
+}
+
 /// The method and assumptions section.
 pub fn method_sections(study: &Study) -> Vec<Section> {
     vec![
         Section {
             heading: "Model".into(),
-            paragraphs: vec![
-                "6-DOF spur gear pair (x, y, θ of pinion and gear) on its supports, paper eq 4, with the readings of docs/model.md: module 10 mm (Table 1 prints 30), speeds in rpm, half backlash b = b0 + R[inv α − inv α0] (eq 15), mesh force with the full gradient of δ ∓ b (eq 10), mesh damping eq 14 with the stray R read as a fraction bar.".into(),
-                "Mesh stiffness by the potential energy method (Hertz, bending, shear, axial compression, Sainsot fillet foundation, root-below-base-circle correction), tabulated over mesh phase and centre distance; ball bearings with radial clearance and rotating cage (eq 12), K_b = 5e9 N/m^1.5 calibrated (Table 1's 2e8 gives ~230 µm mean backlash against the paper's ~84 µm).".into(),
-                format!("Preset '{}'. Each simulation starts at the static equilibrium, discards a {} s transient and evaluates a whole number of pinion and gear revolutions.", study.preset, study.settings.transient_s),
-            ],
+            paragraphs: model_paragraphs(study),
         },
         Section {
             heading: "Interval method".into(),
             paragraphs: vec![
+                format!("Surrogate: {} (docs/interval-method.md).", surrogate_text(study)),
                 "Chebyshev interval method (Wu et al. 2013; paper eqs 16–25): a Chebyshev polynomial surrogate of every output is fitted over the widest box; the bounds of each narrower box are the scan bounds of the same polynomial on that centred sub-box (a dense grid plus projected-Newton polishing). The inclusion bound of eqs 24–25 is listed beside them: it always contains the polynomial's range but overestimates it.".into(),
                 "Envelopes of time histories are pointwise bounds at each sample time of the steady window, fitted with the same design.".into(),
                 "Validation: at the widest rate the true model is evaluated by brute force and its range compared with the surrogate bound; outputs whose error exceeds the threshold are flagged at the top of this page.".into(),
