@@ -213,6 +213,8 @@ pub struct Estimate {
     pub max_wall_s: f64,
     /// The shards the plan is split into (the figures are one shard's share; 1: the whole job).
     pub shards: usize,
+    /// Why the cost could not be measured (the nominal point failed): the times are then 0.
+    pub calibration_failure: Option<String>,
 }
 
 /// Timed calls per calibration simulation (the fastest counts).
@@ -246,58 +248,23 @@ fn time_one(ctx: &EvalContext) -> Result<f64, String> {
 /// module docs). `cache`: planned evaluations found there are not counted.
 pub fn estimate(study: &Study, cache: Option<&Cache>) -> Result<Estimate, String> {
     let size = JobSize::of(study)?;
-    let ctx = |speed_rpm: f64, kind: EvalKind, transient_s: f64| EvalContext {
-        base: study.params.clone(),
-        speed_rpm,
-        settings: SimSettings {
-            transient_s,
-            window_revolutions: 1,
-            ..study.settings.clone()
-        },
-        keys: Vec::new(),
-        kind,
-        channels: Vec::new(),
-        series_stride: 1,
+    // A calibration that fails (the nominal point itself fails) leaves the time unknown: the run
+    // then meets the same failure and reports it with its point.
+    let (costs, modal_cost_s, calibration_failure) = match calibrate(study, &size) {
+        Ok((costs, modal)) => (costs, modal, None),
+        Err(e) => (Vec::new(), 0.0, Some(e)),
     };
-    let simulating: Vec<f64> = size
-        .speeds
-        .iter()
-        .filter(|l| l.response > 0 || l.verification > 0)
-        .map(|l| l.speed_rpm)
-        .collect();
-    let mut costs = Vec::new();
-    for speed_rpm in calibration_speeds(&simulating) {
-        let model = GearBearing::new(&study.params, speed_rpm).map_err(|e| e.to_string())?;
-        let (short, long) = (
-            ctx(speed_rpm, EvalKind::Response, 0.0),
-            ctx(speed_rpm, EvalKind::Response, CALIBRATION_TRANSIENT_S),
-        );
-        // The fastest of a few calls: the others carry one-time set-up or the machine's other load.
-        let fastest = |c: &EvalContext| -> Result<f64, String> {
-            (0..CALIBRATION_REPEATS).try_fold(f64::INFINITY, |m, _| Ok(m.min(time_one(c)?)))
-        };
-        let t_short = fastest(&short)?;
-        let t_long = fastest(&long)?;
-        let sim_short = Sampling::of(&model, &short.settings).simulated_s();
-        let sim_long = Sampling::of(&model, &long.settings).simulated_s();
-        let per_simulated_s = ((t_long - t_short) / (sim_long - sim_short).max(1e-9)).max(0.0);
-        costs.push(Cost {
-            speed_rpm,
-            fixed_s: (t_short - per_simulated_s * sim_short).max(0.0),
-            per_simulated_s,
-        });
-    }
-    let modal_cost_s = time_one(&ctx(study.speeds_rpm[0], EvalKind::Modes, 0.0))?;
     let cached = match cache {
+        // A plan that cannot be built counts nothing cached: the run reports why.
         Some(c) if size.planned() <= super::limits::CONFIRM_EVALUATIONS => {
-            super::planned_evaluations(study)
-                .map_err(|e| e.to_string())?
-                .iter()
-                .filter(|(ctx, point)| {
-                    ctx.params_at(point)
-                        .is_ok_and(|p| c.contains(&ctx.cache_key(&p)))
-                })
-                .count() as u128
+            super::planned_evaluations(study).map_or(0, |plan| {
+                plan.iter()
+                    .filter(|(ctx, point)| {
+                        ctx.params_at(point)
+                            .is_ok_and(|p| c.contains(&ctx.cache_key(&p)))
+                    })
+                    .count() as u128
+            })
         }
         _ => 0,
     };
@@ -340,7 +307,55 @@ pub fn estimate(study: &Study, cache: Option<&Cache>) -> Result<Estimate, String
         costs,
         modal_cost_s,
         threads,
+        calibration_failure,
     })
+}
+
+/// The measured costs of a response evaluation at the calibration speeds, and of a modal one.
+fn calibrate(study: &Study, size: &JobSize) -> Result<(Vec<Cost>, f64), String> {
+    let ctx = |speed_rpm: f64, kind: EvalKind, transient_s: f64| EvalContext {
+        base: study.params.clone(),
+        speed_rpm,
+        settings: SimSettings {
+            transient_s,
+            window_revolutions: 1,
+            ..study.settings.clone()
+        },
+        keys: Vec::new(),
+        kind,
+        channels: Vec::new(),
+        series_stride: 1,
+    };
+    let simulating: Vec<f64> = size
+        .speeds
+        .iter()
+        .filter(|l| l.response > 0 || l.verification > 0)
+        .map(|l| l.speed_rpm)
+        .collect();
+    let mut costs = Vec::new();
+    for speed_rpm in calibration_speeds(&simulating) {
+        let model = GearBearing::new(&study.params, speed_rpm).map_err(|e| e.to_string())?;
+        let (short, long) = (
+            ctx(speed_rpm, EvalKind::Response, 0.0),
+            ctx(speed_rpm, EvalKind::Response, CALIBRATION_TRANSIENT_S),
+        );
+        // The fastest of a few calls: the others carry one-time set-up or the machine's other load.
+        let fastest = |c: &EvalContext| -> Result<f64, String> {
+            (0..CALIBRATION_REPEATS).try_fold(f64::INFINITY, |m, _| Ok(m.min(time_one(c)?)))
+        };
+        let t_short = fastest(&short)?;
+        let t_long = fastest(&long)?;
+        let sim_short = Sampling::of(&model, &short.settings).simulated_s();
+        let sim_long = Sampling::of(&model, &long.settings).simulated_s();
+        let per_simulated_s = ((t_long - t_short) / (sim_long - sim_short).max(1e-9)).max(0.0);
+        costs.push(Cost {
+            speed_rpm,
+            fixed_s: (t_short - per_simulated_s * sim_short).max(0.0),
+            per_simulated_s,
+        });
+    }
+    let modal_cost_s = time_one(&ctx(study.speeds_rpm[0], EvalKind::Modes, 0.0))?;
+    Ok((costs, modal_cost_s))
 }
 
 /// A duration in words: "40 ms", "3.2 s", "12 min", "5.3 h".
@@ -393,6 +408,13 @@ impl Estimate {
         } else {
             String::new()
         };
+        if let Some(e) = &self.calibration_failure {
+            return format!(
+                "job: {} planned true-model evaluations ({} cached){verification}; time not estimated: the nominal point failed ({e})",
+                self.size.planned(),
+                self.cached
+            );
+        }
         format!(
             "job: {} planned true-model evaluations ({} cached){verification}; estimated {}{max} on {} thread(s) (measured cost of an evaluation: {})",
             self.size.planned(),
