@@ -92,7 +92,7 @@ impl ShardSpec {
         if count > MAX_SHARDS {
             return Err(ShardError::Spec(format!(
                 "the shard count {count} exceeds the limit of {MAX_SHARDS} shards \
-                 (a study plans at most a few thousand evaluations)"
+                 (a Slurm array of more tasks is refused by most clusters; geartol's limit)"
             )));
         }
         Ok(())
