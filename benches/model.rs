@@ -1,6 +1,6 @@
 //! Model benchmarks: wall time of single simulations (`cargo bench --bench model`).
 //!
-//! Prints a table; targets from issue 2: yi2019 at 1000 rpm, 0.3 s simulated ≤ 17 ms wall
+//! Prints a table against the model's speed targets: yi2019 at 1000 rpm, 0.3 s simulated ≤ 17 ms wall
 //! (1000× the Python ROSS package's 16.9 s on this machine kind); song2025 ≤ 20 ms CPU per simulated second.
 
 use geartol::model::{GearBearing, Preset};

@@ -1,6 +1,6 @@
 //! Study-runner benchmarks (`cargo bench --bench study`): plain timing harness printing a table.
 //!
-//! Cases (issue 6):
+//! Cases (the study runner's speed, parallel scaling and memory targets, listed below):
 //! 1. Single simulations at the study settings (0.2 s transient + one revolution): yi2019 at
 //!    1000 rpm, song2025 at 1000 and 4000 rpm (best of 3).
 //! 2. The surrogate of a paper study (Figs. 7–8: bearing clearance, order 6, 12 scalar outputs and

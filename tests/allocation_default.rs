@@ -4,8 +4,9 @@
 
 use geartol::allocate::{allocate, AllocSettings, BoundModel, Status};
 use geartol::study::allocation_run::{
-    fit_surrogates, run_allocation, AllocationOutcome, SurrogateBounds,
+    fit_surrogates, run_allocation, AllocationOutcome, SpeedSurrogate, SurrogateBounds,
 };
+use geartol::study::cache::Cache;
 use geartol::study::Study;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
@@ -15,13 +16,39 @@ fn default_study() -> Study {
     Study::load(&path).unwrap_or_else(|e| panic!("{e}"))
 }
 
+/// One evaluation cache per test binary, emptied when first opened (so every run starts cold and only
+/// the last run's folder is left): the default allocation fills it and everything after reads the same
+/// true-model evaluations from it instead of simulating them again. A failed or missed cache read
+/// only costs time (the point is simulated), never changes a result.
+fn cache() -> &'static Cache {
+    static C: OnceLock<Cache> = OnceLock::new();
+    C.get_or_init(|| {
+        let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("allocation_default-cache");
+        let _ = std::fs::remove_dir_all(&dir);
+        Cache::new(dir)
+    })
+}
+
+/// The default allocation, run once per test binary (with a cold [`cache`]).
 fn outcome() -> &'static (Study, AllocationOutcome) {
     static O: OnceLock<(Study, AllocationOutcome)> = OnceLock::new();
     O.get_or_init(|| {
         let s = default_study();
         let a = s.allocation.clone().expect("default study allocates");
-        let o = run_allocation(&s, &a, None, &|_, _, _| {}).unwrap_or_else(|e| panic!("{e}"));
+        let o =
+            run_allocation(&s, &a, Some(cache()), &|_, _, _| {}).unwrap_or_else(|e| panic!("{e}"));
         (s, o)
+    })
+}
+
+/// The default allocation's surrogates, fitted once per test binary to the design evaluations that
+/// [`outcome`] left in the [`cache`].
+fn surrogates() -> &'static [SpeedSurrogate] {
+    static S: OnceLock<Vec<SpeedSurrogate>> = OnceLock::new();
+    S.get_or_init(|| {
+        let (s, _) = outcome();
+        let a = s.allocation.as_ref().unwrap();
+        fit_surrogates(s, a, Some(cache()), &|_, _, _| {}, &mut Vec::new()).unwrap()
     })
 }
 
@@ -62,8 +89,7 @@ fn default_study_is_optimal_verified_and_cheaper_than_the_alternatives() {
 fn loosest_tolerances_are_infeasible() {
     let (s, _) = outcome();
     let a = s.allocation.as_ref().unwrap();
-    let sur = fit_surrogates(s, a, None, &|_, _, _| {}, &mut Vec::new()).unwrap();
-    let b = SurrogateBounds::new(s, a, &sur);
+    let b = SurrogateBounds::new(s, a, surrogates());
     let centre: Vec<f64> = a.tolerances.iter().map(|t| t.nominal).collect();
     let tmax: Vec<f64> = a
         .problem
@@ -109,8 +135,7 @@ fn pareto_front_is_monotone_and_shadow_prices_match_finite_differences() {
     // (small enough that no nearly-active constraint, e.g. the 1000 rpm centre-distance growth 0.007 µm
     // inside its limit, changes the active set: the price is a derivative at a fixed active set).
     let a = s.allocation.as_ref().unwrap();
-    let sur = fit_surrogates(s, a, None, &|_, _, _| {}, &mut Vec::new()).unwrap();
-    let b = SurrogateBounds::new(s, a, &sur);
+    let b = SurrogateBounds::new(s, a, surrogates());
     let settings = AllocSettings::default();
     let base = allocate(&a.problem, &b, &settings).unwrap();
     for c in base.constraints.iter().filter(|c| c.active) {
@@ -150,9 +175,16 @@ fn unreachable_limits_exit_3_naming_the_binding_constraint() {
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
     std::fs::write(dir.join("s.toml"), text).unwrap();
+    // Only a limit differs from the default study, so its surrogate design is the default one: the
+    // shared cache, filled by the default allocation, spares the binary those simulations.
+    let _ = outcome();
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_geartol"))
         .current_dir(&dir)
-        .args(["run", "s.toml", "--quiet", "--cache-dir", "cache"])
+        .arg("run")
+        .arg("s.toml")
+        .arg("--quiet")
+        .arg("--cache-dir")
+        .arg(cache().dir())
         .output()
         .unwrap();
     let err = String::from_utf8_lossy(&out.stderr);

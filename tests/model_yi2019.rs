@@ -5,12 +5,26 @@ use geartol::model::{GearBearing, Preset};
 use geartol::simulate::series::Channel;
 use geartol::simulate::{simulate, Response, SimSettings};
 use std::path::PathBuf;
+use std::sync::OnceLock;
 
 fn yi_response(gravity: f64, settings: &SimSettings) -> Response {
     let mut p = Preset::Yi2019.params();
     p.set("gravity_m_s2", gravity).unwrap();
     let model = GearBearing::new(&p, 1000.0).unwrap();
     simulate(&model, settings).unwrap()
+}
+
+/// The yi2019 response at the default settings without gravity, simulated once per test binary and
+/// read by every test that needs it.
+fn without_gravity() -> &'static Response {
+    static R: OnceLock<Response> = OnceLock::new();
+    R.get_or_init(|| yi_response(0.0, &SimSettings::default()))
+}
+
+/// The same with gravity 9.85 m/s², simulated once per test binary.
+fn with_gravity() -> &'static Response {
+    static R: OnceLock<Response> = OnceLock::new();
+    R.get_or_init(|| yi_response(9.85, &SimSettings::default()))
 }
 
 fn range(x: &[f64]) -> (f64, f64) {
@@ -27,8 +41,8 @@ fn rel(a: f64, b: f64) -> f64 {
 #[test]
 fn yi2019_means_within_half_percent_of_ross() {
     // ROSS test-suite means at 1000 rpm, no gravity (reference/paper_values.toml,
-    // [yi2019_reference_means]). The issue asks for 0.5 %.
-    let r = yi_response(0.0, &SimSettings::default());
+    // [yi2019_reference_means]), each to within 0.5 %.
+    let r = without_gravity();
     let m = &r.metrics;
     let checks = [
         ("dte_mean_um", 71.53),
@@ -54,7 +68,7 @@ fn yi2019_means_within_half_percent_of_ross() {
 #[test]
 fn yi2019_steady_ranges_within_1um_of_ross() {
     // ROSS steady state: DTE 62.3–83.8 µm, b 58.3–71.9 µm; pinion at (−21.9, −30.0) µm.
-    let r = yi_response(0.0, &SimSettings::default());
+    let r = without_gravity();
     let (dlo, dhi) = range(r.series.channel(Channel::Dte));
     let (blo, bhi) = range(r.series.channel(Channel::HalfBacklash));
     assert!(
@@ -87,7 +101,7 @@ fn reference_csv(name: &str) -> Vec<(f64, f64)> {
 fn yi2019_matches_the_digitised_yi_curves() {
     // Digitised points are read off a plot (±1 µm, arbitrary time offset): compare mean and range.
     // Yi: b 58.1–71.4 µm (mean 65.1), DTE 62.5–81.0 µm (mean 72.5). Our window is one revolution.
-    let r = yi_response(0.0, &SimSettings::default());
+    let r = without_gravity();
     for (file, channel, tol_mean, tol_range) in [
         (
             "yi2019_backlash_1000rpm.csv",
@@ -121,8 +135,8 @@ fn yi2019_matches_the_digitised_yi_curves() {
 fn gravity_shifts_the_pinion_down_and_changes_the_clearance() {
     // What gravity changes: m g = 64.7 N on each gear against 1e8 N/m supports moves each centre by
     // 0.65 µm; the pinion goes down, the gear too, so L barely changes.
-    let without = yi_response(0.0, &SimSettings::default());
-    let with = yi_response(9.85, &SimSettings::default());
+    let without = without_gravity();
+    let with = with_gravity();
     let dy = with.metrics.get("pinion_y_mean_um").unwrap()
         - without.metrics.get("pinion_y_mean_um").unwrap();
     let expected = -6.57 * 9.85 / 1e8 * 1e6;
@@ -143,7 +157,8 @@ fn steady_metrics_converge_when_tolerances_tighten_tenfold() {
         atol: base.atol / 10.0,
         ..base.clone()
     };
-    let a = yi_response(0.0, &base);
+    // `base` is the default: the shared response.
+    let a = without_gravity();
     let b = yi_response(0.0, &tight);
     for (name, x) in &a.metrics.0 {
         let y = b.metrics.0[name];
@@ -162,7 +177,7 @@ fn steady_metrics_converge_when_tolerances_tighten_tenfold() {
 
 #[test]
 fn static_equilibrium_residual_is_tiny() {
-    let r = yi_response(9.85, &SimSettings::default());
+    let r = with_gravity();
     assert!(
         r.equilibrium.residual_rel <= 1e-6,
         "{}",

@@ -4,14 +4,31 @@
 use geartol::study::analysis::{run_analyses, AnalysisResults, BoundSeries};
 use geartol::study::Study;
 use std::path::PathBuf;
+use std::sync::OnceLock;
 
-fn run(file: &str) -> (Study, AnalysisResults) {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("studies")
-        .join(file);
-    let study = Study::load(&path).unwrap_or_else(|e| panic!("{e}"));
-    let r = run_analyses(&study, None, &|_, _, _| {}).unwrap_or_else(|e| panic!("{file}: {e}"));
-    (study, r)
+/// The studies these tests read; each is run once per test binary, on first use, and its result is
+/// shared by every test that reads it (the Figs. 7–8 study by three tests, Figs. 9–10 by two).
+const STUDIES: [&str; 4] = [
+    "paper-fig4-pinion-mass.toml",
+    "paper-fig5-6-backlash.toml",
+    "paper-fig7-8-bearing-1000.toml",
+    "paper-fig9-10-bearing-4000.toml",
+];
+
+fn run(file: &str) -> &'static AnalysisResults {
+    static RUNS: [OnceLock<AnalysisResults>; STUDIES.len()] =
+        [const { OnceLock::new() }; STUDIES.len()];
+    let i = STUDIES
+        .iter()
+        .position(|f| *f == file)
+        .unwrap_or_else(|| panic!("{file} is not in STUDIES"));
+    RUNS[i].get_or_init(|| {
+        let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+            .join("studies")
+            .join(file);
+        let study = Study::load(&path).unwrap_or_else(|e| panic!("{e}"));
+        run_analyses(&study, None, &|_, _, _| {}).unwrap_or_else(|e| panic!("{file}: {e}"))
+    })
 }
 
 fn series<'a>(r: &'a AnalysisResults, name: &str) -> &'a BoundSeries {
@@ -31,15 +48,15 @@ fn width(s: &BoundSeries) -> f64 {
 #[test]
 fn f5_is_the_most_sensitive_frequency_to_pinion_mass_then_f3() {
     // Paper conclusion 1 (Fig. 4 shows f1, f3, f5).
-    let (_, r) = run("paper-fig4-pinion-mass.toml");
+    let r = run("paper-fig4-pinion-mass.toml");
     let w: Vec<f64> = [1, 3, 5]
         .iter()
-        .map(|i| width(series(&r, &format!("f{i}_hz"))))
+        .map(|i| width(series(r, &format!("f{i}_hz"))))
         .collect();
     assert!(w[2] > w[1] && w[1] > w[0], "widths f1, f3, f5 = {w:?}");
     // Bounds grow with the deviation rate and contain the nominal.
     for i in 1..=5 {
-        let s = series(&r, &format!("f{i}_hz"));
+        let s = series(r, &format!("f{i}_hz"));
         for k in 1..s.lower.len() {
             assert!(
                 s.lower[k] <= s.lower[k - 1] + 1e-9 && s.upper[k] >= s.upper[k - 1] - 1e-9,
@@ -59,8 +76,8 @@ fn bearing_clearance_moves_the_meshing_parameters_more_than_backlash() {
     // Paper conclusion 2, at 1000 rpm and ±20 %. Our finding, stated in the report: it holds for the
     // meshing parameters, the bearing clearance and the vibration metrics; for the gear clearance itself
     // b0 dominates, because b = b0 + R[inv α − inv α0] moves one-for-one with b0.
-    let (_, rb) = run("paper-fig5-6-backlash.toml");
-    let (_, rd) = run("paper-fig7-8-bearing-1000.toml");
+    let rb = run("paper-fig5-6-backlash.toml");
+    let rd = run("paper-fig7-8-bearing-1000.toml");
     for m in [
         "centre_distance_mean_mm",
         "pressure_angle_mean_deg",
@@ -69,12 +86,12 @@ fn bearing_clearance_moves_the_meshing_parameters_more_than_backlash() {
         "dte_p2p_um",
         "mesh_force_max_n",
     ] {
-        let (wb, wd) = (width(series(&rb, m)), width(series(&rd, m)));
+        let (wb, wd) = (width(series(rb, m)), width(series(rd, m)));
         assert!(wd > wb, "{m}: δ0 width {wd} not above b0 width {wb}");
     }
     let (wb, wd) = (
-        width(series(&rb, "half_backlash_mean_um")),
-        width(series(&rd, "half_backlash_mean_um")),
+        width(series(rb, "half_backlash_mean_um")),
+        width(series(rd, "half_backlash_mean_um")),
     );
     assert!(wb > wd, "gear clearance: b0 width {wb}, δ0 width {wd}");
     // b0 ± 20 % of 50 µm moves the mean gear clearance by ±10 µm (to 1 %).
@@ -83,13 +100,14 @@ fn bearing_clearance_moves_the_meshing_parameters_more_than_backlash() {
 
 #[test]
 fn smooth_metric_bounds_match_brute_force_within_one_percent() {
-    // Mean-value metrics are smooth in δ0; the criterion is the issue's: |Δ| ≤ 1 % of (true width +
-    // 1 % of nominal). Non-smooth metrics (peak-to-peak, maxima) must be flagged when they miss it.
+    // Mean-value metrics are smooth in δ0 and must pass the surrogate's validation criterion:
+    // |Δ| ≤ 1 % of (true width + 1 % of nominal). Non-smooth metrics (peak-to-peak, maxima) must be
+    // flagged when they miss it.
     for file in [
         "paper-fig7-8-bearing-1000.toml",
         "paper-fig9-10-bearing-4000.toml",
     ] {
-        let (_, r) = run(file);
+        let r = run(file);
         for v in &r.speeds[0].validation {
             if v.output.contains("_mean_") {
                 assert!(
@@ -118,15 +136,15 @@ fn song2025_gear_clearance_matches_the_paper_and_rises_with_bearing_clearance() 
         ("paper-fig7-8-bearing-1000.toml", 83.5),
         ("paper-fig9-10-bearing-4000.toml", 83.9),
     ] {
-        let (_, r) = run(file);
-        let b = series(&r, "half_backlash_mean_um");
+        let r = run(file);
+        let b = series(r, "half_backlash_mean_um");
         assert!(
             (b.nominal - paper_nominal).abs() < 1.0,
             "{file}: nominal {} vs paper {paper_nominal}",
             b.nominal
         );
         assert!(b.upper.last().unwrap() > &(b.nominal + 0.5));
-        let g = series(&r, "bearing_clearance_mean_um");
+        let g = series(r, "bearing_clearance_mean_um");
         assert!(g.upper.last().unwrap() > &g.nominal);
     }
 }
