@@ -1,40 +1,54 @@
-//! Sequential convex programming over the continuous half-widths (catalogue grades held fixed).
+//! Sequential convex programming over the continuous half-widths (catalogue grades held fixed): a
+//! trust-region Sℓ₁QP with an exact convex objective (Fletcher, *Practical Methods of Optimization*,
+//! 2nd ed. 1987, ch. 14; Nocedal & Wright, *Numerical Optimization*, 2nd ed. 2006, §18.5).
 //!
-//! Variables: `s_i = t_i / t_max,i ∈ [s_min,i, 1]`. Constraints: `h_j(s) = σ_j (g_j(x̄, t(s)) − L_j)/scale_j
-//! ≤ 0`, with gradients `a_j = ∇_s h_j` from the bound model. Iteration `k` (a trust-region Sℓ₁QP with an
-//! exact convex objective; Fletcher, *Practical Methods of Optimization*, 2nd ed. 1987, ch. 14;
-//! Nocedal & Wright, *Numerical Optimization*, 2nd ed. 2006, §18.5):
+//! **Quantities.** Variables `s_i = t_i/t_max,i ∈ [s_min,i, 1]` (dimensionless). Constraints
+//! `h_j(s) = σ_j (g_j(x̄, t(s)) − L_j)/scale_j ≤ 0` (dimensionless: bound `g_j`, limit `L_j` and `scale_j`
+//! share the metric's unit), gradients `a_j = ∇_s h_j` from the bound model. Cost
+//! `C(s) = Σ_i C_i(t_max,i s_i)` and its `t`-dependent part `C̃ = C − fixed` are in cost units. The trust
+//! radius `Δ` and the step length `‖ln(s⁺/sᵏ)‖_∞` are log-ratios (dimensionless).
 //!
-//! 1. **Subproblem** (module `subproblem`) at `sᵏ` in the multiplicative trust region
-//!    `|ln(s_i/sᵏ_i)| ≤ Δ`: exact costs (cones), linearised bounds with elastic slacks priced `ρ_sub`, and
-//!    `½ dᵀB d` with `B` a damped-BFGS estimate of `Σ λ_j ∇²h_j` (Powell's damping keeps it positive
-//!    definite). If the solution needs slack, phase 1 (`min Σ ξ`) finds the least linearised violation
-//!    `ξ*` reachable, and phase 2 (`min cost s.t. ξ ≤ ξ*`) the cheapest step achieving it; clarabel then
-//!    never sees a huge penalty coefficient (`ρ_sub ≤ penalty_cap·C̃(sᵏ)`, with `C̃` the part of the
-//!    cost that depends on `t`: fixed costs move no multiplier, and the subproblem's objective is
-//!    normalised by `C̃`).
-//! 2. **Merit** `φ(s) = C(s) + ρ Σ max(0, h_j(s))` with `ρ ≥ 2 max λ` (exact penalty), raised when needed
-//!    so that the predicted reduction `pred = φ(sᵏ) − [C(s⁺) + ½dᵀBd + ρ Σ max(0, h_j + a_j·d)]` is at
-//!    least half the feasibility progress times `ρ` (steering; Byrd, Nocedal & Waltz, *Math. Program.*
-//!    2008; only from an infeasible iterate, never on round-off). `ρ` starts at `penalty·C̃(s⁰)` and
-//!    only decreases at a feasible iterate (where `φ = C` whatever `ρ` is), when it exceeds both
-//!    `10·penalty·C̃(sᵏ)` and `20 max λ` (last duals): it is then re-referenced to the larger of
-//!    `penalty·C̃(sᵏ)` and `2 max λ`, at most 8 times per solve. Without this, a start far more
-//!    expensive than the optimum (the tightest design) leaves `ρ ≫ λ`, and the `ρ·O(d²)` curvature
-//!    violation of trial points on a curved active bound rejects every step longer than `O(λ/ρ)`.
-//! 3. **Acceptance**: `ared/pred ≥ 0.1` accepts; `≥ 0.75` at the region's edge doubles `Δ`; `< 0.25`
-//!    halves it. Before rejecting, one second-order correction re-solves with the linearisation shifted
-//!    by the observed curvature error `h(s⁺) − [h(sᵏ) + a·d]` (avoids the Maratos effect on curved
-//!    bounds). A rejected step sets `Δ ← ¼ min(Δ, step)`; a failed clarabel solve is treated as a
-//!    rejected step a few times before it becomes a numerical failure.
-//! 4. **Stop** (optimal) when `sᵏ` is feasible (`max h ≤ ε_feas`), the region does not bind, and
-//!    `pred ≤ ε_opt·|φ|` or the step is below `ε_step`. The subproblem's solution is then `sᵏ`
-//!    itself and its duals are the KKT multipliers, which give the shadow prices.
+//! **Step** (iteration `k`, module `subproblem`). With `d = s − sᵏ`, in the multiplicative region
+//! `|ln(s_i/sᵏ_i)| ≤ Δ` ∩ box: `min C(s) + ½dᵀBd + ρ_sub Σ ξ_j` s.t. `h_j(sᵏ) + a_j·d ≤ ξ_j`, `ξ ≥ 0`.
+//! `B ≈ Σ λ_j ∇²h_j` (cost units) is a damped BFGS estimate (Powell; positive definite), updated on
+//! accepted steps without slack from `y = Σ_j λ_j (a_j(s⁺) − a_j(sᵏ))`. `ρ_sub = min(ρ, penalty_cap·C̃(sᵏ))`
+//! keeps clarabel's slack price bounded. If the step leaves linearised violation
+//! (`Σ max(0, h + a·d) > ε_feas`), phase 1 (`min Σ ξ`) finds the least reachable linearised violation
+//! `h*`, and, if the penalty step is worse than `h*` by more than `ε_feas`, phase 2 (`min C + ½dᵀBd`,
+//! `ξ_j ≤ max(0, h*_j) + 0.01 ε_feas`) the cheapest step achieving it. A failed clarabel solve counts
+//! as a rejected step (`Δ ← Δ/4`) up to `subproblem_retries` times in a row, then is a numerical failure.
 //!
-//! Infeasibility: the global test — some constraint violated with every tolerance at `t_min` — is made
-//! first, with one bound evaluation. If the iteration later stalls at an infeasible point where no step
-//! can reduce the linearised violation, the status is `infeasible` as well (local: the model is then not
-//! monotone in `t`).
+//! **Merit and penalty.** `φ(s) = C(s) + ρ Σ_j max(0, h_j(s))`, `ρ` in cost units per unit of normalised
+//! violation; predicted reduction `pred = φ(sᵏ) − [C(s⁺) + ½dᵀBd + ρ Σ_j max(0, h_j + a_j·d)]`.
+//! `ρ⁰ = penalty·C̃(s⁰)`; each iteration, in this order:
+//! 1. *re-reference*, only at a feasible iterate (where `φ = C` whatever `ρ`), at most 8 times per
+//!    solve: if `ρ > 10·ρ_t` with `ρ_t = max(penalty·C̃(sᵏ), 2 z_last)`, then `ρ ← ρ_t`. Without this an
+//!    expensive start (the tightest design) leaves `ρ ≫ λ`, and the `ρ·O(d²)` curvature violation of
+//!    trial points on a curved active bound rejects every step longer than `O(λ/ρ)`;
+//! 2. *exactness*: `ρ ← max(ρ, 2 max_j z_j)`, `z` the duals of the solved subproblem (`z_last` for 1.);
+//! 3. *steering* (Byrd, Nocedal & Waltz, *Math. Program.* 2008), only from an infeasible iterate:
+//!    with progress `p = Σ max(0, h) − Σ max(0, h + a·d) > 0` and cost rise
+//!    `r = C(s⁺) + ½dᵀBd − C(sᵏ) ≥ ½ρp`, `ρ ← 2r/p`.
+//!
+//! **Acceptance and trust region.** `ratio = (φ(sᵏ) − φ(s⁺))/pred`; when `pred ≤ ε_opt|φ|` it is `1` if
+//! `φ(s⁺) ≤ φ(sᵏ) + ε_opt|φ|` and `−1` otherwise. Before rejecting, one second-order correction
+//! re-solves with `h` shifted by the observed curvature error `h(s⁺) − [h(sᵏ) + a·d]` (against the
+//! Maratos effect on curved bounds), kept if its ratio accepts. `ratio ≥ accept_ratio` accepts, and then
+//! `Δ ← min(2Δ, Δ_max)` if `ratio ≥ expand_ratio` and the step reached `0.9Δ`, `Δ ← Δ/2` if
+//! `ratio < 0.25`; a rejected step sets `Δ ← ¼ min(Δ, step)`. `Δ < Δ_min` is a numerical failure.
+//!
+//! **Stop** (optimal) when `sᵏ` is feasible (`max h ≤ ε_feas`), the region does not bind, and
+//! `pred ≤ ε_opt|φ|` or the step is below `ε_step`: the subproblem's solution is then `sᵏ` itself and
+//! its duals are the KKT multipliers, which give the shadow prices.
+//!
+//! **Infeasibility.** The global test — some constraint violated with every tolerance at `t_min` — is
+//! made first, with one bound evaluation. If the iteration later stops in the same way at an infeasible
+//! point with slack in use (no step reduces the linearised violation), the status is `infeasible` as
+//! well (local: the model is then not monotone in `t`).
+
+use std::ops::ControlFlow;
+
+use clarabel::solver::SolverStatus;
 
 use super::bounds::{BoundModel, Evaluator};
 use super::cost::CostModel;
@@ -42,7 +56,9 @@ use super::error::AllocError;
 use super::problem::{ParameterKind, Problem};
 use super::result::{IterationRecord, Status};
 use super::settings::AllocSettings;
-use super::subproblem::{self, ClarabelTolerances, Mode, SubproblemData};
+use super::subproblem::{
+    self, ClarabelTolerances, Mode, SubproblemData, SubproblemOutcome, SubproblemSolution,
+};
 
 /// Problem-level data of the continuous part.
 pub(crate) struct ScpContext<'a> {
@@ -117,6 +133,22 @@ impl<'a> ScpContext<'a> {
             .zip(s)
             .map(|((c, tm), &si)| c.value(tm * si) - c.fixed_part())
             .sum()
+    }
+
+    /// Cost reference of the penalty at `s` (unit-free: the penalty is relative to the cost itself):
+    /// `C̃(s)`, or 1 where that is not positive and finite. Only the part that depends on `t`: a fixed
+    /// cost (the `a` of a + b/t, an exponential's offset) moves no multiplier, and counted here it
+    /// would price the slacks far above the multipliers, which both stalls the merit (see
+    /// [`ScpState::rereference_penalty`]) and makes the subproblem, normalised by the variable part,
+    /// badly scaled (slack price ≫ 1: clarabel then often stops `AlmostSolved`, and the looser
+    /// retry's duals are the shadow prices).
+    fn cost_reference(&self, s: &[f64]) -> f64 {
+        let c = self.variable_cost(s);
+        if c > 0.0 && c.is_finite() {
+            c
+        } else {
+            1.0
+        }
     }
 
     /// Normalised value of constraint `j` for the bound `g`.
@@ -204,12 +236,24 @@ pub(crate) fn violated(h: &[f64], tol: f64) -> Vec<usize> {
     v
 }
 
+/// `Σ_j max(0, h_j)`: the ℓ₁ violation (normalised units).
+fn violation(h: &[f64]) -> f64 {
+    h.iter().map(|&x| x.max(0.0)).sum::<f64>()
+}
+
 fn merit(ctx: &ScpContext<'_>, s: &[f64], h: &[f64], rho: f64) -> f64 {
-    ctx.cost(s) + rho * h.iter().map(|&x| x.max(0.0)).sum::<f64>()
+    ctx.cost(s) + rho * violation(h)
+}
+
+/// Step length `max_i |ln(to_i/from_i)|` (the trust region's norm).
+fn log_step(from: &[f64], to: &[f64]) -> f64 {
+    (0..from.len())
+        .map(|c| (to[c] / from[c]).ln().abs())
+        .fold(0.0f64, f64::max)
 }
 
 /// Runs the SCP from `start` (scaled, clamped to the box) with catalogue grades fixed in
-/// `centre`/`base_hw`. `tightest` is the already evaluated point at `s = s_min` if available.
+/// `centre`/`base_hw`.
 pub(crate) fn run<M: BoundModel>(
     ctx: &ScpContext<'_>,
     ev: &Evaluator<'_, M>,
@@ -218,29 +262,51 @@ pub(crate) fn run<M: BoundModel>(
     start: &[f64],
     settings: &AllocSettings,
 ) -> Result<ScpOutcome, AllocError> {
-    let n = ctx.cont.len();
-    let mut out = ScpOutcome {
-        status: Status::NumericalFailure,
-        message: String::new(),
-        binding: Vec::new(),
-        point: Point {
-            s: Vec::new(),
-            g: Vec::new(),
-            h: Vec::new(),
-            a: Vec::new(),
-        },
-        duals: None,
-        iterations: 0,
-        clarabel_time_s: 0.0,
-        clarabel_solves: 0,
-        clarabel_iterations: 0,
-        trace: Vec::new(),
-    };
-    let cons = ctx.problem.constraints();
-    let feas = settings.feasibility_tol;
-
     // 1. global infeasibility test at the tightest tolerances
     let tight = evaluate(ctx, ev, centre, base_hw, &ctx.s_min)?;
+    let tight = match screen(ctx, tight, settings.feasibility_tol) {
+        ControlFlow::Break(out) => return Ok(out),
+        ControlFlow::Continue(tight) => tight,
+    };
+    // 2. start point
+    let n = ctx.cont.len();
+    let s0: Vec<f64> = (0..n).map(|c| start[c].clamp(ctx.s_min[c], 1.0)).collect();
+    let cur = if s0 == ctx.s_min {
+        tight
+    } else {
+        evaluate(ctx, ev, centre, base_hw, &s0)?
+    };
+    let mut st = ScpState::new(ctx, ev, centre, base_hw, settings, cur);
+    // 3. iterations
+    for iter in 1..=settings.max_iterations {
+        st.out.iterations = iter;
+        st.rereference_penalty();
+        let region = st.region();
+        let step = match st.solve_phases(iter, &region) {
+            Ok(step) => step,
+            Err(Halt::Retry) => continue,
+            Err(Halt::Stop) => return Ok(st.finish()),
+        };
+        let pred = st.predict(&region, &step);
+        if st.stop_test(iter, &step, &pred) {
+            return Ok(st.finish());
+        }
+        let trial = st.try_step(&region, step.sol, &pred)?;
+        st.record(iter, &pred, &trial, step.capped);
+        st.accept(trial, &pred, step.slack_used);
+        if st.region_collapsed(iter, &pred) {
+            return Ok(st.finish());
+        }
+    }
+    st.iteration_limit();
+    Ok(st.finish())
+}
+
+/// The global test at `s = s_min` (`tight`): infeasible if any bound is violated there; with no
+/// continuous parameter the verdict is already final. Otherwise hands `tight` back.
+fn screen(ctx: &ScpContext<'_>, tight: Point, feas: f64) -> ControlFlow<ScpOutcome, Point> {
+    let cons = ctx.problem.constraints();
+    let mut out = ScpOutcome::unsolved();
     let bad = violated(&tight.h, feas);
     if !bad.is_empty() {
         out.status = Status::Infeasible;
@@ -259,341 +325,546 @@ pub(crate) fn run<M: BoundModel>(
         );
         out.binding = bad;
         out.point = tight;
-        return Ok(out);
+        return ControlFlow::Break(out);
     }
-    if n == 0 {
+    if ctx.cont.is_empty() {
         out.status = Status::Optimal;
         out.message = "no continuous parameters; grades feasible".into();
         out.point = tight;
-        return Ok(out);
+        return ControlFlow::Break(out);
+    }
+    ControlFlow::Continue(tight)
+}
+
+impl ScpOutcome {
+    /// Numerical failure with no point yet: the state every solve starts from.
+    fn unsolved() -> Self {
+        ScpOutcome {
+            status: Status::NumericalFailure,
+            message: String::new(),
+            binding: Vec::new(),
+            point: Point {
+                s: Vec::new(),
+                g: Vec::new(),
+                h: Vec::new(),
+                a: Vec::new(),
+            },
+            duals: None,
+            iterations: 0,
+            clarabel_time_s: 0.0,
+            clarabel_solves: 0,
+            clarabel_iterations: 0,
+            trace: Vec::new(),
+        }
     }
 
-    // 2. start point
-    let s0: Vec<f64> = (0..n).map(|c| start[c].clamp(ctx.s_min[c], 1.0)).collect();
-    let mut cur = if s0 == ctx.s_min {
-        tight
-    } else {
-        evaluate(ctx, ev, centre, base_hw, &s0)?
-    };
-    // Cost reference for the penalty (unit-free: relative to the cost itself). Only the part that
-    // depends on t: a fixed cost (the `a` of a + b/t, an exponential's offset) moves no multiplier,
-    // and counted here it would price the slacks far above the multipliers, which both stalls the
-    // merit (see the penalty re-referencing below) and makes the subproblem, normalised by the
-    // variable part, badly scaled (slack price ≫ 1: clarabel then often stops `AlmostSolved`, and the
-    // looser retry's duals are the shadow prices).
-    let cost_ref = |s: &[f64]| {
-        let c = ctx.variable_cost(s);
-        if c > 0.0 && c.is_finite() {
-            c
-        } else {
-            1.0
-        }
-    };
-    let mut rho = settings.penalty * cost_ref(&cur.s);
-    // largest dual of the last solved subproblem (the multiplier estimate behind ρ ≥ 2 max λ)
-    let mut z_last = 0.0f64;
-    let mut penalty_resets = 0usize;
-    let mut delta = settings.trust_radius_initial;
-    let mut hess: Option<Vec<Vec<f64>>> = None;
-    let mut sub_failures = 0usize;
-    let tol = ClarabelTolerances {
-        gap: settings.clarabel_tol,
-        feas: settings.clarabel_tol,
-        max_iter: settings.clarabel_max_iter,
-    };
+    /// Adds one subproblem solve to the clarabel counters and returns its result.
+    fn count(&mut self, sub: SubproblemOutcome) -> Result<SubproblemSolution, SolverStatus> {
+        self.clarabel_time_s += sub.time_s;
+        self.clarabel_solves += sub.solves;
+        self.clarabel_iterations += u64::from(sub.iterations);
+        sub.result
+    }
+}
 
-    for iter in 1..=settings.max_iterations {
-        out.iterations = iter;
-        // Penalty re-referencing. The initial ρ is relative to the cost at the start, which from the
-        // tightest start (or any expensive feasible one) can exceed the optimal cost by orders of
-        // magnitude; a ρ far above what exactness needs turns the O(d²) curvature violation of every
-        // trial point on a curved active bound into a merit increase larger than the O(d) predicted
-        // cost decrease, so steps are rejected, the region shrinks and the iterate creeps along the
-        // bound until the iteration limit. At a feasible iterate φ = C whatever ρ is, so ρ may be
-        // lowered there without changing the merit of the iterate: back to the same rule relative to
-        // the current cost, but never below twice the last multiplier estimate; only when ρ is over
-        // 10× that target, and at most a few times per solve, so ρ is eventually non-decreasing.
-        if cur.max_violation() <= feas && penalty_resets < MAX_PENALTY_RESETS {
-            let target = (settings.penalty * cost_ref(&cur.s)).max(2.0 * z_last);
-            if rho > PENALTY_RESET_FACTOR * target {
-                rho = target;
-                penalty_resets += 1;
+impl Point {
+    /// Linearised constraints `h_j + a_j·(s_new − s)` at this point.
+    fn linearised(&self, s_new: &[f64]) -> Vec<f64> {
+        (0..self.h.len())
+            .map(|j| {
+                self.h[j]
+                    + (0..self.s.len())
+                        .map(|c| self.a[j][c] * (s_new[c] - self.s[c]))
+                        .sum::<f64>()
+            })
+            .collect()
+    }
+}
+
+/// Why an iteration ended before its step was tried.
+enum Halt {
+    /// A subproblem failed and the region was shrunk: go to the next iteration.
+    Retry,
+    /// The solve is over; the outcome's status and message are set.
+    Stop,
+}
+
+/// The subproblem's region at the iterate, with the slack price clarabel sees.
+struct Region {
+    /// Box ∩ trust region, scaled.
+    lo: Vec<f64>,
+    hi: Vec<f64>,
+    /// `ρ_sub = min(ρ, penalty_cap·C̃(sᵏ))`, fixed when the region is drawn.
+    price: f64,
+}
+
+/// The subproblem step of one iteration, after phases 1–2 where they ran.
+struct Step {
+    sol: SubproblemSolution,
+    /// The step still leaves linearised violation.
+    slack_used: bool,
+    /// Phase 2 produced the step.
+    capped: bool,
+}
+
+/// The model's verdict on a step.
+struct Prediction {
+    /// `d = s⁺ − sᵏ`.
+    d: Vec<f64>,
+    /// `max |ln(s⁺/sᵏ)|`.
+    step: f64,
+    /// Some component reached the trust region where the box did not stop it.
+    tr_binds: bool,
+    /// `h + a·d`.
+    lin_h: Vec<f64>,
+    /// `φ(sᵏ)`, cost units.
+    phi: f64,
+    /// Predicted merit reduction, cost units.
+    pred: f64,
+    /// `ε_opt|φ|`: a reduction below this is round-off.
+    tiny: f64,
+}
+
+impl Prediction {
+    /// Actual over predicted reduction for a trial merit `phi_trial`.
+    fn ratio(&self, phi_trial: f64) -> f64 {
+        if self.pred > self.tiny {
+            (self.phi - phi_trial) / self.pred
+        } else if phi_trial <= self.phi + self.tiny {
+            // tiny predicted change: accept unless the merit gets worse beyond round-off
+            1.0
+        } else {
+            -1.0
+        }
+    }
+}
+
+/// An evaluated trial point (after any second-order correction).
+struct Trial {
+    point: Point,
+    ratio: f64,
+    /// The step to `point`.
+    d: Vec<f64>,
+    /// Duals of the subproblem that gave `point`.
+    duals: Vec<f64>,
+    soc_tried: bool,
+}
+
+/// Everything an SCP solve carries from one iteration to the next.
+struct ScpState<'r, M> {
+    ctx: &'r ScpContext<'r>,
+    ev: &'r Evaluator<'r, M>,
+    centre: &'r [f64],
+    base_hw: &'r [f64],
+    settings: &'r AllocSettings,
+    tol: ClarabelTolerances,
+    /// The iterate `sᵏ`.
+    cur: Point,
+    /// Merit penalty `ρ`.
+    rho: f64,
+    /// Largest dual of the last solved subproblem (the multiplier estimate behind `ρ ≥ 2 max λ`).
+    z_last: f64,
+    penalty_resets: usize,
+    /// Trust radius `Δ`.
+    delta: f64,
+    /// BFGS curvature `B` (absent until the first update).
+    hess: Option<Vec<Vec<f64>>>,
+    /// Consecutive failed subproblems.
+    sub_failures: usize,
+    /// Counters, trace and, at the end, the verdict.
+    out: ScpOutcome,
+}
+
+impl<'r, M: BoundModel> ScpState<'r, M> {
+    fn new(
+        ctx: &'r ScpContext<'r>,
+        ev: &'r Evaluator<'r, M>,
+        centre: &'r [f64],
+        base_hw: &'r [f64],
+        settings: &'r AllocSettings,
+        cur: Point,
+    ) -> Self {
+        let rho = settings.penalty * ctx.cost_reference(&cur.s);
+        ScpState {
+            ctx,
+            ev,
+            centre,
+            base_hw,
+            settings,
+            tol: ClarabelTolerances {
+                gap: settings.clarabel_tol,
+                feas: settings.clarabel_tol,
+                max_iter: settings.clarabel_max_iter,
+            },
+            cur,
+            rho,
+            z_last: 0.0,
+            penalty_resets: 0,
+            delta: settings.trust_radius_initial,
+            hess: None,
+            sub_failures: 0,
+            out: ScpOutcome::unsolved(),
+        }
+    }
+
+    /// The outcome, reporting the iterate.
+    fn finish(mut self) -> ScpOutcome {
+        self.out.point = self.cur;
+        self.out
+    }
+
+    fn evaluate(&self, s: &[f64]) -> Result<Point, AllocError> {
+        evaluate(self.ctx, self.ev, self.centre, self.base_hw, s)
+    }
+
+    fn merit(&self, p: &Point) -> f64 {
+        merit(self.ctx, &p.s, &p.h, self.rho)
+    }
+
+    fn feasible(&self) -> bool {
+        self.cur.max_violation() <= self.settings.feasibility_tol
+    }
+
+    /// Penalty re-referencing (step 1 of the penalty rule in the module docs). The initial ρ is
+    /// relative to the cost at the start, which from the tightest start (or any expensive feasible
+    /// one) can exceed the optimal cost by orders of magnitude; a ρ far above what exactness needs
+    /// turns the O(d²) curvature violation of every trial point on a curved active bound into a merit
+    /// increase larger than the O(d) predicted cost decrease, so steps are rejected, the region
+    /// shrinks and the iterate creeps along the bound until the iteration limit. At a feasible
+    /// iterate φ = C whatever ρ is, so ρ may be lowered there without changing the merit of the
+    /// iterate; only when ρ is over 10× the target, and at most a few times per solve, so ρ is
+    /// eventually non-decreasing.
+    fn rereference_penalty(&mut self) {
+        if self.feasible() && self.penalty_resets < MAX_PENALTY_RESETS {
+            let target = (self.settings.penalty * self.ctx.cost_reference(&self.cur.s))
+                .max(2.0 * self.z_last);
+            if self.rho > PENALTY_RESET_FACTOR * target {
+                self.rho = target;
+                self.penalty_resets += 1;
             }
         }
-        // multiplicative trust region: |ln(s/sᵏ)| ≤ Δ
-        let lo: Vec<f64> = (0..n)
-            .map(|c| (cur.s[c] * (-delta).exp()).max(ctx.s_min[c]))
-            .collect();
-        let hi: Vec<f64> = (0..n).map(|c| (cur.s[c] * delta.exp()).min(1.0)).collect();
-        let data = SubproblemData {
-            costs: &ctx.costs,
-            lo: &lo,
-            hi: &hi,
-            s0: &cur.s,
-            h: &cur.h,
-            a: &cur.a,
-            // the subproblem's own penalty is capped for conditioning: if the multipliers exceed it the
-            // slack is used and phases 1–2 below take over
-            mode: Mode::Elastic(rho.min(settings.penalty_cap * cost_ref(&cur.s))),
-            hess: hess.as_deref(),
-        };
-        let solve = |data: &SubproblemData<'_>, out: &mut ScpOutcome| {
-            let sub = subproblem::solve(data, tol);
-            out.clarabel_time_s += sub.time_s;
-            out.clarabel_solves += sub.solves;
-            out.clarabel_iterations += u64::from(sub.iterations);
-            sub.result
-        };
-        let fail = |status, phase: &str, out: &mut ScpOutcome| {
-            out.status = Status::NumericalFailure;
-            out.message = format!(
-                "clarabel returned {status} for the {phase} subproblem in SCP iteration {iter} \
-                 (after a retry at looser tolerances, and {sub_failures} retries in smaller trust \
-                 regions)"
-            );
-        };
-        let lin = |s_new: &[f64]| -> Vec<f64> {
-            (0..cur.h.len())
-                .map(|j| {
-                    cur.h[j]
-                        + (0..n)
-                            .map(|c| cur.a[j][c] * (s_new[c] - cur.s[c]))
-                            .sum::<f64>()
-                })
-                .collect()
-        };
-        let violation = |h: &[f64]| h.iter().map(|&x| x.max(0.0)).sum::<f64>();
-        let mut sol = match solve(&data, &mut out) {
-            Ok(sol) => sol,
-            Err(status) => {
-                if sub_failures < settings.subproblem_retries {
-                    // a failed subproblem counts as a rejected step: retry in a smaller region
-                    sub_failures += 1;
-                    delta *= 0.25;
-                    continue;
-                }
-                fail(status, "penalty", &mut out);
-                out.point = cur;
-                return Ok(out);
-            }
-        };
-        let mut slack_used = violation(&lin(&sol.s)) > feas;
+    }
+
+    /// The multiplicative trust region `|ln(s/sᵏ)| ≤ Δ` within the box, and the subproblem's own
+    /// penalty, capped for conditioning (if the multipliers exceed it the slack is used and phases
+    /// 1–2 take over).
+    fn region(&self) -> Region {
+        let (s, s_min, delta) = (&self.cur.s, &self.ctx.s_min, self.delta);
+        let n = s.len();
+        Region {
+            lo: (0..n)
+                .map(|c| (s[c] * (-delta).exp()).max(s_min[c]))
+                .collect(),
+            hi: (0..n).map(|c| (s[c] * delta.exp()).min(1.0)).collect(),
+            price: self
+                .rho
+                .min(self.settings.penalty_cap * self.ctx.cost_reference(s)),
+        }
+    }
+
+    /// The subproblem at the iterate in `region` with constraint values `h` (the iterate's, or
+    /// shifted by a second-order correction).
+    fn subproblem<'s>(
+        &'s self,
+        region: &'s Region,
+        mode: Mode<'s>,
+        h: &'s [f64],
+    ) -> SubproblemData<'s> {
+        SubproblemData {
+            costs: &self.ctx.costs,
+            lo: &region.lo,
+            hi: &region.hi,
+            s0: &self.cur.s,
+            h,
+            a: &self.cur.a,
+            mode,
+            hess: self.hess.as_deref(),
+        }
+    }
+
+    /// Solves one phase's subproblem; a failure shrinks the region or ends the solve.
+    fn solve_phase(
+        &mut self,
+        iter: usize,
+        region: &Region,
+        mode: Mode<'_>,
+        phase: &str,
+    ) -> Result<SubproblemSolution, Halt> {
+        let sub = subproblem::solve(&self.subproblem(region, mode, &self.cur.h), self.tol);
+        self.out
+            .count(sub)
+            .map_err(|status| self.retry_in_smaller_region(iter, status, phase))
+    }
+
+    /// A failed subproblem counts as a rejected step: retry in a 4× smaller region, up to
+    /// `subproblem_retries` consecutive times; then the solve is a numerical failure.
+    fn retry_in_smaller_region(&mut self, iter: usize, status: SolverStatus, phase: &str) -> Halt {
+        if self.sub_failures < self.settings.subproblem_retries {
+            self.sub_failures += 1;
+            self.delta *= 0.25;
+            return Halt::Retry;
+        }
+        self.out.status = Status::NumericalFailure;
+        self.out.message = format!(
+            "clarabel returned {status} for the {phase} subproblem in SCP iteration {iter} (after a \
+             retry at looser tolerances, and {} retries in smaller trust regions)",
+            self.sub_failures
+        );
+        Halt::Stop
+    }
+
+    /// The penalty step, and where it leaves linearised violation, phase 1 (least linearised
+    /// violation reachable) and phase 2 (cheapest step with that progress).
+    fn solve_phases(&mut self, iter: usize, region: &Region) -> Result<Step, Halt> {
+        let feas = self.settings.feasibility_tol;
+        let elastic = Mode::Elastic(region.price);
+        let mut sol = self.solve_phase(iter, region, elastic, "penalty")?;
+        let mut slack_used = violation(&self.cur.linearised(&sol.s)) > feas;
         let mut capped = false;
         if slack_used {
-            // phase 1: the least linearised violation reachable in the trust region
-            let fdata = SubproblemData {
-                mode: Mode::Feasibility,
-                ..data
-            };
-            let best = match solve(&fdata, &mut out) {
-                Ok(f) => f,
-                Err(status) => {
-                    if sub_failures < settings.subproblem_retries {
-                        // a failed subproblem counts as a rejected step: retry in a smaller region
-                        sub_failures += 1;
-                        delta *= 0.25;
-                        continue;
-                    }
-                    fail(status, "feasibility", &mut out);
-                    out.point = cur;
-                    return Ok(out);
-                }
-            };
-            let v_best = violation(&lin(&best.s));
-            if violation(&lin(&sol.s)) > v_best + feas {
-                // phase 2: cheapest step with that feasibility progress
-                let caps: Vec<f64> = lin(&best.s)
+            let best = self.solve_phase(iter, region, Mode::Feasibility, "feasibility")?;
+            let v_best = violation(&self.cur.linearised(&best.s));
+            if violation(&self.cur.linearised(&sol.s)) > v_best + feas {
+                let caps: Vec<f64> = self
+                    .cur
+                    .linearised(&best.s)
                     .iter()
                     .map(|&x| x.max(0.0) + 0.01 * feas)
                     .collect();
-                let cdata = SubproblemData {
-                    mode: Mode::Capped(&caps),
-                    ..data
-                };
                 capped = true;
-                sol = match solve(&cdata, &mut out) {
-                    Ok(s2) => s2,
-                    Err(status) => {
-                        if sub_failures < settings.subproblem_retries {
-                            // a failed subproblem counts as a rejected step: retry in a smaller region
-                            sub_failures += 1;
-                            delta *= 0.25;
-                            continue;
-                        }
-                        fail(status, "capped", &mut out);
-                        out.point = cur;
-                        return Ok(out);
-                    }
-                };
+                sol = self.solve_phase(iter, region, Mode::Capped(&caps), "capped")?;
             }
-            slack_used = violation(&lin(&sol.s)) > feas;
+            slack_used = violation(&self.cur.linearised(&sol.s)) > feas;
         }
-        let sp = &sol.s;
+        Ok(Step {
+            sol,
+            slack_used,
+            capped,
+        })
+    }
+
+    /// The model's prediction for `step`, after updating ρ from its duals (steps 2–3 of the penalty
+    /// rule in the module docs).
+    fn predict(&mut self, region: &Region, step: &Step) -> Prediction {
+        let (cur, delta, sp) = (&self.cur, self.delta, &step.sol.s);
+        let n = cur.s.len();
         let d: Vec<f64> = (0..n).map(|c| sp[c] - cur.s[c]).collect();
-        let log_step = |from: &[f64], to: &[f64]| {
-            (0..n)
-                .map(|c| (to[c] / from[c]).ln().abs())
-                .fold(0.0f64, f64::max)
-        };
-        let step = log_step(&cur.s, sp);
+        let step_len = log_step(&cur.s, sp);
         let tr_binds = (0..n).any(|c| {
             let r = (sp[c] / cur.s[c]).ln();
-            (r >= 0.999 * delta && hi[c] < 1.0) || (-r >= 0.999 * delta && lo[c] > ctx.s_min[c])
+            (r >= 0.999 * delta && region.hi[c] < 1.0)
+                || (-r >= 0.999 * delta && region.lo[c] > self.ctx.s_min[c])
         });
-        let lin_h = lin(sp);
-        let quad = hess.as_ref().map_or(0.0, |b| 0.5 * quad_form(b, &d));
-        // Merit penalty: keep ρ ≥ 2 max λ (exactness of the ℓ₁ merit). A phase-2 step may still predict
-        // no merit decrease at that ρ while it buys feasibility; then steer ρ up just enough that half
-        // the feasibility progress pays for the cost rise (Byrd, Nocedal & Waltz 2008).
-        let zmax = sol.duals.iter().copied().fold(0.0, f64::max);
-        z_last = zmax;
-        rho = rho.max(2.0 * zmax);
-        // Only from an infeasible iterate: at a feasible one (max h ≤ ε_feas) the "progress" is
-        // round-off (violations of 1e-13 were seen), and dividing a cost rise by it would raise ρ by
-        // orders of magnitude for nothing.
-        let progress = violation(&cur.h) - violation(&lin_h);
-        let cost_rise = ctx.cost(sp) + quad - ctx.cost(&cur.s);
-        if cost_rise >= 0.5 * rho * progress && progress > 0.0 && cur.max_violation() > feas {
-            rho = 2.0 * cost_rise / progress;
-        }
-        let phi = merit(ctx, &cur.s, &cur.h, rho);
-        let model_val = merit(ctx, sp, &lin_h, rho) + quad;
-        let pred = phi - model_val;
-        let feasible = cur.max_violation() <= feas;
-        let tiny = settings.optimality_tol * phi.abs();
-        let small = pred <= tiny || step <= settings.step_tol;
-        if small && !tr_binds {
-            if feasible {
-                out.status = Status::Optimal;
-                out.message = format!("converged in {iter} SCP iterations");
-                out.duals = Some(sol.duals);
-                out.point = cur;
-                return Ok(out);
-            }
-            if slack_used {
-                let bad = violated(&cur.h, feas);
-                out.status = Status::Infeasible;
-                out.message = format!(
-                    "SCP stalled at a point where no step reduces the linearised violation (local \
-                     infeasibility; the tightest design is feasible, so the bound model is not \
-                     monotone in t): {}",
-                    bad.iter()
-                        .map(|&j| format!(
-                            "'{}' normalised violation {:.3e}",
-                            cons[j].name, cur.h[j]
-                        ))
-                        .collect::<Vec<_>>()
-                        .join("; ")
-                );
-                out.binding = bad;
-                out.point = cur;
-                return Ok(out);
-            }
-        }
-        let ratio_of = |phi_trial: f64| {
-            if pred > tiny {
-                (phi - phi_trial) / pred
-            } else if phi_trial <= phi + tiny {
-                // tiny predicted change: accept unless the merit gets worse beyond round-off
-                1.0
-            } else {
-                -1.0
-            }
-        };
-        let mut trial = evaluate(ctx, ev, centre, base_hw, sp)?;
-        let mut ratio = ratio_of(merit(ctx, &trial.s, &trial.h, rho));
-        let mut d = d;
-        let mut duals = sol.duals;
-        let mut soc_tried = false;
-        // Second-order correction (Fletcher 1982; Nocedal & Wright §15.5): when the step is rejected
-        // because the bounds' curvature makes the trial more infeasible than linearised, shift the
-        // linearisation by the observed error h(s⁺) − [h(sᵏ) + a·d] and re-solve once.
-        let curvature_error: Vec<f64> = (0..cur.h.len()).map(|j| trial.h[j] - lin_h[j]).collect();
-        if ratio < settings.accept_ratio
-            && settings.second_order_correction
-            && curvature_error
-                .iter()
-                .zip(&trial.h)
-                .any(|(&e, &h)| e > 0.0 && h > 0.0)
-        {
-            let h_soc: Vec<f64> = (0..cur.h.len())
-                .map(|j| cur.h[j] + curvature_error[j])
-                .collect();
-            soc_tried = true;
-            let data = SubproblemData { h: &h_soc, ..data };
-            let sub = subproblem::solve(&data, tol);
-            out.clarabel_time_s += sub.time_s;
-            out.clarabel_solves += sub.solves;
-            out.clarabel_iterations += u64::from(sub.iterations);
-            if let Ok(soc) = sub.result {
-                let t2 = evaluate(ctx, ev, centre, base_hw, &soc.s)?;
-                let r2 = ratio_of(merit(ctx, &t2.s, &t2.h, rho));
-                if r2 >= settings.accept_ratio {
-                    d = (0..n).map(|c| soc.s[c] - cur.s[c]).collect();
-                    duals = soc.duals;
-                    trial = t2;
-                    ratio = r2;
-                }
-            }
-        }
-        if settings.trace {
-            out.trace.push(IterationRecord {
-                iteration: iter,
-                trust_radius: delta,
-                penalty: rho,
-                merit: phi,
-                predicted_reduction: pred,
-                ratio,
-                step,
-                max_violation: cur.max_violation(),
-                trial_max_violation: trial.max_violation(),
-                phase: if capped { "capped" } else { "penalty" },
-                second_order_correction: soc_tried,
-                accepted: ratio >= settings.accept_ratio,
-            });
-        }
-        if ratio >= settings.accept_ratio {
-            let step = log_step(&cur.s, &trial.s);
-            if ratio >= settings.expand_ratio && step >= 0.9 * delta {
-                delta = (2.0 * delta).min(settings.trust_radius_max);
-            } else if ratio < 0.25 {
-                delta *= 0.5;
-            }
-            if settings.quasi_newton && !slack_used {
-                // y = ∇_s Σ λ_j h_j (s⁺) − ∇_s Σ λ_j h_j (s)
-                let y: Vec<f64> = (0..n)
-                    .map(|c| {
-                        (0..cur.h.len())
-                            .map(|j| duals[j] * (trial.a[j][c] - cur.a[j][c]))
-                            .sum()
-                    })
-                    .collect();
-                bfgs_update(&mut hess, &d, &y);
-            }
-            cur = trial;
-            sub_failures = 0;
-        } else {
-            delta = 0.25 * step.min(delta);
-        }
-        if delta < settings.trust_radius_min {
-            out.status = Status::NumericalFailure;
-            out.message = format!(
-                "trust region collapsed to {delta:.3e} in SCP iteration {iter} (merit {phi:.9e}, \
-                 max normalised violation {:.3e})",
-                cur.max_violation()
-            );
-            out.point = cur;
-            return Ok(out);
+        let lin_h = cur.linearised(sp);
+        let quad = self.hess.as_ref().map_or(0.0, |b| 0.5 * quad_form(b, &d));
+        self.steer_penalty(&step.sol, &lin_h, quad);
+        let phi = self.merit(&self.cur);
+        let model_val = merit(self.ctx, sp, &lin_h, self.rho) + quad;
+        Prediction {
+            d,
+            step: step_len,
+            tr_binds,
+            lin_h,
+            phi,
+            pred: phi - model_val,
+            tiny: self.settings.optimality_tol * phi.abs(),
         }
     }
-    out.status = Status::IterationLimit;
-    out.message = format!(
-        "{} SCP iterations without convergence (max normalised violation {:.3e})",
-        settings.max_iterations,
-        cur.max_violation()
-    );
-    out.point = cur;
-    Ok(out)
+
+    /// Merit penalty: keep ρ ≥ 2 max λ (exactness of the ℓ₁ merit). A phase-2 step may still predict
+    /// no merit decrease at that ρ while it buys feasibility; then steer ρ up just enough that half
+    /// the feasibility progress pays for the cost rise (Byrd, Nocedal & Waltz 2008). Only from an
+    /// infeasible iterate: at a feasible one (max h ≤ ε_feas) the "progress" is round-off
+    /// (violations of 1e-13 were seen), and dividing a cost rise by it would raise ρ by orders of
+    /// magnitude for nothing.
+    fn steer_penalty(&mut self, sol: &SubproblemSolution, lin_h: &[f64], quad: f64) {
+        let zmax = sol.duals.iter().copied().fold(0.0, f64::max);
+        self.z_last = zmax;
+        self.rho = self.rho.max(2.0 * zmax);
+        let progress = violation(&self.cur.h) - violation(lin_h);
+        let cost_rise = self.ctx.cost(&sol.s) + quad - self.ctx.cost(&self.cur.s);
+        if cost_rise >= 0.5 * self.rho * progress
+            && progress > 0.0
+            && self.cur.max_violation() > self.settings.feasibility_tol
+        {
+            self.rho = 2.0 * cost_rise / progress;
+        }
+    }
+
+    /// Ends the solve when the step is negligible and the region does not bind: optimal at a
+    /// feasible iterate, (locally) infeasible where even the slack-using phases make no progress.
+    fn stop_test(&mut self, iter: usize, step: &Step, p: &Prediction) -> bool {
+        let small = p.pred <= p.tiny || p.step <= self.settings.step_tol;
+        if !small || p.tr_binds {
+            return false;
+        }
+        if self.feasible() {
+            self.out.status = Status::Optimal;
+            self.out.message = format!("converged in {iter} SCP iterations");
+            self.out.duals = Some(step.sol.duals.clone());
+            return true;
+        }
+        if !step.slack_used {
+            return false;
+        }
+        let cons = self.ctx.problem.constraints();
+        let bad = violated(&self.cur.h, self.settings.feasibility_tol);
+        self.out.status = Status::Infeasible;
+        self.out.message = format!(
+            "SCP stalled at a point where no step reduces the linearised violation (local \
+             infeasibility; the tightest design is feasible, so the bound model is not monotone in \
+             t): {}",
+            bad.iter()
+                .map(|&j| format!(
+                    "'{}' normalised violation {:.3e}",
+                    cons[j].name, self.cur.h[j]
+                ))
+                .collect::<Vec<_>>()
+                .join("; ")
+        );
+        self.out.binding = bad;
+        true
+    }
+
+    /// Evaluates the bounds at the step's end and rates it, with a second-order correction where
+    /// that may save it.
+    fn try_step(
+        &mut self,
+        region: &Region,
+        sol: SubproblemSolution,
+        p: &Prediction,
+    ) -> Result<Trial, AllocError> {
+        let point = self.evaluate(&sol.s)?;
+        let ratio = p.ratio(self.merit(&point));
+        let mut trial = Trial {
+            point,
+            ratio,
+            d: p.d.clone(),
+            duals: sol.duals,
+            soc_tried: false,
+        };
+        self.second_order_correction(region, p, &mut trial)?;
+        Ok(trial)
+    }
+
+    /// Second-order correction (Fletcher 1982; Nocedal & Wright §15.5): when the step is rejected
+    /// because the bounds' curvature makes the trial more infeasible than linearised, shift the
+    /// linearisation by the observed error h(s⁺) − [h(sᵏ) + a·d] and re-solve once; the corrected
+    /// step replaces the trial if it is accepted. A failed solve leaves the trial as it is.
+    fn second_order_correction(
+        &mut self,
+        region: &Region,
+        p: &Prediction,
+        trial: &mut Trial,
+    ) -> Result<(), AllocError> {
+        let m = self.cur.h.len();
+        let curvature_error: Vec<f64> = (0..m).map(|j| trial.point.h[j] - p.lin_h[j]).collect();
+        if !(trial.ratio < self.settings.accept_ratio
+            && self.settings.second_order_correction
+            && curvature_error
+                .iter()
+                .zip(&trial.point.h)
+                .any(|(&e, &h)| e > 0.0 && h > 0.0))
+        {
+            return Ok(());
+        }
+        let h_soc: Vec<f64> = (0..m).map(|j| self.cur.h[j] + curvature_error[j]).collect();
+        trial.soc_tried = true;
+        let data = self.subproblem(region, Mode::Elastic(region.price), &h_soc);
+        let sub = subproblem::solve(&data, self.tol);
+        if let Ok(soc) = self.out.count(sub) {
+            let t2 = self.evaluate(&soc.s)?;
+            let r2 = p.ratio(self.merit(&t2));
+            if r2 >= self.settings.accept_ratio {
+                trial.d = (0..soc.s.len()).map(|c| soc.s[c] - self.cur.s[c]).collect();
+                trial.duals = soc.duals;
+                trial.point = t2;
+                trial.ratio = r2;
+            }
+        }
+        Ok(())
+    }
+
+    /// Appends the iteration to the trace (when tracing).
+    fn record(&mut self, iter: usize, p: &Prediction, trial: &Trial, capped: bool) {
+        if !self.settings.trace {
+            return;
+        }
+        self.out.trace.push(IterationRecord {
+            iteration: iter,
+            trust_radius: self.delta,
+            penalty: self.rho,
+            merit: p.phi,
+            predicted_reduction: p.pred,
+            ratio: trial.ratio,
+            step: p.step,
+            max_violation: self.cur.max_violation(),
+            trial_max_violation: trial.point.max_violation(),
+            phase: if capped { "capped" } else { "penalty" },
+            second_order_correction: trial.soc_tried,
+            accepted: trial.ratio >= self.settings.accept_ratio,
+        });
+    }
+
+    /// Step acceptance and trust-region update (module docs); an accepted step without slack also
+    /// updates `B`.
+    fn accept(&mut self, trial: Trial, p: &Prediction, slack_used: bool) {
+        let settings = self.settings;
+        if trial.ratio >= settings.accept_ratio {
+            let step = log_step(&self.cur.s, &trial.point.s);
+            if trial.ratio >= settings.expand_ratio && step >= 0.9 * self.delta {
+                self.delta = (2.0 * self.delta).min(settings.trust_radius_max);
+            } else if trial.ratio < 0.25 {
+                self.delta *= 0.5;
+            }
+            if settings.quasi_newton && !slack_used {
+                self.update_curvature(&trial);
+            }
+            self.cur = trial.point;
+            self.sub_failures = 0;
+        } else {
+            self.delta = 0.25 * p.step.min(self.delta);
+        }
+    }
+
+    /// Damped BFGS update of `B` with the accepted step `d` and
+    /// `y = ∇_s Σ λ_j h_j (s⁺) − ∇_s Σ λ_j h_j (sᵏ)`.
+    fn update_curvature(&mut self, trial: &Trial) {
+        let (cur, next) = (&self.cur, &trial.point);
+        let y: Vec<f64> = (0..cur.s.len())
+            .map(|c| {
+                (0..cur.h.len())
+                    .map(|j| trial.duals[j] * (next.a[j][c] - cur.a[j][c]))
+                    .sum()
+            })
+            .collect();
+        bfgs_update(&mut self.hess, &trial.d, &y);
+    }
+
+    /// A trust region below `trust_radius_min` ends the solve as a numerical failure.
+    fn region_collapsed(&mut self, iter: usize, p: &Prediction) -> bool {
+        if self.delta < self.settings.trust_radius_min {
+            self.out.status = Status::NumericalFailure;
+            self.out.message = format!(
+                "trust region collapsed to {:.3e} in SCP iteration {iter} (merit {:.9e}, max \
+                 normalised violation {:.3e})",
+                self.delta,
+                p.phi,
+                self.cur.max_violation()
+            );
+            return true;
+        }
+        false
+    }
+
+    fn iteration_limit(&mut self) {
+        self.out.status = Status::IterationLimit;
+        self.out.message = format!(
+            "{} SCP iterations without convergence (max normalised violation {:.3e})",
+            self.settings.max_iterations,
+            self.cur.max_violation()
+        );
+    }
 }
 
 /// The merit penalty ρ is lowered at a feasible iterate only when it exceeds its target (the initial
