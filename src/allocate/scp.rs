@@ -263,7 +263,13 @@ pub(crate) fn run<M: BoundModel>(
     settings: &AllocSettings,
 ) -> Result<ScpOutcome, AllocError> {
     // 1. global infeasibility test at the tightest tolerances
-    let tight = evaluate(ctx, ev, centre, base_hw, &ctx.s_min)?;
+    let at = Evaluation {
+        ctx,
+        ev,
+        centre,
+        base_hw,
+    };
+    let tight = at.point(&ctx.s_min)?;
     let tight = match screen(ctx, tight, settings.feasibility_tol) {
         ControlFlow::Break(out) => return Ok(out),
         ControlFlow::Continue(tight) => tight,
@@ -274,9 +280,9 @@ pub(crate) fn run<M: BoundModel>(
     let cur = if s0 == ctx.s_min {
         tight
     } else {
-        evaluate(ctx, ev, centre, base_hw, &s0)?
+        at.point(&s0)?
     };
-    let mut st = ScpState::new(ctx, ev, centre, base_hw, settings, cur);
+    let mut st = ScpState::new(at, settings, cur);
     // 3. iterations
     for iter in 1..=settings.max_iterations {
         st.out.iterations = iter;
@@ -450,12 +456,24 @@ struct Trial {
     soc_tried: bool,
 }
 
-/// Everything an SCP solve carries from one iteration to the next.
-struct ScpState<'r, M> {
+/// What a bound evaluation needs besides `s`: the problem and the catalogue grades held fixed.
+struct Evaluation<'r, M> {
     ctx: &'r ScpContext<'r>,
     ev: &'r Evaluator<'r, M>,
     centre: &'r [f64],
     base_hw: &'r [f64],
+}
+
+impl<M: BoundModel> Evaluation<'_, M> {
+    fn point(&self, s: &[f64]) -> Result<Point, AllocError> {
+        evaluate(self.ctx, self.ev, self.centre, self.base_hw, s)
+    }
+}
+
+/// Everything an SCP solve carries from one iteration to the next.
+struct ScpState<'r, M> {
+    at: Evaluation<'r, M>,
+    ctx: &'r ScpContext<'r>,
     settings: &'r AllocSettings,
     tol: ClarabelTolerances,
     /// The iterate `sᵏ`.
@@ -476,20 +494,11 @@ struct ScpState<'r, M> {
 }
 
 impl<'r, M: BoundModel> ScpState<'r, M> {
-    fn new(
-        ctx: &'r ScpContext<'r>,
-        ev: &'r Evaluator<'r, M>,
-        centre: &'r [f64],
-        base_hw: &'r [f64],
-        settings: &'r AllocSettings,
-        cur: Point,
-    ) -> Self {
-        let rho = settings.penalty * ctx.cost_reference(&cur.s);
+    fn new(at: Evaluation<'r, M>, settings: &'r AllocSettings, cur: Point) -> Self {
+        let rho = settings.penalty * at.ctx.cost_reference(&cur.s);
         ScpState {
-            ctx,
-            ev,
-            centre,
-            base_hw,
+            ctx: at.ctx,
+            at,
             settings,
             tol: ClarabelTolerances {
                 gap: settings.clarabel_tol,
@@ -511,10 +520,6 @@ impl<'r, M: BoundModel> ScpState<'r, M> {
     fn finish(mut self) -> ScpOutcome {
         self.out.point = self.cur;
         self.out
-    }
-
-    fn evaluate(&self, s: &[f64]) -> Result<Point, AllocError> {
-        evaluate(self.ctx, self.ev, self.centre, self.base_hw, s)
     }
 
     fn merit(&self, p: &Point) -> f64 {
@@ -734,7 +739,7 @@ impl<'r, M: BoundModel> ScpState<'r, M> {
         sol: SubproblemSolution,
         p: &Prediction,
     ) -> Result<Trial, AllocError> {
-        let point = self.evaluate(&sol.s)?;
+        let point = self.at.point(&sol.s)?;
         let ratio = p.ratio(self.merit(&point));
         let mut trial = Trial {
             point,
@@ -773,7 +778,7 @@ impl<'r, M: BoundModel> ScpState<'r, M> {
         let data = self.subproblem(region, Mode::Elastic(region.price), &h_soc);
         let sub = subproblem::solve(&data, self.tol);
         if let Ok(soc) = self.out.count(sub) {
-            let t2 = self.evaluate(&soc.s)?;
+            let t2 = self.at.point(&soc.s)?;
             let r2 = p.ratio(self.merit(&t2));
             if r2 >= self.settings.accept_ratio {
                 trial.d = (0..soc.s.len()).map(|c| soc.s[c] - self.cur.s[c]).collect();
