@@ -277,142 +277,8 @@ fn validate(src: &Source, f: StudyFile) -> Result<Study, StudyError> {
     }
     let mut uncertain = Vec::new();
     for u in &f.uncertain {
-        let key = u.parameter.get_ref();
-        let spec = ParamSpec::find(key)
-            .map_err(|e| src.error_at(&u.parameter.span(), "uncertain.parameter", e))?;
-        let nominal = match &u.nominal {
-            Some(n) => {
-                spec.check(*n.get_ref())
-                    .map_err(|e| src.error_at(&n.span(), "uncertain.nominal", e))?;
-                *n.get_ref()
-            }
-            None => (spec.get)(&params) / spec.scale,
-        };
-        let given = [
-            u.deviation_rates.is_some(),
-            u.interval.is_some(),
-            u.half_width.is_some(),
-        ]
-        .iter()
-        .filter(|&&b| b)
-        .count();
-        if given != 1 {
-            return Err(src.error_at(
-                &u.parameter.span(),
-                "uncertain",
-                format!(
-                    "parameter {key}: give exactly one of deviation_rates, interval or half_width"
-                ),
-            ));
-        }
-        let (boxes, rates): (Vec<(f64, f64)>, Vec<f64>) = if let Some(r) = &u.deviation_rates {
-            let mut rates = r.get_ref().clone();
-            at_most(
-                src,
-                &r.span(),
-                "uncertain.deviation_rates",
-                "deviation rates",
-                rates.len() as u128,
-                limits::MAX_DEVIATION_RATES as u128,
-            )?;
-            if let Some(dup) = first_repeat(&rates) {
-                return Err(src.error_at(
-                    &r.span(),
-                    "uncertain.deviation_rates",
-                    format!("rate {dup} is listed twice"),
-                ));
-            }
-            if rates.is_empty() {
-                return Err(src.error_at(
-                    &r.span(),
-                    "uncertain.deviation_rates",
-                    "give at least one rate",
-                ));
-            }
-            for &x in &rates {
-                if !(x.is_finite() && x > 0.0 && x < 1.0) {
-                    return Err(src.error_at(
-                        &r.span(),
-                        "uncertain.deviation_rates",
-                        format!("rate {x} must be in (0, 1) (a relative half-width, 0.2 = ±20 %)"),
-                    ));
-                }
-            }
-            if nominal == 0.0 {
-                return Err(src.error_at(&r.span(), "uncertain.deviation_rates", format!("parameter {key} has nominal 0: deviation rates need a non-zero nominal; give half_width instead")));
-            }
-            rates.sort_by(f64::total_cmp);
-            let boxes = rates
-                .iter()
-                .map(|r| {
-                    let a = nominal * (1.0 - r);
-                    let b = nominal * (1.0 + r);
-                    (a.min(b), a.max(b))
-                })
-                .collect();
-            (boxes, rates)
-        } else if let Some(iv) = &u.interval {
-            let [lo, hi] = *iv.get_ref();
-            if !(lo.is_finite() && hi.is_finite() && lo < hi) {
-                return Err(src.error_at(
-                    &iv.span(),
-                    "uncertain.interval",
-                    format!("interval [{lo}, {hi}] must have lo < hi"),
-                ));
-            }
-            let half = 0.5 * (hi - lo);
-            (
-                vec![(lo, hi)],
-                vec![if nominal != 0.0 {
-                    half / nominal.abs()
-                } else {
-                    f64::NAN
-                }],
-            )
-        } else {
-            let h = u.half_width.as_ref().expect("one of three");
-            let hw = *h.get_ref();
-            if !(hw.is_finite() && hw > 0.0) {
-                return Err(src.error_at(
-                    &h.span(),
-                    "uncertain.half_width",
-                    format!("half_width {hw} must be > 0"),
-                ));
-            }
-            (
-                vec![(nominal - hw, nominal + hw)],
-                vec![if nominal != 0.0 {
-                    hw / nominal.abs()
-                } else {
-                    f64::NAN
-                }],
-            )
-        };
-        // Every corner of the widest box must be a valid parameter value.
-        let (lo, hi) = *boxes.last().expect("non-empty");
-        for v in [lo, hi] {
-            spec.check(v).map_err(|e| {
-                src.error_at(
-                    &u.parameter.span(),
-                    "uncertain",
-                    format!("the box of {key} leaves the allowed range: {e}"),
-                )
-            })?;
-        }
-        if uncertain.iter().any(|x: &Uncertain| x.key == *key) {
-            return Err(src.error_at(
-                &u.parameter.span(),
-                "uncertain.parameter",
-                format!("{key} is listed twice"),
-            ));
-        }
-        uncertain.push(Uncertain {
-            key: key.clone(),
-            unit: spec.unit,
-            nominal,
-            boxes,
-            rates,
-        });
+        let one = uncertain_parameter(src, u, &params, &uncertain)?;
+        uncertain.push(one);
     }
     if let Some(first) = uncertain.first() {
         if uncertain.iter().any(|u| u.boxes.len() != first.boxes.len()) {
@@ -472,111 +338,12 @@ fn validate(src: &Source, f: StudyFile) -> Result<Study, StudyError> {
         ));
     }
 
-    let nf_modes = match &f.analyses.natural_frequencies {
-        Some(nf) => {
-            let modes = nf.modes.get_ref().clone();
-            if modes.is_empty() || modes.len() > 5 || modes.iter().any(|m| !(1..=5).contains(m)) {
-                return Err(src.error_at(
-                    &nf.modes.span(),
-                    "analyses.natural_frequencies.modes",
-                    "modes are 1..=5, each listed at most once",
-                ));
-            }
-            if let Some(dup) = first_repeat(&modes) {
-                return Err(src.error_at(
-                    &nf.modes.span(),
-                    "analyses.natural_frequencies.modes",
-                    format!("mode {dup} is listed twice"),
-                ));
-            }
-            Some(modes)
-        }
-        None => None,
-    };
-    let (channels, stride) = match &f.analyses.response_envelopes {
-        Some(env) => {
-            let mut cs = Vec::new();
-            let names = env.channels.get_ref();
-            at_most(
-                src,
-                &env.channels.span(),
-                "analyses.response_envelopes.channels",
-                "channels",
-                names.len() as u128,
-                crate::simulate::series::CHANNELS.len() as u128,
-            )?;
-            if let Some(dup) = first_repeat(names) {
-                return Err(src.error_at(
-                    &env.channels.span(),
-                    "analyses.response_envelopes.channels",
-                    format!("channel '{dup}' is listed twice"),
-                ));
-            }
-            for name in names {
-                let c = Channel::from_name(name).ok_or_else(|| {
-                    let known: Vec<&str> = crate::simulate::series::CHANNELS
-                        .iter()
-                        .map(|c| c.name)
-                        .collect();
-                    src.error_at(
-                        &env.channels.span(),
-                        "analyses.response_envelopes.channels",
-                        format!("unknown channel '{name}' (known: {})", known.join(", ")),
-                    )
-                })?;
-                cs.push(c);
-            }
-            if cs.is_empty() {
-                return Err(src.error_at(
-                    &env.channels.span(),
-                    "analyses.response_envelopes.channels",
-                    "give at least one channel",
-                ));
-            }
-            let per = *env.samples_per_mesh_period.get_ref();
-            if per == 0 || settings.samples_per_mesh_period % per != 0 {
-                return Err(src.error_at(
-                    &env.samples_per_mesh_period.span(),
-                    "analyses.response_envelopes.samples_per_mesh_period",
-                    format!(
-                        "{per} must divide the simulation's samples_per_mesh_period = {}",
-                        settings.samples_per_mesh_period
-                    ),
-                ));
-            }
-            (cs, (settings.samples_per_mesh_period / per) as usize)
-        }
-        None => (Vec::new(), 1),
-    };
-    let mut metrics = Vec::new();
-    if let Some(mv) = &f.analyses.mean_value_intervals {
-        let names = mv.metrics.get_ref();
-        at_most(
-            src,
-            &mv.metrics.span(),
-            "analyses.mean_value_intervals.metrics",
-            "metrics",
-            names.len() as u128,
-            crate::simulate::metrics::METRICS.len() as u128,
-        )?;
-        if let Some(dup) = first_repeat(names) {
-            return Err(src.error_at(
-                &mv.metrics.span(),
-                "analyses.mean_value_intervals.metrics",
-                format!("metric '{dup}' is listed twice"),
-            ));
-        }
-        for m in names {
-            if metric_spec(m).is_none() {
-                return Err(src.error_at(
-                    &mv.metrics.span(),
-                    "analyses.mean_value_intervals.metrics",
-                    format!("unknown metric '{m}' (see the metric list in the README)"),
-                ));
-            }
-            metrics.push(m.clone());
-        }
-    }
+    let Analyses {
+        modes: nf_modes,
+        channels,
+        stride,
+        metrics,
+    } = analyses(src, &f.analyses, &settings)?;
     let allocation = match &f.allocation {
         Some(a) => Some(super::allocation::validate_allocation(
             src, a, &params, &speeds,
@@ -704,4 +471,276 @@ fn check_job_size(src: &Source, f: &StudyFile, study: &Study) -> Result<(), Stud
         )?;
     }
     Ok(())
+}
+
+/// One `[[uncertain]]` entry: its key, nominal and boxes (narrowest first), every corner inside the
+/// key's range; `seen` are the entries before it (a key listed twice is an error).
+fn uncertain_parameter(
+    src: &Source,
+    u: &super::schema::UncertainSpec,
+    params: &ModelParams,
+    seen: &[Uncertain],
+) -> Result<Uncertain, StudyError> {
+    let key = u.parameter.get_ref();
+    let spec = ParamSpec::find(key)
+        .map_err(|e| src.error_at(&u.parameter.span(), "uncertain.parameter", e))?;
+    let nominal = match &u.nominal {
+        Some(n) => {
+            spec.check(*n.get_ref())
+                .map_err(|e| src.error_at(&n.span(), "uncertain.nominal", e))?;
+            *n.get_ref()
+        }
+        None => (spec.get)(params) / spec.scale,
+    };
+    let given = [
+        u.deviation_rates.is_some(),
+        u.interval.is_some(),
+        u.half_width.is_some(),
+    ]
+    .iter()
+    .filter(|&&b| b)
+    .count();
+    if given != 1 {
+        return Err(src.error_at(
+            &u.parameter.span(),
+            "uncertain",
+            format!("parameter {key}: give exactly one of deviation_rates, interval or half_width"),
+        ));
+    }
+    let (boxes, rates): (Vec<(f64, f64)>, Vec<f64>) = if let Some(r) = &u.deviation_rates {
+        let mut rates = r.get_ref().clone();
+        at_most(
+            src,
+            &r.span(),
+            "uncertain.deviation_rates",
+            "deviation rates",
+            rates.len() as u128,
+            limits::MAX_DEVIATION_RATES as u128,
+        )?;
+        if let Some(dup) = first_repeat(&rates) {
+            return Err(src.error_at(
+                &r.span(),
+                "uncertain.deviation_rates",
+                format!("rate {dup} is listed twice"),
+            ));
+        }
+        if rates.is_empty() {
+            return Err(src.error_at(
+                &r.span(),
+                "uncertain.deviation_rates",
+                "give at least one rate",
+            ));
+        }
+        for &x in &rates {
+            if !(x.is_finite() && x > 0.0 && x < 1.0) {
+                return Err(src.error_at(
+                    &r.span(),
+                    "uncertain.deviation_rates",
+                    format!("rate {x} must be in (0, 1) (a relative half-width, 0.2 = ±20 %)"),
+                ));
+            }
+        }
+        if nominal == 0.0 {
+            return Err(src.error_at(&r.span(), "uncertain.deviation_rates", format!("parameter {key} has nominal 0: deviation rates need a non-zero nominal; give half_width instead")));
+        }
+        rates.sort_by(f64::total_cmp);
+        let boxes = rates
+            .iter()
+            .map(|r| {
+                let a = nominal * (1.0 - r);
+                let b = nominal * (1.0 + r);
+                (a.min(b), a.max(b))
+            })
+            .collect();
+        (boxes, rates)
+    } else if let Some(iv) = &u.interval {
+        let [lo, hi] = *iv.get_ref();
+        if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+            return Err(src.error_at(
+                &iv.span(),
+                "uncertain.interval",
+                format!("interval [{lo}, {hi}] must have lo < hi"),
+            ));
+        }
+        let half = 0.5 * (hi - lo);
+        (
+            vec![(lo, hi)],
+            vec![if nominal != 0.0 {
+                half / nominal.abs()
+            } else {
+                f64::NAN
+            }],
+        )
+    } else {
+        let h = u.half_width.as_ref().expect("one of three");
+        let hw = *h.get_ref();
+        if !(hw.is_finite() && hw > 0.0) {
+            return Err(src.error_at(
+                &h.span(),
+                "uncertain.half_width",
+                format!("half_width {hw} must be > 0"),
+            ));
+        }
+        (
+            vec![(nominal - hw, nominal + hw)],
+            vec![if nominal != 0.0 {
+                hw / nominal.abs()
+            } else {
+                f64::NAN
+            }],
+        )
+    };
+    // Every corner of the widest box must be a valid parameter value.
+    let (lo, hi) = *boxes.last().expect("non-empty");
+    for v in [lo, hi] {
+        spec.check(v).map_err(|e| {
+            src.error_at(
+                &u.parameter.span(),
+                "uncertain",
+                format!("the box of {key} leaves the allowed range: {e}"),
+            )
+        })?;
+    }
+    if seen.iter().any(|x| x.key == *key) {
+        return Err(src.error_at(
+            &u.parameter.span(),
+            "uncertain.parameter",
+            format!("{key} is listed twice"),
+        ));
+    }
+    Ok(Uncertain {
+        key: key.clone(),
+        unit: spec.unit,
+        nominal,
+        boxes,
+        rates,
+    })
+}
+
+/// The `[analyses]` a study asks for, validated.
+struct Analyses {
+    modes: Option<Vec<u32>>,
+    channels: Vec<Channel>,
+    stride: usize,
+    metrics: Vec<String>,
+}
+
+/// `[analyses]`: modes, envelope channels (and their stride through the simulation's samples) and
+/// mean-value metrics, each known and listed once.
+fn analyses(
+    src: &Source,
+    analyses: &super::schema::AnalysesSpec,
+    settings: &SimSettings,
+) -> Result<Analyses, StudyError> {
+    let nf_modes = match &analyses.natural_frequencies {
+        Some(nf) => {
+            let modes = nf.modes.get_ref().clone();
+            if modes.is_empty() || modes.len() > 5 || modes.iter().any(|m| !(1..=5).contains(m)) {
+                return Err(src.error_at(
+                    &nf.modes.span(),
+                    "analyses.natural_frequencies.modes",
+                    "modes are 1..=5, each listed at most once",
+                ));
+            }
+            if let Some(dup) = first_repeat(&modes) {
+                return Err(src.error_at(
+                    &nf.modes.span(),
+                    "analyses.natural_frequencies.modes",
+                    format!("mode {dup} is listed twice"),
+                ));
+            }
+            Some(modes)
+        }
+        None => None,
+    };
+    let (channels, stride) = match &analyses.response_envelopes {
+        Some(env) => {
+            let mut cs = Vec::new();
+            let names = env.channels.get_ref();
+            at_most(
+                src,
+                &env.channels.span(),
+                "analyses.response_envelopes.channels",
+                "channels",
+                names.len() as u128,
+                crate::simulate::series::CHANNELS.len() as u128,
+            )?;
+            if let Some(dup) = first_repeat(names) {
+                return Err(src.error_at(
+                    &env.channels.span(),
+                    "analyses.response_envelopes.channels",
+                    format!("channel '{dup}' is listed twice"),
+                ));
+            }
+            for name in names {
+                let c = Channel::from_name(name).ok_or_else(|| {
+                    let known: Vec<&str> = crate::simulate::series::CHANNELS
+                        .iter()
+                        .map(|c| c.name)
+                        .collect();
+                    src.error_at(
+                        &env.channels.span(),
+                        "analyses.response_envelopes.channels",
+                        format!("unknown channel '{name}' (known: {})", known.join(", ")),
+                    )
+                })?;
+                cs.push(c);
+            }
+            if cs.is_empty() {
+                return Err(src.error_at(
+                    &env.channels.span(),
+                    "analyses.response_envelopes.channels",
+                    "give at least one channel",
+                ));
+            }
+            let per = *env.samples_per_mesh_period.get_ref();
+            if per == 0 || !settings.samples_per_mesh_period.is_multiple_of(per) {
+                return Err(src.error_at(
+                    &env.samples_per_mesh_period.span(),
+                    "analyses.response_envelopes.samples_per_mesh_period",
+                    format!(
+                        "{per} must divide the simulation's samples_per_mesh_period = {}",
+                        settings.samples_per_mesh_period
+                    ),
+                ));
+            }
+            (cs, (settings.samples_per_mesh_period / per) as usize)
+        }
+        None => (Vec::new(), 1),
+    };
+    let mut metrics = Vec::new();
+    if let Some(mv) = &analyses.mean_value_intervals {
+        let names = mv.metrics.get_ref();
+        at_most(
+            src,
+            &mv.metrics.span(),
+            "analyses.mean_value_intervals.metrics",
+            "metrics",
+            names.len() as u128,
+            crate::simulate::metrics::METRICS.len() as u128,
+        )?;
+        if let Some(dup) = first_repeat(names) {
+            return Err(src.error_at(
+                &mv.metrics.span(),
+                "analyses.mean_value_intervals.metrics",
+                format!("metric '{dup}' is listed twice"),
+            ));
+        }
+        for m in names {
+            if metric_spec(m).is_none() {
+                return Err(src.error_at(
+                    &mv.metrics.span(),
+                    "analyses.mean_value_intervals.metrics",
+                    format!("unknown metric '{m}' (see the metric list in the README)"),
+                ));
+            }
+            metrics.push(m.clone());
+        }
+    }
+    Ok(Analyses {
+        modes: nf_modes,
+        channels,
+        stride,
+        metrics,
+    })
 }
