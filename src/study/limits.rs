@@ -137,3 +137,26 @@ pub fn first_repeat<T: PartialEq>(items: &[T]) -> Option<&T> {
         .find(|(i, x)| items[..*i].contains(x))
         .map(|(_, x)| x)
 }
+
+/// A list of names within its limit and without repeats: `what` names one entry ("channel").
+pub fn distinct_names(
+    src: &Source,
+    span: &Range<usize>,
+    key: &str,
+    what: &str,
+    names: &[String],
+    max: usize,
+) -> Result<(), StudyError> {
+    at_most(
+        src,
+        span,
+        key,
+        &format!("{what}s"),
+        names.len() as u128,
+        max as u128,
+    )?;
+    match first_repeat(names) {
+        Some(dup) => Err(src.error_at(span, key, format!("{what} '{dup}' is listed twice"))),
+        None => Ok(()),
+    }
+}

@@ -1,7 +1,7 @@
 //! From the wire form to a validated [`Study`]: every key, unit, range, metric and channel is checked
 //! here, before anything runs, and each error names the file, the line and the key.
 
-use super::limits::{self, at_most, first_repeat, text_at_most};
+use super::limits::{self, at_most, distinct_names, first_repeat, text_at_most};
 use super::schema::{
     BasisKind, FitKind, OnFailure, SetValue, Source, StudyError, StudyFile, SCHEMA_VERSION,
 };
@@ -657,21 +657,14 @@ fn analyses(
         Some(env) => {
             let mut cs = Vec::new();
             let names = env.channels.get_ref();
-            at_most(
+            distinct_names(
                 src,
                 &env.channels.span(),
                 "analyses.response_envelopes.channels",
-                "channels",
-                names.len() as u128,
-                crate::simulate::series::CHANNELS.len() as u128,
+                "channel",
+                names,
+                crate::simulate::series::CHANNELS.len(),
             )?;
-            if let Some(dup) = first_repeat(names) {
-                return Err(src.error_at(
-                    &env.channels.span(),
-                    "analyses.response_envelopes.channels",
-                    format!("channel '{dup}' is listed twice"),
-                ));
-            }
             for name in names {
                 let c = Channel::from_name(name).ok_or_else(|| {
                     let known: Vec<&str> = crate::simulate::series::CHANNELS
@@ -711,21 +704,14 @@ fn analyses(
     let mut metrics = Vec::new();
     if let Some(mv) = &analyses.mean_value_intervals {
         let names = mv.metrics.get_ref();
-        at_most(
+        distinct_names(
             src,
             &mv.metrics.span(),
             "analyses.mean_value_intervals.metrics",
-            "metrics",
-            names.len() as u128,
-            crate::simulate::metrics::METRICS.len() as u128,
+            "metric",
+            names,
+            crate::simulate::metrics::METRICS.len(),
         )?;
-        if let Some(dup) = first_repeat(names) {
-            return Err(src.error_at(
-                &mv.metrics.span(),
-                "analyses.mean_value_intervals.metrics",
-                format!("metric '{dup}' is listed twice"),
-            ));
-        }
         for m in names {
             if metric_spec(m).is_none() {
                 return Err(src.error_at(
