@@ -168,15 +168,6 @@ impl JobSize {
             .saturating_add(l.verification.saturating_mul(RECORD_BYTES_PER_EVALUATION))
         })
     }
-
-    /// The most samples one simulation holds.
-    pub fn max_window_samples(&self) -> u64 {
-        self.speeds
-            .iter()
-            .map(|l| l.window_samples)
-            .max()
-            .unwrap_or(0)
-    }
 }
 
 /// The measured cost of one evaluation at a speed.
