@@ -60,7 +60,7 @@ const STUDIES: [&str; 4] = [
 ];
 
 /// Grid points per rate box, both ends included.
-const GRID: usize = 41;
+const GRID: usize = 121;
 /// Relative slack of the containment checks, and the resolution below which a true width is 0.
 const REL_TOL: f64 = 1e-9;
 /// Largest error of a verified bound, as a fraction of the true width.

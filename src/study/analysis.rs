@@ -1,15 +1,23 @@
 //! The interval analyses of a study: natural-frequency bounds, mean-value intervals and response
-//! envelopes versus deviation rate, the surrogate's validation against the true model, and sensitivity.
+//! envelopes versus deviation rate, the evidence behind every row, and sensitivity.
 //!
-//! Method (per speed):
+//! Method (per speed; `docs/interval-method.md`):
 //! 1. One Chebyshev surrogate of every requested output over the *widest* box (the paper's largest
 //!    deviation rate). Outputs: f1 … f5, the requested metrics, and each requested channel at each
 //!    sample time of the steady window (pointwise envelopes share the design and the factorisation).
-//! 2. The box of each smaller deviation rate is a sub-box centred on the nominal; its bounds are the
-//!    scan bounds of the same polynomial over that sub-box (with the sub-box inclusion bound alongside).
-//! 3. Validation at the widest rate: the true model at ≥ 9 points per parameter in 1-D (a 5^m grid plus
-//!    Sobol points for m ≤ 3), compared with the surrogate's bound: error relative to the true range's
-//!    width plus 1 % of the nominal; above `warn_relative_error` the output is flagged.
+//! 2. Every deviation rate is a *row* whose box is centred on the nominal. Each row gets its own
+//!    evidence ([`crate::interval::enclosure`]): the wide fit is validated at true-model points in the
+//!    row's box (a grid or the box's corners and face centres, the nominal, the surrogate's
+//!    arg-extremes); where it fails it is refitted on the row's box, then subdivided, within
+//!    `max_pieces` and `refinement_budget`. Each row carries an estimate, a validated outer
+//!    enclosure and a status.
+//! 3. The numerical resolution of each output is measured at the nominal point: the same simulation
+//!    with tolerances 100× tighter. A row no wider than twice it is `below_resolution`.
+//! 4. Envelopes (widest rate): pointwise error measured at the widest row's validation points.
+//!
+//! The plan ([`plan`]) fixes the nominal, the design and each row's structured validation points,
+//! so `plan`/`eval --shard` precompute them; refits and subdivisions depend on what the
+//! validation finds and run in `run` (through the cache).
 
 use super::cache::Cache;
 use super::evaluate::{
@@ -17,9 +25,12 @@ use super::evaluate::{
 };
 use super::schema::{BasisKind as StudyBasis, FitKind, OnFailure};
 use super::validate::Study;
+use crate::interval::enclosure::{structured_points, Batch, EncloseError, RowPoint};
 use crate::interval::{
-    fit, Basis, BasisKind, Design, FitMethod, FitSettings, ParamBox, ScanSettings, Surrogate,
+    fit, Basis, BasisKind, BoundStatus, Design, EnclosureSettings, Encloser, FitMethod,
+    FitSettings, OutputEnclosure, ParamBox, ScanSettings, Surrogate,
 };
+use std::rc::Rc;
 use crate::simulate::metrics::metric_spec;
 use serde::Serialize;
 use thiserror::Error;
@@ -48,9 +59,20 @@ pub struct BoundSeries {
     /// Scan bounds of the surrogate per rate (narrowest first).
     pub lower: Vec<f64>,
     pub upper: Vec<f64>,
-    /// Inclusion bounds (eqs 24–25, re-expanded on each sub-box) per rate.
+    /// Inclusion bounds (eqs 24–25) of the wide fit re-expanded on each sub-box, per rate.
     pub inclusion_lower: Vec<f64>,
     pub inclusion_upper: Vec<f64>,
+    /// Per rate: the estimate widened by its validated error bound.
+    pub outer_lower: Vec<f64>,
+    pub outer_upper: Vec<f64>,
+    /// Per rate: the error bound used for the outer enclosure (in the output's unit).
+    pub error_bound: Vec<f64>,
+    /// Per rate: how far the row can be trusted.
+    pub status: Vec<BoundStatus>,
+    /// Per rate: the sub-boxes behind the estimate (1: one fit) and whether it was refitted on the
+    /// row's own box.
+    pub pieces: Vec<usize>,
+    pub refitted: Vec<bool>,
 }
 
 /// A pointwise envelope of one channel at the widest rate.
@@ -63,21 +85,46 @@ pub struct Envelope {
     pub nominal: Vec<f64>,
     pub lower: Vec<f64>,
     pub upper: Vec<f64>,
+    /// Per sample: the band widened by the validated pointwise error bound.
+    pub outer_lower: Vec<f64>,
+    pub outer_upper: Vec<f64>,
+    pub error_bound: Vec<f64>,
+    /// Per sample: `verified` where the validated error is within the tolerance of the channel's
+    /// range over the window, else `inflated` (`unverified` without validation).
+    pub status: Vec<BoundStatus>,
 }
 
-/// Surrogate bound vs brute-force range of one output at the widest rate.
+/// Surrogate bound vs the true model at the validation points of one row (output, rate).
 #[derive(Debug, Clone, Serialize)]
 pub struct ValidationRow {
     pub speed_rpm: f64,
+    /// The row's deviation rate.
+    pub rate: f64,
     pub output: String,
     pub unit: String,
+    /// The row's estimate.
     pub surrogate_lower: f64,
     pub surrogate_upper: f64,
+    /// Range of the true values at the row's validation points.
     pub true_lower: f64,
     pub true_upper: f64,
-    /// max(|Δlower|, |Δupper|) / (true width + 1 % |nominal|).
+    /// Largest |surrogate − true model| at the validation points of the final fit(s).
+    pub max_abs_error: f64,
+    /// `max_abs_error` / the row's width.
+    pub error_fraction_of_width: f64,
+    /// Same as `error_fraction_of_width` (kept for readers of earlier results).
     pub relative_error: f64,
+    /// Whether the row is `verified` (or `below_resolution`).
     pub ok: bool,
+    pub status: BoundStatus,
+    /// Why the refinement stopped: tolerance, budget, resolution, fit_failed, no_validation.
+    pub stop: crate::interval::StopReason,
+    pub error_bound: f64,
+    pub outer_lower: f64,
+    pub outer_upper: f64,
+    pub pieces: usize,
+    /// Validation points behind the row.
+    pub points: usize,
     /// The brute-force points' true values and the surrogate's predictions there (for the plot).
     pub true_values: Vec<f64>,
     pub surrogate_values: Vec<f64>,
@@ -111,6 +158,11 @@ pub struct SpeedResults {
     pub fit_warnings: Vec<String>,
     pub excluded_points: Vec<String>,
     pub evaluations: Vec<BatchStats>,
+    /// Numerical resolution of each scalar output (f1…f5, then the metrics): |y(rtol) − y(rtol/100)|
+    /// at the nominal point.
+    pub resolution: Vec<f64>,
+    /// True-model evaluations made for refits and subdivisions.
+    pub refinement_evaluations: usize,
 }
 
 /// All analysis results of a study (empty when the study has no `[analyses]`).
@@ -181,19 +233,30 @@ fn output_vector(study: &Study, rec: &PointRecord, point: &str) -> Result<Vec<f6
     Ok(v)
 }
 
-/// The validation points at the widest box (physical), deterministic.
-/// Points per parameter of the validation grid for 2 ≤ m ≤ 3 parameters.
-const VALIDATION_GRID: usize = 5;
-
-/// How many validation points [`validation_points`] makes for `m` parameters.
-pub fn validation_point_count(study: &Study, m: usize) -> u128 {
-    let random = study.random_points as u128;
+/// How many structured validation points one row box has for `m` parameters
+/// ([`structured_points`]).
+fn structured_point_count(study: &Study, m: usize) -> u128 {
     match m {
         0 => 0,
         1 => study.brute_force_points as u128,
-        2 | 3 => (VALIDATION_GRID as u128).pow(m as u32) + random,
-        _ => (1u128 << m.min(100)) + random,
+        2 | 3 => 3u128.pow(m as u32),
+        4..=6 => (1u128 << m) + 1,
+        _ => 2 * m as u128 + 1,
     }
+}
+
+/// How many fixed validation points [`plan`] makes per speed for `m` parameters: every row's
+/// structured points, the random points at the widest box (m ≥ 2), and the nominal at tight
+/// tolerances (the numerical resolution).
+pub fn validation_point_count(study: &Study, m: usize) -> u128 {
+    if m == 0 {
+        return 0;
+    }
+    let rows = study.uncertain.first().map_or(0, |u| u.rates.len()) as u128;
+    let random = if m >= 2 { study.random_points as u128 } else { 0 };
+    rows.saturating_mul(structured_point_count(study, m))
+        .saturating_add(random)
+        .saturating_add(1)
 }
 
 /// How many points the surrogate design of [`surrogate_design`] has for `m` parameters; `Err` for a
@@ -236,52 +299,45 @@ fn basis_kind(study: &Study) -> BasisKind {
     }
 }
 
+/// The fixed validation points of every row (narrowest first), then the random points of the
+/// widest box; deterministic.
 fn validation_points(study: &Study, bx: &ParamBox) -> Result<Vec<Vec<f64>>, AnalysisError> {
-    let m = bx.dim();
-    let lo = bx.lower();
-    let hi = bx.upper();
     let mut pts = Vec::new();
-    if m == 1 {
-        let n = study.brute_force_points as usize;
-        for i in 0..n {
-            let s = i as f64 / (n - 1) as f64;
-            pts.push(vec![lo[0] + s * (hi[0] - lo[0])]);
-        }
-        return Ok(pts);
+    for bi in 0..study.box_count() {
+        let (lo, hi) = row_box(study, bi);
+        pts.extend(structured_points(&lo, &hi, study.brute_force_points as usize));
     }
-    if m <= 3 {
-        let g = VALIDATION_GRID;
-        let total = g.pow(m as u32);
-        for idx in 0..total {
-            let mut rem = idx;
-            let mut p = vec![0.0; m];
-            for l in 0..m {
-                let i = rem % g;
-                rem /= g;
-                p[l] = lo[l] + (hi[l] - lo[l]) * i as f64 / (g - 1) as f64;
-            }
-            pts.push(p);
-        }
-    } else {
-        for idx in 0..(1usize << m) {
-            pts.push(
-                (0..m)
-                    .map(|l| if idx >> l & 1 == 1 { hi[l] } else { lo[l] })
-                    .collect(),
-            );
-        }
-    }
-    if study.random_points > 0 {
+    if bx.dim() >= 2 && study.random_points > 0 {
         let d = Design::sobol(bx, study.random_points as usize)?;
         pts.extend(d.physical_points());
     }
     Ok(pts)
 }
 
+/// The box of row `bi` (physical lower and upper corners).
+fn row_box(study: &Study, bi: usize) -> (Vec<f64>, Vec<f64>) {
+    study.uncertain.iter().map(|u| u.boxes[bi]).unzip()
+}
+
+/// Simulation settings 100× tighter than the study's: the reference of the numerical resolution.
+fn tight(settings: &crate::simulate::SimSettings) -> crate::simulate::SimSettings {
+    crate::simulate::SimSettings {
+        rtol: settings.rtol / RESOLUTION_TIGHTENING,
+        atol: settings.atol / RESOLUTION_TIGHTENING,
+        max_steps: settings.max_steps.saturating_mul(4),
+        ..settings.clone()
+    }
+}
+
+/// Factor by which the resolution reference tightens the integrator's tolerances.
+const RESOLUTION_TIGHTENING: f64 = 100.0;
+
 /// The true-model evaluations of one speed: nominal, surrogate design, validation.
 #[derive(Debug, Clone)]
 pub struct SpeedPlan {
     pub ctx: EvalContext,
+    /// The same context at 100× tighter tolerances (the nominal's numerical resolution).
+    pub tight_ctx: EvalContext,
     pub nominal: Vec<f64>,
     pub design: Vec<Vec<f64>>,
     pub validation: Vec<Vec<f64>>,
@@ -309,6 +365,9 @@ impl StudyPlan {
                 .chain(&sp.validation)
             {
                 v.push((&sp.ctx, p));
+            }
+            if !sp.validation.is_empty() {
+                v.push((&sp.tight_ctx, &sp.nominal));
             }
         }
         v
@@ -374,8 +433,8 @@ pub fn plan(study: &Study) -> Result<StudyPlan, AnalysisError> {
     };
     let speeds = speed_list
         .iter()
-        .map(|&speed| SpeedPlan {
-            ctx: EvalContext {
+        .map(|&speed| {
+            let ctx = EvalContext {
                 base: study.params.clone(),
                 speed_rpm: speed,
                 settings: study.settings.clone(),
@@ -383,10 +442,18 @@ pub fn plan(study: &Study) -> Result<StudyPlan, AnalysisError> {
                 kind,
                 channels: study.envelope_channels.clone(),
                 series_stride: study.envelope_stride,
-            },
-            nominal: nominal.clone(),
-            design: design.physical_points(),
-            validation: validation.clone(),
+            };
+            let tight_ctx = EvalContext {
+                settings: tight(&study.settings),
+                ..ctx.clone()
+            };
+            SpeedPlan {
+                ctx,
+                tight_ctx,
+                nominal: nominal.clone(),
+                design: design.physical_points(),
+                validation: validation.clone(),
+            }
         })
         .collect();
     Ok(StudyPlan {
@@ -405,188 +472,331 @@ pub fn run_analyses(
     cache: Option<&Cache>,
     progress: Progress,
 ) -> Result<AnalysisResults, AnalysisError> {
-    let StudyPlan {
-        bx,
-        basis,
-        design,
-        method,
-        kind,
-        speeds: plans,
-    } = plan(study)?;
-    let scan = ScanSettings::default();
+    let plan = plan(study)?;
+    let speeds = plan
+        .speeds
+        .iter()
+        .map(|sp| speed_results(study, &plan, sp, cache, progress))
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok(AnalysisResults {
+        rates: study.uncertain[0].rates.clone(),
+        parameters: study.uncertain.clone(),
+        order: study.order,
+        basis: plan.basis.kind().name(),
+        fit_method: format!("{:?}", plan.method),
+        speeds,
+    })
+}
+
+/// The true-model evaluations of one speed, batch by batch, with their statistics and the points
+/// excluded under `on_failure = "exclude"`.
+struct SpeedEvaluator<'a> {
+    study: &'a Study,
+    cache: Option<&'a Cache>,
+    progress: Progress<'a>,
+    label: String,
+    evaluations: Vec<BatchStats>,
+    excluded: Vec<String>,
+}
+
+impl SpeedEvaluator<'_> {
+    /// Records at `points` (`None`: failed and excluded, allowed when `may_exclude`).
+    fn records(
+        &mut self,
+        ctx: &EvalContext,
+        stage: &str,
+        points: &[Vec<f64>],
+        may_exclude: bool,
+    ) -> Result<Vec<Option<PointRecord>>, AnalysisError> {
+        let stage = format!("{}: {stage}", self.label);
+        let progress = self.progress;
+        let (recs, st) = evaluate_points(ctx, points, self.cache, &|d, t| progress(&stage, d, t));
+        self.evaluations.push(st);
+        recs.into_iter()
+            .map(|r| match r {
+                Ok(rec) => Ok(Some(rec)),
+                Err(e) if may_exclude && self.study.on_failure == OnFailure::Exclude => {
+                    self.excluded.push(e.to_string());
+                    Ok(None)
+                }
+                Err(e) => Err(e.into()),
+            })
+            .collect()
+    }
+
+    /// Output vectors ([`output_vector`]) at `points`.
+    fn outputs(
+        &mut self,
+        ctx: &EvalContext,
+        stage: &str,
+        points: &[Vec<f64>],
+        may_exclude: bool,
+    ) -> Result<Batch, AnalysisError> {
+        let recs = self.records(ctx, stage, points, may_exclude)?;
+        recs.iter()
+            .zip(points)
+            .map(|(r, p)| {
+                r.as_ref()
+                    .map(|rec| output_vector(self.study, rec, &format!("{p:?}")))
+                    .transpose()
+            })
+            .collect()
+    }
+}
+
+impl From<EncloseError<AnalysisError>> for AnalysisError {
+    fn from(e: EncloseError<AnalysisError>) -> Self {
+        match e {
+            EncloseError::Model(e) => e,
+            EncloseError::Interval(e) => e.into(),
+        }
+    }
+}
+
+/// The results at one speed (see the module docs).
+fn speed_results(
+    study: &Study,
+    plan: &StudyPlan,
+    sp: &SpeedPlan,
+    cache: Option<&Cache>,
+    progress: Progress,
+) -> Result<SpeedResults, AnalysisError> {
+    let speed = sp.ctx.speed_rpm;
+    let mut ev = SpeedEvaluator {
+        study,
+        cache,
+        progress,
+        label: format!("{speed} rpm"),
+        evaluations: Vec::new(),
+        excluded: Vec::new(),
+    };
+    let nominal = std::slice::from_ref(&sp.nominal);
+    let nom_rec = ev
+        .records(&sp.ctx, "nominal", nominal, false)?
+        .pop()
+        .flatten()
+        .expect("the nominal is never excluded");
+    let series_len = nom_rec.series.values().next().map_or(0, Vec::len);
+    let lay = layout(study, series_len);
+    let nom_out = output_vector(study, &nom_rec, "the nominal point")?;
+    let scalar = lay.n_modes + lay.metric_range.len();
+
+    let may_exclude = plan.method == FitMethod::LeastSquares;
+    let values = ev.outputs(&sp.ctx, "surrogate design", &sp.design, may_exclude)?;
+    let (kept, values): (Vec<Vec<f64>>, Vec<Vec<f64>>) = sp
+        .design
+        .iter()
+        .zip(values)
+        .filter_map(|(p, v)| v.map(|v| (p.clone(), v)))
+        .unzip();
+    let design = if kept.len() == sp.design.len() {
+        plan.design.clone()
+    } else {
+        Design::from_physical(&plan.bx, &kept)?
+    };
     let fit_settings = FitSettings {
-        method,
+        method: plan.method,
         warn_relative_error: study.warn_relative_error,
     };
-    let rates = study.uncertain[0].rates.clone();
-    let mut speeds = Vec::new();
-    for sp_plan in &plans {
-        let ctx = &sp_plan.ctx;
-        let speed = ctx.speed_rpm;
-        let nominal = &sp_plan.nominal;
-        let label = format!("{speed} rpm");
-        let mut evaluations = Vec::new();
-        let mut excluded = Vec::new();
-        // Nominal point.
-        let (nom, st) = evaluate_points(ctx, std::slice::from_ref(nominal), cache, &|d, t| {
-            progress(&format!("{label}: nominal"), d, t)
-        });
-        evaluations.push(st);
-        let nom_rec = nom.into_iter().next().expect("one point")?;
-        let series_len = nom_rec.series.values().next().map_or(0, Vec::len);
-        let lay = layout(study, series_len);
-        let nom_out = output_vector(study, &nom_rec, "the nominal point")?;
+    let wide = Rc::new(fit(&design, &plan.basis, &values, &fit_settings)?);
 
-        // Fit design.
-        let pts = &sp_plan.design;
-        let (recs, st) = evaluate_points(ctx, pts, cache, &|d, t| {
-            progress(&format!("{label}: surrogate design"), d, t)
-        });
-        evaluations.push(st);
-        let mut values = Vec::with_capacity(recs.len());
-        let mut kept_points = Vec::with_capacity(recs.len());
-        for (p, r) in pts.iter().zip(recs) {
-            match r {
-                Ok(rec) => {
-                    values.push(output_vector(study, &rec, &format!("{p:?}"))?);
-                    kept_points.push(p.clone());
-                }
-                Err(e)
-                    if study.on_failure == OnFailure::Exclude
-                        && method == FitMethod::LeastSquares =>
-                {
-                    excluded.push(e.to_string());
-                }
-                Err(e) => return Err(e.into()),
-            }
-        }
-        let design_used = if kept_points.len() == pts.len() {
-            design.clone()
-        } else {
-            Design::from_physical(&bx, &kept_points)?
-        };
-        let sur = fit(&design_used, &basis, &values, &fit_settings)?;
-        let fit_warnings = fit_warnings(&sur, &lay, &nom_out, study);
+    let resolution = if sp.validation.is_empty() {
+        vec![0.0; nom_out.len()]
+    } else {
+        let tight = ev
+            .outputs(&sp.tight_ctx, "resolution", nominal, false)?
+            .pop()
+            .flatten()
+            .expect("the nominal is never excluded");
+        nom_out.iter().zip(&tight).map(|(a, b)| (a - b).abs()).collect()
+    };
+    let checked = ev.outputs(&sp.ctx, "validation", &sp.validation, true)?;
+    let settings = EnclosureSettings {
+        tolerance: study.warn_relative_error,
+        max_pieces: study.max_pieces as usize,
+        grid_points: study.brute_force_points as usize,
+        max_simulations: study.refinement_budget as usize,
+        validate: study.validation,
+        ..EnclosureSettings::default()
+    };
+    let rule = |bx: &ParamBox| design_rule(study, bx);
+    let rates = &study.uncertain[0].rates;
+    let ctx = sp.ctx.clone();
+    let mut enclose = Encloser::new(
+        study.keys(),
+        scalar,
+        resolution[..scalar].to_vec(),
+        |pts: &[Vec<f64>]| ev.outputs(&ctx, "refinement", pts, true),
+        &rule,
+        &settings,
+    );
+    enclose.add_known(&sp.nominal, Some(&nom_out));
+    for (p, v) in sp.validation.iter().zip(&checked) {
+        enclose.add_known(p, v.as_deref());
+    }
+    let rows = (0..rates.len())
+        .map(|bi| {
+            let (lo, hi) = row_box(study, bi);
+            enclose.row(&wide, &lo, &hi)
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let refinement_evaluations = enclose.simulations();
+    drop(enclose);
 
-        // Bounds per rate.
-        let mut per_rate = Vec::with_capacity(rates.len());
-        let scalar_outputs = lay.n_modes + lay.metric_range.len();
-        for bi in 0..rates.len() {
-            let (lo, hi): (Vec<f64>, Vec<f64>) =
-                study.uncertain.iter().map(|u| u.boxes[bi]).unzip();
-            let b = sub_box_bounds_scalar(&sur, &lo, &hi, scalar_outputs, &scan)?;
-            per_rate.push(b);
-        }
-        let series_of = |i: usize, name: &str, unit: &str| BoundSeries {
-            name: name.to_string(),
-            unit: unit.to_string(),
+    let inclusion = (0..rates.len())
+        .map(|bi| {
+            let (lo, hi) = row_box(study, bi);
+            let mut ws = wide.workspace();
+            (0..scalar)
+                .map(|o| wide.sub_box_inclusion(o, &lo, &hi, &mut ws))
+                .collect::<Result<Vec<_>, _>>()
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let series_of = |i: usize| {
+        let e = |f: &dyn Fn(&OutputEnclosure) -> f64| rows.iter().map(|r| f(&r.outputs[i])).collect();
+        BoundSeries {
+            name: lay.names[i].0.clone(),
+            unit: lay.names[i].1.clone(),
             nominal: nom_out[i],
-            lower: per_rate.iter().map(|b| b[i].lo).collect(),
-            upper: per_rate.iter().map(|b| b[i].hi).collect(),
-            inclusion_lower: per_rate.iter().map(|b| b[i].inclusion_lo).collect(),
-            inclusion_upper: per_rate.iter().map(|b| b[i].inclusion_hi).collect(),
-        };
-        let natural_frequencies = (0..lay.n_modes)
-            .map(|i| series_of(i, &lay.names[i].0, "Hz"))
-            .collect::<Vec<_>>();
-        let mean_values = lay
-            .metric_range
-            .clone()
-            .map(|i| series_of(i, &lay.names[i].0, &lay.names[i].1))
-            .collect::<Vec<_>>();
-
-        // Envelopes at the widest rate.
-        let mut envelopes = Vec::new();
-        if !lay.channels.is_empty() {
-            let all = sur.bounds_all(&scan)?;
-            for &(ci, start, len) in &lay.channels {
-                let c = study.envelope_channels[ci];
-                let t0 = nom_rec.series_t0_s;
-                let dt = nom_rec.series_dt_s;
-                envelopes.push(Envelope {
-                    channel: c.spec().name.to_string(),
-                    unit: c.spec().unit.to_string(),
-                    rate: *rates.last().expect("rates"),
-                    t_s: (0..len).map(|i| t0 + i as f64 * dt).collect(),
-                    nominal: nom_out[start..start + len].to_vec(),
-                    lower: all[start..start + len].iter().map(|b| b.scan.min).collect(),
-                    upper: all[start..start + len].iter().map(|b| b.scan.max).collect(),
-                });
-            }
+            lower: e(&|o| o.lower),
+            upper: e(&|o| o.upper),
+            inclusion_lower: inclusion.iter().map(|b| b[i].lo).collect(),
+            inclusion_upper: inclusion.iter().map(|b| b[i].hi).collect(),
+            outer_lower: e(&|o| o.outer_lower),
+            outer_upper: e(&|o| o.outer_upper),
+            error_bound: e(&|o| o.error_bound),
+            status: rows.iter().map(|r| r.outputs[i].status).collect(),
+            pieces: rows.iter().map(|r| r.outputs[i].pieces).collect(),
+            refitted: rows.iter().map(|r| r.outputs[i].refitted).collect(),
         }
+    };
+    let natural_frequencies: Vec<BoundSeries> = (0..lay.n_modes).map(series_of).collect();
+    let mean_values: Vec<BoundSeries> = lay.metric_range.clone().map(series_of).collect();
 
-        // Validation at the widest rate.
-        let mut validation = Vec::new();
-        if !sp_plan.validation.is_empty() {
-            let vpts = &sp_plan.validation;
-            let (vrecs, st) = evaluate_points(ctx, vpts, cache, &|d, t| {
-                progress(&format!("{label}: validation"), d, t)
+    let validation = if study.validation {
+        validation_rows(speed, rates, &lay, scalar, &rows)
+    } else {
+        Vec::new()
+    };
+    let widest = rows.last().expect("rates");
+    let mut evidence: Vec<(&Vec<f64>, &Vec<f64>)> = vec![(&sp.nominal, &nom_out)];
+    evidence.extend(
+        sp.validation
+            .iter()
+            .zip(&checked)
+            .filter_map(|(p, v)| v.as_ref().map(|v| (p, v))),
+    );
+    let bands = EnvelopeInputs {
+        study,
+        lay: &lay,
+        wide: &wide,
+        nominal: &nom_out,
+        record: &nom_rec,
+        resolution: &resolution,
+        settings: &settings,
+        rate: *rates.last().expect("rates"),
+    };
+    let (envelopes, envelope_warnings) = bands.envelopes(&evidence)?;
+    let sensitivity = sensitivity_rows(study, speed, &lay, scalar, &wide, &nom_out, widest)?;
+    let mut fit_warnings = row_warnings(study, rates, &lay, scalar, &rows, &wide, &nom_out);
+    fit_warnings.extend(envelope_warnings);
+    Ok(SpeedResults {
+        speed_rpm: speed,
+        natural_frequencies,
+        mean_values,
+        envelopes,
+        validation,
+        sensitivity,
+        fit_warnings,
+        excluded_points: ev.excluded,
+        evaluations: ev.evaluations,
+        resolution: resolution[..scalar].to_vec(),
+        refinement_evaluations,
+    })
+}
+
+/// The fit rule of a (sub-)box: the study's basis and design scaled to the box.
+fn design_rule(
+    study: &Study,
+    bx: &ParamBox,
+) -> Result<(Basis, Design, FitSettings), crate::interval::IntervalError> {
+    let (basis, design, method) = surrogate_design(study, bx).map_err(|e| match e {
+        AnalysisError::Interval(e) => e,
+        // The plan made the same design on the widest box: the rule cannot fail differently here.
+        other => unreachable!("design rule: {other}"),
+    })?;
+    Ok((
+        basis,
+        design,
+        FitSettings {
+            method,
+            warn_relative_error: study.warn_relative_error,
+        },
+    ))
+}
+
+/// One validation row per rate and scalar output.
+fn validation_rows(
+    speed: f64,
+    rates: &[f64],
+    lay: &Layout,
+    scalar: usize,
+    rows: &[crate::interval::RowEnclosure],
+) -> Vec<ValidationRow> {
+    let mut out = Vec::new();
+    for (row, &rate) in rows.iter().zip(rates) {
+        for i in 0..scalar {
+            let e = &row.outputs[i];
+            let pts: Vec<&RowPoint> = row.points.iter().collect();
+            out.push(ValidationRow {
+                speed_rpm: speed,
+                rate,
+                output: lay.names[i].0.clone(),
+                unit: lay.names[i].1.clone(),
+                surrogate_lower: e.lower,
+                surrogate_upper: e.upper,
+                true_lower: e.true_lower,
+                true_upper: e.true_upper,
+                max_abs_error: e.max_abs_error,
+                error_fraction_of_width: e.error_fraction_of_width,
+                relative_error: e.error_fraction_of_width,
+                ok: matches!(e.status, BoundStatus::Verified | BoundStatus::BelowResolution),
+                status: e.status,
+                stop: e.stop,
+                error_bound: e.error_bound,
+                outer_lower: e.outer_lower,
+                outer_upper: e.outer_upper,
+                pieces: e.pieces,
+                points: e.points,
+                true_values: pts.iter().map(|p| p.truth[i]).collect(),
+                surrogate_values: pts.iter().map(|p| p.surrogate[i]).collect(),
             });
-            evaluations.push(st);
-            let mut truth: Vec<Vec<f64>> = Vec::new();
-            let mut vkept: Vec<Vec<f64>> = Vec::new();
-            for (p, r) in vpts.iter().zip(vrecs) {
-                match r {
-                    Ok(rec) => {
-                        let v = output_vector(study, &rec, &format!("{p:?}"))?;
-                        truth.push(v[..scalar_outputs].to_vec());
-                        vkept.push(p.clone());
-                    }
-                    Err(e) if study.on_failure == OnFailure::Exclude => {
-                        excluded.push(e.to_string())
-                    }
-                    Err(e) => return Err(e.into()),
-                }
-            }
-            let widest_b = per_rate.last().expect("rates");
-            let outputs: Vec<usize> = if kind == EvalKind::Modes {
-                (0..lay.n_modes).collect()
-            } else {
-                lay.metric_range.clone().collect()
-            };
-            for i in outputs {
-                let tv: Vec<f64> = truth.iter().map(|t| t[i]).collect();
-                let sv: Vec<f64> = vkept
-                    .iter()
-                    .map(|p| sur.value(i, p))
-                    .collect::<Result<_, _>>()?;
-                let tlo = tv.iter().copied().fold(f64::INFINITY, f64::min);
-                let thi = tv.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-                let (slo, shi) = (widest_b[i].lo, widest_b[i].hi);
-                let denom = (thi - tlo) + 0.01 * nom_out[i].abs();
-                let err = if denom > 0.0 {
-                    (slo - tlo).abs().max((shi - thi).abs()) / denom
-                } else {
-                    0.0
-                };
-                validation.push(ValidationRow {
-                    speed_rpm: speed,
-                    output: lay.names[i].0.clone(),
-                    unit: lay.names[i].1.clone(),
-                    surrogate_lower: slo,
-                    surrogate_upper: shi,
-                    true_lower: tlo,
-                    true_upper: thi,
-                    relative_error: err,
-                    ok: err <= study.warn_relative_error,
-                    true_values: tv,
-                    surrogate_values: sv,
-                });
-            }
         }
+    }
+    out
+}
 
-        // Sensitivity at the widest rate.
-        let mut sensitivity = Vec::new();
-        let widest_b = per_rate.last().expect("rates");
-        for i in 0..scalar_outputs {
-            let s = sur.sensitivity(i, &scan)?;
-            sensitivity.push(SensitivityRow {
+/// Sensitivity of every scalar output at the widest rate (from the wide fit).
+fn sensitivity_rows(
+    study: &Study,
+    speed: f64,
+    lay: &Layout,
+    scalar: usize,
+    wide: &Surrogate,
+    nominal: &[f64],
+    widest: &crate::interval::RowEnclosure,
+) -> Result<Vec<SensitivityRow>, AnalysisError> {
+    let scan = ScanSettings::default();
+    (0..scalar)
+        .map(|i| {
+            let s = wide.sensitivity(i, &scan)?;
+            let e = &widest.outputs[i];
+            Ok(SensitivityRow {
                 speed_rpm: speed,
                 output: lay.names[i].0.clone(),
                 unit: lay.names[i].1.clone(),
-                nominal: nom_out[i],
-                relative_width: (widest_b[i].hi - widest_b[i].lo)
-                    / nom_out[i].abs().max(f64::MIN_POSITIVE),
+                nominal: nominal[i],
+                relative_width: (e.upper - e.lower) / nominal[i].abs().max(f64::MIN_POSITIVE),
                 one_at_a_time: study
                     .uncertain
                     .iter()
@@ -595,97 +805,152 @@ pub fn run_analyses(
                     .collect(),
                 main_effect: s.main.clone(),
                 total_effect: s.total.clone(),
-            });
-        }
-        speeds.push(SpeedResults {
-            speed_rpm: speed,
-            natural_frequencies,
-            mean_values,
-            envelopes,
-            validation,
-            sensitivity,
-            fit_warnings,
-            excluded_points: excluded,
-            evaluations,
-        });
-    }
-    Ok(AnalysisResults {
-        rates,
-        parameters: study.uncertain.clone(),
-        order: study.order,
-        basis: basis.kind().name(),
-        fit_method: format!("{method:?}"),
-        speeds,
-    })
+            })
+        })
+        .collect()
 }
 
-/// Fit-quality warnings worth a reader's attention.
-///
-/// Scalar outputs: the engine's warnings, except for outputs that do not vary beyond floating-point
-/// noise (estimated error ≤ 1e-6 of the nominal, the integrator's accuracy), whose bound is the nominal. Envelope channels: one
-/// line per channel, raised only when the largest estimated pointwise error exceeds the threshold
-/// relative to the channel's range over the steady window (what the figure shows).
-fn fit_warnings(sur: &Surrogate, lay: &Layout, nominal: &[f64], study: &Study) -> Vec<String> {
-    let quality = sur.quality();
-    let mut out = Vec::new();
-    let scalar = lay.n_modes + lay.metric_range.len();
-    for w in sur.warnings() {
-        let o = w.output();
-        if o < scalar && quality[o].estimated_error > 1e-6 * nominal[o].abs() {
-            out.push(format!("{}: {w}", lay.names[o].0));
+/// What the envelope bands are made from.
+struct EnvelopeInputs<'a> {
+    study: &'a Study,
+    lay: &'a Layout,
+    wide: &'a Surrogate,
+    nominal: &'a [f64],
+    record: &'a PointRecord,
+    resolution: &'a [f64],
+    settings: &'a EnclosureSettings,
+    rate: f64,
+}
+
+impl EnvelopeInputs<'_> {
+    /// Pointwise bands of each channel at the widest rate, widened by the pointwise error measured
+    /// at the `evidence` points (the widest row's validation points and the nominal), and a
+    /// warning per channel whose error exceeds the tolerance of the channel's range.
+    fn envelopes(
+        &self,
+        evidence: &[(&Vec<f64>, &Vec<f64>)],
+    ) -> Result<(Vec<Envelope>, Vec<String>), AnalysisError> {
+        let lay = self.lay;
+        if lay.channels.is_empty() {
+            return Ok((Vec::new(), Vec::new()));
         }
-    }
-    for &(ci, start, len) in &lay.channels {
-        let c = study.envelope_channels[ci];
-        let window = &nominal[start..start + len];
-        let lo = window.iter().copied().fold(f64::INFINITY, f64::min);
-        let hi = window.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        let worst = quality[start..start + len]
+        let all = self.wide.bounds_all(&ScanSettings::default())?;
+        let predictions = evidence
             .iter()
-            .map(|q| q.estimated_error)
-            .fold(0.0, f64::max);
-        if worst > study.warn_relative_error * (hi - lo) {
+            .map(|(p, _)| self.wide.values(p))
+            .collect::<Result<Vec<_>, _>>()?;
+        let validated = self.study.validation && evidence.len() > 1;
+        let mut envelopes = Vec::new();
+        let mut warnings = Vec::new();
+        for &(ci, start, len) in &lay.channels {
+            let c = self.study.envelope_channels[ci];
+            let idx = start..start + len;
+            let window = &self.nominal[idx.clone()];
+            let range = window.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+                - window.iter().copied().fold(f64::INFINITY, f64::min);
+            let error: Vec<f64> = idx
+                .clone()
+                .map(|j| {
+                    evidence
+                        .iter()
+                        .zip(&predictions)
+                        .map(|((_, truth), pred)| (pred[j] - truth[j]).abs())
+                        .fold(0.0, f64::max)
+                })
+                .collect();
+            let bound: Vec<f64> = idx
+                .clone()
+                .zip(&error)
+                .map(|(j, e)| (self.settings.safety_factor * e).max(self.resolution[j]))
+                .collect();
+            let limit = self.settings.tolerance * range;
+            let status: Vec<BoundStatus> = error
+                .iter()
+                .map(|&e| match () {
+                    _ if !validated => BoundStatus::Unverified,
+                    _ if e <= limit => BoundStatus::Verified,
+                    _ => BoundStatus::Inflated,
+                })
+                .collect();
+            let over = status.iter().filter(|s| **s == BoundStatus::Inflated).count();
+            if over > 0 {
+                let worst = error.iter().copied().fold(0.0, f64::max);
+                warnings.push(format!(
+                    "envelope of {} at ±{:.0} %: the validated pointwise error reaches {worst:.3e} {} at {over} of {len} samples, above {:.1} % of the channel's range over the window ({range:.3e} {}); the outer band carries it",
+                    c.spec().name,
+                    self.rate * 100.0,
+                    c.spec().unit,
+                    self.settings.tolerance * 100.0,
+                    c.spec().unit
+                ));
+            }
+            let lower: Vec<f64> = all[idx.clone()].iter().map(|b| b.scan.min).collect();
+            let upper: Vec<f64> = all[idx.clone()].iter().map(|b| b.scan.max).collect();
+            let t0 = self.record.series_t0_s;
+            let dt = self.record.series_dt_s;
+            envelopes.push(Envelope {
+                channel: c.spec().name.to_string(),
+                unit: c.spec().unit.to_string(),
+                rate: self.rate,
+                t_s: (0..len).map(|i| t0 + i as f64 * dt).collect(),
+                nominal: window.to_vec(),
+                outer_lower: lower.iter().zip(&bound).map(|(l, b)| l - b).collect(),
+                outer_upper: upper.iter().zip(&bound).map(|(u, b)| u + b).collect(),
+                error_bound: bound,
+                status,
+                lower,
+                upper,
+            });
+        }
+        Ok((envelopes, warnings))
+    }
+}
+
+/// Warnings about the scalar rows: with validation, one per row that is not verified (naming the
+/// output and the rate, its error and what bounds it); without, the fit's own estimates, except for
+/// outputs that do not vary beyond floating-point noise (estimated error ≤ 1e-6 of the nominal).
+fn row_warnings(
+    study: &Study,
+    rates: &[f64],
+    lay: &Layout,
+    scalar: usize,
+    rows: &[crate::interval::RowEnclosure],
+    wide: &Surrogate,
+    nominal: &[f64],
+) -> Vec<String> {
+    if !study.validation {
+        let quality = wide.quality();
+        return wide
+            .warnings()
+            .iter()
+            .filter(|w| {
+                let o = w.output();
+                o < scalar && quality[o].estimated_error > 1e-6 * nominal[o].abs()
+            })
+            .map(|w| format!("{} (not validated): {w}", lay.names[w.output()].0))
+            .collect();
+    }
+    let mut out = Vec::new();
+    for (row, rate) in rows.iter().zip(rates) {
+        for (i, e) in row.outputs.iter().enumerate() {
+            if matches!(e.status, BoundStatus::Verified | BoundStatus::BelowResolution) {
+                continue;
+            }
             out.push(format!(
-                "envelope of {}: largest estimated pointwise surrogate error {worst:.3e} {} exceeds {:.1} % of the channel's range over the window ({:.3e} {}); the shaded band may be inaccurate: raise the order or narrow the box",
-                c.spec().name,
-                c.spec().unit,
-                study.warn_relative_error * 100.0,
-                hi - lo,
-                c.spec().unit
+                "{} at ±{:.4} %: {}: validated error {:.3e} {} = {:.1} % of the row's width after {} piece(s) (stopped: {:?}); outer bounds [{:.6}, {:.6}] carry an error bound of {:.3e}",
+                lay.names[i].0,
+                rate * 100.0,
+                e.status.name(),
+                e.max_abs_error,
+                lay.names[i].1,
+                e.error_fraction_of_width * 100.0,
+                e.pieces,
+                e.stop,
+                e.outer_lower,
+                e.outer_upper,
+                e.error_bound,
             ));
         }
     }
     out
-}
-
-/// Scan and inclusion bounds of one output over a sub-box.
-struct SubBoxBound {
-    lo: f64,
-    hi: f64,
-    inclusion_lo: f64,
-    inclusion_hi: f64,
-}
-
-/// Scan and inclusion bounds of the first `n` outputs over a sub-box.
-fn sub_box_bounds_scalar(
-    sur: &Surrogate,
-    lo: &[f64],
-    hi: &[f64],
-    n: usize,
-    scan: &ScanSettings,
-) -> Result<Vec<SubBoxBound>, AnalysisError> {
-    let mut ws = sur.workspace();
-    let mut ext = crate::interval::Extremes::new(sur.dim());
-    let mut out = Vec::with_capacity(n);
-    for o in 0..n {
-        let inc = sur.sub_box_inclusion(o, lo, hi, &mut ws)?;
-        sur.sub_box_extremes_into(o, lo, hi, scan, &mut ws, &mut ext)?;
-        out.push(SubBoxBound {
-            lo: ext.min,
-            hi: ext.max,
-            inclusion_lo: inc.lo,
-            inclusion_hi: inc.hi,
-        });
-    }
-    Ok(out)
 }

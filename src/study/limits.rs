@@ -47,6 +47,10 @@ pub const MAX_DEVIATION_RATES: usize = 50;
 pub const MAX_BRUTE_FORCE_POINTS: u32 = 10_001;
 /// Most random (Sobol) validation points.
 pub const MAX_RANDOM_POINTS: u32 = 100_000;
+/// Most sub-boxes of one interval row (each one a fit: a row of 64 pieces already costs 64 designs).
+pub const MAX_PIECES: u32 = 64;
+/// Most refinement evaluations per speed (the job-size limit counts them as planned).
+pub const MAX_REFINEMENT_BUDGET: u32 = 100_000;
 /// Largest least-squares oversampling factor.
 pub const MAX_OVERSAMPLING: f64 = 20.0;
 /// Most toleranced parameters in an allocation (2^12 box vertices per verification round).

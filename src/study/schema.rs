@@ -394,8 +394,13 @@ pub struct SurrogateSpec {
     /// Brute-force points per parameter in 1-D (≥ 9); for m ≤ 3, a 5^m grid plus `random_points`.
     pub brute_force_points: Spanned<u32>,
     pub random_points: u32,
-    /// Relative fit error above which an output is flagged.
+    /// Relative fit error above which an output is flagged; also the target validated error of
+    /// every interval row, as a fraction of the row's width.
     pub warn_relative_error: Spanned<f64>,
+    /// Most sub-boxes per interval row when its validation fails (1: refit only, no subdivision).
+    pub max_pieces: Spanned<u32>,
+    /// Most true-model evaluations per speed for refits and subdivisions of failing rows.
+    pub refinement_budget: Spanned<u32>,
 }
 
 impl Default for SurrogateSpec {
@@ -409,6 +414,8 @@ impl Default for SurrogateSpec {
             brute_force_points: Spanned::new(0..0, 9),
             random_points: 50,
             warn_relative_error: Spanned::new(0..0, 0.01),
+            max_pieces: Spanned::new(0..0, 8),
+            refinement_budget: Spanned::new(0..0, 1000),
         }
     }
 }

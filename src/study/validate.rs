@@ -50,6 +50,8 @@ pub struct Study {
     pub brute_force_points: u32,
     pub random_points: u32,
     pub warn_relative_error: f64,
+    pub max_pieces: u32,
+    pub refinement_budget: u32,
     pub natural_frequency_modes: Option<Vec<u32>>,
     pub envelope_channels: Vec<Channel>,
     pub envelope_stride: usize,
@@ -337,6 +339,25 @@ fn validate(src: &Source, f: StudyFile) -> Result<Study, StudyError> {
             format!("{warn_relative_error} must be in (0, 1)"),
         ));
     }
+    let max_pieces = *sur.max_pieces.get_ref();
+    if !(1..=limits::MAX_PIECES).contains(&max_pieces) {
+        return Err(src.error_at(
+            &sur.max_pieces.span(),
+            "surrogate.max_pieces",
+            format!("{max_pieces} must be in 1..={}", limits::MAX_PIECES),
+        ));
+    }
+    let refinement_budget = *sur.refinement_budget.get_ref();
+    if refinement_budget > limits::MAX_REFINEMENT_BUDGET {
+        return Err(src.error_at(
+            &sur.refinement_budget.span(),
+            "surrogate.refinement_budget",
+            format!(
+                "{refinement_budget} evaluations: at most {}",
+                limits::MAX_REFINEMENT_BUDGET
+            ),
+        ));
+    }
 
     let Analyses {
         modes: nf_modes,
@@ -379,6 +400,8 @@ fn validate(src: &Source, f: StudyFile) -> Result<Study, StudyError> {
         brute_force_points,
         random_points: sur.random_points,
         warn_relative_error,
+        max_pieces,
+        refinement_budget,
         natural_frequency_modes: nf_modes,
         envelope_channels: channels,
         envelope_stride: stride,
