@@ -11,13 +11,37 @@
 //!
 //! The box with the largest `ub` is split in two along the parameter with the largest coefficient
 //! content `Σ_{i_l>0} |c_i(B)|`; each child's centre value updates the incumbent; boxes with
-//! `ub ≤ incumbent + tol` are discarded. On a box of width `h` around a maximum the overestimate is
-//! `O(h²)` (the linear terms either vanish or are exact at a face), so few splits are needed.
+//! `ub + ρ − incumbent ≤ tol` are discarded (they cannot raise the maximum by more than the
+//! tolerance), but the largest `ub` of every discarded box is kept. On a box of width `h` around a
+//! maximum the overestimate is `O(h²)` (the linear terms either vanish or are exact at a face), so
+//! few splits are needed.
 //!
-//! The result brackets the polynomial's true maximum: `inner.hi ≤ max p ≤ outer.hi`, and
-//! `converged` says whether `outer.hi − inner.hi ≤ tol` was reached within the box budget
-//! (likewise for the minimum). This certifies the polynomial, not the model: the surrogate error
-//! is reported by [`crate::interval::quality`].
+//! # What is certified
+//!
+//! The *polynomial's* range over the requested (sub-)box, not the model's: the distance from the
+//! polynomial to the model is the fit error, estimated by [`crate::interval::quality`] and checked
+//! against the true model by the studies' validation, never bounded here.
+//!
+//! * `outer` always contains the range: `outer.hi` is the largest of the incumbent and the `ub` of
+//!   every box of the final partition — discarded boxes, and the boxes still queued when the box
+//!   budget runs out — plus the rounding allowance `ρ` (likewise for the minimum). This holds for
+//!   any tolerance, any budget and any starting scan; a weak scan or a loose tolerance only makes
+//!   `outer` wider, never smaller than the range.
+//! * `inner` is the pair of values the polynomial takes at `argmin`/`argmax` (the scan's, improved
+//!   by the box centres), so (up to the rounding of one evaluation)
+//!   `outer.lo ≤ min p ≤ inner.lo ≤ inner.hi ≤ max p ≤ outer.hi`.
+//! * `converged` is exactly `outer.hi − inner.hi ≤ tol && inner.lo − outer.lo ≤ tol` for the
+//!   returned numbers (`tol` and `rounding` are reported in [`CertifiedBounds`]); it is `false` only
+//!   when the box budget ran out first (the bounds are then still enclosures, just wider).
+//! * `tol = max(rel_tol · w, 2ρ)`, `w` the scan range `max − min` (or `Σ_{i≠0}|c_i|` when the scan
+//!   range is zero): a gap below the rounding allowance cannot be certified.
+//!
+//! **Rounding.** The bounds are computed in ordinary floating point (no directed rounding). The
+//! allowance `ρ = 8 · m · (k+1)² · ε · Σ_i |c_i|` (ε the machine epsilon, `m` parameters, order
+//! `k`, `c` the coefficients of the output) is added to both outer bounds to cover the rounding of
+//! the re-expansion (the affine matrices grow their error like `k²` near the faces) and of the
+//! point evaluations; it is a sized allowance, not an interval-arithmetic proof. It is about
+//! `4·10⁻¹³ Σ|c_i|` for `m = 3`, `k = 8`.
 
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
@@ -33,7 +57,8 @@ use super::fit::Surrogate;
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct CertifySettings {
     /// Target gap `outer − inner`, relative to the scan range `max − min` (or to `Σ|c_i|`, `i ≠ 0`,
-    /// for a constant polynomial). Default `1e-6`.
+    /// when the scan range is zero), never below twice the rounding allowance. Default `1e-6`. Any
+    /// value `≥ 0` gives a valid enclosure; a loose one only makes `outer` wider.
     pub rel_tol: f64,
     /// Most boxes examined per extreme (default 200,000).
     pub max_boxes: usize,
@@ -58,14 +83,22 @@ pub struct CertifiedBounds {
     pub output: usize,
     /// Range of values the polynomial takes at `argmin`/`argmax` (inside the true range).
     pub inner: Interval,
-    /// Guaranteed to contain the polynomial's range over the box.
+    /// Contains the polynomial's range over the box, whatever the tolerance, budget and scan (up
+    /// to floating-point rounding, for which [`CertifiedBounds::rounding`] is included). This is
+    /// the polynomial's range, not the model's (see the [module docs](self)).
     pub outer: Interval,
     /// Where `inner.lo` is taken (physical).
     pub argmin: Vec<f64>,
     /// Where `inner.hi` is taken (physical).
     pub argmax: Vec<f64>,
-    /// Whether both gaps reached the tolerance.
+    /// Exactly `outer.hi − inner.hi ≤ tol && inner.lo − outer.lo ≤ tol` for the returned numbers;
+    /// `false` only when the box budget ran out first.
     pub converged: bool,
+    /// Absolute tolerance on each gap: `max(rel_tol · w, 2 · rounding)` (see
+    /// [`CertifySettings::rel_tol`]).
+    pub tol: f64,
+    /// Rounding allowance added to both outer bounds: `8 · m · (k+1)² · ε · Σ_i |c_i|`.
+    pub rounding: f64,
     /// Boxes examined (both extremes).
     pub boxes: usize,
 }
@@ -134,31 +167,36 @@ impl Surrogate {
                     .max(f64::MIN_POSITIVE)
             }
         };
-        let tol = settings.rel_tol * scale;
+        let k = self.basis.order();
+        let l1: f64 = c.iter().map(|v| v.abs()).sum();
+        let rounding = 8.0 * (self.dim() * (k + 1) * (k + 1)) as f64 * f64::EPSILON * l1;
+        let tol = (settings.rel_tol * scale).max(2.0 * rounding);
         let ulo = ws.ulo.clone();
         let uhi = ws.uhi.clone();
         let mut x_max = vec![0.0; self.dim()];
         let mut x_min = vec![0.0; self.dim()];
         self.bx.to_unit_into(&ext.argmax, &mut x_max);
         self.bx.to_unit_into(&ext.argmin, &mut x_min);
-        let (hi_outer, hi_inner, ok_hi, n_hi) = self.branch_and_bound(
+        let (hi_outer, hi_inner, n_hi) = self.branch_and_bound(
             &c,
             &ulo,
             &uhi,
             ext.max,
             &mut x_max,
             tol,
+            rounding,
             settings.max_boxes,
             &mut ws,
         );
         let neg: Vec<f64> = c.iter().map(|v| -v).collect();
-        let (lo_outer, lo_inner, ok_lo, n_lo) = self.branch_and_bound(
+        let (lo_outer, lo_inner, n_lo) = self.branch_and_bound(
             &neg,
             &ulo,
             &uhi,
             -ext.min,
             &mut x_min,
             tol,
+            rounding,
             settings.max_boxes,
             &mut ws,
         );
@@ -170,19 +208,25 @@ impl Surrogate {
             }
             k
         };
+        let inner = Interval {
+            lo: -lo_inner,
+            hi: hi_inner,
+        };
+        let outer = Interval {
+            lo: -lo_outer,
+            hi: hi_outer,
+        };
+        // judged on the returned numbers, not on the search's own bookkeeping
+        let converged = outer.hi - inner.hi <= tol && inner.lo - outer.lo <= tol;
         Ok(CertifiedBounds {
             output,
-            inner: Interval {
-                lo: -lo_inner,
-                hi: hi_inner,
-            },
-            outer: Interval {
-                lo: -lo_outer,
-                hi: hi_outer,
-            },
+            inner,
+            outer,
             argmin: to_phys(&x_min),
             argmax: to_phys(&x_max),
-            converged: ok_hi && ok_lo,
+            converged,
+            tol,
+            rounding,
             boxes: n_hi + n_lo,
         })
     }
@@ -202,8 +246,15 @@ impl Surrogate {
             .collect()
     }
 
-    /// Maximises `p` (coefficients `c`) over the unit box; returns
-    /// `(outer, incumbent, converged, boxes)` and updates `xbest`.
+    /// Maximises `p` (coefficients `c`) over the unit box `[ulo, uhi]`; returns
+    /// `(outer, incumbent, boxes)` and updates `xbest`.
+    ///
+    /// `outer` is the largest of the incumbent and `ub + rounding` over every box of the final
+    /// partition: the boxes discarded on the way (tracked in `pruned`) and, when the budget runs
+    /// out, those still queued (the heap's top is their largest `ub`). A box is discarded when
+    /// `ub + rounding − incumbent ≤ tol`; since the incumbent only grows, every discarded box still
+    /// meets that test at the end, so `outer − incumbent ≤ tol` whenever the queue empties or its
+    /// top meets the test.
     #[allow(clippy::too_many_arguments)]
     fn branch_and_bound(
         &self,
@@ -213,22 +264,24 @@ impl Surrogate {
         start: f64,
         xbest: &mut [f64],
         tol: f64,
+        rounding: f64,
         max_boxes: usize,
         ws: &mut BoundsWorkspace,
-    ) -> (f64, f64, bool, usize) {
+    ) -> (f64, f64, usize) {
         let m = self.dim();
         let mut best = start;
+        // largest ub among the discarded boxes
+        let mut pruned = f64::NEG_INFINITY;
         let mut heap = BinaryHeap::new();
         let root = self.bound_node(c, ulo.to_vec(), uhi.to_vec(), ws);
         let mut boxes = 1;
         heap.push(root);
         let mut centre = vec![0.0; m];
+        let outer = |top: f64, pruned: f64, best: f64| (top.max(pruned) + rounding).max(best);
         while let Some(node) = heap.pop() {
-            if node.ub <= best + tol {
-                return (node.ub.max(best), best, true, boxes);
-            }
-            if boxes >= max_boxes {
-                return (node.ub.max(best), best, false, boxes);
+            // the popped box has the largest ub of the queue: the rest are no worse
+            if node.ub + rounding - best <= tol || boxes >= max_boxes {
+                return (outer(node.ub, pruned, best), best, boxes);
             }
             let l = node.split;
             let mid = 0.5 * (node.lo[l] + node.hi[l]);
@@ -250,12 +303,14 @@ impl Surrogate {
                 }
                 let child = self.bound_node(c, lo, hi, ws);
                 boxes += 1;
-                if child.ub > best + tol {
+                if child.ub + rounding - best <= tol {
+                    pruned = pruned.max(child.ub);
+                } else {
                     heap.push(child);
                 }
             }
         }
-        (best, best, true, boxes)
+        (outer(f64::NEG_INFINITY, pruned, best), best, boxes)
     }
 
     /// Re-expands `c` on the unit box `[lo, hi]`: its inclusion upper bound and split direction.
@@ -270,6 +325,8 @@ impl Surrogate {
         }
         self.basis.transform(c, &ws.mats, &mut ws.tc, &mut ws.tt);
         let ub = ws.tc[0] + ws.tc[1..].iter().map(|v| v.abs()).sum::<f64>();
+        // a NaN (overflow inside the re-expansion) must not be dropped by `max`: bound it by +∞
+        let ub = if ub.is_nan() { f64::INFINITY } else { ub };
         // split along the parameter carrying the most coefficient mass (widest as a tie-break)
         let mut content = vec![0.0f64; m];
         for t in 1..self.basis.len() {
