@@ -159,7 +159,7 @@ pub struct SpeedResults {
     pub excluded_points: Vec<String>,
     pub evaluations: Vec<BatchStats>,
     /// Numerical resolution of each scalar output (f1…f5, then the metrics): |y(rtol) − y(rtol/100)|
-    /// at the nominal point.
+    /// at the nominal point, at least 1e-9 of |y|.
     pub resolution: Vec<f64>,
     /// True-model evaluations made for refits and subdivisions.
     pub refinement_evaluations: usize,
@@ -328,6 +328,11 @@ fn tight(settings: &crate::simulate::SimSettings) -> crate::simulate::SimSetting
         ..settings.clone()
     }
 }
+
+/// Relative floor of every output's numerical resolution: the static equilibrium is solved to 1e-10
+/// of the load (`model::statics`), so positions and natural frequencies are not known better than
+/// about 1e-9 of their value, whatever the integrator's tolerances.
+const RESOLUTION_FLOOR: f64 = 1e-9;
 
 /// Factor by which the resolution reference tightens the integrator's tolerances.
 const RESOLUTION_TIGHTENING: f64 = 100.0;
@@ -600,16 +605,19 @@ fn speed_results(
     };
     let wide = Rc::new(fit(&design, &plan.basis, &values, &fit_settings)?);
 
-    let resolution = if sp.validation.is_empty() {
-        vec![0.0; nom_out.len()]
+    let tight = if sp.validation.is_empty() {
+        nom_out.clone()
     } else {
-        let tight = ev
-            .outputs(&sp.tight_ctx, "resolution", nominal, false)?
+        ev.outputs(&sp.tight_ctx, "resolution", nominal, false)?
             .pop()
             .flatten()
-            .expect("the nominal is never excluded");
-        nom_out.iter().zip(&tight).map(|(a, b)| (a - b).abs()).collect()
+            .expect("the nominal is never excluded")
     };
+    let resolution: Vec<f64> = nom_out
+        .iter()
+        .zip(&tight)
+        .map(|(a, b)| (a - b).abs().max(RESOLUTION_FLOOR * a.abs()))
+        .collect();
     let checked = ev.outputs(&sp.ctx, "validation", &sp.validation, true)?;
     let settings = EnclosureSettings {
         tolerance: study.warn_relative_error,
