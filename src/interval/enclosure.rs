@@ -503,9 +503,9 @@ where
         made: &mut Vec<Rc<Piece>>,
     ) -> Result<(OutputEnclosure, Vec<Rc<Piece>>), EncloseError<E>> {
         let s = self.settings;
-        let res = self.resolution[o];
         let mut pieces = vec![Rc::clone(start)];
         let mut verdicts = vec![self.assess(start, o)?];
+        let res = self.resolution_of(o, &verdicts[0]);
         let stop = loop {
             if !s.validate {
                 break StopReason::NoValidation;
@@ -562,6 +562,11 @@ where
         Ok((self.summarise(o, &lo, &hi, &verdicts, stop), pieces))
     }
 
+    /// The resolution of output `o`, at least the rounding of its values (a few ulps).
+    fn resolution_of(&self, o: usize, v: &Verdict) -> f64 {
+        self.resolution[o].max(4.0 * f64::EPSILON * v.lo.abs().max(v.hi.abs()))
+    }
+
     fn summarise(
         &self,
         o: usize,
@@ -571,7 +576,7 @@ where
         stop: StopReason,
     ) -> OutputEnclosure {
         let s = self.settings;
-        let res = self.resolution[o];
+        let res = self.resolution_of(o, &verdicts[0]);
         let (lower, upper) = union(verdicts);
         let width = upper - lower;
         let status = match stop {

@@ -7,6 +7,7 @@ use super::allocation_run::AllocationOutcome;
 use super::analysis::{AnalysisResults, BoundSeries, SpeedResults};
 use super::paper::PaperRow;
 use super::validate::Study;
+use crate::interval::BoundStatus;
 use crate::report::numfmt::format_sig;
 use crate::report::{
     envelope_csv, BoundsVsRateData, Cell, Comparison, ComparisonRow, CsvFile, Figure, FigureKind,
@@ -35,6 +36,19 @@ fn band(s: &BoundSeries) -> RateBand {
         lower: s.lower.clone(),
         nominal: vec![s.nominal; s.lower.len()],
         upper: s.upper.clone(),
+        outer_lower: s.outer_lower.clone(),
+        outer_upper: s.outer_upper.clone(),
+        verified: s.status.iter().map(|st| *st == BoundStatus::Verified).collect(),
+    }
+}
+
+/// A row's status as a table mark.
+fn status_mark(s: BoundStatus) -> &'static str {
+    match s {
+        BoundStatus::Verified => "✓ verified",
+        BoundStatus::Inflated => "▲ inflated",
+        BoundStatus::Unverified => "? unverified",
+        BoundStatus::BelowResolution => "≈ below resolution",
     }
 }
 
@@ -47,7 +61,7 @@ fn rate_figure(
 ) -> Figure {
     Figure::new(
         name,
-        format!("{title}: scan bounds of the Chebyshev surrogate over nominal·(1 ± r), true-model nominal line."),
+        format!("{title}: estimate over nominal·(1 ± r) (dashed, from fits validated on each rate's own box), validated outer enclosure (light band; hatched where not verified), true-model nominal line."),
         FigureKind::BoundsVsRate(BoundsVsRateData {
             title,
             x_label: Some(format!("Deviation rate of {} [%]", r.parameters.iter().map(|p| p.key.as_str()).collect::<Vec<_>>().join(", "))),
@@ -162,14 +176,15 @@ pub fn figures(study: &Study, r: &AnalysisResults) -> Vec<Figure> {
                 }),
             ));
         }
-        if !sp.validation.is_empty() {
+        let widest_rate = r.rates.last().copied().unwrap_or(0.0);
+        let widest: Vec<_> = sp.validation.iter().filter(|v| v.rate == widest_rate).collect();
+        if !widest.is_empty() {
             figs.push(Figure::new(
                 format!("validation_{tag}"),
                 "Surrogate against the true model at the brute-force validation points (widest deviation rate).",
                 FigureKind::Validation(ValidationData {
                     title: format!("Surrogate vs true model, {:.0} rpm", sp.speed_rpm),
-                    panels: sp
-                        .validation
+                    panels: widest
                         .iter()
                         .take(6)
                         .map(|v| ValidationPanel {
@@ -187,8 +202,7 @@ pub fn figures(study: &Study, r: &AnalysisResults) -> Vec<Figure> {
                 FigureKind::RangeComparison(RangeComparisonData {
                     title: format!("Bounds vs brute force, {:.0} rpm", sp.speed_rpm),
                     x_label: "Relative to nominal [%]".into(),
-                    items: sp
-                        .validation
+                    items: widest
                         .iter()
                         .map(|v| {
                             let nom = sp
@@ -225,6 +239,10 @@ fn bound_table(caption: String, rates: &[f64], series: &[BoundSeries]) -> Table 
                 Cell::from(s.lower[i]),
                 Cell::from(s.nominal),
                 Cell::from(s.upper[i]),
+                Cell::from(s.outer_lower[i]),
+                Cell::from(s.outer_upper[i]),
+                Cell::from(status_mark(s.status[i])),
+                Cell::from(s.pieces[i] as f64),
                 Cell::from(s.inclusion_lower[i]),
                 Cell::from(s.inclusion_upper[i]),
             ]);
@@ -232,12 +250,12 @@ fn bound_table(caption: String, rates: &[f64], series: &[BoundSeries]) -> Table 
     }
     Table {
         caption,
-        headers: ["output", "unit", "rate [%]", "lower", "nominal", "upper", "inclusion lower (eq 24)", "inclusion upper (eq 25)"]
+        headers: ["output", "unit", "rate [%]", "lower", "nominal", "upper", "outer lower", "outer upper", "status", "pieces", "inclusion lower (eq 24, wide fit)", "inclusion upper (eq 25, wide fit)"]
             .map(String::from)
             .to_vec(),
         rows,
         precision: 6,
-        note: Some("lower/upper: scan bounds of the surrogate over the sub-box; inclusion: eqs 24–25 re-expanded on the sub-box (guaranteed to contain the polynomial's range, wider).".into()),
+        note: Some("lower/upper: the estimate — scan bounds of the fit(s) validated on the row's own box, united with every true-model value observed there; outer: the estimate widened by its validated error bound; status: ✓ verified (validated error ≤ the tolerance of the row's width), ▲ inflated (larger; the outer bounds carry it), ≈ below the model's numerical resolution, ? unverified; pieces: sub-boxes of the estimate; inclusion: eqs 24–25 of the wide fit re-expanded on the sub-box (contains that polynomial's range).".into()),
     }
 }
 
@@ -247,14 +265,8 @@ pub fn flags(r: &AnalysisResults) -> Vec<Flag> {
     for sp in &r.speeds {
         for w in &sp.fit_warnings {
             f.push(Flag::warning(format!(
-                "{} rpm: fit quality: {w}",
+                "{} rpm: {w}",
                 sp.speed_rpm
-            )));
-        }
-        for v in sp.validation.iter().filter(|v| !v.ok) {
-            f.push(Flag::warning(format!(
-                "{} rpm: {} bound differs from the brute-force range by {:.2} % of its width (+1 % nominal): surrogate [{:.6}, {:.6}] vs true [{:.6}, {:.6}]",
-                sp.speed_rpm, v.output, v.relative_error * 100.0, v.surrogate_lower, v.surrogate_upper, v.true_lower, v.true_upper
             )));
         }
         for e in &sp.excluded_points {
@@ -305,8 +317,8 @@ pub fn bundle(
         }
         if !sp.validation.is_empty() {
             tables.push(Table {
-                caption: format!("Validation at the widest rate, {} rpm: surrogate bound vs brute-force range of the true model", sp.speed_rpm),
-                headers: ["output", "unit", "surrogate lower", "surrogate upper", "true lower", "true upper", "error [% of width + 1 % nominal]", "ok"].map(String::from).to_vec(),
+                caption: format!("Validation of every row, {} rpm: estimate vs the true model at the row's validation points", sp.speed_rpm),
+                headers: ["output", "unit", "rate [%]", "estimate lower", "estimate upper", "true lower (observed)", "true upper (observed)", "max |error|", "error [% of width]", "points", "pieces", "status"].map(String::from).to_vec(),
                 rows: sp
                     .validation
                     .iter()
@@ -314,17 +326,21 @@ pub fn bundle(
                         vec![
                             Cell::from(v.output.clone()),
                             Cell::from(v.unit.clone()),
+                            Cell::from(v.rate * 100.0),
                             Cell::from(v.surrogate_lower),
                             Cell::from(v.surrogate_upper),
                             Cell::from(v.true_lower),
                             Cell::from(v.true_upper),
-                            Cell::from(v.relative_error * 100.0),
-                            Cell::from(if v.ok { "yes" } else { "NO" }),
+                            Cell::from(v.max_abs_error),
+                            Cell::from(v.error_fraction_of_width * 100.0),
+                            Cell::from(v.points as f64),
+                            Cell::from(v.pieces as f64),
+                            Cell::from(status_mark(v.status)),
                         ]
                     })
                     .collect(),
                 precision: 6,
-                note: Some(format!("{} true-model points; flagged above {:.1} %.", sp.validation.first().map_or(0, |v| v.true_values.len()), study.warn_relative_error * 100.0)),
+                note: Some(format!("Each row is checked at true-model points inside its own box: a grid (or corners and face centres), the nominal, the fits' arg-extremes and any point computed for a discarded fit. Verified when the largest error is within {:.1} % of the row's width; {} refinement evaluations at this speed.", study.warn_relative_error * 100.0, sp.refinement_evaluations)),
             });
         }
         let sens: Vec<_> = sp.sensitivity.iter().collect();

@@ -23,6 +23,15 @@ pub struct RateBand {
     pub nominal: Vec<f64>,
     /// Upper bound per rate.
     pub upper: Vec<f64>,
+    /// Validated outer enclosure per rate (or empty for none), drawn as a lighter band.
+    #[serde(default)]
+    pub outer_lower: Vec<f64>,
+    #[serde(default)]
+    pub outer_upper: Vec<f64>,
+    /// Whether each rate's bounds are verified (or empty: all are); the outer band is hatched
+    /// around the rates that are not.
+    #[serde(default)]
+    pub verified: Vec<bool>,
 }
 
 /// Data of a bounds-versus-deviation-rate figure.
@@ -55,10 +64,32 @@ impl BoundsVsRateData {
                 check_len(&name, v, "rates", n)?;
                 check_finite(&name, v)?;
             }
-            if !b.nominal.is_empty() {
-                let name = format!("{} nominal", b.label);
-                check_len(&name, &b.nominal, "rates", n)?;
-                check_finite(&name, &b.nominal)?;
+            for (what, v) in [
+                ("nominal", &b.nominal),
+                ("outer lower", &b.outer_lower),
+                ("outer upper", &b.outer_upper),
+            ] {
+                if !v.is_empty() {
+                    let name = format!("{} {what}", b.label);
+                    check_len(&name, v, "rates", n)?;
+                    check_finite(&name, v)?;
+                }
+            }
+            if b.outer_lower.len() != b.outer_upper.len() {
+                check_len(
+                    &format!("{} outer upper", b.label),
+                    &b.outer_upper,
+                    "outer lower",
+                    b.outer_lower.len(),
+                )?;
+            }
+            if !b.verified.is_empty() && b.verified.len() != n {
+                return Err(ReportError::LengthMismatch {
+                    series: format!("{} verified", b.label),
+                    reference: "rates".into(),
+                    expected: n,
+                    found: b.verified.len(),
+                });
             }
         }
         check_references(&self.references)
@@ -88,7 +119,14 @@ pub fn draw_bounds_vs_rate<DB: DrawingBackend>(
     let y = padded_range_with(
         data.bands
             .iter()
-            .flat_map(|b| b.lower.iter().chain(&b.upper).chain(&b.nominal))
+            .flat_map(|b| {
+                b.lower
+                    .iter()
+                    .chain(&b.upper)
+                    .chain(&b.nominal)
+                    .chain(&b.outer_lower)
+                    .chain(&b.outer_upper)
+            })
             .copied()
             .chain(ref_pts().map(|p| p.1)),
         0.08,
@@ -107,9 +145,14 @@ pub fn draw_bounds_vs_rate<DB: DrawingBackend>(
     };
 
     const MARKER_NOTE: &str = "Upper / lower bound";
+    const OUTER_NOTE: &str = "Outer enclosure (hatched: not verified)";
+    let has_outer = bands.iter().any(|b| !b.outer_lower.is_empty());
     let mut labels: Vec<&str> = bands.iter().map(|b| b.label.as_str()).collect();
     if !bands.is_empty() {
         labels.push(MARKER_NOTE);
+    }
+    if has_outer {
+        labels.push(OUTER_NOTE);
     }
     labels.extend(data.references.iter().map(|r| r.label.as_str()));
     let mut pts: Vec<(f64, f64)> = ref_pts().collect();
@@ -147,6 +190,43 @@ pub fn draw_bounds_vs_rate<DB: DrawingBackend>(
     );
     for (k, b) in bands.iter().enumerate() {
         let c = color(k);
+        if !b.outer_lower.is_empty() {
+            let (ou, ol) = (line(&b.outer_upper), line(&b.outer_lower));
+            let mut poly = ou.clone();
+            poly.extend(ol.iter().rev());
+            chart
+                .draw_series(std::iter::once(Polygon::new(poly, c.mix(0.07).filled())))
+                .map_err(draw_err)?;
+            for bound in [&ou, &ol] {
+                chart
+                    .draw_series(LineSeries::new(bound.iter().copied(), c.mix(0.5).stroke_width(1)))
+                    .map_err(draw_err)?;
+            }
+            let hatched = |i: usize| b.verified.get(order[i]).is_some_and(|v| !v);
+            for i in 0..ou.len() {
+                // Hatch the half-intervals on either side of a rate that is not verified.
+                if !hatched(i) {
+                    continue;
+                }
+                let x0 = if i > 0 { 0.5 * (ou[i - 1].0 + ou[i].0) } else { ou[i].0 };
+                let x1 = if i + 1 < ou.len() { 0.5 * (ou[i].0 + ou[i + 1].0) } else { ou[i].0 };
+                let lines = 6;
+                let span = (x1 - x0).max(f64::MIN_POSITIVE);
+                let at = |v: &[(f64, f64)], x: f64| -> f64 { interpolate(v, x) };
+                let dx = span / lines as f64;
+                let segs: Vec<Vec<(f64, f64)>> = (0..=lines)
+                    .map(|j| {
+                        let xa = x0 + j as f64 * dx - 0.5 * dx;
+                        let xb = xa + dx;
+                        let (xa, xb) = (xa.clamp(x0, x1), xb.clamp(x0, x1));
+                        vec![(xa, at(&ol, xa)), (xb, at(&ou, xb))]
+                    })
+                    .collect();
+                chart
+                    .draw_series(segs.into_iter().map(|pts| PathElement::new(pts, c.mix(0.8).stroke_width(1))))
+                    .map_err(draw_err)?;
+            }
+        }
         let (upper, lower) = (line(&b.upper), line(&b.lower));
         let mut poly = upper.clone();
         poly.extend(lower.iter().rev());
@@ -212,7 +292,36 @@ pub fn draw_bounds_vs_rate<DB: DrawingBackend>(
                     + Cross::new((3 * lw / 4, 0), cross, grey.stroke_width(2))
             });
     }
+    if has_outer {
+        let grey = RGBColor(110, 110, 110);
+        chart
+            .draw_series(std::iter::empty::<Circle<(f64, f64), u32>>())
+            .map_err(draw_err)?
+            .label(OUTER_NOTE)
+            .legend(move |(x, y)| {
+                EmptyElement::at((x, y))
+                    + Rectangle::new([(0, -bh), (lw, bh)], grey.mix(0.12).filled())
+                    + PathElement::new(vec![(0, bh), (lw / 2, -bh)], grey.stroke_width(1))
+                    + PathElement::new(vec![(lw / 2, bh), (lw, -bh)], grey.stroke_width(1))
+            });
+    }
     let nb = bands.len();
     draw_references(&mut chart, &theme, &data.references, |i| color(nb + i))?;
     draw_legend(&mut chart, &theme, legend_pos)
+}
+
+/// Linear interpolation of a polyline sorted by x (clamped at its ends).
+fn interpolate(v: &[(f64, f64)], x: f64) -> f64 {
+    match v.iter().position(|p| p.0 >= x) {
+        None => v.last().map_or(0.0, |p| p.1),
+        Some(0) => v[0].1,
+        Some(i) => {
+            let (a, b) = (v[i - 1], v[i]);
+            if b.0 > a.0 {
+                a.1 + (b.1 - a.1) * (x - a.0) / (b.0 - a.0)
+            } else {
+                b.1
+            }
+        }
+    }
 }
