@@ -1,9 +1,9 @@
 //! Brute force of the interval bounds of the four paper studies (`studies/paper-*.toml`).
 //!
 //! Each paper study has one uncertain parameter with several deviation rates: nested 1-D boxes
-//! centred on the nominal. The study's bounds per rate come from one Chebyshev surrogate fitted over
-//! the widest box and scanned over each sub-box; its own validation looks at the widest box only.
-//! This file checks every rate independently of that machinery:
+//! centred on the nominal. The study validates, refits or subdivides each rate's row with its own
+//! evidence (`interval::enclosure`); this file checks every row independently of that machinery, on
+//! a grid several times denser than the study's own:
 //!
 //! 1. each study is run through the real binary (`geartol run STUDY --quiet`, report folder and
 //!    evaluation cache in temporary folders) and its `results.json` is read as plain JSON
@@ -27,11 +27,10 @@
 //! "below_resolution") are per-rate arrays of each series; where a results.json has none of them the
 //! outer bound is `[lower, upper]` and the status "verified".
 //!
-//! Cost (measured on 2 shared cores, release build): 4 × (7 rates × 41 + 1) = 1152 true-model points
-//! (288 modal evaluations for Fig. 4, 864 transient simulations for the other three studies), of
-//! which 728 are distinct and computed (grids of rates in ratio 2 share points, which
-//! `evaluate_points` answers once) and 36 were already cached by the studies' own runs (about 60
-//! evaluations in all); about 20 s wall with an empty cache, about 1 s with the cache filled
+//! Cost (measured on 2 shared cores, release build): 4 × (7 rates × 121 + 1) = 3392 true-model
+//! points, of which about 1500 are distinct and not already cached by the studies' own runs (grids of
+//! rates in ratio 2 share points, which `evaluate_points` answers once); about 12 s of brute force
+//! with an empty cache, about 2 s with the cache filled
 //! (`$TMPDIR/geartol-bounds-brute-force-cache`, keyed like every geartol cache, so never stale).
 //!
 //! Both tests are `#[ignore]`d so the default suite stays fast. Run them with

@@ -93,7 +93,11 @@ fn smooth_function_keeps_the_wide_fit_and_its_accuracy() {
         assert_eq!(e.status, BoundStatus::Verified, "±{h}");
         assert!(!e.refitted && e.pieces == 1, "±{h}: the wide fit validates");
         let err = (e.lower - lo).abs().max((e.upper - hi).abs());
-        assert!(err <= 1e-9 * (hi - lo), "±{h}: estimate error {err:e}, width {}", hi - lo);
+        assert!(
+            err <= 1e-9 * (hi - lo),
+            "±{h}: estimate error {err:e}, width {}",
+            hi - lo
+        );
         assert_inside(e, (lo, hi), &format!("±{h}"));
     }
     assert!(sims <= 4 * 11, "only validation points: {sims}");
@@ -124,7 +128,10 @@ fn kink_is_enclosed_and_subdivision_reduces_the_error() {
     let (lo, hi) = dense_range(f, -1.0, 1.0);
     let err = (e.lower - lo).abs().max((e.upper - hi).abs()) / (hi - lo);
     assert!(e.pieces > 1, "{e:?}");
-    assert!(err <= 0.01 || e.status != BoundStatus::Verified, "{err} {e:?}");
+    assert!(
+        err <= 0.01 || e.status != BoundStatus::Verified,
+        "{err} {e:?}"
+    );
     assert!(
         (e.outer_upper - e.outer_lower) <= 2.0 * (hi - lo),
         "outer {} vs true width {}",
@@ -142,7 +149,11 @@ fn jump_is_enclosed() {
     for (e, h) in rows.iter().zip(hw) {
         assert_inside(e, dense_range(f, -h, h), &format!("±{h}"));
     }
-    assert_ne!(rows[2].status, BoundStatus::Verified, "a jump inside cannot verify");
+    assert_ne!(
+        rows[2].status,
+        BoundStatus::Verified,
+        "a jump inside cannot verify"
+    );
 }
 
 /// RMS displacement of a harmonically forced 1-DOF oscillator with backlash (a dead zone of

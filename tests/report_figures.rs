@@ -230,6 +230,9 @@ fn degenerate_figures() -> Vec<FigureKind> {
             lower: vec![1.0],
             nominal: vec![],
             upper: vec![1.0],
+            outer_lower: vec![],
+            outer_upper: vec![],
+            verified: vec![],
         }],
         references: vec![],
     };

@@ -1,6 +1,7 @@
 //! Cluster shards: `geartol plan --shards N` lists every evaluation with its shard and cache hash;
 //! N `geartol eval --shard I/N` processes running at the same time over one shared cache fill it;
-//! the assembling `geartol run` computes nothing and writes the same results.json as a single run.
+//! the assembling `geartol run` computes only the (unplanned) refinement of rows that fail their
+//! validation and writes the same results.json as a single run.
 //! Also: the Slurm array environment selects the shard; bad shard specs are bad input (exit 2).
 
 mod runner_support;
@@ -8,7 +9,8 @@ use runner_support::*;
 use std::process::{Command, Stdio};
 use std::time::Duration;
 
-/// Two speeds (response evaluations at each), two parameters: 2 × (1 + 36 + 25 + 5) = 134.
+/// Two speeds (response evaluations at each), two parameters: per speed the nominal, 36 design
+/// points, 2 rows × 9 structured points, 5 random points and the resolution nominal.
 pub const STUDY: &str = r#"schema_version = 1
 name = "shards"
 output_dir = "out"
@@ -49,6 +51,7 @@ fn shards_in_separate_processes_assemble_to_the_single_run() {
     );
     let single = read_json(&dir.join("out/results.json"));
     let [total, ..] = stats_total(&single);
+    let total = total - refinement_total(&single);
 
     // The plan.
     let plan = ok(
@@ -200,11 +203,13 @@ fn shards_in_separate_processes_assemble_to_the_single_run() {
         "assembling run",
     );
     let assembled = read_json(&dir.join("out/results.json"));
-    for sp in assembled["analyses"]["speeds"].as_array().unwrap() {
-        for b in sp["evaluations"].as_array().unwrap() {
-            assert_eq!(b["computed"], 0, "the assembling run simulated: {b}");
-        }
-    }
+    // It computes at most the refinement of rows that failed validation (not planned).
+    let [points, hits, computed, ..] = stats_total(&assembled);
+    assert_eq!(hits + computed, points);
+    assert!(
+        computed <= refinement_total(&assembled),
+        "the assembling run simulated planned points: {computed} computed"
+    );
     assert_eq!(
         without_stats(&assembled),
         without_stats(&single),

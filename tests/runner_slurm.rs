@@ -215,11 +215,12 @@ fn a_slurm_job_array_fills_the_cache_and_run_assembles_the_single_run_result() {
         "assembling run",
     );
     let assembled = read_json(&dir.join("out/results.json"));
+    // It computes at most the refinement of rows that failed validation (not planned).
     let [points, hits, computed, ..] = stats_total(&assembled);
-    assert_eq!(
-        (hits, computed),
-        (points, 0),
-        "the assembling run simulated"
+    assert_eq!(hits + computed, points);
+    assert!(
+        computed <= refinement_total(&assembled),
+        "the assembling run simulated planned points: {computed} computed"
     );
     assert_eq!(
         without_stats(&assembled),

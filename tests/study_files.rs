@@ -282,9 +282,9 @@ fn a_huge_job_needs_yes_and_computes_nothing_without_it() {
     std::fs::write(dir.join("huge.toml"), &text).unwrap();
     let (code, _, err) = geartol(&dir, &["check", "huge.toml"]);
     assert_eq!(code, 0, "{err}");
-    // The nominal, 8^6 collocation nodes (order + 2 per parameter), 2^6 validation corners and 50
-    // random validation points.
-    let n = 1 + 8usize.pow(6) + 2usize.pow(6) + 50;
+    // The nominal, 8^6 collocation nodes (order + 2 per parameter), the row's 2^6 corners and
+    // centre, 50 random validation points and the nominal at tight tolerances (the resolution).
+    let n = 1 + 8usize.pow(6) + 2usize.pow(6) + 1 + 50 + 1;
     assert!(
         err.contains(&format!("{n} true-model evaluations")),
         "{err}"

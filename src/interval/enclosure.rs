@@ -266,7 +266,8 @@ struct Verdict {
 }
 
 /// The fit rule on a box: basis, design and settings.
-pub type FitRule<'f> = dyn Fn(&ParamBox) -> Result<(Basis, Design, FitSettings), IntervalError> + 'f;
+pub type FitRule<'f> =
+    dyn Fn(&ParamBox) -> Result<(Basis, Design, FitSettings), IntervalError> + 'f;
 
 /// Computes [`RowEnclosure`]s with per-box evidence; remembers every true-model value it obtained.
 pub struct Encloser<'a, E, M>
@@ -600,7 +601,10 @@ where
                 // model's jitter (the resolution itself is a systematic discretisation error).
                 (s.safety_factor * v.error).max(rounding)
             } else {
-                (s.safety_factor * v.error).max(v.loo).max(res).max(rounding)
+                (s.safety_factor * v.error)
+                    .max(v.loo)
+                    .max(res)
+                    .max(rounding)
             };
             outer_lower = outer_lower.min(v.lo - eb);
             outer_upper = outer_upper.max(v.hi + eb);
@@ -649,7 +653,9 @@ where
 }
 
 fn union(verdicts: &[Verdict]) -> (f64, f64) {
-    verdicts.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
-        (a.min(v.lo), b.max(v.hi))
-    })
+    verdicts
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(v.lo), b.max(v.hi))
+        })
 }

@@ -91,8 +91,8 @@ pub mod basis;
 pub mod bounds;
 pub mod boxes;
 pub mod certify;
-pub mod enclosure;
 pub mod design;
+pub mod enclosure;
 pub mod error;
 pub mod evaluate;
 pub mod fit;
@@ -107,7 +107,9 @@ pub use bounds::{
 pub use boxes::{Param, ParamBox};
 pub use certify::{CertifiedBounds, CertifySettings};
 pub use design::{Design, DesignKind};
-pub use enclosure::{BoundStatus, EnclosureSettings, Encloser, OutputEnclosure, RowEnclosure, StopReason};
+pub use enclosure::{
+    BoundStatus, Encloser, EnclosureSettings, OutputEnclosure, RowEnclosure, StopReason,
+};
 pub use error::{IntervalError, ModelError};
 pub use evaluate::{evaluate, evaluate_fn, evaluate_points, EvalOptions, PointCache, Progress};
 pub use fit::{fit, FitMethod, FitSettings, Surrogate};

@@ -27,12 +27,12 @@ use super::schema::{BasisKind as StudyBasis, FitKind, OnFailure};
 use super::validate::Study;
 use crate::interval::enclosure::{structured_points, Batch, EncloseError, RowPoint};
 use crate::interval::{
-    fit, Basis, BasisKind, BoundStatus, Design, EnclosureSettings, Encloser, FitMethod,
+    fit, Basis, BasisKind, BoundStatus, Design, Encloser, EnclosureSettings, FitMethod,
     FitSettings, OutputEnclosure, ParamBox, ScanSettings, Surrogate,
 };
-use std::rc::Rc;
 use crate::simulate::metrics::metric_spec;
 use serde::Serialize;
+use std::rc::Rc;
 use thiserror::Error;
 
 /// Why an analysis could not be completed.
@@ -253,7 +253,11 @@ pub fn validation_point_count(study: &Study, m: usize) -> u128 {
         return 0;
     }
     let rows = study.uncertain.first().map_or(0, |u| u.rates.len()) as u128;
-    let random = if m >= 2 { study.random_points as u128 } else { 0 };
+    let random = if m >= 2 {
+        study.random_points as u128
+    } else {
+        0
+    };
     rows.saturating_mul(structured_point_count(study, m))
         .saturating_add(random)
         .saturating_add(1)
@@ -305,7 +309,11 @@ fn validation_points(study: &Study, bx: &ParamBox) -> Result<Vec<Vec<f64>>, Anal
     let mut pts = Vec::new();
     for bi in 0..study.box_count() {
         let (lo, hi) = row_box(study, bi);
-        pts.extend(structured_points(&lo, &hi, study.brute_force_points as usize));
+        pts.extend(structured_points(
+            &lo,
+            &hi,
+            study.brute_force_points as usize,
+        ));
     }
     if bx.dim() >= 2 && study.random_points > 0 {
         let d = Design::sobol(bx, study.random_points as usize)?;
@@ -661,7 +669,8 @@ fn speed_results(
         })
         .collect::<Result<Vec<_>, _>>()?;
     let series_of = |i: usize| {
-        let e = |f: &dyn Fn(&OutputEnclosure) -> f64| rows.iter().map(|r| f(&r.outputs[i])).collect();
+        let e =
+            |f: &dyn Fn(&OutputEnclosure) -> f64| rows.iter().map(|r| f(&r.outputs[i])).collect();
         BoundSeries {
             name: lay.names[i].0.clone(),
             unit: lay.names[i].1.clone(),
@@ -768,7 +777,10 @@ fn validation_rows(
                 max_abs_error: e.max_abs_error,
                 error_fraction_of_width: e.error_fraction_of_width,
                 relative_error: e.error_fraction_of_width,
-                ok: matches!(e.status, BoundStatus::Verified | BoundStatus::BelowResolution),
+                ok: matches!(
+                    e.status,
+                    BoundStatus::Verified | BoundStatus::BelowResolution
+                ),
                 status: e.status,
                 stop: e.stop,
                 error_bound: e.error_bound,
@@ -880,7 +892,10 @@ impl EnvelopeInputs<'_> {
                     _ => BoundStatus::Inflated,
                 })
                 .collect();
-            let over = status.iter().filter(|s| **s == BoundStatus::Inflated).count();
+            let over = status
+                .iter()
+                .filter(|s| **s == BoundStatus::Inflated)
+                .count();
             if over > 0 {
                 let worst = error.iter().copied().fold(0.0, f64::max);
                 warnings.push(format!(
@@ -941,7 +956,10 @@ fn row_warnings(
     let mut out = Vec::new();
     for (row, rate) in rows.iter().zip(rates) {
         for (i, e) in row.outputs.iter().enumerate() {
-            if matches!(e.status, BoundStatus::Verified | BoundStatus::BelowResolution) {
+            if matches!(
+                e.status,
+                BoundStatus::Verified | BoundStatus::BelowResolution
+            ) {
                 continue;
             }
             out.push(format!(

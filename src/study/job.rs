@@ -6,6 +6,8 @@
 //! - analyses: per speed (every speed when responses are analysed, else the first), the nominal,
 //!   the surrogate's design ([`analysis::design_point_count`]) and the validation points
 //!   ([`analysis::validation_point_count`]);
+//!   plus at most `refinement_budget` evaluations per such speed for the refits and subdivisions of
+//!   rows that fail their validation (an upper bound: most rows validate at once);
 //! - allocation: per speed that carries a constraint, the allocation surrogate's design; then at most
 //!   `verification_rounds` × (2^m vertices + `verification_points`) true-model points per such
 //!   speed for the verification (an upper bound: the allocator stops at the first verified round).
@@ -49,6 +51,8 @@ pub struct SpeedLoad {
     pub verification: u128,
     /// Verification evaluations of one round.
     pub verification_round: u128,
+    /// At most this many refinement evaluations of the analyses (responses or modes, as planned).
+    pub refinement: u128,
     /// Whether the verification at this speed computes natural frequencies only.
     pub verification_modal: bool,
     /// Simulated time of one response evaluation [s].
@@ -77,6 +81,7 @@ impl JobSize {
                 modal: 0,
                 verification: 0,
                 verification_round: 0,
+                refinement: 0,
                 verification_modal: false,
                 simulated_s: sampling.simulated_s(),
                 window_samples: sampling.n_window as u64,
@@ -99,12 +104,19 @@ impl JobSize {
                 });
             let responses =
                 !study.mean_value_metrics.is_empty() || !study.envelope_channels.is_empty();
+            let refinement = if study.validation {
+                study.refinement_budget as u128
+            } else {
+                0
+            };
             if responses {
                 for l in &mut speeds {
                     l.response = l.response.saturating_add(per_speed);
+                    l.refinement = refinement;
                 }
             } else {
                 speeds[0].modal = speeds[0].modal.saturating_add(per_speed);
+                speeds[0].refinement = refinement;
             }
         }
         if let Some(a) = &study.allocation {
@@ -146,9 +158,18 @@ impl JobSize {
             .fold(0u128, |n, l| n.saturating_add(l.verification))
     }
 
-    /// Every evaluation, planned and at most verification.
+    /// At most this many refinement evaluations of the analyses.
+    pub fn refinement_max(&self) -> u128 {
+        self.speeds
+            .iter()
+            .fold(0u128, |n, l| n.saturating_add(l.refinement))
+    }
+
+    /// Every evaluation, planned and at most verification and refinement.
     pub fn total(&self) -> u128 {
-        self.planned().saturating_add(self.verification_max())
+        self.planned()
+            .saturating_add(self.verification_max())
+            .saturating_add(self.refinement_max())
     }
 
     /// Memory the plan and the records need, from [`super::limits`]' per-evaluation sizes and
@@ -159,7 +180,10 @@ impl JobSize {
         let stride = study.envelope_stride.max(1) as u128;
         self.speeds.iter().fold(0u128, |m, l| {
             let series = 8 * channels * (l.window_samples as u128).div_ceil(stride);
-            let plan = l.response.saturating_add(l.modal);
+            let plan = l
+                .response
+                .saturating_add(l.modal)
+                .saturating_add(l.refinement);
             m.saturating_add(
                 plan.saturating_mul(
                     PLAN_BYTES_PER_EVALUATION + RECORD_BYTES_PER_EVALUATION + series,
@@ -262,6 +286,7 @@ pub fn estimate(study: &Study, cache: Option<&Cache>) -> Result<Estimate, String
     let threads = rayon::current_num_threads().max(1);
     // CPU seconds of the plan, and of one and of every verification round.
     let (mut plan_s, mut round_s, mut rounds_s) = (0.0, 0.0, 0.0);
+    let mut refinement_s = 0.0;
     for l in &size.speeds {
         // The cost measured at the nearest calibrated speed.
         let response_s = costs
@@ -278,6 +303,12 @@ pub fn estimate(study: &Study, cache: Option<&Cache>) -> Result<Estimate, String
             response_s
         };
         plan_s += l.response as f64 * response_s + l.modal as f64 * modal_cost_s;
+        let refine_s = if l.response > 0 {
+            response_s
+        } else {
+            modal_cost_s
+        };
+        refinement_s += l.refinement as f64 * refine_s;
         round_s += l.verification_round as f64 * verify_s;
         rounds_s += l.verification as f64 * verify_s;
     }
@@ -291,7 +322,7 @@ pub fn estimate(study: &Study, cache: Option<&Cache>) -> Result<Estimate, String
         plan_wall_s: uncached_plan_s / threads_f,
         round_wall_s: round_s / threads_f,
         expected_wall_s: (uncached_plan_s + round_s) / threads_f,
-        max_wall_s: (uncached_plan_s + rounds_s) / threads_f,
+        max_wall_s: (uncached_plan_s + rounds_s + refinement_s) / threads_f,
         shards: 1,
         size,
         cached,
@@ -393,6 +424,14 @@ impl Estimate {
             )
         } else {
             String::new()
+        };
+        let verification = if self.size.refinement_max() > 0 && self.shards == 1 {
+            format!(
+                "{verification}, up to {} more to refine rows that fail validation",
+                self.size.refinement_max()
+            )
+        } else {
+            verification
         };
         let max = if self.max_wall_s > self.expected_wall_s * 1.05 {
             format!(", at most {}", duration_text(self.max_wall_s))

@@ -38,7 +38,11 @@ fn band(s: &BoundSeries) -> RateBand {
         upper: s.upper.clone(),
         outer_lower: s.outer_lower.clone(),
         outer_upper: s.outer_upper.clone(),
-        verified: s.status.iter().map(|st| *st == BoundStatus::Verified).collect(),
+        verified: s
+            .status
+            .iter()
+            .map(|st| *st == BoundStatus::Verified)
+            .collect(),
     }
 }
 
@@ -119,6 +123,24 @@ pub fn figures(study: &Study, r: &AnalysisResults) -> Vec<Figure> {
             );
             th.envelope_label = Some(format!("interval bounds (±{:.0} %)", e.rate * 100.0));
             th.nominal_label = Some("nominal (true model)".into());
+            let inflated = e
+                .status
+                .iter()
+                .filter(|s| **s != BoundStatus::Verified)
+                .count();
+            if inflated > 0 {
+                // Where the band is not verified, its validated outer enclosure is drawn too.
+                for (side, v) in [("upper", &e.outer_upper), ("lower", &e.outer_lower)] {
+                    th.references.push(crate::report::ReferenceSeries {
+                        label: format!(
+                            "outer enclosure, {side} (not verified at {inflated} of {} samples)",
+                            e.t_s.len()
+                        ),
+                        points: e.t_s.iter().copied().zip(v.iter().copied()).collect(),
+                        style: crate::report::ReferenceStyle::Dashed,
+                    });
+                }
+            }
             figs.push(Figure::new(
                 format!("envelope_{}_{tag}", e.channel),
                 format!(
@@ -177,7 +199,11 @@ pub fn figures(study: &Study, r: &AnalysisResults) -> Vec<Figure> {
             ));
         }
         let widest_rate = r.rates.last().copied().unwrap_or(0.0);
-        let widest: Vec<_> = sp.validation.iter().filter(|v| v.rate == widest_rate).collect();
+        let widest: Vec<_> = sp
+            .validation
+            .iter()
+            .filter(|v| v.rate == widest_rate)
+            .collect();
         if !widest.is_empty() {
             figs.push(Figure::new(
                 format!("validation_{tag}"),
@@ -264,10 +290,7 @@ pub fn flags(r: &AnalysisResults) -> Vec<Flag> {
     let mut f = Vec::new();
     for sp in &r.speeds {
         for w in &sp.fit_warnings {
-            f.push(Flag::warning(format!(
-                "{} rpm: {w}",
-                sp.speed_rpm
-            )));
+            f.push(Flag::warning(format!("{} rpm: {w}", sp.speed_rpm)));
         }
         for e in &sp.excluded_points {
             f.push(Flag::warning(format!("excluded point: {e}")));

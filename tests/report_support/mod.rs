@@ -45,6 +45,9 @@ pub fn bounds_vs_rate() -> BoundsVsRateData {
         lower: rates.iter().map(|r| base - slope * r).collect(),
         nominal: rates.iter().map(|_| base).collect(),
         upper: rates.iter().map(|r| base + 1.2 * slope * r).collect(),
+        outer_lower: rates.iter().map(|r| base - 1.3 * slope * r).collect(),
+        outer_upper: rates.iter().map(|r| base + 1.5 * slope * r).collect(),
+        verified: vec![true, true, false, true, false],
     };
     BoundsVsRateData {
         title: "Natural frequency bounds vs deviation rate".into(),

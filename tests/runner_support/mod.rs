@@ -238,12 +238,37 @@ pub fn assert_all_finite(v: &Value, path: &str) {
 }
 
 /// Planned points of a results.json, repeats within a batch included (what `plan` and `eval` count).
-pub fn planned_total(results: &Value) -> u64 {
+/// Evaluations made for refits and subdivisions (not planned), over every speed.
+pub fn refinement_total(results: &Value) -> u64 {
     results["analyses"]["speeds"]
         .as_array()
         .expect("speeds")
         .iter()
-        .flat_map(|sp| sp["evaluations"].as_array().expect("evaluations"))
-        .map(|b| b["points"].as_u64().expect("points"))
+        .map(|sp| {
+            sp["refinement_evaluations"]
+                .as_u64()
+                .expect("refinement_evaluations")
+        })
+        .sum()
+}
+
+pub fn planned_total(results: &Value) -> u64 {
+    // Refits and subdivisions of rows that fail validation are not planned: each of their points
+    // is passed once (`refinement_evaluations`).
+    results["analyses"]["speeds"]
+        .as_array()
+        .expect("speeds")
+        .iter()
+        .map(|sp| {
+            let all: u64 = sp["evaluations"]
+                .as_array()
+                .expect("evaluations")
+                .iter()
+                .map(|b| b["points"].as_u64().expect("points"))
+                .sum();
+            all - sp["refinement_evaluations"]
+                .as_u64()
+                .expect("refinement_evaluations")
+        })
         .sum()
 }

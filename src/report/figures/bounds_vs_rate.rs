@@ -199,7 +199,10 @@ pub fn draw_bounds_vs_rate<DB: DrawingBackend>(
                 .map_err(draw_err)?;
             for bound in [&ou, &ol] {
                 chart
-                    .draw_series(LineSeries::new(bound.iter().copied(), c.mix(0.5).stroke_width(1)))
+                    .draw_series(LineSeries::new(
+                        bound.iter().copied(),
+                        c.mix(0.5).stroke_width(1),
+                    ))
                     .map_err(draw_err)?;
             }
             let hatched = |i: usize| b.verified.get(order[i]).is_some_and(|v| !v);
@@ -208,8 +211,16 @@ pub fn draw_bounds_vs_rate<DB: DrawingBackend>(
                 if !hatched(i) {
                     continue;
                 }
-                let x0 = if i > 0 { 0.5 * (ou[i - 1].0 + ou[i].0) } else { ou[i].0 };
-                let x1 = if i + 1 < ou.len() { 0.5 * (ou[i].0 + ou[i + 1].0) } else { ou[i].0 };
+                let x0 = if i > 0 {
+                    0.5 * (ou[i - 1].0 + ou[i].0)
+                } else {
+                    ou[i].0
+                };
+                let x1 = if i + 1 < ou.len() {
+                    0.5 * (ou[i].0 + ou[i + 1].0)
+                } else {
+                    ou[i].0
+                };
                 let lines = 6;
                 let span = (x1 - x0).max(f64::MIN_POSITIVE);
                 let at = |v: &[(f64, f64)], x: f64| -> f64 { interpolate(v, x) };
@@ -223,7 +234,10 @@ pub fn draw_bounds_vs_rate<DB: DrawingBackend>(
                     })
                     .collect();
                 chart
-                    .draw_series(segs.into_iter().map(|pts| PathElement::new(pts, c.mix(0.8).stroke_width(1))))
+                    .draw_series(
+                        segs.into_iter()
+                            .map(|pts| PathElement::new(pts, c.mix(0.8).stroke_width(1))),
+                    )
                     .map_err(draw_err)?;
             }
         }
