@@ -899,9 +899,9 @@ impl EnvelopeInputs<'_> {
             if over > 0 {
                 let worst = error.iter().copied().fold(0.0, f64::max);
                 warnings.push(format!(
-                    "envelope of {} at ±{:.0} %: the validated pointwise error reaches {worst:.3e} {} at {over} of {len} samples, above {:.1} % of the channel's range over the window ({range:.3e} {}); the outer band carries it",
+                    "envelope of {} at ±{} %: the validated pointwise error reaches {worst:.3e} {} at {over} of {len} samples, above {:.1} % of the channel's range over the window ({range:.3e} {}); the outer band carries it",
                     c.spec().name,
-                    self.rate * 100.0,
+                    (self.rate * 100.0 * 1e4).round() / 1e4,
                     c.spec().unit,
                     self.settings.tolerance * 100.0,
                     c.spec().unit
@@ -963,9 +963,9 @@ fn row_warnings(
                 continue;
             }
             out.push(format!(
-                "{} at ±{:.4} %: {}: validated error {:.3e} {} = {:.1} % of the row's width after {} piece(s) (stopped: {:?}); outer bounds [{:.6}, {:.6}] carry an error bound of {:.3e}",
+                "{} at ±{} %: {}: validated error {:.3e} {} = {:.1} % of the row's width after {} piece(s) (stopped: {:?}); outer bounds [{:.6}, {:.6}] carry an error bound of {:.3e}",
                 lay.names[i].0,
-                rate * 100.0,
+                (rate * 100.0 * 1e4).round() / 1e4,
                 e.status.name(),
                 e.max_abs_error,
                 lay.names[i].1,
