@@ -268,20 +268,18 @@ fn bound_table(caption: String, rates: &[f64], series: &[BoundSeries]) -> Table 
                 Cell::from(s.outer_lower[i]),
                 Cell::from(s.outer_upper[i]),
                 Cell::from(status_mark(s.status[i])),
-                Cell::from(s.pieces[i] as f64),
-                Cell::from(s.inclusion_lower[i]),
-                Cell::from(s.inclusion_upper[i]),
+                Cell::from(s.pieces[i]),
             ]);
         }
     }
     Table {
         caption,
-        headers: ["output", "unit", "rate [%]", "lower", "nominal", "upper", "outer lower", "outer upper", "status", "pieces", "inclusion lower (eq 24, wide fit)", "inclusion upper (eq 25, wide fit)"]
+        headers: ["output", "unit", "rate [%]", "lower", "nominal", "upper", "outer lower", "outer upper", "status", "pieces"]
             .map(String::from)
             .to_vec(),
         rows,
         precision: 6,
-        note: Some("lower/upper: the estimate — scan bounds of the fit(s) validated on the row's own box, united with every true-model value observed there; outer: the estimate widened by its validated error bound; status: ✓ verified (validated error ≤ the tolerance of the row's width), ▲ inflated (larger; the outer bounds carry it), ≈ below the model's numerical resolution, ? unverified; pieces: sub-boxes of the estimate; inclusion: eqs 24–25 of the wide fit re-expanded on the sub-box (contains that polynomial's range).".into()),
+        note: Some("lower/upper: the estimate — scan bounds of the fit(s) validated on the row's own box, united with every true-model value observed there; outer: the estimate widened by its validated error bound; status: ✓ verified (validated error ≤ the tolerance of the row's width), ▲ inflated (larger; the outer bounds carry it), ≈ below the model's numerical resolution, ? unverified; pieces: sub-boxes of the estimate. The inclusion bounds of eqs 24–25 are in results.json.".into()),
     }
 }
 
@@ -356,8 +354,8 @@ pub fn bundle(
                             Cell::from(v.true_upper),
                             Cell::from(v.max_abs_error),
                             Cell::from(v.error_fraction_of_width * 100.0),
-                            Cell::from(v.points as f64),
-                            Cell::from(v.pieces as f64),
+                            Cell::from(v.points),
+                            Cell::from(v.pieces),
                             Cell::from(status_mark(v.status)),
                         ]
                     })
@@ -732,9 +730,14 @@ pub fn method_sections(study: &Study) -> Vec<Section> {
             heading: "Interval method".into(),
             paragraphs: vec![
                 format!("Surrogate: {} (docs/interval-method.md).", surrogate_text(study)),
-                "Chebyshev interval method (Wu et al. 2013; paper eqs 16–25): a Chebyshev polynomial surrogate of every output is fitted over the widest box; the bounds of each narrower box are the scan bounds of the same polynomial on that centred sub-box (a dense grid plus projected-Newton polishing). The inclusion bound of eqs 24–25 is listed beside them: it always contains the polynomial's range but overestimates it.".into(),
-                "Envelopes of time histories are pointwise bounds at each sample time of the steady window, fitted with the same design.".into(),
-                "Validation: at the widest rate the true model is evaluated by brute force and its range compared with the surrogate bound; outputs whose error exceeds the threshold are flagged at the top of this page.".into(),
+                "Chebyshev interval method (Wu et al. 2013; paper eqs 16–25): a Chebyshev polynomial surrogate of every output is fitted over the widest box, and its bounds over a narrower box are its scan bounds there (a dense grid plus projected-Newton polishing).".into(),
+                if study.validation {
+                    format!("Every row (an output at a deviation rate) gets its own evidence (docs/interval-method.md §10): the true model at points inside that row's box (a grid of {} points in 1-D, or corners and face centres; the nominal; the fit's arg-extremes). The wide fit is kept where its largest error there is within {} % of the row's width; otherwise the row is refitted on its own box, then split in halves (at most {} pieces, {} refinement evaluations per speed). The estimate unites the pieces' scan bounds with every observed true value; the outer bounds widen it by twice the validated error (never less than the fit's leave-one-out estimate or the numerical resolution, measured at the nominal with 100× tighter integrator tolerances). Status: ✓ verified, ▲ inflated (the outer bounds carry a larger error), ≈ below the numerical resolution, ? unverified.", study.brute_force_points, study.warn_relative_error * 100.0, study.max_pieces, study.refinement_budget)
+                } else {
+                    "Validation is off ([surrogate] validation = false): every row is ? unverified and its bounds are the wide fit's scan bounds, with the fit's own leave-one-out error estimate as the only evidence.".to_string()
+                },
+                "Envelopes of time histories are pointwise bounds at each sample time of the steady window at the widest rate, fitted with the same design; their pointwise error is measured at the widest row's validation points, and the outer enclosure is drawn where it exceeds the tolerance of the channel's range.".into(),
+                "The inclusion bound of eqs 24–25 (results.json, inclusion_lower/upper) always contains the wide polynomial's range over a sub-box but overestimates it; it says nothing about the model's error.".into(),
             ],
         },
         Section {
