@@ -285,10 +285,7 @@ fn a_huge_job_needs_yes_and_computes_nothing_without_it() {
     // The nominal, 8^6 collocation nodes (order + 2 per parameter), the row's 2^6 corners and
     // centre, 50 random validation points and the nominal at tight tolerances (the resolution).
     let n = 1 + 8usize.pow(6) + 2usize.pow(6) + 1 + 50 + 1;
-    assert!(
-        err.contains(&format!("{n} true-model evaluations")),
-        "{err}"
-    );
+    assert!(err.contains(&format!("{n} planned")), "{err}");
     let (code, _, err) = geartol(&dir, &["run", "huge.toml", "--quiet"]);
     assert_eq!(code, 2, "{err}");
     assert!(

@@ -56,7 +56,7 @@ pub fn check(path: &Path) -> Result<(), CliError> {
     refuse_foreign_output(&s)?;
     let size = JobSize::of(&s).map_err(CliError::bad_input)?;
     eprintln!(
-        "{}: ok — study '{}', {} uncertain parameter(s), {} toleranced parameter(s), {} speed(s), report folder {}; at most {} true-model evaluations ({} planned, at most {} for verification)",
+        "{}: ok — study '{}', {} uncertain parameter(s), {} toleranced parameter(s), {} speed(s), report folder {}; at most {} true-model evaluations ({} planned, at most {} for verification, at most {} to refine rows that fail validation)",
         path.display(),
         s.name,
         s.uncertain.len(),
@@ -65,7 +65,8 @@ pub fn check(path: &Path) -> Result<(), CliError> {
         s.output_dir.display(),
         size.total(),
         size.planned(),
-        size.verification_max()
+        size.verification_max(),
+        size.refinement_max()
     );
     Ok(())
 }
