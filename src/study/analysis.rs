@@ -737,10 +737,14 @@ fn design_rule(
     study: &Study,
     bx: &ParamBox,
 ) -> Result<(Basis, Design, FitSettings), crate::interval::IntervalError> {
+    // The plan made the same design on the widest box, so only the interval engine can refuse it.
     let (basis, design, method) = surrogate_design(study, bx).map_err(|e| match e {
         AnalysisError::Interval(e) => e,
-        // The plan made the same design on the widest box: the rule cannot fail differently here.
-        other => unreachable!("design rule: {other}"),
+        _ => crate::interval::IntervalError::InvalidSetting {
+            name: "fit",
+            value: 0.0,
+            reason: COLLOCATION_NEEDS_TENSOR,
+        },
     })?;
     Ok((
         basis,
