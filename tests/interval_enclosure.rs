@@ -259,3 +259,19 @@ fn a_failing_model_point_is_an_error_naming_the_model() {
         other => panic!("expected the model's error, got {other:?}"),
     }
 }
+
+#[test]
+fn structured_point_count_matches_the_points() {
+    use geartol::interval::enclosure::{structured_point_count, structured_points};
+    for m in 0..=8 {
+        for grid in [2, 9, 17] {
+            let lo = vec![0.0; m];
+            let hi = vec![1.0; m];
+            assert_eq!(
+                structured_points(&lo, &hi, grid).len() as u128,
+                structured_point_count(m, grid),
+                "m = {m}, grid = {grid}"
+            );
+        }
+    }
+}

@@ -244,6 +244,18 @@ pub fn structured_points(lo: &[f64], hi: &[f64], grid_points: usize) -> Vec<Vec<
     }
 }
 
+/// How many points [`structured_points`] gives for `m` parameters, without making them (so a
+/// hostile parameter count cannot allocate).
+pub fn structured_point_count(m: usize, grid_points: usize) -> u128 {
+    match m {
+        0 => 0,
+        1 => grid_points.max(2) as u128,
+        2 | 3 => 3u128.pow(m as u32),
+        4..=6 => (1u128 << m) + 1,
+        _ => 2 * m as u128 + 1,
+    }
+}
+
 /// A piece of a row: its box, its fit, and the design points the fit was made from (not
 /// evidence for it).
 struct Piece {

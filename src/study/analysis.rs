@@ -25,7 +25,9 @@ use super::evaluate::{
 };
 use super::schema::{BasisKind as StudyBasis, FitKind, OnFailure};
 use super::validate::Study;
-use crate::interval::enclosure::{structured_points, Batch, EncloseError, RowPoint};
+use crate::interval::enclosure::{
+    structured_point_count, structured_points, Batch, EncloseError, RowPoint,
+};
 use crate::interval::{
     fit, Basis, BasisKind, BoundStatus, Design, Encloser, EnclosureSettings, FitMethod,
     FitSettings, OutputEnclosure, ParamBox, ScanSettings, Surrogate,
@@ -233,18 +235,6 @@ fn output_vector(study: &Study, rec: &PointRecord, point: &str) -> Result<Vec<f6
     Ok(v)
 }
 
-/// How many structured validation points one row box has for `m` parameters
-/// ([`structured_points`]).
-fn structured_point_count(study: &Study, m: usize) -> u128 {
-    match m {
-        0 => 0,
-        1 => study.brute_force_points as u128,
-        2 | 3 => 3u128.pow(m as u32),
-        4..=6 => (1u128 << m) + 1,
-        _ => 2 * m as u128 + 1,
-    }
-}
-
 /// How many fixed validation points [`plan`] makes per speed for `m` parameters: every row's
 /// structured points, the random points at the widest box (m ≥ 2), and the nominal at tight
 /// tolerances (the numerical resolution).
@@ -258,7 +248,7 @@ pub fn validation_point_count(study: &Study, m: usize) -> u128 {
     } else {
         0
     };
-    rows.saturating_mul(structured_point_count(study, m))
+    rows.saturating_mul(structured_point_count(m, study.brute_force_points as usize))
         .saturating_add(random)
         .saturating_add(1)
 }
