@@ -232,6 +232,34 @@ fn catalogue_study_picks_a_clearance_group_and_verifies_it() {
         "{:?} vs grid {best}",
         alloc.total_cost
     );
+    // Every group judged on the true model at its easiest design (docs/allocation-method.md §5.2).
+    let alt = &o.alternatives;
+    assert_eq!(
+        alt.iter().map(|g| g.grade.as_str()).collect::<Vec<_>>(),
+        ["C2", "CN", "C3", "C4"]
+    );
+    let chosen: Vec<_> = alt.iter().filter(|g| g.chosen).collect();
+    assert_eq!(chosen.len(), 1);
+    assert_eq!(chosen[0].grade, grade);
+    assert!(chosen[0].feasible, "the chosen group must be feasible");
+    for g in alt {
+        // A ruled-out group names a limit, and its true worst value is on the wrong side of it.
+        assert_eq!(g.feasible, g.ruling_limit.is_none(), "{g:?}");
+        if let (Some(name), Some(worst)) = (&g.ruling_limit, g.ruling_true_worst) {
+            let c = a.constraints.iter().find(|c| c.name == *name).unwrap();
+            let violated = match c.bound {
+                geartol::allocate::BoundSide::Upper => worst > c.limit,
+                geartol::allocate::BoundSide::Lower => worst < c.limit,
+            };
+            assert!(violated, "{g:?} against {c:?}");
+        }
+    }
+    // The tightest group leaves the least backlash, the loosest the most centre-distance growth.
+    assert_eq!(alt[0].ruling_limit.as_deref(), Some("min_backlash"));
+    assert_eq!(
+        alt[3].ruling_limit.as_deref(),
+        Some("centre_distance_growth")
+    );
 }
 
 #[test]

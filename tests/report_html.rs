@@ -20,6 +20,11 @@ fn sample_report() -> Report {
     Report {
         title: "Study <script>alert(1)</script> & co".into(),
         subtitle: Some("studies/demo.toml".into()),
+        generated_at: Some("2026-12-16 (UTC)".into()),
+        summary: Some(geartol::report::Summary {
+            paragraphs: vec!["Total cost 1 < 2 & done".into()],
+            tables: vec![],
+        }),
         flags: vec![
             Flag::warning("Fit poor for output <RMS TE> (R² = 0.91)"),
             Flag {
@@ -147,7 +152,8 @@ fn tables_flags_and_comparison() {
     assert!(html.contains("<td class=\"num\">1610</td>"));
     assert!(html.contains("1.500×10<sup>−7</sup>"));
     assert!(html.contains("<td class=\"num\">25</td>"));
-    assert!(html.contains("<td class=\"num\">3.00</td>"));
+    // Table cells drop trailing zeros (3.00 → 3); the comparison keeps its stated digits.
+    assert!(html.contains("<td class=\"num\">3</td>"));
     assert!(html.contains("Sobol n=64"));
     // Flags box with both severities, error styling.
     assert!(html.contains("class=\"flags has-error\""));
@@ -157,6 +163,8 @@ fn tables_flags_and_comparison() {
     assert!(html.contains("<td class=\"num\">—</td>"));
     // Sections in order.
     let pos = |s: &str| html.find(s).unwrap_or_else(|| panic!("{s} missing"));
+    assert!(pos("id=\"summary\"") < pos("id=\"flags\""));
+    assert!(html.contains("Total cost 1 &lt; 2 &amp; done"));
     assert!(pos("id=\"flags\"") < pos("id=\"inputs\""));
     assert!(pos("id=\"inputs\"") < pos("id=\"method\""));
     assert!(pos("id=\"method\"") < pos("id=\"results\""));

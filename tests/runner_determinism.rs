@@ -1,6 +1,7 @@
 //! Determinism: the same study run with `RAYON_NUM_THREADS=1` and `=2`, in separate processes with
 //! separate caches, writes byte-identical results.json files (evaluation statistics included) and an
-//! identical report folder (report.html included).
+//! identical report folder (report.html included; its "Generated" date is pinned with
+//! `SOURCE_DATE_EPOCH`, as for any reproducible build — the date is the only run-dependent text).
 
 mod runner_support;
 use runner_support::*;
@@ -45,7 +46,10 @@ fn one_and_two_threads_give_byte_identical_reports() {
             geartol_env(
                 &dir,
                 &["run", "study.toml", "--quiet", "--cache-dir", "cache"],
-                &[("RAYON_NUM_THREADS", threads)],
+                &[
+                    ("RAYON_NUM_THREADS", threads),
+                    ("SOURCE_DATE_EPOCH", "1781222400"),
+                ],
             ),
             &format!("run with {threads} thread(s)"),
         );

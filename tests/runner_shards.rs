@@ -71,14 +71,20 @@ fn shards_in_separate_processes_assemble_to_the_single_run() {
     );
     let plan: serde_json::Value = serde_json::from_str(&plan.stdout).expect("plan JSON");
     let evals = plan["evaluations"].as_array().unwrap();
-    // The plan lists every planned point, repeats included (the run answers a repeat by its first copy).
-    let planned = planned_total(&single);
-    assert_eq!(
-        evals.len() as u64,
-        planned,
-        "plan and run disagree on the count"
+    // The plan lists every distinct planned point once: the run asks for more (a repeat is answered
+    // by its first copy), and computes the plan's points and its refinements.
+    let planned = evals.len() as u64;
+    let hashes: std::collections::BTreeSet<&str> =
+        evals.iter().map(|e| e["hash"].as_str().unwrap()).collect();
+    assert_eq!(hashes.len() as u64, planned, "the plan lists a point twice");
+    // At most the run's points (distinct within each batch), at least what it computed outside
+    // the refinements (every such point is a plan point).
+    let [_, _, computed_single, ..] = stats_total(&single);
+    assert!(planned <= total, "{planned} > {total}");
+    assert!(
+        planned >= computed_single - refinement_total(&single),
+        "{planned} < {computed_single} − refinements"
     );
-    assert!(planned >= total);
     assert_eq!(plan["total"], planned);
     // From here on, counts are of planned evaluations.
     let total = planned;

@@ -192,14 +192,16 @@ fn a_slurm_job_array_fills_the_cache_and_run_assembles_the_single_run_result() {
     }
     shards_seen.sort();
     assert_eq!(shards_seen, (0..TASKS as u64).collect::<Vec<_>>());
-    assert_eq!(evaluated, planned_total(&single));
+    let planned = plan_count(&dir, "study.toml");
+    assert!(planned <= planned_total(&single));
+    assert_eq!(evaluated, planned);
     let r = resubmitted.expect("the array succeeded");
     assert_eq!(
         (r["shard"].as_u64(), r["shards"].as_u64()),
         (Some(2), Some(TASKS as u64)),
         "{r}"
     );
-    let planned = planned_total(&single) as usize;
+    let planned = planned as usize;
     let size2 = (planned / TASKS + usize::from(2 < planned % TASKS)) as u64;
     assert_eq!(
         r["evaluations"], size2,

@@ -164,6 +164,32 @@ impl CostModel {
         }
     }
 
+    /// The model as a formula in the half-width `t` (in `unit`), e.g.
+    /// `C(t) = 30 + 1.2·t^(−1.5)  (t in µm)`; a tabulated curve lists its points.
+    pub fn formula(&self, unit: &str) -> String {
+        let n = |x: f64| crate::report::format_short(x, 6);
+        let body = match self {
+            CostModel::Reciprocal { a, b } => format!("{} + {}/t", n(*a), n(*b)),
+            CostModel::Power { a, b, k } => format!("{} + {}·t^(−{})", n(*a), n(*b), n(*k)),
+            CostModel::Exponential { a, b, offset } => {
+                format!("{} + {}·e^(−{}·t)", n(*offset), n(*a), n(*b))
+            }
+            CostModel::MichaelSiddall { a, k, b } => {
+                format!("{}·t^(−{})·e^(−{}·t)", n(*a), n(*k), n(*b))
+            }
+            CostModel::Tabulated { half_width, cost } => format!(
+                "piecewise linear through (t, C) = {}",
+                half_width
+                    .iter()
+                    .zip(cost)
+                    .map(|(t, c)| format!("({}, {})", n(*t), n(*c)))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        };
+        format!("C(t) = {body}  (t = half-width in {unit})")
+    }
+
     /// Short model name as used in the `model` tag.
     pub fn name(&self) -> &'static str {
         match self {

@@ -61,7 +61,7 @@ pub enum SpecError {
     },
     /// A tabulated cost curve is not convex (its slopes must not decrease).
     #[error(
-        "{field}: not convex at point {index}: slope {slope_before} is followed by {slope_after}"
+        "{field}: not convex at point {index}: slope {slope_before} is followed by {slope_after}; a continuous tolerance needs a convex cost curve — for prices of discrete process steps, give them as a catalogue of grades instead (catalogue = {{ grades = [{{ name, half_width, cost }}, …] }})"
     )]
     NotConvex {
         /// Path of the tabulated curve.

@@ -80,9 +80,16 @@ impl From<geartol::model::statics::StaticsError> for CliError {
     about = "Tolerance allocation for gear–bearing drive systems (Chebyshev interval surrogates of a 6-DOF gear–bearing model)",
     long_about = "Without a command, runs the embedded default allocation study and writes reports/default/."
 )]
+#[command(args_conflicts_with_subcommands = true)]
 pub struct Cli {
     #[command(subcommand)]
     pub command: Option<Command>,
+    /// Cache options of the default study's run (without a command).
+    #[command(flatten)]
+    pub cache: study_cmds::CacheArgs,
+    /// Print a JSON summary of the default study's run on stdout.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Model selection shared by `modes` and `simulate`.
@@ -99,7 +106,11 @@ pub struct ModelArgs {
 #[derive(Subcommand, Debug)]
 pub enum Command {
     /// List the model presets and every parameter key with its unit and range.
-    Presets,
+    Presets {
+        /// Print JSON on stdout.
+        #[arg(long)]
+        json: bool,
+    },
     /// Natural frequencies at the static equilibrium.
     Modes {
         #[command(flatten)]
@@ -112,9 +123,13 @@ pub enum Command {
     Simulate {
         #[command(flatten)]
         model: ModelArgs,
-        /// Pinion speed [rpm].
-        #[arg(long, default_value_t = 1000.0)]
-        rpm: f64,
+        /// Pinion speed [rpm] (default: the study's first speed with --study, else 1000).
+        #[arg(long)]
+        rpm: Option<f64>,
+        /// Take the model (preset and `set` overrides) and the `[simulation]` settings from this
+        /// study file, so one of its points can be reproduced; --set applies on top.
+        #[arg(long, value_name = "FILE", conflicts_with = "preset")]
+        study: Option<std::path::PathBuf>,
         /// Print JSON on stdout.
         #[arg(long)]
         json: bool,
@@ -185,14 +200,15 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
         interrupt::install();
     }
     match cli.command {
-        Some(Command::Presets) => model_cmds::presets(),
+        Some(Command::Presets { json }) => model_cmds::presets(json),
         Some(Command::Modes { model, json }) => model_cmds::modes(&model, json),
         Some(Command::Simulate {
             model,
             rpm,
+            study,
             json,
             csv,
-        }) => model_cmds::simulate(&model, rpm, json, csv.as_deref()),
+        }) => model_cmds::simulate(&model, rpm, study.as_deref(), json, csv.as_deref()),
         Some(Command::Check { file }) => study_cmds::check(&file),
         Some(Command::Run {
             file,
@@ -214,13 +230,6 @@ pub fn run(cli: Cli) -> Result<(), CliError> {
             job,
             json,
         }) => shard_cmds::eval(&file, shard.as_deref(), shards, &cache, &job, json),
-        None => study_cmds::run_default(
-            &study_cmds::CacheArgs {
-                no_cache: false,
-                cache_dir: None,
-                quiet: false,
-            },
-            false,
-        ),
+        None => study_cmds::run_default(&cli.cache, cli.json),
     }
 }

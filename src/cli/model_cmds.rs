@@ -25,12 +25,35 @@ pub fn params_from(args: &ModelArgs) -> Result<ModelParams, CliError> {
     Ok(p)
 }
 
-pub fn presets() -> Result<(), CliError> {
+pub fn presets(json_out: bool) -> Result<(), CliError> {
+    let song = ModelParams::song2025();
+    if json_out {
+        let v = json!({
+            "presets": Preset::ALL.iter().map(|p| json!({"name": p.name(), "description": p.description()})).collect::<Vec<_>>(),
+            "parameters": PARAMETERS.iter().map(|s| json!({
+                "key": s.key,
+                "unit": s.unit,
+                "song2025": (s.get)(&song) / s.scale,
+                "allowed": s.allowed(),
+                "doc": s.doc,
+            })).collect::<Vec<_>>(),
+            "switches": SWITCHES.iter().map(|s| json!({
+                "key": s.key,
+                "song2025": (s.get)(&song).to_string(),
+                "allowed": s.allowed,
+                "doc": s.doc,
+            })).collect::<Vec<_>>(),
+        });
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&v).expect("JSON of strings and numbers")
+        );
+        return Ok(());
+    }
     println!("Presets:");
     for p in Preset::ALL {
         println!("  {:<16} {}", p.name(), p.description());
     }
-    let song = ModelParams::song2025();
     println!("\nParameter keys (value in the key's unit; song2025 value; allowed range):");
     for s in PARAMETERS {
         let v = (s.get)(&song) / s.scale;
@@ -95,7 +118,7 @@ pub fn modes(args: &ModelArgs, json_out: bool) -> Result<(), CliError> {
         );
     } else {
         println!(
-            "Natural frequencies, preset {} (linearised at the static equilibrium)",
+            "Natural frequencies, preset {} (linearised at the static equilibrium; they do not depend on the speed: the load is the mean torque)",
             args.preset
         );
         for (i, f) in modes.natural_frequencies_hz.iter().enumerate() {
@@ -109,15 +132,38 @@ pub fn modes(args: &ModelArgs, json_out: bool) -> Result<(), CliError> {
     Ok(())
 }
 
+/// The model, settings and speed of `simulate`: a preset with `--set`, or a study's model and
+/// `[simulation]` settings with `--set` on top.
+fn simulation_setup(
+    args: &ModelArgs,
+    rpm: Option<f64>,
+    study: Option<&Path>,
+) -> Result<(ModelParams, SimSettings, f64, String), CliError> {
+    let Some(path) = study else {
+        return Ok((
+            params_from(args)?,
+            SimSettings::default(),
+            rpm.unwrap_or(1000.0),
+            args.preset.clone(),
+        ));
+    };
+    let s = super::study_cmds::load(path)?;
+    let mut p = s.params.clone();
+    p.apply_assignments(&args.sets)?;
+    p.validate()?;
+    let label = format!("{} (study {})", s.preset, path.display());
+    Ok((p, s.settings.clone(), rpm.unwrap_or(s.speeds_rpm[0]), label))
+}
+
 pub fn simulate(
     args: &ModelArgs,
-    rpm: f64,
+    rpm: Option<f64>,
+    study: Option<&Path>,
     json_out: bool,
     csv: Option<&Path>,
 ) -> Result<(), CliError> {
-    let p = params_from(args)?;
+    let (p, settings, rpm, preset) = simulation_setup(args, rpm, study)?;
     let model = GearBearing::new(&p, rpm)?;
-    let settings = SimSettings::default();
     let r = run_simulation(&model, &settings).map_err(|e| named(e, args, rpm))?;
     if let Some(path) = csv {
         std::fs::write(path, r.series.to_csv()).map_err(|e| {
@@ -127,7 +173,7 @@ pub fn simulate(
     }
     if json_out {
         let v = json!({
-            "preset": args.preset,
+            "preset": preset,
             "sets": args.sets,
             "speed_rpm": rpm,
             "metrics": r.metrics,
@@ -143,7 +189,7 @@ pub fn simulate(
     } else {
         println!(
             "Steady response, preset {} at {rpm} rpm (window {:.4}–{:.4} s, {} samples)",
-            args.preset,
+            preset,
             r.window_s.0,
             r.window_s.1,
             r.series.len()

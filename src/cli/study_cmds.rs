@@ -20,7 +20,8 @@ pub struct CacheArgs {
     /// Cache folder (default: $GEARTOL_CACHE_DIR, else .geartol-cache).
     #[arg(long, value_name = "DIR")]
     pub cache_dir: Option<PathBuf>,
-    /// No progress bars or notes (a long job's estimate is still printed).
+    /// No progress bars, notes or result table (a long job's estimate and errors are still printed;
+    /// the results are in the report folder, and on stdout with --json).
     #[arg(long)]
     pub quiet: bool,
 }
@@ -297,7 +298,7 @@ fn run_loaded(
             "total_cost": summary.allocation.as_ref().and_then(|o| o.verified.allocation.total_cost),
         });
         println!("{}", serde_json::to_string_pretty(&v).expect("JSON"));
-    } else {
+    } else if !cache_args.quiet {
         if let Some(o) = &summary.allocation {
             print_allocation(o);
         }

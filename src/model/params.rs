@@ -425,17 +425,15 @@ pub struct ParamSpec {
 impl ParamSpec {
     pub fn find(key: &str) -> Result<&'static ParamSpec, ParamError> {
         PARAMETERS.iter().find(|p| p.key == key).ok_or_else(|| {
-            let hint = PARAMETERS
-                .iter()
-                .map(|p| p.key)
-                .chain(SWITCHES.iter().map(|s| s.key))
-                .map(|k| (edit_distance(k, key), k))
-                .min()
-                // Suggest only a key within a third of its length of edits (a typo), never an
-                // unrelated one; the list of keys is in `geartol presets`.
-                .filter(|&(d, k)| d > 0 && d <= (k.chars().count() / 3).max(2))
-                .map(|(_, k)| format!(" (did you mean '{k}'?)"))
-                .unwrap_or_else(|| " (see `geartol presets` for every key)".to_string());
+            let hint = did_you_mean(
+                key,
+                PARAMETERS
+                    .iter()
+                    .map(|p| p.key)
+                    .chain(SWITCHES.iter().map(|s| s.key)),
+            )
+            .map(|k| format!(" (did you mean '{k}'?)"))
+            .unwrap_or_else(|| " (see `geartol presets` for every key)".to_string());
             ParamError::UnknownKey {
                 key: key.to_string(),
                 hint,
@@ -474,6 +472,20 @@ impl ParamSpec {
             short_number(self.max)
         )
     }
+}
+
+/// The candidate closest to a misspelled `word`, if it is a typo of it: within a third of its
+/// length of edits (at least 2), never an unrelated word.
+pub fn did_you_mean<'a>(
+    word: &str,
+    candidates: impl IntoIterator<Item = &'a str>,
+) -> Option<&'a str> {
+    candidates
+        .into_iter()
+        .map(|k| (edit_distance(k, word), k))
+        .min()
+        .filter(|&(d, k)| d > 0 && d <= (k.chars().count() / 3).max(2))
+        .map(|(_, k)| k)
 }
 
 /// Levenshtein distance, for "did you mean" hints.

@@ -89,7 +89,7 @@ impl Cell {
     fn to_html(&self, sig: usize) -> String {
         match self {
             Cell::Integer(i) => i.to_string(),
-            Cell::Number(x) => number_html(*x, sig),
+            Cell::Number(x) => number_html_short(*x, sig),
             Cell::Text(s) => escape(s),
             Cell::Empty => String::new(),
         }
@@ -106,6 +106,15 @@ pub fn number_html(x: f64, sig: usize) -> String {
         }
         _ => s.replace('-', "−"),
     }
+}
+
+/// [`number_html`] without trailing zeros in fixed notation (`1000.00` → `1000`): table cells.
+pub fn number_html_short(x: f64, sig: usize) -> String {
+    let s = number_html(x, sig);
+    if s.contains('×') || !s.contains('.') {
+        return s;
+    }
+    s.trim_end_matches('0').trim_end_matches('.').to_string()
 }
 
 /// Severity of a flag in the warnings box.
@@ -223,6 +232,46 @@ pub struct Comparison {
     pub precision: usize,
 }
 
+/// Today's date (UTC) as `YYYY-MM-DD (UTC)`, or the date of `SOURCE_DATE_EPOCH` (seconds since 1970)
+/// when that is set, for reproducible pages. A date, not a time: two runs of one study on one day
+/// write the same page.
+pub fn generated_at_text() -> String {
+    let secs = std::env::var("SOURCE_DATE_EPOCH")
+        .ok()
+        .and_then(|s| s.trim().parse::<i64>().ok())
+        .unwrap_or_else(|| {
+            std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map_or(0, |d| d.as_secs() as i64)
+        });
+    let (y, m, d) = civil_from_days(secs.div_euclid(86_400));
+    format!("{y:04}-{m:02}-{d:02} (UTC)")
+}
+
+/// Proleptic Gregorian date of a day count since 1970-01-01 (H. Hinnant, "chrono-compatible
+/// low-level date algorithms", `civil_from_days`).
+fn civil_from_days(z: i64) -> (i64, u32, u32) {
+    let z = z + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = (doy - (153 * mp + 2) / 5 + 1) as u32;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 } as u32;
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    (y, m, d)
+}
+
+/// The answer first: paragraphs and tables shown before the flags and the inputs.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct Summary {
+    /// Paragraphs of plain text.
+    pub paragraphs: Vec<String>,
+    /// Tables (call-outs, binding limits, headline bounds).
+    pub tables: Vec<Table>,
+}
+
 /// Everything the HTML page shows.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct Report {
@@ -231,6 +280,12 @@ pub struct Report {
     /// Line under the title (study file, date, version).
     #[serde(default)]
     pub subtitle: Option<String>,
+    /// When the page was generated (shown in the HTML only; the other files stay reproducible).
+    #[serde(default)]
+    pub generated_at: Option<String>,
+    /// The answer first, before the flags.
+    #[serde(default)]
+    pub summary: Option<Summary>,
     /// Flags shown in a box at the top.
     #[serde(default)]
     pub flags: Vec<Flag>,
@@ -283,11 +338,22 @@ figure svg { width: 100%; height: auto; border: 1px solid var(--line); }
 figcaption { font-size: .9rem; color: var(--muted); margin-top: .3rem; }
 .bad-figure { color: #a0101c; }
 footer { margin-top: 2.5rem; color: var(--muted); font-size: .8rem; border-top: 1px solid var(--line); padding-top: .4rem; }
+.table-wrap { overflow-x: auto; max-width: 100%; }
+.summary { border-left: 4px solid var(--accent); padding-left: 1rem; }
+@page { size: A4; margin: 14mm 12mm; }
 @media print {
-  body { max-width: none; margin: 0; font-size: 11pt; }
+  body { max-width: none; margin: 0; padding: 0; font-size: 9.5pt; line-height: 1.3; }
   nav { display: none; }
-  figure, table, .flags { page-break-inside: avoid; break-inside: avoid; }
-  h2 { page-break-after: avoid; break-after: avoid; }
+  h2 { font-size: 13pt; margin: 1rem 0 .4rem; page-break-after: avoid; break-after: avoid; }
+  caption { page-break-after: avoid; break-after: avoid; }
+  table { font-size: 7.5pt; }
+  th, td { padding: .1rem .3rem; }
+  td.num { white-space: normal; }
+  .table-wrap { overflow: visible; }
+  tr, figure, .flags { page-break-inside: avoid; break-inside: avoid; }
+  figure { margin: .4rem 0 .8rem; }
+  figure svg { width: auto; max-width: 100%; max-height: 118mm; }
+  figcaption { font-size: 8pt; }
 }
 "#;
 
@@ -364,8 +430,18 @@ pub fn render_html(report: &Report) -> String {
     if let Some(s) = &report.subtitle {
         let _ = writeln!(h, "<p class=\"subtitle\">{}</p>", escape(s));
     }
+    if let Some(t) = &report.generated_at {
+        let _ = writeln!(
+            h,
+            "<p class=\"subtitle\">Generated <time>{}</time></p>",
+            escape(t)
+        );
+    }
     // Contents.
     let mut nav = Vec::new();
+    if report.summary.is_some() {
+        nav.push(("summary", "Summary"));
+    }
     if !report.flags.is_empty() {
         nav.push(("flags", "Flags"));
     }
@@ -392,6 +468,17 @@ pub fn render_html(report: &Report) -> String {
         h.push_str("</nav>\n");
     }
     h.push_str("</header>\n<main>\n");
+
+    if let Some(sm) = &report.summary {
+        h.push_str("<section id=\"summary\" class=\"summary\">\n<h2>Summary</h2>\n");
+        for p in &sm.paragraphs {
+            let _ = writeln!(h, "<p>{}</p>", escape(p));
+        }
+        for t in &sm.tables {
+            table_html(&mut h, t);
+        }
+        h.push_str("</section>\n");
+    }
 
     if !report.flags.is_empty() {
         let has_error = report.flags.iter().any(|f| f.severity == Severity::Error);
@@ -505,7 +592,7 @@ pub fn render_html(report: &Report) -> String {
 }
 
 fn table_html(h: &mut String, t: &Table) {
-    h.push_str("<table>\n");
+    h.push_str("<div class=\"table-wrap\"><table>\n");
     if !t.caption.is_empty() {
         let _ = writeln!(h, "<caption>{}</caption>", escape(&t.caption));
     }
@@ -539,7 +626,7 @@ fn table_html(h: &mut String, t: &Table) {
         }
         h.push_str("</tr>\n");
     }
-    h.push_str("</tbody>\n</table>\n");
+    h.push_str("</tbody>\n</table></div>\n");
     if let Some(n) = &t.note {
         let _ = writeln!(h, "<p class=\"note\">{}</p>", escape(n));
     }
@@ -596,9 +683,20 @@ mod tests {
     }
 
     #[test]
+    fn civil_dates() {
+        assert_eq!(civil_from_days(0), (1970, 1, 1));
+        assert_eq!(civil_from_days(11_016), (2000, 2, 29));
+        assert_eq!(civil_from_days(20_803), (2026, 12, 16));
+        assert_eq!(civil_from_days(-1), (1969, 12, 31));
+    }
+
+    #[test]
     fn numbers() {
         assert_eq!(number_html(1.5e-7, 3), "1.50×10<sup>−7</sup>");
         assert_eq!(number_html(-12.345, 3), "−12.3");
+        assert_eq!(number_html_short(1000.0, 6), "1000");
+        assert_eq!(number_html_short(0.15, 4), "0.15");
+        assert_eq!(number_html_short(1.5e-7, 3), "1.50×10<sup>−7</sup>");
     }
 
     #[test]

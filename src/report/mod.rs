@@ -45,7 +45,7 @@ pub mod output;
 pub mod render;
 pub mod style;
 
-pub use csv::{envelope_csv, table_csv, time_history_csv};
+pub use csv::{envelope_csv, table_csv, time_history_csv, unit_token};
 pub use error::ReportError;
 pub use figures::{
     draw_allocation, draw_bounds_vs_rate, draw_figure, draw_pareto, draw_range_comparison,
@@ -56,12 +56,12 @@ pub use figures::{
 };
 pub use fonts::ensure_fonts;
 pub use html::{
-    render_html, Cell, Comparison, ComparisonRow, FigureEmbed, Flag, KeyValueTable, Report,
-    Section, Severity, Table,
+    generated_at_text, render_html, Cell, Comparison, ComparisonRow, FigureEmbed, Flag,
+    KeyValueTable, Report, Section, Severity, Summary, Table,
 };
-pub use numfmt::format_sig;
+pub use numfmt::{format_short, format_sig};
 pub use output::{
-    check_output_target, write_folder_atomically, write_report_folder, CsvFile, ReportBundle,
-    ResultsJson, WrittenReport, REPORT_MANIFEST, STALE_SIBLING_AGE,
+    check_output_target, sha256_hex, write_folder_atomically, write_report_folder, CsvFile,
+    ReportBundle, ResultsJson, WrittenReport, REPORT_MANIFEST, STALE_SIBLING_AGE,
 };
 pub use render::{render, render_png, render_svg, RenderedFigure};

@@ -32,6 +32,16 @@ pub fn format_sig(x: f64, sig: usize) -> String {
     }
 }
 
+/// [`format_sig`] without trailing zeros after the decimal point (`1000.00` → `1000`,
+/// `0.1500` → `0.15`); scientific notation keeps its mantissa as is.
+pub fn format_short(x: f64, sig: usize) -> String {
+    let s = format_sig(x, sig);
+    if s.contains('e') || !s.contains('.') {
+        return s;
+    }
+    s.trim_end_matches('0').trim_end_matches('.').to_string()
+}
+
 /// Format an axis tick value given the span of the axis: enough decimals to tell ticks apart,
 /// no floating-point noise (`0.30000000000000004` → `0.3`).
 pub fn format_tick(v: f64, span: f64) -> String {

@@ -107,8 +107,8 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Mutex;
 use std::time::{Duration, SystemTime};
 
-pub use manifest::REPORT_MANIFEST;
 use manifest::{entry_for, inspect, remove_named, remove_ours, write_manifest, Expect, Manifest};
+pub use manifest::{sha256_hex, REPORT_MANIFEST};
 
 use super::error::ReportError;
 use super::figures::Figure;
@@ -417,6 +417,7 @@ fn remove_leftovers(target: &Path, now: SystemTime) -> Vec<PathBuf> {
 pub fn check_output_target(target: &Path) -> Result<(), ReportError> {
     let target = &normalised(target);
     target_name(target)?;
+    check_creatable(&parent_of(target))?;
     match fs::symlink_metadata(target) {
         Err(e) if e.kind() == ErrorKind::NotFound || e.kind() == ErrorKind::NotADirectory => {
             return Ok(())
@@ -430,6 +431,39 @@ pub fn check_output_target(target: &Path) -> Result<(), ReportError> {
             path: target.to_path_buf(),
             reason,
         })
+}
+
+/// The report is built in a sibling of the target, so its parent folder must exist or be creatable:
+/// the nearest existing ancestor must be a folder this process may create entries in.
+fn check_creatable(parent: &Path) -> Result<(), ReportError> {
+    let mut dir = parent;
+    loop {
+        match fs::metadata(dir) {
+            Ok(m) if m.is_dir() => {
+                return if sys::may_create_in(dir) {
+                    Ok(())
+                } else {
+                    Err(ReportError::io(
+                        "creating the report folder in",
+                        dir,
+                        std::io::Error::from(ErrorKind::PermissionDenied),
+                    ))
+                };
+            }
+            Ok(_) => {
+                return Err(ReportError::io(
+                    "creating the report folder under",
+                    dir,
+                    std::io::Error::other("a file is in the way (not a folder)"),
+                ))
+            }
+            Err(_) => match dir.parent() {
+                Some(p) if !p.as_os_str().is_empty() => dir = p,
+                _ if dir != Path::new(".") && dir.is_relative() => dir = Path::new("."),
+                _ => return Ok(()),
+            },
+        }
+    }
 }
 
 fn write_file(dir: &Path, name: &str, bytes: &[u8]) -> Result<(), ReportError> {

@@ -11,9 +11,10 @@ use super::schema::{AllocationSpec, Source, StudyError};
 use crate::allocate::{
     BoundSide, Catalogue, Constraint, CostModel, ParameterSpec, Problem, ProblemSpec,
 };
+use crate::model::params::did_you_mean;
 use crate::model::params::ParamSpec;
 use crate::model::ModelParams;
-use crate::simulate::metrics::metric_spec;
+use crate::simulate::metrics::{metric_spec, METRICS};
 use serde::Serialize;
 
 /// How a toleranced parameter is bought.
@@ -67,6 +68,21 @@ pub struct AllocationStudy {
     pub grid_points: u32,
     #[serde(skip)]
     pub problem: Problem,
+}
+
+/// A cost or catalogue [`SpecError`] as a study error at `span`: the error's own field path is the
+/// key (it starts with `key`), the rest of its text the message, so the path is named once.
+fn spec_error(
+    src: &Source,
+    span: &std::ops::Range<usize>,
+    key: &str,
+    e: crate::allocate::SpecError,
+) -> StudyError {
+    let text = e.to_string();
+    match text.split_once(": ") {
+        Some((field, message)) if field.starts_with(key) => src.error_at(span, field, message),
+        _ => src.error_at(span, key, text),
+    }
 }
 
 /// Whether an output name is a natural frequency, and which (0-based).
@@ -166,7 +182,7 @@ pub fn validate_allocation(
                 }
                 cost.get_ref()
                     .validate(&here("cost"), a, b)
-                    .map_err(|e| src.error_at(&cost.span(), &here("cost"), e))?;
+                    .map_err(|e| spec_error(src, &cost.span(), &here("cost"), e))?;
                 (
                     ToleranceKind::Continuous {
                         t_min: a,
@@ -195,7 +211,7 @@ pub fn validate_allocation(
                 )?;
                 cat.get_ref()
                     .validate(&here("catalogue"))
-                    .map_err(|e| src.error_at(&cat.span(), &here("catalogue"), e))?;
+                    .map_err(|e| spec_error(src, &cat.span(), &here("catalogue"), e))?;
                 let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
                 for g in &cat.get_ref().grades {
                     let (c, h) = g.centre_half_width(nominal);
@@ -278,9 +294,18 @@ pub fn validate_allocation(
             src.error_at(
                 &c.output.span(),
                 &here("output"),
-                format!(
-                    "unknown output '{output}' (a metric name from the README, or f1_hz … f5_hz)"
-                ),
+                match did_you_mean(
+                    output,
+                    METRICS
+                        .iter()
+                        .map(|m| m.name)
+                        .chain(["f1_hz", "f2_hz", "f3_hz", "f4_hz", "f5_hz"]),
+                ) {
+                    Some(k) => format!("unknown output '{output}' (did you mean '{k}'?)"),
+                    None => format!(
+                        "unknown output '{output}' (a metric name from the README, or f1_hz … f5_hz)"
+                    ),
+                },
             )
         })?;
         let bound = match c.bound.get_ref().as_str() {

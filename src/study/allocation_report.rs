@@ -1,11 +1,12 @@
 //! The allocation's part of the report: results.json `"allocation"`, tables, figures and flags.
 
-use super::allocation::AllocationStudy;
+use super::allocation::{mode_index, AllocationStudy, ToleranceKind};
+use super::allocation_review::{ConstraintReview, Review};
 use super::allocation_run::AllocationOutcome;
-use crate::allocate::{BoundSide, Status};
+use crate::allocate::{BoundSide, ParetoFront, Status};
 use crate::report::{
-    AllocationData, BarSeries, Cell, ChosenDesign, Figure, FigureKind, Flag, ParetoData, Table,
-    TornadoBar, TornadoData, ValidationData, ValidationPanel,
+    format_short, table_csv, unit_token, AllocationData, BarSeries, Cell, ChosenDesign, CsvFile,
+    Figure, FigureKind, Flag, ParetoData, Table, TornadoBar, TornadoData, ValidationPanel,
 };
 use serde_json::{json, Value};
 
@@ -26,8 +27,23 @@ pub fn status_word(o: &AllocationOutcome) -> &'static str {
     }
 }
 
+/// Names of the limits that decide the design: the active constraints when a design was found, the
+/// allocator's culprits (most violated first) when the problem is infeasible.
+pub fn binding_names(o: &AllocationOutcome) -> Vec<String> {
+    let a = &o.verified.allocation;
+    match a.status {
+        Status::Optimal => a
+            .constraints
+            .iter()
+            .filter(|c| c.active)
+            .map(|c| c.name.clone())
+            .collect(),
+        _ => a.binding_constraints.clone(),
+    }
+}
+
 /// results.json `"allocation"` (the required keys first).
-pub fn json(alloc: &AllocationStudy, o: &AllocationOutcome) -> Value {
+pub fn json(alloc: &AllocationStudy, o: &AllocationOutcome, r: &Review) -> Value {
     let a = &o.verified.allocation;
     let v = &o.verified.verification;
     let samples_per_round = o.samples.iter().filter(|s| s.round == 1).count();
@@ -36,24 +52,34 @@ pub fn json(alloc: &AllocationStudy, o: &AllocationOutcome) -> Value {
         "total_cost": if feasible(o) { json!(a.total_cost) } else { Value::Null },
         "design_cost": a.design_cost,
         "message": a.message,
-        "binding_constraints": a.binding_constraints,
-        "tolerances": a.tolerances,
-        "constraints": a.constraints.iter().map(|c| {
-            let vc = v.constraints.iter().find(|x| x.name == c.name);
+        "binding_constraints": binding_names(o),
+        "tolerances": a.tolerances.iter().zip(&r.tolerances).map(|(t, tr)| {
+            let mut m = serde_json::to_value(t).unwrap_or(Value::Null);
+            if let (Value::Object(m), Value::Object(extra)) = (&mut m, serde_json::to_value(tr).unwrap_or(Value::Null)) {
+                for (k, x) in extra {
+                    m.entry(k).or_insert(x);
+                }
+            }
+            m
+        }).collect::<Vec<_>>(),
+        "constraints": a.constraints.iter().zip(&r.constraints).map(|(c, cr)| {
             let def = alloc.constraints.iter().find(|d| d.name == c.name);
             json!({
                 "name": c.name,
                 "output": def.map(|d| d.output.clone()),
                 "unit": c.unit,
                 "speed_rpm": c.speed_rpm,
+                "speed_label": cr.speed_label,
                 "bound": c.bound,
-                "limit": vc.map_or(c.limit, |x| x.limit),
-                "surrogate_limit": c.limit,
+                "limit": cr.limit,
+                "surrogate_limit": cr.surrogate_limit,
+                "margin_paid": cr.margin_paid,
                 "surrogate_bound": c.value,
-                "true_worst": vc.map(|x| x.true_value),
-                "true_margin": vc.map(|x| x.true_margin),
+                "true_worst": cr.true_worst,
+                "true_margin": cr.true_margin,
                 "active": c.active,
                 "shadow_price": c.shadow_price,
+                "tightening_cost_per_unit": cr.tightening_cost_per_unit,
                 "reason": def.map(|d| d.reason.clone()),
             })
         }).collect::<Vec<_>>(),
@@ -71,6 +97,7 @@ pub fn json(alloc: &AllocationStudy, o: &AllocationOutcome) -> Value {
         "pareto": o.pareto.as_ref().map_or(json!([]), |p| json!(p.points)),
         "pareto_constraint": alloc.pareto.as_ref().map(|p| p.0.clone()),
         "pareto_monotone_violations": o.pareto.as_ref().map(|p| json!(p.violations)),
+        "pareto_fronts": o.active_fronts.iter().map(|f| json!({"constraint": f.constraint, "points": f.points, "verified": false})).collect::<Vec<_>>(),
         "method_comparison": o.comparison,
         "grid_search": o.grid,
         "tightest_uniform": o.tightest_uniform,
@@ -86,6 +113,8 @@ pub fn json(alloc: &AllocationStudy, o: &AllocationOutcome) -> Value {
         "surrogate_points_per_speed": o.surrogate_points_per_speed,
         "evaluations": o.evaluations.iter().map(|(l, s)| json!({"batch": l, "stats": s})).collect::<Vec<_>>(),
         "fit_warnings": o.fit_warnings,
+        "variance_shares": o.variance_shares,
+        "alternatives": o.alternatives,
     })
 }
 
@@ -118,79 +147,229 @@ pub fn flags(o: &AllocationOutcome) -> Vec<Flag> {
     f
 }
 
-/// Tables: allocation, constraints, verification rounds, method comparison.
-pub fn tables(o: &AllocationOutcome) -> Vec<Table> {
+fn bound_word(b: BoundSide) -> &'static str {
+    match b {
+        BoundSide::Upper => "upper ≤",
+        BoundSide::Lower => "lower ≥",
+    }
+}
+
+/// The tolerance table (also written as `allocation_tolerances.csv`).
+pub fn tolerance_table(o: &AllocationOutcome, r: &Review) -> Table {
     let a = &o.verified.allocation;
-    let v = &o.verified.verification;
-    let mut t = vec![Table {
+    Table {
         caption: format!(
             "Tolerance allocation — status {}, total cost {}",
             status_word(o),
-            a.total_cost.map_or("—".into(), |c| format!("{c:.4}"))
+            a.total_cost.map_or("—".into(), |c| format_short(c, 7))
         ),
         headers: [
             "parameter",
-            "nominal",
-            "± half-width",
+            "call-out",
+            "nominal [unit]",
+            "± half-width [unit]",
             "unit",
             "grade",
-            "cost",
-            "share of cost [%]",
-            "t_min",
-            "t_max",
+            "cost [cost units]",
+            "variable cost [cost units]",
+            "share of variable cost [%]",
+            "marginal cost −dC/dt [cost units per unit]",
+            "t_min [unit]",
+            "t_max [unit]",
+            "cost model",
         ]
         .map(String::from)
         .to_vec(),
         rows: a
             .tolerances
             .iter()
-            .map(|x| {
+            .zip(&r.tolerances)
+            .map(|(x, tr)| {
                 vec![
                     Cell::from(x.parameter.clone()),
+                    Cell::from(tr.callout.clone()),
                     Cell::from(x.nominal),
                     Cell::from(x.half_width),
                     Cell::from(x.unit.clone()),
                     Cell::from(x.grade.clone()),
                     Cell::from(x.cost),
-                    Cell::from(x.cost_share * 100.0),
+                    Cell::from(tr.variable_cost),
+                    Cell::from(tr.variable_cost_share * 100.0),
+                    Cell::from(tr.marginal_cost_per_unit),
                     Cell::from(x.t_min),
                     Cell::from(x.t_max),
+                    Cell::from(tr.cost_formula.clone()),
                 ]
             })
             .collect(),
         precision: 5,
         note: Some(
-            "Costs are the study's cost models (illustrative unless replaced by shop data).".into(),
+            "Variable cost: the cost above the loosest choice (t_max, or the cheapest grade); the fixed part of a cost model is paid whatever the tolerance, so the shares of the variable cost say what drives the cost. Marginal cost: what loosening the tolerance by one unit of its parameter saves. Costs are the study's cost models (illustrative unless replaced by shop data).".into(),
         ),
-    }];
-    t.push(Table {
+    }
+}
+
+/// The constraint table (also written as `allocation_constraints.csv`).
+pub fn constraint_table(r: &Review) -> Table {
+    Table {
         caption: "Constraints: interval bound over the allocated box against its limit".into(),
-        headers: ["constraint", "speed [rpm]", "bound", "limit", "surrogate bound", "true worst (verification)", "true margin", "active", "shadow price [cost per unit of limit]"].map(String::from).to_vec(),
-        rows: a
+        headers: [
+            "constraint",
+            "evaluated at",
+            "bound",
+            "limit [unit]",
+            "unit",
+            "surrogate limit after verification [unit]",
+            "margin paid [unit]",
+            "surrogate bound [unit]",
+            "true worst (verification) [unit]",
+            "true margin [unit]",
+            "active",
+            "tightening cost [cost units per unit]",
+        ]
+        .map(String::from)
+        .to_vec(),
+        rows: r
             .constraints
             .iter()
             .map(|c| {
-                let vc = v.constraints.iter().find(|x| x.name == c.name);
                 vec![
                     Cell::from(c.name.clone()),
-                    Cell::from(c.speed_rpm),
-                    Cell::from(match c.bound {
-                        BoundSide::Upper => "upper ≤",
-                        BoundSide::Lower => "lower ≥",
-                    }),
-                    Cell::from(vc.map_or(c.limit, |x| x.limit)),
-                    Cell::from(c.value),
-                    Cell::from(vc.map(|x| x.true_value)),
-                    Cell::from(vc.map(|x| x.true_margin)),
+                    Cell::from(c.speed_label.clone()),
+                    Cell::from(bound_word(c.bound)),
+                    Cell::from(c.limit),
+                    Cell::from(c.unit.clone()),
+                    Cell::from(c.surrogate_limit),
+                    Cell::from(c.margin_paid),
+                    Cell::from(c.surrogate_bound),
+                    Cell::from(c.true_worst),
+                    Cell::from(c.true_margin),
                     Cell::from(if c.active { "yes" } else { "no" }),
-                    // An inactive constraint's dual is zero up to the solver's tolerance.
-                    Cell::from(if c.active { c.shadow_price } else { Some(0.0) }),
+                    Cell::from(c.tightening_cost_per_unit),
+                ]
+            })
+            .collect(),
+        precision: 7,
+        note: Some("Tightening cost: the increase of the total cost when the limit is made stricter by one unit of its output (lowered for an upper limit, raised for a lower one), from the duals of the final convex subproblem; 0 for a limit that does not bind. Surrogate limit: the limit the surrogate problem was solved with; verification tightens it by the surrogate's observed error where the true model needs it (the margin paid). True margin ≥ 0: the limit holds at every verification sample.".into()),
+    }
+}
+
+/// Every catalogue grade on the true model.
+fn alternatives_table(o: &AllocationOutcome) -> Option<Table> {
+    if o.alternatives.is_empty() {
+        return None;
+    }
+    Some(Table {
+        caption: "Catalogue grades on the true model: can a design with this grade meet every limit?".into(),
+        headers: ["parameter", "grade", "price [cost units]", "chosen", "feasible (true model)", "ruled out by", "its true worst there", "samples per speed"].map(String::from).to_vec(),
+        rows: o
+            .alternatives
+            .iter()
+            .map(|g| {
+                vec![
+                    Cell::from(g.parameter.clone()),
+                    Cell::from(g.grade.clone()),
+                    Cell::from(g.cost),
+                    Cell::from(if g.chosen { "yes" } else { "" }),
+                    Cell::from(if g.feasible { "yes" } else { "no" }),
+                    Cell::from(g.ruling_limit.clone().unwrap_or_default()),
+                    Cell::from(g.ruling_true_worst),
+                    Cell::from(g.samples),
                 ]
             })
             .collect(),
         precision: 6,
-        note: Some("Shadow price: d(total cost)/d(limit) from the duals of the final convex subproblem (negative for an upper limit: loosening it saves cost).".into()),
-    });
+        note: Some("Each grade is judged at its easiest design: every continuous tolerance at t_min (other catalogues at their allocated grade); every admissible box with the grade contains that box, so a limit violated there rules the grade out. Sampled at the box's vertices and Sobol points, like the verification.".into()),
+    })
+}
+
+/// What tightening each tolerance alone to its tightest choice costs and buys on each constraint.
+fn tightening_table(alloc: &AllocationStudy, o: &AllocationOutcome, r: &Review) -> Option<Table> {
+    if o.sensitivity.is_empty() {
+        return None;
+    }
+    let mut headers = vec!["tolerance".to_string(), "tightest choice".into()];
+    for c in &r.constraints {
+        headers.push(format!("{} change of the bound [{}]", c.name, c.unit));
+    }
+    let rows = alloc
+        .tolerances
+        .iter()
+        .map(|p| {
+            let tightest = match &p.kind {
+                ToleranceKind::Continuous { t_min, .. } => {
+                    format!("± {} {}", format_short(*t_min, 4), p.unit)
+                }
+                ToleranceKind::Catalogue(c) => c
+                    .grades
+                    .iter()
+                    .min_by(|a, b| {
+                        a.centre_half_width(p.nominal)
+                            .1
+                            .total_cmp(&b.centre_half_width(p.nominal).1)
+                    })
+                    .map_or("—".into(), |g| format!("grade {}", g.name)),
+            };
+            let mut row = vec![Cell::from(p.key.clone()), Cell::from(tightest)];
+            for c in &r.constraints {
+                row.push(Cell::from(
+                    o.sensitivity
+                        .iter()
+                        .find(|s| s.parameter == p.key && s.constraint == c.name)
+                        .map(|s| s.at_tightest - s.at_optimum),
+                ));
+            }
+            row
+        })
+        .collect();
+    Some(Table {
+        caption: "What tightening one tolerance buys: change of each constraint's surrogate bound when that tolerance alone goes to its tightest choice, the others at the allocation".into(),
+        headers,
+        rows,
+        precision: 4,
+        note: Some("Negative for an upper limit and positive for a lower limit means more margin. Surrogate estimates (one at a time), not verified on the true model.".into()),
+    })
+}
+
+/// Variance shares (Sobol total effects) of each tolerance in each constrained output over the
+/// allocated box.
+fn variance_share_table(alloc: &AllocationStudy, o: &AllocationOutcome) -> Option<Table> {
+    if o.variance_shares.is_empty() {
+        return None;
+    }
+    let mut headers = vec!["constraint".to_string()];
+    for p in &alloc.tolerances {
+        headers.push(format!("{} main [%]", p.key));
+        headers.push(format!("{} total [%]", p.key));
+    }
+    Some(Table {
+        caption: "Contribution of each tolerance to the variation of each constrained output over the allocated box (Sobol indices of the allocation surrogate, uniform parts)".into(),
+        headers,
+        rows: o
+            .variance_shares
+            .iter()
+            .map(|v| {
+                let mut row = vec![Cell::from(v.constraint.clone())];
+                for (m, t) in v.main.iter().zip(&v.total) {
+                    row.push(Cell::from(m * 100.0));
+                    row.push(Cell::from(t * 100.0));
+                }
+                row
+            })
+            .collect(),
+        precision: 3,
+        note: Some("Main effect: the share of the output's variance explained by that tolerance alone; total effect: including its interactions. Computed exactly from the surrogate re-expanded on the allocated box.".into()),
+    })
+}
+
+/// Tables: allocation, constraints, tightening, variance shares, verification rounds, method comparison.
+pub fn tables(alloc: &AllocationStudy, o: &AllocationOutcome, r: &Review) -> Vec<Table> {
+    let a = &o.verified.allocation;
+    let v = &o.verified.verification;
+    let mut t = vec![tolerance_table(o, r), constraint_table(r)];
+    t.extend(alternatives_table(o));
+    t.extend(tightening_table(alloc, o, r));
+    t.extend(variance_share_table(alloc, o));
     t.push(Table {
         caption: format!(
             "Verification on the true model: {} samples in {} round(s); max normalised violation {}",
@@ -212,7 +391,7 @@ pub fn tables(o: &AllocationOutcome) -> Vec<Table> {
         Cell::from(a.total_cost),
         Cell::from(a.bound_evaluations),
         Cell::from(a.iterations),
-        Cell::from(a.wall_time_s),
+        Cell::from(format_short(a.wall_time_s, 2)),
     ]];
     if let Some(c) = &o.comparison {
         rows = c
@@ -224,7 +403,7 @@ pub fn tables(o: &AllocationOutcome) -> Vec<Table> {
                     Cell::from(m.total_cost),
                     Cell::from(m.bound_evaluations),
                     Cell::from(m.iterations),
-                    Cell::from(m.time_s),
+                    Cell::from(format_short(m.time_s, 2)),
                 ]
             })
             .collect();
@@ -273,141 +452,257 @@ pub fn tables(o: &AllocationOutcome) -> Vec<Table> {
     t
 }
 
-/// Figures: allocation bars, Pareto front, constraint sensitivity tornado, verification scatter.
-pub fn figures(alloc: &AllocationStudy, o: &AllocationOutcome) -> Vec<Figure> {
+/// `half-width / loosest admissible half-width` of one tolerance (a catalogue grade against the
+/// catalogue's widest grade).
+fn loosest_fraction(p: &super::allocation::Toleranced, half_width: f64) -> f64 {
+    let loosest = match &p.kind {
+        ToleranceKind::Continuous { t_max, .. } => *t_max,
+        ToleranceKind::Catalogue(c) => c
+            .grades
+            .iter()
+            .map(|g| g.centre_half_width(p.nominal).1)
+            .fold(0.0, f64::max),
+    };
+    if loosest > 0.0 {
+        half_width / loosest
+    } else {
+        0.0
+    }
+}
+
+fn allocation_figure(alloc: &AllocationStudy, o: &AllocationOutcome, r: &Review) -> Figure {
     let a = &o.verified.allocation;
-    let mut figs = vec![Figure::new(
+    Figure::new(
         "allocation",
-        "Allocated half-widths as a share of each parameter's admissible range, and each parameter's share of the total cost.",
+        "Allocated half-widths as a share of each parameter's loosest admissible half-width (t_max, or the widest grade of a catalogue), and each tolerance's share of the variable cost (the cost above its loosest choice).",
         FigureKind::Allocation(AllocationData {
             title: "Tolerance allocation".into(),
             x_label: "[%]".into(),
-            categories: a.tolerances.iter().map(|x| x.parameter.clone()).collect(),
+            categories: a
+                .tolerances
+                .iter()
+                .map(|x| match &x.grade {
+                    Some(g) => format!("{} (grade {g})", x.parameter),
+                    None => x.parameter.clone(),
+                })
+                .collect(),
             series: vec![
                 BarSeries {
-                    label: "half-width / t_max".into(),
-                    values: a.tolerances.iter().map(|x| x.t_max.map_or(100.0, |m| x.half_width / m * 100.0)).collect(),
+                    label: "half-width / loosest admissible".into(),
+                    values: a
+                        .tolerances
+                        .iter()
+                        .zip(&alloc.tolerances)
+                        .map(|(x, p)| loosest_fraction(p, x.half_width) * 100.0)
+                        .collect(),
                 },
                 BarSeries {
-                    label: "share of cost".into(),
-                    values: a.tolerances.iter().map(|x| x.cost_share * 100.0).collect(),
+                    label: "share of variable cost".into(),
+                    values: r.tolerances.iter().map(|x| x.variable_cost_share * 100.0).collect(),
                 },
             ],
             reference: None,
-            value_digits: Some(1),
+            value_digits: Some(2),
         }),
-    )];
-    if let (Some(p), Some((name, _))) = (&o.pareto, &alloc.pareto) {
-        let front: Vec<(f64, f64)> = p
-            .points
-            .iter()
-            .filter_map(|q| q.total_cost.map(|c| (q.limit, c)))
-            .collect();
-        let chosen = alloc
-            .constraints
-            .iter()
-            .find(|c| c.name == *name)
-            .and_then(|c| {
-                a.total_cost.map(|cost| ChosenDesign {
-                    x: c.limit,
-                    y: cost,
-                    label: "allocated design".into(),
-                })
-            });
-        if front.len() >= 2 {
-            figs.push(Figure::new(
-                "pareto",
-                format!("Minimum cost against the limit of {name} (surrogate optima; only the allocated design is verified on the true model)."),
-                FigureKind::Pareto(ParetoData {
-                    title: format!("Cost vs limit of {name}"),
-                    x_label: format!("limit of {name} [{}]", alloc.constraints.iter().find(|c| c.name == *name).map_or("", |c| c.unit.as_str())),
-                    y_label: "total cost".into(),
-                    front,
-                    dominated: vec![],
-                    chosen,
-                    front_label: None,
-                }),
-            ));
-        }
+    )
+}
+
+fn pareto_figure(
+    name: &str,
+    file: String,
+    front: &ParetoFront,
+    r: &Review,
+    total_cost: Option<f64>,
+) -> Option<Figure> {
+    let c = r.constraints.iter().find(|c| c.name == name)?;
+    let pts: Vec<(f64, f64)> = front
+        .points
+        .iter()
+        .filter_map(|q| q.total_cost.map(|cost| (q.limit, cost)))
+        .collect();
+    if pts.len() < 2 {
+        return None;
     }
-    let active: Vec<_> = a.constraints.iter().filter(|c| c.active).collect();
-    if let Some(first) = active.first() {
-        // Shadow prices of the active constraints as a tornado-style ranking.
-        figs.push(Figure::new(
-            "shadow_prices",
-            format!("Shadow prices of the constraints (cost change per unit of limit); largest |price| first. The binding one is {}.", first.name),
-            FigureKind::Tornado(TornadoData {
-                title: "Which limits drive the cost".into(),
-                x_label: "d(total cost)/d(limit) per unit".into(),
-                nominal: 0.0,
-                bars: a
-                    .constraints
-                    .iter()
-                    .filter_map(|c| c.shadow_price.map(|s| TornadoBar { name: c.name.clone(), low: s.min(0.0), high: s.max(0.0) }))
-                    .collect(),
-                max_bars: Some(12),
-                low_label: Some("tighter limit costs more".into()),
-                high_label: Some("looser limit costs more".into()),
+    Some(Figure::new(
+        file,
+        format!("Minimum cost against the limit of {name} ({}, {} bound), the other limits as set. The front's points are surrogate optima, not verified on the true model; the marked design is the allocation, verified on the true model.", c.speed_label, match c.bound { BoundSide::Upper => "upper", BoundSide::Lower => "lower" }),
+        FigureKind::Pareto(ParetoData {
+            title: format!("Cost vs limit of {name}"),
+            x_label: format!("limit of {} [{}]", c.output, c.unit),
+            y_label: "total cost [cost units]".into(),
+            front: pts,
+            dominated: vec![],
+            chosen: total_cost.map(|cost| ChosenDesign {
+                x: c.limit,
+                y: cost,
+                label: "allocated design (verified)".into(),
             }),
-        ));
+            front_label: Some("surrogate optima (estimates)".into()),
+        }),
+    ))
+}
+
+fn tightening_figure(r: &Review) -> Option<Figure> {
+    let binding = r.binding();
+    if binding.is_empty() {
+        return None;
     }
-    // Tornado: the most expensive constraint's bound against each tolerance alone (t_min … t_max).
-    if let Some(top) = a.constraints.iter().filter(|c| c.active).max_by(|x, y| {
-        x.shadow_price
-            .unwrap_or(0.0)
-            .abs()
-            .total_cmp(&y.shadow_price.unwrap_or(0.0).abs())
-    }) {
-        let bars: Vec<TornadoBar> = o
-            .sensitivity
-            .iter()
-            .filter(|s| s.constraint == top.name)
-            .map(|s| TornadoBar {
-                name: s.parameter.clone(),
-                low: s.at_tightest - s.at_optimum,
-                high: s.at_loosest - s.at_optimum,
-            })
-            .collect();
-        if !bars.is_empty() {
-            figs.push(Figure::new(
-                "tornado",
-                format!("Sensitivity of the bound of {} (the constraint with the largest shadow price) to each tolerance alone, from its tightest to its loosest value, the others at the optimum.", top.name),
-                FigureKind::Tornado(TornadoData {
-                    title: format!("What moves the bound of {}", top.name),
-                    x_label: format!("change of the bound [{}]", top.unit),
-                    nominal: 0.0,
-                    bars,
-                    max_bars: Some(12),
-                    low_label: Some("tolerance at t_min".into()),
-                    high_label: Some("tolerance at t_max".into()),
-                }),
-            ));
-        }
+    let per_percent = |c: &ConstraintReview| {
+        c.tightening_cost_per_unit.unwrap_or(0.0) * c.limit.abs().max(f64::MIN_POSITIVE) / 100.0
+    };
+    let names = binding
+        .iter()
+        .map(|c| {
+            format!(
+                "{}: {} per {} {}",
+                c.name,
+                format_short(c.tightening_cost_per_unit.unwrap_or(0.0), 3),
+                match c.bound {
+                    BoundSide::Upper => "lower",
+                    BoundSide::Lower => "higher",
+                },
+                c.unit
+            )
+        })
+        .collect::<Vec<_>>()
+        .join("; ");
+    Some(Figure::new(
+        "shadow_prices",
+        format!("What each binding limit costs: the increase of the total cost when the limit is made 1 % of its value stricter (lowered for an upper limit, raised for a lower one), from the duals of the final subproblem; per unit of each output: {names}. Limits that do not bind cost nothing at the margin and are not drawn."),
+        FigureKind::Allocation(AllocationData {
+            title: "Which limits drive the cost".into(),
+            x_label: "cost of tightening the limit by 1 % of its value [cost units]".into(),
+            categories: binding.iter().map(|c| c.name.clone()).collect(),
+            series: vec![BarSeries {
+                label: "cost of a 1 % stricter limit".into(),
+                values: binding.iter().map(|c| per_percent(c)).collect(),
+            }],
+            reference: None,
+            value_digits: Some(3),
+        }),
+    ))
+}
+
+/// Legend words for the tightest and loosest choice of the tolerances in a sensitivity tornado.
+fn choice_words(alloc: &AllocationStudy) -> (&'static str, &'static str) {
+    let catalogue = alloc
+        .tolerances
+        .iter()
+        .filter(|p| matches!(p.kind, ToleranceKind::Catalogue(_)))
+        .count();
+    match catalogue {
+        0 => ("tolerance at t_min", "tolerance at t_max"),
+        n if n == alloc.tolerances.len() => ("tightest grade", "loosest grade"),
+        _ => (
+            "tightest choice (t_min or grade)",
+            "loosest choice (t_max or grade)",
+        ),
     }
-    // Surrogate vs true at the verification samples, one panel per speed-output (first 6).
+}
+
+fn tornado_figure(alloc: &AllocationStudy, o: &AllocationOutcome, r: &Review) -> Option<Figure> {
+    let top = *r.binding().first()?;
+    let bars: Vec<TornadoBar> = o
+        .sensitivity
+        .iter()
+        .filter(|s| s.constraint == top.name)
+        .map(|s| TornadoBar {
+            name: s.parameter.clone(),
+            low: s.at_tightest - s.at_optimum,
+            high: s.at_loosest - s.at_optimum,
+        })
+        .collect();
+    if bars.is_empty() {
+        return None;
+    }
+    let (low, high) = choice_words(alloc);
+    Some(Figure::new(
+        "tornado",
+        format!("Sensitivity of the surrogate bound of {} (the binding limit that costs most to tighten) to each tolerance alone, from its tightest to its loosest choice, the others at the allocation.", top.name),
+        FigureKind::Tornado(TornadoData {
+            title: format!("What moves the bound of {}", top.name),
+            x_label: format!("change of the bound of {} [{}]", top.output, top.unit),
+            nominal: 0.0,
+            bars,
+            max_bars: Some(12),
+            low_label: Some(low.into()),
+            high_label: Some(high.into()),
+        }),
+    ))
+}
+
+/// Surrogate against the true model at the verification samples: one panel per constrained output
+/// and speed, paged six to a figure.
+fn validation_figures(alloc: &AllocationStudy, o: &AllocationOutcome) -> Vec<Figure> {
     let mut panels = Vec::new();
+    let first = o.speed_outputs.first().map(|s| s.0);
     for (speed, outputs) in &o.speed_outputs {
         let mine: Vec<_> = o.samples.iter().filter(|s| s.speed_rpm == *speed).collect();
         for (oi, name) in outputs.iter().enumerate() {
-            if panels.len() < 6 {
-                panels.push(ValidationPanel {
-                    output: format!("{name} @ {speed:.0} rpm"),
-                    unit: String::new(),
-                    truth: mine.iter().map(|s| s.true_values[oi]).collect(),
-                    surrogate: mine.iter().map(|s| s.surrogate_values[oi]).collect(),
-                });
-            }
+            let unit = alloc
+                .constraints
+                .iter()
+                .find(|c| c.output == *name)
+                .map_or(String::new(), |d| d.unit.clone());
+            // The unit is on the axes: the name drops its unit suffix so the title fits.
+            let suffix = format!("_{}", unit_token(&unit).to_lowercase());
+            let short = name.strip_suffix(suffix.as_str()).unwrap_or(name);
+            let modal = mode_index(name).is_some() && Some(*speed) == first;
+            panels.push(ValidationPanel {
+                output: if modal {
+                    format!("{short}, static equilibrium")
+                } else {
+                    format!("{short} @ {} rpm", format_short(*speed, 6))
+                },
+                unit,
+                truth: mine.iter().map(|s| s.true_values[oi]).collect(),
+                surrogate: mine.iter().map(|s| s.surrogate_values[oi]).collect(),
+            });
         }
     }
-    if !panels.is_empty() {
-        figs.push(Figure::new(
-            "allocation_validation",
-            "Allocation surrogate against the true model at every verification sample.",
-            FigureKind::Validation(ValidationData {
-                title: "Surrogate vs true model at the verification samples".into(),
-                panels,
-            }),
+    Figure::validation_pages(
+        "allocation_validation",
+        "Allocation surrogate against the true model at every verification sample, for every constrained output and speed.",
+        "Surrogate vs true model at the verification samples",
+        panels,
+        6,
+    )
+}
+
+/// Figures: allocation bars, Pareto fronts, what the limits cost, sensitivity tornado,
+/// verification scatter.
+pub fn figures(alloc: &AllocationStudy, o: &AllocationOutcome, r: &Review) -> Vec<Figure> {
+    let total = o.verified.allocation.total_cost.filter(|_| feasible(o));
+    let mut figs = vec![allocation_figure(alloc, o, r)];
+    if let (Some(p), Some((name, _))) = (&o.pareto, &alloc.pareto) {
+        figs.extend(pareto_figure(name, "pareto".into(), p, r, total));
+    }
+    for f in &o.active_fronts {
+        figs.extend(pareto_figure(
+            &f.constraint,
+            format!("pareto_{}", f.constraint),
+            f,
+            r,
+            total,
         ));
     }
+    figs.extend(tightening_figure(r));
+    figs.extend(tornado_figure(alloc, o, r));
+    figs.extend(validation_figures(alloc, o));
     figs
+}
+
+/// `allocation_tolerances.csv` and `allocation_constraints.csv`: the two main tables with units in
+/// their headers.
+pub fn csv_files(o: &AllocationOutcome, r: &Review) -> Vec<CsvFile> {
+    vec![
+        CsvFile {
+            name: "allocation_tolerances".into(),
+            contents: table_csv(&tolerance_table(o, r)),
+        },
+        CsvFile {
+            name: "allocation_constraints".into(),
+            contents: table_csv(&constraint_table(r)),
+        },
+    ]
 }

@@ -15,6 +15,7 @@
 //!    combinations; the tightest uniform design; optionally a Nelder–Mead cross-check.
 
 use super::allocation::{mode_index, AllocationStudy, ToleranceKind};
+use super::allocation_alternatives::{grade_alternatives, GradeAlternative};
 use super::analysis::{surrogate_design, AnalysisError, Progress};
 use super::cache::Cache;
 use super::evaluate::{evaluate_points, BatchStats, EvalContext, EvalKind, PointRecord};
@@ -109,7 +110,11 @@ pub fn planned(
     Ok(v)
 }
 
-fn outputs_of(rec: &PointRecord, outputs: &[String], at: &str) -> Result<Vec<f64>, AnalysisError> {
+pub(crate) fn outputs_of(
+    rec: &PointRecord,
+    outputs: &[String],
+    at: &str,
+) -> Result<Vec<f64>, AnalysisError> {
     outputs
         .iter()
         .map(|o| match mode_index(o) {
@@ -206,6 +211,14 @@ impl<'a> SurrogateBounds<'a> {
                 CentredBounds::new(dim),
             )),
         }
+    }
+}
+
+impl SurrogateBounds<'_> {
+    /// The surrogate and output index that bound constraint `j`.
+    pub fn surrogate_of(&self, j: usize) -> (&Surrogate, usize) {
+        let (si, oi, _) = self.map[j];
+        (&self.surrogates[si].surrogate, oi)
     }
 }
 
@@ -390,6 +403,57 @@ pub struct AllocationOutcome {
     pub speed_outputs: Vec<(f64, Vec<String>)>,
     /// One-at-a-time sensitivity of the constraint bounds to the tolerances, about the optimum.
     pub sensitivity: Vec<ToleranceSensitivity>,
+    /// Sobol indices of each constrained output over the allocated box.
+    pub variance_shares: Vec<VarianceShare>,
+    /// Surrogate Pareto fronts of every active limit (over ±5 % of the limit) other than the study's.
+    pub active_fronts: Vec<ParetoFront>,
+    /// Every catalogue grade judged on the true model (see [`super::allocation_alternatives`]).
+    pub alternatives: Vec<GradeAlternative>,
+}
+
+/// Sobol indices (uniform parts) of one constraint's output over the allocated box, per tolerance.
+#[derive(Debug, Clone, Serialize)]
+pub struct VarianceShare {
+    pub constraint: String,
+    pub main: Vec<f64>,
+    pub total: Vec<f64>,
+}
+
+/// Sobol indices of every constrained output over the allocated box: the constraint's surrogate
+/// re-expanded exactly on `centre ± t` ([`Surrogate::restrict`]), then its variance decomposition.
+fn variance_shares(
+    alloc: &AllocationStudy,
+    bounds: &SurrogateBounds,
+    verified: &VerifiedAllocation,
+) -> Vec<VarianceShare> {
+    let a = &verified.allocation;
+    let lo: Vec<f64> = a
+        .tolerances
+        .iter()
+        .map(|t| t.nominal - t.half_width)
+        .collect();
+    let hi: Vec<f64> = a
+        .tolerances
+        .iter()
+        .map(|t| t.nominal + t.half_width)
+        .collect();
+    alloc
+        .constraints
+        .iter()
+        .enumerate()
+        .filter_map(|(j, c)| {
+            let (s, oi) = bounds.surrogate_of(j);
+            let sens = s
+                .restrict(&lo, &hi)
+                .and_then(|r| r.sensitivity(oi, &ScanSettings::fast()))
+                .ok()?;
+            Some(VarianceShare {
+                constraint: c.name.clone(),
+                main: sens.main,
+                total: sens.total,
+            })
+        })
+        .collect()
 }
 
 /// Runs the allocation of `study`.
@@ -485,6 +549,7 @@ pub fn run_allocation(
         ),
         None => None,
     };
+    let active_fronts = active_fronts(alloc, &bounds, &verified, &settings);
     let comparison = if alloc.compare_methods {
         compare_methods(problem, &bounds, &settings, &NelderMeadSettings::default()).ok()
     } else {
@@ -493,6 +558,22 @@ pub fn run_allocation(
     let grid = (alloc.grid_points > 0).then(|| grid_search(alloc, &bounds));
     let tightest_uniform = uniform_tightest(alloc, &bounds);
     let sensitivity = tolerance_sensitivity(alloc, &bounds, &verified);
+    let variance_shares = variance_shares(alloc, &bounds, &verified);
+    let chosen: Vec<Option<String>> = verified
+        .allocation
+        .tolerances
+        .iter()
+        .map(|t| t.grade.clone())
+        .collect();
+    let alternatives = grade_alternatives(
+        study,
+        alloc,
+        &chosen,
+        &surrogates,
+        cache,
+        progress,
+        &mut evaluations,
+    )?;
     let fit_warnings = surrogates
         .iter()
         .flat_map(|s| s.fit_warnings.clone())
@@ -513,7 +594,45 @@ pub fn run_allocation(
             .map(|s| (s.ctx.speed_rpm, s.outputs.clone()))
             .collect(),
         sensitivity,
+        variance_shares,
+        active_fronts,
+        alternatives,
     })
+}
+
+/// Points of each automatic front, over the limit ± [`FRONT_SPAN`] of its magnitude.
+const FRONT_POINTS: usize = 7;
+/// Half-span of the automatic fronts, as a fraction of the limit's magnitude.
+const FRONT_SPAN: f64 = 0.05;
+
+/// Surrogate Pareto fronts (cost against the limit) of every active limit the study does not sweep
+/// itself. Sweeps that fail are left out (the allocation does not depend on them).
+fn active_fronts(
+    alloc: &AllocationStudy,
+    bounds: &SurrogateBounds,
+    verified: &VerifiedAllocation,
+    settings: &AllocSettings,
+) -> Vec<ParetoFront> {
+    let swept = alloc.pareto.as_ref().map(|p| p.0.as_str());
+    verified
+        .allocation
+        .constraints
+        .iter()
+        .filter(|c| c.active && Some(c.name.as_str()) != swept)
+        .filter_map(|c| {
+            let def = alloc.constraints.iter().find(|d| d.name == c.name)?;
+            let span = FRONT_SPAN
+                * if def.limit != 0.0 {
+                    def.limit.abs()
+                } else {
+                    1.0
+                };
+            let limits: Vec<f64> = (0..FRONT_POINTS)
+                .map(|k| def.limit + span * (2.0 * k as f64 / (FRONT_POINTS - 1) as f64 - 1.0))
+                .collect();
+            pareto_front(&alloc.problem, bounds, &c.name, &limits, settings).ok()
+        })
+        .collect()
 }
 
 fn refit_check(

@@ -10,7 +10,9 @@
 //!   rows that fail their validation (an upper bound: most rows validate at once);
 //! - allocation: per speed that carries a constraint, the allocation surrogate's design; then at most
 //!   `verification_rounds` × (2^m vertices + `verification_points`) true-model points per such
-//!   speed for the verification (an upper bound: the allocator stops at the first verified round).
+//!   speed for the verification (an upper bound: the allocator stops at the first verified round),
+//!   and, with catalogues, (2^m + `verification_points`/4) points per grade for judging every grade
+//!   on the true model ([`super::allocation_alternatives`]).
 //!
 //! Repeated points are answered once and cached points cost nothing, so the count is an upper bound.
 //!
@@ -124,7 +126,12 @@ impl JobSize {
             let design = design_point_count(study, m)?;
             let vertices = 1u128 << m.min(100);
             let round = vertices.saturating_add(a.verification_points as u128);
-            let verification = (a.verification_rounds as u128).saturating_mul(round);
+            // The catalogue grades are judged once, after the verified optimum.
+            let grades = super::allocation_alternatives::evaluations_per_speed(a);
+            let verification = (a.verification_rounds as u128)
+                .saturating_mul(round)
+                .saturating_add(grades);
+            let round = round.saturating_add(grades);
             for (s, outputs) in speed_outputs(study, a) {
                 let i = at(&mut speeds, s);
                 let modal_only = outputs

@@ -1,7 +1,9 @@
 //! Studies: the file schema, validation, true-model evaluation through the cache, and the runner.
 
 pub mod allocation;
+pub mod allocation_alternatives;
 pub mod allocation_report;
+pub mod allocation_review;
 pub mod allocation_run;
 pub mod analysis;
 pub mod cache;
@@ -10,6 +12,7 @@ pub mod job;
 pub mod limits;
 pub mod paper;
 pub mod report_build;
+pub mod report_summary;
 pub mod run;
 pub mod schema;
 pub mod shard;
@@ -17,9 +20,9 @@ pub mod validate;
 
 pub use validate::Study;
 
-/// Every true-model evaluation a study's `run` will ask for before its optimiser starts, in a fixed
-/// order: the unit of work for `plan` and `eval --shard` (the allocator's verification points depend
-/// on its optimum and are evaluated by `run` itself).
+/// Every distinct true-model evaluation a study's `run` will ask for before its optimiser starts, in
+/// a fixed order: the unit of work for `plan` and `eval --shard` (the allocator's verification points
+/// depend on its optimum and are evaluated by `run` itself).
 pub fn planned_evaluations(
     study: &Study,
 ) -> Result<Vec<(evaluate::EvalContext, Vec<f64>)>, analysis::AnalysisError> {
@@ -35,5 +38,21 @@ pub fn planned_evaluations(
     if let Some(a) = &study.allocation {
         out.extend(allocation_run::planned(study, a)?);
     }
-    Ok(out)
+    Ok(without_repeats(out))
+}
+
+/// The plan without repeated evaluations (the nominal is also a design point, a design point also a
+/// validation point): each is listed, sharded and computed once, at its first place. Points are
+/// matched by the hash of their full cache key; a point whose parameters cannot be built is kept, so
+/// that its error is reported where it is.
+fn without_repeats(
+    plan: Vec<(evaluate::EvalContext, Vec<f64>)>,
+) -> Vec<(evaluate::EvalContext, Vec<f64>)> {
+    let mut seen = std::collections::HashSet::new();
+    plan.into_iter()
+        .filter(|(ctx, point)| match ctx.params_at(point) {
+            Ok(p) => seen.insert(cache::Cache::hash_key(&ctx.cache_key(&p))),
+            Err(_) => true,
+        })
+        .collect()
 }

@@ -2,17 +2,17 @@
 //! report.html and envelope CSVs. Reads results only; runs no model and no solver.
 
 use super::allocation::ToleranceKind;
-use super::allocation_report;
 use super::allocation_run::AllocationOutcome;
 use super::analysis::{AnalysisResults, BoundSeries, SpeedResults};
 use super::paper::PaperRow;
 use super::validate::Study;
+use super::{allocation_report, allocation_review, report_summary};
 use crate::interval::BoundStatus;
-use crate::report::numfmt::format_sig;
+use crate::report::numfmt::format_short;
 use crate::report::{
-    envelope_csv, BoundsVsRateData, Cell, Comparison, ComparisonRow, CsvFile, Figure, FigureKind,
-    Flag, KeyValueTable, RangeComparisonData, RangeItem, RateBand, Report, ReportBundle,
-    ResultsJson, Section, Table, TimeHistoryData, TornadoBar, TornadoData, ValidationData,
+    envelope_csv, generated_at_text, BoundsVsRateData, Cell, Comparison, ComparisonRow, CsvFile,
+    Figure, FigureKind, Flag, KeyValueTable, RangeComparisonData, RangeItem, RateBand, Report,
+    ReportBundle, ResultsJson, Section, Table, TimeHistoryData, TornadoBar, TornadoData,
     ValidationPanel,
 };
 use crate::simulate::metrics::metric_spec;
@@ -205,22 +205,20 @@ pub fn figures(study: &Study, r: &AnalysisResults) -> Vec<Figure> {
             .filter(|v| v.rate == widest_rate)
             .collect();
         if !widest.is_empty() {
-            figs.push(Figure::new(
-                format!("validation_{tag}"),
-                "Surrogate against the true model at the brute-force validation points (widest deviation rate).",
-                FigureKind::Validation(ValidationData {
-                    title: format!("Surrogate vs true model, {:.0} rpm", sp.speed_rpm),
-                    panels: widest
-                        .iter()
-                        .take(6)
-                        .map(|v| ValidationPanel {
-                            output: v.output.clone(),
-                            unit: v.unit.clone(),
-                            truth: v.true_values.clone(),
-                            surrogate: v.surrogate_values.clone(),
-                        })
-                        .collect(),
-                }),
+            figs.extend(Figure::validation_pages(
+                &format!("validation_{tag}"),
+                "Surrogate against the true model at the brute-force validation points (widest deviation rate), every output.",
+                &format!("Surrogate vs true model, {:.0} rpm", sp.speed_rpm),
+                widest
+                    .iter()
+                    .map(|v| ValidationPanel {
+                        output: v.output.clone(),
+                        unit: v.unit.clone(),
+                        truth: v.true_values.clone(),
+                        surrogate: v.surrogate_values.clone(),
+                    })
+                    .collect(),
+                6,
             ));
             figs.push(Figure::new(
                 format!("bounds_vs_brute_force_{tag}"),
@@ -309,10 +307,16 @@ pub fn bundle(
     let mut figs = Vec::new();
     let mut tables = Vec::new();
     let mut all_flags = flags(r);
-    if let (Some(o), Some(a)) = (allocation, &study.allocation) {
-        figs.extend(allocation_report::figures(a, o));
-        tables.extend(allocation_report::tables(o));
+    let review = match (allocation, &study.allocation) {
+        (Some(o), Some(a)) => Some((a, o, allocation_review::review(a, o))),
+        _ => None,
+    };
+    let mut csv_files = Vec::new();
+    if let Some((a, o, rv)) = &review {
+        figs.extend(allocation_report::figures(a, o, rv));
+        tables.extend(allocation_report::tables(a, o, rv));
         all_flags.extend(allocation_report::flags(o));
+        csv_files.extend(allocation_report::csv_files(o, rv));
     }
     figs.extend(figures(study, r));
     for sp in &r.speeds {
@@ -428,7 +432,6 @@ pub fn bundle(
             note: None,
         });
     }
-    let mut csv_files = Vec::new();
     for sp in &r.speeds {
         for e in &sp.envelopes {
             if let Ok(text) = envelope_csv(&e.unit, &e.t_s, &e.lower, &e.nominal, &e.upper) {
@@ -444,7 +447,17 @@ pub fn bundle(
         rows: vec![
             (
                 "file".into(),
-                Cell::from(study.source_path.display().to_string()),
+                Cell::from({
+                    let p = study.source_path.display().to_string();
+                    match p.strip_suffix(" (embedded)") {
+                        Some(f) => format!("embedded default study (a copy of {f}; run an edited copy with `geartol run {f}`)"),
+                        None => p,
+                    }
+                }),
+            ),
+            (
+                "study file SHA-256".into(),
+                Cell::from(study.source_sha256.clone()),
             ),
             ("model preset".into(), Cell::from(study.preset.clone())),
             (
@@ -511,18 +524,26 @@ pub fn bundle(
                 .map(|t| {
                     let what = match &t.kind {
                         ToleranceKind::Continuous { t_min, t_max, cost } => format!(
-                            "nominal {}; half-width {} … {}; cost {}",
-                            format_sig(t.nominal, 6),
-                            format_sig(*t_min, 6),
-                            format_sig(*t_max, 6),
-                            serde_json::to_string(cost).unwrap_or_default()
+                            "nominal {} {}; half-width {} … {} {}; cost {}",
+                            format_short(t.nominal, 6),
+                            t.unit,
+                            format_short(*t_min, 6),
+                            format_short(*t_max, 6),
+                            t.unit,
+                            cost.formula(t.unit)
                         ),
                         ToleranceKind::Catalogue(c) => format!(
-                            "nominal {}; catalogue {}",
-                            format_sig(t.nominal, 6),
+                            "nominal {} {}; catalogue grades (interval: price) {}",
+                            format_short(t.nominal, 6),
+                            t.unit,
                             c.grades
                                 .iter()
-                                .map(|g| format!("{} ({})", g.name, g.cost))
+                                .map(|g| format!(
+                                    "{} ({}: {})",
+                                    g.name,
+                                    allocation_review::grade_range(g, t.nominal, t.unit),
+                                    format_short(g.cost, 6)
+                                ))
                                 .collect::<Vec<_>>()
                                 .join(", ")
                         ),
@@ -585,8 +606,16 @@ pub fn bundle(
             precision: 6,
         });
     }
+    let summary = report_summary::summary(
+        study,
+        analyses,
+        review.as_ref().map(|(a, o, rv)| (*a, *o, rv)),
+        &all_flags,
+    );
     let report = Report {
         title: study.title.clone(),
+        generated_at: Some(generated_at_text()),
+        summary: Some(summary),
         subtitle: Some(format!(
             "Study '{}' — geartol {}",
             study.name,
@@ -615,11 +644,13 @@ pub fn bundle(
     };
     let results = json!({
         "geartol_version": env!("CARGO_PKG_VERSION"),
+        "input_sha256": study.source_sha256,
+        "reproduce": report_summary::reproduce_text(study),
         "study": study,
         "analyses": analyses,
-        "allocation": match (allocation, &study.allocation) {
-            (Some(o), Some(a)) => allocation_report::json(a, o),
-            _ => serde_json::Value::Null,
+        "allocation": match &review {
+            Some((a, o, rv)) => allocation_report::json(a, o, rv),
+            None => serde_json::Value::Null,
         },
         "paper_comparison": paper,
         "flags": all_flags.iter().map(|f| f.message.clone()).collect::<Vec<_>>(),
@@ -709,7 +740,7 @@ fn model_paragraphs(study: &Study) -> Vec<String> {
         )
     };
     vec![
-        format!("6-DOF spur gear pair (x, y, θ of pinion and gear) on its supports, paper eq 4, with the readings of docs/model.md: module {:.4} mm, speeds in rpm, half backlash b = b0 + R[inv α − inv α0] (eq 15), mesh force with {gradient}, mesh damping eq 14 with the stray R read as a fraction bar; {inertia}; {phase}; gravity {} m/s².", p.module * 1e3, p.gravity),
+        format!("6-DOF spur gear pair (x, y, θ of pinion and gear) on its supports, paper eq 4, with the readings of docs/model.md: module {} mm, speeds in rpm, half backlash b = b0 + R[inv α − inv α0] (eq 15), mesh force with {gradient}, mesh damping eq 14 with the stray R read as a fraction bar; {inertia}; {phase}; gravity {} m/s².", format_short(p.module * 1e3, 6), format_short(p.gravity, 6)),
         stiffness,
         support,
         format!("Preset '{}'.{overrides} Each simulation starts at the static equilibrium, discards a {} s transient and evaluates {} whole pinion-and-gear revolution(s), sampled {} times per mesh period ({} 5(4), rtol {:e}, atol {:e} µm).", study.preset, study.settings.transient_s, study.settings.window_revolutions, study.settings.samples_per_mesh_period, match study.settings.method {
@@ -745,7 +776,8 @@ pub fn method_sections(study: &Study) -> Vec<Section> {
             paragraphs: vec![
                 "Minimise the sum of the cost models over the half-widths t (and catalogue grades) subject to, for every constraint, the interval bound of its output over the box nominal ± t staying on the right side of its limit. One Chebyshev surrogate per speed over the widest admissible box is the inner evaluator; the optimiser asks it only for sub-box bounds and their gradients with respect to t (from the arg-extreme points).".into(),
                 "Outer optimiser: sequential convex programming; each subproblem is solved by clarabel with the exact convex costs (power and exponential cones), a trust region and slack for infeasible linearisations. Catalogue grades are enumerated exactly. Shadow prices are the duals of the final subproblem.".into(),
-                "Verification, always: the true model is evaluated at the vertices and at low-discrepancy points of the optimal box at every speed; a violated limit is tightened by the observed surrogate error and the problem re-solved. Only a design that passes is reported as feasible. The Pareto front, grid search and uniform design are evaluated on the surrogate.".into(),
+                "Verification, always: the true model is evaluated at the vertices and at low-discrepancy points of the optimal box at every speed; a violated limit is tightened by the observed surrogate error and the problem re-solved. Only a design that passes is reported as feasible. The Pareto fronts, grid search and uniform design are evaluated on the surrogate.".into(),
+                "Review quantities (docs/allocation-method.md §5.1–5.2): the tightening cost of a limit is what making it one unit stricter costs (≥ 0 for upper and lower limits alike, from the shadow price); shares of cost are shares of the variable cost, above each tolerance's loosest choice; the variance shares are Sobol indices of the allocation surrogate re-expanded on the allocated box; every catalogue grade is judged on the true model at its easiest design (continuous tolerances at t_min), which names the limit that rules it out.".into(),
             ],
         },
     ]

@@ -139,7 +139,7 @@ impl Source<'_> {
     pub fn parse(&self) -> Result<StudyFile, StudyError> {
         toml::from_str::<StudyFile>(self.text).map_err(|e| {
             let line = e.span().map(|s| line_of(self.text, &s));
-            let message = e.message().trim().to_string();
+            let message = plain_serde_message(e.message().trim());
             // serde names unknown or missing fields in its message; otherwise read the key off the line.
             let key = extract_backticked(&message)
                 .filter(|k| !k.is_empty())
@@ -153,6 +153,27 @@ impl Source<'_> {
             }
         })
     }
+}
+
+/// A serde message in the user's words: no Rust type names, and a hint when a number was written
+/// with its unit (`"29 um"`).
+fn plain_serde_message(message: &str) -> String {
+    let mut m = message.to_string();
+    for (rust, plain) in [
+        ("expected f64", "expected a number"),
+        ("expected f32", "expected a number"),
+        ("expected u32", "expected a whole number ≥ 0"),
+        ("expected u64", "expected a whole number ≥ 0"),
+        ("expected usize", "expected a whole number ≥ 0"),
+        ("expected i64", "expected a whole number"),
+        ("expected a boolean", "expected true or false"),
+    ] {
+        m = m.replace(rust, plain);
+    }
+    if m.starts_with("invalid type: string") && m.contains("expected a number") {
+        m.push_str(" (write the number alone, in the key's unit: e.g. 29, not \"29 um\")");
+    }
+    m
 }
 
 fn extract_backticked(message: &str) -> Option<String> {

@@ -34,6 +34,8 @@ pub struct Study {
     pub title: String,
     pub description: String,
     pub source_path: PathBuf,
+    /// SHA-256 of the study text (hex): which input produced a report.
+    pub source_sha256: String,
     pub preset: String,
     /// Overrides as given (for the report).
     pub overrides: Vec<(String, String)>,
@@ -386,6 +388,7 @@ fn validate(src: &Source, f: StudyFile) -> Result<Study, StudyError> {
         name,
         description: f.description.clone().unwrap_or_default(),
         source_path: src.path.to_path_buf(),
+        source_sha256: crate::report::sha256_hex(src.text.as_bytes()),
         preset: preset.name().to_string(),
         overrides,
         params,
@@ -740,7 +743,13 @@ fn analyses(
                 return Err(src.error_at(
                     &mv.metrics.span(),
                     "analyses.mean_value_intervals.metrics",
-                    format!("unknown metric '{m}' (see the metric list in the README)"),
+                    match crate::model::params::did_you_mean(
+                        m,
+                        crate::simulate::metrics::METRICS.iter().map(|x| x.name),
+                    ) {
+                        Some(k) => format!("unknown metric '{m}' (did you mean '{k}'?)"),
+                        None => format!("unknown metric '{m}' (see the metric list in the README)"),
+                    },
                 ));
             }
             metrics.push(m.clone());

@@ -252,6 +252,16 @@ pub fn refinement_total(results: &Value) -> u64 {
         .sum()
 }
 
+/// The number of distinct planned evaluations `geartol plan FILE` lists (what the shards split).
+pub fn plan_count(dir: &Path, study: &str) -> u64 {
+    let out = ok(
+        geartol(dir, &["plan", study, "--json", "--no-cache"]),
+        "plan",
+    );
+    let plan: Value = serde_json::from_str(&out.stdout).expect("plan JSON");
+    plan["total"].as_u64().expect("plan total")
+}
+
 pub fn planned_total(results: &Value) -> u64 {
     // Refits and subdivisions of rows that fail validation are not planned: each of their points
     // is passed once (`refinement_evaluations`).

@@ -128,6 +128,46 @@ impl Figure {
         }
     }
 
+    /// Validation figures of at most `per_page` panels each, none left out: `stem`, `stem_2`, …;
+    /// the caption and title say which page of how many when there is more than one.
+    pub fn validation_pages(
+        stem: &str,
+        caption: &str,
+        title: &str,
+        panels: Vec<ValidationPanel>,
+        per_page: usize,
+    ) -> Vec<Figure> {
+        let pages: Vec<Vec<ValidationPanel>> = panels
+            .chunks(per_page.max(1))
+            .map(<[ValidationPanel]>::to_vec)
+            .collect();
+        let n = pages.len();
+        pages
+            .into_iter()
+            .enumerate()
+            .map(|(k, panels)| {
+                let (name, caption, title) = if n == 1 {
+                    (stem.to_string(), caption.to_string(), title.to_string())
+                } else {
+                    (
+                        if k == 0 {
+                            stem.to_string()
+                        } else {
+                            format!("{stem}_{}", k + 1)
+                        },
+                        format!("{caption} Page {} of {n}.", k + 1),
+                        format!("{title} ({}/{n})", k + 1),
+                    )
+                };
+                Figure::new(
+                    name,
+                    caption,
+                    FigureKind::Validation(ValidationData { title, panels }),
+                )
+            })
+            .collect()
+    }
+
     /// Change the pixel size.
     pub fn with_size(mut self, width: u32, height: u32) -> Self {
         self.size = (width, height);

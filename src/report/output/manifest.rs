@@ -89,12 +89,17 @@ pub(crate) fn entry_for(name: &str, bytes: &[u8]) -> Entry {
     Entry {
         name: name.to_string(),
         size: Some(bytes.len() as u64),
-        sha256: Some(hex(&Sha256::digest(bytes))),
+        sha256: Some(sha256_hex(bytes)),
     }
 }
 
 fn hex(bytes: &[u8]) -> String {
     bytes.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// SHA-256 of `bytes` as lower-case hex.
+pub fn sha256_hex(bytes: &[u8]) -> String {
+    hex(&Sha256::digest(bytes))
 }
 
 /// Write the marker into `dir`: to [`MANIFEST_PART`], synced, then renamed over

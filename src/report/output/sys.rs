@@ -33,6 +33,25 @@ pub(crate) fn rename_noreplace(from: &Path, to: &Path) -> io::Result<bool> {
     }
 }
 
+/// Whether this process may create entries in the folder `dir` (`access(dir, W_OK | X_OK)`; on
+/// systems without it, assumed yes and left to the write itself).
+pub(crate) fn may_create_in(dir: &Path) -> bool {
+    #[cfg(unix)]
+    {
+        use std::os::unix::ffi::OsStrExt;
+        match std::ffi::CString::new(dir.as_os_str().as_bytes()) {
+            // SAFETY: a valid NUL-terminated path; access() only reads it.
+            Ok(c) => unsafe { libc::access(c.as_ptr(), libc::W_OK | libc::X_OK) == 0 },
+            Err(_) => false,
+        }
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = dir;
+        true
+    }
+}
+
 #[cfg(target_os = "linux")]
 mod linux {
     use std::ffi::CString;

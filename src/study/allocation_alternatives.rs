@@ -1,0 +1,154 @@
+//! Every catalogue grade judged on the true model: can a design with this grade meet the limits, and
+//! if not, which limit rules it out.
+//!
+//! For grade `g` of catalogue parameter `p`, the easiest design holding `g` has every continuous
+//! tolerance at `t_min` (the other catalogue parameters keep their allocated grade). Every admissible
+//! box with `g` contains that design's box (all boxes are `nominal ± t`, `t ≥ t_min`), so its true worst
+//! case is a lower bound on the worst case of any design with `g`:
+//!
+//! - if a limit is violated there, no design with `g` meets it: the grade is ruled out, and the most
+//!   violated limit (normalised by its scale, as the allocator does) is named;
+//! - if every limit holds there, a design with `g` exists (`feasible`), at the cost of the tightest
+//!   continuous tolerances at worst.
+//!
+//! The box is sampled as the verification samples it: its 2^m vertices and `verification_points / 4`
+//! (at least 8) Sobol points, at every constrained speed. "Feasible" is therefore a statement about
+//! those samples, like the verification itself.
+
+use super::allocation::{AllocationStudy, ToleranceKind};
+use super::allocation_run::{outputs_of, verification_points, SpeedSurrogate};
+use super::analysis::{AnalysisError, Progress};
+use super::cache::Cache;
+use super::evaluate::{evaluate_points, BatchStats};
+use super::validate::Study;
+use crate::allocate::BoundSide;
+use serde::Serialize;
+
+/// One grade of one catalogue parameter, judged on the true model.
+#[derive(Debug, Clone, Serialize)]
+pub struct GradeAlternative {
+    pub parameter: String,
+    pub grade: String,
+    /// The grade's price (cost unit).
+    pub cost: f64,
+    /// The grade the allocation chose.
+    pub chosen: bool,
+    /// Every limit holds at the samples of the easiest design with this grade.
+    pub feasible: bool,
+    /// The most violated limit there (`None` when feasible).
+    pub ruling_limit: Option<String>,
+    /// Its true worst value there (output unit).
+    pub ruling_true_worst: Option<f64>,
+    /// True-model samples per constrained speed.
+    pub samples: usize,
+}
+
+/// Sobol points per grade, from the study's verification density.
+pub fn sobol_points(alloc: &AllocationStudy) -> usize {
+    (alloc.verification_points as usize / 4).max(8)
+}
+
+/// True-model evaluations the alternatives need per constrained speed (0 without catalogues).
+pub fn evaluations_per_speed(alloc: &AllocationStudy) -> u128 {
+    let grades: usize = alloc
+        .tolerances
+        .iter()
+        .map(|p| match &p.kind {
+            ToleranceKind::Catalogue(c) => c.grades.len(),
+            ToleranceKind::Continuous { .. } => 0,
+        })
+        .sum();
+    let vertices = 1u128 << alloc.tolerances.len().min(100);
+    (grades as u128).saturating_mul(vertices.saturating_add(sobol_points(alloc) as u128))
+}
+
+/// Judges every grade of every catalogue parameter (see the module docs). `chosen` holds the
+/// allocated grade of each parameter (`None` for continuous ones or when no design was found).
+pub fn grade_alternatives(
+    study: &Study,
+    alloc: &AllocationStudy,
+    chosen: &[Option<String>],
+    surrogates: &[SpeedSurrogate],
+    cache: Option<&Cache>,
+    progress: Progress,
+    stats: &mut Vec<(String, BatchStats)>,
+) -> Result<Vec<GradeAlternative>, AnalysisError> {
+    let first = study.speeds_rpm[0];
+    // The easiest design: continuous at t_min, catalogues at their chosen (else first) grade.
+    let base: Vec<(f64, f64)> = alloc
+        .tolerances
+        .iter()
+        .zip(chosen)
+        .map(|(p, ch)| match &p.kind {
+            ToleranceKind::Continuous { t_min, .. } => (p.nominal, *t_min),
+            ToleranceKind::Catalogue(c) => c
+                .grades
+                .iter()
+                .find(|g| Some(&g.name) == ch.as_ref())
+                .unwrap_or(&c.grades[0])
+                .centre_half_width(p.nominal),
+        })
+        .collect();
+    let mut out = Vec::new();
+    for (i, p) in alloc.tolerances.iter().enumerate() {
+        let ToleranceKind::Catalogue(cat) = &p.kind else {
+            continue;
+        };
+        for g in &cat.grades {
+            let mut design = base.clone();
+            design[i] = g.centre_half_width(p.nominal);
+            let (centre, t): (Vec<f64>, Vec<f64>) = design.into_iter().unzip();
+            let pts = verification_points(&centre, &t, sobol_points(alloc))?;
+            // Normalised violation and true worst per constraint.
+            let mut worst: Vec<Option<f64>> = vec![None; alloc.constraints.len()];
+            for sp in surrogates {
+                let label = format!("{} rpm: grade {} of {}", sp.ctx.speed_rpm, g.name, p.key);
+                let (recs, st) =
+                    evaluate_points(&sp.ctx, &pts, cache, &|d, n| progress(&label, d, n));
+                stats.push((label, st));
+                for (x, r) in pts.iter().zip(recs) {
+                    let vals = outputs_of(&r?, &sp.outputs, &format!("{x:?}"))?;
+                    for (j, c) in alloc.constraints.iter().enumerate() {
+                        if c.speed_rpm.unwrap_or(first) != sp.ctx.speed_rpm {
+                            continue;
+                        }
+                        let Some(oi) = sp.outputs.iter().position(|o| *o == c.output) else {
+                            continue;
+                        };
+                        let v = vals[oi];
+                        worst[j] = Some(match (worst[j], c.bound) {
+                            (None, _) => v,
+                            (Some(w), BoundSide::Upper) => w.max(v),
+                            (Some(w), BoundSide::Lower) => w.min(v),
+                        });
+                    }
+                }
+            }
+            let scale = |limit: f64| limit.abs().max(1e-12);
+            let ruling = alloc
+                .constraints
+                .iter()
+                .zip(&worst)
+                .filter_map(|(c, w)| {
+                    let w = (*w)?;
+                    let violation = match c.bound {
+                        BoundSide::Upper => w - c.limit,
+                        BoundSide::Lower => c.limit - w,
+                    } / scale(c.limit);
+                    (violation > 0.0).then_some((c, w, violation))
+                })
+                .max_by(|a, b| a.2.total_cmp(&b.2));
+            out.push(GradeAlternative {
+                parameter: p.key.clone(),
+                grade: g.name.clone(),
+                cost: g.cost,
+                chosen: chosen[i].as_ref() == Some(&g.name),
+                feasible: ruling.is_none(),
+                ruling_limit: ruling.map(|r| r.0.name.clone()),
+                ruling_true_worst: ruling.map(|r| r.1),
+                samples: pts.len(),
+            });
+        }
+    }
+    Ok(out)
+}

@@ -1,0 +1,244 @@
+//! What a design review reads off an allocation, computed once for results.json, the tables, the CSV
+//! files, the summary and the figures.
+//!
+//! - **Drawing call-out** of each tolerance: `nominal ± t unit`, or the catalogue grade with its interval.
+//! - **Variable cost**: the part of a tolerance's cost that the allocation chose, `C(t) − C(t_max)` for
+//!   a continuous tolerance and `price − cheapest price` for a catalogue grade. The fixed part of a cost
+//!   model is paid whatever the tolerance, so shares of the *variable* cost say what drives the cost.
+//! - **Tightening cost per unit** of each limit, in cost per unit of its output: with the shadow price
+//!   `s = dC*/dL` (see `docs/allocation-method.md`), tightening an upper limit lowers `L` and costs `−s`
+//!   per unit, tightening a lower limit raises `L` and costs `+s`. Both read the same way: ≥ 0, larger
+//!   means a more expensive limit. The price belongs to the limit the surrogate problem was solved with
+//!   (the verified, possibly tightened `surrogate_limit`).
+//! - **Margin paid**: how far verification moved the surrogate's limit from the user's, in the output's
+//!   unit (positive: the surrogate limit is stricter than the user's).
+
+use super::allocation::{AllocationStudy, ToleranceKind};
+use super::allocation_run::AllocationOutcome;
+use crate::allocate::BoundSide;
+use crate::report::format_short;
+use serde::Serialize;
+
+/// One tolerance as the review reads it.
+#[derive(Debug, Clone, Serialize)]
+pub struct ToleranceReview {
+    pub parameter: String,
+    pub unit: String,
+    /// The drawing call-out, e.g. `6.57 ± 0.1765 kg` or `CN (5 … 20 µm)`.
+    pub callout: String,
+    /// Cost above the loosest choice (cost unit).
+    pub variable_cost: f64,
+    /// `variable_cost / Σ variable_cost` (0 when nothing is variable).
+    pub variable_cost_share: f64,
+    /// `−dC/dt` at the design: cost saved per unit of loosening (continuous tolerances), cost per unit.
+    pub marginal_cost_per_unit: Option<f64>,
+    /// The cost model as a formula with units, or the catalogue's prices.
+    pub cost_formula: String,
+}
+
+/// One constraint as the review reads it.
+#[derive(Debug, Clone, Serialize)]
+pub struct ConstraintReview {
+    pub name: String,
+    pub output: String,
+    pub unit: String,
+    /// Where the constraint is evaluated: `"1000 rpm"`, or the static equilibrium for modes.
+    pub speed_label: String,
+    pub bound: BoundSide,
+    /// The user's limit.
+    pub limit: f64,
+    /// The limit the surrogate problem was solved with (tightened by verification where needed).
+    pub surrogate_limit: f64,
+    /// `|surrogate_limit − limit|` when the surrogate limit is stricter, else 0 (output unit).
+    pub margin_paid: f64,
+    pub surrogate_bound: f64,
+    pub true_worst: Option<f64>,
+    pub true_margin: Option<f64>,
+    pub active: bool,
+    /// Cost of tightening the limit by one unit of its output (≥ 0); `None` without duals.
+    pub tightening_cost_per_unit: Option<f64>,
+}
+
+/// The whole review of one allocation.
+#[derive(Debug, Clone, Serialize)]
+pub struct Review {
+    pub tolerances: Vec<ToleranceReview>,
+    pub constraints: Vec<ConstraintReview>,
+}
+
+impl Review {
+    /// The active constraints, most expensive first.
+    pub fn binding(&self) -> Vec<&ConstraintReview> {
+        let mut b: Vec<_> = self.constraints.iter().filter(|c| c.active).collect();
+        b.sort_by(|x, y| {
+            y.tightening_cost_per_unit
+                .unwrap_or(0.0)
+                .total_cmp(&x.tightening_cost_per_unit.unwrap_or(0.0))
+        });
+        b
+    }
+}
+
+/// The cost of tightening a limit by one unit from its shadow price `s = dC*/dL`.
+pub fn tightening_cost(bound: BoundSide, shadow_price: f64) -> f64 {
+    let s = match bound {
+        BoundSide::Upper => -shadow_price,
+        BoundSide::Lower => shadow_price,
+    };
+    s.max(0.0)
+}
+
+/// Where a constraint on `output` at `speed_rpm` is evaluated, in words.
+pub fn speed_label(speed_rpm: Option<f64>) -> String {
+    match speed_rpm {
+        Some(s) => format!("{} rpm", format_short(s, 6)),
+        None => "static equilibrium (any speed)".into(),
+    }
+}
+
+fn catalogue_prices(c: &crate::allocate::Catalogue, nominal: f64, unit: &str) -> String {
+    c.grades
+        .iter()
+        .map(|g| {
+            format!(
+                "{} {}: {}",
+                g.name,
+                grade_range(g, nominal, unit),
+                format_short(g.cost, 6)
+            )
+        })
+        .collect::<Vec<_>>()
+        .join("; ")
+}
+
+/// A grade's interval in words, e.g. `5 … 20 µm`.
+pub fn grade_range(g: &crate::allocate::Grade, nominal: f64, unit: &str) -> String {
+    let (c, h) = g.centre_half_width(nominal);
+    format!(
+        "{} … {} {unit}",
+        format_short(c - h, 6),
+        format_short(c + h, 6)
+    )
+}
+
+/// Builds the review from the study's allocation and its outcome.
+pub fn review(alloc: &AllocationStudy, o: &AllocationOutcome) -> Review {
+    let a = &o.verified.allocation;
+    let v = &o.verified.verification;
+    let mut tolerances: Vec<ToleranceReview> = a
+        .tolerances
+        .iter()
+        .zip(&alloc.tolerances)
+        .map(|(r, p)| {
+            let (callout, loosest, marginal, formula) = match &p.kind {
+                ToleranceKind::Continuous { t_max, cost, .. } => (
+                    format!(
+                        "{} ± {} {}",
+                        format_short(r.nominal, 6),
+                        format_short(r.half_width, 4),
+                        r.unit
+                    ),
+                    cost.value(*t_max),
+                    r.cost_derivative.map(|d| -d),
+                    cost.formula(&r.unit),
+                ),
+                ToleranceKind::Catalogue(c) => {
+                    let g = c.grades.iter().find(|g| Some(&g.name) == r.grade.as_ref());
+                    (
+                        match g {
+                            Some(g) => {
+                                format!("{} ({})", g.name, grade_range(g, p.nominal, &r.unit))
+                            }
+                            None => "—".into(),
+                        },
+                        c.grades
+                            .iter()
+                            .map(|g| g.cost)
+                            .fold(f64::INFINITY, f64::min),
+                        None,
+                        format!(
+                            "catalogue prices: {}",
+                            catalogue_prices(c, p.nominal, &r.unit)
+                        ),
+                    )
+                }
+            };
+            ToleranceReview {
+                parameter: r.parameter.clone(),
+                unit: r.unit.clone(),
+                callout,
+                variable_cost: (r.cost - loosest).max(0.0),
+                variable_cost_share: 0.0,
+                marginal_cost_per_unit: marginal,
+                cost_formula: formula,
+            }
+        })
+        .collect();
+    let variable: f64 = tolerances.iter().map(|t| t.variable_cost).sum();
+    for t in &mut tolerances {
+        t.variable_cost_share = if variable > 0.0 {
+            t.variable_cost / variable
+        } else {
+            0.0
+        };
+    }
+    let constraints = a
+        .constraints
+        .iter()
+        .map(|c| {
+            let vc = v.constraints.iter().find(|x| x.name == c.name);
+            let def = alloc.constraints.iter().find(|d| d.name == c.name);
+            let limit = vc.map_or(c.limit, |x| x.limit);
+            let stricter = match c.bound {
+                BoundSide::Upper => limit - c.limit,
+                BoundSide::Lower => c.limit - limit,
+            };
+            ConstraintReview {
+                name: c.name.clone(),
+                output: def.map_or(String::new(), |d| d.output.clone()),
+                unit: c.unit.clone(),
+                speed_label: speed_label(c.speed_rpm),
+                bound: c.bound,
+                limit,
+                surrogate_limit: c.limit,
+                margin_paid: stricter.max(0.0),
+                surrogate_bound: c.value,
+                true_worst: vc.map(|x| x.true_value),
+                true_margin: vc.map(|x| x.true_margin),
+                active: c.active,
+                tightening_cost_per_unit: c.shadow_price.map(|s| {
+                    if c.active {
+                        tightening_cost(c.bound, s)
+                    } else {
+                        0.0
+                    }
+                }),
+            }
+        })
+        .collect();
+    Review {
+        tolerances,
+        constraints,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tightening_cost_reads_the_same_for_upper_and_lower_limits() {
+        // Upper limit: lowering it by one unit raises the cost by −s.
+        assert_eq!(tightening_cost(BoundSide::Upper, -0.57), 0.57);
+        // Lower limit: raising it by one unit raises the cost by +s.
+        assert_eq!(tightening_cost(BoundSide::Lower, 5.56), 5.56);
+        // A dual of the wrong sign (solver noise) is no saving.
+        assert_eq!(tightening_cost(BoundSide::Upper, 1e-12), 0.0);
+    }
+
+    #[test]
+    fn speed_labels() {
+        assert_eq!(speed_label(Some(1000.0)), "1000 rpm");
+        assert!(speed_label(None).contains("equilibrium"));
+    }
+}
