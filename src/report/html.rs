@@ -353,7 +353,8 @@ footer { margin-top: 2.5rem; color: var(--muted); font-size: .8rem; border-top: 
   tr, figure, .flags { page-break-inside: avoid; break-inside: avoid; }
   figure { margin: .4rem 0 .8rem; }
   figure svg { width: auto; max-width: 100%; max-height: 118mm; }
-  figcaption { font-size: 8pt; }
+  figcaption, .note { font-size: 8pt; }
+  .note { margin-top: -.4rem; }
 }
 "#;
 

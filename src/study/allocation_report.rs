@@ -176,7 +176,6 @@ pub fn tolerance_table(o: &AllocationOutcome, r: &Review) -> Table {
             "marginal cost −dC/dt [cost units per unit]",
             "t_min [unit]",
             "t_max [unit]",
-            "cost model",
         ]
         .map(String::from)
         .to_vec(),
@@ -198,13 +197,12 @@ pub fn tolerance_table(o: &AllocationOutcome, r: &Review) -> Table {
                     Cell::from(tr.marginal_cost_per_unit),
                     Cell::from(x.t_min),
                     Cell::from(x.t_max),
-                    Cell::from(tr.cost_formula.clone()),
                 ]
             })
             .collect(),
         precision: 5,
         note: Some(
-            "Variable cost: the cost above the loosest choice (t_max, or the cheapest grade); the fixed part of a cost model is paid whatever the tolerance, so the shares of the variable cost say what drives the cost. Marginal cost: what loosening the tolerance by one unit of its parameter saves. Costs are the study's cost models (illustrative unless replaced by shop data).".into(),
+            "Variable cost: the cost above the loosest choice (t_max, or the cheapest grade); the fixed part of a cost model is paid whatever the tolerance, so the shares of the variable cost say what drives the cost. Marginal cost: what loosening the tolerance by one unit of its parameter saves. Costs are the study's cost models, listed with the inputs (illustrative unless replaced by shop data).".into(),
         ),
     }
 }

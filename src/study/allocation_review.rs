@@ -167,7 +167,15 @@ pub fn review(alloc: &AllocationStudy, o: &AllocationOutcome) -> Review {
                 parameter: r.parameter.clone(),
                 unit: r.unit.clone(),
                 callout,
-                variable_cost: (r.cost - loosest).max(0.0),
+                // Round-off of a cost evaluated at its own t_max is no variable cost.
+                variable_cost: {
+                    let v = r.cost - loosest;
+                    if v > 1e-9 * r.cost.abs().max(1.0) {
+                        v
+                    } else {
+                        0.0
+                    }
+                },
                 variable_cost_share: 0.0,
                 marginal_cost_per_unit: marginal,
                 cost_formula: formula,
