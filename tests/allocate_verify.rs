@@ -1,5 +1,6 @@
-//! The generic verification loop: optimistic surrogates are corrected by tightening; exact ones pass
-//! at once; hopeless ones are reported as not feasible; verifier errors are typed.
+//! The generic verification loop: optimistic surrogates are corrected by tightening, pessimistic ones
+//! by loosening; exact ones pass at once; hopeless ones are reported as not feasible; verifier errors
+//! are typed.
 // index loops mirror the formulas being checked
 #![allow(clippy::needless_range_loop)]
 
@@ -178,4 +179,98 @@ fn verifier_errors_are_typed() {
         ),
         Err(AllocError::VerifierNonFinite { .. })
     ));
+}
+
+#[test]
+fn pessimistic_surrogate_is_loosened_until_the_true_model_meets_the_limit() {
+    // The true model is 6 % better than the surrogate says: a one-sided verification keeps the
+    // surrogate's optimum and pays for margin the true model does not need.
+    let truth = |_c: &[f64], t: &[f64]| -> Result<Vec<f64>, std::convert::Infallible> {
+        Ok(vec![0.94 * rss(t), 0.2 - t.iter().sum::<f64>()])
+    };
+    let one_sided = VerifySettings {
+        tightness: f64::INFINITY,
+        ..VerifySettings::default()
+    };
+    let vs = VerifySettings {
+        max_rounds: 8,
+        ..VerifySettings::default()
+    };
+    let run = |s: &VerifySettings| {
+        allocate_verified(
+            &problem(),
+            &surrogate(),
+            truth,
+            &AllocSettings::default(),
+            s,
+        )
+        .unwrap()
+    };
+    let (a, b) = (run(&one_sided), run(&vs));
+    assert!(a.feasible && b.feasible, "{}", b.verification.message);
+    assert_eq!(a.verification.rounds, 1);
+    let (ca, cb) = (
+        &a.verification.constraints[0],
+        &b.verification.constraints[0],
+    );
+    // One-sided: the true worst sits about 6 % inside the limit.
+    assert!(ca.true_margin > 0.05 * 0.1, "{}", ca.true_margin);
+    // Two-sided: the limit was loosened and the true worst meets it within the stated tolerance.
+    assert!(b.verification.converged, "{}", b.verification.message);
+    assert!(cb.surrogate_limit > cb.limit);
+    assert!(
+        cb.true_margin >= 0.0 && cb.true_margin <= vs.tightness * 0.1,
+        "true margin {} against {}",
+        cb.true_margin,
+        vs.tightness * 0.1
+    );
+    // Loosening buys a cheaper design, and the reported one is a round that held.
+    let (cost_a, cost_b) = (
+        a.allocation.total_cost.unwrap(),
+        b.allocation.total_cost.unwrap(),
+    );
+    assert!(cost_b < cost_a, "{cost_b} ≥ {cost_a}");
+    let reported = &b.verification.history[b.verification.reported_round - 1];
+    assert!(reported.max_violation.unwrap() <= 0.0);
+    assert_eq!(reported.total_cost, b.allocation.total_cost);
+}
+
+#[test]
+fn a_loosening_that_fails_is_bracketed_and_never_reported() {
+    // The true model is pessimistic far from the optimum and exact near it (a kink): a full
+    // loosening step overshoots; the loop must bracket and report only a design that held.
+    let truth = |_c: &[f64], t: &[f64]| -> Result<Vec<f64>, std::convert::Infallible> {
+        let r = rss(t);
+        let v = if r < 0.09 {
+            0.9 * r
+        } else {
+            r + 0.9 * 0.09 - 0.09
+        };
+        Ok(vec![v, 0.2 - t.iter().sum::<f64>()])
+    };
+    let vs = VerifySettings {
+        max_rounds: 12,
+        ..VerifySettings::default()
+    };
+    let v = allocate_verified(
+        &problem(),
+        &surrogate(),
+        truth,
+        &AllocSettings::default(),
+        &vs,
+    )
+    .unwrap();
+    assert!(v.feasible, "{}", v.verification.message);
+    let c = &v.verification.constraints[0];
+    assert!(c.holds && c.true_margin >= 0.0, "{c:?}");
+    for h in &v.verification.history {
+        if h.max_violation.is_some_and(|x| x > 0.0) {
+            assert!(
+                h.total_cost <= v.allocation.total_cost,
+                "a failed round was cheaper, as it should be"
+            );
+        }
+    }
+    let reported = &v.verification.history[v.verification.reported_round - 1];
+    assert!(reported.max_violation.unwrap() <= 0.0);
 }

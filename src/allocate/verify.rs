@@ -9,12 +9,25 @@
 //!   max_violation = max_j violation_j
 //! ```
 //!
-//! If `max_violation > 0`, every violated limit is tightened by the observed shortfall plus a margin,
-//! `L_j^(r+1) = L_j^(r) − σ_j (σ_j (v_j − L_j) + δ·scale_j)` — when the constraint was active this is
-//! `L_j − σ_j (e_j + δ·scale_j)` with `e_j = σ_j (v_j − g_j)` the surrogate's error — and the problem is
-//! re-solved from the previous optimum, for at most `max_rounds` solves. The tightening is cumulative, so
-//! limits only move inward and the rounds cannot cycle. A design is feasible only if a round ends
-//! with `max_violation ≤ 0` on the true model.
+//! The surrogate limit `L_j^(r)` of each round is moved by what the true model shows, in **both**
+//! directions:
+//!
+//! - **Tightening.** If `max_violation > 0`, every violated limit is moved inward by the observed
+//!   shortfall plus a margin, `L_j^(r+1) = L_j^(r) − σ_j (σ_j (v_j − L_j) + δ·scale_j)` — when the
+//!   constraint was active this is `L_j − σ_j (e_j + δ·scale_j)` with `e_j = σ_j (v_j − g_j)` the
+//!   surrogate's error.
+//! - **Loosening.** If the round holds on the true model but an *active* constraint leaves an unused
+//!   true margin `m_j = σ_j (L_j − v_j) > τ·scale_j` (the surrogate was pessimistic there), the design
+//!   pays for margin it does not need: its limit is moved outward by that margin,
+//!   `L_j^(r+1) = L_j^(r) + σ_j m_j`, and the problem re-solved.
+//! - **Bracketing.** A surrogate limit at which the design held and one at which it failed bracket
+//!   the right one; a step that would leave the bracket goes to its midpoint instead, so the rounds
+//!   close in on the limit and cannot cycle.
+//!
+//! Each solve starts from the previous optimum, for at most `max_rounds` solves. The result is the
+//! cheapest round that held on the true model (a later, looser round that failed is not reported); a
+//! design is feasible only if some round ends with `max_violation ≤ 0`. `converged` says whether
+//! every active constraint of the reported design meets its limit within `τ·scale_j`.
 
 use serde::Serialize;
 
@@ -33,6 +46,9 @@ pub struct VerifySettings {
     pub max_rounds: usize,
     /// Extra tightening `δ` relative to each constraint's scale (default 1e-3).
     pub margin: f64,
+    /// Unused true margin `τ` of an active constraint, relative to its scale, above which its limit
+    /// is loosened and the problem re-solved (default 1e-5; `∞` verifies one-sided, tightening only).
+    pub tightness: f64,
 }
 
 impl Default for VerifySettings {
@@ -40,6 +56,7 @@ impl Default for VerifySettings {
         VerifySettings {
             max_rounds: 4,
             margin: 1e-3,
+            tightness: 1e-5,
         }
     }
 }
@@ -101,6 +118,11 @@ pub struct Verification {
     pub history: Vec<VerificationRound>,
     /// Why verification did not pass, if it did not.
     pub message: String,
+    /// The round whose design is reported (1-based; 0 if none held).
+    pub reported_round: usize,
+    /// Every active constraint of the reported design meets its limit on the true model within
+    /// `tightness × scale` (no margin left unused beyond that).
+    pub converged: bool,
 }
 
 /// An allocation with its true-model verification.
@@ -143,18 +165,28 @@ where
             reason: "must be finite and ≥ 0",
         });
     }
+    if verify.tightness.is_nan() || verify.tightness <= 0.0 {
+        return Err(AllocError::Settings {
+            field: "tightness",
+            value: verify.tightness,
+            reason: "must be > 0 (∞ for one-sided verification)",
+        });
+    }
     let cons = problem.constraints();
     let m = cons.len();
     let sign: Vec<f64> = cons.iter().map(|c| c.bound.sign()).collect();
     let scale: Vec<f64> = cons.iter().map(|c| c.effective_scale()).collect();
     let mut limits: Vec<f64> = cons.iter().map(|c| c.limit).collect();
+    // Per constraint, the surrogate limits at which the design last held / failed.
+    let mut held_at: Vec<Option<(f64, f64)>> = vec![None; m];
+    let mut failed_at: Vec<Option<(f64, f64)>> = vec![None; m];
     let mut history = Vec::new();
     let mut warm: Option<Vec<f64>> = None;
     let mut last: Option<Allocation> = None;
-    let mut record = Vec::new();
-    let mut max_violation = None;
+    let mut best: Option<Held> = None;
+    let mut last_record = Vec::new();
+    let mut last_violation = None;
     let mut message = String::new();
-    let mut passed = false;
 
     for round in 1..=verify.max_rounds {
         let mut p = problem.clone();
@@ -205,9 +237,12 @@ where
         let viol: Vec<f64> = (0..m)
             .map(|j| sign[j] * (v[j] - cons[j].limit) / scale[j])
             .collect();
-        let worst = viol.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        let worst = if m == 0 { 0.0 } else { worst };
-        record = (0..m)
+        let worst = if m == 0 {
+            0.0
+        } else {
+            viol.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+        };
+        let record: Vec<VerifiedConstraint> = (0..m)
             .map(|j| VerifiedConstraint {
                 name: cons[j].name.clone(),
                 bound: cons[j].bound,
@@ -221,7 +256,6 @@ where
                 holds: viol[j] <= 0.0,
             })
             .collect();
-        max_violation = Some(worst);
         history.push(VerificationRound {
             round,
             status: a.status,
@@ -231,23 +265,86 @@ where
             max_violation: Some(worst),
         });
         warm = Some(hw);
+        // The next limit of each constraint: the observed correction, kept inside its bracket.
+        let mut next = limits.clone();
+        for j in 0..m {
+            let unused = -viol[j];
+            let step = if viol[j] > 0.0 {
+                failed_at[j] = Some((limits[j], v[j]));
+                let shortfall = sign[j] * (v[j] - cons[j].limit);
+                -sign[j] * (shortfall + verify.margin * scale[j])
+            } else if worst <= 0.0 && a.constraints[j].active && unused > verify.tightness {
+                held_at[j] = Some((limits[j], v[j]));
+                // Aim at half the tolerance inside the limit.
+                sign[j] * (unused - 0.5 * verify.tightness) * scale[j]
+            } else {
+                continue;
+            };
+            next[j] = match (held_at[j], failed_at[j]) {
+                (Some(h), Some(f)) => {
+                    let target = cons[j].limit - sign[j] * 0.5 * verify.tightness * scale[j];
+                    bracketed(h, f, target)
+                }
+                _ => limits[j] + step,
+            };
+        }
+        let moved = next != limits;
+        let converged = worst <= 0.0 && !moved;
+        if worst <= 0.0
+            && best
+                .as_ref()
+                .is_none_or(|b| a.total_cost < b.allocation.total_cost)
+        {
+            best = Some(Held {
+                round,
+                allocation: a.clone(),
+                record: record.clone(),
+                max_violation: worst,
+                converged,
+            });
+        }
+        last_record = record;
+        last_violation = Some(worst);
         last = Some(a);
-        if worst <= 0.0 {
-            passed = true;
-            message.clear();
+        if worst > 0.0 {
+            message = format!(
+                "true-model violation {worst:.3e} (normalised) remains after {round} round(s)"
+            );
+        }
+        if converged || !moved {
             break;
         }
-        message =
-            format!("true-model violation {worst:.3e} (normalised) remains after {round} round(s)");
-        for j in 0..m {
-            if viol[j] > 0.0 {
-                let shortfall = sign[j] * (v[j] - cons[j].limit);
-                limits[j] -= sign[j] * (shortfall + verify.margin * scale[j]);
-            }
-        }
+        limits = next;
     }
-    let allocation = last.expect("at least one round runs");
     let rounds = history.len();
+    let (allocation, record, max_violation, reported_round, converged, passed) = match best {
+        Some(b) => {
+            message = if b.converged {
+                String::new()
+            } else {
+                format!(
+                    "the design of round {} holds on the true model, but an active limit keeps an unused true margin above {:e} of its scale after {rounds} round(s)",
+                    b.round, verify.tightness
+                )
+            };
+            (
+                b.allocation,
+                b.record,
+                Some(b.max_violation),
+                b.round,
+                b.converged,
+                true,
+            )
+        }
+        None => (
+            last.expect("at least one round runs"),
+            last_record,
+            last_violation,
+            0,
+            false,
+            false,
+        ),
+    };
     let feasible = passed && allocation.status == Status::Optimal;
     Ok(VerifiedAllocation {
         allocation,
@@ -258,7 +355,32 @@ where
             constraints: record,
             history,
             message,
+            reported_round,
+            converged,
         },
         feasible,
     })
+}
+
+/// The surrogate limit between `held` and `failed` (each a surrogate limit and the true worst value
+/// it gave) at which the true value is predicted to be `target`: the secant through the two points
+/// (regula falsi), or the midpoint when the secant leaves the bracket or is undefined.
+fn bracketed(held: (f64, f64), failed: (f64, f64), target: f64) -> f64 {
+    let (lo, hi) = (held.0.min(failed.0), held.0.max(failed.0));
+    let slope = (failed.1 - held.1) / (failed.0 - held.0);
+    let secant = held.0 + (target - held.1) / slope;
+    if secant.is_finite() && secant > lo && secant < hi {
+        secant
+    } else {
+        0.5 * (held.0 + failed.0)
+    }
+}
+
+/// A round whose design held on the true model.
+struct Held {
+    round: usize,
+    allocation: Allocation,
+    record: Vec<VerifiedConstraint>,
+    max_violation: f64,
+    converged: bool,
 }

@@ -316,9 +316,11 @@ fn run_loaded(
     if summary.allocation_failed() {
         let o = summary.allocation.as_ref().expect("failed allocation");
         return Err(CliError::infeasible(format!(
-            "no verified tolerance design: allocation status {}: {} (report written to {})",
+            "no verified tolerance design: allocation status {}: {}{} (report written to {})",
             geartol::study::allocation_report::status_word(o),
             o.verified.allocation.message,
+            geartol::study::allocation_report::true_model_verdict(o)
+                .map_or(String::new(), |t| format!("; {t}")),
             summary.written.dir.display()
         )));
     }

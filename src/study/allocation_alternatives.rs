@@ -48,7 +48,8 @@ pub fn sobol_points(alloc: &AllocationStudy) -> usize {
     (alloc.verification_points as usize / 4).max(8)
 }
 
-/// True-model evaluations the alternatives need per constrained speed (0 without catalogues).
+/// At most this many true-model evaluations per constrained speed judge the catalogue grades and,
+/// when no verified design is found, the easiest design.
 pub fn evaluations_per_speed(alloc: &AllocationStudy) -> u128 {
     let grades: usize = alloc
         .tolerances
@@ -59,7 +60,7 @@ pub fn evaluations_per_speed(alloc: &AllocationStudy) -> u128 {
         })
         .sum();
     let vertices = 1u128 << alloc.tolerances.len().min(100);
-    (grades as u128).saturating_mul(vertices.saturating_add(sobol_points(alloc) as u128))
+    (grades as u128 + 1).saturating_mul(vertices.saturating_add(sobol_points(alloc) as u128))
 }
 
 /// Judges every grade of every catalogue parameter (see the module docs). `chosen` holds the
@@ -73,9 +74,112 @@ pub fn grade_alternatives(
     progress: Progress,
     stats: &mut Vec<(String, BatchStats)>,
 ) -> Result<Vec<GradeAlternative>, AnalysisError> {
+    let base = easiest_design(alloc, chosen);
+    let mut out = Vec::new();
+    for (i, p) in alloc.tolerances.iter().enumerate() {
+        let ToleranceKind::Catalogue(cat) = &p.kind else {
+            continue;
+        };
+        for g in &cat.grades {
+            let mut design = base.clone();
+            design[i] = g.centre_half_width(p.nominal);
+            let (centre, t): (Vec<f64>, Vec<f64>) = design.into_iter().unzip();
+            let label = format!("grade {} of {}", g.name, p.key);
+            let j = judge(
+                study, alloc, surrogates, &centre, &t, &label, cache, progress, stats,
+            )?;
+            out.push(GradeAlternative {
+                parameter: p.key.clone(),
+                grade: g.name.clone(),
+                cost: g.cost,
+                chosen: chosen[i].as_ref() == Some(&g.name),
+                feasible: j.feasible,
+                ruling_limit: j.ruling_limit,
+                ruling_true_worst: j.ruling_true_worst,
+                samples: j.samples,
+            });
+        }
+    }
+    Ok(out)
+}
+
+/// A design judged on the true model at its box's samples.
+#[derive(Debug, Clone, Serialize)]
+pub struct Judgement {
+    /// Every limit holds at every sample.
+    pub feasible: bool,
+    /// The most violated limit (normalised by its scale), `None` when feasible.
+    pub ruling_limit: Option<String>,
+    /// Its true worst value (output unit).
+    pub ruling_true_worst: Option<f64>,
+    /// True-model samples per constrained speed.
+    pub samples: usize,
+}
+
+/// Judges the box `centre ± t` on the true model: its vertices and [`sobol_points`] Sobol points at
+/// every constrained speed, each limit against its true worst value there.
+#[allow(clippy::too_many_arguments)]
+pub fn judge(
+    study: &Study,
+    alloc: &AllocationStudy,
+    surrogates: &[SpeedSurrogate],
+    centre: &[f64],
+    t: &[f64],
+    label: &str,
+    cache: Option<&Cache>,
+    progress: Progress,
+    stats: &mut Vec<(String, BatchStats)>,
+) -> Result<Judgement, AnalysisError> {
     let first = study.speeds_rpm[0];
-    // The easiest design: continuous at t_min, catalogues at their chosen (else first) grade.
-    let base: Vec<(f64, f64)> = alloc
+    let pts = verification_points(centre, t, sobol_points(alloc))?;
+    let mut worst: Vec<Option<f64>> = vec![None; alloc.constraints.len()];
+    for sp in surrogates {
+        let label = format!("{} rpm: {label}", sp.ctx.speed_rpm);
+        let (recs, st) = evaluate_points(&sp.ctx, &pts, cache, &|d, n| progress(&label, d, n));
+        stats.push((label, st));
+        for (x, r) in pts.iter().zip(recs) {
+            let vals = outputs_of(&r?, &sp.outputs, &format!("{x:?}"))?;
+            for (j, c) in alloc.constraints.iter().enumerate() {
+                if c.speed_rpm.unwrap_or(first) != sp.ctx.speed_rpm {
+                    continue;
+                }
+                let Some(oi) = sp.outputs.iter().position(|o| *o == c.output) else {
+                    continue;
+                };
+                let v = vals[oi];
+                worst[j] = Some(match (worst[j], c.bound) {
+                    (None, _) => v,
+                    (Some(w), BoundSide::Upper) => w.max(v),
+                    (Some(w), BoundSide::Lower) => w.min(v),
+                });
+            }
+        }
+    }
+    let ruling = alloc
+        .constraints
+        .iter()
+        .zip(&worst)
+        .filter_map(|(c, w)| {
+            let w = (*w)?;
+            let violation = match c.bound {
+                BoundSide::Upper => w - c.limit,
+                BoundSide::Lower => c.limit - w,
+            } / c.limit.abs().max(1e-12);
+            (violation > 0.0).then_some((c, w, violation))
+        })
+        .max_by(|a, b| a.2.total_cmp(&b.2));
+    Ok(Judgement {
+        feasible: ruling.is_none(),
+        ruling_limit: ruling.map(|r| r.0.name.clone()),
+        ruling_true_worst: ruling.map(|r| r.1),
+        samples: pts.len(),
+    })
+}
+
+/// The easiest design of the allocation: every continuous tolerance at `t_min`, every catalogue at
+/// its grade in `chosen` (else its first grade), as (centre, half-width) per parameter.
+pub fn easiest_design(alloc: &AllocationStudy, chosen: &[Option<String>]) -> Vec<(f64, f64)> {
+    alloc
         .tolerances
         .iter()
         .zip(chosen)
@@ -88,67 +192,5 @@ pub fn grade_alternatives(
                 .unwrap_or(&c.grades[0])
                 .centre_half_width(p.nominal),
         })
-        .collect();
-    let mut out = Vec::new();
-    for (i, p) in alloc.tolerances.iter().enumerate() {
-        let ToleranceKind::Catalogue(cat) = &p.kind else {
-            continue;
-        };
-        for g in &cat.grades {
-            let mut design = base.clone();
-            design[i] = g.centre_half_width(p.nominal);
-            let (centre, t): (Vec<f64>, Vec<f64>) = design.into_iter().unzip();
-            let pts = verification_points(&centre, &t, sobol_points(alloc))?;
-            // Normalised violation and true worst per constraint.
-            let mut worst: Vec<Option<f64>> = vec![None; alloc.constraints.len()];
-            for sp in surrogates {
-                let label = format!("{} rpm: grade {} of {}", sp.ctx.speed_rpm, g.name, p.key);
-                let (recs, st) =
-                    evaluate_points(&sp.ctx, &pts, cache, &|d, n| progress(&label, d, n));
-                stats.push((label, st));
-                for (x, r) in pts.iter().zip(recs) {
-                    let vals = outputs_of(&r?, &sp.outputs, &format!("{x:?}"))?;
-                    for (j, c) in alloc.constraints.iter().enumerate() {
-                        if c.speed_rpm.unwrap_or(first) != sp.ctx.speed_rpm {
-                            continue;
-                        }
-                        let Some(oi) = sp.outputs.iter().position(|o| *o == c.output) else {
-                            continue;
-                        };
-                        let v = vals[oi];
-                        worst[j] = Some(match (worst[j], c.bound) {
-                            (None, _) => v,
-                            (Some(w), BoundSide::Upper) => w.max(v),
-                            (Some(w), BoundSide::Lower) => w.min(v),
-                        });
-                    }
-                }
-            }
-            let scale = |limit: f64| limit.abs().max(1e-12);
-            let ruling = alloc
-                .constraints
-                .iter()
-                .zip(&worst)
-                .filter_map(|(c, w)| {
-                    let w = (*w)?;
-                    let violation = match c.bound {
-                        BoundSide::Upper => w - c.limit,
-                        BoundSide::Lower => c.limit - w,
-                    } / scale(c.limit);
-                    (violation > 0.0).then_some((c, w, violation))
-                })
-                .max_by(|a, b| a.2.total_cmp(&b.2));
-            out.push(GradeAlternative {
-                parameter: p.key.clone(),
-                grade: g.name.clone(),
-                cost: g.cost,
-                chosen: chosen[i].as_ref() == Some(&g.name),
-                feasible: ruling.is_none(),
-                ruling_limit: ruling.map(|r| r.0.name.clone()),
-                ruling_true_worst: ruling.map(|r| r.1),
-                samples: pts.len(),
-            });
-        }
-    }
-    Ok(out)
+        .collect()
 }

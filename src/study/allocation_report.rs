@@ -6,7 +6,8 @@ use super::allocation_run::AllocationOutcome;
 use crate::allocate::{BoundSide, ParetoFront, Status};
 use crate::report::{
     format_short, table_csv, unit_token, AllocationData, BarSeries, Cell, ChosenDesign, CsvFile,
-    Figure, FigureKind, Flag, ParetoData, Table, TornadoBar, TornadoData, ValidationPanel,
+    Figure, FigureKind, Flag, ParetoData, Severity, Table, TornadoBar, TornadoData,
+    ValidationPanel,
 };
 use serde_json::{json, Value};
 
@@ -73,6 +74,7 @@ pub fn json(alloc: &AllocationStudy, o: &AllocationOutcome, r: &Review) -> Value
                 "bound": c.bound,
                 "limit": cr.limit,
                 "surrogate_limit": cr.surrogate_limit,
+                "surrogate_shift": cr.surrogate_shift,
                 "margin_paid": cr.margin_paid,
                 "surrogate_bound": c.value,
                 "true_worst": cr.true_worst,
@@ -89,6 +91,8 @@ pub fn json(alloc: &AllocationStudy, o: &AllocationOutcome, r: &Review) -> Value
             "max_violation": v.max_violation,
             "passed": v.passed,
             "rounds": v.rounds,
+            "reported_round": v.reported_round,
+            "converged": v.converged,
             "message": v.message,
             "constraints": v.constraints,
             "history": v.history,
@@ -115,6 +119,23 @@ pub fn json(alloc: &AllocationStudy, o: &AllocationOutcome, r: &Review) -> Value
         "fit_warnings": o.fit_warnings,
         "variance_shares": o.variance_shares,
         "alternatives": o.alternatives,
+        "easiest_design": o.easiest_design,
+    })
+}
+
+/// What the true model says at the easiest design when no verified design was found.
+pub fn true_model_verdict(o: &AllocationOutcome) -> Option<String> {
+    let j = o.easiest_design.as_ref()?;
+    Some(match (&j.ruling_limit, j.ruling_true_worst) {
+        (Some(name), Some(w)) => format!(
+            "on the true model, the easiest design (every tolerance at t_min) already violates {name}: true worst {} at {} samples per speed — no tolerance choice can meet it",
+            format_short(w, 7),
+            j.samples
+        ),
+        _ => format!(
+            "on the true model, the easiest design (every tolerance at t_min) meets every limit at {} samples per speed: a feasible design exists, but the surrogate did not find one (its error over the widest box is too large; narrow t_max or raise the surrogate order)",
+            j.samples
+        ),
     })
 }
 
@@ -129,6 +150,12 @@ pub fn flags(o: &AllocationOutcome) -> Vec<Flag> {
             o.verified.verification.rounds, o.verified.verification.message
         ))),
         s => f.push(Flag::warning(format!("allocation status {s}: {} {}", a.message, a.binding_constraints.join(", ")))),
+    }
+    if let Some(t) = true_model_verdict(o) {
+        f.push(Flag {
+            severity: Severity::Error,
+            message: t,
+        });
     }
     for r in o.refit.iter().filter(|r| r.margin < 0.0) {
         f.push(Flag::warning(format!(
@@ -218,10 +245,11 @@ pub fn constraint_table(r: &Review) -> Table {
             "limit [unit]",
             "unit",
             "surrogate limit after verification [unit]",
-            "margin paid [unit]",
+            "surrogate shift [unit]",
             "surrogate bound [unit]",
             "true worst (verification) [unit]",
             "true margin [unit]",
+            "margin paid [unit]",
             "active",
             "tightening cost [cost units per unit]",
         ]
@@ -238,17 +266,18 @@ pub fn constraint_table(r: &Review) -> Table {
                     Cell::from(c.limit),
                     Cell::from(c.unit.clone()),
                     Cell::from(c.surrogate_limit),
-                    Cell::from(c.margin_paid),
+                    Cell::from(c.surrogate_shift),
                     Cell::from(c.surrogate_bound),
                     Cell::from(c.true_worst),
                     Cell::from(c.true_margin),
+                    Cell::from(if c.active { Some(c.margin_paid) } else { None }),
                     Cell::from(if c.active { "yes" } else { "no" }),
                     Cell::from(c.tightening_cost_per_unit),
                 ]
             })
             .collect(),
         precision: 7,
-        note: Some("Tightening cost: the increase of the total cost when the limit is made stricter by one unit of its output (lowered for an upper limit, raised for a lower one), from the duals of the final convex subproblem; 0 for a limit that does not bind. Surrogate limit: the limit the surrogate problem was solved with; verification tightens it by the surrogate's observed error where the true model needs it (the margin paid). True margin ≥ 0: the limit holds at every verification sample.".into()),
+        note: Some("Tightening cost: the increase of the total cost when the limit is made stricter by one unit of its output (lowered for an upper limit, raised for a lower one), from the duals of the final convex subproblem; 0 for a limit that does not bind. Surrogate limit: the limit the surrogate problem was solved with; verification moves it by the surrogate's observed error, stricter where the surrogate was optimistic and looser where an active limit kept unused true margin (surrogate shift, > 0 stricter). True margin ≥ 0: the limit holds at every verification sample; margin paid: the true margin an active limit leaves unused.".into()),
     }
 }
 
@@ -382,7 +411,7 @@ pub fn tables(alloc: &AllocationStudy, o: &AllocationOutcome, r: &Review) -> Vec
             .map(|h| vec![Cell::from(h.round), Cell::from(format!("{:?}", h.status)), Cell::from(h.total_cost), Cell::from(h.max_violation)])
             .collect(),
         precision: 5,
-        note: Some("Each round evaluates the true model at the 2^m vertices and the low-discrepancy points of the optimal box, at every speed; a violated limit is tightened by the observed surrogate error and the problem re-solved.".into()),
+        note: Some("Each round evaluates the true model at the 2^m vertices and the low-discrepancy points of the optimal box, at every speed; a violated limit is tightened by the observed surrogate error, an active limit with unused true margin loosened by it, and the problem re-solved; the cheapest round that held is reported.".into()),
     });
     let mut rows = vec![vec![
         Cell::from("SCP (clarabel)"),

@@ -10,8 +10,11 @@
 //!   per unit, tightening a lower limit raises `L` and costs `+s`. Both read the same way: ≥ 0, larger
 //!   means a more expensive limit. The price belongs to the limit the surrogate problem was solved with
 //!   (the verified, possibly tightened `surrogate_limit`).
-//! - **Margin paid**: how far verification moved the surrogate's limit from the user's, in the output's
-//!   unit (positive: the surrogate limit is stricter than the user's).
+//! - **Surrogate shift**: how far verification moved the surrogate's limit from the user's, in the
+//!   output's unit (positive: stricter than the user's, where the surrogate was optimistic; negative:
+//!   looser, where it was pessimistic).
+//! - **Margin paid**: the true margin an *active* constraint leaves unused at the reported design
+//!   (`σ (L − v)`, ≥ 0): what the design pays for the surrogate's error beyond the limit itself.
 
 use super::allocation::{AllocationStudy, ToleranceKind};
 use super::allocation_run::AllocationOutcome;
@@ -49,7 +52,10 @@ pub struct ConstraintReview {
     pub limit: f64,
     /// The limit the surrogate problem was solved with (tightened by verification where needed).
     pub surrogate_limit: f64,
-    /// `|surrogate_limit − limit|` when the surrogate limit is stricter, else 0 (output unit).
+    /// `σ (limit − surrogate_limit)`: > 0 when verification made the surrogate's limit stricter,
+    /// < 0 when it loosened it (output unit).
+    pub surrogate_shift: f64,
+    /// The unused true margin of an active constraint (0 for an inactive one), output unit.
     pub margin_paid: f64,
     pub surrogate_bound: f64,
     pub true_worst: Option<f64>,
@@ -201,6 +207,7 @@ pub fn review(alloc: &AllocationStudy, o: &AllocationOutcome) -> Review {
                 BoundSide::Upper => limit - c.limit,
                 BoundSide::Lower => c.limit - limit,
             };
+            let true_margin = vc.map(|x| x.true_margin);
             ConstraintReview {
                 name: c.name.clone(),
                 output: def.map_or(String::new(), |d| d.output.clone()),
@@ -209,10 +216,15 @@ pub fn review(alloc: &AllocationStudy, o: &AllocationOutcome) -> Review {
                 bound: c.bound,
                 limit,
                 surrogate_limit: c.limit,
-                margin_paid: stricter.max(0.0),
+                surrogate_shift: stricter,
+                margin_paid: if c.active {
+                    true_margin.unwrap_or(0.0).max(0.0)
+                } else {
+                    0.0
+                },
                 surrogate_bound: c.value,
                 true_worst: vc.map(|x| x.true_value),
-                true_margin: vc.map(|x| x.true_margin),
+                true_margin,
                 active: c.active,
                 tightening_cost_per_unit: c.shadow_price.map(|s| {
                     if c.active {

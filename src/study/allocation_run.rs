@@ -9,13 +9,16 @@
 //!    t, from the arg-extreme point ([`Surrogate::centred_bounds_into`]).
 //! 3. Verification, always: at each round's optimum the true model is evaluated at the 2^m box vertices
 //!    and `verification_points` Sobol points of the optimal box, at every speed; a violated constraint
-//!    has its limit tightened by the observed surrogate error and the problem is re-solved
+//!    has its limit tightened by the observed surrogate error, an active one with unused true margin
+//!    is loosened by it, and the problem is re-solved
 //!    ([`allocate_verified`]). A surrogate refitted on the final samples gives a second opinion.
 //! 4. On the surrogate: a Pareto front of cost vs one limit; a grid search over tolerance
 //!    combinations; the tightest uniform design; optionally a Nelder–Mead cross-check.
 
 use super::allocation::{mode_index, AllocationStudy, ToleranceKind};
-use super::allocation_alternatives::{grade_alternatives, GradeAlternative};
+use super::allocation_alternatives::{
+    easiest_design, grade_alternatives, judge as judge_on_true_model, GradeAlternative, Judgement,
+};
 use super::analysis::{surrogate_design, AnalysisError, Progress};
 use super::cache::Cache;
 use super::evaluate::{evaluate_points, BatchStats, EvalContext, EvalKind, PointRecord};
@@ -407,6 +410,9 @@ pub struct AllocationOutcome {
     pub variance_shares: Vec<VarianceShare>,
     /// Surrogate Pareto fronts of every active limit (over ±5 % of the limit) other than the study's.
     pub active_fronts: Vec<ParetoFront>,
+    /// When no verified design was found: the easiest design (every tolerance at t_min, catalogues
+    /// at their reported grade) judged on the true model — the true-model side of "infeasible".
+    pub easiest_design: Option<Judgement>,
     /// Every catalogue grade judged on the true model (see [`super::allocation_alternatives`]).
     pub alternatives: Vec<GradeAlternative>,
 }
@@ -565,6 +571,22 @@ pub fn run_allocation(
         .iter()
         .map(|t| t.grade.clone())
         .collect();
+    let easiest_design = if verified.feasible {
+        None
+    } else {
+        let (centre, t): (Vec<f64>, Vec<f64>) = easiest_design(alloc, &chosen).into_iter().unzip();
+        Some(judge_on_true_model(
+            study,
+            alloc,
+            &surrogates,
+            &centre,
+            &t,
+            "easiest design",
+            cache,
+            progress,
+            &mut evaluations,
+        )?)
+    };
     let alternatives = grade_alternatives(
         study,
         alloc,
@@ -596,6 +618,7 @@ pub fn run_allocation(
         sensitivity,
         variance_shares,
         active_fronts,
+        easiest_design,
         alternatives,
     })
 }

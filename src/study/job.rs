@@ -126,7 +126,8 @@ impl JobSize {
             let design = design_point_count(study, m)?;
             let vertices = 1u128 << m.min(100);
             let round = vertices.saturating_add(a.verification_points as u128);
-            // The catalogue grades are judged once, after the verified optimum.
+            // The catalogue grades are judged once, after the verified optimum (and the easiest
+            // design when no verified design is found).
             let grades = super::allocation_alternatives::evaluations_per_speed(a);
             let verification = (a.verification_rounds as u128)
                 .saturating_mul(round)
