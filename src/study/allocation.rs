@@ -92,6 +92,7 @@ pub fn validate_allocation(
     spec: &AllocationSpec,
     params: &ModelParams,
     speeds: &[f64],
+    speed_range: Option<&[f64]>,
 ) -> Result<AllocationStudy, StudyError> {
     if spec.tolerances.is_empty() {
         return Err(src.error(
@@ -302,15 +303,52 @@ pub fn validate_allocation(
                 format!("limit {limit} is not a finite number"),
             ));
         }
+        // `speeds = "range"`: every speed of the operating range.
+        let range_speeds: Option<&[f64]> = match &c.speeds {
+            None => None,
+            Some(v) => {
+                if v.get_ref() != "range" {
+                    return Err(src.error_at(
+                        &v.span(),
+                        &here("speeds"),
+                        format!(
+                            "'{}' is not \"range\" (list speeds in speeds_rpm)",
+                            v.get_ref()
+                        ),
+                    ));
+                }
+                if c.speeds_rpm.is_some() {
+                    return Err(src.error_at(
+                        &v.span(),
+                        &here("speeds"),
+                        "give speeds = \"range\" or speeds_rpm, not both",
+                    ));
+                }
+                Some(speed_range.ok_or_else(|| {
+                    src.error_at(
+                        &v.span(),
+                        &here("speeds"),
+                        "speeds = \"range\" needs [operating] speed_range_rpm",
+                    )
+                })?)
+            }
+        };
         let speeds_here: Vec<Option<f64>> = if mode_index(output).is_some() {
-            if let Some(sp) = &c.speeds_rpm {
+            if let Some((span, key)) = c
+                .speeds_rpm
+                .as_ref()
+                .map(|sp| (sp.span(), "speeds_rpm"))
+                .or(c.speeds.as_ref().map(|sp| (sp.span(), "speeds")))
+            {
                 return Err(src.error_at(
-                    &sp.span(),
-                    &here("speeds_rpm"),
-                    "natural frequencies do not depend on the speed: remove speeds_rpm",
+                    &span,
+                    &here(key),
+                    format!("natural frequencies do not depend on the speed: remove {key}"),
                 ));
             }
             vec![None]
+        } else if let Some(r) = range_speeds {
+            r.iter().map(|v| Some(*v)).collect()
         } else {
             match &c.speeds_rpm {
                 Some(sp) => {
@@ -353,7 +391,9 @@ pub fn validate_allocation(
                     if c.name.is_none()
                         || c.speeds_rpm
                             .as_ref()
-                            .map_or(speeds.len(), |v| v.get_ref().len())
+                            .map_or(range_speeds.map_or(speeds.len(), <[f64]>::len), |v| {
+                                v.get_ref().len()
+                            })
                             > 1 =>
                 {
                     format!("{base}_{s:.0}rpm")

@@ -177,6 +177,12 @@ pub struct AnalysisResults {
     pub basis: &'static str,
     pub fit_method: String,
     pub speeds: Vec<SpeedResults>,
+    /// The Campbell diagram over the operating range (results.json: top-level `campbell`).
+    #[serde(skip)]
+    pub campbell: Option<super::speed_range::CampbellResults>,
+    /// The speed sweep (results.json: top-level `speed_sweep`).
+    #[serde(skip)]
+    pub speed_sweep: Vec<super::speed_range::SweepRow>,
 }
 
 /// Progress reporting: `(stage, done, total)`.
@@ -196,7 +202,7 @@ fn layout(study: &Study, series_len: usize) -> Layout {
         .map(|i| (format!("f{i}_hz"), "Hz".to_string()))
         .collect();
     let m0 = names.len();
-    for m in &study.mean_value_metrics {
+    for m in &study.response_metrics() {
         let unit = metric_spec(m).map_or("", |s| s.unit);
         names.push((m.clone(), unit.to_string()));
     }
@@ -219,7 +225,7 @@ fn layout(study: &Study, series_len: usize) -> Layout {
 
 fn output_vector(study: &Study, rec: &PointRecord, point: &str) -> Result<Vec<f64>, AnalysisError> {
     let mut v = rec.natural_frequencies_hz.clone();
-    for m in &study.mean_value_metrics {
+    for m in &study.response_metrics() {
         v.push(rec.metric(m).ok_or_else(|| {
             AnalysisError::Setup(format!(
                 "metric {m} is not defined for this model at {point}"
@@ -415,8 +421,7 @@ pub fn plan(study: &Study) -> Result<StudyPlan, AnalysisError> {
             .map(|(k, (a, b))| (k, *a, *b)),
     )?;
     let (basis, design, method) = surrogate_design(study, &bx)?;
-    let needs_response =
-        !study.mean_value_metrics.is_empty() || !study.envelope_channels.is_empty();
+    let needs_response = study.needs_response();
     let kind = if needs_response {
         EvalKind::Response
     } else {
@@ -481,14 +486,19 @@ pub fn run_analyses(
         .iter()
         .map(|sp| speed_results(study, &plan, sp, cache, progress))
         .collect::<Result<Vec<_>, _>>()?;
-    Ok(AnalysisResults {
+    let mut results = AnalysisResults {
         rates: study.uncertain[0].rates.clone(),
         parameters: study.uncertain.clone(),
         order: study.order,
         basis: plan.basis.kind().name(),
         fit_method: format!("{:?}", plan.method),
         speeds,
-    })
+        campbell: None,
+        speed_sweep: Vec::new(),
+    };
+    results.campbell = super::speed_range::campbell(study, &results);
+    results.speed_sweep = super::speed_range::speed_sweep(study, &results);
+    Ok(results)
 }
 
 /// The true-model evaluations of one speed, batch by batch, with their statistics and the points

@@ -102,8 +102,7 @@ impl JobSize {
                 } else {
                     0
                 });
-            let responses =
-                !study.mean_value_metrics.is_empty() || !study.envelope_channels.is_empty();
+            let responses = study.needs_response();
             let refinement = if study.validation {
                 study.refinement_budget as u128
             } else {

@@ -13,6 +13,7 @@ pub mod report_build;
 pub mod run;
 pub mod schema;
 pub mod shard;
+pub mod speed_range;
 pub mod validate;
 
 pub use validate::Study;

@@ -98,7 +98,12 @@ pub fn figures(study: &Study, r: &AnalysisResults) -> Vec<Figure> {
                 ));
             }
         }
-        for s in &sp.mean_values {
+        // The speed sweep's own metrics are drawn against speed (speed_range), not per speed.
+        for s in sp
+            .mean_values
+            .iter()
+            .filter(|s| study.mean_value_metrics.contains(&s.name))
+        {
             figs.push(rate_figure(
                 format!("mean_{}_{tag}", s.name),
                 format!("{} at {:.0} rpm", output_label(&s.name), sp.speed_rpm),
@@ -314,6 +319,8 @@ pub fn bundle(
         tables.extend(allocation_report::tables(o));
         all_flags.extend(allocation_report::flags(o));
     }
+    figs.extend(super::speed_range::figures(study, r));
+    tables.extend(super::speed_range::tables(r));
     figs.extend(figures(study, r));
     for sp in &r.speeds {
         if study.natural_frequency_modes.is_some() {
@@ -326,14 +333,20 @@ pub fn bundle(
                 &sp.natural_frequencies,
             ));
         }
-        if !sp.mean_values.is_empty() {
+        let mean_values: Vec<BoundSeries> = sp
+            .mean_values
+            .iter()
+            .filter(|s| study.mean_value_metrics.contains(&s.name))
+            .cloned()
+            .collect();
+        if !mean_values.is_empty() {
             tables.push(bound_table(
                 format!(
                     "Mean-value intervals vs deviation rate, {} rpm",
                     sp.speed_rpm
                 ),
                 &r.rates,
-                &sp.mean_values,
+                &mean_values,
             ));
         }
         if !sp.validation.is_empty() {
@@ -621,6 +634,8 @@ pub fn bundle(
             (Some(o), Some(a)) => allocation_report::json(a, o),
             _ => serde_json::Value::Null,
         },
+        "campbell": analyses.and_then(|a| a.campbell.as_ref()),
+        "speed_sweep": analyses.map_or(&[][..], |a| &a.speed_sweep[..]),
         "paper_comparison": paper,
         "flags": all_flags.iter().map(|f| f.message.clone()).collect::<Vec<_>>(),
     });

@@ -297,6 +297,9 @@ pub struct ConstraintSpec {
     /// Speeds it applies at (default: every speed; natural frequencies are speed-independent).
     #[serde(default)]
     pub speeds_rpm: Option<Spanned<Vec<f64>>>,
+    /// `"range"`: every speed of `operating.speed_range_rpm` (instead of `speeds_rpm`).
+    #[serde(default)]
+    pub speeds: Option<Spanned<String>>,
     /// Name in the tables (default `<output>_<bound>[_<speed>rpm]`).
     #[serde(default)]
     pub name: Option<String>,
@@ -338,10 +341,82 @@ pub struct ModelSection {
     pub set: BTreeMap<Spanned<String>, Spanned<SetValue>>,
 }
 
+/// `[operating]`: the speeds (pinion, rpm) as a list, as a range, or both (the study then runs at
+/// every speed of either, ascending).
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct OperatingSection {
-    pub speeds_rpm: Spanned<Vec<f64>>,
+    #[serde(default)]
+    pub speeds_rpm: Option<Spanned<Vec<f64>>>,
+    /// The operating speed range: `{ from, to, points }` (evenly spaced, ends included) or an
+    /// ascending list of speeds. The Campbell diagram and the speed sweep run over it.
+    #[serde(default)]
+    pub speed_range_rpm: Option<Spanned<SpeedRangeSpec>>,
+}
+
+/// `speed_range_rpm`: `{ from, to, points }` or a list of speeds [rpm].
+#[derive(Debug, Clone, PartialEq)]
+pub enum SpeedRangeSpec {
+    Grid { from: f64, to: f64, points: i64 },
+    List(Vec<f64>),
+}
+
+impl<'de> Deserialize<'de> for SpeedRangeSpec {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> serde::de::Visitor<'de> for V {
+            type Value = SpeedRangeSpec;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a range { from = 500, to = 5000, points = 10 } in rpm, or a list of speeds [500, 1000, …]")
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(
+                self,
+                mut seq: A,
+            ) -> Result<SpeedRangeSpec, A::Error> {
+                let mut v = Vec::new();
+                while let Some(x) = seq.next_element::<f64>()? {
+                    v.push(x);
+                }
+                Ok(SpeedRangeSpec::List(v))
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(
+                self,
+                mut map: A,
+            ) -> Result<SpeedRangeSpec, A::Error> {
+                use serde::de::Error;
+                let (mut from, mut to, mut points) = (None, None, None);
+                while let Some(k) = map.next_key::<String>()? {
+                    let slot = match k.as_str() {
+                        "from" => &mut from,
+                        "to" => &mut to,
+                        "points" => {
+                            points = Some(map.next_value::<i64>()?);
+                            continue;
+                        }
+                        other => {
+                            return Err(A::Error::custom(format!(
+                            "unknown key '{other}' in speed_range_rpm (expected from, to, points)"
+                        )))
+                        }
+                    };
+                    if slot.is_some() {
+                        return Err(A::Error::custom(format!(
+                            "speed_range_rpm: '{k}' is given twice"
+                        )));
+                    }
+                    *slot = Some(map.next_value::<f64>()?);
+                }
+                let missing =
+                    |k: &str| A::Error::custom(format!("speed_range_rpm: give '{k}' (rpm)"));
+                Ok(SpeedRangeSpec::Grid {
+                    from: from.ok_or_else(|| missing("from"))?,
+                    to: to.ok_or_else(|| missing("to"))?,
+                    points: points.ok_or_else(|| missing("points"))?,
+                })
+            }
+        }
+        d.deserialize_any(V)
+    }
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -429,6 +504,28 @@ pub struct AnalysesSpec {
     pub response_envelopes: Option<EnvelopesSpec>,
     #[serde(default)]
     pub mean_value_intervals: Option<MeanValuesSpec>,
+    /// Campbell diagram over the operating speed range.
+    #[serde(default)]
+    pub campbell: Option<CampbellSpec>,
+    /// Metric intervals at every speed of the operating range (the run-up plot).
+    #[serde(default)]
+    pub speed_sweep: Option<MeanValuesSpec>,
+}
+
+/// `[analyses.campbell]`: natural-frequency bands against the mesh harmonics k·z_p·n/60.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CampbellSpec {
+    /// Modes drawn and crossed (1-based).
+    #[serde(default = "all_modes")]
+    pub modes: Spanned<Vec<u32>>,
+    /// Mesh harmonics k (1 = the mesh frequency).
+    #[serde(default = "default_harmonics")]
+    pub harmonics: Spanned<Vec<u32>>,
+}
+
+fn default_harmonics() -> Spanned<Vec<u32>> {
+    Spanned::new(0..0, vec![1, 2, 3])
 }
 
 #[derive(Debug, Clone, Deserialize)]

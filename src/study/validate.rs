@@ -27,6 +27,15 @@ pub struct Uncertain {
     pub rates: Vec<f64>,
 }
 
+/// `[analyses.campbell]`, validated.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CampbellSettings {
+    /// Modes (1-based) drawn and crossed.
+    pub modes: Vec<u32>,
+    /// Mesh harmonics k (the line f = k·z_p·n/60).
+    pub harmonics: Vec<u32>,
+}
+
 /// A validated study.
 #[derive(Debug, Clone, Serialize)]
 pub struct Study {
@@ -56,6 +65,15 @@ pub struct Study {
     pub envelope_channels: Vec<Channel>,
     pub envelope_stride: usize,
     pub mean_value_metrics: Vec<String>,
+    /// The operating speed range (ascending; every one is also in `speeds_rpm`), if given.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub speed_range_rpm: Option<Vec<f64>>,
+    /// `[analyses.campbell]`, if asked for.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub campbell: Option<CampbellSettings>,
+    /// `[analyses.speed_sweep]` metrics (bounded at the widest box at every speed of the range).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub sweep_metrics: Vec<String>,
     pub on_failure: OnFailure,
     pub output_dir: PathBuf,
     pub allocation: Option<super::allocation::AllocationStudy>,
@@ -122,6 +140,176 @@ impl Study {
     pub fn keys(&self) -> Vec<String> {
         self.uncertain.iter().map(|u| u.key.clone()).collect()
     }
+
+    /// The metrics the analyses bound at each speed: the mean-value metrics, then the speed
+    /// sweep's that are not among them.
+    pub fn response_metrics(&self) -> Vec<String> {
+        let mut m = self.mean_value_metrics.clone();
+        for s in &self.sweep_metrics {
+            if !m.contains(s) {
+                m.push(s.clone());
+            }
+        }
+        m
+    }
+
+    /// Whether the analyses simulate the response (a metric or a channel is asked for); else they
+    /// need the natural frequencies only, which do not depend on the speed.
+    pub fn needs_response(&self) -> bool {
+        !self.mean_value_metrics.is_empty()
+            || !self.sweep_metrics.is_empty()
+            || !self.envelope_channels.is_empty()
+    }
+}
+
+/// The study's speeds and where they were given.
+struct OperatingSpeeds {
+    /// Every speed of `speeds_rpm` and of the range (ascending when a range is given).
+    speeds: Vec<f64>,
+    range: Option<Vec<f64>>,
+    /// The span and key that errors about the speeds name.
+    span: std::ops::Range<usize>,
+    key: &'static str,
+}
+
+/// `[operating]`: `speeds_rpm`, `speed_range_rpm` or both, each speed a valid model speed, at most
+/// [`limits::MAX_SPEEDS`] in all, no two rounding to the same whole rpm.
+fn operating_speeds(
+    src: &Source,
+    op: &super::schema::OperatingSection,
+    params: &ModelParams,
+) -> Result<OperatingSpeeds, StudyError> {
+    use super::schema::SpeedRangeSpec;
+    const RANGE_KEY: &str = "operating.speed_range_rpm";
+    const LIST_KEY: &str = "operating.speeds_rpm";
+    let mut speeds = Vec::new();
+    if let Some(sp) = &op.speeds_rpm {
+        if sp.get_ref().is_empty() {
+            return Err(src.error_at(&sp.span(), LIST_KEY, "give at least one speed"));
+        }
+        at_most(
+            src,
+            &sp.span(),
+            LIST_KEY,
+            "speeds",
+            sp.get_ref().len() as u128,
+            limits::MAX_SPEEDS as u128,
+        )?;
+        for s in sp.get_ref() {
+            GearBearing::new(params, *s).map_err(|e| src.error_at(&sp.span(), LIST_KEY, e))?;
+        }
+        speeds.clone_from(sp.get_ref());
+    }
+    let range = match &op.speed_range_rpm {
+        None => None,
+        Some(r) => {
+            let span = r.span();
+            let err = |k: &str, m: String| src.error_at(&span, &format!("{RANGE_KEY}{k}"), m);
+            let list = match r.get_ref() {
+                SpeedRangeSpec::Grid { from, to, points } => {
+                    let (from, to, points) = (*from, *to, *points);
+                    if !(from.is_finite() && to.is_finite() && from < to) {
+                        return Err(err(
+                            ".from",
+                            format!("from = {from} must be below to = {to} (rpm)"),
+                        ));
+                    }
+                    let max = limits::MAX_SPEEDS as i64;
+                    if !(2..=max).contains(&points) {
+                        return Err(err(
+                            ".points",
+                            format!("points = {points} must be in 2..={max} (the speeds of the range, ends included)"),
+                        ));
+                    }
+                    let step = (to - from) / (points - 1) as f64;
+                    (0..points)
+                        .map(|i| {
+                            if i == points - 1 {
+                                to
+                            } else {
+                                from + i as f64 * step
+                            }
+                        })
+                        .collect::<Vec<f64>>()
+                }
+                SpeedRangeSpec::List(v) => {
+                    if v.len() < 2 {
+                        return Err(err(
+                            "",
+                            format!("a list of {} speed(s): give at least 2, ascending (or {{ from, to, points }})", v.len()),
+                        ));
+                    }
+                    at_most(
+                        src,
+                        &span,
+                        RANGE_KEY,
+                        "speeds in the range",
+                        v.len() as u128,
+                        limits::MAX_SPEEDS as u128,
+                    )?;
+                    if let Some(w) = v
+                        .windows(2)
+                        .find(|w| w[0].partial_cmp(&w[1]) != Some(std::cmp::Ordering::Less))
+                    {
+                        return Err(err(
+                            "",
+                            format!(
+                                "the speeds must be strictly ascending: {} is followed by {}",
+                                w[0], w[1]
+                            ),
+                        ));
+                    }
+                    v.clone()
+                }
+            };
+            for s in &list {
+                GearBearing::new(params, *s).map_err(|e| err("", e.to_string()))?;
+            }
+            Some(list)
+        }
+    };
+    let (span, key) = match (&op.speed_range_rpm, &op.speeds_rpm) {
+        (Some(r), _) => (r.span(), RANGE_KEY),
+        (None, Some(sp)) => (sp.span(), LIST_KEY),
+        (None, None) => {
+            return Err(src.error(
+                "operating",
+                "give speeds_rpm = [...] or speed_range_rpm = { from, to, points }",
+            ))
+        }
+    };
+    if let Some(r) = &range {
+        for s in r {
+            if !speeds.contains(s) {
+                speeds.push(*s);
+            }
+        }
+        speeds.sort_by(f64::total_cmp);
+        at_most(
+            src,
+            &span,
+            key,
+            "speeds (speeds_rpm and the range together)",
+            speeds.len() as u128,
+            limits::MAX_SPEEDS as u128,
+        )?;
+    }
+    // Report files and constraint names carry the speed in whole rpm: two speeds that round to the
+    // same whole number would overwrite each other's files.
+    let whole_rpm: Vec<String> = speeds.iter().map(|s| format!("{s:.0}")).collect();
+    if let Some(dup) = first_repeat(&whole_rpm) {
+        return Err(src.error_at(
+            &span,
+            key,
+            format!("two speeds round to {dup} rpm (each speed must differ by at least 1 rpm: report files are named by whole rpm)"),
+        ));
+    }
+    Ok(OperatingSpeeds {
+        speeds,
+        range,
+        span,
+        key,
+    })
 }
 
 fn validate(src: &Source, f: StudyFile) -> Result<Study, StudyError> {
@@ -209,38 +397,12 @@ fn validate(src: &Source, f: StudyFile) -> Result<Study, StudyError> {
         return Err(src.error_at(&span, &key, format!("impossible geometry: {e}")));
     }
 
-    let speeds = f.operating.speeds_rpm.get_ref().clone();
-    if speeds.is_empty() {
-        return Err(src.error_at(
-            &f.operating.speeds_rpm.span(),
-            "operating.speeds_rpm",
-            "give at least one speed",
-        ));
-    }
-    let speeds_span = f.operating.speeds_rpm.span();
-    at_most(
-        src,
-        &speeds_span,
-        "operating.speeds_rpm",
-        "speeds",
-        speeds.len() as u128,
-        limits::MAX_SPEEDS as u128,
-    )?;
-    for s in &speeds {
-        GearBearing::new(&params, *s)
-            .map_err(|e| src.error_at(&speeds_span, "operating.speeds_rpm", e))?;
-    }
-    // Report files and constraint names carry the speed in whole rpm: two speeds that round to the
-    // same whole number would overwrite each other's files.
-    let whole_rpm: Vec<String> = speeds.iter().map(|s| format!("{s:.0}")).collect();
-    if let Some(dup) = first_repeat(&whole_rpm) {
-        return Err(src.error_at(
-            &speeds_span,
-            "operating.speeds_rpm",
-            format!("two speeds round to {dup} rpm (each speed must differ by at least 1 rpm: report files are named by whole rpm)"),
-        ));
-    }
-
+    let OperatingSpeeds {
+        speeds,
+        range: speed_range,
+        span: speeds_span,
+        key: speeds_key,
+    } = operating_speeds(src, &f.operating, &params)?;
     let settings = match &f.simulation {
         Some(s) => {
             s.get_ref()
@@ -251,12 +413,12 @@ fn validate(src: &Source, f: StudyFile) -> Result<Study, StudyError> {
         None => SimSettings::default(),
     };
     for &s in &speeds {
-        let model = GearBearing::new(&params, s)
-            .map_err(|e| src.error_at(&speeds_span, "operating.speeds_rpm", e))?;
+        let model =
+            GearBearing::new(&params, s).map_err(|e| src.error_at(&speeds_span, speeds_key, e))?;
         let n = crate::simulate::Sampling::of(&model, &settings).n_window as u128;
         let (span, key) = match &f.simulation {
             Some(sim) => (sim.span(), "simulation"),
-            None => (speeds_span.clone(), "operating.speeds_rpm"),
+            None => (speeds_span.clone(), speeds_key),
         };
         at_most(
             src,
@@ -364,14 +526,38 @@ fn validate(src: &Source, f: StudyFile) -> Result<Study, StudyError> {
         channels,
         stride,
         metrics,
+        campbell,
+        sweep_metrics,
     } = analyses(src, &f.analyses, &settings)?;
+    if speed_range.is_none() {
+        for (asked, key) in [
+            (campbell.is_some(), "analyses.campbell"),
+            (!sweep_metrics.is_empty(), "analyses.speed_sweep"),
+        ] {
+            if asked {
+                return Err(src.error(
+                    key,
+                    "needs an operating speed range: add [operating] speed_range_rpm = { from, to, points }",
+                ));
+            }
+        }
+    }
     let allocation = match &f.allocation {
         Some(a) => Some(super::allocation::validate_allocation(
-            src, a, &params, &speeds,
+            src,
+            a,
+            &params,
+            &speeds,
+            speed_range.as_deref(),
         )?),
         None => None,
     };
-    if (nf_modes.is_some() || !channels.is_empty() || !metrics.is_empty()) && uncertain.is_empty() {
+    let any_analysis = nf_modes.is_some()
+        || !channels.is_empty()
+        || !metrics.is_empty()
+        || campbell.is_some()
+        || !sweep_metrics.is_empty();
+    if any_analysis && uncertain.is_empty() {
         return Err(src.error(
             "uncertain",
             "the analyses need at least one [[uncertain]] parameter",
@@ -406,6 +592,9 @@ fn validate(src: &Source, f: StudyFile) -> Result<Study, StudyError> {
         envelope_channels: channels,
         envelope_stride: stride,
         mean_value_metrics: metrics,
+        speed_range_rpm: speed_range,
+        campbell,
+        sweep_metrics,
         on_failure: f.on_failure,
         output_dir,
         allocation,
@@ -646,6 +835,8 @@ struct Analyses {
     channels: Vec<Channel>,
     stride: usize,
     metrics: Vec<String>,
+    campbell: Option<CampbellSettings>,
+    sweep_metrics: Vec<String>,
 }
 
 /// `[analyses]`: modes, envelope channels (and their stride through the simulation's samples) and
@@ -656,23 +847,33 @@ fn analyses(
     settings: &SimSettings,
 ) -> Result<Analyses, StudyError> {
     let nf_modes = match &analyses.natural_frequencies {
-        Some(nf) => {
-            let modes = nf.modes.get_ref().clone();
-            if modes.is_empty() || modes.len() > 5 || modes.iter().any(|m| !(1..=5).contains(m)) {
+        Some(nf) => Some(mode_list(
+            src,
+            &nf.modes,
+            "analyses.natural_frequencies.modes",
+        )?),
+        None => None,
+    };
+    let campbell = match &analyses.campbell {
+        Some(c) => {
+            let modes = mode_list(src, &c.modes, "analyses.campbell.modes")?;
+            let harmonics = c.harmonics.get_ref().clone();
+            let key = "analyses.campbell.harmonics";
+            if harmonics.is_empty() || harmonics.iter().any(|k| !(1..=MAX_HARMONIC).contains(k)) {
                 return Err(src.error_at(
-                    &nf.modes.span(),
-                    "analyses.natural_frequencies.modes",
-                    "modes are 1..=5, each listed at most once",
+                    &c.harmonics.span(),
+                    key,
+                    format!("harmonics are whole numbers 1..={MAX_HARMONIC} (1: the mesh frequency), at least one"),
                 ));
             }
-            if let Some(dup) = first_repeat(&modes) {
+            if let Some(dup) = first_repeat(&harmonics) {
                 return Err(src.error_at(
-                    &nf.modes.span(),
-                    "analyses.natural_frequencies.modes",
-                    format!("mode {dup} is listed twice"),
+                    &c.harmonics.span(),
+                    key,
+                    format!("harmonic {dup} is listed twice"),
                 ));
             }
-            Some(modes)
+            Some(CampbellSettings { modes, harmonics })
         }
         None => None,
     };
@@ -724,32 +925,80 @@ fn analyses(
         }
         None => (Vec::new(), 1),
     };
-    let mut metrics = Vec::new();
-    if let Some(mv) = &analyses.mean_value_intervals {
-        let names = mv.metrics.get_ref();
-        distinct_names(
-            src,
-            &mv.metrics.span(),
-            "analyses.mean_value_intervals.metrics",
-            "metric",
-            names,
-            crate::simulate::metrics::METRICS.len(),
-        )?;
-        for m in names {
-            if metric_spec(m).is_none() {
+    let metrics = match &analyses.mean_value_intervals {
+        Some(mv) => metric_list(src, &mv.metrics, "analyses.mean_value_intervals.metrics")?,
+        None => Vec::new(),
+    };
+    let sweep_metrics = match &analyses.speed_sweep {
+        Some(sw) => {
+            let m = metric_list(src, &sw.metrics, "analyses.speed_sweep.metrics")?;
+            if m.is_empty() {
                 return Err(src.error_at(
-                    &mv.metrics.span(),
-                    "analyses.mean_value_intervals.metrics",
-                    format!("unknown metric '{m}' (see the metric list in the README)"),
+                    &sw.metrics.span(),
+                    "analyses.speed_sweep.metrics",
+                    "give at least one metric",
                 ));
             }
-            metrics.push(m.clone());
+            m
         }
-    }
+        None => Vec::new(),
+    };
     Ok(Analyses {
         modes: nf_modes,
         channels,
         stride,
         metrics,
+        campbell,
+        sweep_metrics,
     })
+}
+
+/// Highest mesh harmonic a Campbell diagram may draw.
+const MAX_HARMONIC: u32 = 20;
+
+/// A list of modes: 1..=5, each at most once, at least one.
+fn mode_list(
+    src: &Source,
+    modes: &toml::Spanned<Vec<u32>>,
+    key: &str,
+) -> Result<Vec<u32>, StudyError> {
+    let list = modes.get_ref().clone();
+    if list.is_empty() || list.len() > 5 || list.iter().any(|m| !(1..=5).contains(m)) {
+        return Err(src.error_at(
+            &modes.span(),
+            key,
+            "modes are 1..=5, each listed at most once",
+        ));
+    }
+    if let Some(dup) = first_repeat(&list) {
+        return Err(src.error_at(&modes.span(), key, format!("mode {dup} is listed twice")));
+    }
+    Ok(list)
+}
+
+/// A list of known metric names, each listed once.
+fn metric_list(
+    src: &Source,
+    metrics: &toml::Spanned<Vec<String>>,
+    key: &str,
+) -> Result<Vec<String>, StudyError> {
+    let names = metrics.get_ref();
+    distinct_names(
+        src,
+        &metrics.span(),
+        key,
+        "metric",
+        names,
+        crate::simulate::metrics::METRICS.len(),
+    )?;
+    for m in names {
+        if metric_spec(m).is_none() {
+            return Err(src.error_at(
+                &metrics.span(),
+                key,
+                format!("unknown metric '{m}' (see the metric list in the README)"),
+            ));
+        }
+    }
+    Ok(names.clone())
 }

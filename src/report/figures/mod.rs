@@ -14,6 +14,7 @@ use super::error::ReportError;
 
 pub mod allocation;
 pub mod bounds_vs_rate;
+pub mod campbell;
 pub mod common;
 pub mod pareto;
 pub mod range_comparison;
@@ -24,6 +25,7 @@ pub mod validation;
 
 pub use allocation::{draw_allocation, AllocationData, BarSeries, ReferenceLine};
 pub use bounds_vs_rate::{draw_bounds_vs_rate, BoundsVsRateData, RateBand};
+pub use campbell::{draw_campbell, CampbellBand, CampbellData, CrossingMark, HarmonicLine};
 pub use pareto::{draw_pareto, ChosenDesign, ParetoData};
 pub use range_comparison::{draw_range_comparison, RangeComparisonData, RangeItem};
 pub use reference::{ReferenceSeries, ReferenceStyle};
@@ -49,6 +51,8 @@ pub enum FigureKind {
     Pareto(ParetoData),
     /// Allocation bar chart.
     Allocation(AllocationData),
+    /// Campbell diagram.
+    Campbell(CampbellData),
 }
 
 impl FigureKind {
@@ -62,6 +66,7 @@ impl FigureKind {
             FigureKind::RangeComparison(d) => &d.title,
             FigureKind::Pareto(d) => &d.title,
             FigureKind::Allocation(d) => &d.title,
+            FigureKind::Campbell(d) => &d.title,
         }
     }
 
@@ -75,6 +80,7 @@ impl FigureKind {
             FigureKind::RangeComparison(d) => d.validate(),
             FigureKind::Pareto(d) => d.validate(),
             FigureKind::Allocation(d) => d.validate(),
+            FigureKind::Campbell(d) => d.validate(),
         }
     }
 }
@@ -92,6 +98,7 @@ pub fn draw_figure<DB: DrawingBackend>(
         FigureKind::RangeComparison(d) => draw_range_comparison(area, d),
         FigureKind::Pareto(d) => draw_pareto(area, d),
         FigureKind::Allocation(d) => draw_allocation(area, d),
+        FigureKind::Campbell(d) => draw_campbell(area, d),
     }
 }
 

@@ -1,0 +1,402 @@
+//! Campbell diagram: natural-frequency bands against speed, the mesh-harmonic lines
+//! f = k·z_p·n/60, the operating range shaded and the crossing-speed intervals marked.
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+use serde::{Deserialize, Serialize};
+
+use super::common::{draw_polyline, header, xy_chart, Axes, Swatch};
+use crate::report::data::{check_finite, check_len};
+use crate::report::error::{draw_err, ReportError};
+use crate::report::fonts::ensure_fonts;
+use crate::report::style::{color, Theme, INK};
+
+/// One mode's band over the speeds of the range.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CampbellBand {
+    /// Legend label, e.g. "f1".
+    pub label: String,
+    pub nominal: Vec<f64>,
+    pub lower: Vec<f64>,
+    pub upper: Vec<f64>,
+    /// Validated outer enclosure (or empty).
+    #[serde(default)]
+    pub outer_lower: Vec<f64>,
+    #[serde(default)]
+    pub outer_upper: Vec<f64>,
+}
+
+/// A harmonic line f = slope·n through the origin.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct HarmonicLine {
+    /// Label at the line's end, e.g. "1×".
+    pub label: String,
+    /// Frequency per speed [Hz/rpm].
+    pub slope: f64,
+}
+
+/// A crossing-speed interval of one band (index into `bands`) and one harmonic line.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CrossingMark {
+    pub band: usize,
+    pub label: String,
+    pub speed_lower: f64,
+    pub speed_upper: f64,
+    /// Nominal crossing speed and frequency (or none).
+    #[serde(default)]
+    pub nominal: Option<(f64, f64)>,
+    /// Frequency at which the interval is drawn.
+    pub frequency: f64,
+}
+
+/// Data of a Campbell diagram.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CampbellData {
+    pub title: String,
+    pub x_label: String,
+    pub y_label: String,
+    /// Speeds of the bands (ascending).
+    pub speeds: Vec<f64>,
+    /// The operating range (shaded).
+    pub operating: (f64, f64),
+    pub bands: Vec<CampbellBand>,
+    pub harmonics: Vec<HarmonicLine>,
+    pub crossings: Vec<CrossingMark>,
+}
+
+impl CampbellData {
+    /// Lengths and finiteness; errors name the band and series.
+    pub fn validate(&self) -> Result<(), ReportError> {
+        let n = self.speeds.len();
+        check_finite("speeds", &self.speeds)?;
+        check_finite("operating range", &[self.operating.0, self.operating.1])?;
+        for b in &self.bands {
+            for (what, v) in [
+                ("nominal", &b.nominal),
+                ("lower", &b.lower),
+                ("upper", &b.upper),
+            ] {
+                let name = format!("{} {what}", b.label);
+                check_len(&name, v, "speeds", n)?;
+                check_finite(&name, v)?;
+            }
+            for (what, v) in [
+                ("outer lower", &b.outer_lower),
+                ("outer upper", &b.outer_upper),
+            ] {
+                if !v.is_empty() {
+                    let name = format!("{} {what}", b.label);
+                    check_len(&name, v, "speeds", n)?;
+                    check_finite(&name, v)?;
+                }
+            }
+        }
+        for h in &self.harmonics {
+            check_finite(&format!("harmonic {}", h.label), &[h.slope])?;
+        }
+        for c in &self.crossings {
+            check_finite(
+                &format!("crossing {}", c.label),
+                &[c.speed_lower, c.speed_upper, c.frequency],
+            )?;
+            if c.band >= self.bands.len() {
+                return Err(ReportError::InvalidData(format!(
+                    "crossing {} names band {} of {}",
+                    c.label,
+                    c.band,
+                    self.bands.len()
+                )));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Groups of bands (indices) whose frequency ranges lie close together, lowest first: each gets a
+/// panel of its own, so that bands hundreds of Hz apart do not squeeze a cluster of close ones
+/// into a few pixels (a broken frequency axis).
+fn clusters(data: &CampbellData) -> Vec<(Vec<usize>, f64, f64)> {
+    let span_of = |b: &CampbellBand| {
+        let lo = b.lower.iter().chain(&b.outer_lower).copied();
+        let hi = b.upper.iter().chain(&b.outer_upper).copied();
+        (
+            lo.fold(f64::INFINITY, f64::min),
+            hi.fold(f64::NEG_INFINITY, f64::max),
+        )
+    };
+    let mut order: Vec<(usize, f64, f64)> = data
+        .bands
+        .iter()
+        .enumerate()
+        .map(|(i, b)| {
+            let (a, c) = span_of(b);
+            (i, a, c)
+        })
+        .filter(|(_, a, c)| a.is_finite() && c.is_finite())
+        .collect();
+    order.sort_by(|a, b| a.1.total_cmp(&b.1));
+    let total = match (order.first(), order.iter().map(|o| o.2).reduce(f64::max)) {
+        (Some(f), Some(top)) => (top - f.1).max(f64::MIN_POSITIVE),
+        _ => return Vec::new(),
+    };
+    let mut out: Vec<(Vec<usize>, f64, f64)> = Vec::new();
+    for (i, a, c) in order {
+        match out.last_mut() {
+            // A gap of more than a quarter of the whole spread breaks the axis.
+            Some(last) if a - last.2 <= 0.25 * total => {
+                last.0.push(i);
+                last.2 = last.2.max(c);
+            }
+            _ => out.push((vec![i], a, c)),
+        }
+    }
+    out
+}
+
+/// Draw the diagram: one panel per cluster of bands (highest on top), sharing the speed axis; in
+/// each, the operating range as a grey strip, each band filled (its outer enclosure lighter) with
+/// its nominal line, the harmonic lines dashed and labelled, and each crossing as a translucent
+/// vertical strip over its speed interval with a bar on the band and a dot at the nominal crossing.
+pub fn draw_campbell<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    data: &CampbellData,
+) -> Result<(), ReportError> {
+    ensure_fonts()?;
+    data.validate()?;
+    let (w, h) = area.dim_in_pixel();
+    let theme = Theme::for_size(w, h);
+    let grey = RGBColor(90, 90, 90);
+    let mut entries: Vec<(String, Swatch)> = data
+        .bands
+        .iter()
+        .enumerate()
+        .map(|(i, b)| (b.label.clone(), Swatch::Box(color(i), 0.45)))
+        .collect();
+    entries.push(("operating range".into(), Swatch::Box(grey, 0.15)));
+    entries.push(("mesh harmonics k·z_p·n/60".into(), Swatch::Dashed(INK)));
+    entries.push(("crossing speeds (• nominal)".into(), Swatch::Outline(INK)));
+    let body = header(area, &theme, &data.title, &entries)?;
+    let groups = clusters(data);
+    if groups.is_empty() {
+        let chart = xy_chart(
+            &body,
+            &theme,
+            &Axes {
+                title: "",
+                x_desc: &data.x_label,
+                y_desc: &data.y_label,
+                x: 0.0..1.0,
+                y: 0.0..1.0,
+                category_width: None,
+            },
+        )?;
+        return super::common::draw_no_data(&chart, &theme);
+    }
+    let (r0, r1) = data.operating;
+    let (s0, s1) = (
+        data.speeds.first().copied().unwrap_or(r0).min(r0),
+        data.speeds.last().copied().unwrap_or(r1).max(r1),
+    );
+    let pad = (s1 - s0).max(1.0);
+    let x = (s0 - 0.05 * pad).max(0.0)..s1 + 0.09 * pad;
+    // Panel heights: the x-axis labels live in the bottom one; a panel with more bands is taller.
+    let weights: Vec<f64> = groups
+        .iter()
+        .rev()
+        .map(|g| 1.0 + g.0.len() as f64)
+        .collect();
+    let total: f64 = weights.iter().sum();
+    let (_, bh) = body.dim_in_pixel();
+    let mut breaks = Vec::new();
+    let mut acc = 0.0;
+    for wgt in &weights[..weights.len() - 1] {
+        acc += wgt / total;
+        breaks.push((acc * bh as f64) as i32);
+    }
+    let panels = body.split_by_breakpoints(Vec::<i32>::new(), breaks);
+    let last = groups.len() - 1;
+    for (pi, panel) in panels.iter().enumerate() {
+        let (members, lo, hi) = &groups[last - pi];
+        let span = (hi - lo).max(1e-3 * hi.abs()).max(f64::MIN_POSITIVE);
+        let y = (lo - 0.3 * span)..(hi + 0.3 * span);
+        let bottom = pi == last;
+        draw_panel(
+            panel,
+            &theme,
+            data,
+            members,
+            x.clone(),
+            y,
+            if bottom { data.x_label.as_str() } else { "" },
+        )?;
+    }
+    Ok(())
+}
+
+/// One panel of [`draw_campbell`]: the bands `members` on the frequency window `y`.
+fn draw_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    theme: &Theme,
+    data: &CampbellData,
+    members: &[usize],
+    x: std::ops::Range<f64>,
+    y: std::ops::Range<f64>,
+    x_label: &str,
+) -> Result<(), ReportError> {
+    let grey = RGBColor(90, 90, 90);
+    let mut chart = xy_chart(
+        area,
+        theme,
+        &Axes {
+            title: "",
+            x_desc: x_label,
+            y_desc: &data.y_label,
+            x: x.clone(),
+            y: y.clone(),
+            category_width: None,
+        },
+    )?;
+    let (r0, r1) = data.operating;
+    chart
+        .draw_series(std::iter::once(Rectangle::new(
+            [(r0.max(x.start), y.start), (r1.min(x.end), y.end)],
+            grey.mix(0.10).filled(),
+        )))
+        .map_err(draw_err)?;
+    let mine: Vec<&CrossingMark> = data
+        .crossings
+        .iter()
+        .filter(|c| members.contains(&c.band))
+        .collect();
+    for c in &mine {
+        let col = color(c.band);
+        chart
+            .draw_series(std::iter::once(Rectangle::new(
+                [
+                    (c.speed_lower.max(x.start), y.start),
+                    (c.speed_upper.max(c.speed_lower).min(x.end), y.end),
+                ],
+                col.mix(0.14).filled(),
+            )))
+            .map_err(draw_err)?;
+    }
+    let line = |v: &[f64]| -> Vec<(f64, f64)> {
+        data.speeds.iter().copied().zip(v.iter().copied()).collect()
+    };
+    let band_poly = |lo: &[f64], hi: &[f64]| -> Vec<(f64, f64)> {
+        let mut p = line(hi);
+        p.extend(line(lo).into_iter().rev());
+        p
+    };
+    for &i in members {
+        let b = &data.bands[i];
+        let c = color(i);
+        if !b.outer_lower.is_empty() {
+            chart
+                .draw_series(std::iter::once(Polygon::new(
+                    band_poly(&b.outer_lower, &b.outer_upper),
+                    c.mix(0.18).filled(),
+                )))
+                .map_err(draw_err)?;
+        }
+        chart
+            .draw_series(std::iter::once(Polygon::new(
+                band_poly(&b.lower, &b.upper),
+                c.mix(0.40).filled(),
+            )))
+            .map_err(draw_err)?;
+        for v in [&b.lower, &b.upper] {
+            draw_polyline(&mut chart, &line(v), c, 1)?;
+        }
+        draw_polyline(&mut chart, &line(&b.nominal), c, theme.px(2.0))?;
+        if let (Some(&n), Some(&f)) = (data.speeds.last(), b.nominal.last()) {
+            let style = theme
+                .bold(theme.tick)
+                .color(&c)
+                .pos(Pos::new(HPos::Left, VPos::Center));
+            chart
+                .draw_series(std::iter::once(Text::new(
+                    b.label.clone(),
+                    (n + 0.01 * (x.end - x.start), f),
+                    style,
+                )))
+                .map_err(draw_err)?;
+        }
+    }
+    for hl in &data.harmonics {
+        if hl.slope <= 0.0 {
+            continue;
+        }
+        // The part of the line inside the panel's window.
+        let n0 = (y.start / hl.slope).max(x.start);
+        let n1 = (y.end / hl.slope).min(x.end);
+        if n0 >= n1 {
+            continue;
+        }
+        chart
+            .draw_series(DashedLineSeries::new(
+                [(n0, n0 * hl.slope), (n1, n1 * hl.slope)],
+                theme.px(10.0),
+                theme.px(6.0),
+                INK.mix(0.7).stroke_width(theme.px(1.5)),
+            ))
+            .map_err(draw_err)?;
+        let exits_top = y.end / hl.slope <= x.end;
+        let style = theme.font(theme.tick).pos(Pos::new(HPos::Left, VPos::Top));
+        let (lx, ly) = if exits_top {
+            (
+                n1 + 0.004 * (x.end - x.start),
+                y.end - 0.01 * (y.end - y.start),
+            )
+        } else {
+            (n1 - 0.04 * (x.end - x.start), n1 * hl.slope)
+        };
+        chart
+            .draw_series(std::iter::once(Text::new(
+                hl.label.clone(),
+                (lx, ly),
+                style,
+            )))
+            .map_err(draw_err)?;
+    }
+    let bar = theme.px(6.0) as i32;
+    for (j, c) in mine.iter().enumerate() {
+        let col = color(c.band);
+        let (a, b) = (c.speed_lower, c.speed_upper.max(c.speed_lower));
+        chart
+            .draw_series(std::iter::once(PathElement::new(
+                vec![(a, c.frequency), (b, c.frequency)],
+                col.stroke_width(theme.px(4.0)),
+            )))
+            .map_err(draw_err)?;
+        for xe in [a, b] {
+            chart
+                .draw_series(std::iter::once(
+                    EmptyElement::at((xe, c.frequency))
+                        + PathElement::new(vec![(0, -bar), (0, bar)], INK.stroke_width(2)),
+                ))
+                .map_err(draw_err)?;
+        }
+        if let Some(p) = c.nominal {
+            chart
+                .draw_series(std::iter::once(Circle::new(p, theme.marker, INK.filled())))
+                .map_err(draw_err)?;
+        }
+        // Labels alternate above and below the band so that neighbours do not collide.
+        let above = j % 2 == 0;
+        let style = theme.font(theme.tick * 0.85).pos(Pos::new(
+            HPos::Center,
+            if above { VPos::Bottom } else { VPos::Top },
+        ));
+        let dy = 0.06 * (y.end - y.start);
+        chart
+            .draw_series(std::iter::once(Text::new(
+                c.label.clone(),
+                (0.5 * (a + b), c.frequency + if above { dy } else { -dy }),
+                style,
+            )))
+            .map_err(draw_err)?;
+    }
+    Ok(())
+}
