@@ -235,6 +235,7 @@ fn degenerate_figures() -> Vec<FigureKind> {
             verified: vec![],
         }],
         references: vec![],
+        y_range: None,
     };
     let empty_rate = BoundsVsRateData {
         rates: vec![],

@@ -215,7 +215,7 @@ fn crossings_match_closed_forms() {
         (x[0].0 - 1500.0).abs() < 1e-9 && (x[0].1 - 1650.0).abs() < 1e-9,
         "{x:?}"
     );
-    assert!((line_meets(&speeds, &vec![1050.0; 7], slope).unwrap() - 1575.0).abs() < 1e-9);
+    assert!((line_meets(&speeds, &[1050.0; 7], slope).unwrap() - 1575.0).abs() < 1e-9);
     // A band linear in speed (f = a + b n) is interpolated exactly: n = a / (slope − b).
     let b = 0.05;
     let lo: Vec<f64> = speeds.iter().map(|n| 900.0 + b * n).collect();
@@ -228,8 +228,8 @@ fn crossings_match_closed_forms() {
         "{x:?} vs {a0} {a1}"
     );
     // Outside the range: none; across an end: clipped to the range.
-    assert!(crossing_intervals(&speeds, &vec![5000.0; 7], &vec![5100.0; 7], slope).is_empty());
-    let x = crossing_intervals(&speeds, &vec![100.0; 7], &vec![400.0; 7], slope);
+    assert!(crossing_intervals(&speeds, &[5000.0; 7], &[5100.0; 7], slope).is_empty());
+    let x = crossing_intervals(&speeds, &[100.0; 7], &[400.0; 7], slope);
     assert_eq!(x.len(), 1);
     assert!(
         (x[0].0 - 500.0).abs() < 1e-9 && (x[0].1 - 600.0).abs() < 1e-9,

@@ -73,6 +73,7 @@ fn rate_figure(
             rates: rates_pct(r),
             bands: vec![band(s)],
             references: vec![],
+            y_range: None,
         }),
     )
 }
@@ -472,6 +473,20 @@ pub fn bundle(
                 ),
             ),
             (
+                "operating speed range [rpm]".into(),
+                Cell::from(study.speed_range_rpm.as_ref().map_or_else(
+                    || "—".to_string(),
+                    |r| {
+                        format!(
+                            "{} … {} ({} speeds)",
+                            r.first().copied().unwrap_or(f64::NAN),
+                            r.last().copied().unwrap_or(f64::NAN),
+                            r.len()
+                        )
+                    },
+                )),
+            ),
+            (
                 "surrogate".into(),
                 Cell::from(format!(
                     "order {} {:?} basis, {:?} fit",
@@ -756,6 +771,10 @@ pub fn method_sections(study: &Study) -> Vec<Section> {
             ],
         },
         Section {
+            heading: "Operating speed range".into(),
+            paragraphs: super::speed_range::method_paragraphs(study),
+        },
+        Section {
             heading: "Tolerance allocation".into(),
             paragraphs: vec![
                 "Minimise the sum of the cost models over the half-widths t (and catalogue grades) subject to, for every constraint, the interval bound of its output over the box nominal ± t staying on the right side of its limit. One Chebyshev surrogate per speed over the widest admissible box is the inner evaluator; the optimiser asks it only for sub-box bounds and their gradients with respect to t (from the arg-extreme points).".into(),
@@ -767,5 +786,6 @@ pub fn method_sections(study: &Study) -> Vec<Section> {
     .into_iter()
     .filter(|s| study.allocation.is_some() || s.heading != "Tolerance allocation")
     .filter(|s| !study.uncertain.is_empty() || s.heading != "Interval method")
+    .filter(|s| !s.paragraphs.is_empty())
     .collect()
 }

@@ -402,9 +402,48 @@ pub fn figures(study: &Study, r: &AnalysisResults) -> Vec<Figure> {
             continue;
         };
         let get = |f: fn(&SweepRow) -> f64| rows.iter().map(|s| f(s)).collect::<Vec<f64>>();
+        // An outer enclosure far wider than the estimates (a rough speed near a resonance) would
+        // flatten every other speed: the axis then covers the estimates with room around them,
+        // and the caption names the speeds whose outer bounds it clips.
+        let (est_lo, est_hi) = rows
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |a, s| {
+                (
+                    a.0.min(s.lower).min(s.nominal),
+                    a.1.max(s.upper).max(s.nominal),
+                )
+            });
+        let (out_lo, out_hi) = rows
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |a, s| {
+                (a.0.min(s.outer_lower), a.1.max(s.outer_upper))
+            });
+        let est_span = (est_hi - est_lo).max(1e-9 * est_hi.abs());
+        let view = (est_lo - 0.35 * est_span, est_hi + 0.35 * est_span);
+        let y_range = (out_hi - out_lo > 2.5 * est_span).then_some(view);
+        let clipped: Vec<String> = rows
+            .iter()
+            .filter(|s| y_range.is_some() && (s.outer_lower < view.0 || s.outer_upper > view.1))
+            .map(|s| {
+                format!(
+                    "{} rpm [{}, {}]",
+                    s.speed_rpm,
+                    crate::report::format_sig(s.outer_lower, 5),
+                    crate::report::format_sig(s.outer_upper, 5)
+                )
+            })
+            .collect();
+        let clip_note = if clipped.is_empty() {
+            String::new()
+        } else {
+            format!(
+                " The outer enclosure leaves the axis (drawn at its edge) at {}.",
+                clipped.join(", ")
+            )
+        };
         figs.push(Figure::new(
             format!("speed_sweep_{m}"),
-            format!("Run-up: {} over the box {} at every speed of the range — estimate (dashed, from fits validated at each speed), validated outer enclosure (light band; hatched where not verified), true-model nominal.", super::report_build::output_label(m), box_text(r)),
+            format!("Run-up: {} over the box {} at every speed of the range — estimate (dashed, from fits validated at each speed), validated outer enclosure (light band; hatched where not verified), true-model nominal.{clip_note}", super::report_build::output_label(m), box_text(r)),
             FigureKind::BoundsVsRate(BoundsVsRateData {
                 title: format!("Run-up: {}", super::report_build::output_label(m)),
                 x_label: Some("Pinion speed [rpm]".into()),
@@ -423,6 +462,7 @@ pub fn figures(study: &Study, r: &AnalysisResults) -> Vec<Figure> {
                         .collect(),
                 }],
                 references: vec![],
+                y_range,
             }),
         ));
     }
@@ -536,6 +576,27 @@ pub fn tables(r: &AnalysisResults) -> Vec<Table> {
             precision: 6,
             note: Some("Each speed is bounded on its own (fit, per-row validation, refit and subdivision as in every other table): near a resonance the response is rough and the rows there may need more pieces or be inflated.".into()),
         });
+    }
+    out
+}
+
+/// The report's method paragraphs for the range analyses (none without them).
+pub fn method_paragraphs(study: &Study) -> Vec<String> {
+    let Some(range) = &study.speed_range_rpm else {
+        return Vec::new();
+    };
+    let mut out = vec![format!(
+        "The operating range {} … {} rpm is {} speeds of the study; each is analysed like any other speed (its own surrogate, per-row validation, refits and subdivision within {} refinement evaluations per speed).",
+        range[0],
+        range[range.len() - 1],
+        range.len(),
+        study.refinement_budget
+    )];
+    if study.campbell.is_some() {
+        out.push("Campbell diagram: the band of each mode is its natural-frequency row over the widest box. The k-th mesh harmonic is the line f = k·z_p·n/60 (n the pinion speed in rpm). A crossing-speed interval is where the line lies inside the band: in closed form n = 60 f/(k z_p) on the bounds when the band does not depend on the speed (in this model the natural frequencies are the linearisation at the static equilibrium under gravity and the mean torques, so they depend on the load, not on the speed; docs/model.md §8), else by linear interpolation between the range's speeds (docs/interval-method.md §11).".into());
+    }
+    if !study.sweep_metrics.is_empty() {
+        out.push(format!("Speed sweep ({}): each metric's interval over the widest box at every speed of the range, with its validated outer enclosure and status; near a resonance the response can change abruptly across the box (contact loss), and such speeds show as inflated rows with wide outer bounds.", study.sweep_metrics.join(", ")));
     }
     out
 }

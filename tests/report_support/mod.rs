@@ -60,6 +60,7 @@ pub fn bounds_vs_rate() -> BoundsVsRateData {
             band(2900.0, 30.0, "f5"),
         ],
         references: vec![],
+        y_range: None,
     }
 }
 

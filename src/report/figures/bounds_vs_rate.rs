@@ -51,6 +51,10 @@ pub struct BoundsVsRateData {
     /// Extra series (e.g. the paper's values).
     #[serde(default)]
     pub references: Vec<ReferenceSeries>,
+    /// A fixed y range (`None`: fit the data). Band values beyond it are drawn at its edge, so a
+    /// huge outer enclosure at one point does not flatten the rest; the caption should say so.
+    #[serde(default)]
+    pub y_range: Option<(f64, f64)>,
 }
 
 impl BoundsVsRateData {
@@ -116,7 +120,7 @@ pub fn draw_bounds_vs_rate<DB: DrawingBackend>(
         data.rates.iter().copied().chain(ref_pts().map(|p| p.0)),
         0.04,
     );
-    let y = padded_range_with(
+    let fitted = padded_range_with(
         data.bands
             .iter()
             .flat_map(|b| {
@@ -131,12 +135,21 @@ pub fn draw_bounds_vs_rate<DB: DrawingBackend>(
             .chain(ref_pts().map(|p| p.1)),
         0.08,
     );
+    let y = match data.y_range {
+        Some((a, b)) if a.is_finite() && b.is_finite() && a < b => a..b,
+        _ => fitted,
+    };
+    let (clamp_lo, clamp_hi) = (y.start, y.end);
 
     // Order points by rate so lines and polygons do not zig-zag.
     let mut order: Vec<usize> = (0..data.rates.len()).collect();
     order.sort_by(|&a, &b| data.rates[a].total_cmp(&data.rates[b]));
-    let line =
-        |v: &[f64]| -> Vec<(f64, f64)> { order.iter().map(|&i| (data.rates[i], v[i])).collect() };
+    let line = |v: &[f64]| -> Vec<(f64, f64)> {
+        order
+            .iter()
+            .map(|&i| (data.rates[i], v[i].clamp(clamp_lo, clamp_hi)))
+            .collect()
+    };
     let empty = data.rates.is_empty() || data.bands.is_empty();
     let bands: Vec<&RateBand> = if empty {
         Vec::new()
