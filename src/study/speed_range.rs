@@ -86,6 +86,8 @@ pub struct CampbellResults {
 #[derive(Debug, Clone, Serialize)]
 pub struct SweepRow {
     pub speed_rpm: f64,
+    /// The deviation rate of the box (the widest; of the first uncertain parameter).
+    pub rate: f64,
     pub metric: String,
     pub unit: String,
     pub nominal: f64,
@@ -133,6 +135,7 @@ pub fn speed_sweep(study: &Study, r: &AnalysisResults) -> Vec<SweepRow> {
             let (nominal, lower, upper, outer_lower, outer_upper, status, pieces) = widest(s);
             rows.push(SweepRow {
                 speed_rpm: speed,
+                rate: r.rates.last().copied().unwrap_or(f64::NAN),
                 metric: m.clone(),
                 unit: s.unit.clone(),
                 nominal,
