@@ -428,12 +428,9 @@ pub fn plan(study: &Study) -> Result<StudyPlan, AnalysisError> {
         EvalKind::Modes
     };
     let nominal: Vec<f64> = study.uncertain.iter().map(|u| u.nominal).collect();
-    // Modes do not depend on the speed: compute them at the first speed only, unless responses run.
-    let speed_list: Vec<f64> = if needs_response {
-        study.speeds_rpm.clone()
-    } else {
-        study.speeds_rpm[..1].to_vec()
-    };
+    // Modes do not depend on the speed: computed at the first speed only, unless responses run or
+    // a Campbell diagram is drawn.
+    let speed_list: Vec<f64> = study.analysed_speeds().to_vec();
     let validation = if study.validation {
         validation_points(study, &bx)?
     } else {

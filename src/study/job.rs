@@ -3,7 +3,8 @@
 //! **Size** ([`JobSize::of`]) is counted arithmetically from the validated study, without building
 //! a single point, so that a hostile file cannot make the count itself exhaust memory:
 //!
-//! - analyses: per speed (every speed when responses are analysed, else the first), the nominal,
+//! - analyses: per speed (every speed when responses are analysed or a Campbell diagram is drawn,
+//!   else the first; `Study::analysed_speeds`), the nominal,
 //!   the surrogate's design ([`analysis::design_point_count`]) and the validation points
 //!   ([`analysis::validation_point_count`]);
 //!   plus at most `refinement_budget` evaluations per such speed for the refits and subdivisions of
@@ -108,14 +109,17 @@ impl JobSize {
             } else {
                 0
             };
-            if responses {
-                for l in &mut speeds {
+            let analysed = study.analysed_speeds();
+            for l in speeds
+                .iter_mut()
+                .filter(|l| analysed.contains(&l.speed_rpm))
+            {
+                if responses {
                     l.response = l.response.saturating_add(per_speed);
-                    l.refinement = refinement;
+                } else {
+                    l.modal = l.modal.saturating_add(per_speed);
                 }
-            } else {
-                speeds[0].modal = speeds[0].modal.saturating_add(per_speed);
-                speeds[0].refinement = refinement;
+                l.refinement = refinement;
             }
         }
         if let Some(a) = &study.allocation {

@@ -153,6 +153,17 @@ impl Study {
         m
     }
 
+    /// The speeds the analyses run at: every speed when they simulate responses or draw a Campbell
+    /// diagram (whose bands are computed at each speed of the range, to show they do not change),
+    /// else the first (natural frequencies alone do not depend on the speed).
+    pub fn analysed_speeds(&self) -> &[f64] {
+        if self.needs_response() || self.campbell.is_some() {
+            &self.speeds_rpm
+        } else {
+            &self.speeds_rpm[..1]
+        }
+    }
+
     /// Whether the analyses simulate the response (a metric or a channel is asked for); else they
     /// need the natural frequencies only, which do not depend on the speed.
     pub fn needs_response(&self) -> bool {
