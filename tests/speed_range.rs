@@ -137,6 +137,8 @@ fn the_range_analyses_and_constraints_need_a_range() {
             "{HEAD}[operating]\nspeeds_rpm = [1000]\n{UNCERTAIN}{section}\n"
         ));
         assert!(e.contains("speed_range_rpm"), "{section}: {e}");
+        // Named at the section's line (line 13: the header after HEAD, [operating] and UNCERTAIN).
+        assert!(e.starts_with("t.toml:1"), "{section}: no line: {e}");
     }
     let e = error(&format!(
         "{HEAD}[operating]\nspeed_range_rpm = [1000, 2000]\n{UNCERTAIN}[analyses.campbell]\nharmonics = [0]\n"

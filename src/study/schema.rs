@@ -506,10 +506,10 @@ pub struct AnalysesSpec {
     pub mean_value_intervals: Option<MeanValuesSpec>,
     /// Campbell diagram over the operating speed range.
     #[serde(default)]
-    pub campbell: Option<CampbellSpec>,
+    pub campbell: Option<Spanned<CampbellSpec>>,
     /// Metric intervals at every speed of the operating range (the run-up plot).
     #[serde(default)]
-    pub speed_sweep: Option<MeanValuesSpec>,
+    pub speed_sweep: Option<Spanned<MeanValuesSpec>>,
 }
 
 /// `[analyses.campbell]`: natural-frequency bands against the mesh harmonics k·z_p·n/60.

@@ -284,8 +284,8 @@ fn operating_speeds(
         (None, Some(sp)) => (sp.span(), LIST_KEY),
         (None, None) => {
             return Err(src.error(
-                "operating",
-                "give speeds_rpm = [...] or speed_range_rpm = { from, to, points }",
+                LIST_KEY,
+                "missing field `speeds_rpm` (or `speed_range_rpm`): give speeds_rpm = [...] or speed_range_rpm = { from, to, points }",
             ))
         }
     };
@@ -541,12 +541,19 @@ fn validate(src: &Source, f: StudyFile) -> Result<Study, StudyError> {
         sweep_metrics,
     } = analyses(src, &f.analyses, &settings)?;
     if speed_range.is_none() {
-        for (asked, key) in [
-            (campbell.is_some(), "analyses.campbell"),
-            (!sweep_metrics.is_empty(), "analyses.speed_sweep"),
+        for (span, key) in [
+            (
+                f.analyses.campbell.as_ref().map(|c| c.span()),
+                "analyses.campbell",
+            ),
+            (
+                f.analyses.speed_sweep.as_ref().map(|c| c.span()),
+                "analyses.speed_sweep",
+            ),
         ] {
-            if asked {
-                return Err(src.error(
+            if let Some(span) = span {
+                return Err(src.error_at(
+                    &span,
                     key,
                     "needs an operating speed range: add [operating] speed_range_rpm = { from, to, points }",
                 ));
@@ -867,6 +874,7 @@ fn analyses(
     };
     let campbell = match &analyses.campbell {
         Some(c) => {
+            let c = c.get_ref();
             let modes = mode_list(src, &c.modes, "analyses.campbell.modes")?;
             let harmonics = c.harmonics.get_ref().clone();
             let key = "analyses.campbell.harmonics";
@@ -942,6 +950,7 @@ fn analyses(
     };
     let sweep_metrics = match &analyses.speed_sweep {
         Some(sw) => {
+            let sw = sw.get_ref();
             let m = metric_list(src, &sw.metrics, "analyses.speed_sweep.metrics")?;
             if m.is_empty() {
                 return Err(src.error_at(
