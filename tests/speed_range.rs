@@ -345,3 +345,62 @@ metrics = ["mesh_force_max_n"]
         start.elapsed().as_secs_f64()
     );
 }
+
+#[test]
+fn the_campbell_figure_renders_and_names_bad_data() {
+    use geartol::report::{
+        render, CampbellBand, CampbellData, CrossingMark, Figure, FigureKind, HarmonicLine,
+    };
+    let speeds = vec![500.0, 2750.0, 5000.0];
+    let band = |f: f64, label: &str| CampbellBand {
+        label: label.into(),
+        nominal: vec![f; 3],
+        lower: vec![f - 10.0; 3],
+        upper: vec![f + 10.0; 3],
+        outer_lower: vec![f - 11.0; 3],
+        outer_upper: vec![f + 11.0; 3],
+    };
+    let mut data = CampbellData {
+        title: "Campbell".into(),
+        x_label: "Pinion speed [rpm]".into(),
+        y_label: "Frequency [Hz]".into(),
+        speeds,
+        operating: (500.0, 5000.0),
+        // Two groups far apart: two panels.
+        bands: vec![band(430.0, "f1"), band(450.0, "f2"), band(2540.0, "f5")],
+        harmonics: vec![HarmonicLine {
+            label: "1×".into(),
+            slope: 20.0 / 60.0,
+        }],
+        crossings: vec![CrossingMark {
+            band: 0,
+            label: "f1 × 1".into(),
+            speed_lower: 1260.0,
+            speed_upper: 1320.0,
+            nominal: Some((1290.0, 430.0)),
+            frequency: 430.0,
+        }],
+    };
+    let r = render(&Figure::new(
+        "campbell",
+        "",
+        FigureKind::Campbell(data.clone()),
+    ))
+    .unwrap();
+    assert!(r.svg.contains("f1 × 1") && r.svg.contains("1×"));
+    assert!(r.png.len() > 1000);
+    data.bands[1].upper[2] = f64::NAN;
+    let e = render(&Figure::new(
+        "campbell",
+        "",
+        FigureKind::Campbell(data.clone()),
+    ))
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("f2 upper"), "{e}");
+    data.bands[1].upper.pop();
+    let e = render(&Figure::new("campbell", "", FigureKind::Campbell(data)))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("f2 upper"), "{e}");
+}

@@ -6,7 +6,9 @@ use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use serde::{Deserialize, Serialize};
 
-use super::common::{draw_polyline, header, xy_chart, Axes, Swatch};
+use super::common::{
+    draw_polyline, header, xy_chart, xy_chart_with_y_area, y_label_area, Axes, Swatch,
+};
 use crate::report::data::{check_finite, check_len};
 use crate::report::error::{draw_err, ReportError};
 use crate::report::fonts::ensure_fonts;
@@ -216,20 +218,35 @@ pub fn draw_campbell<DB: DrawingBackend>(
     }
     let panels = body.split_by_breakpoints(Vec::<i32>::new(), breaks);
     let last = groups.len() - 1;
+    let window = |g: &(Vec<usize>, f64, f64)| {
+        let span = (g.2 - g.1).max(1e-3 * g.2.abs()).max(f64::MIN_POSITIVE);
+        (g.1 - 0.3 * span)..(g.2 + 0.3 * span)
+    };
+    // Every panel gets the widest y label area, so that their speed axes line up.
+    let mut y_area = 0;
     for (pi, panel) in panels.iter().enumerate() {
-        let (members, lo, hi) = &groups[last - pi];
-        let span = (hi - lo).max(1e-3 * hi.abs()).max(f64::MIN_POSITIVE);
-        let y = (lo - 0.3 * span)..(hi + 0.3 * span);
+        let axes = Axes {
+            title: "",
+            x_desc: "",
+            y_desc: &data.y_label,
+            x: x.clone(),
+            y: window(&groups[last - pi]),
+            category_width: None,
+        };
+        y_area = y_area.max(y_label_area(panel, &theme, &axes)?);
+    }
+    for (pi, panel) in panels.iter().enumerate() {
+        let group = &groups[last - pi];
         let bottom = pi == last;
-        draw_panel(
-            panel,
-            &theme,
-            data,
-            members,
-            x.clone(),
-            y,
-            if bottom { data.x_label.as_str() } else { "" },
-        )?;
+        let axes = Axes {
+            title: "",
+            x_desc: if bottom { data.x_label.as_str() } else { "" },
+            y_desc: &data.y_label,
+            x: x.clone(),
+            y: window(group),
+            category_width: None,
+        };
+        draw_panel(panel, &theme, data, &group.0, &axes, y_area)?;
     }
     Ok(())
 }
@@ -240,23 +257,12 @@ fn draw_panel<DB: DrawingBackend>(
     theme: &Theme,
     data: &CampbellData,
     members: &[usize],
-    x: std::ops::Range<f64>,
-    y: std::ops::Range<f64>,
-    x_label: &str,
+    axes: &Axes<'_>,
+    y_area: u32,
 ) -> Result<(), ReportError> {
     let grey = RGBColor(90, 90, 90);
-    let mut chart = xy_chart(
-        area,
-        theme,
-        &Axes {
-            title: "",
-            x_desc: x_label,
-            y_desc: &data.y_label,
-            x: x.clone(),
-            y: y.clone(),
-            category_width: None,
-        },
-    )?;
+    let (x, y) = (axes.x.clone(), axes.y.clone());
+    let mut chart = xy_chart_with_y_area(area, theme, axes, y_area)?;
     let (r0, r1) = data.operating;
     chart
         .draw_series(std::iter::once(Rectangle::new(
@@ -360,8 +366,15 @@ fn draw_panel<DB: DrawingBackend>(
             )))
             .map_err(draw_err)?;
     }
+    // Labels go above the band, except on the panel's lowest band, whose labels go below it, so
+    // that the labels of two close bands do not sit on each other's band.
+    let level = |i: usize| data.bands[i].nominal.first().copied().unwrap_or(0.0);
+    let lowest = members
+        .iter()
+        .copied()
+        .min_by(|&a, &b| level(a).total_cmp(&level(b)));
     let bar = theme.px(6.0) as i32;
-    for (j, c) in mine.iter().enumerate() {
+    for c in &mine {
         let col = color(c.band);
         let (a, b) = (c.speed_lower, c.speed_upper.max(c.speed_lower));
         chart
@@ -383,8 +396,7 @@ fn draw_panel<DB: DrawingBackend>(
                 .draw_series(std::iter::once(Circle::new(p, theme.marker, INK.filled())))
                 .map_err(draw_err)?;
         }
-        // Labels alternate above and below the band so that neighbours do not collide.
-        let above = j % 2 == 0;
+        let above = members.len() == 1 || Some(c.band) != lowest;
         let style = theme.font(theme.tick * 0.85).pos(Pos::new(
             HPos::Center,
             if above { VPos::Bottom } else { VPos::Top },

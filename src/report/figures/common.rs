@@ -39,16 +39,22 @@ pub fn xy_chart<'a, DB: DrawingBackend>(
     axes: &Axes<'_>,
 ) -> Result<ChartContext<'a, DB, Xy>, ReportError> {
     check_range("x", &axes.x)?;
+    let y_area = y_label_area(area, theme, axes)?;
+    xy_chart_with_y_area(area, theme, axes, y_area)
+}
+
+/// Width of the y label area [`xy_chart`] gives `axes`: the widest tick label, a gap and the
+/// rotated axis description (or the category names).
+pub fn y_label_area<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    theme: &Theme,
+    axes: &Axes<'_>,
+) -> Result<u32, ReportError> {
     check_range("y", &axes.y)?;
-    area.fill(&WHITE).map_err(draw_err)?;
-    let x_span = axes.x.end - axes.x.start;
     let y_span = axes.y.end - axes.y.start;
     let tick_style = theme.font(theme.tick);
-    let desc_style = theme.font(theme.axis_desc);
-
-    // Width of the y label area: widest tick label + gap + rotated axis description.
-    let desc_h = text_size(area, "Ag", &desc_style)?.1;
-    let y_area = match axes.category_width {
+    let desc_h = text_size(area, "Ag", &theme.font(theme.axis_desc))?.1;
+    Ok(match axes.category_width {
         Some(w) => w + theme.px(16.0),
         None => {
             let mut widest = 0;
@@ -58,7 +64,25 @@ pub fn xy_chart<'a, DB: DrawingBackend>(
             }
             widest + desc_h + theme.px(30.0)
         }
-    };
+    })
+}
+
+/// [`xy_chart`] with a given y label area width (stacked panels that share the x axis give each
+/// the widest, so their plots line up).
+pub fn xy_chart_with_y_area<'a, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, Shift>,
+    theme: &Theme,
+    axes: &Axes<'_>,
+    y_area: u32,
+) -> Result<ChartContext<'a, DB, Xy>, ReportError> {
+    check_range("x", &axes.x)?;
+    check_range("y", &axes.y)?;
+    area.fill(&WHITE).map_err(draw_err)?;
+    let x_span = axes.x.end - axes.x.start;
+    let y_span = axes.y.end - axes.y.start;
+    let tick_style = theme.font(theme.tick);
+    let desc_style = theme.font(theme.axis_desc);
+    let desc_h = text_size(area, "Ag", &desc_style)?.1;
     let tick_h = text_size(area, "0", &tick_style)?.1;
     let x_area = tick_h + desc_h + theme.px(30.0);
 
