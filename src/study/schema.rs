@@ -8,7 +8,7 @@
 //! preset = "song2025"
 //! set = { bearing_clearance_um = 30 }        # any `geartol presets` key, in its unit, or a switch
 //! [operating]
-//! speeds_rpm = [1000]
+//! speeds_rpm = [1000]                        # and/or speed_range_rpm = { from = 500, to = 5000, points = 10 }
 //! [[uncertain]]
 //! parameter = "half_backlash_um"
 //! deviation_rates = [0.01, 0.02, 0.05, 0.08, 0.10, 0.15, 0.20]   # or interval = [lo, hi] / half_width

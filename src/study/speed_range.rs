@@ -436,6 +436,29 @@ pub fn figures(study: &Study, r: &AnalysisResults) -> Vec<Figure> {
                 )
             })
             .collect();
+        let crossing_note = r.campbell.as_ref().map_or(String::new(), |c| {
+            let list: Vec<String> = c
+                .crossings
+                .iter()
+                .map(|x| {
+                    format!(
+                        "f{}×{} {}–{}",
+                        x.mode,
+                        x.harmonic,
+                        crate::report::format_sig(x.speed_lower_rpm, 4),
+                        crate::report::format_sig(x.speed_upper_rpm, 4)
+                    )
+                })
+                .collect();
+            if list.is_empty() {
+                String::new()
+            } else {
+                format!(
+                    " Campbell crossing speeds [rpm]: {} (figure campbell).",
+                    list.join(", ")
+                )
+            }
+        });
         let clip_note = if clipped.is_empty() {
             String::new()
         } else {
@@ -446,7 +469,7 @@ pub fn figures(study: &Study, r: &AnalysisResults) -> Vec<Figure> {
         };
         figs.push(Figure::new(
             format!("speed_sweep_{m}"),
-            format!("Run-up: {} over the box {} at every speed of the range — estimate (dashed, from fits validated at each speed), validated outer enclosure (light band; hatched where not verified), true-model nominal.{clip_note}", super::report_build::output_label(m), box_text(r)),
+            format!("Run-up: {} over the box {} at every speed of the range — estimate (dashed, from fits validated at each speed), validated outer enclosure (light band; hatched where not verified), true-model nominal.{clip_note}{crossing_note}", super::report_build::output_label(m), box_text(r)),
             FigureKind::BoundsVsRate(BoundsVsRateData {
                 title: format!("Run-up: {}", super::report_build::output_label(m)),
                 x_label: Some("Pinion speed [rpm]".into()),
