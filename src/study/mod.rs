@@ -16,6 +16,7 @@ pub mod report_summary;
 pub mod run;
 pub mod schema;
 pub mod shard;
+pub mod speed_range;
 pub mod validate;
 
 pub use validate::Study;

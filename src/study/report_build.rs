@@ -73,6 +73,7 @@ fn rate_figure(
             rates: rates_pct(r),
             bands: vec![band(s)],
             references: vec![],
+            y_range: None,
         }),
     )
 }
@@ -98,7 +99,12 @@ pub fn figures(study: &Study, r: &AnalysisResults) -> Vec<Figure> {
                 ));
             }
         }
-        for s in &sp.mean_values {
+        // The speed sweep's own metrics are drawn against speed (speed_range), not per speed.
+        for s in sp
+            .mean_values
+            .iter()
+            .filter(|s| study.mean_value_metrics.contains(&s.name))
+        {
             figs.push(rate_figure(
                 format!("mean_{}_{tag}", s.name),
                 format!("{} at {:.0} rpm", output_label(&s.name), sp.speed_rpm),
@@ -318,6 +324,8 @@ pub fn bundle(
         all_flags.extend(allocation_report::flags(o));
         csv_files.extend(allocation_report::csv_files(o, rv));
     }
+    figs.extend(super::speed_range::figures(study, r));
+    tables.extend(super::speed_range::tables(r));
     figs.extend(figures(study, r));
     for sp in &r.speeds {
         if study.natural_frequency_modes.is_some() {
@@ -330,14 +338,20 @@ pub fn bundle(
                 &sp.natural_frequencies,
             ));
         }
-        if !sp.mean_values.is_empty() {
+        let mean_values: Vec<BoundSeries> = sp
+            .mean_values
+            .iter()
+            .filter(|s| study.mean_value_metrics.contains(&s.name))
+            .cloned()
+            .collect();
+        if !mean_values.is_empty() {
             tables.push(bound_table(
                 format!(
                     "Mean-value intervals vs deviation rate, {} rpm",
                     sp.speed_rpm
                 ),
                 &r.rates,
-                &sp.mean_values,
+                &mean_values,
             ));
         }
         if !sp.validation.is_empty() {
@@ -470,6 +484,20 @@ pub fn bundle(
                         .collect::<Vec<_>>()
                         .join(", "),
                 ),
+            ),
+            (
+                "operating speed range [rpm]".into(),
+                Cell::from(study.speed_range_rpm.as_ref().map_or_else(
+                    || "—".to_string(),
+                    |r| {
+                        format!(
+                            "{} … {} ({} speeds)",
+                            r.first().copied().unwrap_or(f64::NAN),
+                            r.last().copied().unwrap_or(f64::NAN),
+                            r.len()
+                        )
+                    },
+                )),
             ),
             (
                 "surrogate".into(),
@@ -652,6 +680,8 @@ pub fn bundle(
             Some((a, o, rv)) => allocation_report::json(a, o, rv),
             None => serde_json::Value::Null,
         },
+        "campbell": analyses.and_then(|a| a.campbell.as_ref()),
+        "speed_sweep": analyses.map_or(&[][..], |a| &a.speed_sweep[..]),
         "paper_comparison": paper,
         "flags": all_flags.iter().map(|f| f.message.clone()).collect::<Vec<_>>(),
     });
@@ -772,6 +802,10 @@ pub fn method_sections(study: &Study) -> Vec<Section> {
             ],
         },
         Section {
+            heading: "Operating speed range".into(),
+            paragraphs: super::speed_range::method_paragraphs(study),
+        },
+        Section {
             heading: "Tolerance allocation".into(),
             paragraphs: vec![
                 "Minimise the sum of the cost models over the half-widths t (and catalogue grades) subject to, for every constraint, the interval bound of its output over the box nominal ± t staying on the right side of its limit. One Chebyshev surrogate per speed over the widest admissible box is the inner evaluator; the optimiser asks it only for sub-box bounds and their gradients with respect to t (from the arg-extreme points).".into(),
@@ -784,5 +818,6 @@ pub fn method_sections(study: &Study) -> Vec<Section> {
     .into_iter()
     .filter(|s| study.allocation.is_some() || s.heading != "Tolerance allocation")
     .filter(|s| !study.uncertain.is_empty() || s.heading != "Interval method")
+    .filter(|s| !s.paragraphs.is_empty())
     .collect()
 }
