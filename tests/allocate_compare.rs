@@ -59,3 +59,56 @@ fn scp_is_at_least_as_good_as_nelder_mead_with_fewer_evaluations() {
     let json = serde_json::to_value(&cmp).unwrap();
     assert_eq!(json["methods"][1]["method"], "nelder_mead");
 }
+
+#[test]
+fn nelder_mead_lands_feasible_with_costs_that_are_tiny_at_the_loosest_design() {
+    // b/t² and exponential costs are nearly free at t_max: a penalty scaled by that cost let
+    // Nelder–Mead end infeasible. Scaled by the cost range and the multipliers, it must not.
+    let cases: Vec<(&str, Vec<CostModel>)> = vec![
+        (
+            "reciprocal squared",
+            (0..4)
+                .map(|i| CostModel::Power {
+                    a: 0.0,
+                    b: 1e-4 * (1.0 + i as f64),
+                    k: 2.0,
+                })
+                .collect(),
+        ),
+        (
+            "exponential",
+            (0..4)
+                .map(|i| CostModel::Exponential {
+                    a: 10.0 + i as f64,
+                    b: 80.0,
+                    offset: 0.0,
+                })
+                .collect(),
+        ),
+    ];
+    for (name, costs) in cases {
+        let p = Problem::new(
+            params(&costs, 1e-4, 0.1),
+            vec![Constraint::upper("stack", 0.1)],
+        )
+        .unwrap();
+        let cmp = compare_methods(
+            &p,
+            &wc_stack(vec![1.0, 1.0, 2.0, 0.5]),
+            &AllocSettings::default(),
+            &NelderMeadSettings::default(),
+        )
+        .unwrap();
+        let nm = &cmp.methods[1];
+        assert_eq!(
+            nm.status, "optimal",
+            "{name}: NM violation {}",
+            nm.max_violation
+        );
+        assert!(
+            cmp.relative_cost_gap.is_finite() && cmp.relative_cost_gap > -1e-6,
+            "{name}: gap {}",
+            cmp.relative_cost_gap
+        );
+    }
+}

@@ -274,3 +274,36 @@ fn a_loosening_that_fails_is_bracketed_and_never_reported() {
     let reported = &v.verification.history[v.verification.reported_round - 1];
     assert!(reported.max_violation.unwrap() <= 0.0);
 }
+
+#[test]
+fn a_non_finite_bound_at_a_trial_point_rejects_the_step_not_the_solve() {
+    // The bound model answers NaN once, at the first trial point (evaluations 1 and 2 are the
+    // tightest design and the start); the SCP must reject that step and go on to the optimum.
+    let calls = std::cell::Cell::new(0usize);
+    let holed = FnBounds::new(
+        2,
+        |_c: &[f64], t: &[f64], v: &mut [f64], g: &mut [Vec<f64>]| {
+            calls.set(calls.get() + 1);
+            let r = rss(t);
+            v[0] = if calls.get() == 3 { f64::NAN } else { r };
+            for i in 0..4 {
+                g[0][i] = S[i] * S[i] * t[i] / r;
+            }
+            v[1] = 0.2 - t.iter().sum::<f64>();
+            g[1].iter_mut().for_each(|x| *x = -1.0);
+            Ok::<(), std::convert::Infallible>(())
+        },
+    );
+    let a = allocate(&problem(), &holed, &AllocSettings::default())
+        .unwrap_or_else(|e| panic!("a NaN at a trial point ended the solve: {e}"));
+    assert!(calls.get() > 3, "the NaN was never met");
+    assert_eq!(a.status, Status::Optimal, "{}", a.message);
+    // The same optimum as without the hole.
+    let clean = allocate(&problem(), &surrogate(), &AllocSettings::default()).unwrap();
+    assert_rel(
+        "cost",
+        a.total_cost.unwrap(),
+        clean.total_cost.unwrap(),
+        1e-6,
+    );
+}

@@ -8,8 +8,10 @@
 //!   f(y) = Σ_i C_i(t_i(y)) + ρ Σ_j max(0, h_j(t(y))),    t_i(y) = t_min,i^(1−y_i) · t_max,i^(y_i),
 //! ```
 //!
-//! with `y` clamped to `[0, 1]ⁿ` (a logarithmic map that puts all parameters on one scale) and `ρ` as
-//! in the SCP. It is run from several deterministic starts — `y = 1` (loosest), `y = ½`, `y = 0`
+//! with `y` clamped to `[0, 1]ⁿ` (a logarithmic map that puts all parameters on one scale) and
+//! `ρ = penalty × max(C(t_min) − C(t_max), C(t_max), C_SCP, 10 max_j |λ_j|)`, above every multiplier
+//! of the normalised constraints so that the penalty is exact; `relative_cost_gap` is reported only
+//! when both end points are feasible. It is run from several deterministic starts — `y = 1` (loosest), `y = ½`, `y = 0`
 //! (tightest), then Sobol points — and the best feasible end point is kept. It needs no gradients, so it
 //! also checks the bound model's gradients indirectly: a gradient error shows up as the SCP ending
 //! dearer than Nelder–Mead.
@@ -41,7 +43,8 @@ pub struct NelderMeadSettings {
     pub sd_tolerance: f64,
     /// Edge of the initial simplex in `y` (default 0.1).
     pub simplex_size: f64,
-    /// Penalty relative to the cost at the loosest design (default 1e3).
+    /// Penalty relative to the larger of the cost range (tightest − loosest design), the SCP cost and
+    /// 10 × the largest normalised multiplier of the SCP (default 1e3).
     pub penalty: f64,
 }
 
@@ -203,8 +206,23 @@ pub fn compare_methods<M: BoundModel>(
         .filter(|(p, _)| matches!(p.kind, ParameterKind::Catalogue(_)))
         .map(|(_, t)| t.cost)
         .sum();
-    let loosest = ctx.cost(&vec![1.0; n]);
-    let rho = nm.penalty * if loosest > 0.0 { loosest } else { 1.0 };
+    // The exact penalty must exceed every multiplier of the normalised constraints (|∂C*/∂h_j| =
+    // |shadow price| × scale): scale ρ by the cost range the tolerances span (tightest against
+    // loosest design) and by the SCP's multipliers, never by the loosest cost alone (tiny for
+    // b/t² or exponential costs).
+    let (loosest, tightest) = (ctx.cost(&vec![1.0; n]), ctx.cost(&ctx.s_min));
+    let multipliers = a
+        .constraints
+        .iter()
+        .zip(&scale)
+        .filter_map(|(c, s)| c.shadow_price.map(|p| p.abs() * s))
+        .fold(0.0, f64::max);
+    let magnitude = (tightest - loosest)
+        .abs()
+        .max(loosest.abs())
+        .max(a.design_cost.abs())
+        .max(10.0 * multipliers);
+    let rho = nm.penalty * if magnitude > 0.0 { magnitude } else { 1.0 };
     let f = Penalised {
         ctx: &ctx,
         ev: &ev,
@@ -290,7 +308,9 @@ pub fn compare_methods<M: BoundModel>(
         iterations: f.iters.get(),
         time_s: t1.elapsed().as_secs_f64(),
     };
-    let gap = if a.status == Status::Optimal {
+    // A cost gap against an infeasible end point would compare the SCP with a design that does
+    // not meet the limits.
+    let gap = if a.status == Status::Optimal && nm_report.status == "optimal" {
         (nm_cost - a.design_cost) / a.design_cost.abs().max(1e-300)
     } else {
         f64::NAN

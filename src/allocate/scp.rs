@@ -739,7 +739,21 @@ impl<'r, M: BoundModel> ScpState<'r, M> {
         sol: SubproblemSolution,
         p: &Prediction,
     ) -> Result<Trial, AllocError> {
-        let point = self.at.point(&sol.s)?;
+        let point = match self.at.point(&sol.s) {
+            Ok(point) => point,
+            // A bound model that gives NaN or ∞ at a trial point rejects the step (the region
+            // shrinks and the iterate stays), instead of ending the solve.
+            Err(AllocError::NonFiniteValue { .. } | AllocError::NonFiniteGradient { .. }) => {
+                return Ok(Trial {
+                    point: self.cur.clone(),
+                    ratio: f64::NEG_INFINITY,
+                    d: p.d.clone(),
+                    duals: sol.duals,
+                    soc_tried: false,
+                });
+            }
+            Err(e) => return Err(e),
+        };
         let ratio = p.ratio(self.merit(&point));
         let mut trial = Trial {
             point,
