@@ -178,19 +178,27 @@ fn an_unwritable_report_folder_is_an_error_naming_it() {
         &dir,
         &["run", "study.toml", "--quiet", "--cache-dir", "cache"],
     );
-    // A folder that cannot be written is a wrong output path: exit 2, like other bad input.
+    // A folder that cannot be written is a wrong output path: exit 2, like other bad input, and
+    // refused before anything is computed (`check` refuses it too).
     assert_eq!(out.code, 2, "{}", out.stderr);
     assert!(!out.stderr.contains("panicked"), "{}", out.stderr);
     assert!(
-        out.stderr.contains("blocker") && out.stderr.contains("writing the report failed"),
+        out.stderr.contains("blocker") && out.stderr.contains("a file is in the way"),
         "{}",
         out.stderr
     );
+    assert!(
+        !dir.join("cache").exists() || cache_entries(&dir.join("cache")).is_empty(),
+        "evaluations ran before the refusal"
+    );
+    let check = geartol(&dir, &["check", "study.toml"]);
+    assert_eq!(check.code, 2, "{}", check.stderr);
+    assert!(check.stderr.contains("blocker"), "{}", check.stderr);
     assert_eq!(
         std::fs::read_to_string(dir.join("blocker")).unwrap(),
         "a file, not a folder"
     );
-    // The evaluations were kept: fixing the folder reruns nothing.
+    // Fixing the folder runs the study.
     let text = study("1.0e6", "");
     std::fs::write(dir.join("study.toml"), text).unwrap();
     ok(
@@ -200,8 +208,7 @@ fn an_unwritable_report_folder_is_an_error_naming_it() {
         ),
         "rerun into a writable folder",
     );
-    let [points, hits, ..] = stats_total(&read_json(&dir.join("out/results.json")));
-    assert_eq!(hits, points);
+    assert!(dir.join("out/results.json").exists());
 }
 
 /// A study point whose true-model result is physically absurd (a 2–4 kN/m constant mesh stiffness
