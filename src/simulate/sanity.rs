@@ -109,12 +109,13 @@ fn fail(quantity: &str, value: f64, bound: String, at: String) -> Implausible {
     }
 }
 
-/// A length `value_m` [m], reported as `name` in µm.
+/// A length `value_m` [m], reported as `name` in µm; `at` names where (formatted only on failure:
+/// the series check calls this for every sample).
 fn check_length(
     model: &GearBearing,
     name: &str,
     value_m: f64,
-    at: &str,
+    at: impl FnOnce() -> String,
 ) -> Result<(), Implausible> {
     let bound = length_bound_m(model);
     if value_m.is_finite() && value_m.abs() < bound {
@@ -127,7 +128,7 @@ fn check_length(
             "|{name}| < {:.6e} µm (the larger gear's outside radius)",
             bound * 1e6
         ),
-        at.to_string(),
+        at(),
     ))
 }
 
@@ -136,7 +137,7 @@ fn check_force(
     mesh_stiffness_n_per_m: f64,
     name: &str,
     value_n: f64,
-    at: &str,
+    at: impl FnOnce() -> String,
 ) -> Result<(), Implausible> {
     let bound = force_bound_n(model, mesh_stiffness_n_per_m);
     if value_n.is_finite() && value_n.abs() < bound {
@@ -148,14 +149,14 @@ fn check_force(
         format!(
             "|{name}| < {bound:.6e} N ({FORCE_FACTOR:e} × the largest load: torque over base radius, weight, unbalance, or mesh stiffness × (static TE + backlash))"
         ),
-        at.to_string(),
+        at(),
     ))
 }
 
 /// Checks the static equilibrium: centre displacements, transmission error and backlash within
 /// [`length_bound_m`], the mesh force within [`force_bound_n`], a finite positive centre distance.
 pub fn check_equilibrium(model: &GearBearing, eq: &Equilibrium) -> Result<(), Implausible> {
-    let at = "static equilibrium";
+    let at = || "static equilibrium".to_string();
     for (name, i) in [("x_p_um", 0), ("y_p_um", 1), ("x_g_um", 3), ("y_g_um", 4)] {
         check_length(model, name, eq.q[i], at)?;
     }
@@ -167,7 +168,7 @@ pub fn check_equilibrium(model: &GearBearing, eq: &Equilibrium) -> Result<(), Im
             "centre_distance_mm",
             eq.centre_distance * 1e3,
             "a finite, positive centre distance".into(),
-            at.into(),
+            at(),
         ));
     }
     Ok(())
@@ -216,15 +217,16 @@ pub fn check_series(model: &GearBearing, series: &TimeSeries) -> Result<(), Impl
         }
         let name = c.spec().name;
         for (i, &v) in values.iter().enumerate() {
+            // Formatted only for a failure (every sample passes through here).
             let at = || format!("t = {:.6} s", series.t.get(i).copied().unwrap_or(f64::NAN));
             let ok = match c {
                 PinionX | PinionY | GearX | GearY | Dte | HalfBacklash | PinionBall1Gap
                 | GearBall1Gap | PinionMeanBallGap => {
-                    check_length(model, name, v * 1e-6, &at())?;
+                    check_length(model, name, v * 1e-6, at)?;
                     true
                 }
                 MeshForce | PinionBearingForce | GearBearingForce => {
-                    check_force(model, k_max, name, v, &at())?;
+                    check_force(model, k_max, name, v, at)?;
                     true
                 }
                 MeshStiffness => v.is_finite() && v >= 0.0,
