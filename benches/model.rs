@@ -2,10 +2,31 @@
 //!
 //! Prints a table against the model's speed targets: yi2019 at 1000 rpm, 0.3 s simulated ≤ 17 ms wall
 //! (1000× the Python ROSS package's 16.9 s on this machine kind); song2025 ≤ 20 ms CPU per simulated second.
+//!
+//! Each case is the best of [`REPS`] runs after a warm-up, in wall time and in the thread's CPU time
+//! (`CLOCK_THREAD_CPUTIME_ID`): on a machine shared with other jobs the CPU time is the steadier figure,
+//! as preemption does not count in it. The step and right-hand-side counts are load independent.
 
 use geartol::model::{GearBearing, Preset};
 use geartol::simulate::{simulate, SimSettings};
 use std::time::Instant;
+
+/// Timed runs per case (after one warm-up); the best counts.
+const REPS: usize = 9;
+
+/// CPU time of the calling thread [s].
+fn thread_cpu_s() -> f64 {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: `ts` is a valid, writable timespec; the clock id is a constant the kernel knows.
+    let rc = unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut ts) };
+    if rc != 0 {
+        return f64::NAN;
+    }
+    ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
+}
 
 fn time_case(name: &str, preset: Preset, rpm: f64, simulated_s: f64) {
     let params = preset.params();
@@ -23,11 +44,11 @@ fn time_case(name: &str, preset: Preset, rpm: f64, simulated_s: f64) {
         ..SimSettings::default()
     };
     let _ = simulate(&model, &settings); // warm-up
-    let reps = 5;
     let mut best = f64::INFINITY;
+    let mut best_cpu = f64::INFINITY;
     let mut stats = None;
-    for _ in 0..reps {
-        let t = Instant::now();
+    for _ in 0..REPS {
+        let (t, cpu) = (Instant::now(), thread_cpu_s());
         match simulate(&model, &settings) {
             Ok(r) => stats = Some(r.stats),
             Err(e) => {
@@ -35,14 +56,16 @@ fn time_case(name: &str, preset: Preset, rpm: f64, simulated_s: f64) {
                 return;
             }
         }
+        best_cpu = best_cpu.min(thread_cpu_s() - cpu);
         best = best.min(t.elapsed().as_secs_f64());
     }
     let s = stats.expect("ran");
     println!(
-        "{name:<28} {:>9.3} s {:>10.2} ms {:>12.2} ms/s {:>10} {:>10}",
+        "{name:<28} {:>9.3} s {:>10.2} ms {:>12.2} ms/s {:>12.2} ms/s {:>10} {:>10}",
         s.simulated_s,
         best * 1e3,
         best * 1e3 / s.simulated_s,
+        best_cpu * 1e3 / s.simulated_s,
         s.accepted_steps,
         s.rhs_evaluations
     );
@@ -50,8 +73,8 @@ fn time_case(name: &str, preset: Preset, rpm: f64, simulated_s: f64) {
 
 fn main() {
     println!(
-        "{:<28} {:>11} {:>13} {:>15} {:>10} {:>10}",
-        "case", "simulated", "wall (best)", "per sim. s", "steps", "rhs evals"
+        "{:<28} {:>11} {:>13} {:>15} {:>15} {:>10} {:>10}",
+        "case", "simulated", "wall (best)", "per sim. s", "CPU per sim. s", "steps", "rhs evals"
     );
     time_case("yi2019 1000 rpm", Preset::Yi2019, 1000.0, 0.3);
     time_case("song2025 1000 rpm", Preset::Song2025, 1000.0, 0.3);

@@ -14,6 +14,8 @@
 //! The linearised stiffness used for natural frequencies is the analytic tangent
 //! ∂F_b/∂(x, y) = (3/2) K_b Σ_k max(δ_k, 0)^{1/2} n_k n_kᵀ, n_k = (cos θ_k, sin θ_k).
 
+use super::trig;
+
 /// A ball bearing with radial clearance.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BallBearing {
@@ -63,7 +65,7 @@ impl BallBearing {
     /// Calls `f(k, cos θ_k, sin θ_k)` for every ball, by rotating (cos, sin) of ball 1 through the pitch.
     #[inline]
     fn for_each_ball(&self, t: f64, f: impl FnMut(usize, f64, f64)) {
-        let (s, c) = self.cage_angle(t).sin_cos();
+        let (s, c) = trig::sin_cos(self.cage_angle(t));
         self.for_each_ball_from(c, s, f);
     }
 
@@ -79,7 +81,7 @@ impl BallBearing {
     /// Hertz force F_b = K_b Σ max(δ_k, 0)^{3/2} n_k [N] (the bearing's elastic reaction magnitude).
     #[inline]
     pub fn hertz_force(&self, t: f64, x: f64, y: f64) -> (f64, f64) {
-        let (s, c) = self.cage_angle(t).sin_cos();
+        let (s, c) = trig::sin_cos(self.cage_angle(t));
         self.hertz_force_from(c, s, x, y)
     }
 
@@ -136,7 +138,7 @@ impl BallBearing {
     /// Mean gap over all balls, (1/N_b) Σ_k max(0, δ0 − (x cos θ_k + y sin θ_k)) [m]: ball 1's gap
     /// averaged over a cage revolution, independent of where the balls happen to be.
     pub fn mean_ball_gap(&self, t: f64, x: f64, y: f64) -> f64 {
-        let (s, c) = self.cage_angle(t).sin_cos();
+        let (s, c) = trig::sin_cos(self.cage_angle(t));
         self.mean_ball_gap_from(c, s, x, y)
     }
 
@@ -210,7 +212,7 @@ impl Support {
     #[inline]
     pub fn cage(&self, t: f64) -> (f64, f64) {
         self.cage_speed().map_or((1.0, 0.0), |w| {
-            let (s, c) = (w * t).sin_cos();
+            let (s, c) = trig::sin_cos(w * t);
             (c, s)
         })
     }

@@ -25,6 +25,7 @@ use super::bearing::{BallBearing, Support};
 use super::geometry::{CentreKinematics, GearPair, GeometryError};
 use super::mesh_stiffness::{MeshStiffness, PemSettings, ToothStiffnessInputs};
 use super::params::{MeshGradient, MeshPhase, MeshStiffnessModel, ModelParams, SupportModel};
+use super::trig;
 use thiserror::Error;
 
 /// Number of degrees of freedom.
@@ -198,7 +199,7 @@ impl GearBearing {
     #[inline]
     fn static_te(&self, t: f64) -> (f64, f64) {
         let w = self.pair.z_p * self.omega_p;
-        let (s, c) = (w * t).sin_cos();
+        let (s, c) = trig::sin_cos(w * t);
         let ea = self.params.static_te_amplitude;
         (ea * s, ea * w * c)
     }
@@ -206,12 +207,12 @@ impl GearBearing {
     /// The time-only excitations at t ([`Excitation`]).
     #[inline]
     pub fn excitation(&self, t: f64) -> Excitation {
-        let sp = (self.omega_p * t).sin();
+        let sp = trig::sin_cos(self.omega_p * t).0;
         // Equal tooth counts: ω_g = ω_p, one sine serves both torques.
         let sg = if self.omega_g == self.omega_p {
             sp
         } else {
-            (self.omega_g * t).sin()
+            trig::sin_cos(self.omega_g * t).0
         };
         Excitation {
             te: self.static_te(t),
@@ -429,10 +430,12 @@ impl GearBearing {
             let phi_g = self.omega_g * t + q[5] + p.gear_unbalance_phase;
             let up = self.mass[0] * p.pinion_eccentricity * wp * wp;
             let ug = self.mass[3] * p.gear_eccentricity * wg * wg;
-            f[0] += up * phi_p.cos();
-            f[1] += up * phi_p.sin();
-            f[3] += ug * phi_g.cos();
-            f[4] -= ug * phi_g.sin();
+            let (sin_p, cos_p) = trig::sin_cos(phi_p);
+            let (sin_g, cos_g) = trig::sin_cos(phi_g);
+            f[0] += up * cos_p;
+            f[1] += up * sin_p;
+            f[3] += ug * cos_g;
+            f[4] -= ug * sin_g;
         }
         Ok((f, ms))
     }

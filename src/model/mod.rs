@@ -8,6 +8,7 @@ pub mod mesh_stiffness;
 pub mod modal;
 pub mod params;
 pub mod statics;
+pub(crate) mod trig;
 
 pub use dynamics::{GearBearing, ModelError};
 pub use params::{ModelParams, Preset};
