@@ -2,7 +2,8 @@
 //! prints, with no assertions (the checked properties are in tests/mesh_stiffness.rs).
 //!
 //! `cargo bench --bench mesh_stiffness -- lookups` prints only the lookup timings,
-//! `cargo bench --bench mesh_stiffness -- numbers` only the numbers quoted in reports.
+//! `cargo bench --bench mesh_stiffness -- numbers` only the numbers quoted in reports,
+//! `cargo bench --bench mesh_stiffness -- build` only the time to build the default table.
 
 use geartol::model::geometry::GearPair;
 use geartol::model::mesh_stiffness::*;
@@ -55,6 +56,23 @@ fn lookup_ns() {
     });
     time_lookups("SquareWave::stiffness", |phi, l| sw.stiffness(phi, l));
     time_lookups("baseline (phi + l)", |phi, l| phi + l);
+}
+
+/// Time to build the default table (what every process that simulates the PEM model pays once per
+/// gear geometry): best of 9 builds, wall time.
+fn build_ms() {
+    let settings = PemSettings::default();
+    let best = (0..9)
+        .map(|_| {
+            let start = std::time::Instant::now();
+            std::hint::black_box(table(std::hint::black_box(0.033), &settings));
+            start.elapsed().as_secs_f64()
+        })
+        .fold(f64::INFINITY, f64::min);
+    println!(
+        "MeshStiffnessTable::new (default settings): {:.2} ms (best of 9)",
+        best * 1e3
+    );
 }
 
 /// The numbers quoted in reports: stiffness components and means per root-segment form and fillet
@@ -194,5 +212,8 @@ fn main() {
     }
     if wants("lookups") {
         lookup_ns();
+    }
+    if wants("build") {
+        build_ms();
     }
 }

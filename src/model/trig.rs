@@ -71,6 +71,15 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     }
 }
 
+/// [`sin_cos`] without the range check, for callers whose angles are known to be moderate
+/// (|x| < 8.2e5 rad; checked in debug builds): branch free, so that the compiler can evaluate two
+/// calls side by side.
+#[inline(always)]
+pub fn sin_cos_moderate(x: f64) -> (f64, f64) {
+    debug_assert!(x.abs() < FAST_LIMIT, "sin_cos_moderate({x})");
+    fast(x)
+}
+
 /// [`sin_cos`] for |x| < [`FAST_LIMIT`].
 #[inline(always)]
 fn fast(x: f64) -> (f64, f64) {

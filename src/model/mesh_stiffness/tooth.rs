@@ -8,6 +8,7 @@ use super::{
     FilletAngleRule, PemSettings, PemWarning, RootSegmentForm, ToothStiffnessInputs, Wheel,
 };
 use crate::model::geometry::{involute, GearPair};
+use crate::model::trig;
 
 /// Sainsot, Velex & Duverger (2004) coefficients A…F of X*(h_f, θ_f) for X* = L*, M*, P*, Q*.
 const SAINSOT: [[f64; 6]; 4] = [
@@ -72,11 +73,22 @@ impl GaussLegendre {
         let h = 0.5 * (b - a);
         let c = 0.5 * (a + b);
         let mut acc = [0.0; 3];
-        for (x, w) in self.nodes.iter().zip(&self.weights) {
-            let v = f(c + h * x);
+        let mut add = |w: f64, v: [f64; 3]| {
             for (a, v) in acc.iter_mut().zip(v) {
                 *a += w * v;
             }
+        };
+        // Two nodes per pass (summed in node order, as one by one): the integrand evaluations are
+        // independent, and side by side the compiler can pair them (SIMD).
+        let pairs = self.nodes.chunks_exact(2).zip(self.weights.chunks_exact(2));
+        for (x, w) in pairs {
+            let (v0, v1) = (f(c + h * x[0]), f(c + h * x[1]));
+            add(w[0], v0);
+            add(w[1], v1);
+        }
+        if self.nodes.len() % 2 == 1 {
+            let last = self.nodes.len() - 1;
+            add(self.weights[last], f(c + h * self.nodes[last]));
         }
         acc.map(|a| a * h)
     }
@@ -243,17 +255,22 @@ impl ToothModel {
     /// Dimensionless compliances E B/k for (bending, shear, axial, fillet) at α1.
     pub(super) fn compliances(&self, alpha1: f64, gl: &GaussLegendre) -> [f64; 4] {
         let a2 = self.alpha2;
-        let (s1, c1) = alpha1.sin_cos();
+        // The fast sin/cos of `trig` (|α| < π/2 here, well inside its fast range, so the branch-free
+        // form): the table build evaluates ~5e5 of them.
+        let (s1, c1) = trig::sin_cos(alpha1);
         let sf = self.shear_factor;
         let [mut b, mut s, mut a] = gl.integrate3(-alpha1, a2, |al| {
-            let (sa, ca) = al.sin_cos();
+            let (sa, ca) = trig::sin_cos_moderate(al);
             let sfun = sa + (a2 - al) * ca;
             let dx = (a2 - al) * ca; // dx / r_b
             let arm = 1.0 + c1 * ((a2 - al) * sa - ca); // M / (F r_b)
+                                                        // One division for the three terms.
+            let inv_s = 1.0 / sfun;
+            let dx_over_s = dx * inv_s;
             [
-                1.5 * arm * arm * dx / (sfun * sfun * sfun),
-                sf * dx * c1 * c1 / sfun,
-                0.5 * dx * s1 * s1 / sfun,
+                1.5 * arm * arm * dx_over_s * (inv_s * inv_s),
+                sf * c1 * c1 * dx_over_s,
+                0.5 * s1 * s1 * dx_over_s,
             ]
         });
         if self.root_segment {
