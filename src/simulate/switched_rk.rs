@@ -131,8 +131,43 @@ pub struct DenseStep<'a, const N: usize> {
     t_start: f64,
     h: f64,
     t_end: f64,
-    cont: &'a [[f64; N]; 5],
+    cont: &'a DenseOutput<'a, N>,
     y_end: &'a [f64; N],
+}
+
+/// The dense-output coefficients P0 … P4 of one step, formed on first use: most steps are never
+/// sampled nor searched for a switch (all of a discarded transient but the few near a switch).
+struct DenseOutput<'a, const N: usize> {
+    y: &'a [f64; N],
+    k: &'a [[f64; N]; 7],
+    q: &'a [[f64; 4]; 7],
+    h: f64,
+    p: std::cell::OnceCell<[[f64; N]; 5]>,
+}
+
+impl<const N: usize> DenseOutput<'_, N> {
+    /// P0 = y, P_m = h Σ_i q_im k_i.
+    fn coefficients(&self) -> &[[f64; N]; 5] {
+        self.p.get_or_init(|| {
+            let mut cont = [[0.0; N]; 5];
+            for i in 0..N {
+                cont[0][i] = self.y[i];
+                for m in 0..4 {
+                    let mut acc = 0.0;
+                    for (qj, kj) in self.q.iter().zip(self.k) {
+                        acc += qj[m] * kj[i];
+                    }
+                    cont[m + 1][i] = self.h * acc;
+                }
+            }
+            cont
+        })
+    }
+
+    /// y(t + θh).
+    fn at(&self, theta: f64) -> [f64; N] {
+        dense(self.coefficients(), theta)
+    }
 }
 
 impl<const N: usize> DenseStep<'_, N> {
@@ -149,7 +184,7 @@ impl<const N: usize> DenseStep<'_, N> {
     }
     /// Order-4 dense output at t ∈ [start, end].
     pub fn at(&self, t: f64) -> [f64; N] {
-        dense(self.cont, (t - self.t_start) / self.h)
+        self.cont.at((t - self.t_start) / self.h)
     }
 }
 
@@ -192,7 +227,7 @@ where
 {
     let (t, h, cont) = (step.t_start, step.h, step.cont);
     let guard = |theta: f64| -> Result<f64, S::Error> {
-        Ok(sys.guards(t + theta * h, &dense(cont, theta), mode)?[j].0)
+        Ok(sys.guards(t + theta * h, &cont.at(theta), mode)?[j].0)
     };
     let (mut a, mut b) = (0.0_f64, theta_b);
     let (mut ga, mut gb) = (g_a, g_b);
@@ -333,7 +368,6 @@ where
     let mut ln_fac_old = 1e-4_f64.ln();
     let mut reject = false;
     let mut y1 = [0.0; N];
-    let mut cont = [[0.0; N]; 5];
 
     while t < t_end {
         if counts.accepted_steps + counts.rejected_steps + counts.switches >= tol.max_steps {
@@ -406,16 +440,13 @@ where
         }
         reject = false;
         ln_fac_old = err.max(1e-4).ln();
-        for i in 0..N {
-            cont[0][i] = y[i];
-            for m in 0..4 {
-                let mut acc = 0.0;
-                for (qj, kj) in tab.q.iter().zip(&k) {
-                    acc += qj[m] * kj[i];
-                }
-                cont[m + 1][i] = h * acc;
-            }
-        }
+        let cont = DenseOutput {
+            y: &y,
+            k: &k,
+            q: &tab.q,
+            h,
+            p: std::cell::OnceCell::new(),
+        };
 
         // Mode switch inside the step? A guard that ends below zero, or one whose Hermite
         // interpolant dips below zero and is confirmed on the dense output.
@@ -434,7 +465,7 @@ where
             let crossed = if g_new[j].0 < 0.0 {
                 Some((1.0, g_new[j].0))
             } else if let Some(th) = hermite_dip(g_old[j], g_new[j], h) {
-                let g = sys.guards(t + th * h, &dense(&cont, th), mode)?[j].0;
+                let g = sys.guards(t + th * h, &cont.at(th), mode)?[j].0;
                 (g < 0.0).then_some((th, g))
             } else {
                 None
@@ -457,7 +488,7 @@ where
             }
             Some((theta, j)) => {
                 let t_switch = t + theta * h;
-                let y_switch = dense(&cont, theta);
+                let y_switch = cont.at(theta);
                 observe(
                     &DenseStep {
                         t_start: t,
