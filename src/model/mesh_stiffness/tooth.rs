@@ -78,17 +78,21 @@ impl GaussLegendre {
                 *a += w * v;
             }
         };
-        // Two nodes per pass (summed in node order, as one by one): the integrand evaluations are
-        // independent, and side by side the compiler can pair them (SIMD).
-        let pairs = self.nodes.chunks_exact(2).zip(self.weights.chunks_exact(2));
-        for (x, w) in pairs {
-            let (v0, v1) = (f(c + h * x[0]), f(c + h * x[1]));
-            add(w[0], v0);
-            add(w[1], v1);
+        // Four nodes per pass (summed in node order, as one by one): the integrand evaluations are
+        // independent, and side by side the compiler pairs them (SIMD) and overlaps the pairs.
+        const PASS: usize = 4;
+        let chunks = self
+            .nodes
+            .chunks_exact(PASS)
+            .zip(self.weights.chunks_exact(PASS));
+        for (x, w) in chunks {
+            let v: [[f64; 3]; PASS] = std::array::from_fn(|i| f(c + h * x[i]));
+            for i in 0..PASS {
+                add(w[i], v[i]);
+            }
         }
-        if self.nodes.len() % 2 == 1 {
-            let last = self.nodes.len() - 1;
-            add(self.weights[last], f(c + h * self.nodes[last]));
+        for i in self.nodes.len() - self.nodes.len() % PASS..self.nodes.len() {
+            add(self.weights[i], f(c + h * self.nodes[i]));
         }
         acc.map(|a| a * h)
     }
