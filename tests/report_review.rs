@@ -190,3 +190,61 @@ fn the_readme_quotes_the_cost_of_a_one_percent_stricter_limit() {
         );
     }
 }
+
+#[test]
+fn a_tolerance_that_buys_nothing_is_flagged() {
+    // yi2019 has linear supports: the bearing clearance moves no natural frequency.
+    let dir = temp_dir("no-effect");
+    let study = r#"schema_version = 1
+name = "no-effect"
+output_dir = "out"
+[model]
+preset = "yi2019"
+[operating]
+speeds_rpm = [1000]
+[surrogate]
+order = 2
+[allocation]
+verification_points = 10
+compare_methods = false
+grid_points = 0
+[[allocation.tolerances]]
+parameter = "gear_mass_kg"
+t_min = 0.01
+t_max = 0.5
+cost = { model = "reciprocal", a = 1.0, b = 1.0 }
+[[allocation.tolerances]]
+parameter = "bearing_clearance_um"
+t_min = 1.0
+t_max = 10.0
+cost = { model = "reciprocal", a = 1.0, b = 5.0 }
+[[allocation.constraints]]
+name = "f1_floor"
+output = "f1_hz"
+bound = "lower"
+limit = 481.0
+reason = "a test limit the gear mass decides"
+"#;
+    std::fs::write(dir.join("study.toml"), study).unwrap();
+    ok(
+        geartol_env(
+            &dir,
+            &["run", "study.toml", "--quiet", "--cache-dir", "cache"],
+            &[],
+        ),
+        "no-effect study",
+    );
+    let r: Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("out/results.json")).unwrap())
+            .unwrap();
+    let tol = r["allocation"]["tolerances"].as_array().unwrap();
+    assert_eq!(tol[0]["no_effect"], false, "{}", tol[0]);
+    assert_eq!(tol[1]["no_effect"], true, "{}", tol[1]);
+    // Left at its loosest choice, and named in the flags.
+    assert!((tol[1]["half_width"].as_f64().unwrap() - 10.0).abs() < 1e-6 * 10.0);
+    let flags = r["flags"].as_array().unwrap();
+    assert!(flags.iter().any(|f| f
+        .as_str()
+        .unwrap()
+        .starts_with("bearing_clearance_um: no constraint")));
+}

@@ -123,6 +123,20 @@ pub fn json(alloc: &AllocationStudy, o: &AllocationOutcome, r: &Review) -> Value
     })
 }
 
+/// Flags from the review: tolerances that buy nothing.
+pub fn review_flags(r: &Review) -> Vec<Flag> {
+    r.tolerances
+        .iter()
+        .filter(|t| t.no_effect)
+        .map(|t| {
+            Flag::warning(format!(
+                "{}: no constraint's bound moves when this tolerance spans its whole range, so it buys nothing and is left at its loosest choice ({}); drop it from [allocation] to save its share of the surrogate's simulations",
+                t.parameter, t.callout
+            ))
+        })
+        .collect()
+}
+
 /// What the true model says at the easiest design when no verified design was found.
 pub fn true_model_verdict(o: &AllocationOutcome) -> Option<String> {
     let j = o.easiest_design.as_ref()?;

@@ -37,6 +37,9 @@ pub struct ToleranceReview {
     pub marginal_cost_per_unit: Option<f64>,
     /// The cost model as a formula with units, or the catalogue's prices.
     pub cost_formula: String,
+    /// No constraint's bound moves (beyond 1e-9 of its magnitude) when this tolerance alone spans
+    /// its whole range: the tolerance buys nothing and sits at its loosest choice.
+    pub no_effect: bool,
 }
 
 /// One constraint as the review reads it.
@@ -169,7 +172,21 @@ pub fn review(alloc: &AllocationStudy, o: &AllocationOutcome) -> Review {
                     )
                 }
             };
+            let moves: Vec<bool> = o
+                .sensitivity
+                .iter()
+                .filter(|x| x.parameter == r.parameter)
+                .map(|x| {
+                    let size = x
+                        .at_optimum
+                        .abs()
+                        .max(x.at_loosest.abs())
+                        .max(f64::MIN_POSITIVE);
+                    (x.at_loosest - x.at_tightest).abs() > 1e-9 * size
+                })
+                .collect();
             ToleranceReview {
+                no_effect: !moves.is_empty() && !moves.contains(&true),
                 parameter: r.parameter.clone(),
                 unit: r.unit.clone(),
                 callout,

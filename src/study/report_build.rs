@@ -322,6 +322,7 @@ pub fn bundle(
         figs.extend(allocation_report::figures(a, o, rv));
         tables.extend(allocation_report::tables(a, o, rv));
         all_flags.extend(allocation_report::flags(o));
+        all_flags.extend(allocation_report::review_flags(rv));
         csv_files.extend(allocation_report::csv_files(o, rv));
     }
     figs.extend(super::speed_range::figures(study, r));
