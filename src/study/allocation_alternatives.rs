@@ -48,19 +48,22 @@ pub fn sobol_points(alloc: &AllocationStudy) -> usize {
     (alloc.verification_points as usize / 4).max(8)
 }
 
-/// At most this many true-model evaluations per constrained speed judge the catalogue grades and,
-/// when no verified design is found, the easiest design.
-pub fn evaluations_per_speed(alloc: &AllocationStudy) -> u128 {
-    let grades: usize = alloc
+/// True-model evaluations of one judged design per constrained speed: its vertices and Sobol points.
+pub fn evaluations_per_design(alloc: &AllocationStudy) -> u128 {
+    let vertices = 1u128 << alloc.tolerances.len().min(100);
+    vertices.saturating_add(sobol_points(alloc) as u128)
+}
+
+/// The catalogue grades judged per run (0 without catalogues).
+pub fn grades(alloc: &AllocationStudy) -> u128 {
+    alloc
         .tolerances
         .iter()
         .map(|p| match &p.kind {
-            ToleranceKind::Catalogue(c) => c.grades.len(),
+            ToleranceKind::Catalogue(c) => c.grades.len() as u128,
             ToleranceKind::Continuous { .. } => 0,
         })
-        .sum();
-    let vertices = 1u128 << alloc.tolerances.len().min(100);
-    (grades as u128 + 1).saturating_mul(vertices.saturating_add(sobol_points(alloc) as u128))
+        .sum()
 }
 
 /// Judges every grade of every catalogue parameter (see the module docs). `chosen` holds the

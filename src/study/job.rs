@@ -129,13 +129,15 @@ impl JobSize {
             let design = design_point_count(study, m)?;
             let vertices = 1u128 << m.min(100);
             let round = vertices.saturating_add(a.verification_points as u128);
-            // The catalogue grades are judged once, after the verified optimum (and the easiest
-            // design when no verified design is found).
-            let grades = super::allocation_alternatives::evaluations_per_speed(a);
+            // Every catalogue grade is judged once after the verified optimum; the easiest design
+            // only when no verified design is found (in the maximum, not in one round).
+            use super::allocation_alternatives::{evaluations_per_design, grades};
+            let judged = grades(a).saturating_mul(evaluations_per_design(a));
             let verification = (a.verification_rounds as u128)
                 .saturating_mul(round)
-                .saturating_add(grades);
-            let round = round.saturating_add(grades);
+                .saturating_add(judged)
+                .saturating_add(evaluations_per_design(a));
+            let round = round.saturating_add(judged);
             for (s, outputs) in speed_outputs(study, a) {
                 let i = at(&mut speeds, s);
                 let modal_only = outputs
