@@ -12,8 +12,8 @@
 //! - allocation: per speed that carries a constraint, the allocation surrogate's design; then at most
 //!   `verification_rounds` × (2^m vertices + `verification_points`) true-model points per such
 //!   speed for the verification (an upper bound: the allocator stops at the first verified round),
-//!   and, with catalogues, (2^m + `verification_points`/4) points per grade for judging every grade
-//!   on the true model ([`super::allocation_alternatives`]).
+//!   and (2^m + `verification_points`/4) points per judged design ([`super::allocation_alternatives`]):
+//!   every catalogue grade (always), and the easiest design (only when no verified design is found).
 //!
 //! Repeated points are answered once and cached points cost nothing, so the count is an upper bound.
 //!
