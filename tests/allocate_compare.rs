@@ -112,3 +112,47 @@ fn nelder_mead_lands_feasible_with_costs_that_are_tiny_at_the_loosest_design() {
         );
     }
 }
+
+#[test]
+fn the_gradient_check_finds_a_doubled_entry_and_passes_a_right_one() {
+    let sens = [1.0, 1.0, 2.0, 0.5];
+    let model = |wrong: bool| {
+        FnBounds::new(
+            1,
+            move |_c: &[f64], t: &[f64], v: &mut [f64], g: &mut [Vec<f64>]| {
+                let r = (0..4).map(|i| (sens[i] * t[i]).powi(2)).sum::<f64>().sqrt();
+                v[0] = r;
+                for i in 0..4 {
+                    g[0][i] = sens[i] * sens[i] * t[i] / r;
+                }
+                if wrong {
+                    g[0][2] *= 2.0;
+                }
+                Ok::<(), std::convert::Infallible>(())
+            },
+        )
+    };
+    let (c, t) = ([0.0; 4], [0.02, 0.03, 0.01, 0.05]);
+    let all = [0, 1, 2, 3];
+    let right = gradient_check(&model(false), &c, &t, &all, 1e-4);
+    assert_eq!(right.entries, 4);
+    assert!(right.agrees(1e-6), "{right:?}");
+    let bad = gradient_check(&model(true), &c, &t, &all, 1e-4);
+    assert!(!bad.agrees(GRADIENT_TOLERANCE));
+    let w = bad.worst_smooth.unwrap();
+    assert_eq!((w.constraint, w.parameter), (0, 2));
+    assert!((w.relative_error - 0.5).abs() < 1e-3, "{w:?}");
+    // A kink (max of two planes switching inside the difference interval) is non-smooth, not wrong.
+    let kink = FnBounds::new(
+        1,
+        |_c: &[f64], t: &[f64], v: &mut [f64], g: &mut [Vec<f64>]| {
+            let (a, b) = (2.0 * t[0], t[0] + 0.01);
+            v[0] = a.max(b);
+            g[0][0] = if a >= b { 2.0 } else { 1.0 };
+            Ok::<(), std::convert::Infallible>(())
+        },
+    );
+    let k = gradient_check(&kink, &[0.0], &[0.01], &[0], 1e-2);
+    assert_eq!(k.non_smooth, 1, "{k:?}");
+    assert!(k.agrees(GRADIENT_TOLERANCE));
+}

@@ -106,6 +106,7 @@ mod compare;
 mod conic;
 mod cost;
 mod error;
+pub mod gradient_check;
 mod pareto;
 mod problem;
 mod result;
@@ -122,6 +123,7 @@ pub use catalogue::{
 pub use compare::{compare_methods, MethodComparison, MethodReport, NelderMeadSettings};
 pub use cost::CostModel;
 pub use error::{AllocError, BoxedError, SpecError};
+pub use gradient_check::{gradient_check, GradientCheck, GradientEntry, GRADIENT_TOLERANCE};
 pub use pareto::{pareto_front, sweep_limits, MonotoneViolation, ParetoFront};
 pub use problem::{
     BoundSide, Constraint, Parameter, ParameterKind, ParameterSpec, Problem, ProblemSpec,

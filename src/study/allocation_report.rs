@@ -120,7 +120,39 @@ pub fn json(alloc: &AllocationStudy, o: &AllocationOutcome, r: &Review) -> Value
         "variance_shares": o.variance_shares,
         "alternatives": o.alternatives,
         "easiest_design": o.easiest_design,
+        "gradient_check": o.gradient_checks.iter().map(|(at, g)| json!({
+            "at": at,
+            "step": g.step,
+            "entries": g.entries,
+            "non_smooth": g.non_smooth,
+            "worst_smooth": g.worst_smooth.as_ref().map(|w| json!({
+                "constraint": alloc.constraints.get(w.constraint).map(|c| c.name.clone()),
+                "parameter": alloc.tolerances.get(w.parameter).map(|p| p.key.clone()),
+                "analytic": w.analytic,
+                "finite_difference": w.finite_difference,
+                "relative_error": w.relative_error,
+            })),
+        })).collect::<Vec<_>>(),
     })
+}
+
+/// A flag for every gradient check whose smooth entries disagree with central differences.
+pub fn gradient_flags(alloc: &AllocationStudy, o: &AllocationOutcome) -> Vec<Flag> {
+    o.gradient_checks
+        .iter()
+        .filter(|(_, g)| !g.agrees(crate::allocate::GRADIENT_TOLERANCE))
+        .filter_map(|(at, g)| {
+            let w = g.worst_smooth.as_ref()?;
+            Some(Flag::warning(format!(
+                "gradient check at the {at}: ∂({})/∂t of {} is {} from the bounds but {} by central differences (relative error {:.2e}); the optimiser's steps rely on it",
+                alloc.constraints.get(w.constraint).map_or("?", |c| c.name.as_str()),
+                alloc.tolerances.get(w.parameter).map_or("?", |p| p.key.as_str()),
+                format_short(w.analytic, 6),
+                format_short(w.finite_difference, 6),
+                w.relative_error
+            )))
+        })
+        .collect()
 }
 
 /// Flags from the review: tolerances that buy nothing.

@@ -24,8 +24,9 @@ use super::cache::Cache;
 use super::evaluate::{evaluate_points, BatchStats, EvalContext, EvalKind, PointRecord};
 use super::validate::Study;
 use crate::allocate::{
-    allocate_verified, compare_methods, pareto_front, AllocSettings, BoundModel, BoundSide,
-    MethodComparison, NelderMeadSettings, ParetoFront, VerifiedAllocation, VerifySettings,
+    allocate_verified, compare_methods, gradient_check, pareto_front, AllocSettings, BoundModel,
+    BoundSide, GradientCheck, MethodComparison, NelderMeadSettings, ParetoFront,
+    VerifiedAllocation, VerifySettings,
 };
 use crate::interval::{
     fit, Basis, BasisKind, BoundsWorkspace, CentredBounds, Design, FitMethod, FitSettings,
@@ -413,6 +414,9 @@ pub struct AllocationOutcome {
     /// When no verified design was found: the easiest design (every tolerance at t_min, catalogues
     /// at their reported grade) judged on the true model — the true-model side of "infeasible".
     pub easiest_design: Option<Judgement>,
+    /// Finite-difference checks of the surrogate bounds' gradients, at the start (every continuous
+    /// tolerance at t_max) and at the reported design.
+    pub gradient_checks: Vec<(String, GradientCheck)>,
     /// Every catalogue grade judged on the true model (see [`super::allocation_alternatives`]).
     pub alternatives: Vec<GradeAlternative>,
 }
@@ -565,6 +569,7 @@ pub fn run_allocation(
     let tightest_uniform = uniform_tightest(alloc, &bounds);
     let sensitivity = tolerance_sensitivity(alloc, &bounds, &verified);
     let variance_shares = variance_shares(alloc, &bounds, &verified);
+    let gradient_checks = gradient_checks(alloc, &bounds, &verified);
     let chosen: Vec<Option<String>> = verified
         .allocation
         .tolerances
@@ -619,8 +624,47 @@ pub fn run_allocation(
         variance_shares,
         active_fronts,
         easiest_design,
+        gradient_checks,
         alternatives,
     })
+}
+
+/// The bounds' gradients against central differences ([`gradient_check`], step 1e-4) at the start
+/// of the solve (continuous tolerances at t_max, the reported grades) and at the reported design.
+fn gradient_checks(
+    alloc: &AllocationStudy,
+    bounds: &SurrogateBounds,
+    verified: &VerifiedAllocation,
+) -> Vec<(String, GradientCheck)> {
+    let a = &verified.allocation;
+    let centre: Vec<f64> = a.tolerances.iter().map(|t| t.nominal).collect();
+    let continuous: Vec<usize> = alloc
+        .tolerances
+        .iter()
+        .enumerate()
+        .filter(|(_, p)| matches!(p.kind, ToleranceKind::Continuous { .. }))
+        .map(|(i, _)| i)
+        .collect();
+    let start: Vec<f64> = alloc
+        .tolerances
+        .iter()
+        .zip(&a.tolerances)
+        .map(|(p, r)| match &p.kind {
+            // Just inside t_max, so that the difference stays in the surrogate's box.
+            ToleranceKind::Continuous { t_max, .. } => t_max * (1.0 - 2e-4),
+            ToleranceKind::Catalogue(_) => r.half_width,
+        })
+        .collect();
+    let solution: Vec<f64> = a.half_widths();
+    [("start", start), ("solution", solution)]
+        .into_iter()
+        .map(|(label, t)| {
+            (
+                label.to_string(),
+                gradient_check(bounds, &centre, &t, &continuous, 1e-4),
+            )
+        })
+        .collect()
 }
 
 /// Points of each automatic front, over the limit ± [`FRONT_SPAN`] of its magnitude.

@@ -323,6 +323,7 @@ pub fn bundle(
         tables.extend(allocation_report::tables(a, o, rv));
         all_flags.extend(allocation_report::flags(o));
         all_flags.extend(allocation_report::review_flags(rv));
+        all_flags.extend(allocation_report::gradient_flags(a, o));
         csv_files.extend(allocation_report::csv_files(o, rv));
     }
     figs.extend(super::speed_range::figures(study, r));
