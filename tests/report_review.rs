@@ -248,3 +248,31 @@ reason = "a test limit the gear mass decides"
         .unwrap()
         .starts_with("bearing_clearance_um: no constraint")));
 }
+
+#[test]
+fn yields_are_reported_on_the_surrogate_and_checked_on_the_true_model() {
+    let (_, r, _) = run();
+    let a = &r["allocation"];
+    let y = a["yield"].as_array().unwrap();
+    let n = a["constraints"].as_array().unwrap().len();
+    assert_eq!(y.len(), 2 * n, "allocated and loosest for every constraint");
+    for e in y.iter().filter(|e| e["design"] == "allocated") {
+        // A verified worst-case design meets every limit at every true-model sample.
+        assert_eq!(e["yield_true"].as_f64(), Some(1.0), "{e}");
+        assert!(e["true_samples"].as_u64().unwrap() >= 100, "{e}");
+        let ci = e["yield_true_ci95"].as_array().unwrap();
+        assert!(
+            ci[0].as_f64().unwrap() > 0.95 && ci[1].as_f64().unwrap() == 1.0,
+            "{e}"
+        );
+        assert!(e["yield_surrogate"].as_f64().unwrap() > 0.99, "{e}");
+    }
+    // Loosening every tolerance to t_max costs yield on some limit.
+    assert!(y
+        .iter()
+        .filter(|e| e["design"] == "loosest")
+        .any(|e| e["yield_surrogate"].as_f64().unwrap() < 0.95));
+    let ranking = a["priority_ranking"].as_array().unwrap();
+    assert_eq!(ranking.len(), a["tolerances"].as_array().unwrap().len());
+    assert_eq!(ranking[0]["rank"], 1);
+}

@@ -120,6 +120,8 @@ pub fn json(alloc: &AllocationStudy, o: &AllocationOutcome, r: &Review) -> Value
         "variance_shares": o.variance_shares,
         "alternatives": o.alternatives,
         "easiest_design": o.easiest_design,
+        "yield": o.yields,
+        "priority_ranking": priority_ranking(alloc, o),
         "gradient_check": o.gradient_checks.iter().map(|(at, g)| json!({
             "at": at,
             "step": g.step,
@@ -153,6 +155,73 @@ pub fn gradient_flags(alloc: &AllocationStudy, o: &AllocationOutcome) -> Vec<Fla
             )))
         })
         .collect()
+}
+
+/// Which tolerance to control first: the tolerances ordered by their largest total Sobol effect on
+/// any active constraint over the allocated box (all constraints when none is active).
+pub fn priority_ranking(alloc: &AllocationStudy, o: &AllocationOutcome) -> Vec<Value> {
+    let active: Vec<&str> = o
+        .verified
+        .allocation
+        .constraints
+        .iter()
+        .filter(|c| c.active)
+        .map(|c| c.name.as_str())
+        .collect();
+    let counts = |v: &&super::allocation_run::VarianceShare| {
+        active.is_empty() || active.contains(&v.constraint.as_str())
+    };
+    let mut rows: Vec<(String, f64, String)> = alloc
+        .tolerances
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let best = o
+                .variance_shares
+                .iter()
+                .filter(counts)
+                .filter_map(|v| v.total.get(i).map(|&s| (s, v.constraint.clone())))
+                .max_by(|a, b| a.0.total_cmp(&b.0));
+            let (share, on) = best.unwrap_or((0.0, String::new()));
+            (p.key.clone(), share, on)
+        })
+        .collect();
+    rows.sort_by(|a, b| b.1.total_cmp(&a.1));
+    rows.into_iter()
+        .enumerate()
+        .map(|(k, (p, s, on))| json!({"rank": k + 1, "parameter": p, "total_effect": s, "on_constraint": on}))
+        .collect()
+}
+
+/// Yield and capability with uniform parts: surrogate estimates, and the true model's yield at the
+/// verification samples.
+fn yield_table(o: &AllocationOutcome) -> Option<Table> {
+    if o.yields.is_empty() {
+        return None;
+    }
+    Some(Table {
+        caption: "Yield and capability with parts spread uniformly over their tolerance box (estimates)".into(),
+        headers: ["constraint", "design", "yield, surrogate [%]", "± std. error [%]", "yield, true model [%]", "true 95 % interval [%]", "true samples", "Cpk", "reliability index η"].map(String::from).to_vec(),
+        rows: o
+            .yields
+            .iter()
+            .map(|y| {
+                vec![
+                    Cell::from(y.constraint.clone()),
+                    Cell::from(y.design.clone()),
+                    Cell::from(y.yield_surrogate * 100.0),
+                    Cell::from(y.standard_error * 100.0),
+                    Cell::from(y.yield_true.map(|p| p * 100.0)),
+                    Cell::from(y.yield_true_ci95.map(|(a, b)| format!("{} … {}", format_short(a * 100.0, 4), format_short(b * 100.0, 4)))),
+                    Cell::from(y.true_samples),
+                    Cell::from(y.cpk.is_finite().then_some(y.cpk)),
+                    Cell::from(y.reliability_index.is_finite().then_some(y.reliability_index)),
+                ]
+            })
+            .collect(),
+        precision: 4,
+        note: Some("Yield (= safe-volume ratio of the box): the share of 4096 Sobol points of the box where the surrogate meets the limit; the true model's yield is counted at the design's verification samples inside the box. Cpk = σ(L − mean)/(3·std). Reliability index η = centre/radius of the margin interval over the box (η ≥ 1: the whole box is safe). A worst-case design has yield 100 % by construction; the loosest design shows what the tolerances buy (docs/allocation-method.md §5.3).".into()),
+    })
 }
 
 /// Flags from the review: tolerances that buy nothing.
@@ -441,6 +510,7 @@ pub fn tables(alloc: &AllocationStudy, o: &AllocationOutcome, r: &Review) -> Vec
     let v = &o.verified.verification;
     let mut t = vec![tolerance_table(o, r), constraint_table(r)];
     t.extend(alternatives_table(o));
+    t.extend(yield_table(o));
     t.extend(tightening_table(alloc, o, r));
     t.extend(variance_share_table(alloc, o));
     t.push(Table {

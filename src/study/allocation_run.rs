@@ -19,6 +19,7 @@ use super::allocation::{mode_index, AllocationStudy, ToleranceKind};
 use super::allocation_alternatives::{
     easiest_design, grade_alternatives, judge as judge_on_true_model, GradeAlternative, Judgement,
 };
+use super::allocation_yield::{constraint_yields, ConstraintYield};
 use super::analysis::{surrogate_design, AnalysisError, Progress};
 use super::cache::Cache;
 use super::evaluate::{evaluate_points, BatchStats, EvalContext, EvalKind, PointRecord};
@@ -417,6 +418,9 @@ pub struct AllocationOutcome {
     /// Finite-difference checks of the surrogate bounds' gradients, at the start (every continuous
     /// tolerance at t_max) and at the reported design.
     pub gradient_checks: Vec<(String, GradientCheck)>,
+    /// Yield, Cpk and reliability index of every constraint with uniform parts, at the reported
+    /// design (with the true-model yield at its verification samples) and at the loosest design.
+    pub yields: Vec<ConstraintYield>,
     /// Every catalogue grade judged on the true model (see [`super::allocation_alternatives`]).
     pub alternatives: Vec<GradeAlternative>,
 }
@@ -570,6 +574,7 @@ pub fn run_allocation(
     let sensitivity = tolerance_sensitivity(alloc, &bounds, &verified);
     let variance_shares = variance_shares(alloc, &bounds, &verified);
     let gradient_checks = gradient_checks(alloc, &bounds, &verified);
+    let yields = yields(study, alloc, &surrogates, &verified, &samples);
     let chosen: Vec<Option<String>> = verified
         .allocation
         .tolerances
@@ -625,8 +630,54 @@ pub fn run_allocation(
         active_fronts,
         easiest_design,
         gradient_checks,
+        yields,
         alternatives,
     })
+}
+
+/// [`constraint_yields`] at the reported design (with its round's true-model samples) and at the
+/// loosest design (continuous tolerances at t_max, the reported grades).
+fn yields(
+    study: &Study,
+    alloc: &AllocationStudy,
+    surrogates: &[SpeedSurrogate],
+    verified: &VerifiedAllocation,
+    samples: &[VerificationSample],
+) -> Vec<ConstraintYield> {
+    let a = &verified.allocation;
+    let centre: Vec<f64> = a.tolerances.iter().map(|t| t.nominal).collect();
+    let round = verified.verification.reported_round;
+    let reported: Vec<VerificationSample> = samples
+        .iter()
+        .filter(|s| s.round == round)
+        .cloned()
+        .collect();
+    let loosest: Vec<f64> = alloc
+        .tolerances
+        .iter()
+        .zip(&a.tolerances)
+        .map(|(p, r)| match &p.kind {
+            ToleranceKind::Continuous { t_max, .. } => *t_max,
+            ToleranceKind::Catalogue(_) => r.half_width,
+        })
+        .collect();
+    let first = study.speeds_rpm[0];
+    let mut out = Vec::new();
+    if verified.feasible {
+        out.extend(constraint_yields(
+            alloc,
+            surrogates,
+            first,
+            "allocated",
+            &centre,
+            &a.half_widths(),
+            Some(&reported),
+        ));
+    }
+    out.extend(constraint_yields(
+        alloc, surrogates, first, "loosest", &centre, &loosest, None,
+    ));
+    out
 }
 
 /// The bounds' gradients against central differences ([`gradient_check`], step 1e-4) at the start

@@ -5,6 +5,7 @@ pub mod allocation_alternatives;
 pub mod allocation_report;
 pub mod allocation_review;
 pub mod allocation_run;
+pub mod allocation_yield;
 pub mod analysis;
 pub mod cache;
 pub mod evaluate;

@@ -1,0 +1,204 @@
+//! Yield, capability and reliability of each constraint at a design, when the parts spread uniformly
+//! over their tolerance box (the worst-case study's own assumption made statistical).
+//!
+//! For constraint `j` with output `y_j` and limit `L_j` (σ_j = +1 upper, −1 lower), over the box
+//! `centre ± t`:
+//!
+//! - **Yield** `P(σ_j (L_j − y_j) ≥ 0)`: the fraction of `N` Sobol points of the box where the
+//!   allocation surrogate meets the limit, with the binomial standard error `√(p(1−p)/N)` (an upper
+//!   bound for a quasi-random sample). It is also the **safe-volume ratio** of the box.
+//! - **Cpk** `= σ_j (L_j − μ_j) / (3 s_j)` with the sample mean `μ_j` and standard deviation `s_j`
+//!   (one-sided process capability against the limit).
+//! - **Non-probabilistic reliability index** `η_j = M_c / M_r` of the margin interval
+//!   `M = σ_j (L_j − y) ∈ [M_lo, M_hi]` over the box (centre over radius; Ben-Haim 1994; Guo, Lü &
+//!   Feng 2001): `η ≥ 1` means the whole box is safe, `η ≤ −1` that none of it is. The range is the
+//!   sample range on the surrogate, vertices included.
+//! - **On the true model**: the same yield from the verification samples of the reported design that
+//!   lie inside the box (its Sobol points, not its vertices), with a Wilson 95 % interval.
+//!
+//! These are estimates under a uniform distribution of parts; the worst-case allocation itself does
+//! not depend on them.
+
+use super::allocation::AllocationStudy;
+use super::allocation_run::{SpeedSurrogate, VerificationSample};
+use crate::allocate::BoundSide;
+use crate::interval::{Design, ParamBox};
+use serde::Serialize;
+
+/// Surrogate samples per design.
+pub const YIELD_SAMPLES: usize = 4096;
+
+/// Yield and capability of one constraint at one design.
+#[derive(Debug, Clone, Serialize)]
+pub struct ConstraintYield {
+    pub constraint: String,
+    /// `"allocated"` or `"loosest"` (every continuous tolerance at t_max).
+    pub design: String,
+    /// Surrogate estimate of the yield (= safe-volume ratio), uniform parts.
+    pub yield_surrogate: f64,
+    pub standard_error: f64,
+    pub samples: usize,
+    /// One-sided process capability against the limit.
+    pub cpk: f64,
+    /// Non-probabilistic reliability index of the margin interval.
+    pub reliability_index: f64,
+    /// Yield on the true model at the verification samples inside the box (allocated design only).
+    pub yield_true: Option<f64>,
+    pub yield_true_ci95: Option<(f64, f64)>,
+    pub true_samples: Option<usize>,
+}
+
+/// Wilson score interval (95 %) of `k` successes in `n` trials.
+pub fn wilson95(k: usize, n: usize) -> (f64, f64) {
+    if n == 0 {
+        return (0.0, 1.0);
+    }
+    let (z, n_f) = (1.959_963_984_540_054_f64, n as f64);
+    let p = k as f64 / n_f;
+    let d = 1.0 + z * z / n_f;
+    let c = (p + z * z / (2.0 * n_f)) / d;
+    let h = z * ((p * (1.0 - p) + z * z / (4.0 * n_f)) / n_f).sqrt() / d;
+    // Exactly 0 and 1 at the ends (where c ∓ h is 0 or 1 up to round-off).
+    let lo = if k == 0 { 0.0 } else { (c - h).max(0.0) };
+    let hi = if k == n { 1.0 } else { (c + h).min(1.0) };
+    (lo, hi)
+}
+
+/// Yield, Cpk and reliability index of every constraint over `centre ± t`, on the surrogates; with
+/// `true_samples`, the true-model yield at those of them inside the box's interior.
+pub fn constraint_yields(
+    alloc: &AllocationStudy,
+    surrogates: &[SpeedSurrogate],
+    first_speed: f64,
+    design: &str,
+    centre: &[f64],
+    t: &[f64],
+    true_samples: Option<&[VerificationSample]>,
+) -> Vec<ConstraintYield> {
+    let params: Vec<(String, f64, f64)> = alloc
+        .tolerances
+        .iter()
+        .zip(centre.iter().zip(t))
+        .map(|(p, (&c, &h))| (p.key.clone(), c - h, c + h))
+        .collect();
+    let Ok(bx) = ParamBox::new(params) else {
+        return Vec::new();
+    };
+    let Ok(d) = Design::sobol(&bx, YIELD_SAMPLES) else {
+        return Vec::new();
+    };
+    let mut points = d.physical_points();
+    let m = centre.len();
+    for idx in 0..(1usize << m.min(12)) {
+        points.push(
+            (0..m)
+                .map(|l| centre[l] + if idx >> l & 1 == 1 { t[l] } else { -t[l] })
+                .collect(),
+        );
+    }
+    let mut out = Vec::new();
+    for c in &alloc.constraints {
+        let speed = c.speed_rpm.unwrap_or(first_speed);
+        let Some(sp) = surrogates.iter().find(|s| s.ctx.speed_rpm == speed) else {
+            continue;
+        };
+        let Some(oi) = sp.outputs.iter().position(|o| *o == c.output) else {
+            continue;
+        };
+        let sign = match c.bound {
+            BoundSide::Upper => 1.0,
+            BoundSide::Lower => -1.0,
+        };
+        let ys: Vec<f64> = points
+            .iter()
+            .filter_map(|p| sp.surrogate.values(p).ok().map(|v| v[oi]))
+            .collect();
+        if ys.is_empty() {
+            continue;
+        }
+        let sobol = &ys[..ys.len().min(YIELD_SAMPLES)];
+        let n = sobol.len() as f64;
+        let ok = sobol
+            .iter()
+            .filter(|&&y| sign * (c.limit - y) >= 0.0)
+            .count();
+        let p = ok as f64 / n;
+        let mean = sobol.iter().sum::<f64>() / n;
+        let sd =
+            (sobol.iter().map(|y| (y - mean).powi(2)).sum::<f64>() / (n - 1.0).max(1.0)).sqrt();
+        let margins = ys.iter().map(|y| sign * (c.limit - y));
+        let (lo, hi) = margins.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+            (a.min(x), b.max(x))
+        });
+        let (mc, mr) = (0.5 * (lo + hi), 0.5 * (hi - lo));
+        let (yield_true, yield_true_ci95, true_n) = match true_samples {
+            Some(samples) => {
+                let inside: Vec<f64> = samples
+                    .iter()
+                    .filter(|s| s.speed_rpm == speed && !is_vertex(&s.point, centre, t))
+                    .filter_map(|s| {
+                        let oi = sp.outputs.iter().position(|o| *o == c.output)?;
+                        s.true_values.get(oi).copied()
+                    })
+                    .collect();
+                let k = inside
+                    .iter()
+                    .filter(|&&y| sign * (c.limit - y) >= 0.0)
+                    .count();
+                if inside.is_empty() {
+                    (None, None, None)
+                } else {
+                    (
+                        Some(k as f64 / inside.len() as f64),
+                        Some(wilson95(k, inside.len())),
+                        Some(inside.len()),
+                    )
+                }
+            }
+            None => (None, None, None),
+        };
+        out.push(ConstraintYield {
+            constraint: c.name.clone(),
+            design: design.to_string(),
+            yield_surrogate: p,
+            standard_error: (p * (1.0 - p) / n).sqrt(),
+            samples: sobol.len(),
+            cpk: if sd > 0.0 {
+                sign * (c.limit - mean) / (3.0 * sd)
+            } else {
+                f64::INFINITY
+            },
+            reliability_index: if mr > 0.0 {
+                mc / mr
+            } else {
+                mc.signum() * f64::INFINITY
+            },
+            yield_true,
+            yield_true_ci95,
+            true_samples: true_n,
+        });
+    }
+    out
+}
+
+fn is_vertex(p: &[f64], centre: &[f64], t: &[f64]) -> bool {
+    p.iter()
+        .zip(centre.iter().zip(t))
+        .all(|(x, (c, h))| ((x - c).abs() - h).abs() <= 1e-12 * h.abs().max(c.abs()).max(1.0))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wilson_interval() {
+        // Agresti & Coull (1998): 0 of 10 gives [0, 0.278]; 10 of 10 gives [0.722, 1].
+        let (lo, hi) = wilson95(0, 10);
+        assert!(lo == 0.0 && (hi - 0.2775).abs() < 1e-3, "{hi}");
+        let (lo, hi) = wilson95(10, 10);
+        assert!((lo - 0.7225).abs() < 1e-3 && hi == 1.0, "{lo}");
+        let (lo, hi) = wilson95(50, 100);
+        assert!((lo - 0.4038).abs() < 1e-3 && (hi - 0.5962).abs() < 1e-3);
+    }
+}
