@@ -642,6 +642,8 @@ pub fn bundle(
         review.as_ref().map(|(a, o, rv)| (*a, *o, rv)),
         &all_flags,
     );
+    let extra = table_csv_files(&tables, &csv_files);
+    csv_files.extend(extra);
     let report = Report {
         title: study.title.clone(),
         generated_at: Some(generated_at_text()),
@@ -693,6 +695,34 @@ pub fn bundle(
         report: Some(report),
         csv_files,
     }
+}
+
+/// Every results table of the report as `table_NN_<caption words>.csv` (numbers at full precision,
+/// units in the headers), beside the figures: `NN` is the table's place in the report, the words are
+/// the caption's up to its first `:`, `—` or `(`, without numbers, so that the name does not change
+/// with the results. A table already written under its own name is not written twice.
+fn table_csv_files(tables: &[Table], written: &[CsvFile]) -> Vec<CsvFile> {
+    tables
+        .iter()
+        .enumerate()
+        .filter_map(|(i, t)| {
+            let contents = crate::report::table_csv(t);
+            if written.iter().any(|c| c.contents == contents) {
+                return None;
+            }
+            let head = t.caption.split([':', '—', '(']).next().unwrap_or("");
+            let words: Vec<String> = head
+                .split(|c: char| !c.is_ascii_alphabetic())
+                .filter(|w| !w.is_empty())
+                .take(6)
+                .map(str::to_ascii_lowercase)
+                .collect();
+            Some(CsvFile {
+                name: format!("table_{:02}_{}", i + 1, words.join("_")),
+                contents,
+            })
+        })
+        .collect()
 }
 
 /// The surrogate the study fits, in words.
