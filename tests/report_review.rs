@@ -162,6 +162,19 @@ fn the_two_allocation_tables_are_written_as_csv_with_units() {
         con.lines().count(),
         1 + r["allocation"]["constraints"].as_array().unwrap().len()
     );
+    // Every other results table is beside them, named by its place and caption words only.
+    let tables: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .filter(|n| n.starts_with("table_") && n.ends_with(".csv"))
+        .collect();
+    assert!(tables.len() >= 4, "{tables:?}");
+    for n in &tables {
+        let words = &n["table_NN_".len()..n.len() - 4];
+        assert!(!words.chars().any(|c| c.is_ascii_digit()), "{n}");
+        let text = std::fs::read_to_string(out.join(n)).unwrap();
+        assert!(text.lines().count() >= 2, "{n}: {text}");
+    }
     // Full precision: the CSV's half-width is the results.json one.
     let hw = r["allocation"]["tolerances"][0]["half_width"]
         .as_f64()
