@@ -260,6 +260,15 @@ fn catalogue_study_picks_a_clearance_group_and_verifies_it() {
         alt[3].ruling_limit.as_deref(),
         Some("centre_distance_growth")
     );
+    // docs/allocation-method.md §5.2 quotes both true worst values.
+    let doc = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/allocation-method.md"),
+    )
+    .unwrap();
+    for g in [&alt[0], &alt[3]] {
+        let text = format!("{:.2}", g.ruling_true_worst.unwrap());
+        assert!(doc.contains(&text), "docs lack {text} for {}", g.grade);
+    }
 }
 
 #[test]
@@ -271,6 +280,24 @@ fn the_readme_shows_this_allocation() {
     let a = &o.verified.allocation;
     let cost = format!("total cost {:.4}", a.total_cost.unwrap());
     assert!(readme.contains(&cost), "README lacks '{cost}'");
+    // The two-sided verification paragraph: the first round's cost and true backlash, the loosened
+    // surrogate limit of the second, and the samples of both rounds.
+    let h = &o.verified.verification.history;
+    assert!(h.len() >= 2, "{h:?}");
+    let j = a
+        .constraints
+        .iter()
+        .position(|c| c.name == "min_backlash_4000rpm")
+        .unwrap();
+    for text in [
+        format!("{:.4} instead of", a.total_cost.unwrap()),
+        format!("instead of {:.4}", h[0].total_cost.unwrap()),
+        format!("was {:.3} µm", h[0].true_values[j]),
+        format!("limit to {:.3} µm", h[1].limits[j]),
+        format!("then {} for the true-model verification", o.samples.len()),
+    ] {
+        assert!(readme.contains(&text), "README lacks '{text}'");
+    }
     let uniform = format!(
         "tightest uniform design costs {:.1}",
         o.tightest_uniform.cost

@@ -285,6 +285,28 @@ fn yields_are_reported_on_the_surrogate_and_checked_on_the_true_model() {
         .iter()
         .filter(|e| e["design"] == "loosest")
         .any(|e| e["yield_surrogate"].as_f64().unwrap() < 0.95));
+    // docs/allocation-method.md §5.3 quotes the range of the loosest design's yields.
+    let loosest: Vec<f64> = y
+        .iter()
+        .filter(|e| e["design"] == "loosest")
+        .map(|e| e["yield_surrogate"].as_f64().unwrap() * 100.0)
+        .collect();
+    let (lo, hi) = loosest
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+            (a.min(x), b.max(x))
+        });
+    let doc = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/allocation-method.md"),
+    )
+    .unwrap();
+    let range = format!("{:.0}–{:.0} %", lo.round(), hi.round());
+    assert!(doc.contains(&range), "docs lack {range}");
+    // The bounds' gradients agree with central differences where they are smooth.
+    for g in a["gradient_check"].as_array().unwrap() {
+        let e = g["worst_smooth"]["relative_error"].as_f64().unwrap();
+        assert!(e < 1e-5, "{g}");
+    }
     let ranking = a["priority_ranking"].as_array().unwrap();
     assert_eq!(ranking.len(), a["tolerances"].as_array().unwrap().len());
     assert_eq!(ranking[0]["rank"], 1);
