@@ -760,7 +760,11 @@ fn refit_check(
     samples: &[VerificationSample],
     verified: &VerifiedAllocation,
 ) -> Option<Vec<RefitCheck>> {
-    let last = samples.iter().map(|s| s.round).max()?;
+    // The samples of the reported design's round (the last round when none held).
+    let last = match verified.verification.reported_round {
+        0 => samples.iter().map(|s| s.round).max()?,
+        r => r,
+    };
     let t = verified.allocation.half_widths();
     let centre: Vec<f64> = alloc.tolerances.iter().map(|p| p.nominal).collect();
     let m = t.len();
