@@ -1,7 +1,7 @@
 //! The allocation's part of the report: results.json `"allocation"`, tables, figures and flags.
 
 use super::allocation::{mode_index, AllocationStudy, ToleranceKind};
-use super::allocation_review::{ConstraintReview, Review};
+use super::allocation_review::Review;
 use super::allocation_run::AllocationOutcome;
 use crate::allocate::{BoundSide, ParetoFront, Status};
 use crate::report::{
@@ -690,9 +690,7 @@ fn tightening_figure(r: &Review) -> Option<Figure> {
     if binding.is_empty() {
         return None;
     }
-    let per_percent = |c: &ConstraintReview| {
-        c.tightening_cost_per_unit.unwrap_or(0.0) * c.limit.abs().max(f64::MIN_POSITIVE) / 100.0
-    };
+
     let names = binding
         .iter()
         .map(|c| {
@@ -718,7 +716,7 @@ fn tightening_figure(r: &Review) -> Option<Figure> {
             categories: binding.iter().map(|c| c.name.clone()).collect(),
             series: vec![BarSeries {
                 label: "cost of a 1 % stricter limit".into(),
-                values: binding.iter().map(|c| per_percent(c)).collect(),
+                values: binding.iter().map(|c| c.one_percent_cost()).collect(),
             }],
             reference: None,
             value_digits: Some(3),
@@ -761,7 +759,7 @@ fn tornado_figure(alloc: &AllocationStudy, o: &AllocationOutcome, r: &Review) ->
     let (low, high) = choice_words(alloc);
     Some(Figure::new(
         "tornado",
-        format!("Sensitivity of the surrogate bound of {} (the binding limit that costs most to tighten) to each tolerance alone, from its tightest to its loosest choice, the others at the allocation.", top.name),
+        format!("Sensitivity of the surrogate bound of {} (the binding limit that costs most to tighten by 1 %) to each tolerance alone, from its tightest to its loosest choice, the others at the allocation.", top.name),
         FigureKind::Tornado(TornadoData {
             title: format!("What moves the bound of {}", top.name),
             x_label: format!("change of the bound of {} [{}]", top.output, top.unit),

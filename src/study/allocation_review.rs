@@ -76,15 +76,19 @@ pub struct Review {
 }
 
 impl Review {
-    /// The active constraints, most expensive first.
+    /// The active constraints, most expensive first: by the cost of a limit made 1 % of its value
+    /// stricter, which compares limits of different units.
     pub fn binding(&self) -> Vec<&ConstraintReview> {
         let mut b: Vec<_> = self.constraints.iter().filter(|c| c.active).collect();
-        b.sort_by(|x, y| {
-            y.tightening_cost_per_unit
-                .unwrap_or(0.0)
-                .total_cmp(&x.tightening_cost_per_unit.unwrap_or(0.0))
-        });
+        b.sort_by(|x, y| y.one_percent_cost().total_cmp(&x.one_percent_cost()));
         b
+    }
+}
+
+impl ConstraintReview {
+    /// The cost of making the limit 1 % of its value stricter (cost units).
+    pub fn one_percent_cost(&self) -> f64 {
+        self.tightening_cost_per_unit.unwrap_or(0.0) * self.limit.abs() / 100.0
     }
 }
 

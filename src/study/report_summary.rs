@@ -106,7 +106,7 @@ fn binding_table(r: &Review) -> Option<Table> {
         return None;
     }
     Some(Table {
-        caption: "Limits that bind, most expensive first".into(),
+        caption: "Limits that bind, most expensive first (by the cost of a 1 % stricter limit)".into(),
         headers: [
             "limit",
             "evaluated at",
@@ -135,7 +135,7 @@ fn binding_table(r: &Review) -> Option<Table> {
                     )),
                     Cell::from(c.true_worst.map(|w| format!("{} {}", format_short(w, 6), c.unit))),
                     Cell::from(format!("{} per {}", format_short(t, 3), c.unit)),
-                    Cell::from(t * c.limit.abs() / 100.0),
+                    Cell::from(c.one_percent_cost()),
                 ]
             })
             .collect(),
