@@ -17,10 +17,10 @@
 use geartol::interval::{fit, Extremes, FitSettings, ScanSettings};
 use geartol::model::{GearBearing, Preset};
 use geartol::simulate::{simulate, SimSettings};
-use geartol::study::analysis::plan;
-use geartol::study::cache::Cache;
-use geartol::study::evaluate::{evaluate_points, PointRecord};
+use geartol::study::evaluation::cache::Cache;
+use geartol::study::evaluation::evaluate::{evaluate_points, PointRecord};
 use geartol::study::run::run_study;
+use geartol::study::workflow::analysis::plan;
 use geartol::study::Study;
 use std::hint::black_box;
 use std::path::{Path, PathBuf};

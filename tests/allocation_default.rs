@@ -3,10 +3,10 @@
 //! equal to finite differences of the optimal cost, and unreachable limits reported as infeasible.
 
 use geartol::allocate::{allocate, AllocSettings, BoundModel, Status};
-use geartol::study::allocation_run::{
+use geartol::study::evaluation::cache::Cache;
+use geartol::study::workflow::allocation_run::{
     fit_surrogates, run_allocation, AllocationOutcome, SpeedSurrogate, SurrogateBounds,
 };
-use geartol::study::cache::Cache;
 use geartol::study::Study;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;

@@ -5,11 +5,11 @@
 //! of this test's own, not the allocator's).
 
 use geartol::allocate::{BoundSide, Status};
-use geartol::study::allocation_run::{fit_surrogates, run_allocation, AllocationOutcome};
-use geartol::study::allocation_yield::wilson95;
-use geartol::study::cache::Cache;
-use geartol::study::evaluate::evaluate_points;
-use geartol::study::part_distribution::{physical_parts, random_parts};
+use geartol::study::evaluation::cache::Cache;
+use geartol::study::evaluation::evaluate::evaluate_points;
+use geartol::study::spec::part_distribution::{physical_parts, random_parts};
+use geartol::study::workflow::allocation_run::{fit_surrogates, run_allocation, AllocationOutcome};
+use geartol::study::workflow::allocation_yield::wilson95;
 use geartol::study::Study;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
@@ -152,8 +152,8 @@ fn probability_targets_hold_in_an_independent_true_model_monte_carlo() {
 fn results_carry_the_probability_keys() {
     let (s, o) = statistical();
     let alloc = s.allocation.as_ref().unwrap();
-    let review = geartol::study::allocation_review::review(alloc, o);
-    let v = geartol::study::allocation_report::json(alloc, o, &review);
+    let review = geartol::study::presentation::allocation_review::review(alloc, o);
+    let v = geartol::study::presentation::allocation_report::json(alloc, o, &review);
     for c in v["constraints"].as_array().unwrap() {
         let prob = c["probability_target"].as_f64();
         assert_eq!(

@@ -4,8 +4,8 @@
 //! zone agree with finite differences, and bad zones are refused with the key named.
 
 use geartol::allocate::Status;
-use geartol::study::allocation_run::run_allocation;
-use geartol::study::cache::Cache;
+use geartol::study::evaluation::cache::Cache;
+use geartol::study::workflow::allocation_run::run_allocation;
 use geartol::study::Study;
 use std::path::{Path, PathBuf};
 
@@ -114,7 +114,7 @@ fn a_minus_only_backlash_is_allocated_inside_its_zone() {
         assert!(w.relative_error < 1e-5, "{at}: {w:?}");
     }
     // the call-out is a one-sided tolerance
-    let review = geartol::study::allocation_review::review(&a, &o);
+    let review = geartol::study::presentation::allocation_review::review(&a, &o);
     let callout = &review.tolerances[0].callout;
     assert!(callout.contains("0/−"), "{callout}");
 }

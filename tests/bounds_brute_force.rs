@@ -41,9 +41,9 @@
 //! true width, and the flags of the failed criteria (`OUTSIDE`, `ERR>1%`, `WIDE>2`, `NOMINAL`) or
 //! `degenerate`.
 
-use geartol::study::analysis::{plan, SpeedPlan};
-use geartol::study::cache::Cache;
-use geartol::study::evaluate::{evaluate_points, BatchStats, PointRecord};
+use geartol::study::evaluation::cache::Cache;
+use geartol::study::evaluation::evaluate::{evaluate_points, BatchStats, PointRecord};
+use geartol::study::workflow::analysis::{plan, SpeedPlan};
 use geartol::study::Study;
 use serde_json::Value;
 use std::path::{Path, PathBuf};

@@ -14,7 +14,7 @@
 //! PROPTEST_CASES=1000000 cargo test --release --test fuzz_study_files
 //! ```
 
-use geartol::study::schema::StudyError;
+use geartol::study::spec::schema::StudyError;
 use geartol::study::Study;
 use proptest::prelude::*;
 use proptest::test_runner::{Config, TestRunner};

@@ -1,7 +1,7 @@
 //! The paper's analyses on our model (studies/paper-*.toml): its qualitative conclusions, the
 //! surrogate's validation against brute force, and the song2025 clearances against the paper.
 
-use geartol::study::analysis::{run_analyses, AnalysisResults, BoundSeries};
+use geartol::study::workflow::analysis::{run_analyses, AnalysisResults, BoundSeries};
 use geartol::study::Study;
 use std::path::PathBuf;
 use std::sync::OnceLock;

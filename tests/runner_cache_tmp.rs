@@ -4,7 +4,7 @@
 //! nothing here depends on timing.
 
 mod runner_support;
-use geartol::study::cache::{Cache, Lookup, STALE_TMP_AGE};
+use geartol::study::evaluation::cache::{Cache, Lookup, STALE_TMP_AGE};
 use runner_support::*;
 use std::path::Path;
 use std::time::{Duration, SystemTime};

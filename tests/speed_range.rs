@@ -4,9 +4,9 @@
 //! inside the sweep's outer enclosure, and the crossing speeds of the corner models (60 f/(k z_p))
 //! are inside the crossing-speed intervals.
 
-use geartol::study::analysis::run_analyses;
-use geartol::study::evaluate::{EvalContext, EvalKind};
-use geartol::study::speed_range::{crossing_intervals, line_meets};
+use geartol::study::evaluation::evaluate::{EvalContext, EvalKind};
+use geartol::study::workflow::analysis::run_analyses;
+use geartol::study::workflow::speed_range::{crossing_intervals, line_meets};
 use geartol::study::Study;
 use std::path::Path;
 
@@ -25,7 +25,7 @@ parameter = "pinion_mass_kg"
 half_width = 0.3
 "#;
 
-fn load(text: &str) -> Result<Study, geartol::study::schema::StudyError> {
+fn load(text: &str) -> Result<Study, geartol::study::spec::schema::StudyError> {
     Study::from_text(Path::new("t.toml"), text)
 }
 

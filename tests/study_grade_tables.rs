@@ -3,7 +3,7 @@
 //! read relative to the study file, and every bad input names the file, line and key.
 
 use geartol::allocate::{Catalogue, Grade};
-use geartol::study::allocation::ToleranceKind;
+use geartol::study::spec::allocation::ToleranceKind;
 use geartol::study::Study;
 use std::path::{Path, PathBuf};
 

@@ -117,7 +117,7 @@ fn the_example_study_with_processes_validates() {
     let t = &s.allocation.as_ref().unwrap().tolerances[0];
     assert!(matches!(
         &t.kind,
-        geartol::study::allocation::ToleranceKind::Processes(ps) if ps.len() == 2
+        geartol::study::spec::allocation::ToleranceKind::Processes(ps) if ps.len() == 2
     ));
 }
 

@@ -13,11 +13,11 @@ use std::path::Path;
 pub fn params_from(args: &ModelArgs) -> Result<ModelParams, CliError> {
     let preset = Preset::from_name(&args.preset)?;
     let mut p = preset.params();
-    if args.sets.len() > geartol::study::limits::MAX_SET_ASSIGNMENTS {
+    if args.sets.len() > geartol::study::spec::limits::MAX_SET_ASSIGNMENTS {
         return Err(CliError::bad_input(format!(
             "{} --set assignments: at most {}",
             args.sets.len(),
-            geartol::study::limits::MAX_SET_ASSIGNMENTS
+            geartol::study::spec::limits::MAX_SET_ASSIGNMENTS
         )));
     }
     p.apply_assignments(&args.sets)?;

@@ -1,5 +1,5 @@
 //! `plan` and `eval`: a study's evaluations listed and split into cluster shards (see
-//! `geartol::study::shard`).
+//! `geartol::study::evaluation::shard`).
 //!
 //! ```text
 //! geartol plan FILE [--shards N] [--json] [--cache-dir DIR | --no-cache]
@@ -13,18 +13,17 @@
 
 use super::study_cmds::{announce_job, load, Bars, CacheArgs, JobArgs, JobPart};
 use super::CliError;
-use geartol::study::shard::{self, ShardError, ShardSpec};
+use geartol::study::evaluation::shard::{self, ShardError, ShardSpec};
+use geartol::study::spec::schema::OnFailure;
+use geartol::study::workflow::plan::planned_evaluations;
+use geartol::study::Study;
 use serde_json::json;
 use std::path::Path;
 
 impl From<ShardError> for CliError {
     fn from(e: ShardError) -> Self {
         match &e {
-            // Planning builds designs and bases only (no numerics): a failure there is a setting the
-            // study asks for (e.g. a tensor basis too large), i.e. bad input.
-            ShardError::Spec(_) | ShardError::Point { .. } | ShardError::Plan(_) => {
-                CliError::bad_input(e)
-            }
+            ShardError::Spec(_) | ShardError::Point { .. } => CliError::bad_input(e),
             ShardError::Failed { .. } => CliError::numerical(e),
         }
     }
@@ -39,6 +38,13 @@ fn emit(text: &str) -> Result<(), CliError> {
         Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
         Err(e) => Err(CliError::bad_input(format!("cannot write to stdout: {e}"))),
     }
+}
+
+/// The study's plan of true-model evaluations. Planning builds designs and bases only (no
+/// numerics): a failure there is a setting the study asks for (e.g. a tensor basis too large), i.e.
+/// bad input.
+fn study_plan(study: &Study) -> Result<Vec<shard::Planned>, CliError> {
+    planned_evaluations(study).map_err(CliError::bad_input)
 }
 
 /// `geartol plan`: every planned evaluation with its shard, point and cache hash.
@@ -59,9 +65,10 @@ pub fn plan(
         true,
         JobPart::Listing,
     )?;
-    let rows = shard::plan_table(&study, shards)?;
+    let plan = study_plan(&study)?;
+    let rows = shard::plan_table(&plan, shards)?;
     let cached = match &cache {
-        Some(c) => Some(shard::cached(&study, c)?),
+        Some(c) => Some(shard::cached(&plan, c)?),
         None => None,
     };
     // Per-shard counts from the plan's size (no table of `shards` entries: the count may far
@@ -128,8 +135,8 @@ pub fn plan(
                 None => "-",
             };
             let kind = match r.kind {
-                geartol::study::evaluate::EvalKind::Modes => "modes",
-                geartol::study::evaluate::EvalKind::Response => "response",
+                geartol::study::evaluation::evaluate::EvalKind::Modes => "modes",
+                geartol::study::evaluation::evaluate::EvalKind::Response => "response",
             };
             table.push_str(&format!(
                 "{:>6}  {:>5}  {:>9}  {:<8}  {:<6}  {:<64}  {}\n",
@@ -214,7 +221,11 @@ pub fn eval(
         JobPart::Shard(spec.count),
     )?;
     let bars = Bars::new(cache_args.quiet);
-    let result = shard::eval_shard(&study, spec, &cache, &|s, d, t| bars.update(s, d, t));
+    let plan = study_plan(&study)?;
+    let stop_on_failure = study.on_failure == OnFailure::Fail;
+    let result = shard::eval_shard(&plan, stop_on_failure, spec, &cache, &|s, d, t| {
+        bars.update(s, d, t)
+    });
     bars.finish();
     let summary = result?;
     for f in &summary.failures {

@@ -2,10 +2,10 @@
 
 use super::CliError;
 use geartol::report::{check_output_target, ReportError};
-use geartol::study::cache::Cache;
-use geartol::study::job::{estimate, JobSize};
-use geartol::study::limits::NOTICE_WALL_S;
+use geartol::study::evaluation::cache::Cache;
 use geartol::study::run::{run_study, RunError};
+use geartol::study::spec::limits::NOTICE_WALL_S;
+use geartol::study::workflow::job::{estimate, JobSize};
 use geartol::study::Study;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
@@ -193,11 +193,11 @@ pub fn run(
 }
 
 /// Prints the allocation table (stdout).
-fn print_allocation(o: &geartol::study::allocation_run::AllocationOutcome) {
+fn print_allocation(o: &geartol::study::workflow::allocation_run::AllocationOutcome) {
     let a = &o.verified.allocation;
     println!(
         "Allocation: status {}, total cost {}",
-        geartol::study::allocation_report::status_word(o),
+        geartol::study::presentation::allocation_report::status_word(o),
         a.total_cost.map_or("—".to_string(), |c| format!("{c:.4}"))
     );
     println!(
@@ -284,7 +284,7 @@ fn run_loaded(
         ) => CliError::bad_input(e),
         RunError::Report(_) => CliError::numerical(e),
         RunError::Analysis(ref a) => match a {
-            geartol::study::analysis::AnalysisError::Setup(_) => CliError::bad_input(e),
+            geartol::study::workflow::analysis::AnalysisError::Setup(_) => CliError::bad_input(e),
             _ => CliError::numerical(e),
         },
     })?;
@@ -294,7 +294,7 @@ fn run_loaded(
             "report_dir": summary.written.dir,
             "files": summary.written.files,
             "flags": summary.flags,
-            "allocation_status": summary.allocation.as_ref().map(geartol::study::allocation_report::status_word),
+            "allocation_status": summary.allocation.as_ref().map(geartol::study::presentation::allocation_report::status_word),
             "total_cost": summary.allocation.as_ref().and_then(|o| o.verified.allocation.total_cost),
         });
         println!("{}", serde_json::to_string_pretty(&v).expect("JSON"));
@@ -317,9 +317,9 @@ fn run_loaded(
         let o = summary.allocation.as_ref().expect("failed allocation");
         return Err(CliError::infeasible(format!(
             "no verified tolerance design: allocation status {}: {}{} (report written to {})",
-            geartol::study::allocation_report::status_word(o),
+            geartol::study::presentation::allocation_report::status_word(o),
             o.verified.allocation.message,
-            geartol::study::allocation_report::true_model_verdict(o)
+            geartol::study::presentation::allocation_report::true_model_verdict(o)
                 .map_or(String::new(), |t| format!("; {t}")),
             summary.written.dir.display()
         )));

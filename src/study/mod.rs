@@ -1,64 +1,23 @@
-//! Studies: the file schema, validation, true-model evaluation through the cache, and the runner.
+//! Studies: a study file turned into results and a report folder. Four rooms, each importing only
+//! the ones before it:
+//!
+//! 1. [`spec`] — the specification: the file's wire types, validation into a [`Study`], limits, the
+//!    allocation's domain types and the parts' distributions. Knows no workflow.
+//! 2. [`evaluation`] — the evaluation service: true-model evaluations at parameter points, in
+//!    parallel, through the content-addressed cache, split into cluster shards. Knows no analysis.
+//! 3. [`workflow`] — what a study asks for: the interval analyses, the speed range, the tolerance
+//!    allocation with its verification and cross-checks, and the plan of evaluations they make.
+//! 4. [`presentation`] — results turned into results.json, tables, figures, report.html and the
+//!    comparison with the paper. Runs no model and no solver.
+//!
+//! [`load`] (a study file read, validated and its job size checked) and [`run`] (workflow →
+//! presentation → report folder) sit on top.
 
-pub mod allocation;
-pub mod allocation_alternatives;
-pub mod allocation_probability;
-pub mod allocation_report;
-pub mod allocation_review;
-pub mod allocation_run;
-pub mod allocation_yield;
-pub mod analysis;
-pub mod cache;
-pub mod catalogue_spec;
-pub mod evaluate;
-pub mod grid_sample;
-pub mod job;
-pub mod limits;
-pub mod paper;
-pub mod part_distribution;
-pub mod report_build;
-pub mod report_summary;
+pub mod evaluation;
+pub mod load;
+pub mod presentation;
 pub mod run;
-pub mod schema;
-pub mod shard;
-pub mod speed_range;
-pub mod validate;
+pub mod spec;
+pub mod workflow;
 
-pub use validate::Study;
-
-/// Every distinct true-model evaluation a study's `run` will ask for before its optimiser starts, in
-/// a fixed order: the unit of work for `plan` and `eval --shard` (the allocator's verification points
-/// depend on its optimum and are evaluated by `run` itself).
-pub fn planned_evaluations(
-    study: &Study,
-) -> Result<Vec<(evaluate::EvalContext, Vec<f64>)>, analysis::AnalysisError> {
-    let mut out = Vec::new();
-    if !study.uncertain.is_empty() {
-        let plan = analysis::plan(study)?;
-        out.extend(
-            plan.evaluations()
-                .into_iter()
-                .map(|(c, p)| (c.clone(), p.clone())),
-        );
-    }
-    if let Some(a) = &study.allocation {
-        out.extend(allocation_run::planned(study, a)?);
-    }
-    Ok(without_repeats(out))
-}
-
-/// The plan without repeated evaluations (the nominal is also a design point, a design point also a
-/// validation point): each is listed, sharded and computed once, at its first place. Points are
-/// matched by the hash of their full cache key; a point whose parameters cannot be built is kept, so
-/// that its error is reported where it is.
-fn without_repeats(
-    plan: Vec<(evaluate::EvalContext, Vec<f64>)>,
-) -> Vec<(evaluate::EvalContext, Vec<f64>)> {
-    let mut seen = std::collections::HashSet::new();
-    plan.into_iter()
-        .filter(|(ctx, point)| match ctx.params_at(point) {
-            Ok(p) => seen.insert(cache::Cache::hash_key(&ctx.cache_key(&p))),
-            Err(_) => true,
-        })
-        .collect()
-}
+pub use spec::validate::Study;

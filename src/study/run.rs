@@ -1,13 +1,13 @@
 //! The study runner: analyses → results → report folder, written atomically.
 
-use super::allocation_report;
-use super::allocation_run::{run_allocation, AllocationOutcome};
-use super::analysis::{run_analyses, AnalysisError, Progress};
-use super::cache::Cache;
-use super::paper;
-use super::report_build;
-use super::validate::Study;
 use crate::report::{check_output_target, write_report_folder, ReportError, WrittenReport};
+use crate::study::evaluation::cache::Cache;
+use crate::study::presentation::allocation_report;
+use crate::study::presentation::paper;
+use crate::study::presentation::report_build;
+use crate::study::spec::validate::Study;
+use crate::study::workflow::allocation_run::{run_allocation, AllocationOutcome};
+use crate::study::workflow::analysis::{run_analyses, AnalysisError, Progress};
 use thiserror::Error;
 
 /// Why a run failed (the previous report folder, if any, is left as it was).
@@ -23,7 +23,7 @@ pub enum RunError {
 #[derive(Debug)]
 pub struct RunSummary {
     pub written: WrittenReport,
-    pub analyses: Option<super::analysis::AnalysisResults>,
+    pub analyses: Option<crate::study::workflow::analysis::AnalysisResults>,
     pub allocation: Option<AllocationOutcome>,
     pub flags: usize,
 }

@@ -11,7 +11,7 @@ use crate::simulate::metrics::metric_spec;
 use crate::simulate::series::Channel;
 use crate::simulate::SimSettings;
 use serde::Serialize;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// One uncertain (or toleranced) parameter.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -82,51 +82,6 @@ pub struct Study {
 }
 
 impl Study {
-    /// Reads and validates a study file.
-    pub fn load(path: &Path) -> Result<Study, StudyError> {
-        let error = |message: String| StudyError {
-            file: path.to_path_buf(),
-            line: None,
-            key: "(file)".into(),
-            message,
-        };
-        // Read at most one byte past the limit: a huge file (or /dev/zero) is refused, not read.
-        let mut bytes = Vec::new();
-        std::fs::File::open(path)
-            .and_then(|f| {
-                use std::io::Read;
-                f.take(limits::MAX_STUDY_FILE_BYTES + 1)
-                    .read_to_end(&mut bytes)
-            })
-            .map_err(|e| error(format!("cannot read: {e}")))?;
-        if bytes.len() as u64 > limits::MAX_STUDY_FILE_BYTES {
-            return Err(error(format!(
-                "the file is larger than {} bytes (256 KiB), geartol's limit for a study file",
-                limits::MAX_STUDY_FILE_BYTES
-            )));
-        }
-        let text = String::from_utf8(bytes)
-            .map_err(|e| error(format!("cannot read: not UTF-8 text: {e}")))?;
-        Self::from_text(path, &text)
-    }
-
-    /// Validates study text (`path` is used in messages and to resolve a catalogue's `table` file,
-    /// relative to its folder).
-    pub fn from_text(path: &Path, text: &str) -> Result<Study, StudyError> {
-        let src = Source { path, text };
-        if text.len() as u64 > limits::MAX_STUDY_FILE_BYTES {
-            return Err(src.error(
-                "(file)",
-                format!(
-                    "the study text is larger than {} bytes (256 KiB), geartol's limit",
-                    limits::MAX_STUDY_FILE_BYTES
-                ),
-            ));
-        }
-        let f = src.parse()?;
-        validate(&src, f)
-    }
-
     /// Number of analysis boxes (deviation-rate groups).
     pub fn box_count(&self) -> usize {
         self.uncertain.first().map_or(0, |u| u.boxes.len())
@@ -326,7 +281,7 @@ fn operating_speeds(
     })
 }
 
-fn validate(src: &Source, f: StudyFile) -> Result<Study, StudyError> {
+pub(crate) fn validate(src: &Source, f: StudyFile) -> Result<Study, StudyError> {
     if *f.schema_version.get_ref() != SCHEMA_VERSION {
         return Err(src.error_at(
             &f.schema_version.span(),
@@ -621,7 +576,6 @@ fn validate(src: &Source, f: StudyFile) -> Result<Study, StudyError> {
         output_dir,
         allocation,
     };
-    check_job_size(src, &f, &study)?;
     Ok(study)
 }
 
@@ -650,46 +604,6 @@ fn output_dir(src: &Source, d: &toml::Spanned<String>) -> Result<PathBuf, StudyE
         ));
     }
     Ok(path)
-}
-
-/// The job's size against [`limits::MAX_EVALUATIONS`], and the grid-search cross-check against
-/// [`limits::MAX_GRID_SEARCH_POINTS`], counted without building a point ([`super::job`]).
-fn check_job_size(src: &Source, f: &StudyFile, study: &Study) -> Result<(), StudyError> {
-    let surrogate_span = f.surrogate.order.span();
-    let size = super::job::JobSize::of(study)
-        .map_err(|e| src.error_at(&surrogate_span, "surrogate", e))?;
-    let (span, key) = match &f.allocation {
-        Some(a) if size.verification_max() > size.planned() => (
-            a.verification_points.span(),
-            "allocation.verification_points",
-        ),
-        _ => (surrogate_span, "surrogate.order"),
-    };
-    at_most(
-        src,
-        &span,
-        key,
-        &format!(
-            "true-model evaluations in this job ({} planned, at most {} for verification)",
-            size.planned(),
-            size.verification_max()
-        ),
-        size.total(),
-        limits::MAX_EVALUATIONS,
-    )?;
-    let memory = size.memory_bytes(study);
-    if memory > limits::MAX_JOB_MEMORY_BYTES {
-        return Err(src.error_at(
-            &span,
-            key,
-            format!(
-                "this job's plan and records would need about {} MiB of memory (envelope samples included): at most {} MiB (geartol's limit; fewer channels, a coarser analyses.response_envelopes.samples_per_mesh_period or fewer evaluations)",
-                memory >> 20,
-                limits::MAX_JOB_MEMORY_BYTES >> 20
-            ),
-        ));
-    }
-    Ok(())
 }
 
 /// One `[[uncertain]]` entry: its key, nominal and boxes (narrowest first), every corner inside the

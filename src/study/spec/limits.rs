@@ -15,7 +15,7 @@
 //!   [`RECORD_BYTES_PER_EVALUATION`], plus the kept envelope samples, 8 bytes per channel and kept
 //!   sample). [`MAX_EVALUATIONS`] = 10⁶ and [`MAX_JOB_MEMORY_BYTES`] = 8 GiB for their sum bound
 //!   both. Past [`CONFIRM_EVALUATIONS`] (or [`CONFIRM_WALL_S`] of estimated time) a run needs
-//!   `--yes` (see [`super::job`]). The counts are computed arithmetically, before any point is
+//!   `--yes` (see [`crate::study::workflow::job`]). The counts are computed arithmetically, before any point is
 //!   built.
 //! - **Lengths.** A study file is a few kB; [`MAX_STUDY_FILE_BYTES`] = 256 KiB bounds every list in it
 //!   before it is parsed. Parsing a hostile file of short list entries takes about 160 bytes of heap

@@ -9,11 +9,11 @@
 //! The paper's post-processing of its clearance means is not described (docs/model.md §9): we compare our
 //! nominal with the paper's value at 0 % and our upper bound at the widest rate with its value at 20 %.
 
-use super::analysis::{AnalysisResults, BoundSeries};
-use super::validate::Study;
+use crate::study::spec::validate::Study;
+use crate::study::workflow::analysis::{AnalysisResults, BoundSeries};
 use serde::{Deserialize, Serialize};
 
-const PAPER_VALUES: &str = include_str!("../../reference/paper_values.toml");
+const PAPER_VALUES: &str = include_str!("../../../reference/paper_values.toml");
 
 #[derive(Deserialize)]
 struct PaperValues {

@@ -18,15 +18,15 @@
 //! ([`super::allocation_probability`]) — an estimate, and (unlike a worst case) not monotone in the
 //! box in general, so a grade it rules out is ruled out at its easiest design only.
 
-use super::allocation::{AllocationStudy, ToleranceKind};
 use super::allocation_probability::{level, true_model_parts, SmoothQuantile};
 use super::allocation_run::{outputs_of, verification_points, SpeedSurrogate};
 use super::analysis::{AnalysisError, Progress};
-use super::cache::Cache;
-use super::evaluate::{evaluate_points, BatchStats};
-use super::part_distribution::physical_parts;
-use super::validate::Study;
 use crate::allocate::BoundSide;
+use crate::study::evaluation::cache::Cache;
+use crate::study::evaluation::evaluate::{evaluate_points, BatchStats};
+use crate::study::spec::allocation::{AllocationStudy, ToleranceKind};
+use crate::study::spec::part_distribution::physical_parts;
+use crate::study::spec::validate::Study;
 use serde::Serialize;
 
 /// One grade of one catalogue parameter, judged on the true model.
@@ -139,7 +139,7 @@ pub fn judge(
     stats: &mut Vec<(String, BatchStats)>,
 ) -> Result<Judgement, AnalysisError> {
     let first = study.speeds_rpm[0];
-    let (centre, t) = super::allocation::boxes(alloc, centre, t);
+    let (centre, t) = crate::study::spec::allocation::boxes(alloc, centre, t);
     let pts = verification_points(&centre, &t, sobol_points(alloc))?;
     let mut worst: Vec<Option<f64>> = vec![None; alloc.constraints.len()];
     for sp in surrogates {

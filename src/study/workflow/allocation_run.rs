@@ -15,7 +15,6 @@
 //! 4. On the surrogate: a Pareto front of cost vs one limit; a grid search over tolerance
 //!    combinations; the tightest uniform design; optionally a Nelder–Mead cross-check.
 
-use super::allocation::{boxes, mode_index, AllocationStudy, ToleranceKind};
 use super::allocation_alternatives::{
     easiest_design, grade_alternatives, judge as judge_on_true_model, GradeAlternative, Judgement,
 };
@@ -26,11 +25,7 @@ use super::allocation_probability::{
 };
 use super::allocation_yield::{constraint_yields, ConstraintYield};
 use super::analysis::{surrogate_design, AnalysisError, Progress};
-use super::cache::Cache;
-use super::evaluate::{evaluate_points, BatchStats, EvalContext, EvalKind, PointRecord};
 use super::grid_sample::sampled_combinations;
-use super::part_distribution::physical_parts;
-use super::validate::Study;
 use crate::allocate::{
     allocate_verified, compare_methods, gradient_check, pareto_front, AllocSettings, BoundModel,
     BoundSide, GradientCheck, MethodComparison, NelderMeadSettings, ParetoFront,
@@ -40,6 +35,13 @@ use crate::interval::{
     fit, Basis, BasisKind, BoundsWorkspace, CentredBounds, Design, FitMethod, FitSettings,
     IntervalError, ParamBox, ScanSettings, Surrogate,
 };
+use crate::study::evaluation::cache::Cache;
+use crate::study::evaluation::evaluate::{
+    evaluate_points, BatchStats, EvalContext, EvalKind, PointRecord,
+};
+use crate::study::spec::allocation::{boxes, mode_index, AllocationStudy, ToleranceKind};
+use crate::study::spec::part_distribution::physical_parts;
+use crate::study::spec::validate::Study;
 use serde::Serialize;
 use std::cell::RefCell;
 use std::sync::Mutex;
@@ -699,8 +701,10 @@ fn output_samples(
     let (centre, t) = design_boxes(alloc, &verified.allocation);
     let dists = super::allocation_probability::distributions(alloc);
     let uniform = dists.iter().all(|d| d.is_uniform());
-    let yield_parts =
-        super::part_distribution::standard_parts(&dists, super::allocation_yield::YIELD_SAMPLES)?;
+    let yield_parts = crate::study::spec::part_distribution::standard_parts(
+        &dists,
+        super::allocation_yield::YIELD_SAMPLES,
+    )?;
     let round = match verified.verification.reported_round {
         0 => samples.iter().map(|s| s.round).max().unwrap_or(0),
         r => r,

@@ -1,5 +1,5 @@
 //! Yield, capability and reliability of each constraint at a design, when the parts follow their
-//! declared distributions ([`super::part_distribution`]; uniform over the tolerance box unless a
+//! declared distributions ([`crate::study::spec::part_distribution`]; uniform over the tolerance box unless a
 //! tolerance says otherwise — the worst-case study's own assumption made statistical).
 //!
 //! For constraint `j` with output `y_j` and limit `L_j` (σ_j = +1 upper, −1 lower), over the box
@@ -22,11 +22,11 @@
 //! These are estimates under the declared distributions; a worst-case allocation itself does not
 //! depend on them.
 
-use super::allocation::AllocationStudy;
 use super::allocation_probability::distributions;
 use super::allocation_run::{SpeedSurrogate, VerificationSample};
-use super::part_distribution::{physical_parts, standard_parts};
 use crate::allocate::BoundSide;
+use crate::study::spec::allocation::AllocationStudy;
+use crate::study::spec::part_distribution::{physical_parts, standard_parts};
 use serde::Serialize;
 
 /// Surrogate samples per design.

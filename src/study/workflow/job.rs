@@ -32,11 +32,11 @@
 
 use super::allocation_run::speed_outputs;
 use super::analysis::{design_point_count, validation_point_count};
-use super::cache::Cache;
-use super::evaluate::{EvalContext, EvalKind};
-use super::validate::Study;
 use crate::model::GearBearing;
 use crate::simulate::{Sampling, SimSettings};
+use crate::study::evaluation::cache::Cache;
+use crate::study::evaluation::evaluate::{EvalContext, EvalKind};
+use crate::study::spec::validate::Study;
 use std::time::Instant;
 
 /// Transient of the second calibration simulation, which measures the cost per simulated second [s].
@@ -142,7 +142,7 @@ impl JobSize {
                 let i = at(&mut speeds, s);
                 let modal_only = outputs
                     .iter()
-                    .all(|o| super::allocation::mode_index(o).is_some());
+                    .all(|o| crate::study::spec::allocation::mode_index(o).is_some());
                 let l = &mut speeds[i];
                 if modal_only {
                     l.modal = l.modal.saturating_add(design);
@@ -185,10 +185,10 @@ impl JobSize {
             .saturating_add(self.refinement_max())
     }
 
-    /// Memory the plan and the records need, from [`super::limits`]' per-evaluation sizes and
+    /// Memory the plan and the records need, from [`crate::study::spec::limits`]' per-evaluation sizes and
     /// the envelope samples the analyses keep [bytes].
     pub fn memory_bytes(&self, study: &Study) -> u128 {
-        use super::limits::{PLAN_BYTES_PER_EVALUATION, RECORD_BYTES_PER_EVALUATION};
+        use crate::study::spec::limits::{PLAN_BYTES_PER_EVALUATION, RECORD_BYTES_PER_EVALUATION};
         let channels = study.envelope_channels.len() as u128;
         let stride = study.envelope_stride.max(1) as u128;
         self.speeds.iter().fold(0u128, |m, l| {
@@ -284,8 +284,8 @@ pub fn estimate(study: &Study, cache: Option<&Cache>) -> Result<Estimate, String
     };
     let cached = match cache {
         // A plan that cannot be built counts nothing cached: the run reports why.
-        Some(c) if size.planned() <= super::limits::CONFIRM_EVALUATIONS => {
-            super::planned_evaluations(study).map_or(0, |plan| {
+        Some(c) if size.planned() <= crate::study::spec::limits::CONFIRM_EVALUATIONS => {
+            super::plan::planned_evaluations(study).map_or(0, |plan| {
                 plan.iter()
                     .filter(|(ctx, point)| {
                         ctx.params_at(point)
@@ -489,10 +489,10 @@ impl Estimate {
         self
     }
 
-    /// Whether the job is past the caps that need `--yes` ([`super::limits::CONFIRM_EVALUATIONS`]
-    /// evaluations to compute, or [`super::limits::CONFIRM_WALL_S`] of expected time), and why.
+    /// Whether the job is past the caps that need `--yes` ([`crate::study::spec::limits::CONFIRM_EVALUATIONS`]
+    /// evaluations to compute, or [`crate::study::spec::limits::CONFIRM_WALL_S`] of expected time), and why.
     pub fn needs_confirmation(&self) -> Option<String> {
-        use super::limits::{CONFIRM_EVALUATIONS, CONFIRM_WALL_S};
+        use crate::study::spec::limits::{CONFIRM_EVALUATIONS, CONFIRM_WALL_S};
         if self.expected_evaluations > CONFIRM_EVALUATIONS {
             Some(format!(
                 "{} evaluations to compute exceed {CONFIRM_EVALUATIONS}",

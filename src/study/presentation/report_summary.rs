@@ -2,14 +2,14 @@
 //! the limits that bind and what each costs, the headline bounds of the analyses, the flags that
 //! matter, and how to reproduce the report.
 
-use super::allocation::AllocationStudy;
 use super::allocation_report::{feasible, status_word};
 use super::allocation_review::Review;
-use super::allocation_run::AllocationOutcome;
-use super::analysis::{AnalysisResults, BoundSeries};
-use super::validate::Study;
 use crate::interval::BoundStatus;
 use crate::report::{format_short, Cell, Flag, Severity, Summary, Table};
+use crate::study::spec::allocation::AllocationStudy;
+use crate::study::spec::validate::Study;
+use crate::study::workflow::allocation_run::AllocationOutcome;
+use crate::study::workflow::analysis::{AnalysisResults, BoundSeries};
 
 /// The command that reproduces the report, and what the user should know about the input.
 pub fn reproduce_text(study: &Study) -> String {

@@ -1,14 +1,14 @@
 //! The allocation's part of the report: results.json `"allocation"`, tables, figures and flags.
 
-use super::allocation::{mode_index, AllocationStudy, ToleranceKind};
 use super::allocation_review::Review;
-use super::allocation_run::AllocationOutcome;
 use crate::allocate::{BoundSide, ParetoFront, Status};
 use crate::report::{
     format_short, table_csv, unit_token, AllocationData, BarSeries, Cell, ChosenDesign, CsvFile,
     Figure, FigureKind, Flag, HistogramPanel, ParetoData, Severity, Table, TornadoBar, TornadoData,
     ValidationPanel,
 };
+use crate::study::spec::allocation::{mode_index, AllocationStudy, ToleranceKind};
+use crate::study::workflow::allocation_run::AllocationOutcome;
 use serde_json::{json, Value};
 
 /// Whether the allocation produced a verified, feasible design.
@@ -48,7 +48,7 @@ pub fn binding_names(o: &AllocationOutcome) -> Vec<String> {
 pub fn reported_monte_carlo<'a>(
     o: &'a AllocationOutcome,
     constraint: &str,
-) -> Option<&'a crate::study::allocation_probability::TrueProbability> {
+) -> Option<&'a crate::study::workflow::allocation_probability::TrueProbability> {
     let mut mine = o.monte_carlo.iter().filter(|m| m.constraint == constraint);
     match o.verified.verification.reported_round {
         0 => mine.next_back(),
@@ -188,7 +188,7 @@ pub fn priority_ranking(alloc: &AllocationStudy, o: &AllocationOutcome) -> Vec<V
         .filter(|c| c.active)
         .map(|c| c.name.as_str())
         .collect();
-    let counts = |v: &&super::allocation_run::VarianceShare| {
+    let counts = |v: &&crate::study::workflow::allocation_run::VarianceShare| {
         active.is_empty() || active.contains(&v.constraint.as_str())
     };
     let mut rows: Vec<(String, f64, String)> = alloc
@@ -730,7 +730,7 @@ pub fn tables(alloc: &AllocationStudy, o: &AllocationOutcome, r: &Review) -> Vec
 
 /// `half-width / loosest admissible half-width` of one tolerance (a catalogue grade against the
 /// catalogue's widest grade, a tolerance with processes against the widest process's t_max).
-fn loosest_fraction(p: &super::allocation::Toleranced, half_width: f64) -> f64 {
+fn loosest_fraction(p: &crate::study::spec::allocation::Toleranced, half_width: f64) -> f64 {
     let loosest = match &p.kind {
         ToleranceKind::Continuous { .. } | ToleranceKind::Processes(_) => {
             p.kind.half_width_span().map_or(0.0, |s| s.1)
@@ -960,7 +960,7 @@ fn histogram_figures(alloc: &AllocationStudy, o: &AllocationOutcome) -> Vec<Figu
         .enumerate()
         .map(|(j, (c, sample))| {
             let share = |y: &[f64]| {
-                crate::study::allocation_probability::fraction_meeting(c, y) as f64
+                crate::study::workflow::allocation_probability::fraction_meeting(c, y) as f64
                     / y.len().max(1) as f64
             };
             let mut note = match o.surrogate_probabilities.get(j).cloned().flatten() {

@@ -19,12 +19,6 @@
 //! so `plan`/`eval --shard` precompute them; refits and subdivisions depend on what the
 //! validation finds and run in `run` (through the cache).
 
-use super::cache::Cache;
-use super::evaluate::{
-    evaluate_points, BatchStats, EvalContext, EvalKind, PointError, PointRecord,
-};
-use super::schema::{BasisKind as StudyBasis, FitKind, OnFailure};
-use super::validate::Study;
 use crate::interval::enclosure::{
     structured_point_count, structured_points, Batch, EncloseError, RowPoint,
 };
@@ -33,6 +27,12 @@ use crate::interval::{
     FitSettings, OutputEnclosure, ParamBox, ScanSettings, Surrogate,
 };
 use crate::simulate::metrics::metric_spec;
+use crate::study::evaluation::cache::Cache;
+use crate::study::evaluation::evaluate::{
+    evaluate_points, BatchStats, EvalContext, EvalKind, PointError, PointRecord,
+};
+use crate::study::spec::schema::{BasisKind as StudyBasis, FitKind, OnFailure};
+use crate::study::spec::validate::Study;
 use serde::Serialize;
 use std::rc::Rc;
 use thiserror::Error;
@@ -172,7 +172,7 @@ pub struct SpeedResults {
 pub struct AnalysisResults {
     /// Deviation rates (narrowest first) and, per uncertain parameter, its boxes.
     pub rates: Vec<f64>,
-    pub parameters: Vec<super::validate::Uncertain>,
+    pub parameters: Vec<crate::study::spec::validate::Uncertain>,
     pub order: u32,
     pub basis: &'static str,
     pub fit_method: String,

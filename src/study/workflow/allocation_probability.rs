@@ -39,11 +39,13 @@
 //! measures the surrogate's error. A constraint whose true quantile misses the limit is tightened and
 //! re-solved, as for the worst case ([`crate::allocate::allocate_verified`]).
 
-use super::allocation::{AllocationStudy, ConstraintDef};
 use super::allocation_yield::wilson95;
-use super::part_distribution::{physical_parts, random_parts, standard_parts, PartDistribution};
 use crate::allocate::BoundSide;
 use crate::interval::{BoundsWorkspace, IntervalError, Surrogate};
+use crate::study::spec::allocation::{AllocationStudy, ConstraintDef};
+use crate::study::spec::part_distribution::{
+    physical_parts, random_parts, standard_parts, PartDistribution,
+};
 use serde::Serialize;
 
 /// The quantile level a probability constraint bounds: `P₀` for an upper limit, `1 − P₀` for a lower.

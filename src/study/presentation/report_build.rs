@@ -1,11 +1,7 @@
 //! Turns a study's results into the report folder's content: results.json, figures (SVG + PNG),
 //! report.html and envelope CSVs. Reads results only; runs no model and no solver.
 
-use super::allocation::ToleranceKind;
-use super::allocation_run::AllocationOutcome;
-use super::analysis::{AnalysisResults, BoundSeries, SpeedResults};
 use super::paper::PaperRow;
-use super::validate::Study;
 use super::{allocation_report, allocation_review, report_summary};
 use crate::interval::BoundStatus;
 use crate::report::numfmt::format_short;
@@ -15,16 +11,12 @@ use crate::report::{
     ReportBundle, ResultsJson, Section, Table, TimeHistoryData, TornadoBar, TornadoData,
     ValidationPanel,
 };
-use crate::simulate::metrics::metric_spec;
+use crate::study::spec::allocation::ToleranceKind;
+use crate::study::spec::output::output_label;
+use crate::study::spec::validate::Study;
+use crate::study::workflow::allocation_run::AllocationOutcome;
+use crate::study::workflow::analysis::{AnalysisResults, BoundSeries, SpeedResults};
 use serde_json::json;
-
-/// Human label of an output name.
-pub fn output_label(name: &str) -> String {
-    if let Some(i) = name.strip_prefix('f').and_then(|s| s.strip_suffix("_hz")) {
-        return format!("natural frequency f{i}");
-    }
-    metric_spec(name).map_or_else(|| name.to_string(), |m| m.doc.to_string())
-}
 
 fn rates_pct(r: &AnalysisResults) -> Vec<f64> {
     r.rates.iter().map(|x| x * 100.0).collect()
@@ -327,8 +319,8 @@ pub fn bundle(
         all_flags.extend(allocation_report::probability_flags(a, o));
         csv_files.extend(allocation_report::csv_files(a, o, rv));
     }
-    figs.extend(super::speed_range::figures(study, r));
-    tables.extend(super::speed_range::tables(r));
+    figs.extend(super::speed_range_report::figures(study, r));
+    tables.extend(super::speed_range_report::tables(r));
     figs.extend(figures(study, r));
     for sp in &r.speeds {
         if study.natural_frequency_modes.is_some() {
@@ -744,7 +736,7 @@ fn table_csv_files(tables: &[Table], written: &[CsvFile]) -> Vec<CsvFile> {
 
 /// The surrogate the study fits, in words.
 fn surrogate_text(study: &Study) -> String {
-    use super::schema::{BasisKind, FitKind};
+    use crate::study::spec::schema::{BasisKind, FitKind};
     let basis = match study.basis {
         BasisKind::Tensor => "tensor",
         BasisKind::TotalDegree => "total-degree",
@@ -852,7 +844,7 @@ pub fn method_sections(study: &Study) -> Vec<Section> {
         },
         Section {
             heading: "Operating speed range".into(),
-            paragraphs: super::speed_range::method_paragraphs(study),
+            paragraphs: super::speed_range_report::method_paragraphs(study),
         },
         Section {
             heading: "Tolerance allocation".into(),

@@ -18,10 +18,10 @@
 //! - **Margin paid**: the true margin an *active* constraint leaves unused at the reported design
 //!   (`σ (L − v)`, ≥ 0): what the design pays for the surrogate's error beyond the limit itself.
 
-use super::allocation::{AllocationStudy, ToleranceKind};
-use super::allocation_run::AllocationOutcome;
 use crate::allocate::BoundSide;
 use crate::report::format_short;
+use crate::study::spec::allocation::{AllocationStudy, ToleranceKind};
+use crate::study::workflow::allocation_run::AllocationOutcome;
 use serde::Serialize;
 
 /// One tolerance as the review reads it.

@@ -1,8 +1,9 @@
 //! Cluster shards: split a study's planned true-model evaluations over independent processes that
 //! share one evaluation cache.
 //!
-//! The unit of work is [`planned_evaluations`](super::planned_evaluations): every `(context, point)`
-//! pair a study's `run` will ask for, in a fixed order. Evaluation `i` belongs to shard `i mod N`, so
+//! The unit of work is the study's plan ([`crate::study::workflow::plan`]): every `(context, point)`
+//! pair a study's `run` will ask for, in a fixed order. Nothing here knows what an analysis is: the
+//! functions take the plan as a list. Evaluation `i` belongs to shard `i mod N`, so
 //! the shards are disjoint, cover everything, and have sizes that differ by at most one. Each shard
 //! fills the shared cache (writes are atomic, see [`cache`](super::cache)); a final `geartol run`
 //! then finds every evaluation in the cache and only fits, bounds and writes the report.
@@ -16,10 +17,8 @@
 //! Nothing here changes a result: a point's record depends on its own inputs only, and its cache key
 //! holds all of them, so the assembled report is the one a single uninterrupted run writes.
 
-use super::analysis::AnalysisError;
 use super::cache::{Cache, Lookup};
 use super::evaluate::{evaluate_points, BatchStats, EvalContext, PointError, PointRecord};
-use super::validate::Study;
 use serde::Serialize;
 use std::fmt;
 use thiserror::Error;
@@ -43,9 +42,6 @@ pub enum ShardError {
     /// A malformed `--shard` value or Slurm environment (bad input).
     #[error("{0}")]
     Spec(String),
-    /// The study's evaluations could not be planned (bad input: the surrogate settings).
-    #[error(transparent)]
-    Plan(#[from] AnalysisError),
     /// A parameter point could not be applied to the model (bad input).
     #[error("evaluation {index}: {message}")]
     Point { index: usize, message: String },
@@ -176,7 +172,7 @@ impl ShardSpec {
 /// One row of a study's evaluation plan.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct PlannedEval {
-    /// Position in [`planned_evaluations`](super::planned_evaluations).
+    /// Position in the plan.
     pub index: usize,
     /// The shard it belongs to (`index mod shards`).
     pub shard: usize,
@@ -207,11 +203,13 @@ fn point_of(ctx: &EvalContext, point: &[f64]) -> Vec<(String, f64)> {
         .collect()
 }
 
-/// The evaluation plan of a study split into `shards` shards.
-pub fn plan_table(study: &Study, shards: usize) -> Result<Vec<PlannedEval>, ShardError> {
+/// One evaluation of a plan: its context and its point (a value per key, in the keys' units).
+pub type Planned = (EvalContext, Vec<f64>);
+
+/// The evaluation plan split into `shards` shards.
+pub fn plan_table(plan: &[Planned], shards: usize) -> Result<Vec<PlannedEval>, ShardError> {
     let spec = ShardSpec::new(0, shards)?;
-    super::planned_evaluations(study)?
-        .iter()
+    plan.iter()
         .enumerate()
         .map(|(index, (ctx, point))| {
             let params = ctx
@@ -230,9 +228,8 @@ pub fn plan_table(study: &Study, shards: usize) -> Result<Vec<PlannedEval>, Shar
 }
 
 /// Whether each planned evaluation already has a valid (checksum-verified) cache entry.
-pub fn cached(study: &Study, cache: &Cache) -> Result<Vec<bool>, ShardError> {
-    super::planned_evaluations(study)?
-        .iter()
+pub fn cached(plan: &[Planned], cache: &Cache) -> Result<Vec<bool>, ShardError> {
+    plan.iter()
         .enumerate()
         .map(|(index, (ctx, point))| {
             let params = ctx
@@ -262,19 +259,19 @@ pub struct ShardSummary {
 /// its base parameters) and the (plan index, point) pairs.
 type Group<'a> = (&'a EvalContext, serde_json::Value, Vec<(usize, Vec<f64>)>);
 
-/// Evaluates shard `shard` of the study's plan through `cache`.
+/// Evaluates shard `shard` of the plan through `cache`.
 ///
 /// Every point of the shard is attempted, in parallel within each context. Failed points are not
-/// cached. With `on_failure = "fail"` any failure makes the result an error (after all other points
-/// were stored); with `"exclude"` the failures are listed in the summary. `progress(label, done,
+/// cached. With `stop_on_failure` (a study's `on_failure = "fail"`) any failure makes the result an
+/// error (after all other points were stored); otherwise the failures are listed in the summary. `progress(label, done,
 /// total)` is called as points finish.
 pub fn eval_shard(
-    study: &Study,
+    plan: &[Planned],
+    stop_on_failure: bool,
     shard: ShardSpec,
     cache: &Cache,
     progress: &(dyn Fn(&str, usize, usize) + Sync),
 ) -> Result<ShardSummary, ShardError> {
-    let plan = super::planned_evaluations(study)?;
     let planned = plan.len();
     // Consecutive runs of the same context (the plan is ordered context by context).
     let mut groups: Vec<Group> = Vec::new();
@@ -320,7 +317,7 @@ pub fn eval_shard(
         }
     }
     if let Some(first) = first_failure {
-        if study.on_failure == super::schema::OnFailure::Fail {
+        if stop_on_failure {
             return Err(ShardError::Failed {
                 shard,
                 failed: failures.len(),

@@ -1,0 +1,7 @@
+//! The evaluation service: true-model evaluations at parameter points, in parallel and in input
+//! order ([`evaluate`]), stored in a content-addressed cache ([`cache`]) and split over cluster
+//! processes ([`shard`]). Generic: it takes points and contexts, and knows no analysis.
+
+pub mod cache;
+pub mod evaluate;
+pub mod shard;

@@ -1,0 +1,304 @@
+//! The operating speed range in the report: the Campbell figure, the run-up figures, their tables
+//! and the Method paragraphs, drawn from [`crate::study::workflow::speed_range`]'s results.
+
+use crate::interval::BoundStatus;
+use crate::report::{
+    BoundsVsRateData, CampbellBand, CampbellData, Cell, CrossingMark, Figure, FigureKind,
+    HarmonicLine, RateBand, Table,
+};
+use crate::study::spec::output::output_label;
+use crate::study::spec::validate::Study;
+use crate::study::workflow::analysis::AnalysisResults;
+use crate::study::workflow::speed_range::SweepRow;
+
+/// The Campbell figure and the run-up figures (one per sweep metric).
+pub fn figures(study: &Study, r: &AnalysisResults) -> Vec<Figure> {
+    let mut figs = Vec::new();
+    if let Some(c) = &r.campbell {
+        let bands = c
+            .bands
+            .iter()
+            .map(|b| CampbellBand {
+                label: format!("f{}", b.mode),
+                nominal: b.nominal.clone(),
+                lower: b.lower.clone(),
+                upper: b.upper.clone(),
+                outer_lower: b.outer_lower.clone(),
+                outer_upper: b.outer_upper.clone(),
+            })
+            .collect();
+        let crossings = c
+            .crossings
+            .iter()
+            .filter_map(|x| {
+                let band = c.bands.iter().position(|b| b.mode == x.mode)?;
+                let slope = x.harmonic as f64 * c.pinion_teeth / 60.0;
+                let mid = x
+                    .nominal_rpm
+                    .unwrap_or(0.5 * (x.speed_lower_rpm + x.speed_upper_rpm));
+                Some(CrossingMark {
+                    band,
+                    label: format!("f{} × {}", x.mode, x.harmonic),
+                    speed_lower: x.speed_lower_rpm,
+                    speed_upper: x.speed_upper_rpm,
+                    nominal: x.nominal_rpm.map(|n| (n, n * slope)),
+                    frequency: mid * slope,
+                })
+            })
+            .collect();
+        figs.push(Figure::new(
+            "campbell",
+            format!(
+                "Campbell diagram: natural-frequency bands over the box {} (dark: estimate; light: validated outer enclosure; line: nominal) against the mesh harmonics k·z_p·n/60 (z_p = {}); grey strip: the operating range {}–{} rpm; coloured strips and bars: the speed intervals of the crossings, dots: the nominal crossing speeds. Panels: the frequency axis is broken between groups of modes far apart. {}",
+                box_text(r),
+                c.pinion_teeth,
+                c.range_rpm[0],
+                c.range_rpm[1],
+                c.method_note
+            ),
+            FigureKind::Campbell(CampbellData {
+                title: "Campbell diagram over the tolerance box".into(),
+                x_label: "Pinion speed [rpm]".into(),
+                y_label: "Frequency [Hz]".into(),
+                speeds: c.speeds_rpm.clone(),
+                operating: (c.range_rpm[0], c.range_rpm[1]),
+                bands,
+                harmonics: c
+                    .harmonics
+                    .iter()
+                    .map(|&k| HarmonicLine {
+                        label: format!("{k}×"),
+                        slope: k as f64 * c.pinion_teeth / 60.0,
+                    })
+                    .collect(),
+                crossings,
+            }),
+        ));
+    }
+    for m in &study.sweep_metrics {
+        let rows: Vec<&SweepRow> = r.speed_sweep.iter().filter(|s| &s.metric == m).collect();
+        let Some(first) = rows.first() else {
+            continue;
+        };
+        let get = |f: fn(&SweepRow) -> f64| rows.iter().map(|s| f(s)).collect::<Vec<f64>>();
+        // An outer enclosure far wider than the estimates (a rough speed near a resonance) would
+        // flatten every other speed: the axis then covers the estimates with room around them,
+        // and the caption names the speeds whose outer bounds it clips.
+        let (est_lo, est_hi) = rows
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |a, s| {
+                (
+                    a.0.min(s.lower).min(s.nominal),
+                    a.1.max(s.upper).max(s.nominal),
+                )
+            });
+        let (out_lo, out_hi) = rows
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |a, s| {
+                (a.0.min(s.outer_lower), a.1.max(s.outer_upper))
+            });
+        let est_span = (est_hi - est_lo).max(1e-9 * est_hi.abs());
+        let view = (est_lo - 0.35 * est_span, est_hi + 0.35 * est_span);
+        let y_range = (out_hi - out_lo > 2.5 * est_span).then_some(view);
+        let clipped: Vec<String> = rows
+            .iter()
+            .filter(|s| y_range.is_some() && (s.outer_lower < view.0 || s.outer_upper > view.1))
+            .map(|s| {
+                format!(
+                    "{} rpm [{}, {}]",
+                    s.speed_rpm,
+                    crate::report::format_sig(s.outer_lower, 5),
+                    crate::report::format_sig(s.outer_upper, 5)
+                )
+            })
+            .collect();
+        let crossing_note = r.campbell.as_ref().map_or(String::new(), |c| {
+            let list: Vec<String> = c
+                .crossings
+                .iter()
+                .map(|x| {
+                    format!(
+                        "f{}×{} {}–{}",
+                        x.mode,
+                        x.harmonic,
+                        crate::report::format_sig(x.speed_lower_rpm, 4),
+                        crate::report::format_sig(x.speed_upper_rpm, 4)
+                    )
+                })
+                .collect();
+            if list.is_empty() {
+                String::new()
+            } else {
+                format!(
+                    " Campbell crossing speeds [rpm]: {} (figure campbell).",
+                    list.join(", ")
+                )
+            }
+        });
+        let clip_note = if clipped.is_empty() {
+            String::new()
+        } else {
+            format!(
+                " The outer enclosure leaves the axis (drawn at its edge) at {}.",
+                clipped.join(", ")
+            )
+        };
+        figs.push(Figure::new(
+            format!("speed_sweep_{m}"),
+            format!("Run-up: {} over the box {} at every speed of the range — estimate (dashed, from fits validated at each speed), validated outer enclosure (light band; hatched where not verified), true-model nominal.{clip_note}{crossing_note}", output_label(m), box_text(r)),
+            FigureKind::BoundsVsRate(BoundsVsRateData {
+                title: format!("Run-up: {}", output_label(m)),
+                x_label: Some("Pinion speed [rpm]".into()),
+                y_label: format!("{m} [{}]", first.unit),
+                rates: get(|s| s.speed_rpm),
+                bands: vec![RateBand {
+                    label: format!("{m} over the box"),
+                    lower: get(|s| s.lower),
+                    nominal: get(|s| s.nominal),
+                    upper: get(|s| s.upper),
+                    outer_lower: get(|s| s.outer_lower),
+                    outer_upper: get(|s| s.outer_upper),
+                    verified: rows
+                        .iter()
+                        .map(|s| s.status == BoundStatus::Verified)
+                        .collect(),
+                }],
+                references: vec![],
+                y_range,
+            }),
+        ));
+    }
+    figs
+}
+
+/// The widest box in words: `key lo–hi unit, …`.
+fn box_text(r: &AnalysisResults) -> String {
+    use crate::report::format_sig;
+    r.parameters
+        .iter()
+        .filter_map(|u| {
+            let (lo, hi) = u.boxes.last()?;
+            Some(format!(
+                "{} {}–{} {}",
+                u.key,
+                format_sig(*lo, 5),
+                format_sig(*hi, 5),
+                u.unit
+            ))
+        })
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// The crossing table and the sweep table.
+pub fn tables(r: &AnalysisResults) -> Vec<Table> {
+    let mut out = Vec::new();
+    if let Some(c) = &r.campbell {
+        out.push(Table {
+            caption: format!(
+                "Campbell crossings inside {}–{} rpm: speeds at which a mesh harmonic meets a natural-frequency band over the box {}",
+                c.range_rpm[0],
+                c.range_rpm[1],
+                box_text(r)
+            ),
+            headers: [
+                "mode",
+                "harmonic k",
+                "speed lower [rpm]",
+                "nominal [rpm]",
+                "speed upper [rpm]",
+                "outer lower [rpm]",
+                "outer upper [rpm]",
+                "status",
+                "method",
+                "inside range",
+            ]
+            .map(String::from)
+            .to_vec(),
+            rows: c
+                .crossings
+                .iter()
+                .map(|x| {
+                    vec![
+                        Cell::from(format!("f{}", x.mode)),
+                        Cell::from(x.harmonic as usize),
+                        Cell::from(x.speed_lower_rpm),
+                        x.nominal_rpm.map_or(Cell::from("—"), Cell::from),
+                        Cell::from(x.speed_upper_rpm),
+                        Cell::from(x.outer_speed_lower_rpm),
+                        Cell::from(x.outer_speed_upper_rpm),
+                        Cell::from(x.status.name()),
+                        Cell::from(x.method),
+                        Cell::from(if x.inside_range { "yes" } else { "partly" }),
+                    ]
+                })
+                .collect(),
+            precision: 6,
+            note: Some(c.method_note.clone()),
+        });
+    }
+    if !r.speed_sweep.is_empty() {
+        out.push(Table {
+            caption: format!(
+                "Speed sweep: metric intervals at every speed of the range over the box {}",
+                box_text(r)
+            ),
+            headers: [
+                "speed [rpm]",
+                "metric",
+                "unit",
+                "lower",
+                "nominal",
+                "upper",
+                "outer lower",
+                "outer upper",
+                "status",
+                "pieces",
+            ]
+            .map(String::from)
+            .to_vec(),
+            rows: r
+                .speed_sweep
+                .iter()
+                .map(|s| {
+                    vec![
+                        Cell::from(s.speed_rpm),
+                        Cell::from(s.metric.clone()),
+                        Cell::from(s.unit.clone()),
+                        Cell::from(s.lower),
+                        Cell::from(s.nominal),
+                        Cell::from(s.upper),
+                        Cell::from(s.outer_lower),
+                        Cell::from(s.outer_upper),
+                        Cell::from(s.status.name()),
+                        Cell::from(s.pieces),
+                    ]
+                })
+                .collect(),
+            precision: 6,
+            note: Some("Each speed is bounded on its own (fit, per-row validation, refit and subdivision as in every other table): near a resonance the response is rough and the rows there may need more pieces or be inflated.".into()),
+        });
+    }
+    out
+}
+
+/// The report's method paragraphs for the range analyses (none without them).
+pub fn method_paragraphs(study: &Study) -> Vec<String> {
+    let Some(range) = &study.speed_range_rpm else {
+        return Vec::new();
+    };
+    let mut out = vec![format!(
+        "The operating range {} … {} rpm is {} speeds of the study; each is analysed like any other speed (its own surrogate, per-row validation, refits and subdivision within {} refinement evaluations per speed).",
+        range[0],
+        range[range.len() - 1],
+        range.len(),
+        study.refinement_budget
+    )];
+    if study.campbell.is_some() {
+        out.push("Campbell diagram: the band of each mode is its natural-frequency row over the widest box. The k-th mesh harmonic is the line f = k·z_p·n/60 (n the pinion speed in rpm). A crossing-speed interval is where the line lies inside the band: in closed form n = 60 f/(k z_p) on the bounds when the band does not depend on the speed (in this model the natural frequencies are the linearisation at the static equilibrium under gravity and the mean torques, so they depend on the load, not on the speed; docs/model.md §8), else by linear interpolation between the range's speeds (docs/interval-method.md §11).".into());
+    }
+    if !study.sweep_metrics.is_empty() {
+        out.push(format!("Speed sweep ({}): each metric's interval over the widest box at every speed of the range, with its validated outer enclosure and status; near a resonance the response can change abruptly across the box (contact loss), and such speeds show as inflated rows with wide outer bounds.", study.sweep_metrics.join(", ")));
+    }
+    out
+}

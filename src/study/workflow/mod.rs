@@ -1,0 +1,14 @@
+//! What a study asks for: the interval analyses ([`analysis`]) and the speed range
+//! ([`speed_range`]); the tolerance allocation ([`allocation_run`]) with its probability
+//! constraints, yields, grade alternatives and grid cross-check; the plan of true-model evaluations
+//! they make ([`plan`]) and its size ([`job`]).
+
+pub mod allocation_alternatives;
+pub mod allocation_probability;
+pub mod allocation_run;
+pub mod allocation_yield;
+pub mod analysis;
+pub mod grid_sample;
+pub mod job;
+pub mod plan;
+pub mod speed_range;
