@@ -19,11 +19,10 @@
 //! box in general, so a grade it rules out is ruled out at its easiest design only.
 
 use super::allocation_probability::{level, true_model_parts, SmoothQuantile};
-use super::allocation_run::{outputs_of, verification_points, SpeedSurrogate};
-use super::analysis::{AnalysisError, Progress};
+use super::allocation_run::{verification_points, SpeedSurrogate};
+use super::analysis::AnalysisError;
+use super::surrogate_fit::TrueModel;
 use crate::allocate::BoundSide;
-use crate::study::evaluation::cache::Cache;
-use crate::study::evaluation::evaluate::{evaluate_points, BatchStats};
 use crate::study::spec::allocation::{AllocationStudy, ToleranceKind};
 use crate::study::spec::part_distribution::physical_parts;
 use crate::study::spec::validate::Study;
@@ -78,9 +77,7 @@ pub fn grade_alternatives(
     alloc: &AllocationStudy,
     chosen: &[Option<String>],
     surrogates: &[SpeedSurrogate],
-    cache: Option<&Cache>,
-    progress: Progress,
-    stats: &mut Vec<(String, BatchStats)>,
+    true_model: &mut TrueModel,
 ) -> Result<Vec<GradeAlternative>, AnalysisError> {
     let base = easiest_design(alloc, chosen);
     let mut out = Vec::new();
@@ -93,9 +90,7 @@ pub fn grade_alternatives(
             design[i] = g.centre_half_width(p.nominal);
             let (centre, t): (Vec<f64>, Vec<f64>) = design.into_iter().unzip();
             let label = format!("grade {} of {}", g.name, p.key);
-            let j = judge(
-                study, alloc, surrogates, &centre, &t, &label, cache, progress, stats,
-            )?;
+            let j = judge(study, alloc, surrogates, &centre, &t, &label, true_model)?;
             out.push(GradeAlternative {
                 parameter: p.key.clone(),
                 grade: g.name.clone(),
@@ -134,20 +129,14 @@ pub fn judge(
     centre: &[f64],
     t: &[f64],
     label: &str,
-    cache: Option<&Cache>,
-    progress: Progress,
-    stats: &mut Vec<(String, BatchStats)>,
+    true_model: &mut TrueModel,
 ) -> Result<Judgement, AnalysisError> {
     let first = study.speeds_rpm[0];
     let (centre, t) = crate::study::spec::allocation::boxes(alloc, centre, t);
     let pts = verification_points(&centre, &t, sobol_points(alloc))?;
     let mut worst: Vec<Option<f64>> = vec![None; alloc.constraints.len()];
     for sp in surrogates {
-        let label = format!("{} rpm: {label}", sp.ctx.speed_rpm);
-        let (recs, st) = evaluate_points(&sp.ctx, &pts, cache, &|d, n| progress(&label, d, n));
-        stats.push((label, st));
-        for (x, r) in pts.iter().zip(recs) {
-            let vals = outputs_of(&r?, &sp.outputs, &format!("{x:?}"))?;
+        for vals in true_model.named_outputs(&sp.ctx, label, &pts, &sp.outputs)? {
             for (j, c) in alloc.constraints.iter().enumerate() {
                 if c.speed_rpm.unwrap_or(first) != sp.ctx.speed_rpm || c.probability.is_some() {
                     continue;
@@ -165,7 +154,7 @@ pub fn judge(
         }
     }
     judge_probabilities(
-        study, alloc, surrogates, &centre, &t, label, cache, progress, stats, &mut worst,
+        study, alloc, surrogates, &centre, &t, label, true_model, &mut worst,
     )?;
     let ruling = alloc
         .constraints
@@ -198,9 +187,7 @@ fn judge_probabilities(
     centre: &[f64],
     t: &[f64],
     label: &str,
-    cache: Option<&Cache>,
-    progress: Progress,
-    stats: &mut Vec<(String, BatchStats)>,
+    true_model: &mut TrueModel,
     worst: &mut [Option<f64>],
 ) -> Result<(), AnalysisError> {
     let first = study.speeds_rpm[0];
@@ -212,13 +199,8 @@ fn judge_probabilities(
             continue;
         };
         let parts = physical_parts(centre, t, &u);
-        let label = format!("{} rpm: {label}, Monte Carlo parts", sp.ctx.speed_rpm);
-        let (recs, st) = evaluate_points(&sp.ctx, &parts, cache, &|d, n| progress(&label, d, n));
-        stats.push((label, st));
-        let mut values = Vec::with_capacity(parts.len());
-        for (x, r) in parts.iter().zip(recs) {
-            values.push(outputs_of(&r?, &sp.outputs, &format!("{x:?}"))?);
-        }
+        let stage = format!("{label}, Monte Carlo parts");
+        let values = true_model.named_outputs(&sp.ctx, &stage, &parts, &sp.outputs)?;
         for &j in &here {
             let c = &alloc.constraints[j];
             let (Some(p0), Some(oi)) = (

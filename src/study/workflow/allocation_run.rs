@@ -26,6 +26,7 @@ use super::allocation_probability::{
 use super::allocation_yield::{constraint_yields, ConstraintYield};
 use super::analysis::{surrogate_design, AnalysisError, Progress};
 use super::grid_sample::sampled_combinations;
+use super::surrogate_fit::{fit_answered, named, TrueModel};
 use crate::allocate::{
     allocate_verified, compare_methods, gradient_check, pareto_front, AllocSettings, BoundModel,
     BoundSide, GradientCheck, MethodComparison, NelderMeadSettings, ParetoFront,
@@ -36,11 +37,10 @@ use crate::interval::{
     IntervalError, ParamBox, ScanSettings, Surrogate,
 };
 use crate::study::evaluation::cache::Cache;
-use crate::study::evaluation::evaluate::{
-    evaluate_points, BatchStats, EvalContext, EvalKind, PointRecord,
-};
+use crate::study::evaluation::evaluate::{BatchStats, EvalContext, EvalKind};
 use crate::study::spec::allocation::{boxes, mode_index, AllocationStudy, ToleranceKind};
 use crate::study::spec::part_distribution::physical_parts;
+use crate::study::spec::schema::OnFailure;
 use crate::study::spec::validate::Study;
 use serde::Serialize;
 use std::cell::RefCell;
@@ -124,22 +124,6 @@ pub fn planned(
     Ok(v)
 }
 
-pub(crate) fn outputs_of(
-    rec: &PointRecord,
-    outputs: &[String],
-    at: &str,
-) -> Result<Vec<f64>, AnalysisError> {
-    outputs
-        .iter()
-        .map(|o| match mode_index(o) {
-            Some(i) => Ok(rec.natural_frequencies_hz[i]),
-            None => rec.metric(o).ok_or_else(|| {
-                AnalysisError::Setup(format!("output {o} is not defined for this model at {at}"))
-            }),
-        })
-        .collect()
-}
-
 /// Fits the per-speed surrogates.
 pub fn fit_surrogates(
     study: &Study,
@@ -151,25 +135,13 @@ pub fn fit_surrogates(
     let bx = allocation_box(alloc)?;
     let (basis, design, method) = surrogate_design(study, &bx)?;
     let pts = design.physical_points();
+    let mut true_model = TrueModel::new(cache, progress, OnFailure::Fail);
     let mut out = Vec::new();
     for (speed, outputs) in speed_outputs(study, alloc) {
         let ctx = context(study, alloc, speed, &outputs);
-        let label = format!("{speed} rpm: allocation surrogate");
-        let (recs, st) = evaluate_points(&ctx, &pts, cache, &|d, t| progress(&label, d, t));
-        stats.push((label, st));
-        let mut values = Vec::with_capacity(pts.len());
-        for (p, r) in pts.iter().zip(recs) {
-            values.push(outputs_of(&r?, &outputs, &format!("{p:?}"))?);
-        }
-        let sur = fit(
-            &design,
-            &basis,
-            &values,
-            &FitSettings {
-                method,
-                warn_relative_error: study.warn_relative_error,
-            },
-        )?;
+        let values =
+            true_model.outputs(&ctx, "allocation surrogate", &pts, false, named(&outputs))?;
+        let sur = fit_answered(&design, &basis, method, study.warn_relative_error, values)?;
         let fit_warnings = sur
             .warnings()
             .iter()
@@ -183,6 +155,7 @@ pub fn fit_surrogates(
             fit_warnings,
         });
     }
+    stats.append(&mut true_model.batches);
     Ok(out)
 }
 
@@ -410,6 +383,7 @@ fn verify_round(
         alloc.verification_points as usize,
     )?;
     let m = alloc.constraints.len();
+    let mut true_model = TrueModel::new(cache, progress, OnFailure::Fail);
     let mut out = RoundCheck {
         worst: alloc
             .constraints
@@ -444,17 +418,13 @@ fn verify_round(
             if points.is_empty() {
                 continue;
             }
-            let label = format!(
-                "{} rpm: verification round {round}{}",
-                sp.ctx.speed_rpm,
+            let stage = format!(
+                "verification round {round}{}",
                 if is_part { ", Monte Carlo parts" } else { "" }
             );
-            let (recs, st) =
-                evaluate_points(&sp.ctx, points, cache, &|d, n| progress(&label, d, n));
-            out.stats.push((label, st));
+            let values = true_model.named_outputs(&sp.ctx, &stage, points, &sp.outputs)?;
             let first_sample = out.samples.len();
-            for (p, r) in points.iter().zip(recs) {
-                let vals = outputs_of(&r?, &sp.outputs, &format!("{p:?}"))?;
+            for (p, vals) in points.iter().zip(values) {
                 if !is_part {
                     for &j in &here {
                         let c = &alloc.constraints[j];
@@ -495,6 +465,7 @@ fn verify_round(
             }
         }
     }
+    out.stats = true_model.batches;
     Ok(out)
 }
 
@@ -868,6 +839,7 @@ pub fn run_allocation(
         .iter()
         .map(|t| t.grade.clone())
         .collect();
+    let mut true_model = TrueModel::new(cache, progress, OnFailure::Fail);
     let easiest_design = if verified.feasible {
         None
     } else {
@@ -879,20 +851,11 @@ pub fn run_allocation(
             &centre,
             &t,
             "easiest design",
-            cache,
-            progress,
-            &mut evaluations,
+            &mut true_model,
         )?)
     };
-    let alternatives = grade_alternatives(
-        study,
-        alloc,
-        &chosen,
-        &surrogates,
-        cache,
-        progress,
-        &mut evaluations,
-    )?;
+    let alternatives = grade_alternatives(study, alloc, &chosen, &surrogates, &mut true_model)?;
+    evaluations.append(&mut true_model.batches);
     let fit_warnings = surrogates
         .iter()
         .flat_map(|s| s.fit_warnings.clone())

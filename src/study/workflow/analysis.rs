@@ -19,19 +19,20 @@
 //! so `plan`/`eval --shard` precompute them; refits and subdivisions depend on what the
 //! validation finds and run in `run` (through the cache).
 
+use super::surrogate_fit::{fit_answered, output_value, TrueModel};
 use crate::interval::enclosure::{
-    structured_point_count, structured_points, Batch, EncloseError, RowPoint,
+    structured_point_count, structured_points, EncloseError, RowPoint,
 };
 use crate::interval::{
-    fit, Basis, BasisKind, BoundStatus, Design, Encloser, EnclosureSettings, FitMethod,
-    FitSettings, OutputEnclosure, ParamBox, ScanSettings, Surrogate,
+    Basis, BasisKind, BoundStatus, Design, Encloser, EnclosureSettings, FitMethod, FitSettings,
+    OutputEnclosure, ParamBox, ScanSettings, Surrogate,
 };
 use crate::simulate::metrics::metric_spec;
 use crate::study::evaluation::cache::Cache;
 use crate::study::evaluation::evaluate::{
-    evaluate_points, BatchStats, EvalContext, EvalKind, PointError, PointRecord,
+    BatchStats, EvalContext, EvalKind, PointError, PointRecord,
 };
-use crate::study::spec::schema::{BasisKind as StudyBasis, FitKind, OnFailure};
+use crate::study::spec::schema::{BasisKind as StudyBasis, FitKind};
 use crate::study::spec::validate::Study;
 use serde::Serialize;
 use std::rc::Rc;
@@ -223,14 +224,12 @@ fn layout(study: &Study, series_len: usize) -> Layout {
     }
 }
 
+/// The output vector of a record in the layout's order: f1 … f5, the metrics, then each channel's
+/// samples.
 fn output_vector(study: &Study, rec: &PointRecord, point: &str) -> Result<Vec<f64>, AnalysisError> {
     let mut v = rec.natural_frequencies_hz.clone();
     for m in &study.response_metrics() {
-        v.push(rec.metric(m).ok_or_else(|| {
-            AnalysisError::Setup(format!(
-                "metric {m} is not defined for this model at {point}"
-            ))
-        })?);
+        v.push(output_value(rec, m, point)?);
     }
     for c in &study.envelope_channels {
         let s = rec.series.get(c.spec().name).ok_or_else(|| {
@@ -498,62 +497,6 @@ pub fn run_analyses(
     Ok(results)
 }
 
-/// The true-model evaluations of one speed, batch by batch, with their statistics and the points
-/// excluded under `on_failure = "exclude"`.
-struct SpeedEvaluator<'a> {
-    study: &'a Study,
-    cache: Option<&'a Cache>,
-    progress: Progress<'a>,
-    label: String,
-    evaluations: Vec<BatchStats>,
-    excluded: Vec<String>,
-}
-
-impl SpeedEvaluator<'_> {
-    /// Records at `points` (`None`: failed and excluded, allowed when `may_exclude`).
-    fn records(
-        &mut self,
-        ctx: &EvalContext,
-        stage: &str,
-        points: &[Vec<f64>],
-        may_exclude: bool,
-    ) -> Result<Vec<Option<PointRecord>>, AnalysisError> {
-        let stage = format!("{}: {stage}", self.label);
-        let progress = self.progress;
-        let (recs, st) = evaluate_points(ctx, points, self.cache, &|d, t| progress(&stage, d, t));
-        self.evaluations.push(st);
-        recs.into_iter()
-            .map(|r| match r {
-                Ok(rec) => Ok(Some(rec)),
-                Err(e) if may_exclude && self.study.on_failure == OnFailure::Exclude => {
-                    self.excluded.push(e.to_string());
-                    Ok(None)
-                }
-                Err(e) => Err(e.into()),
-            })
-            .collect()
-    }
-
-    /// Output vectors ([`output_vector`]) at `points`.
-    fn outputs(
-        &mut self,
-        ctx: &EvalContext,
-        stage: &str,
-        points: &[Vec<f64>],
-        may_exclude: bool,
-    ) -> Result<Batch, AnalysisError> {
-        let recs = self.records(ctx, stage, points, may_exclude)?;
-        recs.iter()
-            .zip(points)
-            .map(|(r, p)| {
-                r.as_ref()
-                    .map(|rec| output_vector(self.study, rec, &format!("{p:?}")))
-                    .transpose()
-            })
-            .collect()
-    }
-}
-
 impl From<EncloseError<AnalysisError>> for AnalysisError {
     fn from(e: EncloseError<AnalysisError>) -> Self {
         match e {
@@ -572,14 +515,8 @@ fn speed_results(
     progress: Progress,
 ) -> Result<SpeedResults, AnalysisError> {
     let speed = sp.ctx.speed_rpm;
-    let mut ev = SpeedEvaluator {
-        study,
-        cache,
-        progress,
-        label: format!("{speed} rpm"),
-        evaluations: Vec::new(),
-        excluded: Vec::new(),
-    };
+    let mut ev = TrueModel::new(cache, progress, study.on_failure);
+    let vector = |rec: &PointRecord, at: &str| output_vector(study, rec, at);
     let nominal = std::slice::from_ref(&sp.nominal);
     let nom_rec = ev
         .records(&sp.ctx, "nominal", nominal, false)?
@@ -592,28 +529,19 @@ fn speed_results(
     let scalar = lay.n_modes + lay.metric_range.len();
 
     let may_exclude = plan.method == FitMethod::LeastSquares;
-    let values = ev.outputs(&sp.ctx, "surrogate design", &sp.design, may_exclude)?;
-    let (kept, values): (Vec<Vec<f64>>, Vec<Vec<f64>>) = sp
-        .design
-        .iter()
-        .zip(values)
-        .filter_map(|(p, v)| v.map(|v| (p.clone(), v)))
-        .unzip();
-    let design = if kept.len() == sp.design.len() {
-        plan.design.clone()
-    } else {
-        Design::from_physical(&plan.bx, &kept)?
-    };
-    let fit_settings = FitSettings {
-        method: plan.method,
-        warn_relative_error: study.warn_relative_error,
-    };
-    let wide = Rc::new(fit(&design, &plan.basis, &values, &fit_settings)?);
+    let values = ev.outputs(&sp.ctx, "surrogate design", &sp.design, may_exclude, vector)?;
+    let wide = Rc::new(fit_answered(
+        &plan.design,
+        &plan.basis,
+        plan.method,
+        study.warn_relative_error,
+        values,
+    )?);
 
     let tight = if sp.validation.is_empty() {
         nom_out.clone()
     } else {
-        ev.outputs(&sp.tight_ctx, "resolution", nominal, false)?
+        ev.outputs(&sp.tight_ctx, "resolution", nominal, false, vector)?
             .pop()
             .flatten()
             .expect("the nominal is never excluded")
@@ -623,7 +551,7 @@ fn speed_results(
         .zip(&tight)
         .map(|(a, b)| (a - b).abs().max(RESOLUTION_FLOOR * a.abs()))
         .collect();
-    let checked = ev.outputs(&sp.ctx, "validation", &sp.validation, true)?;
+    let checked = ev.outputs(&sp.ctx, "validation", &sp.validation, true, vector)?;
     let settings = EnclosureSettings {
         tolerance: study.warn_relative_error,
         max_pieces: study.max_pieces as usize,
@@ -639,7 +567,7 @@ fn speed_results(
         study.keys(),
         scalar,
         resolution[..scalar].to_vec(),
-        |pts: &[Vec<f64>]| ev.outputs(&ctx, "refinement", pts, true),
+        |pts: &[Vec<f64>]| ev.outputs(&ctx, "refinement", pts, true, vector),
         &rule,
         &settings,
     );
@@ -723,7 +651,7 @@ fn speed_results(
         sensitivity,
         fit_warnings,
         excluded_points: ev.excluded,
-        evaluations: ev.evaluations,
+        evaluations: ev.batches.into_iter().map(|(_, stats)| stats).collect(),
         resolution: resolution[..scalar].to_vec(),
         refinement_evaluations,
     })

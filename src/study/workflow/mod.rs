@@ -1,7 +1,8 @@
 //! What a study asks for: the interval analyses ([`analysis`]) and the speed range
 //! ([`speed_range`]); the tolerance allocation ([`allocation_run`]) with its probability
 //! constraints, yields, grade alternatives and grid cross-check; the plan of true-model evaluations
-//! they make ([`plan`]) and its size ([`job`]).
+//! they make ([`plan`]) and its size ([`job`]); the one path from points to a fitted surrogate
+//! that the analyses and the allocation share ([`surrogate_fit`]).
 
 pub mod allocation_alternatives;
 pub mod allocation_probability;
@@ -12,3 +13,4 @@ pub mod grid_sample;
 pub mod job;
 pub mod plan;
 pub mod speed_range;
+pub mod surrogate_fit;

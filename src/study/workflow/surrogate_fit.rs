@@ -1,0 +1,142 @@
+//! The one path from parameter points to a fitted surrogate, shared by the interval analyses and the
+//! tolerance allocation: true-model records through the evaluation service, batch by batch
+//! ([`TrueModel`]: each batch labelled with its speed and stage, with its statistics and the points
+//! excluded under `on_failure = "exclude"`), output vectors ([`output_value`]), and `interval::fit`
+//! on the points that answered ([`fit_answered`]).
+
+use super::analysis::{AnalysisError, Progress};
+use crate::interval::{fit, Basis, Design, FitMethod, FitSettings, Surrogate};
+use crate::study::evaluation::cache::Cache;
+use crate::study::evaluation::evaluate::{evaluate_points, BatchStats, EvalContext, PointRecord};
+use crate::study::spec::allocation::mode_index;
+use crate::study::spec::schema::OnFailure;
+
+/// The true model, evaluated batch by batch through the cache, keeping each batch's statistics.
+pub struct TrueModel<'a> {
+    cache: Option<&'a Cache>,
+    progress: Progress<'a>,
+    on_failure: OnFailure,
+    /// Every batch so far: its label (`"<speed> rpm: <stage>"`) and statistics.
+    pub batches: Vec<(String, BatchStats)>,
+    /// The failures excluded so far (`on_failure = "exclude"`).
+    pub excluded: Vec<String>,
+}
+
+impl<'a> TrueModel<'a> {
+    pub fn new(cache: Option<&'a Cache>, progress: Progress<'a>, on_failure: OnFailure) -> Self {
+        Self {
+            cache,
+            progress,
+            on_failure,
+            batches: Vec::new(),
+            excluded: Vec::new(),
+        }
+    }
+
+    /// Records at `points` of `ctx`, in input order. `None`: the point failed and was excluded,
+    /// which a batch allows when `may_exclude` and the study says `on_failure = "exclude"`; any other
+    /// failure is the error.
+    pub fn records(
+        &mut self,
+        ctx: &EvalContext,
+        stage: &str,
+        points: &[Vec<f64>],
+        may_exclude: bool,
+    ) -> Result<Vec<Option<PointRecord>>, AnalysisError> {
+        let label = format!("{} rpm: {stage}", ctx.speed_rpm);
+        let progress = self.progress;
+        let (recs, stats) =
+            evaluate_points(ctx, points, self.cache, &|d, t| progress(&label, d, t));
+        self.batches.push((label, stats));
+        let exclude = may_exclude && self.on_failure == OnFailure::Exclude;
+        recs.into_iter()
+            .map(|r| match r {
+                Ok(rec) => Ok(Some(rec)),
+                Err(e) if exclude => {
+                    self.excluded.push(e.to_string());
+                    Ok(None)
+                }
+                Err(e) => Err(e.into()),
+            })
+            .collect()
+    }
+
+    /// Output vectors `vector(record, point)` at `points` (`None` where [`Self::records`] excluded
+    /// the point).
+    pub fn outputs(
+        &mut self,
+        ctx: &EvalContext,
+        stage: &str,
+        points: &[Vec<f64>],
+        may_exclude: bool,
+        vector: impl Fn(&PointRecord, &str) -> Result<Vec<f64>, AnalysisError>,
+    ) -> Result<Vec<Option<Vec<f64>>>, AnalysisError> {
+        let recs = self.records(ctx, stage, points, may_exclude)?;
+        recs.iter()
+            .zip(points)
+            .map(|(r, p)| {
+                r.as_ref()
+                    .map(|rec| vector(rec, &format!("{p:?}")))
+                    .transpose()
+            })
+            .collect()
+    }
+
+    /// Output vectors of the named scalar outputs ([`named`]) at `points`, none excluded.
+    pub fn named_outputs(
+        &mut self,
+        ctx: &EvalContext,
+        stage: &str,
+        points: &[Vec<f64>],
+        names: &[String],
+    ) -> Result<Vec<Vec<f64>>, AnalysisError> {
+        let values = self.outputs(ctx, stage, points, false, named(names))?;
+        Ok(values.into_iter().flatten().collect())
+    }
+}
+
+/// The output vector of the named scalar outputs, each an [`output_value`].
+pub fn named(
+    names: &[String],
+) -> impl Fn(&PointRecord, &str) -> Result<Vec<f64>, AnalysisError> + Copy + '_ {
+    move |rec, at| names.iter().map(|o| output_value(rec, o, at)).collect()
+}
+
+/// A scalar output of a record by name: a natural frequency (`f1_hz` … `f5_hz`) or a metric; `at`
+/// names the point in the error of an output the model does not define.
+pub fn output_value(rec: &PointRecord, name: &str, at: &str) -> Result<f64, AnalysisError> {
+    match mode_index(name) {
+        Some(i) => Ok(rec.natural_frequencies_hz[i]),
+        None => rec.metric(name).ok_or_else(|| {
+            AnalysisError::Setup(format!(
+                "output {name} is not defined for this model at {at}"
+            ))
+        }),
+    }
+}
+
+/// The surrogate of `basis` fitted on the design points that answered: `design` itself when every
+/// one did, else the answering points over the same box (`values[i]` is `None` for an excluded point).
+pub fn fit_answered(
+    design: &Design,
+    basis: &Basis,
+    method: FitMethod,
+    warn_relative_error: f64,
+    values: Vec<Option<Vec<f64>>>,
+) -> Result<Surrogate, AnalysisError> {
+    let points = design.physical_points();
+    let (kept, values): (Vec<Vec<f64>>, Vec<Vec<f64>>) = points
+        .into_iter()
+        .zip(values)
+        .filter_map(|(p, v)| v.map(|v| (p, v)))
+        .unzip();
+    let settings = FitSettings {
+        method,
+        warn_relative_error,
+    };
+    if kept.len() == design.len() {
+        return Ok(fit(design, basis, &values, &settings)?);
+    }
+    let answered = Design::from_physical(design.param_box(), &kept)?;
+    Ok(fit(&answered, basis, &values, &settings)?)
+}
