@@ -1,7 +1,7 @@
 //! `check` and `run`: study files from the command line, with progress bars on stderr.
 
 use super::CliError;
-use geartol::report::{check_output_target, ReportError};
+use geartol::report::{check_output_target, format_short, Cell, ReportError, Table};
 use geartol::study::evaluation::cache::Cache;
 use geartol::study::run::{run_study, RunError};
 use geartol::study::spec::limits::NOTICE_WALL_S;
@@ -192,53 +192,13 @@ pub fn run(
     run_loaded(load(path)?, cache_args, job, json_out)
 }
 
-/// Prints the allocation table (stdout).
-fn print_allocation(o: &geartol::study::workflow::allocation_run::AllocationOutcome) {
-    let a = &o.verified.allocation;
-    println!(
-        "Allocation: status {}, total cost {}",
-        geartol::study::presentation::allocation_report::status_word(o),
-        a.total_cost.map_or("—".to_string(), |c| format!("{c:.4}"))
-    );
-    println!(
-        "  {:<24} {:>10} {:>14} {:<6} {:<13} {:>10} {:>8}",
-        "parameter", "nominal", "± half-width", "unit", "grade/process", "cost", "share"
-    );
-    for t in &a.tolerances {
-        println!(
-            "  {:<24} {:>10.4} {:>14.5} {:<6} {:<13} {:>10.4} {:>7.1}%",
-            t.parameter,
-            t.nominal,
-            t.half_width,
-            t.unit,
-            t.grade.as_deref().or(t.process.as_deref()).unwrap_or("-"),
-            t.cost,
-            t.cost_share * 100.0
-        );
-    }
-    println!(
-        "  {:<40} {:>10} {:>12} {:>12} {:>7} {:>12}",
-        "constraint", "limit", "surrogate", "true worst", "active", "shadow price"
-    );
-    for c in &a.constraints {
-        let vc = o
-            .verified
-            .verification
-            .constraints
-            .iter()
-            .find(|x| x.name == c.name);
-        println!(
-            "  {:<40} {:>10.4} {:>12.4} {:>12} {:>7} {:>12}",
-            c.name,
-            vc.map_or(c.limit, |x| x.limit),
-            c.value,
-            vc.map_or("—".into(), |x| format!("{:.4}", x.true_value)),
-            if c.active { "yes" } else { "no" },
-            c.shadow_price.map_or("—".into(), |p| format!(
-                "{:.4}",
-                if p.abs() < 5e-5 { 0.0 } else { p }
-            ))
-        );
+/// Prints the allocation's overview tables (stdout), the report's own columns.
+fn print_allocation(
+    alloc: &geartol::study::spec::allocation::AllocationStudy,
+    o: &geartol::study::workflow::allocation_run::AllocationOutcome,
+) {
+    for t in geartol::study::presentation::allocation_report::overview_tables(alloc, o) {
+        print_table(&t);
     }
     println!(
         "  verification: {} true-model samples, max violation {} ({})",
@@ -253,6 +213,52 @@ fn print_allocation(o: &geartol::study::workflow::allocation_run::AllocationOutc
             "NOT verified"
         }
     );
+}
+
+/// A table as aligned plain text: the caption, then the header and rows indented, numbers to the
+/// table's significant digits and right-aligned, an empty cell as `—`.
+fn print_table(t: &Table) {
+    let text = |c: &Cell| match c {
+        Cell::Number(x) => format_short(*x, t.precision),
+        Cell::Empty => "—".to_string(),
+        c => c.to_plain(),
+    };
+    let rows: Vec<Vec<String>> = t
+        .rows
+        .iter()
+        .map(|r| r.iter().map(text).collect())
+        .collect();
+    let width = |i: usize| {
+        rows.iter()
+            .map(|r| r[i].chars().count())
+            .chain([t.headers[i].chars().count()])
+            .max()
+            .unwrap_or(0)
+    };
+    let widths: Vec<usize> = (0..t.headers.len()).map(width).collect();
+    let numeric: Vec<bool> = (0..t.headers.len())
+        .map(|i| {
+            t.rows
+                .iter()
+                .any(|r| matches!(r[i], Cell::Number(_) | Cell::Integer(_)))
+        })
+        .collect();
+    let line = |cells: &[String]| {
+        let padded: Vec<String> = cells
+            .iter()
+            .zip(widths.iter().zip(&numeric))
+            .map(|(c, (&w, &right))| match right {
+                true => format!("{c:>w$}"),
+                false => format!("{c:<w$}"),
+            })
+            .collect();
+        println!("  {}", padded.join("  ").trim_end());
+    };
+    println!("{}", t.caption);
+    line(&t.headers);
+    for r in &rows {
+        line(r);
+    }
 }
 
 fn run_loaded(
@@ -299,8 +305,8 @@ fn run_loaded(
         });
         println!("{}", serde_json::to_string_pretty(&v).expect("JSON"));
     } else if !cache_args.quiet {
-        if let Some(o) = &summary.allocation {
-            print_allocation(o);
+        if let (Some(o), Some(a)) = (&summary.allocation, &study.allocation) {
+            print_allocation(a, o);
         }
         eprintln!(
             "wrote {} ({} files){}",

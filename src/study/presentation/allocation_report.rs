@@ -397,11 +397,99 @@ pub fn flags(o: &AllocationOutcome) -> Vec<Flag> {
     f
 }
 
-fn bound_word(b: BoundSide) -> &'static str {
+/// The side of a limit in words: `upper` or `lower`.
+pub fn bound_name(b: BoundSide) -> &'static str {
     match b {
-        BoundSide::Upper => "upper ≤",
-        BoundSide::Lower => "lower ≥",
+        BoundSide::Upper => "upper",
+        BoundSide::Lower => "lower",
     }
+}
+
+/// The side of a limit as a relation: `≤` or `≥`.
+pub fn bound_symbol(b: BoundSide) -> &'static str {
+    match b {
+        BoundSide::Upper => "≤",
+        BoundSide::Lower => "≥",
+    }
+}
+
+fn bound_word(b: BoundSide) -> String {
+    format!("{} {}", bound_name(b), bound_symbol(b))
+}
+
+/// The columns of `table` named by `headers`, in that order, under `caption` (without the note):
+/// a shorter view of the same table.
+pub fn columns_of(table: Table, caption: impl Into<String>, headers: &[&str]) -> Table {
+    let picked: Vec<usize> = headers
+        .iter()
+        .map(|h| {
+            table
+                .headers
+                .iter()
+                .position(|x| x == h)
+                .expect("a column of the table")
+        })
+        .collect();
+    Table {
+        caption: caption.into(),
+        headers: picked.iter().map(|&i| table.headers[i].clone()).collect(),
+        rows: table
+            .rows
+            .iter()
+            .map(|row| picked.iter().map(|&i| row[i].clone()).collect())
+            .collect(),
+        precision: table.precision,
+        note: None,
+    }
+}
+
+/// The tolerances to put on the drawing: the call-out columns of the [`tolerance_table`].
+pub fn callout_table(alloc: &AllocationStudy, o: &AllocationOutcome, r: &Review) -> Table {
+    columns_of(
+        tolerance_table(alloc, o, r),
+        "Tolerances to put on the drawing",
+        &[
+            "parameter",
+            "call-out",
+            "grade",
+            "cost [cost units]",
+            "share of variable cost [%]",
+        ],
+    )
+}
+
+/// The allocation at a glance (the command line's table): the main columns of the
+/// [`tolerance_table`] and the [`constraint_table`].
+pub fn overview_tables(alloc: &AllocationStudy, o: &AllocationOutcome) -> [Table; 2] {
+    let r = super::allocation_review::review(alloc, o);
+    let tolerances = tolerance_table(alloc, o, &r);
+    let caption = tolerances.caption.clone();
+    [
+        columns_of(
+            tolerances,
+            caption,
+            &[
+                "parameter",
+                "call-out",
+                "grade",
+                "process",
+                "cost [cost units]",
+                "share of variable cost [%]",
+            ],
+        ),
+        columns_of(
+            constraint_table(alloc, &r),
+            "Constraints",
+            &[
+                "constraint",
+                "limit [unit]",
+                "surrogate bound [unit]",
+                "true worst (verification) [unit]",
+                "active",
+                "tightening cost [cost units per unit]",
+            ],
+        ),
+    ]
 }
 
 /// The tolerance table (also written as `allocation_tolerances.csv`).

@@ -1,7 +1,9 @@
 //! Turns a study's results into the report folder's content: results.json, figures (SVG + PNG),
 //! report.html and envelope CSVs. Reads results only; runs no model and no solver.
 
+use super::allocation_report::{bound_name, bound_symbol};
 use super::paper::PaperRow;
+use super::report_summary::{embedded_copy_of, status_mark};
 use super::{allocation_report, allocation_review, report_summary};
 use crate::interval::BoundStatus;
 use crate::report::numfmt::format_short;
@@ -35,16 +37,6 @@ fn band(s: &BoundSeries) -> RateBand {
             .iter()
             .map(|st| *st == BoundStatus::Verified)
             .collect(),
-    }
-}
-
-/// A row's status as a table mark.
-fn status_mark(s: BoundStatus) -> &'static str {
-    match s {
-        BoundStatus::Verified => "✓ verified",
-        BoundStatus::Inflated => "▲ inflated",
-        BoundStatus::Unverified => "? unverified",
-        BoundStatus::BelowResolution => "≈ below resolution",
     }
 }
 
@@ -458,7 +450,7 @@ pub fn bundle(
                 "file".into(),
                 Cell::from({
                     let p = study.source_path.display().to_string();
-                    match p.strip_suffix(" (embedded)") {
+                    match embedded_copy_of(&p) {
                         Some(f) => format!("embedded default study (a copy of {f}; run an edited copy with `geartol run {f}`)"),
                         None => p,
                     }
@@ -515,10 +507,7 @@ pub fn bundle(
                 Cell::from(format!(
                     "{} 5(4) with located mesh switches; rtol {:e}, atol {:e} µm \
                      (velocities as v/ω_ref, ω_ref = {:e} rad/s)",
-                    match study.settings.method {
-                        crate::simulate::switched_rk::Method::Tsit5 => "Tsitouras",
-                        crate::simulate::switched_rk::Method::Dopri5 => "Dormand–Prince",
-                    },
+                    integrator_name(study),
                     study.settings.rtol,
                     study.settings.atol,
                     study.settings.velocity_ref_rad_s
@@ -602,15 +591,9 @@ pub fn bundle(
                         c.name.clone(),
                         Cell::from(format!(
                             "{} bound of {} {} {} {}{}; {}",
-                            match c.bound {
-                                crate::allocate::BoundSide::Upper => "upper",
-                                crate::allocate::BoundSide::Lower => "lower",
-                            },
+                            bound_name(c.bound),
                             c.output,
-                            match c.bound {
-                                crate::allocate::BoundSide::Upper => "≤",
-                                crate::allocate::BoundSide::Lower => "≥",
-                            },
+                            bound_symbol(c.bound),
                             c.limit,
                             c.unit,
                             c.speed_rpm
@@ -734,6 +717,14 @@ fn table_csv_files(tables: &[Table], written: &[CsvFile]) -> Vec<CsvFile> {
         .collect()
 }
 
+/// The Runge–Kutta pair the study integrates with, by its authors.
+fn integrator_name(study: &Study) -> &'static str {
+    match study.settings.method {
+        crate::simulate::switched_rk::Method::Tsit5 => "Tsitouras",
+        crate::simulate::switched_rk::Method::Dopri5 => "Dormand–Prince",
+    }
+}
+
 /// The surrogate the study fits, in words.
 fn surrogate_text(study: &Study) -> String {
     use crate::study::spec::schema::{BasisKind, FitKind};
@@ -814,10 +805,7 @@ fn model_paragraphs(study: &Study) -> Vec<String> {
         format!("6-DOF spur gear pair (x, y, θ of pinion and gear) on its supports, paper eq 4, with the readings of docs/model.md: module {} mm, speeds in rpm, half backlash b = b0 + R[inv α − inv α0] (eq 15), mesh force with {gradient}, mesh damping eq 14 with the stray R read as a fraction bar; {inertia}; {phase}; gravity {} m/s².", format_short(p.module * 1e3, 6), format_short(p.gravity, 6)),
         stiffness,
         support,
-        format!("Preset '{}'.{overrides} Each simulation starts at the static equilibrium, discards a {} s transient and evaluates {} whole pinion-and-gear revolution(s), sampled {} times per mesh period ({} 5(4), rtol {:e}, atol {:e} µm).", study.preset, study.settings.transient_s, study.settings.window_revolutions, study.settings.samples_per_mesh_period, match study.settings.method {
-            crate::simulate::switched_rk::Method::Tsit5 => "Tsitouras",
-            crate::simulate::switched_rk::Method::Dopri5 => "Dormand–Prince",
-        }, study.settings.rtol, study.settings.atol),
+        format!("Preset '{}'.{overrides} Each simulation starts at the static equilibrium, discards a {} s transient and evaluates {} whole pinion-and-gear revolution(s), sampled {} times per mesh period ({} 5(4), rtol {:e}, atol {:e} µm).", study.preset, study.settings.transient_s, study.settings.window_revolutions, study.settings.samples_per_mesh_period, integrator_name(study), study.settings.rtol, study.settings.atol),
     ]
 }
 

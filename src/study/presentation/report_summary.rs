@@ -2,7 +2,7 @@
 //! the limits that bind and what each costs, the headline bounds of the analyses, the flags that
 //! matter, and how to reproduce the report.
 
-use super::allocation_report::{feasible, status_word};
+use super::allocation_report::{bound_symbol, callout_table, feasible, status_word};
 use super::allocation_review::Review;
 use crate::interval::BoundStatus;
 use crate::report::{format_short, Cell, Flag, Severity, Summary, Table};
@@ -14,7 +14,7 @@ use crate::study::workflow::analysis::{AnalysisResults, BoundSeries};
 /// The command that reproduces the report, and what the user should know about the input.
 pub fn reproduce_text(study: &Study) -> String {
     let path = study.source_path.display().to_string();
-    let what = match path.strip_suffix(" (embedded)") {
+    let what = match embedded_copy_of(&path) {
         Some(p) => format!(
             "This is the embedded default study (a copy of {p}): `geartol` without arguments reproduces it. Edits to {p} do not change it; run an edited copy with `geartol run {p}`."
         ),
@@ -25,6 +25,21 @@ pub fn reproduce_text(study: &Study) -> String {
         env!("CARGO_PKG_VERSION"),
         study.source_sha256
     )
+}
+
+/// The file the embedded default study is a copy of, from its source path (`None`: a study file).
+pub fn embedded_copy_of(source_path: &str) -> Option<&str> {
+    source_path.strip_suffix(" (embedded)")
+}
+
+/// A row's status as a table mark.
+pub fn status_mark(s: BoundStatus) -> &'static str {
+    match s {
+        BoundStatus::Verified => "✓ verified",
+        BoundStatus::Inflated => "▲ inflated",
+        BoundStatus::Unverified => "? unverified",
+        BoundStatus::BelowResolution => "≈ below resolution",
+    }
 }
 
 fn flag_text(flags: &[Flag]) -> Option<String> {
@@ -68,38 +83,6 @@ fn allocation_paragraph(o: &AllocationOutcome, r: &Review) -> String {
     }
 }
 
-fn callout_table(o: &AllocationOutcome, r: &Review) -> Table {
-    let a = &o.verified.allocation;
-    Table {
-        caption: "Tolerances to put on the drawing".into(),
-        headers: [
-            "parameter",
-            "call-out",
-            "grade",
-            "cost [cost units]",
-            "share of variable cost [%]",
-        ]
-        .map(String::from)
-        .to_vec(),
-        rows: a
-            .tolerances
-            .iter()
-            .zip(&r.tolerances)
-            .map(|(t, tr)| {
-                vec![
-                    Cell::from(t.parameter.clone()),
-                    Cell::from(tr.callout.clone()),
-                    Cell::from(t.grade.clone().unwrap_or_else(|| "—".into())),
-                    Cell::from(t.cost),
-                    Cell::from(tr.variable_cost_share * 100.0),
-                ]
-            })
-            .collect(),
-        precision: 4,
-        note: None,
-    }
-}
-
 fn binding_table(r: &Review) -> Option<Table> {
     let b = r.binding();
     if b.is_empty() {
@@ -126,10 +109,7 @@ fn binding_table(r: &Review) -> Option<Table> {
                     Cell::from(c.speed_label.clone()),
                     Cell::from(format!(
                         "{} {} {}{}",
-                        match c.bound {
-                            crate::allocate::BoundSide::Upper => "≤",
-                            crate::allocate::BoundSide::Lower => "≥",
-                        },
+                        bound_symbol(c.bound),
                         format_short(c.limit, 6),
                         c.unit,
                         c.probability.map_or(String::new(), |p| format!(
@@ -162,12 +142,9 @@ fn headline_rows(speed: f64, series: &[BoundSeries], rows: &mut Vec<Vec<Cell>>) 
             Cell::from(s.upper[k]),
             Cell::from(s.outer_lower.get(k).copied()),
             Cell::from(s.outer_upper.get(k).copied()),
-            Cell::from(match s.status.get(k) {
-                Some(BoundStatus::Verified) => "✓ verified",
-                Some(BoundStatus::Inflated) => "▲ inflated",
-                Some(BoundStatus::BelowResolution) => "≈ below resolution",
-                Some(BoundStatus::Unverified) | None => "? unverified",
-            }),
+            Cell::from(status_mark(
+                s.status.get(k).copied().unwrap_or(BoundStatus::Unverified),
+            )),
         ]);
     }
 }
@@ -219,10 +196,10 @@ pub fn summary(
     flags: &[Flag],
 ) -> Summary {
     let mut s = Summary::default();
-    if let Some((_, o, r)) = allocation {
+    if let Some((a, o, r)) = allocation {
         s.paragraphs.push(allocation_paragraph(o, r));
         if feasible(o) {
-            s.tables.push(callout_table(o, r));
+            s.tables.push(callout_table(a, o, r));
             s.tables.extend(binding_table(r));
         }
     }

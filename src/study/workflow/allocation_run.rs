@@ -106,22 +106,41 @@ pub fn allocation_box(alloc: &AllocationStudy) -> Result<ParamBox, IntervalError
     )
 }
 
+/// The allocation surrogates' fit, fixed before anything runs: the basis, the design over the
+/// allocation box, and per constrained speed its context and outputs.
+struct SurrogatePlan {
+    basis: Basis,
+    design: Design,
+    method: FitMethod,
+    speeds: Vec<(EvalContext, Vec<String>)>,
+}
+
+fn surrogate_plan(study: &Study, alloc: &AllocationStudy) -> Result<SurrogatePlan, AnalysisError> {
+    let (basis, design, method) = surrogate_design(study, &allocation_box(alloc)?)?;
+    let speeds = speed_outputs(study, alloc)
+        .into_iter()
+        .map(|(speed, outputs)| (context(study, alloc, speed, &outputs), outputs))
+        .collect();
+    Ok(SurrogatePlan {
+        basis,
+        design,
+        method,
+        speeds,
+    })
+}
+
 /// The surrogate-design evaluations of an allocation (for `plan` / `eval --shard`).
 pub fn planned(
     study: &Study,
     alloc: &AllocationStudy,
 ) -> Result<Vec<(EvalContext, Vec<f64>)>, AnalysisError> {
-    let bx = allocation_box(alloc)?;
-    let (_, design, _) = surrogate_design(study, &bx)?;
-    let pts = design.physical_points();
-    let mut v = Vec::new();
-    for (s, outs) in speed_outputs(study, alloc) {
-        let ctx = context(study, alloc, s, &outs);
-        for p in &pts {
-            v.push((ctx.clone(), p.clone()));
-        }
-    }
-    Ok(v)
+    let plan = surrogate_plan(study, alloc)?;
+    let pts = plan.design.physical_points();
+    Ok(plan
+        .speeds
+        .iter()
+        .flat_map(|(ctx, _)| pts.iter().map(|p| (ctx.clone(), p.clone())))
+        .collect())
 }
 
 /// Fits the per-speed surrogates.
@@ -132,16 +151,21 @@ pub fn fit_surrogates(
     progress: Progress,
     stats: &mut Vec<(String, BatchStats)>,
 ) -> Result<Vec<SpeedSurrogate>, AnalysisError> {
-    let bx = allocation_box(alloc)?;
-    let (basis, design, method) = surrogate_design(study, &bx)?;
-    let pts = design.physical_points();
+    let plan = surrogate_plan(study, alloc)?;
+    let pts = plan.design.physical_points();
     let mut true_model = TrueModel::new(cache, progress, OnFailure::Fail);
     let mut out = Vec::new();
-    for (speed, outputs) in speed_outputs(study, alloc) {
-        let ctx = context(study, alloc, speed, &outputs);
+    for (ctx, outputs) in plan.speeds {
         let values =
             true_model.outputs(&ctx, "allocation surrogate", &pts, false, named(&outputs))?;
-        let sur = fit_answered(&design, &basis, method, study.warn_relative_error, values)?;
+        let sur = fit_answered(
+            &plan.design,
+            &plan.basis,
+            plan.method,
+            study.warn_relative_error,
+            values,
+        )?;
+        let speed = ctx.speed_rpm;
         let fit_warnings = sur
             .warnings()
             .iter()
