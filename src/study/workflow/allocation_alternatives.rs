@@ -121,7 +121,6 @@ pub struct Judgement {
 
 /// Judges the box `centre ± t` on the true model: its vertices and [`sobol_points`] Sobol points at
 /// every constrained speed, each limit against its true worst value there.
-#[allow(clippy::too_many_arguments)]
 pub fn judge(
     study: &Study,
     alloc: &AllocationStudy,
