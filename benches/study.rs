@@ -14,6 +14,7 @@
 //!
 //! Targets: warm-cache study ≤ 5 s; speed-up ≥ 1.8× on 2 cores; peak memory ≤ 300 MB.
 
+use geartol::interval::NoProgress;
 use geartol::interval::{fit, Extremes, FitSettings, ScanSettings};
 use geartol::model::{GearBearing, Preset};
 use geartol::simulate::{simulate, SimSettings};
@@ -121,10 +122,9 @@ fn paper_study(repo: &Path) {
     let mut study = study;
     study.output_dir = dir.join("report");
     let cache = Cache::new(dir.join("cache"));
-    let quiet = |_: &str, _: usize, _: usize| {};
 
     let t = Instant::now();
-    let cold = run_study(&study, Some(&cache), &quiet);
+    let cold = run_study(&study, Some(&cache), &NoProgress);
     let cold_s = t.elapsed().as_secs_f64();
     match &cold {
         Ok(s) => row(
@@ -141,7 +141,9 @@ fn paper_study(repo: &Path) {
             return;
         }
     }
-    let warm = best_of(3, || run_study(&study, Some(&cache), &quiet).map(|_| ()));
+    let warm = best_of(3, || {
+        run_study(&study, Some(&cache), &NoProgress).map(|_| ())
+    });
     row(
         "paper study Figs. 7–8, in-process run_study, warm cache",
         warm,
@@ -151,7 +153,7 @@ fn paper_study(repo: &Path) {
     // The surrogate on the study's own design (records from the warm cache).
     let p = plan(&study).expect("plan");
     let sp = &p.speeds[0];
-    let (recs, _) = evaluate_points(&sp.ctx, &sp.design, Some(&cache), &|_, _| {});
+    let (recs, _) = evaluate_points(&sp.ctx, &sp.design, Some(&cache), "", &NoProgress);
     let values: Vec<Vec<f64>> = recs
         .into_iter()
         .map(|r| outputs(&study, &r.expect("cached record")))
@@ -280,7 +282,7 @@ metrics = ["half_backlash_mean_um"]
                 .build()
                 .expect("pool");
             let t = best_of(2, || {
-                pool.install(|| evaluate_points(&sp.ctx, &sp.design, None, &|_, _| {}))
+                pool.install(|| evaluate_points(&sp.ctx, &sp.design, None, "", &NoProgress))
             });
             times.push(t);
             row(

@@ -3,6 +3,7 @@
 //! equal to finite differences of the optimal cost, and unreachable limits reported as infeasible.
 
 use geartol::allocate::{allocate, AllocSettings, BoundModel, Status};
+use geartol::interval::NoProgress;
 use geartol::study::evaluation::cache::Cache;
 use geartol::study::workflow::allocation_run::{
     fit_surrogates, run_allocation, AllocationOutcome, SpeedSurrogate, SurrogateBounds,
@@ -36,7 +37,7 @@ fn outcome() -> &'static (Study, AllocationOutcome) {
         let s = default_study();
         let a = s.allocation.clone().expect("default study allocates");
         let o =
-            run_allocation(&s, &a, Some(cache()), &|_, _, _| {}).unwrap_or_else(|e| panic!("{e}"));
+            run_allocation(&s, &a, Some(cache()), &NoProgress).unwrap_or_else(|e| panic!("{e}"));
         (s, o)
     })
 }
@@ -48,7 +49,7 @@ fn surrogates() -> &'static [SpeedSurrogate] {
     S.get_or_init(|| {
         let (s, _) = outcome();
         let a = s.allocation.as_ref().unwrap();
-        fit_surrogates(s, a, Some(cache()), &|_, _, _| {}, &mut Vec::new()).unwrap()
+        fit_surrogates(s, a, Some(cache()), &NoProgress, &mut Vec::new()).unwrap()
     })
 }
 
@@ -208,7 +209,7 @@ fn catalogue_study_picks_a_clearance_group_and_verifies_it() {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("studies/catalogue-iso5753.toml");
     let s = Study::load(&path).unwrap_or_else(|e| panic!("{e}"));
     let a = s.allocation.clone().unwrap();
-    let o = run_allocation(&s, &a, None, &|_, _, _| {}).unwrap_or_else(|e| panic!("{e}"));
+    let o = run_allocation(&s, &a, None, &NoProgress).unwrap_or_else(|e| panic!("{e}"));
     let alloc = &o.verified.allocation;
     assert_eq!(alloc.status, Status::Optimal, "{}", alloc.message);
     assert!(

@@ -5,6 +5,7 @@
 //! of this test's own, not the allocator's).
 
 use geartol::allocate::{BoundSide, Status};
+use geartol::interval::NoProgress;
 use geartol::study::evaluation::cache::Cache;
 use geartol::study::evaluation::evaluate::evaluate_points;
 use geartol::study::spec::part_distribution::{physical_parts, random_parts};
@@ -34,7 +35,7 @@ fn cache() -> &'static Cache {
 fn run(name: &str) -> (Study, AllocationOutcome) {
     let s = load(name);
     let a = s.allocation.clone().expect("the study allocates");
-    let o = run_allocation(&s, &a, Some(cache()), &|_, _, _| {}).unwrap_or_else(|e| panic!("{e}"));
+    let o = run_allocation(&s, &a, Some(cache()), &NoProgress).unwrap_or_else(|e| panic!("{e}"));
     (s, o)
 }
 
@@ -101,7 +102,7 @@ fn probability_targets_hold_in_an_independent_true_model_monte_carlo() {
     let centre: Vec<f64> = a.tolerances.iter().map(|t| t.nominal).collect();
     let t = a.half_widths();
     let dists: Vec<_> = alloc.tolerances.iter().map(|t| t.distribution).collect();
-    let surrogates = fit_surrogates(s, alloc, Some(cache()), &|_, _, _| {}, &mut Vec::new())
+    let surrogates = fit_surrogates(s, alloc, Some(cache()), &NoProgress, &mut Vec::new())
         .unwrap_or_else(|e| panic!("{e}"));
     let mut checked = 0;
     for sp in &surrogates {
@@ -114,7 +115,7 @@ fn probability_targets_hold_in_an_independent_true_model_monte_carlo() {
             continue;
         }
         let parts = physical_parts(&centre, &t, &random_parts(&dists, 400, 20261218));
-        let (recs, _) = evaluate_points(&sp.ctx, &parts, Some(cache()), &|_, _| {});
+        let (recs, _) = evaluate_points(&sp.ctx, &parts, Some(cache()), "", &NoProgress);
         let recs: Vec<_> = recs.into_iter().map(|r| r.unwrap()).collect();
         for c in here {
             let p0 = c.probability.unwrap();

@@ -4,6 +4,7 @@
 //! zone agree with finite differences, and bad zones are refused with the key named.
 
 use geartol::allocate::Status;
+use geartol::interval::NoProgress;
 use geartol::study::evaluation::cache::Cache;
 use geartol::study::workflow::allocation_run::run_allocation;
 use geartol::study::Study;
@@ -73,7 +74,7 @@ fn a_minus_only_backlash_is_allocated_inside_its_zone() {
         (a.tolerances[0].box_lo, a.tolerances[0].box_hi),
         (nominal - 12.0, nominal)
     );
-    let o = run_allocation(&s, &a, Some(&cache()), &|_, _, _| {}).unwrap_or_else(|e| panic!("{e}"));
+    let o = run_allocation(&s, &a, Some(&cache()), &NoProgress).unwrap_or_else(|e| panic!("{e}"));
     let r = &o.verified.allocation;
     assert_eq!(r.status, Status::Optimal, "{}", r.message);
     assert!(o.verified.feasible, "{}", o.verified.verification.message);
@@ -128,7 +129,7 @@ fn the_symmetric_tolerance_cannot_meet_both_limits() {
     )
     .unwrap();
     let a = s.allocation.clone().unwrap();
-    let o = run_allocation(&s, &a, Some(&cache()), &|_, _, _| {}).unwrap_or_else(|e| panic!("{e}"));
+    let o = run_allocation(&s, &a, Some(&cache()), &NoProgress).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(o.verified.allocation.status, Status::Infeasible);
     let j = o.easiest_design.as_ref().expect("a true-model verdict");
     assert_eq!(j.ruling_limit.as_deref(), Some("max_backlash"));
@@ -188,7 +189,7 @@ fn a_minus_zone_with_normal_parts_and_a_probability_limit() {
         .replace("limit = 50.0", "limit = 50.0\nprobability = 0.99");
     let s = load("minus-normal.toml", &text).unwrap_or_else(|e| panic!("{e}"));
     let a = s.allocation.clone().unwrap();
-    let o = run_allocation(&s, &a, Some(&cache()), &|_, _, _| {}).unwrap_or_else(|e| panic!("{e}"));
+    let o = run_allocation(&s, &a, Some(&cache()), &NoProgress).unwrap_or_else(|e| panic!("{e}"));
     let r = &o.verified.allocation;
     assert_eq!(r.status, Status::Optimal, "{}", r.message);
     assert!(o.verified.feasible, "{}", o.verified.verification.message);

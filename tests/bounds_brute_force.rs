@@ -41,6 +41,7 @@
 //! true width, and the flags of the failed criteria (`OUTSIDE`, `ERR>1%`, `WIDE>2`, `NOMINAL`) or
 //! `degenerate`.
 
+use geartol::interval::NoProgress;
 use geartol::study::evaluation::cache::Cache;
 use geartol::study::evaluation::evaluate::{evaluate_points, BatchStats, PointRecord};
 use geartol::study::workflow::analysis::{plan, SpeedPlan};
@@ -316,7 +317,7 @@ fn evaluate_grids(study: &Study, sp: &SpeedPlan, cache: &Cache) -> (Vec<PointRec
     for &(lo, hi) in &u.boxes {
         points.extend(grid(lo, hi).into_iter().map(|x| vec![x]));
     }
-    let (recs, stats) = evaluate_points(&sp.ctx, &points, Some(cache), &|_, _| {});
+    let (recs, stats) = evaluate_points(&sp.ctx, &points, Some(cache), "", &NoProgress);
     let recs = recs
         .into_iter()
         .map(|r| r.unwrap_or_else(|e| panic!("{}: {e}", study.name)))

@@ -1,11 +1,9 @@
-//! Parallel evaluation: input order, determinism across thread counts, cache hook, progress, and
-//! the separation of evaluation and fitting.
+//! Parallel evaluation: input order, determinism across thread counts, progress, and the
+//! separation of evaluation and fitting.
 
 #![allow(clippy::needless_range_loop)] // index loops mirror the formulas
 
-use std::collections::HashMap;
 use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::Mutex;
 
 use geartol::interval::*;
 
@@ -70,50 +68,33 @@ fn identical_for_any_thread_count() {
     }
 }
 
-struct MapCache {
-    known: Mutex<HashMap<Vec<u64>, Vec<f64>>>,
-    puts: AtomicUsize,
+/// Counts the updates of a progress observer and the largest `done` it was told.
+struct Counter {
+    reports: AtomicUsize,
+    max_done: AtomicUsize,
 }
-impl PointCache for MapCache {
-    fn get(&self, _i: usize, p: &[f64]) -> Option<Vec<f64>> {
-        let key: Vec<u64> = p.iter().map(|x| x.to_bits()).collect();
-        self.known.lock().unwrap().get(&key).cloned()
-    }
-    fn put(&self, _i: usize, p: &[f64], v: &[f64]) {
-        let key: Vec<u64> = p.iter().map(|x| x.to_bits()).collect();
-        self.known.lock().unwrap().insert(key, v.to_vec());
-        self.puts.fetch_add(1, Ordering::Relaxed);
+impl Progress for Counter {
+    fn update(&self, label: &str, done: usize, total: usize) {
+        assert_eq!(label, "design");
+        assert_eq!(total, 216);
+        self.reports.fetch_add(1, Ordering::Relaxed);
+        self.max_done.fetch_max(done, Ordering::Relaxed);
     }
 }
 
-/// A cache answers instead of the model; fresh results are offered back; progress counts all.
+/// The observer is told once per point, under the options' label, up to the total; the model runs
+/// once per point.
 #[test]
-fn cache_hook_and_progress() {
+fn progress_counts_every_point() {
     let (_, basis, d) = setup();
-    let pts = d.physical_points();
-    // pre-fill every third point
-    let cache = MapCache {
-        known: Mutex::new(HashMap::new()),
-        puts: AtomicUsize::new(0),
-    };
-    for p in pts.iter().step_by(3) {
-        cache.put(0, p, &model(p));
-    }
-    let prefilled = pts.len().div_ceil(3);
-    cache.puts.store(0, Ordering::Relaxed);
     let calls = AtomicUsize::new(0);
-    let reports = AtomicUsize::new(0);
-    let max_done = AtomicUsize::new(0);
-    let max_cached = AtomicUsize::new(0);
-    let progress = |p: Progress| {
-        assert_eq!(p.total, 216);
-        reports.fetch_add(1, Ordering::Relaxed);
-        max_done.fetch_max(p.done, Ordering::Relaxed);
-        max_cached.fetch_max(p.cached, Ordering::Relaxed);
+    let counter = Counter {
+        reports: AtomicUsize::new(0),
+        max_done: AtomicUsize::new(0),
     };
     let opts = EvalOptions {
-        progress: Some(&progress),
-        cache: Some(&cache),
+        progress: &counter,
+        label: "design",
     };
     let v = evaluate_fn(
         &d,
@@ -124,24 +105,9 @@ fn cache_hook_and_progress() {
         &opts,
     )
     .unwrap();
-    assert_eq!(calls.load(Ordering::Relaxed), pts.len() - prefilled);
-    assert_eq!(cache.puts.load(Ordering::Relaxed), pts.len() - prefilled);
-    assert_eq!(reports.load(Ordering::Relaxed), pts.len());
-    assert_eq!(max_done.load(Ordering::Relaxed), pts.len());
-    assert_eq!(max_cached.load(Ordering::Relaxed), prefilled);
-    // a second run is answered entirely by the cache
-    calls.store(0, Ordering::Relaxed);
-    let v2 = evaluate_fn(
-        &d,
-        |p| {
-            calls.fetch_add(1, Ordering::Relaxed);
-            model(p)
-        },
-        &opts,
-    )
-    .unwrap();
-    assert_eq!(calls.load(Ordering::Relaxed), 0);
-    assert_eq!(v, v2);
+    assert_eq!(calls.load(Ordering::Relaxed), d.len());
+    assert_eq!(counter.reports.load(Ordering::Relaxed), d.len());
+    assert_eq!(counter.max_done.load(Ordering::Relaxed), d.len());
     // evaluation and fitting are separable: fit from the values equals from_model
     let a = fit(&d, &basis, &v, &FitSettings::default()).unwrap();
     let b = Surrogate::from_model(

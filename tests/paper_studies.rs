@@ -1,6 +1,7 @@
 //! The paper's analyses on our model (studies/paper-*.toml): its qualitative conclusions, the
 //! surrogate's validation against brute force, and the song2025 clearances against the paper.
 
+use geartol::interval::NoProgress;
 use geartol::study::workflow::analysis::{run_analyses, AnalysisResults, BoundSeries};
 use geartol::study::Study;
 use std::path::PathBuf;
@@ -27,7 +28,7 @@ fn run(file: &str) -> &'static AnalysisResults {
             .join("studies")
             .join(file);
         let study = Study::load(&path).unwrap_or_else(|e| panic!("{e}"));
-        run_analyses(&study, None, &|_, _, _| {}).unwrap_or_else(|e| panic!("{file}: {e}"))
+        run_analyses(&study, None, &NoProgress).unwrap_or_else(|e| panic!("{file}: {e}"))
     })
 }
 

@@ -4,6 +4,7 @@
 //! inside the sweep's outer enclosure, and the crossing speeds of the corner models (60 f/(k z_p))
 //! are inside the crossing-speed intervals.
 
+use geartol::interval::NoProgress;
 use geartol::study::evaluation::evaluate::{EvalContext, EvalKind};
 use geartol::study::workflow::analysis::run_analyses;
 use geartol::study::workflow::speed_range::{crossing_intervals, line_meets};
@@ -260,7 +261,7 @@ metrics = ["mesh_force_max_n"]
 "#
     );
     let study = load(&text).unwrap();
-    let r = run_analyses(&study, None, &|_, _, _| {}).unwrap();
+    let r = run_analyses(&study, None, &NoProgress).unwrap();
     let campbell = r.campbell.as_ref().unwrap();
     assert!(!campbell.speed_dependent);
     assert_eq!(r.speed_sweep.len(), 3);

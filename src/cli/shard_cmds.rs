@@ -223,9 +223,7 @@ pub fn eval(
     let bars = Bars::new(cache_args.quiet);
     let plan = study_plan(&study)?;
     let stop_on_failure = study.on_failure == OnFailure::Fail;
-    let result = shard::eval_shard(&plan, stop_on_failure, spec, &cache, &|s, d, t| {
-        bars.update(s, d, t)
-    });
+    let result = shard::eval_shard(&plan, stop_on_failure, spec, &cache, &bars);
     bars.finish();
     let summary = result?;
     for f in &summary.failures {

@@ -1,6 +1,7 @@
 //! `check` and `run`: study files from the command line, with progress bars on stderr.
 
 use super::CliError;
+use geartol::interval::Progress;
 use geartol::report::{check_output_target, format_short, Cell, ReportError, Table};
 use geartol::study::evaluation::cache::Cache;
 use geartol::study::run::{run_study, RunError};
@@ -135,7 +136,20 @@ impl Bars {
         }
     }
 
-    pub fn update(&self, stage: &str, done: usize, total: usize) {
+    pub fn finish(&self) {
+        if let Some((_, bar)) = self
+            .current
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .take()
+        {
+            bar.finish();
+        }
+    }
+}
+
+impl Progress for Bars {
+    fn update(&self, stage: &str, done: usize, total: usize) {
         if self.quiet {
             return;
         }
@@ -158,17 +172,6 @@ impl Bars {
         }
         if let Some((_, bar)) = cur.as_ref() {
             bar.set_position(done as u64);
-        }
-    }
-
-    pub fn finish(&self) {
-        if let Some((_, bar)) = self
-            .current
-            .lock()
-            .unwrap_or_else(|e| e.into_inner())
-            .take()
-        {
-            bar.finish();
         }
     }
 }
@@ -277,7 +280,7 @@ fn run_loaded(
         JobPart::Whole,
     )?;
     let bars = Bars::new(cache_args.quiet);
-    let result = run_study(&study, cache.as_ref(), &|s, d, t| bars.update(s, d, t));
+    let result = run_study(&study, cache.as_ref(), &bars);
     bars.finish();
     let summary = result.map_err(|e| match e {
         // The report folder cannot be written (a file in the way, no permission): the output path

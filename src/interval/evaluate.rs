@@ -1,15 +1,13 @@
-//! Running the model at the design points: rayon-parallel, in input order, with a progress callback
-//! and a cache hook.
+//! Running the model at the design points: rayon-parallel, in input order, with a progress
+//! observer.
 //!
-//! `values[p] = model(κ_p)` for every physical design point `κ_p`. Points are processed with
-//! `par_iter().map().collect()`, which keeps input order, so the result (and every error, which is
-//! the failure with the lowest point index) is identical for any `RAYON_NUM_THREADS`. Results are
-//! validated serially after collection: a model error, a NaN/∞ output or an output vector of the
-//! wrong length is a typed error naming the point by index and physical coordinates.
-//!
-//! A [`PointCache`] is asked first for every point; on a miss the model runs and the (finite)
-//! result is offered back with [`PointCache::put`]. The cache needs interior mutability (it is
-//! shared by the worker threads).
+//! `values[p] = model(κ_p)` for every physical design point `κ_p`. Points are processed by
+//! [`parallel_map`] (`par_iter().map().collect()`, which keeps input order), so the result (and
+//! every error, which is the failure with the lowest point index) is identical for any
+//! `RAYON_NUM_THREADS`. Results are validated serially after collection: a model error, a NaN/∞
+//! output or an output vector of the wrong length is a typed error naming the point by index and
+//! physical coordinates. To cache or distribute the model runs, wrap the model (the study's
+//! evaluation service does), or evaluate elsewhere and call [`crate::interval::fit()`] directly.
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -18,40 +16,60 @@ use rayon::prelude::*;
 use super::design::Design;
 use super::error::{IntervalError, ModelError, Result};
 
-/// A store of model results keyed by the point (and its index in the design).
-pub trait PointCache: Sync {
-    /// Values of the model at `point` if known.
-    fn get(&self, index: usize, point: &[f64]) -> Option<Vec<f64>>;
-    /// Offers a freshly computed, finite result. Default: ignore.
-    fn put(&self, _index: usize, _point: &[f64], _values: &[f64]) {}
+/// An observer of a long loop: told, as items finish (from worker threads, in completion order),
+/// how many of how many are done, under a label naming the stage.
+pub trait Progress: Sync {
+    fn update(&self, label: &str, done: usize, total: usize);
 }
 
-/// Progress report, sent after each point (from worker threads, in completion order).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Progress {
-    /// Points finished so far (model or cache).
-    pub done: usize,
-    /// Points in total.
-    pub total: usize,
-    /// Points answered by the cache so far.
-    pub cached: usize,
+/// The observer that ignores every update.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct NoProgress;
+
+impl Progress for NoProgress {
+    fn update(&self, _label: &str, _done: usize, _total: usize) {}
 }
 
-/// Options of [`evaluate`].
-#[derive(Default, Clone, Copy)]
+/// `f` at every item, in parallel, in input order, telling `progress` under `label` after each one.
+pub fn parallel_map<T, R, F>(items: &[T], f: F, label: &str, progress: &dyn Progress) -> Vec<R>
+where
+    T: Sync,
+    R: Send,
+    F: Fn(&T) -> R + Sync,
+{
+    let total = items.len();
+    let done = AtomicUsize::new(0);
+    items
+        .par_iter()
+        .map(|item| {
+            let r = f(item);
+            progress.update(label, done.fetch_add(1, Ordering::Relaxed) + 1, total);
+            r
+        })
+        .collect()
+}
+
+/// Options of [`evaluate`]: who is told of the progress, under which label.
+#[derive(Clone, Copy)]
 pub struct EvalOptions<'a> {
-    /// Called after every point.
-    pub progress: Option<&'a (dyn Fn(Progress) + Sync)>,
-    /// Asked before running the model.
-    pub cache: Option<&'a dyn PointCache>,
+    pub progress: &'a dyn Progress,
+    pub label: &'a str,
+}
+
+impl Default for EvalOptions<'_> {
+    fn default() -> Self {
+        Self {
+            progress: &NoProgress,
+            label: "model evaluations",
+        }
+    }
 }
 
 impl std::fmt::Debug for EvalOptions<'_> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("EvalOptions")
-            .field("progress", &self.progress.is_some())
-            .field("cache", &self.cache.is_some())
-            .finish()
+            .field("label", &self.label)
+            .finish_non_exhaustive()
     }
 }
 
@@ -75,42 +93,12 @@ where
     E: Into<ModelError>,
 {
     let total = points.len();
-    let done = AtomicUsize::new(0);
-    let cached = AtomicUsize::new(0);
-    let raw: Vec<std::result::Result<Vec<f64>, ModelError>> = points
-        .par_iter()
-        .enumerate()
-        .map(|(i, p)| {
-            let hit = options.cache.and_then(|c| c.get(i, p));
-            let from_cache = hit.is_some();
-            let r = match hit {
-                Some(v) => Ok(v),
-                None => {
-                    let r = model(p).map_err(Into::into);
-                    if let (Ok(v), Some(c)) = (&r, options.cache) {
-                        if v.iter().all(|x| x.is_finite()) {
-                            c.put(i, p, v);
-                        }
-                    }
-                    r
-                }
-            };
-            let c = if from_cache {
-                cached.fetch_add(1, Ordering::Relaxed) + 1
-            } else {
-                cached.load(Ordering::Relaxed)
-            };
-            let d = done.fetch_add(1, Ordering::Relaxed) + 1;
-            if let Some(cb) = options.progress {
-                cb(Progress {
-                    done: d,
-                    total,
-                    cached: c,
-                });
-            }
-            r
-        })
-        .collect();
+    let raw: Vec<std::result::Result<Vec<f64>, ModelError>> = parallel_map(
+        points,
+        |p| model(p).map_err(Into::into),
+        options.label,
+        options.progress,
+    );
     // Serial validation in input order.
     let failures = raw.iter().filter(|r| r.is_err()).count();
     let mut out = Vec::with_capacity(total);

@@ -30,7 +30,7 @@
 //! 7. **Sensitivity** ([`sensitivity`]): one-at-a-time ranges and Sobol main/total indices under
 //!    the uniform measure (exact Chebyshev → Legendre conversion).
 //! 8. **Evaluation** ([`evaluate`](mod@evaluate)): the model at the design points in parallel
-//!    (rayon), in input order, with progress callback and cache hook.
+//!    (rayon), in input order, telling a [`Progress`] observer.
 //!
 //! ## Use
 //!
@@ -112,7 +112,9 @@ pub use enclosure::{
     BoundStatus, Encloser, EnclosureSettings, OutputEnclosure, RowEnclosure, StopReason,
 };
 pub use error::{IntervalError, ModelError};
-pub use evaluate::{evaluate, evaluate_fn, evaluate_points, EvalOptions, PointCache, Progress};
+pub use evaluate::{
+    evaluate, evaluate_fn, evaluate_points, parallel_map, EvalOptions, NoProgress, Progress,
+};
 pub use fit::{fit, FitMethod, FitSettings, Surrogate};
 pub use quality::{ErrorSource, FitWarning, OutputQuality, Suggestion};
 pub use sensitivity::Sensitivity;

@@ -1,5 +1,6 @@
 //! The study runner: analyses → results → report folder, written atomically.
 
+use crate::interval::Progress;
 use crate::report::{check_output_target, write_report_folder, ReportError, WrittenReport};
 use crate::study::evaluation::cache::Cache;
 use crate::study::presentation::allocation_report;
@@ -7,7 +8,7 @@ use crate::study::presentation::paper;
 use crate::study::presentation::report_build;
 use crate::study::spec::validate::Study;
 use crate::study::workflow::allocation_run::{run_allocation, AllocationOutcome};
-use crate::study::workflow::analysis::{run_analyses, AnalysisError, Progress};
+use crate::study::workflow::analysis::{run_analyses, AnalysisError};
 use thiserror::Error;
 
 /// Why a run failed (the previous report folder, if any, is left as it was).
@@ -45,7 +46,7 @@ impl RunSummary {
 pub fn run_study(
     study: &Study,
     cache: Option<&Cache>,
-    progress: Progress,
+    progress: &dyn Progress,
 ) -> Result<RunSummary, RunError> {
     check_output_target(&study.output_dir)?;
     let analyses = if study.uncertain.is_empty() {

@@ -6,12 +6,12 @@
 //! each one is computed from its own inputs alone, so they are identical for any thread count.
 
 use super::cache::{Cache, Lookup};
+use crate::interval::{parallel_map, Progress};
 use crate::model::{GearBearing, ModelParams};
 use crate::simulate::metrics::METRICS;
 use crate::simulate::sanity::checked_modes;
 use crate::simulate::series::Channel;
 use crate::simulate::{simulate, SimSettings};
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use serde_json::json;
 use std::collections::BTreeMap;
@@ -169,14 +169,14 @@ pub struct BatchStats {
 /// A point's parameters and cache key, or why the point is invalid.
 type Prepared = Result<(ModelParams, serde_json::Value), String>;
 
-/// Evaluates `points` (each a value per key of `ctx.keys`) in parallel, in input order.
-///
-/// `progress(done, total)` is called from worker threads as points finish.
+/// Evaluates `points` (each a value per key of `ctx.keys`) in parallel, in input order
+/// ([`parallel_map`]), telling `progress` under `label` as distinct points finish.
 pub fn evaluate_points(
     ctx: &EvalContext,
     points: &[Vec<f64>],
     cache: Option<&Cache>,
-    progress: &(dyn Fn(usize, usize) + Sync),
+    label: &str,
+    progress: &dyn Progress,
 ) -> (Vec<Result<PointRecord, PointError>>, BatchStats) {
     // Identical points in one batch (e.g. a design's centre and a validation point at the centre)
     // are computed once: otherwise which copy is computed and which found in the cache would depend
@@ -200,54 +200,50 @@ pub fn evaluate_points(
         });
         owner.push(u);
     }
-    let done = AtomicUsize::new(0);
     let hits = AtomicUsize::new(0);
     let corrupt = AtomicUsize::new(0);
     let total = unique.len();
-    let unique_results: Vec<Result<PointRecord, PointError>> = unique
-        .par_iter()
-        .map(|(index, prepared)| {
-            let index = *index;
-            let point = &points[index];
-            let fail = |message: String| PointError {
-                index,
-                point: ctx
-                    .keys
-                    .iter()
-                    .cloned()
-                    .zip(point.iter().copied())
-                    .collect(),
-                speed_rpm: ctx.speed_rpm,
-                message,
-            };
-            let (params, key) = prepared.as_ref().map_err(|e| fail(e.clone()))?;
-            if let Some(cache) = cache {
-                match cache.get::<PointRecord>(key) {
-                    Lookup::Hit(rec) => {
-                        hits.fetch_add(1, Ordering::Relaxed);
-                        progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
-                        return Ok(rec);
-                    }
-                    Lookup::Corrupt(_) => {
-                        corrupt.fetch_add(1, Ordering::Relaxed);
-                    }
-                    Lookup::Miss => {}
+    let one = |(index, prepared): &(usize, Prepared)| {
+        let index = *index;
+        let point = &points[index];
+        let fail = |message: String| PointError {
+            index,
+            point: ctx
+                .keys
+                .iter()
+                .cloned()
+                .zip(point.iter().copied())
+                .collect(),
+            speed_rpm: ctx.speed_rpm,
+            message,
+        };
+        let (params, key) = prepared.as_ref().map_err(|e| fail(e.clone()))?;
+        if let Some(cache) = cache {
+            match cache.get::<PointRecord>(key) {
+                Lookup::Hit(rec) => {
+                    hits.fetch_add(1, Ordering::Relaxed);
+                    return Ok(rec);
                 }
-            }
-            let rec = ctx.compute(params).map_err(fail);
-            if let (Some(cache), Ok(rec)) = (cache, &rec) {
-                // A failed cache write loses only time, never a result: report it and go on.
-                if let Err(e) = cache.put(key, rec) {
-                    eprintln!(
-                        "warning: cannot write cache entry in {}: {e}",
-                        cache.dir().display()
-                    );
+                Lookup::Corrupt(_) => {
+                    corrupt.fetch_add(1, Ordering::Relaxed);
                 }
+                Lookup::Miss => {}
             }
-            progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
-            rec
-        })
-        .collect();
+        }
+        let rec = ctx.compute(params).map_err(fail);
+        if let (Some(cache), Ok(rec)) = (cache, &rec) {
+            // A failed cache write loses only time, never a result: report it and go on.
+            if let Err(e) = cache.put(key, rec) {
+                eprintln!(
+                    "warning: cannot write cache entry in {}: {e}",
+                    cache.dir().display()
+                );
+            }
+        }
+        rec
+    };
+    let unique_results: Vec<Result<PointRecord, PointError>> =
+        parallel_map(&unique, one, label, progress);
     let results: Vec<Result<PointRecord, PointError>> =
         owner.iter().map(|&u| unique_results[u].clone()).collect();
     let failed = results.iter().filter(|r| r.is_err()).count();

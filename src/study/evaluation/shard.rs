@@ -19,6 +19,7 @@
 
 use super::cache::{Cache, Lookup};
 use super::evaluate::{evaluate_points, BatchStats, EvalContext, PointError, PointRecord};
+use crate::interval::Progress;
 use serde::Serialize;
 use std::fmt;
 use thiserror::Error;
@@ -263,14 +264,14 @@ type Group<'a> = (&'a EvalContext, serde_json::Value, Vec<(usize, Vec<f64>)>);
 ///
 /// Every point of the shard is attempted, in parallel within each context. Failed points are not
 /// cached. With `stop_on_failure` (a study's `on_failure = "fail"`) any failure makes the result an
-/// error (after all other points were stored); otherwise the failures are listed in the summary. `progress(label, done,
-/// total)` is called as points finish.
+/// error (after all other points were stored); otherwise the failures are listed in the summary.
+/// `progress` is told as points finish.
 pub fn eval_shard(
     plan: &[Planned],
     stop_on_failure: bool,
     shard: ShardSpec,
     cache: &Cache,
-    progress: &(dyn Fn(&str, usize, usize) + Sync),
+    progress: &dyn Progress,
 ) -> Result<ShardSummary, ShardError> {
     let planned = plan.len();
     // Consecutive runs of the same context (the plan is ordered context by context).
@@ -300,8 +301,7 @@ pub fn eval_shard(
             format!("shard {shard}: {} rpm", ctx.speed_rpm)
         };
         let points: Vec<Vec<f64>> = pts.iter().map(|(_, p)| p.clone()).collect();
-        let (results, st) =
-            evaluate_points(ctx, &points, Some(cache), &|d, t| progress(&label, d, t));
+        let (results, st) = evaluate_points(ctx, &points, Some(cache), &label, progress);
         stats.points += st.points;
         stats.cache_hits += st.cache_hits;
         stats.computed += st.computed;

@@ -24,7 +24,7 @@ use super::allocation_probability::{
     SmoothQuantile, TrueProbability,
 };
 use super::allocation_yield::{constraint_yields, ConstraintYield};
-use super::analysis::{surrogate_design, AnalysisError, Progress};
+use super::analysis::{surrogate_design, AnalysisError};
 use super::grid_sample::sampled_combinations;
 use super::surrogate_fit::{fit_answered, named, TrueModel};
 use crate::allocate::{
@@ -34,7 +34,7 @@ use crate::allocate::{
 };
 use crate::interval::{
     fit, Basis, BasisKind, BoundsWorkspace, CentredBounds, Design, FitMethod, FitSettings,
-    IntervalError, ParamBox, ScanSettings, Surrogate,
+    IntervalError, ParamBox, Progress, ScanSettings, Surrogate,
 };
 use crate::study::evaluation::cache::Cache;
 use crate::study::evaluation::evaluate::{BatchStats, EvalContext, EvalKind};
@@ -148,7 +148,7 @@ pub fn fit_surrogates(
     study: &Study,
     alloc: &AllocationStudy,
     cache: Option<&Cache>,
-    progress: Progress,
+    progress: &dyn Progress,
     stats: &mut Vec<(String, BatchStats)>,
 ) -> Result<Vec<SpeedSurrogate>, AnalysisError> {
     let plan = surrogate_plan(study, alloc)?;
@@ -397,7 +397,7 @@ fn verify_round(
     centre: &[f64],
     t: &[f64],
     cache: Option<&Cache>,
-    progress: Progress,
+    progress: &dyn Progress,
 ) -> Result<RoundCheck, AnalysisError> {
     let first = study.speeds_rpm[0];
     let (box_centre, box_half_width) = boxes(alloc, centre, t);
@@ -782,7 +782,7 @@ pub fn run_allocation(
     study: &Study,
     alloc: &AllocationStudy,
     cache: Option<&Cache>,
-    progress: Progress,
+    progress: &dyn Progress,
 ) -> Result<AllocationOutcome, AnalysisError> {
     let mut evaluations = Vec::new();
     let surrogates = fit_surrogates(study, alloc, cache, progress, &mut evaluations)?;

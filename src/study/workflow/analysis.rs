@@ -25,7 +25,7 @@ use crate::interval::enclosure::{
 };
 use crate::interval::{
     Basis, BasisKind, BoundStatus, Design, Encloser, EnclosureSettings, FitMethod, FitSettings,
-    OutputEnclosure, ParamBox, ScanSettings, Surrogate,
+    OutputEnclosure, ParamBox, Progress, ScanSettings, Surrogate,
 };
 use crate::simulate::metrics::metric_spec;
 use crate::study::evaluation::cache::Cache;
@@ -185,9 +185,6 @@ pub struct AnalysisResults {
     #[serde(skip)]
     pub speed_sweep: Vec<super::speed_range::SweepRow>,
 }
-
-/// Progress reporting: `(stage, done, total)`.
-pub type Progress<'a> = &'a (dyn Fn(&str, usize, usize) + Sync);
 
 /// Output layout of the surrogate at one speed.
 struct Layout {
@@ -474,7 +471,7 @@ pub fn plan(study: &Study) -> Result<StudyPlan, AnalysisError> {
 pub fn run_analyses(
     study: &Study,
     cache: Option<&Cache>,
-    progress: Progress,
+    progress: &dyn Progress,
 ) -> Result<AnalysisResults, AnalysisError> {
     let plan = plan(study)?;
     let speeds = plan
@@ -512,7 +509,7 @@ fn speed_results(
     plan: &StudyPlan,
     sp: &SpeedPlan,
     cache: Option<&Cache>,
-    progress: Progress,
+    progress: &dyn Progress,
 ) -> Result<SpeedResults, AnalysisError> {
     let speed = sp.ctx.speed_rpm;
     let mut ev = TrueModel::new(cache, progress, study.on_failure);

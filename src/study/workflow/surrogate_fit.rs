@@ -4,8 +4,8 @@
 //! excluded under `on_failure = "exclude"`), output vectors ([`output_value`]), and `interval::fit`
 //! on the points that answered ([`fit_answered`]).
 
-use super::analysis::{AnalysisError, Progress};
-use crate::interval::{fit, Basis, Design, FitMethod, FitSettings, Surrogate};
+use super::analysis::AnalysisError;
+use crate::interval::{fit, Basis, Design, FitMethod, FitSettings, Progress, Surrogate};
 use crate::study::evaluation::cache::Cache;
 use crate::study::evaluation::evaluate::{evaluate_points, BatchStats, EvalContext, PointRecord};
 use crate::study::spec::allocation::mode_index;
@@ -14,7 +14,7 @@ use crate::study::spec::schema::OnFailure;
 /// The true model, evaluated batch by batch through the cache, keeping each batch's statistics.
 pub struct TrueModel<'a> {
     cache: Option<&'a Cache>,
-    progress: Progress<'a>,
+    progress: &'a dyn Progress,
     on_failure: OnFailure,
     /// Every batch so far: its label (`"<speed> rpm: <stage>"`) and statistics.
     pub batches: Vec<(String, BatchStats)>,
@@ -23,7 +23,11 @@ pub struct TrueModel<'a> {
 }
 
 impl<'a> TrueModel<'a> {
-    pub fn new(cache: Option<&'a Cache>, progress: Progress<'a>, on_failure: OnFailure) -> Self {
+    pub fn new(
+        cache: Option<&'a Cache>,
+        progress: &'a dyn Progress,
+        on_failure: OnFailure,
+    ) -> Self {
         Self {
             cache,
             progress,
@@ -44,9 +48,7 @@ impl<'a> TrueModel<'a> {
         may_exclude: bool,
     ) -> Result<Vec<Option<PointRecord>>, AnalysisError> {
         let label = format!("{} rpm: {stage}", ctx.speed_rpm);
-        let progress = self.progress;
-        let (recs, stats) =
-            evaluate_points(ctx, points, self.cache, &|d, t| progress(&label, d, t));
+        let (recs, stats) = evaluate_points(ctx, points, self.cache, &label, self.progress);
         self.batches.push((label, stats));
         let exclude = may_exclude && self.on_failure == OnFailure::Exclude;
         recs.into_iter()
