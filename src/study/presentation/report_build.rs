@@ -2,6 +2,7 @@
 //! report.html and envelope CSVs. Reads results only; runs no model and no solver.
 
 use super::allocation_report::{bound_name, bound_symbol};
+use super::allocation_review::Review;
 use super::paper::PaperRow;
 use super::report_summary::{embedded_copy_of, status_mark};
 use super::{allocation_report, allocation_review, report_summary};
@@ -13,7 +14,7 @@ use crate::report::{
     ReportBundle, ResultsJson, Section, Table, TimeHistoryData, TornadoBar, TornadoData,
     ValidationPanel,
 };
-use crate::study::spec::allocation::ToleranceKind;
+use crate::study::spec::allocation::{AllocationStudy, ToleranceKind};
 use crate::study::spec::output::output_label;
 use crate::study::spec::validate::Study;
 use crate::study::workflow::allocation_run::AllocationOutcome;
@@ -294,145 +295,225 @@ pub fn bundle(
 ) -> ReportBundle {
     let empty = AnalysisResults::default();
     let r = analyses.unwrap_or(&empty);
-    let mut figs = Vec::new();
-    let mut tables = Vec::new();
-    let mut all_flags = flags(r);
     let review = match (allocation, &study.allocation) {
         (Some(o), Some(a)) => Some((a, o, allocation_review::review(a, o))),
         _ => None,
     };
-    let mut csv_files = Vec::new();
+    let mut parts = Parts {
+        flags: flags(r),
+        ..Parts::default()
+    };
     if let Some((a, o, rv)) = &review {
-        figs.extend(allocation_report::figures(a, o, rv));
-        tables.extend(allocation_report::tables(a, o, rv));
-        all_flags.extend(allocation_report::flags(o));
-        all_flags.extend(allocation_report::review_flags(rv));
-        all_flags.extend(allocation_report::gradient_flags(a, o));
-        all_flags.extend(allocation_report::probability_flags(a, o));
-        csv_files.extend(allocation_report::csv_files(a, o, rv));
+        parts.add_allocation(a, o, rv);
     }
-    figs.extend(super::speed_range_report::figures(study, r));
-    tables.extend(super::speed_range_report::tables(r));
-    figs.extend(figures(study, r));
+    parts
+        .figures
+        .extend(super::speed_range_report::figures(study, r));
+    parts.tables.extend(super::speed_range_report::tables(r));
+    parts.figures.extend(figures(study, r));
     for sp in &r.speeds {
-        if study.natural_frequency_modes.is_some() {
-            tables.push(bound_table(
-                format!(
-                    "Natural-frequency bounds vs deviation rate ({} rpm linearisation)",
-                    sp.speed_rpm
-                ),
-                &r.rates,
-                &sp.natural_frequencies,
-            ));
-        }
-        let mean_values: Vec<BoundSeries> = sp
-            .mean_values
-            .iter()
-            .filter(|s| study.mean_value_metrics.contains(&s.name))
-            .cloned()
-            .collect();
-        if !mean_values.is_empty() {
-            tables.push(bound_table(
-                format!(
-                    "Mean-value intervals vs deviation rate, {} rpm",
-                    sp.speed_rpm
-                ),
-                &r.rates,
-                &mean_values,
-            ));
-        }
-        if !sp.validation.is_empty() {
-            tables.push(Table {
-                caption: format!("Validation of every row, {} rpm: estimate vs the true model at the row's validation points", sp.speed_rpm),
-                headers: ["output", "unit", "rate [%]", "estimate lower", "estimate upper", "true lower (observed)", "true upper (observed)", "max |error|", "error [% of width]", "points", "pieces", "status"].map(String::from).to_vec(),
-                rows: sp
-                    .validation
-                    .iter()
-                    .map(|v| {
-                        vec![
-                            Cell::from(v.output.clone()),
-                            Cell::from(v.unit.clone()),
-                            Cell::from(v.rate * 100.0),
-                            Cell::from(v.surrogate_lower),
-                            Cell::from(v.surrogate_upper),
-                            Cell::from(v.true_lower),
-                            Cell::from(v.true_upper),
-                            Cell::from(v.max_abs_error),
-                            Cell::from(v.error_fraction_of_width * 100.0),
-                            Cell::from(v.points),
-                            Cell::from(v.pieces),
-                            Cell::from(status_mark(v.status)),
-                        ]
-                    })
-                    .collect(),
-                precision: 6,
-                note: Some(format!("Each row is checked at true-model points inside its own box: a grid (or corners and face centres), the nominal, the fits' arg-extremes and any point computed for a discarded fit. Verified when the largest error is within {:.1} % of the row's width; {} refinement evaluations at this speed.", study.warn_relative_error * 100.0, sp.refinement_evaluations)),
-            });
-        }
-        let sens: Vec<_> = sp.sensitivity.iter().collect();
-        if !sens.is_empty() {
-            let mut headers = vec![
-                "output".to_string(),
-                "unit".into(),
-                "nominal".into(),
-                "relative width [%]".into(),
-            ];
-            for u in &study.uncertain {
-                headers.push(format!("main effect {}", u.key));
-                headers.push(format!("total effect {}", u.key));
-            }
-            tables.push(Table {
-                caption: format!("Sensitivity at the widest rate, {} rpm (relative width of the bound; Sobol indices of the surrogate, uniform measure)", sp.speed_rpm),
-                headers,
-                rows: sens
-                    .iter()
-                    .map(|s| {
-                        let mut row = vec![Cell::from(s.output.clone()), Cell::from(s.unit.clone()), Cell::from(s.nominal), Cell::from(s.relative_width * 100.0)];
-                        for (a, b) in s.main_effect.iter().zip(&s.total_effect) {
-                            row.push(Cell::from(*a));
-                            row.push(Cell::from(*b));
-                        }
-                        row
-                    })
-                    .collect(),
-                precision: 5,
-                note: None,
-            });
-        }
-        let stats: Vec<_> = sp.evaluations.iter().collect();
-        tables.push(Table {
-            caption: format!(
-                "True-model evaluations, {} rpm (nominal, surrogate design, validation)",
+        parts.tables.extend(speed_tables(study, r, sp));
+    }
+    parts.csv_files.extend(envelope_csv_files(r));
+    let summary = report_summary::summary(
+        study,
+        analyses,
+        review.as_ref().map(|(a, o, rv)| (*a, *o, rv)),
+        &parts.flags,
+    );
+    let extra = table_csv_files(&parts.tables, &parts.csv_files);
+    parts.csv_files.extend(extra);
+    let results = results_json(study, analyses, paper, review.as_ref(), &parts.flags);
+    let report = Report {
+        title: study.title.clone(),
+        generated_at: Some(generated_at_text()),
+        summary: Some(summary),
+        subtitle: Some(format!(
+            "Study '{}' — geartol {}",
+            study.name,
+            env!("CARGO_PKG_VERSION")
+        )),
+        flags: parts.flags,
+        inputs: input_tables(study),
+        method: method_sections(study),
+        tables: parts.tables,
+        figures: vec![],
+        comparison: paper_comparison(paper),
+        footer: None,
+    };
+    ReportBundle {
+        results_json: Some(ResultsJson::Value(results)),
+        figures: parts.figures,
+        report: Some(report),
+        csv_files: parts.csv_files,
+    }
+}
+
+/// The report's pieces as they are gathered.
+#[derive(Default)]
+struct Parts {
+    figures: Vec<Figure>,
+    tables: Vec<Table>,
+    flags: Vec<Flag>,
+    csv_files: Vec<CsvFile>,
+}
+
+impl Parts {
+    /// The allocation's figures, tables, flags and CSV files.
+    fn add_allocation(&mut self, a: &AllocationStudy, o: &AllocationOutcome, rv: &Review) {
+        self.figures.extend(allocation_report::figures(a, o, rv));
+        self.tables.extend(allocation_report::tables(a, o, rv));
+        self.flags.extend(allocation_report::flags(o));
+        self.flags.extend(allocation_report::review_flags(rv));
+        self.flags.extend(allocation_report::gradient_flags(a, o));
+        self.flags
+            .extend(allocation_report::probability_flags(a, o));
+        self.csv_files
+            .extend(allocation_report::csv_files(a, o, rv));
+    }
+}
+
+/// The tables of one analysed speed: bounds vs rate, validation, sensitivity, evaluations.
+fn speed_tables(study: &Study, r: &AnalysisResults, sp: &SpeedResults) -> Vec<Table> {
+    let mut tables = Vec::new();
+    if study.natural_frequency_modes.is_some() {
+        tables.push(bound_table(
+            format!(
+                "Natural-frequency bounds vs deviation rate ({} rpm linearisation)",
                 sp.speed_rpm
             ),
-            headers: [
-                "batch",
-                "points",
-                "from cache",
-                "computed",
-                "corrupt entries recomputed",
-                "failed",
-            ]
-            .map(String::from)
-            .to_vec(),
-            rows: stats
-                .iter()
-                .zip(["nominal", "surrogate design", "validation"])
-                .map(|(s, n)| {
-                    vec![
-                        Cell::from(n),
-                        Cell::from(s.points),
-                        Cell::from(s.cache_hits),
-                        Cell::from(s.computed),
-                        Cell::from(s.corrupt_entries_recomputed),
-                        Cell::from(s.failed),
-                    ]
-                })
-                .collect(),
-            precision: 4,
-            note: None,
-        });
+            &r.rates,
+            &sp.natural_frequencies,
+        ));
     }
+    let mean_values: Vec<BoundSeries> = sp
+        .mean_values
+        .iter()
+        .filter(|s| study.mean_value_metrics.contains(&s.name))
+        .cloned()
+        .collect();
+    if !mean_values.is_empty() {
+        tables.push(bound_table(
+            format!(
+                "Mean-value intervals vs deviation rate, {} rpm",
+                sp.speed_rpm
+            ),
+            &r.rates,
+            &mean_values,
+        ));
+    }
+    if !sp.validation.is_empty() {
+        tables.push(validation_table(study, sp));
+    }
+    if !sp.sensitivity.is_empty() {
+        tables.push(sensitivity_table(study, sp));
+    }
+    tables.push(evaluations_table(sp));
+    tables
+}
+
+/// Every row's validation at one speed.
+fn validation_table(study: &Study, sp: &SpeedResults) -> Table {
+    Table {
+        caption: format!("Validation of every row, {} rpm: estimate vs the true model at the row's validation points", sp.speed_rpm),
+        headers: ["output", "unit", "rate [%]", "estimate lower", "estimate upper", "true lower (observed)", "true upper (observed)", "max |error|", "error [% of width]", "points", "pieces", "status"].map(String::from).to_vec(),
+        rows: sp
+            .validation
+            .iter()
+            .map(|v| {
+                vec![
+                    Cell::from(v.output.clone()),
+                    Cell::from(v.unit.clone()),
+                    Cell::from(v.rate * 100.0),
+                    Cell::from(v.surrogate_lower),
+                    Cell::from(v.surrogate_upper),
+                    Cell::from(v.true_lower),
+                    Cell::from(v.true_upper),
+                    Cell::from(v.max_abs_error),
+                    Cell::from(v.error_fraction_of_width * 100.0),
+                    Cell::from(v.points),
+                    Cell::from(v.pieces),
+                    Cell::from(status_mark(v.status)),
+                ]
+            })
+            .collect(),
+        precision: 6,
+        note: Some(format!("Each row is checked at true-model points inside its own box: a grid (or corners and face centres), the nominal, the fits' arg-extremes and any point computed for a discarded fit. Verified when the largest error is within {:.1} % of the row's width; {} refinement evaluations at this speed.", study.warn_relative_error * 100.0, sp.refinement_evaluations)),
+    }
+}
+
+/// Relative widths and Sobol indices of every output at the widest rate, at one speed.
+fn sensitivity_table(study: &Study, sp: &SpeedResults) -> Table {
+    let sens: Vec<_> = sp.sensitivity.iter().collect();
+    let mut headers = vec![
+        "output".to_string(),
+        "unit".into(),
+        "nominal".into(),
+        "relative width [%]".into(),
+    ];
+    for u in &study.uncertain {
+        headers.push(format!("main effect {}", u.key));
+        headers.push(format!("total effect {}", u.key));
+    }
+    Table {
+        caption: format!("Sensitivity at the widest rate, {} rpm (relative width of the bound; Sobol indices of the surrogate, uniform measure)", sp.speed_rpm),
+        headers,
+        rows: sens
+            .iter()
+            .map(|s| {
+                let mut row = vec![Cell::from(s.output.clone()), Cell::from(s.unit.clone()), Cell::from(s.nominal), Cell::from(s.relative_width * 100.0)];
+                for (a, b) in s.main_effect.iter().zip(&s.total_effect) {
+                    row.push(Cell::from(*a));
+                    row.push(Cell::from(*b));
+                }
+                row
+            })
+            .collect(),
+        precision: 5,
+        note: None,
+    }
+}
+
+/// How the true-model batches of one speed were answered.
+fn evaluations_table(sp: &SpeedResults) -> Table {
+    let stats: Vec<_> = sp.evaluations.iter().collect();
+    Table {
+        caption: format!(
+            "True-model evaluations, {} rpm (nominal, surrogate design, validation)",
+            sp.speed_rpm
+        ),
+        headers: [
+            "batch",
+            "points",
+            "from cache",
+            "computed",
+            "corrupt entries recomputed",
+            "failed",
+        ]
+        .map(String::from)
+        .to_vec(),
+        rows: stats
+            .iter()
+            .zip(["nominal", "surrogate design", "validation"])
+            .map(|(s, n)| {
+                vec![
+                    Cell::from(n),
+                    Cell::from(s.points),
+                    Cell::from(s.cache_hits),
+                    Cell::from(s.computed),
+                    Cell::from(s.corrupt_entries_recomputed),
+                    Cell::from(s.failed),
+                ]
+            })
+            .collect(),
+        precision: 4,
+        note: None,
+    }
+}
+
+/// Each envelope as a CSV file.
+fn envelope_csv_files(r: &AnalysisResults) -> Vec<CsvFile> {
+    let mut csv_files = Vec::new();
     for sp in &r.speeds {
         for e in &sp.envelopes {
             if let Ok(text) = envelope_csv(&e.unit, &e.t_s, &e.lower, &e.nominal, &e.upper) {
@@ -443,7 +524,28 @@ pub fn bundle(
             }
         }
     }
-    let mut inputs = vec![KeyValueTable {
+    csv_files
+}
+
+/// The report's inputs: the study, its overrides, the toleranced parameters and constraints of an
+/// allocation, the uncertain parameters.
+fn input_tables(study: &Study) -> Vec<KeyValueTable> {
+    let mut inputs = vec![study_inputs(study)];
+    if !study.overrides.is_empty() {
+        inputs.push(override_inputs(study));
+    }
+    if let Some(a) = &study.allocation {
+        inputs.push(tolerance_inputs(a));
+        inputs.push(constraint_inputs(a));
+    }
+    if !study.uncertain.is_empty() {
+        inputs.push(uncertain_inputs(study));
+    }
+    inputs
+}
+
+fn study_inputs(study: &Study) -> KeyValueTable {
+    KeyValueTable {
         caption: "Study".into(),
         rows: vec![
             (
@@ -515,178 +617,168 @@ pub fn bundle(
             ),
         ],
         precision: 6,
-    }];
-    if !study.overrides.is_empty() {
-        inputs.push(KeyValueTable {
-            caption: "Parameter overrides".into(),
-            rows: study
-                .overrides
-                .iter()
-                .map(|(k, v)| (k.clone(), Cell::from(v.clone())))
-                .collect(),
-            precision: 6,
-        });
     }
-    if let Some(a) = &study.allocation {
-        inputs.push(KeyValueTable {
-            caption: "Toleranced parameters (key unit) and their costs".into(),
-            rows: a
-                .tolerances
-                .iter()
-                .map(|t| {
-                    let what = match &t.kind {
-                        ToleranceKind::Continuous { t_min, t_max, cost } => format!(
-                            "nominal {} {}; half-width {} … {} {}; cost {}",
-                            format_short(t.nominal, 6),
-                            t.unit,
-                            format_short(*t_min, 6),
-                            format_short(*t_max, 6),
-                            t.unit,
-                            cost.formula(t.unit)
-                        ),
-                        ToleranceKind::Processes(ps) => format!(
-                            "nominal {} {}; processes {}",
-                            format_short(t.nominal, 6),
-                            t.unit,
-                            ps.iter()
-                                .map(|q| format!(
-                                    "{} (half-width {} … {} {}; cost {})",
-                                    q.name,
-                                    format_short(q.t_min, 6),
-                                    format_short(q.t_max, 6),
-                                    t.unit,
-                                    q.cost.formula(t.unit)
-                                ))
-                                .collect::<Vec<_>>()
-                                .join(", ")
-                        ),
-                        ToleranceKind::Catalogue(c) => format!(
-                            "nominal {} {}; catalogue grades (interval: price) {}",
-                            format_short(t.nominal, 6),
-                            t.unit,
-                            c.grades
-                                .iter()
-                                .map(|g| format!(
-                                    "{} ({}: {})",
-                                    g.name,
-                                    allocation_review::grade_range(g, t.nominal, t.unit),
-                                    format_short(g.cost, 6)
-                                ))
-                                .collect::<Vec<_>>()
-                                .join(", ")
-                        ),
-                    };
-                    (format!("{} [{}]", t.key, t.unit), Cell::from(what))
-                })
-                .collect(),
-            precision: 6,
-        });
-        inputs.push(KeyValueTable {
-            caption: "Constraints".into(),
-            rows: a
-                .constraints
-                .iter()
-                .map(|c| {
-                    (
-                        c.name.clone(),
-                        Cell::from(format!(
-                            "{} bound of {} {} {} {}{}; {}",
-                            bound_name(c.bound),
-                            c.output,
-                            bound_symbol(c.bound),
-                            c.limit,
-                            c.unit,
-                            c.speed_rpm
-                                .map_or(" (equilibrium modes)".into(), |s| format!(" at {s} rpm")),
-                            c.reason
-                        )),
-                    )
-                })
-                .collect(),
-            precision: 6,
-        });
+}
+
+fn override_inputs(study: &Study) -> KeyValueTable {
+    KeyValueTable {
+        caption: "Parameter overrides".into(),
+        rows: study
+            .overrides
+            .iter()
+            .map(|(k, v)| (k.clone(), Cell::from(v.clone())))
+            .collect(),
+        precision: 6,
     }
-    if !study.uncertain.is_empty() {
-        inputs.push(KeyValueTable {
-            caption: "Uncertain parameters (key unit)".into(),
-            rows: study
-                .uncertain
-                .iter()
-                .map(|u| {
-                    (
-                        format!("{} [{}]", u.key, u.unit),
-                        Cell::from(format!(
-                            "nominal {}; rates {:?}; widest box [{}, {}]",
-                            u.nominal,
-                            u.rates,
-                            u.boxes.last().map_or(0.0, |b| b.0),
-                            u.boxes.last().map_or(0.0, |b| b.1)
-                        )),
-                    )
-                })
-                .collect(),
-            precision: 6,
-        });
+}
+
+fn tolerance_inputs(a: &AllocationStudy) -> KeyValueTable {
+    KeyValueTable {
+        caption: "Toleranced parameters (key unit) and their costs".into(),
+        rows: a
+            .tolerances
+            .iter()
+            .map(|t| {
+                let what = match &t.kind {
+                    ToleranceKind::Continuous { t_min, t_max, cost } => format!(
+                        "nominal {} {}; half-width {} … {} {}; cost {}",
+                        format_short(t.nominal, 6),
+                        t.unit,
+                        format_short(*t_min, 6),
+                        format_short(*t_max, 6),
+                        t.unit,
+                        cost.formula(t.unit)
+                    ),
+                    ToleranceKind::Processes(ps) => format!(
+                        "nominal {} {}; processes {}",
+                        format_short(t.nominal, 6),
+                        t.unit,
+                        ps.iter()
+                            .map(|q| format!(
+                                "{} (half-width {} … {} {}; cost {})",
+                                q.name,
+                                format_short(q.t_min, 6),
+                                format_short(q.t_max, 6),
+                                t.unit,
+                                q.cost.formula(t.unit)
+                            ))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                    ToleranceKind::Catalogue(c) => format!(
+                        "nominal {} {}; catalogue grades (interval: price) {}",
+                        format_short(t.nominal, 6),
+                        t.unit,
+                        c.grades
+                            .iter()
+                            .map(|g| format!(
+                                "{} ({}: {})",
+                                g.name,
+                                allocation_review::grade_range(g, t.nominal, t.unit),
+                                format_short(g.cost, 6)
+                            ))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                };
+                (format!("{} [{}]", t.key, t.unit), Cell::from(what))
+            })
+            .collect(),
+        precision: 6,
     }
-    let summary = report_summary::summary(
-        study,
-        analyses,
-        review.as_ref().map(|(a, o, rv)| (*a, *o, rv)),
-        &all_flags,
-    );
-    let extra = table_csv_files(&tables, &csv_files);
-    csv_files.extend(extra);
-    let report = Report {
-        title: study.title.clone(),
-        generated_at: Some(generated_at_text()),
-        summary: Some(summary),
-        subtitle: Some(format!(
-            "Study '{}' — geartol {}",
-            study.name,
-            env!("CARGO_PKG_VERSION")
-        )),
-        flags: all_flags.clone(),
-        inputs,
-        method: method_sections(study),
-        tables,
-        figures: vec![],
-        comparison: (!paper.is_empty()).then(|| Comparison {
-            caption: "Comparison with Song et al. (2025)".into(),
-            rows: paper
-                .iter()
-                .map(|p| ComparisonRow {
-                    quantity: p.quantity.clone(),
-                    unit: p.unit.clone(),
-                    ours: p.ours,
-                    theirs: p.theirs,
-                    why: p.why.clone(),
-                })
-                .collect(),
-            precision: 5,
-        }),
-        footer: None,
-    };
-    let results = json!({
+}
+
+fn constraint_inputs(a: &AllocationStudy) -> KeyValueTable {
+    KeyValueTable {
+        caption: "Constraints".into(),
+        rows: a
+            .constraints
+            .iter()
+            .map(|c| {
+                (
+                    c.name.clone(),
+                    Cell::from(format!(
+                        "{} bound of {} {} {} {}{}; {}",
+                        bound_name(c.bound),
+                        c.output,
+                        bound_symbol(c.bound),
+                        c.limit,
+                        c.unit,
+                        c.speed_rpm
+                            .map_or(" (equilibrium modes)".into(), |s| format!(" at {s} rpm")),
+                        c.reason
+                    )),
+                )
+            })
+            .collect(),
+        precision: 6,
+    }
+}
+
+fn uncertain_inputs(study: &Study) -> KeyValueTable {
+    KeyValueTable {
+        caption: "Uncertain parameters (key unit)".into(),
+        rows: study
+            .uncertain
+            .iter()
+            .map(|u| {
+                (
+                    format!("{} [{}]", u.key, u.unit),
+                    Cell::from(format!(
+                        "nominal {}; rates {:?}; widest box [{}, {}]",
+                        u.nominal,
+                        u.rates,
+                        u.boxes.last().map_or(0.0, |b| b.0),
+                        u.boxes.last().map_or(0.0, |b| b.1)
+                    )),
+                )
+            })
+            .collect(),
+        precision: 6,
+    }
+}
+
+/// The side-by-side with the paper (`None` without paper rows).
+fn paper_comparison(paper: &[PaperRow]) -> Option<Comparison> {
+    (!paper.is_empty()).then(|| Comparison {
+        caption: "Comparison with Song et al. (2025)".into(),
+        rows: paper
+            .iter()
+            .map(|p| ComparisonRow {
+                quantity: p.quantity.clone(),
+                unit: p.unit.clone(),
+                ours: p.ours,
+                theirs: p.theirs,
+                why: p.why.clone(),
+            })
+            .collect(),
+        precision: 5,
+    })
+}
+
+/// results.json (its keys are a public contract: add, never rename or remove).
+fn results_json(
+    study: &Study,
+    analyses: Option<&AnalysisResults>,
+    paper: &[PaperRow],
+    review: Option<&(&AllocationStudy, &AllocationOutcome, Review)>,
+    flags: &[Flag],
+) -> serde_json::Value {
+    json!({
         "geartol_version": env!("CARGO_PKG_VERSION"),
         "input_sha256": study.source_sha256,
         "reproduce": report_summary::reproduce_text(study),
         "study": study,
         "analyses": analyses,
-        "allocation": match &review {
+        "allocation": match review {
             Some((a, o, rv)) => allocation_report::json(a, o, rv),
             None => serde_json::Value::Null,
         },
         "campbell": analyses.and_then(|a| a.campbell.as_ref()),
         "speed_sweep": analyses.map_or(&[][..], |a| &a.speed_sweep[..]),
         "paper_comparison": paper,
-        "flags": all_flags.iter().map(|f| f.message.clone()).collect::<Vec<_>>(),
-    });
-    ReportBundle {
-        results_json: Some(ResultsJson::Value(results)),
-        figures: figs,
-        report: Some(report),
-        csv_files,
-    }
+        "flags": flags.iter().map(|f| f.message.clone()).collect::<Vec<_>>(),
+    })
 }
 
 /// Every results table of the report as `table_NN_<caption words>.csv` (numbers at full precision,
