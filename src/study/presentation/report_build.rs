@@ -18,7 +18,7 @@ use crate::study::spec::allocation::{AllocationStudy, ToleranceKind};
 use crate::study::spec::output::output_label;
 use crate::study::spec::validate::Study;
 use crate::study::workflow::allocation_run::AllocationOutcome;
-use crate::study::workflow::analysis::{AnalysisResults, BoundSeries, SpeedResults};
+use crate::study::workflow::analysis::{AnalysisResults, BoundSeries, Envelope, SpeedResults};
 use serde_json::json;
 
 fn rates_pct(r: &AnalysisResults) -> Vec<f64> {
@@ -67,179 +67,209 @@ fn speed_tag(sp: &SpeedResults) -> String {
     format!("{:.0}rpm", sp.speed_rpm)
 }
 
-/// The figures of a study.
+/// The figures of a study: per speed, each output's bounds vs rate, the envelopes, the tornado and
+/// the validation pages.
 pub fn figures(study: &Study, r: &AnalysisResults) -> Vec<Figure> {
     let mut figs = Vec::new();
     for sp in &r.speeds {
         let tag = speed_tag(sp);
-        if let Some(modes) = &study.natural_frequency_modes {
-            for &m in modes {
-                let s = &sp.natural_frequencies[(m - 1) as usize];
-                figs.push(rate_figure(
-                    format!("natural_frequency_f{m}_{tag}"),
-                    format!("Natural frequency f{m} vs deviation rate"),
-                    "Hz",
-                    r,
-                    s,
-                ));
-            }
-        }
-        // The speed sweep's own metrics are drawn against speed (speed_range), not per speed.
-        for s in sp
-            .mean_values
-            .iter()
-            .filter(|s| study.mean_value_metrics.contains(&s.name))
-        {
+        figs.extend(rate_figures(study, r, sp, &tag));
+        figs.extend(sp.envelopes.iter().map(|e| envelope_figure(sp, e, &tag)));
+        figs.extend(tornado_figure(study, r, sp, &tag));
+        figs.extend(validation_figures(r, sp, &tag));
+    }
+    figs
+}
+
+/// The natural frequencies and mean values of one speed against the deviation rate.
+fn rate_figures(study: &Study, r: &AnalysisResults, sp: &SpeedResults, tag: &str) -> Vec<Figure> {
+    let mut figs = Vec::new();
+    if let Some(modes) = &study.natural_frequency_modes {
+        for &m in modes {
+            let s = &sp.natural_frequencies[(m - 1) as usize];
             figs.push(rate_figure(
-                format!("mean_{}_{tag}", s.name),
-                format!("{} at {:.0} rpm", output_label(&s.name), sp.speed_rpm),
-                &s.unit,
+                format!("natural_frequency_f{m}_{tag}"),
+                format!("Natural frequency f{m} vs deviation rate"),
+                "Hz",
                 r,
                 s,
             ));
         }
-        for e in &sp.envelopes {
-            let mut th = TimeHistoryData::new(
-                format!(
-                    "{} envelope, ±{:.0} %, {:.0} rpm",
-                    e.channel,
-                    e.rate * 100.0,
-                    sp.speed_rpm
+    }
+    // The speed sweep's own metrics are drawn against speed (speed_range), not per speed.
+    for s in sp
+        .mean_values
+        .iter()
+        .filter(|s| study.mean_value_metrics.contains(&s.name))
+    {
+        figs.push(rate_figure(
+            format!("mean_{}_{tag}", s.name),
+            format!("{} at {:.0} rpm", output_label(&s.name), sp.speed_rpm),
+            &s.unit,
+            r,
+            s,
+        ));
+    }
+    figs
+}
+
+/// The pointwise envelope of one channel, with its outer enclosure where it is not verified.
+fn envelope_figure(sp: &SpeedResults, e: &Envelope, tag: &str) -> Figure {
+    let mut th = TimeHistoryData::new(
+        format!(
+            "{} envelope, ±{:.0} %, {:.0} rpm",
+            e.channel,
+            e.rate * 100.0,
+            sp.speed_rpm
+        ),
+        format!("{} [{}]", e.channel, e.unit),
+        e.t_s.clone(),
+        e.lower.clone(),
+        e.nominal.clone(),
+        e.upper.clone(),
+    );
+    th.envelope_label = Some(format!("interval bounds (±{:.0} %)", e.rate * 100.0));
+    th.nominal_label = Some("nominal (true model)".into());
+    let inflated = e
+        .status
+        .iter()
+        .filter(|s| **s != BoundStatus::Verified)
+        .count();
+    if inflated > 0 {
+        // Where the band is not verified, its validated outer enclosure is drawn too.
+        for (side, v) in [("upper", &e.outer_upper), ("lower", &e.outer_lower)] {
+            th.references.push(crate::report::ReferenceSeries {
+                label: format!(
+                    "outer enclosure, {side} (not verified at {inflated} of {} samples)",
+                    e.t_s.len()
                 ),
-                format!("{} [{}]", e.channel, e.unit),
-                e.t_s.clone(),
-                e.lower.clone(),
-                e.nominal.clone(),
-                e.upper.clone(),
-            );
-            th.envelope_label = Some(format!("interval bounds (±{:.0} %)", e.rate * 100.0));
-            th.nominal_label = Some("nominal (true model)".into());
-            let inflated = e
-                .status
-                .iter()
-                .filter(|s| **s != BoundStatus::Verified)
-                .count();
-            if inflated > 0 {
-                // Where the band is not verified, its validated outer enclosure is drawn too.
-                for (side, v) in [("upper", &e.outer_upper), ("lower", &e.outer_lower)] {
-                    th.references.push(crate::report::ReferenceSeries {
-                        label: format!(
-                            "outer enclosure, {side} (not verified at {inflated} of {} samples)",
-                            e.t_s.len()
-                        ),
-                        points: e.t_s.iter().copied().zip(v.iter().copied()).collect(),
-                        style: crate::report::ReferenceStyle::Dashed,
-                    });
-                }
-            }
-            figs.push(Figure::new(
-                format!("envelope_{}_{tag}", e.channel),
-                format!(
-                    "Pointwise envelope of {} over the steady window at the widest deviation rate.",
-                    e.channel
-                ),
-                FigureKind::TimeHistory(th),
-            ));
-        }
-        // Tornado: with one parameter, rank the outputs by relative width; with several, rank the
-        // parameters' one-at-a-time widths of the first output.
-        let scalar: Vec<_> = sp
-            .sensitivity
-            .iter()
-            .filter(|s| {
-                study.natural_frequency_modes.is_some() && s.output.ends_with("_hz")
-                    || study.mean_value_metrics.contains(&s.output)
-            })
-            .collect();
-        if !scalar.is_empty() {
-            let bars = if study.uncertain.len() == 1 {
-                scalar
-                    .iter()
-                    .map(|s| {
-                        let (_, lo, hi) = &s.one_at_a_time[0];
-                        TornadoBar {
-                            name: s.output.clone(),
-                            low: (lo / s.nominal - 1.0) * 100.0,
-                            high: (hi / s.nominal - 1.0) * 100.0,
-                        }
-                    })
-                    .collect()
-            } else {
-                scalar[0]
-                    .one_at_a_time
-                    .iter()
-                    .map(|(k, lo, hi)| TornadoBar {
-                        name: k.clone(),
-                        low: (lo / scalar[0].nominal - 1.0) * 100.0,
-                        high: (hi / scalar[0].nominal - 1.0) * 100.0,
-                    })
-                    .collect()
-            };
-            figs.push(Figure::new(
-                format!("tornado_{tag}"),
-                "Sensitivity ranking at the widest deviation rate: change of each output relative to its nominal.",
-                FigureKind::Tornado(TornadoData {
-                    title: format!("Sensitivity at ±{:.0} %, {:.0} rpm", r.rates.last().unwrap_or(&0.0) * 100.0, sp.speed_rpm),
-                    x_label: "Change relative to nominal [%]".into(),
-                    nominal: 0.0,
-                    bars,
-                    max_bars: Some(12),
-                    low_label: Some("lower bound".into()),
-                    high_label: Some("upper bound".into()),
-                }),
-            ));
-        }
-        let widest_rate = r.rates.last().copied().unwrap_or(0.0);
-        let widest: Vec<_> = sp
-            .validation
-            .iter()
-            .filter(|v| v.rate == widest_rate)
-            .collect();
-        if !widest.is_empty() {
-            figs.extend(Figure::validation_pages(
-                &format!("validation_{tag}"),
-                "Surrogate against the true model at the brute-force validation points (widest deviation rate), every output.",
-                &format!("Surrogate vs true model, {:.0} rpm", sp.speed_rpm),
-                widest
-                    .iter()
-                    .map(|v| ValidationPanel {
-                        output: v.output.clone(),
-                        unit: v.unit.clone(),
-                        truth: v.true_values.clone(),
-                        surrogate: v.surrogate_values.clone(),
-                    })
-                    .collect(),
-                6,
-            ));
-            figs.push(Figure::new(
-                format!("bounds_vs_brute_force_{tag}"),
-                "Interval bound (surrogate scan) against the brute-force range of the true model, relative to the nominal.",
-                FigureKind::RangeComparison(RangeComparisonData {
-                    title: format!("Bounds vs brute force, {:.0} rpm", sp.speed_rpm),
-                    x_label: "Relative to nominal [%]".into(),
-                    items: widest
-                        .iter()
-                        .map(|v| {
-                            let nom = sp
-                                .sensitivity
-                                .iter()
-                                .find(|s| s.output == v.output)
-                                .map_or(1.0, |s| s.nominal);
-                            let rel = |x: f64| (x / nom - 1.0) * 100.0;
-                            RangeItem {
-                                name: v.output.clone(),
-                                bound: (rel(v.surrogate_lower), rel(v.surrogate_upper)),
-                                reference: (rel(v.true_lower), rel(v.true_upper)),
-                                nominal: Some(0.0),
-                            }
-                        })
-                        .collect(),
-                    bound_label: None,
-                    reference_label: None,
-                }),
-            ));
+                points: e.t_s.iter().copied().zip(v.iter().copied()).collect(),
+                style: crate::report::ReferenceStyle::Dashed,
+            });
         }
     }
+    Figure::new(
+        format!("envelope_{}_{tag}", e.channel),
+        format!(
+            "Pointwise envelope of {} over the steady window at the widest deviation rate.",
+            e.channel
+        ),
+        FigureKind::TimeHistory(th),
+    )
+}
+
+/// Tornado: with one parameter, rank the outputs by relative width; with several, rank the
+/// parameters' one-at-a-time widths of the first output.
+fn tornado_figure(
+    study: &Study,
+    r: &AnalysisResults,
+    sp: &SpeedResults,
+    tag: &str,
+) -> Option<Figure> {
+    let scalar: Vec<_> = sp
+        .sensitivity
+        .iter()
+        .filter(|s| {
+            study.natural_frequency_modes.is_some() && s.output.ends_with("_hz")
+                || study.mean_value_metrics.contains(&s.output)
+        })
+        .collect();
+    if scalar.is_empty() {
+        return None;
+    }
+    let bars = if study.uncertain.len() == 1 {
+        scalar
+            .iter()
+            .map(|s| {
+                let (_, lo, hi) = &s.one_at_a_time[0];
+                TornadoBar {
+                    name: s.output.clone(),
+                    low: (lo / s.nominal - 1.0) * 100.0,
+                    high: (hi / s.nominal - 1.0) * 100.0,
+                }
+            })
+            .collect()
+    } else {
+        scalar[0]
+            .one_at_a_time
+            .iter()
+            .map(|(k, lo, hi)| TornadoBar {
+                name: k.clone(),
+                low: (lo / scalar[0].nominal - 1.0) * 100.0,
+                high: (hi / scalar[0].nominal - 1.0) * 100.0,
+            })
+            .collect()
+    };
+    Some(Figure::new(
+        format!("tornado_{tag}"),
+        "Sensitivity ranking at the widest deviation rate: change of each output relative to its nominal.",
+        FigureKind::Tornado(TornadoData {
+            title: format!("Sensitivity at ±{:.0} %, {:.0} rpm", r.rates.last().unwrap_or(&0.0) * 100.0, sp.speed_rpm),
+            x_label: "Change relative to nominal [%]".into(),
+            nominal: 0.0,
+            bars,
+            max_bars: Some(12),
+            low_label: Some("lower bound".into()),
+            high_label: Some("upper bound".into()),
+        }),
+    ))
+}
+
+/// The surrogate against the true model at the widest rate's validation points, and the bounds
+/// against the brute-force ranges.
+fn validation_figures(r: &AnalysisResults, sp: &SpeedResults, tag: &str) -> Vec<Figure> {
+    let widest_rate = r.rates.last().copied().unwrap_or(0.0);
+    let widest: Vec<_> = sp
+        .validation
+        .iter()
+        .filter(|v| v.rate == widest_rate)
+        .collect();
+    if widest.is_empty() {
+        return Vec::new();
+    }
+    let mut figs = Vec::new();
+    figs.extend(Figure::validation_pages(
+        &format!("validation_{tag}"),
+        "Surrogate against the true model at the brute-force validation points (widest deviation rate), every output.",
+        &format!("Surrogate vs true model, {:.0} rpm", sp.speed_rpm),
+        widest
+            .iter()
+            .map(|v| ValidationPanel {
+                output: v.output.clone(),
+                unit: v.unit.clone(),
+                truth: v.true_values.clone(),
+                surrogate: v.surrogate_values.clone(),
+            })
+            .collect(),
+        6,
+    ));
+    figs.push(Figure::new(
+        format!("bounds_vs_brute_force_{tag}"),
+        "Interval bound (surrogate scan) against the brute-force range of the true model, relative to the nominal.",
+        FigureKind::RangeComparison(RangeComparisonData {
+            title: format!("Bounds vs brute force, {:.0} rpm", sp.speed_rpm),
+            x_label: "Relative to nominal [%]".into(),
+            items: widest
+                .iter()
+                .map(|v| {
+                    let nom = sp
+                        .sensitivity
+                        .iter()
+                        .find(|s| s.output == v.output)
+                        .map_or(1.0, |s| s.nominal);
+                    let rel = |x: f64| (x / nom - 1.0) * 100.0;
+                    RangeItem {
+                        name: v.output.clone(),
+                        bound: (rel(v.surrogate_lower), rel(v.surrogate_upper)),
+                        reference: (rel(v.true_lower), rel(v.true_upper)),
+                        nominal: Some(0.0),
+                    }
+                })
+                .collect(),
+            bound_label: None,
+            reference_label: None,
+        }),
+    ));
     figs
 }
 
