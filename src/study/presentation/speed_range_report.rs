@@ -9,166 +9,183 @@ use crate::report::{
 use crate::study::spec::output::output_label;
 use crate::study::spec::validate::Study;
 use crate::study::workflow::analysis::AnalysisResults;
-use crate::study::workflow::speed_range::SweepRow;
+use crate::study::workflow::speed_range::{CampbellResults, SweepRow};
 
 /// The Campbell figure and the run-up figures (one per sweep metric).
 pub fn figures(study: &Study, r: &AnalysisResults) -> Vec<Figure> {
-    let mut figs = Vec::new();
-    if let Some(c) = &r.campbell {
-        let bands = c
-            .bands
-            .iter()
-            .map(|b| CampbellBand {
-                label: format!("f{}", b.mode),
-                nominal: b.nominal.clone(),
-                lower: b.lower.clone(),
-                upper: b.upper.clone(),
-                outer_lower: b.outer_lower.clone(),
-                outer_upper: b.outer_upper.clone(),
-            })
-            .collect();
-        let crossings = c
-            .crossings
-            .iter()
-            .filter_map(|x| {
-                let band = c.bands.iter().position(|b| b.mode == x.mode)?;
-                let slope = x.harmonic as f64 * c.pinion_teeth / 60.0;
-                let mid = x
-                    .nominal_rpm
-                    .unwrap_or(0.5 * (x.speed_lower_rpm + x.speed_upper_rpm));
-                Some(CrossingMark {
-                    band,
-                    label: format!("f{} × {}", x.mode, x.harmonic),
-                    speed_lower: x.speed_lower_rpm,
-                    speed_upper: x.speed_upper_rpm,
-                    nominal: x.nominal_rpm.map(|n| (n, n * slope)),
-                    frequency: mid * slope,
-                })
-            })
-            .collect();
-        figs.push(Figure::new(
-            "campbell",
-            format!(
-                "Campbell diagram: natural-frequency bands over the box {} (dark: estimate; light: validated outer enclosure; line: nominal) against the mesh harmonics k·z_p·n/60 (z_p = {}); grey strip: the operating range {}–{} rpm; coloured strips and bars: the speed intervals of the crossings, dots: the nominal crossing speeds. Panels: the frequency axis is broken between groups of modes far apart. {}",
-                box_text(r),
-                c.pinion_teeth,
-                c.range_rpm[0],
-                c.range_rpm[1],
-                c.method_note
-            ),
-            FigureKind::Campbell(CampbellData {
-                title: "Campbell diagram over the tolerance box".into(),
-                x_label: "Pinion speed [rpm]".into(),
-                y_label: "Frequency [Hz]".into(),
-                speeds: c.speeds_rpm.clone(),
-                operating: (c.range_rpm[0], c.range_rpm[1]),
-                bands,
-                harmonics: c
-                    .harmonics
-                    .iter()
-                    .map(|&k| HarmonicLine {
-                        label: format!("{k}×"),
-                        slope: k as f64 * c.pinion_teeth / 60.0,
-                    })
-                    .collect(),
-                crossings,
-            }),
-        ));
-    }
+    let mut figs: Vec<Figure> = r.campbell.iter().map(|c| campbell_figure(r, c)).collect();
     for m in &study.sweep_metrics {
         let rows: Vec<&SweepRow> = r.speed_sweep.iter().filter(|s| &s.metric == m).collect();
-        let Some(first) = rows.first() else {
-            continue;
-        };
-        let get = |f: fn(&SweepRow) -> f64| rows.iter().map(|s| f(s)).collect::<Vec<f64>>();
-        // An outer enclosure far wider than the estimates (a rough speed near a resonance) would
-        // flatten every other speed: the axis then covers the estimates with room around them,
-        // and the caption names the speeds whose outer bounds it clips.
-        let (est_lo, est_hi) = rows
+        if !rows.is_empty() {
+            figs.push(sweep_figure(r, m, &rows));
+        }
+    }
+    figs
+}
+
+/// The Campbell diagram: the frequency bands, the mesh harmonics and their crossings.
+fn campbell_figure(r: &AnalysisResults, c: &CampbellResults) -> Figure {
+    let bands = c
+        .bands
+        .iter()
+        .map(|b| CampbellBand {
+            label: format!("f{}", b.mode),
+            nominal: b.nominal.clone(),
+            lower: b.lower.clone(),
+            upper: b.upper.clone(),
+            outer_lower: b.outer_lower.clone(),
+            outer_upper: b.outer_upper.clone(),
+        })
+        .collect();
+    let crossings = c
+        .crossings
+        .iter()
+        .filter_map(|x| {
+            let band = c.bands.iter().position(|b| b.mode == x.mode)?;
+            let slope = x.harmonic as f64 * c.pinion_teeth / 60.0;
+            let mid = x
+                .nominal_rpm
+                .unwrap_or(0.5 * (x.speed_lower_rpm + x.speed_upper_rpm));
+            Some(CrossingMark {
+                band,
+                label: format!("f{} × {}", x.mode, x.harmonic),
+                speed_lower: x.speed_lower_rpm,
+                speed_upper: x.speed_upper_rpm,
+                nominal: x.nominal_rpm.map(|n| (n, n * slope)),
+                frequency: mid * slope,
+            })
+        })
+        .collect();
+    Figure::new(
+        "campbell",
+        format!(
+            "Campbell diagram: natural-frequency bands over the box {} (dark: estimate; light: validated outer enclosure; line: nominal) against the mesh harmonics k·z_p·n/60 (z_p = {}); grey strip: the operating range {}–{} rpm; coloured strips and bars: the speed intervals of the crossings, dots: the nominal crossing speeds. Panels: the frequency axis is broken between groups of modes far apart. {}",
+            box_text(r),
+            c.pinion_teeth,
+            c.range_rpm[0],
+            c.range_rpm[1],
+            c.method_note
+        ),
+        FigureKind::Campbell(CampbellData {
+            title: "Campbell diagram over the tolerance box".into(),
+            x_label: "Pinion speed [rpm]".into(),
+            y_label: "Frequency [Hz]".into(),
+            speeds: c.speeds_rpm.clone(),
+            operating: (c.range_rpm[0], c.range_rpm[1]),
+            bands,
+            harmonics: c
+                .harmonics
+                .iter()
+                .map(|&k| HarmonicLine {
+                    label: format!("{k}×"),
+                    slope: k as f64 * c.pinion_teeth / 60.0,
+                })
+                .collect(),
+            crossings,
+        }),
+    )
+}
+
+/// The run-up figure of one sweep metric (`rows`: its speeds, not empty).
+fn sweep_figure(r: &AnalysisResults, m: &str, rows: &[&SweepRow]) -> Figure {
+    let first = rows[0];
+    let get = |f: fn(&SweepRow) -> f64| rows.iter().map(|s| f(s)).collect::<Vec<f64>>();
+    let (y_range, clipped) = sweep_axis(rows);
+    let clip_note = if clipped.is_empty() {
+        String::new()
+    } else {
+        format!(
+            " The outer enclosure leaves the axis (drawn at its edge) at {}.",
+            clipped.join(", ")
+        )
+    };
+    let crossing_note = crossing_note(r);
+    Figure::new(
+        format!("speed_sweep_{m}"),
+        format!("Run-up: {} over the box {} at every speed of the range — estimate (dashed, from fits validated at each speed), validated outer enclosure (light band; hatched where not verified), true-model nominal.{clip_note}{crossing_note}", output_label(m), box_text(r)),
+        FigureKind::BoundsVsRate(BoundsVsRateData {
+            title: format!("Run-up: {}", output_label(m)),
+            x_label: Some("Pinion speed [rpm]".into()),
+            y_label: format!("{m} [{}]", first.unit),
+            rates: get(|s| s.speed_rpm),
+            bands: vec![RateBand {
+                label: format!("{m} over the box"),
+                lower: get(|s| s.lower),
+                nominal: get(|s| s.nominal),
+                upper: get(|s| s.upper),
+                outer_lower: get(|s| s.outer_lower),
+                outer_upper: get(|s| s.outer_upper),
+                verified: rows
+                    .iter()
+                    .map(|s| s.status == BoundStatus::Verified)
+                    .collect(),
+            }],
+            references: vec![],
+            y_range,
+        }),
+    )
+}
+
+/// The run-up's y range and the speeds whose outer bounds it clips. An outer enclosure far wider
+/// than the estimates (a rough speed near a resonance) would flatten every other speed: the axis
+/// then covers the estimates with room around them, and the caption names the speeds it clips.
+fn sweep_axis(rows: &[&SweepRow]) -> (Option<(f64, f64)>, Vec<String>) {
+    let (est_lo, est_hi) = rows
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |a, s| {
+            (
+                a.0.min(s.lower).min(s.nominal),
+                a.1.max(s.upper).max(s.nominal),
+            )
+        });
+    let (out_lo, out_hi) = rows
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |a, s| {
+            (a.0.min(s.outer_lower), a.1.max(s.outer_upper))
+        });
+    let est_span = (est_hi - est_lo).max(1e-9 * est_hi.abs());
+    let view = (est_lo - 0.35 * est_span, est_hi + 0.35 * est_span);
+    let y_range = (out_hi - out_lo > 2.5 * est_span).then_some(view);
+    let clipped: Vec<String> = rows
+        .iter()
+        .filter(|s| y_range.is_some() && (s.outer_lower < view.0 || s.outer_upper > view.1))
+        .map(|s| {
+            format!(
+                "{} rpm [{}, {}]",
+                s.speed_rpm,
+                crate::report::format_sig(s.outer_lower, 5),
+                crate::report::format_sig(s.outer_upper, 5)
+            )
+        })
+        .collect();
+    (y_range, clipped)
+}
+
+/// The Campbell crossing speeds for the run-up captions (empty without crossings).
+fn crossing_note(r: &AnalysisResults) -> String {
+    r.campbell.as_ref().map_or(String::new(), |c| {
+        let list: Vec<String> = c
+            .crossings
             .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |a, s| {
-                (
-                    a.0.min(s.lower).min(s.nominal),
-                    a.1.max(s.upper).max(s.nominal),
-                )
-            });
-        let (out_lo, out_hi) = rows
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |a, s| {
-                (a.0.min(s.outer_lower), a.1.max(s.outer_upper))
-            });
-        let est_span = (est_hi - est_lo).max(1e-9 * est_hi.abs());
-        let view = (est_lo - 0.35 * est_span, est_hi + 0.35 * est_span);
-        let y_range = (out_hi - out_lo > 2.5 * est_span).then_some(view);
-        let clipped: Vec<String> = rows
-            .iter()
-            .filter(|s| y_range.is_some() && (s.outer_lower < view.0 || s.outer_upper > view.1))
-            .map(|s| {
+            .map(|x| {
                 format!(
-                    "{} rpm [{}, {}]",
-                    s.speed_rpm,
-                    crate::report::format_sig(s.outer_lower, 5),
-                    crate::report::format_sig(s.outer_upper, 5)
+                    "f{}×{} {}–{}",
+                    x.mode,
+                    x.harmonic,
+                    crate::report::format_sig(x.speed_lower_rpm, 4),
+                    crate::report::format_sig(x.speed_upper_rpm, 4)
                 )
             })
             .collect();
-        let crossing_note = r.campbell.as_ref().map_or(String::new(), |c| {
-            let list: Vec<String> = c
-                .crossings
-                .iter()
-                .map(|x| {
-                    format!(
-                        "f{}×{} {}–{}",
-                        x.mode,
-                        x.harmonic,
-                        crate::report::format_sig(x.speed_lower_rpm, 4),
-                        crate::report::format_sig(x.speed_upper_rpm, 4)
-                    )
-                })
-                .collect();
-            if list.is_empty() {
-                String::new()
-            } else {
-                format!(
-                    " Campbell crossing speeds [rpm]: {} (figure campbell).",
-                    list.join(", ")
-                )
-            }
-        });
-        let clip_note = if clipped.is_empty() {
+        if list.is_empty() {
             String::new()
         } else {
             format!(
-                " The outer enclosure leaves the axis (drawn at its edge) at {}.",
-                clipped.join(", ")
+                " Campbell crossing speeds [rpm]: {} (figure campbell).",
+                list.join(", ")
             )
-        };
-        figs.push(Figure::new(
-            format!("speed_sweep_{m}"),
-            format!("Run-up: {} over the box {} at every speed of the range — estimate (dashed, from fits validated at each speed), validated outer enclosure (light band; hatched where not verified), true-model nominal.{clip_note}{crossing_note}", output_label(m), box_text(r)),
-            FigureKind::BoundsVsRate(BoundsVsRateData {
-                title: format!("Run-up: {}", output_label(m)),
-                x_label: Some("Pinion speed [rpm]".into()),
-                y_label: format!("{m} [{}]", first.unit),
-                rates: get(|s| s.speed_rpm),
-                bands: vec![RateBand {
-                    label: format!("{m} over the box"),
-                    lower: get(|s| s.lower),
-                    nominal: get(|s| s.nominal),
-                    upper: get(|s| s.upper),
-                    outer_lower: get(|s| s.outer_lower),
-                    outer_upper: get(|s| s.outer_upper),
-                    verified: rows
-                        .iter()
-                        .map(|s| s.status == BoundStatus::Verified)
-                        .collect(),
-                }],
-                references: vec![],
-                y_range,
-            }),
-        ));
-    }
-    figs
+        }
+    })
 }
 
 /// The widest box in words: `key lo–hi unit, …`.
