@@ -18,9 +18,9 @@
 //! - **Margin paid**: the true margin an *active* constraint leaves unused at the reported design
 //!   (`σ (L − v)`, ≥ 0): what the design pays for the surrogate's error beyond the limit itself.
 
-use crate::allocate::BoundSide;
+use crate::allocate::{BoundSide, ConstraintResult, ToleranceResult, Verification};
 use crate::report::format_short;
-use crate::study::spec::allocation::{AllocationStudy, ToleranceKind};
+use crate::study::spec::allocation::{AllocationStudy, ToleranceKind, Toleranced};
 use crate::study::workflow::allocation_run::AllocationOutcome;
 use serde::Serialize;
 
@@ -164,90 +164,11 @@ pub fn grade_range(g: &crate::allocate::Grade, nominal: f64, unit: &str) -> Stri
 /// Builds the review from the study's allocation and its outcome.
 pub fn review(alloc: &AllocationStudy, o: &AllocationOutcome) -> Review {
     let a = &o.verified.allocation;
-    let v = &o.verified.verification;
     let mut tolerances: Vec<ToleranceReview> = a
         .tolerances
         .iter()
         .zip(&alloc.tolerances)
-        .map(|(r, p)| {
-            let (callout, loosest, marginal, formula) = match &p.kind {
-                ToleranceKind::Continuous { t_max, cost, .. } => (
-                    p.zone.callout(r.nominal, r.half_width, &r.unit),
-                    cost.value(*t_max),
-                    r.cost_derivative.map(|d| -d),
-                    cost.formula(&r.unit),
-                ),
-                ToleranceKind::Processes(ps) => (
-                    format!(
-                        "{} ({})",
-                        p.zone.callout(r.nominal, r.half_width, &r.unit),
-                        r.process.as_deref().unwrap_or("—")
-                    ),
-                    ps.iter()
-                        .map(|q| q.min_cost())
-                        .fold(f64::INFINITY, f64::min),
-                    r.cost_derivative.map(|d| -d),
-                    process_formulas(ps, r.process.as_deref(), &r.unit),
-                ),
-                ToleranceKind::Catalogue(c) => {
-                    let g = c.grades.iter().find(|g| Some(&g.name) == r.grade.as_ref());
-                    (
-                        match g {
-                            Some(g) => {
-                                format!("{} ({})", g.name, grade_range(g, p.nominal, &r.unit))
-                            }
-                            None => "—".into(),
-                        },
-                        c.grades
-                            .iter()
-                            .map(|g| g.cost)
-                            .fold(f64::INFINITY, f64::min),
-                        None,
-                        format!(
-                            "catalogue prices: {}",
-                            catalogue_prices(c, p.nominal, &r.unit)
-                        ),
-                    )
-                }
-            };
-            let moves: Vec<bool> = o
-                .sensitivity
-                .iter()
-                .filter(|x| x.parameter == r.parameter)
-                .map(|x| {
-                    let size = x
-                        .at_optimum
-                        .abs()
-                        .max(x.at_loosest.abs())
-                        .max(f64::MIN_POSITIVE);
-                    (x.at_loosest - x.at_tightest).abs() > 1e-9 * size
-                })
-                .collect();
-            // A process requirement rides on the call-out: `6.57 ± 0.17 kg (normal, Cp 1)`.
-            let callout = if p.distribution.is_uniform() {
-                callout
-            } else {
-                format!("{callout} ({})", p.distribution.label())
-            };
-            ToleranceReview {
-                no_effect: !moves.is_empty() && !moves.contains(&true),
-                parameter: r.parameter.clone(),
-                unit: r.unit.clone(),
-                callout,
-                // Round-off of a cost evaluated at its own t_max is no variable cost.
-                variable_cost: {
-                    let v = r.cost - loosest;
-                    if v > 1e-9 * r.cost.abs().max(1.0) {
-                        v
-                    } else {
-                        0.0
-                    }
-                },
-                variable_cost_share: 0.0,
-                marginal_cost_per_unit: marginal,
-                cost_formula: formula,
-            }
-        })
+        .map(|(r, p)| tolerance_review(o, r, p))
         .collect();
     let variable: f64 = tolerances.iter().map(|t| t.variable_cost).sum();
     for t in &mut tolerances {
@@ -260,47 +181,147 @@ pub fn review(alloc: &AllocationStudy, o: &AllocationOutcome) -> Review {
     let constraints = a
         .constraints
         .iter()
-        .map(|c| {
-            let vc = v.constraints.iter().find(|x| x.name == c.name);
-            let def = alloc.constraints.iter().find(|d| d.name == c.name);
-            let limit = vc.map_or(c.limit, |x| x.limit);
-            let stricter = match c.bound {
-                BoundSide::Upper => limit - c.limit,
-                BoundSide::Lower => c.limit - limit,
-            };
-            let true_margin = vc.map(|x| x.true_margin);
-            ConstraintReview {
-                name: c.name.clone(),
-                output: def.map_or(String::new(), |d| d.output.clone()),
-                unit: c.unit.clone(),
-                speed_label: speed_label(c.speed_rpm),
-                bound: c.bound,
-                limit,
-                surrogate_limit: c.limit,
-                surrogate_shift: stricter,
-                margin_paid: if c.active {
-                    true_margin.unwrap_or(0.0).max(0.0)
-                } else {
-                    0.0
-                },
-                surrogate_bound: c.value,
-                true_worst: vc.map(|x| x.true_value),
-                true_margin,
-                active: c.active,
-                tightening_cost_per_unit: c.shadow_price.map(|s| {
-                    if c.active {
-                        tightening_cost(c.bound, s)
-                    } else {
-                        0.0
-                    }
-                }),
-                probability: def.and_then(|d| d.probability),
-            }
-        })
+        .map(|c| constraint_review(alloc, &o.verified.verification, c))
         .collect();
     Review {
         tolerances,
         constraints,
+    }
+}
+
+/// One tolerance's review (its share of the variable cost is set by [`review`]).
+fn tolerance_review(o: &AllocationOutcome, r: &ToleranceResult, p: &Toleranced) -> ToleranceReview {
+    let (callout, loosest, marginal, formula) = cost_terms(r, p);
+    // A process requirement rides on the call-out: `6.57 ± 0.17 kg (normal, Cp 1)`.
+    let callout = if p.distribution.is_uniform() {
+        callout
+    } else {
+        format!("{callout} ({})", p.distribution.label())
+    };
+    ToleranceReview {
+        no_effect: no_effect(o, &r.parameter),
+        parameter: r.parameter.clone(),
+        unit: r.unit.clone(),
+        callout,
+        // Round-off of a cost evaluated at its own t_max is no variable cost.
+        variable_cost: {
+            let v = r.cost - loosest;
+            if v > 1e-9 * r.cost.abs().max(1.0) {
+                v
+            } else {
+                0.0
+            }
+        },
+        variable_cost_share: 0.0,
+        marginal_cost_per_unit: marginal,
+        cost_formula: formula,
+    }
+}
+
+/// A tolerance's call-out (without its distribution), the cost of its loosest choice, its marginal
+/// cost per unit and its cost formula.
+fn cost_terms(r: &ToleranceResult, p: &Toleranced) -> (String, f64, Option<f64>, String) {
+    match &p.kind {
+        ToleranceKind::Continuous { t_max, cost, .. } => (
+            p.zone.callout(r.nominal, r.half_width, &r.unit),
+            cost.value(*t_max),
+            r.cost_derivative.map(|d| -d),
+            cost.formula(&r.unit),
+        ),
+        ToleranceKind::Processes(ps) => (
+            format!(
+                "{} ({})",
+                p.zone.callout(r.nominal, r.half_width, &r.unit),
+                r.process.as_deref().unwrap_or("—")
+            ),
+            ps.iter()
+                .map(|q| q.min_cost())
+                .fold(f64::INFINITY, f64::min),
+            r.cost_derivative.map(|d| -d),
+            process_formulas(ps, r.process.as_deref(), &r.unit),
+        ),
+        ToleranceKind::Catalogue(c) => {
+            let g = c.grades.iter().find(|g| Some(&g.name) == r.grade.as_ref());
+            (
+                match g {
+                    Some(g) => {
+                        format!("{} ({})", g.name, grade_range(g, p.nominal, &r.unit))
+                    }
+                    None => "—".into(),
+                },
+                c.grades
+                    .iter()
+                    .map(|g| g.cost)
+                    .fold(f64::INFINITY, f64::min),
+                None,
+                format!(
+                    "catalogue prices: {}",
+                    catalogue_prices(c, p.nominal, &r.unit)
+                ),
+            )
+        }
+    }
+}
+
+/// Whether no constraint's bound moves (beyond 1e-9 of its magnitude) when `parameter` alone spans
+/// its whole range (false without sensitivity).
+fn no_effect(o: &AllocationOutcome, parameter: &str) -> bool {
+    let moves: Vec<bool> = o
+        .sensitivity
+        .iter()
+        .filter(|x| x.parameter == parameter)
+        .map(|x| {
+            let size = x
+                .at_optimum
+                .abs()
+                .max(x.at_loosest.abs())
+                .max(f64::MIN_POSITIVE);
+            (x.at_loosest - x.at_tightest).abs() > 1e-9 * size
+        })
+        .collect();
+    !moves.is_empty() && !moves.contains(&true)
+}
+
+/// One constraint's review against its verification.
+fn constraint_review(
+    alloc: &AllocationStudy,
+    v: &Verification,
+    c: &ConstraintResult,
+) -> ConstraintReview {
+    let vc = v.constraints.iter().find(|x| x.name == c.name);
+    let def = alloc.constraints.iter().find(|d| d.name == c.name);
+    let limit = vc.map_or(c.limit, |x| x.limit);
+    let stricter = match c.bound {
+        BoundSide::Upper => limit - c.limit,
+        BoundSide::Lower => c.limit - limit,
+    };
+    let true_margin = vc.map(|x| x.true_margin);
+    ConstraintReview {
+        name: c.name.clone(),
+        output: def.map_or(String::new(), |d| d.output.clone()),
+        unit: c.unit.clone(),
+        speed_label: speed_label(c.speed_rpm),
+        bound: c.bound,
+        limit,
+        surrogate_limit: c.limit,
+        surrogate_shift: stricter,
+        margin_paid: if c.active {
+            true_margin.unwrap_or(0.0).max(0.0)
+        } else {
+            0.0
+        },
+        surrogate_bound: c.value,
+        true_worst: vc.map(|x| x.true_value),
+        true_margin,
+        active: c.active,
+        tightening_cost_per_unit: c.shadow_price.map(|s| {
+            if c.active {
+                tightening_cost(c.bound, s)
+            } else {
+                0.0
+            }
+        }),
+        probability: def.and_then(|d| d.probability),
     }
 }
 
