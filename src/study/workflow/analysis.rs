@@ -25,7 +25,7 @@ use crate::interval::enclosure::{
 };
 use crate::interval::{
     Basis, BasisKind, BoundStatus, Design, Encloser, EnclosureSettings, FitMethod, FitSettings,
-    OutputEnclosure, ParamBox, Progress, ScanSettings, Surrogate,
+    Interval, OutputEnclosure, ParamBox, Progress, RowEnclosure, ScanSettings, Surrogate,
 };
 use crate::simulate::metrics::metric_spec;
 use crate::study::evaluation::cache::Cache;
@@ -513,42 +513,7 @@ fn speed_results(
 ) -> Result<SpeedResults, AnalysisError> {
     let speed = sp.ctx.speed_rpm;
     let mut ev = TrueModel::new(cache, progress, study.on_failure);
-    let vector = |rec: &PointRecord, at: &str| output_vector(study, rec, at);
-    let nominal = std::slice::from_ref(&sp.nominal);
-    let nom_rec = ev
-        .records(&sp.ctx, "nominal", nominal, false)?
-        .pop()
-        .flatten()
-        .expect("the nominal is never excluded");
-    let series_len = nom_rec.series.values().next().map_or(0, Vec::len);
-    let lay = layout(study, series_len);
-    let nom_out = output_vector(study, &nom_rec, "the nominal point")?;
-    let scalar = lay.n_modes + lay.metric_range.len();
-
-    let may_exclude = plan.method == FitMethod::LeastSquares;
-    let values = ev.outputs(&sp.ctx, "surrogate design", &sp.design, may_exclude, vector)?;
-    let wide = Rc::new(fit_answered(
-        &plan.design,
-        &plan.basis,
-        plan.method,
-        study.warn_relative_error,
-        values,
-    )?);
-
-    let tight = if sp.validation.is_empty() {
-        nom_out.clone()
-    } else {
-        ev.outputs(&sp.tight_ctx, "resolution", nominal, false, vector)?
-            .pop()
-            .flatten()
-            .expect("the nominal is never excluded")
-    };
-    let resolution: Vec<f64> = nom_out
-        .iter()
-        .zip(&tight)
-        .map(|(a, b)| (a - b).abs().max(RESOLUTION_FLOOR * a.abs()))
-        .collect();
-    let checked = ev.outputs(&sp.ctx, "validation", &sp.validation, true, vector)?;
+    let w = wide_fit(study, plan, sp, &mut ev)?;
     let settings = EnclosureSettings {
         tolerance: study.warn_relative_error,
         max_pieces: study.max_pieces as usize,
@@ -557,87 +522,22 @@ fn speed_results(
         validate: study.validation,
         ..EnclosureSettings::default()
     };
-    let rule = |bx: &ParamBox| design_rule(study, bx);
+    let (rows, refinement_evaluations) = enclose_rows(study, sp, &w, &settings, &mut ev)?;
+    let inclusion = inclusion_bounds(study, &w)?;
+    let series = |i: usize| bound_series(&w, &rows, &inclusion, i);
+    let natural_frequencies: Vec<BoundSeries> = (0..w.lay.n_modes).map(series).collect();
+    let mean_values: Vec<BoundSeries> = w.lay.metric_range.clone().map(series).collect();
+    let (lay, scalar, wide) = (&w.lay, w.scalar(), &w.surrogate);
     let rates = &study.uncertain[0].rates;
-    let ctx = sp.ctx.clone();
-    let mut enclose = Encloser::new(
-        study.keys(),
-        scalar,
-        resolution[..scalar].to_vec(),
-        |pts: &[Vec<f64>]| ev.outputs(&ctx, "refinement", pts, true, vector),
-        &rule,
-        &settings,
-    );
-    enclose.add_known(&sp.nominal, Some(&nom_out));
-    for (p, v) in sp.validation.iter().zip(&checked) {
-        enclose.add_known(p, v.as_deref());
-    }
-    let rows = (0..rates.len())
-        .map(|bi| {
-            let (lo, hi) = row_box(study, bi);
-            enclose.row(&wide, &lo, &hi)
-        })
-        .collect::<Result<Vec<_>, _>>()?;
-    let refinement_evaluations = enclose.simulations();
-    drop(enclose);
-
-    let inclusion = (0..rates.len())
-        .map(|bi| {
-            let (lo, hi) = row_box(study, bi);
-            let mut ws = wide.workspace();
-            (0..scalar)
-                .map(|o| wide.sub_box_inclusion(o, &lo, &hi, &mut ws))
-                .collect::<Result<Vec<_>, _>>()
-        })
-        .collect::<Result<Vec<_>, _>>()?;
-    let series_of = |i: usize| {
-        let e =
-            |f: &dyn Fn(&OutputEnclosure) -> f64| rows.iter().map(|r| f(&r.outputs[i])).collect();
-        BoundSeries {
-            name: lay.names[i].0.clone(),
-            unit: lay.names[i].1.clone(),
-            nominal: nom_out[i],
-            lower: e(&|o| o.lower),
-            upper: e(&|o| o.upper),
-            inclusion_lower: inclusion.iter().map(|b| b[i].lo).collect(),
-            inclusion_upper: inclusion.iter().map(|b| b[i].hi).collect(),
-            outer_lower: e(&|o| o.outer_lower),
-            outer_upper: e(&|o| o.outer_upper),
-            error_bound: e(&|o| o.error_bound),
-            status: rows.iter().map(|r| r.outputs[i].status).collect(),
-            pieces: rows.iter().map(|r| r.outputs[i].pieces).collect(),
-            refitted: rows.iter().map(|r| r.outputs[i].refitted).collect(),
-        }
-    };
-    let natural_frequencies: Vec<BoundSeries> = (0..lay.n_modes).map(series_of).collect();
-    let mean_values: Vec<BoundSeries> = lay.metric_range.clone().map(series_of).collect();
-
     let validation = if study.validation {
-        validation_rows(speed, rates, &lay, scalar, &rows)
+        validation_rows(speed, rates, lay, scalar, &rows)
     } else {
         Vec::new()
     };
     let widest = rows.last().expect("rates");
-    let mut evidence: Vec<(&Vec<f64>, &Vec<f64>)> = vec![(&sp.nominal, &nom_out)];
-    evidence.extend(
-        sp.validation
-            .iter()
-            .zip(&checked)
-            .filter_map(|(p, v)| v.as_ref().map(|v| (p, v))),
-    );
-    let bands = EnvelopeInputs {
-        study,
-        lay: &lay,
-        wide: &wide,
-        nominal: &nom_out,
-        record: &nom_rec,
-        resolution: &resolution,
-        settings: &settings,
-        rate: *rates.last().expect("rates"),
-    };
-    let (envelopes, envelope_warnings) = bands.envelopes(&evidence)?;
-    let sensitivity = sensitivity_rows(study, speed, &lay, scalar, &wide, &nom_out, widest)?;
-    let mut fit_warnings = row_warnings(study, rates, &lay, scalar, &rows, &wide, &nom_out);
+    let (envelopes, envelope_warnings) = envelopes(study, sp, &w, &settings)?;
+    let sensitivity = sensitivity_rows(study, speed, lay, scalar, wide, &w.nominal, widest)?;
+    let mut fit_warnings = row_warnings(study, rates, lay, scalar, &rows, wide, &w.nominal);
     fit_warnings.extend(envelope_warnings);
     Ok(SpeedResults {
         speed_rpm: speed,
@@ -649,9 +549,204 @@ fn speed_results(
         fit_warnings,
         excluded_points: ev.excluded,
         evaluations: ev.batches.into_iter().map(|(_, stats)| stats).collect(),
-        resolution: resolution[..scalar].to_vec(),
+        resolution: w.resolution[..scalar].to_vec(),
         refinement_evaluations,
     })
+}
+
+/// The envelopes of one speed at the widest rate ([`EnvelopeInputs::envelopes`]), their error
+/// measured at the nominal and the plan's validation points, and their warnings.
+fn envelopes(
+    study: &Study,
+    sp: &SpeedPlan,
+    w: &WideFit,
+    settings: &EnclosureSettings,
+) -> Result<(Vec<Envelope>, Vec<String>), AnalysisError> {
+    let mut evidence: Vec<(&Vec<f64>, &Vec<f64>)> = vec![(&sp.nominal, &w.nominal)];
+    evidence.extend(
+        sp.validation
+            .iter()
+            .zip(&w.checked)
+            .filter_map(|(p, v)| v.as_ref().map(|v| (p, v))),
+    );
+    let bands = EnvelopeInputs {
+        study,
+        lay: &w.lay,
+        wide: &w.surrogate,
+        nominal: &w.nominal,
+        record: &w.nominal_record,
+        resolution: &w.resolution,
+        settings,
+        rate: *study.uncertain[0].rates.last().expect("rates"),
+    };
+    bands.envelopes(&evidence)
+}
+
+/// The output vector of a record at one speed ([`output_vector`]).
+fn vector(
+    study: &Study,
+) -> impl Fn(&PointRecord, &str) -> Result<Vec<f64>, AnalysisError> + Copy + '_ {
+    move |rec, at| output_vector(study, rec, at)
+}
+
+/// What the true model and the wide fit say at one speed before its rows are enclosed.
+struct WideFit {
+    lay: Layout,
+    nominal_record: PointRecord,
+    /// The output vector at the nominal.
+    nominal: Vec<f64>,
+    surrogate: Rc<Surrogate>,
+    /// Per output, the numerical resolution at the nominal.
+    resolution: Vec<f64>,
+    /// The true values at the plan's validation points (`None`: excluded).
+    checked: Vec<Option<Vec<f64>>>,
+}
+
+impl WideFit {
+    /// The scalar outputs: f1 … f5 and the metrics.
+    fn scalar(&self) -> usize {
+        self.lay.n_modes + self.lay.metric_range.len()
+    }
+}
+
+/// The nominal, the wide fit on the surrogate design, the resolution and the validation values of
+/// one speed, evaluated in that order.
+fn wide_fit(
+    study: &Study,
+    plan: &StudyPlan,
+    sp: &SpeedPlan,
+    ev: &mut TrueModel,
+) -> Result<WideFit, AnalysisError> {
+    let nominal = std::slice::from_ref(&sp.nominal);
+    let nominal_record = ev
+        .records(&sp.ctx, "nominal", nominal, false)?
+        .pop()
+        .flatten()
+        .expect("the nominal is never excluded");
+    let series_len = nominal_record.series.values().next().map_or(0, Vec::len);
+    let nom_out = output_vector(study, &nominal_record, "the nominal point")?;
+    let may_exclude = plan.method == FitMethod::LeastSquares;
+    let values = ev.outputs(
+        &sp.ctx,
+        "surrogate design",
+        &sp.design,
+        may_exclude,
+        vector(study),
+    )?;
+    let surrogate = Rc::new(fit_answered(
+        &plan.design,
+        &plan.basis,
+        plan.method,
+        study.warn_relative_error,
+        values,
+    )?);
+    let resolution = resolution(study, sp, ev, &nom_out)?;
+    let checked = ev.outputs(&sp.ctx, "validation", &sp.validation, true, vector(study))?;
+    Ok(WideFit {
+        lay: layout(study, series_len),
+        nominal_record,
+        nominal: nom_out,
+        surrogate,
+        resolution,
+        checked,
+    })
+}
+
+/// The numerical resolution of every output at the nominal: |y(rtol) − y(rtol/100)|, at least
+/// [`RESOLUTION_FLOOR`] of |y| (the floor alone without validation points).
+fn resolution(
+    study: &Study,
+    sp: &SpeedPlan,
+    ev: &mut TrueModel,
+    nom_out: &[f64],
+) -> Result<Vec<f64>, AnalysisError> {
+    let tight = if sp.validation.is_empty() {
+        nom_out.to_vec()
+    } else {
+        let nominal = std::slice::from_ref(&sp.nominal);
+        ev.outputs(&sp.tight_ctx, "resolution", nominal, false, vector(study))?
+            .pop()
+            .flatten()
+            .expect("the nominal is never excluded")
+    };
+    Ok(nom_out
+        .iter()
+        .zip(&tight)
+        .map(|(a, b)| (a - b).abs().max(RESOLUTION_FLOOR * a.abs()))
+        .collect())
+}
+
+/// Every row's enclosure (narrowest first), with the true-model evaluations its refits and
+/// subdivisions made.
+fn enclose_rows(
+    study: &Study,
+    sp: &SpeedPlan,
+    w: &WideFit,
+    settings: &EnclosureSettings,
+    ev: &mut TrueModel,
+) -> Result<(Vec<RowEnclosure>, usize), AnalysisError> {
+    let rule = |bx: &ParamBox| design_rule(study, bx);
+    let ctx = sp.ctx.clone();
+    let vector = vector(study);
+    let mut enclose = Encloser::new(
+        study.keys(),
+        w.scalar(),
+        w.resolution[..w.scalar()].to_vec(),
+        |pts: &[Vec<f64>]| ev.outputs(&ctx, "refinement", pts, true, vector),
+        &rule,
+        settings,
+    );
+    enclose.add_known(&sp.nominal, Some(&w.nominal));
+    for (p, v) in sp.validation.iter().zip(&w.checked) {
+        enclose.add_known(p, v.as_deref());
+    }
+    let rows = (0..study.box_count())
+        .map(|bi| {
+            let (lo, hi) = row_box(study, bi);
+            enclose.row(&w.surrogate, &lo, &hi)
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok((rows, enclose.simulations()))
+}
+
+/// The inclusion bounds (eqs 24–25) of the wide fit on every row's box, per scalar output.
+fn inclusion_bounds(study: &Study, w: &WideFit) -> Result<Vec<Vec<Interval>>, AnalysisError> {
+    let wide = &w.surrogate;
+    (0..study.box_count())
+        .map(|bi| {
+            let (lo, hi) = row_box(study, bi);
+            let mut ws = wide.workspace();
+            (0..w.scalar())
+                .map(|o| wide.sub_box_inclusion(o, &lo, &hi, &mut ws))
+                .collect::<Result<Vec<_>, _>>()
+        })
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(AnalysisError::from)
+}
+
+/// Output `i` over the rows.
+fn bound_series(
+    w: &WideFit,
+    rows: &[RowEnclosure],
+    inclusion: &[Vec<Interval>],
+    i: usize,
+) -> BoundSeries {
+    let e = |f: &dyn Fn(&OutputEnclosure) -> f64| rows.iter().map(|r| f(&r.outputs[i])).collect();
+    BoundSeries {
+        name: w.lay.names[i].0.clone(),
+        unit: w.lay.names[i].1.clone(),
+        nominal: w.nominal[i],
+        lower: e(&|o| o.lower),
+        upper: e(&|o| o.upper),
+        inclusion_lower: inclusion.iter().map(|b| b[i].lo).collect(),
+        inclusion_upper: inclusion.iter().map(|b| b[i].hi).collect(),
+        outer_lower: e(&|o| o.outer_lower),
+        outer_upper: e(&|o| o.outer_upper),
+        error_bound: e(&|o| o.error_bound),
+        status: rows.iter().map(|r| r.outputs[i].status).collect(),
+        pieces: rows.iter().map(|r| r.outputs[i].pieces).collect(),
+        refitted: rows.iter().map(|r| r.outputs[i].refitted).collect(),
+    }
 }
 
 /// The fit rule of a (sub-)box: the study's basis and design scaled to the box.
