@@ -788,139 +788,190 @@ pub fn run_allocation(
     let surrogates = fit_surrogates(study, alloc, cache, progress, &mut evaluations)?;
     let bounds = SurrogateBounds::new(study, alloc, &surrogates)?;
     let settings = AllocSettings::default();
-    let problem = &alloc.problem;
-    let samples: Mutex<Vec<VerificationSample>> = Mutex::new(Vec::new());
-    let mc: Mutex<Vec<TrueProbability>> = Mutex::new(Vec::new());
-    let stats = Mutex::new(Vec::new());
+    let run = verified_allocation(
+        study,
+        alloc,
+        &surrogates,
+        &bounds,
+        &settings,
+        cache,
+        progress,
+    )?;
+    evaluations.extend(run.stats);
+    let (verified, samples) = (run.verified, run.samples);
+    let mut true_model = TrueModel::new(cache, progress, OnFailure::Fail);
+    let (easiest_design, alternatives) =
+        judged_designs(study, alloc, &surrogates, &verified, &mut true_model)?;
+    evaluations.append(&mut true_model.batches);
+    let output_samples = output_samples(alloc, &bounds, &verified, &samples, study.speeds_rpm[0])?;
+    Ok(AllocationOutcome {
+        pareto: pareto(alloc, &bounds, &settings)?,
+        comparison: alloc
+            .compare_methods
+            .then(|| {
+                compare_methods(
+                    &alloc.problem,
+                    &bounds,
+                    &settings,
+                    &NelderMeadSettings::default(),
+                )
+                .ok()
+            })
+            .flatten(),
+        grid: (alloc.grid_points > 0).then(|| grid_search(alloc, &bounds)),
+        tightest_uniform: uniform_tightest(alloc, &bounds),
+        // Second opinion: refit on the last round's samples over the final box.
+        refit: refit_check(study, alloc, &surrogates, &bounds, &samples, &verified)
+            .unwrap_or_default(),
+        evaluations,
+        fit_warnings: surrogates
+            .iter()
+            .flat_map(|s| s.fit_warnings.clone())
+            .collect(),
+        surrogate_points_per_speed: surrogates.first().map_or(0, |s| s.design_size),
+        speed_outputs: surrogates
+            .iter()
+            .map(|s| (s.ctx.speed_rpm, s.outputs.clone()))
+            .collect(),
+        sensitivity: tolerance_sensitivity(alloc, &bounds, &verified),
+        variance_shares: variance_shares(alloc, &bounds, &verified),
+        active_fronts: active_fronts(alloc, &bounds, &verified, &settings),
+        easiest_design,
+        gradient_checks: gradient_checks(alloc, &bounds, &verified),
+        yields: yields(study, alloc, &surrogates, &verified, &samples),
+        alternatives,
+        surrogate_probabilities: surrogate_probabilities(alloc, &output_samples),
+        output_samples,
+        monte_carlo: run.monte_carlo,
+        samples,
+        verified,
+    })
+}
+
+/// The verified allocation and what its verification rounds found on the true model.
+struct VerifiedRun {
+    verified: VerifiedAllocation,
+    samples: Vec<VerificationSample>,
+    monte_carlo: Vec<TrueProbability>,
+    stats: Vec<(String, BatchStats)>,
+}
+
+/// The allocator on the surrogate bounds, every round's optimum verified on the true model
+/// ([`verify_round`], [`allocate_verified`]).
+fn verified_allocation(
+    study: &Study,
+    alloc: &AllocationStudy,
+    surrogates: &[SpeedSurrogate],
+    bounds: &SurrogateBounds,
+    settings: &AllocSettings,
+    cache: Option<&Cache>,
+    progress: &dyn Progress,
+) -> Result<VerifiedRun, AnalysisError> {
+    let found = Mutex::new((Vec::new(), Vec::new(), Vec::new()));
     let round = std::cell::Cell::new(0usize);
     let verifier = |centre: &[f64], t: &[f64]| -> Result<Vec<f64>, AnalysisError> {
         round.set(round.get() + 1);
         let v = verify_round(
             study,
             alloc,
-            &surrogates,
-            &bounds,
+            surrogates,
+            bounds,
             round.get(),
             centre,
             t,
             cache,
             progress,
         )?;
-        samples
-            .lock()
-            .unwrap_or_else(|e| e.into_inner())
-            .extend(v.samples);
-        mc.lock()
-            .unwrap_or_else(|e| e.into_inner())
-            .extend(v.probabilities);
-        stats
-            .lock()
-            .unwrap_or_else(|e| e.into_inner())
-            .extend(v.stats);
+        let mut found = found.lock().unwrap_or_else(|e| e.into_inner());
+        found.0.extend(v.samples);
+        found.1.extend(v.probabilities);
+        found.2.extend(v.stats);
         Ok(v.worst)
     };
     let verified = allocate_verified(
-        problem,
-        &bounds,
+        &alloc.problem,
+        bounds,
         verifier,
-        &settings,
+        settings,
         &VerifySettings {
             max_rounds: alloc.verification_rounds as usize,
             ..VerifySettings::default()
         },
     )
     .map_err(|e| AnalysisError::Allocation(format!("allocation: {e}")))?;
-    evaluations.extend(stats.into_inner().unwrap_or_else(|e| e.into_inner()));
-    let samples = samples.into_inner().unwrap_or_else(|e| e.into_inner());
-    let monte_carlo = mc.into_inner().unwrap_or_else(|e| e.into_inner());
+    let (samples, monte_carlo, stats) = found.into_inner().unwrap_or_else(|e| e.into_inner());
+    Ok(VerifiedRun {
+        verified,
+        samples,
+        monte_carlo,
+        stats,
+    })
+}
 
-    // Second opinion: refit on the last round's samples over the final box.
-    let refit =
-        refit_check(study, alloc, &surrogates, &bounds, &samples, &verified).unwrap_or_default();
+/// The study's Pareto front of cost against one limit, on the surrogate (`None` without one).
+fn pareto(
+    alloc: &AllocationStudy,
+    bounds: &SurrogateBounds,
+    settings: &AllocSettings,
+) -> Result<Option<ParetoFront>, AnalysisError> {
+    alloc
+        .pareto
+        .as_ref()
+        .map(|(name, limits)| {
+            pareto_front(&alloc.problem, bounds, name, limits, settings)
+                .map_err(|e| AnalysisError::Allocation(format!("Pareto front: {e}")))
+        })
+        .transpose()
+}
 
-    let pareto = match &alloc.pareto {
-        Some((name, limits)) => Some(
-            pareto_front(problem, &bounds, name, limits, &settings)
-                .map_err(|e| AnalysisError::Allocation(format!("Pareto front: {e}")))?,
-        ),
-        None => None,
-    };
-    let active_fronts = active_fronts(alloc, &bounds, &verified, &settings);
-    let comparison = if alloc.compare_methods {
-        compare_methods(problem, &bounds, &settings, &NelderMeadSettings::default()).ok()
-    } else {
-        None
-    };
-    let grid = (alloc.grid_points > 0).then(|| grid_search(alloc, &bounds));
-    let tightest_uniform = uniform_tightest(alloc, &bounds);
-    let sensitivity = tolerance_sensitivity(alloc, &bounds, &verified);
-    let variance_shares = variance_shares(alloc, &bounds, &verified);
-    let gradient_checks = gradient_checks(alloc, &bounds, &verified);
-    let yields = yields(study, alloc, &surrogates, &verified, &samples);
+/// On the true model: the easiest design when no verified design was found, and every catalogue
+/// grade ([`super::allocation_alternatives`]).
+fn judged_designs(
+    study: &Study,
+    alloc: &AllocationStudy,
+    surrogates: &[SpeedSurrogate],
+    verified: &VerifiedAllocation,
+    true_model: &mut TrueModel,
+) -> Result<(Option<Judgement>, Vec<GradeAlternative>), AnalysisError> {
     let chosen: Vec<Option<String>> = verified
         .allocation
         .tolerances
         .iter()
         .map(|t| t.grade.clone())
         .collect();
-    let mut true_model = TrueModel::new(cache, progress, OnFailure::Fail);
-    let easiest_design = if verified.feasible {
+    let easiest = if verified.feasible {
         None
     } else {
         let (centre, t): (Vec<f64>, Vec<f64>) = easiest_design(alloc, &chosen).into_iter().unzip();
         Some(judge_on_true_model(
             study,
             alloc,
-            &surrogates,
+            surrogates,
             &centre,
             &t,
             "easiest design",
-            &mut true_model,
+            true_model,
         )?)
     };
-    let alternatives = grade_alternatives(study, alloc, &chosen, &surrogates, &mut true_model)?;
-    evaluations.append(&mut true_model.batches);
-    let fit_warnings = surrogates
-        .iter()
-        .flat_map(|s| s.fit_warnings.clone())
-        .collect();
-    let output_samples = output_samples(alloc, &bounds, &verified, &samples, study.speeds_rpm[0])?;
-    // a probability constraint's samples are the allocator's own parts at the reported design
-    let surrogate_probabilities = alloc
+    let alternatives = grade_alternatives(study, alloc, &chosen, surrogates, true_model)?;
+    Ok((easiest, alternatives))
+}
+
+/// Per constraint, the surrogate's probability of meeting the limit at the reported design: a
+/// probability constraint's samples are the allocator's own parts there (`None` for a worst case).
+fn surrogate_probabilities(
+    alloc: &AllocationStudy,
+    output_samples: &[OutputSample],
+) -> Vec<Option<ProbabilityEstimate>> {
+    alloc
         .constraints
         .iter()
-        .zip(&output_samples)
+        .zip(output_samples)
         .map(|(c, x)| {
             c.probability
                 .map(|_| surrogate_probability(c, &x.surrogate))
         })
-        .collect();
-    Ok(AllocationOutcome {
-        verified,
-        pareto,
-        comparison,
-        grid,
-        tightest_uniform,
-        refit,
-        samples,
-        evaluations,
-        fit_warnings,
-        surrogate_points_per_speed: surrogates.first().map_or(0, |s| s.design_size),
-        speed_outputs: surrogates
-            .iter()
-            .map(|s| (s.ctx.speed_rpm, s.outputs.clone()))
-            .collect(),
-        sensitivity,
-        variance_shares,
-        active_fronts,
-        easiest_design,
-        gradient_checks,
-        yields,
-        alternatives,
-        surrogate_probabilities,
-        output_samples,
-        monte_carlo,
-    })
+        .collect()
 }
 
 /// [`constraint_yields`] at the reported design (with its round's true-model samples) and at the
