@@ -24,8 +24,9 @@ use super::allocation_probability::{
     SmoothQuantile, TrueProbability,
 };
 use super::allocation_yield::{constraint_yields, ConstraintYield};
-use super::analysis::{surrogate_design, AnalysisError, Progress};
+use super::analysis::{surrogate_design, AnalysisError};
 use super::grid_sample::sampled_combinations;
+use super::surrogate_fit::{fit_answered, named, TrueModel};
 use crate::allocate::{
     allocate_verified, compare_methods, gradient_check, pareto_front, AllocSettings, BoundModel,
     BoundSide, GradientCheck, MethodComparison, NelderMeadSettings, ParetoFront,
@@ -33,14 +34,13 @@ use crate::allocate::{
 };
 use crate::interval::{
     fit, Basis, BasisKind, BoundsWorkspace, CentredBounds, Design, FitMethod, FitSettings,
-    IntervalError, ParamBox, ScanSettings, Surrogate,
+    IntervalError, ParamBox, Progress, ScanSettings, Surrogate,
 };
 use crate::study::evaluation::cache::Cache;
-use crate::study::evaluation::evaluate::{
-    evaluate_points, BatchStats, EvalContext, EvalKind, PointRecord,
-};
+use crate::study::evaluation::evaluate::{BatchStats, EvalContext, EvalKind};
 use crate::study::spec::allocation::{boxes, mode_index, AllocationStudy, ToleranceKind};
 use crate::study::spec::part_distribution::physical_parts;
+use crate::study::spec::schema::OnFailure;
 use crate::study::spec::validate::Study;
 use serde::Serialize;
 use std::cell::RefCell;
@@ -106,38 +106,41 @@ pub fn allocation_box(alloc: &AllocationStudy) -> Result<ParamBox, IntervalError
     )
 }
 
+/// The allocation surrogates' fit, fixed before anything runs: the basis, the design over the
+/// allocation box, and per constrained speed its context and outputs.
+struct SurrogatePlan {
+    basis: Basis,
+    design: Design,
+    method: FitMethod,
+    speeds: Vec<(EvalContext, Vec<String>)>,
+}
+
+fn surrogate_plan(study: &Study, alloc: &AllocationStudy) -> Result<SurrogatePlan, AnalysisError> {
+    let (basis, design, method) = surrogate_design(study, &allocation_box(alloc)?)?;
+    let speeds = speed_outputs(study, alloc)
+        .into_iter()
+        .map(|(speed, outputs)| (context(study, alloc, speed, &outputs), outputs))
+        .collect();
+    Ok(SurrogatePlan {
+        basis,
+        design,
+        method,
+        speeds,
+    })
+}
+
 /// The surrogate-design evaluations of an allocation (for `plan` / `eval --shard`).
 pub fn planned(
     study: &Study,
     alloc: &AllocationStudy,
 ) -> Result<Vec<(EvalContext, Vec<f64>)>, AnalysisError> {
-    let bx = allocation_box(alloc)?;
-    let (_, design, _) = surrogate_design(study, &bx)?;
-    let pts = design.physical_points();
-    let mut v = Vec::new();
-    for (s, outs) in speed_outputs(study, alloc) {
-        let ctx = context(study, alloc, s, &outs);
-        for p in &pts {
-            v.push((ctx.clone(), p.clone()));
-        }
-    }
-    Ok(v)
-}
-
-pub(crate) fn outputs_of(
-    rec: &PointRecord,
-    outputs: &[String],
-    at: &str,
-) -> Result<Vec<f64>, AnalysisError> {
-    outputs
+    let plan = surrogate_plan(study, alloc)?;
+    let pts = plan.design.physical_points();
+    Ok(plan
+        .speeds
         .iter()
-        .map(|o| match mode_index(o) {
-            Some(i) => Ok(rec.natural_frequencies_hz[i]),
-            None => rec.metric(o).ok_or_else(|| {
-                AnalysisError::Setup(format!("output {o} is not defined for this model at {at}"))
-            }),
-        })
-        .collect()
+        .flat_map(|(ctx, _)| pts.iter().map(|p| (ctx.clone(), p.clone())))
+        .collect())
 }
 
 /// Fits the per-speed surrogates.
@@ -145,31 +148,24 @@ pub fn fit_surrogates(
     study: &Study,
     alloc: &AllocationStudy,
     cache: Option<&Cache>,
-    progress: Progress,
+    progress: &dyn Progress,
     stats: &mut Vec<(String, BatchStats)>,
 ) -> Result<Vec<SpeedSurrogate>, AnalysisError> {
-    let bx = allocation_box(alloc)?;
-    let (basis, design, method) = surrogate_design(study, &bx)?;
-    let pts = design.physical_points();
+    let plan = surrogate_plan(study, alloc)?;
+    let pts = plan.design.physical_points();
+    let mut true_model = TrueModel::new(cache, progress, OnFailure::Fail);
     let mut out = Vec::new();
-    for (speed, outputs) in speed_outputs(study, alloc) {
-        let ctx = context(study, alloc, speed, &outputs);
-        let label = format!("{speed} rpm: allocation surrogate");
-        let (recs, st) = evaluate_points(&ctx, &pts, cache, &|d, t| progress(&label, d, t));
-        stats.push((label, st));
-        let mut values = Vec::with_capacity(pts.len());
-        for (p, r) in pts.iter().zip(recs) {
-            values.push(outputs_of(&r?, &outputs, &format!("{p:?}"))?);
-        }
-        let sur = fit(
-            &design,
-            &basis,
-            &values,
-            &FitSettings {
-                method,
-                warn_relative_error: study.warn_relative_error,
-            },
+    for (ctx, outputs) in plan.speeds {
+        let values =
+            true_model.outputs(&ctx, "allocation surrogate", &pts, false, named(&outputs))?;
+        let sur = fit_answered(
+            &plan.design,
+            &plan.basis,
+            plan.method,
+            study.warn_relative_error,
+            values,
         )?;
+        let speed = ctx.speed_rpm;
         let fit_warnings = sur
             .warnings()
             .iter()
@@ -183,6 +179,7 @@ pub fn fit_surrogates(
             fit_warnings,
         });
     }
+    stats.append(&mut true_model.batches);
     Ok(out)
 }
 
@@ -400,7 +397,7 @@ fn verify_round(
     centre: &[f64],
     t: &[f64],
     cache: Option<&Cache>,
-    progress: Progress,
+    progress: &dyn Progress,
 ) -> Result<RoundCheck, AnalysisError> {
     let first = study.speeds_rpm[0];
     let (box_centre, box_half_width) = boxes(alloc, centre, t);
@@ -410,6 +407,7 @@ fn verify_round(
         alloc.verification_points as usize,
     )?;
     let m = alloc.constraints.len();
+    let mut true_model = TrueModel::new(cache, progress, OnFailure::Fail);
     let mut out = RoundCheck {
         worst: alloc
             .constraints
@@ -444,17 +442,13 @@ fn verify_round(
             if points.is_empty() {
                 continue;
             }
-            let label = format!(
-                "{} rpm: verification round {round}{}",
-                sp.ctx.speed_rpm,
+            let stage = format!(
+                "verification round {round}{}",
                 if is_part { ", Monte Carlo parts" } else { "" }
             );
-            let (recs, st) =
-                evaluate_points(&sp.ctx, points, cache, &|d, n| progress(&label, d, n));
-            out.stats.push((label, st));
+            let values = true_model.named_outputs(&sp.ctx, &stage, points, &sp.outputs)?;
             let first_sample = out.samples.len();
-            for (p, r) in points.iter().zip(recs) {
-                let vals = outputs_of(&r?, &sp.outputs, &format!("{p:?}"))?;
+            for (p, vals) in points.iter().zip(values) {
                 if !is_part {
                     for &j in &here {
                         let c = &alloc.constraints[j];
@@ -495,6 +489,7 @@ fn verify_round(
             }
         }
     }
+    out.stats = true_model.batches;
     Ok(out)
 }
 
@@ -787,153 +782,196 @@ pub fn run_allocation(
     study: &Study,
     alloc: &AllocationStudy,
     cache: Option<&Cache>,
-    progress: Progress,
+    progress: &dyn Progress,
 ) -> Result<AllocationOutcome, AnalysisError> {
     let mut evaluations = Vec::new();
     let surrogates = fit_surrogates(study, alloc, cache, progress, &mut evaluations)?;
     let bounds = SurrogateBounds::new(study, alloc, &surrogates)?;
     let settings = AllocSettings::default();
-    let problem = &alloc.problem;
-    let samples: Mutex<Vec<VerificationSample>> = Mutex::new(Vec::new());
-    let mc: Mutex<Vec<TrueProbability>> = Mutex::new(Vec::new());
-    let stats = Mutex::new(Vec::new());
+    let run = verified_allocation(
+        study,
+        alloc,
+        &surrogates,
+        &bounds,
+        &settings,
+        cache,
+        progress,
+    )?;
+    evaluations.extend(run.stats);
+    let (verified, samples) = (run.verified, run.samples);
+    let mut true_model = TrueModel::new(cache, progress, OnFailure::Fail);
+    let (easiest_design, alternatives) =
+        judged_designs(study, alloc, &surrogates, &verified, &mut true_model)?;
+    evaluations.append(&mut true_model.batches);
+    let output_samples = output_samples(alloc, &bounds, &verified, &samples, study.speeds_rpm[0])?;
+    Ok(AllocationOutcome {
+        pareto: pareto(alloc, &bounds, &settings)?,
+        comparison: alloc
+            .compare_methods
+            .then(|| {
+                compare_methods(
+                    &alloc.problem,
+                    &bounds,
+                    &settings,
+                    &NelderMeadSettings::default(),
+                )
+                .ok()
+            })
+            .flatten(),
+        grid: (alloc.grid_points > 0).then(|| grid_search(alloc, &bounds)),
+        tightest_uniform: uniform_tightest(alloc, &bounds),
+        // Second opinion: refit on the last round's samples over the final box.
+        refit: refit_check(study, alloc, &surrogates, &bounds, &samples, &verified)
+            .unwrap_or_default(),
+        evaluations,
+        fit_warnings: surrogates
+            .iter()
+            .flat_map(|s| s.fit_warnings.clone())
+            .collect(),
+        surrogate_points_per_speed: surrogates.first().map_or(0, |s| s.design_size),
+        speed_outputs: surrogates
+            .iter()
+            .map(|s| (s.ctx.speed_rpm, s.outputs.clone()))
+            .collect(),
+        sensitivity: tolerance_sensitivity(alloc, &bounds, &verified),
+        variance_shares: variance_shares(alloc, &bounds, &verified),
+        active_fronts: active_fronts(alloc, &bounds, &verified, &settings),
+        easiest_design,
+        gradient_checks: gradient_checks(alloc, &bounds, &verified),
+        yields: yields(study, alloc, &surrogates, &verified, &samples),
+        alternatives,
+        surrogate_probabilities: surrogate_probabilities(alloc, &output_samples),
+        output_samples,
+        monte_carlo: run.monte_carlo,
+        samples,
+        verified,
+    })
+}
+
+/// The verified allocation and what its verification rounds found on the true model.
+struct VerifiedRun {
+    verified: VerifiedAllocation,
+    samples: Vec<VerificationSample>,
+    monte_carlo: Vec<TrueProbability>,
+    stats: Vec<(String, BatchStats)>,
+}
+
+/// The allocator on the surrogate bounds, every round's optimum verified on the true model
+/// ([`verify_round`], [`allocate_verified`]).
+fn verified_allocation(
+    study: &Study,
+    alloc: &AllocationStudy,
+    surrogates: &[SpeedSurrogate],
+    bounds: &SurrogateBounds,
+    settings: &AllocSettings,
+    cache: Option<&Cache>,
+    progress: &dyn Progress,
+) -> Result<VerifiedRun, AnalysisError> {
+    let found = Mutex::new((Vec::new(), Vec::new(), Vec::new()));
     let round = std::cell::Cell::new(0usize);
     let verifier = |centre: &[f64], t: &[f64]| -> Result<Vec<f64>, AnalysisError> {
         round.set(round.get() + 1);
         let v = verify_round(
             study,
             alloc,
-            &surrogates,
-            &bounds,
+            surrogates,
+            bounds,
             round.get(),
             centre,
             t,
             cache,
             progress,
         )?;
-        samples
-            .lock()
-            .unwrap_or_else(|e| e.into_inner())
-            .extend(v.samples);
-        mc.lock()
-            .unwrap_or_else(|e| e.into_inner())
-            .extend(v.probabilities);
-        stats
-            .lock()
-            .unwrap_or_else(|e| e.into_inner())
-            .extend(v.stats);
+        let mut found = found.lock().unwrap_or_else(|e| e.into_inner());
+        found.0.extend(v.samples);
+        found.1.extend(v.probabilities);
+        found.2.extend(v.stats);
         Ok(v.worst)
     };
     let verified = allocate_verified(
-        problem,
-        &bounds,
+        &alloc.problem,
+        bounds,
         verifier,
-        &settings,
+        settings,
         &VerifySettings {
             max_rounds: alloc.verification_rounds as usize,
             ..VerifySettings::default()
         },
     )
     .map_err(|e| AnalysisError::Allocation(format!("allocation: {e}")))?;
-    evaluations.extend(stats.into_inner().unwrap_or_else(|e| e.into_inner()));
-    let samples = samples.into_inner().unwrap_or_else(|e| e.into_inner());
-    let monte_carlo = mc.into_inner().unwrap_or_else(|e| e.into_inner());
+    let (samples, monte_carlo, stats) = found.into_inner().unwrap_or_else(|e| e.into_inner());
+    Ok(VerifiedRun {
+        verified,
+        samples,
+        monte_carlo,
+        stats,
+    })
+}
 
-    // Second opinion: refit on the last round's samples over the final box.
-    let refit =
-        refit_check(study, alloc, &surrogates, &bounds, &samples, &verified).unwrap_or_default();
+/// The study's Pareto front of cost against one limit, on the surrogate (`None` without one).
+fn pareto(
+    alloc: &AllocationStudy,
+    bounds: &SurrogateBounds,
+    settings: &AllocSettings,
+) -> Result<Option<ParetoFront>, AnalysisError> {
+    alloc
+        .pareto
+        .as_ref()
+        .map(|(name, limits)| {
+            pareto_front(&alloc.problem, bounds, name, limits, settings)
+                .map_err(|e| AnalysisError::Allocation(format!("Pareto front: {e}")))
+        })
+        .transpose()
+}
 
-    let pareto = match &alloc.pareto {
-        Some((name, limits)) => Some(
-            pareto_front(problem, &bounds, name, limits, &settings)
-                .map_err(|e| AnalysisError::Allocation(format!("Pareto front: {e}")))?,
-        ),
-        None => None,
-    };
-    let active_fronts = active_fronts(alloc, &bounds, &verified, &settings);
-    let comparison = if alloc.compare_methods {
-        compare_methods(problem, &bounds, &settings, &NelderMeadSettings::default()).ok()
-    } else {
-        None
-    };
-    let grid = (alloc.grid_points > 0).then(|| grid_search(alloc, &bounds));
-    let tightest_uniform = uniform_tightest(alloc, &bounds);
-    let sensitivity = tolerance_sensitivity(alloc, &bounds, &verified);
-    let variance_shares = variance_shares(alloc, &bounds, &verified);
-    let gradient_checks = gradient_checks(alloc, &bounds, &verified);
-    let yields = yields(study, alloc, &surrogates, &verified, &samples);
+/// On the true model: the easiest design when no verified design was found, and every catalogue
+/// grade ([`super::allocation_alternatives`]).
+fn judged_designs(
+    study: &Study,
+    alloc: &AllocationStudy,
+    surrogates: &[SpeedSurrogate],
+    verified: &VerifiedAllocation,
+    true_model: &mut TrueModel,
+) -> Result<(Option<Judgement>, Vec<GradeAlternative>), AnalysisError> {
     let chosen: Vec<Option<String>> = verified
         .allocation
         .tolerances
         .iter()
         .map(|t| t.grade.clone())
         .collect();
-    let easiest_design = if verified.feasible {
+    let easiest = if verified.feasible {
         None
     } else {
         let (centre, t): (Vec<f64>, Vec<f64>) = easiest_design(alloc, &chosen).into_iter().unzip();
         Some(judge_on_true_model(
             study,
             alloc,
-            &surrogates,
+            surrogates,
             &centre,
             &t,
             "easiest design",
-            cache,
-            progress,
-            &mut evaluations,
+            true_model,
         )?)
     };
-    let alternatives = grade_alternatives(
-        study,
-        alloc,
-        &chosen,
-        &surrogates,
-        cache,
-        progress,
-        &mut evaluations,
-    )?;
-    let fit_warnings = surrogates
-        .iter()
-        .flat_map(|s| s.fit_warnings.clone())
-        .collect();
-    let output_samples = output_samples(alloc, &bounds, &verified, &samples, study.speeds_rpm[0])?;
-    // a probability constraint's samples are the allocator's own parts at the reported design
-    let surrogate_probabilities = alloc
+    let alternatives = grade_alternatives(study, alloc, &chosen, surrogates, true_model)?;
+    Ok((easiest, alternatives))
+}
+
+/// Per constraint, the surrogate's probability of meeting the limit at the reported design: a
+/// probability constraint's samples are the allocator's own parts there (`None` for a worst case).
+fn surrogate_probabilities(
+    alloc: &AllocationStudy,
+    output_samples: &[OutputSample],
+) -> Vec<Option<ProbabilityEstimate>> {
+    alloc
         .constraints
         .iter()
-        .zip(&output_samples)
+        .zip(output_samples)
         .map(|(c, x)| {
             c.probability
                 .map(|_| surrogate_probability(c, &x.surrogate))
         })
-        .collect();
-    Ok(AllocationOutcome {
-        verified,
-        pareto,
-        comparison,
-        grid,
-        tightest_uniform,
-        refit,
-        samples,
-        evaluations,
-        fit_warnings,
-        surrogate_points_per_speed: surrogates.first().map_or(0, |s| s.design_size),
-        speed_outputs: surrogates
-            .iter()
-            .map(|s| (s.ctx.speed_rpm, s.outputs.clone()))
-            .collect(),
-        sensitivity,
-        variance_shares,
-        active_fronts,
-        easiest_design,
-        gradient_checks,
-        yields,
-        alternatives,
-        surrogate_probabilities,
-        output_samples,
-        monte_carlo,
-    })
+        .collect()
 }
 
 /// [`constraint_yields`] at the reported design (with its round's true-model samples) and at the

@@ -19,19 +19,20 @@
 //! so `plan`/`eval --shard` precompute them; refits and subdivisions depend on what the
 //! validation finds and run in `run` (through the cache).
 
+use super::surrogate_fit::{fit_answered, output_value, TrueModel};
 use crate::interval::enclosure::{
-    structured_point_count, structured_points, Batch, EncloseError, RowPoint,
+    structured_point_count, structured_points, EncloseError, RowPoint,
 };
 use crate::interval::{
-    fit, Basis, BasisKind, BoundStatus, Design, Encloser, EnclosureSettings, FitMethod,
-    FitSettings, OutputEnclosure, ParamBox, ScanSettings, Surrogate,
+    Basis, BasisKind, BoundStatus, Design, Encloser, EnclosureSettings, FitMethod, FitSettings,
+    Interval, OutputEnclosure, ParamBox, Progress, RowEnclosure, ScanSettings, Surrogate,
 };
 use crate::simulate::metrics::metric_spec;
 use crate::study::evaluation::cache::Cache;
 use crate::study::evaluation::evaluate::{
-    evaluate_points, BatchStats, EvalContext, EvalKind, PointError, PointRecord,
+    BatchStats, EvalContext, EvalKind, PointError, PointRecord,
 };
-use crate::study::spec::schema::{BasisKind as StudyBasis, FitKind, OnFailure};
+use crate::study::spec::schema::{BasisKind as StudyBasis, FitKind};
 use crate::study::spec::validate::Study;
 use serde::Serialize;
 use std::rc::Rc;
@@ -185,9 +186,6 @@ pub struct AnalysisResults {
     pub speed_sweep: Vec<super::speed_range::SweepRow>,
 }
 
-/// Progress reporting: `(stage, done, total)`.
-pub type Progress<'a> = &'a (dyn Fn(&str, usize, usize) + Sync);
-
 /// Output layout of the surrogate at one speed.
 struct Layout {
     names: Vec<(String, String)>,
@@ -223,14 +221,12 @@ fn layout(study: &Study, series_len: usize) -> Layout {
     }
 }
 
+/// The output vector of a record in the layout's order: f1 … f5, the metrics, then each channel's
+/// samples.
 fn output_vector(study: &Study, rec: &PointRecord, point: &str) -> Result<Vec<f64>, AnalysisError> {
     let mut v = rec.natural_frequencies_hz.clone();
     for m in &study.response_metrics() {
-        v.push(rec.metric(m).ok_or_else(|| {
-            AnalysisError::Setup(format!(
-                "metric {m} is not defined for this model at {point}"
-            ))
-        })?);
+        v.push(output_value(rec, m, point)?);
     }
     for c in &study.envelope_channels {
         let s = rec.series.get(c.spec().name).ok_or_else(|| {
@@ -475,7 +471,7 @@ pub fn plan(study: &Study) -> Result<StudyPlan, AnalysisError> {
 pub fn run_analyses(
     study: &Study,
     cache: Option<&Cache>,
-    progress: Progress,
+    progress: &dyn Progress,
 ) -> Result<AnalysisResults, AnalysisError> {
     let plan = plan(study)?;
     let speeds = plan
@@ -498,62 +494,6 @@ pub fn run_analyses(
     Ok(results)
 }
 
-/// The true-model evaluations of one speed, batch by batch, with their statistics and the points
-/// excluded under `on_failure = "exclude"`.
-struct SpeedEvaluator<'a> {
-    study: &'a Study,
-    cache: Option<&'a Cache>,
-    progress: Progress<'a>,
-    label: String,
-    evaluations: Vec<BatchStats>,
-    excluded: Vec<String>,
-}
-
-impl SpeedEvaluator<'_> {
-    /// Records at `points` (`None`: failed and excluded, allowed when `may_exclude`).
-    fn records(
-        &mut self,
-        ctx: &EvalContext,
-        stage: &str,
-        points: &[Vec<f64>],
-        may_exclude: bool,
-    ) -> Result<Vec<Option<PointRecord>>, AnalysisError> {
-        let stage = format!("{}: {stage}", self.label);
-        let progress = self.progress;
-        let (recs, st) = evaluate_points(ctx, points, self.cache, &|d, t| progress(&stage, d, t));
-        self.evaluations.push(st);
-        recs.into_iter()
-            .map(|r| match r {
-                Ok(rec) => Ok(Some(rec)),
-                Err(e) if may_exclude && self.study.on_failure == OnFailure::Exclude => {
-                    self.excluded.push(e.to_string());
-                    Ok(None)
-                }
-                Err(e) => Err(e.into()),
-            })
-            .collect()
-    }
-
-    /// Output vectors ([`output_vector`]) at `points`.
-    fn outputs(
-        &mut self,
-        ctx: &EvalContext,
-        stage: &str,
-        points: &[Vec<f64>],
-        may_exclude: bool,
-    ) -> Result<Batch, AnalysisError> {
-        let recs = self.records(ctx, stage, points, may_exclude)?;
-        recs.iter()
-            .zip(points)
-            .map(|(r, p)| {
-                r.as_ref()
-                    .map(|rec| output_vector(self.study, rec, &format!("{p:?}")))
-                    .transpose()
-            })
-            .collect()
-    }
-}
-
 impl From<EncloseError<AnalysisError>> for AnalysisError {
     fn from(e: EncloseError<AnalysisError>) -> Self {
         match e {
@@ -569,61 +509,11 @@ fn speed_results(
     plan: &StudyPlan,
     sp: &SpeedPlan,
     cache: Option<&Cache>,
-    progress: Progress,
+    progress: &dyn Progress,
 ) -> Result<SpeedResults, AnalysisError> {
     let speed = sp.ctx.speed_rpm;
-    let mut ev = SpeedEvaluator {
-        study,
-        cache,
-        progress,
-        label: format!("{speed} rpm"),
-        evaluations: Vec::new(),
-        excluded: Vec::new(),
-    };
-    let nominal = std::slice::from_ref(&sp.nominal);
-    let nom_rec = ev
-        .records(&sp.ctx, "nominal", nominal, false)?
-        .pop()
-        .flatten()
-        .expect("the nominal is never excluded");
-    let series_len = nom_rec.series.values().next().map_or(0, Vec::len);
-    let lay = layout(study, series_len);
-    let nom_out = output_vector(study, &nom_rec, "the nominal point")?;
-    let scalar = lay.n_modes + lay.metric_range.len();
-
-    let may_exclude = plan.method == FitMethod::LeastSquares;
-    let values = ev.outputs(&sp.ctx, "surrogate design", &sp.design, may_exclude)?;
-    let (kept, values): (Vec<Vec<f64>>, Vec<Vec<f64>>) = sp
-        .design
-        .iter()
-        .zip(values)
-        .filter_map(|(p, v)| v.map(|v| (p.clone(), v)))
-        .unzip();
-    let design = if kept.len() == sp.design.len() {
-        plan.design.clone()
-    } else {
-        Design::from_physical(&plan.bx, &kept)?
-    };
-    let fit_settings = FitSettings {
-        method: plan.method,
-        warn_relative_error: study.warn_relative_error,
-    };
-    let wide = Rc::new(fit(&design, &plan.basis, &values, &fit_settings)?);
-
-    let tight = if sp.validation.is_empty() {
-        nom_out.clone()
-    } else {
-        ev.outputs(&sp.tight_ctx, "resolution", nominal, false)?
-            .pop()
-            .flatten()
-            .expect("the nominal is never excluded")
-    };
-    let resolution: Vec<f64> = nom_out
-        .iter()
-        .zip(&tight)
-        .map(|(a, b)| (a - b).abs().max(RESOLUTION_FLOOR * a.abs()))
-        .collect();
-    let checked = ev.outputs(&sp.ctx, "validation", &sp.validation, true)?;
+    let mut ev = TrueModel::new(cache, progress, study.on_failure);
+    let w = wide_fit(study, plan, sp, &mut ev)?;
     let settings = EnclosureSettings {
         tolerance: study.warn_relative_error,
         max_pieces: study.max_pieces as usize,
@@ -632,87 +522,22 @@ fn speed_results(
         validate: study.validation,
         ..EnclosureSettings::default()
     };
-    let rule = |bx: &ParamBox| design_rule(study, bx);
+    let (rows, refinement_evaluations) = enclose_rows(study, sp, &w, &settings, &mut ev)?;
+    let inclusion = inclusion_bounds(study, &w)?;
+    let series = |i: usize| bound_series(&w, &rows, &inclusion, i);
+    let natural_frequencies: Vec<BoundSeries> = (0..w.lay.n_modes).map(series).collect();
+    let mean_values: Vec<BoundSeries> = w.lay.metric_range.clone().map(series).collect();
+    let (lay, scalar, wide) = (&w.lay, w.scalar(), &w.surrogate);
     let rates = &study.uncertain[0].rates;
-    let ctx = sp.ctx.clone();
-    let mut enclose = Encloser::new(
-        study.keys(),
-        scalar,
-        resolution[..scalar].to_vec(),
-        |pts: &[Vec<f64>]| ev.outputs(&ctx, "refinement", pts, true),
-        &rule,
-        &settings,
-    );
-    enclose.add_known(&sp.nominal, Some(&nom_out));
-    for (p, v) in sp.validation.iter().zip(&checked) {
-        enclose.add_known(p, v.as_deref());
-    }
-    let rows = (0..rates.len())
-        .map(|bi| {
-            let (lo, hi) = row_box(study, bi);
-            enclose.row(&wide, &lo, &hi)
-        })
-        .collect::<Result<Vec<_>, _>>()?;
-    let refinement_evaluations = enclose.simulations();
-    drop(enclose);
-
-    let inclusion = (0..rates.len())
-        .map(|bi| {
-            let (lo, hi) = row_box(study, bi);
-            let mut ws = wide.workspace();
-            (0..scalar)
-                .map(|o| wide.sub_box_inclusion(o, &lo, &hi, &mut ws))
-                .collect::<Result<Vec<_>, _>>()
-        })
-        .collect::<Result<Vec<_>, _>>()?;
-    let series_of = |i: usize| {
-        let e =
-            |f: &dyn Fn(&OutputEnclosure) -> f64| rows.iter().map(|r| f(&r.outputs[i])).collect();
-        BoundSeries {
-            name: lay.names[i].0.clone(),
-            unit: lay.names[i].1.clone(),
-            nominal: nom_out[i],
-            lower: e(&|o| o.lower),
-            upper: e(&|o| o.upper),
-            inclusion_lower: inclusion.iter().map(|b| b[i].lo).collect(),
-            inclusion_upper: inclusion.iter().map(|b| b[i].hi).collect(),
-            outer_lower: e(&|o| o.outer_lower),
-            outer_upper: e(&|o| o.outer_upper),
-            error_bound: e(&|o| o.error_bound),
-            status: rows.iter().map(|r| r.outputs[i].status).collect(),
-            pieces: rows.iter().map(|r| r.outputs[i].pieces).collect(),
-            refitted: rows.iter().map(|r| r.outputs[i].refitted).collect(),
-        }
-    };
-    let natural_frequencies: Vec<BoundSeries> = (0..lay.n_modes).map(series_of).collect();
-    let mean_values: Vec<BoundSeries> = lay.metric_range.clone().map(series_of).collect();
-
     let validation = if study.validation {
-        validation_rows(speed, rates, &lay, scalar, &rows)
+        validation_rows(speed, rates, lay, scalar, &rows)
     } else {
         Vec::new()
     };
     let widest = rows.last().expect("rates");
-    let mut evidence: Vec<(&Vec<f64>, &Vec<f64>)> = vec![(&sp.nominal, &nom_out)];
-    evidence.extend(
-        sp.validation
-            .iter()
-            .zip(&checked)
-            .filter_map(|(p, v)| v.as_ref().map(|v| (p, v))),
-    );
-    let bands = EnvelopeInputs {
-        study,
-        lay: &lay,
-        wide: &wide,
-        nominal: &nom_out,
-        record: &nom_rec,
-        resolution: &resolution,
-        settings: &settings,
-        rate: *rates.last().expect("rates"),
-    };
-    let (envelopes, envelope_warnings) = bands.envelopes(&evidence)?;
-    let sensitivity = sensitivity_rows(study, speed, &lay, scalar, &wide, &nom_out, widest)?;
-    let mut fit_warnings = row_warnings(study, rates, &lay, scalar, &rows, &wide, &nom_out);
+    let (envelopes, envelope_warnings) = envelopes(study, sp, &w, &settings)?;
+    let sensitivity = sensitivity_rows(study, speed, lay, scalar, wide, &w.nominal, widest)?;
+    let mut fit_warnings = row_warnings(study, rates, lay, scalar, &rows, wide, &w.nominal);
     fit_warnings.extend(envelope_warnings);
     Ok(SpeedResults {
         speed_rpm: speed,
@@ -723,10 +548,205 @@ fn speed_results(
         sensitivity,
         fit_warnings,
         excluded_points: ev.excluded,
-        evaluations: ev.evaluations,
-        resolution: resolution[..scalar].to_vec(),
+        evaluations: ev.batches.into_iter().map(|(_, stats)| stats).collect(),
+        resolution: w.resolution[..scalar].to_vec(),
         refinement_evaluations,
     })
+}
+
+/// The envelopes of one speed at the widest rate ([`EnvelopeInputs::envelopes`]), their error
+/// measured at the nominal and the plan's validation points, and their warnings.
+fn envelopes(
+    study: &Study,
+    sp: &SpeedPlan,
+    w: &WideFit,
+    settings: &EnclosureSettings,
+) -> Result<(Vec<Envelope>, Vec<String>), AnalysisError> {
+    let mut evidence: Vec<(&Vec<f64>, &Vec<f64>)> = vec![(&sp.nominal, &w.nominal)];
+    evidence.extend(
+        sp.validation
+            .iter()
+            .zip(&w.checked)
+            .filter_map(|(p, v)| v.as_ref().map(|v| (p, v))),
+    );
+    let bands = EnvelopeInputs {
+        study,
+        lay: &w.lay,
+        wide: &w.surrogate,
+        nominal: &w.nominal,
+        record: &w.nominal_record,
+        resolution: &w.resolution,
+        settings,
+        rate: *study.uncertain[0].rates.last().expect("rates"),
+    };
+    bands.envelopes(&evidence)
+}
+
+/// The output vector of a record at one speed ([`output_vector`]).
+fn vector(
+    study: &Study,
+) -> impl Fn(&PointRecord, &str) -> Result<Vec<f64>, AnalysisError> + Copy + '_ {
+    move |rec, at| output_vector(study, rec, at)
+}
+
+/// What the true model and the wide fit say at one speed before its rows are enclosed.
+struct WideFit {
+    lay: Layout,
+    nominal_record: PointRecord,
+    /// The output vector at the nominal.
+    nominal: Vec<f64>,
+    surrogate: Rc<Surrogate>,
+    /// Per output, the numerical resolution at the nominal.
+    resolution: Vec<f64>,
+    /// The true values at the plan's validation points (`None`: excluded).
+    checked: Vec<Option<Vec<f64>>>,
+}
+
+impl WideFit {
+    /// The scalar outputs: f1 … f5 and the metrics.
+    fn scalar(&self) -> usize {
+        self.lay.n_modes + self.lay.metric_range.len()
+    }
+}
+
+/// The nominal, the wide fit on the surrogate design, the resolution and the validation values of
+/// one speed, evaluated in that order.
+fn wide_fit(
+    study: &Study,
+    plan: &StudyPlan,
+    sp: &SpeedPlan,
+    ev: &mut TrueModel,
+) -> Result<WideFit, AnalysisError> {
+    let nominal = std::slice::from_ref(&sp.nominal);
+    let nominal_record = ev
+        .records(&sp.ctx, "nominal", nominal, false)?
+        .pop()
+        .flatten()
+        .expect("the nominal is never excluded");
+    let series_len = nominal_record.series.values().next().map_or(0, Vec::len);
+    let nom_out = output_vector(study, &nominal_record, "the nominal point")?;
+    let may_exclude = plan.method == FitMethod::LeastSquares;
+    let values = ev.outputs(
+        &sp.ctx,
+        "surrogate design",
+        &sp.design,
+        may_exclude,
+        vector(study),
+    )?;
+    let surrogate = Rc::new(fit_answered(
+        &plan.design,
+        &plan.basis,
+        plan.method,
+        study.warn_relative_error,
+        values,
+    )?);
+    let resolution = resolution(study, sp, ev, &nom_out)?;
+    let checked = ev.outputs(&sp.ctx, "validation", &sp.validation, true, vector(study))?;
+    Ok(WideFit {
+        lay: layout(study, series_len),
+        nominal_record,
+        nominal: nom_out,
+        surrogate,
+        resolution,
+        checked,
+    })
+}
+
+/// The numerical resolution of every output at the nominal: |y(rtol) − y(rtol/100)|, at least
+/// [`RESOLUTION_FLOOR`] of |y| (the floor alone without validation points).
+fn resolution(
+    study: &Study,
+    sp: &SpeedPlan,
+    ev: &mut TrueModel,
+    nom_out: &[f64],
+) -> Result<Vec<f64>, AnalysisError> {
+    let tight = if sp.validation.is_empty() {
+        nom_out.to_vec()
+    } else {
+        let nominal = std::slice::from_ref(&sp.nominal);
+        ev.outputs(&sp.tight_ctx, "resolution", nominal, false, vector(study))?
+            .pop()
+            .flatten()
+            .expect("the nominal is never excluded")
+    };
+    Ok(nom_out
+        .iter()
+        .zip(&tight)
+        .map(|(a, b)| (a - b).abs().max(RESOLUTION_FLOOR * a.abs()))
+        .collect())
+}
+
+/// Every row's enclosure (narrowest first), with the true-model evaluations its refits and
+/// subdivisions made.
+fn enclose_rows(
+    study: &Study,
+    sp: &SpeedPlan,
+    w: &WideFit,
+    settings: &EnclosureSettings,
+    ev: &mut TrueModel,
+) -> Result<(Vec<RowEnclosure>, usize), AnalysisError> {
+    let rule = |bx: &ParamBox| design_rule(study, bx);
+    let ctx = sp.ctx.clone();
+    let vector = vector(study);
+    let mut enclose = Encloser::new(
+        study.keys(),
+        w.scalar(),
+        w.resolution[..w.scalar()].to_vec(),
+        |pts: &[Vec<f64>]| ev.outputs(&ctx, "refinement", pts, true, vector),
+        &rule,
+        settings,
+    );
+    enclose.add_known(&sp.nominal, Some(&w.nominal));
+    for (p, v) in sp.validation.iter().zip(&w.checked) {
+        enclose.add_known(p, v.as_deref());
+    }
+    let rows = (0..study.box_count())
+        .map(|bi| {
+            let (lo, hi) = row_box(study, bi);
+            enclose.row(&w.surrogate, &lo, &hi)
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok((rows, enclose.simulations()))
+}
+
+/// The inclusion bounds (eqs 24–25) of the wide fit on every row's box, per scalar output.
+fn inclusion_bounds(study: &Study, w: &WideFit) -> Result<Vec<Vec<Interval>>, AnalysisError> {
+    let wide = &w.surrogate;
+    (0..study.box_count())
+        .map(|bi| {
+            let (lo, hi) = row_box(study, bi);
+            let mut ws = wide.workspace();
+            (0..w.scalar())
+                .map(|o| wide.sub_box_inclusion(o, &lo, &hi, &mut ws))
+                .collect::<Result<Vec<_>, _>>()
+        })
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(AnalysisError::from)
+}
+
+/// Output `i` over the rows.
+fn bound_series(
+    w: &WideFit,
+    rows: &[RowEnclosure],
+    inclusion: &[Vec<Interval>],
+    i: usize,
+) -> BoundSeries {
+    let e = |f: &dyn Fn(&OutputEnclosure) -> f64| rows.iter().map(|r| f(&r.outputs[i])).collect();
+    BoundSeries {
+        name: w.lay.names[i].0.clone(),
+        unit: w.lay.names[i].1.clone(),
+        nominal: w.nominal[i],
+        lower: e(&|o| o.lower),
+        upper: e(&|o| o.upper),
+        inclusion_lower: inclusion.iter().map(|b| b[i].lo).collect(),
+        inclusion_upper: inclusion.iter().map(|b| b[i].hi).collect(),
+        outer_lower: e(&|o| o.outer_lower),
+        outer_upper: e(&|o| o.outer_upper),
+        error_bound: e(&|o| o.error_bound),
+        status: rows.iter().map(|r| r.outputs[i].status).collect(),
+        pieces: rows.iter().map(|r| r.outputs[i].pieces).collect(),
+        refitted: rows.iter().map(|r| r.outputs[i].refitted).collect(),
+    }
 }
 
 /// The fit rule of a (sub-)box: the study's basis and design scaled to the box.
