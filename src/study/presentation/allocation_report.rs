@@ -482,6 +482,7 @@ pub fn overview_tables(alloc: &AllocationStudy, o: &AllocationOutcome) -> [Table
             "Constraints",
             &[
                 "constraint",
+                "unit",
                 "limit [unit]",
                 "surrogate bound [unit]",
                 "true worst (verification) [unit]",
