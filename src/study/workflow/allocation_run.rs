@@ -38,7 +38,9 @@ use crate::interval::{
 };
 use crate::study::evaluation::cache::Cache;
 use crate::study::evaluation::evaluate::{BatchStats, EvalContext, EvalKind};
-use crate::study::spec::allocation::{boxes, mode_index, AllocationStudy, ToleranceKind};
+use crate::study::spec::allocation::{
+    boxes, mode_index, AllocationStudy, ConstraintDef, ToleranceKind,
+};
 use crate::study::spec::part_distribution::physical_parts;
 use crate::study::spec::schema::OnFailure;
 use crate::study::spec::validate::Study;
@@ -290,6 +292,15 @@ impl SurrogateBounds<'_> {
     pub fn parts(&self) -> &[Vec<f64>] {
         &self.parts
     }
+
+    /// Every constraint's bound at the design `centre ± t` (without the gradients).
+    pub fn values(&self, centre: &[f64], t: &[f64]) -> Result<Vec<f64>, IntervalError> {
+        let n = self.n_constraints();
+        let mut v = vec![0.0; n];
+        let mut g = vec![vec![0.0; t.len()]; n];
+        self.eval(centre, t, &mut v, &mut g)?;
+        Ok(v)
+    }
 }
 
 impl BoundModel for SurrogateBounds<'_> {
@@ -406,91 +417,99 @@ fn verify_round(
         &box_half_width,
         alloc.verification_points as usize,
     )?;
-    let m = alloc.constraints.len();
     let mut true_model = TrueModel::new(cache, progress, OnFailure::Fail);
-    let mut out = RoundCheck {
-        worst: alloc
-            .constraints
-            .iter()
-            .map(|c| match c.bound {
-                BoundSide::Upper => f64::NEG_INFINITY,
-                BoundSide::Lower => f64::INFINITY,
-            })
-            .collect(),
-        samples: Vec::new(),
-        probabilities: Vec::new(),
-        stats: Vec::new(),
-    };
+    let mut worst: Vec<f64> = alloc
+        .constraints
+        .iter()
+        .map(|c| match c.bound {
+            BoundSide::Upper => f64::NEG_INFINITY,
+            BoundSide::Lower => f64::INFINITY,
+        })
+        .collect();
     // the surrogate's quantiles at the design (the allocator's own values)
-    let mut quantiles = vec![0.0; m];
-    let mut grads = vec![vec![0.0; t.len()]; m];
-    bounds.eval(centre, t, &mut quantiles, &mut grads)?;
+    let quantiles = bounds.values(centre, t)?;
+    let (mut samples, mut probabilities) = (Vec::new(), Vec::new());
     for sp in surrogates {
-        let here: Vec<usize> = (0..m)
+        let here: Vec<usize> = (0..alloc.constraints.len())
             .filter(|&j| alloc.constraints[j].speed_rpm.unwrap_or(first) == sp.ctx.speed_rpm)
             .collect();
-        let output = |j: usize| {
-            sp.outputs
-                .iter()
-                .position(|o| *o == alloc.constraints[j].output)
-                .expect("a constrained output in its speed's surrogate")
-        };
+        let (worst_case, probability): (Vec<usize>, Vec<usize>) = here
+            .iter()
+            .partition(|&&j| alloc.constraints[j].probability.is_none());
+        let on_box = round_samples(sp, round, &pts, false, &mut true_model)?;
+        for &j in &worst_case {
+            let c = &alloc.constraints[j];
+            let oi = output_index(sp, c);
+            for y in on_box.iter().map(|s| s.true_values[oi]) {
+                worst[j] = match c.bound {
+                    BoundSide::Upper => worst[j].max(y),
+                    BoundSide::Lower => worst[j].min(y),
+                };
+            }
+        }
+        samples.extend(on_box);
         let parts = true_model_parts(alloc, &here, sp.ctx.speed_rpm)
             .map(|u| physical_parts(&box_centre, &box_half_width, &u))
             .unwrap_or_default();
-        for (points, is_part) in [(&pts, false), (&parts, true)] {
-            if points.is_empty() {
-                continue;
-            }
-            let stage = format!(
-                "verification round {round}{}",
-                if is_part { ", Monte Carlo parts" } else { "" }
-            );
-            let values = true_model.named_outputs(&sp.ctx, &stage, points, &sp.outputs)?;
-            let first_sample = out.samples.len();
-            for (p, vals) in points.iter().zip(values) {
-                if !is_part {
-                    for &j in &here {
-                        let c = &alloc.constraints[j];
-                        if c.probability.is_some() {
-                            continue;
-                        }
-                        let y = vals[output(j)];
-                        out.worst[j] = match c.bound {
-                            BoundSide::Upper => out.worst[j].max(y),
-                            BoundSide::Lower => out.worst[j].min(y),
-                        };
-                    }
-                }
-                out.samples.push(VerificationSample {
-                    round,
-                    speed_rpm: sp.ctx.speed_rpm,
-                    point: p.clone(),
-                    true_values: vals,
-                    surrogate_values: sp.surrogate.values(p)?,
-                    monte_carlo_part: is_part,
-                });
-            }
-            if !is_part {
-                continue;
-            }
-            let mine = &out.samples[first_sample..];
-            for &j in &here {
-                let c = &alloc.constraints[j];
-                if c.probability.is_none() {
-                    continue;
-                }
-                let oi = output(j);
-                let truth: Vec<f64> = mine.iter().map(|s| s.true_values[oi]).collect();
-                let sur: Vec<f64> = mine.iter().map(|s| s.surrogate_values[oi]).collect();
-                let record = true_probability(c, round, &truth, &sur);
-                out.worst[j] = quantiles[j] + (record.true_quantile - record.surrogate_quantile);
-                out.probabilities.push(record);
-            }
+        let on_parts = round_samples(sp, round, &parts, true, &mut true_model)?;
+        for &j in &probability {
+            let c = &alloc.constraints[j];
+            let oi = output_index(sp, c);
+            let truth: Vec<f64> = on_parts.iter().map(|s| s.true_values[oi]).collect();
+            let sur: Vec<f64> = on_parts.iter().map(|s| s.surrogate_values[oi]).collect();
+            let record = true_probability(c, round, &truth, &sur);
+            worst[j] = quantiles[j] + (record.true_quantile - record.surrogate_quantile);
+            probabilities.push(record);
         }
+        samples.extend(on_parts);
     }
-    out.stats = true_model.batches;
-    Ok(out)
+    Ok(RoundCheck {
+        worst,
+        samples,
+        probabilities,
+        stats: true_model.batches,
+    })
+}
+
+/// The true model and the surrogate of one speed at `points` of a round (no batch when there are
+/// none): the box's vertices and Sobol points, or the Monte Carlo parts (`is_part`).
+fn round_samples(
+    sp: &SpeedSurrogate,
+    round: usize,
+    points: &[Vec<f64>],
+    is_part: bool,
+    true_model: &mut TrueModel,
+) -> Result<Vec<VerificationSample>, AnalysisError> {
+    if points.is_empty() {
+        return Ok(Vec::new());
+    }
+    let stage = format!(
+        "verification round {round}{}",
+        if is_part { ", Monte Carlo parts" } else { "" }
+    );
+    let values = true_model.named_outputs(&sp.ctx, &stage, points, &sp.outputs)?;
+    points
+        .iter()
+        .zip(values)
+        .map(|(p, vals)| {
+            Ok(VerificationSample {
+                round,
+                speed_rpm: sp.ctx.speed_rpm,
+                point: p.clone(),
+                true_values: vals,
+                surrogate_values: sp.surrogate.values(p)?,
+                monte_carlo_part: is_part,
+            })
+        })
+        .collect()
+}
+
+/// Where a constraint's output stands in its speed's surrogate.
+fn output_index(sp: &SpeedSurrogate, c: &ConstraintDef) -> usize {
+    sp.outputs
+        .iter()
+        .position(|o| *o == c.output)
+        .expect("a constrained output in its speed's surrogate")
 }
 
 /// Verification points of the box centre ± t: the 2^m vertices then `n` Sobol points.
@@ -583,12 +602,7 @@ fn tolerance_sensitivity(
             _ => p.nominal,
         })
         .collect();
-    let n = alloc.constraints.len();
-    let eval = |c: &[f64], t: &[f64]| -> Option<Vec<f64>> {
-        let mut v = vec![0.0; n];
-        let mut g = vec![vec![0.0; t.len()]; n];
-        bounds.eval(c, t, &mut v, &mut g).ok().map(|_| v)
-    };
+    let eval = |c: &[f64], t: &[f64]| bounds.values(c, t).ok();
     let Some(base) = eval(&centre, &t_opt) else {
         return Vec::new();
     };
@@ -1167,10 +1181,7 @@ fn judge(
     t: &[f64],
     cost: f64,
 ) -> Option<(f64, bool)> {
-    let n = alloc.constraints.len();
-    let mut v = vec![0.0; n];
-    let mut g = vec![vec![0.0; t.len()]; n];
-    bounds.eval(centre, t, &mut v, &mut g).ok()?;
+    let v = bounds.values(centre, t).ok()?;
     let ok = alloc
         .constraints
         .iter()
