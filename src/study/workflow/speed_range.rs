@@ -222,22 +222,55 @@ pub fn campbell(study: &Study, r: &AnalysisResults) -> Option<CampbellResults> {
     let bands: Vec<ModeBand> = settings
         .modes
         .iter()
-        .map(|&m| {
-            let rows: Vec<_> = per_speed
+        .map(|&m| mode_band(&per_speed, m))
+        .collect();
+    let speed_dependent = bands.iter().any(band_varies);
+    let z = study.params.pinion_teeth;
+    let mut crossings: Vec<Crossing> = bands
+        .iter()
+        .flat_map(|b| {
+            settings
+                .harmonics
                 .iter()
-                .map(|sp| widest(&sp.natural_frequencies[(m - 1) as usize]))
-                .collect();
-            ModeBand {
-                mode: m,
-                nominal: rows.iter().map(|r| r.0).collect(),
-                lower: rows.iter().map(|r| r.1).collect(),
-                upper: rows.iter().map(|r| r.2).collect(),
-                outer_lower: rows.iter().map(|r| r.3).collect(),
-                outer_upper: rows.iter().map(|r| r.4).collect(),
-                status: rows.iter().map(|r| r.5).collect(),
-            }
+                .flat_map(|&k| band_crossings(&speeds, b, k, z))
+                .collect::<Vec<_>>()
         })
         .collect();
+    crossings.sort_by(|a, b| a.speed_lower_rpm.total_cmp(&b.speed_lower_rpm));
+    Some(CampbellResults {
+        pinion_teeth: z,
+        range_rpm: [speeds[0], *speeds.last().expect("at least two speeds")],
+        method_note: campbell_note(study, &speeds, speed_dependent, computed_per_speed),
+        speeds_rpm: speeds,
+        harmonics: settings.harmonics.clone(),
+        rate: r.rates.last().copied().unwrap_or(f64::NAN),
+        computed_per_speed,
+        speed_dependent,
+        bands,
+        crossings,
+    })
+}
+
+/// Mode `m`'s band over the speeds at the widest rate.
+fn mode_band(per_speed: &[&SpeedResults], m: u32) -> ModeBand {
+    let rows: Vec<_> = per_speed
+        .iter()
+        .map(|sp| widest(&sp.natural_frequencies[(m - 1) as usize]))
+        .collect();
+    ModeBand {
+        mode: m,
+        nominal: rows.iter().map(|r| r.0).collect(),
+        lower: rows.iter().map(|r| r.1).collect(),
+        upper: rows.iter().map(|r| r.2).collect(),
+        outer_lower: rows.iter().map(|r| r.3).collect(),
+        outer_upper: rows.iter().map(|r| r.4).collect(),
+        status: rows.iter().map(|r| r.5).collect(),
+    }
+}
+
+/// Whether any of a band's curves changes over the speeds by more than
+/// [`SPEED_INDEPENDENT_REL`] of its value.
+fn band_varies(b: &ModeBand) -> bool {
     let varies = |v: &[f64]| {
         let (lo, hi) = v
             .iter()
@@ -246,88 +279,81 @@ pub fn campbell(study: &Study, r: &AnalysisResults) -> Option<CampbellResults> {
             });
         hi - lo > SPEED_INDEPENDENT_REL * hi.abs()
     };
-    let band_varies = |b: &ModeBand| {
-        [
-            &b.nominal,
-            &b.lower,
-            &b.upper,
-            &b.outer_lower,
-            &b.outer_upper,
-        ]
-        .iter()
-        .any(|v| varies(v))
-    };
-    let speed_dependent = bands.iter().any(band_varies);
-    let z = study.params.pinion_teeth;
+    [
+        &b.nominal,
+        &b.lower,
+        &b.upper,
+        &b.outer_lower,
+        &b.outer_upper,
+    ]
+    .iter()
+    .any(|v| varies(v))
+}
+
+/// The crossings of band `b` with the mesh harmonic `k` (z pinion teeth) over the range: in closed
+/// form for a band that does not change with speed, else interpolated between the speeds.
+fn band_crossings(speeds: &[f64], b: &ModeBand, k: u32, z: f64) -> Vec<Crossing> {
     let (from, to) = (speeds[0], *speeds.last().expect("at least two speeds"));
-    let mut crossings = Vec::new();
-    for b in &bands {
-        let constant = !band_varies(b);
-        for &k in &settings.harmonics {
-            let slope = k as f64 * z / 60.0;
-            if constant {
-                let n = |f: f64| f / slope;
-                let (a, c) = (n(b.lower[0]), n(b.upper[0]));
-                if c < from || a > to {
-                    continue;
-                }
-                crossings.push(Crossing {
-                    mode: b.mode,
-                    harmonic: k,
-                    speed_lower_rpm: a,
-                    speed_upper_rpm: c,
-                    nominal_rpm: Some(n(b.nominal[0])),
-                    outer_speed_lower_rpm: n(b.outer_lower[0]),
-                    outer_speed_upper_rpm: n(b.outer_upper[0]),
-                    status: worst_status(&speeds, &b.status, from, to),
-                    method: "closed_form",
-                    inside_range: a >= from && c <= to,
-                });
-                continue;
-            }
-            let outer = crossing_intervals(&speeds, &b.outer_lower, &b.outer_upper, slope);
-            for (a, c) in crossing_intervals(&speeds, &b.lower, &b.upper, slope) {
-                let (oa, oc) = outer
-                    .iter()
-                    .find(|(oa, oc)| *oa <= c && *oc >= a)
-                    .copied()
-                    .unwrap_or((a, c));
-                let nominal_rpm = line_meets(&speeds, &b.nominal, slope).filter(|n| {
-                    // The nominal crossing that belongs to this interval.
-                    *n >= a - 1e-9 * to && *n <= c + 1e-9 * to
-                });
-                crossings.push(Crossing {
-                    mode: b.mode,
-                    harmonic: k,
-                    speed_lower_rpm: a,
-                    speed_upper_rpm: c,
-                    nominal_rpm,
-                    outer_speed_lower_rpm: oa.min(a),
-                    outer_speed_upper_rpm: oc.max(c),
-                    status: worst_status(&speeds, &b.status, a, c),
-                    method: "interpolated",
-                    inside_range: a > from && c < to,
-                });
-            }
+    let slope = k as f64 * z / 60.0;
+    if !band_varies(b) {
+        let n = |f: f64| f / slope;
+        let (a, c) = (n(b.lower[0]), n(b.upper[0]));
+        if c < from || a > to {
+            return Vec::new();
         }
+        return vec![Crossing {
+            mode: b.mode,
+            harmonic: k,
+            speed_lower_rpm: a,
+            speed_upper_rpm: c,
+            nominal_rpm: Some(n(b.nominal[0])),
+            outer_speed_lower_rpm: n(b.outer_lower[0]),
+            outer_speed_upper_rpm: n(b.outer_upper[0]),
+            status: worst_status(speeds, &b.status, from, to),
+            method: "closed_form",
+            inside_range: a >= from && c <= to,
+        }];
     }
-    crossings.sort_by(|a, b| a.speed_lower_rpm.total_cmp(&b.speed_lower_rpm));
-    let step = speeds.windows(2).map(|w| w[1] - w[0]).fold(0.0, f64::max);
-    let method_note = if speed_dependent {
+    let outer = crossing_intervals(speeds, &b.outer_lower, &b.outer_upper, slope);
+    crossing_intervals(speeds, &b.lower, &b.upper, slope)
+        .into_iter()
+        .map(|(a, c)| {
+            let (oa, oc) = outer
+                .iter()
+                .find(|(oa, oc)| *oa <= c && *oc >= a)
+                .copied()
+                .unwrap_or((a, c));
+            let nominal_rpm = line_meets(speeds, &b.nominal, slope).filter(|n| {
+                // The nominal crossing that belongs to this interval.
+                *n >= a - 1e-9 * to && *n <= c + 1e-9 * to
+            });
+            Crossing {
+                mode: b.mode,
+                harmonic: k,
+                speed_lower_rpm: a,
+                speed_upper_rpm: c,
+                nominal_rpm,
+                outer_speed_lower_rpm: oa.min(a),
+                outer_speed_upper_rpm: oc.max(c),
+                status: worst_status(speeds, &b.status, a, c),
+                method: "interpolated",
+                inside_range: a > from && c < to,
+            }
+        })
+        .collect()
+}
+
+/// How the crossings were found, for the figure's caption.
+fn campbell_note(
+    study: &Study,
+    speeds: &[f64],
+    speed_dependent: bool,
+    computed_per_speed: bool,
+) -> String {
+    if speed_dependent {
+        let step = speeds.windows(2).map(|w| w[1] - w[0]).fold(0.0, f64::max);
         format!("The natural-frequency bands change over the range: each band is interpolated linearly between the {} speeds of the range (largest spacing {step:.4} rpm) and a crossing interval is where the harmonic line k·z_p·n/60 lies inside it; exact at the range's speeds, between them the error is of order h²|f''|/(8·slope).", speeds.len())
     } else {
         format!("The natural frequencies do not depend on the speed (the linearisation at the static equilibrium under gravity and the mean torques{}), so each crossing interval is exactly [60·f_lo/(k·z_p), 60·f_hi/(k·z_p)] from the band's bounds over the box (z_p = {}); it is as accurate as the frequency bounds (each row's status).", if computed_per_speed { ", checked at every speed of the range" } else { ", computed once" }, study.params.pinion_teeth)
-    };
-    Some(CampbellResults {
-        pinion_teeth: study.params.pinion_teeth,
-        range_rpm: [from, to],
-        speeds_rpm: speeds,
-        harmonics: settings.harmonics.clone(),
-        rate: r.rates.last().copied().unwrap_or(f64::NAN),
-        computed_per_speed,
-        speed_dependent,
-        bands,
-        crossings,
-        method_note,
-    })
+    }
 }
