@@ -24,8 +24,7 @@
 
 use super::allocation_probability::distributions;
 use super::allocation_run::{SpeedSurrogate, VerificationSample};
-use crate::allocate::BoundSide;
-use crate::study::spec::allocation::AllocationStudy;
+use crate::study::spec::allocation::{AllocationStudy, ConstraintDef};
 use crate::study::spec::part_distribution::{physical_parts, standard_parts};
 use serde::Serialize;
 
@@ -83,7 +82,35 @@ pub fn constraint_yields(
     let Ok(parts) = standard_parts(&dists, YIELD_SAMPLES) else {
         return Vec::new();
     };
-    let mut points = physical_parts(centre, t, &parts);
+    let points = yield_points(centre, t, &parts);
+    let uniform = dists.iter().all(|d| d.is_uniform());
+    alloc
+        .constraints
+        .iter()
+        .filter_map(|c| {
+            let speed = c.speed_rpm.unwrap_or(first_speed);
+            let sp = surrogates.iter().find(|s| s.ctx.speed_rpm == speed)?;
+            let oi = sp.outputs.iter().position(|o| *o == c.output)?;
+            let ys: Vec<f64> = points
+                .iter()
+                .filter_map(|p| sp.surrogate.values(p).ok().map(|v| v[oi]))
+                .collect();
+            if ys.is_empty() {
+                return None;
+            }
+            let mut y = surrogate_yield(c, design, &ys);
+            if let Some(samples) = true_samples {
+                let inside = interior_truth(samples, speed, oi, uniform, centre, t);
+                (y.yield_true, y.yield_true_ci95, y.true_samples) = true_yield(c, &inside);
+            }
+            Some(y)
+        })
+        .collect()
+}
+
+/// The parts (physical) then the box's vertices (at most 2^12 of them).
+fn yield_points(centre: &[f64], t: &[f64], parts: &[Vec<f64>]) -> Vec<Vec<f64>> {
+    let mut points = physical_parts(centre, t, parts);
     let m = centre.len();
     for idx in 0..(1usize << m.min(12)) {
         points.push(
@@ -92,99 +119,94 @@ pub fn constraint_yields(
                 .collect(),
         );
     }
-    let mut out = Vec::new();
-    for c in &alloc.constraints {
-        let speed = c.speed_rpm.unwrap_or(first_speed);
-        let Some(sp) = surrogates.iter().find(|s| s.ctx.speed_rpm == speed) else {
-            continue;
-        };
-        let Some(oi) = sp.outputs.iter().position(|o| *o == c.output) else {
-            continue;
-        };
-        let sign = match c.bound {
-            BoundSide::Upper => 1.0,
-            BoundSide::Lower => -1.0,
-        };
-        let ys: Vec<f64> = points
-            .iter()
-            .filter_map(|p| sp.surrogate.values(p).ok().map(|v| v[oi]))
-            .collect();
-        if ys.is_empty() {
-            continue;
-        }
-        let sobol = &ys[..ys.len().min(YIELD_SAMPLES)];
-        let n = sobol.len() as f64;
-        let ok = sobol
-            .iter()
-            .filter(|&&y| sign * (c.limit - y) >= 0.0)
-            .count();
-        let p = ok as f64 / n;
-        let mean = sobol.iter().sum::<f64>() / n;
-        let sd =
-            (sobol.iter().map(|y| (y - mean).powi(2)).sum::<f64>() / (n - 1.0).max(1.0)).sqrt();
-        let margins = ys.iter().map(|y| sign * (c.limit - y));
-        let (lo, hi) = margins.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
-            (a.min(x), b.max(x))
-        });
-        let (mc, mr) = (0.5 * (lo + hi), 0.5 * (hi - lo));
-        let (yield_true, yield_true_ci95, true_n) = match true_samples {
-            Some(samples) => {
-                let here = |s: &&VerificationSample| s.speed_rpm == speed;
-                let has_parts = samples.iter().filter(here).any(|s| s.monte_carlo_part);
-                let uniform = dists.iter().all(|d| d.is_uniform());
-                let inside: Vec<f64> = samples
-                    .iter()
-                    .filter(here)
-                    .filter(|s| {
-                        if has_parts {
-                            s.monte_carlo_part
-                        } else {
-                            uniform && !s.monte_carlo_part && !is_vertex(&s.point, centre, t)
-                        }
-                    })
-                    .filter_map(|s| {
-                        let oi = sp.outputs.iter().position(|o| *o == c.output)?;
-                        s.true_values.get(oi).copied()
-                    })
-                    .collect();
-                let k = inside
-                    .iter()
-                    .filter(|&&y| sign * (c.limit - y) >= 0.0)
-                    .count();
-                if inside.is_empty() {
-                    (None, None, None)
-                } else {
-                    (
-                        Some(k as f64 / inside.len() as f64),
-                        Some(wilson95(k, inside.len())),
-                        Some(inside.len()),
-                    )
-                }
-            }
-            None => (None, None, None),
-        };
-        out.push(ConstraintYield {
-            constraint: c.name.clone(),
-            design: design.to_string(),
-            yield_surrogate: p,
-            standard_error: (p * (1.0 - p) / n).sqrt(),
-            samples: sobol.len(),
-            cpk: if sd > 0.0 {
-                sign * (c.limit - mean) / (3.0 * sd)
-            } else {
-                f64::INFINITY
-            },
-            reliability_index: if mr > 0.0 {
-                mc / mr
-            } else {
-                mc.signum() * f64::INFINITY
-            },
-            yield_true,
-            yield_true_ci95,
-            true_samples: true_n,
-        });
+    points
+}
+
+/// A constraint's surrogate yield, Cpk and reliability index from its output at the yield points
+/// (`ys`: the parts first, then the vertices); no true-model yield yet.
+fn surrogate_yield(c: &ConstraintDef, design: &str, ys: &[f64]) -> ConstraintYield {
+    let sign = c.bound.sign();
+    let sobol = &ys[..ys.len().min(YIELD_SAMPLES)];
+    let n = sobol.len() as f64;
+    let ok = sobol
+        .iter()
+        .filter(|&&y| sign * (c.limit - y) >= 0.0)
+        .count();
+    let p = ok as f64 / n;
+    let mean = sobol.iter().sum::<f64>() / n;
+    let sd = (sobol.iter().map(|y| (y - mean).powi(2)).sum::<f64>() / (n - 1.0).max(1.0)).sqrt();
+    let margins = ys.iter().map(|y| sign * (c.limit - y));
+    let (lo, hi) = margins.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+        (a.min(x), b.max(x))
+    });
+    let (mc, mr) = (0.5 * (lo + hi), 0.5 * (hi - lo));
+    ConstraintYield {
+        constraint: c.name.clone(),
+        design: design.to_string(),
+        yield_surrogate: p,
+        standard_error: (p * (1.0 - p) / n).sqrt(),
+        samples: sobol.len(),
+        cpk: if sd > 0.0 {
+            sign * (c.limit - mean) / (3.0 * sd)
+        } else {
+            f64::INFINITY
+        },
+        reliability_index: if mr > 0.0 {
+            mc / mr
+        } else {
+            mc.signum() * f64::INFINITY
+        },
+        yield_true: None,
+        yield_true_ci95: None,
+        true_samples: None,
     }
-    out
+}
+
+/// Output `oi`'s true values at the samples of `speed` that stand for parts: the Monte Carlo parts
+/// when there are any, else — every distribution uniform — the Sobol points inside the box.
+fn interior_truth(
+    samples: &[VerificationSample],
+    speed: f64,
+    oi: usize,
+    uniform: bool,
+    centre: &[f64],
+    t: &[f64],
+) -> Vec<f64> {
+    let here = |s: &&VerificationSample| s.speed_rpm == speed;
+    let has_parts = samples.iter().filter(here).any(|s| s.monte_carlo_part);
+    samples
+        .iter()
+        .filter(here)
+        .filter(|s| {
+            if has_parts {
+                s.monte_carlo_part
+            } else {
+                uniform && !s.monte_carlo_part && !is_vertex(&s.point, centre, t)
+            }
+        })
+        .filter_map(|s| s.true_values.get(oi).copied())
+        .collect()
+}
+
+/// The true-model yield of a constraint at `inside`, its Wilson 95 % interval and the sample count
+/// (all `None` without samples).
+fn true_yield(
+    c: &ConstraintDef,
+    inside: &[f64],
+) -> (Option<f64>, Option<(f64, f64)>, Option<usize>) {
+    if inside.is_empty() {
+        return (None, None, None);
+    }
+    let sign = c.bound.sign();
+    let k = inside
+        .iter()
+        .filter(|&&y| sign * (c.limit - y) >= 0.0)
+        .count();
+    (
+        Some(k as f64 / inside.len() as f64),
+        Some(wilson95(k, inside.len())),
+        Some(inside.len()),
+    )
 }
 
 /// Whether `p` is a vertex of the box `centre ± t`.
