@@ -715,15 +715,21 @@ fn variance_share_table(alloc: &AllocationStudy, o: &AllocationOutcome) -> Optio
 
 /// Tables: allocation, constraints, tightening, variance shares, verification rounds, method comparison.
 pub fn tables(alloc: &AllocationStudy, o: &AllocationOutcome, r: &Review) -> Vec<Table> {
-    let a = &o.verified.allocation;
-    let v = &o.verified.verification;
     let mut t = vec![tolerance_table(alloc, o, r), constraint_table(alloc, r)];
     t.extend(alternatives_table(o));
     t.extend(probability_table(alloc, o));
     t.extend(yield_table(alloc, o));
     t.extend(tightening_table(alloc, o, r));
     t.extend(variance_share_table(alloc, o));
-    t.push(Table {
+    t.push(verification_table(o));
+    t.push(comparison_table(o));
+    t
+}
+
+/// The verification rounds on the true model.
+fn verification_table(o: &AllocationOutcome) -> Table {
+    let v = &o.verified.verification;
+    Table {
         caption: format!(
             "Verification on the true model: {} samples in {} round(s); max normalised violation {}",
             o.samples.len(),
@@ -738,7 +744,13 @@ pub fn tables(alloc: &AllocationStudy, o: &AllocationOutcome, r: &Review) -> Vec
             .collect(),
         precision: 5,
         note: Some("Each round evaluates the true model at the 2^m vertices and the low-discrepancy points of the optimal box, at every speed; a violated limit is tightened by the observed surrogate error, an active limit with unused true margin loosened by it, and the problem re-solved; the cheapest round that held is reported.".into()),
-    });
+    }
+}
+
+/// The allocator against the other methods, the grid search and the tightest uniform design, on
+/// the surrogate.
+fn comparison_table(o: &AllocationOutcome) -> Table {
+    let a = &o.verified.allocation;
     let mut rows = vec![vec![
         Cell::from("SCP (clarabel)"),
         Cell::from(a.total_cost),
@@ -798,7 +810,7 @@ pub fn tables(alloc: &AllocationStudy, o: &AllocationOutcome, r: &Review) -> Vec
         Cell::Empty,
         Cell::Empty,
     ]);
-    t.push(Table {
+    Table {
         caption: "Optimiser comparison on the surrogate (original limits)".into(),
         headers: [
             "method",
@@ -812,8 +824,7 @@ pub fn tables(alloc: &AllocationStudy, o: &AllocationOutcome, r: &Review) -> Vec
         rows,
         precision: 6,
         note: None,
-    });
-    t
+    }
 }
 
 /// `half-width / loosest admissible half-width` of one tolerance (a catalogue grade against the

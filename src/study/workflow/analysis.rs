@@ -871,8 +871,7 @@ impl EnvelopeInputs<'_> {
         &self,
         evidence: &[(&Vec<f64>, &Vec<f64>)],
     ) -> Result<(Vec<Envelope>, Vec<String>), AnalysisError> {
-        let lay = self.lay;
-        if lay.channels.is_empty() {
+        if self.lay.channels.is_empty() {
             return Ok((Vec::new(), Vec::new()));
         }
         let all = self.wide.bounds_all(&ScanSettings::default())?;
@@ -880,73 +879,88 @@ impl EnvelopeInputs<'_> {
             .iter()
             .map(|(p, _)| self.wide.values(p))
             .collect::<Result<Vec<_>, _>>()?;
-        let validated = self.study.validation && evidence.len() > 1;
         let mut envelopes = Vec::new();
         let mut warnings = Vec::new();
-        for &(ci, start, len) in &lay.channels {
-            let c = self.study.envelope_channels[ci];
-            let idx = start..start + len;
-            let window = &self.nominal[idx.clone()];
-            let range = window.iter().copied().fold(f64::NEG_INFINITY, f64::max)
-                - window.iter().copied().fold(f64::INFINITY, f64::min);
-            let error: Vec<f64> = idx
-                .clone()
-                .map(|j| {
-                    evidence
-                        .iter()
-                        .zip(&predictions)
-                        .map(|((_, truth), pred)| (pred[j] - truth[j]).abs())
-                        .fold(0.0, f64::max)
-                })
-                .collect();
-            let bound: Vec<f64> = idx
-                .clone()
-                .zip(&error)
-                .map(|(j, e)| (self.settings.safety_factor * e).max(self.resolution[j]))
-                .collect();
-            let limit = self.settings.tolerance * range;
-            let status: Vec<BoundStatus> = error
-                .iter()
-                .map(|&e| match () {
-                    _ if !validated => BoundStatus::Unverified,
-                    _ if e <= limit => BoundStatus::Verified,
-                    _ => BoundStatus::Inflated,
-                })
-                .collect();
-            let over = status
-                .iter()
-                .filter(|s| **s == BoundStatus::Inflated)
-                .count();
-            if over > 0 {
-                let worst = error.iter().copied().fold(0.0, f64::max);
-                warnings.push(format!(
-                    "envelope of {} at ±{} %: the validated pointwise error reaches {worst:.3e} {} at {over} of {len} samples, above {:.1} % of the channel's range over the window ({range:.3e} {}); the outer band carries it",
-                    c.spec().name,
-                    (self.rate * 100.0 * 1e4).round() / 1e4,
-                    c.spec().unit,
-                    self.settings.tolerance * 100.0,
-                    c.spec().unit
-                ));
-            }
-            let lower: Vec<f64> = all[idx.clone()].iter().map(|b| b.scan.min).collect();
-            let upper: Vec<f64> = all[idx.clone()].iter().map(|b| b.scan.max).collect();
-            let t0 = self.record.series_t0_s;
-            let dt = self.record.series_dt_s;
-            envelopes.push(Envelope {
-                channel: c.spec().name.to_string(),
-                unit: c.spec().unit.to_string(),
-                rate: self.rate,
-                t_s: (0..len).map(|i| t0 + i as f64 * dt).collect(),
-                nominal: window.to_vec(),
-                outer_lower: lower.iter().zip(&bound).map(|(l, b)| l - b).collect(),
-                outer_upper: upper.iter().zip(&bound).map(|(u, b)| u + b).collect(),
-                error_bound: bound,
-                status,
-                lower,
-                upper,
-            });
+        for &channel in &self.lay.channels {
+            let (envelope, warning) = self.channel(channel, &all, evidence, &predictions);
+            envelopes.push(envelope);
+            warnings.extend(warning);
         }
         Ok((envelopes, warnings))
+    }
+
+    /// The band of one channel `(index, start, len)` and its warning, from the wide fit's bounds
+    /// of every output (`all`) and its `predictions` at the `evidence` points.
+    fn channel(
+        &self,
+        (ci, start, len): (usize, usize, usize),
+        all: &[crate::interval::OutputBounds],
+        evidence: &[(&Vec<f64>, &Vec<f64>)],
+        predictions: &[Vec<f64>],
+    ) -> (Envelope, Option<String>) {
+        let validated = self.study.validation && evidence.len() > 1;
+        let c = self.study.envelope_channels[ci];
+        let idx = start..start + len;
+        let window = &self.nominal[idx.clone()];
+        let range = window.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+            - window.iter().copied().fold(f64::INFINITY, f64::min);
+        let error: Vec<f64> = idx
+            .clone()
+            .map(|j| {
+                evidence
+                    .iter()
+                    .zip(predictions)
+                    .map(|((_, truth), pred)| (pred[j] - truth[j]).abs())
+                    .fold(0.0, f64::max)
+            })
+            .collect();
+        let bound: Vec<f64> = idx
+            .clone()
+            .zip(&error)
+            .map(|(j, e)| (self.settings.safety_factor * e).max(self.resolution[j]))
+            .collect();
+        let limit = self.settings.tolerance * range;
+        let status: Vec<BoundStatus> = error
+            .iter()
+            .map(|&e| match () {
+                _ if !validated => BoundStatus::Unverified,
+                _ if e <= limit => BoundStatus::Verified,
+                _ => BoundStatus::Inflated,
+            })
+            .collect();
+        let over = status
+            .iter()
+            .filter(|s| **s == BoundStatus::Inflated)
+            .count();
+        let warning = (over > 0).then(|| {
+            let worst = error.iter().copied().fold(0.0, f64::max);
+            format!(
+                "envelope of {} at ±{} %: the validated pointwise error reaches {worst:.3e} {} at {over} of {len} samples, above {:.1} % of the channel's range over the window ({range:.3e} {}); the outer band carries it",
+                c.spec().name,
+                (self.rate * 100.0 * 1e4).round() / 1e4,
+                c.spec().unit,
+                self.settings.tolerance * 100.0,
+                c.spec().unit
+            )
+        });
+        let lower: Vec<f64> = all[idx.clone()].iter().map(|b| b.scan.min).collect();
+        let upper: Vec<f64> = all[idx.clone()].iter().map(|b| b.scan.max).collect();
+        let t0 = self.record.series_t0_s;
+        let dt = self.record.series_dt_s;
+        let envelope = Envelope {
+            channel: c.spec().name.to_string(),
+            unit: c.spec().unit.to_string(),
+            rate: self.rate,
+            t_s: (0..len).map(|i| t0 + i as f64 * dt).collect(),
+            nominal: window.to_vec(),
+            outer_lower: lower.iter().zip(&bound).map(|(l, b)| l - b).collect(),
+            outer_upper: upper.iter().zip(&bound).map(|(u, b)| u + b).collect(),
+            error_bound: bound,
+            status,
+            lower,
+            upper,
+        };
+        (envelope, warning)
     }
 }
 
