@@ -209,94 +209,101 @@ fn box_text(r: &AnalysisResults) -> String {
 
 /// The crossing table and the sweep table.
 pub fn tables(r: &AnalysisResults) -> Vec<Table> {
-    let mut out = Vec::new();
-    if let Some(c) = &r.campbell {
-        out.push(Table {
-            caption: format!(
-                "Campbell crossings inside {}–{} rpm: speeds at which a mesh harmonic meets a natural-frequency band over the box {}",
-                c.range_rpm[0],
-                c.range_rpm[1],
-                box_text(r)
-            ),
-            headers: [
-                "mode",
-                "harmonic k",
-                "speed lower [rpm]",
-                "nominal [rpm]",
-                "speed upper [rpm]",
-                "outer lower [rpm]",
-                "outer upper [rpm]",
-                "status",
-                "method",
-                "inside range",
-            ]
-            .map(String::from)
-            .to_vec(),
-            rows: c
-                .crossings
-                .iter()
-                .map(|x| {
-                    vec![
-                        Cell::from(format!("f{}", x.mode)),
-                        Cell::from(x.harmonic as usize),
-                        Cell::from(x.speed_lower_rpm),
-                        x.nominal_rpm.map_or(Cell::from("—"), Cell::from),
-                        Cell::from(x.speed_upper_rpm),
-                        Cell::from(x.outer_speed_lower_rpm),
-                        Cell::from(x.outer_speed_upper_rpm),
-                        Cell::from(x.status.name()),
-                        Cell::from(x.method),
-                        Cell::from(if x.inside_range { "yes" } else { "partly" }),
-                    ]
-                })
-                .collect(),
-            precision: 6,
-            note: Some(c.method_note.clone()),
-        });
-    }
+    let mut out: Vec<Table> = r.campbell.iter().map(|c| crossing_table(r, c)).collect();
     if !r.speed_sweep.is_empty() {
-        out.push(Table {
-            caption: format!(
-                "Speed sweep: metric intervals at every speed of the range over the box {}",
-                box_text(r)
-            ),
-            headers: [
-                "speed [rpm]",
-                "metric",
-                "unit",
-                "lower",
-                "nominal",
-                "upper",
-                "outer lower",
-                "outer upper",
-                "status",
-                "pieces",
-            ]
-            .map(String::from)
-            .to_vec(),
-            rows: r
-                .speed_sweep
-                .iter()
-                .map(|s| {
-                    vec![
-                        Cell::from(s.speed_rpm),
-                        Cell::from(s.metric.clone()),
-                        Cell::from(s.unit.clone()),
-                        Cell::from(s.lower),
-                        Cell::from(s.nominal),
-                        Cell::from(s.upper),
-                        Cell::from(s.outer_lower),
-                        Cell::from(s.outer_upper),
-                        Cell::from(s.status.name()),
-                        Cell::from(s.pieces),
-                    ]
-                })
-                .collect(),
-            precision: 6,
-            note: Some("Each speed is bounded on its own (fit, per-row validation, refit and subdivision as in every other table): near a resonance the response is rough and the rows there may need more pieces or be inflated.".into()),
-        });
+        out.push(sweep_table(r));
     }
     out
+}
+
+/// The Campbell crossings.
+fn crossing_table(r: &AnalysisResults, c: &CampbellResults) -> Table {
+    Table {
+        caption: format!(
+            "Campbell crossings inside {}–{} rpm: speeds at which a mesh harmonic meets a natural-frequency band over the box {}",
+            c.range_rpm[0],
+            c.range_rpm[1],
+            box_text(r)
+        ),
+        headers: [
+            "mode",
+            "harmonic k",
+            "speed lower [rpm]",
+            "nominal [rpm]",
+            "speed upper [rpm]",
+            "outer lower [rpm]",
+            "outer upper [rpm]",
+            "status",
+            "method",
+            "inside range",
+        ]
+        .map(String::from)
+        .to_vec(),
+        rows: c
+            .crossings
+            .iter()
+            .map(|x| {
+                vec![
+                    Cell::from(format!("f{}", x.mode)),
+                    Cell::from(x.harmonic as usize),
+                    Cell::from(x.speed_lower_rpm),
+                    x.nominal_rpm.map_or(Cell::from("—"), Cell::from),
+                    Cell::from(x.speed_upper_rpm),
+                    Cell::from(x.outer_speed_lower_rpm),
+                    Cell::from(x.outer_speed_upper_rpm),
+                    Cell::from(x.status.name()),
+                    Cell::from(x.method),
+                    Cell::from(if x.inside_range { "yes" } else { "partly" }),
+                ]
+            })
+            .collect(),
+        precision: 6,
+        note: Some(c.method_note.clone()),
+    }
+}
+
+/// The speed sweep's intervals at every speed.
+fn sweep_table(r: &AnalysisResults) -> Table {
+    Table {
+        caption: format!(
+            "Speed sweep: metric intervals at every speed of the range over the box {}",
+            box_text(r)
+        ),
+        headers: [
+            "speed [rpm]",
+            "metric",
+            "unit",
+            "lower",
+            "nominal",
+            "upper",
+            "outer lower",
+            "outer upper",
+            "status",
+            "pieces",
+        ]
+        .map(String::from)
+        .to_vec(),
+        rows: r
+            .speed_sweep
+            .iter()
+            .map(|s| {
+                vec![
+                    Cell::from(s.speed_rpm),
+                    Cell::from(s.metric.clone()),
+                    Cell::from(s.unit.clone()),
+                    Cell::from(s.lower),
+                    Cell::from(s.nominal),
+                    Cell::from(s.upper),
+                    Cell::from(s.outer_lower),
+                    Cell::from(s.outer_upper),
+                    Cell::from(s.status.name()),
+                    Cell::from(s.pieces),
+                ]
+            })
+            .collect(),
+        precision: 6,
+        note: Some("Each speed is bounded on its own (fit, per-row validation, refit and subdivision as in every other table): near a resonance the response is rough and the rows there may need more pieces or be inflated.".into()),
+    }
 }
 
 /// The report's method paragraphs for the range analyses (none without them).
