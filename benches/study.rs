@@ -100,10 +100,10 @@ fn single_simulations() {
 /// The analysis' output vector of a record: f1…f5, the metrics, then the envelope channels.
 fn outputs(study: &Study, rec: &PointRecord) -> Vec<f64> {
     let mut v = rec.natural_frequencies_hz.clone();
-    for m in &study.mean_value_metrics {
+    for m in &study.expect_analyses().mean_value_metrics {
         v.push(rec.metric(m).unwrap_or(f64::NAN));
     }
-    for c in &study.envelope_channels {
+    for c in &study.expect_analyses().envelope_channels {
         v.extend_from_slice(&rec.series[c.spec().name]);
     }
     v
@@ -159,7 +159,7 @@ fn paper_study(repo: &Path) {
     let n_out = values[0].len();
     let settings = FitSettings {
         method: p.method,
-        warn_relative_error: study.warn_relative_error,
+        warn_relative_error: study.surrogate.warn_relative_error,
     };
     let t_fit = best_of(5, || {
         fit(&p.design, &p.basis, &values, &settings).expect("fit")
@@ -177,7 +177,7 @@ fn paper_study(repo: &Path) {
         t_bounds,
         &format!("{n_out} outputs"),
     );
-    let u = &study.uncertain[0];
+    let u = &study.expect_analyses().uncertain[0];
     let (lo, hi) = u.boxes[u.boxes.len() / 2];
     let mut ws = sur.workspace();
     let mut ext = Extremes::new(1);

@@ -258,7 +258,7 @@ fn run_binary(study: &Study, dir: &Path) -> Value {
     let out = Command::new(env!("CARGO_BIN_EXE_geartol"))
         .current_dir(dir)
         .arg("run")
-        .arg(&study.source_path)
+        .arg(&study.source.source_path)
         .arg("--quiet")
         .arg("--cache-dir")
         .arg(cache_dir())
@@ -267,7 +267,7 @@ fn run_binary(study: &Study, dir: &Path) -> Value {
     assert!(
         out.status.success(),
         "geartol run {}: {}\n{}",
-        study.source_path.display(),
+        study.source.source_path.display(),
         out.status,
         String::from_utf8_lossy(&out.stderr)
     );
@@ -311,7 +311,7 @@ fn number_at(series: &Value, key: &str, i: usize) -> Option<f64> {
 
 /// The true-model records of one speed: the nominal point, then the grid of each rate box.
 fn evaluate_grids(study: &Study, sp: &SpeedPlan, cache: &Cache) -> (Vec<PointRecord>, BatchStats) {
-    let u = &study.uncertain[0];
+    let u = &study.expect_analyses().uncertain[0];
     let mut points = vec![sp.nominal.clone()];
     for &(lo, hi) in &u.boxes {
         points.extend(grid(lo, hi).into_iter().map(|x| vec![x]));
@@ -319,7 +319,7 @@ fn evaluate_grids(study: &Study, sp: &SpeedPlan, cache: &Cache) -> (Vec<PointRec
     let (recs, stats) = evaluate_points(&sp.ctx, &points, Some(cache), &|_, _| {});
     let recs = recs
         .into_iter()
-        .map(|r| r.unwrap_or_else(|e| panic!("{}: {e}", study.name)))
+        .map(|r| r.unwrap_or_else(|e| panic!("{}: {e}", study.source.name)))
         .collect();
     (recs, stats)
 }
@@ -332,9 +332,9 @@ fn series_rows(study: &Study, speed_rpm: f64, series: &Value, recs: &[PointRecor
     assert!(
         (ours - nominal).abs() <= REL_TOL * nominal.abs().max(1e-300),
         "{} {name}: the harness's nominal {ours} differs from results.json's {nominal}: not the same model",
-        study.name
+        study.source.name
     );
-    let rates = &study.uncertain[0].rates;
+    let rates = &study.expect_analyses().uncertain[0].rates;
     (0..rates.len())
         .map(|i| {
             let values: Vec<f64> = recs[1 + i * GRID..1 + (i + 1) * GRID]
@@ -344,7 +344,7 @@ fn series_rows(study: &Study, speed_rpm: f64, series: &Value, recs: &[PointRecor
             let lower = number_at(series, "lower", i).expect("lower");
             let upper = number_at(series, "upper", i).expect("upper");
             Row {
-                study: study.name.clone(),
+                study: study.source.name.clone(),
                 speed_rpm,
                 output: name.clone(),
                 rate: rates[i],
@@ -367,7 +367,11 @@ fn series_rows(study: &Study, speed_rpm: f64, series: &Value, recs: &[PointRecor
 /// Runs one study through the binary and brute-forces every speed, output and rate.
 fn check_study(file: &str, dir: &Path, cache: &Cache) -> StudyCheck {
     let study = Study::load(&study_path(file)).unwrap_or_else(|e| panic!("{e}"));
-    assert_eq!(study.uncertain.len(), 1, "{file}: one uncertain parameter");
+    assert_eq!(
+        study.expect_analyses().uncertain.len(),
+        1,
+        "{file}: one uncertain parameter"
+    );
     let t0 = Instant::now();
     let results = run_binary(&study, dir);
     let run_time = t0.elapsed();
@@ -378,7 +382,11 @@ fn check_study(file: &str, dir: &Path, cache: &Cache) -> StudyCheck {
         .iter()
         .map(|r| r.as_f64().expect("rate"))
         .collect();
-    assert_eq!(json_rates, study.uncertain[0].rates, "{file}: rates");
+    assert_eq!(
+        json_rates,
+        study.expect_analyses().uncertain[0].rates,
+        "{file}: rates"
+    );
     let study_plan = plan(&study).unwrap_or_else(|e| panic!("{file}: {e}"));
 
     let t1 = Instant::now();
@@ -400,7 +408,7 @@ fn check_study(file: &str, dir: &Path, cache: &Cache) -> StudyCheck {
         }
     }
     StudyCheck {
-        name: study.name.clone(),
+        name: study.source.name.clone(),
         rows,
         batches,
         run_time,

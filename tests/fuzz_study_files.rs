@@ -477,12 +477,12 @@ fn check(text: &str) -> Result<(), TestCaseError> {
     tally(&r);
     match r {
         Ok(study) => {
-            prop_assert!(!study.name.is_empty());
-            prop_assert!(!study.speeds_rpm.is_empty());
-            for s in &study.speeds_rpm {
+            prop_assert!(!study.source.name.is_empty());
+            prop_assert!(!study.model.speeds_rpm.is_empty());
+            for s in &study.model.speeds_rpm {
                 prop_assert!(s.is_finite(), "accepted speed {s}");
             }
-            for u in &study.uncertain {
+            for u in study.analyses.iter().flat_map(|a| &a.uncertain) {
                 prop_assert!(u.nominal.is_finite(), "accepted nominal {}", u.nominal);
                 for &(lo, hi) in &u.boxes {
                     prop_assert!(
@@ -491,7 +491,7 @@ fn check(text: &str) -> Result<(), TestCaseError> {
                     );
                 }
             }
-            prop_assert!((1..=12).contains(&study.order));
+            prop_assert!((1..=12).contains(&study.surrogate.order));
         }
         Err(StudyError {
             file,

@@ -42,15 +42,15 @@ fn a_range_gives_evenly_spaced_speeds_merged_with_the_list() {
         "{HEAD}[operating]\nspeeds_rpm = [1234]\nspeed_range_rpm = {{ from = 500, to = 5000, points = 10 }}\n{UNCERTAIN}[analyses.campbell]\n"
     ))
     .unwrap();
-    let range = s.speed_range_rpm.clone().unwrap();
+    let range = s.model.speed_range_rpm.clone().unwrap();
     assert_eq!(range.len(), 10);
     assert_eq!(range[0], 500.0);
     assert_eq!(range[9], 5000.0);
     assert!((range[1] - 1000.0).abs() < 1e-9);
-    assert_eq!(s.speeds_rpm.len(), 11);
-    assert!(s.speeds_rpm.windows(2).all(|w| w[0] < w[1]));
-    assert!(s.speeds_rpm.contains(&1234.0));
-    let c = s.campbell.unwrap();
+    assert_eq!(s.model.speeds_rpm.len(), 11);
+    assert!(s.model.speeds_rpm.windows(2).all(|w| w[0] < w[1]));
+    assert!(s.model.speeds_rpm.contains(&1234.0));
+    let c = s.expect_analyses().campbell.clone().unwrap();
     assert_eq!(c.modes, vec![1, 2, 3, 4, 5]);
     assert_eq!(c.harmonics, vec![1, 2, 3]);
     // A list is a range too.
@@ -58,7 +58,7 @@ fn a_range_gives_evenly_spaced_speeds_merged_with_the_list() {
         "{HEAD}[operating]\nspeed_range_rpm = [800, 900, 1500]\n"
     ))
     .unwrap();
-    assert_eq!(s.speeds_rpm, vec![800.0, 900.0, 1500.0]);
+    assert_eq!(s.model.speeds_rpm, vec![800.0, 900.0, 1500.0]);
 }
 
 #[test]
@@ -265,7 +265,7 @@ metrics = ["mesh_force_max_n"]
     assert!(!campbell.speed_dependent);
     assert_eq!(r.speed_sweep.len(), 3);
 
-    let widest = study.widest_box();
+    let widest = study.expect_analyses().widest_box();
     let corners: Vec<Vec<f64>> = (0..4)
         .map(|c| {
             widest
@@ -275,14 +275,14 @@ metrics = ["mesh_force_max_n"]
                 .collect()
         })
         .collect();
-    let z = study.params.pinion_teeth;
+    let z = study.model.params.pinion_teeth;
     let mut corner_modes: Vec<Vec<f64>> = Vec::new();
     for row in &r.speed_sweep {
         let ctx = EvalContext {
-            base: study.params.clone(),
+            base: study.model.params.clone(),
             speed_rpm: row.speed_rpm,
-            settings: study.settings.clone(),
-            keys: study.keys(),
+            settings: study.model.settings.clone(),
+            keys: study.expect_analyses().keys(),
             kind: EvalKind::Response,
             channels: vec![],
             series_stride: 1,

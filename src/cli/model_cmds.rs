@@ -148,11 +148,16 @@ fn simulation_setup(
         ));
     };
     let s = super::study_cmds::load(path)?;
-    let mut p = s.params.clone();
+    let mut p = s.model.params.clone();
     p.apply_assignments(&args.sets)?;
     p.validate()?;
-    let label = format!("{} (study {})", s.preset, path.display());
-    Ok((p, s.settings.clone(), rpm.unwrap_or(s.speeds_rpm[0]), label))
+    let label = format!("{} (study {})", s.model.preset, path.display());
+    Ok((
+        p,
+        s.model.settings.clone(),
+        rpm.unwrap_or(s.model.speeds_rpm[0]),
+        label,
+    ))
 }
 
 pub fn simulate(

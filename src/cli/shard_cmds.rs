@@ -106,7 +106,7 @@ pub fn plan(
             })
             .collect();
         let v = json!({
-            "study": study.name,
+            "study": study.source.name,
             "shards": shards,
             "total": rows.len(),
             "per_shard": (0..shards).map(size_of).collect::<Vec<_>>(),
@@ -171,7 +171,7 @@ pub fn plan(
         eprintln!(
             "plan: {} evaluation(s) of study '{}' in {shards} shard(s) of {sizes}{status}",
             rows.len(),
-            study.name
+            study.source.name
         );
     }
     Ok(())
@@ -234,7 +234,7 @@ pub fn eval(
     let st = &summary.stats;
     if json_out {
         let v = json!({
-            "study": study.name,
+            "study": study.source.name,
             "shard": summary.shard.index,
             "shards": summary.shard.count,
             "planned": summary.planned,

@@ -59,10 +59,10 @@ pub fn check(path: &Path) -> Result<(), CliError> {
     eprintln!(
         "{}: ok — study '{}', {} uncertain parameter(s), {} toleranced parameter(s), {} speed(s), report folder {}; at most {} true-model evaluations ({} planned, at most {} for verification, at most {} to refine rows that fail validation)",
         path.display(),
-        s.name,
-        s.uncertain.len(),
+        s.source.name,
+        s.analyses.as_ref().map_or(0, |a| a.uncertain.len()),
         s.allocation.as_ref().map_or(0, |a| a.tolerances.len()),
-        s.speeds_rpm.len(),
+        s.model.speeds_rpm.len(),
         s.output_dir.display(),
         size.total(),
         size.planned(),
@@ -76,7 +76,10 @@ pub fn check(path: &Path) -> Result<(), CliError> {
 /// geartol report that may be replaced (see `geartol::report::output`).
 fn refuse_foreign_output(study: &Study) -> Result<(), CliError> {
     check_output_target(&study.output_dir).map_err(|e| {
-        CliError::bad_input(format!("{}: output_dir: {e}", study.source_path.display()))
+        CliError::bad_input(format!(
+            "{}: output_dir: {e}",
+            study.source.source_path.display()
+        ))
     })
 }
 
@@ -115,7 +118,7 @@ pub fn announce_job(
     match confirm {
         Some(why) if !yes => Err(CliError::bad_input(format!(
             "{}: this job is large ({why}); rerun with --yes to run it, or shrink the study (fewer parameters, a lower surrogate.order, fewer verification_points)",
-            study.source_path.display()
+            study.source.source_path.display()
         ))),
         _ => Ok(()),
     }
@@ -290,7 +293,7 @@ fn run_loaded(
     })?;
     if json_out {
         let v = serde_json::json!({
-            "study": study.name,
+            "study": study.source.name,
             "report_dir": summary.written.dir,
             "files": summary.written.files,
             "flags": summary.flags,

@@ -48,7 +48,7 @@ pub fn run_study(
     progress: Progress,
 ) -> Result<RunSummary, RunError> {
     check_output_target(&study.output_dir)?;
-    let analyses = if study.uncertain.is_empty() {
+    let analyses = if study.analyses.is_none() {
         None
     } else {
         Some(run_analyses(study, cache, progress)?)

@@ -62,7 +62,9 @@ pub fn compare(study: &Study, results: &AnalysisResults) -> Vec<PaperRow> {
     let Some(first) = results.speeds.first() else {
         return rows;
     };
-    if study.natural_frequency_modes.is_some() && study.preset == "song2025-table2" {
+    if study.expect_analyses().natural_frequency_modes.is_some()
+        && study.model.preset == "song2025-table2"
+    {
         let t2 = &pv.table2_natural_frequencies_hz;
         for (i, theirs) in [t2.f1, t2.f2, t2.f3, t2.f4, t2.f5].into_iter().enumerate() {
             let ours = first.natural_frequencies[i].nominal;
@@ -83,7 +85,12 @@ pub fn compare(study: &Study, results: &AnalysisResults) -> Vec<PaperRow> {
                 },
             });
         }
-        if study.uncertain.iter().any(|u| u.key == "pinion_mass_kg") {
+        if study
+            .expect_analyses()
+            .uncertain
+            .iter()
+            .any(|u| u.key == "pinion_mass_kg")
+        {
             // Fig. 4 shows f1, f3 and f5; the paper ranks them by how much their bounds open.
             let width = |i: usize| {
                 let s = &first.natural_frequencies[i];
@@ -114,6 +121,7 @@ pub fn compare(study: &Study, results: &AnalysisResults) -> Vec<PaperRow> {
         }
     }
     let clearance_study = study
+        .expect_analyses()
         .uncertain
         .iter()
         .any(|u| u.key == "bearing_clearance_um");

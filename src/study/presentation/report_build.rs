@@ -79,7 +79,7 @@ pub fn figures(study: &Study, r: &AnalysisResults) -> Vec<Figure> {
     let mut figs = Vec::new();
     for sp in &r.speeds {
         let tag = speed_tag(sp);
-        if let Some(modes) = &study.natural_frequency_modes {
+        if let Some(modes) = &study.expect_analyses().natural_frequency_modes {
             for &m in modes {
                 let s = &sp.natural_frequencies[(m - 1) as usize];
                 figs.push(rate_figure(
@@ -95,7 +95,7 @@ pub fn figures(study: &Study, r: &AnalysisResults) -> Vec<Figure> {
         for s in sp
             .mean_values
             .iter()
-            .filter(|s| study.mean_value_metrics.contains(&s.name))
+            .filter(|s| study.expect_analyses().mean_value_metrics.contains(&s.name))
         {
             figs.push(rate_figure(
                 format!("mean_{}_{tag}", s.name),
@@ -154,12 +154,16 @@ pub fn figures(study: &Study, r: &AnalysisResults) -> Vec<Figure> {
             .sensitivity
             .iter()
             .filter(|s| {
-                study.natural_frequency_modes.is_some() && s.output.ends_with("_hz")
-                    || study.mean_value_metrics.contains(&s.output)
+                study.expect_analyses().natural_frequency_modes.is_some()
+                    && s.output.ends_with("_hz")
+                    || study
+                        .expect_analyses()
+                        .mean_value_metrics
+                        .contains(&s.output)
             })
             .collect();
         if !scalar.is_empty() {
-            let bars = if study.uncertain.len() == 1 {
+            let bars = if study.expect_analyses().uncertain.len() == 1 {
                 scalar
                     .iter()
                     .map(|s| {
@@ -323,7 +327,7 @@ pub fn bundle(
     tables.extend(super::speed_range_report::tables(r));
     figs.extend(figures(study, r));
     for sp in &r.speeds {
-        if study.natural_frequency_modes.is_some() {
+        if study.expect_analyses().natural_frequency_modes.is_some() {
             tables.push(bound_table(
                 format!(
                     "Natural-frequency bounds vs deviation rate ({} rpm linearisation)",
@@ -336,7 +340,7 @@ pub fn bundle(
         let mean_values: Vec<BoundSeries> = sp
             .mean_values
             .iter()
-            .filter(|s| study.mean_value_metrics.contains(&s.name))
+            .filter(|s| study.expect_analyses().mean_value_metrics.contains(&s.name))
             .cloned()
             .collect();
         if !mean_values.is_empty() {
@@ -374,7 +378,7 @@ pub fn bundle(
                     })
                     .collect(),
                 precision: 6,
-                note: Some(format!("Each row is checked at true-model points inside its own box: a grid (or corners and face centres), the nominal, the fits' arg-extremes and any point computed for a discarded fit. Verified when the largest error is within {:.1} % of the row's width; {} refinement evaluations at this speed.", study.warn_relative_error * 100.0, sp.refinement_evaluations)),
+                note: Some(format!("Each row is checked at true-model points inside its own box: a grid (or corners and face centres), the nominal, the fits' arg-extremes and any point computed for a discarded fit. Verified when the largest error is within {:.1} % of the row's width; {} refinement evaluations at this speed.", study.surrogate.warn_relative_error * 100.0, sp.refinement_evaluations)),
             });
         }
         let sens: Vec<_> = sp.sensitivity.iter().collect();
@@ -385,7 +389,7 @@ pub fn bundle(
                 "nominal".into(),
                 "relative width [%]".into(),
             ];
-            for u in &study.uncertain {
+            for u in &study.expect_analyses().uncertain {
                 headers.push(format!("main effect {}", u.key));
                 headers.push(format!("total effect {}", u.key));
             }
@@ -457,7 +461,7 @@ pub fn bundle(
             (
                 "file".into(),
                 Cell::from({
-                    let p = study.source_path.display().to_string();
+                    let p = study.source.source_path.display().to_string();
                     match p.strip_suffix(" (embedded)") {
                         Some(f) => format!("embedded default study (a copy of {f}; run an edited copy with `geartol run {f}`)"),
                         None => p,
@@ -466,13 +470,17 @@ pub fn bundle(
             ),
             (
                 "study file SHA-256".into(),
-                Cell::from(study.source_sha256.clone()),
+                Cell::from(study.source.source_sha256.clone()),
             ),
-            ("model preset".into(), Cell::from(study.preset.clone())),
+            (
+                "model preset".into(),
+                Cell::from(study.model.preset.clone()),
+            ),
             (
                 "speeds [rpm]".into(),
                 Cell::from(
                     study
+                        .model
                         .speeds_rpm
                         .iter()
                         .map(|s| s.to_string())
@@ -482,7 +490,7 @@ pub fn bundle(
             ),
             (
                 "operating speed range [rpm]".into(),
-                Cell::from(study.speed_range_rpm.as_ref().map_or_else(
+                Cell::from(study.model.speed_range_rpm.as_ref().map_or_else(
                     || "—".to_string(),
                     |r| {
                         format!(
@@ -498,16 +506,16 @@ pub fn bundle(
                 "surrogate".into(),
                 Cell::from(format!(
                     "order {} {:?} basis, {:?} fit",
-                    study.order, study.basis, study.fit
+                    study.surrogate.order, study.surrogate.basis, study.surrogate.fit
                 )),
             ),
             (
                 "transient / window".into(),
                 Cell::from(format!(
                     "{} s / {} revolution(s), {} samples per mesh period",
-                    study.settings.transient_s,
-                    study.settings.window_revolutions,
-                    study.settings.samples_per_mesh_period
+                    study.model.settings.transient_s,
+                    study.model.settings.window_revolutions,
+                    study.model.settings.samples_per_mesh_period
                 )),
             ),
             (
@@ -515,22 +523,23 @@ pub fn bundle(
                 Cell::from(format!(
                     "{} 5(4) with located mesh switches; rtol {:e}, atol {:e} µm \
                      (velocities as v/ω_ref, ω_ref = {:e} rad/s)",
-                    match study.settings.method {
+                    match study.model.settings.method {
                         crate::simulate::switched_rk::Method::Tsit5 => "Tsitouras",
                         crate::simulate::switched_rk::Method::Dopri5 => "Dormand–Prince",
                     },
-                    study.settings.rtol,
-                    study.settings.atol,
-                    study.settings.velocity_ref_rad_s
+                    study.model.settings.rtol,
+                    study.model.settings.atol,
+                    study.model.settings.velocity_ref_rad_s
                 )),
             ),
         ],
         precision: 6,
     }];
-    if !study.overrides.is_empty() {
+    if !study.model.overrides.is_empty() {
         inputs.push(KeyValueTable {
             caption: "Parameter overrides".into(),
             rows: study
+                .model
                 .overrides
                 .iter()
                 .map(|(k, v)| (k.clone(), Cell::from(v.clone())))
@@ -623,10 +632,10 @@ pub fn bundle(
             precision: 6,
         });
     }
-    if !study.uncertain.is_empty() {
+    if let Some(analyses) = &study.analyses {
         inputs.push(KeyValueTable {
             caption: "Uncertain parameters (key unit)".into(),
-            rows: study
+            rows: analyses
                 .uncertain
                 .iter()
                 .map(|u| {
@@ -654,12 +663,12 @@ pub fn bundle(
     let extra = table_csv_files(&tables, &csv_files);
     csv_files.extend(extra);
     let report = Report {
-        title: study.title.clone(),
+        title: study.source.title.clone(),
         generated_at: Some(generated_at_text()),
         summary: Some(summary),
         subtitle: Some(format!(
             "Study '{}' — geartol {}",
-            study.name,
+            study.source.name,
             env!("CARGO_PKG_VERSION")
         )),
         flags: all_flags.clone(),
@@ -685,7 +694,7 @@ pub fn bundle(
     };
     let results = json!({
         "geartol_version": env!("CARGO_PKG_VERSION"),
-        "input_sha256": study.source_sha256,
+        "input_sha256": study.source.source_sha256,
         "reproduce": report_summary::reproduce_text(study),
         "study": study,
         "analyses": analyses,
@@ -737,19 +746,19 @@ fn table_csv_files(tables: &[Table], written: &[CsvFile]) -> Vec<CsvFile> {
 /// The surrogate the study fits, in words.
 fn surrogate_text(study: &Study) -> String {
     use crate::study::spec::schema::{BasisKind, FitKind};
-    let basis = match study.basis {
+    let basis = match study.surrogate.basis {
         BasisKind::Tensor => "tensor",
         BasisKind::TotalDegree => "total-degree",
     };
-    match study.fit {
+    match study.surrogate.fit {
         FitKind::Collocation => format!(
             "{basis} Chebyshev basis of order {}, fitted by Gauss–Chebyshev collocation (eq 18) on {} nodes per parameter",
-            study.order,
-            study.order + 2
+            study.surrogate.order,
+            study.surrogate.order + 2
         ),
         FitKind::LeastSquares => format!(
             "{basis} Chebyshev basis of order {}, fitted by least squares (eq 20) on a Sobol design of {} × the number of terms",
-            study.order, study.oversampling
+            study.surrogate.order, study.surrogate.oversampling
         ),
     }
 }
@@ -759,7 +768,7 @@ fn model_paragraphs(study: &Study) -> Vec<String> {
     use crate::model::params::{
         InertiaScaling, MeshGradient, MeshPhase, MeshStiffnessModel, SupportModel,
     };
-    let p = &study.params;
+    let p = &study.model.params;
     let gradient = match p.mesh_gradient {
         MeshGradient::Full => "the full gradient of δ ∓ b (eq 10: the mesh direction, pressure angle and backlash follow the centre positions)",
         MeshGradient::Frozen => "a frozen gradient (mesh_gradient = frozen: g = (sin ψ, cos ψ, r_bp, −sin ψ, −cos ψ, −r_bg), the dependence of ψ and b on the centre positions left out of the force direction)",
@@ -771,7 +780,7 @@ fn model_paragraphs(study: &Study) -> Vec<String> {
     };
     let support = match p.support {
         SupportModel::HertzBall => {
-            let calibration = if study.preset.starts_with("song2025") && p.hertz_stiffness == 5e9 {
+            let calibration = if study.model.preset.starts_with("song2025") && p.hertz_stiffness == 5e9 {
                 " (calibrated: Table 1's 2e8 gives ~230 µm mean backlash against the paper's ~84 µm)"
             } else {
                 ""
@@ -797,12 +806,13 @@ fn model_paragraphs(study: &Study) -> Vec<String> {
         MeshPhase::Actual => "the mesh phase read from the actual pinion angle",
         MeshPhase::Nominal => "the mesh phase read from the nominal rotation ω_p t (as ROSS)",
     };
-    let overrides = if study.overrides.is_empty() {
+    let overrides = if study.model.overrides.is_empty() {
         String::new()
     } else {
         format!(
             " Overrides: {}.",
             study
+                .model
                 .overrides
                 .iter()
                 .map(|(k, v)| format!("{k} = {v}"))
@@ -814,10 +824,10 @@ fn model_paragraphs(study: &Study) -> Vec<String> {
         format!("6-DOF spur gear pair (x, y, θ of pinion and gear) on its supports, paper eq 4, with the readings of docs/model.md: module {} mm, speeds in rpm, half backlash b = b0 + R[inv α − inv α0] (eq 15), mesh force with {gradient}, mesh damping eq 14 with the stray R read as a fraction bar; {inertia}; {phase}; gravity {} m/s².", format_short(p.module * 1e3, 6), format_short(p.gravity, 6)),
         stiffness,
         support,
-        format!("Preset '{}'.{overrides} Each simulation starts at the static equilibrium, discards a {} s transient and evaluates {} whole pinion-and-gear revolution(s), sampled {} times per mesh period ({} 5(4), rtol {:e}, atol {:e} µm).", study.preset, study.settings.transient_s, study.settings.window_revolutions, study.settings.samples_per_mesh_period, match study.settings.method {
+        format!("Preset '{}'.{overrides} Each simulation starts at the static equilibrium, discards a {} s transient and evaluates {} whole pinion-and-gear revolution(s), sampled {} times per mesh period ({} 5(4), rtol {:e}, atol {:e} µm).", study.model.preset, study.model.settings.transient_s, study.model.settings.window_revolutions, study.model.settings.samples_per_mesh_period, match study.model.settings.method {
             crate::simulate::switched_rk::Method::Tsit5 => "Tsitouras",
             crate::simulate::switched_rk::Method::Dopri5 => "Dormand–Prince",
-        }, study.settings.rtol, study.settings.atol),
+        }, study.model.settings.rtol, study.model.settings.atol),
     ]
 }
 
@@ -833,8 +843,8 @@ pub fn method_sections(study: &Study) -> Vec<Section> {
             paragraphs: vec![
                 format!("Surrogate: {} (docs/interval-method.md).", surrogate_text(study)),
                 "Chebyshev interval method (Wu et al. 2013; paper eqs 16–25): a Chebyshev polynomial surrogate of every output is fitted over the widest box, and its bounds over a narrower box are its scan bounds there (a dense grid plus projected-Newton polishing).".into(),
-                if study.validation {
-                    format!("Every row (an output at a deviation rate) gets its own evidence (docs/interval-method.md §10): the true model at points inside that row's box (a grid of {} points in 1-D, or corners and face centres; the nominal; the fit's arg-extremes). The wide fit is kept where its largest error there is within {} % of the row's width; otherwise the row is refitted on its own box, then split in halves (at most {} pieces, {} refinement evaluations per speed). The estimate unites the pieces' scan bounds with every observed true value; the outer bounds widen it by twice the validated error (never less than the fit's leave-one-out estimate or the numerical resolution, measured at the nominal with 100× tighter integrator tolerances). Status: ✓ verified, ▲ inflated (the outer bounds carry a larger error), ≈ below the numerical resolution, ? unverified.", study.brute_force_points, study.warn_relative_error * 100.0, study.max_pieces, study.refinement_budget)
+                if study.surrogate.validation {
+                    format!("Every row (an output at a deviation rate) gets its own evidence (docs/interval-method.md §10): the true model at points inside that row's box (a grid of {} points in 1-D, or corners and face centres; the nominal; the fit's arg-extremes). The wide fit is kept where its largest error there is within {} % of the row's width; otherwise the row is refitted on its own box, then split in halves (at most {} pieces, {} refinement evaluations per speed). The estimate unites the pieces' scan bounds with every observed true value; the outer bounds widen it by twice the validated error (never less than the fit's leave-one-out estimate or the numerical resolution, measured at the nominal with 100× tighter integrator tolerances). Status: ✓ verified, ▲ inflated (the outer bounds carry a larger error), ≈ below the numerical resolution, ? unverified.", study.surrogate.brute_force_points, study.surrogate.warn_relative_error * 100.0, study.surrogate.max_pieces, study.surrogate.refinement_budget)
                 } else {
                     "Validation is off ([surrogate] validation = false): every row is ? unverified and its bounds are the wide fit's scan bounds, with the fit's own leave-one-out error estimate as the only evidence.".to_string()
                 },
@@ -858,7 +868,7 @@ pub fn method_sections(study: &Study) -> Vec<Section> {
     ]
     .into_iter()
     .filter(|s| study.allocation.is_some() || s.heading != "Tolerance allocation")
-    .filter(|s| !study.uncertain.is_empty() || s.heading != "Interval method")
+    .filter(|s| study.analyses.is_some() || s.heading != "Interval method")
     .filter(|s| !s.paragraphs.is_empty())
     .collect()
 }

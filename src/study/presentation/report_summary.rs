@@ -13,7 +13,7 @@ use crate::study::workflow::analysis::{AnalysisResults, BoundSeries};
 
 /// The command that reproduces the report, and what the user should know about the input.
 pub fn reproduce_text(study: &Study) -> String {
-    let path = study.source_path.display().to_string();
+    let path = study.source.source_path.display().to_string();
     let what = match path.strip_suffix(" (embedded)") {
         Some(p) => format!(
             "This is the embedded default study (a copy of {p}): `geartol` without arguments reproduces it. Edits to {p} do not change it; run an edited copy with `geartol run {p}`."
@@ -23,7 +23,7 @@ pub fn reproduce_text(study: &Study) -> String {
     format!(
         "{what} geartol {}; study file SHA-256 {}.",
         env!("CARGO_PKG_VERSION"),
-        study.source_sha256
+        study.source.source_sha256
     )
 }
 

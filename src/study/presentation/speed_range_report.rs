@@ -75,7 +75,7 @@ pub fn figures(study: &Study, r: &AnalysisResults) -> Vec<Figure> {
             }),
         ));
     }
-    for m in &study.sweep_metrics {
+    for m in &study.expect_analyses().sweep_metrics {
         let rows: Vec<&SweepRow> = r.speed_sweep.iter().filter(|s| &s.metric == m).collect();
         let Some(first) = rows.first() else {
             continue;
@@ -284,7 +284,7 @@ pub fn tables(r: &AnalysisResults) -> Vec<Table> {
 
 /// The report's method paragraphs for the range analyses (none without them).
 pub fn method_paragraphs(study: &Study) -> Vec<String> {
-    let Some(range) = &study.speed_range_rpm else {
+    let Some(range) = &study.model.speed_range_rpm else {
         return Vec::new();
     };
     let mut out = vec![format!(
@@ -292,13 +292,21 @@ pub fn method_paragraphs(study: &Study) -> Vec<String> {
         range[0],
         range[range.len() - 1],
         range.len(),
-        study.refinement_budget
+        study.surrogate.refinement_budget
     )];
-    if study.campbell.is_some() {
+    let sweep_metrics = study
+        .analyses
+        .as_ref()
+        .map_or(&[][..], |a| &a.sweep_metrics[..]);
+    if study
+        .analyses
+        .as_ref()
+        .is_some_and(|a| a.campbell.is_some())
+    {
         out.push("Campbell diagram: the band of each mode is its natural-frequency row over the widest box. The k-th mesh harmonic is the line f = k·z_p·n/60 (n the pinion speed in rpm). A crossing-speed interval is where the line lies inside the band: in closed form n = 60 f/(k z_p) on the bounds when the band does not depend on the speed (in this model the natural frequencies are the linearisation at the static equilibrium under gravity and the mean torques, so they depend on the load, not on the speed; docs/model.md §8), else by linear interpolation between the range's speeds (docs/interval-method.md §11).".into());
     }
-    if !study.sweep_metrics.is_empty() {
-        out.push(format!("Speed sweep ({}): each metric's interval over the widest box at every speed of the range, with its validated outer enclosure and status; near a resonance the response can change abruptly across the box (contact loss), and such speeds show as inflated rows with wide outer bounds.", study.sweep_metrics.join(", ")));
+    if !sweep_metrics.is_empty() {
+        out.push(format!("Speed sweep ({}): each metric's interval over the widest box at every speed of the range, with its validated outer enclosure and status; near a resonance the response can change abruptly across the box (contact loss), and such speeds show as inflated rows with wide outer bounds.", sweep_metrics.join(", ")));
     }
     out
 }

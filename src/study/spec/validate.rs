@@ -36,23 +36,57 @@ pub struct CampbellSettings {
     pub harmonics: Vec<u32>,
 }
 
-/// A validated study.
+/// A validated study: where it came from, the model it runs, its surrogate settings, the analyses
+/// and the allocation it asks for. Serialised flat (the sub-structs' keys side by side) under
+/// results.json's `study`.
 #[derive(Debug, Clone, Serialize)]
 pub struct Study {
+    #[serde(flatten)]
+    pub source: StudySource,
+    #[serde(flatten)]
+    pub model: ModelSetup,
+    #[serde(flatten)]
+    pub surrogate: SurrogateSettings,
+    /// The interval analyses; `None` when the study lists no `[[uncertain]]` parameter.
+    #[serde(flatten, serialize_with = "analyses_or_none")]
+    pub analyses: Option<Analyses>,
+    pub on_failure: OnFailure,
+    pub output_dir: PathBuf,
+    pub allocation: Option<super::allocation::AllocationStudy>,
+}
+
+/// Where a study came from: its name (the report folder's), title and description, and the input
+/// file that produced a report.
+#[derive(Debug, Clone, Serialize)]
+pub struct StudySource {
     pub name: String,
     pub title: String,
     pub description: String,
     pub source_path: PathBuf,
     /// SHA-256 of the study text (hex): which input produced a report.
     pub source_sha256: String,
+}
+
+/// The model a study runs (`[model]`), the speeds it runs at (`[operating]`) and how each
+/// simulation is integrated (`[simulation]`).
+#[derive(Debug, Clone, Serialize)]
+pub struct ModelSetup {
     pub preset: String,
     /// Overrides as given (for the report).
     pub overrides: Vec<(String, String)>,
     #[serde(skip)]
     pub params: ModelParams,
     pub speeds_rpm: Vec<f64>,
+    /// The operating speed range (ascending; every one is also in `speeds_rpm`), if given.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub speed_range_rpm: Option<Vec<f64>>,
     pub settings: SimSettings,
-    pub uncertain: Vec<Uncertain>,
+}
+
+/// `[surrogate]`: how the interval surrogate is fitted and checked. The analyses use every setting;
+/// the allocation its `order` (at most 4) and `warn_relative_error`.
+#[derive(Debug, Clone, Serialize)]
+pub struct SurrogateSettings {
     pub order: u32,
     pub basis: BasisKind,
     pub fit: FitKind,
@@ -63,25 +97,51 @@ pub struct Study {
     pub warn_relative_error: f64,
     pub max_pieces: u32,
     pub refinement_budget: u32,
+}
+
+/// The interval analyses of a study: its uncertain parameters and what is bounded over their boxes
+/// (`[analyses]`).
+#[derive(Debug, Clone, Serialize)]
+pub struct Analyses {
+    pub uncertain: Vec<Uncertain>,
     pub natural_frequency_modes: Option<Vec<u32>>,
     pub envelope_channels: Vec<Channel>,
+    /// Every how many simulation samples the envelopes keep one.
     pub envelope_stride: usize,
     pub mean_value_metrics: Vec<String>,
-    /// The operating speed range (ascending; every one is also in `speeds_rpm`), if given.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub speed_range_rpm: Option<Vec<f64>>,
     /// `[analyses.campbell]`, if asked for.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub campbell: Option<CampbellSettings>,
     /// `[analyses.speed_sweep]` metrics (bounded at the widest box at every speed of the range).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub sweep_metrics: Vec<String>,
-    pub on_failure: OnFailure,
-    pub output_dir: PathBuf,
-    pub allocation: Option<super::allocation::AllocationStudy>,
+}
+
+/// A study without analyses serialises the analyses' keys empty, as results.json always has.
+fn analyses_or_none<S: serde::Serializer>(a: &Option<Analyses>, s: S) -> Result<S::Ok, S::Error> {
+    const NONE: Analyses = Analyses {
+        uncertain: Vec::new(),
+        natural_frequency_modes: None,
+        envelope_channels: Vec::new(),
+        envelope_stride: 1,
+        mean_value_metrics: Vec::new(),
+        campbell: None,
+        sweep_metrics: Vec::new(),
+    };
+    a.as_ref().unwrap_or(&NONE).serialize(s)
 }
 
 impl Study {
+    /// The analyses, where the caller runs only for a study that has them (the analysis workflow and
+    /// its report sections; [`Study::analyses`] is `None` for an allocation-only study).
+    pub fn expect_analyses(&self) -> &Analyses {
+        self.analyses
+            .as_ref()
+            .expect("the study has analyses ([[uncertain]] parameters)")
+    }
+}
+
+impl Analyses {
     /// Number of analysis boxes (deviation-rate groups).
     pub fn box_count(&self) -> usize {
         self.uncertain.first().map_or(0, |u| u.boxes.len())
@@ -111,14 +171,14 @@ impl Study {
         m
     }
 
-    /// The speeds the analyses run at: every speed when they simulate responses or draw a Campbell
-    /// diagram (whose bands are computed at each speed of the range, to show they do not change),
-    /// else the first (natural frequencies alone do not depend on the speed).
-    pub fn analysed_speeds(&self) -> &[f64] {
+    /// The speeds of `speeds_rpm` the analyses run at: every speed when they simulate responses or
+    /// draw a Campbell diagram (whose bands are computed at each speed of the range, to show they do
+    /// not change), else the first (natural frequencies alone do not depend on the speed).
+    pub fn analysed_speeds<'s>(&self, speeds_rpm: &'s [f64]) -> &'s [f64] {
         if self.needs_response() || self.campbell.is_some() {
-            &self.speeds_rpm
+            speeds_rpm
         } else {
-            &self.speeds_rpm[..1]
+            &speeds_rpm[..1]
         }
     }
 
@@ -128,6 +188,11 @@ impl Study {
         !self.mean_value_metrics.is_empty()
             || !self.sweep_metrics.is_empty()
             || !self.envelope_channels.is_empty()
+    }
+
+    /// Whether any analysis is asked for.
+    fn asks_anything(&self) -> bool {
+        self.natural_frequency_modes.is_some() || self.campbell.is_some() || self.needs_response()
     }
 }
 
@@ -490,14 +555,7 @@ pub(crate) fn validate(src: &Source, f: StudyFile) -> Result<Study, StudyError> 
         ));
     }
 
-    let Analyses {
-        modes: nf_modes,
-        channels,
-        stride,
-        metrics,
-        campbell,
-        sweep_metrics,
-    } = analyses(src, &f.analyses, &settings)?;
+    let asked = analyses(src, &f.analyses, &settings)?;
     if speed_range.is_none() {
         for (span, key) in [
             (
@@ -528,12 +586,7 @@ pub(crate) fn validate(src: &Source, f: StudyFile) -> Result<Study, StudyError> 
         )?),
         None => None,
     };
-    let any_analysis = nf_modes.is_some()
-        || !channels.is_empty()
-        || !metrics.is_empty()
-        || campbell.is_some()
-        || !sweep_metrics.is_empty();
-    if any_analysis && uncertain.is_empty() {
+    if asked.asks_anything() && uncertain.is_empty() {
         return Err(src.error(
             "uncertain",
             "the analyses need at least one [[uncertain]] parameter",
@@ -544,34 +597,34 @@ pub(crate) fn validate(src: &Source, f: StudyFile) -> Result<Study, StudyError> 
         None => PathBuf::from("reports").join(&name),
     };
     let study = Study {
-        title: f.title.clone().unwrap_or_else(|| name.clone()),
-        name,
-        description: f.description.clone().unwrap_or_default(),
-        source_path: src.path.to_path_buf(),
-        source_sha256: crate::report::sha256_hex(src.text.as_bytes()),
-        preset: preset.name().to_string(),
-        overrides,
-        params,
-        speeds_rpm: speeds,
-        settings,
-        uncertain,
-        order,
-        basis: sur.basis,
-        fit: sur.fit,
-        oversampling,
-        validation: sur.validation,
-        brute_force_points,
-        random_points: sur.random_points,
-        warn_relative_error,
-        max_pieces,
-        refinement_budget,
-        natural_frequency_modes: nf_modes,
-        envelope_channels: channels,
-        envelope_stride: stride,
-        mean_value_metrics: metrics,
-        speed_range_rpm: speed_range,
-        campbell,
-        sweep_metrics,
+        source: StudySource {
+            title: f.title.clone().unwrap_or_else(|| name.clone()),
+            name,
+            description: f.description.clone().unwrap_or_default(),
+            source_path: src.path.to_path_buf(),
+            source_sha256: crate::report::sha256_hex(src.text.as_bytes()),
+        },
+        model: ModelSetup {
+            preset: preset.name().to_string(),
+            overrides,
+            params,
+            speeds_rpm: speeds,
+            speed_range_rpm: speed_range,
+            settings,
+        },
+        surrogate: SurrogateSettings {
+            order,
+            basis: sur.basis,
+            fit: sur.fit,
+            oversampling,
+            validation: sur.validation,
+            brute_force_points,
+            random_points: sur.random_points,
+            warn_relative_error,
+            max_pieces,
+            refinement_budget,
+        },
+        analyses: (!uncertain.is_empty()).then(|| Analyses { uncertain, ..asked }),
         on_failure: f.on_failure,
         output_dir,
         allocation,
@@ -750,18 +803,8 @@ fn uncertain_parameter(
     })
 }
 
-/// The `[analyses]` a study asks for, validated.
-struct Analyses {
-    modes: Option<Vec<u32>>,
-    channels: Vec<Channel>,
-    stride: usize,
-    metrics: Vec<String>,
-    campbell: Option<CampbellSettings>,
-    sweep_metrics: Vec<String>,
-}
-
 /// `[analyses]`: modes, envelope channels (and their stride through the simulation's samples) and
-/// mean-value metrics, each known and listed once.
+/// mean-value metrics, each known and listed once (the uncertain parameters are filled in later).
 fn analyses(
     src: &Source,
     analyses: &super::schema::AnalysesSpec,
@@ -867,10 +910,11 @@ fn analyses(
         None => Vec::new(),
     };
     Ok(Analyses {
-        modes: nf_modes,
-        channels,
-        stride,
-        metrics,
+        uncertain: Vec::new(),
+        natural_frequency_modes: nf_modes,
+        envelope_channels: channels,
+        envelope_stride: stride,
+        mean_value_metrics: metrics,
         campbell,
         sweep_metrics,
     })

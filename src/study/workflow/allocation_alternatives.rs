@@ -138,7 +138,7 @@ pub fn judge(
     progress: Progress,
     stats: &mut Vec<(String, BatchStats)>,
 ) -> Result<Judgement, AnalysisError> {
-    let first = study.speeds_rpm[0];
+    let first = study.model.speeds_rpm[0];
     let (centre, t) = crate::study::spec::allocation::boxes(alloc, centre, t);
     let pts = verification_points(&centre, &t, sobol_points(alloc))?;
     let mut worst: Vec<Option<f64>> = vec![None; alloc.constraints.len()];
@@ -203,7 +203,7 @@ fn judge_probabilities(
     stats: &mut Vec<(String, BatchStats)>,
     worst: &mut [Option<f64>],
 ) -> Result<(), AnalysisError> {
-    let first = study.speeds_rpm[0];
+    let first = study.model.speeds_rpm[0];
     for sp in surrogates {
         let here: Vec<usize> = (0..alloc.constraints.len())
             .filter(|&j| alloc.constraints[j].speed_rpm.unwrap_or(first) == sp.ctx.speed_rpm)

@@ -61,12 +61,12 @@ pub struct SpeedSurrogate {
 /// The speeds that carry a constraint, each with its distinct outputs (frequencies at the first speed).
 pub(crate) fn speed_outputs(study: &Study, alloc: &AllocationStudy) -> Vec<(f64, Vec<String>)> {
     let mut out: Vec<(f64, Vec<String>)> = Vec::new();
-    for &s in &study.speeds_rpm {
+    for &s in &study.model.speeds_rpm {
         let mut names: Vec<String> = Vec::new();
         for c in &alloc.constraints {
             let here = match c.speed_rpm {
                 Some(v) => v == s,
-                None => s == study.speeds_rpm[0],
+                None => s == study.model.speeds_rpm[0],
             };
             if here && !names.contains(&c.output) {
                 names.push(c.output.clone());
@@ -82,9 +82,9 @@ pub(crate) fn speed_outputs(study: &Study, alloc: &AllocationStudy) -> Vec<(f64,
 fn context(study: &Study, alloc: &AllocationStudy, speed: f64, outputs: &[String]) -> EvalContext {
     let modal_only = outputs.iter().all(|o| mode_index(o).is_some());
     EvalContext {
-        base: study.params.clone(),
+        base: study.model.params.clone(),
         speed_rpm: speed,
-        settings: study.settings.clone(),
+        settings: study.model.settings.clone(),
         keys: alloc.tolerances.iter().map(|t| t.key.clone()).collect(),
         kind: if modal_only {
             EvalKind::Modes
@@ -167,7 +167,7 @@ pub fn fit_surrogates(
             &values,
             &FitSettings {
                 method,
-                warn_relative_error: study.warn_relative_error,
+                warn_relative_error: study.surrogate.warn_relative_error,
             },
         )?;
         let fit_warnings = sur
@@ -221,7 +221,7 @@ impl<'a> SurrogateBounds<'a> {
         alloc: &AllocationStudy,
         surrogates: &'a [SpeedSurrogate],
     ) -> Result<Self, IntervalError> {
-        let first = study.speeds_rpm[0];
+        let first = study.model.speeds_rpm[0];
         let map = alloc
             .constraints
             .iter()
@@ -402,7 +402,7 @@ fn verify_round(
     cache: Option<&Cache>,
     progress: Progress,
 ) -> Result<RoundCheck, AnalysisError> {
-    let first = study.speeds_rpm[0];
+    let first = study.model.speeds_rpm[0];
     let (box_centre, box_half_width) = boxes(alloc, centre, t);
     let pts = verification_points(
         &box_centre,
@@ -897,7 +897,13 @@ pub fn run_allocation(
         .iter()
         .flat_map(|s| s.fit_warnings.clone())
         .collect();
-    let output_samples = output_samples(alloc, &bounds, &verified, &samples, study.speeds_rpm[0])?;
+    let output_samples = output_samples(
+        alloc,
+        &bounds,
+        &verified,
+        &samples,
+        study.model.speeds_rpm[0],
+    )?;
     // a probability constraint's samples are the allocator's own parts at the reported design
     let surrogate_probabilities = alloc
         .constraints
@@ -959,7 +965,7 @@ fn yields(
         .zip(&a.tolerances)
         .map(|(p, r)| p.kind.half_width_span().map_or(r.half_width, |s| s.1))
         .collect();
-    let first = study.speeds_rpm[0];
+    let first = study.model.speeds_rpm[0];
     let mut out = Vec::new();
     if verified.feasible {
         let (c, t) = design_boxes(alloc, a);
@@ -1077,9 +1083,9 @@ fn refit_check(
         )
     }))
     .ok()?;
-    let order = (study.order as usize).min(4);
+    let order = (study.surrogate.order as usize).min(4);
     let basis = Basis::new(BasisKind::TotalDegree, m, order).ok()?;
-    let first = study.speeds_rpm[0];
+    let first = study.model.speeds_rpm[0];
     let mut out = Vec::new();
     for sp in surrogates {
         let mine: Vec<&VerificationSample> = samples

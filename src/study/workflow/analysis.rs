@@ -193,7 +193,7 @@ struct Layout {
     names: Vec<(String, String)>,
     n_modes: usize,
     metric_range: std::ops::Range<usize>,
-    /// (channel index in study.envelope_channels, start, len)
+    /// (channel index in the analyses' envelope_channels, start, len)
     channels: Vec<(usize, usize, usize)>,
 }
 
@@ -202,13 +202,13 @@ fn layout(study: &Study, series_len: usize) -> Layout {
         .map(|i| (format!("f{i}_hz"), "Hz".to_string()))
         .collect();
     let m0 = names.len();
-    for m in &study.response_metrics() {
+    for m in &study.expect_analyses().response_metrics() {
         let unit = metric_spec(m).map_or("", |s| s.unit);
         names.push((m.clone(), unit.to_string()));
     }
     let metric_range = m0..names.len();
     let mut channels = Vec::new();
-    for (ci, c) in study.envelope_channels.iter().enumerate() {
+    for (ci, c) in study.expect_analyses().envelope_channels.iter().enumerate() {
         let start = names.len();
         for i in 0..series_len {
             names.push((format!("{}[{i}]", c.spec().name), c.spec().unit.to_string()));
@@ -225,14 +225,14 @@ fn layout(study: &Study, series_len: usize) -> Layout {
 
 fn output_vector(study: &Study, rec: &PointRecord, point: &str) -> Result<Vec<f64>, AnalysisError> {
     let mut v = rec.natural_frequencies_hz.clone();
-    for m in &study.response_metrics() {
+    for m in &study.expect_analyses().response_metrics() {
         v.push(rec.metric(m).ok_or_else(|| {
             AnalysisError::Setup(format!(
                 "metric {m} is not defined for this model at {point}"
             ))
         })?);
     }
-    for c in &study.envelope_channels {
+    for c in &study.expect_analyses().envelope_channels {
         let s = rec.series.get(c.spec().name).ok_or_else(|| {
             AnalysisError::Setup(format!("channel {} missing at {point}", c.spec().name))
         })?;
@@ -248,21 +248,28 @@ pub fn validation_point_count(study: &Study, m: usize) -> u128 {
     if m == 0 {
         return 0;
     }
-    let rows = study.uncertain.first().map_or(0, |u| u.rates.len()) as u128;
+    let rows = study
+        .expect_analyses()
+        .uncertain
+        .first()
+        .map_or(0, |u| u.rates.len()) as u128;
     let random = if m >= 2 {
-        study.random_points as u128
+        study.surrogate.random_points as u128
     } else {
         0
     };
-    rows.saturating_mul(structured_point_count(m, study.brute_force_points as usize))
-        .saturating_add(random)
-        .saturating_add(1)
+    rows.saturating_mul(structured_point_count(
+        m,
+        study.surrogate.brute_force_points as usize,
+    ))
+    .saturating_add(random)
+    .saturating_add(1)
 }
 
 /// How many points the surrogate design of [`surrogate_design`] has for `m` parameters; `Err` for a
 /// basis over the term limit or a collocation fit on a total-degree basis.
 pub fn design_point_count(study: &Study, m: usize) -> Result<u128, String> {
-    let order = study.order as usize;
+    let order = study.surrogate.order as usize;
     let kind = basis_kind(study);
     let terms = crate::interval::basis::term_count(kind, m, order);
     if terms > crate::interval::basis::MAX_TERMS as u128 {
@@ -272,14 +279,14 @@ pub fn design_point_count(study: &Study, m: usize) -> Result<u128, String> {
             crate::interval::basis::MAX_TERMS
         ));
     }
-    match study.fit {
+    match study.surrogate.fit {
         FitKind::Collocation => {
             if kind != BasisKind::Tensor {
                 return Err(COLLOCATION_NEEDS_TENSOR.into());
             }
             Ok((collocation_nodes(order) as u128).saturating_pow(m as u32))
         }
-        FitKind::LeastSquares => Ok((study.oversampling * terms as f64).ceil() as u128),
+        FitKind::LeastSquares => Ok((study.surrogate.oversampling * terms as f64).ceil() as u128),
     }
 }
 
@@ -293,7 +300,7 @@ fn collocation_nodes(order: usize) -> usize {
 }
 
 fn basis_kind(study: &Study) -> BasisKind {
-    match study.basis {
+    match study.surrogate.basis {
         StudyBasis::Tensor => BasisKind::Tensor,
         StudyBasis::TotalDegree => BasisKind::TotalDegree,
     }
@@ -303,16 +310,16 @@ fn basis_kind(study: &Study) -> BasisKind {
 /// widest box; deterministic.
 fn validation_points(study: &Study, bx: &ParamBox) -> Result<Vec<Vec<f64>>, AnalysisError> {
     let mut pts = Vec::new();
-    for bi in 0..study.box_count() {
+    for bi in 0..study.expect_analyses().box_count() {
         let (lo, hi) = row_box(study, bi);
         pts.extend(structured_points(
             &lo,
             &hi,
-            study.brute_force_points as usize,
+            study.surrogate.brute_force_points as usize,
         ));
     }
-    if bx.dim() >= 2 && study.random_points > 0 {
-        let d = Design::sobol(bx, study.random_points as usize)?;
+    if bx.dim() >= 2 && study.surrogate.random_points > 0 {
+        let d = Design::sobol(bx, study.surrogate.random_points as usize)?;
         pts.extend(d.physical_points());
     }
     Ok(pts)
@@ -320,7 +327,12 @@ fn validation_points(study: &Study, bx: &ParamBox) -> Result<Vec<Vec<f64>>, Anal
 
 /// The box of row `bi` (physical lower and upper corners).
 fn row_box(study: &Study, bi: usize) -> (Vec<f64>, Vec<f64>) {
-    study.uncertain.iter().map(|u| u.boxes[bi]).unzip()
+    study
+        .expect_analyses()
+        .uncertain
+        .iter()
+        .map(|u| u.boxes[bi])
+        .unzip()
 }
 
 /// Simulation settings 100× tighter than the study's: the reference of the numerical resolution.
@@ -390,9 +402,9 @@ pub fn surrogate_design(
 ) -> Result<(Basis, Design, FitMethod), AnalysisError> {
     let m = bx.dim();
     let basis_kind = basis_kind(study);
-    let order = study.order as usize;
+    let order = study.surrogate.order as usize;
     let basis = Basis::new(basis_kind, m, order)?;
-    let (design, method) = match study.fit {
+    let (design, method) = match study.surrogate.fit {
         FitKind::Collocation => {
             if basis_kind != BasisKind::Tensor {
                 return Err(AnalysisError::Setup(COLLOCATION_NEEDS_TENSOR.into()));
@@ -403,7 +415,7 @@ pub fn surrogate_design(
             )
         }
         FitKind::LeastSquares => {
-            let n = Design::recommended_points(&basis, study.oversampling);
+            let n = Design::recommended_points(&basis, study.surrogate.oversampling);
             (Design::sobol(bx, n)?, FitMethod::LeastSquares)
         }
     };
@@ -412,26 +424,27 @@ pub fn surrogate_design(
 
 /// Fixes the evaluations of a study's analyses.
 pub fn plan(study: &Study) -> Result<StudyPlan, AnalysisError> {
-    let widest = study.widest_box();
+    let analyses = study.expect_analyses();
+    let widest = analyses.widest_box();
     let bx = ParamBox::new(
-        study
+        analyses
             .keys()
             .into_iter()
             .zip(widest.iter())
             .map(|(k, (a, b))| (k, *a, *b)),
     )?;
     let (basis, design, method) = surrogate_design(study, &bx)?;
-    let needs_response = study.needs_response();
+    let needs_response = analyses.needs_response();
     let kind = if needs_response {
         EvalKind::Response
     } else {
         EvalKind::Modes
     };
-    let nominal: Vec<f64> = study.uncertain.iter().map(|u| u.nominal).collect();
+    let nominal: Vec<f64> = analyses.uncertain.iter().map(|u| u.nominal).collect();
     // Modes do not depend on the speed: computed at the first speed only, unless responses run or
     // a Campbell diagram is drawn.
-    let speed_list: Vec<f64> = study.analysed_speeds().to_vec();
-    let validation = if study.validation {
+    let speed_list: Vec<f64> = analyses.analysed_speeds(&study.model.speeds_rpm).to_vec();
+    let validation = if study.surrogate.validation {
         validation_points(study, &bx)?
     } else {
         Vec::new()
@@ -440,16 +453,16 @@ pub fn plan(study: &Study) -> Result<StudyPlan, AnalysisError> {
         .iter()
         .map(|&speed| {
             let ctx = EvalContext {
-                base: study.params.clone(),
+                base: study.model.params.clone(),
                 speed_rpm: speed,
-                settings: study.settings.clone(),
-                keys: study.keys(),
+                settings: study.model.settings.clone(),
+                keys: analyses.keys(),
                 kind,
-                channels: study.envelope_channels.clone(),
-                series_stride: study.envelope_stride,
+                channels: analyses.envelope_channels.clone(),
+                series_stride: analyses.envelope_stride,
             };
             let tight_ctx = EvalContext {
-                settings: tight(&study.settings),
+                settings: tight(&study.model.settings),
                 ..ctx.clone()
             };
             SpeedPlan {
@@ -484,9 +497,9 @@ pub fn run_analyses(
         .map(|sp| speed_results(study, &plan, sp, cache, progress))
         .collect::<Result<Vec<_>, _>>()?;
     let mut results = AnalysisResults {
-        rates: study.uncertain[0].rates.clone(),
-        parameters: study.uncertain.clone(),
-        order: study.order,
+        rates: study.expect_analyses().uncertain[0].rates.clone(),
+        parameters: study.expect_analyses().uncertain.clone(),
+        order: study.surrogate.order,
         basis: plan.basis.kind().name(),
         fit_method: format!("{:?}", plan.method),
         speeds,
@@ -606,7 +619,7 @@ fn speed_results(
     };
     let fit_settings = FitSettings {
         method: plan.method,
-        warn_relative_error: study.warn_relative_error,
+        warn_relative_error: study.surrogate.warn_relative_error,
     };
     let wide = Rc::new(fit(&design, &plan.basis, &values, &fit_settings)?);
 
@@ -625,18 +638,18 @@ fn speed_results(
         .collect();
     let checked = ev.outputs(&sp.ctx, "validation", &sp.validation, true)?;
     let settings = EnclosureSettings {
-        tolerance: study.warn_relative_error,
-        max_pieces: study.max_pieces as usize,
-        grid_points: study.brute_force_points as usize,
-        max_simulations: study.refinement_budget as usize,
-        validate: study.validation,
+        tolerance: study.surrogate.warn_relative_error,
+        max_pieces: study.surrogate.max_pieces as usize,
+        grid_points: study.surrogate.brute_force_points as usize,
+        max_simulations: study.surrogate.refinement_budget as usize,
+        validate: study.surrogate.validation,
         ..EnclosureSettings::default()
     };
     let rule = |bx: &ParamBox| design_rule(study, bx);
-    let rates = &study.uncertain[0].rates;
+    let rates = &study.expect_analyses().uncertain[0].rates;
     let ctx = sp.ctx.clone();
     let mut enclose = Encloser::new(
-        study.keys(),
+        study.expect_analyses().keys(),
         scalar,
         resolution[..scalar].to_vec(),
         |pts: &[Vec<f64>]| ev.outputs(&ctx, "refinement", pts, true),
@@ -687,7 +700,7 @@ fn speed_results(
     let natural_frequencies: Vec<BoundSeries> = (0..lay.n_modes).map(series_of).collect();
     let mean_values: Vec<BoundSeries> = lay.metric_range.clone().map(series_of).collect();
 
-    let validation = if study.validation {
+    let validation = if study.surrogate.validation {
         validation_rows(speed, rates, &lay, scalar, &rows)
     } else {
         Vec::new()
@@ -748,7 +761,7 @@ fn design_rule(
         design,
         FitSettings {
             method,
-            warn_relative_error: study.warn_relative_error,
+            warn_relative_error: study.surrogate.warn_relative_error,
         },
     ))
 }
@@ -819,6 +832,7 @@ fn sensitivity_rows(
                 nominal: nominal[i],
                 relative_width: (e.upper - e.lower) / nominal[i].abs().max(f64::MIN_POSITIVE),
                 one_at_a_time: study
+                    .expect_analyses()
                     .uncertain
                     .iter()
                     .zip(&s.one_at_a_time)
@@ -860,11 +874,11 @@ impl EnvelopeInputs<'_> {
             .iter()
             .map(|(p, _)| self.wide.values(p))
             .collect::<Result<Vec<_>, _>>()?;
-        let validated = self.study.validation && evidence.len() > 1;
+        let validated = self.study.surrogate.validation && evidence.len() > 1;
         let mut envelopes = Vec::new();
         let mut warnings = Vec::new();
         for &(ci, start, len) in &lay.channels {
-            let c = self.study.envelope_channels[ci];
+            let c = self.study.expect_analyses().envelope_channels[ci];
             let idx = start..start + len;
             let window = &self.nominal[idx.clone()];
             let range = window.iter().copied().fold(f64::NEG_INFINITY, f64::max)
@@ -942,7 +956,7 @@ fn row_warnings(
     wide: &Surrogate,
     nominal: &[f64],
 ) -> Vec<String> {
-    if !study.validation {
+    if !study.surrogate.validation {
         let quality = wide.quality();
         return wide
             .warnings()

@@ -75,9 +75,9 @@ impl JobSize {
     /// be built at a speed (already excluded by validation).
     pub fn of(study: &Study) -> Result<Self, String> {
         let mut speeds: Vec<SpeedLoad> = Vec::new();
-        for &s in &study.speeds_rpm {
-            let model = GearBearing::new(&study.params, s).map_err(|e| e.to_string())?;
-            let sampling = Sampling::of(&model, &study.settings);
+        for &s in &study.model.speeds_rpm {
+            let model = GearBearing::new(&study.model.params, s).map_err(|e| e.to_string())?;
+            let sampling = Sampling::of(&model, &study.model.settings);
             speeds.push(SpeedLoad {
                 speed_rpm: s,
                 response: 0,
@@ -96,22 +96,22 @@ impl JobSize {
                 .position(|l| l.speed_rpm == s)
                 .expect("a study speed")
         };
-        if !study.uncertain.is_empty() {
-            let m = study.uncertain.len();
+        if let Some(a) = &study.analyses {
+            let m = a.uncertain.len();
             let per_speed = 1u128
                 .saturating_add(design_point_count(study, m)?)
-                .saturating_add(if study.validation {
+                .saturating_add(if study.surrogate.validation {
                     validation_point_count(study, m)
                 } else {
                     0
                 });
-            let responses = study.needs_response();
-            let refinement = if study.validation {
-                study.refinement_budget as u128
+            let responses = a.needs_response();
+            let refinement = if study.surrogate.validation {
+                study.surrogate.refinement_budget as u128
             } else {
                 0
             };
-            let analysed = study.analysed_speeds();
+            let analysed = a.analysed_speeds(&study.model.speeds_rpm);
             for l in speeds
                 .iter_mut()
                 .filter(|l| analysed.contains(&l.speed_rpm))
@@ -189,8 +189,12 @@ impl JobSize {
     /// the envelope samples the analyses keep [bytes].
     pub fn memory_bytes(&self, study: &Study) -> u128 {
         use crate::study::spec::limits::{PLAN_BYTES_PER_EVALUATION, RECORD_BYTES_PER_EVALUATION};
-        let channels = study.envelope_channels.len() as u128;
-        let stride = study.envelope_stride.max(1) as u128;
+        let (channels, stride) = study.analyses.as_ref().map_or((0, 1), |a| {
+            (
+                a.envelope_channels.len() as u128,
+                a.envelope_stride.max(1) as u128,
+            )
+        });
         self.speeds.iter().fold(0u128, |m, l| {
             let series = 8 * channels * (l.window_samples as u128).div_ceil(stride);
             let plan = l
@@ -349,12 +353,12 @@ pub fn estimate(study: &Study, cache: Option<&Cache>) -> Result<Estimate, String
 /// The measured costs of a response evaluation at the calibration speeds, and of a modal one.
 fn calibrate(study: &Study, size: &JobSize) -> Result<(Vec<Cost>, f64), String> {
     let ctx = |speed_rpm: f64, kind: EvalKind, transient_s: f64| EvalContext {
-        base: study.params.clone(),
+        base: study.model.params.clone(),
         speed_rpm,
         settings: SimSettings {
             transient_s,
             window_revolutions: 1,
-            ..study.settings.clone()
+            ..study.model.settings.clone()
         },
         keys: Vec::new(),
         kind,
@@ -369,7 +373,7 @@ fn calibrate(study: &Study, size: &JobSize) -> Result<(Vec<Cost>, f64), String> 
         .collect();
     let mut costs = Vec::new();
     for speed_rpm in calibration_speeds(&simulating) {
-        let model = GearBearing::new(&study.params, speed_rpm).map_err(|e| e.to_string())?;
+        let model = GearBearing::new(&study.model.params, speed_rpm).map_err(|e| e.to_string())?;
         let (short, long) = (
             ctx(speed_rpm, EvalKind::Response, 0.0),
             ctx(speed_rpm, EvalKind::Response, CALIBRATION_TRANSIENT_S),
@@ -389,7 +393,7 @@ fn calibrate(study: &Study, size: &JobSize) -> Result<(Vec<Cost>, f64), String> 
             per_simulated_s,
         });
     }
-    let modal_cost_s = time_one(&ctx(study.speeds_rpm[0], EvalKind::Modes, 0.0))?;
+    let modal_cost_s = time_one(&ctx(study.model.speeds_rpm[0], EvalKind::Modes, 0.0))?;
     Ok((costs, modal_cost_s))
 }
 

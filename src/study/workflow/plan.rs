@@ -12,7 +12,7 @@ pub fn planned_evaluations(
     study: &Study,
 ) -> Result<Vec<(evaluate::EvalContext, Vec<f64>)>, analysis::AnalysisError> {
     let mut out = Vec::new();
-    if !study.uncertain.is_empty() {
+    if study.analyses.is_some() {
         let plan = analysis::plan(study)?;
         out.extend(
             plan.evaluations()

@@ -117,7 +117,7 @@ fn widest(s: &BoundSeries) -> (f64, f64, f64, f64, f64, BoundStatus, usize) {
 
 /// The speed sweep's rows, speed by speed, metric by metric.
 pub fn speed_sweep(study: &Study, r: &AnalysisResults) -> Vec<SweepRow> {
-    let Some(range) = &study.speed_range_rpm else {
+    let Some(range) = &study.model.speed_range_rpm else {
         return Vec::new();
     };
     let mut rows = Vec::new();
@@ -125,7 +125,7 @@ pub fn speed_sweep(study: &Study, r: &AnalysisResults) -> Vec<SweepRow> {
         let Some(sp) = at_speed(r, speed) else {
             continue;
         };
-        for m in &study.sweep_metrics {
+        for m in &study.expect_analyses().sweep_metrics {
             let Some(s) = sp.mean_values.iter().find(|s| &s.name == m) else {
                 continue;
             };
@@ -211,8 +211,8 @@ fn worst_status(speeds: &[f64], status: &[BoundStatus], a: f64, b: f64) -> Bound
 
 /// The Campbell diagram, if the study asks for one.
 pub fn campbell(study: &Study, r: &AnalysisResults) -> Option<CampbellResults> {
-    let settings = study.campbell.as_ref()?;
-    let speeds = study.speed_range_rpm.clone()?;
+    let settings = study.expect_analyses().campbell.as_ref()?;
+    let speeds = study.model.speed_range_rpm.clone()?;
     let first = r.speeds.first()?;
     let per_speed: Vec<&SpeedResults> = speeds
         .iter()
@@ -258,7 +258,7 @@ pub fn campbell(study: &Study, r: &AnalysisResults) -> Option<CampbellResults> {
         .any(|v| varies(v))
     };
     let speed_dependent = bands.iter().any(band_varies);
-    let z = study.params.pinion_teeth;
+    let z = study.model.params.pinion_teeth;
     let (from, to) = (speeds[0], *speeds.last().expect("at least two speeds"));
     let mut crossings = Vec::new();
     for b in &bands {
@@ -316,10 +316,10 @@ pub fn campbell(study: &Study, r: &AnalysisResults) -> Option<CampbellResults> {
     let method_note = if speed_dependent {
         format!("The natural-frequency bands change over the range: each band is interpolated linearly between the {} speeds of the range (largest spacing {step:.4} rpm) and a crossing interval is where the harmonic line k·z_p·n/60 lies inside it; exact at the range's speeds, between them the error is of order h²|f''|/(8·slope).", speeds.len())
     } else {
-        format!("The natural frequencies do not depend on the speed (the linearisation at the static equilibrium under gravity and the mean torques{}), so each crossing interval is exactly [60·f_lo/(k·z_p), 60·f_hi/(k·z_p)] from the band's bounds over the box (z_p = {}); it is as accurate as the frequency bounds (each row's status).", if computed_per_speed { ", checked at every speed of the range" } else { ", computed once" }, study.params.pinion_teeth)
+        format!("The natural frequencies do not depend on the speed (the linearisation at the static equilibrium under gravity and the mean torques{}), so each crossing interval is exactly [60·f_lo/(k·z_p), 60·f_hi/(k·z_p)] from the band's bounds over the box (z_p = {}); it is as accurate as the frequency bounds (each row's status).", if computed_per_speed { ", checked at every speed of the range" } else { ", computed once" }, study.model.params.pinion_teeth)
     };
     Some(CampbellResults {
-        pinion_teeth: study.params.pinion_teeth,
+        pinion_teeth: study.model.params.pinion_teeth,
         range_rpm: [from, to],
         speeds_rpm: speeds,
         harmonics: settings.harmonics.clone(),
