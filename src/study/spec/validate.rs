@@ -206,6 +206,9 @@ struct OperatingSpeeds {
     key: &'static str,
 }
 
+const RANGE_KEY: &str = "operating.speed_range_rpm";
+const LIST_KEY: &str = "operating.speeds_rpm";
+
 /// `[operating]`: `speeds_rpm`, `speed_range_rpm` or both, each speed a valid model speed, at most
 /// [`limits::MAX_SPEEDS`] in all, no two rounding to the same whole rpm.
 fn operating_speeds(
@@ -213,94 +216,13 @@ fn operating_speeds(
     op: &super::schema::OperatingSection,
     params: &ModelParams,
 ) -> Result<OperatingSpeeds, StudyError> {
-    use super::schema::SpeedRangeSpec;
-    const RANGE_KEY: &str = "operating.speed_range_rpm";
-    const LIST_KEY: &str = "operating.speeds_rpm";
-    let mut speeds = Vec::new();
-    if let Some(sp) = &op.speeds_rpm {
-        if sp.get_ref().is_empty() {
-            return Err(src.error_at(&sp.span(), LIST_KEY, "give at least one speed"));
-        }
-        at_most(
-            src,
-            &sp.span(),
-            LIST_KEY,
-            "speeds",
-            sp.get_ref().len() as u128,
-            limits::MAX_SPEEDS as u128,
-        )?;
-        for s in sp.get_ref() {
-            GearBearing::new(params, *s).map_err(|e| src.error_at(&sp.span(), LIST_KEY, e))?;
-        }
-        speeds.clone_from(sp.get_ref());
-    }
+    let mut speeds = match &op.speeds_rpm {
+        Some(sp) => listed_speeds(src, sp, params)?,
+        None => Vec::new(),
+    };
     let range = match &op.speed_range_rpm {
+        Some(r) => Some(speed_range(src, r, params)?),
         None => None,
-        Some(r) => {
-            let span = r.span();
-            let err = |k: &str, m: String| src.error_at(&span, &format!("{RANGE_KEY}{k}"), m);
-            let list = match r.get_ref() {
-                SpeedRangeSpec::Grid { from, to, points } => {
-                    let (from, to, points) = (*from, *to, *points);
-                    if !(from.is_finite() && to.is_finite() && from < to) {
-                        return Err(err(
-                            ".from",
-                            format!("from = {from} must be below to = {to} (rpm)"),
-                        ));
-                    }
-                    let max = limits::MAX_SPEEDS as i64;
-                    if !(2..=max).contains(&points) {
-                        return Err(err(
-                            ".points",
-                            format!("points = {points} must be in 2..={max} (the speeds of the range, ends included)"),
-                        ));
-                    }
-                    let step = (to - from) / (points - 1) as f64;
-                    (0..points)
-                        .map(|i| {
-                            if i == points - 1 {
-                                to
-                            } else {
-                                from + i as f64 * step
-                            }
-                        })
-                        .collect::<Vec<f64>>()
-                }
-                SpeedRangeSpec::List(v) => {
-                    if v.len() < 2 {
-                        return Err(err(
-                            "",
-                            format!("a list of {} speed(s): give at least 2, ascending (or {{ from, to, points }})", v.len()),
-                        ));
-                    }
-                    at_most(
-                        src,
-                        &span,
-                        RANGE_KEY,
-                        "speeds in the range",
-                        v.len() as u128,
-                        limits::MAX_SPEEDS as u128,
-                    )?;
-                    if let Some(w) = v
-                        .windows(2)
-                        .find(|w| w[0].partial_cmp(&w[1]) != Some(std::cmp::Ordering::Less))
-                    {
-                        return Err(err(
-                            "",
-                            format!(
-                                "the speeds must be strictly ascending: {} is followed by {}",
-                                w[0], w[1]
-                            ),
-                        ));
-                    }
-                    v.clone()
-                }
-            };
-            for s in &list {
-                GearBearing::new(params, *s).map_err(|e| err("", e.to_string()))?;
-            }
-            Some(list)
-        }
     };
     let (span, key) = match (&op.speed_range_rpm, &op.speeds_rpm) {
         (Some(r), _) => (r.span(), RANGE_KEY),
@@ -346,7 +268,146 @@ fn operating_speeds(
     })
 }
 
+/// `speeds_rpm`: at least one speed, at most [`limits::MAX_SPEEDS`], each a valid model speed.
+fn listed_speeds(
+    src: &Source,
+    sp: &toml::Spanned<Vec<f64>>,
+    params: &ModelParams,
+) -> Result<Vec<f64>, StudyError> {
+    if sp.get_ref().is_empty() {
+        return Err(src.error_at(&sp.span(), LIST_KEY, "give at least one speed"));
+    }
+    at_most(
+        src,
+        &sp.span(),
+        LIST_KEY,
+        "speeds",
+        sp.get_ref().len() as u128,
+        limits::MAX_SPEEDS as u128,
+    )?;
+    for s in sp.get_ref() {
+        GearBearing::new(params, *s).map_err(|e| src.error_at(&sp.span(), LIST_KEY, e))?;
+    }
+    Ok(sp.get_ref().clone())
+}
+
+/// `speed_range_rpm`: an evenly spaced grid or an ascending list, each a valid model speed.
+fn speed_range(
+    src: &Source,
+    r: &toml::Spanned<super::schema::SpeedRangeSpec>,
+    params: &ModelParams,
+) -> Result<Vec<f64>, StudyError> {
+    use super::schema::SpeedRangeSpec;
+    let span = r.span();
+    let err = |k: &str, m: String| src.error_at(&span, &format!("{RANGE_KEY}{k}"), m);
+    let list = match r.get_ref() {
+        SpeedRangeSpec::Grid { from, to, points } => grid_speeds(&err, *from, *to, *points)?,
+        SpeedRangeSpec::List(v) => {
+            if v.len() < 2 {
+                return Err(err(
+                    "",
+                    format!("a list of {} speed(s): give at least 2, ascending (or {{ from, to, points }})", v.len()),
+                ));
+            }
+            at_most(
+                src,
+                &span,
+                RANGE_KEY,
+                "speeds in the range",
+                v.len() as u128,
+                limits::MAX_SPEEDS as u128,
+            )?;
+            if let Some(w) = v
+                .windows(2)
+                .find(|w| w[0].partial_cmp(&w[1]) != Some(std::cmp::Ordering::Less))
+            {
+                return Err(err(
+                    "",
+                    format!(
+                        "the speeds must be strictly ascending: {} is followed by {}",
+                        w[0], w[1]
+                    ),
+                ));
+            }
+            v.clone()
+        }
+    };
+    for s in &list {
+        GearBearing::new(params, *s).map_err(|e| err("", e.to_string()))?;
+    }
+    Ok(list)
+}
+
+/// `{ from, to, points }`: `points` evenly spaced speeds from `from` to `to`, both ends included
+/// (`err` names a field of the range).
+fn grid_speeds(
+    err: &dyn Fn(&str, String) -> StudyError,
+    from: f64,
+    to: f64,
+    points: i64,
+) -> Result<Vec<f64>, StudyError> {
+    if !(from.is_finite() && to.is_finite() && from < to) {
+        return Err(err(
+            ".from",
+            format!("from = {from} must be below to = {to} (rpm)"),
+        ));
+    }
+    let max = limits::MAX_SPEEDS as i64;
+    if !(2..=max).contains(&points) {
+        return Err(err(
+            ".points",
+            format!(
+                "points = {points} must be in 2..={max} (the speeds of the range, ends included)"
+            ),
+        ));
+    }
+    let step = (to - from) / (points - 1) as f64;
+    Ok((0..points)
+        .map(|i| {
+            if i == points - 1 {
+                to
+            } else {
+                from + i as f64 * step
+            }
+        })
+        .collect())
+}
+
 pub(crate) fn validate(src: &Source, f: StudyFile) -> Result<Study, StudyError> {
+    let source = study_source(src, &f)?;
+    let model = model_setup(src, &f)?;
+    let uncertain = uncertain_parameters(src, &f.uncertain, &model.params)?;
+    let surrogate = surrogate_settings(src, &f.surrogate)?;
+    let asked = analyses(src, &f.analyses, &model)?;
+    let allocation = match &f.allocation {
+        Some(a) => Some(super::allocation::validate_allocation(
+            src,
+            a,
+            &model.params,
+            &model.speeds_rpm,
+            model.speed_range_rpm.as_deref(),
+        )?),
+        None => None,
+    };
+    let analyses = analyses_over(src, asked, uncertain)?;
+    let output_dir = match &f.output_dir {
+        Some(d) => output_dir(src, d)?,
+        None => PathBuf::from("reports").join(&source.name),
+    };
+    Ok(Study {
+        source,
+        model,
+        surrogate,
+        analyses,
+        on_failure: f.on_failure,
+        output_dir,
+        allocation,
+    })
+}
+
+/// The file's header: `schema_version` (this build's), `name` (it names the report folder),
+/// `title` and `description` within their lengths, and the text's path and hash.
+fn study_source(src: &Source, f: &StudyFile) -> Result<StudySource, StudyError> {
     if *f.schema_version.get_ref() != SCHEMA_VERSION {
         return Err(src.error_at(
             &f.schema_version.span(),
@@ -386,11 +447,51 @@ pub(crate) fn validate(src: &Source, f: StudyFile) -> Result<Study, StudyError> 
             text_at_most(src, &(0..0), key, t, max)?;
         }
     }
-    let preset = Preset::from_name(f.model.preset.get_ref())
-        .map_err(|e| src.error_at(&f.model.preset.span(), "model.preset", e))?;
+    Ok(StudySource {
+        title: f.title.clone().unwrap_or_else(|| name.clone()),
+        name,
+        description: f.description.clone().unwrap_or_default(),
+        source_path: src.path.to_path_buf(),
+        source_sha256: crate::report::sha256_hex(src.text.as_bytes()),
+    })
+}
+
+/// `[model]`, `[operating]` and `[simulation]`: the model's parameters, its speeds and how each
+/// simulation is integrated, every simulation's steady window within its size limit.
+fn model_setup(src: &Source, f: &StudyFile) -> Result<ModelSetup, StudyError> {
+    let (preset, params, overrides) = model_params(src, &f.model)?;
+    let speeds = operating_speeds(src, &f.operating, &params)?;
+    let settings = match &f.simulation {
+        Some(s) => {
+            s.get_ref()
+                .validate()
+                .map_err(|e| src.error_at(&s.span(), "simulation", e))?;
+            s.get_ref().clone()
+        }
+        None => SimSettings::default(),
+    };
+    window_samples_at_most(src, &f.simulation, &params, &settings, &speeds)?;
+    Ok(ModelSetup {
+        preset: preset.name().to_string(),
+        overrides,
+        params,
+        speeds_rpm: speeds.speeds,
+        speed_range_rpm: speeds.range,
+        settings,
+    })
+}
+
+/// `[model]`: the preset with its overrides (as given, for the report), valid parameters and a
+/// possible geometry.
+fn model_params(
+    src: &Source,
+    m: &super::schema::ModelSection,
+) -> Result<(Preset, ModelParams, Vec<(String, String)>), StudyError> {
+    let preset = Preset::from_name(m.preset.get_ref())
+        .map_err(|e| src.error_at(&m.preset.span(), "model.preset", e))?;
     let mut params = preset.params();
     let mut overrides = Vec::new();
-    for (k, v) in &f.model.set {
+    for (k, v) in &m.set {
         let key = format!("model.set.{}", k.get_ref());
         let r = match v.get_ref() {
             SetValue::Number(x) => params.set(k.get_ref(), *x),
@@ -406,53 +507,58 @@ pub(crate) fn validate(src: &Source, f: StudyFile) -> Result<Study, StudyError> 
         ));
     }
     params.validate().map_err(|e| src.error("model.set", e))?;
-    // Geometry (eq 3 defined, contact ratio ≥ 1): blame the first geometric override, else the preset.
-    if let Err(e) = crate::model::geometry::GearPair::new(
+    geometry(src, m, &params)?;
+    Ok((preset, params, overrides))
+}
+
+/// The gear pair's geometry (eq 3 defined, contact ratio ≥ 1): an impossible one blames the first
+/// geometric override, else the preset.
+fn geometry(
+    src: &Source,
+    m: &super::schema::ModelSection,
+    params: &ModelParams,
+) -> Result<(), StudyError> {
+    let Err(e) = crate::model::geometry::GearPair::new(
         params.pinion_teeth,
         params.gear_teeth,
         params.module,
         params.pressure_angle,
         params.centre_distance,
-    ) {
-        let geometric = [
-            "module_mm",
-            "pinion_teeth",
-            "gear_teeth",
-            "pressure_angle_deg",
-            "centre_distance_mm",
-        ];
-        let (span, key) = f
-            .model
-            .set
-            .keys()
-            .find(|k| geometric.contains(&k.get_ref().as_str()))
-            .map(|k| (k.span(), format!("model.set.{}", k.get_ref())))
-            .unwrap_or((f.model.preset.span(), "model.preset".into()));
-        return Err(src.error_at(&span, &key, format!("impossible geometry: {e}")));
-    }
-
-    let OperatingSpeeds {
-        speeds,
-        range: speed_range,
-        span: speeds_span,
-        key: speeds_key,
-    } = operating_speeds(src, &f.operating, &params)?;
-    let settings = match &f.simulation {
-        Some(s) => {
-            s.get_ref()
-                .validate()
-                .map_err(|e| src.error_at(&s.span(), "simulation", e))?;
-            s.get_ref().clone()
-        }
-        None => SimSettings::default(),
+    ) else {
+        return Ok(());
     };
-    for &s in &speeds {
+    let geometric = [
+        "module_mm",
+        "pinion_teeth",
+        "gear_teeth",
+        "pressure_angle_deg",
+        "centre_distance_mm",
+    ];
+    let (span, key) = m
+        .set
+        .keys()
+        .find(|k| geometric.contains(&k.get_ref().as_str()))
+        .map(|k| (k.span(), format!("model.set.{}", k.get_ref())))
+        .unwrap_or((m.preset.span(), "model.preset".into()));
+    Err(src.error_at(&span, &key, format!("impossible geometry: {e}")))
+}
+
+/// Every simulation's steady window within [`limits::MAX_WINDOW_SAMPLES`] samples, at each speed
+/// (blaming `[simulation]`, else the speeds).
+fn window_samples_at_most(
+    src: &Source,
+    simulation: &Option<toml::Spanned<SimSettings>>,
+    params: &ModelParams,
+    settings: &SimSettings,
+    speeds: &OperatingSpeeds,
+) -> Result<(), StudyError> {
+    for &s in &speeds.speeds {
         let model =
-            GearBearing::new(&params, s).map_err(|e| src.error_at(&speeds_span, speeds_key, e))?;
-        let n = crate::simulate::Sampling::of(&model, &settings).n_window as u128;
-        let (span, key) = match &f.simulation {
+            GearBearing::new(params, s).map_err(|e| src.error_at(&speeds.span, speeds.key, e))?;
+        let n = crate::simulate::Sampling::of(&model, settings).n_window as u128;
+        let (span, key) = match simulation {
             Some(sim) => (sim.span(), "simulation"),
-            None => (speeds_span.clone(), speeds_key),
+            None => (speeds.span.clone(), speeds.key),
         };
         at_most(
             src,
@@ -463,19 +569,28 @@ pub(crate) fn validate(src: &Source, f: StudyFile) -> Result<Study, StudyError> 
             limits::MAX_WINDOW_SAMPLES as u128,
         )?;
     }
+    Ok(())
+}
 
-    if f.uncertain.len() > 6 {
+/// `[[uncertain]]`: at most 6 parameters, each valid ([`uncertain_parameter`]), all with the same
+/// number of boxes.
+fn uncertain_parameters(
+    src: &Source,
+    specs: &[super::schema::UncertainSpec],
+    params: &ModelParams,
+) -> Result<Vec<Uncertain>, StudyError> {
+    if specs.len() > 6 {
         return Err(src.error(
             "uncertain",
             format!(
                 "{} uncertain parameters: at most 6 are supported",
-                f.uncertain.len()
+                specs.len()
             ),
         ));
     }
     let mut uncertain = Vec::new();
-    for u in &f.uncertain {
-        let one = uncertain_parameter(src, u, &params, &uncertain)?;
+    for u in specs {
+        let one = uncertain_parameter(src, u, params, &uncertain)?;
         uncertain.push(one);
     }
     if let Some(first) = uncertain.first() {
@@ -486,38 +601,53 @@ pub(crate) fn validate(src: &Source, f: StudyFile) -> Result<Study, StudyError> 
             ));
         }
     }
+    Ok(uncertain)
+}
 
-    let sur = &f.surrogate;
-    let order = *sur.order.get_ref();
-    if !(1..=12).contains(&order) {
-        return Err(src.error_at(
-            &sur.order.span(),
-            "surrogate.order",
-            format!("order {order} must be in 1..=12"),
-        ));
+/// `value`, if `ok`; else an error at its span naming `key`, with `message(value)`.
+fn checked<T: Copy>(
+    src: &Source,
+    value: &toml::Spanned<T>,
+    key: &str,
+    ok: impl Fn(T) -> bool,
+    message: impl Fn(T) -> String,
+) -> Result<T, StudyError> {
+    let v = *value.get_ref();
+    if ok(v) {
+        Ok(v)
+    } else {
+        Err(src.error_at(&value.span(), key, message(v)))
     }
-    let oversampling = *sur.oversampling.get_ref();
-    if !(oversampling.is_finite() && (1.5..=limits::MAX_OVERSAMPLING).contains(&oversampling)) {
-        return Err(src.error_at(
-            &sur.oversampling.span(),
-            "surrogate.oversampling",
-            format!(
-                "{oversampling} must be in [1.5, {}]",
-                limits::MAX_OVERSAMPLING
-            ),
-        ));
-    }
-    let brute_force_points = *sur.brute_force_points.get_ref();
-    if !(9..=limits::MAX_BRUTE_FORCE_POINTS).contains(&brute_force_points) {
-        return Err(src.error_at(
-            &sur.brute_force_points.span(),
-            "surrogate.brute_force_points",
-            format!(
-                "{brute_force_points} must be in 9..={}",
-                limits::MAX_BRUTE_FORCE_POINTS
-            ),
-        ));
-    }
+}
+
+/// `[surrogate]`, each setting within its range.
+fn surrogate_settings(
+    src: &Source,
+    sur: &super::schema::SurrogateSpec,
+) -> Result<SurrogateSettings, StudyError> {
+    let order = checked(
+        src,
+        &sur.order,
+        "surrogate.order",
+        |o| (1..=12).contains(&o),
+        |o| format!("order {o} must be in 1..=12"),
+    )?;
+    let max_oversampling = limits::MAX_OVERSAMPLING;
+    let oversampling = checked(
+        src,
+        &sur.oversampling,
+        "surrogate.oversampling",
+        |x| x.is_finite() && (1.5..=max_oversampling).contains(&x),
+        |x| format!("{x} must be in [1.5, {max_oversampling}]"),
+    )?;
+    let max_points = limits::MAX_BRUTE_FORCE_POINTS;
+    let brute_force_points = checked(
+        src,
+        &sur.brute_force_points,
+        "surrogate.brute_force_points",
+        |n| (9..=max_points).contains(&n),
+        |n| format!("{n} must be in 9..={max_points}"),
+    )?;
     // `random_points` has no span of its own (a plain integer): name the section.
     at_most(
         src,
@@ -527,109 +657,58 @@ pub(crate) fn validate(src: &Source, f: StudyFile) -> Result<Study, StudyError> 
         sur.random_points as u128,
         limits::MAX_RANDOM_POINTS as u128,
     )?;
-    let warn_relative_error = *sur.warn_relative_error.get_ref();
-    if !(warn_relative_error > 0.0 && warn_relative_error < 1.0) {
-        return Err(src.error_at(
-            &sur.warn_relative_error.span(),
-            "surrogate.warn_relative_error",
-            format!("{warn_relative_error} must be in (0, 1)"),
-        ));
-    }
-    let max_pieces = *sur.max_pieces.get_ref();
-    if !(1..=limits::MAX_PIECES).contains(&max_pieces) {
-        return Err(src.error_at(
-            &sur.max_pieces.span(),
-            "surrogate.max_pieces",
-            format!("{max_pieces} must be in 1..={}", limits::MAX_PIECES),
-        ));
-    }
-    let refinement_budget = *sur.refinement_budget.get_ref();
-    if refinement_budget > limits::MAX_REFINEMENT_BUDGET {
-        return Err(src.error_at(
-            &sur.refinement_budget.span(),
-            "surrogate.refinement_budget",
-            format!(
-                "{refinement_budget} evaluations: at most {}",
-                limits::MAX_REFINEMENT_BUDGET
-            ),
-        ));
-    }
+    let warn_relative_error = checked(
+        src,
+        &sur.warn_relative_error,
+        "surrogate.warn_relative_error",
+        |x| x > 0.0 && x < 1.0,
+        |x| format!("{x} must be in (0, 1)"),
+    )?;
+    let max_pieces = checked(
+        src,
+        &sur.max_pieces,
+        "surrogate.max_pieces",
+        |n| (1..=limits::MAX_PIECES).contains(&n),
+        |n| format!("{n} must be in 1..={}", limits::MAX_PIECES),
+    )?;
+    let refinement_budget = checked(
+        src,
+        &sur.refinement_budget,
+        "surrogate.refinement_budget",
+        |n| n <= limits::MAX_REFINEMENT_BUDGET,
+        |n| format!("{n} evaluations: at most {}", limits::MAX_REFINEMENT_BUDGET),
+    )?;
+    Ok(SurrogateSettings {
+        order,
+        basis: sur.basis,
+        fit: sur.fit,
+        oversampling,
+        validation: sur.validation,
+        brute_force_points,
+        random_points: sur.random_points,
+        warn_relative_error,
+        max_pieces,
+        refinement_budget,
+    })
+}
 
-    let asked = analyses(src, &f.analyses, &settings)?;
-    if speed_range.is_none() {
-        for (span, key) in [
-            (
-                f.analyses.campbell.as_ref().map(|c| c.span()),
-                "analyses.campbell",
-            ),
-            (
-                f.analyses.speed_sweep.as_ref().map(|c| c.span()),
-                "analyses.speed_sweep",
-            ),
-        ] {
-            if let Some(span) = span {
-                return Err(src.error_at(
-                    &span,
-                    key,
-                    "needs an operating speed range: add [operating] speed_range_rpm = { from, to, points }",
-                ));
-            }
-        }
+/// The analyses asked for, over the uncertain parameters: `None` without any, and asking for an
+/// analysis without them is an error.
+fn analyses_over(
+    src: &Source,
+    asked: Analyses,
+    uncertain: Vec<Uncertain>,
+) -> Result<Option<Analyses>, StudyError> {
+    if !uncertain.is_empty() {
+        return Ok(Some(Analyses { uncertain, ..asked }));
     }
-    let allocation = match &f.allocation {
-        Some(a) => Some(super::allocation::validate_allocation(
-            src,
-            a,
-            &params,
-            &speeds,
-            speed_range.as_deref(),
-        )?),
-        None => None,
-    };
-    if asked.asks_anything() && uncertain.is_empty() {
+    if asked.asks_anything() {
         return Err(src.error(
             "uncertain",
             "the analyses need at least one [[uncertain]] parameter",
         ));
     }
-    let output_dir = match &f.output_dir {
-        Some(d) => output_dir(src, d)?,
-        None => PathBuf::from("reports").join(&name),
-    };
-    let study = Study {
-        source: StudySource {
-            title: f.title.clone().unwrap_or_else(|| name.clone()),
-            name,
-            description: f.description.clone().unwrap_or_default(),
-            source_path: src.path.to_path_buf(),
-            source_sha256: crate::report::sha256_hex(src.text.as_bytes()),
-        },
-        model: ModelSetup {
-            preset: preset.name().to_string(),
-            overrides,
-            params,
-            speeds_rpm: speeds,
-            speed_range_rpm: speed_range,
-            settings,
-        },
-        surrogate: SurrogateSettings {
-            order,
-            basis: sur.basis,
-            fit: sur.fit,
-            oversampling,
-            validation: sur.validation,
-            brute_force_points,
-            random_points: sur.random_points,
-            warn_relative_error,
-            max_pieces,
-            refinement_budget,
-        },
-        analyses: (!uncertain.is_empty()).then(|| Analyses { uncertain, ..asked }),
-        on_failure: f.on_failure,
-        output_dir,
-        allocation,
-    };
-    Ok(study)
+    Ok(None)
 }
 
 /// `output_dir`: a folder path whose last component is a plain name (not "", ".", ".." or "/"), so
@@ -693,89 +772,7 @@ fn uncertain_parameter(
             format!("parameter {key}: give exactly one of deviation_rates, interval or half_width"),
         ));
     }
-    let (boxes, rates): (Vec<(f64, f64)>, Vec<f64>) = if let Some(r) = &u.deviation_rates {
-        let mut rates = r.get_ref().clone();
-        at_most(
-            src,
-            &r.span(),
-            "uncertain.deviation_rates",
-            "deviation rates",
-            rates.len() as u128,
-            limits::MAX_DEVIATION_RATES as u128,
-        )?;
-        if let Some(dup) = first_repeat(&rates) {
-            return Err(src.error_at(
-                &r.span(),
-                "uncertain.deviation_rates",
-                format!("rate {dup} is listed twice"),
-            ));
-        }
-        if rates.is_empty() {
-            return Err(src.error_at(
-                &r.span(),
-                "uncertain.deviation_rates",
-                "give at least one rate",
-            ));
-        }
-        for &x in &rates {
-            if !(x.is_finite() && x > 0.0 && x < 1.0) {
-                return Err(src.error_at(
-                    &r.span(),
-                    "uncertain.deviation_rates",
-                    format!("rate {x} must be in (0, 1) (a relative half-width, 0.2 = ±20 %)"),
-                ));
-            }
-        }
-        if nominal == 0.0 {
-            return Err(src.error_at(&r.span(), "uncertain.deviation_rates", format!("parameter {key} has nominal 0: deviation rates need a non-zero nominal; give half_width instead")));
-        }
-        rates.sort_by(f64::total_cmp);
-        let boxes = rates
-            .iter()
-            .map(|r| {
-                let a = nominal * (1.0 - r);
-                let b = nominal * (1.0 + r);
-                (a.min(b), a.max(b))
-            })
-            .collect();
-        (boxes, rates)
-    } else if let Some(iv) = &u.interval {
-        let [lo, hi] = *iv.get_ref();
-        if !(lo.is_finite() && hi.is_finite() && lo < hi) {
-            return Err(src.error_at(
-                &iv.span(),
-                "uncertain.interval",
-                format!("interval [{lo}, {hi}] must have lo < hi"),
-            ));
-        }
-        let half = 0.5 * (hi - lo);
-        (
-            vec![(lo, hi)],
-            vec![if nominal != 0.0 {
-                half / nominal.abs()
-            } else {
-                f64::NAN
-            }],
-        )
-    } else {
-        let h = u.half_width.as_ref().expect("one of three");
-        let hw = *h.get_ref();
-        if !(hw.is_finite() && hw > 0.0) {
-            return Err(src.error_at(
-                &h.span(),
-                "uncertain.half_width",
-                format!("half_width {hw} must be > 0"),
-            ));
-        }
-        (
-            vec![(nominal - hw, nominal + hw)],
-            vec![if nominal != 0.0 {
-                hw / nominal.abs()
-            } else {
-                f64::NAN
-            }],
-        )
-    };
+    let (boxes, rates) = parameter_boxes(src, u, key, nominal)?;
     // Every corner of the widest box must be a valid parameter value.
     let (lo, hi) = *boxes.last().expect("non-empty");
     for v in [lo, hi] {
@@ -803,14 +800,111 @@ fn uncertain_parameter(
     })
 }
 
-/// `[analyses]`: modes, envelope channels (and their stride through the simulation's samples) and
-/// mean-value metrics, each known and listed once (the uncertain parameters are filled in later).
+/// The boxes of one `[[uncertain]]` entry (narrowest first) with their deviation rates, from its
+/// `deviation_rates`, `interval` or `half_width` (exactly one is given).
+fn parameter_boxes(
+    src: &Source,
+    u: &super::schema::UncertainSpec,
+    key: &str,
+    nominal: f64,
+) -> Result<(Vec<(f64, f64)>, Vec<f64>), StudyError> {
+    if let Some(r) = &u.deviation_rates {
+        deviation_rate_boxes(src, r, key, nominal)
+    } else if let Some(iv) = &u.interval {
+        let [lo, hi] = *iv.get_ref();
+        if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+            return Err(src.error_at(
+                &iv.span(),
+                "uncertain.interval",
+                format!("interval [{lo}, {hi}] must have lo < hi"),
+            ));
+        }
+        Ok((vec![(lo, hi)], vec![rate_of(0.5 * (hi - lo), nominal)]))
+    } else {
+        let h = u.half_width.as_ref().expect("one of three");
+        let hw = *h.get_ref();
+        if !(hw.is_finite() && hw > 0.0) {
+            return Err(src.error_at(
+                &h.span(),
+                "uncertain.half_width",
+                format!("half_width {hw} must be > 0"),
+            ));
+        }
+        Ok((
+            vec![(nominal - hw, nominal + hw)],
+            vec![rate_of(hw, nominal)],
+        ))
+    }
+}
+
+/// The deviation rate of a box of half-width `half` about `nominal` (NaN about 0).
+fn rate_of(half: f64, nominal: f64) -> f64 {
+    if nominal != 0.0 {
+        half / nominal.abs()
+    } else {
+        f64::NAN
+    }
+}
+
+/// `deviation_rates`: distinct rates in (0, 1) about a non-zero nominal, at most
+/// [`limits::MAX_DEVIATION_RATES`]; the boxes `nominal·(1 ± rate)`, narrowest first, with their
+/// rates.
+fn deviation_rate_boxes(
+    src: &Source,
+    r: &toml::Spanned<Vec<f64>>,
+    key: &str,
+    nominal: f64,
+) -> Result<(Vec<(f64, f64)>, Vec<f64>), StudyError> {
+    const KEY: &str = "uncertain.deviation_rates";
+    let mut rates = r.get_ref().clone();
+    at_most(
+        src,
+        &r.span(),
+        KEY,
+        "deviation rates",
+        rates.len() as u128,
+        limits::MAX_DEVIATION_RATES as u128,
+    )?;
+    if let Some(dup) = first_repeat(&rates) {
+        return Err(src.error_at(&r.span(), KEY, format!("rate {dup} is listed twice")));
+    }
+    if rates.is_empty() {
+        return Err(src.error_at(&r.span(), KEY, "give at least one rate"));
+    }
+    for &x in &rates {
+        if !(x.is_finite() && x > 0.0 && x < 1.0) {
+            return Err(src.error_at(
+                &r.span(),
+                KEY,
+                format!("rate {x} must be in (0, 1) (a relative half-width, 0.2 = ±20 %)"),
+            ));
+        }
+    }
+    if nominal == 0.0 {
+        return Err(src.error_at(&r.span(), KEY, format!("parameter {key} has nominal 0: deviation rates need a non-zero nominal; give half_width instead")));
+    }
+    rates.sort_by(f64::total_cmp);
+    let boxes = rates
+        .iter()
+        .map(|r| {
+            let a = nominal * (1.0 - r);
+            let b = nominal * (1.0 + r);
+            (a.min(b), a.max(b))
+        })
+        .collect();
+    Ok((boxes, rates))
+}
+
+/// `[analyses]`: modes, envelope channels (and their stride through the simulation's samples),
+/// mean-value and speed-sweep metrics, each known and listed once, and a Campbell diagram; the
+/// range analyses need an operating speed range. The uncertain parameters are filled in by
+/// [`analyses_over`].
 fn analyses(
     src: &Source,
-    analyses: &super::schema::AnalysesSpec,
-    settings: &SimSettings,
+    spec: &super::schema::AnalysesSpec,
+    model: &ModelSetup,
 ) -> Result<Analyses, StudyError> {
-    let nf_modes = match &analyses.natural_frequencies {
+    let natural_frequency_modes = match &spec.natural_frequencies {
         Some(nf) => Some(mode_list(
             src,
             &nf.modes,
@@ -818,106 +912,150 @@ fn analyses(
         )?),
         None => None,
     };
-    let campbell = match &analyses.campbell {
-        Some(c) => {
-            let c = c.get_ref();
-            let modes = mode_list(src, &c.modes, "analyses.campbell.modes")?;
-            let harmonics = c.harmonics.get_ref().clone();
-            let key = "analyses.campbell.harmonics";
-            if harmonics.is_empty() || harmonics.iter().any(|k| !(1..=MAX_HARMONIC).contains(k)) {
-                return Err(src.error_at(
-                    &c.harmonics.span(),
-                    key,
-                    format!("harmonics are whole numbers 1..={MAX_HARMONIC} (1: the mesh frequency), at least one"),
-                ));
-            }
-            if let Some(dup) = first_repeat(&harmonics) {
-                return Err(src.error_at(
-                    &c.harmonics.span(),
-                    key,
-                    format!("harmonic {dup} is listed twice"),
-                ));
-            }
-            Some(CampbellSettings { modes, harmonics })
-        }
+    let campbell = match &spec.campbell {
+        Some(c) => Some(campbell_settings(src, c.get_ref())?),
         None => None,
     };
-    let (channels, stride) = match &analyses.response_envelopes {
-        Some(env) => {
-            let mut cs = Vec::new();
-            let names = env.channels.get_ref();
-            distinct_names(
-                src,
-                &env.channels.span(),
-                "analyses.response_envelopes.channels",
-                "channel",
-                names,
-                crate::simulate::series::CHANNELS.len(),
-            )?;
-            for name in names {
-                let c = Channel::from_name(name).ok_or_else(|| {
-                    let known: Vec<&str> = crate::simulate::series::CHANNELS
-                        .iter()
-                        .map(|c| c.name)
-                        .collect();
-                    src.error_at(
-                        &env.channels.span(),
-                        "analyses.response_envelopes.channels",
-                        format!("unknown channel '{name}' (known: {})", known.join(", ")),
-                    )
-                })?;
-                cs.push(c);
-            }
-            if cs.is_empty() {
-                return Err(src.error_at(
-                    &env.channels.span(),
-                    "analyses.response_envelopes.channels",
-                    "give at least one channel",
-                ));
-            }
-            let per = *env.samples_per_mesh_period.get_ref();
-            if per == 0 || !settings.samples_per_mesh_period.is_multiple_of(per) {
-                return Err(src.error_at(
-                    &env.samples_per_mesh_period.span(),
-                    "analyses.response_envelopes.samples_per_mesh_period",
-                    format!(
-                        "{per} must divide the simulation's samples_per_mesh_period = {}",
-                        settings.samples_per_mesh_period
-                    ),
-                ));
-            }
-            (cs, (settings.samples_per_mesh_period / per) as usize)
-        }
+    let (envelope_channels, envelope_stride) = match &spec.response_envelopes {
+        Some(env) => response_envelopes(src, env, &model.settings)?,
         None => (Vec::new(), 1),
     };
-    let metrics = match &analyses.mean_value_intervals {
+    let mean_value_metrics = match &spec.mean_value_intervals {
         Some(mv) => metric_list(src, &mv.metrics, "analyses.mean_value_intervals.metrics")?,
         None => Vec::new(),
     };
-    let sweep_metrics = match &analyses.speed_sweep {
-        Some(sw) => {
-            let sw = sw.get_ref();
-            let m = metric_list(src, &sw.metrics, "analyses.speed_sweep.metrics")?;
-            if m.is_empty() {
-                return Err(src.error_at(
-                    &sw.metrics.span(),
-                    "analyses.speed_sweep.metrics",
-                    "give at least one metric",
-                ));
-            }
-            m
-        }
+    let sweep_metrics = match &spec.speed_sweep {
+        Some(sw) => speed_sweep_metrics(src, sw.get_ref())?,
         None => Vec::new(),
     };
+    if model.speed_range_rpm.is_none() {
+        range_analyses_absent(src, spec)?;
+    }
     Ok(Analyses {
         uncertain: Vec::new(),
-        natural_frequency_modes: nf_modes,
-        envelope_channels: channels,
-        envelope_stride: stride,
-        mean_value_metrics: metrics,
+        natural_frequency_modes,
+        envelope_channels,
+        envelope_stride,
+        mean_value_metrics,
         campbell,
         sweep_metrics,
     })
+}
+
+/// `[analyses.campbell]`: its modes and mesh harmonics (1..=[`MAX_HARMONIC`], each once).
+fn campbell_settings(
+    src: &Source,
+    c: &super::schema::CampbellSpec,
+) -> Result<CampbellSettings, StudyError> {
+    let modes = mode_list(src, &c.modes, "analyses.campbell.modes")?;
+    let harmonics = c.harmonics.get_ref().clone();
+    let key = "analyses.campbell.harmonics";
+    if harmonics.is_empty() || harmonics.iter().any(|k| !(1..=MAX_HARMONIC).contains(k)) {
+        return Err(src.error_at(
+            &c.harmonics.span(),
+            key,
+            format!("harmonics are whole numbers 1..={MAX_HARMONIC} (1: the mesh frequency), at least one"),
+        ));
+    }
+    if let Some(dup) = first_repeat(&harmonics) {
+        return Err(src.error_at(
+            &c.harmonics.span(),
+            key,
+            format!("harmonic {dup} is listed twice"),
+        ));
+    }
+    Ok(CampbellSettings { modes, harmonics })
+}
+
+/// `[analyses.response_envelopes]`: known channels, each once, at least one, and the stride
+/// through the simulation's samples (its `samples_per_mesh_period` must divide the simulation's).
+fn response_envelopes(
+    src: &Source,
+    env: &super::schema::EnvelopesSpec,
+    settings: &SimSettings,
+) -> Result<(Vec<Channel>, usize), StudyError> {
+    const KEY: &str = "analyses.response_envelopes.channels";
+    let names = env.channels.get_ref();
+    distinct_names(
+        src,
+        &env.channels.span(),
+        KEY,
+        "channel",
+        names,
+        crate::simulate::series::CHANNELS.len(),
+    )?;
+    let mut channels = Vec::new();
+    for name in names {
+        let c = Channel::from_name(name).ok_or_else(|| {
+            let known: Vec<&str> = crate::simulate::series::CHANNELS
+                .iter()
+                .map(|c| c.name)
+                .collect();
+            src.error_at(
+                &env.channels.span(),
+                KEY,
+                format!("unknown channel '{name}' (known: {})", known.join(", ")),
+            )
+        })?;
+        channels.push(c);
+    }
+    if channels.is_empty() {
+        return Err(src.error_at(&env.channels.span(), KEY, "give at least one channel"));
+    }
+    let per = *env.samples_per_mesh_period.get_ref();
+    if per == 0 || !settings.samples_per_mesh_period.is_multiple_of(per) {
+        return Err(src.error_at(
+            &env.samples_per_mesh_period.span(),
+            "analyses.response_envelopes.samples_per_mesh_period",
+            format!(
+                "{per} must divide the simulation's samples_per_mesh_period = {}",
+                settings.samples_per_mesh_period
+            ),
+        ));
+    }
+    Ok((channels, (settings.samples_per_mesh_period / per) as usize))
+}
+
+/// `[analyses.speed_sweep]`: known metrics, each once, at least one.
+fn speed_sweep_metrics(
+    src: &Source,
+    sw: &super::schema::MeanValuesSpec,
+) -> Result<Vec<String>, StudyError> {
+    let m = metric_list(src, &sw.metrics, "analyses.speed_sweep.metrics")?;
+    if m.is_empty() {
+        return Err(src.error_at(
+            &sw.metrics.span(),
+            "analyses.speed_sweep.metrics",
+            "give at least one metric",
+        ));
+    }
+    Ok(m)
+}
+
+/// Without an operating speed range: no Campbell diagram and no speed sweep.
+fn range_analyses_absent(
+    src: &Source,
+    spec: &super::schema::AnalysesSpec,
+) -> Result<(), StudyError> {
+    for (span, key) in [
+        (
+            spec.campbell.as_ref().map(|c| c.span()),
+            "analyses.campbell",
+        ),
+        (
+            spec.speed_sweep.as_ref().map(|c| c.span()),
+            "analyses.speed_sweep",
+        ),
+    ] {
+        if let Some(span) = span {
+            return Err(src.error_at(
+                &span,
+                key,
+                "needs an operating speed range: add [operating] speed_range_rpm = { from, to, points }",
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// Highest mesh harmonic a Campbell diagram may draw.
