@@ -9,7 +9,9 @@
 use super::catalogue_spec;
 use super::limits::{self, at_most, first_repeat, text_at_most};
 use super::part_distribution::PartDistribution;
-use super::schema::{AllocationSpec, Source, StudyError, ToleranceSpec};
+use super::schema::{
+    AllocationSpec, ConstraintSpec, ParetoSpec, Source, StudyError, ToleranceSpec,
+};
 use crate::allocate::{
     BoundSide, Catalogue, Constraint, CostModel, ParameterSpec, Problem, ProblemSpec, Process,
 };
@@ -391,7 +393,9 @@ fn output_unit(output: &str) -> Option<String> {
     metric_spec(output).map(|m| m.unit.to_string())
 }
 
-/// Validates `[allocation]`, naming the file, line and key of anything wrong.
+/// Validates `[allocation]`, naming the file, line and key of anything wrong: its tolerances, its
+/// constraints (one per speed), the allocator's problem they make, the Pareto sweep and the search
+/// and verification settings.
 pub fn validate_allocation(
     src: &Source,
     spec: &AllocationSpec,
@@ -399,6 +403,54 @@ pub fn validate_allocation(
     speeds: &[f64],
     speed_range: Option<&[f64]>,
 ) -> Result<AllocationStudy, StudyError> {
+    entry_counts(src, spec)?;
+    let mut tolerances: Vec<Toleranced> = Vec::new();
+    for (i, t) in spec.tolerances.iter().enumerate() {
+        let one = toleranced(src, t, i, params, &tolerances)?;
+        tolerances.push(one);
+    }
+    let mut constraints: Vec<ConstraintDef> = Vec::new();
+    for (i, c) in spec.constraints.iter().enumerate() {
+        let at = ConstraintSpeeds {
+            speeds,
+            range: speed_range,
+        };
+        for def in constraint_defs(src, c, i, &at)? {
+            if constraints.iter().any(|x| x.name == def.name) {
+                return Err(src.error_at(
+                    &c.output.span(),
+                    &format!("allocation.constraints[{i}].name"),
+                    format!("constraint name '{}' is used twice", def.name),
+                ));
+            }
+            constraints.push(def);
+        }
+    }
+    if constraints.is_empty() {
+        return Err(src.error("allocation.constraints", "give at least one constraint"));
+    }
+    let problem = problem(src, &tolerances, &constraints)?;
+    let pareto = match &spec.pareto {
+        Some(p) => Some(pareto(src, p, &constraints)?),
+        None => None,
+    };
+    let search = search_settings(src, spec)?;
+    Ok(AllocationStudy {
+        tolerances,
+        constraints,
+        pareto,
+        verification_points: search.verification_points,
+        verification_rounds: search.verification_rounds,
+        compare_methods: spec.compare_methods,
+        grid_points: search.grid_points,
+        grid_budget: search.grid_budget,
+        problem,
+    })
+}
+
+/// At least one toleranced parameter, and at most [`limits::MAX_TOLERANCES`] of them and
+/// [`limits::MAX_CONSTRAINTS`] constraint entries.
+fn entry_counts(src: &Source, spec: &AllocationSpec) -> Result<(), StudyError> {
     if spec.tolerances.is_empty() {
         return Err(src.error(
             "allocation.tolerances",
@@ -423,357 +475,418 @@ pub fn validate_allocation(
             limits::MAX_CONSTRAINTS as u128,
         )?;
     }
-    let mut tolerances: Vec<Toleranced> = Vec::new();
-    let mut pspecs = Vec::new();
-    for (i, t) in spec.tolerances.iter().enumerate() {
-        let key = t.parameter.get_ref();
-        let here = |k: &str| format!("allocation.tolerances[{i}].{k}");
-        let ps = ParamSpec::find(key)
-            .map_err(|e| src.error_at(&t.parameter.span(), &here("parameter"), e))?;
-        if tolerances.iter().any(|x| x.key == *key) {
+    Ok(())
+}
+
+/// The `i`-th `[[allocation.tolerances]]` entry: a known parameter toleranced once (`seen` are the
+/// entries before it), its nominal, how it is bought, its zone and parts' distribution, and the
+/// surrogate's box, which must stay inside the parameter's range.
+fn toleranced(
+    src: &Source,
+    t: &ToleranceSpec,
+    i: usize,
+    params: &ModelParams,
+    seen: &[Toleranced],
+) -> Result<Toleranced, StudyError> {
+    let key = t.parameter.get_ref();
+    let here = |k: &str| format!("allocation.tolerances[{i}].{k}");
+    let ps = ParamSpec::find(key)
+        .map_err(|e| src.error_at(&t.parameter.span(), &here("parameter"), e))?;
+    if seen.iter().any(|x| x.key == *key) {
+        return Err(src.error_at(
+            &t.parameter.span(),
+            &here("parameter"),
+            format!("{key} is toleranced twice"),
+        ));
+    }
+    let nominal = t.nominal.unwrap_or((ps.get)(params) / ps.scale);
+    ps.check(nominal)
+        .map_err(|e| src.error_at(&t.parameter.span(), &here("nominal"), e))?;
+    let (kind, lo, hi) = match (&t.cost, &t.catalogue, &t.processes) {
+        (_, _, Some(procs)) => process_tolerance(src, t, procs, i, nominal)?,
+        (Some(cost), None, None) => continuous_tolerance(src, t, cost, &here, ps, nominal)?,
+        (None, Some(spec), None) => catalogue_tolerance(src, t, spec, &here, ps, nominal)?,
+        _ => {
             return Err(src.error_at(
                 &t.parameter.span(),
-                &here("parameter"),
-                format!("{key} is toleranced twice"),
+                &here("cost"),
+                "give either `cost` (with t_min, t_max), `catalogue` or `processes`",
             ));
         }
-        let nominal = t.nominal.unwrap_or((ps.get)(params) / ps.scale);
-        ps.check(nominal)
-            .map_err(|e| src.error_at(&t.parameter.span(), &here("nominal"), e))?;
-        let (kind, lo, hi) = match (&t.cost, &t.catalogue, &t.processes) {
-            (_, _, Some(procs)) => process_tolerance(src, t, procs, i, nominal)?,
-            (Some(cost), None, None) => {
-                let (Some(tmin), Some(tmax)) = (&t.t_min, &t.t_max) else {
-                    return Err(src.error_at(
-                        &t.parameter.span(),
-                        &here("t_min"),
-                        "a continuous tolerance needs t_min and t_max",
-                    ));
-                };
-                if let crate::allocate::CostModel::Tabulated { half_width, .. } = cost.get_ref() {
-                    at_most(
-                        src,
-                        &cost.span(),
-                        &here("cost.half_width"),
-                        "rows in the cost table",
-                        half_width.len() as u128,
-                        limits::MAX_COST_TABLE_ROWS as u128,
-                    )?;
-                }
-                let (a, b) = (*tmin.get_ref(), *tmax.get_ref());
-                if !(a.is_finite() && b.is_finite() && a > 0.0 && a < b) {
-                    return Err(src.error_at(
-                        &tmin.span(),
-                        &here("t_min"),
-                        format!(
-                            "need 0 < t_min < t_max, got t_min = {a}, t_max = {b} {}",
-                            ps.unit
-                        ),
-                    ));
-                }
-                cost.get_ref()
-                    .validate(&here("cost"), a, b)
-                    .map_err(|e| spec_error(src, &cost.span(), &here("cost"), e))?;
-                (
-                    ToleranceKind::Continuous {
-                        t_min: a,
-                        t_max: b,
-                        cost: cost.get_ref().clone(),
-                    },
-                    nominal - b,
-                    nominal + b,
-                )
-            }
-            (None, Some(spec), None) => {
-                if t.t_min.is_some() || t.t_max.is_some() {
-                    return Err(src.error_at(
-                        &spec.span(),
-                        &here("catalogue"),
-                        "t_min/t_max do not apply to a catalogue",
-                    ));
-                }
-                let cat = catalogue_spec::expand(src, spec, key, ps.unit, &here("catalogue"))?;
-                at_most(
-                    src,
-                    &spec.span(),
-                    &here("catalogue.grades"),
-                    "grades",
-                    cat.grades.len() as u128,
-                    limits::MAX_GRADES as u128,
-                )?;
-                cat.validate(&here("catalogue"))
-                    .map_err(|e| spec_error(src, &spec.span(), &here("catalogue"), e))?;
-                let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-                for g in &cat.grades {
-                    let (c, h) = g.centre_half_width(nominal);
-                    lo = lo.min(c - h);
-                    hi = hi.max(c + h);
-                }
-                (ToleranceKind::Catalogue(cat), lo, hi)
-            }
-            _ => {
-                return Err(src.error_at(
-                    &t.parameter.span(),
-                    &here("cost"),
-                    "give either `cost` (with t_min, t_max), `catalogue` or `processes`",
-                ));
-            }
-        };
-        // the surrogate's box spans the widest zone: [nominal + lower·t_max, nominal + upper·t_max]
-        let tolerance_zone = zone(src, t, &here)?;
-        let (lo, hi) = match kind {
-            _ if tolerance_zone.is_symmetric() => (lo, hi),
-            ToleranceKind::Catalogue(_) => (lo, hi),
-            _ => {
-                let widest = 0.5 * (hi - lo);
-                (
-                    nominal + tolerance_zone.lower * widest,
-                    nominal + tolerance_zone.upper * widest,
-                )
-            }
-        };
-        for v in [lo, hi] {
-            ps.check(v).map_err(|e| {
-                src.error_at(
-                    &t.parameter.span(),
-                    &here("t_max"),
-                    format!("the widest tolerance box of {key} leaves the allowed range: {e}"),
-                )
-            })?;
+    };
+    // the surrogate's box spans the widest zone: [nominal + lower·t_max, nominal + upper·t_max]
+    let tolerance_zone = zone(src, t, &here)?;
+    let (lo, hi) = match kind {
+        _ if tolerance_zone.is_symmetric() => (lo, hi),
+        ToleranceKind::Catalogue(_) => (lo, hi),
+        _ => {
+            let widest = 0.5 * (hi - lo);
+            (
+                nominal + tolerance_zone.lower * widest,
+                nominal + tolerance_zone.upper * widest,
+            )
         }
-        pspecs.push(ParameterSpec {
-            name: key.clone(),
-            unit: ps.unit.to_string(),
-            nominal,
-            t_min: match &kind {
-                ToleranceKind::Continuous { t_min, .. } => Some(*t_min),
-                _ => None,
-            },
-            t_max: match &kind {
-                ToleranceKind::Continuous { t_max, .. } => Some(*t_max),
-                _ => None,
-            },
-            cost: match &kind {
-                ToleranceKind::Continuous { cost, .. } => Some(cost.clone()),
-                _ => None,
-            },
-            catalogue: match &kind {
-                ToleranceKind::Catalogue(c) => Some(c.clone()),
-                _ => None,
-            },
-            processes: match &kind {
-                ToleranceKind::Processes(ps) => Some(ps.clone()),
-                _ => None,
-            },
-        });
-        tolerances.push(Toleranced {
-            key: key.clone(),
-            unit: ps.unit,
-            nominal,
-            kind,
-            box_lo: lo,
-            box_hi: hi,
-            distribution: part_distribution(src, t, &here)?,
-            zone: tolerance_zone,
-        });
-    }
-
-    let mut constraints: Vec<ConstraintDef> = Vec::new();
-    for (i, c) in spec.constraints.iter().enumerate() {
-        let here = |k: &str| format!("allocation.constraints[{i}].{k}");
-        let output = c.output.get_ref();
-        if let Some(n) = &c.name {
-            text_at_most(
-                src,
-                &c.output.span(),
-                &here("name"),
-                n,
-                limits::MAX_NAME_CHARS,
-            )?;
-        }
-        if let Some(r) = &c.reason {
-            text_at_most(
-                src,
-                &c.output.span(),
-                &here("reason"),
-                r,
-                limits::MAX_TEXT_CHARS,
-            )?;
-        }
-        let unit = output_unit(output).ok_or_else(|| {
+    };
+    for v in [lo, hi] {
+        ps.check(v).map_err(|e| {
             src.error_at(
-                &c.output.span(),
-                &here("output"),
-                match did_you_mean(
-                    output,
-                    METRICS
-                        .iter()
-                        .map(|m| m.name)
-                        .chain(["f1_hz", "f2_hz", "f3_hz", "f4_hz", "f5_hz"]),
-                ) {
-                    Some(k) => format!("unknown output '{output}' (did you mean '{k}'?)"),
-                    None => format!(
-                        "unknown output '{output}' (a metric name from the README, or f1_hz … f5_hz)"
-                    ),
-                },
+                &t.parameter.span(),
+                &here("t_max"),
+                format!("the widest tolerance box of {key} leaves the allowed range: {e}"),
             )
         })?;
-        let bound = match c.bound.get_ref().as_str() {
-            "upper" => BoundSide::Upper,
-            "lower" => BoundSide::Lower,
-            other => {
-                return Err(src.error_at(
-                    &c.bound.span(),
-                    &here("bound"),
-                    format!("'{other}' is not 'upper' or 'lower'"),
-                ))
-            }
-        };
-        let limit = *c.limit.get_ref();
-        if !limit.is_finite() {
+    }
+    Ok(Toleranced {
+        key: key.clone(),
+        unit: ps.unit,
+        nominal,
+        kind,
+        box_lo: lo,
+        box_hi: hi,
+        distribution: part_distribution(src, t, &here)?,
+        zone: tolerance_zone,
+    })
+}
+
+/// A continuous tolerance (`cost` with `t_min`, `t_max`): `0 < t_min < t_max`, a valid cost model
+/// over them; the kind with the surrogate's box `nominal ± t_max`.
+fn continuous_tolerance(
+    src: &Source,
+    t: &ToleranceSpec,
+    cost: &toml::Spanned<CostModel>,
+    here: &dyn Fn(&str) -> String,
+    ps: &ParamSpec,
+    nominal: f64,
+) -> Result<(ToleranceKind, f64, f64), StudyError> {
+    let (Some(tmin), Some(tmax)) = (&t.t_min, &t.t_max) else {
+        return Err(src.error_at(
+            &t.parameter.span(),
+            &here("t_min"),
+            "a continuous tolerance needs t_min and t_max",
+        ));
+    };
+    if let CostModel::Tabulated { half_width, .. } = cost.get_ref() {
+        at_most(
+            src,
+            &cost.span(),
+            &here("cost.half_width"),
+            "rows in the cost table",
+            half_width.len() as u128,
+            limits::MAX_COST_TABLE_ROWS as u128,
+        )?;
+    }
+    let (a, b) = (*tmin.get_ref(), *tmax.get_ref());
+    if !(a.is_finite() && b.is_finite() && a > 0.0 && a < b) {
+        return Err(src.error_at(
+            &tmin.span(),
+            &here("t_min"),
+            format!(
+                "need 0 < t_min < t_max, got t_min = {a}, t_max = {b} {}",
+                ps.unit
+            ),
+        ));
+    }
+    cost.get_ref()
+        .validate(&here("cost"), a, b)
+        .map_err(|e| spec_error(src, &cost.span(), &here("cost"), e))?;
+    Ok((
+        ToleranceKind::Continuous {
+            t_min: a,
+            t_max: b,
+            cost: cost.get_ref().clone(),
+        },
+        nominal - b,
+        nominal + b,
+    ))
+}
+
+/// A catalogue tolerance (no `t_min`/`t_max`): its grades, at most [`limits::MAX_GRADES`], valid;
+/// the kind with the surrogate's box spanning every grade's interval.
+fn catalogue_tolerance(
+    src: &Source,
+    t: &ToleranceSpec,
+    spec: &toml::Spanned<catalogue_spec::CatalogueSpec>,
+    here: &dyn Fn(&str) -> String,
+    ps: &ParamSpec,
+    nominal: f64,
+) -> Result<(ToleranceKind, f64, f64), StudyError> {
+    if t.t_min.is_some() || t.t_max.is_some() {
+        return Err(src.error_at(
+            &spec.span(),
+            &here("catalogue"),
+            "t_min/t_max do not apply to a catalogue",
+        ));
+    }
+    let key = t.parameter.get_ref();
+    let cat = catalogue_spec::expand(src, spec, key, ps.unit, &here("catalogue"))?;
+    at_most(
+        src,
+        &spec.span(),
+        &here("catalogue.grades"),
+        "grades",
+        cat.grades.len() as u128,
+        limits::MAX_GRADES as u128,
+    )?;
+    cat.validate(&here("catalogue"))
+        .map_err(|e| spec_error(src, &spec.span(), &here("catalogue"), e))?;
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for g in &cat.grades {
+        let (c, h) = g.centre_half_width(nominal);
+        lo = lo.min(c - h);
+        hi = hi.max(c + h);
+    }
+    Ok((ToleranceKind::Catalogue(cat), lo, hi))
+}
+
+/// The study's speeds a constraint may name: every operating speed, and the range if given.
+struct ConstraintSpeeds<'a> {
+    speeds: &'a [f64],
+    range: Option<&'a [f64]>,
+}
+
+/// The `i`-th `[[allocation.constraints]]` entry: a known output with a bound, a finite limit and
+/// an optional probability target, as one constraint per speed it names.
+fn constraint_defs(
+    src: &Source,
+    c: &ConstraintSpec,
+    i: usize,
+    at: &ConstraintSpeeds,
+) -> Result<Vec<ConstraintDef>, StudyError> {
+    let here = |k: &str| format!("allocation.constraints[{i}].{k}");
+    let output = c.output.get_ref();
+    if let Some(n) = &c.name {
+        text_at_most(
+            src,
+            &c.output.span(),
+            &here("name"),
+            n,
+            limits::MAX_NAME_CHARS,
+        )?;
+    }
+    if let Some(r) = &c.reason {
+        text_at_most(
+            src,
+            &c.output.span(),
+            &here("reason"),
+            r,
+            limits::MAX_TEXT_CHARS,
+        )?;
+    }
+    let unit = known_output_unit(src, c, &here)?;
+    let (bound, limit) = bound_and_limit(src, c, &here)?;
+    let probability = probability_target(src, c, &here)?;
+    let range_speeds = range_speeds(src, c, &here, at.range)?;
+    let speeds_here = constraint_speeds(src, c, &here, range_speeds, at.speeds)?;
+    // A speed suffix unless the entry is named and holds one speed.
+    let several = c
+        .speeds_rpm
+        .as_ref()
+        .map_or(range_speeds.map_or(at.speeds.len(), <[f64]>::len), |v| {
+            v.get_ref().len()
+        })
+        > 1;
+    let base = c
+        .name
+        .clone()
+        .unwrap_or_else(|| format!("{output}_{}", c.bound.get_ref()));
+    Ok(speeds_here
+        .into_iter()
+        .map(|speed| ConstraintDef {
+            name: match speed {
+                Some(s) if c.name.is_none() || several => format!("{base}_{s:.0}rpm"),
+                _ => base.clone(),
+            },
+            output: output.clone(),
+            unit: unit.clone(),
+            bound,
+            limit,
+            speed_rpm: speed,
+            reason: c.reason.clone().unwrap_or_default(),
+            probability,
+        })
+        .collect())
+}
+
+/// A constraint's side (`upper` or `lower`) and its finite limit.
+fn bound_and_limit(
+    src: &Source,
+    c: &ConstraintSpec,
+    here: &dyn Fn(&str) -> String,
+) -> Result<(BoundSide, f64), StudyError> {
+    let bound = match c.bound.get_ref().as_str() {
+        "upper" => BoundSide::Upper,
+        "lower" => BoundSide::Lower,
+        other => {
             return Err(src.error_at(
-                &c.limit.span(),
-                &here("limit"),
-                format!("limit {limit} is not a finite number"),
+                &c.bound.span(),
+                &here("bound"),
+                format!("'{other}' is not 'upper' or 'lower'"),
+            ))
+        }
+    };
+    let limit = *c.limit.get_ref();
+    if !limit.is_finite() {
+        return Err(src.error_at(
+            &c.limit.span(),
+            &here("limit"),
+            format!("limit {limit} is not a finite number"),
+        ));
+    }
+    Ok((bound, limit))
+}
+
+/// The unit of a constraint's output: a metric's, or Hz for a natural frequency.
+fn known_output_unit(
+    src: &Source,
+    c: &ConstraintSpec,
+    here: &dyn Fn(&str) -> String,
+) -> Result<String, StudyError> {
+    let output = c.output.get_ref();
+    output_unit(output).ok_or_else(|| {
+        src.error_at(
+            &c.output.span(),
+            &here("output"),
+            match did_you_mean(
+                output,
+                METRICS
+                    .iter()
+                    .map(|m| m.name)
+                    .chain(["f1_hz", "f2_hz", "f3_hz", "f4_hz", "f5_hz"]),
+            ) {
+                Some(k) => format!("unknown output '{output}' (did you mean '{k}'?)"),
+                None => format!(
+                    "unknown output '{output}' (a metric name from the README, or f1_hz … f5_hz)"
+                ),
+            },
+        )
+    })
+}
+
+/// A statistical constraint's `probability` target, in [0.5, 1); `None` for the worst case.
+fn probability_target(
+    src: &Source,
+    c: &ConstraintSpec,
+    here: &dyn Fn(&str) -> String,
+) -> Result<Option<f64>, StudyError> {
+    let Some(p) = &c.probability else {
+        return Ok(None);
+    };
+    let v = *p.get_ref();
+    if !(0.5..1.0).contains(&v) {
+        return Err(src.error_at(
+            &p.span(),
+            &here("probability"),
+            format!(
+                "{v} is not in [0.5, 1): a probability target below 1 (omit the key for the worst case)"
+            ),
+        ));
+    }
+    Ok(Some(v))
+}
+
+/// `speeds = "range"`: every speed of the operating range (which must be given), not with
+/// `speeds_rpm`; `None` without the key.
+fn range_speeds<'a>(
+    src: &Source,
+    c: &ConstraintSpec,
+    here: &dyn Fn(&str) -> String,
+    speed_range: Option<&'a [f64]>,
+) -> Result<Option<&'a [f64]>, StudyError> {
+    let Some(v) = &c.speeds else {
+        return Ok(None);
+    };
+    if v.get_ref() != "range" {
+        return Err(src.error_at(
+            &v.span(),
+            &here("speeds"),
+            format!(
+                "'{}' is not \"range\" (list speeds in speeds_rpm)",
+                v.get_ref()
+            ),
+        ));
+    }
+    if c.speeds_rpm.is_some() {
+        return Err(src.error_at(
+            &v.span(),
+            &here("speeds"),
+            "give speeds = \"range\" or speeds_rpm, not both",
+        ));
+    }
+    Ok(Some(speed_range.ok_or_else(|| {
+        src.error_at(
+            &v.span(),
+            &here("speeds"),
+            "speeds = \"range\" needs [operating] speed_range_rpm",
+        )
+    })?))
+}
+
+/// The speeds a constraint holds at: none for a natural frequency (which does not depend on the
+/// speed), else the range, its `speeds_rpm` (operating speeds, each once) or every operating speed.
+fn constraint_speeds(
+    src: &Source,
+    c: &ConstraintSpec,
+    here: &dyn Fn(&str) -> String,
+    range_speeds: Option<&[f64]>,
+    speeds: &[f64],
+) -> Result<Vec<Option<f64>>, StudyError> {
+    if mode_index(c.output.get_ref()).is_some() {
+        if let Some((span, key)) = c
+            .speeds_rpm
+            .as_ref()
+            .map(|sp| (sp.span(), "speeds_rpm"))
+            .or(c.speeds.as_ref().map(|sp| (sp.span(), "speeds")))
+        {
+            return Err(src.error_at(
+                &span,
+                &here(key),
+                format!("natural frequencies do not depend on the speed: remove {key}"),
             ));
         }
-        let probability = match &c.probability {
-            None => None,
-            Some(p) => {
-                let v = *p.get_ref();
-                if !(0.5..1.0).contains(&v) {
-                    return Err(src.error_at(
-                        &p.span(),
-                        &here("probability"),
-                        format!(
-                            "{v} is not in [0.5, 1): a probability target below 1 (omit the key for the worst case)"
-                        ),
-                    ));
-                }
-                Some(v)
-            }
-        };
-        // `speeds = "range"`: every speed of the operating range.
-        let range_speeds: Option<&[f64]> = match &c.speeds {
-            None => None,
-            Some(v) => {
-                if v.get_ref() != "range" {
-                    return Err(src.error_at(
-                        &v.span(),
-                        &here("speeds"),
-                        format!(
-                            "'{}' is not \"range\" (list speeds in speeds_rpm)",
-                            v.get_ref()
-                        ),
-                    ));
-                }
-                if c.speeds_rpm.is_some() {
-                    return Err(src.error_at(
-                        &v.span(),
-                        &here("speeds"),
-                        "give speeds = \"range\" or speeds_rpm, not both",
-                    ));
-                }
-                Some(speed_range.ok_or_else(|| {
-                    src.error_at(
-                        &v.span(),
-                        &here("speeds"),
-                        "speeds = \"range\" needs [operating] speed_range_rpm",
-                    )
-                })?)
-            }
-        };
-        let speeds_here: Vec<Option<f64>> = if mode_index(output).is_some() {
-            if let Some((span, key)) = c
-                .speeds_rpm
-                .as_ref()
-                .map(|sp| (sp.span(), "speeds_rpm"))
-                .or(c.speeds.as_ref().map(|sp| (sp.span(), "speeds")))
-            {
-                return Err(src.error_at(
-                    &span,
-                    &here(key),
-                    format!("natural frequencies do not depend on the speed: remove {key}"),
-                ));
-            }
-            vec![None]
-        } else if let Some(r) = range_speeds {
-            r.iter().map(|v| Some(*v)).collect()
-        } else {
-            match &c.speeds_rpm {
-                Some(sp) => {
-                    at_most(
-                        src,
-                        &sp.span(),
-                        &here("speeds_rpm"),
-                        "speeds",
-                        sp.get_ref().len() as u128,
-                        speeds.len() as u128,
-                    )?;
-                    if let Some(dup) = first_repeat(sp.get_ref()) {
-                        return Err(src.error_at(
-                            &sp.span(),
-                            &here("speeds_rpm"),
-                            format!("{dup} rpm is listed twice"),
-                        ));
-                    }
-                    for v in sp.get_ref() {
-                        if !speeds.contains(v) {
-                            return Err(src.error_at(
-                                &sp.span(),
-                                &here("speeds_rpm"),
-                                format!("{v} rpm is not one of operating.speeds_rpm {speeds:?}"),
-                            ));
-                        }
-                    }
-                    sp.get_ref().iter().map(|v| Some(*v)).collect()
-                }
-                None => speeds.iter().map(|v| Some(*v)).collect(),
-            }
-        };
-        for speed in speeds_here {
-            let base = c
-                .name
-                .clone()
-                .unwrap_or_else(|| format!("{output}_{}", c.bound.get_ref()));
-            let name = match speed {
-                Some(s)
-                    if c.name.is_none()
-                        || c.speeds_rpm
-                            .as_ref()
-                            .map_or(range_speeds.map_or(speeds.len(), <[f64]>::len), |v| {
-                                v.get_ref().len()
-                            })
-                            > 1 =>
-                {
-                    format!("{base}_{s:.0}rpm")
-                }
-                _ => base,
-            };
-            if constraints.iter().any(|x| x.name == name) {
-                return Err(src.error_at(
-                    &c.output.span(),
-                    &here("name"),
-                    format!("constraint name '{name}' is used twice"),
-                ));
-            }
-            constraints.push(ConstraintDef {
-                name,
-                output: output.clone(),
-                unit: unit.clone(),
-                bound,
-                limit,
-                speed_rpm: speed,
-                reason: c.reason.clone().unwrap_or_default(),
-                probability,
-            });
+        return Ok(vec![None]);
+    }
+    if let Some(r) = range_speeds {
+        return Ok(r.iter().map(|v| Some(*v)).collect());
+    }
+    let Some(sp) = &c.speeds_rpm else {
+        return Ok(speeds.iter().map(|v| Some(*v)).collect());
+    };
+    at_most(
+        src,
+        &sp.span(),
+        &here("speeds_rpm"),
+        "speeds",
+        sp.get_ref().len() as u128,
+        speeds.len() as u128,
+    )?;
+    if let Some(dup) = first_repeat(sp.get_ref()) {
+        return Err(src.error_at(
+            &sp.span(),
+            &here("speeds_rpm"),
+            format!("{dup} rpm is listed twice"),
+        ));
+    }
+    for v in sp.get_ref() {
+        if !speeds.contains(v) {
+            return Err(src.error_at(
+                &sp.span(),
+                &here("speeds_rpm"),
+                format!("{v} rpm is not one of operating.speeds_rpm {speeds:?}"),
+            ));
         }
     }
-    if constraints.is_empty() {
-        return Err(src.error("allocation.constraints", "give at least one constraint"));
-    }
-    let problem = ProblemSpec {
-        parameters: pspecs,
+    Ok(sp.get_ref().iter().map(|v| Some(*v)).collect())
+}
+
+/// The allocator's problem: one parameter per tolerance, one constraint per definition, checked by
+/// [`ProblemSpec::validate`].
+fn problem(
+    src: &Source,
+    tolerances: &[Toleranced],
+    constraints: &[ConstraintDef],
+) -> Result<Problem, StudyError> {
+    ProblemSpec {
+        parameters: tolerances.iter().map(parameter_spec).collect(),
         constraints: constraints
             .iter()
             .map(|c| {
@@ -790,38 +903,92 @@ pub fn validate_allocation(
             .collect(),
     }
     .validate()
-    .map_err(|e| src.error("allocation", e))?;
+    .map_err(|e| src.error("allocation", e))
+}
 
-    let pareto = match &spec.pareto {
-        Some(p) => {
-            let name = p.constraint.get_ref();
-            if !constraints.iter().any(|c| c.name == *name) {
-                let known: Vec<&str> = constraints.iter().map(|c| c.name.as_str()).collect();
-                return Err(src.error_at(
-                    &p.constraint.span(),
-                    "allocation.pareto.constraint",
-                    format!("no constraint named '{name}' (known: {})", known.join(", ")),
-                ));
-            }
-            let n = *p.points.get_ref();
-            at_most(
-                src,
-                &p.points.span(),
-                "allocation.pareto.points",
-                "Pareto points",
-                n as u128,
-                limits::MAX_PARETO_POINTS as u128,
-            )?;
-            if n < 3 || !p.from.is_finite() || !p.to.is_finite() || p.from == p.to {
-                return Err(src.error_at(&p.points.span(), "allocation.pareto", format!("need from ≠ to (finite) and points ≥ 3, got from = {}, to = {}, points = {n}", p.from, p.to)));
-            }
-            Some((
-                name.clone(),
-                crate::allocate::sweep_limits(p.from, p.to, n as usize),
-            ))
-        }
-        None => None,
-    };
+/// A tolerance as the allocator's parameter.
+fn parameter_spec(t: &Toleranced) -> ParameterSpec {
+    let kind = &t.kind;
+    ParameterSpec {
+        name: t.key.clone(),
+        unit: t.unit.to_string(),
+        nominal: t.nominal,
+        t_min: match kind {
+            ToleranceKind::Continuous { t_min, .. } => Some(*t_min),
+            _ => None,
+        },
+        t_max: match kind {
+            ToleranceKind::Continuous { t_max, .. } => Some(*t_max),
+            _ => None,
+        },
+        cost: match kind {
+            ToleranceKind::Continuous { cost, .. } => Some(cost.clone()),
+            _ => None,
+        },
+        catalogue: match kind {
+            ToleranceKind::Catalogue(c) => Some(c.clone()),
+            _ => None,
+        },
+        processes: match kind {
+            ToleranceKind::Processes(ps) => Some(ps.clone()),
+            _ => None,
+        },
+    }
+}
+
+/// `[allocation.pareto]`: a known constraint and its limits from `from` to `to` (at least 3, at
+/// most [`limits::MAX_PARETO_POINTS`]).
+fn pareto(
+    src: &Source,
+    p: &ParetoSpec,
+    constraints: &[ConstraintDef],
+) -> Result<(String, Vec<f64>), StudyError> {
+    let name = p.constraint.get_ref();
+    if !constraints.iter().any(|c| c.name == *name) {
+        let known: Vec<&str> = constraints.iter().map(|c| c.name.as_str()).collect();
+        return Err(src.error_at(
+            &p.constraint.span(),
+            "allocation.pareto.constraint",
+            format!("no constraint named '{name}' (known: {})", known.join(", ")),
+        ));
+    }
+    let n = *p.points.get_ref();
+    at_most(
+        src,
+        &p.points.span(),
+        "allocation.pareto.points",
+        "Pareto points",
+        n as u128,
+        limits::MAX_PARETO_POINTS as u128,
+    )?;
+    if n < 3 || !p.from.is_finite() || !p.to.is_finite() || p.from == p.to {
+        return Err(src.error_at(
+            &p.points.span(),
+            "allocation.pareto",
+            format!(
+                "need from ≠ to (finite) and points ≥ 3, got from = {}, to = {}, points = {n}",
+                p.from, p.to
+            ),
+        ));
+    }
+    Ok((
+        name.clone(),
+        crate::allocate::sweep_limits(p.from, p.to, n as usize),
+    ))
+}
+
+/// How the allocator verifies its optimum and searches the grid.
+struct SearchSettings {
+    verification_points: u32,
+    verification_rounds: u32,
+    grid_points: u32,
+    grid_budget: u32,
+}
+
+/// `verification_points` (10 up to [`limits::MAX_VERIFICATION_POINTS`]), `verification_rounds`
+/// (1..=20), `grid_points` (0 or 2..=20) and `grid_budget` (1 up to
+/// [`limits::MAX_GRID_SEARCH_POINTS`]).
+fn search_settings(src: &Source, spec: &AllocationSpec) -> Result<SearchSettings, StudyError> {
     let vp = *spec.verification_points.get_ref();
     at_most(
         src,
@@ -870,15 +1037,10 @@ pub fn validate_allocation(
             "0 must be at least 1 (set grid_points = 0 to skip the grid search)".to_string(),
         ));
     }
-    Ok(AllocationStudy {
-        tolerances,
-        constraints,
-        pareto,
+    Ok(SearchSettings {
         verification_points: vp,
         verification_rounds,
-        compare_methods: spec.compare_methods,
         grid_points,
         grid_budget,
-        problem,
     })
 }
