@@ -210,6 +210,12 @@ pub fn parse_table(path: &Path, text: &str, key: &str) -> Result<Catalogue, Stud
         key: column.to_string(),
         message: format!("{message} (grade table of {key})"),
     };
+    let whole = |column: &str, message: &str| StudyError {
+        file: PathBuf::from(path),
+        line: None,
+        key: column.to_string(),
+        message: format!("{message} (grade table of {key})"),
+    };
     let mut lines = text
         .lines()
         .enumerate()
@@ -218,83 +224,92 @@ pub fn parse_table(path: &Path, text: &str, key: &str) -> Result<Catalogue, Stud
     match lines.next() {
         Some((_, h)) if h.split(',').map(str::trim).eq(TABLE_HEADER.split(',')) => {}
         Some((n, h)) => {
-            return Err(at(n, "header", format!("the header is '{h}', expected '{TABLE_HEADER}'")))
+            return Err(at(
+                n,
+                "header",
+                format!("the header is '{h}', expected '{TABLE_HEADER}'"),
+            ))
         }
-        None => {
-            return Err(StudyError {
-                file: PathBuf::from(path),
-                line: None,
-                key: "header".into(),
-                message: format!("the table is empty; expected the header '{TABLE_HEADER}' and one row per grade (grade table of {key})"),
-            })
-        }
+        None => return Err(whole(
+            "header",
+            &format!(
+                "the table is empty; expected the header '{TABLE_HEADER}' and one row per grade"
+            ),
+        )),
     }
-    let columns: Vec<&str> = TABLE_HEADER.split(',').collect();
     let mut grades: Vec<(usize, Grade)> = Vec::new();
     for (n, line) in lines {
-        let cells: Vec<&str> = line.split(',').map(str::trim).collect();
-        if cells.len() != columns.len() {
-            return Err(at(
-                n,
-                "row",
-                format!(
-                    "{} cells, expected {} ({TABLE_HEADER})",
-                    cells.len(),
-                    columns.len()
-                ),
-            ));
-        }
-        let num = |c: usize| -> Result<f64, StudyError> {
-            cells[c]
-                .parse::<f64>()
-                .ok()
-                .filter(|v| v.is_finite())
-                .ok_or_else(|| {
-                    at(
-                        n,
-                        columns[c],
-                        format!("'{}' is not a finite number", cells[c]),
-                    )
-                })
-        };
-        let (name, lower, upper, cost) = (cells[0], num(1)?, num(2)?, num(3)?);
-        if name.is_empty() {
-            return Err(at(n, columns[0], "the grade name is empty".into()));
-        }
-        if let Some((first, _)) = grades.iter().find(|(_, g)| g.name == name) {
-            return Err(at(
-                n,
-                columns[0],
-                format!("grade '{name}' is already on line {first}"),
-            ));
-        }
-        if upper <= lower {
-            return Err(at(
-                n,
-                columns[2],
-                format!("upper {upper} must be greater than lower {lower}"),
-            ));
-        }
-        if cost < 0.0 {
-            return Err(at(
-                n,
-                columns[3],
-                format!("a price must be ≥ 0, got {cost}"),
-            ));
-        }
-        grades.push((n, Grade::with_interval(name, lower, upper, cost)));
+        let grade = table_row(&at, n, line, &grades)?;
+        grades.push((n, grade));
     }
     if grades.is_empty() {
-        return Err(StudyError {
-            file: PathBuf::from(path),
-            line: None,
-            key: "row".into(),
-            message: format!("the table has a header but no grades (grade table of {key})"),
-        });
+        return Err(whole("row", "the table has a header but no grades"));
     }
     Ok(Catalogue {
         grades: grades.into_iter().map(|(_, g)| g).collect(),
     })
+}
+
+/// Line `n` of a grade table: a named grade (not on an earlier line, `seen`) with finite
+/// `lower < upper` and a price ≥ 0; `at` makes the error at a line and column.
+fn table_row(
+    at: &dyn Fn(usize, &str, String) -> StudyError,
+    n: usize,
+    line: &str,
+    seen: &[(usize, Grade)],
+) -> Result<Grade, StudyError> {
+    let columns: Vec<&str> = TABLE_HEADER.split(',').collect();
+    let cells: Vec<&str> = line.split(',').map(str::trim).collect();
+    if cells.len() != columns.len() {
+        return Err(at(
+            n,
+            "row",
+            format!(
+                "{} cells, expected {} ({TABLE_HEADER})",
+                cells.len(),
+                columns.len()
+            ),
+        ));
+    }
+    let num = |c: usize| -> Result<f64, StudyError> {
+        cells[c]
+            .parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite())
+            .ok_or_else(|| {
+                at(
+                    n,
+                    columns[c],
+                    format!("'{}' is not a finite number", cells[c]),
+                )
+            })
+    };
+    let (name, lower, upper, cost) = (cells[0], num(1)?, num(2)?, num(3)?);
+    if name.is_empty() {
+        return Err(at(n, columns[0], "the grade name is empty".into()));
+    }
+    if let Some((first, _)) = seen.iter().find(|(_, g)| g.name == name) {
+        return Err(at(
+            n,
+            columns[0],
+            format!("grade '{name}' is already on line {first}"),
+        ));
+    }
+    if upper <= lower {
+        return Err(at(
+            n,
+            columns[2],
+            format!("upper {upper} must be greater than lower {lower}"),
+        ));
+    }
+    if cost < 0.0 {
+        return Err(at(
+            n,
+            columns[3],
+            format!("a price must be ≥ 0, got {cost}"),
+        ));
+    }
+    Ok(Grade::with_interval(name, lower, upper, cost))
 }
 
 #[cfg(test)]
