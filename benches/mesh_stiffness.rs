@@ -5,28 +5,11 @@
 //! `cargo bench --bench mesh_stiffness -- numbers` only the numbers quoted in reports,
 //! `cargo bench --bench mesh_stiffness -- build` only the time to build the default table.
 
-use geartol::model::geometry::GearPair;
+#[path = "../tests/gear_support/mod.rs"]
+mod gear_support;
+
+use gear_support::{inputs, pair, table, L0};
 use geartol::model::mesh_stiffness::*;
-
-const L0: f64 = 0.200;
-
-fn pair() -> GearPair {
-    GearPair::new(20.0, 20.0, 0.010, 20f64.to_radians(), L0).unwrap()
-}
-
-fn inputs(bore: f64) -> ToothStiffnessInputs {
-    ToothStiffnessInputs {
-        youngs_pa: 206e9,
-        poisson: 0.3,
-        face_width_m: 0.022,
-        bore_radius_p_m: bore,
-        bore_radius_g_m: bore,
-    }
-}
-
-fn table(bore: f64, settings: &PemSettings) -> MeshStiffnessTable {
-    MeshStiffnessTable::new(&pair(), &inputs(bore), settings).unwrap()
-}
 
 fn time_lookups(name: &str, f: impl Fn(f64, f64) -> f64) {
     let n = 20_000_000u64;

@@ -2,26 +2,21 @@
 // index loops mirror the formulas being checked
 #![allow(clippy::needless_range_loop)]
 
-#[path = "allocate_common.rs"]
-mod common;
+mod allocate_support;
 
-use common::*;
+use allocate_support::*;
 use geartol::allocate::*;
 
 #[test]
 fn scp_is_at_least_as_good_as_nelder_mead_with_fewer_evaluations() {
-    let chase: Vec<CostModel> = [(0.02, 1.0), (0.03, 1.0), (0.015, 1.5), (0.04, 0.8)]
-        .iter()
-        .map(|&(b, k)| CostModel::Power { a: 1.0, b, k })
-        .collect();
     let p = Problem::new(
-        params(&chase, 1e-4, 0.1),
+        params(&chase(), 1e-4, 0.1),
         vec![Constraint::upper("rss", 0.1)],
     )
     .unwrap();
     let cmp = compare_methods(
         &p,
-        &rss_stack(vec![1.0, 1.0, 2.0, 0.5]),
+        &rss_stack(S_CH.to_vec()),
         &AllocSettings::default(),
         &NelderMeadSettings::default(),
     )
@@ -94,7 +89,7 @@ fn nelder_mead_lands_feasible_with_costs_that_are_tiny_at_the_loosest_design() {
         .unwrap();
         let cmp = compare_methods(
             &p,
-            &wc_stack(vec![1.0, 1.0, 2.0, 0.5]),
+            &wc_stack(S_CH.to_vec()),
             &AllocSettings::default(),
             &NelderMeadSettings::default(),
         )
@@ -115,7 +110,7 @@ fn nelder_mead_lands_feasible_with_costs_that_are_tiny_at_the_loosest_design() {
 
 #[test]
 fn the_gradient_check_finds_a_doubled_entry_and_passes_a_right_one() {
-    let sens = [1.0, 1.0, 2.0, 0.5];
+    let sens = S_CH;
     let model = |wrong: bool| {
         FnBounds::new(
             1,
@@ -162,16 +157,12 @@ fn the_gradient_check_finds_a_doubled_entry_and_passes_a_right_one() {
 /// changes nothing.
 #[test]
 fn nelder_mead_stops_at_its_evaluation_budget() {
-    let costs: Vec<CostModel> = [(0.02, 1.0), (0.03, 1.0), (0.015, 1.5), (0.04, 0.8)]
-        .iter()
-        .map(|&(b, k)| CostModel::Power { a: 1.0, b, k })
-        .collect();
     let p = Problem::new(
-        params(&costs, 1e-4, 0.1),
+        params(&chase(), 1e-4, 0.1),
         vec![Constraint::upper("rss", 0.1)],
     )
     .unwrap();
-    let model = rss_stack(vec![1.0, 1.0, 2.0, 0.5]);
+    let model = rss_stack(S_CH.to_vec());
     let run = |max_evaluations| {
         compare_methods(
             &p,

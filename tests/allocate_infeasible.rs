@@ -3,20 +3,12 @@
 // index loops mirror the formulas being checked
 #![allow(clippy::needless_range_loop)]
 
-#[path = "allocate_common.rs"]
-mod common;
+mod allocate_support;
 
 use std::convert::Infallible;
 
-use common::*;
+use allocate_support::*;
 use geartol::allocate::*;
-
-fn chase() -> Vec<CostModel> {
-    [(0.02, 1.0), (0.03, 1.0), (0.015, 1.5), (0.04, 0.8)]
-        .iter()
-        .map(|&(b, k)| CostModel::Power { a: 1.0, b, k })
-        .collect()
-}
 
 fn three_constraints(
     stack_limit: f64,
@@ -224,7 +216,7 @@ fn iteration_limit_is_a_status() {
         max_iterations: 2,
         ..AllocSettings::default()
     };
-    let a = allocate(&p, &rss_stack(vec![1.0, 1.0, 2.0, 0.5]), &s).unwrap();
+    let a = allocate(&p, &rss_stack(S_CH.to_vec()), &s).unwrap();
     assert_eq!(a.status, Status::IterationLimit);
     assert_eq!(a.total_cost, None);
     assert!(a.design_cost.is_finite());

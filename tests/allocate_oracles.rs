@@ -6,23 +6,15 @@
 //! in the cost and 1e-5 in every half-width (the cost is flat at the optimum, so the half-widths carry
 //! the solver's stopping tolerance to first order and the cost only to second). The RSS cases
 //! (`reciprocal_squared_rss_is_nonlinear`, `chase_power_rss`) are the statistical (root-sum-square)
-//! oracles.
+//! oracles. The problems, bound models and printed numbers are the shared cases of
+//! `tests/allocate_support` (the ones `benches/allocate.rs` times).
 // index loops mirror the formulas being checked
 #![allow(clippy::needless_range_loop)]
 
-#[path = "allocate_common.rs"]
-mod common;
+mod allocate_support;
 
-use common::*;
+use allocate_support::*;
 use geartol::allocate::*;
-
-const B_RS: [f64; 4] = [1e-4, 2e-4, 4e-4, 8e-4];
-
-fn recip_sq() -> Vec<CostModel> {
-    B_RS.iter()
-        .map(|&b| CostModel::Power { a: 0.0, b, k: 2.0 })
-        .collect()
-}
 
 fn check(a: &Allocation, t_want: &[f64], c_want: f64) {
     assert_eq!(a.status, Status::Optimal, "{}", a.message);
@@ -40,15 +32,11 @@ fn reciprocal_squared_worst_case() {
     let sum: f64 = cube.iter().sum();
     let t_want: Vec<f64> = cube.iter().map(|c| t_sum * c / sum).collect();
     let c_want = sum.powi(3) / (t_sum * t_sum);
-    assert_rel("doc C*", c_want, 1.999268, 2e-6);
+    let o = oracle("recip_sq_wc");
+    assert_rel("doc C*", c_want, o.doc_cost, 2e-6);
     assert_rel("doc t0", t_want[0], 0.017102, 2e-5);
 
-    let p = Problem::new(
-        params(&recip_sq(), 1e-4, 0.1),
-        vec![Constraint::upper("stack", t_sum)],
-    )
-    .unwrap();
-    let a = allocate(&p, &wc_stack(vec![1.0; 4]), &AllocSettings::default()).unwrap();
+    let a = allocate(&o.problem, &o.bounds, &AllocSettings::default()).unwrap();
     check(&a, &t_want, c_want);
     // cost shares sum to 1
     let share: f64 = a.tolerances.iter().map(|t| t.cost_share).sum();
@@ -65,47 +53,15 @@ fn reciprocal_squared_rss_is_nonlinear() {
         .map(|b| t_rss * b.powf(0.25) / sum.sqrt())
         .collect();
     let c_want = sum * sum / (t_rss * t_rss);
-    assert_rel("doc C*", c_want, 0.524558, 2e-6);
+    let o = oracle("recip_sq_rss");
+    assert_rel("doc C*", c_want, o.doc_cost, 2e-6);
 
-    let p = Problem::new(
-        params(&recip_sq(), 1e-4, 0.1),
-        vec![Constraint::upper("rss", t_rss)],
-    )
-    .unwrap();
-    let a = allocate(&p, &rss_stack(vec![1.0; 4]), &AllocSettings::default()).unwrap();
+    let a = allocate(&o.problem, &o.bounds, &AllocSettings::default()).unwrap();
     check(&a, &t_want, c_want);
     assert!(
         a.iterations > 2,
         "a nonlinear constraint needs several linearisations"
     );
-}
-
-const A_CH: f64 = 1.0;
-const B_CH: [f64; 4] = [0.02, 0.03, 0.015, 0.04];
-const K_CH: [f64; 4] = [1.0, 1.0, 1.5, 0.8];
-const S_CH: [f64; 4] = [1.0, 1.0, 2.0, 0.5];
-
-fn chase() -> Vec<CostModel> {
-    (0..4)
-        .map(|i| {
-            if K_CH[i] == 1.0 {
-                CostModel::Reciprocal {
-                    a: A_CH,
-                    b: B_CH[i],
-                }
-            } else {
-                CostModel::Power {
-                    a: A_CH,
-                    b: B_CH[i],
-                    k: K_CH[i],
-                }
-            }
-        })
-        .collect()
-}
-
-fn chase_cost(t: &[f64]) -> f64 {
-    (0..4).map(|i| A_CH + B_CH[i] * t[i].powf(-K_CH[i])).sum()
 }
 
 #[test]
@@ -123,16 +79,12 @@ fn chase_power_worst_case() {
     let t_want = t_of(lam);
     let c_want = chase_cost(&t_want);
     // docs/costs.md §1.3 (A is per part: the constant is 4)
-    assert_rel("doc C*", c_want, 11.022769, 2e-6);
+    let o = oracle("chase_wc");
+    assert_rel("doc C*", c_want, o.doc_cost, 2e-6);
     for (w, d) in t_want.iter().zip([0.015421, 0.018887, 0.028219, 0.018511]) {
         assert_rel("doc t", *w, d, 5e-5);
     }
-    let p = Problem::new(
-        params(&chase(), 1e-4, 0.1),
-        vec![Constraint::upper("stack", total)],
-    )
-    .unwrap();
-    let a = allocate(&p, &wc_stack(S_CH.to_vec()), &AllocSettings::default()).unwrap();
+    let a = allocate(&o.problem, &o.bounds, &AllocSettings::default()).unwrap();
     check(&a, &t_want, c_want);
     // the shadow price of T is −λ
     assert_rel(
@@ -158,20 +110,15 @@ fn chase_power_rss() {
     let lam = bisect_log(1e-6, 1e8, |l| total - rss(&t_of(l)));
     let t_want = t_of(lam);
     let c_want = chase_cost(&t_want);
-    assert_rel("doc C*", c_want, 7.598761, 2e-6);
-    let p = Problem::new(
-        params(&chase(), 1e-4, 0.1),
-        vec![Constraint::upper("rss", total)],
-    )
-    .unwrap();
-    let a = allocate(&p, &rss_stack(S_CH.to_vec()), &AllocSettings::default()).unwrap();
+    let o = oracle("chase_rss");
+    assert_rel("doc C*", c_want, o.doc_cost, 2e-6);
+    let a = allocate(&o.problem, &o.bounds, &AllocSettings::default()).unwrap();
     check(&a, &t_want, c_want);
 }
 
 #[test]
 fn speckhart_exponential_worst_case() {
-    let a_s: [f64; 4] = [10.0, 8.0, 6.0, 4.0];
-    let b_s: [f64; 4] = [30.0, 25.0, 20.0, 15.0];
+    let (a_s, b_s) = (A_SP, B_SP);
     let total = 0.2;
     let ln_lam = ((0..4).map(|i| (a_s[i] * b_s[i]).ln() / b_s[i]).sum::<f64>() - total)
         / (0..4).map(|i| 1.0 / b_s[i]).sum::<f64>();
@@ -180,20 +127,9 @@ fn speckhart_exponential_worst_case() {
         .collect();
     assert!(t_want.iter().all(|&t| t > 0.0));
     let c_want: f64 = (0..4).map(|i| a_s[i] * (-b_s[i] * t_want[i]).exp()).sum();
-    assert_rel("doc C*", c_want, 8.159757, 2e-6);
-    let costs: Vec<CostModel> = (0..4)
-        .map(|i| CostModel::Exponential {
-            a: a_s[i],
-            b: b_s[i],
-            offset: 0.0,
-        })
-        .collect();
-    let p = Problem::new(
-        params(&costs, 1e-4, 0.2),
-        vec![Constraint::upper("stack", total)],
-    )
-    .unwrap();
-    let a = allocate(&p, &wc_stack(vec![1.0; 4]), &AllocSettings::default()).unwrap();
+    let o = oracle("speckhart_wc");
+    assert_rel("doc C*", c_want, o.doc_cost, 2e-6);
+    let a = allocate(&o.problem, &o.bounds, &AllocSettings::default()).unwrap();
     check(&a, &t_want, c_want);
 }
 

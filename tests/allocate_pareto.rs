@@ -2,27 +2,12 @@
 // index loops mirror the formulas being checked
 #![allow(clippy::needless_range_loop)]
 
-#[path = "allocate_common.rs"]
-mod common;
+mod allocate_support;
 
 use std::convert::Infallible;
 
-use common::*;
+use allocate_support::*;
 use geartol::allocate::*;
-
-const B_CH: [f64; 4] = [0.02, 0.03, 0.015, 0.04];
-const K_CH: [f64; 4] = [1.0, 1.0, 1.5, 0.8];
-const S_CH: [f64; 4] = [1.0, 1.0, 2.0, 0.5];
-
-fn chase() -> Vec<CostModel> {
-    (0..4)
-        .map(|i| CostModel::Power {
-            a: 1.0,
-            b: B_CH[i],
-            k: K_CH[i],
-        })
-        .collect()
-}
 
 /// Independent oracle of the Chase RSS problem at limit T (Lagrange condition, bisection on λ):
 /// returns (C*, dC*/dT).
@@ -37,7 +22,7 @@ fn chase_rss_oracle(total: f64) -> (f64, f64) {
     let rss = |t: &[f64]| (0..4).map(|i| (S_CH[i] * t[i]).powi(2)).sum::<f64>().sqrt();
     let lam = bisect_log(1e-6, 1e10, |l| total - rss(&t_of(l)));
     let t = t_of(lam);
-    let c = (0..4).map(|i| 1.0 + B_CH[i] * t[i].powf(-K_CH[i])).sum();
+    let c = chase_cost(&t);
     // λ multiplies Σ S²t² ≤ T², so dC*/dT = −λ·d(T²)/dT = −2λT
     (c, -2.0 * lam * total)
 }

@@ -4,23 +4,13 @@
 // index loops mirror the formulas being checked
 #![allow(clippy::needless_range_loop)]
 
-#[path = "allocate_common.rs"]
-mod common;
+mod allocate_support;
 
-use common::*;
+use allocate_support::*;
 use geartol::allocate::*;
 
-fn chase() -> Vec<CostModel> {
-    [(0.02, 1.0), (0.03, 1.0), (0.015, 1.5), (0.04, 0.8)]
-        .iter()
-        .map(|&(b, k)| CostModel::Power { a: 1.0, b, k })
-        .collect()
-}
-
-const S: [f64; 4] = [1.0, 1.0, 2.0, 0.5];
-
 fn rss(t: &[f64]) -> f64 {
-    (0..4).map(|i| (S[i] * t[i]).powi(2)).sum::<f64>().sqrt()
+    (0..4).map(|i| (S_CH[i] * t[i]).powi(2)).sum::<f64>().sqrt()
 }
 
 fn problem() -> Problem {
@@ -42,7 +32,7 @@ fn surrogate() -> impl BoundModel<Error = std::convert::Infallible> {
             let r = rss(t);
             v[0] = r;
             for i in 0..4 {
-                g[0][i] = S[i] * S[i] * t[i] / r;
+                g[0][i] = S_CH[i] * S_CH[i] * t[i] / r;
             }
             v[1] = 0.2 - t.iter().sum::<f64>();
             g[1].iter_mut().for_each(|x| *x = -1.0);
@@ -287,7 +277,7 @@ fn a_non_finite_bound_at_a_trial_point_rejects_the_step_not_the_solve() {
             let r = rss(t);
             v[0] = if calls.get() == 3 { f64::NAN } else { r };
             for i in 0..4 {
-                g[0][i] = S[i] * S[i] * t[i] / r;
+                g[0][i] = S_CH[i] * S_CH[i] * t[i] / r;
             }
             v[1] = 0.2 - t.iter().sum::<f64>();
             g[1].iter_mut().for_each(|x| *x = -1.0);

@@ -33,13 +33,15 @@
 //! with an empty cache, about 2 s with the cache filled
 //! (`$TMPDIR/geartol-bounds-brute-force-cache`, keyed like every geartol cache, so never stale).
 //!
-//! Both tests are `#[ignore]`d so the default suite stays fast. Run them with
-//! `cargo test --release --test bounds_brute_force -- --ignored --nocapture`:
-//! `brute_force_table` prints one line per row and a summary per study; `bounds_meet_criteria`
-//! asserts the criteria above. Columns of a row: the study's `lower`/`upper` and outer bound, the true
-//! range, `err %` = max(|lower − true lo|, |upper − true hi|) / true width, `outer/tw` = outer width /
-//! true width, and the flags of the failed criteria (`OUTSIDE`, `ERR>1%`, `WIDE>2`, `NOMINAL`) or
-//! `degenerate`.
+//! Both tests assert, so they are tests, not a bench; they are `#[ignore]`d only for their cost: the
+//! four studies run once more through the binary, plus the brute force (about 20 s cold in release,
+//! see above). Run them with
+//! `cargo test --release --test bounds_brute_force -- --ignored --nocapture`: both share one check
+//! of every study, which prints one line per row and a summary per study; `brute_force_table`
+//! asserts that every row has a finite true range, `bounds_meet_criteria` the criteria above.
+//! Columns of a row: the study's `lower`/`upper` and outer bound, the true range, `err %` =
+//! max(|lower − true lo|, |upper − true hi|) / true width, `outer/tw` = outer width / true width, and
+//! the flags of the failed criteria (`OUTSIDE`, `ERR>1%`, `WIDE>2`, `NOMINAL`) or `degenerate`.
 
 use geartol::study::evaluation::cache::Cache;
 use geartol::study::evaluation::evaluate::{evaluate_points, BatchStats, PointRecord};
@@ -507,7 +509,7 @@ fn checks() -> &'static [StudyCheck] {
 }
 
 #[test]
-#[ignore = "brute force of the four paper studies: 1152 evaluations, ~20 s cold; run with cargo test --release --test bounds_brute_force -- --ignored --nocapture"]
+#[ignore = "slow: runs the four paper studies and about 1500 more true-model points (~20 s release, cold cache); run with --ignored"]
 fn brute_force_table() {
     for c in checks() {
         assert!(!c.rows.is_empty(), "{}: no rows", c.name);
@@ -522,7 +524,7 @@ fn brute_force_table() {
 }
 
 #[test]
-#[ignore = "brute force of the four paper studies: 1152 evaluations, ~20 s cold; run with cargo test --release --test bounds_brute_force -- --ignored --nocapture"]
+#[ignore = "slow: runs the four paper studies and about 1500 more true-model points (~20 s release, cold cache); run with --ignored"]
 fn bounds_meet_criteria() {
     let rows: Vec<&Row> = checks().iter().flat_map(|c| &c.rows).collect();
     let mut problems = Vec::new();

@@ -3,28 +3,17 @@
 use geartol::interval::*;
 use proptest::prelude::*;
 
+mod interval_support;
 mod proptest_support;
+
+use interval_support::*;
 
 #[test]
 fn cubic_certified_to_tolerance() {
-    let exact = 4.0 / 3.0 * (2.0f64 / 3.0).sqrt();
-    let bx = ParamBox::new([("x", -1.5, 1.5)]).unwrap();
-    let d = Design::gauss_chebyshev(&bx, 5).unwrap();
-    let v = evaluate_fn(
-        &d,
-        |p| vec![p[0].powi(3) - 2.0 * p[0]],
-        &EvalOptions::default(),
-    )
-    .unwrap();
-    let s = fit(
-        &d,
-        &Basis::new(BasisKind::Tensor, 1, 3).unwrap(),
-        &v,
-        &FitSettings::default(),
-    )
-    .unwrap();
+    let exact = cubic_extreme();
+    let s = cubic_surrogate(5, 3);
     let c = s
-        .certified_bounds(0, &[-1.5], &[1.5], &CertifySettings::default())
+        .certified_bounds(0, &[CUBIC_LO], &[CUBIC_HI], &CertifySettings::default())
         .unwrap();
     assert!(c.converged, "{c:?}");
     let tol = 1e-6 * 2.0 * exact;

@@ -2,27 +2,22 @@
 
 #![allow(clippy::needless_range_loop)] // index loops mirror the formulas
 
+mod interval_support;
+
 use geartol::interval::*;
+use interval_support::*;
 
 fn tensor(m: usize, k: usize) -> Basis {
     Basis::new(BasisKind::Tensor, m, k).unwrap()
 }
 
-/// f(x) = x³ − 2x on [−1.5, 1.5]: exact range ±(4/3)·sqrt(2/3) = ±1.0886621 at x = ∓sqrt(2/3).
+/// The cubic's scan finds its exact range ±(4/3)·sqrt(2/3) at x = ∓sqrt(2/3) at every order.
 #[test]
 fn cubic_scan_is_exact_and_inclusion_overestimates() {
-    let exact = 4.0 / 3.0 * (2.0f64 / 3.0).sqrt();
-    let bx = ParamBox::new([("x", -1.5, 1.5)]).unwrap();
+    let exact = cubic_extreme();
     for k in 3..=8 {
         for nodes in [k + 1, k + 3] {
-            let design = Design::gauss_chebyshev(&bx, nodes).unwrap();
-            let values = evaluate_fn(
-                &design,
-                |p| vec![p[0].powi(3) - 2.0 * p[0]],
-                &EvalOptions::default(),
-            )
-            .unwrap();
-            let s = fit(&design, &tensor(1, k), &values, &FitSettings::default()).unwrap();
+            let s = cubic_surrogate(nodes, k);
             let b = s.bounds(0, &ScanSettings::default()).unwrap();
             assert!(
                 (b.scan.max - exact).abs() < 1e-6,
@@ -35,7 +30,7 @@ fn cubic_scan_is_exact_and_inclusion_overestimates() {
                 b.scan.min
             );
             // arg points: max at x = −sqrt(2/3), min at +sqrt(2/3)
-            let xs = (2.0f64 / 3.0).sqrt();
+            let xs = cubic_argmin();
             assert!((b.scan.argmax[0] + xs).abs() < 1e-6, "{:?}", b.scan.argmax);
             assert!((b.scan.argmin[0] - xs).abs() < 1e-6, "{:?}", b.scan.argmin);
             // Inclusion: x = 1.5u gives −0.46875 T1 + 0.84375 T3, so ±1.3125 (eqs. 24–25).
@@ -154,19 +149,11 @@ fn two_dof_frequencies_match_vertex_enumeration() {
 /// 0.375 at 1.5; the re-expanded inclusion bound contains it and is tighter than the full one.
 #[test]
 fn cubic_sub_box() {
-    let bx = ParamBox::new([("x", -1.5, 1.5)]).unwrap();
-    let design = Design::gauss_chebyshev(&bx, 5).unwrap();
-    let values = evaluate_fn(
-        &design,
-        |p| vec![p[0].powi(3) - 2.0 * p[0]],
-        &EvalOptions::default(),
-    )
-    .unwrap();
-    let s = fit(&design, &tensor(1, 4), &values, &FitSettings::default()).unwrap();
+    let s = cubic_surrogate(5, 4);
     let e = s
         .sub_box_extremes(0, &[0.0], &[1.5], &ScanSettings::fast())
         .unwrap();
-    let exact = 4.0 / 3.0 * (2.0f64 / 3.0).sqrt();
+    let exact = cubic_extreme();
     assert!((e.min + exact).abs() < 1e-9, "{e:?}");
     assert!((e.max - 0.375).abs() < 1e-9, "{e:?}");
     let mut ws = s.workspace();

@@ -2,8 +2,11 @@
 
 #![allow(clippy::needless_range_loop)] // index loops mirror the formulas
 
+mod interval_support;
+
 use geartol::interval::quality::ORDER_GAIN_FOR_RAISE as ORDER_GAIN;
 use geartol::interval::*;
+use interval_support::cubic;
 
 fn fit1(
     f: impl Fn(f64) -> Vec<f64> + Sync,
@@ -176,7 +179,6 @@ fn under_resolved_smooth_suggests_higher_order() {
 /// shell is reported as unverified, not as an error; one more node verifies the exact cubic.
 #[test]
 fn interpolation_is_unverified_until_oversampled() {
-    let cubic = |x: f64| vec![x.powi(3) - 2.0 * x];
     let s = fit1(cubic, 3, 4, &FitSettings::default());
     assert!(s.quality()[0].loo_max.is_none());
     assert_eq!(s.quality()[0].source, ErrorSource::CoefficientTail);

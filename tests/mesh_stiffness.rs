@@ -8,35 +8,18 @@
 //! written while developing this module; those agree to ≥ 4 digits, so a 0.5 % tolerance there only
 //! absorbs the Python script's own phase sampling of min/max.
 
+mod gear_support;
+
+use gear_support::{inputs, pair, table, L0};
 use geartol::model::geometry::GearPair;
 use geartol::model::mesh_stiffness::*;
 use std::f64::consts::TAU;
-
-const L0: f64 = 0.200;
-
-fn pair() -> GearPair {
-    GearPair::new(20.0, 20.0, 0.010, 20f64.to_radians(), L0).unwrap()
-}
-
-fn inputs(bore: f64) -> ToothStiffnessInputs {
-    ToothStiffnessInputs {
-        youngs_pa: 206e9,
-        poisson: 0.3,
-        face_width_m: 0.022,
-        bore_radius_p_m: bore,
-        bore_radius_g_m: bore,
-    }
-}
 
 fn notes() -> PemSettings {
     PemSettings {
         root_segment_form: RootSegmentForm::NotesScript,
         ..Default::default()
     }
-}
-
-fn table(bore: f64, settings: &PemSettings) -> MeshStiffnessTable {
-    MeshStiffnessTable::new(&pair(), &inputs(bore), settings).unwrap()
 }
 
 #[track_caller]

@@ -1,10 +1,9 @@
 //! Geometry checks from docs/model.md §2: contact ratio, operating pressure angle, backlash.
 
-use geartol::model::geometry::{CentreKinematics, GearPair};
+mod gear_support;
 
-fn pair() -> GearPair {
-    GearPair::new(20.0, 20.0, 0.010, 20f64.to_radians(), 0.200).unwrap()
-}
+use gear_support::pair;
+use geartol::model::geometry::CentreKinematics;
 
 #[test]
 fn contact_ratio_at_the_nominal_centre_distance() {
