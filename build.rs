@@ -1,7 +1,8 @@
 //! Build script: fingerprints the source of everything that determines a true-model evaluation
-//! (`src/model`, `src/simulate`, `src/study/evaluate.rs`), so that the evaluation cache never serves
-//! results computed by different physics or numerics (even a round-off-level change would otherwise
-//! make a cached run differ from a fresh one).
+//! (`src/model`, `src/simulate`, `src/study/evaluation/evaluate.rs`), so that the evaluation cache
+//! never serves results computed by different physics or numerics (even a round-off-level change
+//! would otherwise make a cached run differ from a fresh one). Every path must exist: a missing one
+//! reruns the script, and so rebuilds the library, on every cargo call.
 //!
 //! Only the code counts: lines that are comments (`//`, `///`, `//!`) and blank lines are left out
 //! and each line is trimmed, so a documentation edit or a reformat keeps every cache entry valid.
@@ -35,8 +36,13 @@ fn main() {
         println!("cargo:rerun-if-changed={d}");
         visit(Path::new(d), &mut files);
     }
-    files.push("src/study/evaluate.rs".into());
-    println!("cargo:rerun-if-changed=src/study/evaluate.rs");
+    let evaluate = "src/study/evaluation/evaluate.rs";
+    assert!(
+        Path::new(evaluate).is_file(),
+        "build.rs fingerprints {evaluate}: missing"
+    );
+    files.push(evaluate.into());
+    println!("cargo:rerun-if-changed={evaluate}");
     files.sort();
     let mut hash = 0xcbf2_9ce4_8422_2325u64;
     for f in &files {
