@@ -14,7 +14,7 @@ use crate::study::workflow::speed_range::{CampbellResults, SweepRow};
 /// The Campbell figure and the run-up figures (one per sweep metric).
 pub fn figures(study: &Study, r: &AnalysisResults) -> Vec<Figure> {
     let mut figs: Vec<Figure> = r.campbell.iter().map(|c| campbell_figure(r, c)).collect();
-    for m in &study.expect_analyses().sweep_metrics {
+    for m in study.analyses.iter().flat_map(|a| &a.sweep_metrics) {
         let rows: Vec<&SweepRow> = r.speed_sweep.iter().filter(|s| &s.metric == m).collect();
         if !rows.is_empty() {
             figs.push(sweep_figure(r, m, &rows));
@@ -318,11 +318,19 @@ pub fn method_paragraphs(study: &Study) -> Vec<String> {
         range.len(),
         study.surrogate.refinement_budget
     )];
-    if study.expect_analyses().campbell.is_some() {
+    let sweep_metrics = study
+        .analyses
+        .as_ref()
+        .map_or(&[][..], |a| &a.sweep_metrics[..]);
+    if study
+        .analyses
+        .as_ref()
+        .is_some_and(|a| a.campbell.is_some())
+    {
         out.push("Campbell diagram: the band of each mode is its natural-frequency row over the widest box. The k-th mesh harmonic is the line f = k·z_p·n/60 (n the pinion speed in rpm). A crossing-speed interval is where the line lies inside the band: in closed form n = 60 f/(k z_p) on the bounds when the band does not depend on the speed (in this model the natural frequencies are the linearisation at the static equilibrium under gravity and the mean torques, so they depend on the load, not on the speed; docs/model.md §8), else by linear interpolation between the range's speeds (docs/interval-method.md §11).".into());
     }
-    if !study.expect_analyses().sweep_metrics.is_empty() {
-        out.push(format!("Speed sweep ({}): each metric's interval over the widest box at every speed of the range, with its validated outer enclosure and status; near a resonance the response can change abruptly across the box (contact loss), and such speeds show as inflated rows with wide outer bounds.", study.expect_analyses().sweep_metrics.join(", ")));
+    if !sweep_metrics.is_empty() {
+        out.push(format!("Speed sweep ({}): each metric's interval over the widest box at every speed of the range, with its validated outer enclosure and status; near a resonance the response can change abruptly across the box (contact loss), and such speeds show as inflated rows with wide outer bounds.", sweep_metrics.join(", ")));
     }
     out
 }
