@@ -337,6 +337,11 @@ fn assemble(
         combinations_solved: 0,
         combinations_pruned: 0,
         combinations_failed: 0,
+        nonsmooth_constraints: out
+            .nonsmooth
+            .iter()
+            .map(|&j| problem.constraints()[j].name.clone())
+            .collect(),
         trace: out.trace.clone(),
     }
 }

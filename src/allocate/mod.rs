@@ -54,6 +54,11 @@
 //! `v ≥ e^(−β(u−1))` as `(−βu + β, 1, v) ∈ K_exp` for exponential costs, two exponential cones for
 //! Michael–Siddall, one linear row per segment for tabulated curves (details in [`CostModel`]). `B` is a
 //! damped-BFGS estimate of the bounds' curvature `Σ λ_j ∇²h_j` that the linearisation leaves out.
+//! A bound with a kink (an arg-extreme switch: the gradient at a trial point jumps from the
+//! iterate's by more than curvature over the step explains) is linearised by a bundle of its
+//! branches' gradients, `h_j(sᵏ) + a_j·d ≤ ξ_j` and `c_p + a_j(p)·d ≤ ξ_j` for points `p` on the
+//! other branch (see `bundle.rs`); such constraints are reported in
+//! [`Allocation::nonsmooth_constraints`].
 //!
 //! The step is accepted when the ℓ₁ merit `φ = C + ρ Σ max(0, h_j)` (`ρ ≥ 2 max λ`; lowered at a
 //! feasible iterate when over 10× what the current cost and multipliers call for) falls by at least
@@ -104,6 +109,7 @@
 
 mod allocator;
 mod bounds;
+mod bundle;
 mod catalogue;
 mod choice;
 mod compare;

@@ -165,6 +165,11 @@ pub struct Allocation {
     pub combinations_pruned: usize,
     /// Catalogue grade combinations that ended in a numerical failure or the iteration limit.
     pub combinations_failed: usize,
+    /// Constraints whose bound showed a kink during the reported solve (an arg-extreme switch: the
+    /// gradient at a trial point disagreed with the one at the iterate beyond what the curvature
+    /// explains), problem order; the SCP linearised them by a bundle of gradients (see the SCP
+    /// module docs).
+    pub nonsmooth_constraints: Vec<String>,
     /// SCP iterations of the reported combination (only with `AllocSettings::trace`).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub trace: Vec<IterationRecord>,

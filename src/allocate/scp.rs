@@ -52,6 +52,7 @@ use std::ops::ControlFlow;
 use clarabel::solver::SolverStatus;
 
 use super::bounds::{BoundModel, Evaluator};
+use super::bundle::{self, Bundle, CutRow};
 use super::choice::Range;
 use super::cost::CostModel;
 use super::error::AllocError;
@@ -178,6 +179,8 @@ pub(crate) struct ScpOutcome {
     pub point: Point,
     /// Duals of the final subproblem's linearised rows (optimal status with a continuous part).
     pub duals: Option<Vec<f64>>,
+    /// Constraints that showed a kink (and were linearised by a bundle), problem order.
+    pub nonsmooth: Vec<usize>,
     pub iterations: usize,
     pub clarabel_time_s: f64,
     pub clarabel_solves: usize,
@@ -291,7 +294,8 @@ pub(crate) fn run<M: BoundModel>(
         }
         let trial = st.try_step(&region, step.sol, &pred)?;
         st.record(iter, &pred, &trial, step.capped);
-        st.accept(trial, &pred, step.slack_used);
+        let kinks = st.kinks(&region, &trial);
+        st.accept(trial, &pred, step.slack_used, &kinks);
         if st.region_collapsed(iter, &pred) {
             return Ok(st.finish());
         }
@@ -348,6 +352,7 @@ impl ScpOutcome {
                 a: Vec::new(),
             },
             duals: None,
+            nonsmooth: Vec::new(),
             iterations: 0,
             clarabel_time_s: 0.0,
             clarabel_solves: 0,
@@ -394,6 +399,8 @@ struct Region {
     hi: Vec<f64>,
     /// `ρ_sub = min(ρ, penalty_cap·C̃(sᵏ))`, fixed when the region is drawn.
     price: f64,
+    /// The bundle's cuts of kinked constraints at the iterate (none for smooth bounds).
+    cuts: Vec<CutRow>,
 }
 
 /// The subproblem step of one iteration, after phases 1–2 where they ran.
@@ -479,6 +486,8 @@ struct ScpState<'r, M> {
     delta: f64,
     /// BFGS curvature `B` (absent until the first update).
     hess: Option<Vec<Vec<f64>>>,
+    /// Further linearisations of constraints that showed a kink.
+    bundle: Bundle,
     /// Consecutive failed subproblems.
     sub_failures: usize,
     /// Counters, trace and, at the end, the verdict.
@@ -488,6 +497,7 @@ struct ScpState<'r, M> {
 impl<'r, M: BoundModel> ScpState<'r, M> {
     fn new(at: Evaluation<'r, M>, settings: &'r AllocSettings, cur: Point) -> Self {
         let rho = settings.penalty * at.ctx.cost_reference(&cur.s);
+        let bundle = Bundle::new(cur.h.len());
         ScpState {
             ctx: at.ctx,
             at,
@@ -503,6 +513,7 @@ impl<'r, M: BoundModel> ScpState<'r, M> {
             penalty_resets: 0,
             delta: settings.trust_radius_initial,
             hess: None,
+            bundle,
             sub_failures: 0,
             out: ScpOutcome::unsolved(),
         }
@@ -511,6 +522,7 @@ impl<'r, M: BoundModel> ScpState<'r, M> {
     /// The outcome, reporting the iterate.
     fn finish(mut self) -> ScpOutcome {
         self.out.point = self.cur;
+        self.out.nonsmooth = self.bundle.kinked();
         self.out
     }
 
@@ -556,7 +568,16 @@ impl<'r, M: BoundModel> ScpState<'r, M> {
             price: self
                 .rho
                 .min(self.settings.penalty_cap * self.ctx.cost_reference(s)),
+            cuts: self.bundle.rows(&self.cur),
         }
+    }
+
+    /// The subproblem's model of the constraints at `s_new`: the linearisation at the iterate,
+    /// raised to the bundle's cuts of kinked constraints.
+    fn linearised(&self, region: &Region, s_new: &[f64]) -> Vec<f64> {
+        let mut lin = self.cur.linearised(s_new);
+        bundle::raise_to_cuts(&region.cuts, &self.cur.s, s_new, &mut lin);
+        lin
     }
 
     /// The subproblem at the iterate in `region` with constraint values `h` (the iterate's, or
@@ -574,6 +595,7 @@ impl<'r, M: BoundModel> ScpState<'r, M> {
             s0: &self.cur.s,
             h,
             a: &self.cur.a,
+            cuts: &region.cuts,
             mode,
             hess: self.hess.as_deref(),
         }
@@ -616,22 +638,21 @@ impl<'r, M: BoundModel> ScpState<'r, M> {
         let feas = self.settings.feasibility_tol;
         let elastic = Mode::Elastic(region.price);
         let mut sol = self.solve_phase(iter, region, elastic, "penalty")?;
-        let mut slack_used = violation(&self.cur.linearised(&sol.s)) > feas;
+        let mut slack_used = violation(&self.linearised(region, &sol.s)) > feas;
         let mut capped = false;
         if slack_used {
             let best = self.solve_phase(iter, region, Mode::Feasibility, "feasibility")?;
-            let v_best = violation(&self.cur.linearised(&best.s));
-            if violation(&self.cur.linearised(&sol.s)) > v_best + feas {
+            let v_best = violation(&self.linearised(region, &best.s));
+            if violation(&self.linearised(region, &sol.s)) > v_best + feas {
                 let caps: Vec<f64> = self
-                    .cur
-                    .linearised(&best.s)
+                    .linearised(region, &best.s)
                     .iter()
                     .map(|&x| x.max(0.0) + 0.01 * feas)
                     .collect();
                 capped = true;
                 sol = self.solve_phase(iter, region, Mode::Capped(&caps), "capped")?;
             }
-            slack_used = violation(&self.cur.linearised(&sol.s)) > feas;
+            slack_used = violation(&self.linearised(region, &sol.s)) > feas;
         }
         Ok(Step {
             sol,
@@ -652,7 +673,7 @@ impl<'r, M: BoundModel> ScpState<'r, M> {
             (r >= 0.999 * delta && region.hi[c] < 1.0)
                 || (-r >= 0.999 * delta && region.lo[c] > self.ctx.s_min[c])
         });
-        let lin_h = cur.linearised(sp);
+        let lin_h = self.linearised(region, sp);
         let quad = self.hess.as_ref().map_or(0.0, |b| 0.5 * quad_form(b, &d));
         self.steer_penalty(&step.sol, &lin_h, quad);
         let phi = self.merit(&self.cur);
@@ -819,9 +840,11 @@ impl<'r, M: BoundModel> ScpState<'r, M> {
 
     /// Step acceptance and trust-region update (module docs); an accepted step without slack also
     /// updates `B`.
-    fn accept(&mut self, trial: Trial, p: &Prediction, slack_used: bool) {
+    fn accept(&mut self, trial: Trial, p: &Prediction, slack_used: bool, kinks: &[usize]) {
         let settings = self.settings;
         if trial.ratio >= settings.accept_ratio {
+            // the branch left behind stays in the model
+            self.bundle.add(kinks, &self.cur);
             let step = log_step(&self.cur.s, &trial.point.s);
             if trial.ratio >= settings.expand_ratio && step >= 0.9 * self.delta {
                 self.delta = (2.0 * self.delta).min(settings.trust_radius_max);
@@ -829,23 +852,36 @@ impl<'r, M: BoundModel> ScpState<'r, M> {
                 self.delta *= 0.5;
             }
             if settings.quasi_newton && !slack_used {
-                self.update_curvature(&trial);
+                self.update_curvature(&trial, kinks);
             }
             self.cur = trial.point;
             self.sub_failures = 0;
         } else {
+            // the branch the trial point found joins the model
+            self.bundle.add(kinks, &trial.point);
             self.delta = 0.25 * p.step.min(self.delta);
         }
     }
 
+    /// Constraints whose bound has a kink between the iterate and the trial point (see
+    /// [`bundle`]).
+    fn kinks(&self, region: &Region, trial: &Trial) -> Vec<usize> {
+        let lin_h = self.linearised(region, &trial.point.s);
+        let step = log_step(&self.cur.s, &trial.point.s);
+        Bundle::kinks(&self.cur, &trial.point, &lin_h, step)
+    }
+
     /// Damped BFGS update of `B` with the accepted step `d` and
-    /// `y = ∇_s Σ λ_j h_j (s⁺) − ∇_s Σ λ_j h_j (sᵏ)`.
-    fn update_curvature(&mut self, trial: &Trial) {
+    /// `y = ∇_s Σ λ_j h_j (s⁺) − ∇_s Σ λ_j h_j (sᵏ)`, the sum over constraints without a kink on the
+    /// step (a gradient jump is not curvature).
+    fn update_curvature(&mut self, trial: &Trial, kinks: &[usize]) {
         let (cur, next) = (&self.cur, &trial.point);
+        let smooth: Vec<usize> = (0..cur.h.len()).filter(|j| !kinks.contains(j)).collect();
         let y: Vec<f64> = (0..cur.s.len())
             .map(|c| {
-                (0..cur.h.len())
-                    .map(|j| trial.duals[j] * (next.a[j][c] - cur.a[j][c]))
+                smooth
+                    .iter()
+                    .map(|&j| trial.duals[j] * (next.a[j][c] - cur.a[j][c]))
                     .sum()
             })
             .collect();

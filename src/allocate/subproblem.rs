@@ -14,6 +14,10 @@
 //! [`crate::allocate::CostModel`]); the elastic slacks `ξ` keep the subproblem feasible when the
 //! linearisation is not, at the price `ρ` per unit of normalised violation (an exact ℓ₁ penalty).
 //!
+//! A constraint with a kink may bring further linearisations (bundle cuts, see
+//! [`super::bundle`]) `c_p + a_p·(s − s⁰) ≤ ξ_j` that share its slack; its dual is then the sum of
+//! its rows' duals.
+//!
 //! The duals `z_j ≥ 0` of the linearised rows are the sensitivities of the subproblem's optimum to
 //! their right-hand sides: `∂(optimum)/∂b_j = −z_j` with `b_j = a_j·s⁰ − h_j(s⁰)`. Since
 //! `h_j = σ_j(g_j − L_j)/scale_j`, `∂b_j/∂L_j = σ_j/scale_j` and the shadow price of a limit is
@@ -30,6 +34,7 @@
 
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus};
 
+use super::bundle::CutRow;
 use super::conic::{Affine, ConicBuilder};
 use super::cost::CostModel;
 
@@ -58,6 +63,8 @@ pub(crate) struct SubproblemData<'a> {
     pub h: &'a [f64],
     /// Normalised gradients `a[j][c] = ∂h_j/∂s_c`.
     pub a: &'a [Vec<f64>],
+    /// Further linearisations of kinked constraints (bundle cuts), sharing their constraint's slack.
+    pub cuts: &'a [CutRow],
     /// Objective of the slacks.
     pub mode: Mode<'a>,
     /// Quasi-Newton curvature `B` of the constraints' part of the Lagrangian (n × n, PSD), adding
@@ -136,6 +143,21 @@ pub(crate) fn solve(data: &SubproblemData<'_>, tol: ClarabelTolerances) -> Subpr
         e.terms.push((xi0 + j, 1.0));
         dual_rows.push(Some(bld.nonneg(e)));
     }
+    // bundle cuts of kinked constraints: ξ_j − c − Σ_c a_c s⁰_c (u_c − 1) ≥ 0 (duals added to row j's)
+    let cut_rows: Vec<(usize, usize)> = data
+        .cuts
+        .iter()
+        .map(|cut| {
+            let mut e = Affine::constant(-cut.value);
+            for (c, &s0c) in s0.iter().enumerate() {
+                let ac = cut.grad[c] * s0c;
+                e.constant += ac;
+                e.terms.push((c, -ac));
+            }
+            e.terms.push((xi0 + cut.constraint, 1.0));
+            (cut.constraint, bld.nonneg(e))
+        })
+        .collect();
     for j in 0..m {
         bld.nonneg(Affine::var(xi0 + j, 1.0));
         if let Mode::Capped(cap) = data.mode {
@@ -222,10 +244,13 @@ pub(crate) fn solve(data: &SubproblemData<'_>, tol: ClarabelTolerances) -> Subpr
                 let s: Vec<f64> = (0..n)
                     .map(|c| (s0[c] * sol.x[c]).clamp(data.lo[c], data.hi[c]))
                     .collect();
-                let duals = dual_rows
+                let mut duals: Vec<f64> = dual_rows
                     .iter()
                     .map(|r| r.map_or(0.0, |r| scale * sol.z[r].max(0.0)))
                     .collect();
+                for &(j, r) in &cut_rows {
+                    duals[j] += scale * sol.z[r].max(0.0);
+                }
                 outcome.result = Ok(SubproblemSolution { s, duals });
                 return outcome;
             }
