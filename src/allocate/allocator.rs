@@ -17,6 +17,7 @@ use std::time::Instant;
 
 use super::bounds::{BoundModel, Evaluator};
 use super::choice::Discrete;
+use super::degeneracy::{self, Optimum};
 use super::error::AllocError;
 use super::problem::{ParameterKind, Problem};
 use super::result::{Allocation, ConstraintResult, Status, ToleranceResult};
@@ -174,6 +175,9 @@ pub fn allocate<M: BoundModel>(
         ));
     }
     let mut alloc = assemble(problem, &discrete, &choice, &out, settings, message);
+    one_sided_where_degenerate(
+        &mut alloc, problem, model, &discrete, &choice, &out, settings,
+    )?;
     alloc.iterations = iterations;
     alloc.bound_evaluations = ev.count();
     alloc.clarabel_time_s = cl_time;
@@ -226,6 +230,46 @@ fn scaled_start(
                 .collect()
         }
     })
+}
+
+/// Flags the constraints of an optimum whose multiplier is not unique and gives them one-sided
+/// derivatives of the optimal cost (see [`degeneracy`]); the discrete choice is held.
+fn one_sided_where_degenerate<M: BoundModel>(
+    alloc: &mut Allocation,
+    problem: &Problem,
+    model: &M,
+    discrete: &Discrete<'_>,
+    choice: &[usize],
+    out: &ScpOutcome,
+    settings: &AllocSettings,
+) -> Result<(), AllocError> {
+    let (Status::Optimal, Some(duals)) = (out.status, &out.duals) else {
+        return Ok(());
+    };
+    let ranges = discrete.ranges(choice);
+    let ctx = ScpContext::new(problem, &ranges);
+    let active: Vec<bool> = alloc.constraints.iter().map(|c| c.active).collect();
+    let flags = degeneracy::degenerate(&out.point, &ctx.s_min, duals, &active);
+    if !flags.contains(&true) {
+        return Ok(());
+    }
+    let (centre, base_hw) = discrete.box_for(choice);
+    let optimum = Optimum {
+        problem,
+        model,
+        ranges: &ranges,
+        centre: &centre,
+        base_hw: &base_hw,
+        s: &out.point.s,
+        cost: ctx.cost(&out.point.s),
+    };
+    for (j, c) in alloc.constraints.iter_mut().enumerate() {
+        if flags[j] {
+            c.shadow_price_degenerate = true;
+            c.shadow_price_one_sided = Some(optimum.one_sided(j, settings)?);
+        }
+    }
+    Ok(())
 }
 
 /// What the enumeration runs over, for messages.
@@ -312,6 +356,8 @@ fn assemble(
                 margin: ctx.sign[j] * (c.limit - g),
                 active,
                 shadow_price: shadow,
+                shadow_price_degenerate: false,
+                shadow_price_one_sided: None,
             }
         })
         .collect();

@@ -115,6 +115,7 @@ mod choice;
 mod compare;
 mod conic;
 mod cost;
+mod degeneracy;
 mod error;
 pub mod grade_tables;
 pub mod gradient_check;
@@ -141,7 +142,8 @@ pub use problem::{
 };
 pub use process::{validate_processes, Process};
 pub use result::{
-    Allocation, ConstraintResult, IterationRecord, ParetoPoint, Status, ToleranceResult,
+    Allocation, ConstraintResult, IterationRecord, OneSidedShadowPrice, ParetoPoint, Status,
+    ToleranceResult,
 };
 pub use settings::{AllocSettings, Start};
 pub use verify::{

@@ -75,6 +75,25 @@ pub struct ConstraintResult {
     /// catalogue parameters it holds the chosen grades fixed (a limit change large enough to switch
     /// grades moves the cost by a jump the derivative does not show).
     pub shadow_price: Option<f64>,
+    /// The multiplier of this constraint is not unique (its active gradient depends linearly on the
+    /// other active ones over the free half-widths, or it is active with a zero dual): the shadow
+    /// price is then one valid dual, not `∂C*/∂L`, and [`Self::shadow_price_one_sided`] holds the
+    /// one-sided derivatives. `false` unless the status is optimal.
+    pub shadow_price_degenerate: bool,
+    /// One-sided derivatives of the optimal cost with respect to the limit, from re-solves at the
+    /// limit moved by a small step (degenerate constraints only; `null` otherwise).
+    pub shadow_price_one_sided: Option<OneSidedShadowPrice>,
+}
+
+/// One-sided derivatives `∂C*/∂L` of a degenerate constraint, in the shadow price's sign convention
+/// (cost per unit of the metric): `tighten` from a stricter limit (`L⁻` for an upper one, `L⁺` for a
+/// lower one), `loosen` from a looser one. `None` for a side whose re-solve was not optimal.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct OneSidedShadowPrice {
+    /// `(C*(L) − C*(L_stricter))/(L − L_stricter)`.
+    pub tighten: Option<f64>,
+    /// `(C*(L_looser) − C*(L))/(L_looser − L)`.
+    pub loosen: Option<f64>,
 }
 
 /// A point of a Pareto front (cost against one constraint's limit).
