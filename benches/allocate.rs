@@ -12,6 +12,9 @@ use std::time::Instant;
 use criterion::{criterion_group, Criterion};
 use geartol::allocate::*;
 
+#[path = "../tests/allocate_common.rs"]
+mod common;
+
 type Bounds = FnBounds<fn(&[f64], &[f64], &mut [f64], &mut [Vec<f64>]) -> Result<(), Infallible>>;
 
 fn wc(s: &[f64; 4], t: &[f64], v: &mut [f64], g: &mut [Vec<f64>]) {
@@ -153,10 +156,42 @@ fn summary() {
     }
 }
 
+/// One solve each of the separable problem of `tests/allocate_common.rs` at large `n` (the limited
+/// quasi-Newton path past `n = 64`), and without quasi-Newton for reference.
+fn large_n_summary() {
+    println!(
+        "\n{:<22} {:>11} {:>9} {:>10} {:>6} {:>8}",
+        "separable problem", "C*", "rel.err", "time", "SCP it", "clarabel"
+    );
+    for n in [200, 800] {
+        for quasi_newton in [true, false] {
+            let (p, m, _, oracle) = common::separable_squares(n);
+            let settings = AllocSettings {
+                quasi_newton,
+                ..AllocSettings::default()
+            };
+            let t0 = Instant::now();
+            let a = allocate(&p, &m, &settings).unwrap();
+            let wall = t0.elapsed().as_secs_f64();
+            let c = a.total_cost.unwrap();
+            println!(
+                "{:<22} {:>11.6} {:>9.1e} {:>8.2} s {:>6} {:>8}",
+                format!("n = {n}{}", if quasi_newton { "" } else { ", no QN" }),
+                c,
+                (c - oracle).abs() / oracle,
+                wall,
+                a.iterations,
+                a.clarabel_solves
+            );
+        }
+    }
+}
+
 criterion_group!(benches, bench);
 
 fn main() {
     benches();
     Criterion::default().configure_from_args().final_summary();
     summary();
+    large_n_summary();
 }

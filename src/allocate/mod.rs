@@ -53,7 +53,9 @@
 //! The costs are exact: `v ≥ u^(−k)` as `(v, u, 1) ∈ K_pow(1/(1+k))` for `a + b t^(−k)` (and `a + b/t`),
 //! `v ≥ e^(−β(u−1))` as `(−βu + β, 1, v) ∈ K_exp` for exponential costs, two exponential cones for
 //! Michael–Siddall, one linear row per segment for tabulated curves (details in [`CostModel`]). `B` is a
-//! damped-BFGS estimate of the bounds' curvature `Σ λ_j ∇²h_j` that the linearisation leaves out.
+//! damped-BFGS estimate of the bounds' curvature `Σ λ_j ∇²h_j` that the linearisation leaves out
+//! (past 64 continuous half-widths a diagonal weak-secant estimate, so clarabel's `P` stays sparse;
+//! see `curvature.rs`).
 //! A bound with a kink (an arg-extreme switch: the gradient at a trial point jumps from the
 //! iterate's by more than curvature over the step explains) is linearised by a bundle of its
 //! branches' gradients, `h_j(sᵏ) + a_j·d ≤ ξ_j` and `c_p + a_j(p)·d ≤ ξ_j` for points `p` on the
@@ -115,6 +117,7 @@ mod choice;
 mod compare;
 mod conic;
 mod cost;
+mod curvature;
 mod degeneracy;
 mod error;
 pub mod grade_tables;

@@ -11,8 +11,9 @@
 //!
 //! **Step** (iteration `k`, module `subproblem`). With `d = s − sᵏ`, in the multiplicative region
 //! `|ln(s_i/sᵏ_i)| ≤ Δ` ∩ box: `min C(s) + ½dᵀBd + ρ_sub Σ ξ_j` s.t. `h_j(sᵏ) + a_j·d ≤ ξ_j`, `ξ ≥ 0`.
-//! `B ≈ Σ λ_j ∇²h_j` (cost units) is a damped BFGS estimate (Powell; positive definite), updated on
-//! accepted steps without slack from `y = Σ_j λ_j (a_j(s⁺) − a_j(sᵏ))`. `ρ_sub = min(ρ, penalty_cap·C̃(sᵏ))`
+//! `B ≈ Σ λ_j ∇²h_j` (cost units) is a damped BFGS estimate (Powell; positive definite), diagonal past
+//! 64 half-widths (module `curvature`), updated on accepted steps without slack from
+//! `y = Σ_j λ_j (a_j(s⁺) − a_j(sᵏ))`. `ρ_sub = min(ρ, penalty_cap·C̃(sᵏ))`
 //! keeps clarabel's slack price bounded. If the step leaves linearised violation
 //! (`Σ max(0, h + a·d) > ε_feas`), phase 1 (`min Σ ξ`) finds the least reachable linearised violation
 //! `h*`, and, if the penalty step is worse than `h*` by more than `ε_feas`, phase 2 (`min C + ½dᵀBd`,
@@ -55,6 +56,7 @@ use super::bounds::{BoundModel, Evaluator};
 use super::bundle::{self, Bundle, CutRow};
 use super::choice::Range;
 use super::cost::CostModel;
+use super::curvature::QuasiNewton;
 use super::error::AllocError;
 use super::problem::Problem;
 use super::result::{IterationRecord, Status};
@@ -484,8 +486,8 @@ struct ScpState<'r, M> {
     penalty_resets: usize,
     /// Trust radius `Δ`.
     delta: f64,
-    /// BFGS curvature `B` (absent until the first update).
-    hess: Option<Vec<Vec<f64>>>,
+    /// Quasi-Newton curvature `B` (absent until the first update; dense or diagonal by size).
+    qn: QuasiNewton,
     /// Further linearisations of constraints that showed a kink.
     bundle: Bundle,
     /// Consecutive failed subproblems.
@@ -498,6 +500,7 @@ impl<'r, M: BoundModel> ScpState<'r, M> {
     fn new(at: Evaluation<'r, M>, settings: &'r AllocSettings, cur: Point) -> Self {
         let rho = settings.penalty * at.ctx.cost_reference(&cur.s);
         let bundle = Bundle::new(cur.h.len());
+        let qn = QuasiNewton::for_size(cur.s.len());
         ScpState {
             ctx: at.ctx,
             at,
@@ -512,7 +515,7 @@ impl<'r, M: BoundModel> ScpState<'r, M> {
             z_last: 0.0,
             penalty_resets: 0,
             delta: settings.trust_radius_initial,
-            hess: None,
+            qn,
             bundle,
             sub_failures: 0,
             out: ScpOutcome::unsolved(),
@@ -597,7 +600,7 @@ impl<'r, M: BoundModel> ScpState<'r, M> {
             a: &self.cur.a,
             cuts: &region.cuts,
             mode,
-            hess: self.hess.as_deref(),
+            hess: self.qn.hessian(),
         }
     }
 
@@ -674,7 +677,7 @@ impl<'r, M: BoundModel> ScpState<'r, M> {
                 || (-r >= 0.999 * delta && region.lo[c] > self.ctx.s_min[c])
         });
         let lin_h = self.linearised(region, sp);
-        let quad = self.hess.as_ref().map_or(0.0, |b| 0.5 * quad_form(b, &d));
+        let quad = self.qn.half_quad_form(&d);
         self.steer_penalty(&step.sol, &lin_h, quad);
         let phi = self.merit(&self.cur);
         let model_val = merit(self.ctx, sp, &lin_h, self.rho) + quad;
@@ -885,7 +888,7 @@ impl<'r, M: BoundModel> ScpState<'r, M> {
                     .sum()
             })
             .collect();
-        bfgs_update(&mut self.hess, &trial.d, &y);
+        self.qn.update(&trial.d, &y);
     }
 
     /// A trust region below `trust_radius_min` ends the solve as a numerical failure.
@@ -919,65 +922,3 @@ impl<'r, M: BoundModel> ScpState<'r, M> {
 const PENALTY_RESET_FACTOR: f64 = 10.0;
 /// At most this many penalty reductions per continuous solve.
 const MAX_PENALTY_RESETS: usize = 8;
-
-fn quad_form(b: &[Vec<f64>], d: &[f64]) -> f64 {
-    b.iter()
-        .zip(d)
-        .map(|(row, &di)| di * row.iter().zip(d).map(|(x, &dj)| x * dj).sum::<f64>())
-        .sum()
-}
-
-/// Damped BFGS update (Powell 1978; Nocedal & Wright, *Numerical Optimization*, 2nd ed., Procedure
-/// 18.2) of the constraint curvature `B` with step `d` and gradient change `y`. The first update with
-/// `dᵀy > 0` initialises `B = (yᵀy / dᵀy)·I`; until then the model is pure SLP (`B` absent). The damping
-/// keeps `B` positive definite, so the subproblem stays convex even for non-convex bounds.
-fn bfgs_update(b: &mut Option<Vec<Vec<f64>>>, d: &[f64], y: &[f64]) {
-    let n = d.len();
-    let dot = |u: &[f64], v: &[f64]| u.iter().zip(v).map(|(a, b)| a * b).sum::<f64>();
-    let dy = dot(d, y);
-    let dd = dot(d, d);
-    let yy = dot(y, y);
-    if b.is_none() {
-        if dd == 0.0 || dy <= 1e-12 * (dd * yy).sqrt() {
-            return;
-        }
-        let gamma = yy / dy;
-        *b = Some(
-            (0..n)
-                .map(|i| (0..n).map(|j| if i == j { gamma } else { 0.0 }).collect())
-                .collect(),
-        );
-    }
-    let Some(bm) = b.as_mut() else { return };
-    let bd: Vec<f64> = bm.iter().map(|row| dot(row, d)).collect();
-    let dbd = dot(d, &bd);
-    if !(dbd > 0.0 && dbd.is_finite()) {
-        return;
-    }
-    let theta = if dy >= 0.2 * dbd {
-        1.0
-    } else {
-        0.8 * dbd / (dbd - dy)
-    };
-    let r: Vec<f64> = (0..n)
-        .map(|i| theta * y[i] + (1.0 - theta) * bd[i])
-        .collect();
-    let dr = dot(d, &r);
-    if !(dr > 0.0 && dr.is_finite()) {
-        return;
-    }
-    for i in 0..n {
-        for j in 0..n {
-            bm[i][j] += -bd[i] * bd[j] / dbd + r[i] * r[j] / dr;
-        }
-    }
-    // symmetrise against round-off
-    #[allow(clippy::needless_range_loop)]
-    for i in 0..n {
-        for j in 0..i {
-            let avg = 0.5 * (bm[i][j] + bm[j][i]);
-            bm[i][j] = avg;
-            bm[j][i] = avg;
-        }
-    }
-}

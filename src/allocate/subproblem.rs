@@ -37,6 +37,7 @@ use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus};
 use super::bundle::CutRow;
 use super::conic::{Affine, ConicBuilder};
 use super::cost::CostModel;
+use super::curvature::Hessian;
 
 /// How the elastic slacks `ξ` enter.
 #[derive(Debug, Clone, Copy)]
@@ -67,9 +68,9 @@ pub(crate) struct SubproblemData<'a> {
     pub cuts: &'a [CutRow],
     /// Objective of the slacks.
     pub mode: Mode<'a>,
-    /// Quasi-Newton curvature `B` of the constraints' part of the Lagrangian (n × n, PSD), adding
-    /// `½ (s − s⁰)ᵀ B (s − s⁰)` to the objective; `None` for a pure SLP model.
-    pub hess: Option<&'a [Vec<f64>]>,
+    /// Quasi-Newton curvature `B` of the constraints' part of the Lagrangian (n × n or diagonal,
+    /// PSD), adding `½ (s − s⁰)ᵀ B (s − s⁰)` to the objective; `None` for a pure SLP model.
+    pub hess: Option<Hessian<'a>>,
 }
 
 /// A solved subproblem.
@@ -182,17 +183,28 @@ pub(crate) fn solve(data: &SubproblemData<'_>, tol: ClarabelTolerances) -> Subpr
             obj_at_iterate += rho * data.h.iter().map(|&x| x.max(0.0)).sum::<f64>();
         }
     }
-    if let (Some(b), true) = (data.hess, with_cost) {
-        // with D = diag(s⁰): ½ (s − s⁰)ᵀB(s − s⁰) = ½ (u − 1)ᵀ DBD (u − 1)
-        //                   = ½ uᵀ(DBD)u − (DBD·1)ᵀu + const
-        let h: Vec<Vec<f64>> = (0..n)
-            .map(|r| (0..n).map(|c| s0[r] * b[r][c] * s0[c]).collect())
-            .collect();
-        let vars: Vec<usize> = (0..n).collect();
-        bld.add_quadratic(&vars, &h);
-        for (c, row) in h.iter().enumerate() {
-            bld.add_linear(c, -row.iter().sum::<f64>());
+    match (data.hess, with_cost) {
+        (Some(Hessian::Dense(b)), true) => {
+            // with D = diag(s⁰): ½ (s − s⁰)ᵀB(s − s⁰) = ½ (u − 1)ᵀ DBD (u − 1)
+            //                   = ½ uᵀ(DBD)u − (DBD·1)ᵀu + const
+            let h: Vec<Vec<f64>> = (0..n)
+                .map(|r| (0..n).map(|c| s0[r] * b[r][c] * s0[c]).collect())
+                .collect();
+            let vars: Vec<usize> = (0..n).collect();
+            bld.add_quadratic(&vars, &h);
+            for (c, row) in h.iter().enumerate() {
+                bld.add_linear(c, -row.iter().sum::<f64>());
+            }
         }
+        (Some(Hessian::Diagonal(b)), true) => {
+            // the same with B diagonal: n entries of P
+            for (c, &s0c) in s0.iter().enumerate() {
+                let hc = s0c * b[c] * s0c;
+                bld.add_quadratic(&[c], &[vec![hc]]);
+                bld.add_linear(c, -hc);
+            }
+        }
+        _ => {}
     }
     let mut prog = bld.build();
     // Divide the objective by its value at the iterate so that clarabel's absolute gap tolerance acts
