@@ -151,35 +151,8 @@ where
     V: FnMut(&[f64], &[f64]) -> Result<Vec<f64>, E>,
     E: Into<BoxedError>,
 {
-    if verify.max_rounds == 0 {
-        return Err(AllocError::Settings {
-            field: "max_rounds",
-            value: 0.0,
-            reason: "must be ≥ 1",
-        });
-    }
-    if !(verify.margin.is_finite() && verify.margin >= 0.0) {
-        return Err(AllocError::Settings {
-            field: "margin",
-            value: verify.margin,
-            reason: "must be finite and ≥ 0",
-        });
-    }
-    if verify.tightness.is_nan() || verify.tightness <= 0.0 {
-        return Err(AllocError::Settings {
-            field: "tightness",
-            value: verify.tightness,
-            reason: "must be > 0 (∞ for one-sided verification)",
-        });
-    }
-    let cons = problem.constraints();
-    let m = cons.len();
-    let sign: Vec<f64> = cons.iter().map(|c| c.bound.sign()).collect();
-    let scale: Vec<f64> = cons.iter().map(|c| c.effective_scale()).collect();
-    let mut limits: Vec<f64> = cons.iter().map(|c| c.limit).collect();
-    // Per constraint, the surrogate limits at which the design last held / failed.
-    let mut held_at: Vec<Option<(f64, f64)>> = vec![None; m];
-    let mut failed_at: Vec<Option<(f64, f64)>> = vec![None; m];
+    verify.check()?;
+    let mut search = LimitSearch::new(problem);
     let mut history = Vec::new();
     let mut warm: Option<Vec<f64>> = None;
     let mut last: Option<Allocation> = None;
@@ -189,106 +162,47 @@ where
     let mut message = String::new();
 
     for round in 1..=verify.max_rounds {
-        let mut p = problem.clone();
-        for (j, &l) in limits.iter().enumerate() {
-            p = p.with_limit_at(j, l)?;
-        }
+        let p = search.problem()?;
         let a = match &warm {
             Some(hw) => allocate_from(&p, model, settings, hw)?,
             None => allocate(&p, model, settings)?,
         };
         if a.status != Status::Optimal {
             message = format!(
-                "round {round}: surrogate solve ended {:?} with limits {limits:?}: {}",
-                a.status, a.message
+                "round {round}: surrogate solve ended {:?} with limits {:?}: {}",
+                a.status, search.limits, a.message
             );
             history.push(VerificationRound {
                 round,
                 status: a.status,
                 total_cost: None,
-                limits: limits.clone(),
+                limits: search.limits.clone(),
                 true_values: Vec::new(),
                 max_violation: None,
             });
             last = Some(a);
             break;
         }
-        let centre: Vec<f64> = a.tolerances.iter().map(|t| t.nominal).collect();
         let hw = a.half_widths();
-        let v = verifier(&centre, &hw).map_err(|e| AllocError::Verifier {
-            round,
-            source: e.into(),
-        })?;
-        if v.len() != m {
-            return Err(AllocError::VerifierCount {
-                expected: m,
-                got: v.len(),
-            });
-        }
-        for (j, &x) in v.iter().enumerate() {
-            if !x.is_finite() {
-                return Err(AllocError::VerifierNonFinite {
-                    constraint: cons[j].name.clone(),
-                    value: x,
-                    round,
-                });
-            }
-        }
-        let viol: Vec<f64> = (0..m)
-            .map(|j| sign[j] * (v[j] - cons[j].limit) / scale[j])
-            .collect();
-        let worst = if m == 0 {
+        let v = true_values(&mut verifier, problem, &a, round)?;
+        let viol = search.violations(&v);
+        let worst = if viol.is_empty() {
             0.0
         } else {
             viol.iter().copied().fold(f64::NEG_INFINITY, f64::max)
         };
-        let record: Vec<VerifiedConstraint> = (0..m)
-            .map(|j| VerifiedConstraint {
-                name: cons[j].name.clone(),
-                bound: cons[j].bound,
-                limit: cons[j].limit,
-                surrogate_limit: limits[j],
-                surrogate_value: a.constraints[j].value,
-                true_value: v[j],
-                surrogate_error: sign[j] * (v[j] - a.constraints[j].value),
-                true_margin: sign[j] * (cons[j].limit - v[j]),
-                normalised_violation: viol[j],
-                holds: viol[j] <= 0.0,
-            })
-            .collect();
+        let record = search.record(&a, &v, &viol);
         history.push(VerificationRound {
             round,
             status: a.status,
             total_cost: a.total_cost,
-            limits: limits.clone(),
+            limits: search.limits.clone(),
             true_values: v.clone(),
             max_violation: Some(worst),
         });
         warm = Some(hw);
-        // The next limit of each constraint: the observed correction, kept inside its bracket.
-        let mut next = limits.clone();
-        for j in 0..m {
-            let unused = -viol[j];
-            let step = if viol[j] > 0.0 {
-                failed_at[j] = Some((limits[j], v[j]));
-                let shortfall = sign[j] * (v[j] - cons[j].limit);
-                -sign[j] * (shortfall + verify.margin * scale[j])
-            } else if worst <= 0.0 && a.constraints[j].active && unused > verify.tightness {
-                held_at[j] = Some((limits[j], v[j]));
-                // Aim at half the tolerance inside the limit.
-                sign[j] * (unused - 0.5 * verify.tightness) * scale[j]
-            } else {
-                continue;
-            };
-            next[j] = match (held_at[j], failed_at[j]) {
-                (Some(h), Some(f)) => {
-                    let target = cons[j].limit - sign[j] * 0.5 * verify.tightness * scale[j];
-                    bracketed(h, f, target)
-                }
-                _ => limits[j] + step,
-            };
-        }
-        let moved = next != limits;
+        let next = search.next_limits(&a, &v, &viol, worst, verify);
+        let moved = next != search.limits;
         let converged = worst <= 0.0 && !moved;
         if worst <= 0.0
             && best
@@ -314,8 +228,185 @@ where
         if converged || !moved {
             break;
         }
-        limits = next;
+        search.limits = next;
     }
+    let last = (
+        last.expect("at least one round runs"),
+        last_record,
+        last_violation,
+    );
+    Ok(report(best, last, history, message, verify))
+}
+
+impl VerifySettings {
+    /// Checks every field.
+    fn check(&self) -> Result<(), AllocError> {
+        if self.max_rounds == 0 {
+            return Err(AllocError::Settings {
+                field: "max_rounds",
+                value: 0.0,
+                reason: "must be ≥ 1",
+            });
+        }
+        if !(self.margin.is_finite() && self.margin >= 0.0) {
+            return Err(AllocError::Settings {
+                field: "margin",
+                value: self.margin,
+                reason: "must be finite and ≥ 0",
+            });
+        }
+        if self.tightness.is_nan() || self.tightness <= 0.0 {
+            return Err(AllocError::Settings {
+                field: "tightness",
+                value: self.tightness,
+                reason: "must be > 0 (∞ for one-sided verification)",
+            });
+        }
+        Ok(())
+    }
+}
+
+/// The verifier's true worst values of the design `a`, checked: one per constraint, finite.
+fn true_values<V, E>(
+    verifier: &mut V,
+    problem: &Problem,
+    a: &Allocation,
+    round: usize,
+) -> Result<Vec<f64>, AllocError>
+where
+    V: FnMut(&[f64], &[f64]) -> Result<Vec<f64>, E>,
+    E: Into<BoxedError>,
+{
+    let cons = problem.constraints();
+    let centre: Vec<f64> = a.tolerances.iter().map(|t| t.nominal).collect();
+    let v = verifier(&centre, &a.half_widths()).map_err(|e| AllocError::Verifier {
+        round,
+        source: e.into(),
+    })?;
+    if v.len() != cons.len() {
+        return Err(AllocError::VerifierCount {
+            expected: cons.len(),
+            got: v.len(),
+        });
+    }
+    if let Some((j, &x)) = v.iter().enumerate().find(|(_, x)| !x.is_finite()) {
+        return Err(AllocError::VerifierNonFinite {
+            constraint: cons[j].name.clone(),
+            value: x,
+            round,
+        });
+    }
+    Ok(v)
+}
+
+/// The surrogate limits of the rounds and, per constraint, the surrogate limits at which the
+/// design last held / failed on the true model (with the true worst value there).
+struct LimitSearch<'p> {
+    problem: &'p Problem,
+    sign: Vec<f64>,
+    scale: Vec<f64>,
+    limits: Vec<f64>,
+    held_at: Vec<Option<(f64, f64)>>,
+    failed_at: Vec<Option<(f64, f64)>>,
+}
+
+impl<'p> LimitSearch<'p> {
+    fn new(problem: &'p Problem) -> Self {
+        let cons = problem.constraints();
+        let m = cons.len();
+        LimitSearch {
+            problem,
+            sign: cons.iter().map(|c| c.bound.sign()).collect(),
+            scale: cons.iter().map(|c| c.effective_scale()).collect(),
+            limits: cons.iter().map(|c| c.limit).collect(),
+            held_at: vec![None; m],
+            failed_at: vec![None; m],
+        }
+    }
+
+    /// The problem with the current surrogate limits.
+    fn problem(&self) -> Result<Problem, AllocError> {
+        let mut p = self.problem.clone();
+        for (j, &l) in self.limits.iter().enumerate() {
+            p = p.with_limit_at(j, l)?;
+        }
+        Ok(p)
+    }
+
+    /// Normalised true-model violations `σ_j (v_j − L_j)/scale_j` of the true limits.
+    fn violations(&self, v: &[f64]) -> Vec<f64> {
+        let cons = self.problem.constraints();
+        (0..cons.len())
+            .map(|j| self.sign[j] * (v[j] - cons[j].limit) / self.scale[j])
+            .collect()
+    }
+
+    /// The per-constraint record of a verified round.
+    fn record(&self, a: &Allocation, v: &[f64], viol: &[f64]) -> Vec<VerifiedConstraint> {
+        let (cons, sign) = (self.problem.constraints(), &self.sign);
+        (0..cons.len())
+            .map(|j| VerifiedConstraint {
+                name: cons[j].name.clone(),
+                bound: cons[j].bound,
+                limit: cons[j].limit,
+                surrogate_limit: self.limits[j],
+                surrogate_value: a.constraints[j].value,
+                true_value: v[j],
+                surrogate_error: sign[j] * (v[j] - a.constraints[j].value),
+                true_margin: sign[j] * (cons[j].limit - v[j]),
+                normalised_violation: viol[j],
+                holds: viol[j] <= 0.0,
+            })
+            .collect()
+    }
+
+    /// The next limit of each constraint: the observed correction, kept inside its bracket once
+    /// the design has both held and failed.
+    fn next_limits(
+        &mut self,
+        a: &Allocation,
+        v: &[f64],
+        viol: &[f64],
+        worst: f64,
+        verify: &VerifySettings,
+    ) -> Vec<f64> {
+        let (cons, sign, scale) = (self.problem.constraints(), &self.sign, &self.scale);
+        let limits = &self.limits;
+        let mut next = limits.clone();
+        for j in 0..cons.len() {
+            let unused = -viol[j];
+            let step = if viol[j] > 0.0 {
+                self.failed_at[j] = Some((limits[j], v[j]));
+                let shortfall = sign[j] * (v[j] - cons[j].limit);
+                -sign[j] * (shortfall + verify.margin * scale[j])
+            } else if worst <= 0.0 && a.constraints[j].active && unused > verify.tightness {
+                self.held_at[j] = Some((limits[j], v[j]));
+                // Aim at half the tolerance inside the limit.
+                sign[j] * (unused - 0.5 * verify.tightness) * scale[j]
+            } else {
+                continue;
+            };
+            next[j] = match (self.held_at[j], self.failed_at[j]) {
+                (Some(h), Some(f)) => {
+                    let target = cons[j].limit - sign[j] * 0.5 * verify.tightness * scale[j];
+                    bracketed(h, f, target)
+                }
+                _ => limits[j] + step,
+            };
+        }
+        next
+    }
+}
+
+/// The verified allocation: the cheapest round that held on the true model, or else the last
+/// round's (`last`: its allocation, record and violation if it was verified).
+fn report(
+    best: Option<Held>,
+    last: (Allocation, Vec<VerifiedConstraint>, Option<f64>),
+    history: Vec<VerificationRound>,
+    mut message: String,
+    verify: &VerifySettings,
+) -> VerifiedAllocation {
     let rounds = history.len();
     let (allocation, record, max_violation, reported_round, converged, passed) = match best {
         Some(b) => {
@@ -336,17 +427,10 @@ where
                 true,
             )
         }
-        None => (
-            last.expect("at least one round runs"),
-            last_record,
-            last_violation,
-            0,
-            false,
-            false,
-        ),
+        None => (last.0, last.1, last.2, 0, false, false),
     };
     let feasible = passed && allocation.status == Status::Optimal;
-    Ok(VerifiedAllocation {
+    VerifiedAllocation {
         allocation,
         verification: Verification {
             passed,
@@ -359,7 +443,7 @@ where
             converged,
         },
         feasible,
-    })
+    }
 }
 
 /// The surrogate limit between `held` and `failed` (each a surrogate limit and the true worst value
