@@ -11,8 +11,9 @@
 //!
 //! **Step** (iteration `k`, module `subproblem`). With `d = s − sᵏ`, in the multiplicative region
 //! `|ln(s_i/sᵏ_i)| ≤ Δ` ∩ box: `min C(s) + ½dᵀBd + ρ_sub Σ ξ_j` s.t. `h_j(sᵏ) + a_j·d ≤ ξ_j`, `ξ ≥ 0`.
-//! `B ≈ Σ λ_j ∇²h_j` (cost units) is a damped BFGS estimate (Powell; positive definite), updated on
-//! accepted steps without slack from `y = Σ_j λ_j (a_j(s⁺) − a_j(sᵏ))`. `ρ_sub = min(ρ, penalty_cap·C̃(sᵏ))`
+//! `B ≈ Σ λ_j ∇²h_j` (cost units) is a damped BFGS estimate (Powell; positive definite), diagonal past
+//! 64 half-widths (module `curvature`), updated on accepted steps without slack from
+//! `y = Σ_j λ_j (a_j(s⁺) − a_j(sᵏ))`. `ρ_sub = min(ρ, penalty_cap·C̃(sᵏ))`
 //! keeps clarabel's slack price bounded. If the step leaves linearised violation
 //! (`Σ max(0, h + a·d) > ε_feas`), phase 1 (`min Σ ξ`) finds the least reachable linearised violation
 //! `h*`, and, if the penalty step is worse than `h*` by more than `ε_feas`, phase 2 (`min C + ½dᵀBd`,
@@ -52,8 +53,10 @@ use std::ops::ControlFlow;
 use clarabel::solver::SolverStatus;
 
 use super::bounds::{BoundModel, Evaluator};
+use super::bundle::{self, Bundle, CutRow};
 use super::choice::Range;
 use super::cost::CostModel;
+use super::curvature::QuasiNewton;
 use super::error::AllocError;
 use super::problem::Problem;
 use super::result::{IterationRecord, Status};
@@ -178,6 +181,8 @@ pub(crate) struct ScpOutcome {
     pub point: Point,
     /// Duals of the final subproblem's linearised rows (optimal status with a continuous part).
     pub duals: Option<Vec<f64>>,
+    /// Constraints that showed a kink (and were linearised by a bundle), problem order.
+    pub nonsmooth: Vec<usize>,
     pub iterations: usize,
     pub clarabel_time_s: f64,
     pub clarabel_solves: usize,
@@ -291,7 +296,8 @@ pub(crate) fn run<M: BoundModel>(
         }
         let trial = st.try_step(&region, step.sol, &pred)?;
         st.record(iter, &pred, &trial, step.capped);
-        st.accept(trial, &pred, step.slack_used);
+        let kinks = st.kinks(&region, &trial);
+        st.accept(trial, &pred, step.slack_used, &kinks);
         if st.region_collapsed(iter, &pred) {
             return Ok(st.finish());
         }
@@ -348,6 +354,7 @@ impl ScpOutcome {
                 a: Vec::new(),
             },
             duals: None,
+            nonsmooth: Vec::new(),
             iterations: 0,
             clarabel_time_s: 0.0,
             clarabel_solves: 0,
@@ -394,6 +401,8 @@ struct Region {
     hi: Vec<f64>,
     /// `ρ_sub = min(ρ, penalty_cap·C̃(sᵏ))`, fixed when the region is drawn.
     price: f64,
+    /// The bundle's cuts of kinked constraints at the iterate (none for smooth bounds).
+    cuts: Vec<CutRow>,
 }
 
 /// The subproblem step of one iteration, after phases 1–2 where they ran.
@@ -477,8 +486,10 @@ struct ScpState<'r, M> {
     penalty_resets: usize,
     /// Trust radius `Δ`.
     delta: f64,
-    /// BFGS curvature `B` (absent until the first update).
-    hess: Option<Vec<Vec<f64>>>,
+    /// Quasi-Newton curvature `B` (absent until the first update; dense or diagonal by size).
+    qn: QuasiNewton,
+    /// Further linearisations of constraints that showed a kink.
+    bundle: Bundle,
     /// Consecutive failed subproblems.
     sub_failures: usize,
     /// Counters, trace and, at the end, the verdict.
@@ -488,6 +499,8 @@ struct ScpState<'r, M> {
 impl<'r, M: BoundModel> ScpState<'r, M> {
     fn new(at: Evaluation<'r, M>, settings: &'r AllocSettings, cur: Point) -> Self {
         let rho = settings.penalty * at.ctx.cost_reference(&cur.s);
+        let bundle = Bundle::new(cur.h.len());
+        let qn = QuasiNewton::for_size(cur.s.len());
         ScpState {
             ctx: at.ctx,
             at,
@@ -502,7 +515,8 @@ impl<'r, M: BoundModel> ScpState<'r, M> {
             z_last: 0.0,
             penalty_resets: 0,
             delta: settings.trust_radius_initial,
-            hess: None,
+            qn,
+            bundle,
             sub_failures: 0,
             out: ScpOutcome::unsolved(),
         }
@@ -511,6 +525,7 @@ impl<'r, M: BoundModel> ScpState<'r, M> {
     /// The outcome, reporting the iterate.
     fn finish(mut self) -> ScpOutcome {
         self.out.point = self.cur;
+        self.out.nonsmooth = self.bundle.kinked();
         self.out
     }
 
@@ -556,7 +571,16 @@ impl<'r, M: BoundModel> ScpState<'r, M> {
             price: self
                 .rho
                 .min(self.settings.penalty_cap * self.ctx.cost_reference(s)),
+            cuts: self.bundle.rows(&self.cur),
         }
+    }
+
+    /// The subproblem's model of the constraints at `s_new`: the linearisation at the iterate,
+    /// raised to the bundle's cuts of kinked constraints.
+    fn linearised(&self, region: &Region, s_new: &[f64]) -> Vec<f64> {
+        let mut lin = self.cur.linearised(s_new);
+        bundle::raise_to_cuts(&region.cuts, &self.cur.s, s_new, &mut lin);
+        lin
     }
 
     /// The subproblem at the iterate in `region` with constraint values `h` (the iterate's, or
@@ -574,8 +598,9 @@ impl<'r, M: BoundModel> ScpState<'r, M> {
             s0: &self.cur.s,
             h,
             a: &self.cur.a,
+            cuts: &region.cuts,
             mode,
-            hess: self.hess.as_deref(),
+            hess: self.qn.hessian(),
         }
     }
 
@@ -616,22 +641,21 @@ impl<'r, M: BoundModel> ScpState<'r, M> {
         let feas = self.settings.feasibility_tol;
         let elastic = Mode::Elastic(region.price);
         let mut sol = self.solve_phase(iter, region, elastic, "penalty")?;
-        let mut slack_used = violation(&self.cur.linearised(&sol.s)) > feas;
+        let mut slack_used = violation(&self.linearised(region, &sol.s)) > feas;
         let mut capped = false;
         if slack_used {
             let best = self.solve_phase(iter, region, Mode::Feasibility, "feasibility")?;
-            let v_best = violation(&self.cur.linearised(&best.s));
-            if violation(&self.cur.linearised(&sol.s)) > v_best + feas {
+            let v_best = violation(&self.linearised(region, &best.s));
+            if violation(&self.linearised(region, &sol.s)) > v_best + feas {
                 let caps: Vec<f64> = self
-                    .cur
-                    .linearised(&best.s)
+                    .linearised(region, &best.s)
                     .iter()
                     .map(|&x| x.max(0.0) + 0.01 * feas)
                     .collect();
                 capped = true;
                 sol = self.solve_phase(iter, region, Mode::Capped(&caps), "capped")?;
             }
-            slack_used = violation(&self.cur.linearised(&sol.s)) > feas;
+            slack_used = violation(&self.linearised(region, &sol.s)) > feas;
         }
         Ok(Step {
             sol,
@@ -652,8 +676,8 @@ impl<'r, M: BoundModel> ScpState<'r, M> {
             (r >= 0.999 * delta && region.hi[c] < 1.0)
                 || (-r >= 0.999 * delta && region.lo[c] > self.ctx.s_min[c])
         });
-        let lin_h = cur.linearised(sp);
-        let quad = self.hess.as_ref().map_or(0.0, |b| 0.5 * quad_form(b, &d));
+        let lin_h = self.linearised(region, sp);
+        let quad = self.qn.half_quad_form(&d);
         self.steer_penalty(&step.sol, &lin_h, quad);
         let phi = self.merit(&self.cur);
         let model_val = merit(self.ctx, sp, &lin_h, self.rho) + quad;
@@ -819,9 +843,11 @@ impl<'r, M: BoundModel> ScpState<'r, M> {
 
     /// Step acceptance and trust-region update (module docs); an accepted step without slack also
     /// updates `B`.
-    fn accept(&mut self, trial: Trial, p: &Prediction, slack_used: bool) {
+    fn accept(&mut self, trial: Trial, p: &Prediction, slack_used: bool, kinks: &[usize]) {
         let settings = self.settings;
         if trial.ratio >= settings.accept_ratio {
+            // the branch left behind stays in the model
+            self.bundle.add(kinks, &self.cur);
             let step = log_step(&self.cur.s, &trial.point.s);
             if trial.ratio >= settings.expand_ratio && step >= 0.9 * self.delta {
                 self.delta = (2.0 * self.delta).min(settings.trust_radius_max);
@@ -829,27 +855,40 @@ impl<'r, M: BoundModel> ScpState<'r, M> {
                 self.delta *= 0.5;
             }
             if settings.quasi_newton && !slack_used {
-                self.update_curvature(&trial);
+                self.update_curvature(&trial, kinks);
             }
             self.cur = trial.point;
             self.sub_failures = 0;
         } else {
+            // the branch the trial point found joins the model
+            self.bundle.add(kinks, &trial.point);
             self.delta = 0.25 * p.step.min(self.delta);
         }
     }
 
+    /// Constraints whose bound has a kink between the iterate and the trial point (see
+    /// [`bundle`]).
+    fn kinks(&self, region: &Region, trial: &Trial) -> Vec<usize> {
+        let lin_h = self.linearised(region, &trial.point.s);
+        let step = log_step(&self.cur.s, &trial.point.s);
+        Bundle::kinks(&self.cur, &trial.point, &lin_h, step)
+    }
+
     /// Damped BFGS update of `B` with the accepted step `d` and
-    /// `y = ∇_s Σ λ_j h_j (s⁺) − ∇_s Σ λ_j h_j (sᵏ)`.
-    fn update_curvature(&mut self, trial: &Trial) {
+    /// `y = ∇_s Σ λ_j h_j (s⁺) − ∇_s Σ λ_j h_j (sᵏ)`, the sum over constraints without a kink on the
+    /// step (a gradient jump is not curvature).
+    fn update_curvature(&mut self, trial: &Trial, kinks: &[usize]) {
         let (cur, next) = (&self.cur, &trial.point);
+        let smooth: Vec<usize> = (0..cur.h.len()).filter(|j| !kinks.contains(j)).collect();
         let y: Vec<f64> = (0..cur.s.len())
             .map(|c| {
-                (0..cur.h.len())
-                    .map(|j| trial.duals[j] * (next.a[j][c] - cur.a[j][c]))
+                smooth
+                    .iter()
+                    .map(|&j| trial.duals[j] * (next.a[j][c] - cur.a[j][c]))
                     .sum()
             })
             .collect();
-        bfgs_update(&mut self.hess, &trial.d, &y);
+        self.qn.update(&trial.d, &y);
     }
 
     /// A trust region below `trust_radius_min` ends the solve as a numerical failure.
@@ -883,65 +922,3 @@ impl<'r, M: BoundModel> ScpState<'r, M> {
 const PENALTY_RESET_FACTOR: f64 = 10.0;
 /// At most this many penalty reductions per continuous solve.
 const MAX_PENALTY_RESETS: usize = 8;
-
-fn quad_form(b: &[Vec<f64>], d: &[f64]) -> f64 {
-    b.iter()
-        .zip(d)
-        .map(|(row, &di)| di * row.iter().zip(d).map(|(x, &dj)| x * dj).sum::<f64>())
-        .sum()
-}
-
-/// Damped BFGS update (Powell 1978; Nocedal & Wright, *Numerical Optimization*, 2nd ed., Procedure
-/// 18.2) of the constraint curvature `B` with step `d` and gradient change `y`. The first update with
-/// `dᵀy > 0` initialises `B = (yᵀy / dᵀy)·I`; until then the model is pure SLP (`B` absent). The damping
-/// keeps `B` positive definite, so the subproblem stays convex even for non-convex bounds.
-fn bfgs_update(b: &mut Option<Vec<Vec<f64>>>, d: &[f64], y: &[f64]) {
-    let n = d.len();
-    let dot = |u: &[f64], v: &[f64]| u.iter().zip(v).map(|(a, b)| a * b).sum::<f64>();
-    let dy = dot(d, y);
-    let dd = dot(d, d);
-    let yy = dot(y, y);
-    if b.is_none() {
-        if dd == 0.0 || dy <= 1e-12 * (dd * yy).sqrt() {
-            return;
-        }
-        let gamma = yy / dy;
-        *b = Some(
-            (0..n)
-                .map(|i| (0..n).map(|j| if i == j { gamma } else { 0.0 }).collect())
-                .collect(),
-        );
-    }
-    let Some(bm) = b.as_mut() else { return };
-    let bd: Vec<f64> = bm.iter().map(|row| dot(row, d)).collect();
-    let dbd = dot(d, &bd);
-    if !(dbd > 0.0 && dbd.is_finite()) {
-        return;
-    }
-    let theta = if dy >= 0.2 * dbd {
-        1.0
-    } else {
-        0.8 * dbd / (dbd - dy)
-    };
-    let r: Vec<f64> = (0..n)
-        .map(|i| theta * y[i] + (1.0 - theta) * bd[i])
-        .collect();
-    let dr = dot(d, &r);
-    if !(dr > 0.0 && dr.is_finite()) {
-        return;
-    }
-    for i in 0..n {
-        for j in 0..n {
-            bm[i][j] += -bd[i] * bd[j] / dbd + r[i] * r[j] / dr;
-        }
-    }
-    // symmetrise against round-off
-    #[allow(clippy::needless_range_loop)]
-    for i in 0..n {
-        for j in 0..i {
-            let avg = 0.5 * (bm[i][j] + bm[j][i]);
-            bm[i][j] = avg;
-            bm[j][i] = avg;
-        }
-    }
-}

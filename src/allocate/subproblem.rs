@@ -14,6 +14,10 @@
 //! [`crate::allocate::CostModel`]); the elastic slacks `ξ` keep the subproblem feasible when the
 //! linearisation is not, at the price `ρ` per unit of normalised violation (an exact ℓ₁ penalty).
 //!
+//! A constraint with a kink may bring further linearisations (bundle cuts, see
+//! [`super::bundle`]) `c_p + a_p·(s − s⁰) ≤ ξ_j` that share its slack; its dual is then the sum of
+//! its rows' duals.
+//!
 //! The duals `z_j ≥ 0` of the linearised rows are the sensitivities of the subproblem's optimum to
 //! their right-hand sides: `∂(optimum)/∂b_j = −z_j` with `b_j = a_j·s⁰ − h_j(s⁰)`. Since
 //! `h_j = σ_j(g_j − L_j)/scale_j`, `∂b_j/∂L_j = σ_j/scale_j` and the shadow price of a limit is
@@ -30,8 +34,10 @@
 
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus};
 
+use super::bundle::CutRow;
 use super::conic::{Affine, ConicBuilder};
 use super::cost::CostModel;
+use super::curvature::Hessian;
 
 /// How the elastic slacks `ξ` enter.
 #[derive(Debug, Clone, Copy)]
@@ -58,11 +64,13 @@ pub(crate) struct SubproblemData<'a> {
     pub h: &'a [f64],
     /// Normalised gradients `a[j][c] = ∂h_j/∂s_c`.
     pub a: &'a [Vec<f64>],
+    /// Further linearisations of kinked constraints (bundle cuts), sharing their constraint's slack.
+    pub cuts: &'a [CutRow],
     /// Objective of the slacks.
     pub mode: Mode<'a>,
-    /// Quasi-Newton curvature `B` of the constraints' part of the Lagrangian (n × n, PSD), adding
-    /// `½ (s − s⁰)ᵀ B (s − s⁰)` to the objective; `None` for a pure SLP model.
-    pub hess: Option<&'a [Vec<f64>]>,
+    /// Quasi-Newton curvature `B` of the constraints' part of the Lagrangian (n × n or diagonal,
+    /// PSD), adding `½ (s − s⁰)ᵀ B (s − s⁰)` to the objective; `None` for a pure SLP model.
+    pub hess: Option<Hessian<'a>>,
 }
 
 /// A solved subproblem.
@@ -136,6 +144,21 @@ pub(crate) fn solve(data: &SubproblemData<'_>, tol: ClarabelTolerances) -> Subpr
         e.terms.push((xi0 + j, 1.0));
         dual_rows.push(Some(bld.nonneg(e)));
     }
+    // bundle cuts of kinked constraints: ξ_j − c − Σ_c a_c s⁰_c (u_c − 1) ≥ 0 (duals added to row j's)
+    let cut_rows: Vec<(usize, usize)> = data
+        .cuts
+        .iter()
+        .map(|cut| {
+            let mut e = Affine::constant(-cut.value);
+            for (c, &s0c) in s0.iter().enumerate() {
+                let ac = cut.grad[c] * s0c;
+                e.constant += ac;
+                e.terms.push((c, -ac));
+            }
+            e.terms.push((xi0 + cut.constraint, 1.0));
+            (cut.constraint, bld.nonneg(e))
+        })
+        .collect();
     for j in 0..m {
         bld.nonneg(Affine::var(xi0 + j, 1.0));
         if let Mode::Capped(cap) = data.mode {
@@ -160,17 +183,28 @@ pub(crate) fn solve(data: &SubproblemData<'_>, tol: ClarabelTolerances) -> Subpr
             obj_at_iterate += rho * data.h.iter().map(|&x| x.max(0.0)).sum::<f64>();
         }
     }
-    if let (Some(b), true) = (data.hess, with_cost) {
-        // with D = diag(s⁰): ½ (s − s⁰)ᵀB(s − s⁰) = ½ (u − 1)ᵀ DBD (u − 1)
-        //                   = ½ uᵀ(DBD)u − (DBD·1)ᵀu + const
-        let h: Vec<Vec<f64>> = (0..n)
-            .map(|r| (0..n).map(|c| s0[r] * b[r][c] * s0[c]).collect())
-            .collect();
-        let vars: Vec<usize> = (0..n).collect();
-        bld.add_quadratic(&vars, &h);
-        for (c, row) in h.iter().enumerate() {
-            bld.add_linear(c, -row.iter().sum::<f64>());
+    match (data.hess, with_cost) {
+        (Some(Hessian::Dense(b)), true) => {
+            // with D = diag(s⁰): ½ (s − s⁰)ᵀB(s − s⁰) = ½ (u − 1)ᵀ DBD (u − 1)
+            //                   = ½ uᵀ(DBD)u − (DBD·1)ᵀu + const
+            let h: Vec<Vec<f64>> = (0..n)
+                .map(|r| (0..n).map(|c| s0[r] * b[r][c] * s0[c]).collect())
+                .collect();
+            let vars: Vec<usize> = (0..n).collect();
+            bld.add_quadratic(&vars, &h);
+            for (c, row) in h.iter().enumerate() {
+                bld.add_linear(c, -row.iter().sum::<f64>());
+            }
         }
+        (Some(Hessian::Diagonal(b)), true) => {
+            // the same with B diagonal: n entries of P
+            for (c, &s0c) in s0.iter().enumerate() {
+                let hc = s0c * b[c] * s0c;
+                bld.add_quadratic(&[c], &[vec![hc]]);
+                bld.add_linear(c, -hc);
+            }
+        }
+        _ => {}
     }
     let mut prog = bld.build();
     // Divide the objective by its value at the iterate so that clarabel's absolute gap tolerance acts
@@ -222,10 +256,13 @@ pub(crate) fn solve(data: &SubproblemData<'_>, tol: ClarabelTolerances) -> Subpr
                 let s: Vec<f64> = (0..n)
                     .map(|c| (s0[c] * sol.x[c]).clamp(data.lo[c], data.hi[c]))
                     .collect();
-                let duals = dual_rows
+                let mut duals: Vec<f64> = dual_rows
                     .iter()
                     .map(|r| r.map_or(0.0, |r| scale * sol.z[r].max(0.0)))
                     .collect();
+                for &(j, r) in &cut_rows {
+                    duals[j] += scale * sol.z[r].max(0.0);
+                }
                 outcome.result = Ok(SubproblemSolution { s, duals });
                 return outcome;
             }
