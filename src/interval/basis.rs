@@ -23,9 +23,9 @@
 //! ```
 //!
 //! Evaluation tabulates `T_j(x_l)` per dimension (`m(k+1)` numbers in a caller-owned
-//! [`BasisScratch`]) and sums the products over each term's non-zero indices only (`T_0 = 1`):
-//! `O(Σ_i r_i)` for the value and `O(Σ_i r_i²)` with the Hessian (`r_i ≤ m` non-zero entries of
-//! `i`, at most `k` for total degree), without allocation.
+//! [`BasisScratch`]) and sums the products over each term's non-zero indices only (`T_0 = 1`),
+//! padded to the basis's largest count `w` (at most `m`, at most `k` for total degree):
+//! `O(|I|·w)` for the value and gradient and `O(|I|·w²)` with the Hessian, without allocation.
 
 use serde::{Deserialize, Serialize};
 
@@ -76,61 +76,81 @@ pub struct Basis {
     nz: NonZeros,
 }
 
-/// The non-zero entries `i_l > 0` of every multi-index, in increasing `l`: term `t`'s `r_t` are
-/// `start[t]..start[t + 1]` of `var` (their variables `l`), and row `t` of `at` (`width =
-/// max_t r_t` per row) holds the offsets `l·(k+1) + i_l` of their factors in the per-dimension
-/// tables, padded at the end with offset 0 (`T_0(x_1) = 1`).
+/// The non-zero entries `i_l > 0` of every multi-index, in increasing `l`, as fixed-width rows:
+/// row `t` of `at` holds the offsets `l·(k+1) + i_l` of term `t`'s `r_t` factors in the
+/// per-dimension tables and row `t` of `var` their variables `l`, both padded at the end (`width`
+/// entries per row) with offset 0 (`T_0(x_1) = 1`, `T_0' = T_0'' = 0`) and variable `m`, a slot
+/// past the last variable whose gradient and Hessian sums are discarded.
 ///
 /// Point evaluation multiplies only these factors. The skipped ones, like the padding, are
 /// `T_0 = 1` exactly, and a product with exactly 1 is exact, so every product, and so every sum,
 /// is bit-identical to the one over all `m` factors, at a cost of `width` (at most `k` for total
-/// degree) instead of `m` per term. The fixed row width keeps the value's loop free of
-/// data-dependent branches (measured: faster for the value, slower for the gradient and Hessian,
-/// which read the rows without the padding).
+/// degree) instead of `m` per term. The padding's derivative products are exact zeros, which leave
+/// a sum started at `+0` unchanged bit for bit; they land in the discarded slot except for the
+/// second derivative of `T_0`/`T_1` factors, added to their own diagonal entry. The fixed width,
+/// a compile-time constant in the kernels ([`width_kernels`]), keeps the loops free of
+/// data-dependent branches and fully unrolled.
 #[derive(Debug, Clone, PartialEq)]
 struct NonZeros {
-    start: Vec<u32>,
-    var: Vec<u16>,
     width: usize,
     at: Vec<u32>,
+    var: Vec<u16>,
 }
+
+/// Row widths the kernels are compiled for: every width up to 8 and, padded to it, the largest a
+/// basis can have ([`MAX_TERMS`] < 2¹⁸ allows a tensor basis of at most 17 variables and a
+/// total-degree one of at most 10 non-zero indices per term).
+const KERNEL_WIDTHS: [usize; 9] = [1, 2, 3, 4, 5, 6, 7, 8, MAX_WIDTH];
+const MAX_WIDTH: usize = 17;
 
 impl NonZeros {
     fn new(indices: &[u16], dim: usize, order: usize) -> Self {
         let non_zero = |idx: &[u16]| idx.iter().filter(|&&i| i > 0).count();
         // at least 1 so that the rows are never empty (order ≥ 1 makes it so anyway)
-        let width = indices
+        let r_max = indices
             .chunks_exact(dim)
             .map(non_zero)
             .max()
             .unwrap_or(0)
             .max(1);
+        let width = KERNEL_WIDTHS
+            .into_iter()
+            .find(|&w| w >= r_max)
+            .expect("MAX_TERMS bounds the non-zero indices per term by MAX_WIDTH");
         let mut nz = NonZeros {
-            start: vec![0],
-            var: Vec::new(),
             width,
-            at: Vec::new(),
+            at: Vec::with_capacity(indices.len() / dim * width),
+            var: Vec::with_capacity(indices.len() / dim * width),
         };
         for idx in indices.chunks_exact(dim) {
+            let row = nz.at.len();
             for (l, &i) in idx.iter().enumerate().filter(|(_, &i)| i > 0) {
                 nz.var.push(l as u16);
                 nz.at.push((l * (order + 1) + i as usize) as u32);
             }
-            let row_start = nz.start.last().copied().unwrap_or(0) as usize;
-            let r = nz.var.len() - row_start;
-            nz.at.extend(std::iter::repeat_n(0, width - r));
-            nz.start.push(nz.var.len() as u32);
+            let pad = width - (nz.at.len() - row);
+            nz.at.extend(std::iter::repeat_n(0, pad));
+            nz.var.extend(std::iter::repeat_n(dim as u16, pad));
         }
         nz
     }
+}
 
-    /// Term `t`'s `r_t` variables and table offsets (without the padding).
-    #[inline(always)]
-    fn of(&self, t: usize) -> (&[u16], &[u32]) {
-        let (a, b) = (self.start[t] as usize, self.start[t + 1] as usize);
-        let row = t * self.width;
-        (&self.var[a..b], &self.at[row..row + b - a])
-    }
+/// Calls `$kernel::<W>` with the row width `W = $width` as a compile-time constant.
+macro_rules! width_kernels {
+    ($width:expr, $kernel:ident, $($arg:expr),*) => {
+        match $width {
+            1 => $kernel::<1>($($arg),*),
+            2 => $kernel::<2>($($arg),*),
+            3 => $kernel::<3>($($arg),*),
+            4 => $kernel::<4>($($arg),*),
+            5 => $kernel::<5>($($arg),*),
+            6 => $kernel::<6>($($arg),*),
+            7 => $kernel::<7>($($arg),*),
+            8 => $kernel::<8>($($arg),*),
+            _ => $kernel::<MAX_WIDTH>($($arg),*),
+        }
+    };
 }
 
 /// Number of terms of a basis, as a wide integer (no overflow).
@@ -372,19 +392,11 @@ impl Basis {
                 &mut s.dt[l * k1..(l + 1) * k1],
             );
         }
-        grad.iter_mut().for_each(|g| *g = 0.0);
-        let mut sum = 0.0;
-        let (pre, suf) = s.prod.split_at_mut(m + 1);
-        for (t, c) in coeffs.iter().enumerate() {
-            // over the term's non-zero indices (NonZeros): prefix/suffix products of T values,
-            // product without factor a = pre[a]·suf[a+1]
-            let (var, at) = self.nz.of(t);
-            prefix_suffix(&s.t, at, pre, suf);
-            sum += c * pre[var.len()];
-            for (a, (&l, &o)) in var.iter().zip(at).enumerate() {
-                grad[l as usize] += c * s.dt[o as usize] * pre[a] * suf[a + 1];
-            }
-        }
+        let BasisScratch { t, dt, g, .. } = s;
+        g.iter_mut().for_each(|v| *v = 0.0);
+        let tables = Tables { t, dt, ddt: &[] };
+        let sum = width_kernels!(self.nz.width, grad_rows, coeffs, &self.nz, &tables, g);
+        grad.copy_from_slice(&g[..m]);
         sum
     }
 
@@ -409,38 +421,15 @@ impl Basis {
                 &mut s.ddt[l * k1..(l + 1) * k1],
             );
         }
-        grad.iter_mut().for_each(|g| *g = 0.0);
-        hess.iter_mut().for_each(|h| *h = 0.0);
-        let mut sum = 0.0;
-        let (pre, suf) = s.prod.split_at_mut(m + 1);
-        for (t, c) in coeffs.iter().enumerate() {
-            if *c == 0.0 {
-                continue;
-            }
-            // over the term's non-zero indices (NonZeros), as in eval_grad
-            let (var, at) = self.nz.of(t);
-            let r = var.len();
-            prefix_suffix(&s.t, at, pre, suf);
-            sum += c * pre[r];
-            for a in 0..r {
-                let (l, o) = (var[a] as usize, at[a] as usize);
-                let excl = pre[a] * suf[a + 1];
-                grad[l] += c * s.dt[o] * excl;
-                if o - l * k1 > 1 {
-                    hess[l * m + l] += c * s.ddt[o] * excl;
-                }
-                // Off-diagonal: product of T over the factors other than a and b.
-                let dl = c * s.dt[o];
-                let mut mid = 1.0; // Π_{a < e < b} T
-                for b in a + 1..r {
-                    let (q, ob) = (var[b] as usize, at[b] as usize);
-                    hess[l * m + q] += dl * s.dt[ob] * pre[a] * mid * suf[b + 1];
-                    mid *= s.t[ob];
-                }
-            }
-        }
+        let BasisScratch { t, dt, ddt, g, h } = s;
+        g.iter_mut().for_each(|v| *v = 0.0);
+        h.iter_mut().for_each(|v| *v = 0.0);
+        let tables = Tables { t, dt, ddt };
+        let sum = width_kernels!(self.nz.width, hess_rows, coeffs, &self.nz, &tables, g, h);
+        grad.copy_from_slice(&g[..m]);
         for l in 0..m {
-            for q in l + 1..m {
+            for q in l..m {
+                hess[l * m + q] = h[l * (m + 1) + q];
                 hess[q * m + l] = hess[l * m + q];
             }
         }
@@ -478,19 +467,75 @@ impl Basis {
     }
 }
 
-/// `pre[a] = Π_{e<a} tab[at[e]]` (left to right, from 1) and `suf[a] = Π_{e≥a} tab[at[e]]` (right
-/// to left, from 1), `a = 0..=at.len()`.
+/// Per-dimension tables `T_j(x_l)`, `T_j'(x_l)`, `T_j''(x_l)` at offset `l·(k+1) + j`.
+struct Tables<'a> {
+    t: &'a [f64],
+    dt: &'a [f64],
+    ddt: &'a [f64],
+}
+
+/// `pre[a] = Π_{e<a} T[at[e]]` (left to right, from 1) and `suf[a] = Π_{e≥a} T[at[e]]` (right to
+/// left, from 1), `a = 0..=W`: the product without factor `a` is `pre[a]·suf[a+1]`.
 #[inline(always)]
-fn prefix_suffix(tab: &[f64], at: &[u32], pre: &mut [f64], suf: &mut [f64]) {
-    let r = at.len();
-    pre[0] = 1.0;
-    for (a, &o) in at.iter().enumerate() {
-        pre[a + 1] = pre[a] * tab[o as usize];
+fn prefix_suffix<const W: usize>(
+    t: &[f64],
+    at: &[u32],
+) -> ([f64; MAX_WIDTH + 1], [f64; MAX_WIDTH + 1]) {
+    let (mut pre, mut suf) = ([1.0; MAX_WIDTH + 1], [1.0; MAX_WIDTH + 1]);
+    for a in 0..W {
+        pre[a + 1] = pre[a] * t[at[a] as usize];
     }
-    suf[r] = 1.0;
-    for (a, &o) in at.iter().enumerate().rev() {
-        suf[a] = suf[a + 1] * tab[o as usize];
+    for a in (0..W).rev() {
+        suf[a] = suf[a + 1] * t[at[a] as usize];
     }
+    (pre, suf)
+}
+
+/// Value and gradient sums over rows of width `W` (gradient into `g`, `m + 1` slots).
+fn grad_rows<const W: usize>(coeffs: &[f64], nz: &NonZeros, tab: &Tables, g: &mut [f64]) -> f64 {
+    let mut sum = 0.0;
+    let rows = nz.at.chunks_exact(W).zip(nz.var.chunks_exact(W));
+    for (c, (at, var)) in coeffs.iter().zip(rows) {
+        let (pre, suf) = prefix_suffix::<W>(tab.t, at);
+        sum += c * pre[W];
+        for a in 0..W {
+            g[var[a] as usize] += c * tab.dt[at[a] as usize] * pre[a] * suf[a + 1];
+        }
+    }
+    sum
+}
+
+/// Value, gradient and upper Hessian sums over rows of width `W` (gradient into `g`, `m + 1`
+/// slots; Hessian into `h`, `(m + 1)²` row-major).
+fn hess_rows<const W: usize>(
+    coeffs: &[f64],
+    nz: &NonZeros,
+    tab: &Tables,
+    g: &mut [f64],
+    h: &mut [f64],
+) -> f64 {
+    let m1 = g.len();
+    let mut sum = 0.0;
+    let rows = nz.at.chunks_exact(W).zip(nz.var.chunks_exact(W));
+    for (c, (at, var)) in coeffs.iter().zip(rows) {
+        let (pre, suf) = prefix_suffix::<W>(tab.t, at);
+        sum += c * pre[W];
+        for a in 0..W {
+            let (l, o) = (var[a] as usize, at[a] as usize);
+            let excl = pre[a] * suf[a + 1];
+            g[l] += c * tab.dt[o] * excl;
+            h[l * m1 + l] += c * tab.ddt[o] * excl;
+            // Off-diagonal: product of T over the factors other than a and b.
+            let dl = c * tab.dt[o];
+            let mut mid = 1.0; // Π_{a < e < b} T
+            for b in a + 1..W {
+                let (q, ob) = (var[b] as usize, at[b] as usize);
+                h[l * m1 + q] += dl * tab.dt[ob] * pre[a] * mid * suf[b + 1];
+                mid *= tab.t[ob];
+            }
+        }
+    }
+    sum
 }
 
 /// Caller-owned scratch for allocation-free evaluation.
@@ -499,7 +544,10 @@ pub struct BasisScratch {
     t: Vec<f64>,
     dt: Vec<f64>,
     ddt: Vec<f64>,
-    prod: Vec<f64>,
+    /// Gradient sums, `m + 1` slots (the last one the padding's).
+    g: Vec<f64>,
+    /// Hessian sums, `(m + 1)²` row-major (the last row and column the padding's).
+    h: Vec<f64>,
 }
 
 impl BasisScratch {
@@ -510,7 +558,8 @@ impl BasisScratch {
             t: vec![0.0; n],
             dt: vec![0.0; n],
             ddt: vec![0.0; n],
-            prod: vec![0.0; 2 * (dim + 1)],
+            g: vec![0.0; dim + 1],
+            h: vec![0.0; (dim + 1) * (dim + 1)],
         }
     }
 }
@@ -689,7 +738,7 @@ mod tests {
 
     /// Summing over the non-zero indices only ([`NonZeros`]) gives bit for bit the sums over all
     /// factors: value, gradient and Hessian at random points, for total-degree and tensor bases
-    /// with zero coefficients among the terms.
+    /// with zero coefficients among the terms, for row widths 1, 3, 4, 5 and 9 (padded to 17).
     #[test]
     fn non_zero_factor_sums_are_bit_identical_to_all_factor_sums() {
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(20261218);
@@ -700,6 +749,7 @@ mod tests {
             (BasisKind::Tensor, 3, 4),
             (BasisKind::Tensor, 4, 2),
             (BasisKind::TotalDegree, 1, 6),
+            (BasisKind::Tensor, 9, 1), // 9 non-zero indices: rows padded to MAX_WIDTH
         ] {
             let basis = Basis::new(kind, m, k).unwrap();
             let c: Vec<f64> = (0..basis.len())
