@@ -347,15 +347,7 @@ impl Basis {
         for l in 0..self.dim {
             chebyshev_t(x[l], &mut s.t[l * k1..(l + 1) * k1]);
         }
-        let mut sum = 0.0;
-        for (c, at) in coeffs.iter().zip(self.nz.at.chunks_exact(self.nz.width)) {
-            let mut p = *c;
-            for &a in at {
-                p *= s.t[a as usize];
-            }
-            sum += p;
-        }
-        sum
+        width_kernels!(self.nz.width, value_rows, coeffs, &self.nz, &s.t)
     }
 
     /// Values of all basis functions at a unit point (one row of the collocation matrix).
@@ -489,6 +481,19 @@ fn prefix_suffix<const W: usize>(
         suf[a] = suf[a + 1] * t[at[a] as usize];
     }
     (pre, suf)
+}
+
+/// Value sum over rows of width `W`: `Σ_t ((c_t·T_{a_1})·T_{a_2})⋯`.
+fn value_rows<const W: usize>(coeffs: &[f64], nz: &NonZeros, t: &[f64]) -> f64 {
+    let mut sum = 0.0;
+    for (c, at) in coeffs.iter().zip(nz.at.chunks_exact(W)) {
+        let mut p = *c;
+        for &a in at {
+            p *= t[a as usize];
+        }
+        sum += p;
+    }
+    sum
 }
 
 /// Value and gradient sums over rows of width `W` (gradient into `g`, `m + 1` slots).
