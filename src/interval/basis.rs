@@ -136,6 +136,60 @@ impl NonZeros {
     }
 }
 
+/// The `n` multi-indices of the set in lexicographic order (last index fastest), `n × dim`
+/// row-major.
+fn enumerate_indices(kind: BasisKind, dim: usize, order: usize, n: usize) -> Vec<u16> {
+    let mut indices = Vec::with_capacity(n * dim);
+    let mut cur = vec![0usize; dim];
+    loop {
+        indices.extend(cur.iter().map(|&v| v as u16));
+        // Lexicographic successor within the set.
+        let mut l = dim;
+        let advanced = loop {
+            if l == 0 {
+                break false;
+            }
+            l -= 1;
+            cur[l] += 1;
+            let ok = match kind {
+                BasisKind::Tensor => cur[l] <= order,
+                BasisKind::TotalDegree => cur.iter().sum::<usize>() <= order,
+            };
+            if ok {
+                break true;
+            }
+            cur[l] = 0;
+        };
+        if !advanced {
+            break;
+        }
+    }
+    debug_assert_eq!(indices.len(), n * dim);
+    indices
+}
+
+/// The neighbour table `up` of [`Basis`]: for every term and variable `l`, the term whose index
+/// is this one's with `i_l + 1`, or `u32::MAX` (through a hash map of the indices).
+fn neighbours(indices: &[u16], dim: usize) -> Vec<u32> {
+    let n = indices.len() / dim;
+    let mut up = vec![NONE; n * dim];
+    let mut map = std::collections::HashMap::with_capacity(n);
+    for (t, idx) in indices.chunks_exact(dim).enumerate() {
+        map.insert(idx, t as u32);
+    }
+    let mut key = vec![0u16; dim];
+    for (t, idx) in indices.chunks_exact(dim).enumerate() {
+        for l in 0..dim {
+            key.copy_from_slice(idx);
+            key[l] += 1;
+            if let Some(&u) = map.get(key.as_slice()) {
+                up[t * dim + l] = u;
+            }
+        }
+    }
+    up
+}
+
 /// Calls `$kernel::<W>` with the row width `W = $width` as a compile-time constant.
 macro_rules! width_kernels {
     ($width:expr, $kernel:ident, $($arg:expr),*) => {
@@ -223,49 +277,8 @@ impl Basis {
                 limit: MAX_TERMS,
             });
         }
-        let n = terms as usize;
-        let mut indices = Vec::with_capacity(n * dim);
-        let mut cur = vec![0usize; dim];
-        loop {
-            indices.extend(cur.iter().map(|&v| v as u16));
-            // Lexicographic successor within the set (last index fastest).
-            let mut l = dim;
-            let advanced = loop {
-                if l == 0 {
-                    break false;
-                }
-                l -= 1;
-                cur[l] += 1;
-                let ok = match kind {
-                    BasisKind::Tensor => cur[l] <= order,
-                    BasisKind::TotalDegree => cur.iter().sum::<usize>() <= order,
-                };
-                if ok {
-                    break true;
-                }
-                cur[l] = 0;
-            };
-            if !advanced {
-                break;
-            }
-        }
-        debug_assert_eq!(indices.len(), n * dim);
-        // Neighbour table through a dense (k+1)^m map when small, else a hash map.
-        let mut up = vec![NONE; n * dim];
-        let mut map = std::collections::HashMap::with_capacity(n);
-        for t in 0..n {
-            map.insert(&indices[t * dim..(t + 1) * dim], t as u32);
-        }
-        let mut key = vec![0u16; dim];
-        for t in 0..n {
-            for l in 0..dim {
-                key.copy_from_slice(&indices[t * dim..(t + 1) * dim]);
-                key[l] += 1;
-                if let Some(&u) = map.get(key.as_slice()) {
-                    up[t * dim + l] = u;
-                }
-            }
-        }
+        let indices = enumerate_indices(kind, dim, order, terms as usize);
+        let up = neighbours(&indices, dim);
         let prefix = PrefixTree::new(&indices, dim);
         let nz = NonZeros::new(&indices, dim, order);
         Ok(Self {
