@@ -521,31 +521,7 @@ impl Surrogate {
                 got: out.dmin_dt.len().min(out.dmax_dt.len()),
             });
         }
-        for l in 0..self.dim() {
-            let t = half_widths[l];
-            if !t.is_finite() || !centre[l].is_finite() {
-                return Err(IntervalError::NonFiniteParameter {
-                    param: self.bx.params()[l].name.clone(),
-                    index: l,
-                    what: if t.is_finite() {
-                        "centre"
-                    } else {
-                        "half-width"
-                    },
-                    value: if t.is_finite() { centre[l] } else { t },
-                });
-            }
-            if t < 0.0 {
-                return Err(IntervalError::NegativeDeviation {
-                    param: self.bx.params()[l].name.clone(),
-                    index: l,
-                    what: "half-width",
-                    value: t,
-                });
-            }
-            ws.plo[l] = centre[l] - t;
-            ws.phi[l] = centre[l] + t;
-        }
+        self.centred_sub_box(centre, half_widths, ws)?;
         let plo = std::mem::take(&mut ws.plo);
         let phi = std::mem::take(&mut ws.phi);
         let res = self.sub_box_extremes_into(output, &plo, &phi, settings, ws, &mut out.extremes);
@@ -575,6 +551,42 @@ impl Surrogate {
             ws,
             dmin_dt,
         );
+        Ok(())
+    }
+
+    /// The sub-box `centre ± half_widths` into `ws.plo`/`ws.phi`; errors name the parameter of a
+    /// non-finite centre or half-width, or a negative half-width.
+    fn centred_sub_box(
+        &self,
+        centre: &[f64],
+        half_widths: &[f64],
+        ws: &mut BoundsWorkspace,
+    ) -> Result<()> {
+        for l in 0..self.dim() {
+            let t = half_widths[l];
+            if !t.is_finite() || !centre[l].is_finite() {
+                return Err(IntervalError::NonFiniteParameter {
+                    param: self.bx.params()[l].name.clone(),
+                    index: l,
+                    what: if t.is_finite() {
+                        "centre"
+                    } else {
+                        "half-width"
+                    },
+                    value: if t.is_finite() { centre[l] } else { t },
+                });
+            }
+            if t < 0.0 {
+                return Err(IntervalError::NegativeDeviation {
+                    param: self.bx.params()[l].name.clone(),
+                    index: l,
+                    what: "half-width",
+                    value: t,
+                });
+            }
+            ws.plo[l] = centre[l] - t;
+            ws.phi[l] = centre[l] + t;
+        }
         Ok(())
     }
 
@@ -649,12 +661,26 @@ fn scan_unit(
     ws: &mut BoundsWorkspace,
     out: &mut Extremes,
 ) {
+    let g_nd = settings.grid_per_dim(basis.dim(), basis.order());
+    let total = tabulate_grid(basis, g_nd, ws);
+    evaluate_grid(basis, c, ws, total);
+    grid_local_extrema(basis.dim(), settings.starts, ws, total);
+    let scale: f64 = c
+        .iter()
+        .map(|v| v.abs())
+        .sum::<f64>()
+        .max(f64::MIN_POSITIVE);
+    for kind in [Extreme::Max, Extreme::Min] {
+        polish_starts(basis, c, settings, kind, scale, ws, out);
+    }
+}
+
+/// The grid: `g_nd` Chebyshev–Lobatto points per non-degenerate dimension (one for a degenerate
+/// interval) into `ws.gsize`/`ws.gpts`, and their `T_j` tables into `ws.vtab`. Returns the number
+/// of grid points.
+fn tabulate_grid(basis: &Basis, g_nd: usize, ws: &mut BoundsWorkspace) -> usize {
     let m = basis.dim();
-    let k = basis.order();
-    let k1 = k + 1;
-    let nt = basis.len();
-    let g_nd = settings.grid_per_dim(m, k);
-    // grid sizes, points, T tables
+    let k1 = basis.order() + 1;
     let mut total = 1usize;
     let mut offs = 0usize;
     for l in 0..m {
@@ -683,31 +709,37 @@ fn scan_unit(
         }
         o += gl;
     }
-    // Evaluate on the grid: the dense contraction where it beats term-by-term summation (the rule
-    // it was chosen by before the prefix tree existed, kept so that those scans stay bit-identical),
-    // else sum factorisation over the prefix tree (never dearer than term by term).
+    total
+}
+
+/// Grid values into `ws.buf_a`: the dense contraction where it beats term-by-term summation (the
+/// rule it was chosen by before the prefix tree existed, kept so that those scans stay
+/// bit-identical), else sum factorisation over the prefix tree (never dearer than term by term).
+fn evaluate_grid(basis: &Basis, c: &[f64], ws: &mut BoundsWorkspace, total: usize) {
+    let m = basis.dim();
+    let k1 = basis.order() + 1;
     let dense_len = k1.checked_pow(m as u32).unwrap_or(usize::MAX);
     let mut cost_dense = 0f64;
-    {
-        let mut pre = 1f64;
-        for l in 0..m {
-            let gl = ws.gsize[l] as f64;
-            cost_dense += pre * gl * (k1 as f64).powi((m - l) as i32);
-            pre *= gl;
-        }
+    let mut pre = 1f64;
+    for l in 0..m {
+        let gl = ws.gsize[l] as f64;
+        cost_dense += pre * gl * (k1 as f64).powi((m - l) as i32);
+        pre *= gl;
     }
-    let cost_terms = total as f64 * nt as f64 * m as f64;
-    let use_dense = dense_len <= (1 << 20) && cost_dense <= cost_terms;
-    if use_dense {
+    let cost_terms = total as f64 * basis.len() as f64 * m as f64;
+    if dense_len <= (1 << 20) && cost_dense <= cost_terms {
         grid_dense(basis, c, ws, total);
     } else {
         grid_tree(basis, c, ws, total);
     }
-    // Candidates: grid-local extrema, best `starts` of each kind.
-    let starts = settings.starts;
+}
+
+/// Grid-local extrema (no axis neighbour larger, resp. smaller), the best `starts` of each kind
+/// into `ws.cand_max` and `ws.cand_min`, by vectorisable passes, one per axis over the layout
+/// (outer, `G_l`, inner).
+fn grid_local_extrema(m: usize, starts: usize, ws: &mut BoundsWorkspace, total: usize) {
     ws.cand_max.clear();
     ws.cand_min.clear();
-    // Grid-local extrema by vectorisable passes, one per axis: the layout is (outer, G_l, inner).
     ws.mask_max.clear();
     ws.mask_max.resize(total, 1);
     ws.mask_min.clear();
@@ -745,45 +777,58 @@ fn scan_unit(
             push_best(&mut ws.cand_min, starts, vals[p], p, false);
         }
     }
-    let scale: f64 = c
-        .iter()
-        .map(|v| v.abs())
-        .sum::<f64>()
-        .max(f64::MIN_POSITIVE);
-    for (kind, sign) in [(Extreme::Max, -1.0), (Extreme::Min, 1.0)] {
-        let ncand = match kind {
-            Extreme::Max => ws.cand_max.len(),
-            Extreme::Min => ws.cand_min.len(),
+}
+
+/// Polishes every start of one kind and writes the best value and its arg point into `out`.
+fn polish_starts(
+    basis: &Basis,
+    c: &[f64],
+    settings: &ScanSettings,
+    kind: Extreme,
+    scale: f64,
+    ws: &mut BoundsWorkspace,
+    out: &mut Extremes,
+) {
+    let sign = match kind {
+        Extreme::Max => -1.0,
+        Extreme::Min => 1.0,
+    };
+    let ncand = match kind {
+        Extreme::Max => ws.cand_max.len(),
+        Extreme::Min => ws.cand_min.len(),
+    };
+    let mut best = f64::INFINITY; // of sign·p
+    for ci in 0..ncand {
+        let (_, p) = match kind {
+            Extreme::Max => ws.cand_max[ci],
+            Extreme::Min => ws.cand_min[ci],
         };
-        let mut best = f64::INFINITY; // of sign·p
-        for ci in 0..ncand {
-            let (_, p) = match kind {
-                Extreme::Max => ws.cand_max[ci],
-                Extreme::Min => ws.cand_min[ci],
+        grid_point(basis.dim(), p, ws);
+        let v = polish(basis, c, sign, settings.max_iterations, scale, ws);
+        if v < best {
+            best = v;
+            let dst = match kind {
+                Extreme::Max => &mut out.argmax,
+                Extreme::Min => &mut out.argmin,
             };
-            // decode grid point into ws.x
-            let mut r = p;
-            let mut off = ws.gpts.len();
-            for l in (0..m).rev() {
-                let gl = ws.gsize[l];
-                off -= gl;
-                ws.x[l] = ws.gpts[off + r % gl];
-                r /= gl;
-            }
-            let v = polish(basis, c, sign, settings.max_iterations, scale, ws);
-            if v < best {
-                best = v;
-                let dst = match kind {
-                    Extreme::Max => &mut out.argmax,
-                    Extreme::Min => &mut out.argmin,
-                };
-                dst.copy_from_slice(&ws.x);
-            }
+            dst.copy_from_slice(&ws.x);
         }
-        match kind {
-            Extreme::Max => out.max = -best,
-            Extreme::Min => out.min = best,
-        }
+    }
+    match kind {
+        Extreme::Max => out.max = -best,
+        Extreme::Min => out.min = best,
+    }
+}
+
+/// Grid point `p` (last dimension fastest) into `ws.x`.
+fn grid_point(m: usize, p: usize, ws: &mut BoundsWorkspace) {
+    let mut r = p;
+    let mut off = ws.gpts.len();
+    for l in (0..m).rev() {
+        let gl = ws.gsize[l];
+        off -= gl;
+        ws.x[l] = ws.gpts[off + r % gl];
+        r /= gl;
     }
 }
 
