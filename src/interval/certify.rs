@@ -66,6 +66,28 @@ pub struct CertifySettings {
     pub scan: ScanSettings,
 }
 
+impl CertifySettings {
+    /// Checks `rel_tol` and `max_boxes`, naming the bad field (the scan settings are checked by
+    /// the scan).
+    fn validate(&self) -> Result<()> {
+        if !(self.rel_tol.is_finite() && self.rel_tol >= 0.0) {
+            return Err(IntervalError::InvalidSetting {
+                name: "rel_tol",
+                value: self.rel_tol,
+                reason: "must be a finite fraction >= 0",
+            });
+        }
+        if self.max_boxes == 0 {
+            return Err(IntervalError::InvalidSetting {
+                name: "max_boxes",
+                value: 0.0,
+                reason: "must be >= 1",
+            });
+        }
+        Ok(())
+    }
+}
+
 impl Default for CertifySettings {
     fn default() -> Self {
         Self {
@@ -137,40 +159,12 @@ impl Surrogate {
         hi: &[f64],
         settings: &CertifySettings,
     ) -> Result<CertifiedBounds> {
-        if !(settings.rel_tol.is_finite() && settings.rel_tol >= 0.0) {
-            return Err(IntervalError::InvalidSetting {
-                name: "rel_tol",
-                value: settings.rel_tol,
-                reason: "must be a finite fraction >= 0",
-            });
-        }
-        if settings.max_boxes == 0 {
-            return Err(IntervalError::InvalidSetting {
-                name: "max_boxes",
-                value: 0.0,
-                reason: "must be >= 1",
-            });
-        }
+        settings.validate()?;
         let mut ws = self.workspace();
         let mut ext = Extremes::new(self.dim());
         self.sub_box_extremes_into(output, lo, hi, &settings.scan, &mut ws, &mut ext)?;
         let c = self.coeffs_of(output).to_vec();
-        let scale = {
-            let w = ext.max - ext.min;
-            if w > 0.0 {
-                w
-            } else {
-                c[1..]
-                    .iter()
-                    .map(|v| v.abs())
-                    .sum::<f64>()
-                    .max(f64::MIN_POSITIVE)
-            }
-        };
-        let k = self.basis.order();
-        let l1: f64 = c.iter().map(|v| v.abs()).sum();
-        let rounding = 8.0 * (self.dim() * (k + 1) * (k + 1)) as f64 * f64::EPSILON * l1;
-        let tol = (settings.rel_tol * scale).max(2.0 * rounding);
+        let (tol, rounding) = self.gap_tolerance(&c, &ext, settings.rel_tol);
         let ulo = ws.ulo.clone();
         let uhi = ws.uhi.clone();
         let mut x_max = vec![0.0; self.dim()];
@@ -200,14 +194,6 @@ impl Surrogate {
             settings.max_boxes,
             &mut ws,
         );
-        let to_phys = |x: &[f64]| -> Vec<f64> {
-            let mut k = vec![0.0; x.len()];
-            self.bx.to_physical_into(x, &mut k);
-            for l in 0..k.len() {
-                k[l] = k[l].clamp(lo[l], hi[l]);
-            }
-            k
-        };
         let inner = Interval {
             lo: -lo_inner,
             hi: hi_inner,
@@ -222,13 +208,43 @@ impl Surrogate {
             output,
             inner,
             outer,
-            argmin: to_phys(&x_min),
-            argmax: to_phys(&x_max),
+            argmin: self.physical_in(&x_min, lo, hi),
+            argmax: self.physical_in(&x_max, lo, hi),
             converged,
             tol,
             rounding,
             boxes: n_hi + n_lo,
         })
+    }
+
+    /// The absolute gap tolerance `max(rel_tol · w, 2ρ)` and the rounding allowance
+    /// `ρ = 8 · m · (k+1)² · ε · Σ_i |c_i|`, with `w` the scan range, or `Σ_{i≠0} |c_i|` when that
+    /// is zero.
+    fn gap_tolerance(&self, c: &[f64], ext: &Extremes, rel_tol: f64) -> (f64, f64) {
+        let w = ext.max - ext.min;
+        let scale = if w > 0.0 {
+            w
+        } else {
+            c[1..]
+                .iter()
+                .map(|v| v.abs())
+                .sum::<f64>()
+                .max(f64::MIN_POSITIVE)
+        };
+        let k = self.basis.order();
+        let l1: f64 = c.iter().map(|v| v.abs()).sum();
+        let rounding = 8.0 * (self.dim() * (k + 1) * (k + 1)) as f64 * f64::EPSILON * l1;
+        ((rel_tol * scale).max(2.0 * rounding), rounding)
+    }
+
+    /// The unit point `x` in physical coordinates, clamped to `[lo, hi]`.
+    fn physical_in(&self, x: &[f64], lo: &[f64], hi: &[f64]) -> Vec<f64> {
+        let mut k = vec![0.0; x.len()];
+        self.bx.to_physical_into(x, &mut k);
+        for l in 0..k.len() {
+            k[l] = k[l].clamp(lo[l], hi[l]);
+        }
+        k
     }
 
     /// [`Surrogate::certified_bounds`] of every output over `[lo, hi]`, in parallel over outputs
