@@ -74,10 +74,25 @@ where
     F: Fn(&[f64]) -> std::result::Result<Vec<f64>, E> + Sync,
     E: Into<ModelError>,
 {
+    let raw = evaluate_raw(points, model, options);
+    validated(points, raw)
+}
+
+/// The model's answers at every point (from the cache where it has them; finite answers are put
+/// into it), in parallel, in input order, reporting progress as each point completes.
+fn evaluate_raw<F, E>(
+    points: &[Vec<f64>],
+    model: F,
+    options: &EvalOptions<'_>,
+) -> Vec<std::result::Result<Vec<f64>, ModelError>>
+where
+    F: Fn(&[f64]) -> std::result::Result<Vec<f64>, E> + Sync,
+    E: Into<ModelError>,
+{
     let total = points.len();
     let done = AtomicUsize::new(0);
     let cached = AtomicUsize::new(0);
-    let raw: Vec<std::result::Result<Vec<f64>, ModelError>> = points
+    points
         .par_iter()
         .enumerate()
         .map(|(i, p)| {
@@ -110,48 +125,49 @@ where
             }
             r
         })
-        .collect();
-    // Serial validation in input order.
+        .collect()
+}
+
+/// Serial validation in input order: the first failure, empty answer, answer of another length
+/// than the first, or non-finite value is the error, naming its point.
+fn validated(
+    points: &[Vec<f64>],
+    raw: Vec<std::result::Result<Vec<f64>, ModelError>>,
+) -> Result<Vec<Vec<f64>>> {
     let failures = raw.iter().filter(|r| r.is_err()).count();
-    let mut out = Vec::with_capacity(total);
+    let mut out = Vec::with_capacity(points.len());
     let mut q = None;
     for (i, r) in raw.into_iter().enumerate() {
-        match r {
-            Err(source) => {
-                return Err(IntervalError::ModelFailed {
-                    index: i,
-                    point: points[i].clone(),
-                    failures,
-                    source,
-                });
-            }
-            Ok(v) => {
-                if v.is_empty() {
-                    return Err(IntervalError::NoOutputs {
-                        index: i,
-                        point: points[i].clone(),
-                    });
-                }
-                let expected = *q.get_or_insert(v.len());
-                if v.len() != expected {
-                    return Err(IntervalError::OutputLengthMismatch {
-                        index: i,
-                        point: points[i].clone(),
-                        expected,
-                        got: v.len(),
-                    });
-                }
-                if let Some((o, &value)) = v.iter().enumerate().find(|(_, x)| !x.is_finite()) {
-                    return Err(IntervalError::NonFiniteValue {
-                        index: i,
-                        point: points[i].clone(),
-                        output: o,
-                        value,
-                    });
-                }
-                out.push(v);
-            }
+        let v = r.map_err(|source| IntervalError::ModelFailed {
+            index: i,
+            point: points[i].clone(),
+            failures,
+            source,
+        })?;
+        if v.is_empty() {
+            return Err(IntervalError::NoOutputs {
+                index: i,
+                point: points[i].clone(),
+            });
         }
+        let expected = *q.get_or_insert(v.len());
+        if v.len() != expected {
+            return Err(IntervalError::OutputLengthMismatch {
+                index: i,
+                point: points[i].clone(),
+                expected,
+                got: v.len(),
+            });
+        }
+        if let Some((o, &value)) = v.iter().enumerate().find(|(_, x)| !x.is_finite()) {
+            return Err(IntervalError::NonFiniteValue {
+                index: i,
+                point: points[i].clone(),
+                output: o,
+                value,
+            });
+        }
+        out.push(v);
     }
     Ok(out)
 }
