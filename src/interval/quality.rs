@@ -165,6 +165,35 @@ pub(crate) fn loo_max(resid: &[f64], hat: &[f64]) -> Option<f64> {
     )
 }
 
+/// RMS and largest leave-one-out residual `r_p / (1 − h_p)` (the hat values `h_p < 1`).
+fn leave_one_out(resid: &[f64], hat: &[f64]) -> (f64, f64) {
+    let mut sq = 0.0;
+    let mut mx: f64 = 0.0;
+    for (r, h) in resid.iter().zip(hat) {
+        let e = r / (1.0 - h);
+        sq += e * e;
+        mx = mx.max(e.abs());
+    }
+    ((sq / resid.len() as f64).sqrt(), mx)
+}
+
+/// The parameter with the most coefficient content `Σ_{i≠0} |c_i|·(i_l/k)²` (the last among
+/// equals).
+fn most_content(basis: &Basis, c: &[f64]) -> usize {
+    let (m, k) = (basis.dim(), basis.order());
+    let mut content = vec![0.0; m];
+    for t in 1..basis.len() {
+        let idx = basis.multi_index(t);
+        for l in 0..m {
+            let r = idx[l] as f64 / k as f64;
+            content[l] += c[t].abs() * r * r;
+        }
+    }
+    (0..m)
+        .max_by(|&a, &b| content[a].total_cmp(&content[b]))
+        .unwrap_or(0)
+}
+
 /// Quality figures of every output (no warnings yet).
 pub(crate) fn assess(
     basis: &Basis,
@@ -175,8 +204,6 @@ pub(crate) fn assess(
 ) -> Vec<OutputQuality> {
     let nt = basis.len();
     let k = basis.order();
-    let m = basis.dim();
-    let npts = f.nrows();
     let loo_ok = hat.iter().all(|&h| h < 1.0 - 1e-8);
     let mut qualities = Vec::with_capacity(f.ncols());
     for o in 0..f.ncols() {
@@ -186,14 +213,8 @@ pub(crate) fn assess(
         let rcol = resid.column(o);
         let residual_max = rcol.amax();
         let (loo_rms, loo_max) = if loo_ok {
-            let mut sq = 0.0;
-            let mut mx: f64 = 0.0;
-            for p in 0..npts {
-                let e = rcol[p] / (1.0 - hat[p]);
-                sq += e * e;
-                mx = mx.max(e.abs());
-            }
-            (Some((sq / npts as f64).sqrt()), Some(mx))
+            let (rms, max) = leave_one_out(rcol.as_slice(), hat);
+            (Some(rms), Some(max))
         } else {
             (None, None)
         };
@@ -211,17 +232,7 @@ pub(crate) fn assess(
         } else {
             f64::MAX // finite, so that the quality serialises to JSON
         };
-        let mut content = vec![0.0; m];
-        for t in 1..nt {
-            let idx = basis.multi_index(t);
-            for l in 0..m {
-                let r = idx[l] as f64 / k as f64;
-                content[l] += c[t].abs() * r * r;
-            }
-        }
-        let worst_parameter = (0..m)
-            .max_by(|&a, &b| content[a].total_cmp(&content[b]))
-            .unwrap_or(0);
+        let worst_parameter = most_content(basis, c);
         let scale = col.amax().max(f64::MIN_POSITIVE);
         qualities.push(OutputQuality {
             output: o,
