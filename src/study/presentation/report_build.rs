@@ -171,7 +171,10 @@ fn tornado_figure(
         .iter()
         .filter(|s| {
             study.expect_analyses().natural_frequency_modes.is_some() && s.output.ends_with("_hz")
-                || study.expect_analyses().mean_value_metrics.contains(&s.output)
+                || study
+                    .expect_analyses()
+                    .mean_value_metrics
+                    .contains(&s.output)
         })
         .collect();
     if scalar.is_empty() {
@@ -592,12 +595,16 @@ fn study_inputs(study: &Study) -> KeyValueTable {
                 "study file SHA-256".into(),
                 Cell::from(study.source.source_sha256.clone()),
             ),
-            ("model preset".into(), Cell::from(study.model.preset.clone())),
+            (
+                "model preset".into(),
+                Cell::from(study.model.preset.clone()),
+            ),
             (
                 "speeds [rpm]".into(),
                 Cell::from(
                     study
-                        .model.speeds_rpm
+                        .model
+                        .speeds_rpm
                         .iter()
                         .map(|s| s.to_string())
                         .collect::<Vec<_>>()
@@ -654,7 +661,8 @@ fn override_inputs(study: &Study) -> KeyValueTable {
     KeyValueTable {
         caption: "Parameter overrides".into(),
         rows: study
-            .model.overrides
+            .model
+            .overrides
             .iter()
             .map(|(k, v)| (k.clone(), Cell::from(v.clone())))
             .collect(),
@@ -917,7 +925,8 @@ fn model_paragraphs(study: &Study) -> Vec<String> {
         format!(
             " Overrides: {}.",
             study
-                .model.overrides
+                .model
+                .overrides
                 .iter()
                 .map(|(k, v)| format!("{k} = {v}"))
                 .collect::<Vec<_>>()

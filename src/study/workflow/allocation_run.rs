@@ -817,7 +817,13 @@ pub fn run_allocation(
     let (easiest_design, alternatives) =
         judged_designs(study, alloc, &surrogates, &verified, &mut true_model)?;
     evaluations.append(&mut true_model.batches);
-    let output_samples = output_samples(alloc, &bounds, &verified, &samples, study.model.speeds_rpm[0])?;
+    let output_samples = output_samples(
+        alloc,
+        &bounds,
+        &verified,
+        &samples,
+        study.model.speeds_rpm[0],
+    )?;
     Ok(AllocationOutcome {
         pareto: pareto(alloc, &bounds, &settings)?,
         comparison: alloc

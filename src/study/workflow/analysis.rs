@@ -244,15 +244,22 @@ pub fn validation_point_count(study: &Study, m: usize) -> u128 {
     if m == 0 {
         return 0;
     }
-    let rows = study.expect_analyses().uncertain.first().map_or(0, |u| u.rates.len()) as u128;
+    let rows = study
+        .expect_analyses()
+        .uncertain
+        .first()
+        .map_or(0, |u| u.rates.len()) as u128;
     let random = if m >= 2 {
         study.surrogate.random_points as u128
     } else {
         0
     };
-    rows.saturating_mul(structured_point_count(m, study.surrogate.brute_force_points as usize))
-        .saturating_add(random)
-        .saturating_add(1)
+    rows.saturating_mul(structured_point_count(
+        m,
+        study.surrogate.brute_force_points as usize,
+    ))
+    .saturating_add(random)
+    .saturating_add(1)
 }
 
 /// How many points the surrogate design of [`surrogate_design`] has for `m` parameters; `Err` for a
@@ -316,7 +323,12 @@ fn validation_points(study: &Study, bx: &ParamBox) -> Result<Vec<Vec<f64>>, Anal
 
 /// The box of row `bi` (physical lower and upper corners).
 fn row_box(study: &Study, bi: usize) -> (Vec<f64>, Vec<f64>) {
-    study.expect_analyses().uncertain.iter().map(|u| u.boxes[bi]).unzip()
+    study
+        .expect_analyses()
+        .uncertain
+        .iter()
+        .map(|u| u.boxes[bi])
+        .unzip()
 }
 
 /// Simulation settings 100× tighter than the study's: the reference of the numerical resolution.
@@ -424,10 +436,18 @@ pub fn plan(study: &Study) -> Result<StudyPlan, AnalysisError> {
     } else {
         EvalKind::Modes
     };
-    let nominal: Vec<f64> = study.expect_analyses().uncertain.iter().map(|u| u.nominal).collect();
+    let nominal: Vec<f64> = study
+        .expect_analyses()
+        .uncertain
+        .iter()
+        .map(|u| u.nominal)
+        .collect();
     // Modes do not depend on the speed: computed at the first speed only, unless responses run or
     // a Campbell diagram is drawn.
-    let speed_list: Vec<f64> = study.expect_analyses().analysed_speeds(&study.model.speeds_rpm).to_vec();
+    let speed_list: Vec<f64> = study
+        .expect_analyses()
+        .analysed_speeds(&study.model.speeds_rpm)
+        .to_vec();
     let validation = if study.surrogate.validation {
         validation_points(study, &bx)?
     } else {
@@ -578,7 +598,10 @@ fn envelopes(
         record: &w.nominal_record,
         resolution: &w.resolution,
         settings,
-        rate: *study.expect_analyses().uncertain[0].rates.last().expect("rates"),
+        rate: *study.expect_analyses().uncertain[0]
+            .rates
+            .last()
+            .expect("rates"),
     };
     bands.envelopes(&evidence)
 }
