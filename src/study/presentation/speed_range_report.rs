@@ -75,7 +75,7 @@ pub fn figures(study: &Study, r: &AnalysisResults) -> Vec<Figure> {
             }),
         ));
     }
-    for m in &study.expect_analyses().sweep_metrics {
+    for m in study.analyses.iter().flat_map(|a| &a.sweep_metrics) {
         let rows: Vec<&SweepRow> = r.speed_sweep.iter().filter(|s| &s.metric == m).collect();
         let Some(first) = rows.first() else {
             continue;

@@ -230,12 +230,14 @@ pub fn parse_table(path: &Path, text: &str, key: &str) -> Result<Catalogue, Stud
                 format!("the header is '{h}', expected '{TABLE_HEADER}'"),
             ))
         }
-        None => return Err(whole(
-            "header",
-            &format!(
+        None => {
+            return Err(whole(
+                "header",
+                &format!(
                 "the table is empty; expected the header '{TABLE_HEADER}' and one row per grade"
             ),
-        )),
+            ))
+        }
     }
     let mut grades: Vec<(usize, Grade)> = Vec::new();
     for (n, line) in lines {
