@@ -481,12 +481,15 @@ fn model_setup(src: &Source, f: &StudyFile) -> Result<ModelSetup, StudyError> {
     })
 }
 
+/// The overrides of `[model] set`, as given: (key, value).
+type Overrides = Vec<(String, String)>;
+
 /// `[model]`: the preset with its overrides (as given, for the report), valid parameters and a
 /// possible geometry.
 fn model_params(
     src: &Source,
     m: &super::schema::ModelSection,
-) -> Result<(Preset, ModelParams, Vec<(String, String)>), StudyError> {
+) -> Result<(Preset, ModelParams, Overrides), StudyError> {
     let preset = Preset::from_name(m.preset.get_ref())
         .map_err(|e| src.error_at(&m.preset.span(), "model.preset", e))?;
     let mut params = preset.params();
@@ -800,6 +803,9 @@ fn uncertain_parameter(
     })
 }
 
+/// Boxes `(lo, hi)`, narrowest first, with their deviation rates.
+type BoxesAndRates = (Vec<(f64, f64)>, Vec<f64>);
+
 /// The boxes of one `[[uncertain]]` entry (narrowest first) with their deviation rates, from its
 /// `deviation_rates`, `interval` or `half_width` (exactly one is given).
 fn parameter_boxes(
@@ -807,7 +813,7 @@ fn parameter_boxes(
     u: &super::schema::UncertainSpec,
     key: &str,
     nominal: f64,
-) -> Result<(Vec<(f64, f64)>, Vec<f64>), StudyError> {
+) -> Result<BoxesAndRates, StudyError> {
     if let Some(r) = &u.deviation_rates {
         deviation_rate_boxes(src, r, key, nominal)
     } else if let Some(iv) = &u.interval {
@@ -854,7 +860,7 @@ fn deviation_rate_boxes(
     r: &toml::Spanned<Vec<f64>>,
     key: &str,
     nominal: f64,
-) -> Result<(Vec<(f64, f64)>, Vec<f64>), StudyError> {
+) -> Result<BoxesAndRates, StudyError> {
     const KEY: &str = "uncertain.deviation_rates";
     let mut rates = r.get_ref().clone();
     at_most(
