@@ -249,11 +249,11 @@ fn simulate_ours_dopri5(model: &GearBearing, s: &SimSettings) -> Result<Run, Str
 /// Largest relative deviation over all metrics that are defined in the reference, and its metric.
 fn max_rel_error(m: &Metrics, reference: &Metrics) -> (f64, &'static str) {
     let mut worst = (0.0, "-");
-    for (&name, &x_ref) in &reference.0 {
+    for (metric, x_ref) in reference.iter() {
         if x_ref.is_nan() {
             continue;
         }
-        let x = m.get(name).unwrap_or(f64::NAN);
+        let (name, x) = (metric.name(), m[metric]);
         let e = (x - x_ref).abs() / x_ref.abs().max(f64::MIN_POSITIVE);
         let e = if e.is_nan() { f64::INFINITY } else { e };
         if e > worst.0 || worst.1 == "-" {

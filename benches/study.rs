@@ -102,7 +102,7 @@ fn single_simulations() {
 fn outputs(study: &Study, rec: &PointRecord) -> Vec<f64> {
     let mut v = rec.natural_frequencies_hz.clone();
     for m in &study.expect_analyses().mean_value_metrics {
-        v.push(rec.metric(m).unwrap_or(f64::NAN));
+        v.push(rec.metric(*m).unwrap_or(f64::NAN));
     }
     for c in &study.expect_analyses().envelope_channels {
         v.extend_from_slice(&rec.series[c.spec().name]);

@@ -6,7 +6,7 @@ use geartol::allocate::{allocate, AllocSettings, BoundModel, Status};
 use geartol::interval::NoProgress;
 use geartol::study::evaluation::cache::Cache;
 use geartol::study::workflow::allocation_run::{
-    fit_surrogates, run_allocation, AllocationOutcome, SpeedSurrogate, SurrogateBounds,
+    fit_surrogates, run_allocation, AllocationOutcome, AllocationSurrogates, SurrogateBounds,
 };
 use geartol::study::Study;
 use std::path::{Path, PathBuf};
@@ -44,8 +44,8 @@ fn outcome() -> &'static (Study, AllocationOutcome) {
 
 /// The default allocation's surrogates, fitted once per test binary to the design evaluations that
 /// [`outcome`] left in the [`cache`].
-fn surrogates() -> &'static [SpeedSurrogate] {
-    static S: OnceLock<Vec<SpeedSurrogate>> = OnceLock::new();
+fn surrogates() -> &'static AllocationSurrogates {
+    static S: OnceLock<AllocationSurrogates> = OnceLock::new();
     S.get_or_init(|| {
         let (s, _) = outcome();
         let a = s.allocation.as_ref().unwrap();
@@ -90,7 +90,7 @@ fn default_study_is_optimal_verified_and_cheaper_than_the_alternatives() {
 fn loosest_tolerances_are_infeasible() {
     let (s, _) = outcome();
     let a = s.allocation.as_ref().unwrap();
-    let b = SurrogateBounds::new(s, a, surrogates()).unwrap();
+    let b = SurrogateBounds::new(a, surrogates()).unwrap();
     let centre: Vec<f64> = a.tolerances.iter().map(|t| t.nominal).collect();
     let tmax: Vec<f64> = a
         .problem
@@ -136,7 +136,7 @@ fn pareto_front_is_monotone_and_shadow_prices_match_finite_differences() {
     // (small enough that no nearly-active constraint, e.g. the 1000 rpm centre-distance growth 0.007 µm
     // inside its limit, changes the active set: the price is a derivative at a fixed active set).
     let a = s.allocation.as_ref().unwrap();
-    let b = SurrogateBounds::new(s, a, surrogates()).unwrap();
+    let b = SurrogateBounds::new(a, surrogates()).unwrap();
     let settings = AllocSettings::default();
     let base = allocate(&a.problem, &b, &settings).unwrap();
     for c in base.constraints.iter().filter(|c| c.active) {

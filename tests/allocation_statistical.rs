@@ -8,6 +8,7 @@ use geartol::allocate::{BoundSide, Status};
 use geartol::interval::NoProgress;
 use geartol::study::evaluation::cache::Cache;
 use geartol::study::evaluation::evaluate::evaluate_points;
+use geartol::study::spec::output::Output;
 use geartol::study::spec::part_distribution::{physical_parts, random_parts};
 use geartol::study::workflow::allocation_run::{fit_surrogates, run_allocation, AllocationOutcome};
 use geartol::study::workflow::allocation_yield::wilson95;
@@ -105,7 +106,7 @@ fn probability_targets_hold_in_an_independent_true_model_monte_carlo() {
     let surrogates = fit_surrogates(s, alloc, Some(cache()), &NoProgress, &mut Vec::new())
         .unwrap_or_else(|e| panic!("{e}"));
     let mut checked = 0;
-    for sp in &surrogates {
+    for sp in &surrogates.speeds {
         let here: Vec<_> = alloc
             .constraints
             .iter()
@@ -119,7 +120,10 @@ fn probability_targets_hold_in_an_independent_true_model_monte_carlo() {
         let recs: Vec<_> = recs.into_iter().map(|r| r.unwrap()).collect();
         for c in here {
             let p0 = c.probability.unwrap();
-            let y: Vec<f64> = recs.iter().map(|r| r.metric(&c.output).unwrap()).collect();
+            let Output::Metric(m) = c.output else {
+                panic!("{}: a metric constraint", c.name)
+            };
+            let y: Vec<f64> = recs.iter().map(|r| r.metric(m).unwrap()).collect();
             let ok = y
                 .iter()
                 .filter(|&&v| match c.bound {

@@ -46,6 +46,7 @@
 use geartol::interval::NoProgress;
 use geartol::study::evaluation::cache::Cache;
 use geartol::study::evaluation::evaluate::{evaluate_points, BatchStats, PointRecord};
+use geartol::study::spec::output::Output;
 use geartol::study::workflow::analysis::{plan, SpeedPlan};
 use geartol::study::Study;
 use serde_json::Value;
@@ -293,18 +294,11 @@ fn grid(lo: f64, hi: f64) -> Vec<f64> {
         .collect()
 }
 
-/// The value of output `name` in a record: `fN_hz` is mode N, anything else a metric.
+/// The value of output `name` in a record.
 fn output_value(rec: &PointRecord, name: &str) -> f64 {
-    let mode = name
-        .strip_prefix('f')
-        .and_then(|s| s.strip_suffix("_hz"))
-        .and_then(|n| n.parse::<usize>().ok());
-    match mode {
-        Some(n) => rec.natural_frequencies_hz[n - 1],
-        None => rec
-            .metric(name)
-            .unwrap_or_else(|| panic!("metric {name} not defined")),
-    }
+    Output::parse(name)
+        .and_then(|o| rec.output(o))
+        .unwrap_or_else(|| panic!("output {name} not defined"))
 }
 
 /// `series[key][i]` as a number (NaN for `null`), or `None` when the series has no such key.

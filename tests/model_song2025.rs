@@ -17,8 +17,8 @@ fn steady_metrics_move_less_than_0_1_percent_when_tolerances_tighten_tenfold() {
         };
         let a = simulate(&model, &base).unwrap();
         let b = simulate(&model, &tight).unwrap();
-        for (name, x) in &a.metrics.0 {
-            let y = b.metrics.0[name];
+        for (name, x) in a.metrics.iter() {
+            let y = b.metrics[name];
             let scale = x.abs().max(y.abs());
             if scale > 0.0 {
                 assert!(

@@ -2,6 +2,7 @@
 //! curves (`reference/yi2019_*.csv`, copied from the shared reference folder).
 
 use geartol::model::{GearBearing, Preset};
+use geartol::simulate::metrics::Metric;
 use geartol::simulate::series::Channel;
 use geartol::simulate::{simulate, Response, SimSettings};
 use std::path::PathBuf;
@@ -52,17 +53,17 @@ fn yi2019_means_within_half_percent_of_ross() {
         ("contact_ratio_mean", 1.5525),
     ];
     for (k, reference) in checks {
-        let ours = m.get(k).unwrap();
+        let ours = m[Metric::parse(k).unwrap()];
         assert!(
             rel(ours, reference) < 5e-3,
             "{k}: ours {ours} vs ROSS {reference}"
         );
     }
     // L − L0 = 43.75 µm and α = 0.349666 rad (the same reference).
-    assert!((m.get("centre_distance_change_mean_um").unwrap() - 43.75).abs() < 0.5);
-    assert!((m.get("pressure_angle_mean_deg").unwrap().to_radians() - 0.349666).abs() < 1e-5);
+    assert!((m[Metric::CentreDistanceChangeMean] - 43.75).abs() < 0.5);
+    assert!((m[Metric::PressureAngleMean].to_radians() - 0.349666).abs() < 1e-5);
     // No tooth separation.
-    assert_eq!(m.get("contact_loss_fraction").unwrap(), 0.0);
+    assert_eq!(m[Metric::ContactLossFraction], 0.0);
 }
 
 #[test]
@@ -79,8 +80,8 @@ fn yi2019_steady_ranges_within_1um_of_ross() {
         (blo - 58.3).abs() < 1.0 && (bhi - 71.9).abs() < 1.0,
         "b {blo}–{bhi}"
     );
-    assert!((r.metrics.get("pinion_x_mean_um").unwrap() + 21.9).abs() < 0.5);
-    assert!((r.metrics.get("pinion_y_mean_um").unwrap() + 30.0).abs() < 0.5);
+    assert!((r.metrics[Metric::PinionXMean] + 21.9).abs() < 0.5);
+    assert!((r.metrics[Metric::PinionYMean] + 30.0).abs() < 0.5);
 }
 
 fn reference_csv(name: &str) -> Vec<(f64, f64)> {
@@ -137,15 +138,13 @@ fn gravity_shifts_the_pinion_down_and_changes_the_clearance() {
     // 0.65 µm; the pinion goes down, the gear too, so L barely changes.
     let without = without_gravity();
     let with = with_gravity();
-    let dy = with.metrics.get("pinion_y_mean_um").unwrap()
-        - without.metrics.get("pinion_y_mean_um").unwrap();
+    let dy = with.metrics[Metric::PinionYMean] - without.metrics[Metric::PinionYMean];
     let expected = -6.57 * 9.85 / 1e8 * 1e6;
     assert!(
         (dy - expected).abs() < 0.1 * expected.abs(),
         "Δy_p = {dy} µm, expected ≈ {expected}"
     );
-    let db = with.metrics.get("half_backlash_mean_um").unwrap()
-        - without.metrics.get("half_backlash_mean_um").unwrap();
+    let db = with.metrics[Metric::HalfBacklashMean] - without.metrics[Metric::HalfBacklashMean];
     assert!(db.abs() < 0.5, "gravity moved mean b by {db} µm");
 }
 
@@ -160,8 +159,8 @@ fn steady_metrics_converge_when_tolerances_tighten_tenfold() {
     // `base` is the default: the shared response.
     let a = without_gravity();
     let b = yi_response(0.0, &tight);
-    for (name, x) in &a.metrics.0 {
-        let y = b.metrics.0[name];
+    for (name, x) in a.metrics.iter() {
+        let y = b.metrics[name];
         if x.is_nan() && y.is_nan() {
             continue; // not defined for linear supports
         }

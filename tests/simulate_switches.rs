@@ -5,6 +5,7 @@
 use geartol::model::dynamics::{Contact, GUARD_CONTACT, GUARD_PIECE};
 use geartol::model::statics::equilibrium;
 use geartol::model::{GearBearing, Preset};
+use geartol::simulate::metrics::Metric;
 use geartol::simulate::switched_rk::{integrate, SwitchedSystem};
 use geartol::simulate::{simulate, tolerances, GearSystem, SimSettings};
 
@@ -123,7 +124,7 @@ fn flank_separation_is_a_located_switch() {
         },
     )
     .unwrap();
-    assert!(r.metrics.get("contact_loss_fraction").unwrap() > 0.0);
+    assert!(r.metrics[Metric::ContactLossFraction] > 0.0);
     // Sanity of the contact classification used by the guards.
     assert_eq!(Contact::at(1.0, 0.5), Contact::Drive);
     assert_eq!(Contact::at(-1.0, 0.5), Contact::Back);
@@ -154,10 +155,9 @@ fn default_tolerances_reproduce_a_tight_reference_within_2e_4() {
         };
         let a = simulate(&model, &settings).unwrap();
         let b = simulate(&model, &tight).unwrap();
-        assert!(a.metrics.0.len() >= 20, "{} metrics", a.metrics.0.len());
         assert!(b.stats.rhs_evaluations > 5 * a.stats.rhs_evaluations);
-        for (name, x) in &a.metrics.0 {
-            let y = b.metrics.0[name];
+        for (name, x) in a.metrics.iter() {
+            let y = b.metrics[name];
             if x.is_nan() && y.is_nan() {
                 continue;
             }

@@ -290,7 +290,7 @@ metrics = ["mesh_force_max_n"]
         };
         for p in &corners {
             let rec = ctx.compute(&ctx.params_at(p).unwrap()).unwrap();
-            let v = rec.metric(&row.metric).unwrap();
+            let v = rec.metric(row.metric).unwrap();
             let slack = 1e-9 * v.abs();
             assert!(
                 v >= row.outer_lower - slack && v <= row.outer_upper + slack,

@@ -3,7 +3,7 @@
 use super::{CliError, ModelArgs};
 use geartol::model::params::{PARAMETERS, SWITCHES};
 use geartol::model::{GearBearing, ModelParams, Preset};
-use geartol::simulate::metrics::METRICS;
+use geartol::simulate::metrics::Metric;
 use geartol::simulate::sanity::checked_modes;
 use geartol::simulate::{simulate as run_simulation, SimError, SimSettings};
 use serde_json::json;
@@ -199,8 +199,8 @@ pub fn simulate(
             r.window_s.1,
             r.series.len()
         );
-        for m in METRICS {
-            println!("  {:<34} {:>14.6} {}", m.name, r.metrics.0[m.name], m.unit);
+        for m in Metric::ALL {
+            println!("  {:<34} {:>14.6} {}", m.name(), r.metrics[m], m.unit());
         }
     }
     Ok(())

@@ -8,10 +8,11 @@
 use super::cache::{Cache, Lookup};
 use crate::interval::{parallel_map, Progress};
 use crate::model::{GearBearing, ModelParams};
-use crate::simulate::metrics::METRICS;
+use crate::simulate::metrics::Metric;
 use crate::simulate::sanity::checked_modes;
 use crate::simulate::series::Channel;
 use crate::simulate::{simulate, SimSettings};
+use crate::study::spec::output::Output;
 use serde::{Deserialize, Serialize};
 use serde_json::json;
 use std::collections::BTreeMap;
@@ -58,8 +59,18 @@ pub struct PointRecord {
 
 impl PointRecord {
     /// A metric's value, if defined.
-    pub fn metric(&self, name: &str) -> Option<f64> {
-        self.metrics.get(name).copied().flatten()
+    pub fn metric(&self, m: Metric) -> Option<f64> {
+        self.metrics.get(m.name()).copied().flatten()
+    }
+
+    /// An output's value, if defined (a metric of a modes-only record is not).
+    pub fn output(&self, o: Output) -> Option<f64> {
+        match o {
+            Output::NaturalFrequency(_) => o
+                .mode_index()
+                .and_then(|i| self.natural_frequencies_hz.get(i).copied()),
+            Output::Metric(m) => self.metric(m),
+        }
     }
 }
 
@@ -124,10 +135,9 @@ impl EvalContext {
         };
         if self.kind == EvalKind::Response {
             let r = simulate(&model, &self.settings).map_err(|e| e.to_string())?;
-            for m in METRICS {
-                let v = r.metrics.0[m.name];
+            for (m, v) in r.metrics.iter() {
                 rec.metrics
-                    .insert(m.name.to_string(), v.is_finite().then_some(v));
+                    .insert(m.name().to_string(), v.is_finite().then_some(v));
             }
             let stride = self.series_stride.max(1);
             rec.series_t0_s = r.window_s.0;

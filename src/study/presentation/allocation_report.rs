@@ -7,7 +7,7 @@ use crate::report::{
     Figure, FigureKind, Flag, HistogramPanel, ParetoData, Severity, Table, TornadoBar, TornadoData,
     ValidationPanel,
 };
-use crate::study::spec::allocation::{mode_index, AllocationStudy, ToleranceKind};
+use crate::study::spec::allocation::{AllocationStudy, ToleranceKind};
 use crate::study::workflow::allocation_run::AllocationOutcome;
 use serde_json::{json, Value};
 
@@ -83,7 +83,7 @@ pub fn json(alloc: &AllocationStudy, o: &AllocationOutcome, r: &Review) -> Value
             let def = alloc.constraints.iter().find(|d| d.name == c.name);
             json!({
                 "name": c.name,
-                "output": def.map(|d| d.output.clone()),
+                "output": def.map(|d| d.output),
                 "unit": c.unit,
                 "speed_rpm": c.speed_rpm,
                 "speed_label": cr.speed_label,
@@ -1013,21 +1013,18 @@ fn tornado_figure(alloc: &AllocationStudy, o: &AllocationOutcome, r: &Review) ->
 
 /// Surrogate against the true model at the verification samples: one panel per constrained output
 /// and speed, paged six to a figure.
-fn validation_figures(alloc: &AllocationStudy, o: &AllocationOutcome) -> Vec<Figure> {
+fn validation_figures(o: &AllocationOutcome) -> Vec<Figure> {
     let mut panels = Vec::new();
     let first = o.speed_outputs.first().map(|s| s.0);
     for (speed, outputs) in &o.speed_outputs {
         let mine: Vec<_> = o.samples.iter().filter(|s| s.speed_rpm == *speed).collect();
-        for (oi, name) in outputs.iter().enumerate() {
-            let unit = alloc
-                .constraints
-                .iter()
-                .find(|c| c.output == *name)
-                .map_or(String::new(), |d| d.unit.clone());
+        for (oi, output) in outputs.iter().enumerate() {
+            let unit = output.unit().to_string();
             // The unit is on the axes: the name drops its unit suffix so the title fits.
             let suffix = format!("_{}", unit_token(&unit).to_lowercase());
-            let short = name.strip_suffix(suffix.as_str()).unwrap_or(name);
-            let modal = mode_index(name).is_some() && Some(*speed) == first;
+            let name = output.name();
+            let short = name.strip_suffix(suffix.as_str()).unwrap_or(&name);
+            let modal = output.is_natural_frequency() && Some(*speed) == first;
             panels.push(ValidationPanel {
                 output: if modal {
                     format!("{short}, static equilibrium")
@@ -1131,7 +1128,7 @@ pub fn figures(alloc: &AllocationStudy, o: &AllocationOutcome, r: &Review) -> Ve
     }
     figs.extend(tightening_figure(r));
     figs.extend(tornado_figure(alloc, o, r));
-    figs.extend(validation_figures(alloc, o));
+    figs.extend(validation_figures(o));
     figs.extend(histogram_figures(alloc, o));
     figs
 }

@@ -298,7 +298,7 @@ fn constraint_review(
     let true_margin = vc.map(|x| x.true_margin);
     ConstraintReview {
         name: c.name.clone(),
-        output: def.map_or(String::new(), |d| d.output.clone()),
+        output: def.map_or(String::new(), |d| d.output.name()),
         unit: c.unit.clone(),
         speed_label: speed_label(c.speed_rpm),
         bound: c.bound,

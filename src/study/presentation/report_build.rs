@@ -15,7 +15,7 @@ use crate::report::{
     ValidationPanel,
 };
 use crate::study::spec::allocation::{AllocationStudy, ToleranceKind};
-use crate::study::spec::output::output_label;
+use crate::study::spec::output::{output_label, Output};
 use crate::study::spec::validate::Study;
 use crate::study::workflow::allocation_run::AllocationOutcome;
 use crate::study::workflow::analysis::{AnalysisResults, BoundSeries, Envelope, SpeedResults};
@@ -63,6 +63,15 @@ fn rate_figure(
     )
 }
 
+/// Whether the output `name` is one of the study's mean-value metrics.
+fn is_mean_value_metric(study: &Study, name: &str) -> bool {
+    study
+        .expect_analyses()
+        .mean_value_metrics
+        .iter()
+        .any(|m| m.name() == name)
+}
+
 fn speed_tag(sp: &SpeedResults) -> String {
     format!("{:.0}rpm", sp.speed_rpm)
 }
@@ -100,7 +109,7 @@ fn rate_figures(study: &Study, r: &AnalysisResults, sp: &SpeedResults, tag: &str
     for s in sp
         .mean_values
         .iter()
-        .filter(|s| study.expect_analyses().mean_value_metrics.contains(&s.name))
+        .filter(|s| is_mean_value_metric(study, &s.name))
     {
         figs.push(rate_figure(
             format!("mean_{}_{tag}", s.name),
@@ -170,11 +179,9 @@ fn tornado_figure(
         .sensitivity
         .iter()
         .filter(|s| {
-            study.expect_analyses().natural_frequency_modes.is_some() && s.output.ends_with("_hz")
-                || study
-                    .expect_analyses()
-                    .mean_value_metrics
-                    .contains(&s.output)
+            study.expect_analyses().natural_frequency_modes.is_some()
+                && Output::parse(&s.output).is_some_and(|o| o.is_natural_frequency())
+                || is_mean_value_metric(study, &s.output)
         })
         .collect();
     if scalar.is_empty() {
@@ -422,7 +429,7 @@ fn speed_tables(study: &Study, r: &AnalysisResults, sp: &SpeedResults) -> Vec<Ta
     let mean_values: Vec<BoundSeries> = sp
         .mean_values
         .iter()
-        .filter(|s| study.expect_analyses().mean_value_metrics.contains(&s.name))
+        .filter(|s| is_mean_value_metric(study, &s.name))
         .cloned()
         .collect();
     if !mean_values.is_empty() {

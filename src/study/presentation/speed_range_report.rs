@@ -6,7 +6,7 @@ use crate::report::{
     BoundsVsRateData, CampbellBand, CampbellData, Cell, CrossingMark, Figure, FigureKind,
     HarmonicLine, RateBand, Table,
 };
-use crate::study::spec::output::output_label;
+use crate::simulate::metrics::Metric;
 use crate::study::spec::validate::Study;
 use crate::study::workflow::analysis::AnalysisResults;
 use crate::study::workflow::speed_range::{CampbellResults, SweepRow};
@@ -17,7 +17,7 @@ pub fn figures(study: &Study, r: &AnalysisResults) -> Vec<Figure> {
     for m in study.analyses.iter().flat_map(|a| &a.sweep_metrics) {
         let rows: Vec<&SweepRow> = r.speed_sweep.iter().filter(|s| &s.metric == m).collect();
         if !rows.is_empty() {
-            figs.push(sweep_figure(r, m, &rows));
+            figs.push(sweep_figure(r, *m, &rows));
         }
     }
     figs
@@ -87,7 +87,7 @@ fn campbell_figure(r: &AnalysisResults, c: &CampbellResults) -> Figure {
 }
 
 /// The run-up figure of one sweep metric (`rows`: its speeds, not empty).
-fn sweep_figure(r: &AnalysisResults, m: &str, rows: &[&SweepRow]) -> Figure {
+fn sweep_figure(r: &AnalysisResults, m: Metric, rows: &[&SweepRow]) -> Figure {
     let first = rows[0];
     let get = |f: fn(&SweepRow) -> f64| rows.iter().map(|s| f(s)).collect::<Vec<f64>>();
     let (y_range, clipped) = sweep_axis(rows);
@@ -102,9 +102,9 @@ fn sweep_figure(r: &AnalysisResults, m: &str, rows: &[&SweepRow]) -> Figure {
     let crossing_note = crossing_note(r);
     Figure::new(
         format!("speed_sweep_{m}"),
-        format!("Run-up: {} over the box {} at every speed of the range — estimate (dashed, from fits validated at each speed), validated outer enclosure (light band; hatched where not verified), true-model nominal.{clip_note}{crossing_note}", output_label(m), box_text(r)),
+        format!("Run-up: {} over the box {} at every speed of the range — estimate (dashed, from fits validated at each speed), validated outer enclosure (light band; hatched where not verified), true-model nominal.{clip_note}{crossing_note}", m.doc(), box_text(r)),
         FigureKind::BoundsVsRate(BoundsVsRateData {
-            title: format!("Run-up: {}", output_label(m)),
+            title: format!("Run-up: {}", m.doc()),
             x_label: Some("Pinion speed [rpm]".into()),
             y_label: format!("{m} [{}]", first.unit),
             rates: get(|s| s.speed_rpm),
@@ -289,7 +289,7 @@ fn sweep_table(r: &AnalysisResults) -> Table {
             .map(|s| {
                 vec![
                     Cell::from(s.speed_rpm),
-                    Cell::from(s.metric.clone()),
+                    Cell::from(s.metric.name()),
                     Cell::from(s.unit.clone()),
                     Cell::from(s.lower),
                     Cell::from(s.nominal),
@@ -330,7 +330,7 @@ pub fn method_paragraphs(study: &Study) -> Vec<String> {
         out.push("Campbell diagram: the band of each mode is its natural-frequency row over the widest box. The k-th mesh harmonic is the line f = k·z_p·n/60 (n the pinion speed in rpm). A crossing-speed interval is where the line lies inside the band: in closed form n = 60 f/(k z_p) on the bounds when the band does not depend on the speed (in this model the natural frequencies are the linearisation at the static equilibrium under gravity and the mean torques, so they depend on the load, not on the speed; docs/model.md §8), else by linear interpolation between the range's speeds (docs/interval-method.md §11).".into());
     }
     if !sweep_metrics.is_empty() {
-        out.push(format!("Speed sweep ({}): each metric's interval over the widest box at every speed of the range, with its validated outer enclosure and status; near a resonance the response can change abruptly across the box (contact loss), and such speeds show as inflated rows with wide outer bounds.", sweep_metrics.join(", ")));
+        out.push(format!("Speed sweep ({}): each metric's interval over the widest box at every speed of the range, with its validated outer enclosure and status; near a resonance the response can change abruptly across the box (contact loss), and such speeds show as inflated rows with wide outer bounds.", sweep_metrics.iter().map(|m| m.name()).collect::<Vec<_>>().join(", ")));
     }
     out
 }

@@ -8,6 +8,7 @@
 
 use super::catalogue_spec;
 use super::limits::{self, at_most, first_repeat, text_at_most};
+use super::output::Output;
 use super::part_distribution::PartDistribution;
 use super::schema::{
     AllocationSpec, ConstraintSpec, ParetoSpec, Source, StudyError, ToleranceSpec,
@@ -18,7 +19,6 @@ use crate::allocate::{
 use crate::model::params::did_you_mean;
 use crate::model::params::ParamSpec;
 use crate::model::ModelParams;
-use crate::simulate::metrics::{metric_spec, METRICS};
 use serde::Serialize;
 
 /// How a toleranced parameter is bought.
@@ -145,13 +145,17 @@ pub fn boxes(alloc: &AllocationStudy, centre: &[f64], t: &[f64]) -> (Vec<f64>, V
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ConstraintDef {
     pub name: String,
-    /// Output name: a metric or `f1_hz` … `f5_hz`.
-    pub output: String,
+    /// A metric or a natural frequency `f1_hz` … `f5_hz`.
+    pub output: Output,
     pub unit: String,
     pub bound: BoundSide,
     pub limit: f64,
     /// Speed [rpm]; `None` for natural frequencies (evaluated at the first speed's equilibrium).
     pub speed_rpm: Option<f64>,
+    /// Where it is evaluated: the index of its speed in the study's `speeds_rpm` (the first for
+    /// natural frequencies).
+    #[serde(skip)]
+    pub speed: usize,
     pub reason: String,
     /// A statistical constraint's target `P(output on the admissible side) ≥ probability`;
     /// `None` for the worst case.
@@ -374,23 +378,6 @@ fn process_tolerance(
         nominal - widest,
         nominal + widest,
     ))
-}
-
-/// Whether an output name is a natural frequency, and which (0-based).
-pub fn mode_index(output: &str) -> Option<usize> {
-    let i: usize = output
-        .strip_prefix('f')?
-        .strip_suffix("_hz")?
-        .parse()
-        .ok()?;
-    (1..=5).contains(&i).then(|| i - 1)
-}
-
-fn output_unit(output: &str) -> Option<String> {
-    if mode_index(output).is_some() {
-        return Some("Hz".into());
-    }
-    metric_spec(output).map(|m| m.unit.to_string())
 }
 
 /// Validates `[allocation]`, naming the file, line and key of anything wrong: its tolerances, its
@@ -653,7 +640,6 @@ fn constraint_defs(
     at: &ConstraintSpeeds,
 ) -> Result<Vec<ConstraintDef>, StudyError> {
     let here = |k: &str| format!("allocation.constraints[{i}].{k}");
-    let output = c.output.get_ref();
     if let Some(n) = &c.name {
         text_at_most(
             src,
@@ -672,11 +658,11 @@ fn constraint_defs(
             limits::MAX_TEXT_CHARS,
         )?;
     }
-    let unit = known_output_unit(src, c, &here)?;
+    let output = known_output(src, c, &here)?;
     let (bound, limit) = bound_and_limit(src, c, &here)?;
     let probability = probability_target(src, c, &here)?;
     let range_speeds = range_speeds(src, c, &here, at.range)?;
-    let speeds_here = constraint_speeds(src, c, &here, range_speeds, at.speeds)?;
+    let speeds_here = constraint_speeds(src, c, output, &here, range_speeds, at.speeds)?;
     // A speed suffix unless the entry is named and holds one speed.
     let several = c
         .speeds_rpm
@@ -692,15 +678,16 @@ fn constraint_defs(
     Ok(speeds_here
         .into_iter()
         .map(|speed| ConstraintDef {
-            name: match speed {
+            name: match speed.map(|i| at.speeds[i]) {
                 Some(s) if c.name.is_none() || several => format!("{base}_{s:.0}rpm"),
                 _ => base.clone(),
             },
-            output: output.clone(),
-            unit: unit.clone(),
+            output,
+            unit: output.unit().to_string(),
             bound,
             limit,
-            speed_rpm: speed,
+            speed_rpm: speed.map(|i| at.speeds[i]),
+            speed: speed.unwrap_or(0),
             reason: c.reason.clone().unwrap_or_default(),
             probability,
         })
@@ -735,27 +722,21 @@ fn bound_and_limit(
     Ok((bound, limit))
 }
 
-/// The unit of a constraint's output: a metric's, or Hz for a natural frequency.
-fn known_output_unit(
+/// A constraint's output: a metric or a natural frequency.
+fn known_output(
     src: &Source,
     c: &ConstraintSpec,
     here: &dyn Fn(&str) -> String,
-) -> Result<String, StudyError> {
-    let output = c.output.get_ref();
-    output_unit(output).ok_or_else(|| {
+) -> Result<Output, StudyError> {
+    let name = c.output.get_ref();
+    Output::parse(name).ok_or_else(|| {
         src.error_at(
             &c.output.span(),
             &here("output"),
-            match did_you_mean(
-                output,
-                METRICS
-                    .iter()
-                    .map(|m| m.name)
-                    .chain(["f1_hz", "f2_hz", "f3_hz", "f4_hz", "f5_hz"]),
-            ) {
-                Some(k) => format!("unknown output '{output}' (did you mean '{k}'?)"),
+            match Output::suggest(name) {
+                Some(k) => format!("unknown output '{name}' (did you mean '{k}'?)"),
                 None => format!(
-                    "unknown output '{output}' (a metric name from the README, or f1_hz … f5_hz)"
+                    "unknown output '{name}' (a metric name from the README, or f1_hz … f5_hz)"
                 ),
             },
         )
@@ -821,16 +802,18 @@ fn range_speeds<'a>(
     })?))
 }
 
-/// The speeds a constraint holds at: none for a natural frequency (which does not depend on the
-/// speed), else the range, its `speeds_rpm` (operating speeds, each once) or every operating speed.
+/// The speeds a constraint holds at, as indices into `speeds`: none for a natural frequency (which
+/// does not depend on the speed), else the range (every speed of which is an operating speed), its
+/// `speeds_rpm` (operating speeds, each once) or every operating speed.
 fn constraint_speeds(
     src: &Source,
     c: &ConstraintSpec,
+    output: Output,
     here: &dyn Fn(&str) -> String,
     range_speeds: Option<&[f64]>,
     speeds: &[f64],
-) -> Result<Vec<Option<f64>>, StudyError> {
-    if mode_index(c.output.get_ref()).is_some() {
+) -> Result<Vec<Option<usize>>, StudyError> {
+    if output.is_natural_frequency() {
         if let Some((span, key)) = c
             .speeds_rpm
             .as_ref()
@@ -846,10 +829,14 @@ fn constraint_speeds(
         return Ok(vec![None]);
     }
     if let Some(r) = range_speeds {
-        return Ok(r.iter().map(|v| Some(*v)).collect());
+        return Ok(r
+            .iter()
+            .filter_map(|v| speeds.iter().position(|s| s == v))
+            .map(Some)
+            .collect());
     }
     let Some(sp) = &c.speeds_rpm else {
-        return Ok(speeds.iter().map(|v| Some(*v)).collect());
+        return Ok((0..speeds.len()).map(Some).collect());
     };
     at_most(
         src,
@@ -866,16 +853,19 @@ fn constraint_speeds(
             format!("{dup} rpm is listed twice"),
         ));
     }
-    for v in sp.get_ref() {
-        if !speeds.contains(v) {
-            return Err(src.error_at(
-                &sp.span(),
-                &here("speeds_rpm"),
-                format!("{v} rpm is not one of operating.speeds_rpm {speeds:?}"),
-            ));
-        }
-    }
-    Ok(sp.get_ref().iter().map(|v| Some(*v)).collect())
+    sp.get_ref()
+        .iter()
+        .map(|v| {
+            let i = speeds.iter().position(|s| s == v).ok_or_else(|| {
+                src.error_at(
+                    &sp.span(),
+                    &here("speeds_rpm"),
+                    format!("{v} rpm is not one of operating.speeds_rpm {speeds:?}"),
+                )
+            })?;
+            Ok(Some(i))
+        })
+        .collect()
 }
 
 /// The allocator's problem: one parameter per tolerance, one constraint per definition, checked by

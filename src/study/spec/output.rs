@@ -1,12 +1,125 @@
-//! The outputs a study can bound: the natural frequencies `f1_hz`, `f2_hz`, … and the response
-//! metrics of [`crate::simulate::metrics::METRICS`], with the labels the report gives them.
+//! The outputs a study can bound: the natural frequencies `f1_hz` … `f5_hz` and the response
+//! [`Metric`]s, with their names, units and the labels the report gives them.
 
-use crate::simulate::metrics::metric_spec;
+use crate::model::params::did_you_mean;
+use crate::simulate::metrics::Metric;
+use serde::{Serialize, Serializer};
+use std::fmt;
 
-/// Human label of an output name.
-pub fn output_label(name: &str) -> String {
-    if let Some(i) = name.strip_prefix('f').and_then(|s| s.strip_suffix("_hz")) {
-        return format!("natural frequency f{i}");
+/// One output of the model at a point.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Output {
+    /// The natural frequency of a mode, 1-based (`f1_hz` is mode 1), at most [`Output::MODES`].
+    NaturalFrequency(u32),
+    Metric(Metric),
+}
+
+impl Output {
+    /// The natural frequencies a study can bound: modes 1 to `MODES`.
+    pub const MODES: u32 = 5;
+
+    /// The output of a name: `f1_hz` … `f5_hz` or a metric name.
+    pub fn parse(name: &str) -> Option<Output> {
+        if let Some(i) = name.strip_prefix('f').and_then(|s| s.strip_suffix("_hz")) {
+            let mode: u32 = i.parse().ok()?;
+            return (1..=Self::MODES)
+                .contains(&mode)
+                .then_some(Output::NaturalFrequency(mode));
+        }
+        Metric::parse(name).map(Output::Metric)
     }
-    metric_spec(name).map_or_else(|| name.to_string(), |m| m.doc.to_string())
+
+    /// Every output: the metrics, then the natural frequencies.
+    pub fn all() -> impl Iterator<Item = Output> {
+        Metric::ALL
+            .into_iter()
+            .map(Output::Metric)
+            .chain((1..=Self::MODES).map(Output::NaturalFrequency))
+    }
+
+    /// The output name nearest to a misspelt one, if any is near.
+    pub fn suggest(name: &str) -> Option<String> {
+        let names: Vec<String> = Self::all().map(|o| o.name()).collect();
+        did_you_mean(name, names.iter().map(String::as_str)).map(str::to_string)
+    }
+
+    /// The name used by study files and results.json, e.g. `f1_hz` or `dte_p2p_um`.
+    pub fn name(&self) -> String {
+        match self {
+            Output::NaturalFrequency(mode) => format!("f{mode}_hz"),
+            Output::Metric(m) => m.name().to_string(),
+        }
+    }
+
+    pub fn unit(&self) -> &'static str {
+        match self {
+            Output::NaturalFrequency(_) => "Hz",
+            Output::Metric(m) => m.unit(),
+        }
+    }
+
+    /// Human label, e.g. `natural frequency f2` or a metric's definition.
+    pub fn label(&self) -> String {
+        match self {
+            Output::NaturalFrequency(mode) => format!("natural frequency f{mode}"),
+            Output::Metric(m) => m.doc().to_string(),
+        }
+    }
+
+    /// The 0-based mode of a natural frequency; `None` for a metric.
+    pub fn mode_index(&self) -> Option<usize> {
+        match self {
+            Output::NaturalFrequency(mode) => Some(*mode as usize - 1),
+            Output::Metric(_) => None,
+        }
+    }
+
+    pub fn is_natural_frequency(&self) -> bool {
+        matches!(self, Output::NaturalFrequency(_))
+    }
+}
+
+impl fmt::Display for Output {
+    fn fmt(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        f.write_str(&self.name())
+    }
+}
+
+impl Serialize for Output {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(&self.name())
+    }
+}
+
+/// Human label of an output name (the name itself when it is no output, e.g. a channel sample).
+pub fn output_label(name: &str) -> String {
+    Output::parse(name).map_or_else(|| name.to_string(), |o| o.label())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_parse_back() {
+        for o in Output::all() {
+            assert_eq!(Output::parse(&o.name()), Some(o));
+        }
+        assert_eq!(Output::suggest("f1_hzz").as_deref(), Some("f1_hz"));
+        assert_eq!(Output::parse("f6_hz"), None);
+        assert_eq!(Output::parse("f0_hz"), None);
+        assert_eq!(Output::parse("nope"), None);
+    }
+
+    #[test]
+    fn labels_and_units() {
+        assert_eq!(output_label("f2_hz"), "natural frequency f2");
+        assert_eq!(
+            output_label("dte_p2p_um"),
+            "peak-to-peak dynamic transmission error"
+        );
+        assert_eq!(output_label("dte[3]"), "dte[3]");
+        assert_eq!(Output::NaturalFrequency(1).unit(), "Hz");
+        assert_eq!(Output::Metric(Metric::MeshForceMax).unit(), "N");
+    }
 }

@@ -7,7 +7,7 @@ use super::schema::{
 };
 use crate::model::params::{ParamSpec, Preset};
 use crate::model::{GearBearing, ModelParams};
-use crate::simulate::metrics::metric_spec;
+use crate::simulate::metrics::Metric;
 use crate::simulate::series::Channel;
 use crate::simulate::SimSettings;
 use serde::Serialize;
@@ -108,13 +108,13 @@ pub struct Analyses {
     pub envelope_channels: Vec<Channel>,
     /// Every how many simulation samples the envelopes keep one.
     pub envelope_stride: usize,
-    pub mean_value_metrics: Vec<String>,
+    pub mean_value_metrics: Vec<Metric>,
     /// `[analyses.campbell]`, if asked for.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub campbell: Option<CampbellSettings>,
     /// `[analyses.speed_sweep]` metrics (bounded at the widest box at every speed of the range).
     #[serde(skip_serializing_if = "Vec::is_empty")]
-    pub sweep_metrics: Vec<String>,
+    pub sweep_metrics: Vec<Metric>,
 }
 
 /// A study without analyses serialises the analyses' keys empty, as results.json always has.
@@ -161,11 +161,11 @@ impl Analyses {
 
     /// The metrics the analyses bound at each speed: the mean-value metrics, then the speed
     /// sweep's that are not among them.
-    pub fn response_metrics(&self) -> Vec<String> {
+    pub fn response_metrics(&self) -> Vec<Metric> {
         let mut m = self.mean_value_metrics.clone();
         for s in &self.sweep_metrics {
             if !m.contains(s) {
-                m.push(s.clone());
+                m.push(*s);
             }
         }
         m
@@ -1026,7 +1026,7 @@ fn response_envelopes(
 fn speed_sweep_metrics(
     src: &Source,
     sw: &super::schema::MeanValuesSpec,
-) -> Result<Vec<String>, StudyError> {
+) -> Result<Vec<Metric>, StudyError> {
     let m = metric_list(src, &sw.metrics, "analyses.speed_sweep.metrics")?;
     if m.is_empty() {
         return Err(src.error_at(
@@ -1092,7 +1092,7 @@ fn metric_list(
     src: &Source,
     metrics: &toml::Spanned<Vec<String>>,
     key: &str,
-) -> Result<Vec<String>, StudyError> {
+) -> Result<Vec<Metric>, StudyError> {
     let names = metrics.get_ref();
     distinct_names(
         src,
@@ -1100,22 +1100,21 @@ fn metric_list(
         key,
         "metric",
         names,
-        crate::simulate::metrics::METRICS.len(),
+        Metric::ALL.len(),
     )?;
-    for m in names {
-        if metric_spec(m).is_none() {
-            return Err(src.error_at(
-                &metrics.span(),
-                key,
-                match crate::model::params::did_you_mean(
-                    m,
-                    crate::simulate::metrics::METRICS.iter().map(|x| x.name),
-                ) {
-                    Some(k) => format!("unknown metric '{m}' (did you mean '{k}'?)"),
-                    None => format!("unknown metric '{m}' (see the metric list in the README)"),
-                },
-            ));
-        }
-    }
-    Ok(names.clone())
+    names
+        .iter()
+        .map(|m| {
+            Metric::parse(m).ok_or_else(|| {
+                src.error_at(
+                    &metrics.span(),
+                    key,
+                    match crate::model::params::did_you_mean(m, Metric::ALL.map(Metric::name)) {
+                        Some(k) => format!("unknown metric '{m}' (did you mean '{k}'?)"),
+                        None => format!("unknown metric '{m}' (see the metric list in the README)"),
+                    },
+                )
+            })
+        })
+        .collect()
 }

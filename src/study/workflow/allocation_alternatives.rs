@@ -19,13 +19,12 @@
 //! box in general, so a grade it rules out is ruled out at its easiest design only.
 
 use super::allocation_probability::{level, true_model_parts, SmoothQuantile};
-use super::allocation_run::{verification_points, SpeedSurrogate};
+use super::allocation_run::{verification_points, AllocationSurrogates};
 use super::analysis::AnalysisError;
 use super::surrogate_fit::TrueModel;
 use crate::allocate::BoundSide;
 use crate::study::spec::allocation::{AllocationStudy, ToleranceKind};
 use crate::study::spec::part_distribution::physical_parts;
-use crate::study::spec::validate::Study;
 use serde::Serialize;
 
 /// One grade of one catalogue parameter, judged on the true model.
@@ -73,10 +72,9 @@ pub fn grades(alloc: &AllocationStudy) -> u128 {
 /// Judges every grade of every catalogue parameter (see the module docs). `chosen` holds the
 /// allocated grade of each parameter (`None` for continuous ones or when no design was found).
 pub fn grade_alternatives(
-    study: &Study,
     alloc: &AllocationStudy,
     chosen: &[Option<String>],
-    surrogates: &[SpeedSurrogate],
+    surrogates: &AllocationSurrogates,
     true_model: &mut TrueModel,
 ) -> Result<Vec<GradeAlternative>, AnalysisError> {
     let base = easiest_design(alloc, chosen);
@@ -90,7 +88,7 @@ pub fn grade_alternatives(
             design[i] = g.centre_half_width(p.nominal);
             let (centre, t): (Vec<f64>, Vec<f64>) = design.into_iter().unzip();
             let label = format!("grade {} of {}", g.name, p.key);
-            let j = judge(study, alloc, surrogates, &centre, &t, &label, true_model)?;
+            let j = judge(alloc, surrogates, &centre, &t, &label, true_model)?;
             out.push(GradeAlternative {
                 parameter: p.key.clone(),
                 grade: g.name.clone(),
@@ -122,28 +120,25 @@ pub struct Judgement {
 /// Judges the box `centre ± t` on the true model: its vertices and [`sobol_points`] Sobol points at
 /// every constrained speed, each limit against its true worst value there.
 pub fn judge(
-    study: &Study,
     alloc: &AllocationStudy,
-    surrogates: &[SpeedSurrogate],
+    surrogates: &AllocationSurrogates,
     centre: &[f64],
     t: &[f64],
     label: &str,
     true_model: &mut TrueModel,
 ) -> Result<Judgement, AnalysisError> {
-    let first = study.model.speeds_rpm[0];
     let (centre, t) = crate::study::spec::allocation::boxes(alloc, centre, t);
     let pts = verification_points(&centre, &t, sobol_points(alloc))?;
     let mut worst: Vec<Option<f64>> = vec![None; alloc.constraints.len()];
-    for sp in surrogates {
+    for (si, sp) in surrogates.speeds.iter().enumerate() {
+        let here = surrogates.constraints_at(si);
         for vals in true_model.named_outputs(&sp.ctx, label, &pts, &sp.outputs)? {
-            for (j, c) in alloc.constraints.iter().enumerate() {
-                if c.speed_rpm.unwrap_or(first) != sp.ctx.speed_rpm || c.probability.is_some() {
+            for &j in &here {
+                let c = &alloc.constraints[j];
+                if c.probability.is_some() {
                     continue;
                 }
-                let Some(oi) = sp.outputs.iter().position(|o| *o == c.output) else {
-                    continue;
-                };
-                let v = vals[oi];
+                let v = vals[surrogates.site(j).1];
                 worst[j] = Some(match (worst[j], c.bound) {
                     (None, _) => v,
                     (Some(w), BoundSide::Upper) => w.max(v),
@@ -153,7 +148,7 @@ pub fn judge(
         }
     }
     judge_probabilities(
-        study, alloc, surrogates, &centre, &t, label, true_model, &mut worst,
+        alloc, surrogates, &centre, &t, label, true_model, &mut worst,
     )?;
     let ruling = alloc
         .constraints
@@ -180,20 +175,16 @@ pub fn judge(
 /// (as in verification), each constraint's quantile estimate written to `worst`.
 #[allow(clippy::too_many_arguments)]
 fn judge_probabilities(
-    study: &Study,
     alloc: &AllocationStudy,
-    surrogates: &[SpeedSurrogate],
+    surrogates: &AllocationSurrogates,
     centre: &[f64],
     t: &[f64],
     label: &str,
     true_model: &mut TrueModel,
     worst: &mut [Option<f64>],
 ) -> Result<(), AnalysisError> {
-    let first = study.model.speeds_rpm[0];
-    for sp in surrogates {
-        let here: Vec<usize> = (0..alloc.constraints.len())
-            .filter(|&j| alloc.constraints[j].speed_rpm.unwrap_or(first) == sp.ctx.speed_rpm)
-            .collect();
+    for (si, sp) in surrogates.speeds.iter().enumerate() {
+        let here = surrogates.constraints_at(si);
         let Some(u) = true_model_parts(alloc, &here, sp.ctx.speed_rpm) else {
             continue;
         };
@@ -202,12 +193,10 @@ fn judge_probabilities(
         let values = true_model.named_outputs(&sp.ctx, &stage, &parts, &sp.outputs)?;
         for &j in &here {
             let c = &alloc.constraints[j];
-            let (Some(p0), Some(oi)) = (
-                c.probability,
-                sp.outputs.iter().position(|o| *o == c.output),
-            ) else {
+            let Some(p0) = c.probability else {
                 continue;
             };
+            let oi = surrogates.site(j).1;
             let y: Vec<f64> = values.iter().map(|v| v[oi]).collect();
             let q = SmoothQuantile::new(level(c.bound, p0), y.len());
             worst[j] = Some(q.estimate(&y, &mut Vec::new()));

@@ -38,9 +38,8 @@ use crate::interval::{
 };
 use crate::study::evaluation::cache::Cache;
 use crate::study::evaluation::evaluate::{BatchStats, EvalContext, EvalKind};
-use crate::study::spec::allocation::{
-    boxes, mode_index, AllocationStudy, ConstraintDef, ToleranceKind,
-};
+use crate::study::spec::allocation::{boxes, AllocationStudy, ToleranceKind};
+use crate::study::spec::output::Output;
 use crate::study::spec::part_distribution::physical_parts;
 use crate::study::spec::schema::OnFailure;
 use crate::study::spec::validate::Study;
@@ -51,38 +50,75 @@ use std::sync::Mutex;
 /// The surrogate of one speed.
 pub struct SpeedSurrogate {
     pub ctx: EvalContext,
-    /// Output names, in surrogate output order.
-    pub outputs: Vec<String>,
+    /// The outputs, in surrogate output order.
+    pub outputs: Vec<Output>,
     pub surrogate: Surrogate,
     /// Number of true-model points the surrogate was fitted on.
     pub design_size: usize,
     pub fit_warnings: Vec<String>,
 }
 
-/// The speeds that need a simulation and the outputs each one carries.
-/// The speeds that carry a constraint, each with its distinct outputs (frequencies at the first speed).
-pub(crate) fn speed_outputs(study: &Study, alloc: &AllocationStudy) -> Vec<(f64, Vec<String>)> {
-    let mut out: Vec<(f64, Vec<String>)> = Vec::new();
-    for &s in &study.model.speeds_rpm {
-        let mut names: Vec<String> = Vec::new();
-        for c in &alloc.constraints {
-            let here = match c.speed_rpm {
-                Some(v) => v == s,
-                None => s == study.model.speeds_rpm[0],
-            };
-            if here && !names.contains(&c.output) {
-                names.push(c.output.clone());
-            }
-        }
-        if !names.is_empty() {
-            out.push((s, names));
-        }
-    }
-    out
+/// The allocation's surrogates: one per speed that carries a constraint (in the study's speed
+/// order, natural frequencies at the first speed), each over the distinct outputs constrained there.
+pub(crate) struct SurrogateLayout {
+    /// Per surrogate: the index of its speed in the study's speeds, and its outputs.
+    pub speeds: Vec<(usize, Vec<Output>)>,
+    /// Per constraint (problem order): its surrogate and its output's index in it.
+    pub sites: Vec<(usize, usize)>,
 }
 
-fn context(study: &Study, alloc: &AllocationStudy, speed: f64, outputs: &[String]) -> EvalContext {
-    let modal_only = outputs.iter().all(|o| mode_index(o).is_some());
+pub(crate) fn surrogate_layout(study: &Study, alloc: &AllocationStudy) -> SurrogateLayout {
+    let mut outputs: Vec<Vec<Output>> = vec![Vec::new(); study.model.speeds_rpm.len()];
+    let at_speed: Vec<(usize, usize)> = alloc
+        .constraints
+        .iter()
+        .map(|c| {
+            let here = &mut outputs[c.speed];
+            let k = here.iter().position(|o| *o == c.output).unwrap_or_else(|| {
+                here.push(c.output);
+                here.len() - 1
+            });
+            (c.speed, k)
+        })
+        .collect();
+    let mut surrogate_of_speed = vec![0; outputs.len()];
+    let mut speeds = Vec::new();
+    for (i, outs) in outputs.into_iter().enumerate() {
+        if !outs.is_empty() {
+            surrogate_of_speed[i] = speeds.len();
+            speeds.push((i, outs));
+        }
+    }
+    let sites = at_speed
+        .into_iter()
+        .map(|(speed, k)| (surrogate_of_speed[speed], k))
+        .collect();
+    SurrogateLayout { speeds, sites }
+}
+
+/// The fitted surrogates of an allocation ([`SurrogateLayout`]).
+pub struct AllocationSurrogates {
+    pub speeds: Vec<SpeedSurrogate>,
+    /// Per constraint (problem order): its surrogate and its output's index in it.
+    sites: Vec<(usize, usize)>,
+}
+
+impl AllocationSurrogates {
+    /// The surrogate (index into `speeds`) and output index that bound constraint `j`.
+    pub fn site(&self, j: usize) -> (usize, usize) {
+        self.sites[j]
+    }
+
+    /// The constraints bounded by surrogate `si`, in problem order.
+    pub fn constraints_at(&self, si: usize) -> Vec<usize> {
+        (0..self.sites.len())
+            .filter(|&j| self.sites[j].0 == si)
+            .collect()
+    }
+}
+
+fn context(study: &Study, alloc: &AllocationStudy, speed: f64, outputs: &[Output]) -> EvalContext {
+    let modal_only = outputs.iter().all(Output::is_natural_frequency);
     EvalContext {
         base: study.model.params.clone(),
         speed_rpm: speed,
@@ -114,20 +150,28 @@ struct SurrogatePlan {
     basis: Basis,
     design: Design,
     method: FitMethod,
-    speeds: Vec<(EvalContext, Vec<String>)>,
+    speeds: Vec<(EvalContext, Vec<Output>)>,
+    /// Per constraint (problem order): its surrogate and its output's index in it.
+    sites: Vec<(usize, usize)>,
 }
 
 fn surrogate_plan(study: &Study, alloc: &AllocationStudy) -> Result<SurrogatePlan, AnalysisError> {
     let (basis, design, method) = surrogate_design(study, &allocation_box(alloc)?)?;
-    let speeds = speed_outputs(study, alloc)
+    let layout = surrogate_layout(study, alloc);
+    let speeds = layout
+        .speeds
         .into_iter()
-        .map(|(speed, outputs)| (context(study, alloc, speed, &outputs), outputs))
+        .map(|(i, outputs)| {
+            let ctx = context(study, alloc, study.model.speeds_rpm[i], &outputs);
+            (ctx, outputs)
+        })
         .collect();
     Ok(SurrogatePlan {
         basis,
         design,
         method,
         speeds,
+        sites: layout.sites,
     })
 }
 
@@ -152,7 +196,7 @@ pub fn fit_surrogates(
     cache: Option<&Cache>,
     progress: &dyn Progress,
     stats: &mut Vec<(String, BatchStats)>,
-) -> Result<Vec<SpeedSurrogate>, AnalysisError> {
+) -> Result<AllocationSurrogates, AnalysisError> {
     let plan = surrogate_plan(study, alloc)?;
     let pts = plan.design.physical_points();
     let mut true_model = TrueModel::new(cache, progress, OnFailure::Fail);
@@ -182,14 +226,17 @@ pub fn fit_surrogates(
         });
     }
     stats.append(&mut true_model.batches);
-    Ok(out)
+    Ok(AllocationSurrogates {
+        speeds: out,
+        sites: plan.sites,
+    })
 }
 
 /// The surrogates as the allocator's [`BoundModel`]: the scan extreme over the box of a worst-case
 /// constraint, the smoothed quantile over the parts of a probability constraint
 /// ([`super::allocation_probability`]).
 pub struct SurrogateBounds<'a> {
-    surrogates: &'a [SpeedSurrogate],
+    surrogates: &'a AllocationSurrogates,
     /// Per constraint: (surrogate index, output index, side).
     map: Vec<(usize, usize, BoundSide)>,
     /// Per constraint: the quantile estimator of a probability constraint.
@@ -216,25 +263,15 @@ struct ZoneWork {
 
 impl<'a> SurrogateBounds<'a> {
     pub fn new(
-        study: &Study,
         alloc: &AllocationStudy,
-        surrogates: &'a [SpeedSurrogate],
+        surrogates: &'a AllocationSurrogates,
     ) -> Result<Self, IntervalError> {
-        let first = study.model.speeds_rpm[0];
         let map = alloc
             .constraints
             .iter()
-            .map(|c| {
-                let speed = c.speed_rpm.unwrap_or(first);
-                let si = surrogates
-                    .iter()
-                    .position(|s| s.ctx.speed_rpm == speed)
-                    .expect("a surrogate per constrained speed");
-                let oi = surrogates[si]
-                    .outputs
-                    .iter()
-                    .position(|o| *o == c.output)
-                    .expect("constrained output in its surrogate");
+            .enumerate()
+            .map(|(j, c)| {
+                let (si, oi) = surrogates.site(j);
                 (si, oi, c.bound)
             })
             .collect();
@@ -270,7 +307,11 @@ impl<'a> SurrogateBounds<'a> {
             zones,
             scan: ScanSettings::fast(),
             work: RefCell::new(ZoneWork {
-                ws: surrogates.iter().map(|s| s.surrogate.workspace()).collect(),
+                ws: surrogates
+                    .speeds
+                    .iter()
+                    .map(|s| s.surrogate.workspace())
+                    .collect(),
                 cb: CentredBounds::new(dim),
                 qs: QuantileScratch::default(),
                 centre: vec![0.0; dim],
@@ -285,7 +326,7 @@ impl SurrogateBounds<'_> {
     /// The surrogate and output index that bound constraint `j`.
     pub fn surrogate_of(&self, j: usize) -> (&Surrogate, usize) {
         let (si, oi, _) = self.map[j];
-        (&self.surrogates[si].surrogate, oi)
+        (&self.surrogates.speeds[si].surrogate, oi)
     }
 
     /// The standardised parts of the probability constraints (empty without any).
@@ -326,7 +367,7 @@ impl BoundModel for SurrogateBounds<'_> {
             w.half_width[l] = r * half_width[l];
         }
         for (j, &(si, oi, side)) in self.map.iter().enumerate() {
-            let s = &self.surrogates[si].surrogate;
+            let s = &self.surrogates.speeds[si].surrogate;
             if let Some(q) = &self.quantiles[j] {
                 values[j] = quantile_with_gradient(
                     s,
@@ -400,9 +441,8 @@ struct RoundCheck {
 /// constraints (see [`super::allocation_probability`]).
 #[allow(clippy::too_many_arguments)]
 fn verify_round(
-    study: &Study,
     alloc: &AllocationStudy,
-    surrogates: &[SpeedSurrogate],
+    surrogates: &AllocationSurrogates,
     bounds: &SurrogateBounds,
     round: usize,
     centre: &[f64],
@@ -410,7 +450,6 @@ fn verify_round(
     cache: Option<&Cache>,
     progress: &dyn Progress,
 ) -> Result<RoundCheck, AnalysisError> {
-    let first = study.model.speeds_rpm[0];
     let (box_centre, box_half_width) = boxes(alloc, centre, t);
     let pts = verification_points(
         &box_centre,
@@ -429,17 +468,14 @@ fn verify_round(
     // the surrogate's quantiles at the design (the allocator's own values)
     let quantiles = bounds.values(centre, t)?;
     let (mut samples, mut probabilities) = (Vec::new(), Vec::new());
-    for sp in surrogates {
-        let here: Vec<usize> = (0..alloc.constraints.len())
-            .filter(|&j| alloc.constraints[j].speed_rpm.unwrap_or(first) == sp.ctx.speed_rpm)
-            .collect();
+    for (si, sp) in surrogates.speeds.iter().enumerate() {
+        let here = surrogates.constraints_at(si);
         let (worst_case, probability): (Vec<usize>, Vec<usize>) = here
             .iter()
             .partition(|&&j| alloc.constraints[j].probability.is_none());
         let on_box = round_samples(sp, round, &pts, false, &mut true_model)?;
         for &j in &worst_case {
-            let c = &alloc.constraints[j];
-            let oi = output_index(sp, c);
+            let (c, oi) = (&alloc.constraints[j], surrogates.site(j).1);
             for y in on_box.iter().map(|s| s.true_values[oi]) {
                 worst[j] = match c.bound {
                     BoundSide::Upper => worst[j].max(y),
@@ -453,8 +489,7 @@ fn verify_round(
             .unwrap_or_default();
         let on_parts = round_samples(sp, round, &parts, true, &mut true_model)?;
         for &j in &probability {
-            let c = &alloc.constraints[j];
-            let oi = output_index(sp, c);
+            let (c, oi) = (&alloc.constraints[j], surrogates.site(j).1);
             let truth: Vec<f64> = on_parts.iter().map(|s| s.true_values[oi]).collect();
             let sur: Vec<f64> = on_parts.iter().map(|s| s.surrogate_values[oi]).collect();
             let record = true_probability(c, round, &truth, &sur);
@@ -502,14 +537,6 @@ fn round_samples(
             })
         })
         .collect()
-}
-
-/// Where a constraint's output stands in its speed's surrogate.
-fn output_index(sp: &SpeedSurrogate, c: &ConstraintDef) -> usize {
-    sp.outputs
-        .iter()
-        .position(|o| *o == c.output)
-        .expect("a constrained output in its speed's surrogate")
 }
 
 /// Verification points of the box centre ± t: the 2^m vertices then `n` Sobol points.
@@ -651,7 +678,7 @@ pub struct AllocationOutcome {
     pub fit_warnings: Vec<String>,
     pub surrogate_points_per_speed: usize,
     /// Per speed, the surrogate's outputs (the order of `VerificationSample` values).
-    pub speed_outputs: Vec<(f64, Vec<String>)>,
+    pub speed_outputs: Vec<(f64, Vec<Output>)>,
     /// One-at-a-time sensitivity of the constraint bounds to the tolerances, about the optimum.
     pub sensitivity: Vec<ToleranceSensitivity>,
     /// Sobol indices of each constrained output over the allocated box.
@@ -705,7 +732,7 @@ fn output_samples(
     bounds: &SurrogateBounds,
     verified: &VerifiedAllocation,
     samples: &[VerificationSample],
-    first_speed: f64,
+    surrogates: &AllocationSurrogates,
 ) -> Result<Vec<OutputSample>, AnalysisError> {
     let (centre, t) = design_boxes(alloc, &verified.allocation);
     let dists = super::allocation_probability::distributions(alloc);
@@ -734,7 +761,7 @@ fn output_samples(
                 .iter()
                 .map(|x| s.value_with(oi, x, &mut ws))
                 .collect::<Result<Vec<f64>, _>>()?;
-            let speed = c.speed_rpm.unwrap_or(first_speed);
+            let speed = surrogates.speeds[surrogates.site(j).0].ctx.speed_rpm;
             let mine = samples
                 .iter()
                 .filter(|x| x.round == round && x.speed_rpm == speed);
@@ -800,30 +827,16 @@ pub fn run_allocation(
 ) -> Result<AllocationOutcome, AnalysisError> {
     let mut evaluations = Vec::new();
     let surrogates = fit_surrogates(study, alloc, cache, progress, &mut evaluations)?;
-    let bounds = SurrogateBounds::new(study, alloc, &surrogates)?;
+    let bounds = SurrogateBounds::new(alloc, &surrogates)?;
     let settings = AllocSettings::default();
-    let run = verified_allocation(
-        study,
-        alloc,
-        &surrogates,
-        &bounds,
-        &settings,
-        cache,
-        progress,
-    )?;
+    let run = verified_allocation(alloc, &surrogates, &bounds, &settings, cache, progress)?;
     evaluations.extend(run.stats);
     let (verified, samples) = (run.verified, run.samples);
     let mut true_model = TrueModel::new(cache, progress, OnFailure::Fail);
     let (easiest_design, alternatives) =
-        judged_designs(study, alloc, &surrogates, &verified, &mut true_model)?;
+        judged_designs(alloc, &surrogates, &verified, &mut true_model)?;
     evaluations.append(&mut true_model.batches);
-    let output_samples = output_samples(
-        alloc,
-        &bounds,
-        &verified,
-        &samples,
-        study.model.speeds_rpm[0],
-    )?;
+    let output_samples = output_samples(alloc, &bounds, &verified, &samples, &surrogates)?;
     Ok(AllocationOutcome {
         pareto: pareto(alloc, &bounds, &settings)?,
         comparison: alloc
@@ -845,11 +858,13 @@ pub fn run_allocation(
             .unwrap_or_default(),
         evaluations,
         fit_warnings: surrogates
+            .speeds
             .iter()
             .flat_map(|s| s.fit_warnings.clone())
             .collect(),
-        surrogate_points_per_speed: surrogates.first().map_or(0, |s| s.design_size),
+        surrogate_points_per_speed: surrogates.speeds.first().map_or(0, |s| s.design_size),
         speed_outputs: surrogates
+            .speeds
             .iter()
             .map(|s| (s.ctx.speed_rpm, s.outputs.clone()))
             .collect(),
@@ -858,7 +873,7 @@ pub fn run_allocation(
         active_fronts: active_fronts(alloc, &bounds, &verified, &settings),
         easiest_design,
         gradient_checks: gradient_checks(alloc, &bounds, &verified),
-        yields: yields(study, alloc, &surrogates, &verified, &samples),
+        yields: yields(alloc, &surrogates, &verified, &samples),
         alternatives,
         surrogate_probabilities: surrogate_probabilities(alloc, &output_samples),
         output_samples,
@@ -879,9 +894,8 @@ struct VerifiedRun {
 /// The allocator on the surrogate bounds, every round's optimum verified on the true model
 /// ([`verify_round`], [`allocate_verified`]).
 fn verified_allocation(
-    study: &Study,
     alloc: &AllocationStudy,
-    surrogates: &[SpeedSurrogate],
+    surrogates: &AllocationSurrogates,
     bounds: &SurrogateBounds,
     settings: &AllocSettings,
     cache: Option<&Cache>,
@@ -892,7 +906,6 @@ fn verified_allocation(
     let verifier = |centre: &[f64], t: &[f64]| -> Result<Vec<f64>, AnalysisError> {
         round.set(round.get() + 1);
         let v = verify_round(
-            study,
             alloc,
             surrogates,
             bounds,
@@ -947,9 +960,8 @@ fn pareto(
 /// On the true model: the easiest design when no verified design was found, and every catalogue
 /// grade ([`super::allocation_alternatives`]).
 fn judged_designs(
-    study: &Study,
     alloc: &AllocationStudy,
-    surrogates: &[SpeedSurrogate],
+    surrogates: &AllocationSurrogates,
     verified: &VerifiedAllocation,
     true_model: &mut TrueModel,
 ) -> Result<(Option<Judgement>, Vec<GradeAlternative>), AnalysisError> {
@@ -964,7 +976,6 @@ fn judged_designs(
     } else {
         let (centre, t): (Vec<f64>, Vec<f64>) = easiest_design(alloc, &chosen).into_iter().unzip();
         Some(judge_on_true_model(
-            study,
             alloc,
             surrogates,
             &centre,
@@ -973,7 +984,7 @@ fn judged_designs(
             true_model,
         )?)
     };
-    let alternatives = grade_alternatives(study, alloc, &chosen, surrogates, true_model)?;
+    let alternatives = grade_alternatives(alloc, &chosen, surrogates, true_model)?;
     Ok((easiest, alternatives))
 }
 
@@ -997,9 +1008,8 @@ fn surrogate_probabilities(
 /// [`constraint_yields`] at the reported design (with its round's true-model samples) and at the
 /// loosest design (continuous tolerances at t_max, the reported grades).
 fn yields(
-    study: &Study,
     alloc: &AllocationStudy,
-    surrogates: &[SpeedSurrogate],
+    surrogates: &AllocationSurrogates,
     verified: &VerifiedAllocation,
     samples: &[VerificationSample],
 ) -> Vec<ConstraintYield> {
@@ -1017,14 +1027,12 @@ fn yields(
         .zip(&a.tolerances)
         .map(|(p, r)| p.kind.half_width_span().map_or(r.half_width, |s| s.1))
         .collect();
-    let first = study.model.speeds_rpm[0];
     let mut out = Vec::new();
     if verified.feasible {
         let (c, t) = design_boxes(alloc, a);
         out.extend(constraint_yields(
             alloc,
             surrogates,
-            first,
             "allocated",
             &c,
             &t,
@@ -1033,7 +1041,7 @@ fn yields(
     }
     let (c, t) = boxes(alloc, &centre, &loosest);
     out.extend(constraint_yields(
-        alloc, surrogates, first, "loosest", &c, &t, None,
+        alloc, surrogates, "loosest", &c, &t, None,
     ));
     out
 }
@@ -1115,7 +1123,7 @@ fn active_fronts(
 fn refit_check(
     study: &Study,
     alloc: &AllocationStudy,
-    surrogates: &[SpeedSurrogate],
+    surrogates: &AllocationSurrogates,
     bounds: &SurrogateBounds,
     samples: &[VerificationSample],
     verified: &VerifiedAllocation,
@@ -1137,9 +1145,8 @@ fn refit_check(
     .ok()?;
     let order = (study.surrogate.order as usize).min(4);
     let basis = Basis::new(BasisKind::TotalDegree, m, order).ok()?;
-    let first = study.model.speeds_rpm[0];
     let mut out = Vec::new();
-    for sp in surrogates {
+    for (si, sp) in surrogates.speeds.iter().enumerate() {
         let mine: Vec<&VerificationSample> = samples
             .iter()
             .filter(|s| s.round == last && s.speed_rpm == sp.ctx.speed_rpm)
@@ -1158,11 +1165,8 @@ fn refit_check(
         )
         .ok()?;
         let b = s.bounds_all(&ScanSettings::default()).ok()?;
-        for c in &alloc.constraints {
-            if c.speed_rpm.unwrap_or(first) != sp.ctx.speed_rpm {
-                continue;
-            }
-            let oi = sp.outputs.iter().position(|o| *o == c.output)?;
+        for j in surrogates.constraints_at(si) {
+            let (c, oi) = (&alloc.constraints[j], surrogates.site(j).1);
             let v = match (c.probability, c.bound) {
                 (Some(_), _) => surrogate_quantile(&s, oi, c, &centre, &t, bounds.parts()).ok()?,
                 (None, BoundSide::Upper) => b[oi].scan.max,

@@ -23,7 +23,7 @@
 //! depend on them.
 
 use super::allocation_probability::distributions;
-use super::allocation_run::{SpeedSurrogate, VerificationSample};
+use super::allocation_run::{AllocationSurrogates, VerificationSample};
 use crate::study::spec::allocation::{AllocationStudy, ConstraintDef};
 use crate::study::spec::part_distribution::{physical_parts, standard_parts};
 use serde::Serialize;
@@ -71,8 +71,7 @@ pub fn wilson95(k: usize, n: usize) -> (f64, f64) {
 /// `true_samples`, the true-model yield at those of them inside the box's interior.
 pub fn constraint_yields(
     alloc: &AllocationStudy,
-    surrogates: &[SpeedSurrogate],
-    first_speed: f64,
+    surrogates: &AllocationSurrogates,
     design: &str,
     centre: &[f64],
     t: &[f64],
@@ -87,10 +86,11 @@ pub fn constraint_yields(
     alloc
         .constraints
         .iter()
-        .filter_map(|c| {
-            let speed = c.speed_rpm.unwrap_or(first_speed);
-            let sp = surrogates.iter().find(|s| s.ctx.speed_rpm == speed)?;
-            let oi = sp.outputs.iter().position(|o| *o == c.output)?;
+        .enumerate()
+        .filter_map(|(j, c)| {
+            let (si, oi) = surrogates.site(j);
+            let sp = &surrogates.speeds[si];
+            let speed = sp.ctx.speed_rpm;
             let ys: Vec<f64> = points
                 .iter()
                 .filter_map(|p| sp.surrogate.values(p).ok().map(|v| v[oi]))

@@ -27,11 +27,11 @@ use crate::interval::{
     Basis, BasisKind, BoundStatus, Design, Encloser, EnclosureSettings, FitMethod, FitSettings,
     Interval, OutputEnclosure, ParamBox, Progress, RowEnclosure, ScanSettings, Surrogate,
 };
-use crate::simulate::metrics::metric_spec;
 use crate::study::evaluation::cache::Cache;
 use crate::study::evaluation::evaluate::{
     BatchStats, EvalContext, EvalKind, PointError, PointRecord,
 };
+use crate::study::spec::output::Output;
 use crate::study::spec::schema::{BasisKind as StudyBasis, FitKind};
 use crate::study::spec::validate::Study;
 use serde::Serialize;
@@ -196,13 +196,12 @@ struct Layout {
 }
 
 fn layout(study: &Study, series_len: usize) -> Layout {
-    let mut names: Vec<(String, String)> = (1..=5)
-        .map(|i| (format!("f{i}_hz"), "Hz".to_string()))
+    let mut names: Vec<(String, String)> = (1..=Output::MODES)
+        .map(|i| (Output::NaturalFrequency(i).name(), "Hz".to_string()))
         .collect();
     let m0 = names.len();
     for m in &study.expect_analyses().response_metrics() {
-        let unit = metric_spec(m).map_or("", |s| s.unit);
-        names.push((m.clone(), unit.to_string()));
+        names.push((m.name().to_string(), m.unit().to_string()));
     }
     let metric_range = m0..names.len();
     let mut channels = Vec::new();
@@ -226,7 +225,7 @@ fn layout(study: &Study, series_len: usize) -> Layout {
 fn output_vector(study: &Study, rec: &PointRecord, point: &str) -> Result<Vec<f64>, AnalysisError> {
     let mut v = rec.natural_frequencies_hz.clone();
     for m in &study.expect_analyses().response_metrics() {
-        v.push(output_value(rec, m, point)?);
+        v.push(output_value(rec, Output::Metric(*m), point)?);
     }
     for c in &study.expect_analyses().envelope_channels {
         let s = rec.series.get(c.spec().name).ok_or_else(|| {

@@ -30,7 +30,7 @@
 //! time counts one verification round (most allocations verify in the first); the *maximum* counts
 //! every round.
 
-use super::allocation_run::speed_outputs;
+use super::allocation_run::surrogate_layout;
 use super::analysis::{design_point_count, validation_point_count};
 use crate::model::GearBearing;
 use crate::simulate::{Sampling, SimSettings};
@@ -138,11 +138,9 @@ impl JobSize {
                 .saturating_add(judged)
                 .saturating_add(evaluations_per_design(a));
             let round = round.saturating_add(judged);
-            for (s, outputs) in speed_outputs(study, a) {
-                let i = at(&mut speeds, s);
-                let modal_only = outputs
-                    .iter()
-                    .all(|o| crate::study::spec::allocation::mode_index(o).is_some());
+            for (s, outputs) in surrogate_layout(study, a).speeds {
+                let i = at(&mut speeds, study.model.speeds_rpm[s]);
+                let modal_only = outputs.iter().all(|o| o.is_natural_frequency());
                 let l = &mut speeds[i];
                 if modal_only {
                     l.modal = l.modal.saturating_add(design);

@@ -18,6 +18,7 @@
 
 use super::analysis::{AnalysisResults, BoundSeries, SpeedResults};
 use crate::interval::BoundStatus;
+use crate::simulate::metrics::Metric;
 use crate::study::spec::validate::Study;
 use serde::Serialize;
 
@@ -85,7 +86,7 @@ pub struct SweepRow {
     pub speed_rpm: f64,
     /// The deviation rate of the box (the widest; of the first uncertain parameter).
     pub rate: f64,
-    pub metric: String,
+    pub metric: Metric,
     pub unit: String,
     pub nominal: f64,
     pub lower: f64,
@@ -126,14 +127,14 @@ pub fn speed_sweep(study: &Study, r: &AnalysisResults) -> Vec<SweepRow> {
             continue;
         };
         for m in &study.expect_analyses().sweep_metrics {
-            let Some(s) = sp.mean_values.iter().find(|s| &s.name == m) else {
+            let Some(s) = sp.mean_values.iter().find(|s| s.name == m.name()) else {
                 continue;
             };
             let (nominal, lower, upper, outer_lower, outer_upper, status, pieces) = widest(s);
             rows.push(SweepRow {
                 speed_rpm: speed,
                 rate: r.rates.last().copied().unwrap_or(f64::NAN),
-                metric: m.clone(),
+                metric: *m,
                 unit: s.unit.clone(),
                 nominal,
                 lower,

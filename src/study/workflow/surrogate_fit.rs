@@ -8,7 +8,7 @@ use super::analysis::AnalysisError;
 use crate::interval::{fit, Basis, Design, FitMethod, FitSettings, Progress, Surrogate};
 use crate::study::evaluation::cache::Cache;
 use crate::study::evaluation::evaluate::{evaluate_points, BatchStats, EvalContext, PointRecord};
-use crate::study::spec::allocation::mode_index;
+use crate::study::spec::output::Output;
 use crate::study::spec::schema::OnFailure;
 
 /// The true model, evaluated batch by batch through the cache, keeping each batch's statistics.
@@ -84,37 +84,34 @@ impl<'a> TrueModel<'a> {
             .collect()
     }
 
-    /// Output vectors of the named scalar outputs ([`named`]) at `points`, none excluded.
+    /// Output vectors of the given scalar outputs ([`named`]) at `points`, none excluded.
     pub fn named_outputs(
         &mut self,
         ctx: &EvalContext,
         stage: &str,
         points: &[Vec<f64>],
-        names: &[String],
+        outputs: &[Output],
     ) -> Result<Vec<Vec<f64>>, AnalysisError> {
-        let values = self.outputs(ctx, stage, points, false, named(names))?;
+        let values = self.outputs(ctx, stage, points, false, named(outputs))?;
         Ok(values.into_iter().flatten().collect())
     }
 }
 
-/// The output vector of the named scalar outputs, each an [`output_value`].
+/// The output vector of the given scalar outputs, each an [`output_value`].
 pub fn named(
-    names: &[String],
+    outputs: &[Output],
 ) -> impl Fn(&PointRecord, &str) -> Result<Vec<f64>, AnalysisError> + Copy + '_ {
-    move |rec, at| names.iter().map(|o| output_value(rec, o, at)).collect()
+    move |rec, at| outputs.iter().map(|&o| output_value(rec, o, at)).collect()
 }
 
-/// A scalar output of a record by name: a natural frequency (`f1_hz` … `f5_hz`) or a metric; `at`
-/// names the point in the error of an output the model does not define.
-pub fn output_value(rec: &PointRecord, name: &str, at: &str) -> Result<f64, AnalysisError> {
-    match mode_index(name) {
-        Some(i) => Ok(rec.natural_frequencies_hz[i]),
-        None => rec.metric(name).ok_or_else(|| {
-            AnalysisError::Setup(format!(
-                "output {name} is not defined for this model at {at}"
-            ))
-        }),
-    }
+/// A scalar output of a record: a natural frequency or a metric; `at` names the point in the error
+/// of an output the model does not define.
+pub fn output_value(rec: &PointRecord, output: Output, at: &str) -> Result<f64, AnalysisError> {
+    rec.output(output).ok_or_else(|| {
+        AnalysisError::Setup(format!(
+            "output {output} is not defined for this model at {at}"
+        ))
+    })
 }
 
 /// The surrogate of `basis` fitted on the design points that answered: `design` itself when every
