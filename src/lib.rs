@@ -18,6 +18,7 @@
 //! 126 (2004) (fillet foundation).
 
 pub mod allocate;
+pub mod error_kind;
 pub mod interval;
 pub mod model;
 pub mod report;

@@ -15,6 +15,6 @@ fn main() {
     };
     if let Err(e) = cli::run(args) {
         eprintln!("error: {e}");
-        std::process::exit(e.code);
+        std::process::exit(e.code());
     }
 }

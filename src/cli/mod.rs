@@ -1,4 +1,5 @@
-//! Command-line interface: argument parsing, the commands, and the mapping of errors to exit codes.
+//! Command-line interface: argument parsing, the commands, and their errors with the exit code of
+//! each error's class ([`ErrorKind`]).
 //!
 //! Exit codes: 0 ok; 2 bad input (file, key, value, unit or geometry); 3 infeasible (no tolerance design
 //! meets the limits); 4 numerical failure (a simulation diverged, a solver failed).
@@ -10,33 +11,35 @@ pub mod shard_cmds;
 pub mod study_cmds;
 
 use clap::{Parser, Subcommand};
+use geartol::error_kind::ErrorKind;
 use std::fmt;
 
-/// An error with the exit code it maps to.
+/// An error with its class, which gives the exit code ([`ErrorKind::exit_code`]).
 #[derive(Debug)]
 pub struct CliError {
-    pub code: i32,
+    pub kind: ErrorKind,
     pub message: String,
 }
 
 impl CliError {
-    pub fn bad_input(message: impl fmt::Display) -> Self {
+    pub fn new(kind: ErrorKind, message: impl fmt::Display) -> Self {
         Self {
-            code: 2,
+            kind,
             message: message.to_string(),
         }
+    }
+    pub fn bad_input(message: impl fmt::Display) -> Self {
+        Self::new(ErrorKind::BadInput, message)
     }
     pub fn infeasible(message: impl fmt::Display) -> Self {
-        Self {
-            code: 3,
-            message: message.to_string(),
-        }
+        Self::new(ErrorKind::Infeasible, message)
     }
     pub fn numerical(message: impl fmt::Display) -> Self {
-        Self {
-            code: 4,
-            message: message.to_string(),
-        }
+        Self::new(ErrorKind::Numerical, message)
+    }
+    /// The process exit code.
+    pub fn code(&self) -> i32 {
+        self.kind.exit_code()
     }
 }
 
@@ -60,10 +63,7 @@ impl From<geartol::model::params::ParamError> for CliError {
 
 impl From<geartol::simulate::SimError> for CliError {
     fn from(e: geartol::simulate::SimError) -> Self {
-        match e {
-            geartol::simulate::SimError::BadSetting { .. } => CliError::bad_input(e),
-            _ => CliError::numerical(e),
-        }
+        CliError::new(e.kind(), e)
     }
 }
 

@@ -22,10 +22,7 @@ use std::path::Path;
 
 impl From<ShardError> for CliError {
     fn from(e: ShardError) -> Self {
-        match &e {
-            ShardError::Spec(_) | ShardError::Point { .. } => CliError::bad_input(e),
-            ShardError::Failed { .. } => CliError::numerical(e),
-        }
+        CliError::new(e.kind(), e)
     }
 }
 

@@ -2,9 +2,9 @@
 
 use super::CliError;
 use geartol::interval::Progress;
-use geartol::report::{check_output_target, format_short, Cell, ReportError, Table};
+use geartol::report::{check_output_target, format_short, Cell, Table};
 use geartol::study::evaluation::cache::Cache;
-use geartol::study::run::{run_study, RunError};
+use geartol::study::run::run_study;
 use geartol::study::spec::limits::NOTICE_WALL_S;
 use geartol::study::workflow::job::{estimate, JobSize};
 use geartol::study::Study;
@@ -285,21 +285,7 @@ fn run_loaded(
     let bars = Bars::new(cache_args.quiet);
     let result = run_study(&study, cache.as_ref(), &bars);
     bars.finish();
-    let summary = result.map_err(|e| match e {
-        // The report folder cannot be written (a file in the way, no permission): the output path
-        // the study names is wrong, like a bad input. Other report errors are internal.
-        // A folder geartol may not replace is refused the same way.
-        RunError::Report(
-            ReportError::Io { .. }
-            | ReportError::ForeignFolder { .. }
-            | ReportError::InvalidName(_),
-        ) => CliError::bad_input(e),
-        RunError::Report(_) => CliError::numerical(e),
-        RunError::Analysis(ref a) => match a {
-            geartol::study::workflow::analysis::AnalysisError::Setup(_) => CliError::bad_input(e),
-            _ => CliError::numerical(e),
-        },
-    })?;
+    let summary = result.map_err(|e| CliError::new(e.kind(), e))?;
     if json_out {
         let v = serde_json::json!({
             "study": study.source.name,

@@ -39,7 +39,7 @@ pub enum ModelError {
     #[error("impossible geometry: {0}")]
     Geometry(#[from] GeometryError),
     #[error("mesh stiffness: {0}")]
-    MeshStiffness(String),
+    MeshStiffness(#[from] super::mesh_stiffness::MeshStiffnessError),
     #[error("speed {0} rpm is out of range: allowed (0, 100000] rpm")]
     Speed(f64),
 }
@@ -542,8 +542,7 @@ pub fn split_state(y: &[f64; 2 * DOF]) -> (&[f64; DOF], &[f64; DOF]) {
 
 /// Builds the mesh stiffness model selected by `mesh_stiffness`.
 pub fn build_mesh_stiffness(p: &ModelParams, pair: &GearPair) -> Result<MeshStiffness, ModelError> {
-    let err =
-        |e: super::mesh_stiffness::MeshStiffnessError| ModelError::MeshStiffness(e.to_string());
+    let err = ModelError::MeshStiffness;
     match p.mesh_stiffness {
         MeshStiffnessModel::Constant => {
             MeshStiffness::constant(p.constant_mesh_stiffness).map_err(err)

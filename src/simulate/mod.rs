@@ -23,6 +23,7 @@ pub mod sanity;
 pub mod series;
 pub mod switched_rk;
 
+use crate::error_kind::ErrorKind;
 use crate::model::dynamics::{split_state, Excitation, GearBearing, MeshMode, DOF};
 use crate::model::statics::{equilibrium, Equilibrium, StaticsError};
 use metrics::Metrics;
@@ -152,6 +153,16 @@ pub enum SimError {
     /// A result outside the physical sanity bounds of [`sanity`] (a numerical failure).
     #[error(transparent)]
     Implausible(#[from] sanity::Implausible),
+}
+
+impl SimError {
+    /// A setting out of range is bad input; everything else is a numerical failure.
+    pub fn kind(&self) -> ErrorKind {
+        match self {
+            SimError::BadSetting { .. } => ErrorKind::BadInput,
+            _ => ErrorKind::Numerical,
+        }
+    }
 }
 
 /// Integration statistics.

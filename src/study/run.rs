@@ -1,5 +1,6 @@
 //! The study runner: analyses → results → report folder, written atomically.
 
+use crate::error_kind::ErrorKind;
 use crate::interval::Progress;
 use crate::report::{check_output_target, write_report_folder, ReportError, WrittenReport};
 use crate::study::evaluation::cache::Cache;
@@ -18,6 +19,23 @@ pub enum RunError {
     Analysis(#[from] AnalysisError),
     #[error("writing the report failed (previous report left intact): {0}")]
     Report(#[from] ReportError),
+}
+
+impl RunError {
+    pub fn kind(&self) -> ErrorKind {
+        match self {
+            RunError::Analysis(e) => e.kind(),
+            // The report folder cannot be written (a file in the way, no permission) or may not be
+            // replaced: the output path the study names is wrong, like a bad input. Other report
+            // errors are internal.
+            RunError::Report(
+                ReportError::Io { .. }
+                | ReportError::ForeignFolder { .. }
+                | ReportError::InvalidName(_),
+            ) => ErrorKind::BadInput,
+            RunError::Report(_) => ErrorKind::Numerical,
+        }
+    }
 }
 
 /// What a run produced.

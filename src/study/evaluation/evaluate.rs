@@ -7,11 +7,12 @@
 
 use super::cache::{Cache, Lookup};
 use crate::interval::{parallel_map, Progress};
-use crate::model::{GearBearing, ModelParams};
+use crate::model::params::ParamError;
+use crate::model::{GearBearing, ModelError, ModelParams};
 use crate::simulate::metrics::Metric;
 use crate::simulate::sanity::checked_modes;
 use crate::simulate::series::Channel;
-use crate::simulate::{simulate, SimSettings};
+use crate::simulate::{simulate, SimError, SimSettings};
 use crate::study::spec::output::Output;
 use serde::{Deserialize, Serialize};
 use serde_json::json;
@@ -74,6 +75,17 @@ impl PointRecord {
     }
 }
 
+/// Why one point could not be computed (each message as its source gives it).
+#[derive(Debug, Error)]
+pub enum EvalError {
+    #[error(transparent)]
+    Model(#[from] ModelError),
+    #[error(transparent)]
+    Simulation(#[from] SimError),
+    #[error("channel {0} is not defined for this model (e.g. ball gaps with linear supports)")]
+    ChannelUndefined(&'static str),
+}
+
 /// Failure at one point, naming it.
 #[derive(Debug, Error, Clone, PartialEq)]
 #[error("evaluation {index} at {} ({speed_rpm} rpm) failed: {message}", describe(.point))]
@@ -94,10 +106,10 @@ fn describe(point: &[(String, f64)]) -> String {
 
 impl EvalContext {
     /// The model parameters at a point.
-    pub fn params_at(&self, point: &[f64]) -> Result<ModelParams, String> {
+    pub fn params_at(&self, point: &[f64]) -> Result<ModelParams, ParamError> {
         let mut p = self.base.clone();
         for (k, v) in self.keys.iter().zip(point) {
-            p.set(k, *v).map_err(|e| e.to_string())?;
+            p.set(k, *v)?;
         }
         Ok(p)
     }
@@ -119,11 +131,11 @@ impl EvalContext {
     }
 
     /// Computes one point without the cache.
-    pub fn compute(&self, params: &ModelParams) -> Result<PointRecord, String> {
-        let model = GearBearing::new(params, self.speed_rpm).map_err(|e| e.to_string())?;
+    pub fn compute(&self, params: &ModelParams) -> Result<PointRecord, EvalError> {
+        let model = GearBearing::new(params, self.speed_rpm)?;
         // Equilibrium and modes checked against the physical sanity bounds (the simulation checks
         // its own equilibrium and window): an absurd result is a failure naming the point.
-        let modes = checked_modes(&model).map_err(|e| e.to_string())?;
+        let modes = checked_modes(&model)?;
         let mut rec = PointRecord {
             natural_frequencies_hz: modes.natural_frequencies_hz,
             metrics: BTreeMap::new(),
@@ -134,7 +146,7 @@ impl EvalContext {
             rhs_evaluations: 0,
         };
         if self.kind == EvalKind::Response {
-            let r = simulate(&model, &self.settings).map_err(|e| e.to_string())?;
+            let r = simulate(&model, &self.settings)?;
             for (m, v) in r.metrics.iter() {
                 rec.metrics
                     .insert(m.name().to_string(), v.is_finite().then_some(v));
@@ -151,10 +163,7 @@ impl EvalContext {
                     .copied()
                     .collect();
                 if v.iter().any(|x| !x.is_finite()) {
-                    return Err(format!(
-                        "channel {} is not defined for this model (e.g. ball gaps with linear supports)",
-                        c.spec().name
-                    ));
+                    return Err(EvalError::ChannelUndefined(c.spec().name));
                 }
                 rec.series.insert(c.spec().name.to_string(), v);
             }
@@ -177,7 +186,7 @@ pub struct BatchStats {
 }
 
 /// A point's parameters and cache key, or why the point is invalid.
-type Prepared = Result<(ModelParams, serde_json::Value), String>;
+type Prepared = Result<(ModelParams, serde_json::Value), ParamError>;
 
 /// Evaluates `points` (each a value per key of `ctx.keys`) in parallel, in input order
 /// ([`parallel_map`]), telling `progress` under `label` as distinct points finish.
@@ -216,7 +225,7 @@ pub fn evaluate_points(
     let one = |(index, prepared): &(usize, Prepared)| {
         let index = *index;
         let point = &points[index];
-        let fail = |message: String| PointError {
+        let fail = |e: &dyn std::fmt::Display| PointError {
             index,
             point: ctx
                 .keys
@@ -225,9 +234,9 @@ pub fn evaluate_points(
                 .zip(point.iter().copied())
                 .collect(),
             speed_rpm: ctx.speed_rpm,
-            message,
+            message: e.to_string(),
         };
-        let (params, key) = prepared.as_ref().map_err(|e| fail(e.clone()))?;
+        let (params, key) = prepared.as_ref().map_err(|e| fail(e))?;
         if let Some(cache) = cache {
             match cache.get::<PointRecord>(key) {
                 Lookup::Hit(rec) => {
@@ -240,7 +249,7 @@ pub fn evaluate_points(
                 Lookup::Miss => {}
             }
         }
-        let rec = ctx.compute(params).map_err(fail);
+        let rec = ctx.compute(params).map_err(|e| fail(&e));
         if let (Some(cache), Ok(rec)) = (cache, &rec) {
             // A failed cache write loses only time, never a result: report it and go on.
             if let Err(e) = cache.put(key, rec) {

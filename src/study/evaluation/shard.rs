@@ -19,7 +19,9 @@
 
 use super::cache::{Cache, Lookup};
 use super::evaluate::{evaluate_points, BatchStats, EvalContext, PointError, PointRecord};
+use crate::error_kind::ErrorKind;
 use crate::interval::Progress;
+use crate::model::params::ParamError;
 use serde::Serialize;
 use std::fmt;
 use thiserror::Error;
@@ -44,8 +46,8 @@ pub enum ShardError {
     #[error("{0}")]
     Spec(String),
     /// A parameter point could not be applied to the model (bad input).
-    #[error("evaluation {index}: {message}")]
-    Point { index: usize, message: String },
+    #[error("evaluation {index}: {error}")]
+    Point { index: usize, error: ParamError },
     /// A simulation failed and the study says `on_failure = "fail"` (numerical failure). The other
     /// points of the shard were still evaluated and cached.
     #[error(
@@ -56,6 +58,15 @@ pub enum ShardError {
         failed: usize,
         first: PointError,
     },
+}
+
+impl ShardError {
+    pub fn kind(&self) -> ErrorKind {
+        match self {
+            ShardError::Spec(_) | ShardError::Point { .. } => ErrorKind::BadInput,
+            ShardError::Failed { .. } => ErrorKind::Numerical,
+        }
+    }
 }
 
 /// The largest shard count accepted (`--shards`, `--shard I/N`). A shard is at least one evaluation
@@ -215,7 +226,7 @@ pub fn plan_table(plan: &[Planned], shards: usize) -> Result<Vec<PlannedEval>, S
         .map(|(index, (ctx, point))| {
             let params = ctx
                 .params_at(point)
-                .map_err(|message| ShardError::Point { index, message })?;
+                .map_err(|error| ShardError::Point { index, error })?;
             Ok(PlannedEval {
                 index,
                 shard: index % spec.count,
@@ -235,7 +246,7 @@ pub fn cached(plan: &[Planned], cache: &Cache) -> Result<Vec<bool>, ShardError> 
         .map(|(index, (ctx, point))| {
             let params = ctx
                 .params_at(point)
-                .map_err(|message| ShardError::Point { index, message })?;
+                .map_err(|error| ShardError::Point { index, error })?;
             Ok(matches!(
                 cache.get::<PointRecord>(&ctx.cache_key(&params)),
                 Lookup::Hit(_)

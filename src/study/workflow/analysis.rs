@@ -20,6 +20,7 @@
 //! validation finds and run in `run` (through the cache).
 
 use super::surrogate_fit::{fit_answered, output_value, TrueModel};
+use crate::error_kind::ErrorKind;
 use crate::interval::enclosure::{
     structured_point_count, structured_points, EncloseError, RowPoint,
 };
@@ -45,11 +46,32 @@ pub enum AnalysisError {
     Point(#[from] PointError),
     #[error("surrogate: {0}")]
     Interval(#[from] crate::interval::IntervalError),
-    #[error("{0}")]
-    Setup(String),
+    /// An output (a constraint's, or an analysed metric) the model does not define at a point (bad
+    /// input).
+    #[error("output {output} is not defined for this model at {at}")]
+    OutputUndefined { output: Output, at: String },
+    /// An envelope channel missing from a point's record (bad input).
+    #[error("channel {channel} missing at {at}")]
+    ChannelMissing { channel: &'static str, at: String },
+    /// Collocation asked for with a basis it cannot use (bad input).
+    #[error("{}", COLLOCATION_NEEDS_TENSOR)]
+    CollocationNeedsTensor,
     /// The allocator failed (a verification simulation failed, a solver error): numerical, not input.
     #[error("{0}")]
     Allocation(String),
+}
+
+impl AnalysisError {
+    pub fn kind(&self) -> ErrorKind {
+        match self {
+            AnalysisError::OutputUndefined { .. }
+            | AnalysisError::ChannelMissing { .. }
+            | AnalysisError::CollocationNeedsTensor => ErrorKind::BadInput,
+            AnalysisError::Point(_) | AnalysisError::Interval(_) | AnalysisError::Allocation(_) => {
+                ErrorKind::Numerical
+            }
+        }
+    }
 }
 
 /// Lower/nominal/upper of one output versus deviation rate.
@@ -228,9 +250,13 @@ fn output_vector(study: &Study, rec: &PointRecord, point: &str) -> Result<Vec<f6
         v.push(output_value(rec, Output::Metric(*m), point)?);
     }
     for c in &study.expect_analyses().envelope_channels {
-        let s = rec.series.get(c.spec().name).ok_or_else(|| {
-            AnalysisError::Setup(format!("channel {} missing at {point}", c.spec().name))
-        })?;
+        let s = rec
+            .series
+            .get(c.spec().name)
+            .ok_or_else(|| AnalysisError::ChannelMissing {
+                channel: c.spec().name,
+                at: point.to_string(),
+            })?;
         v.extend_from_slice(s);
     }
     Ok(v)
@@ -402,7 +428,7 @@ pub fn surrogate_design(
     let (design, method) = match study.surrogate.fit {
         FitKind::Collocation => {
             if basis_kind != BasisKind::Tensor {
-                return Err(AnalysisError::Setup(COLLOCATION_NEEDS_TENSOR.into()));
+                return Err(AnalysisError::CollocationNeedsTensor);
             }
             (
                 Design::gauss_chebyshev(bx, collocation_nodes(order))?,

@@ -270,7 +270,7 @@ fn calibration_speeds(speeds: &[f64]) -> Vec<f64> {
 /// Times one evaluation of `ctx` at the nominal point [s].
 fn time_one(ctx: &EvalContext) -> Result<f64, String> {
     let start = Instant::now();
-    ctx.compute(&ctx.base)?;
+    ctx.compute(&ctx.base).map_err(|e| e.to_string())?;
     Ok(start.elapsed().as_secs_f64())
 }
 

@@ -107,11 +107,11 @@ pub fn named(
 /// A scalar output of a record: a natural frequency or a metric; `at` names the point in the error
 /// of an output the model does not define.
 pub fn output_value(rec: &PointRecord, output: Output, at: &str) -> Result<f64, AnalysisError> {
-    rec.output(output).ok_or_else(|| {
-        AnalysisError::Setup(format!(
-            "output {output} is not defined for this model at {at}"
-        ))
-    })
+    rec.output(output)
+        .ok_or_else(|| AnalysisError::OutputUndefined {
+            output,
+            at: at.to_string(),
+        })
 }
 
 /// The surrogate of `basis` fitted on the design points that answered: `design` itself when every
