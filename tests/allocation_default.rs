@@ -203,13 +203,80 @@ fn unreachable_limits_exit_3_naming_the_binding_constraint() {
     assert!(results["allocation"]["total_cost"].is_null());
 }
 
+/// The ISO 5753 catalogue study's allocation, run once per test binary (through the [`cache`]).
+fn catalogue_outcome() -> &'static (Study, AllocationOutcome) {
+    static O: OnceLock<(Study, AllocationOutcome)> = OnceLock::new();
+    O.get_or_init(|| {
+        let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("studies/catalogue-iso5753.toml");
+        let s = Study::load(&path).unwrap_or_else(|e| panic!("{e}"));
+        let a = s.allocation.clone().unwrap();
+        let o =
+            run_allocation(&s, &a, Some(cache()), &NoProgress).unwrap_or_else(|e| panic!("{e}"));
+        (s, o)
+    })
+}
+
+#[test]
+fn catalogue_surrogates_are_fitted_per_grade() {
+    // One surrogate per clearance group, each over its group's interval only
+    // (src/study/workflow/grade_cells.rs): the union 0–36 µm spans the contact-loss regime change.
+    let (s, o) = catalogue_outcome();
+    let a = s.allocation.as_ref().unwrap();
+    let sur = fit_surrogates(s, a, Some(cache()), &NoProgress, &mut Vec::new()).unwrap();
+    let geartol::study::spec::allocation::ToleranceKind::Catalogue(cat) = &a.tolerances[2].kind
+    else {
+        panic!("bearing clearance is a catalogue");
+    };
+    assert_eq!(sur.cells.len(), cat.grades.len());
+    for (cell, g) in cat.grades.iter().enumerate() {
+        assert_eq!(
+            sur.cells.label(cell),
+            format!("bearing_clearance_um {}", g.name)
+        );
+        for sp in &sur.speeds {
+            let bx = sp.surrogate(cell).param_box();
+            assert_eq!(
+                (bx.lower()[2], bx.upper()[2]),
+                (g.lower.unwrap(), g.upper.unwrap()),
+                "{}",
+                g.name
+            );
+            for l in 0..2 {
+                let t = &a.tolerances[l];
+                assert_eq!((bx.lower()[l], bx.upper()[l]), (t.box_lo, t.box_hi));
+            }
+        }
+    }
+    assert_eq!(
+        o.surrogate_points_per_speed, sur.speeds[0].design_size,
+        "every cell's design is counted"
+    );
+    // On the true model f1 does not depend on the backlash (`geartol modes` gives the same f1 at
+    // 44, 50 and 56 µm). Fitted over one group, neither does the surrogate's bound: the backlash
+    // tolerance from tightest to loosest moves it by less than 0.01 Hz, against several Hz for the
+    // mass and the clearance group.
+    let moved = |param: &str| {
+        let x = o
+            .sensitivity
+            .iter()
+            .find(|x| x.constraint == "f1_above_mesh_frequency" && x.parameter == param)
+            .unwrap();
+        (x.at_tightest - x.at_loosest).abs()
+    };
+    assert!(
+        moved("half_backlash_um") < 0.01,
+        "{}",
+        moved("half_backlash_um")
+    );
+    assert!(moved("pinion_mass_kg") > 1.0, "{}", moved("pinion_mass_kg"));
+    assert!(moved("bearing_clearance_um") > 1.0);
+}
+
 #[test]
 fn catalogue_study_picks_a_clearance_group_and_verifies_it() {
     // Mixed problem: ISO 5753 clearance groups (discrete, exact enumeration) + two continuous tolerances.
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("studies/catalogue-iso5753.toml");
-    let s = Study::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    let (s, o) = catalogue_outcome();
     let a = s.allocation.clone().unwrap();
-    let o = run_allocation(&s, &a, None, &NoProgress).unwrap_or_else(|e| panic!("{e}"));
     let alloc = &o.verified.allocation;
     assert_eq!(alloc.status, Status::Optimal, "{}", alloc.message);
     assert!(

@@ -90,6 +90,56 @@ fn the_studies_still_validate() {
 }
 
 #[test]
+fn too_many_grade_combinations_are_refused() {
+    // One surrogate per combination of catalogue grades: three catalogues of 5 grades are 125 > 64.
+    const CATALOGUE: &str = include_str!("../studies/catalogue-iso5753.toml");
+    let grades = |key: &str| {
+        let g: Vec<String> = (0..5)
+            .map(|k| {
+                format!(
+                    "{{ name = \"G{k}\", half_width = 0.0{}, cost = {}.0 }}",
+                    k + 1,
+                    10 - k
+                )
+            })
+            .collect();
+        format!(
+            "[[allocation.tolerances]]\nparameter = \"{key}\"\ncatalogue = {{ grades = [{}] }}\n",
+            g.join(", ")
+        )
+    };
+    let three = replace(
+        CATALOGUE,
+        "[[allocation.constraints]]",
+        &format!(
+            "{}{}[[allocation.constraints]]",
+            grades("gear_mass_kg"),
+            grades("face_width_mm")
+        ),
+    );
+    let three = replace(
+        &three,
+        "{ name = \"C4\", lower = 20.0, upper = 36.0, cost = 46.0 },",
+        "{ name = \"C4\", lower = 20.0, upper = 36.0, cost = 46.0 },\n  { name = \"C5\", lower = 28.0, upper = 46.0, cost = 50.0 },",
+    );
+    refused(
+        &three,
+        &[
+            "allocation.tolerances",
+            "combinations of catalogue grades",
+            "at most 64",
+        ],
+    );
+    // Two of them (25 combinations) are within the limit.
+    let two = replace(
+        CATALOGUE,
+        "[[allocation.constraints]]",
+        &format!("{}[[allocation.constraints]]", grades("gear_mass_kg")),
+    );
+    validate(&two).0.unwrap();
+}
+
+#[test]
 fn huge_counts_are_refused_by_name_of_their_limit() {
     refused(
         &replace(DEFAULT, "points = 12 }", "points = 4294967295 }"),

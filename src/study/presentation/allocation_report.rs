@@ -140,6 +140,8 @@ pub fn json(alloc: &AllocationStudy, o: &AllocationOutcome, r: &Review) -> Value
         "surrogate_points_per_speed": o.surrogate_points_per_speed,
         "evaluations": o.evaluations.iter().map(|(l, s)| json!({"batch": l, "stats": s})).collect::<Vec<_>>(),
         "fit_warnings": o.fit_warnings,
+        "conservative_bounds": o.conservative_bounds,
+        "local_refit": o.local_refit,
         "variance_shares": o.variance_shares,
         "alternatives": o.alternatives,
         "easiest_design": o.easiest_design,
@@ -391,6 +393,18 @@ pub fn flags(o: &AllocationOutcome) -> Vec<Flag> {
     }
     for w in &o.fit_warnings {
         f.push(Flag::warning(format!("allocation surrogate fit: {w}")));
+    }
+    for c in &o.conservative_bounds {
+        let at = match c.grades.as_str() {
+            "" => format!("{} rpm", c.speed_rpm),
+            g => format!("{} rpm, {g}", c.speed_rpm),
+        };
+        f.push(Flag::warning(format!(
+            "{} at {at} cannot be fitted (estimated error {:.1} % of its range): the allocator uses a conservative bound there, the scan bound moved to the unsafe side by {} (2 estimated errors); the reported design is still judged on the true model",
+            c.output,
+            100.0 * c.relative_error,
+            format_short(c.widened_by, 4),
+        )));
     }
     if let Some(p) = &o.pareto {
         for v in &p.violations {

@@ -976,7 +976,7 @@ pub fn method_sections(study: &Study) -> Vec<Section> {
         Section {
             heading: "Tolerance allocation".into(),
             paragraphs: vec![
-                "Minimise the sum of the cost models over the half-widths t (and catalogue grades) subject to, for every constraint, the interval bound of its output over the box nominal ± t staying on the right side of its limit. One Chebyshev surrogate per speed over the widest admissible box is the inner evaluator; the optimiser asks it only for sub-box bounds and their gradients with respect to t (from the arg-extreme points).".into(),
+                format!("Minimise the sum of the cost models over the half-widths t (and catalogue grades) subject to, for every constraint, the interval bound of its output over the box nominal ± t staying on the right side of its limit. {} is the inner evaluator; the optimiser asks it only for sub-box bounds and their gradients with respect to t (from the arg-extreme points).", allocation_surrogates_text(study)),
                 "Outer optimiser: sequential convex programming; each subproblem is solved by clarabel with the exact convex costs (power and exponential cones), a trust region and slack for infeasible linearisations. Catalogue grades are enumerated exactly. Shadow prices are the duals of the final subproblem.".into(),
                 "Verification, always: the true model is evaluated at the vertices and at low-discrepancy points of the optimal box at every speed; a violated limit is tightened by the observed surrogate error, an active limit that leaves unused true margin is loosened by it, and the problem re-solved, until every active limit meets the true model within 1e-5 of its scale (docs/allocation-method.md §4). Only a design that passes is reported as feasible. The Pareto fronts, grid search and uniform design are evaluated on the surrogate.".into(),
                 "Review quantities (docs/allocation-method.md §5.1–5.2): the tightening cost of a limit is what making it one unit stricter costs (≥ 0 for upper and lower limits alike, from the shadow price); shares of cost are shares of the variable cost, above each tolerance's loosest choice; the variance shares are Sobol indices of the allocation surrogate re-expanded on the allocated box; every catalogue grade is judged on the true model at its easiest design (continuous tolerances at t_min), which names the limit that rules it out.".into(),
@@ -988,4 +988,17 @@ pub fn method_sections(study: &Study) -> Vec<Section> {
     .filter(|s| study.analyses.is_some() || s.heading != "Interval method")
     .filter(|s| !s.paragraphs.is_empty())
     .collect()
+}
+
+/// What the allocation's surrogates are fitted over: the widest box, or one box per combination of
+/// catalogue grades ([`crate::study::workflow::grade_cells`]).
+fn allocation_surrogates_text(study: &Study) -> String {
+    let cells = study.allocation.as_ref().map_or(1, |a| {
+        crate::study::workflow::grade_cells::GradeCells::new(a).len()
+    });
+    if cells > 1 {
+        format!("One Chebyshev surrogate per speed and per combination of catalogue grades ({cells} of them), each over the continuous tolerances' widest box and its grades' intervals only,")
+    } else {
+        "One Chebyshev surrogate per speed over the widest admissible box".into()
+    }
 }

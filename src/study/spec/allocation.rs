@@ -172,6 +172,9 @@ pub struct AllocationStudy {
     pub verification_points: u32,
     pub verification_rounds: u32,
     pub compare_methods: bool,
+    /// Re-solve on surrogates refitted around the verified design
+    /// ([`crate::study::workflow::local_refit`]).
+    pub local_refit: bool,
     pub grid_points: u32,
     /// Most grid combinations judged (a larger grid is sampled).
     pub grid_budget: u32,
@@ -396,6 +399,7 @@ pub fn validate_allocation(
         let one = toleranced(src, t, i, params, &tolerances)?;
         tolerances.push(one);
     }
+    grade_combinations(src, spec, &tolerances)?;
     let mut constraints: Vec<ConstraintDef> = Vec::new();
     for (i, c) in spec.constraints.iter().enumerate() {
         let at = ConstraintSpeeds {
@@ -429,10 +433,31 @@ pub fn validate_allocation(
         verification_points: search.verification_points,
         verification_rounds: search.verification_rounds,
         compare_methods: spec.compare_methods,
+        local_refit: spec.local_refit,
         grid_points: search.grid_points,
         grid_budget: search.grid_budget,
         problem,
     })
+}
+
+/// At most [`limits::MAX_GRADE_CELLS`] combinations of catalogue grades (one surrogate each).
+fn grade_combinations(
+    src: &Source,
+    spec: &AllocationSpec,
+    tolerances: &[Toleranced],
+) -> Result<(), StudyError> {
+    let sizes = tolerances.iter().map(|t| match &t.kind {
+        ToleranceKind::Catalogue(c) => c.grades.len() as u128,
+        _ => 1,
+    });
+    at_most(
+        src,
+        &spec.tolerances[0].parameter.span(),
+        "allocation.tolerances",
+        "combinations of catalogue grades (one surrogate each)",
+        sizes.product(),
+        limits::MAX_GRADE_CELLS as u128,
+    )
 }
 
 /// At least one toleranced parameter, and at most [`limits::MAX_TOLERANCES`] of them and

@@ -55,6 +55,10 @@ pub const MAX_REFINEMENT_BUDGET: u32 = 100_000;
 pub const MAX_OVERSAMPLING: f64 = 20.0;
 /// Most toleranced parameters in an allocation (2^12 box vertices per verification round).
 pub const MAX_TOLERANCES: usize = 12;
+/// Most combinations of catalogue grades in one allocation: the allocation fits one surrogate per
+/// combination (see [`crate::study::workflow::grade_cells`]), each a full surrogate design of
+/// true-model evaluations per constrained speed.
+pub const MAX_GRADE_CELLS: usize = 64;
 /// Most `[[allocation.constraints]]` entries.
 pub const MAX_CONSTRAINTS: usize = 500;
 /// Most grades in a catalogue.

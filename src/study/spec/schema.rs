@@ -265,6 +265,9 @@ pub struct AllocationSpec {
     /// Run the derivative-free cross-check (Nelder–Mead from several starts) and report it.
     #[serde(default = "yes")]
     pub compare_methods: bool,
+    /// Re-solve on surrogates refitted around the verified design (trust-region steps).
+    #[serde(default = "yes")]
+    pub local_refit: bool,
     /// Points per parameter of the grid search reported beside the optimum (0: off).
     #[serde(default = "default_grid")]
     pub grid_points: Spanned<u32>,

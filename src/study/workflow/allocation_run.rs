@@ -1,12 +1,15 @@
 //! Running a tolerance allocation: surrogates as the inner evaluator, the allocator, verification on
 //! the true model, Pareto front, grid-search and uniform-design comparisons.
 //!
-//! 1. Per speed, one Chebyshev surrogate of every constrained output over the widest box (every
-//!    continuous tolerance at t_max, every catalogue grade's interval), from one batch of true-model
-//!    evaluations (cached).
+//! 1. Per speed and grade cell, one Chebyshev surrogate of every constrained output over the cell's
+//!    box (every continuous tolerance at t_max, every catalogue parameter one grade's interval:
+//!    [`super::grade_cells`]), from one batch of true-model evaluations (cached).
 //! 2. The allocator ([`crate::allocate`]) asks only for sub-box bounds: for the box nominal ± t, the
 //!    surrogate's scan maximum (upper constraints) or minimum (lower) and its gradient with respect to
-//!    t, from the arg-extreme point ([`Surrogate::centred_bounds_into`]).
+//!    t, from the arg-extreme point ([`Surrogate::centred_bounds_into`]). An output the surrogate
+//!    cannot fit (estimated error above [`UNFITTABLE_RELATIVE_ERROR`] of its range in a cell) gets a
+//!    conservative bound there: the scan bound moved [`FALLBACK_FACTOR`] times the estimated error
+//!    towards the unsafe side ([`ConservativeBound`], flagged in the report).
 //! 3. Verification, always: at each round's optimum the true model is evaluated at the 2^m box vertices
 //!    and `verification_points` Sobol points of the optimal box, at every speed; a violated constraint
 //!    has its limit tightened by the observed surrogate error, an active one with unused true margin
@@ -25,7 +28,9 @@ use super::allocation_probability::{
 };
 use super::allocation_yield::{constraint_yields, ConstraintYield};
 use super::analysis::{surrogate_design, AnalysisError};
+use super::grade_cells::GradeCells;
 use super::grid_sample::sampled_combinations;
+use super::local_refit::LocalRefit;
 use super::surrogate_fit::{fit_answered, named, TrueModel};
 use crate::allocate::{
     allocate_verified, compare_methods, gradient_check, pareto_front, AllocSettings, BoundModel,
@@ -47,15 +52,84 @@ use serde::Serialize;
 use std::cell::RefCell;
 use std::sync::Mutex;
 
-/// The surrogate of one speed.
+/// An output's estimated surrogate error, as a share of its range over a cell, above which the
+/// allocation treats it as unfittable there and falls back to a conservative bound.
+pub const UNFITTABLE_RELATIVE_ERROR: f64 = 0.2;
+/// How many estimated errors a conservative bound adds to the scan bound (as the analyses' outer
+/// bounds do, docs/interval-method.md §10).
+pub const FALLBACK_FACTOR: f64 = 2.0;
+
+/// A conservative bound: an output the surrogate of one speed and cell cannot fit, whose scan bound
+/// the allocator sees moved by `widened_by` towards the unsafe side (above an upper limit's bound,
+/// below a lower one's).
+#[derive(Debug, Clone, Serialize)]
+pub struct ConservativeBound {
+    pub speed_rpm: f64,
+    /// The cell's catalogue grades (empty without catalogues).
+    pub grades: String,
+    pub output: String,
+    /// Estimated error / the output's range over the cell.
+    pub relative_error: f64,
+    /// Estimated error (output unit).
+    pub estimated_error: f64,
+    /// [`FALLBACK_FACTOR`] × the estimated error (output unit).
+    pub widened_by: f64,
+}
+
+/// The surrogates of one speed, one per grade cell ([`GradeCells`]).
 pub struct SpeedSurrogate {
     pub ctx: EvalContext,
     /// The outputs, in surrogate output order.
     pub outputs: Vec<Output>,
-    pub surrogate: Surrogate,
-    /// Number of true-model points the surrogate was fitted on.
+    /// Per grade cell (cell order), the surrogate over the cell's box.
+    pub cells: Vec<Surrogate>,
+    /// Number of true-model points the surrogates were fitted on (every cell).
     pub design_size: usize,
     pub fit_warnings: Vec<String>,
+}
+
+impl SpeedSurrogate {
+    /// The surrogate of grade cell `cell`.
+    pub fn surrogate(&self, cell: usize) -> &Surrogate {
+        &self.cells[cell]
+    }
+
+    /// How far the allocator's bound of output `oi` in cell `cell` is moved to the unsafe side: 0
+    /// for a fitted output, [`FALLBACK_FACTOR`] × its estimated error for an unfittable one.
+    pub fn fallback_margin(&self, cell: usize, oi: usize) -> f64 {
+        let q = &self.cells[cell].quality()[oi];
+        if q.relative_error > UNFITTABLE_RELATIVE_ERROR && q.estimated_error.is_finite() {
+            FALLBACK_FACTOR * q.estimated_error
+        } else {
+            0.0
+        }
+    }
+}
+
+impl AllocationSurrogates {
+    /// Every output that falls back to a conservative bound, per speed and cell.
+    pub fn conservative_bounds(&self) -> Vec<ConservativeBound> {
+        let mut out = Vec::new();
+        for sp in &self.speeds {
+            for cell in 0..sp.cells.len() {
+                for (oi, output) in sp.outputs.iter().enumerate() {
+                    let widened_by = sp.fallback_margin(cell, oi);
+                    if widened_by > 0.0 {
+                        let q = &sp.cells[cell].quality()[oi];
+                        out.push(ConservativeBound {
+                            speed_rpm: sp.ctx.speed_rpm,
+                            grades: self.cells.label(cell),
+                            output: output.to_string(),
+                            relative_error: q.relative_error,
+                            estimated_error: q.estimated_error,
+                            widened_by,
+                        });
+                    }
+                }
+            }
+        }
+        out
+    }
 }
 
 /// The allocation's surrogates: one per speed that carries a constraint (in the study's speed
@@ -99,6 +173,8 @@ pub(crate) fn surrogate_layout(study: &Study, alloc: &AllocationStudy) -> Surrog
 /// The fitted surrogates of an allocation ([`SurrogateLayout`]).
 pub struct AllocationSurrogates {
     pub speeds: Vec<SpeedSurrogate>,
+    /// The grade cells every speed has a surrogate of.
+    pub cells: GradeCells,
     /// Per constraint (problem order): its surrogate and its output's index in it.
     sites: Vec<(usize, usize)>,
 }
@@ -134,21 +210,13 @@ fn context(study: &Study, alloc: &AllocationStudy, speed: f64, outputs: &[Output
     }
 }
 
-/// The allocation surrogate's box (covers every admissible tolerance box).
-pub fn allocation_box(alloc: &AllocationStudy) -> Result<ParamBox, IntervalError> {
-    ParamBox::new(
-        alloc
-            .tolerances
-            .iter()
-            .map(|t| (t.key.clone(), t.box_lo, t.box_hi)),
-    )
-}
-
-/// The allocation surrogates' fit, fixed before anything runs: the basis, the design over the
-/// allocation box, and per constrained speed its context and outputs.
+/// The allocation surrogates' fit, fixed before anything runs: the basis, the design over each grade
+/// cell's box, and per constrained speed its context and outputs.
 struct SurrogatePlan {
     basis: Basis,
-    design: Design,
+    cells: GradeCells,
+    /// Per grade cell, its design.
+    designs: Vec<Design>,
     method: FitMethod,
     speeds: Vec<(EvalContext, Vec<Output>)>,
     /// Per constraint (problem order): its surrogate and its output's index in it.
@@ -156,7 +224,23 @@ struct SurrogatePlan {
 }
 
 fn surrogate_plan(study: &Study, alloc: &AllocationStudy) -> Result<SurrogatePlan, AnalysisError> {
-    let (basis, design, method) = surrogate_design(study, &allocation_box(alloc)?)?;
+    // at most `limits::MAX_GRADE_CELLS` cells (checked when the study was read)
+    let cells = GradeCells::new(alloc);
+    let mut designs = Vec::new();
+    let mut fit = None;
+    for cell in 0..cells.len() {
+        let bx = ParamBox::new(
+            alloc
+                .tolerances
+                .iter()
+                .zip(cells.cell_box(cell))
+                .map(|(t, (lo, hi))| (t.key.clone(), lo, hi)),
+        )?;
+        let (basis, design, method) = surrogate_design(study, &bx)?;
+        designs.push(design);
+        fit = Some((basis, method));
+    }
+    let (basis, method) = fit.expect("at least one cell");
     let layout = surrogate_layout(study, alloc);
     let speeds = layout
         .speeds
@@ -168,7 +252,8 @@ fn surrogate_plan(study: &Study, alloc: &AllocationStudy) -> Result<SurrogatePla
         .collect();
     Ok(SurrogatePlan {
         basis,
-        design,
+        cells,
+        designs,
         method,
         speeds,
         sites: layout.sites,
@@ -181,7 +266,11 @@ pub fn planned(
     alloc: &AllocationStudy,
 ) -> Result<Vec<(EvalContext, Vec<f64>)>, AnalysisError> {
     let plan = surrogate_plan(study, alloc)?;
-    let pts = plan.design.physical_points();
+    let pts: Vec<Vec<f64>> = plan
+        .designs
+        .iter()
+        .flat_map(Design::physical_points)
+        .collect();
     Ok(plan
         .speeds
         .iter()
@@ -198,36 +287,46 @@ pub fn fit_surrogates(
     stats: &mut Vec<(String, BatchStats)>,
 ) -> Result<AllocationSurrogates, AnalysisError> {
     let plan = surrogate_plan(study, alloc)?;
-    let pts = plan.design.physical_points();
     let mut true_model = TrueModel::new(cache, progress, OnFailure::Fail);
     let mut out = Vec::new();
     for (ctx, outputs) in plan.speeds {
-        let values =
-            true_model.outputs(&ctx, "allocation surrogate", &pts, false, named(&outputs))?;
-        let sur = fit_answered(
-            &plan.design,
-            &plan.basis,
-            plan.method,
-            study.surrogate.warn_relative_error,
-            values,
-        )?;
         let speed = ctx.speed_rpm;
-        let fit_warnings = sur
-            .warnings()
-            .iter()
-            .map(|w| format!("{speed} rpm, {}: {w}", outputs[w.output()]))
-            .collect();
+        let (mut cells, mut fit_warnings, mut design_size) = (Vec::new(), Vec::new(), 0);
+        for (cell, design) in plan.designs.iter().enumerate() {
+            let pts = design.physical_points();
+            let label = match plan.cells.label(cell) {
+                l if l.is_empty() => String::new(),
+                l => format!(", {l}"),
+            };
+            let stage = format!("allocation surrogate{label}");
+            let values = true_model.outputs(&ctx, &stage, &pts, false, named(&outputs))?;
+            let sur = fit_answered(
+                design,
+                &plan.basis,
+                plan.method,
+                study.surrogate.warn_relative_error,
+                values,
+            )?;
+            fit_warnings.extend(
+                sur.warnings()
+                    .iter()
+                    .map(|w| format!("{speed} rpm{label}, {}: {w}", outputs[w.output()])),
+            );
+            design_size += pts.len();
+            cells.push(sur);
+        }
         out.push(SpeedSurrogate {
             ctx,
             outputs,
-            surrogate: sur,
-            design_size: pts.len(),
+            cells,
+            design_size,
             fit_warnings,
         });
     }
     stats.append(&mut true_model.batches);
     Ok(AllocationSurrogates {
         speeds: out,
+        cells: plan.cells,
         sites: plan.sites,
     })
 }
@@ -310,7 +409,7 @@ impl<'a> SurrogateBounds<'a> {
                 ws: surrogates
                     .speeds
                     .iter()
-                    .map(|s| s.surrogate.workspace())
+                    .map(|s| s.cells[0].workspace())
                     .collect(),
                 cb: CentredBounds::new(dim),
                 qs: QuantileScratch::default(),
@@ -323,10 +422,15 @@ impl<'a> SurrogateBounds<'a> {
 }
 
 impl SurrogateBounds<'_> {
-    /// The surrogate and output index that bound constraint `j`.
-    pub fn surrogate_of(&self, j: usize) -> (&Surrogate, usize) {
+    /// The surrogate (of grade cell `cell`) and output index that bound constraint `j`.
+    pub fn surrogate_of(&self, j: usize, cell: usize) -> (&Surrogate, usize) {
         let (si, oi, _) = self.map[j];
-        (&self.surrogates.speeds[si].surrogate, oi)
+        (self.surrogates.speeds[si].surrogate(cell), oi)
+    }
+
+    /// The grade cell of the box `centre ± half_width` ([`GradeCells::cell_of`]).
+    pub fn cell_of(&self, centre: &[f64], half_width: &[f64]) -> usize {
+        self.surrogates.cells.cell_of(centre, half_width)
     }
 
     /// The standardised parts of the probability constraints (empty without any).
@@ -366,8 +470,9 @@ impl BoundModel for SurrogateBounds<'_> {
             w.centre[l] = centre[l] + m * half_width[l];
             w.half_width[l] = r * half_width[l];
         }
+        let cell = self.surrogates.cells.cell_of(&w.centre, &w.half_width);
         for (j, &(si, oi, side)) in self.map.iter().enumerate() {
-            let s = &self.surrogates.speeds[si].surrogate;
+            let s = self.surrogates.speeds[si].surrogate(cell);
             if let Some(q) = &self.quantiles[j] {
                 values[j] = quantile_with_gradient(
                     s,
@@ -401,6 +506,8 @@ impl BoundModel for SurrogateBounds<'_> {
                     s.gradient_with(oi, at, &mut w.ws[si], &mut w.grad_centre)?;
                 }
             }
+            // an unfittable output's conservative bound (a constant shift: the gradient stays)
+            values[j] += side.sign() * self.surrogates.speeds[si].fallback_margin(cell, oi);
             // chain rule through the zone: d/dt = r ∂/∂(half-width) + m ∂/∂(centre)
             if let Some(z) = &self.zones {
                 for (l, &(m, r)) in z.iter().enumerate() {
@@ -467,13 +574,14 @@ fn verify_round(
         .collect();
     // the surrogate's quantiles at the design (the allocator's own values)
     let quantiles = bounds.values(centre, t)?;
+    let cell = bounds.cell_of(&box_centre, &box_half_width);
     let (mut samples, mut probabilities) = (Vec::new(), Vec::new());
     for (si, sp) in surrogates.speeds.iter().enumerate() {
         let here = surrogates.constraints_at(si);
         let (worst_case, probability): (Vec<usize>, Vec<usize>) = here
             .iter()
             .partition(|&&j| alloc.constraints[j].probability.is_none());
-        let on_box = round_samples(sp, round, &pts, false, &mut true_model)?;
+        let on_box = round_samples(sp, cell, round, &pts, false, &mut true_model)?;
         for &j in &worst_case {
             let (c, oi) = (&alloc.constraints[j], surrogates.site(j).1);
             for y in on_box.iter().map(|s| s.true_values[oi]) {
@@ -487,7 +595,7 @@ fn verify_round(
         let parts = true_model_parts(alloc, &here, sp.ctx.speed_rpm)
             .map(|u| physical_parts(&box_centre, &box_half_width, &u))
             .unwrap_or_default();
-        let on_parts = round_samples(sp, round, &parts, true, &mut true_model)?;
+        let on_parts = round_samples(sp, cell, round, &parts, true, &mut true_model)?;
         for &j in &probability {
             let (c, oi) = (&alloc.constraints[j], surrogates.site(j).1);
             let truth: Vec<f64> = on_parts.iter().map(|s| s.true_values[oi]).collect();
@@ -506,10 +614,12 @@ fn verify_round(
     })
 }
 
-/// The true model and the surrogate of one speed at `points` of a round (no batch when there are
-/// none): the box's vertices and Sobol points, or the Monte Carlo parts (`is_part`).
+/// The true model and the surrogate (of grade cell `cell`) of one speed at `points` of a round (no
+/// batch when there are none): the box's vertices and Sobol points, or the Monte Carlo parts
+/// (`is_part`).
 fn round_samples(
     sp: &SpeedSurrogate,
+    cell: usize,
     round: usize,
     points: &[Vec<f64>],
     is_part: bool,
@@ -532,7 +642,7 @@ fn round_samples(
                 speed_rpm: sp.ctx.speed_rpm,
                 point: p.clone(),
                 true_values: vals,
-                surrogate_values: sp.surrogate.values(p)?,
+                surrogate_values: sp.surrogate(cell).values(p)?,
                 monte_carlo_part: is_part,
             })
         })
@@ -676,6 +786,10 @@ pub struct AllocationOutcome {
     pub samples: Vec<VerificationSample>,
     pub evaluations: Vec<(String, BatchStats)>,
     pub fit_warnings: Vec<String>,
+    /// The re-solve on surrogates refitted around the verified design.
+    pub local_refit: LocalRefit,
+    /// Outputs the surrogates cannot fit, whose bounds the allocator sees widened.
+    pub conservative_bounds: Vec<ConservativeBound>,
     pub surrogate_points_per_speed: usize,
     /// Per speed, the surrogate's outputs (the order of `VerificationSample` values).
     pub speed_outputs: Vec<(f64, Vec<Output>)>,
@@ -745,12 +859,13 @@ fn output_samples(
         0 => samples.iter().map(|s| s.round).max().unwrap_or(0),
         r => r,
     };
+    let cell = bounds.cell_of(&centre, &t);
     alloc
         .constraints
         .iter()
         .enumerate()
         .map(|(j, c)| {
-            let (s, oi) = bounds.surrogate_of(j);
+            let (s, oi) = bounds.surrogate_of(j, cell);
             let parts = if c.probability.is_some() {
                 bounds.parts()
             } else {
@@ -799,12 +914,13 @@ fn variance_shares(
     let (centre, t) = design_boxes(alloc, &verified.allocation);
     let lo: Vec<f64> = centre.iter().zip(&t).map(|(c, h)| c - h).collect();
     let hi: Vec<f64> = centre.iter().zip(&t).map(|(c, h)| c + h).collect();
+    let cell = bounds.cell_of(&centre, &t);
     alloc
         .constraints
         .iter()
         .enumerate()
         .filter_map(|(j, c)| {
-            let (s, oi) = bounds.surrogate_of(j);
+            let (s, oi) = bounds.surrogate_of(j, cell);
             let sens = s
                 .restrict(&lo, &hi)
                 .and_then(|r| r.sensitivity(oi, &ScanSettings::fast()))
@@ -829,8 +945,18 @@ pub fn run_allocation(
     let surrogates = fit_surrogates(study, alloc, cache, progress, &mut evaluations)?;
     let bounds = SurrogateBounds::new(alloc, &surrogates)?;
     let settings = AllocSettings::default();
-    let run = verified_allocation(alloc, &surrogates, &bounds, &settings, cache, progress)?;
-    evaluations.extend(run.stats);
+    let first = verified_allocation(alloc, &surrogates, &bounds, &settings, cache, progress)?;
+    evaluations.extend(first.stats.iter().cloned());
+    let (local_refit, refined) = super::local_refit::refine(
+        study,
+        alloc,
+        &first,
+        &settings,
+        cache,
+        progress,
+        &mut evaluations,
+    )?;
+    let run = refined.unwrap_or(first);
     let (verified, samples) = (run.verified, run.samples);
     let mut true_model = TrueModel::new(cache, progress, OnFailure::Fail);
     let (easiest_design, alternatives) =
@@ -862,6 +988,8 @@ pub fn run_allocation(
             .iter()
             .flat_map(|s| s.fit_warnings.clone())
             .collect(),
+        conservative_bounds: surrogates.conservative_bounds(),
+        local_refit,
         surrogate_points_per_speed: surrogates.speeds.first().map_or(0, |s| s.design_size),
         speed_outputs: surrogates
             .speeds
@@ -884,16 +1012,16 @@ pub fn run_allocation(
 }
 
 /// The verified allocation and what its verification rounds found on the true model.
-struct VerifiedRun {
-    verified: VerifiedAllocation,
-    samples: Vec<VerificationSample>,
-    monte_carlo: Vec<TrueProbability>,
-    stats: Vec<(String, BatchStats)>,
+pub(crate) struct VerifiedRun {
+    pub verified: VerifiedAllocation,
+    pub samples: Vec<VerificationSample>,
+    pub monte_carlo: Vec<TrueProbability>,
+    pub stats: Vec<(String, BatchStats)>,
 }
 
 /// The allocator on the surrogate bounds, every round's optimum verified on the true model
 /// ([`verify_round`], [`allocate_verified`]).
-fn verified_allocation(
+pub(crate) fn verified_allocation(
     alloc: &AllocationStudy,
     surrogates: &AllocationSurrogates,
     bounds: &SurrogateBounds,

@@ -83,6 +83,7 @@ pub fn constraint_yields(
     };
     let points = yield_points(centre, t, &parts);
     let uniform = dists.iter().all(|d| d.is_uniform());
+    let cell = surrogates.cells.cell_of(centre, t);
     alloc
         .constraints
         .iter()
@@ -93,7 +94,7 @@ pub fn constraint_yields(
             let speed = sp.ctx.speed_rpm;
             let ys: Vec<f64> = points
                 .iter()
-                .filter_map(|p| sp.surrogate.values(p).ok().map(|v| v[oi]))
+                .filter_map(|p| sp.surrogate(cell).values(p).ok().map(|v| v[oi]))
                 .collect();
             if ys.is_empty() {
                 return None;

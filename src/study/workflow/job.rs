@@ -126,17 +126,29 @@ impl JobSize {
         }
         if let Some(a) = &study.allocation {
             let m = a.tolerances.len();
-            let design = design_point_count(study, m)?;
+            // one surrogate design per grade cell (`super::grade_cells`)
+            let cells = super::grade_cells::GradeCells::new(a).len() as u128;
+            let design = design_point_count(study, m)?.saturating_mul(cells);
             let vertices = 1u128 << m.min(100);
             let round = vertices.saturating_add(a.verification_points as u128);
             // Every catalogue grade is judged once after the verified optimum; the easiest design
             // only when no verified design is found (in the maximum, not in one round).
             use super::allocation_alternatives::{evaluations_per_design, grades};
             let judged = grades(a).saturating_mul(evaluations_per_design(a));
+            // the local refit (`super::local_refit`): per step, one surrogate design and its rounds
+            let local = if a.local_refit {
+                (super::local_refit::MAX_STEPS as u128).saturating_mul(
+                    (design / cells)
+                        .saturating_add((a.verification_rounds as u128).saturating_mul(round)),
+                )
+            } else {
+                0
+            };
             let verification = (a.verification_rounds as u128)
                 .saturating_mul(round)
                 .saturating_add(judged)
-                .saturating_add(evaluations_per_design(a));
+                .saturating_add(evaluations_per_design(a))
+                .saturating_add(local);
             let round = round.saturating_add(judged);
             for (s, outputs) in surrogate_layout(study, a).speeds {
                 let i = at(&mut speeds, study.model.speeds_rpm[s]);

@@ -1,0 +1,275 @@
+//! Model management: the allocation re-solved on surrogates refitted around its own design.
+//!
+//! The first solve ([`super::allocation_run`]) uses surrogates fitted over each grade cell's whole
+//! box: every continuous tolerance from 0 to `t_max`. Verification makes its answer true on the
+//! true model at the active limits, but the trade-off between the tolerances — which one to tighten
+//! — is read from those wide surrogates' gradients, whose error is spread over a box far larger
+//! than the design's. This stage follows the trust-region approximation-model framework of
+//! Alexandrov, Dennis, Lewis & Torczon (1998, *Struct. Optim.* 15:16–23): around the current design
+//! `t*` (its grades fixed), a trust box of half-widths
+//!
+//! ```text
+//!   t ∈ [max(t_min, t*/ρ), min(t_max, ρ t*)],   ρ = TRUST_FACTOR = 1.5,
+//! ```
+//!
+//! a new surrogate per speed fitted over the parameter box those half-widths span (one design of
+//! true-model evaluations), and the allocation re-solved in the trust box with the same two-sided
+//! verification. A step whose optimum lies on a trust bound that is not the study's own bound only
+//! recentres the next step there (at most [`MAX_STEPS`] steps); a step whose optimum lies inside its
+//! trust box is a local optimum of the study's problem on a surrogate fitted around it, and it is
+//! reported instead of the first solve's design when it is verified on the true model and cheaper.
+//! Otherwise the first solve's design stands, and the record says why.
+//!
+//! Not with process selection (a process choice changes a tolerance's range and cost curve; the
+//! first solve's design is then kept). Off with `[allocation] local_refit = false`.
+
+use super::allocation_run::{fit_surrogates, verified_allocation, SurrogateBounds, VerifiedRun};
+use super::analysis::AnalysisError;
+use crate::allocate::{AllocSettings, Allocation, Parameter, ParameterKind, Problem};
+use crate::interval::Progress;
+use crate::study::evaluation::cache::Cache;
+use crate::study::evaluation::evaluate::BatchStats;
+use crate::study::spec::allocation::{AllocationStudy, ToleranceKind};
+use crate::study::spec::validate::Study;
+use serde::Serialize;
+
+/// The trust box's ratio `ρ`: half-widths from `t*/ρ` to `ρ t*`.
+pub const TRUST_FACTOR: f64 = 1.5;
+/// Most local steps (each one surrogate design and its verification rounds per speed).
+pub const MAX_STEPS: usize = 3;
+/// A half-width within this relative distance of a trust bound is on it.
+const ON_BOUND: f64 = 1e-6;
+
+/// One local step.
+#[derive(Debug, Clone, Serialize)]
+pub struct LocalStep {
+    pub step: usize,
+    /// The trust box's half-width range per tolerance (a catalogue's is its grade's half-width).
+    pub t_lower: Vec<f64>,
+    pub t_upper: Vec<f64>,
+    /// True-model points the step's surrogates were fitted on, per speed.
+    pub surrogate_points_per_speed: usize,
+    /// The step's verified total cost (`None` when its verification did not pass).
+    pub total_cost: Option<f64>,
+    /// The step's half-widths.
+    pub half_widths: Vec<f64>,
+    /// Tolerances whose half-width ended on a trust bound that is not the study's own bound.
+    pub at_trust_bound: Vec<String>,
+    /// The surrogate fit's warnings.
+    pub fit_warnings: Vec<String>,
+}
+
+/// What the local refit did.
+#[derive(Debug, Clone, Serialize)]
+pub struct LocalRefit {
+    pub steps: Vec<LocalStep>,
+    /// The first solve's verified cost.
+    pub global_cost: Option<f64>,
+    /// Whether a local step's design is reported instead of the first solve's.
+    pub accepted: bool,
+    /// The reported step (0: the first solve's design).
+    pub reported_step: usize,
+    pub message: String,
+}
+
+/// A stage that did not run: the first solve's design stands.
+pub fn skipped(global_cost: Option<f64>, message: &str) -> LocalRefit {
+    LocalRefit {
+        steps: Vec::new(),
+        global_cost,
+        accepted: false,
+        reported_step: 0,
+        message: message.to_string(),
+    }
+}
+
+/// The local refit of `first` (see the module docs): the record and, when accepted, the run to
+/// report.
+pub(crate) fn refine(
+    study: &Study,
+    alloc: &AllocationStudy,
+    first: &VerifiedRun,
+    settings: &AllocSettings,
+    cache: Option<&Cache>,
+    progress: &dyn Progress,
+    stats: &mut Vec<(String, BatchStats)>,
+) -> Result<(LocalRefit, Option<VerifiedRun>), AnalysisError> {
+    let global_cost = first.verified.allocation.total_cost;
+    if !alloc.local_refit {
+        return Ok((
+            skipped(global_cost, "off ([allocation] local_refit = false)"),
+            None,
+        ));
+    }
+    if !first.verified.feasible {
+        return Ok((skipped(global_cost, "no verified design to refine"), None));
+    }
+    if alloc
+        .tolerances
+        .iter()
+        .any(|t| matches!(t.kind, ToleranceKind::Processes(_)))
+    {
+        return Ok((skipped(global_cost, "not with process selection"), None));
+    }
+    let mut centre = first.verified.allocation.clone();
+    let mut best: Option<(usize, f64, VerifiedRun)> = None;
+    let mut steps = Vec::new();
+    let mut message =
+        format!("no local step was verified inside its trust box ({MAX_STEPS} steps)");
+    for step in 1..=MAX_STEPS {
+        let local = trust_study(alloc, &centre)?;
+        let surrogates = fit_surrogates(study, &local, cache, progress, stats)?;
+        let bounds = SurrogateBounds::new(&local, &surrogates)?;
+        let run = verified_allocation(&local, &surrogates, &bounds, settings, cache, progress)?;
+        stats.extend(run.stats.iter().cloned());
+        let a = &run.verified.allocation;
+        let on_trust = on_trust_bounds(alloc, &local, a);
+        let cost = run.verified.feasible.then_some(a.total_cost).flatten();
+        steps.push(LocalStep {
+            step,
+            t_lower: range_of(&local, |r| r.0),
+            t_upper: range_of(&local, |r| r.1),
+            surrogate_points_per_speed: surrogates.speeds.first().map_or(0, |s| s.design_size),
+            total_cost: cost,
+            half_widths: a.half_widths(),
+            at_trust_bound: on_trust.clone(),
+            fit_warnings: surrogates
+                .speeds
+                .iter()
+                .flat_map(|s| s.fit_warnings.clone())
+                .collect(),
+        });
+        let Some(cost) = cost else {
+            message = format!(
+                "step {step} was not verified on the true model: {}",
+                run.verified.verification.message
+            );
+            break;
+        };
+        if !on_trust.is_empty() {
+            // recentre on the step's design and go on
+            centre = a.clone();
+            continue;
+        }
+        if global_cost.is_some_and(|g| cost < g) {
+            message = format!("step {step}: a local optimum inside its trust box, verified, at {cost} instead of {}", global_cost.unwrap_or(f64::NAN));
+            best = Some((step, cost, run));
+        } else {
+            message = format!("step {step}: a local optimum inside its trust box at {cost}, not cheaper than the first solve's design; that design stands");
+        }
+        break;
+    }
+    let accepted = best.is_some();
+    let reported_step = best.as_ref().map_or(0, |b| b.0);
+    let run = best.map(|(_, _, mut run)| {
+        restore_ranges(alloc, &mut run.verified.allocation);
+        run
+    });
+    Ok((
+        LocalRefit {
+            steps,
+            global_cost,
+            accepted,
+            reported_step,
+            message,
+        },
+        run,
+    ))
+}
+
+/// The allocation restricted to the trust box about `design`: every continuous half-width in
+/// `[max(t_min, t*/ρ), min(t_max, ρ t*)]`, every catalogue at its chosen grade; the surrogate box
+/// is the parameter range those half-widths span in each tolerance's zone.
+fn trust_study(
+    alloc: &AllocationStudy,
+    design: &Allocation,
+) -> Result<AllocationStudy, AnalysisError> {
+    let mut local = alloc.clone();
+    let mut parameters: Vec<Parameter> = alloc.problem.parameters().to_vec();
+    for ((t, p), r) in local
+        .tolerances
+        .iter_mut()
+        .zip(parameters.iter_mut())
+        .zip(&design.tolerances)
+    {
+        match (&mut t.kind, &mut p.kind) {
+            (
+                ToleranceKind::Continuous { t_min, t_max, .. },
+                ParameterKind::Continuous {
+                    t_min: pmin,
+                    t_max: pmax,
+                    ..
+                },
+            ) => {
+                let lo = t_min.max(r.half_width / TRUST_FACTOR);
+                let hi = t_max.min(r.half_width * TRUST_FACTOR);
+                (*t_min, *t_max, *pmin, *pmax) = (lo, hi, lo, hi);
+                t.box_lo = t.nominal + t.zone.lower * hi;
+                t.box_hi = t.nominal + t.zone.upper * hi;
+            }
+            (ToleranceKind::Catalogue(cat), ParameterKind::Catalogue(pcat)) => {
+                cat.grades.retain(|g| Some(&g.name) == r.grade.as_ref());
+                pcat.grades.retain(|g| Some(&g.name) == r.grade.as_ref());
+                if let Some(g) = cat.grades.first() {
+                    let (c, h) = g.centre_half_width(t.nominal);
+                    (t.box_lo, t.box_hi) = (c - h, c + h);
+                }
+            }
+            _ => {}
+        }
+    }
+    local.problem = Problem::new(parameters, alloc.problem.constraints().to_vec())
+        .map_err(|e| AnalysisError::Allocation(format!("local refit: {e}")))?;
+    Ok(local)
+}
+
+/// Per tolerance, one end of the trust range (`pick` of (t_min, t_max)); a catalogue's grade
+/// half-width.
+fn range_of(local: &AllocationStudy, pick: impl Fn((f64, f64)) -> f64) -> Vec<f64> {
+    local
+        .tolerances
+        .iter()
+        .map(|t| match &t.kind {
+            ToleranceKind::Catalogue(c) => c
+                .grades
+                .first()
+                .map_or(f64::NAN, |g| g.centre_half_width(t.nominal).1),
+            k => k.half_width_span().map_or(f64::NAN, &pick),
+        })
+        .collect()
+}
+
+/// The tolerances whose half-width in `a` lies on a bound of the trust box that is not a bound of
+/// the study's own range.
+fn on_trust_bounds(
+    alloc: &AllocationStudy,
+    local: &AllocationStudy,
+    a: &Allocation,
+) -> Vec<String> {
+    alloc
+        .tolerances
+        .iter()
+        .zip(&local.tolerances)
+        .zip(&a.tolerances)
+        .filter_map(|((own, trust), r)| {
+            let (Some((lo, hi)), Some((tlo, thi))) =
+                (own.kind.half_width_span(), trust.kind.half_width_span())
+            else {
+                return None;
+            };
+            let near = |x: f64, b: f64| (x - b).abs() <= ON_BOUND * b.abs().max(f64::MIN_POSITIVE);
+            let on = (near(r.half_width, tlo) && !near(tlo, lo))
+                || (near(r.half_width, thi) && !near(thi, hi));
+            on.then(|| own.key.clone())
+        })
+        .collect()
+}
+
+/// The study's own half-width ranges in a local step's result (the trust box's are in the record).
+fn restore_ranges(alloc: &AllocationStudy, a: &mut Allocation) {
+    for (own, r) in alloc.tolerances.iter().zip(a.tolerances.iter_mut()) {
+        if let Some((lo, hi)) = own.kind.half_width_span() {
+            (r.t_min, r.t_max) = (Some(lo), Some(hi));
+        }
+    }
+}
