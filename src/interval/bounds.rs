@@ -933,7 +933,15 @@ fn grid_tree(basis: &Basis, c: &[f64], ws: &mut BoundsWorkspace, total: usize) {
 }
 
 /// Projected Newton polish of `sign·p` (minimised) from `ws.x` within `[ws.ulo, ws.uhi]`.
-/// Returns `sign·p` at the final point (never larger than at the start).
+/// Returns `sign·p` at the final point (never larger than at the start by more than `ρ`, below).
+///
+/// Stops at the first of: the projected gradient below `10⁻¹⁴·Σ|c_i|`; a positive definite free block whose Newton
+/// decrement `λ² = g_Fᵀ H_FF⁻¹ g_F` has `λ²/2`, the decrease the quadratic model promises, below
+/// the value's resolution `ρ = ε·Σ|c_i|` (after one last full step, [`full_step`]:
+/// Boyd & Vandenberghe, *Convex Optimization*, §9.5.1); no step that lowers the value; `max_iter`
+/// iterations. Without the decrement test a point already minimal to round-off kept iterating on
+/// rounding noise where the curvature is small (the gradient stays far above its threshold there
+/// while `λ²` is at 10⁻¹⁹), each iteration a Hessian and up to 80 line-search evaluations.
 fn polish(
     basis: &Basis,
     c: &[f64],
@@ -944,58 +952,101 @@ fn polish(
 ) -> f64 {
     let m = basis.dim();
     let tol = 1e-14 * scale;
-    // Value and gradient first: a grid point at a corner/face that already satisfies the KKT
-    // conditions (the common case for monotone responses) costs no Hessian.
+    let resolution = f64::EPSILON * scale;
+    // The gradient pass first (no Hessian at a grid point that satisfies the KKT conditions, the
+    // common case for monotone responses); after a step the Hessian pass gives the value (bit for
+    // bit the gradient pass's) and the gradient too.
     let mut fx = sign * basis.eval_grad(c, &ws.x, &mut ws.s, &mut ws.g);
     scale_grad(sign, ws);
+    let mut hessian_at_x = false;
     for _ in 0..max_iter {
-        ws.free.clear();
-        let mut pg: f64 = 0.0;
-        for l in 0..m {
-            let (a, b, x, g) = (ws.ulo[l], ws.uhi[l], ws.x[l], ws.g[l]);
-            if b <= a || (x <= a && g > 0.0) || (x >= b && g < 0.0) {
-                continue;
-            }
-            ws.free.push(l);
-            pg = pg.max(g.abs() * 0.5 * (b - a));
-        }
-        if pg <= tol {
+        if free_variables(m, ws) <= tol {
             break;
         }
-        fx = sign * basis.eval_hess(c, &ws.x, &mut ws.s, &mut ws.g, &mut ws.h);
-        scale_grad(sign, ws);
-        if sign != 1.0 {
-            ws.h.iter_mut().for_each(|v| *v *= sign);
+        if !hessian_at_x {
+            fx = value_grad_hess(basis, c, sign, ws);
         }
         let mut accepted = false;
-        if newton_direction(m, ws) {
-            accepted = line_search(basis, c, sign, &mut fx, ws, 1.0);
+        match newton_direction(m, ws) {
+            Some(shift) if shift == 0.0 && newton_decrease(ws) <= resolution => {
+                full_step(basis, c, sign, &mut fx, ws, resolution);
+                break;
+            }
+            Some(_) => accepted = line_search(basis, c, sign, &mut fx, ws, 1.0, resolution),
+            None => {}
         }
         if !accepted {
-            // projected steepest descent with a curvature-based first step
-            let mut gg = 0.0;
-            let mut ghg = 0.0;
-            ws.d.iter_mut().for_each(|v| *v = 0.0);
-            for &l in &ws.free {
-                ws.d[l] = -ws.g[l];
-                gg += ws.g[l] * ws.g[l];
-            }
-            for &l in &ws.free {
-                for &q in &ws.free {
-                    ghg += ws.d[l] * ws.h[l * m + q] * ws.d[q];
-                }
-            }
-            let gmax = ws.free.iter().map(|&l| ws.g[l].abs()).fold(0.0, f64::max);
-            let step = if ghg > 0.0 { gg / ghg } else { 2.0 / gmax };
-            accepted = line_search(basis, c, sign, &mut fx, ws, step);
+            steepest_descent_direction(m, ws);
+            let step = steepest_descent_step(m, ws);
+            accepted = line_search(basis, c, sign, &mut fx, ws, step, resolution);
         }
         if !accepted {
             break;
         }
-        fx = sign * basis.eval_grad(c, &ws.x, &mut ws.s, &mut ws.g);
-        scale_grad(sign, ws);
+        fx = value_grad_hess(basis, c, sign, ws);
+        hessian_at_x = true;
     }
     fx
+}
+
+/// `sign·p`, with its gradient and Hessian into `ws.g` and `ws.h`, at `ws.x`.
+fn value_grad_hess(basis: &Basis, c: &[f64], sign: f64, ws: &mut BoundsWorkspace) -> f64 {
+    let v = basis.eval_hess(c, &ws.x, &mut ws.s, &mut ws.g, &mut ws.h);
+    scale_grad(sign, ws);
+    if sign != 1.0 {
+        ws.h.iter_mut().for_each(|v| *v *= sign);
+    }
+    sign * v
+}
+
+/// Active set of the projected method into `ws.free`: the variables of a non-degenerate interval
+/// except those at a face whose gradient points outwards. Returns the projected gradient's size
+/// `max_F |g_l|·(b_l − a_l)/2`.
+fn free_variables(m: usize, ws: &mut BoundsWorkspace) -> f64 {
+    ws.free.clear();
+    let mut pg: f64 = 0.0;
+    for l in 0..m {
+        let (a, b, x, g) = (ws.ulo[l], ws.uhi[l], ws.x[l], ws.g[l]);
+        if b <= a || (x <= a && g > 0.0) || (x >= b && g < 0.0) {
+            continue;
+        }
+        ws.free.push(l);
+        pg = pg.max(g.abs() * 0.5 * (b - a));
+    }
+    pg
+}
+
+/// `λ²/2 = −g·d/2` for the Newton direction `d` in `ws.d`: the decrease of the quadratic model
+/// at its minimum on the free variables.
+fn newton_decrease(ws: &BoundsWorkspace) -> f64 {
+    -0.5 * ws.free.iter().map(|&l| ws.g[l] * ws.d[l]).sum::<f64>()
+}
+
+/// `ws.d = −g` on the free variables, 0 elsewhere.
+fn steepest_descent_direction(m: usize, ws: &mut BoundsWorkspace) {
+    ws.d[..m].iter_mut().for_each(|v| *v = 0.0);
+    for &l in &ws.free {
+        ws.d[l] = -ws.g[l];
+    }
+}
+
+/// First trial step along `d = −g_F`: the model minimiser `gᵀg / gᵀHg` where the curvature along
+/// `d` is positive, else `2/max|g_F|` (a move of 2 in the largest component: the unit box's width).
+fn steepest_descent_step(m: usize, ws: &BoundsWorkspace) -> f64 {
+    let mut gg = 0.0;
+    let mut ghg = 0.0;
+    for &l in &ws.free {
+        gg += ws.g[l] * ws.g[l];
+        for &q in &ws.free {
+            ghg += ws.d[l] * ws.h[l * m + q] * ws.d[q];
+        }
+    }
+    let gmax = ws.free.iter().map(|&l| ws.g[l].abs()).fold(0.0, f64::max);
+    if ghg > 0.0 {
+        gg / ghg
+    } else {
+        2.0 / gmax
+    }
 }
 
 fn scale_grad(sign: f64, ws: &mut BoundsWorkspace) {
@@ -1009,8 +1060,9 @@ fn scale_grad(sign: f64, ws: &mut BoundsWorkspace) {
 /// it is (Nocedal & Wright, *Numerical Optimization*, 2nd ed., Algorithm 3.3). Without the shift an
 /// indefinite block (a saddle, or a valley with slight negative curvature whose minimum lies on a
 /// face) left only projected steepest descent, which zig-zags across the valley and used up the
-/// iteration budget far from the minimum. False when no shift gives a finite direction.
-fn newton_direction(m: usize, ws: &mut BoundsWorkspace) -> bool {
+/// iteration budget far from the minimum. Returns the shift `τ` used, `None` when no shift gives a
+/// finite direction.
+fn newton_direction(m: usize, ws: &mut BoundsWorkspace) -> Option<f64> {
     let nf = ws.free.len();
     let hmax = ws
         .free
@@ -1039,7 +1091,7 @@ fn newton_direction(m: usize, ws: &mut BoundsWorkspace) -> bool {
         tau = if tau == 0.0 { tau0 } else { 2.0 * tau };
     }
     if !factored {
-        return false;
+        return None;
     }
     // solve L y = −g_F, Lᵀ d = y, store into ws.d (full length)
     ws.d.iter_mut().for_each(|v| *v = 0.0);
@@ -1061,7 +1113,7 @@ fn newton_direction(m: usize, ws: &mut BoundsWorkspace) -> bool {
     for i in 0..nf {
         ws.d[ws.free[i]] = ws.xn[i];
     }
-    ws.d.iter().all(|v| v.is_finite())
+    ws.d.iter().all(|v| v.is_finite()).then_some(tau)
 }
 
 /// Largest number of diagonal shifts tried by [`newton_direction`] (`τ` up to `2³⁹·10⁻³·max|H|`).
@@ -1091,7 +1143,11 @@ fn cholesky_in_place(n: usize, a: &mut [f64]) -> bool {
     true
 }
 
-/// Armijo back-tracking along the projection arc `P(x + α·step·d)`; on success moves `ws.x`.
+/// Armijo back-tracking along the projection arc `P(x + α·step·d)`, `α = 1, ½, ¼, …`; on success
+/// moves `ws.x`. Gives up once the descent part of the first-order change, `Σ max(0, −g_l s_l)`
+/// with `s = P(x + α·step·d) − x`, is at most `floor`: every `|s_l|` shrinks with `α`, so no shorter
+/// step can lower the value by more than that, to first order, and below the value's resolution
+/// the comparisons only see rounding.
 fn line_search(
     basis: &Basis,
     c: &[f64],
@@ -1099,28 +1155,81 @@ fn line_search(
     fx: &mut f64,
     ws: &mut BoundsWorkspace,
     step: f64,
+    floor: f64,
 ) -> bool {
-    let m = basis.dim();
     let mut alpha = step;
-    for _ in 0..40 {
-        let mut gd = 0.0;
-        let mut moved = false;
-        for l in 0..m {
-            let v = (ws.x[l] + alpha * ws.d[l]).clamp(ws.ulo[l], ws.uhi[l]);
-            ws.xn[l] = v;
-            gd += ws.g[l] * (v - ws.x[l]);
-            moved |= v != ws.x[l];
-        }
-        if !moved {
+    for _ in 0..MAX_HALVINGS {
+        let Some(change) = project_step(basis.dim(), alpha, ws) else {
             return false;
-        }
+        };
         let fnew = sign * basis.eval(c, &ws.xn, &mut ws.s);
-        if fnew < *fx && fnew <= *fx + 1e-4 * gd.min(0.0) {
+        if armijo(fnew, *fx, &change) {
             *fx = fnew;
             ws.x.copy_from_slice(&ws.xn);
             return true;
         }
+        if change.descent <= floor {
+            return false;
+        }
         alpha *= 0.5;
     }
     false
+}
+
+/// Largest number of step halvings in [`line_search`].
+const MAX_HALVINGS: usize = 40;
+
+/// The projected full step `P(x + d)`, taken when it passes the line search's test at `α = 1` or,
+/// failing that, raises the value by at most `resolution`: the model promises a change below the
+/// resolution, so the comparison sees rounding, and the Newton point is the more accurate arg
+/// point (its error is quadratic in the last one's). On a step, `fx` is the gradient pass's value
+/// there, as after any other step.
+fn full_step(
+    basis: &Basis,
+    c: &[f64],
+    sign: f64,
+    fx: &mut f64,
+    ws: &mut BoundsWorkspace,
+    resolution: f64,
+) {
+    let Some(change) = project_step(basis.dim(), 1.0, ws) else {
+        return;
+    };
+    let fnew = sign * basis.eval(c, &ws.xn, &mut ws.s);
+    if armijo(fnew, *fx, &change) || fnew <= *fx + resolution {
+        ws.x.copy_from_slice(&ws.xn);
+        *fx = sign * basis.eval_grad(c, &ws.x, &mut ws.s, &mut ws.g);
+        scale_grad(sign, ws);
+    }
+}
+
+/// Armijo's sufficient decrease, and a strict one: `f_new < f` and `f_new ≤ f + 10⁻⁴·g·s`.
+fn armijo(fnew: f64, fx: f64, change: &StepChange) -> bool {
+    fnew < fx && fnew <= fx + 1e-4 * change.linear.min(0.0)
+}
+
+/// First-order change of the value along a projected step.
+struct StepChange {
+    /// `g·s`.
+    linear: f64,
+    /// `Σ max(0, −g_l s_l)`.
+    descent: f64,
+}
+
+/// `ws.xn = P(x + α·d)`, the projection onto `[ws.ulo, ws.uhi]`; `None` when it equals `x`.
+fn project_step(m: usize, alpha: f64, ws: &mut BoundsWorkspace) -> Option<StepChange> {
+    let mut change = StepChange {
+        linear: 0.0,
+        descent: 0.0,
+    };
+    let mut moved = false;
+    for l in 0..m {
+        let v = (ws.x[l] + alpha * ws.d[l]).clamp(ws.ulo[l], ws.uhi[l]);
+        ws.xn[l] = v;
+        let gs = ws.g[l] * (v - ws.x[l]);
+        change.linear += gs;
+        change.descent -= gs.min(0.0);
+        moved |= v != ws.x[l];
+    }
+    moved.then_some(change)
 }
