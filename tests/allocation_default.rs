@@ -346,23 +346,36 @@ fn the_readme_shows_this_allocation() {
     let readme =
         std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("README.md")).unwrap();
     let a = &o.verified.allocation;
-    let cost = format!("total cost {:.4}", a.total_cost.unwrap());
+    // formatted as the command line prints it (7 significant digits, trailing zeros dropped)
+    let cost = format!(
+        "total cost {}",
+        geartol::report::format_short(a.total_cost.unwrap(), 7)
+    );
     assert!(readme.contains(&cost), "README lacks '{cost}'");
-    // The two-sided verification paragraph: the first round's cost and true backlash, the loosened
-    // surrogate limit of the second, and the samples of both rounds.
-    let h = &o.verified.verification.history;
+    // The two-sided verification paragraph (the first solve): the first round's cost and true
+    // backlash, the loosened surrogate limit of the second, and the samples of both rounds; then the
+    // local refit's step, its cost against the first solve's, and its samples.
+    let l = &o.local_refit;
+    let h = &l.first_solve.history;
     assert!(h.len() >= 2, "{h:?}");
     let j = a
         .constraints
         .iter()
         .position(|c| c.name == "min_backlash_4000rpm")
         .unwrap();
+    let first = l.global_cost.unwrap();
+    assert!(l.accepted, "{}", l.message);
     for text in [
-        format!("{:.4} instead of", a.total_cost.unwrap()),
+        format!("{first:.4} instead of"),
         format!("instead of {:.4}", h[0].total_cost.unwrap()),
         format!("was {:.3} µm", h[0].true_values[j]),
         format!("limit to {:.3} µm", h[1].limits[j]),
-        format!("then {} for the true-model verification", o.samples.len()),
+        format!(
+            "then {} for the first solve's verification",
+            l.first_solve_samples
+        ),
+        format!("{:.5} instead of {first:.5}", a.total_cost.unwrap()),
+        format!("{} for its verification", o.samples.len()),
     ] {
         assert!(readme.contains(&text), "README lacks '{text}'");
     }
@@ -376,8 +389,11 @@ fn the_readme_shows_this_allocation() {
         o.grid.as_ref().unwrap().best_cost.unwrap()
     );
     assert!(readme.contains(&grid), "README lacks '{grid}'");
-    for t in &a.tolerances {
-        let hw = format!("{:.5}", t.half_width);
+    let (study, _) = outcome();
+    let alloc = study.allocation.as_ref().unwrap();
+    for (t, p) in a.tolerances.iter().zip(&alloc.tolerances) {
+        // the call-out column, as the command line prints it
+        let hw = p.zone.callout(t.nominal, t.half_width, p.unit);
         let line = readme
             .lines()
             .find(|l| l.trim_start().starts_with(&t.parameter))

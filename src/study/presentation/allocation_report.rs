@@ -740,6 +740,7 @@ pub fn tables(alloc: &AllocationStudy, o: &AllocationOutcome, r: &Review) -> Vec
     t.extend(tightening_table(alloc, o, r));
     t.extend(variance_share_table(alloc, o));
     t.push(verification_table(o));
+    t.extend(local_refit_table(alloc, o));
     t.push(comparison_table(o));
     t
 }
@@ -763,6 +764,55 @@ fn verification_table(o: &AllocationOutcome) -> Table {
         precision: 5,
         note: Some("Each round evaluates the true model at the 2^m vertices and the low-discrepancy points of the optimal box, at every speed; a violated limit is tightened by the observed surrogate error, an active limit with unused true margin loosened by it, and the problem re-solved; the cheapest round that held is reported.".into()),
     }
+}
+
+/// The local refit's steps (`None` when it did not run).
+fn local_refit_table(alloc: &AllocationStudy, o: &AllocationOutcome) -> Option<Table> {
+    let l = &o.local_refit;
+    if l.steps.is_empty() {
+        return None;
+    }
+    let range = |lo: &[f64], hi: &[f64]| {
+        alloc
+            .tolerances
+            .iter()
+            .zip(lo.iter().zip(hi))
+            .map(|(t, (a, b))| {
+                format!(
+                    "{} {} … {}",
+                    t.key,
+                    format_short(*a, 4),
+                    format_short(*b, 4)
+                )
+            })
+            .collect::<Vec<_>>()
+            .join("; ")
+    };
+    let mut rows = vec![vec![
+        Cell::from("first solve"),
+        Cell::from("every tolerance up to t_max"),
+        Cell::from(l.global_cost),
+        Cell::from(if l.first_solve.passed { "yes" } else { "no" }),
+        Cell::from(""),
+        Cell::from(if l.reported_step == 0 { "yes" } else { "" }),
+    ]];
+    rows.extend(l.steps.iter().map(|s| {
+        vec![
+            Cell::from(format!("local step {}", s.step)),
+            Cell::from(range(&s.t_lower, &s.t_upper)),
+            Cell::from(s.total_cost),
+            Cell::from(if s.total_cost.is_some() { "yes" } else { "no" }),
+            Cell::from(s.at_trust_bound.join(", ")),
+            Cell::from(if l.reported_step == s.step { "yes" } else { "" }),
+        ]
+    }));
+    Some(Table {
+        caption: format!("Local refit (model management): {}", l.message),
+        headers: ["solve", "half-width range (trust box)", "verified cost [cost units]", "verified", "on a trust bound", "reported"].map(String::from).to_vec(),
+        rows,
+        precision: 8,
+        note: Some(format!("Each local step refits the surrogates on the parameter box its trust box spans (half-widths from t*/{r} to {r}·t* about the last design, grades fixed) and re-solves with the same two-sided verification (docs/allocation-method.md §8). A step ending on a trust bound only recentres the next; a verified step inside its trust box is reported when it is cheaper than the first solve.", r = crate::study::workflow::local_refit::TRUST_FACTOR)),
+    })
 }
 
 /// The allocator against the other methods, the grid search and the tightest uniform design, on

@@ -5,7 +5,8 @@
 //! true model at the active limits, but the trade-off between the tolerances — which one to tighten
 //! — is read from those wide surrogates' gradients, whose error is spread over a box far larger
 //! than the design's. This stage follows the trust-region approximation-model framework of
-//! Alexandrov, Dennis, Lewis & Torczon (1998, *Struct. Optim.* 15:16–23): around the current design
+//! Alexandrov, Dennis, Lewis & Torczon (1998, *Structural Optimization* 15:16–23; docs/allocation-method.md
+//! §8 and ref. 10): around the current design
 //! `t*` (its grades fixed), a trust box of half-widths
 //!
 //! ```text
@@ -25,7 +26,7 @@
 
 use super::allocation_run::{fit_surrogates, verified_allocation, SurrogateBounds, VerifiedRun};
 use super::analysis::AnalysisError;
-use crate::allocate::{AllocSettings, Allocation, Parameter, ParameterKind, Problem};
+use crate::allocate::{AllocSettings, Allocation, Parameter, ParameterKind, Problem, Verification};
 use crate::interval::Progress;
 use crate::study::evaluation::cache::Cache;
 use crate::study::evaluation::evaluate::BatchStats;
@@ -65,6 +66,10 @@ pub struct LocalRefit {
     pub steps: Vec<LocalStep>,
     /// The first solve's verified cost.
     pub global_cost: Option<f64>,
+    /// The first solve's verification record (results.json `verification` is the reported run's).
+    pub first_solve: Verification,
+    /// True-model samples of the first solve's verification.
+    pub first_solve_samples: usize,
     /// Whether a local step's design is reported instead of the first solve's.
     pub accepted: bool,
     /// The reported step (0: the first solve's design).
@@ -73,10 +78,12 @@ pub struct LocalRefit {
 }
 
 /// A stage that did not run: the first solve's design stands.
-pub fn skipped(global_cost: Option<f64>, message: &str) -> LocalRefit {
+fn skipped(first: &VerifiedRun, message: &str) -> LocalRefit {
     LocalRefit {
         steps: Vec::new(),
-        global_cost,
+        global_cost: first.verified.allocation.total_cost,
+        first_solve: first.verified.verification.clone(),
+        first_solve_samples: first.samples.len(),
         accepted: false,
         reported_step: 0,
         message: message.to_string(),
@@ -97,19 +104,19 @@ pub(crate) fn refine(
     let global_cost = first.verified.allocation.total_cost;
     if !alloc.local_refit {
         return Ok((
-            skipped(global_cost, "off ([allocation] local_refit = false)"),
+            skipped(first, "off ([allocation] local_refit = false)"),
             None,
         ));
     }
     if !first.verified.feasible {
-        return Ok((skipped(global_cost, "no verified design to refine"), None));
+        return Ok((skipped(first, "no verified design to refine"), None));
     }
     if alloc
         .tolerances
         .iter()
         .any(|t| matches!(t.kind, ToleranceKind::Processes(_)))
     {
-        return Ok((skipped(global_cost, "not with process selection"), None));
+        return Ok((skipped(first, "not with process selection"), None));
     }
     let mut centre = first.verified.allocation.clone();
     let mut best: Option<(usize, f64, VerifiedRun)> = None;
@@ -169,6 +176,8 @@ pub(crate) fn refine(
         LocalRefit {
             steps,
             global_cost,
+            first_solve: first.verified.verification.clone(),
+            first_solve_samples: first.samples.len(),
             accepted,
             reported_step,
             message,
