@@ -482,11 +482,11 @@ fn sync_dir(dir: &Path) {
     }
 }
 
+/// Writes one file (name, bytes) into the temporary folder.
+type Emit<'e> = dyn FnMut(&str, &[u8]) -> Result<(), ReportError> + 'e;
+
 /// Files produced one at a time into the temporary folder.
-type Producer<'a> = Box<
-    dyn FnMut(&mut dyn FnMut(&str, &[u8]) -> Result<(), ReportError>) -> Result<(), ReportError>
-        + 'a,
->;
+type Producer<'a> = Box<dyn FnMut(&mut Emit<'_>) -> Result<(), ReportError> + 'a>;
 
 /// Write `files` (name, bytes) into `target` atomically (see the module docs).
 pub fn write_folder_atomically(
@@ -682,7 +682,19 @@ pub fn write_report_folder_using(
     method: SwapMethod,
     hook: &mut dyn FnMut(Step),
 ) -> Result<WrittenReport, ReportError> {
-    // Check all names before touching the disk.
+    let names = planned_names(bundle)?;
+    write_with(
+        target,
+        &names,
+        Box::new(|emit| produce_report(bundle, emit)),
+        method,
+        hook,
+    )
+}
+
+/// The file names a bundle writes, in order, checked before the disk is touched: each a plain
+/// name, none twice.
+fn planned_names(bundle: &ReportBundle) -> Result<Vec<String>, ReportError> {
     let mut names = Vec::new();
     let mut claim = |n: String| -> Result<(), ReportError> {
         check_file_name(&n)?;
@@ -708,46 +720,43 @@ pub fn write_report_folder_using(
         claim(format!("{}.svg", f.name))?;
         claim(format!("{}.png", f.name))?;
     }
+    Ok(names)
+}
 
-    write_with(
-        target,
-        &names,
-        Box::new(|emit| {
-            if let Some(j) = &bundle.results_json {
-                let bytes = match j {
-                    ResultsJson::Value(v) => {
-                        let mut b = serde_json::to_vec_pretty(v)?;
-                        b.push(b'\n');
-                        b
-                    }
-                    ResultsJson::Bytes(b) => b.clone(),
-                };
-                emit("results.json", &bytes)?;
+/// Produce a bundle's files through `emit`: `results.json`, the CSVs, each figure rendered
+/// (SVG, PNG), then `report.html` with the figures inline.
+fn produce_report(bundle: &ReportBundle, emit: &mut Emit<'_>) -> Result<(), ReportError> {
+    if let Some(j) = &bundle.results_json {
+        let bytes = match j {
+            ResultsJson::Value(v) => {
+                let mut b = serde_json::to_vec_pretty(v)?;
+                b.push(b'\n');
+                b
             }
-            for c in &bundle.csv_files {
-                emit(&format!("{}.csv", c.name), c.contents.as_bytes())?;
-            }
-            let mut embeds = Vec::with_capacity(bundle.figures.len());
-            for f in &bundle.figures {
-                let r = render(f)?;
-                emit(&format!("{}.svg", f.name), r.svg.as_bytes())?;
-                emit(&format!("{}.png", f.name), &r.png)?;
-                embeds.push(FigureEmbed {
-                    name: r.name,
-                    caption: r.caption,
-                    svg: r.svg,
-                });
-            }
-            if let Some(rep) = &bundle.report {
-                let mut rep = rep.clone();
-                rep.figures.extend(embeds);
-                emit("report.html", render_html(&rep).as_bytes())?;
-            }
-            Ok(())
-        }),
-        method,
-        hook,
-    )
+            ResultsJson::Bytes(b) => b.clone(),
+        };
+        emit("results.json", &bytes)?;
+    }
+    for c in &bundle.csv_files {
+        emit(&format!("{}.csv", c.name), c.contents.as_bytes())?;
+    }
+    let mut embeds = Vec::with_capacity(bundle.figures.len());
+    for f in &bundle.figures {
+        let r = render(f)?;
+        emit(&format!("{}.svg", f.name), r.svg.as_bytes())?;
+        emit(&format!("{}.png", f.name), &r.png)?;
+        embeds.push(FigureEmbed {
+            name: r.name,
+            caption: r.caption,
+            svg: r.svg,
+        });
+    }
+    if let Some(rep) = &bundle.report {
+        let mut rep = rep.clone();
+        rep.figures.extend(embeds);
+        emit("report.html", render_html(&rep).as_bytes())?;
+    }
+    Ok(())
 }
 
 #[cfg(test)]

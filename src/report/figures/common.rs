@@ -208,7 +208,6 @@ pub fn panel_grid(k: usize) -> (usize, usize) {
     }
 }
 
-/// Fill `area` white, draw the figure `title` (if any) and split the rest into the
 /// A figure without panels: one empty chart with the given axis descriptions and "No data".
 pub fn draw_empty_panels<DB: DrawingBackend>(
     cell: &DrawingArea<DB, Shift>,
@@ -231,6 +230,7 @@ pub fn draw_empty_panels<DB: DrawingBackend>(
     draw_no_data(&chart, theme)
 }
 
+/// Fill `area` white, draw the figure `title` (if any) and split the rest into the cells of
 /// [`panel_grid`] for `k` panels. Returns the cells (at least one) and the panel theme: scaled
 /// to a cell, never larger than the figure's, with panel titles at axis-description size.
 pub fn panel_cells<DB: DrawingBackend>(
@@ -458,11 +458,37 @@ pub fn header<DB: DrawingBackend>(
     let spacing = theme.px(34.0) as i32;
     let line_h = (text_size(&body, "Ag", &style)?.1 as i32).max(sw / 2) + theme.px(10.0) as i32;
     // Lay entries out in lines no wider than 90 % of the area.
-    let max_w = (w as f64 * 0.9) as i32;
+    let mut widths = Vec::with_capacity(entries.len());
+    for (label, _) in entries {
+        widths.push(sw + gap + text_size(&body, label, &style)?.0 as i32);
+    }
+    let lines = legend_lines(&widths, spacing, (w as f64 * 0.9) as i32);
+    let text_style = style.pos(Pos::new(HPos::Left, VPos::Center));
+    for (li, line) in lines.iter().enumerate() {
+        let total: i32 =
+            line.iter().map(|(_, ew)| ew).sum::<i32>() + spacing * (line.len() as i32 - 1);
+        let mut x = (w as i32 - total) / 2;
+        let y = line_h * li as i32 + line_h / 2;
+        for &(i, ew) in line {
+            let (label, swatch) = &entries[i];
+            draw_swatch(&body, theme, *swatch, (x, y), sw)?;
+            let dy = center_nudge::<DB>(theme.legend);
+            body.draw_text(label, &text_style, (x + sw + gap, y + dy))
+                .map_err(draw_err)?;
+            x += ew + spacing;
+        }
+    }
+    let used = line_h * lines.len() as i32 + theme.px(6.0) as i32;
+    Ok(body.margin(used, 0, 0, 0))
+}
+
+/// Break legend entries of pixel widths `widths` into lines no wider than `max_w` with
+/// `spacing` between entries (an entry wider than `max_w` gets a line of its own). Each line
+/// holds (entry index, width); there is always at least one line.
+fn legend_lines(widths: &[i32], spacing: i32, max_w: i32) -> Vec<Vec<(usize, i32)>> {
     let mut lines: Vec<Vec<(usize, i32)>> = vec![Vec::new()];
     let mut cur = 0;
-    for (i, (label, _)) in entries.iter().enumerate() {
-        let ew = sw + gap + text_size(&body, label, &style)?.0 as i32;
+    for (i, &ew) in widths.iter().enumerate() {
         let last = lines.last_mut().expect("lines is never empty");
         if !last.is_empty() && cur + spacing + ew > max_w {
             lines.push(vec![(i, ew)]);
@@ -472,44 +498,34 @@ pub fn header<DB: DrawingBackend>(
             last.push((i, ew));
         }
     }
-    let text_style = style.pos(Pos::new(HPos::Left, VPos::Center));
-    for (li, line) in lines.iter().enumerate() {
-        let total: i32 =
-            line.iter().map(|(_, ew)| ew).sum::<i32>() + spacing * (line.len() as i32 - 1);
-        let mut x = (w as i32 - total) / 2;
-        let y = line_h * li as i32 + line_h / 2;
-        for &(i, ew) in line {
-            let (label, swatch) = &entries[i];
-            let h = theme.px(7.0) as i32;
-            let r = [(x, y - h), (x + sw, y + h)];
-            match *swatch {
-                Swatch::Box(c, a) => body.draw(&Rectangle::new(r, c.mix(a).filled())),
-                Swatch::Outline(c) => body.draw(&Rectangle::new(r, c.stroke_width(theme.px(2.5)))),
-                Swatch::Line(c) => body.draw(&PathElement::new(
-                    vec![(x, y), (x + sw, y)],
-                    c.stroke_width(theme.px(2.5)),
-                )),
-                Swatch::Dashed(c) => body
-                    .draw(&PathElement::new(
-                        vec![(x, y), (x + sw * 2 / 5, y)],
-                        c.stroke_width(theme.px(2.5)),
-                    ))
-                    .and_then(|_| {
-                        body.draw(&PathElement::new(
-                            vec![(x + sw * 3 / 5, y), (x + sw, y)],
-                            c.stroke_width(theme.px(2.5)),
-                        ))
-                    }),
-            }
-            .map_err(draw_err)?;
-            let dy = center_nudge::<DB>(theme.legend);
-            body.draw_text(label, &text_style, (x + sw + gap, y + dy))
-                .map_err(draw_err)?;
-            x += ew + spacing;
+    lines
+}
+
+/// Draw a [`header`] legend swatch `sw` pixels wide with its left end at `(x, y)`.
+fn draw_swatch<DB: DrawingBackend>(
+    body: &DrawingArea<DB, Shift>,
+    theme: &Theme,
+    swatch: Swatch,
+    (x, y): (i32, i32),
+    sw: i32,
+) -> Result<(), ReportError> {
+    let h = theme.px(7.0) as i32;
+    let r = [(x, y - h), (x + sw, y + h)];
+    let line = |a: i32, b: i32, c: RGBColor| {
+        body.draw(&PathElement::new(
+            vec![(a, y), (b, y)],
+            c.stroke_width(theme.px(2.5)),
+        ))
+    };
+    match swatch {
+        Swatch::Box(c, a) => body.draw(&Rectangle::new(r, c.mix(a).filled())),
+        Swatch::Outline(c) => body.draw(&Rectangle::new(r, c.stroke_width(theme.px(2.5)))),
+        Swatch::Line(c) => line(x, x + sw, c),
+        Swatch::Dashed(c) => {
+            line(x, x + sw * 2 / 5, c).and_then(|_| line(x + sw * 3 / 5, x + sw, c))
         }
     }
-    let used = line_h * lines.len() as i32 + theme.px(6.0) as i32;
-    Ok(body.margin(used, 0, 0, 0))
+    .map_err(draw_err)
 }
 
 /// Choose where the in-plot legend goes and, if it would cover data in every corner, raise

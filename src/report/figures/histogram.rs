@@ -31,10 +31,11 @@ use serde::{Deserialize, Serialize};
 
 use super::common::{
     draw_empty_panels, draw_legend, draw_no_data, draw_polyline, legend_box, legend_dashed,
-    legend_line, legend_room, panel_cells, titled_panel, with_unit, xy_chart, Axes,
+    legend_line, legend_room, panel_cells, titled_panel, with_unit, xy_chart, Axes, Xy,
 };
+use super::elements::{dashed, draw_all, draw_one};
 use crate::report::data::{check_finite, padded_range};
-use crate::report::error::{draw_err, ReportError};
+use crate::report::error::ReportError;
 use crate::report::fonts::ensure_fonts;
 use crate::report::style::{color, Theme, ACCENT};
 
@@ -206,14 +207,7 @@ fn draw_panel<DB: DrawingBackend>(
             .copied()
             .chain([p.limit]),
     );
-    let axes = |y: Range<f64>| Axes {
-        title: "",
-        x_desc: &x_desc,
-        y_desc: &y_desc,
-        x: x.clone(),
-        y,
-        category_width: None,
-    };
+    let axes = |y: Range<f64>| Axes::numeric("", &x_desc, &y_desc, x.clone(), y);
     if p.values.is_empty() {
         let chart = xy_chart(area, pt, &axes(0.0..1.0))?;
         return draw_no_data(&chart, pt);
@@ -238,15 +232,7 @@ fn draw_panel<DB: DrawingBackend>(
         .filter(|&(i, _)| i != 1 || truth.is_some())
         .map(|(_, l)| l.as_str())
         .collect();
-    // The legend must not cover a bar, the outline or the limit line.
-    let mut occupied = Vec::new();
-    for (i, d) in surrogate.iter().chain(truth.iter().flatten()).enumerate() {
-        if *d > 0.0 {
-            let (l, r) = bins.edges(i % bins.count);
-            occupied.extend([(l, *d), (0.5 * (l + r), *d), (r, *d), (0.5 * (l + r), 0.0)]);
-        }
-    }
-    occupied.extend((0..=20).map(|k| (p.limit, top * 1.08 * k as f64 / 20.0)));
+    let occupied = occupied_points(&bins, &surrogate, truth.as_deref(), p.limit, top);
     let (y, pos) = legend_room(area, pt, &x, 0.0..top * 1.08, occupied, &shown)?;
 
     let mut chart = xy_chart(area, pt, &axes(y.clone()))?;
@@ -255,47 +241,80 @@ fn draw_panel<DB: DrawingBackend>(
     } else {
         (x.start, p.limit)
     };
-    chart
-        .draw_series(std::iter::once(Rectangle::new(
+    draw_one(
+        &mut chart,
+        Rectangle::new(
             [(bad_lo, y.start), (bad_hi, y.end)],
             ACCENT.mix(0.07).filled(),
-        )))
-        .map_err(draw_err)?;
+        ),
+    )?;
+    draw_densities(&mut chart, pt, &bins, &surrogate, truth.as_deref(), &shown)?;
+    let limit_line = [(p.limit, y.start), (p.limit, y.end)];
+    draw_all(
+        &mut chart,
+        dashed(pt, limit_line, ACCENT.stroke_width(pt.px(2.5))),
+    )?
+    .label(*shown.last().expect("the limit is always labelled"))
+    .legend(legend_dashed(ACCENT, pt.px(2.5), pt));
+    draw_legend(&mut chart, pt, pos)
+}
 
+/// Points the legend must not cover: the top corners and middle of every non-empty bar (of
+/// either histogram), its foot, and the limit line up to `top` (+8 %).
+fn occupied_points(
+    bins: &Bins,
+    surrogate: &[f64],
+    truth: Option<&[f64]>,
+    limit: f64,
+    top: f64,
+) -> Vec<(f64, f64)> {
+    let mut occupied = Vec::new();
+    for (i, d) in surrogate
+        .iter()
+        .chain(truth.into_iter().flatten())
+        .enumerate()
+    {
+        if *d > 0.0 {
+            let (l, r) = bins.edges(i % bins.count);
+            occupied.extend([(l, *d), (0.5 * (l + r), *d), (r, *d), (0.5 * (l + r), 0.0)]);
+        }
+    }
+    occupied.extend((0..=20).map(|k| (limit, top * 1.08 * k as f64 / 20.0)));
+    occupied
+}
+
+/// The surrogate's bars and the true model's step outline (if any), labelled `shown[0]` and
+/// `shown[1]`.
+fn draw_densities<'a, DB: DrawingBackend + 'a>(
+    chart: &mut ChartContext<'a, DB, Xy>,
+    pt: &Theme,
+    bins: &Bins,
+    surrogate: &[f64],
+    truth: Option<&[f64]>,
+    shown: &[&str],
+) -> Result<(), ReportError> {
     let blue = color(0);
-    chart
-        .draw_series(
-            surrogate
-                .iter()
-                .enumerate()
-                .filter(|(_, d)| **d > 0.0)
-                .map(|(i, &d)| {
-                    let (l, r) = bins.edges(i);
-                    Rectangle::new([(l, 0.0), (r, d)], blue.mix(0.55).filled())
-                }),
-        )
-        .map_err(draw_err)?
-        .label(shown[0])
-        .legend(legend_box(blue, 0.55, pt));
+    draw_all(
+        chart,
+        surrogate
+            .iter()
+            .enumerate()
+            .filter(|(_, d)| **d > 0.0)
+            .map(|(i, &d)| {
+                let (l, r) = bins.edges(i);
+                Rectangle::new([(l, 0.0), (r, d)], blue.mix(0.55).filled())
+            }),
+    )?
+    .label(shown[0])
+    .legend(legend_box(blue, 0.55, pt));
 
-    if let Some(truth) = &truth {
+    if let Some(truth) = truth {
         let orange = color(1);
-        draw_polyline(&mut chart, &step_outline(&bins, truth), orange, pt.line)?
+        draw_polyline(chart, &step_outline(bins, truth), orange, pt.line)?
             .label(shown[1])
             .legend(legend_line(orange, pt.line, pt));
     }
-
-    chart
-        .draw_series(DashedLineSeries::new(
-            [(p.limit, y.start), (p.limit, y.end)],
-            pt.px(10.0),
-            pt.px(6.0),
-            ACCENT.stroke_width(pt.px(2.5)),
-        ))
-        .map_err(draw_err)?
-        .label(*shown.last().expect("the limit is always labelled"))
-        .legend(legend_dashed(ACCENT, pt.px(2.5), pt));
-    draw_legend(&mut chart, pt, pos)
+    Ok(())
 }
 
 #[cfg(test)]

@@ -16,6 +16,7 @@ pub mod allocation;
 pub mod bounds_vs_rate;
 pub mod campbell;
 pub mod common;
+pub mod elements;
 pub mod histogram;
 pub mod pareto;
 pub mod range_comparison;

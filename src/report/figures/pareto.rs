@@ -6,11 +6,11 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 use serde::{Deserialize, Serialize};
 
 use super::common::{
-    densify, draw_legend, draw_no_data, legend_marker, legend_room, xy_chart, Axes,
+    densify, draw_legend, draw_no_data, legend_marker, legend_room, xy_chart, Axes, Xy,
 };
+use super::elements::{draw_all, draw_one, figure_theme};
 use crate::report::data::{check_finite_points, padded_range_with};
-use crate::report::error::{draw_err, ReportError};
-use crate::report::fonts::ensure_fonts;
+use crate::report::error::ReportError;
 use crate::report::style::{color, Theme, ACCENT};
 
 /// The design picked from the front.
@@ -64,19 +64,10 @@ pub fn draw_pareto<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     data: &ParetoData,
 ) -> Result<(), ReportError> {
-    ensure_fonts()?;
+    let theme = figure_theme(area)?;
     data.validate()?;
-    let (w, h) = area.dim_in_pixel();
-    let theme = Theme::for_size(w, h);
-    let all = || {
-        data.front
-            .iter()
-            .chain(&data.dominated)
-            .copied()
-            .chain(data.chosen.as_ref().map(|c| (c.x, c.y)))
-    };
-    let x = padded_range_with(all().map(|p| p.0), 0.06);
-    let y = padded_range_with(all().map(|p| p.1), 0.1);
+    let x = padded_range_with(data.all_points().map(|p| p.0), 0.06);
+    let y = padded_range_with(data.all_points().map(|p| p.1), 0.1);
     let front_label = data.front_label.as_deref().unwrap_or("Pareto front");
     let mut front = data.front.clone();
     front.sort_by(|a, b| a.0.total_cmp(&b.0));
@@ -90,83 +81,85 @@ pub fn draw_pareto<DB: DrawingBackend>(
     if let Some(c) = &data.chosen {
         labels.push(c.label.as_str());
     }
-    let pts = densify(&front, 10).into_iter().chain(all());
+    let pts = densify(&front, 10).into_iter().chain(data.all_points());
     let (y, legend_pos) = legend_room(area, &theme, &x, y, pts, &labels)?;
-    let mut chart = xy_chart(
-        area,
-        &theme,
-        &Axes {
-            title: &data.title,
-            x_desc: &data.x_label,
-            y_desc: &data.y_label,
-            x: x.clone(),
-            y,
-            category_width: None,
-        },
-    )?;
-    if all().next().is_none() {
+    let axes = Axes::numeric(&data.title, &data.x_label, &data.y_label, x, y);
+    let mut chart = xy_chart(area, &theme, &axes)?;
+    if data.all_points().next().is_none() {
         return draw_no_data(&chart, &theme);
     }
     let grey = RGBColor(150, 150, 150);
     if !data.dominated.is_empty() {
-        chart
-            .draw_series(data.dominated.iter().map(|&p| {
-                Circle::new(
-                    p,
-                    theme.marker.saturating_sub(1).max(2),
-                    grey.mix(0.6).filled(),
-                )
-            }))
-            .map_err(draw_err)?
-            .label("Other designs")
-            .legend(legend_marker(grey, theme.marker, &theme));
+        let r = theme.marker.saturating_sub(1).max(2);
+        draw_all(
+            &mut chart,
+            data.dominated
+                .iter()
+                .map(|&p| Circle::new(p, r, grey.mix(0.6).filled())),
+        )?
+        .label("Other designs")
+        .legend(legend_marker(grey, theme.marker, &theme));
     }
     let c = color(0);
     if !data.front.is_empty() {
-        chart
-            .draw_series(LineSeries::new(
-                front.iter().copied(),
-                c.stroke_width(theme.line),
-            ))
-            .map_err(draw_err)?;
-        chart
-            .draw_series(
-                front
-                    .iter()
-                    .map(|&p| Circle::new(p, theme.marker + 1, c.filled())),
-            )
-            .map_err(draw_err)?
-            .label(front_label)
-            .legend(legend_marker(c, theme.marker + 1, &theme));
+        let line = LineSeries::new(front.iter().copied(), c.stroke_width(theme.line));
+        draw_all(&mut chart, line)?;
+        let r = theme.marker + 1;
+        draw_all(
+            &mut chart,
+            front.iter().map(|&p| Circle::new(p, r, c.filled())),
+        )?
+        .label(front_label)
+        .legend(legend_marker(c, theme.marker + 1, &theme));
     }
     if let Some(ch) = &data.chosen {
-        let r = theme.px(11.0);
-        chart
-            .draw_series(std::iter::once(
-                EmptyElement::at((ch.x, ch.y))
-                    + Circle::new((0, 0), r, ACCENT.stroke_width(theme.px(3.0)))
-                    + Circle::new((0, 0), theme.marker + 1, ACCENT.filled()),
-            ))
-            .map_err(draw_err)?
-            .label(ch.label.as_str())
-            .legend(legend_marker(ACCENT, theme.marker + 2, &theme));
-        // Annotate to the side with more room.
-        let right_half = (ch.x - x.start) / (x.end - x.start) > 0.6;
-        let (hpos, dx) = if right_half {
-            (HPos::Right, -(r as i32) - theme.px(6.0) as i32)
-        } else {
-            (HPos::Left, r as i32 + theme.px(6.0) as i32)
-        };
-        let style = theme
-            .bold(theme.legend)
-            .color(&ACCENT)
-            .pos(Pos::new(hpos, VPos::Bottom));
-        chart
-            .draw_series(std::iter::once(
-                EmptyElement::at((ch.x, ch.y))
-                    + Text::new(ch.label.clone(), (dx, -(r as i32)), style),
-            ))
-            .map_err(draw_err)?;
+        draw_chosen(&mut chart, &theme, ch)?;
     }
     draw_legend(&mut chart, &theme, legend_pos)
+}
+
+impl ParetoData {
+    /// Every point: the front, the other designs and the chosen design.
+    fn all_points(&self) -> impl Iterator<Item = (f64, f64)> + '_ {
+        self.front
+            .iter()
+            .chain(&self.dominated)
+            .copied()
+            .chain(self.chosen.as_ref().map(|c| (c.x, c.y)))
+    }
+}
+
+/// The chosen design: a ringed marker (labelled in the legend) and its annotation on the side
+/// of the chart with more room.
+fn draw_chosen<'a, DB: DrawingBackend + 'a>(
+    chart: &mut ChartContext<'a, DB, Xy>,
+    theme: &Theme,
+    ch: &ChosenDesign,
+) -> Result<(), ReportError> {
+    let x = chart.x_range();
+    let r = theme.px(11.0);
+    draw_one(
+        chart,
+        EmptyElement::at((ch.x, ch.y))
+            + Circle::new((0, 0), r, ACCENT.stroke_width(theme.px(3.0)))
+            + Circle::new((0, 0), theme.marker + 1, ACCENT.filled()),
+    )?
+    .label(ch.label.as_str())
+    .legend(legend_marker(ACCENT, theme.marker + 2, theme));
+    // Annotate to the side with more room.
+    let right_half = (ch.x - x.start) / (x.end - x.start) > 0.6;
+    let (hpos, dx) = if right_half {
+        (HPos::Right, -(r as i32) - theme.px(6.0) as i32)
+    } else {
+        (HPos::Left, r as i32 + theme.px(6.0) as i32)
+    };
+    let style = theme
+        .bold(theme.legend)
+        .color(&ACCENT)
+        .pos(Pos::new(hpos, VPos::Bottom));
+    draw_one(
+        chart,
+        EmptyElement::at((ch.x, ch.y)) + Text::new(ch.label.clone(), (dx, -(r as i32)), style),
+    )?;
+    Ok(())
 }

@@ -4,13 +4,16 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::common::{
-    category_labels, draw_category_names, draw_no_data, header, xy_chart, Axes, Swatch,
-};
+use super::common::{category_labels, draw_no_data, header, xy_chart, Swatch, Xy};
+use super::elements::{draw_all, figure_theme, Rows};
 use crate::report::data::{check_finite, padded_range_with};
-use crate::report::error::{draw_err, ReportError};
-use crate::report::fonts::ensure_fonts;
-use crate::report::style::{color, Theme, ACCENT, INK};
+use crate::report::error::ReportError;
+use crate::report::style::{Theme, ACCENT, INK, PALETTE};
+
+/// Colour of the bounds (palette colour 0).
+const BOUND: RGBColor = PALETTE[0];
+/// Colour of the sampled ranges (palette colour 6).
+const REFERENCE: RGBColor = PALETTE[6];
 
 /// One row: the method's bound and the reference (sampled) range of the same quantity.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -70,51 +73,20 @@ pub fn draw_range_comparison<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     data: &RangeComparisonData,
 ) -> Result<(), ReportError> {
-    ensure_fonts()?;
+    let theme = figure_theme(area)?;
     data.validate()?;
-    let (w, h) = area.dim_in_pixel();
-    let theme = Theme::for_size(w, h);
-    let n = data.items.len();
-    let (bc, rc) = (color(0), color(6));
-    let misses: Vec<usize> = (0..n)
-        .filter(|&i| {
-            let it = &data.items[i];
-            let (bl, bu) = (it.bound.0.min(it.bound.1), it.bound.0.max(it.bound.1));
-            let (rl, ru) = (
-                it.reference.0.min(it.reference.1),
-                it.reference.0.max(it.reference.1),
-            );
-            // Misses below 0.1 % of the sampled width are round-off / fit noise, not a finding.
-            let tol = MISS_TOLERANCE * (ru - rl).max(f64::EPSILON * rl.abs().max(ru.abs()));
-            rl < bl - tol || ru > bu + tol
-        })
+    let rows = Rows {
+        n: data.items.len(),
+    };
+    let misses: Vec<usize> = (0..rows.n)
+        .filter(|&i| bound_misses(&data.items[i]))
         .collect();
-    let mut entries = vec![
-        (
-            data.bound_label
-                .as_deref()
-                .unwrap_or("Interval bound (surrogate)")
-                .to_string(),
-            Swatch::Box(bc, 0.55),
-        ),
-        (
-            data.reference_label
-                .as_deref()
-                .unwrap_or("Brute-force range (sampling)")
-                .to_string(),
-            Swatch::Box(rc, 0.75),
-        ),
-    ];
-    if data.items.iter().any(|i| i.nominal.is_some()) {
-        entries.push(("Nominal".to_string(), Swatch::Line(INK)));
-    }
-    if !misses.is_empty() {
-        entries.push((
-            "Bound misses part of sampled range".to_string(),
-            Swatch::Outline(ACCENT),
-        ));
-    }
-    let body = header(area, &theme, &data.title, &entries)?;
+    let body = header(
+        area,
+        &theme,
+        &data.title,
+        &legend_entries(data, !misses.is_empty()),
+    )?;
     let names: Vec<String> = data.items.iter().map(|i| i.name.clone()).collect();
     let (cat_w, names) = category_labels(&body, &theme, &names)?;
     let x = padded_range_with(
@@ -125,57 +97,106 @@ pub fn draw_range_comparison<DB: DrawingBackend>(
         }),
         0.06,
     );
-    let mut chart = xy_chart(
-        &body,
-        &theme,
-        &Axes {
-            title: "",
-            x_desc: &data.x_label,
-            y_desc: "",
-            x,
-            y: -0.6..(n.max(1) as f64 - 0.4),
-            category_width: Some(cat_w),
-        },
-    )?;
-    if n == 0 {
+    let axes = rows.axes(&data.x_label, x, rows.range(0.6, 0.4), cat_w);
+    let mut chart = xy_chart(&body, &theme, &axes)?;
+    if rows.n == 0 {
         return draw_no_data(&chart, &theme);
     }
-    let row = |i: usize| (n - 1 - i) as f64;
+    draw_rows(&mut chart, &theme, data, rows, &misses)?;
+    rows.draw_names(&body, &chart, &theme, names)
+}
+
+/// Whether the sampled range sticks out of the bound by more than [`MISS_TOLERANCE`] of its
+/// width (less is round-off or fit noise, not a finding).
+fn bound_misses(it: &RangeItem) -> bool {
+    let (bl, bu) = (it.bound.0.min(it.bound.1), it.bound.0.max(it.bound.1));
+    let (rl, ru) = (
+        it.reference.0.min(it.reference.1),
+        it.reference.0.max(it.reference.1),
+    );
+    let tol = MISS_TOLERANCE * (ru - rl).max(f64::EPSILON * rl.abs().max(ru.abs()));
+    rl < bl - tol || ru > bu + tol
+}
+
+/// The header's legend: bound and reference boxes, the nominal tick if any row has one, the
+/// miss outline if any bound misses.
+fn legend_entries(data: &RangeComparisonData, any_miss: bool) -> Vec<(String, Swatch)> {
+    let mut entries = vec![
+        (
+            data.bound_label
+                .as_deref()
+                .unwrap_or("Interval bound (surrogate)")
+                .to_string(),
+            Swatch::Box(BOUND, 0.55),
+        ),
+        (
+            data.reference_label
+                .as_deref()
+                .unwrap_or("Brute-force range (sampling)")
+                .to_string(),
+            Swatch::Box(REFERENCE, 0.75),
+        ),
+    ];
+    if data.items.iter().any(|i| i.nominal.is_some()) {
+        entries.push(("Nominal".to_string(), Swatch::Line(INK)));
+    }
+    if any_miss {
+        entries.push((
+            "Bound misses part of sampled range".to_string(),
+            Swatch::Outline(ACCENT),
+        ));
+    }
+    entries
+}
+
+/// Each row: the bound above the centre line, the reference below it, the outlines of the
+/// bounds that miss, and the nominal ticks.
+fn draw_rows<'a, DB: DrawingBackend + 'a>(
+    chart: &mut ChartContext<'a, DB, Xy>,
+    theme: &Theme,
+    data: &RangeComparisonData,
+    rows: Rows,
+    misses: &[usize],
+) -> Result<(), ReportError> {
+    let row = |i: usize| rows.y(i);
     let rect = |y0: f64, y1: f64, (a, b): (f64, f64)| [(a.min(b), y0), (a.max(b), y1)];
-    chart
-        .draw_series(data.items.iter().enumerate().map(|(i, it)| {
+    draw_all(
+        chart,
+        data.items.iter().enumerate().map(|(i, it)| {
             Rectangle::new(
                 rect(row(i) + 0.02, row(i) + 0.36, it.bound),
-                bc.mix(0.55).filled(),
+                BOUND.mix(0.55).filled(),
             )
-        }))
-        .map_err(draw_err)?;
-    chart
-        .draw_series(data.items.iter().enumerate().map(|(i, it)| {
+        }),
+    )?;
+    draw_all(
+        chart,
+        data.items.iter().enumerate().map(|(i, it)| {
             Rectangle::new(
                 rect(row(i) - 0.36, row(i) - 0.02, it.reference),
-                rc.mix(0.75).filled(),
+                REFERENCE.mix(0.75).filled(),
             )
-        }))
-        .map_err(draw_err)?;
-    chart
-        .draw_series(misses.iter().map(|&i| {
+        }),
+    )?;
+    draw_all(
+        chart,
+        misses.iter().map(|&i| {
             Rectangle::new(
                 rect(row(i) + 0.02, row(i) + 0.36, data.items[i].bound),
                 ACCENT.stroke_width(theme.px(2.5)),
             )
-        }))
-        .map_err(draw_err)?;
-    chart
-        .draw_series(data.items.iter().enumerate().filter_map(|(i, it)| {
+        }),
+    )?;
+    draw_all(
+        chart,
+        data.items.iter().enumerate().filter_map(|(i, it)| {
             it.nominal.map(|v| {
                 PathElement::new(
                     vec![(v, row(i) - 0.42), (v, row(i) + 0.42)],
                     INK.stroke_width(theme.px(2.5)),
                 )
             })
-        }))
-        .map_err(draw_err)?;
-    let labelled: Vec<(String, f64)> = names.into_iter().zip((0..n).map(row)).collect();
-    draw_category_names(&body, &chart, &theme, &labelled)
+        }),
+    )?;
+    Ok(())
 }

@@ -44,6 +44,11 @@ impl ReferenceSeries {
     }
 }
 
+/// The points of every series, in order.
+pub fn reference_points(refs: &[ReferenceSeries]) -> impl Iterator<Item = (f64, f64)> + '_ {
+    refs.iter().flat_map(|r| r.points.iter().copied())
+}
+
 /// Reject non-finite reference points, naming the series.
 pub fn check_references(refs: &[ReferenceSeries]) -> Result<(), ReportError> {
     for r in refs {

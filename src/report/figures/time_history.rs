@@ -6,13 +6,14 @@ use serde::{Deserialize, Serialize};
 
 use super::common::{
     draw_legend, draw_no_data, draw_polyline, legend_box, legend_line, legend_room, xy_chart, Axes,
+    Xy,
 };
-use super::reference::{check_references, draw_references, ReferenceSeries};
+use super::elements::{draw_one, figure_theme};
+use super::reference::{check_references, draw_references, reference_points, ReferenceSeries};
 use crate::report::data::{
     check_finite, check_len, decimate_band, decimate_line, padded_range_with,
 };
-use crate::report::error::{draw_err, ReportError};
-use crate::report::fonts::ensure_fonts;
+use crate::report::error::ReportError;
 use crate::report::style::{color, Theme, INK};
 
 /// Data of a time-history figure.
@@ -90,27 +91,23 @@ pub fn draw_time_history<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     data: &TimeHistoryData,
 ) -> Result<(), ReportError> {
-    ensure_fonts()?;
+    let theme = figure_theme(area)?;
     data.validate()?;
-    let (w, h) = area.dim_in_pixel();
-    let theme = Theme::for_size(w, h);
 
-    let ref_x = data
-        .references
-        .iter()
-        .flat_map(|r| r.points.iter().map(|p| p.0));
-    let ref_y = data
-        .references
-        .iter()
-        .flat_map(|r| r.points.iter().map(|p| p.1));
-    let x = padded_range_with(data.t.iter().copied().chain(ref_x), 0.0);
+    let x = padded_range_with(
+        data.t
+            .iter()
+            .copied()
+            .chain(reference_points(&data.references).map(|p| p.0)),
+        0.0,
+    );
     let y = padded_range_with(
         data.lower
             .iter()
             .chain(&data.upper)
             .chain(&data.nominal)
             .copied()
-            .chain(ref_y),
+            .chain(reference_points(&data.references).map(|p| p.1)),
         0.08,
     );
     // Legend placement: sample the series; raise the y range if every corner has data.
@@ -118,59 +115,63 @@ pub fn draw_time_history<DB: DrawingBackend>(
     let sample = (0..data.t.len())
         .step_by(step)
         .flat_map(|i| [(data.t[i], data.upper[i]), (data.t[i], data.lower[i])]);
-    let refs = data
-        .references
-        .iter()
-        .flat_map(|r| r.points.iter().copied());
-    let env_label = data.envelope_label.as_deref().unwrap_or("Interval bounds");
-    let nom_label = data.nominal_label.as_deref().unwrap_or("Nominal");
+    let (env_label, nom_label) = data.labels();
     let mut labels = vec![env_label];
     if !data.nominal.is_empty() {
         labels.push(nom_label);
     }
     labels.extend(data.references.iter().map(|r| r.label.as_str()));
-    let (y, legend_pos) = legend_room(area, &theme, &x, y, sample.chain(refs), &labels)?;
+    let occupied = sample.chain(reference_points(&data.references));
+    let (y, legend_pos) = legend_room(area, &theme, &x, y, occupied, &labels)?;
     let x_label = data.x_label.as_deref().unwrap_or("Time t [s]");
-    let mut chart = xy_chart(
-        area,
-        &theme,
-        &Axes {
-            title: &data.title,
-            x_desc: x_label,
-            y_desc: &data.y_label,
-            x,
-            y,
-            category_width: None,
-        },
-    )?;
+    let axes = Axes::numeric(&data.title, x_label, &data.y_label, x, y);
+    let mut chart = xy_chart(area, &theme, &axes)?;
     if data.t.is_empty() && data.references.iter().all(|r| r.points.is_empty()) {
         return draw_no_data(&chart, &theme);
     }
-
-    // Decimate to about two points per pixel column; the band stays conservative.
-    let buckets = w as usize;
-    let band = color(0);
     if !data.t.is_empty() {
-        let (tt, lo, hi) = decimate_band(&data.t, &data.lower, &data.upper, buckets);
-        let mut poly: Vec<(f64, f64)> = tt.iter().copied().zip(hi.iter().copied()).collect();
-        poly.extend(tt.iter().copied().zip(lo.iter().copied()).rev());
-        chart
-            .draw_series(std::iter::once(Polygon::new(poly, band.mix(0.22).filled())))
-            .map_err(draw_err)?
-            .label(env_label)
-            .legend(legend_box(band, 0.35, &theme));
-        for ys in [&hi, &lo] {
-            let pts: Vec<(f64, f64)> = tt.iter().copied().zip(ys.iter().copied()).collect();
-            draw_polyline(&mut chart, &pts, band, theme.px(1.5))?;
-        }
-        if !data.nominal.is_empty() {
-            let nominal = decimate_line(&data.t, &data.nominal, buckets);
-            draw_polyline(&mut chart, &nominal, INK, theme.line)?
-                .label(nom_label)
-                .legend(legend_line(INK, theme.line, &theme));
-        }
+        draw_envelope(&mut chart, &theme, data, area.dim_in_pixel().0 as usize)?;
     }
     draw_references(&mut chart, &theme, &data.references, |i| color(i + 1))?;
 
     draw_legend(&mut chart, &theme, legend_pos)
+}
+
+impl TimeHistoryData {
+    /// The legend labels of the envelope and of the nominal line (defaults if not given).
+    fn labels(&self) -> (&str, &str) {
+        (
+            self.envelope_label.as_deref().unwrap_or("Interval bounds"),
+            self.nominal_label.as_deref().unwrap_or("Nominal"),
+        )
+    }
+}
+
+/// The labelled envelope fill with its bound lines and the labelled nominal line, decimated
+/// to `buckets` (about two points per pixel column); the band stays conservative.
+fn draw_envelope<'a, DB: DrawingBackend + 'a>(
+    chart: &mut ChartContext<'a, DB, Xy>,
+    theme: &Theme,
+    data: &TimeHistoryData,
+    buckets: usize,
+) -> Result<(), ReportError> {
+    let (env_label, nom_label) = data.labels();
+    let band = color(0);
+    let (tt, lo, hi) = decimate_band(&data.t, &data.lower, &data.upper, buckets);
+    let mut poly: Vec<(f64, f64)> = tt.iter().copied().zip(hi.iter().copied()).collect();
+    poly.extend(tt.iter().copied().zip(lo.iter().copied()).rev());
+    draw_one(chart, Polygon::new(poly, band.mix(0.22).filled()))?
+        .label(env_label)
+        .legend(legend_box(band, 0.35, theme));
+    for ys in [&hi, &lo] {
+        let pts: Vec<(f64, f64)> = tt.iter().copied().zip(ys.iter().copied()).collect();
+        draw_polyline(chart, &pts, band, theme.px(1.5))?;
+    }
+    if !data.nominal.is_empty() {
+        let nominal = decimate_line(&data.t, &data.nominal, buckets);
+        draw_polyline(chart, &nominal, INK, theme.line)?
+            .label(nom_label)
+            .legend(legend_line(INK, theme.line, theme));
+    }
+    Ok(())
 }

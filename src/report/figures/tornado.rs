@@ -4,14 +4,12 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::common::{
-    category_labels, draw_category_names, draw_no_data, header, xy_chart, Axes, Swatch,
-};
+use super::common::{category_labels, draw_no_data, header, xy_chart, Swatch};
+use super::elements::{draw_all, draw_vertical, figure_theme, Rows};
 use crate::report::data::{check_finite, padded_range_with};
-use crate::report::error::{draw_err, ReportError};
-use crate::report::fonts::ensure_fonts;
+use crate::report::error::ReportError;
 use crate::report::numfmt::format_sig;
-use crate::report::style::{color, Theme, INK};
+use crate::report::style::{color, INK};
 
 /// One parameter's bar: output with the parameter at its lower and at its upper limit.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -72,34 +70,13 @@ pub fn draw_tornado<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     data: &TornadoData,
 ) -> Result<(), ReportError> {
-    ensure_fonts()?;
+    let theme = figure_theme(area)?;
     data.validate()?;
-    let (w, h) = area.dim_in_pixel();
-    let theme = Theme::for_size(w, h);
     let bars = data.sorted_bars();
-    let n = bars.len();
+    let rows = Rows { n: bars.len() };
 
-    let lo_c = color(0);
-    let hi_c = color(1);
-    let low_label = data
-        .low_label
-        .as_deref()
-        .unwrap_or("Parameter at lower limit");
-    let high_label = data
-        .high_label
-        .as_deref()
-        .unwrap_or("Parameter at upper limit");
-    let nominal_label = format!("Nominal = {}", format_sig(data.nominal, 4));
-    let body = header(
-        area,
-        &theme,
-        &data.title,
-        &[
-            (low_label.to_string(), Swatch::Box(lo_c, 0.85)),
-            (high_label.to_string(), Swatch::Box(hi_c, 0.85)),
-            (nominal_label, Swatch::Line(INK)),
-        ],
-    )?;
+    let (lo_c, hi_c) = (color(0), color(1));
+    let body = header(area, &theme, &data.title, &legend_entries(data, lo_c, hi_c))?;
     let names: Vec<String> = bars.iter().map(|b| b.name.clone()).collect();
     let (cat_w, names) = category_labels(&body, &theme, &names)?;
     let x = padded_range_with(
@@ -109,39 +86,39 @@ pub fn draw_tornado<DB: DrawingBackend>(
         0.06,
     );
     // Row i (0 = widest) sits at y = n-1-i so the widest bar is on top.
-    let y = -0.6..(n.max(1) as f64 - 0.4);
-    let mut chart = xy_chart(
-        &body,
-        &theme,
-        &Axes {
-            title: "",
-            x_desc: &data.x_label,
-            y_desc: "",
-            x,
-            y,
-            category_width: Some(cat_w),
-        },
-    )?;
-    if n == 0 {
+    let axes = rows.axes(&data.x_label, x, rows.range(0.6, 0.4), cat_w);
+    let mut chart = xy_chart(&body, &theme, &axes)?;
+    if rows.n == 0 {
         return draw_no_data(&chart, &theme);
     }
     let half = 0.36;
-    let row = |i: usize| (n - 1 - i) as f64;
-    let seg = |i: usize, v: f64| [(data.nominal, row(i) - half), (v, row(i) + half)];
-    chart
-        .draw_series((0..n).map(|i| Rectangle::new(seg(i, bars[i].low), lo_c.mix(0.85).filled())))
-        .map_err(draw_err)?;
-    chart
-        .draw_series((0..n).map(|i| Rectangle::new(seg(i, bars[i].high), hi_c.mix(0.85).filled())))
-        .map_err(draw_err)?;
-    let yr = chart.y_range();
-    chart
-        .draw_series(std::iter::once(PathElement::new(
-            vec![(data.nominal, yr.start), (data.nominal, yr.end)],
-            INK.stroke_width(theme.px(2.0)),
-        )))
-        .map_err(draw_err)?;
+    let seg = |i: usize, v: f64| [(data.nominal, rows.y(i) - half), (v, rows.y(i) + half)];
+    draw_all(
+        &mut chart,
+        (0..rows.n).map(|i| Rectangle::new(seg(i, bars[i].low), lo_c.mix(0.85).filled())),
+    )?;
+    draw_all(
+        &mut chart,
+        (0..rows.n).map(|i| Rectangle::new(seg(i, bars[i].high), hi_c.mix(0.85).filled())),
+    )?;
+    draw_vertical(&mut chart, data.nominal, INK.stroke_width(theme.px(2.0)))?;
+    rows.draw_names(&body, &chart, &theme, names)
+}
 
-    let labelled: Vec<(String, f64)> = names.into_iter().zip((0..n).map(row)).collect();
-    draw_category_names(&body, &chart, &theme, &labelled)
+/// The header's legend: the lower- and upper-limit boxes and the nominal line with its value.
+fn legend_entries(data: &TornadoData, lo_c: RGBColor, hi_c: RGBColor) -> Vec<(String, Swatch)> {
+    let low_label = data
+        .low_label
+        .as_deref()
+        .unwrap_or("Parameter at lower limit");
+    let high_label = data
+        .high_label
+        .as_deref()
+        .unwrap_or("Parameter at upper limit");
+    let nominal_label = format!("Nominal = {}", format_sig(data.nominal, 4));
+    vec![
+        (low_label.to_string(), Swatch::Box(lo_c, 0.85)),
+        (high_label.to_string(), Swatch::Box(hi_c, 0.85)),
+        (nominal_label, Swatch::Line(INK)),
+    ]
 }

@@ -140,68 +140,23 @@ pub(crate) struct Ours {
 /// Decide whether the real folder `dir` is ours (see [`Expect`]); `Err` holds the reason it is
 /// not, phrased to follow the folder's name ("… holds files geartol did not write (notes.txt)").
 pub(crate) fn inspect(dir: &Path, expect: Expect) -> Result<Ours, String> {
-    let meta = fs::symlink_metadata(dir).map_err(|e| format!("cannot be inspected ({e})"))?;
-    if meta.file_type().is_symlink() {
-        return Err(
-            "is a symbolic link (geartol writes only a real folder, never through a link)".into(),
-        );
-    }
-    if !meta.is_dir() {
-        return Err("exists and is not a folder".into());
-    }
+    check_real_folder(dir)?;
     let manifest = read_manifest(dir)?;
     let listed = manifest.as_ref().map(Manifest::names).unwrap_or_default();
-
-    // Every entry must be a regular file the marker lists (or the marker itself).
-    let mut foreign = BTreeSet::new();
-    let mut not_regular = BTreeSet::new();
-    let entries = fs::read_dir(dir).map_err(|e| format!("cannot be listed ({e})"))?;
-    for entry in entries {
-        let entry = entry.map_err(|e| format!("cannot be listed ({e})"))?;
-        let name = entry.file_name().to_string_lossy().into_owned();
-        let ty = entry
-            .file_type()
-            .map_err(|e| format!("cannot be listed ({e})"))?;
-        let marker = (name == REPORT_MANIFEST && manifest.is_some())
-            || (name == MANIFEST_PART && expect == Expect::Leftover);
-        if marker || listed.contains(&name) {
-            if !ty.is_file() {
-                not_regular.insert(name);
-            }
-        } else if ty.is_dir() {
-            foreign.insert(format!("{name}/"));
-        } else {
-            foreign.insert(name);
-        }
-    }
+    let found = scan(dir, manifest.is_some(), &listed, expect)?;
     let Some(manifest) = manifest else {
-        if foreign.is_empty() && not_regular.is_empty() {
-            return match expect {
-                Expect::Leftover => Ok(Ours {
-                    names: HashSet::new(),
-                }),
-                Expect::Report => Err(format!(
-                    "is a folder without geartol's marker ({REPORT_MANIFEST}), so geartol did \
-                     not create it"
-                )),
-            };
-        }
-        let all: BTreeSet<String> = foreign.into_iter().chain(not_regular).collect();
-        return Err(format!(
-            "holds files geartol did not write ({}) and no geartol marker ({REPORT_MANIFEST})",
-            name_list(&all)
-        ));
+        return without_marker(found, expect);
     };
-    if !foreign.is_empty() {
+    if !found.foreign.is_empty() {
         return Err(format!(
             "holds files geartol did not write ({})",
-            name_list(&foreign)
+            name_list(&found.foreign)
         ));
     }
-    if !not_regular.is_empty() {
+    if !found.not_regular.is_empty() {
         return Err(format!(
             "holds entries geartol wrote as files that are now something else ({})",
-            name_list(&not_regular)
+            name_list(&found.not_regular)
         ));
     }
     if !manifest.complete {
@@ -212,8 +167,96 @@ pub(crate) fn inspect(dir: &Path, expect: Expect) -> Result<Ours, String> {
             }
         };
     }
-    // Every listed file still present must have its recorded size and hash. A listed file that
-    // is gone is fine: nothing of anyone's is lost by not having it.
+    let changed = changed_files(dir, &manifest)?;
+    if !changed.is_empty() {
+        return Err(format!(
+            "holds files changed since geartol wrote them ({})",
+            name_list(&changed)
+        ));
+    }
+    Ok(Ours { names: listed })
+}
+
+/// `Err` unless `dir` is a real folder (not a symbolic link, not a file).
+fn check_real_folder(dir: &Path) -> Result<(), String> {
+    let meta = fs::symlink_metadata(dir).map_err(|e| format!("cannot be inspected ({e})"))?;
+    if meta.file_type().is_symlink() {
+        return Err(
+            "is a symbolic link (geartol writes only a real folder, never through a link)".into(),
+        );
+    }
+    if !meta.is_dir() {
+        return Err("exists and is not a folder".into());
+    }
+    Ok(())
+}
+
+/// The entries of a folder that are not as a marker of ours would have them.
+struct Found {
+    /// Entries the marker does not list (folders with a trailing `/`).
+    foreign: BTreeSet<String>,
+    /// Listed entries (or the marker) that are not regular files.
+    not_regular: BTreeSet<String>,
+}
+
+/// List `dir`: every entry must be a regular file the marker lists (`listed`), or the marker
+/// itself (if `has_marker`), or, in a leftover, the marker being rewritten.
+fn scan(
+    dir: &Path,
+    has_marker: bool,
+    listed: &HashSet<String>,
+    expect: Expect,
+) -> Result<Found, String> {
+    let mut found = Found {
+        foreign: BTreeSet::new(),
+        not_regular: BTreeSet::new(),
+    };
+    let entries = fs::read_dir(dir).map_err(|e| format!("cannot be listed ({e})"))?;
+    for entry in entries {
+        let entry = entry.map_err(|e| format!("cannot be listed ({e})"))?;
+        let name = entry.file_name().to_string_lossy().into_owned();
+        let ty = entry
+            .file_type()
+            .map_err(|e| format!("cannot be listed ({e})"))?;
+        let marker = (name == REPORT_MANIFEST && has_marker)
+            || (name == MANIFEST_PART && expect == Expect::Leftover);
+        if marker || listed.contains(&name) {
+            if !ty.is_file() {
+                found.not_regular.insert(name);
+            }
+        } else if ty.is_dir() {
+            found.foreign.insert(format!("{name}/"));
+        } else {
+            found.foreign.insert(name);
+        }
+    }
+    Ok(found)
+}
+
+/// The judgement of a folder without a marker: an empty leftover (killed before its first
+/// marker landed) is ours with nothing to delete but the folder; anything else is not.
+fn without_marker(found: Found, expect: Expect) -> Result<Ours, String> {
+    if found.foreign.is_empty() && found.not_regular.is_empty() {
+        return match expect {
+            Expect::Leftover => Ok(Ours {
+                names: HashSet::new(),
+            }),
+            Expect::Report => Err(format!(
+                "is a folder without geartol's marker ({REPORT_MANIFEST}), so geartol did \
+                 not create it"
+            )),
+        };
+    }
+    let all: BTreeSet<String> = found.foreign.into_iter().chain(found.not_regular).collect();
+    Err(format!(
+        "holds files geartol did not write ({}) and no geartol marker ({REPORT_MANIFEST})",
+        name_list(&all)
+    ))
+}
+
+/// The listed files of a complete marker that no longer have their recorded size and hash. A
+/// listed file that is gone is fine: nothing of anyone's is lost by not having it.
+fn changed_files(dir: &Path, manifest: &Manifest) -> Result<BTreeSet<String>, String> {
     let mut changed = BTreeSet::new();
     for e in &manifest.files {
         let path = dir.join(&e.name);
@@ -227,13 +270,7 @@ pub(crate) fn inspect(dir: &Path, expect: Expect) -> Result<Ours, String> {
             changed.insert(e.name.clone());
         }
     }
-    if !changed.is_empty() {
-        return Err(format!(
-            "holds files changed since geartol wrote them ({})",
-            name_list(&changed)
-        ));
-    }
-    Ok(Ours { names: listed })
+    Ok(changed)
 }
 
 /// The marker of `dir`, `None` if it has none; `Err` if there is something at its name that is
