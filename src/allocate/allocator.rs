@@ -16,7 +16,7 @@
 use std::time::Instant;
 
 use super::bounds::{BoundModel, Evaluator};
-use super::choice::Discrete;
+use super::choice::{Discrete, Range};
 use super::degeneracy::{self, Optimum};
 use super::error::AllocError;
 use super::problem::{ParameterKind, Problem};
@@ -61,20 +61,11 @@ pub fn allocate<M: BoundModel>(
     let discrete = Discrete::new(problem);
     let combos = discrete.ordered(settings.max_combinations)?;
 
-    let mut best: Option<(f64, Vec<usize>, ScpOutcome)> = None;
-    // least-violated infeasible combination (for the report when nothing is feasible)
-    let mut least_bad: Option<(f64, Vec<usize>, ScpOutcome)> = None;
-    let mut first_failure: Option<(Vec<usize>, ScpOutcome)> = None;
-    // in how many infeasible combinations each constraint is violated
-    let mut violated_in = vec![0usize; problem.constraints().len()];
-    let mut infeasible_combos = 0usize;
-    let (mut solved, mut pruned, mut failed) = (0usize, 0usize, 0usize);
-    let (mut iterations, mut cl_time, mut cl_solves, mut cl_iters) = (0usize, 0.0, 0usize, 0u64);
-
+    let mut visit = Visit::new(problem.constraints().len());
     for (k, (lower_bound, choice)) in combos.iter().enumerate() {
-        if let Some((best_total, _, _)) = &best {
+        if let Some((best_total, _, _)) = &visit.best {
             if lower_bound >= best_total {
-                pruned = combos.len() - k;
+                visit.pruned = combos.len() - k;
                 break;
             }
         }
@@ -82,95 +73,17 @@ pub fn allocate<M: BoundModel>(
         let s_start = scaled_start(problem, &ctx, &settings.start)?;
         let (centre, base_hw) = discrete.box_for(choice);
         let out = scp::run(&ctx, &ev, &centre, &base_hw, &s_start, settings)?;
-        solved += 1;
-        iterations += out.iterations;
-        cl_time += out.clarabel_time_s;
-        cl_solves += out.clarabel_solves;
-        cl_iters += out.clarabel_iterations;
-        match out.status {
-            Status::Optimal => {
-                let total = discrete.grade_cost(choice) + ctx.cost(&out.point.s);
-                if best.as_ref().is_none_or(|(b, _, _)| total < *b) {
-                    best = Some((total, choice.clone(), out));
-                }
-            }
-            Status::Infeasible => {
-                infeasible_combos += 1;
-                for &j in &out.binding {
-                    violated_in[j] += 1;
-                }
-                let v = out.point.max_violation();
-                if least_bad.as_ref().is_none_or(|(b, _, _)| v < *b) {
-                    least_bad = Some((v, choice.clone(), out));
-                }
-            }
-            Status::NumericalFailure | Status::IterationLimit => {
-                failed += 1;
-                if first_failure.is_none() {
-                    first_failure = Some((choice.clone(), out));
-                }
-            }
-        }
+        let total = (out.status == Status::Optimal)
+            .then(|| discrete.grade_cost(choice) + ctx.cost(&out.point.s));
+        visit.record(choice, out, total);
     }
 
-    let (choice, out, mut message) = if let Some((_, choice, out)) = best {
-        let msg = out.message.clone();
-        (choice, out, msg)
-    } else if let Some((choice, out)) = first_failure {
-        // some combination could not be decided: do not claim infeasibility
-        let msg = out.message.clone();
-        (choice, out, msg)
-    } else if let Some((_, choice, mut out)) = least_bad {
-        let msg = if discrete.indices.is_empty() {
-            out.message.clone()
-        } else {
-            // name the constraints violated in every combination; if none is, those of the least
-            // violated combination
-            let what = combination_noun(&discrete);
-            let everywhere: Vec<usize> = (0..violated_in.len())
-                .filter(|&j| violated_in[j] == infeasible_combos)
-                .collect();
-            let names = |js: &[usize]| {
-                js.iter()
-                    .map(|&j| format!("'{}'", problem.constraints()[j].name))
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            };
-            let text = if everywhere.is_empty() {
-                format!(
-                    "no {what} is feasible (no single constraint fails in all \
-                     {infeasible_combos}); least violated combination: {}",
-                    out.message
-                )
-            } else {
-                let all = match infeasible_combos {
-                    1 => "in the only combination".to_string(),
-                    n => format!("in all {n} combinations"),
-                };
-                let at = if discrete.kinds().1 {
-                    "t_min (its process's own t_min for a tolerance with processes)"
-                } else {
-                    "t_min"
-                };
-                let text = format!(
-                    "no {what} is feasible; {} violated with every tolerance at {at} {all}; least \
-                     violated combination: {}",
-                    names(&everywhere),
-                    out.message
-                );
-                out.binding = everywhere;
-                text
-            };
-            text
-        };
-        (choice, out, msg)
-    } else {
-        unreachable!("at least one combination is always solved")
-    };
-    if failed > 0 && out.status == Status::Optimal {
+    let (choice, out, mut message) = visit.outcome(problem, &discrete);
+    if visit.failed > 0 && out.status == Status::Optimal {
         message.push_str(&format!(
-            "; warning: {failed} {}(s) ended without convergence, so the optimum over them is not \
+            "; warning: {} {}(s) ended without convergence, so the optimum over them is not \
              certain",
+            visit.failed,
             combination_noun(&discrete)
         ));
     }
@@ -178,16 +91,166 @@ pub fn allocate<M: BoundModel>(
     one_sided_where_degenerate(
         &mut alloc, problem, model, &discrete, &choice, &out, settings,
     )?;
-    alloc.iterations = iterations;
+    alloc.iterations = visit.iterations;
     alloc.bound_evaluations = ev.count();
-    alloc.clarabel_time_s = cl_time;
-    alloc.clarabel_solves = cl_solves;
-    alloc.clarabel_iterations = cl_iters;
-    alloc.combinations_solved = solved;
-    alloc.combinations_pruned = pruned;
-    alloc.combinations_failed = failed;
+    alloc.clarabel_time_s = visit.cl_time;
+    alloc.clarabel_solves = visit.cl_solves;
+    alloc.clarabel_iterations = visit.cl_iters;
+    alloc.combinations_solved = visit.solved;
+    alloc.combinations_pruned = visit.pruned;
+    alloc.combinations_failed = visit.failed;
     alloc.wall_time_s = start.elapsed().as_secs_f64();
     Ok(alloc)
+}
+
+/// What the visit of the combinations has found so far: the best feasible one, what to report
+/// when none is, and the totals over the SCP runs.
+struct Visit {
+    /// `(total cost, choice, outcome)` of the cheapest optimal combination.
+    best: Option<(f64, Vec<usize>, ScpOutcome)>,
+    /// Least-violated infeasible combination (for the report when nothing is feasible).
+    least_bad: Option<(f64, Vec<usize>, ScpOutcome)>,
+    /// First combination that ended without convergence.
+    first_failure: Option<(Vec<usize>, ScpOutcome)>,
+    /// In how many infeasible combinations each constraint is violated.
+    violated_in: Vec<usize>,
+    infeasible_combos: usize,
+    solved: usize,
+    pruned: usize,
+    failed: usize,
+    iterations: usize,
+    cl_time: f64,
+    cl_solves: usize,
+    cl_iters: u64,
+}
+
+impl Visit {
+    fn new(constraints: usize) -> Self {
+        Visit {
+            best: None,
+            least_bad: None,
+            first_failure: None,
+            violated_in: vec![0usize; constraints],
+            infeasible_combos: 0,
+            solved: 0,
+            pruned: 0,
+            failed: 0,
+            iterations: 0,
+            cl_time: 0.0,
+            cl_solves: 0,
+            cl_iters: 0,
+        }
+    }
+
+    /// Adds one solved combination; `total` is its total cost when it is optimal.
+    fn record(&mut self, choice: &[usize], out: ScpOutcome, total: Option<f64>) {
+        self.solved += 1;
+        self.iterations += out.iterations;
+        self.cl_time += out.clarabel_time_s;
+        self.cl_solves += out.clarabel_solves;
+        self.cl_iters += out.clarabel_iterations;
+        match out.status {
+            Status::Optimal => {
+                let total = total.expect("an optimal combination has a total cost");
+                if self.best.as_ref().is_none_or(|(b, _, _)| total < *b) {
+                    self.best = Some((total, choice.to_vec(), out));
+                }
+            }
+            Status::Infeasible => {
+                self.infeasible_combos += 1;
+                for &j in &out.binding {
+                    self.violated_in[j] += 1;
+                }
+                let v = out.point.max_violation();
+                if self.least_bad.as_ref().is_none_or(|(b, _, _)| v < *b) {
+                    self.least_bad = Some((v, choice.to_vec(), out));
+                }
+            }
+            Status::NumericalFailure | Status::IterationLimit => {
+                self.failed += 1;
+                if self.first_failure.is_none() {
+                    self.first_failure = Some((choice.to_vec(), out));
+                }
+            }
+        }
+    }
+
+    /// The combination to report and its message: the best feasible one; else the first that
+    /// could not be decided (infeasibility is then not claimed); else the least violated one.
+    fn outcome(
+        &mut self,
+        problem: &Problem,
+        discrete: &Discrete<'_>,
+    ) -> (Vec<usize>, ScpOutcome, String) {
+        if let Some((_, choice, out)) = self.best.take() {
+            let msg = out.message.clone();
+            (choice, out, msg)
+        } else if let Some((choice, out)) = self.first_failure.take() {
+            let msg = out.message.clone();
+            (choice, out, msg)
+        } else if let Some((_, choice, mut out)) = self.least_bad.take() {
+            let msg = if discrete.indices.is_empty() {
+                out.message.clone()
+            } else {
+                infeasible_message(
+                    problem,
+                    discrete,
+                    &self.violated_in,
+                    self.infeasible_combos,
+                    &mut out,
+                )
+            };
+            (choice, out, msg)
+        } else {
+            unreachable!("at least one combination is always solved")
+        }
+    }
+}
+
+/// The message when no combination is feasible: it names the constraints violated in every
+/// combination (and makes them `out`'s binding ones); if none is, those of the least violated
+/// combination `out`.
+fn infeasible_message(
+    problem: &Problem,
+    discrete: &Discrete<'_>,
+    violated_in: &[usize],
+    infeasible_combos: usize,
+    out: &mut ScpOutcome,
+) -> String {
+    let what = combination_noun(discrete);
+    let everywhere: Vec<usize> = (0..violated_in.len())
+        .filter(|&j| violated_in[j] == infeasible_combos)
+        .collect();
+    let names = |js: &[usize]| {
+        js.iter()
+            .map(|&j| format!("'{}'", problem.constraints()[j].name))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    if everywhere.is_empty() {
+        return format!(
+            "no {what} is feasible (no single constraint fails in all \
+             {infeasible_combos}); least violated combination: {}",
+            out.message
+        );
+    }
+    let all = match infeasible_combos {
+        1 => "in the only combination".to_string(),
+        n => format!("in all {n} combinations"),
+    };
+    let at = if discrete.kinds().1 {
+        "t_min (its process's own t_min for a tolerance with processes)"
+    } else {
+        "t_min"
+    };
+    let text = format!(
+        "no {what} is feasible; {} violated with every tolerance at {at} {all}; least \
+         violated combination: {}",
+        names(&everywhere),
+        out.message
+    );
+    out.binding = everywhere;
+    text
 }
 
 /// [`allocate`] starting from the given half-widths (one per parameter; catalogue entries ignored),
@@ -281,6 +344,8 @@ fn combination_noun(discrete: &Discrete<'_>) -> &'static str {
     }
 }
 
+/// The [`Allocation`] of the chosen combination's SCP outcome (run statistics left at 0 for the
+/// caller to fill).
 fn assemble(
     problem: &Problem,
     discrete: &Discrete<'_>,
@@ -291,6 +356,48 @@ fn assemble(
 ) -> Allocation {
     let ranges = discrete.ranges(choice);
     let ctx = ScpContext::new(problem, &ranges);
+    let mut tolerances = tolerance_results(problem, discrete, choice, &ranges, &ctx, out);
+    let total: f64 = tolerances.iter().map(|t| t.cost).sum();
+    for t in &mut tolerances {
+        t.cost_share = if total != 0.0 { t.cost / total } else { 0.0 };
+    }
+    let names = |js: &[usize]| -> Vec<String> {
+        js.iter()
+            .map(|&j| problem.constraints()[j].name.clone())
+            .collect()
+    };
+    Allocation {
+        status: out.status,
+        message,
+        binding_constraints: names(&out.binding),
+        total_cost: (out.status == Status::Optimal).then_some(total),
+        design_cost: total,
+        tolerances,
+        constraints: constraint_results(problem, &ctx, out, settings),
+        pareto: Vec::new(),
+        iterations: 0,
+        bound_evaluations: 0,
+        clarabel_solves: 0,
+        clarabel_iterations: 0,
+        clarabel_time_s: 0.0,
+        wall_time_s: 0.0,
+        combinations_solved: 0,
+        combinations_pruned: 0,
+        combinations_failed: 0,
+        nonsmooth_constraints: names(&out.nonsmooth),
+        trace: out.trace.clone(),
+    }
+}
+
+/// Each parameter's half-width, grade or process and cost at the outcome (cost shares left at 0).
+fn tolerance_results(
+    problem: &Problem,
+    discrete: &Discrete<'_>,
+    choice: &[usize],
+    ranges: &[Range<'_>],
+    ctx: &ScpContext<'_>,
+    out: &ScpOutcome,
+) -> Vec<ToleranceResult> {
     let (centre, mut hw) = discrete.box_for(choice);
     for (c, &i) in ctx.cont.iter().enumerate() {
         hw[i] = ctx.t_max[c] * out.point.s[c];
@@ -325,11 +432,17 @@ fn assemble(
         }
         tolerances.push(t);
     }
-    let total: f64 = tolerances.iter().map(|t| t.cost).sum();
-    for t in &mut tolerances {
-        t.cost_share = if total != 0.0 { t.cost / total } else { 0.0 };
-    }
-    let constraints = problem
+    tolerances
+}
+
+/// Each constraint's value, margin, activity and shadow price at the outcome.
+fn constraint_results(
+    problem: &Problem,
+    ctx: &ScpContext<'_>,
+    out: &ScpOutcome,
+    settings: &AllocSettings,
+) -> Vec<ConstraintResult> {
+    problem
         .constraints()
         .iter()
         .enumerate()
@@ -360,34 +473,5 @@ fn assemble(
                 shadow_price_one_sided: None,
             }
         })
-        .collect();
-    Allocation {
-        status: out.status,
-        message,
-        binding_constraints: out
-            .binding
-            .iter()
-            .map(|&j| problem.constraints()[j].name.clone())
-            .collect(),
-        total_cost: (out.status == Status::Optimal).then_some(total),
-        design_cost: total,
-        tolerances,
-        constraints,
-        pareto: Vec::new(),
-        iterations: 0,
-        bound_evaluations: 0,
-        clarabel_solves: 0,
-        clarabel_iterations: 0,
-        clarabel_time_s: 0.0,
-        wall_time_s: 0.0,
-        combinations_solved: 0,
-        combinations_pruned: 0,
-        combinations_failed: 0,
-        nonsmooth_constraints: out
-            .nonsmooth
-            .iter()
-            .map(|&j| problem.constraints()[j].name.clone())
-            .collect(),
-        trace: out.trace.clone(),
-    }
+        .collect()
 }

@@ -156,6 +156,9 @@ impl<M: BoundModel> CostFunction for Penalised<'_, '_, M> {
     }
 }
 
+/// A start's end point `(f, y)`.
+type EndPoint = (f64, Vec<f64>);
+
 /// The message of the error that ends a start at the evaluation budget.
 const BUDGET_REACHED: &str = "Nelder–Mead evaluation budget reached";
 
@@ -178,34 +181,7 @@ pub fn compare_methods<M: BoundModel>(
     settings: &AllocSettings,
     nm: &NelderMeadSettings,
 ) -> Result<MethodComparison, AllocError> {
-    if nm.starts == 0 {
-        return Err(AllocError::Settings {
-            field: "starts",
-            value: 0.0,
-            reason: "must be ≥ 1",
-        });
-    }
-    if !(nm.simplex_size > 0.0 && nm.simplex_size <= 1.0) {
-        return Err(AllocError::Settings {
-            field: "simplex_size",
-            value: nm.simplex_size,
-            reason: "must be in (0, 1]",
-        });
-    }
-    if !(nm.penalty.is_finite() && nm.penalty > 0.0) {
-        return Err(AllocError::Settings {
-            field: "penalty",
-            value: nm.penalty,
-            reason: "must be finite and > 0",
-        });
-    }
-    if nm.max_evaluations == 0 {
-        return Err(AllocError::Settings {
-            field: "max_evaluations",
-            value: 0.0,
-            reason: "must be ≥ 1",
-        });
-    }
+    nm.validate()?;
     let t0 = Instant::now();
     let a = allocate(problem, model, settings)?;
     let scp_time = t0.elapsed().as_secs_f64();
@@ -214,17 +190,11 @@ pub fn compare_methods<M: BoundModel>(
         .iter()
         .map(|c| c.effective_scale())
         .collect();
-    let viol = |cons: &[super::result::ConstraintResult]| {
-        cons.iter()
-            .zip(&scale)
-            .map(|(c, s)| -c.margin / s)
-            .fold(f64::NEG_INFINITY, f64::max)
-    };
     let scp_report = MethodReport {
         method: "scp".into(),
         status: format!("{:?}", a.status).to_lowercase(),
         total_cost: a.design_cost,
-        max_violation: viol(&a.constraints),
+        max_violation: max_violation(&a.constraints, &scale),
         half_widths: a.half_widths(),
         bound_evaluations: a.bound_evaluations,
         iterations: a.iterations,
@@ -232,7 +202,30 @@ pub fn compare_methods<M: BoundModel>(
         stopped_by_budget: false,
     };
 
-    // Nelder–Mead with the grades of the SCP's design
+    let nm_report = nelder_mead(problem, model, settings, nm, &a, &scale)?;
+    // A cost gap against an infeasible end point would compare the SCP with a design that does
+    // not meet the limits.
+    let gap = if a.status == Status::Optimal && nm_report.status == "optimal" {
+        (nm_report.total_cost - a.design_cost) / a.design_cost.abs().max(1e-300)
+    } else {
+        f64::NAN
+    };
+    Ok(MethodComparison {
+        methods: vec![scp_report, nm_report],
+        relative_cost_gap: gap,
+    })
+}
+
+/// Nelder–Mead from every start with the grades and processes of the SCP's design `a` held, and its
+/// best end point's report.
+fn nelder_mead<M: BoundModel>(
+    problem: &Problem,
+    model: &M,
+    settings: &AllocSettings,
+    nm: &NelderMeadSettings,
+    a: &super::result::Allocation,
+    scale: &[f64],
+) -> Result<MethodReport, AllocError> {
     let t1 = Instant::now();
     let ev = Evaluator::new(problem, model)?;
     let discrete = Discrete::new(problem);
@@ -244,101 +237,23 @@ pub fn compare_methods<M: BoundModel>(
     let base_hw = a.half_widths();
     let n = ctx.cont.len();
     let grade_cost = discrete.grade_cost(&choice);
-    // The exact penalty must exceed every multiplier of the normalised constraints (|∂C*/∂h_j| =
-    // |shadow price| × scale): scale ρ by the cost range the tolerances span (tightest against
-    // loosest design) and by the SCP's multipliers, never by the loosest cost alone (tiny for
-    // b/t² or exponential costs).
-    let (loosest, tightest) = (ctx.cost(&vec![1.0; n]), ctx.cost(&ctx.s_min));
-    let multipliers = a
-        .constraints
-        .iter()
-        .zip(&scale)
-        .filter_map(|(c, s)| c.shadow_price.map(|p| p.abs() * s))
-        .fold(0.0, f64::max);
-    let magnitude = (tightest - loosest)
-        .abs()
-        .max(loosest.abs())
-        .max(a.design_cost.abs())
-        .max(10.0 * multipliers);
-    let rho = nm.penalty * if magnitude > 0.0 { magnitude } else { 1.0 };
     let f = Penalised {
         ctx: &ctx,
         ev: &ev,
         centre: &centre,
         base_hw: &base_hw,
-        rho,
+        rho: penalty_weight(nm, &ctx, a, scale),
         error: RefCell::new(None),
         iters: Cell::new(0),
         left: Cell::new(nm.max_evaluations),
         budget_hit: Cell::new(false),
         start_best: RefCell::new(None),
     };
-    let mut stopped_by_budget = false;
-    let mut best: Option<(f64, Vec<f64>)> = None;
-    if n > 0 {
-        let mut starts: Vec<Vec<f64>> = vec![vec![1.0; n], vec![0.5; n], vec![0.0; n]];
-        let params = sobol::params::JoeKuoD6::minimal();
-        // further starts from a Sobol sequence (Joe–Kuo D6 directions support up to 100 dimensions;
-        // beyond that only the three deterministic starts are used)
-        if n.max(2) <= sobol::SobolParams::max_dims(&params) {
-            let mut sob = sobol::Sobol::<f64>::new(n.max(2), &params);
-            while starts.len() < nm.starts {
-                match sob.next() {
-                    Some(p) => starts.push(p[..n].to_vec()),
-                    None => break,
-                }
-            }
-        }
-        starts.truncate(nm.starts);
-        for y0 in starts {
-            let mut simplex = vec![y0.clone()];
-            for c in 0..n {
-                let mut v = y0.clone();
-                v[c] = if v[c] + nm.simplex_size <= 1.0 {
-                    v[c] + nm.simplex_size
-                } else {
-                    v[c] - nm.simplex_size
-                };
-                simplex.push(v);
-            }
-            let solver = NelderMead::new(simplex)
-                .with_sd_tolerance(nm.sd_tolerance)
-                .map_err(|e| AllocError::Argmin {
-                    message: e.to_string(),
-                })?;
-            f.start_best.replace(None);
-            let res = Executor::new(Lend(&f), solver)
-                .configure(|st| st.max_iters(nm.max_iters))
-                .run();
-            if let Some(e) = f.error.borrow_mut().take() {
-                return Err(e);
-            }
-            let end = match res {
-                Ok(res) => {
-                    let st = res.state();
-                    f.iters.set(f.iters.get() + st.get_iter() as usize);
-                    st.get_best_param().map(|y| (st.get_best_cost(), y.clone()))
-                }
-                Err(_) if f.budget_hit.get() => {
-                    stopped_by_budget = true;
-                    f.start_best.take()
-                }
-                Err(e) => {
-                    return Err(AllocError::Argmin {
-                        message: e.to_string(),
-                    })
-                }
-            };
-            if let Some((c, y)) = end {
-                if best.as_ref().is_none_or(|(b, _)| c < *b) {
-                    best = Some((c, y));
-                }
-            }
-            if stopped_by_budget {
-                break;
-            }
-        }
-    }
+    let (best, stopped_by_budget) = if n > 0 {
+        f.best_of_starts(nm)?
+    } else {
+        (None, false)
+    };
     let s = match &best {
         Some((_, y)) => f.s_of(y),
         None => vec![1.0; n],
@@ -349,31 +264,185 @@ pub fn compare_methods<M: BoundModel>(
         hw[i] = ctx.t_max[c] * s[c];
     }
     let nm_viol = pt.max_violation();
-    let nm_cost = grade_cost + ctx.cost(&s);
-    let nm_report = MethodReport {
+    Ok(MethodReport {
         method: "nelder_mead".into(),
         status: if nm_viol <= settings.feasibility_tol.max(1e-6) {
             "optimal".into()
         } else {
             "infeasible".into()
         },
-        total_cost: nm_cost,
+        total_cost: grade_cost + ctx.cost(&s),
         max_violation: nm_viol,
         half_widths: hw,
         bound_evaluations: ev.count(),
         iterations: f.iters.get(),
         time_s: t1.elapsed().as_secs_f64(),
         stopped_by_budget,
-    };
-    // A cost gap against an infeasible end point would compare the SCP with a design that does
-    // not meet the limits.
-    let gap = if a.status == Status::Optimal && nm_report.status == "optimal" {
-        (nm_cost - a.design_cost) / a.design_cost.abs().max(1e-300)
-    } else {
-        f64::NAN
-    };
-    Ok(MethodComparison {
-        methods: vec![scp_report, nm_report],
-        relative_cost_gap: gap,
     })
+}
+
+impl NelderMeadSettings {
+    /// Rejects settings under which Nelder–Mead cannot run (no starts, a degenerate simplex, a
+    /// penalty that is not a positive number, no evaluation budget).
+    fn validate(&self) -> Result<(), AllocError> {
+        if self.starts == 0 {
+            return Err(AllocError::Settings {
+                field: "starts",
+                value: 0.0,
+                reason: "must be ≥ 1",
+            });
+        }
+        if !(self.simplex_size > 0.0 && self.simplex_size <= 1.0) {
+            return Err(AllocError::Settings {
+                field: "simplex_size",
+                value: self.simplex_size,
+                reason: "must be in (0, 1]",
+            });
+        }
+        if !(self.penalty.is_finite() && self.penalty > 0.0) {
+            return Err(AllocError::Settings {
+                field: "penalty",
+                value: self.penalty,
+                reason: "must be finite and > 0",
+            });
+        }
+        if self.max_evaluations == 0 {
+            return Err(AllocError::Settings {
+                field: "max_evaluations",
+                value: 0.0,
+                reason: "must be ≥ 1",
+            });
+        }
+        Ok(())
+    }
+}
+
+/// The largest normalised violation `max_j (−margin_j / scale_j)` of an allocation's constraints.
+fn max_violation(cons: &[super::result::ConstraintResult], scale: &[f64]) -> f64 {
+    cons.iter()
+        .zip(scale)
+        .map(|(c, s)| -c.margin / s)
+        .fold(f64::NEG_INFINITY, f64::max)
+}
+
+/// The exact-penalty weight `ρ`.
+///
+/// The exact penalty must exceed every multiplier of the normalised constraints (|∂C*/∂h_j| =
+/// |shadow price| × scale): scale ρ by the cost range the tolerances span (tightest against
+/// loosest design) and by the SCP's multipliers, never by the loosest cost alone (tiny for
+/// b/t² or exponential costs).
+fn penalty_weight(
+    nm: &NelderMeadSettings,
+    ctx: &ScpContext<'_>,
+    a: &super::result::Allocation,
+    scale: &[f64],
+) -> f64 {
+    let n = ctx.cont.len();
+    let (loosest, tightest) = (ctx.cost(&vec![1.0; n]), ctx.cost(&ctx.s_min));
+    let multipliers = a
+        .constraints
+        .iter()
+        .zip(scale)
+        .filter_map(|(c, s)| c.shadow_price.map(|p| p.abs() * s))
+        .fold(0.0, f64::max);
+    let magnitude = (tightest - loosest)
+        .abs()
+        .max(loosest.abs())
+        .max(a.design_cost.abs())
+        .max(10.0 * multipliers);
+    nm.penalty * if magnitude > 0.0 { magnitude } else { 1.0 }
+}
+
+/// The start points in `y`: loosest (`y = 1`), middle, tightest (`y = 0`), then Sobol points, `nm.starts`
+/// in all.
+fn start_points(n: usize, nm: &NelderMeadSettings) -> Vec<Vec<f64>> {
+    let mut starts: Vec<Vec<f64>> = vec![vec![1.0; n], vec![0.5; n], vec![0.0; n]];
+    let params = sobol::params::JoeKuoD6::minimal();
+    // further starts from a Sobol sequence (Joe–Kuo D6 directions support up to 100 dimensions;
+    // beyond that only the three deterministic starts are used)
+    if n.max(2) <= sobol::SobolParams::max_dims(&params) {
+        let mut sob = sobol::Sobol::<f64>::new(n.max(2), &params);
+        while starts.len() < nm.starts {
+            match sob.next() {
+                Some(p) => starts.push(p[..n].to_vec()),
+                None => break,
+            }
+        }
+    }
+    starts.truncate(nm.starts);
+    starts
+}
+
+/// The initial simplex at `y0`: `y0` and one vertex per coordinate, stepped by `size` upwards, or
+/// downwards where that would leave `[0, 1]`.
+fn initial_simplex(y0: &[f64], size: f64) -> Vec<Vec<f64>> {
+    let mut simplex = vec![y0.to_vec()];
+    for c in 0..y0.len() {
+        let mut v = y0.to_vec();
+        v[c] = if v[c] + size <= 1.0 {
+            v[c] + size
+        } else {
+            v[c] - size
+        };
+        simplex.push(v);
+    }
+    simplex
+}
+
+impl<M: BoundModel> Penalised<'_, '_, M> {
+    /// Runs Nelder–Mead from every start until the budget ends one, and returns the best end point
+    /// `(f, y)` and whether the budget stopped the runs.
+    fn best_of_starts(
+        &self,
+        nm: &NelderMeadSettings,
+    ) -> Result<(Option<EndPoint>, bool), AllocError> {
+        let mut best: Option<EndPoint> = None;
+        for y0 in start_points(self.ctx.cont.len(), nm) {
+            let (end, stopped_by_budget) = self.run_start(&y0, nm)?;
+            if let Some((c, y)) = end {
+                if best.as_ref().is_none_or(|(b, _)| c < *b) {
+                    best = Some((c, y));
+                }
+            }
+            if stopped_by_budget {
+                return Ok((best, true));
+            }
+        }
+        Ok((best, false))
+    }
+
+    /// One Nelder–Mead run from `y0`: its end point `(f, y)` (the best point evaluated when the
+    /// budget ends it) and whether the budget ended it.
+    fn run_start(
+        &self,
+        y0: &[f64],
+        nm: &NelderMeadSettings,
+    ) -> Result<(Option<EndPoint>, bool), AllocError> {
+        let solver = NelderMead::new(initial_simplex(y0, nm.simplex_size))
+            .with_sd_tolerance(nm.sd_tolerance)
+            .map_err(|e| AllocError::Argmin {
+                message: e.to_string(),
+            })?;
+        self.start_best.replace(None);
+        let res = Executor::new(Lend(self), solver)
+            .configure(|st| st.max_iters(nm.max_iters))
+            .run();
+        if let Some(e) = self.error.borrow_mut().take() {
+            return Err(e);
+        }
+        match res {
+            Ok(res) => {
+                let st = res.state();
+                self.iters.set(self.iters.get() + st.get_iter() as usize);
+                Ok((
+                    st.get_best_param().map(|y| (st.get_best_cost(), y.clone())),
+                    false,
+                ))
+            }
+            Err(_) if self.budget_hit.get() => Ok((self.start_best.take(), true)),
+            Err(e) => Err(AllocError::Argmin {
+                message: e.to_string(),
+            }),
+        }
+    }
 }

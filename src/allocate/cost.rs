@@ -344,6 +344,8 @@ fn segment(ts: &[f64], t: f64) -> usize {
     upper.saturating_sub(1).min(n - 2)
 }
 
+/// Checks a piecewise-linear cost table for the parameter `field` with range `[t_min, t_max]`: its
+/// entries, order, convexity and range, in that order (the first failure is reported).
 fn validate_table(
     field: &str,
     ts: &[f64],
@@ -351,6 +353,25 @@ fn validate_table(
     t_min: f64,
     t_max: f64,
 ) -> Result<(), SpecError> {
+    table_entries(field, ts, cs)?;
+    table_order(field, ts, cs)?;
+    table_convexity(field, ts, cs)?;
+    let (first, last) = (ts[0], ts[ts.len() - 1]);
+    if first > t_min || last < t_max {
+        return Err(SpecError::TableRange {
+            field: format!("{field}.half_width"),
+            table_min: first,
+            table_max: last,
+            t_min,
+            t_max,
+        });
+    }
+    Ok(())
+}
+
+/// At least two points, as many costs as half-widths, half-widths finite and > 0, costs finite
+/// and ≥ 0.
+fn table_entries(field: &str, ts: &[f64], cs: &[f64]) -> Result<(), SpecError> {
     if ts.len() < 2 {
         return Err(SpecError::TooFew {
             field: format!("{field}.half_width"),
@@ -381,6 +402,11 @@ fn validate_table(
             "must be finite and ≥ 0",
         )?;
     }
+    Ok(())
+}
+
+/// Half-widths strictly increasing, costs non-increasing.
+fn table_order(field: &str, ts: &[f64], cs: &[f64]) -> Result<(), SpecError> {
     for j in 1..ts.len() {
         if ts[j] <= ts[j - 1] {
             return Err(SpecError::NotSorted {
@@ -399,6 +425,11 @@ fn validate_table(
             });
         }
     }
+    Ok(())
+}
+
+/// Segment slopes non-decreasing (convex), up to round-off.
+fn table_convexity(field: &str, ts: &[f64], cs: &[f64]) -> Result<(), SpecError> {
     let slope = |j: usize| (cs[j + 1] - cs[j]) / (ts[j + 1] - ts[j]);
     for j in 1..ts.len() - 1 {
         let (before, after) = (slope(j - 1), slope(j));
@@ -412,16 +443,6 @@ fn validate_table(
                 slope_after: after,
             });
         }
-    }
-    let (first, last) = (ts[0], ts[ts.len() - 1]);
-    if first > t_min || last < t_max {
-        return Err(SpecError::TableRange {
-            field: format!("{field}.half_width"),
-            table_min: first,
-            table_max: last,
-            t_min,
-            t_max,
-        });
     }
     Ok(())
 }

@@ -129,66 +129,80 @@ fn parse_clearance_table(text: &str) -> Result<Vec<ClearanceRow>, String> {
     }
     let mut rows: Vec<ClearanceRow> = Vec::new();
     for (n, line) in lines {
-        let cells: Vec<&str> = line.split(',').map(str::trim).collect();
-        if cells.len() != 12 {
-            return Err(format!("line {n}: {} cells, expected 12", cells.len()));
-        }
-        let num = |c: usize| -> Result<Option<f64>, String> {
-            if cells[c].is_empty() {
-                return Ok(None);
-            }
-            cells[c]
-                .parse::<f64>()
-                .ok()
-                .filter(|v| v.is_finite() && *v >= 0.0)
-                .map(Some)
-                .ok_or_else(|| {
-                    format!(
-                        "line {n}, cell {}: '{}' is not a number ≥ 0",
-                        c + 1,
-                        cells[c]
-                    )
-                })
-        };
-        let (Some(d_over_mm), Some(d_incl_mm)) = (num(0)?, num(1)?) else {
-            return Err(format!("line {n}: the bore range needs both ends"));
-        };
-        if d_incl_mm <= d_over_mm {
-            return Err(format!(
-                "line {n}: bore range {d_over_mm}–{d_incl_mm} mm is empty"
-            ));
-        }
-        if let Some(prev) = rows.last() {
-            if prev.d_incl_mm != d_over_mm {
-                return Err(format!(
-                    "line {n}: starts at {d_over_mm} mm, the row above ends at {} mm",
-                    prev.d_incl_mm
-                ));
-            }
-        }
-        let mut groups = [None; 5];
-        for (g, slot) in groups.iter_mut().enumerate() {
-            *slot = match (num(2 + 2 * g)?, num(3 + 2 * g)?) {
-                (Some(min), Some(max)) if min < max => Some((min, max)),
-                (None, None) => None,
-                _ => {
-                    return Err(format!(
-                        "line {n}: {} needs min < max, or both cells empty",
-                        ISO5753_GROUPS[g]
-                    ))
-                }
-            };
-        }
-        rows.push(ClearanceRow {
-            d_over_mm,
-            d_incl_mm,
-            groups,
-        });
+        let row = parse_clearance_row(n, line, rows.last())?;
+        rows.push(row);
     }
     if rows.is_empty() {
         return Err("no rows".into());
     }
     Ok(rows)
+}
+
+/// Parses line `n` of the clearance table: a non-empty bore range starting where the row above
+/// (`prev`) ends, then each group's `min < max` or two empty cells.
+fn parse_clearance_row(
+    n: usize,
+    line: &str,
+    prev: Option<&ClearanceRow>,
+) -> Result<ClearanceRow, String> {
+    let cells: Vec<&str> = line.split(',').map(str::trim).collect();
+    if cells.len() != 12 {
+        return Err(format!("line {n}: {} cells, expected 12", cells.len()));
+    }
+    let num = |c: usize| cell_number(&cells, c, n);
+    let (Some(d_over_mm), Some(d_incl_mm)) = (num(0)?, num(1)?) else {
+        return Err(format!("line {n}: the bore range needs both ends"));
+    };
+    if d_incl_mm <= d_over_mm {
+        return Err(format!(
+            "line {n}: bore range {d_over_mm}–{d_incl_mm} mm is empty"
+        ));
+    }
+    if let Some(prev) = prev {
+        if prev.d_incl_mm != d_over_mm {
+            return Err(format!(
+                "line {n}: starts at {d_over_mm} mm, the row above ends at {} mm",
+                prev.d_incl_mm
+            ));
+        }
+    }
+    let mut groups = [None; 5];
+    for (g, slot) in groups.iter_mut().enumerate() {
+        *slot = match (num(2 + 2 * g)?, num(3 + 2 * g)?) {
+            (Some(min), Some(max)) if min < max => Some((min, max)),
+            (None, None) => None,
+            _ => {
+                return Err(format!(
+                    "line {n}: {} needs min < max, or both cells empty",
+                    ISO5753_GROUPS[g]
+                ))
+            }
+        };
+    }
+    Ok(ClearanceRow {
+        d_over_mm,
+        d_incl_mm,
+        groups,
+    })
+}
+
+/// Cell `c` of line `n`: `None` when empty, else a finite number ≥ 0.
+fn cell_number(cells: &[&str], c: usize, n: usize) -> Result<Option<f64>, String> {
+    if cells[c].is_empty() {
+        return Ok(None);
+    }
+    cells[c]
+        .parse::<f64>()
+        .ok()
+        .filter(|v| v.is_finite() && *v >= 0.0)
+        .map(Some)
+        .ok_or_else(|| {
+            format!(
+                "line {n}, cell {}: '{}' is not a number ≥ 0",
+                c + 1,
+                cells[c]
+            )
+        })
 }
 
 #[cfg(test)]

@@ -73,24 +73,7 @@ pub fn pareto_front<M: BoundModel>(
 ) -> Result<ParetoFront, AllocError> {
     let j = problem.constraint_index(constraint)?;
     let bound = problem.constraints()[j].bound;
-    if limits.len() < 2 {
-        return Err(AllocError::Pareto {
-            reason: format!("needs at least 2 limits, got {}", limits.len()),
-        });
-    }
-    if let Some(bad) = limits.iter().find(|l| !l.is_finite()) {
-        return Err(AllocError::Pareto {
-            reason: format!("limit {bad} is not finite"),
-        });
-    }
-    let mut order: Vec<f64> = limits.to_vec();
-    // tight → loose
-    match bound {
-        BoundSide::Upper => order.sort_by(|a, b| a.total_cmp(b)),
-        BoundSide::Lower => order.sort_by(|a, b| b.total_cmp(a)),
-    }
-    order.dedup();
-
+    let order = sweep_order(limits, bound)?;
     let mut points = Vec::with_capacity(order.len());
     let mut warm: Option<Vec<f64>> = None;
     let (mut evals, mut iters) = (0, 0);
@@ -120,8 +103,44 @@ pub fn pareto_front<M: BoundModel>(
             bound_evaluations: a.bound_evaluations,
         });
     }
+    let violations = monotone_violations(&points);
+    points.sort_by(|a, b| a.limit.total_cmp(&b.limit));
+    Ok(ParetoFront {
+        constraint: constraint.to_string(),
+        bound,
+        points,
+        monotone: violations.is_empty(),
+        violations,
+        bound_evaluations: evals,
+        iterations: iters,
+    })
+}
 
-    // monotonicity over every pair, in sweep order (k tighter than l)
+/// The distinct limits from tight to loose (ascending for an upper constraint, descending for a
+/// lower one); at least 2 limits, all finite.
+fn sweep_order(limits: &[f64], bound: BoundSide) -> Result<Vec<f64>, AllocError> {
+    if limits.len() < 2 {
+        return Err(AllocError::Pareto {
+            reason: format!("needs at least 2 limits, got {}", limits.len()),
+        });
+    }
+    if let Some(bad) = limits.iter().find(|l| !l.is_finite()) {
+        return Err(AllocError::Pareto {
+            reason: format!("limit {bad} is not finite"),
+        });
+    }
+    let mut order: Vec<f64> = limits.to_vec();
+    match bound {
+        BoundSide::Upper => order.sort_by(|a, b| a.total_cmp(b)),
+        BoundSide::Lower => order.sort_by(|a, b| b.total_cmp(a)),
+    }
+    order.dedup();
+    Ok(order)
+}
+
+/// Monotonicity over every pair of `points`, in sweep order (k tighter than l): a looser point that
+/// costs more (beyond `1e-8` relative), or is not optimal while a tighter one is.
+fn monotone_violations(points: &[ParetoPoint]) -> Vec<MonotoneViolation> {
     let mut violations = Vec::new();
     for k in 0..points.len() {
         for l in k + 1..points.len() {
@@ -147,14 +166,5 @@ pub fn pareto_front<M: BoundModel>(
             }
         }
     }
-    points.sort_by(|a, b| a.limit.total_cmp(&b.limit));
-    Ok(ParetoFront {
-        constraint: constraint.to_string(),
-        bound,
-        points,
-        monotone: violations.is_empty(),
-        violations,
-        bound_evaluations: evals,
-        iterations: iters,
-    })
+    violations
 }

@@ -324,78 +324,85 @@ impl ProblemSpec {
     pub fn validate(&self) -> Result<Problem, SpecError> {
         let mut params = Vec::with_capacity(self.parameters.len());
         for (i, p) in self.parameters.iter().enumerate() {
-            let field = format!("parameters[{i}]");
-            if let Some(processes) = &p.processes {
-                let clash = [
-                    ("t_min", p.t_min.is_some()),
-                    ("t_max", p.t_max.is_some()),
-                    ("cost", p.cost.is_some()),
-                    ("catalogue", p.catalogue.is_some()),
-                ]
-                .into_iter()
-                .find(|(_, given)| *given);
-                if let Some((key, _)) = clash {
-                    return Err(SpecError::Invalid {
-                        field: format!("{field}.{key}"),
-                        reason: "does not apply with `processes` (each process has its own \
-                                 t_min, t_max and cost)"
-                            .into(),
-                    });
-                }
-                params.push(Parameter::processes(
-                    p.name.clone(),
-                    p.unit.clone(),
-                    p.nominal,
-                    processes.clone(),
-                ));
-                continue;
-            }
-            let kind = match (&p.cost, &p.catalogue) {
-                (Some(cost), None) => {
-                    let t_min = p.t_min.ok_or_else(|| SpecError::Invalid {
-                        field: format!("{field}.t_min"),
-                        reason: "missing (required with `cost`)".into(),
-                    })?;
-                    let t_max = p.t_max.ok_or_else(|| SpecError::Invalid {
-                        field: format!("{field}.t_max"),
-                        reason: "missing (required with `cost`)".into(),
-                    })?;
-                    ParameterKind::Continuous {
-                        t_min,
-                        t_max,
-                        cost: cost.clone(),
-                    }
-                }
-                (None, Some(cat)) => {
-                    if p.t_min.is_some() || p.t_max.is_some() {
-                        return Err(SpecError::Invalid {
-                            field: field.clone(),
-                            reason: "t_min/t_max do not apply to a catalogue parameter".into(),
-                        });
-                    }
-                    ParameterKind::Catalogue(cat.clone())
-                }
-                (Some(_), Some(_)) => {
-                    return Err(SpecError::Invalid {
-                        field,
-                        reason: "give either `cost` (continuous) or `catalogue`, not both".into(),
-                    })
-                }
-                (None, None) => {
-                    return Err(SpecError::Invalid {
-                        field,
-                        reason: "needs `cost` (continuous), `catalogue` or `processes`".into(),
-                    })
-                }
-            };
-            params.push(Parameter {
-                name: p.name.clone(),
-                unit: p.unit.clone(),
-                nominal: p.nominal,
-                kind,
-            });
+            params.push(p.to_parameter(format!("parameters[{i}]"))?);
         }
         Problem::new(params, self.constraints.clone())
+    }
+}
+
+impl ParameterSpec {
+    /// The parameter this spec gives (`field` names it in errors): process-selection with
+    /// `processes`, else continuous or catalogue by which of `cost` and `catalogue` is given.
+    fn to_parameter(&self, field: String) -> Result<Parameter, SpecError> {
+        if let Some(processes) = &self.processes {
+            let clash = [
+                ("t_min", self.t_min.is_some()),
+                ("t_max", self.t_max.is_some()),
+                ("cost", self.cost.is_some()),
+                ("catalogue", self.catalogue.is_some()),
+            ]
+            .into_iter()
+            .find(|(_, given)| *given);
+            if let Some((key, _)) = clash {
+                return Err(SpecError::Invalid {
+                    field: format!("{field}.{key}"),
+                    reason: "does not apply with `processes` (each process has its own \
+                             t_min, t_max and cost)"
+                        .into(),
+                });
+            }
+            return Ok(Parameter::processes(
+                self.name.clone(),
+                self.unit.clone(),
+                self.nominal,
+                processes.clone(),
+            ));
+        }
+        Ok(Parameter {
+            name: self.name.clone(),
+            unit: self.unit.clone(),
+            nominal: self.nominal,
+            kind: self.continuous_or_catalogue(field)?,
+        })
+    }
+
+    /// The kind of a parameter without processes: continuous (`cost` with `t_min` and `t_max`) or
+    /// catalogue (`catalogue` alone).
+    fn continuous_or_catalogue(&self, field: String) -> Result<ParameterKind, SpecError> {
+        match (&self.cost, &self.catalogue) {
+            (Some(cost), None) => {
+                let t_min = self.t_min.ok_or_else(|| SpecError::Invalid {
+                    field: format!("{field}.t_min"),
+                    reason: "missing (required with `cost`)".into(),
+                })?;
+                let t_max = self.t_max.ok_or_else(|| SpecError::Invalid {
+                    field: format!("{field}.t_max"),
+                    reason: "missing (required with `cost`)".into(),
+                })?;
+                Ok(ParameterKind::Continuous {
+                    t_min,
+                    t_max,
+                    cost: cost.clone(),
+                })
+            }
+            (None, Some(cat)) => {
+                if self.t_min.is_some() || self.t_max.is_some() {
+                    return Err(SpecError::Invalid {
+                        field,
+                        reason: "t_min/t_max do not apply to a catalogue parameter".into(),
+                    });
+                }
+                Ok(ParameterKind::Catalogue(cat.clone()))
+            }
+            (Some(_), Some(_)) => Err(SpecError::Invalid {
+                field,
+                reason: "give either `cost` (continuous) or `catalogue`, not both".into(),
+            }),
+            (None, None) => Err(SpecError::Invalid {
+                field,
+                reason: "needs `cost` (continuous), `catalogue` or `processes`".into(),
+            }),
+        }
     }
 }
 

@@ -119,6 +119,15 @@ fn need(field: &'static str, value: f64, ok: bool, reason: &'static str) -> Resu
 impl AllocSettings {
     /// Checks every field.
     pub fn validate(&self) -> Result<(), AllocError> {
+        self.validate_trust_region()?;
+        self.validate_tolerances()?;
+        self.validate_limits()?;
+        self.validate_start()
+    }
+
+    /// The iteration count, the trust radii (`min < initial ≤ max`) and the step ratios
+    /// (`0 < accept < expand < 1`).
+    fn validate_trust_region(&self) -> Result<(), AllocError> {
         need(
             "max_iterations",
             self.max_iterations as f64,
@@ -154,7 +163,11 @@ impl AllocSettings {
             self.expand_ratio,
             self.expand_ratio > self.accept_ratio && self.expand_ratio < 1.0,
             "must be in (accept_ratio, 1)",
-        )?;
+        )
+    }
+
+    /// The convergence and activity tolerances and the penalty (`0 < penalty ≤ penalty_cap`).
+    fn validate_tolerances(&self) -> Result<(), AllocError> {
         for (field, v) in [
             ("feasibility_tol", self.feasibility_tol),
             ("optimality_tol", self.optimality_tol),
@@ -170,7 +183,11 @@ impl AllocSettings {
             self.penalty_cap,
             self.penalty_cap >= self.penalty,
             "must be ≥ penalty",
-        )?;
+        )
+    }
+
+    /// Clarabel's iteration limit and the combination limit.
+    fn validate_limits(&self) -> Result<(), AllocError> {
         need(
             "clarabel_max_iter",
             self.clarabel_max_iter as f64,
@@ -182,7 +199,11 @@ impl AllocSettings {
             self.max_combinations as f64,
             self.max_combinations >= 1,
             "must be ≥ 1",
-        )?;
+        )
+    }
+
+    /// The start: a geometric fraction in `[0, 1]`, or half-widths finite and > 0.
+    fn validate_start(&self) -> Result<(), AllocError> {
         if let Start::Geometric(f) = self.start {
             need(
                 "start",

@@ -32,7 +32,7 @@
 //! `InsufficientProgress`, `NumericalError` are retried once at clarabel's default (looser)
 //! tolerances and, if still not `Solved`, returned as a failure carrying the status.
 
-use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus};
+use clarabel::solver::{DefaultSettings, DefaultSolution, DefaultSolver, IPSolver, SolverStatus};
 
 use super::bundle::CutRow;
 use super::conic::{Affine, ConicBuilder};
@@ -103,109 +103,14 @@ pub(crate) struct ClarabelTolerances {
     pub max_iter: u32,
 }
 
+/// Solves the subproblem of `data` with clarabel, retrying once at clarabel's default tolerances
+/// when the first attempt ends without a certificate (see the module docs).
 pub(crate) fn solve(data: &SubproblemData<'_>, tol: ClarabelTolerances) -> SubproblemOutcome {
-    let n = data.costs.len();
-    let m = data.h.len();
-    let s0 = data.s0;
     let mut bld = ConicBuilder::default();
-    // variables 0..n: relative half-widths u = s/s⁰ (no direct objective term)
-    for _ in 0..n {
-        bld.new_var(0.0);
-    }
-    // variables n..n+m: elastic slacks
-    let xi0 = bld.n_vars();
-    let xi_obj = match data.mode {
-        Mode::Elastic(rho) => rho,
-        Mode::Feasibility => 1.0,
-        Mode::Capped(_) => 0.0,
-    };
-    for _ in 0..m {
-        bld.new_var(xi_obj);
-    }
-    // linearised rows first, so their row index in A is their index in the non-negative block:
-    //   ξ_j − h_j − Σ_c a_jc s⁰_c (u_c − 1) ≥ 0
-    // A bound that does not depend on the continuous half-widths (a_j = 0) and holds (h_j ≤ 0) gives
-    // the row ξ_j ≥ h_j, implied by ξ_j ≥ 0 (identical to it when h_j = 0). It is left out: kept, it
-    // would make the dual split between two copies of one constraint arbitrary (an interior-point
-    // solver returns half the slack price), and that artefact would surface as a shadow price and in
-    // the merit penalty's ρ ≥ 2 max λ. Its dual is 0: loosening the limit changes nothing.
-    let mut dual_rows = Vec::with_capacity(m);
-    for j in 0..m {
-        if data.h[j] <= 0.0 && data.a[j].iter().all(|&x| x == 0.0) {
-            dual_rows.push(None);
-            continue;
-        }
-        let mut e = Affine::constant(-data.h[j]);
-        for (c, &s0c) in s0.iter().enumerate() {
-            let ajc = data.a[j][c] * s0c;
-            e.constant += ajc;
-            e.terms.push((c, -ajc));
-        }
-        e.terms.push((xi0 + j, 1.0));
-        dual_rows.push(Some(bld.nonneg(e)));
-    }
-    // bundle cuts of kinked constraints: ξ_j − c − Σ_c a_c s⁰_c (u_c − 1) ≥ 0 (duals added to row j's)
-    let cut_rows: Vec<(usize, usize)> = data
-        .cuts
-        .iter()
-        .map(|cut| {
-            let mut e = Affine::constant(-cut.value);
-            for (c, &s0c) in s0.iter().enumerate() {
-                let ac = cut.grad[c] * s0c;
-                e.constant += ac;
-                e.terms.push((c, -ac));
-            }
-            e.terms.push((xi0 + cut.constraint, 1.0));
-            (cut.constraint, bld.nonneg(e))
-        })
-        .collect();
-    for j in 0..m {
-        bld.nonneg(Affine::var(xi0 + j, 1.0));
-        if let Mode::Capped(cap) = data.mode {
-            bld.nonneg(Affine::var(xi0 + j, -1.0).plus_const(cap[j]));
-        }
-    }
-    for (c, &s0c) in s0.iter().enumerate() {
-        bld.nonneg(Affine::var(c, 1.0).plus_const(-data.lo[c] / s0c));
-        bld.nonneg(Affine::var(c, -1.0).plus_const(data.hi[c] / s0c));
-    }
-    let with_cost = !matches!(data.mode, Mode::Feasibility);
-    // the objective's variable part at the iterate (constants such as `a` of a + b/t dropped)
-    let mut obj_at_iterate = 0.0;
-    if with_cost {
-        for (c, (cost, t_max)) in data.costs.iter().enumerate() {
-            let t_ref = t_max * s0[c];
-            let constant = cost.encode(c, t_ref, &mut bld);
-            debug_assert_eq!(constant, cost.fixed_part());
-            obj_at_iterate += cost.value(t_ref) - constant;
-        }
-        if let Mode::Elastic(rho) = data.mode {
-            obj_at_iterate += rho * data.h.iter().map(|&x| x.max(0.0)).sum::<f64>();
-        }
-    }
-    match (data.hess, with_cost) {
-        (Some(Hessian::Dense(b)), true) => {
-            // with D = diag(s⁰): ½ (s − s⁰)ᵀB(s − s⁰) = ½ (u − 1)ᵀ DBD (u − 1)
-            //                   = ½ uᵀ(DBD)u − (DBD·1)ᵀu + const
-            let h: Vec<Vec<f64>> = (0..n)
-                .map(|r| (0..n).map(|c| s0[r] * b[r][c] * s0[c]).collect())
-                .collect();
-            let vars: Vec<usize> = (0..n).collect();
-            bld.add_quadratic(&vars, &h);
-            for (c, row) in h.iter().enumerate() {
-                bld.add_linear(c, -row.iter().sum::<f64>());
-            }
-        }
-        (Some(Hessian::Diagonal(b)), true) => {
-            // the same with B diagonal: n entries of P
-            for (c, &s0c) in s0.iter().enumerate() {
-                let hc = s0c * b[c] * s0c;
-                bld.add_quadratic(&[c], &[vec![hc]]);
-                bld.add_linear(c, -hc);
-            }
-        }
-        _ => {}
-    }
+    let xi0 = add_variables(&mut bld, data);
+    let rows = add_linearised_rows(&mut bld, data, xi0);
+    add_slack_and_box_rows(&mut bld, data, xi0);
+    let obj_at_iterate = add_objective(&mut bld, data);
     let mut prog = bld.build();
     // Divide the objective by its value at the iterate so that clarabel's absolute gap tolerance acts
     // as a relative one whatever the cost unit (duals are scaled back below).
@@ -216,7 +121,16 @@ pub(crate) fn solve(data: &SubproblemData<'_>, tol: ClarabelTolerances) -> Subpr
     };
     prog.q.iter_mut().for_each(|x| *x /= scale);
     prog.p.nzval.iter_mut().for_each(|x| *x /= scale);
+    solve_with_retry(&prog, tol, |sol| rows.solution(data, sol, scale))
+}
 
+/// Runs clarabel on `prog` at `tol`, then once more at clarabel's defaults if the first attempt ends
+/// without a certificate; `solution` reads a `Solved` result.
+fn solve_with_retry(
+    prog: &super::conic::ConicProgram,
+    tol: ClarabelTolerances,
+    solution: impl Fn(&DefaultSolution<f64>) -> SubproblemSolution,
+) -> SubproblemOutcome {
     let mut outcome = SubproblemOutcome {
         result: Err(SolverStatus::Unsolved),
         time_s: 0.0,
@@ -253,17 +167,7 @@ pub(crate) fn solve(data: &SubproblemData<'_>, tol: ClarabelTolerances) -> Subpr
         outcome.solves += 1;
         match sol.status {
             SolverStatus::Solved => {
-                let s: Vec<f64> = (0..n)
-                    .map(|c| (s0[c] * sol.x[c]).clamp(data.lo[c], data.hi[c]))
-                    .collect();
-                let mut duals: Vec<f64> = dual_rows
-                    .iter()
-                    .map(|r| r.map_or(0.0, |r| scale * sol.z[r].max(0.0)))
-                    .collect();
-                for &(j, r) in &cut_rows {
-                    duals[j] += scale * sol.z[r].max(0.0);
-                }
-                outcome.result = Ok(SubproblemSolution { s, duals });
+                outcome.result = Ok(solution(sol));
                 return outcome;
             }
             SolverStatus::AlmostSolved
@@ -285,4 +189,157 @@ pub(crate) fn solve(data: &SubproblemData<'_>, tol: ClarabelTolerances) -> Subpr
         }
     }
     outcome
+}
+
+/// Adds the variables: `0..n` the relative half-widths `u = s/s⁰` (no direct objective term), then
+/// `n..n+m` the elastic slacks priced by the mode. Returns the index of the first slack.
+fn add_variables(bld: &mut ConicBuilder, data: &SubproblemData<'_>) -> usize {
+    for _ in 0..data.costs.len() {
+        bld.new_var(0.0);
+    }
+    let xi0 = bld.n_vars();
+    let xi_obj = match data.mode {
+        Mode::Elastic(rho) => rho,
+        Mode::Feasibility => 1.0,
+        Mode::Capped(_) => 0.0,
+    };
+    for _ in 0..data.h.len() {
+        bld.new_var(xi_obj);
+    }
+    xi0
+}
+
+/// Where the linearised rows and the bundle cuts sit in the non-negative block, to read their duals.
+struct DualRows {
+    /// Row of each constraint's linearisation (`None` when it is left out).
+    rows: Vec<Option<usize>>,
+    /// `(constraint, row)` of each bundle cut.
+    cuts: Vec<(usize, usize)>,
+}
+
+/// Adds the linearised rows first, so their row index in A is their index in the non-negative block:
+/// `ξ_j − h_j − Σ_c a_jc s⁰_c (u_c − 1) ≥ 0`, then the bundle cuts of kinked constraints
+/// `ξ_j − c − Σ_c a_c s⁰_c (u_c − 1) ≥ 0` (duals added to row j's).
+///
+/// A bound that does not depend on the continuous half-widths (a_j = 0) and holds (h_j ≤ 0) gives
+/// the row ξ_j ≥ h_j, implied by ξ_j ≥ 0 (identical to it when h_j = 0). It is left out: kept, it
+/// would make the dual split between two copies of one constraint arbitrary (an interior-point
+/// solver returns half the slack price), and that artefact would surface as a shadow price and in
+/// the merit penalty's ρ ≥ 2 max λ. Its dual is 0: loosening the limit changes nothing.
+fn add_linearised_rows(bld: &mut ConicBuilder, data: &SubproblemData<'_>, xi0: usize) -> DualRows {
+    let s0 = data.s0;
+    let m = data.h.len();
+    let mut rows = Vec::with_capacity(m);
+    for j in 0..m {
+        if data.h[j] <= 0.0 && data.a[j].iter().all(|&x| x == 0.0) {
+            rows.push(None);
+            continue;
+        }
+        let mut e = Affine::constant(-data.h[j]);
+        for (c, &s0c) in s0.iter().enumerate() {
+            let ajc = data.a[j][c] * s0c;
+            e.constant += ajc;
+            e.terms.push((c, -ajc));
+        }
+        e.terms.push((xi0 + j, 1.0));
+        rows.push(Some(bld.nonneg(e)));
+    }
+    let cuts: Vec<(usize, usize)> = data
+        .cuts
+        .iter()
+        .map(|cut| {
+            let mut e = Affine::constant(-cut.value);
+            for (c, &s0c) in s0.iter().enumerate() {
+                let ac = cut.grad[c] * s0c;
+                e.constant += ac;
+                e.terms.push((c, -ac));
+            }
+            e.terms.push((xi0 + cut.constraint, 1.0));
+            (cut.constraint, bld.nonneg(e))
+        })
+        .collect();
+    DualRows { rows, cuts }
+}
+
+/// Adds `ξ_j ≥ 0` (and `ξ_j ≤ cap_j` when capped), then the box ∩ trust region in `u`:
+/// `lo_c/s⁰_c ≤ u_c ≤ hi_c/s⁰_c`.
+fn add_slack_and_box_rows(bld: &mut ConicBuilder, data: &SubproblemData<'_>, xi0: usize) {
+    for j in 0..data.h.len() {
+        bld.nonneg(Affine::var(xi0 + j, 1.0));
+        if let Mode::Capped(cap) = data.mode {
+            bld.nonneg(Affine::var(xi0 + j, -1.0).plus_const(cap[j]));
+        }
+    }
+    for (c, &s0c) in data.s0.iter().enumerate() {
+        bld.nonneg(Affine::var(c, 1.0).plus_const(-data.lo[c] / s0c));
+        bld.nonneg(Affine::var(c, -1.0).plus_const(data.hi[c] / s0c));
+    }
+}
+
+/// Adds the cost epigraphs and the quasi-Newton term (neither in phase 1) and returns the
+/// objective's variable part at the iterate (constants such as `a` of a + b/t dropped).
+fn add_objective(bld: &mut ConicBuilder, data: &SubproblemData<'_>) -> f64 {
+    let s0 = data.s0;
+    let n = data.costs.len();
+    let with_cost = !matches!(data.mode, Mode::Feasibility);
+    let mut obj_at_iterate = 0.0;
+    if with_cost {
+        for (c, (cost, t_max)) in data.costs.iter().enumerate() {
+            let t_ref = t_max * s0[c];
+            let constant = cost.encode(c, t_ref, bld);
+            debug_assert_eq!(constant, cost.fixed_part());
+            obj_at_iterate += cost.value(t_ref) - constant;
+        }
+        if let Mode::Elastic(rho) = data.mode {
+            obj_at_iterate += rho * data.h.iter().map(|&x| x.max(0.0)).sum::<f64>();
+        }
+    }
+    match (data.hess, with_cost) {
+        (Some(Hessian::Dense(b)), true) => {
+            // with D = diag(s⁰): ½ (s − s⁰)ᵀB(s − s⁰) = ½ (u − 1)ᵀ DBD (u − 1)
+            //                   = ½ uᵀ(DBD)u − (DBD·1)ᵀu + const
+            let h: Vec<Vec<f64>> = (0..n)
+                .map(|r| (0..n).map(|c| s0[r] * b[r][c] * s0[c]).collect())
+                .collect();
+            let vars: Vec<usize> = (0..n).collect();
+            bld.add_quadratic(&vars, &h);
+            for (c, row) in h.iter().enumerate() {
+                bld.add_linear(c, -row.iter().sum::<f64>());
+            }
+        }
+        (Some(Hessian::Diagonal(b)), true) => {
+            // the same with B diagonal: n entries of P
+            for (c, &s0c) in s0.iter().enumerate() {
+                let hc = s0c * b[c] * s0c;
+                bld.add_quadratic(&[c], &[vec![hc]]);
+                bld.add_linear(c, -hc);
+            }
+        }
+        _ => {}
+    }
+    obj_at_iterate
+}
+
+impl DualRows {
+    /// The scaled half-widths `s = s⁰ u` (clamped to the box ∩ trust region) and the duals of the
+    /// linearised rows, scaled back to the cost unit, cut duals added to their constraint's.
+    fn solution(
+        &self,
+        data: &SubproblemData<'_>,
+        sol: &DefaultSolution<f64>,
+        scale: f64,
+    ) -> SubproblemSolution {
+        let s: Vec<f64> = (0..data.costs.len())
+            .map(|c| (data.s0[c] * sol.x[c]).clamp(data.lo[c], data.hi[c]))
+            .collect();
+        let mut duals: Vec<f64> = self
+            .rows
+            .iter()
+            .map(|r| r.map_or(0.0, |r| scale * sol.z[r].max(0.0)))
+            .collect();
+        for &(j, r) in &self.cuts {
+            duals[j] += scale * sol.z[r].max(0.0);
+        }
+        SubproblemSolution { s, duals }
+    }
 }

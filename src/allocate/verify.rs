@@ -153,38 +153,81 @@ where
 {
     verify.check()?;
     let mut search = LimitSearch::new(problem);
-    let mut history = Vec::new();
-    let mut warm: Option<Vec<f64>> = None;
-    let mut last: Option<Allocation> = None;
-    let mut best: Option<Held> = None;
-    let mut last_record = Vec::new();
-    let mut last_violation = None;
-    let mut message = String::new();
-
+    let mut rounds = Rounds::default();
     for round in 1..=verify.max_rounds {
         let p = search.problem()?;
-        let a = match &warm {
+        let a = match &rounds.warm {
             Some(hw) => allocate_from(&p, model, settings, hw)?,
             None => allocate(&p, model, settings)?,
         };
         if a.status != Status::Optimal {
-            message = format!(
-                "round {round}: surrogate solve ended {:?} with limits {:?}: {}",
-                a.status, search.limits, a.message
-            );
-            history.push(VerificationRound {
-                round,
-                status: a.status,
-                total_cost: None,
-                limits: search.limits.clone(),
-                true_values: Vec::new(),
-                max_violation: None,
-            });
-            last = Some(a);
+            rounds.unsolved(round, a, &search.limits);
             break;
         }
-        let hw = a.half_widths();
         let v = true_values(&mut verifier, problem, &a, round)?;
+        match rounds.verified(round, a, v, &mut search, verify) {
+            Some(next) => search.limits = next,
+            None => break,
+        }
+    }
+    let last = (
+        rounds.last.expect("at least one round runs"),
+        rounds.last_record,
+        rounds.last_violation,
+    );
+    Ok(report(
+        rounds.best,
+        last,
+        rounds.history,
+        rounds.message,
+        verify,
+    ))
+}
+
+/// What the rounds have found so far.
+#[derive(Default)]
+struct Rounds {
+    history: Vec<VerificationRound>,
+    /// Half-widths of the last verified design, the next round's start.
+    warm: Option<Vec<f64>>,
+    /// The last round's allocation, record and violation (if it was verified).
+    last: Option<Allocation>,
+    last_record: Vec<VerifiedConstraint>,
+    last_violation: Option<f64>,
+    /// The cheapest round that held on the true model.
+    best: Option<Held>,
+    message: String,
+}
+
+impl Rounds {
+    /// Records a round whose surrogate solve was not optimal (the rounds end there).
+    fn unsolved(&mut self, round: usize, a: Allocation, limits: &[f64]) {
+        self.message = format!(
+            "round {round}: surrogate solve ended {:?} with limits {:?}: {}",
+            a.status, limits, a.message
+        );
+        self.history.push(VerificationRound {
+            round,
+            status: a.status,
+            total_cost: None,
+            limits: limits.to_vec(),
+            true_values: Vec::new(),
+            max_violation: None,
+        });
+        self.last = Some(a);
+    }
+
+    /// Records a round whose design `a` has the true worst values `v`, and returns the next
+    /// round's limits, or `None` when the rounds end (converged, or the limits did not move).
+    fn verified(
+        &mut self,
+        round: usize,
+        a: Allocation,
+        v: Vec<f64>,
+        search: &mut LimitSearch<'_>,
+        verify: &VerifySettings,
+    ) -> Option<Vec<f64>> {
+        let hw = a.half_widths();
         let viol = search.violations(&v);
         let worst = if viol.is_empty() {
             0.0
@@ -192,7 +235,7 @@ where
             viol.iter().copied().fold(f64::NEG_INFINITY, f64::max)
         };
         let record = search.record(&a, &v, &viol);
-        history.push(VerificationRound {
+        self.history.push(VerificationRound {
             round,
             status: a.status,
             total_cost: a.total_cost,
@@ -200,16 +243,17 @@ where
             true_values: v.clone(),
             max_violation: Some(worst),
         });
-        warm = Some(hw);
+        self.warm = Some(hw);
         let next = search.next_limits(&a, &v, &viol, worst, verify);
         let moved = next != search.limits;
         let converged = worst <= 0.0 && !moved;
         if worst <= 0.0
-            && best
+            && self
+                .best
                 .as_ref()
                 .is_none_or(|b| a.total_cost < b.allocation.total_cost)
         {
-            best = Some(Held {
+            self.best = Some(Held {
                 round,
                 allocation: a.clone(),
                 record: record.clone(),
@@ -217,25 +261,16 @@ where
                 converged,
             });
         }
-        last_record = record;
-        last_violation = Some(worst);
-        last = Some(a);
+        self.last_record = record;
+        self.last_violation = Some(worst);
+        self.last = Some(a);
         if worst > 0.0 {
-            message = format!(
+            self.message = format!(
                 "true-model violation {worst:.3e} (normalised) remains after {round} round(s)"
             );
         }
-        if converged || !moved {
-            break;
-        }
-        search.limits = next;
+        (!converged && moved).then_some(next)
     }
-    let last = (
-        last.expect("at least one round runs"),
-        last_record,
-        last_violation,
-    );
-    Ok(report(best, last, history, message, verify))
 }
 
 impl VerifySettings {

@@ -118,6 +118,61 @@ fn initial_guess(model: &GearBearing) -> SVector<f64, 5> {
     SVector::<f64, 5>::new(xp, yp, arc, xg, yg) / SCALE
 }
 
+/// Central-difference Jacobian of the residual at `z` (step 1e-4 µm).
+fn jacobian(model: &GearBearing, z: &SVector<f64, 5>) -> Result<SMatrix<f64, 5, 5>, GeometryError> {
+    let mut jac = SMatrix::<f64, 5, 5>::zeros();
+    let h = 1e-4; // µm
+    for j in 0..5 {
+        let mut zp = *z;
+        let mut zm = *z;
+        zp[j] += h;
+        zm[j] -= h;
+        let col = (residual(model, &zp)? - residual(model, &zm)?) / (2.0 * h);
+        jac.set_column(j, &col);
+    }
+    Ok(jac)
+}
+
+/// The Newton step `−J⁻¹ r`; when `J` is singular (e.g. no ball loaded), with Levenberg-style
+/// regularisation `J + μ I`, μ = 1e-3 max(max|J|, 1). `None` if that is singular too.
+fn newton_step(jac: &SMatrix<f64, 5, 5>, r: &SVector<f64, 5>) -> Option<SVector<f64, 5>> {
+    match jac.lu().solve(&(-r)) {
+        Some(s) => Some(s),
+        None => {
+            let mu = jac.amax().max(1.0) * 1e-3;
+            (jac + SMatrix::<f64, 5, 5>::identity() * mu)
+                .lu()
+                .solve(&(-r))
+        }
+    }
+}
+
+/// Backtracking on the residual's max norm from `z` along `step`, capped at 50 µm: the first
+/// halving λ whose residual is smaller than `r`'s (or any valid one once λ < 1e-4), with its
+/// residual. `None` when λ falls below 1e-6 first.
+fn backtrack(
+    model: &GearBearing,
+    z: &SVector<f64, 5>,
+    r: &SVector<f64, 5>,
+    step: &SVector<f64, 5>,
+) -> Option<(SVector<f64, 5>, SVector<f64, 5>)> {
+    let cap = 50.0 / step.amax().max(50.0);
+    let mut lambda = cap;
+    let norm0 = r.amax();
+    loop {
+        let trial = z + step * lambda;
+        if let Ok(rt) = residual(model, &trial) {
+            if rt.amax() < norm0 || lambda < 1e-4 {
+                return Some((trial, rt));
+            }
+        }
+        lambda *= 0.5;
+        if lambda < 1e-6 {
+            return None;
+        }
+    }
+}
+
 /// Solves the static equilibrium of `model`.
 pub fn equilibrium(model: &GearBearing) -> Result<Equilibrium, StaticsError> {
     let p = &model.params;
@@ -131,51 +186,13 @@ pub fn equilibrium(model: &GearBearing) -> Result<Equilibrium, StaticsError> {
     let mut iterations = 0;
     while r.amax() > 1e-10 * load && iterations < max_iter {
         iterations += 1;
-        let mut jac = SMatrix::<f64, 5, 5>::zeros();
-        let h = 1e-4; // µm
-        for j in 0..5 {
-            let mut zp = z;
-            let mut zm = z;
-            zp[j] += h;
-            zm[j] -= h;
-            let col = (residual(model, &zp)? - residual(model, &zm)?) / (2.0 * h);
-            jac.set_column(j, &col);
-        }
-        let step = match jac.lu().solve(&(-r)) {
-            Some(s) => s,
-            None => {
-                // Singular (e.g. no ball loaded): Levenberg-style regularisation.
-                let mu = jac.amax().max(1.0) * 1e-3;
-                (jac + SMatrix::<f64, 5, 5>::identity() * mu)
-                    .lu()
-                    .solve(&(-r))
-                    .ok_or(StaticsError::NotConverged {
-                        residual_rel: r.amax() / load,
-                        iterations,
-                    })?
-            }
+        let jac = jacobian(model, &z)?;
+        let not_converged = || StaticsError::NotConverged {
+            residual_rel: r.amax() / load,
+            iterations,
         };
-        // Backtracking on the residual's max norm; cap the step at 50 µm.
-        let cap = 50.0 / step.amax().max(50.0);
-        let mut lambda = cap;
-        let norm0 = r.amax();
-        loop {
-            let trial = z + step * lambda;
-            if let Ok(rt) = residual(model, &trial) {
-                if rt.amax() < norm0 || lambda < 1e-4 {
-                    z = trial;
-                    r = rt;
-                    break;
-                }
-            }
-            lambda *= 0.5;
-            if lambda < 1e-6 {
-                return Err(StaticsError::NotConverged {
-                    residual_rel: norm0 / load,
-                    iterations,
-                });
-            }
-        }
+        let step = newton_step(&jac, &r).ok_or_else(not_converged)?;
+        (z, r) = backtrack(model, &z, &r, &step).ok_or_else(not_converged)?;
     }
     let residual_rel = r.amax() / load;
     if residual_rel > 1e-9 {

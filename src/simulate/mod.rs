@@ -363,6 +363,49 @@ pub fn simulate(model: &GearBearing, settings: &SimSettings) -> Result<Response,
     let t0 = n_transient as f64 * dt;
     let t_end = (n_transient + n_window) as f64 * dt;
 
+    let (samples, counts) = integrate_window(model, settings, &eq, n_transient, n_window, dt)?;
+    let t_last = (n_transient + n_window - 1) as f64 * dt;
+    let stats = SimStats {
+        rhs_evaluations: counts.rhs_evaluations,
+        accepted_steps: counts.accepted_steps,
+        rejected_steps: counts.rejected_steps,
+        mode_switches: counts.switches,
+        simulated_s: t_last,
+    };
+    if samples.len() < n_window {
+        return Err(SimError::Diverged {
+            t_s: t_last,
+            reason: format!(
+                "integration stopped early ({} of {} samples)",
+                samples.len(),
+                n_window
+            ),
+        });
+    }
+    let series = window_series(model, &samples, n_transient, dt)?;
+    sanity::check_series(model, &series)?;
+    let metrics = metrics::compute(&series, model.pair.centre_distance0_m * 1e3);
+    Ok(Response {
+        equilibrium: eq,
+        series,
+        metrics,
+        stats,
+        sample_dt_s: dt,
+        window_s: (t0, t_end),
+    })
+}
+
+/// Integrates `model` from its equilibrium `eq` to the last sample of the window and returns the
+/// window's samples (from the dense output) and the integrator's counts. A non-finite state or a
+/// gear centre beyond the divergence limit at a step's end stops the integration.
+fn integrate_window(
+    model: &GearBearing,
+    settings: &SimSettings,
+    eq: &Equilibrium,
+    n_transient: usize,
+    n_window: usize,
+    dt: f64,
+) -> Result<(Vec<[f64; 2 * DOF]>, switched_rk::Counts), SimError> {
     let tol = tolerances(model, settings);
     let mut y0 = [0.0; 2 * DOF];
     y0[..DOF].copy_from_slice(&eq.q);
@@ -402,37 +445,33 @@ pub fn simulate(model: &GearBearing, settings: &SimSettings) -> Result<Response,
     };
     let counts =
         switched_rk::integrate(&ode, settings.method, 0.0, y0, mode0, t_last, &tol, observe)
-            .map_err(|f| match f {
-                Failure::System(e) => e,
-                Failure::StepBudget { t } => SimError::StepBudget {
-                    max_steps: settings.max_steps,
-                    t_s: t,
-                },
-                Failure::StepTooSmall { t } => SimError::StepTooSmall { t_s: t },
-                Failure::Chattering { t } => SimError::Diverged {
-                    t_s: t,
-                    reason: "the mesh contact switched back and forth at one instant".into(),
-                },
-            })?
+            .map_err(|f| sim_error(f, settings.max_steps))?
             .counts;
-    let stats = SimStats {
-        rhs_evaluations: counts.rhs_evaluations,
-        accepted_steps: counts.accepted_steps,
-        rejected_steps: counts.rejected_steps,
-        mode_switches: counts.switches,
-        simulated_s: t_last,
-    };
-    if samples.len() < n_window {
-        return Err(SimError::Diverged {
-            t_s: t_last,
-            reason: format!(
-                "integration stopped early ({} of {} samples)",
-                samples.len(),
-                n_window
-            ),
-        });
+    Ok((samples, counts))
+}
+
+/// The [`SimError`] of an integrator failure.
+fn sim_error(f: Failure<SimError>, max_steps: u32) -> SimError {
+    match f {
+        Failure::System(e) => e,
+        Failure::StepBudget { t } => SimError::StepBudget { max_steps, t_s: t },
+        Failure::StepTooSmall { t } => SimError::StepTooSmall { t_s: t },
+        Failure::Chattering { t } => SimError::Diverged {
+            t_s: t,
+            reason: "the mesh contact switched back and forth at one instant".into(),
+        },
     }
-    let mut series = TimeSeries::with_capacity(n_window);
+}
+
+/// The time series of the window's samples (sample i at (n_transient + i) Δt); a non-finite
+/// state or an impossible geometry is divergence at that time.
+fn window_series(
+    model: &GearBearing,
+    samples: &[[f64; 2 * DOF]],
+    n_transient: usize,
+    dt: f64,
+) -> Result<TimeSeries, SimError> {
+    let mut series = TimeSeries::with_capacity(samples.len());
     for (i, y) in samples.iter().enumerate() {
         let t = (n_transient + i) as f64 * dt;
         let q: [f64; DOF] = std::array::from_fn(|k| y[k]);
@@ -450,14 +489,5 @@ pub fn simulate(model: &GearBearing, settings: &SimSettings) -> Result<Response,
                 reason: e.to_string(),
             })?;
     }
-    sanity::check_series(model, &series)?;
-    let metrics = metrics::compute(&series, model.pair.centre_distance0_m * 1e3);
-    Ok(Response {
-        equilibrium: eq,
-        series,
-        metrics,
-        stats,
-        sample_dt_s: dt,
-        window_s: (t0, t_end),
-    })
+    Ok(series)
 }

@@ -145,7 +145,19 @@ struct DenseOutput<'a, const N: usize> {
     p: std::cell::OnceCell<[[f64; N]; 5]>,
 }
 
-impl<const N: usize> DenseOutput<'_, N> {
+impl<'a, const N: usize> DenseOutput<'a, N> {
+    /// The dense output of the step of size `h` from `y` with stages `k` (coefficients not yet formed).
+    #[inline(always)]
+    fn new(y: &'a [f64; N], k: &'a [[f64; N]; 7], q: &'a [[f64; 4]; 7], h: f64) -> Self {
+        DenseOutput {
+            y,
+            k,
+            q,
+            h,
+            p: std::cell::OnceCell::new(),
+        }
+    }
+
     /// P0 = y, P_m = h Σ_i q_im k_i.
     fn coefficients(&self) -> &[[f64; N]; 5] {
         self.p.get_or_init(|| {
@@ -351,9 +363,6 @@ where
     let mut t = t0;
     let mut y = y0;
     let mut mode = mode0;
-    let sk = |y: &[f64; N], y1: &[f64; N], i: usize| {
-        tol.atol[i] + tol.rtol * y[i].abs().max(y1[i].abs())
-    };
 
     // Settle the initial mode: a guard already below zero switches at once.
     let mut g_old = settle(sys, t, &y, &mut mode, &mut counts)?;
@@ -363,94 +372,25 @@ where
     sys.rhs(t, &y, mode, &mut k[0])?;
     counts.rhs_evaluations += 1;
     let mut h = initial_step(sys, t, &y, mode, &k[0], tol, &mut counts)?;
-    // ln of the previous accepted error (Lund stabilisation), kept as a logarithm: exp/ln are
-    // cheaper than two `powf` per step.
-    let mut ln_fac_old = 1e-4_f64.ln();
-    let mut reject = false;
+    let mut control = StepControl::new();
     let mut y1 = [0.0; N];
 
     while t < t_end {
-        if counts.accepted_steps + counts.rejected_steps + counts.switches >= tol.max_steps {
-            return Err(Failure::StepBudget { t });
-        }
-        if 0.1 * h.abs() <= f64::EPSILON * t.abs() {
-            return Err(Failure::StepTooSmall { t });
-        }
-        let last = t + 1.01 * h >= t_end;
-        if last {
-            h = t_end - t;
-        }
-        let t_new = if last { t_end } else { t + h };
-        // Stages 2–7, written out so that each is a fixed-length loop over constants (the compiler
-        // unrolls it and folds the zero coefficients). Stage 7 is at the new point y1 (row 7 of a
-        // is the weights, FSAL); its guards come with it (used if the step is accepted).
-        macro_rules! stage {
-            ($st:literal: $($j:literal)+) => {
-                for i in 0..N {
-                    y1[i] = y[i] + h * (0.0 $(+ tab.a[$st][$j] * k[$j][i])+);
-                }
-            };
-        }
-        let t_stage = |st: usize| t + tab.c[st] * h;
-        stage!(1: 0);
-        sys.rhs(t_stage(1), &y1, mode, &mut k[1])?;
-        stage!(2: 0 1);
-        sys.rhs(t_stage(2), &y1, mode, &mut k[2])?;
-        stage!(3: 0 1 2);
-        sys.rhs(t_stage(3), &y1, mode, &mut k[3])?;
-        stage!(4: 0 1 2 3);
-        sys.rhs(t_stage(4), &y1, mode, &mut k[4])?;
-        stage!(5: 0 1 2 3 4);
-        sys.rhs(t_new, &y1, mode, &mut k[5])?; // c6 = 1 in both pairs
-        stage!(6: 0 1 2 3 4 5);
-        let g_new = sys.rhs_and_guards(t_new, &y1, mode, &mut k[6])?;
+        let t_new;
+        (h, t_new) = next_step(&counts, tol, t, h, t_end)?;
+        let g_new = stages::<P, S, N, G>(sys, t, h, t_new, &y, mode, &mut k, &mut y1)?;
         counts.rhs_evaluations += 6;
-
-        let mut err = 0.0;
-        for i in 0..N {
-            let mut e = 0.0;
-            for (ej, kj) in tab.e.iter().zip(&k) {
-                e += ej * kj[i];
+        let err = error_norm::<P, N>(h, &k, &y, &y1, tol);
+        let h_new = match control.judge(err, h, tol.h_max) {
+            Judged::Rejected(h_retry) => {
+                counts.rejected_steps += 1;
+                h = h_retry;
+                continue;
             }
-            let r = h * e / sk(&y, &y1, i);
-            err += r * r;
-        }
-        let err = (err / N as f64).sqrt();
-        if !err.is_finite() {
-            // A stage left the domain or overflowed: shrink hard and retry.
-            counts.rejected_steps += 1;
-            h *= 0.2;
-            reject = true;
-            continue;
-        }
-        let ln_err = err.ln();
-        let fac11 = (EXPO1 * ln_err).exp();
-        if err > 1.0 {
-            counts.rejected_steps += 1;
-            h /= FACC1.min(fac11 / SAFETY);
-            reject = true;
-            continue;
-        }
-        // Accepted.
-        counts.accepted_steps += 1;
-        let fac = ((EXPO1 * ln_err - BETA * ln_fac_old).exp() / SAFETY).clamp(FACC2, FACC1);
-        let mut h_new = (h / fac).min(tol.h_max);
-        if reject {
-            h_new = h_new.min(h);
-        }
-        reject = false;
-        ln_fac_old = err.max(1e-4).ln();
-        let cont = DenseOutput {
-            y: &y,
-            k: &k,
-            q: &tab.q,
-            h,
-            p: std::cell::OnceCell::new(),
+            Judged::Accepted(h_new) => h_new,
         };
-
-        // Mode switch inside the step? A guard that ends below zero, or one whose Hermite
-        // interpolant dips below zero and is confirmed on the dense output.
-        let mut first: Option<(f64, usize)> = None;
+        counts.accepted_steps += 1;
+        let cont = DenseOutput::new(&y, &k, &tab.q, h);
         let step = DenseStep {
             t_start: t,
             h,
@@ -458,26 +398,7 @@ where
             cont: &cont,
             y_end: &y1,
         };
-        for j in 0..G {
-            if g_old[j].0 < 0.0 {
-                continue;
-            }
-            let crossed = if g_new[j].0 < 0.0 {
-                Some((1.0, g_new[j].0))
-            } else if let Some(th) = hermite_dip(g_old[j], g_new[j], h) {
-                let g = sys.guards(t + th * h, &cont.at(th), mode)?[j].0;
-                (g < 0.0).then_some((th, g))
-            } else {
-                None
-            };
-            if let Some(end) = crossed {
-                let theta = locate(sys, mode, j, &step, g_old[j].0, end, 1e-12)?;
-                if first.is_none_or(|(th, _)| theta < th) {
-                    first = Some((theta, j));
-                }
-            }
-        }
-        match first {
+        match first_switch(sys, mode, &step, &g_old, &g_new)? {
             None => {
                 observe(&step, mode)?;
                 t = t_new;
@@ -487,31 +408,240 @@ where
                 h = h_new;
             }
             Some((theta, j)) => {
-                let t_switch = t + theta * h;
-                let y_switch = cont.at(theta);
-                observe(
-                    &DenseStep {
-                        t_start: t,
-                        h,
-                        t_end: t_switch,
-                        cont: &cont,
-                        y_end: &y_switch,
-                    },
-                    mode,
-                )?;
-                t = t_switch;
-                y = y_switch;
-                mode = sys.next_mode(t, &y, mode, j)?;
-                counts.switches += 1;
-                g_old = settle(sys, t, &y, &mut mode, &mut counts)?;
-                sys.rhs(t, &y, mode, &mut k[0])?;
-                counts.rhs_evaluations += 1;
+                (t, y) = observe_cut(&step, theta, mode, &mut observe)?;
+                g_old = restart(sys, t, &y, &mut mode, j, &mut k[0], &mut counts)?;
                 // The step that reached the switch was accurate; keep its size for the next one.
                 h = h.min(h_new);
             }
         }
     }
     Ok(End { y, mode, counts })
+}
+
+/// The size and end of the next step from `t` (the last one is cut to end at `t_end`), unless the
+/// step budget is spent or the step has fallen below round-off of `t`.
+#[inline(always)]
+fn next_step<E, const N: usize>(
+    counts: &Counts,
+    tol: &Tolerances<N>,
+    t: f64,
+    mut h: f64,
+    t_end: f64,
+) -> Result<(f64, f64), Failure<E>> {
+    if counts.accepted_steps + counts.rejected_steps + counts.switches >= tol.max_steps {
+        return Err(Failure::StepBudget { t });
+    }
+    if 0.1 * h.abs() <= f64::EPSILON * t.abs() {
+        return Err(Failure::StepTooSmall { t });
+    }
+    let last = t + 1.01 * h >= t_end;
+    if last {
+        h = t_end - t;
+    }
+    let t_new = if last { t_end } else { t + h };
+    Ok((h, t_new))
+}
+
+/// Observes `step` cut at θ (a mode switch) and returns the switch time and state.
+#[inline(always)]
+fn observe_cut<M, E, const N: usize>(
+    step: &DenseStep<N>,
+    theta: f64,
+    mode: M,
+    observe: &mut impl FnMut(&DenseStep<N>, M) -> Result<(), E>,
+) -> Result<(f64, [f64; N]), E> {
+    let (t, h) = (step.t_start, step.h);
+    let t_switch = t + theta * h;
+    let y_switch = step.cont.at(theta);
+    observe(
+        &DenseStep {
+            t_start: t,
+            h,
+            t_end: t_switch,
+            cont: step.cont,
+            y_end: &y_switch,
+        },
+        mode,
+    )?;
+    Ok((t_switch, y_switch))
+}
+
+/// Stages 2–7 of a step of size `h` from (t, y) with `k[0]` set; leaves the new point in `y1` and
+/// returns the guards there.
+///
+/// Each stage is written out as a fixed-length loop over constants (the compiler unrolls it and
+/// folds the zero coefficients). Stage 7 is at the new point y1 (row 7 of a is the weights, FSAL);
+/// its guards come with it (used if the step is accepted).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn stages<P: Pair, S, const N: usize, const G: usize>(
+    sys: &S,
+    t: f64,
+    h: f64,
+    t_new: f64,
+    y: &[f64; N],
+    mode: S::Mode,
+    k: &mut [[f64; N]; 7],
+    y1: &mut [f64; N],
+) -> Result<[(f64, f64); G], S::Error>
+where
+    S: SwitchedSystem<N, G>,
+{
+    let tab = &P::TAB;
+    macro_rules! stage {
+        ($st:literal: $($j:literal)+) => {
+            for i in 0..N {
+                y1[i] = y[i] + h * (0.0 $(+ tab.a[$st][$j] * k[$j][i])+);
+            }
+        };
+    }
+    let t_stage = |st: usize| t + tab.c[st] * h;
+    stage!(1: 0);
+    sys.rhs(t_stage(1), y1, mode, &mut k[1])?;
+    stage!(2: 0 1);
+    sys.rhs(t_stage(2), y1, mode, &mut k[2])?;
+    stage!(3: 0 1 2);
+    sys.rhs(t_stage(3), y1, mode, &mut k[3])?;
+    stage!(4: 0 1 2 3);
+    sys.rhs(t_stage(4), y1, mode, &mut k[4])?;
+    stage!(5: 0 1 2 3 4);
+    sys.rhs(t_new, y1, mode, &mut k[5])?; // c6 = 1 in both pairs
+    stage!(6: 0 1 2 3 4 5);
+    sys.rhs_and_guards(t_new, y1, mode, &mut k[6])
+}
+
+/// The error norm ‖e‖ = sqrt(1/N Σ (h (Σ_j e_j k_j)_i / (atol_i + rtol max(|y_i|, |y1_i|)))²) of a
+/// step from y to y1.
+#[inline(always)]
+fn error_norm<P: Pair, const N: usize>(
+    h: f64,
+    k: &[[f64; N]; 7],
+    y: &[f64; N],
+    y1: &[f64; N],
+    tol: &Tolerances<N>,
+) -> f64 {
+    let tab = &P::TAB;
+    let mut err = 0.0;
+    for i in 0..N {
+        let mut e = 0.0;
+        for (ej, kj) in tab.e.iter().zip(k) {
+            e += ej * kj[i];
+        }
+        let sk = tol.atol[i] + tol.rtol * y[i].abs().max(y1[i].abs());
+        let r = h * e / sk;
+        err += r * r;
+    }
+    (err / N as f64).sqrt()
+}
+
+/// The PI step control of DOPRI5 (HNW I §II.4), with what it carries from step to step.
+struct StepControl {
+    /// ln of the previous accepted error (Lund stabilisation), kept as a logarithm: exp/ln are
+    /// cheaper than two `powf` per step.
+    ln_fac_old: f64,
+    /// Whether the last attempt was rejected (the next accepted step may then not grow).
+    reject: bool,
+}
+
+/// What the step control decided about a step.
+enum Judged {
+    /// Retry with this step size.
+    Rejected(f64),
+    /// Accepted; the next step size.
+    Accepted(f64),
+}
+
+impl StepControl {
+    fn new() -> Self {
+        StepControl {
+            ln_fac_old: 1e-4_f64.ln(),
+            reject: false,
+        }
+    }
+
+    /// Accepts or rejects a step of size `h` with error norm `err`, and gives the next size.
+    #[inline(always)]
+    fn judge(&mut self, err: f64, h: f64, h_max: f64) -> Judged {
+        if !err.is_finite() {
+            // A stage left the domain or overflowed: shrink hard and retry.
+            self.reject = true;
+            return Judged::Rejected(h * 0.2);
+        }
+        let ln_err = err.ln();
+        let fac11 = (EXPO1 * ln_err).exp();
+        if err > 1.0 {
+            self.reject = true;
+            return Judged::Rejected(h / FACC1.min(fac11 / SAFETY));
+        }
+        let fac = ((EXPO1 * ln_err - BETA * self.ln_fac_old).exp() / SAFETY).clamp(FACC2, FACC1);
+        let mut h_new = (h / fac).min(h_max);
+        if self.reject {
+            h_new = h_new.min(h);
+        }
+        self.reject = false;
+        self.ln_fac_old = err.max(1e-4).ln();
+        Judged::Accepted(h_new)
+    }
+}
+
+/// The first mode switch inside an accepted `step` as (θ, guard): a guard that ends below zero, or
+/// one whose Hermite interpolant dips below zero and is confirmed on the dense output, located by
+/// [`locate`]; `None` if no guard crosses.
+#[inline(always)]
+fn first_switch<S, const N: usize, const G: usize>(
+    sys: &S,
+    mode: S::Mode,
+    step: &DenseStep<N>,
+    g_old: &[(f64, f64); G],
+    g_new: &[(f64, f64); G],
+) -> Result<Option<(f64, usize)>, S::Error>
+where
+    S: SwitchedSystem<N, G>,
+{
+    let (t, h, cont) = (step.t_start, step.h, step.cont);
+    let mut first: Option<(f64, usize)> = None;
+    for j in 0..G {
+        if g_old[j].0 < 0.0 {
+            continue;
+        }
+        let crossed = if g_new[j].0 < 0.0 {
+            Some((1.0, g_new[j].0))
+        } else if let Some(th) = hermite_dip(g_old[j], g_new[j], h) {
+            let g = sys.guards(t + th * h, &cont.at(th), mode)?[j].0;
+            (g < 0.0).then_some((th, g))
+        } else {
+            None
+        };
+        if let Some(end) = crossed {
+            let theta = locate(sys, mode, j, step, g_old[j].0, end, 1e-12)?;
+            if first.is_none_or(|(th, _)| theta < th) {
+                first = Some((theta, j));
+            }
+        }
+    }
+    Ok(first)
+}
+
+/// Switches `mode` at (t, y) where guard `j` crossed, settles it and evaluates the fresh first
+/// stage `k0`; returns the guards of the new mode.
+fn restart<S, const N: usize, const G: usize>(
+    sys: &S,
+    t: f64,
+    y: &[f64; N],
+    mode: &mut S::Mode,
+    j: usize,
+    k0: &mut [f64; N],
+    counts: &mut Counts,
+) -> Result<[(f64, f64); G], Failure<S::Error>>
+where
+    S: SwitchedSystem<N, G>,
+{
+    *mode = sys.next_mode(t, y, *mode, j)?;
+    counts.switches += 1;
+    let g = settle(sys, t, y, mode, counts)?;
+    sys.rhs(t, y, *mode, k0)?;
+    counts.rhs_evaluations += 1;
+    Ok(g)
 }
 
 /// Applies immediate switches while a guard of the current mode is below zero; returns the guards.

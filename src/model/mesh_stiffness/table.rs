@@ -70,120 +70,30 @@ impl MeshStiffnessTable {
         let mut warnings = Vec::new();
         let model = PairModel::new(pair, inputs, settings, &mut warnings);
 
-        let l0 = pair.centre_distance0_m;
-        let l_lo = l0 - settings.centre_distance_below_m;
-        let l_hi = l0 + settings.centre_distance_above_m;
-        let loa_lo = pair.line_of_action(l_lo)?;
-        let loa_hi = pair.line_of_action(l_hi)?;
-        let loa_0 = pair.line_of_action(l0)?;
-
-        // Path of contact must stay inside (0, T1T2) over the span: s_A smallest and T1T2 smallest at L_lo.
-        if loa_lo.s_start_m <= 0.0 || loa_lo.s_end_m >= loa_lo.t1t2_m {
-            return Err(MeshStiffnessError::Interference {
-                centre_distance_m: l_lo,
-                s_start_m: loa_lo.s_start_m,
-                s_end_m: loa_lo.s_end_m,
-                t1t2_m: loa_lo.t1t2_m,
-            });
-        }
-        // ε decreases with L: ε_max at L_lo, ε_min at L_hi. Need n < ε < n + 1 throughout, n ≥ 1, so that
-        // both pieces have positive length everywhere (u_s = ε − n ∈ (0, 1)).
-        let eps_max = loa_lo.contact_ratio;
-        let eps_min = loa_hi.contact_ratio;
-        let n_pairs = eps_max.floor().max(0.0) as usize;
-        if n_pairs < 1 || eps_min <= n_pairs as f64 {
-            return Err(MeshStiffnessError::ContactRatioSpan {
-                contact_ratio_min: eps_min,
-                contact_ratio_max: eps_max,
-                centre_distance_lo_m: l_lo,
-                centre_distance_hi_m: l_hi,
-            });
-        }
-        // Tip contacts must see a positive tooth thickness (α1 is largest at the own tip).
-        let c_g = (pair.r_ag * pair.r_ag - pair.r_bg * pair.r_bg).sqrt();
-        let s_e = loa_0.s_end_m;
-        check_tip(&model.pinion, Wheel::Pinion, s_e / pair.r_bp)?;
-        check_tip(&model.gear, Wheel::Gear, c_g / pair.r_bg)?;
-
-        let pb = loa_0.base_pitch_m;
+        let g = Span::of(pair, settings, &model)?;
         let theta_m = pair.mesh_angle();
-        let frac0 = loa_0.contact_ratio - n_pairs as f64;
-        let n_a = ((settings.phase_points as f64 * frac0).round() as usize).max(4);
+        let n_a = ((settings.phase_points as f64 * g.frac0).round() as usize).max(4);
         let n_b = settings.phase_points.saturating_sub(n_a).max(4);
-        let stride = n_a + n_b + 2;
         let n_l = settings.centre_distance_points;
-        let dl = (l_hi - l_lo) / (n_l - 1) as f64;
-
-        let mut values = Vec::with_capacity(stride * n_l);
-        for i in 0..n_l {
-            let l = if i + 1 == n_l {
-                l_hi
-            } else {
-                l_lo + i as f64 * dl
-            };
-            let t1t2 = model.t1t2(l);
-            let s_a = t1t2 - c_g;
-            let u_s = (s_e - s_a) / pb - n_pairs as f64;
-            let km = |u: f64, pairs: usize| -> f64 {
-                (0..pairs)
-                    .map(|j| {
-                        let s = (s_a + pb * (u + j as f64)).clamp(s_a, s_e);
-                        model.pair_stiffness(s, t1t2)
-                    })
-                    .sum()
-            };
-            for k in 0..=n_a {
-                let u = u_s * k as f64 / n_a as f64;
-                values.push(km(u, n_pairs + 1));
-            }
-            for k in 0..=n_b {
-                let u = u_s + (1.0 - u_s) * k as f64 / n_b as f64;
-                values.push(km(u, n_pairs));
-            }
-        }
-
-        let mut corners = Vec::with_capacity((n_l - 1) * (n_a + n_b));
-        for i in 0..n_l - 1 {
-            let row = |k: usize| i * stride + k;
-            for (start, n) in [(0, n_a), (n_a + 1, n_b)] {
-                for j in 0..n {
-                    let k0 = row(start + j);
-                    let k1 = k0 + stride;
-                    corners.push([values[k0], values[k0 + 1], values[k1], values[k1 + 1]]);
-                }
-            }
-        }
-
-        let u_s_at = |l: f64| (s_e + c_g - model.t1t2(l)) / pb - n_pairs as f64;
-        let quad = |f0: f64, fm: f64, f1: f64| {
-            let c = 2.0 * (f0 + f1 - 2.0 * fm);
-            [f0, f1 - f0 - c, c]
-        };
-        let cells = (0..n_l - 1)
-            .map(|i| {
-                let x0 = l_lo + i as f64 * dl;
-                let [u0, um, u1] = [x0, x0 + 0.5 * dl, (x0 + dl).min(l_hi)].map(u_s_at);
-                let [a0, a1, a2] = quad(u0, um, u1);
-                let [b0, b1, b2] = quad(1.0 / u0, 1.0 / um, 1.0 / u1);
-                let [c0, c1, c2] = quad(1.0 / (1.0 - u0), 1.0 / (1.0 - um), 1.0 / (1.0 - u1));
-                [a0, a1, a2, b0, b1, b2, c0, c1, c2]
-            })
-            .collect();
+        let dl = (g.l_hi - g.l_lo) / (n_l - 1) as f64;
+        let values = g.node_values(&model, n_l, dl, n_a, n_b);
+        let corners = pack_corners(&values, n_l, n_a, n_b);
+        let cells = g.cell_quadratics(&model, n_l, dl);
 
         let mut table = Self {
             model,
             settings: settings.clone(),
-            l0,
+            l0: g.l0,
             theta_m,
             inv_theta_m: 1.0 / theta_m,
-            inv_pb: 1.0 / pb,
-            pb,
-            s_e_plus_cg: s_e + c_g,
-            s_e,
-            c_g,
-            n_pairs,
-            l_lo,
-            l_hi,
+            inv_pb: 1.0 / g.pb,
+            pb: g.pb,
+            s_e_plus_cg: g.s_e + g.c_g,
+            s_e: g.s_e,
+            c_g: g.c_g,
+            n_pairs: g.n_pairs,
+            l_lo: g.l_lo,
+            l_hi: g.l_hi,
             inv_dl: 1.0 / dl,
             x_max: (n_l - 1) as f64,
             cell_max: n_l as i64 - 2,
@@ -197,13 +107,7 @@ impl MeshStiffnessTable {
             warnings,
         };
         table.node_means = (0..n_l)
-            .map(|i| {
-                table.mean_stiffness(if i + 1 == n_l {
-                    l_hi
-                } else {
-                    l_lo + i as f64 * dl
-                })
-            })
+            .map(|i| table.mean_stiffness(g.node(i, n_l, dl)))
             .collect();
         Ok(table)
     }
@@ -454,6 +358,162 @@ impl MeshStiffnessTable {
                 (lo.min(k), hi.max(k))
             })
     }
+}
+
+/// The centre-distance span of a table and the contact geometry it is built on, checked: the path
+/// of contact inside (0, T1T2), n < ε < n + 1 with n ≥ 1 throughout, positive tooth thickness at
+/// the tip contacts.
+struct Span {
+    /// Nominal centre distance L0 and the table range [m].
+    l0: f64,
+    l_lo: f64,
+    l_hi: f64,
+    /// n: pairs in the short piece are n + 1, in the long piece n.
+    n_pairs: usize,
+    /// sqrt(r_ag² − r_bg²), s_E and p_b at L0 [m].
+    c_g: f64,
+    s_e: f64,
+    pb: f64,
+    /// ε(L0) − n: the share of the period on the (n+1)-pair piece at L0.
+    frac0: f64,
+}
+
+impl Span {
+    fn of(
+        pair: &GearPair,
+        settings: &PemSettings,
+        model: &PairModel,
+    ) -> Result<Self, MeshStiffnessError> {
+        let l0 = pair.centre_distance0_m;
+        let l_lo = l0 - settings.centre_distance_below_m;
+        let l_hi = l0 + settings.centre_distance_above_m;
+        let loa_lo = pair.line_of_action(l_lo)?;
+        let loa_hi = pair.line_of_action(l_hi)?;
+        let loa_0 = pair.line_of_action(l0)?;
+
+        // Path of contact must stay inside (0, T1T2) over the span: s_A smallest and T1T2 smallest at L_lo.
+        if loa_lo.s_start_m <= 0.0 || loa_lo.s_end_m >= loa_lo.t1t2_m {
+            return Err(MeshStiffnessError::Interference {
+                centre_distance_m: l_lo,
+                s_start_m: loa_lo.s_start_m,
+                s_end_m: loa_lo.s_end_m,
+                t1t2_m: loa_lo.t1t2_m,
+            });
+        }
+        // ε decreases with L: ε_max at L_lo, ε_min at L_hi. Need n < ε < n + 1 throughout, n ≥ 1, so that
+        // both pieces have positive length everywhere (u_s = ε − n ∈ (0, 1)).
+        let eps_max = loa_lo.contact_ratio;
+        let eps_min = loa_hi.contact_ratio;
+        let n_pairs = eps_max.floor().max(0.0) as usize;
+        if n_pairs < 1 || eps_min <= n_pairs as f64 {
+            return Err(MeshStiffnessError::ContactRatioSpan {
+                contact_ratio_min: eps_min,
+                contact_ratio_max: eps_max,
+                centre_distance_lo_m: l_lo,
+                centre_distance_hi_m: l_hi,
+            });
+        }
+        // Tip contacts must see a positive tooth thickness (α1 is largest at the own tip).
+        let c_g = (pair.r_ag * pair.r_ag - pair.r_bg * pair.r_bg).sqrt();
+        let s_e = loa_0.s_end_m;
+        check_tip(&model.pinion, Wheel::Pinion, s_e / pair.r_bp)?;
+        check_tip(&model.gear, Wheel::Gear, c_g / pair.r_bg)?;
+        Ok(Span {
+            l0,
+            l_lo,
+            l_hi,
+            n_pairs,
+            c_g,
+            s_e,
+            pb: loa_0.base_pitch_m,
+            frac0: loa_0.contact_ratio - n_pairs as f64,
+        })
+    }
+
+    /// L node i of `n_l` at spacing `dl` (the last one exactly L_hi).
+    fn node(&self, i: usize, n_l: usize, dl: f64) -> f64 {
+        if i + 1 == n_l {
+            self.l_hi
+        } else {
+            self.l_lo + i as f64 * dl
+        }
+    }
+
+    /// The samples, one row per L node: `n_a + 1` of the (n+1)-pair piece, then `n_b + 1` of the
+    /// n-pair piece (see the module docs).
+    fn node_values(
+        &self,
+        model: &PairModel,
+        n_l: usize,
+        dl: f64,
+        n_a: usize,
+        n_b: usize,
+    ) -> Vec<f64> {
+        let (s_e, pb, n_pairs) = (self.s_e, self.pb, self.n_pairs);
+        let mut values = Vec::with_capacity((n_a + n_b + 2) * n_l);
+        for i in 0..n_l {
+            let l = self.node(i, n_l, dl);
+            let t1t2 = model.t1t2(l);
+            let s_a = t1t2 - self.c_g;
+            let u_s = (s_e - s_a) / pb - n_pairs as f64;
+            let km = |u: f64, pairs: usize| -> f64 {
+                (0..pairs)
+                    .map(|j| {
+                        let s = (s_a + pb * (u + j as f64)).clamp(s_a, s_e);
+                        model.pair_stiffness(s, t1t2)
+                    })
+                    .sum()
+            };
+            for k in 0..=n_a {
+                let u = u_s * k as f64 / n_a as f64;
+                values.push(km(u, n_pairs + 1));
+            }
+            for k in 0..=n_b {
+                let u = u_s + (1.0 - u_s) * k as f64 / n_b as f64;
+                values.push(km(u, n_pairs));
+            }
+        }
+        values
+    }
+
+    /// Per L cell, the quadratics of u_s, 1/u_s and 1/(1 − u_s) through the cell's ends and middle.
+    fn cell_quadratics(&self, model: &PairModel, n_l: usize, dl: f64) -> Vec<[f64; 9]> {
+        let (s_e, c_g, pb, n_pairs) = (self.s_e, self.c_g, self.pb, self.n_pairs);
+        let (l_lo, l_hi) = (self.l_lo, self.l_hi);
+        let u_s_at = |l: f64| (s_e + c_g - model.t1t2(l)) / pb - n_pairs as f64;
+        let quad = |f0: f64, fm: f64, f1: f64| {
+            let c = 2.0 * (f0 + f1 - 2.0 * fm);
+            [f0, f1 - f0 - c, c]
+        };
+        (0..n_l - 1)
+            .map(|i| {
+                let x0 = l_lo + i as f64 * dl;
+                let [u0, um, u1] = [x0, x0 + 0.5 * dl, (x0 + dl).min(l_hi)].map(u_s_at);
+                let [a0, a1, a2] = quad(u0, um, u1);
+                let [b0, b1, b2] = quad(1.0 / u0, 1.0 / um, 1.0 / u1);
+                let [c0, c1, c2] = quad(1.0 / (1.0 - u0), 1.0 / (1.0 - um), 1.0 / (1.0 - u1));
+                [a0, a1, a2, b0, b1, b2, c0, c1, c2]
+            })
+            .collect()
+    }
+}
+
+/// The four bilinear corners of every (L cell, piece interval), cell by cell with the (n+1)-pair
+/// piece first, from the node rows of [`Span::node_values`].
+fn pack_corners(values: &[f64], n_l: usize, n_a: usize, n_b: usize) -> Vec<[f64; 4]> {
+    let stride = n_a + n_b + 2;
+    let mut corners = Vec::with_capacity((n_l - 1) * (n_a + n_b));
+    for i in 0..n_l - 1 {
+        let row = |k: usize| i * stride + k;
+        for (start, n) in [(0, n_a), (n_a + 1, n_b)] {
+            for j in 0..n {
+                let k0 = row(start + j);
+                let k1 = k0 + stride;
+                corners.push([values[k0], values[k0 + 1], values[k1], values[k1 + 1]]);
+            }
+        }
+    }
+    corners
 }
 
 fn check_tip(
