@@ -273,6 +273,61 @@ fn catalogue_surrogates_are_fitted_per_grade() {
 }
 
 #[test]
+fn the_local_refit_solves_in_a_trust_box_about_the_first_design() {
+    // docs/allocation-method.md §8: half-widths in [max(t_min, t*/1.5), min(t_max, 1.5 t*)] about
+    // the first solve's design t*, the grade fixed; reported only when verified, inside its trust
+    // box and cheaper.
+    let (s, o) = catalogue_outcome();
+    let a = s.allocation.as_ref().unwrap();
+    let l = &o.local_refit;
+    assert!(!l.steps.is_empty(), "{}", l.message);
+    for step in &l.steps {
+        for (i, p) in a.tolerances.iter().enumerate() {
+            let Some((t_min, t_max)) = p.kind.half_width_span() else {
+                // the catalogue: its grade's half-width, fixed
+                assert_eq!(step.t_lower[i], step.t_upper[i]);
+                continue;
+            };
+            let c = step.centre_half_widths[i];
+            assert!(
+                (step.t_lower[i] - t_min.max(c / 1.5)).abs() <= 1e-12 * c,
+                "{step:?}"
+            );
+            assert!(
+                (step.t_upper[i] - t_max.min(c * 1.5)).abs() <= 1e-12 * c,
+                "{step:?}"
+            );
+            let t = step.half_widths[i];
+            assert!(t >= step.t_lower[i] * (1.0 - 1e-9) && t <= step.t_upper[i] * (1.0 + 1e-9));
+        }
+    }
+    let reported = o.verified.allocation.total_cost.unwrap();
+    if l.accepted {
+        let step = &l.steps[l.reported_step - 1];
+        assert!(step.at_trust_bound.is_empty(), "{step:?}");
+        assert_eq!(step.total_cost, Some(reported));
+        assert!(reported < l.global_cost.unwrap());
+        // the reported tolerances carry the study's own ranges, not the trust box's
+        for (t, p) in o.verified.allocation.tolerances.iter().zip(&a.tolerances) {
+            assert_eq!(t.t_max, p.kind.half_width_span().map(|r| r.1));
+        }
+    } else {
+        assert_eq!(Some(reported), l.global_cost, "{}", l.message);
+    }
+    // Off: the first solve's design is reported, the same as the refit's first solve.
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("studies/catalogue-iso5753.toml");
+    let text = std::fs::read_to_string(&path).unwrap().replace(
+        "grid_points = 5",
+        "grid_points = 0\nlocal_refit = false\ncompare_methods = false",
+    );
+    let off = Study::from_text(&path, &text).unwrap_or_else(|e| panic!("{e}"));
+    let oa = off.allocation.clone().unwrap();
+    let oo = run_allocation(&off, &oa, Some(cache()), &NoProgress).unwrap();
+    assert!(oo.local_refit.steps.is_empty());
+    assert_eq!(oo.verified.allocation.total_cost, l.global_cost);
+}
+
+#[test]
 fn catalogue_study_picks_a_clearance_group_and_verifies_it() {
     // Mixed problem: ISO 5753 clearance groups (discrete, exact enumeration) + two continuous tolerances.
     let (s, o) = catalogue_outcome();

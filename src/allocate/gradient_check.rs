@@ -11,12 +11,14 @@
 //! the two one-sided gradients bracket the difference). The error of an entry is
 //!
 //! ```text
-//!   e_ji = |∂g_j/∂t_i − D_ji| / max(|D_ji|, |∂g_j/∂t_i|, floor_ji),
-//!   floor_ji = 1e-7 · max(|g_j|, 1) / t_i
+//!   e_ji = max(0, |∂g_j/∂t_i − D_ji| − r_ji) / max(|D_ji|, |∂g_j/∂t_i|, floor_ji),
+//!   floor_ji = 1e-7 · max(|g_j|, 1) / t_i,     r_ji = 8 ε · max(|g_j|, 1) / h_i
 //! ```
 //!
 //! (the floor is the slope that moves `g_j` by 1e-7 of itself over the whole half-width: a gradient
-//! below it is zero for the optimiser, and its finite difference is round-off).
+//! below it is zero for the optimiser; `r_ji` is the round-off of the central difference, 8 ulps of
+//! `g_j` over `2 h_i` with `ε` = 2.2e-16, which alone would otherwise give `e ≈ 2e-5` per ulp on a
+//! zero gradient at `step = 1e-4`).
 //!
 //! and an entry is **non-smooth** when the gradients at `t − h` and `t + h` differ by more than the
 //! tolerance (the bound has a kink there: an arg-extreme switch). A wrong gradient shows as a large
@@ -106,13 +108,14 @@ pub fn gradient_check<M: BoundModel>(
             let analytic = 0.5 * (gl[j][i] + gh[j][i]);
             let floor = 1e-7 * base[j].abs().max(1.0) / t[i];
             let size = fd.abs().max(analytic.abs()).max(floor);
+            let round_off = 8.0 * f64::EPSILON * base[j].abs().max(1.0) / h;
             let jump = (gh[j][i] - gl[j][i]).abs() / size;
             out.entries += 1;
             if jump > GRADIENT_TOLERANCE {
                 out.non_smooth += 1;
                 continue;
             }
-            let relative_error = (analytic - fd).abs() / size;
+            let relative_error = ((analytic - fd).abs() - round_off).max(0.0) / size;
             if out
                 .worst_smooth
                 .as_ref()

@@ -13,6 +13,7 @@
 
 use super::study_cmds::{announce_job, load, Bars, CacheArgs, JobArgs, JobPart};
 use super::CliError;
+use geartol::study::evaluation::cache::Cache;
 use geartol::study::evaluation::shard::{self, ShardError, ShardSpec};
 use geartol::study::spec::schema::OnFailure;
 use geartol::study::workflow::plan::planned_evaluations;
@@ -63,29 +64,68 @@ pub fn plan(
         JobPart::Listing,
     )?;
     let plan = study_plan(&study)?;
-    let rows = shard::plan_table(&plan, shards)?;
-    let cached = match &cache {
-        Some(c) => Some(shard::cached(&plan, c)?),
-        None => None,
+    let listing = Listing {
+        rows: shard::plan_table(&plan, shards)?,
+        cached: match &cache {
+            Some(c) => Some(shard::cached(&plan, c)?),
+            None => None,
+        },
+        shards,
     };
-    // Per-shard counts from the plan's size (no table of `shards` entries: the count may far
-    // exceed the plan); the missing ones only for shards that have any.
-    let size_of = |s: usize| {
+    if json_out {
+        let v = listing.json(&study, cache.as_ref());
+        emit(&format!(
+            "{}\n",
+            serde_json::to_string_pretty(&v).expect("JSON")
+        ))?;
+    } else {
+        emit(&listing.text())?;
+    }
+    if !cache_args.quiet {
+        eprintln!("{}", listing.summary(&study, cache.as_ref()));
+    }
+    Ok(())
+}
+
+/// A study's plan as `plan` lists it: its rows, which of them the cache holds, the shard count.
+struct Listing {
+    rows: Vec<shard::PlannedEval>,
+    /// Per row, whether the cache holds it (`None` without a cache).
+    cached: Option<Vec<bool>>,
+    shards: usize,
+}
+
+impl Listing {
+    /// The size of shard `s` (no table of `shards` entries: the count may far exceed the plan).
+    fn size_of(&self, s: usize) -> usize {
         ShardSpec {
             index: s,
-            count: shards,
+            count: self.shards,
         }
-        .size_of(rows.len())
-    };
-    let mut missing = std::collections::BTreeMap::<usize, usize>::new();
-    for (i, r) in rows.iter().enumerate() {
-        if cached.as_ref().is_some_and(|c| !c[i]) {
-            *missing.entry(r.shard).or_default() += 1;
-        }
+        .size_of(self.rows.len())
     }
-    let n_cached = cached.as_ref().map(|c| c.iter().filter(|&&b| b).count());
-    if json_out {
-        let evaluations: Vec<serde_json::Value> = rows
+
+    /// Rows the cache lacks, per shard (only shards that have any).
+    fn missing(&self) -> std::collections::BTreeMap<usize, usize> {
+        let mut missing = std::collections::BTreeMap::new();
+        for (i, r) in self.rows.iter().enumerate() {
+            if self.cached.as_ref().is_some_and(|c| !c[i]) {
+                *missing.entry(r.shard).or_default() += 1;
+            }
+        }
+        missing
+    }
+
+    fn n_cached(&self) -> Option<usize> {
+        self.cached
+            .as_ref()
+            .map(|c| c.iter().filter(|&&b| b).count())
+    }
+
+    /// `plan --json`.
+    fn json(&self, study: &Study, cache: Option<&Cache>) -> serde_json::Value {
+        let evaluations: Vec<serde_json::Value> = self
+            .rows
             .iter()
             .enumerate()
             .map(|(i, r)| {
@@ -98,35 +138,35 @@ pub fn plan(
                     "kind": r.kind,
                     "point": point,
                     "hash": r.hash,
-                    "cached": cached.as_ref().map(|c| c[i]),
+                    "cached": self.cached.as_ref().map(|c| c[i]),
                 })
             })
             .collect();
-        let v = json!({
+        let missing = self.missing();
+        json!({
             "study": study.source.name,
-            "shards": shards,
-            "total": rows.len(),
-            "per_shard": (0..shards).map(size_of).collect::<Vec<_>>(),
-            "cache_dir": cache.as_ref().map(|c| c.dir().display().to_string()),
-            "cached": n_cached,
-            "missing_per_shard": cached.as_ref().map(|_| {
-                (0..shards)
+            "shards": self.shards,
+            "total": self.rows.len(),
+            "per_shard": (0..self.shards).map(|s| self.size_of(s)).collect::<Vec<_>>(),
+            "cache_dir": cache.map(|c| c.dir().display().to_string()),
+            "cached": self.n_cached(),
+            "missing_per_shard": self.cached.as_ref().map(|_| {
+                (0..self.shards)
                     .map(|s| missing.get(&s).copied().unwrap_or(0))
                     .collect::<Vec<_>>()
             }),
             "evaluations": evaluations,
-        });
-        emit(&format!(
-            "{}\n",
-            serde_json::to_string_pretty(&v).expect("JSON")
-        ))?;
-    } else {
+        })
+    }
+
+    /// The plan as a text table, one row per evaluation.
+    fn text(&self) -> String {
         let mut table = format!(
             "{:>6}  {:>5}  {:>9}  {:<8}  {:<6}  {:<64}  point\n",
             "index", "shard", "speed_rpm", "kind", "cached", "hash"
         );
-        for (i, r) in rows.iter().enumerate() {
-            let c = match &cached {
+        for (i, r) in self.rows.iter().enumerate() {
+            let c = match &self.cached {
                 Some(c) if c[i] => "yes",
                 Some(_) => "no",
                 None => "-",
@@ -146,32 +186,34 @@ pub fn plan(
                 r.point_text()
             ));
         }
-        emit(&table)?;
+        table
     }
-    if !cache_args.quiet {
-        // Shard sizes differ by at most one: the two sizes and how many shards have each.
-        let (big, small) = (size_of(0), size_of(shards - 1));
-        let n_big = rows.len() % shards;
+
+    /// The one-line summary on stderr: the count, the shard sizes (they differ by at most one: the
+    /// two sizes and how many shards have each) and what the cache already holds.
+    fn summary(&self, study: &Study, cache: Option<&Cache>) -> String {
+        let shards = self.shards;
+        let (big, small) = (self.size_of(0), self.size_of(shards - 1));
+        let n_big = self.rows.len() % shards;
         let sizes = if big == small {
             format!("{big} each")
         } else {
             format!("{big} ({n_big} shard(s)) or {small} ({})", shards - n_big)
         };
-        let status = match (&cache, n_cached) {
+        let status = match (cache, self.n_cached()) {
             (Some(c), Some(k)) => format!(
                 "; {k} already in the cache {} ({} to compute)",
                 c.dir().display(),
-                rows.len() - k
+                self.rows.len() - k
             ),
             _ => String::new(),
         };
-        eprintln!(
+        format!(
             "plan: {} evaluation(s) of study '{}' in {shards} shard(s) of {sizes}{status}",
-            rows.len(),
+            self.rows.len(),
             study.source.name
-        );
+        )
     }
-    Ok(())
 }
 
 /// The shard to evaluate: `--shard I/N`; else `--shards N` with the index from the Slurm job

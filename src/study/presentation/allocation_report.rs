@@ -59,27 +59,73 @@ pub fn reported_monte_carlo<'a>(
 /// results.json `"allocation"` (the required keys first).
 pub fn json(alloc: &AllocationStudy, o: &AllocationOutcome, r: &Review) -> Value {
     let a = &o.verified.allocation;
-    let v = &o.verified.verification;
-    let samples_per_round = o.samples.iter().filter(|s| s.round == 1).count();
     json!({
         "status": status_word(o),
         "total_cost": if feasible(o) { json!(a.total_cost) } else { Value::Null },
         "design_cost": a.design_cost,
         "message": a.message,
         "binding_constraints": binding_names(o),
-        "tolerances": a.tolerances.iter().zip(&r.tolerances).zip(&alloc.tolerances).map(|((t, tr), def)| {
+        "tolerances": tolerances_json(alloc, o, r),
+        "constraints": constraints_json(alloc, o, r),
+        "monte_carlo": o.monte_carlo,
+        "verification": verification_json(o),
+        "pareto": o.pareto.as_ref().map_or(json!([]), |p| json!(p.points)),
+        "pareto_constraint": alloc.pareto.as_ref().map(|p| p.0.clone()),
+        "pareto_monotone_violations": o.pareto.as_ref().map(|p| json!(p.violations)),
+        "pareto_fronts": o.active_fronts.iter().map(|f| json!({"constraint": f.constraint, "points": f.points, "verified": false})).collect::<Vec<_>>(),
+        "method_comparison": o.comparison,
+        "grid_search": o.grid,
+        "tightest_uniform": o.tightest_uniform,
+        "solver": solver_json(o),
+        "sensitivity": o.sensitivity,
+        "surrogate_points_per_speed": o.surrogate_points_per_speed,
+        "evaluations": o.evaluations.iter().map(|(l, s)| json!({"batch": l, "stats": s})).collect::<Vec<_>>(),
+        "fit_warnings": o.fit_warnings,
+        "conservative_bounds": o.conservative_bounds,
+        "local_refit": o.local_refit,
+        "variance_shares": o.variance_shares,
+        "alternatives": o.alternatives,
+        "easiest_design": o.easiest_design,
+        "yield": o.yields,
+        "priority_ranking": priority_ranking(alloc, o),
+        "gradient_check": gradient_check_json(alloc, o),
+    })
+}
+
+/// results.json `allocation.tolerances`.
+fn tolerances_json(alloc: &AllocationStudy, o: &AllocationOutcome, r: &Review) -> Value {
+    let a = &o.verified.allocation;
+    json!(a
+        .tolerances
+        .iter()
+        .zip(&r.tolerances)
+        .zip(&alloc.tolerances)
+        .map(|((t, tr), def)| {
             let mut m = serde_json::to_value(t).unwrap_or(Value::Null);
             if let Value::Object(m) = &mut m {
                 m.insert("distribution".into(), json!(def.distribution));
             }
-            if let (Value::Object(m), Value::Object(extra)) = (&mut m, serde_json::to_value(tr).unwrap_or(Value::Null)) {
+            if let (Value::Object(m), Value::Object(extra)) =
+                (&mut m, serde_json::to_value(tr).unwrap_or(Value::Null))
+            {
                 for (k, x) in extra {
                     m.entry(k).or_insert(x);
                 }
             }
             m
-        }).collect::<Vec<_>>(),
-        "constraints": a.constraints.iter().zip(&r.constraints).enumerate().map(|(j, (c, cr))| {
+        })
+        .collect::<Vec<_>>())
+}
+
+/// results.json `allocation.constraints`.
+fn constraints_json(alloc: &AllocationStudy, o: &AllocationOutcome, r: &Review) -> Value {
+    let a = &o.verified.allocation;
+    json!(a
+        .constraints
+        .iter()
+        .zip(&r.constraints)
+        .enumerate()
+        .map(|(j, (c, cr))| {
             let def = alloc.constraints.iter().find(|d| d.name == c.name);
             json!({
                 "name": c.name,
@@ -105,49 +151,49 @@ pub fn json(alloc: &AllocationStudy, o: &AllocationOutcome, r: &Review) -> Value
                 "probability_surrogate": o.surrogate_probabilities.get(j).cloned().flatten(),
                 "probability_true": reported_monte_carlo(o, &c.name),
             })
-        }).collect::<Vec<_>>(),
-        "monte_carlo": o.monte_carlo,
-        "verification": {
-            "samples": o.samples.len(),
-            "samples_per_round": samples_per_round,
-            "max_violation": v.max_violation,
-            "passed": v.passed,
-            "rounds": v.rounds,
-            "reported_round": v.reported_round,
-            "converged": v.converged,
-            "message": v.message,
-            "constraints": v.constraints,
-            "history": v.history,
-            "refit_check": o.refit,
-        },
-        "pareto": o.pareto.as_ref().map_or(json!([]), |p| json!(p.points)),
-        "pareto_constraint": alloc.pareto.as_ref().map(|p| p.0.clone()),
-        "pareto_monotone_violations": o.pareto.as_ref().map(|p| json!(p.violations)),
-        "pareto_fronts": o.active_fronts.iter().map(|f| json!({"constraint": f.constraint, "points": f.points, "verified": false})).collect::<Vec<_>>(),
-        "method_comparison": o.comparison,
-        "grid_search": o.grid,
-        "tightest_uniform": o.tightest_uniform,
-        "solver": {
-            "iterations": a.iterations,
-            "bound_evaluations": a.bound_evaluations,
-            "clarabel_solves": a.clarabel_solves,
-            "clarabel_iterations": a.clarabel_iterations,
-            "clarabel_time_s": a.clarabel_time_s,
-            "wall_time_s": a.wall_time_s,
-            "nonsmooth_constraints": a.nonsmooth_constraints,
-        },
-        "sensitivity": o.sensitivity,
-        "surrogate_points_per_speed": o.surrogate_points_per_speed,
-        "evaluations": o.evaluations.iter().map(|(l, s)| json!({"batch": l, "stats": s})).collect::<Vec<_>>(),
-        "fit_warnings": o.fit_warnings,
-        "conservative_bounds": o.conservative_bounds,
-        "local_refit": o.local_refit,
-        "variance_shares": o.variance_shares,
-        "alternatives": o.alternatives,
-        "easiest_design": o.easiest_design,
-        "yield": o.yields,
-        "priority_ranking": priority_ranking(alloc, o),
-        "gradient_check": o.gradient_checks.iter().map(|(at, g)| json!({
+        })
+        .collect::<Vec<_>>())
+}
+
+/// results.json `allocation.verification`.
+fn verification_json(o: &AllocationOutcome) -> Value {
+    let v = &o.verified.verification;
+    let samples_per_round = o.samples.iter().filter(|s| s.round == 1).count();
+    json!({
+        "samples": o.samples.len(),
+        "samples_per_round": samples_per_round,
+        "max_violation": v.max_violation,
+        "passed": v.passed,
+        "rounds": v.rounds,
+        "reported_round": v.reported_round,
+        "converged": v.converged,
+        "message": v.message,
+        "constraints": v.constraints,
+        "history": v.history,
+        "refit_check": o.refit,
+    })
+}
+
+/// results.json `allocation.solver`.
+fn solver_json(o: &AllocationOutcome) -> Value {
+    let a = &o.verified.allocation;
+    json!({
+        "iterations": a.iterations,
+        "bound_evaluations": a.bound_evaluations,
+        "clarabel_solves": a.clarabel_solves,
+        "clarabel_iterations": a.clarabel_iterations,
+        "clarabel_time_s": a.clarabel_time_s,
+        "wall_time_s": a.wall_time_s,
+        "nonsmooth_constraints": a.nonsmooth_constraints,
+    })
+}
+
+/// results.json `allocation.gradient_check`.
+fn gradient_check_json(alloc: &AllocationStudy, o: &AllocationOutcome) -> Value {
+    json!(o
+        .gradient_checks
+        .iter()
+        .map(|(at, g)| json!({
             "at": at,
             "step": g.step,
             "entries": g.entries,
@@ -159,8 +205,8 @@ pub fn json(alloc: &AllocationStudy, o: &AllocationOutcome, r: &Review) -> Value
                 "finite_difference": w.finite_difference,
                 "relative_error": w.relative_error,
             })),
-        })).collect::<Vec<_>>(),
-    })
+        }))
+        .collect::<Vec<_>>())
 }
 
 /// A flag for every gradient check whose smooth entries disagree with central differences.

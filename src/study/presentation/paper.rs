@@ -10,7 +10,7 @@
 //! nominal with the paper's value at 0 % and our upper bound at the widest rate with its value at 20 %.
 
 use crate::study::spec::validate::Study;
-use crate::study::workflow::analysis::{AnalysisResults, BoundSeries};
+use crate::study::workflow::analysis::{AnalysisResults, BoundSeries, SpeedResults};
 use serde::{Deserialize, Serialize};
 
 const PAPER_VALUES: &str = include_str!("../../../reference/paper_values.toml");
@@ -62,14 +62,35 @@ pub fn compare(study: &Study, results: &AnalysisResults) -> Vec<PaperRow> {
     let Some(first) = results.speeds.first() else {
         return rows;
     };
-    if study.expect_analyses().natural_frequency_modes.is_some()
-        && study.model.preset == "song2025-table2"
+    let analyses = study.expect_analyses();
+    if analyses.natural_frequency_modes.is_some() && study.model.preset == "song2025-table2" {
+        rows.extend(table2_rows(&pv, first));
+        if analyses.uncertain.iter().any(|u| u.key == "pinion_mass_kg") {
+            rows.push(fig4_row(first));
+        }
+    }
+    if analyses
+        .uncertain
+        .iter()
+        .any(|u| u.key == "bearing_clearance_um")
     {
-        let t2 = &pv.table2_natural_frequencies_hz;
-        for (i, theirs) in [t2.f1, t2.f2, t2.f3, t2.f4, t2.f5].into_iter().enumerate() {
+        for sp in &results.speeds {
+            rows.extend(clearance_rows(&pv, sp, results));
+        }
+    }
+    rows
+}
+
+/// Table 2: our nominal f1–f5 against the paper's.
+fn table2_rows(pv: &PaperValues, first: &SpeedResults) -> Vec<PaperRow> {
+    let t2 = &pv.table2_natural_frequencies_hz;
+    [t2.f1, t2.f2, t2.f3, t2.f4, t2.f5]
+        .into_iter()
+        .enumerate()
+        .map(|(i, theirs)| {
             let ours = first.natural_frequencies[i].nominal;
             let rel = (ours - theirs).abs() / theirs;
-            rows.push(PaperRow {
+            PaperRow {
                 quantity: format!("Table 2: f{} (nominal)", i + 1),
                 unit: "Hz".into(),
                 ours,
@@ -83,89 +104,80 @@ pub fn compare(study: &Study, results: &AnalysisResults) -> Vec<PaperRow> {
                         rel * 100.0
                     )
                 },
-            });
-        }
-        if study
-            .expect_analyses()
-            .uncertain
-            .iter()
-            .any(|u| u.key == "pinion_mass_kg")
-        {
-            // Fig. 4 shows f1, f3 and f5; the paper ranks them by how much their bounds open.
-            let width = |i: usize| {
-                let s = &first.natural_frequencies[i];
-                s.upper.last().copied().unwrap_or(f64::NAN)
-                    - s.lower.last().copied().unwrap_or(f64::NAN)
-            };
-            let mut shown: Vec<(usize, f64)> =
-                [0usize, 2, 4].iter().map(|&i| (i + 1, width(i))).collect();
-            shown.sort_by(|a, b| b.1.total_cmp(&a.1));
-            let order: Vec<String> = shown
-                .iter()
-                .map(|(i, w)| format!("f{i} ({w:.0} Hz)"))
-                .collect();
-            let agrees = shown[0].0 == 5 && shown[1].0 == 3;
-            let f4 = width(3);
-            rows.push(PaperRow {
-                quantity: "Width of the f5 bound at the widest rate".into(),
-                unit: "Hz".into(),
-                ours: width(4),
-                theirs: None,
-                why: format!(
-                    "paper (Fig. 4, f1/f3/f5): f5 most sensitive to the pinion mass, then f3; ours: {} — {}. Not shown in the paper: f4 opens by {f4:.0} Hz, {} f5",
-                    order.join(" > "),
-                    if agrees { "agrees" } else { "DISAGREES (a finding: see the sensitivity table)" },
-                    if f4 > width(4) { "more than" } else { "less than" }
-                ),
-            });
-        }
-    }
-    let clearance_study = study
-        .expect_analyses()
-        .uncertain
+            }
+        })
+        .collect()
+}
+
+/// Fig. 4 shows f1, f3 and f5; the paper ranks them by how much their bounds open with the pinion
+/// mass.
+fn fig4_row(first: &SpeedResults) -> PaperRow {
+    let width = |i: usize| {
+        let s = &first.natural_frequencies[i];
+        s.upper.last().copied().unwrap_or(f64::NAN) - s.lower.last().copied().unwrap_or(f64::NAN)
+    };
+    let mut shown: Vec<(usize, f64)> = [0usize, 2, 4].iter().map(|&i| (i + 1, width(i))).collect();
+    shown.sort_by(|a, b| b.1.total_cmp(&a.1));
+    let order: Vec<String> = shown
         .iter()
-        .any(|u| u.key == "bearing_clearance_um");
-    for sp in &results.speeds {
-        let paper = if (sp.speed_rpm - 1000.0).abs() < 1e-9 {
-            Some(&pv.bearing_clearance_study_1000rpm)
-        } else if (sp.speed_rpm - 4000.0).abs() < 1e-9 {
-            Some(&pv.bearing_clearance_study_4000rpm)
-        } else {
-            None
-        };
-        let (Some(paper), true) = (paper, clearance_study) else {
+        .map(|(i, w)| format!("f{i} ({w:.0} Hz)"))
+        .collect();
+    let agrees = shown[0].0 == 5 && shown[1].0 == 3;
+    let f4 = width(3);
+    PaperRow {
+        quantity: "Width of the f5 bound at the widest rate".into(),
+        unit: "Hz".into(),
+        ours: width(4),
+        theirs: None,
+        why: format!(
+            "paper (Fig. 4, f1/f3/f5): f5 most sensitive to the pinion mass, then f3; ours: {} — {}. Not shown in the paper: f4 opens by {f4:.0} Hz, {} f5",
+            order.join(" > "),
+            if agrees { "agrees" } else { "DISAGREES (a finding: see the sensitivity table)" },
+            if f4 > width(4) { "more than" } else { "less than" }
+        ),
+    }
+}
+
+/// The clearance study at 1000 or 4000 rpm: the mean bearing and gear clearances, nominal and at
+/// the widest rate, against the paper's (none at other speeds).
+fn clearance_rows(pv: &PaperValues, sp: &SpeedResults, results: &AnalysisResults) -> Vec<PaperRow> {
+    let paper = if (sp.speed_rpm - 1000.0).abs() < 1e-9 {
+        &pv.bearing_clearance_study_1000rpm
+    } else if (sp.speed_rpm - 4000.0).abs() < 1e-9 {
+        &pv.bearing_clearance_study_4000rpm
+    } else {
+        return Vec::new();
+    };
+    let mut rows = Vec::new();
+    for (metric, label, theirs) in [
+        (
+            "bearing_clearance_mean_um",
+            "mean bearing clearance (ball-1 gap)",
+            paper.mean_bearing_clearance_um,
+        ),
+        (
+            "half_backlash_mean_um",
+            "mean gear clearance (half backlash)",
+            paper.mean_gear_clearance_um,
+        ),
+    ] {
+        let Some(s) = find(&sp.mean_values, metric) else {
             continue;
         };
-        for (metric, label, theirs) in [
-            (
-                "bearing_clearance_mean_um",
-                "mean bearing clearance (ball-1 gap)",
-                paper.mean_bearing_clearance_um,
-            ),
-            (
-                "half_backlash_mean_um",
-                "mean gear clearance (half backlash)",
-                paper.mean_gear_clearance_um,
-            ),
-        ] {
-            let Some(s) = find(&sp.mean_values, metric) else {
-                continue;
-            };
-            rows.push(PaperRow {
-                quantity: format!("{label}, nominal (0 %), {} rpm", sp.speed_rpm),
-                unit: "µm".into(),
-                ours: s.nominal,
-                theirs: Some(theirs[0]),
-                why: "the paper's averaging of its clearance outputs is not described (docs/model.md §9); K_b = 5e9 N/m^1.5 is our calibration of Table 1's 2e8".into(),
-            });
-            rows.push(PaperRow {
-                quantity: format!("{label}, upper bound at {:.0} %, {} rpm", results.rates.last().copied().unwrap_or(0.0) * 100.0, sp.speed_rpm),
-                unit: "µm".into(),
-                ours: *s.upper.last().unwrap_or(&f64::NAN),
-                theirs: Some(theirs[1]),
-                why: "the paper reports a rise of ~1 µm (gear) and ~5 µm (bearing) over 0–20 %; compare the rises, not only the levels".into(),
-            });
-        }
+        rows.push(PaperRow {
+            quantity: format!("{label}, nominal (0 %), {} rpm", sp.speed_rpm),
+            unit: "µm".into(),
+            ours: s.nominal,
+            theirs: Some(theirs[0]),
+            why: "the paper's averaging of its clearance outputs is not described (docs/model.md §9); K_b = 5e9 N/m^1.5 is our calibration of Table 1's 2e8".into(),
+        });
+        rows.push(PaperRow {
+            quantity: format!("{label}, upper bound at {:.0} %, {} rpm", results.rates.last().copied().unwrap_or(0.0) * 100.0, sp.speed_rpm),
+            unit: "µm".into(),
+            ours: *s.upper.last().unwrap_or(&f64::NAN),
+            theirs: Some(theirs[1]),
+            why: "the paper reports a rise of ~1 µm (gear) and ~5 µm (bearing) over 0–20 %; compare the rises, not only the levels".into(),
+        });
     }
     rows
 }

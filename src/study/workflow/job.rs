@@ -36,7 +36,8 @@ use crate::model::GearBearing;
 use crate::simulate::{Sampling, SimSettings};
 use crate::study::evaluation::cache::Cache;
 use crate::study::evaluation::evaluate::{EvalContext, EvalKind};
-use crate::study::spec::validate::Study;
+use crate::study::spec::allocation::AllocationStudy;
+use crate::study::spec::validate::{Analyses, Study};
 use std::time::Instant;
 
 /// Transient of the second calibration simulation, which measures the cost per simulated second [s].
@@ -90,79 +91,11 @@ impl JobSize {
                 window_samples: sampling.n_window as u64,
             });
         }
-        let at = |speeds: &mut Vec<SpeedLoad>, s: f64| -> usize {
-            speeds
-                .iter()
-                .position(|l| l.speed_rpm == s)
-                .expect("a study speed")
-        };
         if let Some(a) = &study.analyses {
-            let m = a.uncertain.len();
-            let per_speed = 1u128
-                .saturating_add(design_point_count(study, m)?)
-                .saturating_add(if study.surrogate.validation {
-                    validation_point_count(study, m)
-                } else {
-                    0
-                });
-            let responses = a.needs_response();
-            let refinement = if study.surrogate.validation {
-                study.surrogate.refinement_budget as u128
-            } else {
-                0
-            };
-            let analysed = a.analysed_speeds(&study.model.speeds_rpm);
-            for l in speeds
-                .iter_mut()
-                .filter(|l| analysed.contains(&l.speed_rpm))
-            {
-                if responses {
-                    l.response = l.response.saturating_add(per_speed);
-                } else {
-                    l.modal = l.modal.saturating_add(per_speed);
-                }
-                l.refinement = refinement;
-            }
+            add_analyses(study, a, &mut speeds)?;
         }
         if let Some(a) = &study.allocation {
-            let m = a.tolerances.len();
-            // one surrogate design per grade cell (`super::grade_cells`)
-            let cells = super::grade_cells::GradeCells::new(a).len() as u128;
-            let design = design_point_count(study, m)?.saturating_mul(cells);
-            let vertices = 1u128 << m.min(100);
-            let round = vertices.saturating_add(a.verification_points as u128);
-            // Every catalogue grade is judged once after the verified optimum; the easiest design
-            // only when no verified design is found (in the maximum, not in one round).
-            use super::allocation_alternatives::{evaluations_per_design, grades};
-            let judged = grades(a).saturating_mul(evaluations_per_design(a));
-            // the local refit (`super::local_refit`): per step, one surrogate design and its rounds
-            let local = if a.local_refit {
-                (super::local_refit::MAX_STEPS as u128).saturating_mul(
-                    (design / cells)
-                        .saturating_add((a.verification_rounds as u128).saturating_mul(round)),
-                )
-            } else {
-                0
-            };
-            let verification = (a.verification_rounds as u128)
-                .saturating_mul(round)
-                .saturating_add(judged)
-                .saturating_add(evaluations_per_design(a))
-                .saturating_add(local);
-            let round = round.saturating_add(judged);
-            for (s, outputs) in surrogate_layout(study, a).speeds {
-                let i = at(&mut speeds, study.model.speeds_rpm[s]);
-                let modal_only = outputs.iter().all(|o| o.is_natural_frequency());
-                let l = &mut speeds[i];
-                if modal_only {
-                    l.modal = l.modal.saturating_add(design);
-                } else {
-                    l.response = l.response.saturating_add(design);
-                }
-                l.verification = l.verification.saturating_add(verification);
-                l.verification_round = l.verification_round.saturating_add(round);
-                l.verification_modal = modal_only;
-            }
+            add_allocation(study, a, &mut speeds)?;
         }
         Ok(Self { speeds })
     }
@@ -522,4 +455,83 @@ impl Estimate {
             None
         }
     }
+}
+
+/// The analyses' evaluations at each analysed speed: the design, the validation points and at
+/// most the refinement budget.
+fn add_analyses(study: &Study, a: &Analyses, speeds: &mut [SpeedLoad]) -> Result<(), String> {
+    let m = a.uncertain.len();
+    let per_speed = 1u128
+        .saturating_add(design_point_count(study, m)?)
+        .saturating_add(if study.surrogate.validation {
+            validation_point_count(study, m)
+        } else {
+            0
+        });
+    let responses = a.needs_response();
+    let refinement = if study.surrogate.validation {
+        study.surrogate.refinement_budget as u128
+    } else {
+        0
+    };
+    let analysed = a.analysed_speeds(&study.model.speeds_rpm);
+    for l in speeds
+        .iter_mut()
+        .filter(|l| analysed.contains(&l.speed_rpm))
+    {
+        if responses {
+            l.response = l.response.saturating_add(per_speed);
+        } else {
+            l.modal = l.modal.saturating_add(per_speed);
+        }
+        l.refinement = refinement;
+    }
+    Ok(())
+}
+
+/// The allocation's evaluations at each constrained speed: one surrogate design per grade cell
+/// (`super::grade_cells`); at most, the verification rounds, the judged grades, the easiest design
+/// and the local refit's steps (`super::local_refit`: per step, one design and its rounds).
+fn add_allocation(
+    study: &Study,
+    a: &AllocationStudy,
+    speeds: &mut [SpeedLoad],
+) -> Result<(), String> {
+    use super::allocation_alternatives::{evaluations_per_design, grades};
+    let m = a.tolerances.len();
+    let cells = super::grade_cells::GradeCells::new(a).len() as u128;
+    let per_cell = design_point_count(study, m)?;
+    let design = per_cell.saturating_mul(cells);
+    let vertices = 1u128 << m.min(100);
+    let round = vertices.saturating_add(a.verification_points as u128);
+    let rounds = (a.verification_rounds as u128).saturating_mul(round);
+    // Every catalogue grade is judged once after the verified optimum; the easiest design only
+    // when no verified design is found (in the maximum, not in one round).
+    let judged = grades(a).saturating_mul(evaluations_per_design(a));
+    let local = if a.local_refit {
+        (super::local_refit::MAX_STEPS as u128).saturating_mul(per_cell.saturating_add(rounds))
+    } else {
+        0
+    };
+    let verification = rounds
+        .saturating_add(judged)
+        .saturating_add(evaluations_per_design(a))
+        .saturating_add(local);
+    let round = round.saturating_add(judged);
+    for (s, outputs) in surrogate_layout(study, a).speeds {
+        let speed = study.model.speeds_rpm[s];
+        let Some(l) = speeds.iter_mut().find(|l| l.speed_rpm == speed) else {
+            continue;
+        };
+        let modal_only = outputs.iter().all(|o| o.is_natural_frequency());
+        if modal_only {
+            l.modal = l.modal.saturating_add(design);
+        } else {
+            l.response = l.response.saturating_add(design);
+        }
+        l.verification = l.verification.saturating_add(verification);
+        l.verification_round = l.verification_round.saturating_add(round);
+        l.verification_modal = modal_only;
+    }
+    Ok(())
 }

@@ -45,6 +45,8 @@ const ON_BOUND: f64 = 1e-6;
 #[derive(Debug, Clone, Serialize)]
 pub struct LocalStep {
     pub step: usize,
+    /// The half-widths the trust box is centred on (the previous design).
+    pub centre_half_widths: Vec<f64>,
     /// The trust box's half-width range per tolerance (a catalogue's is its grade's half-width).
     pub t_lower: Vec<f64>,
     pub t_upper: Vec<f64>,
@@ -101,74 +103,36 @@ pub(crate) fn refine(
     progress: &dyn Progress,
     stats: &mut Vec<(String, BatchStats)>,
 ) -> Result<(LocalRefit, Option<VerifiedRun>), AnalysisError> {
+    if let Some(why) = not_refined(alloc, first) {
+        return Ok((skipped(first, why), None));
+    }
+    let ctx = StepContext {
+        study,
+        alloc,
+        settings,
+        cache,
+        progress,
+    };
     let global_cost = first.verified.allocation.total_cost;
-    if !alloc.local_refit {
-        return Ok((
-            skipped(first, "off ([allocation] local_refit = false)"),
-            None,
-        ));
-    }
-    if !first.verified.feasible {
-        return Ok((skipped(first, "no verified design to refine"), None));
-    }
-    if alloc
-        .tolerances
-        .iter()
-        .any(|t| matches!(t.kind, ToleranceKind::Processes(_)))
-    {
-        return Ok((skipped(first, "not with process selection"), None));
-    }
     let mut centre = first.verified.allocation.clone();
-    let mut best: Option<(usize, f64, VerifiedRun)> = None;
     let mut steps = Vec::new();
-    let mut message =
-        format!("no local step was verified inside its trust box ({MAX_STEPS} steps)");
+    let mut message = format!("every local step ({MAX_STEPS}) ended on a trust bound");
+    let mut reported: Option<(usize, VerifiedRun)> = None;
     for step in 1..=MAX_STEPS {
-        let local = trust_study(alloc, &centre)?;
-        let surrogates = fit_surrogates(study, &local, cache, progress, stats)?;
-        let bounds = SurrogateBounds::new(&local, &surrogates)?;
-        let run = verified_allocation(&local, &surrogates, &bounds, settings, cache, progress)?;
-        stats.extend(run.stats.iter().cloned());
-        let a = &run.verified.allocation;
-        let on_trust = on_trust_bounds(alloc, &local, a);
-        let cost = run.verified.feasible.then_some(a.total_cost).flatten();
-        steps.push(LocalStep {
-            step,
-            t_lower: range_of(&local, |r| r.0),
-            t_upper: range_of(&local, |r| r.1),
-            surrogate_points_per_speed: surrogates.speeds.first().map_or(0, |s| s.design_size),
-            total_cost: cost,
-            half_widths: a.half_widths(),
-            at_trust_bound: on_trust.clone(),
-            fit_warnings: surrogates
-                .speeds
-                .iter()
-                .flat_map(|s| s.fit_warnings.clone())
-                .collect(),
-        });
-        let Some(cost) = cost else {
-            message = format!(
-                "step {step} was not verified on the true model: {}",
-                run.verified.verification.message
-            );
-            break;
-        };
-        if !on_trust.is_empty() {
-            // recentre on the step's design and go on
-            centre = a.clone();
-            continue;
+        let (record, run) = ctx.step(step, &centre, stats)?;
+        let verdict = judge(step, &record, &run, global_cost);
+        steps.push(record);
+        match verdict {
+            Verdict::Recentre => centre = run.verified.allocation,
+            Verdict::Stop { text, accept } => {
+                message = text;
+                reported = accept.then_some((step, run));
+                break;
+            }
         }
-        if global_cost.is_some_and(|g| cost < g) {
-            message = format!("step {step}: a local optimum inside its trust box, verified, at {cost} instead of {}", global_cost.unwrap_or(f64::NAN));
-            best = Some((step, cost, run));
-        } else {
-            message = format!("step {step}: a local optimum inside its trust box at {cost}, not cheaper than the first solve's design; that design stands");
-        }
-        break;
     }
-    let accepted = best.is_some();
-    let reported_step = best.as_ref().map_or(0, |b| b.0);
-    let run = best.map(|(_, _, mut run)| {
+    let reported_step = reported.as_ref().map_or(0, |r| r.0);
+    let run = reported.map(|(_, mut run)| {
         restore_ranges(alloc, &mut run.verified.allocation);
         run
     });
@@ -178,12 +142,113 @@ pub(crate) fn refine(
             global_cost,
             first_solve: first.verified.verification.clone(),
             first_solve_samples: first.samples.len(),
-            accepted,
+            accepted: run.is_some(),
             reported_step,
             message,
         },
         run,
     ))
+}
+
+/// Why the first solve's design is not refined, `None` when it is.
+fn not_refined(alloc: &AllocationStudy, first: &VerifiedRun) -> Option<&'static str> {
+    if !alloc.local_refit {
+        Some("off ([allocation] local_refit = false)")
+    } else if !first.verified.feasible {
+        Some("no verified design to refine")
+    } else if alloc
+        .tolerances
+        .iter()
+        .any(|t| matches!(t.kind, ToleranceKind::Processes(_)))
+    {
+        Some("not with process selection")
+    } else {
+        None
+    }
+}
+
+/// What a local step needs from the study.
+struct StepContext<'a> {
+    study: &'a Study,
+    alloc: &'a AllocationStudy,
+    settings: &'a AllocSettings,
+    cache: Option<&'a Cache>,
+    progress: &'a dyn Progress,
+}
+
+impl StepContext<'_> {
+    /// One local step about `centre`: surrogates fitted on its trust box, the verified re-solve.
+    fn step(
+        &self,
+        step: usize,
+        centre: &Allocation,
+        stats: &mut Vec<(String, BatchStats)>,
+    ) -> Result<(LocalStep, VerifiedRun), AnalysisError> {
+        let local = trust_study(self.alloc, centre)?;
+        let surrogates = fit_surrogates(self.study, &local, self.cache, self.progress, stats)?;
+        let bounds = SurrogateBounds::new(&local, &surrogates)?;
+        let run = verified_allocation(
+            &local,
+            &surrogates,
+            &bounds,
+            self.settings,
+            self.cache,
+            self.progress,
+        )?;
+        stats.extend(run.stats.iter().cloned());
+        let a = &run.verified.allocation;
+        let record = LocalStep {
+            step,
+            centre_half_widths: centre.half_widths(),
+            t_lower: range_of(&local, |r| r.0),
+            t_upper: range_of(&local, |r| r.1),
+            surrogate_points_per_speed: surrogates.speeds.first().map_or(0, |s| s.design_size),
+            total_cost: run.verified.feasible.then_some(a.total_cost).flatten(),
+            half_widths: a.half_widths(),
+            at_trust_bound: on_trust_bounds(self.alloc, &local, a),
+            fit_warnings: surrogates
+                .speeds
+                .iter()
+                .flat_map(|s| s.fit_warnings.clone())
+                .collect(),
+        };
+        Ok((record, run))
+    }
+}
+
+/// What one step's result decides.
+enum Verdict {
+    /// Its optimum is on a trust bound: the next step is centred there.
+    Recentre,
+    /// The refit ends; `accept`: the step's design is reported.
+    Stop { text: String, accept: bool },
+}
+
+/// The verdict on a step: unverified → stop; on a trust bound → recentre; inside its trust box →
+/// report it when cheaper than the first solve's `global_cost`.
+fn judge(step: usize, record: &LocalStep, run: &VerifiedRun, global_cost: Option<f64>) -> Verdict {
+    let Some(cost) = record.total_cost else {
+        return Verdict::Stop {
+            text: format!(
+                "step {step} was not verified on the true model: {}",
+                run.verified.verification.message
+            ),
+            accept: false,
+        };
+    };
+    if !record.at_trust_bound.is_empty() {
+        return Verdict::Recentre;
+    }
+    match global_cost {
+        Some(g) if cost < g => Verdict::Stop {
+            text: format!("step {step}: a local optimum inside its trust box, verified, at {cost} instead of {g}"),
+            accept: true,
+        },
+        _ => Verdict::Stop {
+            text: format!("step {step}: a local optimum inside its trust box at {cost}, not cheaper than the first solve's design; that design stands"),
+            accept: false,
+        },
+    }
 }
 
 /// The allocation restricted to the trust box about `design`: every continuous half-width in
