@@ -272,6 +272,53 @@ fn catalogue_surrogates_are_fitted_per_grade() {
     assert!(moved("bearing_clearance_um") > 1.0);
 }
 
+/// Whether the reported design of `o`, every continuous tolerance loosened by `factor`, still meets
+/// every limit on the true model at its box's vertices and Sobol points (every constrained speed).
+fn holds_loosened(s: &Study, o: &AllocationOutcome, factor: f64) -> (bool, Option<String>) {
+    use geartol::study::workflow::allocation_alternatives::judge;
+    use geartol::study::workflow::surrogate_fit::TrueModel;
+    let a = s.allocation.as_ref().unwrap();
+    let sur = fit_surrogates(s, a, Some(cache()), &NoProgress, &mut Vec::new()).unwrap();
+    let centre: Vec<f64> = o
+        .verified
+        .allocation
+        .tolerances
+        .iter()
+        .map(|t| t.nominal)
+        .collect();
+    let t: Vec<f64> = o
+        .verified
+        .allocation
+        .tolerances
+        .iter()
+        .zip(&a.tolerances)
+        .map(|(r, p)| match p.kind.half_width_span() {
+            Some(_) => r.half_width * factor,
+            None => r.half_width,
+        })
+        .collect();
+    let mut truth = TrueModel::new(
+        Some(cache()),
+        &NoProgress,
+        geartol::study::spec::schema::OnFailure::Fail,
+    );
+    let j = judge(a, &sur, &centre, &t, "loosened", &mut truth).unwrap();
+    (j.feasible, j.ruling_limit)
+}
+
+#[test]
+fn the_reported_designs_are_tight_on_the_true_model() {
+    // The two-sided verification leaves no margin to give away: loosening every continuous
+    // tolerance by 3 % breaks some limit on the true model, for the default and the catalogue study;
+    // the reported design itself holds there.
+    for (s, o) in [outcome(), catalogue_outcome()] {
+        assert!(holds_loosened(s, o, 1.0).0, "{}", s.source.name);
+        let (holds, ruling) = holds_loosened(s, o, 1.03);
+        assert!(!holds, "{}: 3 % looser still holds", s.source.name);
+        assert!(ruling.is_some());
+    }
+}
+
 #[test]
 fn the_local_refit_solves_in_a_trust_box_about_the_first_design() {
     // docs/allocation-method.md §8: half-widths in [max(t_min, t*/1.5), min(t_max, 1.5 t*)] about

@@ -268,53 +268,64 @@ pub fn eval(
     for f in &summary.failures {
         eprintln!("warning: excluded (on_failure = \"exclude\"): {f}");
     }
-    let st = &summary.stats;
     if json_out {
-        let v = json!({
-            "study": study.source.name,
-            "shard": summary.shard.index,
-            "shards": summary.shard.count,
-            "planned": summary.planned,
-            "evaluations": st.points,
-            "cache_hits": st.cache_hits,
-            "computed": st.computed,
-            "corrupt_entries_recomputed": st.corrupt_entries_recomputed,
-            "failed": st.failed,
-            "failures": summary.failures,
-            "cache_dir": cache.dir().display().to_string(),
-            "stale_tmp_removed": cache.stale_tmp_removed(),
-        });
+        let v = eval_json(&study, &summary, &cache);
         emit(&format!(
             "{}\n",
             serde_json::to_string_pretty(&v).expect("JSON")
         ))?;
     } else if !cache_args.quiet {
-        eprintln!(
-            "shard {}: {} of {} planned evaluation(s): {} computed, {} from the cache{}{}; cache {}{}",
-            summary.shard,
-            st.points,
-            summary.planned,
-            st.computed - st.failed,
-            st.cache_hits,
-            if st.corrupt_entries_recomputed > 0 {
-                format!(
-                    ", {} corrupt entr(ies) recomputed",
-                    st.corrupt_entries_recomputed
-                )
-            } else {
-                String::new()
-            },
-            if st.failed > 0 {
-                format!(", {} failed", st.failed)
-            } else {
-                String::new()
-            },
-            cache.dir().display(),
-            match cache.stale_tmp_removed() {
-                0 => String::new(),
-                n => format!(" ({n} stale temporary file(s) removed)"),
-            }
-        );
+        eprintln!("{}", eval_line(&summary, &cache));
     }
     Ok(())
+}
+
+/// `eval --json`: what one shard evaluated.
+fn eval_json(study: &Study, summary: &shard::ShardSummary, cache: &Cache) -> serde_json::Value {
+    let st = &summary.stats;
+    json!({
+        "study": study.source.name,
+        "shard": summary.shard.index,
+        "shards": summary.shard.count,
+        "planned": summary.planned,
+        "evaluations": st.points,
+        "cache_hits": st.cache_hits,
+        "computed": st.computed,
+        "corrupt_entries_recomputed": st.corrupt_entries_recomputed,
+        "failed": st.failed,
+        "failures": summary.failures,
+        "cache_dir": cache.dir().display().to_string(),
+        "stale_tmp_removed": cache.stale_tmp_removed(),
+    })
+}
+
+/// The one-line summary of `eval` on stderr.
+fn eval_line(summary: &shard::ShardSummary, cache: &Cache) -> String {
+    let st = &summary.stats;
+    format!(
+        "shard {}: {} of {} planned evaluation(s): {} computed, {} from the cache{}{}; cache {}{}",
+        summary.shard,
+        st.points,
+        summary.planned,
+        st.computed - st.failed,
+        st.cache_hits,
+        if st.corrupt_entries_recomputed > 0 {
+            format!(
+                ", {} corrupt entr(ies) recomputed",
+                st.corrupt_entries_recomputed
+            )
+        } else {
+            String::new()
+        },
+        if st.failed > 0 {
+            format!(", {} failed", st.failed)
+        } else {
+            String::new()
+        },
+        cache.dir().display(),
+        match cache.stale_tmp_removed() {
+            0 => String::new(),
+            n => format!(" ({n} stale temporary file(s) removed)"),
+        }
+    )
 }

@@ -197,10 +197,33 @@ pub fn evaluate_points(
     label: &str,
     progress: &dyn Progress,
 ) -> (Vec<Result<PointRecord, PointError>>, BatchStats) {
-    // Identical points in one batch (e.g. a design's centre and a validation point at the centre)
-    // are computed once: otherwise which copy is computed and which found in the cache would depend
-    // on the thread schedule. Points are matched by the hash of their full cache key.
-    // The parameters and cache key of each distinct point are built once, here.
+    let (unique, owner) = distinct_points(ctx, points);
+    let counts = CacheCounts::default();
+    let one = |(index, prepared): &(usize, Prepared)| {
+        answer(ctx, *index, &points[*index], prepared, cache, &counts)
+    };
+    let unique_results: Vec<Result<PointRecord, PointError>> =
+        parallel_map(&unique, one, label, progress);
+    let results: Vec<Result<PointRecord, PointError>> =
+        owner.iter().map(|&u| unique_results[u].clone()).collect();
+    let cache_hits = counts.hits.into_inner();
+    let stats = BatchStats {
+        points: points.len(),
+        cache_hits,
+        computed: unique.len() - cache_hits,
+        duplicates: points.len() - unique.len(),
+        corrupt_entries_recomputed: counts.corrupt.into_inner(),
+        failed: results.iter().filter(|r| r.is_err()).count(),
+    };
+    (results, stats)
+}
+
+/// The distinct points of a batch, each with its parameters and cache key built once (first
+/// occurrence, its index), and per point the index of its distinct point. Identical points in one
+/// batch (e.g. a design's centre and a validation point at the centre) are computed once:
+/// otherwise which copy is computed and which found in the cache would depend on the thread
+/// schedule. Points are matched by the hash of their full cache key.
+fn distinct_points(ctx: &EvalContext, points: &[Vec<f64>]) -> (Vec<(usize, Prepared)>, Vec<usize>) {
     let mut first_of: std::collections::HashMap<String, usize> = std::collections::HashMap::new();
     let mut owner = Vec::with_capacity(points.len());
     let mut unique: Vec<(usize, Prepared)> = Vec::new();
@@ -219,61 +242,58 @@ pub fn evaluate_points(
         });
         owner.push(u);
     }
-    let hits = AtomicUsize::new(0);
-    let corrupt = AtomicUsize::new(0);
-    let total = unique.len();
-    let one = |(index, prepared): &(usize, Prepared)| {
-        let index = *index;
-        let point = &points[index];
-        let fail = |e: &dyn std::fmt::Display| PointError {
-            index,
-            point: ctx
-                .keys
-                .iter()
-                .cloned()
-                .zip(point.iter().copied())
-                .collect(),
-            speed_rpm: ctx.speed_rpm,
-            message: e.to_string(),
-        };
-        let (params, key) = prepared.as_ref().map_err(|e| fail(e))?;
-        if let Some(cache) = cache {
-            match cache.get::<PointRecord>(key) {
-                Lookup::Hit(rec) => {
-                    hits.fetch_add(1, Ordering::Relaxed);
-                    return Ok(rec);
-                }
-                Lookup::Corrupt(_) => {
-                    corrupt.fetch_add(1, Ordering::Relaxed);
-                }
-                Lookup::Miss => {}
-            }
-        }
-        let rec = ctx.compute(params).map_err(|e| fail(&e));
-        if let (Some(cache), Ok(rec)) = (cache, &rec) {
-            // A failed cache write loses only time, never a result: report it and go on.
-            if let Err(e) = cache.put(key, rec) {
-                eprintln!(
-                    "warning: cannot write cache entry in {}: {e}",
-                    cache.dir().display()
-                );
-            }
-        }
-        rec
+    (unique, owner)
+}
+
+/// Cache hits and corrupt entries of a batch, counted across threads.
+#[derive(Default)]
+struct CacheCounts {
+    hits: AtomicUsize,
+    corrupt: AtomicUsize,
+}
+
+/// One distinct point (batch index `index`): from the cache, else computed and written to it.
+fn answer(
+    ctx: &EvalContext,
+    index: usize,
+    point: &[f64],
+    prepared: &Prepared,
+    cache: Option<&Cache>,
+    counts: &CacheCounts,
+) -> Result<PointRecord, PointError> {
+    let fail = |e: &dyn std::fmt::Display| PointError {
+        index,
+        point: ctx
+            .keys
+            .iter()
+            .cloned()
+            .zip(point.iter().copied())
+            .collect(),
+        speed_rpm: ctx.speed_rpm,
+        message: e.to_string(),
     };
-    let unique_results: Vec<Result<PointRecord, PointError>> =
-        parallel_map(&unique, one, label, progress);
-    let results: Vec<Result<PointRecord, PointError>> =
-        owner.iter().map(|&u| unique_results[u].clone()).collect();
-    let failed = results.iter().filter(|r| r.is_err()).count();
-    let cache_hits = hits.into_inner();
-    let stats = BatchStats {
-        points: points.len(),
-        cache_hits,
-        computed: total - cache_hits,
-        duplicates: points.len() - total,
-        corrupt_entries_recomputed: corrupt.into_inner(),
-        failed,
-    };
-    (results, stats)
+    let (params, key) = prepared.as_ref().map_err(|e| fail(e))?;
+    if let Some(cache) = cache {
+        match cache.get::<PointRecord>(key) {
+            Lookup::Hit(rec) => {
+                counts.hits.fetch_add(1, Ordering::Relaxed);
+                return Ok(rec);
+            }
+            Lookup::Corrupt(_) => {
+                counts.corrupt.fetch_add(1, Ordering::Relaxed);
+            }
+            Lookup::Miss => {}
+        }
+    }
+    let rec = ctx.compute(params).map_err(|e| fail(&e));
+    if let (Some(cache), Ok(rec)) = (cache, &rec) {
+        // A failed cache write loses only time, never a result: report it and go on.
+        if let Err(e) = cache.put(key, rec) {
+            eprintln!(
+                "warning: cannot write cache entry in {}: {e}",
+                cache.dir().display()
+            );
+        }
+    }
+    rec
 }

@@ -891,25 +891,7 @@ fn comparison_table(o: &AllocationOutcome) -> Table {
             })
             .collect();
     }
-    if let Some(g) = &o.grid {
-        rows.push(vec![
-            Cell::from(if g.sampled {
-                format!(
-                    "grid search {}^m, Sobol sample ({} feasible of {} judged; the grid has {})",
-                    g.points_per_parameter, g.feasible, g.evaluated, g.combinations
-                )
-            } else {
-                format!(
-                    "grid search {}^m ({} feasible of {})",
-                    g.points_per_parameter, g.feasible, g.combinations
-                )
-            }),
-            Cell::from(g.best_cost),
-            Cell::from(g.evaluated),
-            Cell::Empty,
-            Cell::Empty,
-        ]);
-    }
+    rows.extend(o.grid.as_ref().map(grid_row));
     rows.push(vec![
         Cell::from(format!(
             "tightest uniform design ({})",
@@ -939,6 +921,27 @@ fn comparison_table(o: &AllocationOutcome) -> Table {
         precision: 6,
         note: None,
     }
+}
+
+/// The grid search's row of the comparison table.
+fn grid_row(g: &crate::study::workflow::allocation_run::GridSearch) -> Vec<Cell> {
+    vec![
+        Cell::from(if g.sampled {
+            format!(
+                "grid search {}^m, Sobol sample ({} feasible of {} judged; the grid has {})",
+                g.points_per_parameter, g.feasible, g.evaluated, g.combinations
+            )
+        } else {
+            format!(
+                "grid search {}^m ({} feasible of {})",
+                g.points_per_parameter, g.feasible, g.combinations
+            )
+        }),
+        Cell::from(g.best_cost),
+        Cell::from(g.evaluated),
+        Cell::Empty,
+        Cell::Empty,
+    ]
 }
 
 /// `half-width / loosest admissible half-width` of one tolerance (a catalogue grade against the

@@ -588,16 +588,7 @@ fn study_inputs(study: &Study) -> KeyValueTable {
     KeyValueTable {
         caption: "Study".into(),
         rows: vec![
-            (
-                "file".into(),
-                Cell::from({
-                    let p = study.source.source_path.display().to_string();
-                    match embedded_copy_of(&p) {
-                        Some(f) => format!("embedded default study (a copy of {f}; run an edited copy with `geartol run {f}`)"),
-                        None => p,
-                    }
-                }),
-            ),
+            ("file".into(), Cell::from(file_text(study))),
             (
                 "study file SHA-256".into(),
                 Cell::from(study.source.source_sha256.clone()),
@@ -620,17 +611,7 @@ fn study_inputs(study: &Study) -> KeyValueTable {
             ),
             (
                 "operating speed range [rpm]".into(),
-                Cell::from(study.model.speed_range_rpm.as_ref().map_or_else(
-                    || "—".to_string(),
-                    |r| {
-                        format!(
-                            "{} … {} ({} speeds)",
-                            r.first().copied().unwrap_or(f64::NAN),
-                            r.last().copied().unwrap_or(f64::NAN),
-                            r.len()
-                        )
-                    },
-                )),
+                Cell::from(speed_range_text(study)),
             ),
             (
                 "surrogate".into(),
@@ -662,6 +643,32 @@ fn study_inputs(study: &Study) -> KeyValueTable {
         ],
         precision: 6,
     }
+}
+
+/// The study file, or what the embedded default study is a copy of.
+fn file_text(study: &Study) -> String {
+    let p = study.source.source_path.display().to_string();
+    match embedded_copy_of(&p) {
+        Some(f) => format!(
+            "embedded default study (a copy of {f}; run an edited copy with `geartol run {f}`)"
+        ),
+        None => p,
+    }
+}
+
+/// The operating speed range, `—` without one.
+fn speed_range_text(study: &Study) -> String {
+    study.model.speed_range_rpm.as_ref().map_or_else(
+        || "—".to_string(),
+        |r| {
+            format!(
+                "{} … {} ({} speeds)",
+                r.first().copied().unwrap_or(f64::NAN),
+                r.last().copied().unwrap_or(f64::NAN),
+                r.len()
+            )
+        },
+    )
 }
 
 fn override_inputs(study: &Study) -> KeyValueTable {

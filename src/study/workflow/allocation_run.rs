@@ -107,6 +107,22 @@ impl SpeedSurrogate {
 }
 
 impl AllocationSurrogates {
+    /// Every fit warning, per speed and cell.
+    pub fn fit_warnings(&self) -> Vec<String> {
+        self.speeds
+            .iter()
+            .flat_map(|s| s.fit_warnings.clone())
+            .collect()
+    }
+
+    /// Per speed, its surrogates' outputs.
+    pub fn speed_outputs(&self) -> Vec<(f64, Vec<Output>)> {
+        self.speeds
+            .iter()
+            .map(|s| (s.ctx.speed_rpm, s.outputs.clone()))
+            .collect()
+    }
+
     /// Every output that falls back to a conservative bound, per speed and cell.
     pub fn conservative_bounds(&self) -> Vec<ConservativeBound> {
         let mut out = Vec::new();
@@ -965,37 +981,18 @@ pub fn run_allocation(
     let output_samples = output_samples(alloc, &bounds, &verified, &samples, &surrogates)?;
     Ok(AllocationOutcome {
         pareto: pareto(alloc, &bounds, &settings)?,
-        comparison: alloc
-            .compare_methods
-            .then(|| {
-                compare_methods(
-                    &alloc.problem,
-                    &bounds,
-                    &settings,
-                    &NelderMeadSettings::default(),
-                )
-                .ok()
-            })
-            .flatten(),
+        comparison: cross_check(alloc, &bounds, &settings),
         grid: (alloc.grid_points > 0).then(|| grid_search(alloc, &bounds)),
         tightest_uniform: uniform_tightest(alloc, &bounds),
         // Second opinion: refit on the last round's samples over the final box.
         refit: refit_check(study, alloc, &surrogates, &bounds, &samples, &verified)
             .unwrap_or_default(),
         evaluations,
-        fit_warnings: surrogates
-            .speeds
-            .iter()
-            .flat_map(|s| s.fit_warnings.clone())
-            .collect(),
+        fit_warnings: surrogates.fit_warnings(),
         conservative_bounds: surrogates.conservative_bounds(),
         local_refit,
         surrogate_points_per_speed: surrogates.speeds.first().map_or(0, |s| s.design_size),
-        speed_outputs: surrogates
-            .speeds
-            .iter()
-            .map(|s| (s.ctx.speed_rpm, s.outputs.clone()))
-            .collect(),
+        speed_outputs: surrogates.speed_outputs(),
         sensitivity: tolerance_sensitivity(alloc, &bounds, &verified),
         variance_shares: variance_shares(alloc, &bounds, &verified),
         active_fronts: active_fronts(alloc, &bounds, &verified, &settings),
@@ -1009,6 +1006,24 @@ pub fn run_allocation(
         samples,
         verified,
     })
+}
+
+/// The derivative-free cross-check on the surrogate (`None` when off or when it fails).
+fn cross_check(
+    alloc: &AllocationStudy,
+    bounds: &SurrogateBounds,
+    settings: &AllocSettings,
+) -> Option<MethodComparison> {
+    if !alloc.compare_methods {
+        return None;
+    }
+    compare_methods(
+        &alloc.problem,
+        bounds,
+        settings,
+        &NelderMeadSettings::default(),
+    )
+    .ok()
 }
 
 /// The verified allocation and what its verification rounds found on the true model.

@@ -206,11 +206,7 @@ impl StepContext<'_> {
             total_cost: run.verified.feasible.then_some(a.total_cost).flatten(),
             half_widths: a.half_widths(),
             at_trust_bound: on_trust_bounds(self.alloc, &local, a),
-            fit_warnings: surrogates
-                .speeds
-                .iter()
-                .flat_map(|s| s.fit_warnings.clone())
-                .collect(),
+            fit_warnings: surrogates.fit_warnings(),
         };
         Ok((record, run))
     }
@@ -241,11 +237,11 @@ fn judge(step: usize, record: &LocalStep, run: &VerifiedRun, global_cost: Option
     }
     match global_cost {
         Some(g) if cost < g => Verdict::Stop {
-            text: format!("step {step}: a local optimum inside its trust box, verified, at {cost} instead of {g}"),
+            text: format!("step {step}: a local optimum inside its trust box, verified, at {cost:.6} instead of {g:.6}"),
             accept: true,
         },
         _ => Verdict::Stop {
-            text: format!("step {step}: a local optimum inside its trust box at {cost}, not cheaper than the first solve's design; that design stands"),
+            text: format!("step {step}: a local optimum inside its trust box at {cost:.6}, not cheaper than the first solve's design; that design stands"),
             accept: false,
         },
     }
