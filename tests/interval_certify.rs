@@ -5,6 +5,7 @@ use proptest::prelude::*;
 
 mod interval_support;
 mod proptest_support;
+use proptest_support::Rng;
 
 use interval_support::*;
 
@@ -37,17 +38,6 @@ fn cubic_certified_to_tolerance() {
     let c = s.certified_bounds(0, &[-1.5], &[1.5], &tight).unwrap();
     assert!(!c.converged);
     assert!(c.outer.hi >= exact && c.outer.lo <= -exact);
-}
-
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
 }
 
 proptest! {
