@@ -270,6 +270,36 @@ fn catalogue_surrogates_are_fitted_per_grade() {
     );
     assert!(moved("pinion_mass_kg") > 1.0, "{}", moved("pinion_mass_kg"));
     assert!(moved("bearing_clearance_um") > 1.0);
+    // docs/allocation-method.md §8 quotes the chosen cell's f1 bound, its true worst, C2's
+    // unfittable f1 and the local refit's costs of this study.
+    let doc = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/allocation-method.md"),
+    )
+    .unwrap();
+    let f1 = o
+        .verified
+        .verification
+        .constraints
+        .iter()
+        .find(|c| c.name == "f1_above_mesh_frequency")
+        .unwrap();
+    let c2 = o
+        .conservative_bounds
+        .iter()
+        .find(|c| c.grades.ends_with("C2") && c.output == "f1_hz")
+        .expect("C2's f1 falls back to a conservative bound");
+    for text in [
+        format!("f1 at {:.3} Hz", f1.surrogate_value),
+        format!("true worst {:.3} Hz", f1.true_value),
+        format!("is {:.0} % of f1's range", 100.0 * c2.relative_error),
+        format!(
+            "it goes from {:.5} to {:.5}",
+            o.local_refit.global_cost.unwrap(),
+            o.verified.allocation.total_cost.unwrap()
+        ),
+    ] {
+        assert!(doc.contains(&text), "docs lack '{text}'");
+    }
 }
 
 /// Whether the reported design of `o`, every continuous tolerance loosened by `factor`, still meets
@@ -481,6 +511,16 @@ fn the_readme_shows_this_allocation() {
     ] {
         assert!(readme.contains(&text), "README lacks '{text}'");
     }
+    // docs/allocation-method.md §8 quotes the same local refit.
+    let doc = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/allocation-method.md"),
+    )
+    .unwrap();
+    let text = format!(
+        "first solve's {first:.5} becomes {:.5}",
+        a.total_cost.unwrap()
+    );
+    assert!(doc.contains(&text), "docs lack '{text}'");
     let uniform = format!(
         "tightest uniform design costs {:.1}",
         o.tightest_uniform.cost
