@@ -141,7 +141,7 @@ fn reference_polish(
 }
 
 /// `−(H_FF + τI)⁻¹ g_F` (zero off `F`) for the first `τ ∈ {0, τ₀, 2τ₀, …}`, `τ₀ = 10⁻³·max|H_FF|`,
-/// at which the block is positive definite, by Cholesky.
+/// at which the block is positive definite, by nalgebra's Cholesky (not the engine's own).
 fn shifted_newton(free: &[usize], g: &[f64], h: &[f64], m: usize) -> Option<Vec<f64>> {
     let nf = free.len();
     let hmax = free
@@ -155,26 +155,14 @@ fn shifted_newton(free: &[usize], g: &[f64], h: &[f64], m: usize) -> Option<Vec<
     };
     let mut tau = 0.0;
     for _ in 0..=40 {
-        let mut l = vec![0.0; nf * nf];
-        for (a, &la) in free.iter().enumerate() {
-            for (b, &lb) in free.iter().enumerate() {
-                l[a * nf + b] = h[la * m + lb] + if a == b { tau } else { 0.0 };
-            }
-        }
-        if cholesky(nf, &mut l) {
-            let mut y: Vec<f64> = free.iter().map(|&f| -g[f]).collect();
-            for i in 0..nf {
-                for p in 0..i {
-                    y[i] -= l[i * nf + p] * y[p];
-                }
-                y[i] /= l[i * nf + i];
-            }
-            for i in (0..nf).rev() {
-                for p in i + 1..nf {
-                    y[i] -= l[p * nf + i] * y[p];
-                }
-                y[i] /= l[i * nf + i];
-            }
+        let block = nalgebra::DMatrix::from_fn(nf, nf, |a, b| {
+            h[free[a] * m + free[b]] + if a == b { tau } else { 0.0 }
+        });
+        if let Some(chol) = block.cholesky() {
+            let y = chol.solve(&nalgebra::DVector::from_iterator(
+                nf,
+                free.iter().map(|&f| -g[f]),
+            ));
             let mut d = vec![0.0; m];
             for (i, &f) in free.iter().enumerate() {
                 d[f] = y[i];
@@ -184,28 +172,6 @@ fn shifted_newton(free: &[usize], g: &[f64], h: &[f64], m: usize) -> Option<Vec<
         tau = if tau == 0.0 { tau0 } else { 2.0 * tau };
     }
     None
-}
-
-fn cholesky(n: usize, a: &mut [f64]) -> bool {
-    for j in 0..n {
-        let mut s = a[j * n + j];
-        for p in 0..j {
-            s -= a[j * n + p] * a[j * n + p];
-        }
-        if s.is_nan() || s <= 0.0 {
-            return false;
-        }
-        let d = s.sqrt();
-        a[j * n + j] = d;
-        for i in j + 1..n {
-            let mut s = a[i * n + j];
-            for p in 0..j {
-                s -= a[i * n + p] * a[j * n + p];
-            }
-            a[i * n + j] = s / d;
-        }
-    }
-    true
 }
 
 /// Armijo back-tracking along `P(x + α·step·d)`, `α = 1, ½, …` (40 halvings); moves `x` on success.

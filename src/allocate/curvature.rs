@@ -101,13 +101,10 @@ fn quad_form(b: &[Vec<f64>], d: &[f64]) -> f64 {
 fn bfgs_update(b: &mut Option<Vec<Vec<f64>>>, d: &[f64], y: &[f64]) {
     let n = d.len();
     let dy = dot(d, y);
-    let dd = dot(d, d);
-    let yy = dot(y, y);
     if b.is_none() {
-        if dd == 0.0 || dy <= 1e-12 * (dd * yy).sqrt() {
+        let Some(gamma) = initial_scale(d, y, dy) else {
             return;
-        }
-        let gamma = yy / dy;
+        };
         *b = Some(
             (0..n)
                 .map(|i| (0..n).map(|j| if i == j { gamma } else { 0.0 }).collect())
@@ -148,16 +145,22 @@ fn bfgs_update(b: &mut Option<Vec<Vec<f64>>>, d: &[f64], y: &[f64]) {
     }
 }
 
+/// The scale `yᵀy / dᵀy` that starts a curvature model, once a step has positive curvature
+/// (`dᵀy > 10⁻¹²·|d|·|y|`); `None` before.
+fn initial_scale(d: &[f64], y: &[f64], dy: f64) -> Option<f64> {
+    let dd = dot(d, d);
+    let yy = dot(y, y);
+    (dd != 0.0 && dy > 1e-12 * (dd * yy).sqrt()).then(|| yy / dy)
+}
+
 /// Damped weak-secant update of a diagonal `B` (module docs).
 fn diagonal_update(b: &mut Option<Vec<f64>>, d: &[f64], y: &[f64]) {
     let dy = dot(d, y);
-    let dd = dot(d, d);
-    let yy = dot(y, y);
     if b.is_none() {
-        if dd == 0.0 || dy <= 1e-12 * (dd * yy).sqrt() {
+        let Some(gamma) = initial_scale(d, y, dy) else {
             return;
-        }
-        *b = Some(vec![yy / dy; d.len()]);
+        };
+        *b = Some(vec![gamma; d.len()]);
     }
     let Some(bm) = b.as_mut() else { return };
     let dbd: f64 = bm.iter().zip(d).map(|(bi, di)| bi * di * di).sum();
