@@ -127,6 +127,7 @@ pub enum BoundStatus {
 }
 
 impl BoundStatus {
+    /// The snake_case name written to results.json and the report (`"verified"`, `"inflated"`, `"unverified"`, `"below_resolution"`).
     pub fn name(self) -> &'static str {
         match self {
             Self::Verified => "verified",
@@ -158,9 +159,11 @@ pub enum StopReason {
 pub struct OutputEnclosure {
     /// Estimate: union of the pieces' scan bounds and the observed true values.
     pub lower: f64,
+    /// Upper end of the estimate (`lower` is the lower end), in the output's unit.
     pub upper: f64,
     /// The estimate widened by each piece's error bound.
     pub outer_lower: f64,
+    /// Upper end of the outer enclosure (`outer_lower` is the lower end), in the output's unit.
     pub outer_upper: f64,
     /// Largest error bound of a piece.
     pub error_bound: f64,
@@ -170,11 +173,15 @@ pub struct OutputEnclosure {
     pub error_fraction_of_width: f64,
     /// Range of the true values observed in the box.
     pub true_lower: f64,
+    /// Largest true value observed in the box (`true_lower` is the smallest), in the output's unit.
     pub true_upper: f64,
+    /// How far the bounds can be trusted.
     pub status: BoundStatus,
+    /// Why the refinement stopped.
     pub stop: StopReason,
     /// Pieces of the final estimate; `refitted` whether the wide fit was replaced.
     pub pieces: usize,
+    /// Whether the inherited wide fit was replaced by refits or subdivisions.
     pub refitted: bool,
     /// Validation points behind the final estimate (summed over the pieces).
     pub points: usize,
@@ -185,14 +192,18 @@ pub struct OutputEnclosure {
 /// Evidence at one validation point of a row: where, the true values and the final surrogate's.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RowPoint {
+    /// Physical coordinates of the point, one per parameter of the row box.
     pub point: Vec<f64>,
+    /// True-model values of every output at the point.
     pub truth: Vec<f64>,
+    /// Final surrogate's prediction of every output at the point.
     pub surrogate: Vec<f64>,
 }
 
 /// The enclosures of every output over one row box, and the evidence behind them.
 #[derive(Debug, Clone)]
 pub struct RowEnclosure {
+    /// One enclosure per output, in output order.
     pub outputs: Vec<OutputEnclosure>,
     /// Every validation point in the box, with each output's final prediction there.
     pub points: Vec<RowPoint>,
@@ -201,8 +212,10 @@ pub struct RowEnclosure {
 /// Why an enclosure could not be computed.
 #[derive(Debug, Error)]
 pub enum EncloseError<E: std::error::Error + 'static> {
+    /// The true model failed at a validation or design point.
     #[error(transparent)]
     Model(E),
+    /// The interval engine rejected a box, design or fit.
     #[error(transparent)]
     Interval(#[from] IntervalError),
 }

@@ -18,31 +18,45 @@ pub enum IntervalError {
 
     /// A parameter has an empty name.
     #[error("parameter #{index} has an empty name")]
-    EmptyName { index: usize },
+    EmptyName {
+        /// Zero-based index of the parameter in the box.
+        index: usize,
+    },
 
     /// Two parameters share a name.
     #[error("parameter name `{name}` is used twice (#{first} and #{second})")]
     DuplicateName {
+        /// Name of the offending parameter.
         name: String,
+        /// Index of the first parameter with this name.
         first: usize,
+        /// Index of the second parameter with this name.
         second: usize,
     },
 
     /// A bound, nominal value, rate or half-width is NaN or infinite.
     #[error("parameter `{param}` (#{index}): {what} is not finite ({value})")]
     NonFiniteParameter {
+        /// Name of the parameter.
         param: String,
+        /// Zero-based index of the parameter in the box.
         index: usize,
+        /// Which quantity is not finite (bound, nominal, rate or half-width).
         what: &'static str,
+        /// The non-finite value.
         value: f64,
     },
 
     /// Lower bound above upper bound.
     #[error("parameter `{param}` (#{index}): interval is inverted, lower {lo} > upper {hi}")]
     InvertedInterval {
+        /// Name of the parameter.
         param: String,
+        /// Zero-based index of the parameter in the box.
         index: usize,
+        /// Lower bound of the interval, in the parameter's unit.
         lo: f64,
+        /// Upper bound of the interval, in the parameter's unit.
         hi: f64,
     },
 
@@ -52,32 +66,48 @@ pub enum IntervalError {
          positive radius (leave a fixed parameter out of the box instead)"
     )]
     ZeroWidth {
+        /// Name of the parameter.
         param: String,
+        /// Zero-based index of the parameter in the box.
         index: usize,
+        /// Lower bound of the interval, in the parameter's unit.
         lo: f64,
+        /// Upper bound of the interval, in the parameter's unit.
         hi: f64,
     },
 
     /// A negative deviation rate or half-width.
     #[error("parameter `{param}` (#{index}): {what} must be >= 0, got {value}")]
     NegativeDeviation {
+        /// Name of the parameter.
         param: String,
+        /// Zero-based index of the parameter in the box.
         index: usize,
+        /// Which quantity is negative (rate or half-width).
         what: &'static str,
+        /// The offending value.
         value: f64,
     },
 
     /// Two slices that must have the same length do not.
     #[error("{what}: expected length {expected}, got {got}")]
     LengthMismatch {
+        /// What the lengths or dimensions belong to.
         what: &'static str,
+        /// Expected length or count.
         expected: usize,
+        /// Length or count actually given.
         got: usize,
     },
 
     /// Polynomial order 0 (a constant cannot bound anything) or above the supported maximum.
     #[error("order {order} is not supported: it must be between 1 and {max}")]
-    InvalidOrder { order: usize, max: usize },
+    InvalidOrder {
+        /// Polynomial order asked for.
+        order: usize,
+        /// Largest supported polynomial order.
+        max: usize,
+    },
 
     /// The basis would have too many terms.
     #[error(
@@ -85,10 +115,15 @@ pub enum IntervalError {
          limit of {limit}; use the total-degree basis or a lower order"
     )]
     TooManyTerms {
+        /// Basis kind (`"tensor"` or `"total-degree"`).
         kind: &'static str,
+        /// Number of parameters in the box.
         dim: usize,
+        /// Polynomial order asked for.
         order: usize,
+        /// Number of basis terms.
         terms: u128,
+        /// Largest count allowed.
         limit: usize,
     },
 
@@ -98,14 +133,24 @@ pub enum IntervalError {
 
     /// A design with too many points.
     #[error("the design would have {points} points, above the limit of {limit}")]
-    TooManyPoints { points: u128, limit: usize },
+    TooManyPoints {
+        /// Number of points the design would have.
+        points: u128,
+        /// Largest count allowed.
+        limit: usize,
+    },
 
     /// Fewer Gauss–Chebyshev nodes per dimension than order + 1 (quadrature is then not exact).
     #[error(
         "quadrature fit of order {order} needs at least {} nodes per dimension, the design has {nodes}",
         order + 1
     )]
-    TooFewNodes { nodes: usize, order: usize },
+    TooFewNodes {
+        /// Gauss–Chebyshev nodes per dimension in the design.
+        nodes: usize,
+        /// Polynomial order asked for.
+        order: usize,
+    },
 
     /// Fewer design points than basis terms (least squares is under-determined).
     #[error(
@@ -113,8 +158,11 @@ pub enum IntervalError {
          recommended: {recommended}), the design has {points}"
     )]
     TooFewPoints {
+        /// Number of points in the design.
         points: usize,
+        /// Number of basis terms.
         terms: usize,
+        /// Point count for the recommended 1.5x oversampling.
         recommended: usize,
     },
 
@@ -122,13 +170,19 @@ pub enum IntervalError {
     #[error(
         "the quadrature fit (eq. 18) needs a Gauss–Chebyshev tensor design, this one is `{design}`"
     )]
-    QuadratureNeedsGaussChebyshev { design: &'static str },
+    QuadratureNeedsGaussChebyshev {
+        /// Name of the design kind that was given.
+        design: &'static str,
+    },
 
     /// Dimension of two objects disagree.
     #[error("dimension mismatch: {what} has {got} parameters, expected {expected}")]
     DimensionMismatch {
+        /// What the lengths or dimensions belong to.
         what: &'static str,
+        /// Expected length or count.
         expected: usize,
+        /// Length or count actually given.
         got: usize,
     },
 
@@ -138,11 +192,17 @@ pub enum IntervalError {
          (point {point:?})"
     )]
     PointOutsideBox {
+        /// Zero-based index of the design point.
         index: usize,
+        /// Name of the parameter.
         param: String,
+        /// The parameter's value at that point, in the parameter's unit.
         value: f64,
+        /// Lower bound of the interval, in the parameter's unit.
         lo: f64,
+        /// Upper bound of the interval, in the parameter's unit.
         hi: f64,
+        /// Physical coordinates of the design point, one per parameter, in the parameters' units.
         point: Vec<f64>,
     },
 
@@ -151,45 +211,72 @@ pub enum IntervalError {
         "parameter `{param}` (#{index}) = {value} is outside the surrogate's box [{lo}, {hi}]"
     )]
     OutsideBox {
+        /// Name of the parameter.
         param: String,
+        /// Zero-based index of the parameter in the box.
         index: usize,
+        /// The value given, in the parameter's unit.
         value: f64,
+        /// Lower bound of the interval, in the parameter's unit.
         lo: f64,
+        /// Upper bound of the interval, in the parameter's unit.
         hi: f64,
     },
 
     /// The number of value vectors differs from the number of design points.
     #[error("got {got} value vectors for a design of {expected} points")]
-    ValueCountMismatch { expected: usize, got: usize },
+    ValueCountMismatch {
+        /// Expected length or count.
+        expected: usize,
+        /// Length or count actually given.
+        got: usize,
+    },
 
     /// Zero outputs.
     #[error("the model returned no outputs at point #{index} ({point:?})")]
-    NoOutputs { index: usize, point: Vec<f64> },
+    NoOutputs {
+        /// Zero-based index of the design point.
+        index: usize,
+        /// Physical coordinates of the design point, one per parameter, in the parameters' units.
+        point: Vec<f64>,
+    },
 
     /// The output vectors do not all have the same length.
     #[error("point #{index} ({point:?}) has {got} outputs, point #0 has {expected}")]
     OutputLengthMismatch {
+        /// Zero-based index of the design point.
         index: usize,
+        /// Physical coordinates of the design point, one per parameter, in the parameters' units.
         point: Vec<f64>,
+        /// Number of outputs at point #0.
         expected: usize,
+        /// Number of outputs at this point.
         got: usize,
     },
 
     /// A model value (or a supplied value) is NaN or infinite.
     #[error("non-finite value {value} of output {output} at point #{index} ({point:?})")]
     NonFiniteValue {
+        /// Zero-based index of the design point.
         index: usize,
+        /// Physical coordinates of the design point, one per parameter, in the parameters' units.
         point: Vec<f64>,
+        /// Zero-based index of the output.
         output: usize,
+        /// The non-finite value.
         value: f64,
     },
 
     /// The model returned an error at a design point.
     #[error("the model failed at point #{index} ({point:?}); {failures} point(s) failed in total: {source}")]
     ModelFailed {
+        /// Zero-based index of the first design point at which the model failed.
         index: usize,
+        /// Physical coordinates of the design point, one per parameter, in the parameters' units.
         point: Vec<f64>,
+        /// Number of design points at which the model failed.
         failures: usize,
+        /// The model's own error at the first failing point.
         #[source]
         source: ModelError,
     },
@@ -200,14 +287,22 @@ pub enum IntervalError {
          {r_max:e}; the design points do not determine the basis (use more or better spread points)"
     )]
     RankDeficient {
+        /// Column of R (basis term) with the smallest pivot.
         column: usize,
+        /// Smallest diagonal magnitude of the QR factor R.
         r_min: f64,
+        /// Largest diagonal magnitude of the QR factor R.
         r_max: f64,
     },
 
     /// An output index past the end.
     #[error("output {output} does not exist: the surrogate has {outputs} outputs")]
-    NoSuchOutput { output: usize, outputs: usize },
+    NoSuchOutput {
+        /// Zero-based index of the output.
+        output: usize,
+        /// Number of outputs the surrogate has.
+        outputs: usize,
+    },
 
     /// A sub-box leaves the fit box (the surrogate must not be extrapolated).
     #[error(
@@ -215,27 +310,39 @@ pub enum IntervalError {
          [{fit_lo}, {fit_hi}]"
     )]
     SubBoxOutside {
+        /// Name of the parameter.
         param: String,
+        /// Zero-based index of the parameter in the box.
         index: usize,
+        /// Lower bound of the interval, in the parameter's unit.
         lo: f64,
+        /// Upper bound of the interval, in the parameter's unit.
         hi: f64,
+        /// Lower bound of the surrogate's fit interval for this parameter.
         fit_lo: f64,
+        /// Upper bound of the surrogate's fit interval for this parameter.
         fit_hi: f64,
     },
 
     /// A coefficient vector with a NaN or infinite entry.
     #[error("coefficient {term} of output {output} is not finite ({value})")]
     NonFiniteCoefficient {
+        /// Zero-based index of the output.
         output: usize,
+        /// Zero-based index of the basis term.
         term: usize,
+        /// The offending value.
         value: f64,
     },
 
     /// A setting out of its range.
     #[error("setting `{name}` = {value} is invalid: {reason}")]
     InvalidSetting {
+        /// Name of the offending parameter.
         name: &'static str,
+        /// The offending value.
         value: f64,
+        /// Why the value is rejected.
         reason: &'static str,
     },
 }

@@ -19,6 +19,7 @@ use super::error::{IntervalError, ModelError, Result};
 /// An observer of a long loop: told, as items finish (from worker threads, in completion order),
 /// how many of how many are done, under a label naming the stage.
 pub trait Progress: Sync {
+    /// Called after each finished item: `done` of `total` items under the stage named by `label` are finished.
     fn update(&self, label: &str, done: usize, total: usize);
 }
 
@@ -52,7 +53,9 @@ where
 /// Options of [`evaluate`]: who is told of the progress, under which label.
 #[derive(Clone, Copy)]
 pub struct EvalOptions<'a> {
+    /// Observer told of each finished point.
     pub progress: &'a dyn Progress,
+    /// Stage label passed to the observer.
     pub label: &'a str,
 }
 

@@ -80,13 +80,23 @@ pub enum Suggestion {
     #[error(
         "raise the order from {order} to {suggested} (the error falls quickly with the order)"
     )]
-    RaiseOrder { order: usize, suggested: usize },
+    RaiseOrder {
+        /// Current polynomial order of the fit.
+        order: usize,
+        /// Order to try next.
+        suggested: usize,
+    },
     /// Raising the order gains little (non-smooth response, e.g. contact loss): split the box.
     #[error(
         "split the box along `{param}` (#{index}): more orders gain little, as for a non-smooth \
          response (e.g. contact loss)"
     )]
-    SplitBox { param: String, index: usize },
+    SplitBox {
+        /// Name of the parameter to split along (the one with the most high-order content).
+        param: String,
+        /// Zero-based index of that parameter in the box.
+        index: usize,
+    },
 }
 
 /// A typed fit-quality warning.
@@ -99,13 +109,21 @@ pub enum FitWarning {
         100.0 * relative, 100.0 * threshold, gain_note(*order_gain)
     )]
     LargeError {
+        /// Zero-based index of the output.
         output: usize,
+        /// Estimated surrogate error, in the output's unit.
         estimated_error: f64,
+        /// `max − min` of the output at the design points, in the output's unit.
         range: f64,
+        /// `estimated_error / range`.
         relative: f64,
+        /// Relative error above which a fit is warned about.
         threshold: f64,
+        /// Which estimate `estimated_error` is (always leave-one-out here).
         estimate: ErrorSource,
+        /// Leave-one-out error ratio of order `k − 2` to order `k` (see `OutputQuality::order_gain`).
         order_gain: Option<f64>,
+        /// What to do about it: raise the order or split the box.
         suggestion: Suggestion,
     },
     /// No held-out information and a large last coefficient shell: the error cannot be verified.
@@ -116,10 +134,15 @@ pub enum FitWarning {
         100.0 * relative
     )]
     Unverified {
+        /// Zero-based index of the output.
         output: usize,
+        /// Sum of the top-degree coefficient shell (the error estimate here), in the output's unit.
         tail: f64,
+        /// `max − min` of the output at the design points, in the output's unit.
         range: f64,
+        /// `tail / range`.
         relative: f64,
+        /// Relative error above which a fit is warned about.
         threshold: f64,
     },
 }
