@@ -215,9 +215,19 @@ pub fn hertz_force_pair(
 #[derive(Debug, Clone, PartialEq)]
 pub enum Support {
     /// Ball bearing with viscous damping c \[N s/m\].
-    Ball { bearing: BallBearing, damping: f64 },
+    Ball {
+        /// The ball bearing (balls, raceways, clearance, Hertz stiffness).
+        bearing: BallBearing,
+        /// Viscous damping c on x and y, in N s/m.
+        damping: f64,
+    },
     /// Linear isotropic spring k \[N/m\] and damper c \[N s/m\].
-    Linear { stiffness: f64, damping: f64 },
+    Linear {
+        /// Spring stiffness k per axis, in N/m.
+        stiffness: f64,
+        /// Damping c per axis, in N s/m.
+        damping: f64,
+    },
 }
 
 impl Support {

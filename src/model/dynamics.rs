@@ -34,12 +34,16 @@ pub use super::coordinates::DOF;
 /// Errors building the model from parameters.
 #[derive(Debug, Error)]
 pub enum ModelError {
+    /// A parameter key, value or combination is invalid.
     #[error(transparent)]
     Param(#[from] super::params::ParamError),
+    /// The gear geometry is impossible (centre distance, contact ratio).
     #[error("impossible geometry: {0}")]
     Geometry(#[from] GeometryError),
+    /// The mesh stiffness model cannot be built from the tooth geometry.
     #[error("mesh stiffness: {0}")]
     MeshStiffness(#[from] super::mesh_stiffness::MeshStiffnessError),
+    /// The operating speed, in rpm, is not in (0, 100000].
     #[error("speed {0} rpm is out of range: allowed (0, 100000] rpm")]
     Speed(f64),
 }
@@ -64,8 +68,11 @@ mod mesh_mode;
 /// bearing. The integrator evaluates several stages at the same instant and reuses them.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Excitation {
+    /// Static transmission error and its rate (e, ė), in m and m/s.
     pub te: (f64, f64),
+    /// sin ω t of the pinion's and the gear's torque fluctuation.
     pub torque_sin: (f64, f64),
+    /// (cos, sin) of ball 1's angle in the pinion's and the gear's bearing.
     pub cages: ((f64, f64), (f64, f64)),
 }
 
@@ -83,6 +90,7 @@ struct Transmission {
 /// Everything the mesh contributes at one instant.
 #[derive(Debug, Clone, Copy)]
 pub struct MeshState {
+    /// Centre positions, line of centres and line-of-action angles at this instant.
     pub kin: CentreKinematics,
     /// Dynamic transmission error δ \[m\].
     pub dte: f64,
@@ -90,33 +98,43 @@ pub struct MeshState {
     pub half_backlash: f64,
     /// Rates δ̇ and ḃ \[m/s\].
     pub dte_rate: f64,
+    /// Rate of the dynamic half backlash ḃ, in m/s.
     pub half_backlash_rate: f64,
     /// Mesh stiffness k_m \[N/m\] and damping c_m \[N s/m\].
     pub stiffness: f64,
+    /// Mesh damping c_m, in N s/m.
     pub damping: f64,
     /// Mesh force F \[N\] (positive on the drive flanks).
     pub force: f64,
     /// Generalised direction g (∂(δ ∓ b)/∂q).
     pub direction: [f64; DOF],
+    /// Which flank pair is in contact.
     pub contact: Contact,
 }
 
 /// The deterministic gear–bearing model at one operating speed.
 #[derive(Debug, Clone)]
 pub struct GearBearing {
+    /// The parameters the model was built from (SI units).
     pub params: ModelParams,
+    /// Gear-pair geometry derived from the parameters.
     pub pair: GearPair,
+    /// Time-varying mesh stiffness k_m of the pair.
     pub mesh: MeshStiffness,
     /// Pinion speed \[rpm\] and the nominal angular speeds ω_p, ω_g \[rad/s\].
     pub speed_rpm: f64,
+    /// Nominal pinion angular speed ω_p, in rad/s.
     pub omega_p: f64,
+    /// Nominal gear angular speed ω_g = ω_p z_p / z_g, in rad/s.
     pub omega_g: f64,
     /// Diagonal of the mass matrix M and its inverse.
     pub mass: [f64; DOF],
     inv_mass: [f64; DOF],
     /// c_m = mesh_damping_factor · sqrt(k_m).
     mesh_damping_factor: f64,
+    /// Support of the pinion (ball bearing or linear spring).
     pub pinion_support: Support,
+    /// Support of the gear (ball bearing or linear spring).
     pub gear_support: Support,
     /// Both supports are ball bearings with the same balls (`Support::ball_pair`): one two-lane loop.
     ball_pair: bool,

@@ -32,20 +32,27 @@ pub enum GeometryError {
          (eq 3, α = acos(R/L), is undefined): check module_mm, tooth counts and centre_distance_mm"
     )]
     CentreDistanceTooSmall {
+        /// The centre distance, in m.
         centre_distance_m: f64,
+        /// Sum of the base radii R = r_bp + r_bg, in m.
         base_radius_sum_m: f64,
     },
     /// The tip circles do not overlap the line of action: no contact at all.
     #[error("contact ratio {contact_ratio:.4} at centre distance {centre_distance_m:.6} m is below 1: the gears cannot transmit motion continuously")]
     ContactRatioBelowOne {
+        /// The contact ratio at that centre distance.
         contact_ratio: f64,
+        /// The centre distance, in m.
         centre_distance_m: f64,
     },
     /// Non-physical basic dimension.
     #[error("{name} = {value} is out of range ({allowed})")]
     OutOfRange {
+        /// The dimension's name.
         name: &'static str,
+        /// The value given.
         value: f64,
+        /// The allowed range as text.
         allowed: &'static str,
     },
 }
@@ -71,12 +78,15 @@ pub struct GearPair {
     pub centre_distance0_m: f64,
     /// Base radii r_bp, r_bg \[m\].
     pub r_bp: f64,
+    /// Gear base radius r_bg, in m.
     pub r_bg: f64,
     /// Tip radii r_ap, r_ag \[m\].
     pub r_ap: f64,
+    /// Gear tip radius r_ag, in m.
     pub r_ag: f64,
     /// Root radii r_fp, r_fg \[m\] (dedendum 1.25 m).
     pub r_fp: f64,
+    /// Gear root radius r_fg, in m.
     pub r_fg: f64,
     /// inv α0 (precomputed for eq 15).
     pub inv_alpha0: f64,
@@ -84,7 +94,9 @@ pub struct GearPair {
     pub inv_base_radius_sum: f64,
     /// α(L0) and its sine and cosine (= R/L0): the reference of [`CentreKinematics::new`]'s α.
     pub alpha_l0_rad: f64,
+    /// sin α(L0).
     pub sin_alpha_l0: f64,
+    /// cos α(L0) = R/L0.
     pub cos_alpha_l0: f64,
 }
 
@@ -251,15 +263,19 @@ pub struct CentreKinematics {
     pub centre_distance_m: f64,
     /// Line of centres D = (D_x, D_y) \[m\].
     pub dx: f64,
+    /// y-component D_y of the line of centres, in m.
     pub dy: f64,
     /// Operating pressure angle α \[rad\] and its sine and cosine.
     pub alpha_rad: f64,
+    /// sin α.
     pub sin_alpha: f64,
+    /// cos α = R/L.
     pub cos_alpha: f64,
     /// tan α = T1T2/R.
     pub tan_alpha: f64,
     /// sin ψ and cos ψ, ψ = α − β the angle of the line of action.
     pub sin_psi: f64,
+    /// cos ψ.
     pub cos_psi: f64,
     /// ∂α/∂(x_p, y_p, x_g, y_g) \[rad/m\].
     pub grad_alpha: [f64; 4],

@@ -96,45 +96,65 @@ pub enum MeshStiffnessError {
     /// A material, tooth or model input out of range.
     #[error("{name} = {value} is out of range ({allowed})")]
     OutOfRange {
+        /// The input's name.
         name: &'static str,
+        /// The value given.
         value: f64,
+        /// The allowed range as text.
         allowed: &'static str,
     },
     /// A count setting out of range.
     #[error("{name} = {value} is out of range ({allowed})")]
     CountOutOfRange {
+        /// The input's name.
         name: &'static str,
+        /// The value given.
         value: usize,
+        /// The allowed range as text.
         allowed: &'static str,
     },
     /// The bore must lie inside the root circle.
     #[error("{name} = {bore_radius_m} m is not smaller than the root radius {root_radius_m} m")]
     BoreNotInsideRoot {
+        /// The input's name.
         name: &'static str,
+        /// Bore radius, in m.
         bore_radius_m: f64,
+        /// Root radius of the wheel, in m.
         root_radius_m: f64,
     },
     /// Tooth tip is pointed or undercut (S ≤ 0 at the tip contact): the PEM integrals diverge.
     #[error("{wheel} tooth is pointed: half-thickness ratio S = {half_thickness_ratio} ≤ 0 at the tip contact (α1 = {alpha1_rad} rad)")]
     PointedTooth {
+        /// Which gear of the pair.
         wheel: Wheel,
+        /// Tooth half-thickness ratio S at the tip contact (≤ 0 here).
         half_thickness_ratio: f64,
+        /// Pressure angle α1 at the tip contact, in rad.
         alpha1_rad: f64,
     },
     /// Contact would run below a base circle at the given centre distance (s_A ≤ 0 or s_E ≥ T1T2).
     #[error("at centre distance {centre_distance_m} m the path of contact [{s_start_m}, {s_end_m}] m leaves (0, T1T2 = {t1t2_m}) m: tip interference; narrow centre_distance_below_m")]
     Interference {
+        /// The centre distance at which contact fails, in m.
         centre_distance_m: f64,
+        /// Start s_A of the path of contact on the line of action, in m.
         s_start_m: f64,
+        /// End s_E of the path of contact on the line of action, in m.
         s_end_m: f64,
+        /// Length of the line of action between the base-circle tangent points, T1T2, in m.
         t1t2_m: f64,
     },
     /// The table needs a fixed number of pairs per piece over its centre-distance span.
     #[error("contact ratio runs from {contact_ratio_max} (L = {centre_distance_lo_m} m) to {contact_ratio_min} (L = {centre_distance_hi_m} m): it must stay strictly between n and n + 1 for one integer n ≥ 1; narrow the centre-distance span")]
     ContactRatioSpan {
+        /// Smallest contact ratio over the span (at the largest centre distance).
         contact_ratio_min: f64,
+        /// Largest contact ratio over the span (at the smallest centre distance).
         contact_ratio_max: f64,
+        /// Smallest centre distance of the span, in m.
         centre_distance_lo_m: f64,
+        /// Largest centre distance of the span, in m.
         centre_distance_hi_m: f64,
     },
     /// A geometry error (centre distance not larger than R, …).
@@ -146,7 +166,9 @@ pub enum MeshStiffnessError {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Wheel {
+    /// The driving wheel (z_p teeth).
     Pinion,
+    /// The driven wheel (z_g teeth).
     Gear,
 }
 
@@ -164,8 +186,11 @@ impl std::fmt::Display for Wheel {
 pub enum PemWarning {
     /// h_f = r_f / r_bore is outside Sainsot's validity range 1.4–7 and was clamped.
     FilletRatioClamped {
+        /// Which gear of the pair.
         wheel: Wheel,
+        /// The fillet ratio h_f = r_f / r_bore as computed.
         h_f: f64,
+        /// The value used instead (1.4 or 7).
         clamped_to: f64,
     },
 }
@@ -376,6 +401,7 @@ impl ToothStiffnessInputs {
 pub struct MeshPiece {
     /// Period index ⌊φ/θ_m⌋ (a whole number, kept as f64 for the phase arithmetic).
     pub period: f64,
+    /// Whether this is the (n+1)-pair part at the start of the period (otherwise the n-pair part).
     pub multi_pair: bool,
 }
 

@@ -27,6 +27,7 @@ pub struct Modes {
     pub mesh_stiffness_n_per_m: f64,
     /// Support tangent stiffness [[kxx, kxy], [kyx, kyy]] of the pinion and gear \[N/m\].
     pub pinion_support_stiffness_n_per_m: [[f64; 2]; 2],
+    /// Support tangent stiffness `[[kxx, kxy], [kyx, kyy]]` of the gear, in N/m.
     pub gear_support_stiffness_n_per_m: [[f64; 2]; 2],
     /// Line-of-action angle ψ at equilibrium \[rad\].
     pub line_of_action_angle_rad: f64,

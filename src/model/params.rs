@@ -31,8 +31,11 @@ pub enum MeshGradient {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum MeshStiffnessModel {
+    /// Potential-energy stiffness from the tooth geometry (Hertz, bending, shear and axial-compression compliances and the fillet foundation), varying with the mesh position (docs/model.md §4).
     PotentialEnergy,
+    /// Square wave between single- and double-contact stiffness (ROSS, Yi et al. 2019).
     SquareWave,
+    /// Constant stiffness `constant_mesh_stiffness` (the linear modal model of Table 2).
     Constant,
 }
 
@@ -50,7 +53,9 @@ pub enum SupportModel {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum InertiaScaling {
+    /// J stays at the given value whatever the mass.
     Fixed,
+    /// J scales with the mass: J = J_given · m / m_given (docs/model.md §8).
     WithMass,
 }
 
@@ -89,19 +94,25 @@ pub struct ModelParams {
     pub static_te_amplitude: f64,
     /// Pinion and gear masses \[kg\].
     pub pinion_mass: f64,
+    /// Gear mass, in kg.
     pub gear_mass: f64,
     /// Pinion and gear polar moments of inertia [kg m²], given at the masses `*_inertia_mass`.
     pub pinion_inertia: f64,
+    /// Gear polar moment of inertia, in kg m², given at `gear_inertia_mass`.
     pub gear_inertia: f64,
     /// The masses at which the inertias were given \[kg\] (used when J scales with m).
     pub pinion_inertia_mass: f64,
+    /// Gear mass at which `gear_inertia` was given, in kg.
     pub gear_inertia_mass: f64,
     /// Mesh damping ratio ξ_m [-] (eq 14).
     pub mesh_damping_ratio: f64,
     /// Torques T = T_o + T_a sin(ω t) \[N m\] on the pinion (driving) and the gear (load).
     pub pinion_torque_mean: f64,
+    /// Pinion torque amplitude T_a, in N m.
     pub pinion_torque_amplitude: f64,
+    /// Gear (load) torque mean T_o, in N m.
     pub gear_torque_mean: f64,
+    /// Gear (load) torque amplitude T_a, in N m.
     pub gear_torque_amplitude: f64,
     /// Initial half normal backlash b0 \[m\].
     pub half_backlash: f64,
@@ -109,27 +120,35 @@ pub struct ModelParams {
     pub gravity: f64,
     /// Mass-centre eccentricities ρ \[m\] and their phases φ0 \[rad\] (eq 9).
     pub pinion_eccentricity: f64,
+    /// Gear mass-centre eccentricity ρ_g, in m.
     pub gear_eccentricity: f64,
+    /// Pinion unbalance phase φ_p0, in rad.
     pub pinion_unbalance_phase: f64,
+    /// Gear unbalance phase φ_g0, in rad.
     pub gear_unbalance_phase: f64,
     /// Radial runouts F_r of the pinion and gear pitch circles \[m\] (total indicated runout; the
     /// pitch-circle centre is F_r/2 off the axis) and their phases φ0 \[rad\] (docs/model.md §2.1).
     #[serde(default)]
     pub pinion_runout: f64,
+    /// Gear radial runout F_r,g (total indicated), in m.
     #[serde(default)]
     pub gear_runout: f64,
+    /// Phase of the pinion's pitch-circle offset at t = 0 from the line of centres, in rad.
     #[serde(default)]
     pub pinion_runout_phase: f64,
+    /// Phase of the gear's pitch-circle offset at t = 0 from the line of centres, in rad.
     #[serde(default)]
     pub gear_runout_phase: f64,
     /// The pinion's and gear's shares of the static transmission error amplitude \[m\]: the model's
     /// e_a is `static_te_amplitude + pinion_flank_te + gear_flank_te` (docs/gear-accuracy.md §3).
     #[serde(default)]
     pub pinion_flank_te: f64,
+    /// Gear's share of the static transmission error amplitude, in m.
     #[serde(default)]
     pub gear_flank_te: f64,
     /// Bearing inner and outer raceway radii r_i, r_o \[m\] (cage speed ω_c = ω r_i/(r_i + r_o)).
     pub bearing_inner_radius: f64,
+    /// Outer raceway radius r_o, in m.
     pub bearing_outer_radius: f64,
     /// Number of balls N_b [-].
     pub ball_count: f64,
@@ -139,53 +158,86 @@ pub struct ModelParams {
     pub hertz_stiffness: f64,
     /// Radial clearance δ0 of the pinion and gear bearings \[m\].
     pub pinion_bearing_clearance: f64,
+    /// Radial clearance δ0 of the gear bearing, in m.
     pub gear_bearing_clearance: f64,
     /// Linear support stiffness per axis \[N/m\] (support = linear).
     pub pinion_support_stiffness: f64,
+    /// Linear support stiffness of the gear per axis, in N/m (support = linear).
     pub gear_support_stiffness: f64,
     /// Mesh stiffness for mesh_stiffness = constant \[N/m\].
     pub constant_mesh_stiffness: f64,
     /// Square-wave amplitude ratio a: single/double-contact jump = 2a·K (ROSS: 0.275).
     pub square_wave_amplitude_ratio: f64,
+    /// How the mesh force's generalised direction is formed.
     pub mesh_gradient: MeshGradient,
+    /// Which time-varying mesh stiffness model is used.
     pub mesh_stiffness: MeshStiffnessModel,
+    /// How the gears are supported (ball bearings or linear springs).
     pub support: SupportModel,
+    /// Whether the polar moments of inertia follow the masses.
     pub inertia_scaling: InertiaScaling,
+    /// Where the mesh phase is read from (actual or nominal pinion angle).
     pub mesh_phase: MeshPhase,
 }
 
 /// Errors in naming or setting parameters.
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum ParamError {
+    /// The preset name is not one of the three known presets.
     #[error("unknown preset '{0}' (known: song2025, yi2019, song2025-table2)")]
     UnknownPreset(String),
     #[error("unknown parameter key '{key}'{hint}")]
-    UnknownKey { key: String, hint: String },
+    UnknownKey {
+        /// The key as given.
+        key: String,
+        /// A " (did you mean ...)" suggestion or a pointer to `geartol presets`.
+        hint: String,
+    },
+    /// A numeric value outside the key's allowed range.
     #[error("parameter {key} = {} is out of range: allowed {allowed} {unit}", short_number(*.value))]
     OutOfRange {
+        /// The parameter key.
         key: String,
+        /// The value given, in the key's unit.
         value: f64,
+        /// The allowed range as text, in the key's unit.
         allowed: String,
+        /// The key's unit.
         unit: &'static str,
     },
     #[error("parameter {key}: '{value}' is not a number")]
-    NotANumber { key: String, value: String },
+    NotANumber {
+        /// The parameter key.
+        key: String,
+        /// The text given.
+        value: String,
+    },
+    /// A switch value that is not one of the switch's choices.
     #[error("parameter {key}: '{value}' is not one of {allowed}")]
     BadChoice {
+        /// The switch key.
         key: String,
+        /// The text given.
         value: String,
+        /// The allowed choices, `|`-separated.
         allowed: &'static str,
     },
+    /// A switch given as a number: switches take text.
     #[error(
         "'{key}' is a model switch: give one of {allowed} as text, e.g. {key} = \"{example}\""
     )]
     SwitchNeedsText {
+        /// The switch key.
         key: String,
+        /// The allowed choices, `|`-separated.
         allowed: &'static str,
+        /// The first allowed choice, for the hint.
         example: String,
     },
+    /// A `--set` argument without `=` (the argument as given).
     #[error("bad --set argument '{0}': expected KEY=VALUE")]
     BadAssignment(String),
+    /// Parameters that are each in range but inconsistent together (the message says which).
     #[error("{0}")]
     Inconsistent(String),
 }
@@ -203,14 +255,19 @@ fn short_number(x: f64) -> String {
 /// A named preset.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Preset {
+    /// Song et al. 2025 Table 1 with the calibrated Hertz ball bearings (`song2025`).
     Song2025,
+    /// Yi et al. 2019 as reproduced by ROSS: linear supports, square-wave stiffness (`yi2019`).
     Yi2019,
+    /// The linear modal model that reproduces Song et al. 2025 Table 2 (`song2025-table2`).
     Song2025Table2,
 }
 
 impl Preset {
+    /// Every preset, in the order `geartol presets` lists them.
     pub const ALL: [Preset; 3] = [Preset::Song2025, Preset::Yi2019, Preset::Song2025Table2];
 
+    /// The preset's name as written in study files and `--preset`.
     pub fn name(self) -> &'static str {
         match self {
             Preset::Song2025 => "song2025",
@@ -219,6 +276,7 @@ impl Preset {
         }
     }
 
+    /// A one-line description for `geartol presets`.
     pub fn description(self) -> &'static str {
         match self {
             Preset::Song2025 => "Song et al. 2025 Table 1 (module 10 mm, PEM stiffness, Hertz ball bearings, K_b 5e9 calibrated, δ0 30 µm)",
@@ -232,6 +290,7 @@ impl Preset {
         1000.0
     }
 
+    /// Looks a preset up by its name; an unknown name is an error listing the known ones.
     pub fn from_name(name: &str) -> Result<Self, ParamError> {
         Self::ALL
             .into_iter()
@@ -239,6 +298,7 @@ impl Preset {
             .ok_or_else(|| ParamError::UnknownPreset(name.to_string()))
     }
 
+    /// The preset's full parameter set (SI units).
     pub fn params(self) -> ModelParams {
         let song = ModelParams::song2025();
         match self {
@@ -439,17 +499,22 @@ pub struct ParamSpec {
     pub scale: f64,
     /// Allowed range in the key's unit: (min, max, min exclusive).
     pub min: f64,
+    /// Upper end of the allowed range, in the key's unit (inclusive).
     pub max: f64,
+    /// Whether the lower end `min` is excluded from the range.
     pub min_exclusive: bool,
     /// What the parameter is.
     pub doc: &'static str,
     /// A group key sets several fields (e.g. both bearing clearances); `get` reads the first.
     pub group: bool,
+    /// Reads the key's value from the parameters, in SI units.
     pub get: fn(&ModelParams) -> f64,
+    /// Writes an SI value to the field (or fields, for a group key).
     pub set: fn(&mut ModelParams, f64),
 }
 
 impl ParamSpec {
+    /// Looks a key up; an unknown key is an error with a did-you-mean hint.
     pub fn find(key: &str) -> Result<&'static ParamSpec, ParamError> {
         PARAMETERS.iter().find(|p| p.key == key).ok_or_else(|| {
             let hint = did_you_mean(
@@ -1014,10 +1079,15 @@ pub static PARAMETERS: &[ParamSpec] = &[
 
 /// One switch key (text-valued).
 pub struct SwitchSpec {
+    /// Study-file / `--set` key.
     pub key: &'static str,
+    /// The allowed values, `|`-separated (e.g. `full | frozen`).
     pub allowed: &'static str,
+    /// What the switch selects.
     pub doc: &'static str,
+    /// Reads the switch's current value as text.
     pub get: fn(&ModelParams) -> &'static str,
+    /// Sets the switch from text; `Err(())` for a value not in `allowed`.
     pub set: fn(&mut ModelParams, &str) -> Result<(), ()>,
 }
 

@@ -19,13 +19,18 @@ use thiserror::Error;
 /// Failure to find the static equilibrium.
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum StaticsError {
+    /// Newton's method stopped with a residual above its tolerance.
     #[error("static equilibrium did not converge: residual {residual_rel:.3e} of the load after {iterations} Newton steps")]
     NotConverged {
+        /// Largest residual force component relative to the load scale at the last step.
         residual_rel: f64,
+        /// Newton steps taken.
         iterations: usize,
     },
+    /// An iterate left the valid geometry (centre distance or contact ratio).
     #[error("static equilibrium left the valid geometry: {0}")]
     Geometry(#[from] GeometryError),
+    /// The mesh force is zero at equilibrium: the teeth separated under the mean torques.
     #[error(
         "the mesh carries no load at equilibrium (teeth separated): check torques and backlash"
     )]
@@ -45,12 +50,17 @@ pub struct Equilibrium {
     pub torque_imbalance: f64,
     /// Static mesh force \[N\], half backlash \[m\], DTE \[m\], centre distance \[m\], pressure angle \[rad\].
     pub mesh_force: f64,
+    /// Static half backlash b, in m.
     pub half_backlash: f64,
+    /// Static dynamic transmission error δ, in m.
     pub dte: f64,
+    /// Static centre distance L, in m.
     pub centre_distance: f64,
+    /// Static operating pressure angle α, in rad.
     pub pressure_angle: f64,
     /// Mean mesh stiffness used \[N/m\].
     pub mesh_stiffness: f64,
+    /// Newton steps taken to converge.
     pub iterations: usize,
 }
 

@@ -45,12 +45,15 @@ fn contact_guard(contact: Contact, (d, b): (f64, f64), (dd, db): (f64, f64)) -> 
 /// where a guard of [`GearBearing::mode_guards`] crosses zero (`simulate::switched_rk`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MeshMode {
+    /// The piece of the mesh cycle (k_m is smooth on it).
     pub piece: MeshPiece,
+    /// The flank pair in contact (selects the mesh force formula).
     pub contact: Contact,
 }
 
 /// Guard indices of [`GearBearing::mode_guards`].
 pub const GUARD_PIECE: usize = 0;
+/// Guard index of the flank-contact switch (δ ∓ b crossing zero).
 pub const GUARD_CONTACT: usize = 1;
 
 impl GearBearing {
