@@ -186,6 +186,7 @@ pub enum ParamError {
     /// The preset name is not one of the three known presets.
     #[error("unknown preset '{0}' (known: song2025, yi2019, song2025-table2)")]
     UnknownPreset(String),
+    /// A key that is neither a parameter nor a switch.
     #[error("unknown parameter key '{key}'{hint}")]
     UnknownKey {
         /// The key as given.
@@ -205,6 +206,7 @@ pub enum ParamError {
         /// The key's unit.
         unit: &'static str,
     },
+    /// A parameter value that does not parse as a number.
     #[error("parameter {key}: '{value}' is not a number")]
     NotANumber {
         /// The parameter key.

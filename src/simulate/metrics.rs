@@ -182,6 +182,7 @@ impl Metrics {
         Metrics(Metric::ALL.map(&mut value))
     }
 
+    /// The value of one metric, in its unit.
     pub fn get(&self, m: Metric) -> f64 {
         self.0[m as usize]
     }

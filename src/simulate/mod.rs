@@ -46,6 +46,7 @@ pub struct SimSettings {
     /// Relative and absolute tolerances on the scaled state (displacements in µm, velocities as
     /// displacement amplitudes v/ω_ref in µm).
     pub rtol: f64,
+    /// Absolute tolerance on the scaled state (µm, see `rtol`).
     pub atol: f64,
     /// Runge–Kutta pair: `tsit5` (Tsitouras 5(4), default) or `dopri5` (Dormand–Prince 5(4)).
     pub method: Method,
@@ -137,20 +138,41 @@ impl SimSettings {
 /// Why a simulation failed.
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum SimError {
+    /// A simulation setting is out of its range.
     #[error("simulation setting {field} = {value} is out of range: allowed {allowed}")]
     BadSetting {
+        /// The setting's name (a `[simulation]` key).
         field: &'static str,
+        /// The value given.
         value: f64,
+        /// The allowed range as text.
         allowed: &'static str,
     },
+    /// The static equilibrium (the initial state) could not be found.
     #[error(transparent)]
     Statics(#[from] StaticsError),
+    /// The state left the valid region (e.g. the geometry became impossible).
     #[error("simulation diverged at t = {t_s:.6} s: {reason}")]
-    Diverged { t_s: f64, reason: String },
+    Diverged {
+        /// Simulated time at which the state left the valid region, in s.
+        t_s: f64,
+        /// What went wrong (e.g. the geometry became impossible).
+        reason: String,
+    },
+    /// The integration used up its step budget.
     #[error("integration needed more than {max_steps} steps (stopped near t = {t_s:.6} s): the parameter point is too stiff or diverging")]
-    StepBudget { max_steps: u32, t_s: f64 },
+    StepBudget {
+        /// The step budget (`max_steps`).
+        max_steps: u32,
+        /// Simulated time reached, in s.
+        t_s: f64,
+    },
+    /// The step size fell below round-off of t.
     #[error("integration step became too small at t = {t_s:.6} s (the system is too stiff for the explicit integrator)")]
-    StepTooSmall { t_s: f64 },
+    StepTooSmall {
+        /// Simulated time at which the step fell below round-off, in s.
+        t_s: f64,
+    },
     /// A result outside the physical sanity bounds of [`sanity`] (a numerical failure).
     #[error(transparent)]
     Implausible(#[from] sanity::Implausible),
@@ -169,8 +191,11 @@ impl SimError {
 /// Integration statistics.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
 pub struct SimStats {
+    /// Right-hand side evaluations (including those of switch searches).
     pub rhs_evaluations: u32,
+    /// Accepted integrator steps.
     pub accepted_steps: u32,
+    /// Rejected integrator steps (error estimate above tolerance).
     pub rejected_steps: u32,
     /// Located switches of the mesh mode (stiffness piece or flank contact).
     pub mode_switches: u32,
@@ -181,12 +206,17 @@ pub struct SimStats {
 /// A steady-state response.
 #[derive(Debug, Clone)]
 pub struct Response {
+    /// The static equilibrium the integration started from.
     pub equilibrium: Equilibrium,
+    /// The recorded steady-window time series.
     pub series: TimeSeries,
+    /// Metrics (RMS, peak-to-peak, …) of the steady window.
     pub metrics: Metrics,
+    /// Integration statistics.
     pub stats: SimStats,
     /// Sample spacing Δt \[s\] and the window \[s\].
     pub sample_dt_s: f64,
+    /// Start and end of the steady window, in s.
     pub window_s: (f64, f64),
 }
 
@@ -228,6 +258,7 @@ pub struct GearSystem<'a> {
 }
 
 impl<'a> GearSystem<'a> {
+    /// Wraps the model; the excitation caches start at t = 0.
     pub fn new(model: &'a GearBearing) -> Self {
         let ex = model.excitation(0.0);
         Self {

@@ -38,6 +38,7 @@ pub const FORCE_FACTOR: f64 = 1e3;
 pub struct Implausible {
     /// The quantity (a channel, metric or mode name with its unit in the name, e.g. `dte_um`).
     pub quantity: String,
+    /// The implausible value, in the quantity's unit.
     pub value: f64,
     /// The bound it violates, with its reason.
     pub bound: String,

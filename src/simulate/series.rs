@@ -8,8 +8,11 @@ use crate::model::geometry::GeometryError;
 
 /// One recorded channel: name, unit and what it is.
 pub struct ChannelSpec {
+    /// Channel name with its unit (e.g. `dte_um`): the key of study-file output channels and of recorded series.
     pub name: &'static str,
+    /// Unit of the recorded values.
     pub unit: &'static str,
+    /// What the channel records.
     pub doc: &'static str,
 }
 
@@ -19,7 +22,7 @@ macro_rules! channels {
         #[allow(non_camel_case_types)]
         #[derive(Debug, Clone, Copy, PartialEq, Eq)]
         #[repr(usize)]
-        pub enum Channel { $($id),* }
+        pub enum Channel { $(#[doc = concat!($doc, " (`", $name, "`, unit ", $unit, ").")] $id),* }
         /// Every channel, in [`Channel`] order.
         pub static CHANNELS: &[ChannelSpec] = &[$(ChannelSpec { name: $name, unit: $unit, doc: $doc }),*];
     };
@@ -47,6 +50,7 @@ channels! {
 }
 
 impl Channel {
+    /// Number of channels.
     pub const COUNT: usize = CHANNELS.len();
 
     /// Looks a channel up by name.
@@ -57,10 +61,12 @@ impl Channel {
             .map(|i| Self::ALL[i])
     }
 
+    /// The channel's name, unit and description.
     pub fn spec(self) -> &'static ChannelSpec {
         &CHANNELS[self as usize]
     }
 
+    /// Every channel, in index order.
     pub const ALL: [Channel; 18] = [
         Channel::PinionX,
         Channel::PinionY,
@@ -99,6 +105,7 @@ pub struct TimeSeries {
 }
 
 impl TimeSeries {
+    /// An empty series with room for `n` samples per channel.
     pub fn with_capacity(n: usize) -> Self {
         Self {
             t: Vec::with_capacity(n),
@@ -106,14 +113,17 @@ impl TimeSeries {
         }
     }
 
+    /// Number of samples.
     pub fn len(&self) -> usize {
         self.t.len()
     }
 
+    /// Whether no sample was recorded.
     pub fn is_empty(&self) -> bool {
         self.t.is_empty()
     }
 
+    /// The samples of one channel, in its unit.
     pub fn channel(&self, c: Channel) -> &[f64] {
         &self.values[c as usize]
     }

@@ -33,7 +33,9 @@
 
 /// A system ẏ = f(t, y, mode) whose mode changes where a guard function crosses zero.
 pub trait SwitchedSystem<const N: usize, const G: usize> {
+    /// The discrete mode (fixed within a step, changed at guard crossings).
     type Mode: Copy + PartialEq + std::fmt::Debug;
+    /// Error of the right-hand side, the guards or the observer.
     type Error;
 
     /// dy = f(t, y) in `mode` (smooth in t and y for a fixed mode).
@@ -99,6 +101,7 @@ pub trait SwitchedSystem<const N: usize, const G: usize> {
 /// Tolerances and step limits.
 #[derive(Debug, Clone, Copy)]
 pub struct Tolerances<const N: usize> {
+    /// Relative tolerance of every component.
     pub rtol: f64,
     /// Absolute tolerance of each component (in its own unit).
     pub atol: [f64; N],
@@ -111,8 +114,11 @@ pub struct Tolerances<const N: usize> {
 /// Counts of one integration.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct Counts {
+    /// Right-hand side evaluations.
     pub rhs_evaluations: u32,
+    /// Accepted steps.
     pub accepted_steps: u32,
+    /// Rejected steps (error estimate above tolerance).
     pub rejected_steps: u32,
     /// Located mode switches.
     pub switches: u32,
@@ -121,8 +127,11 @@ pub struct Counts {
 /// Where an integration ended: state, mode and counts.
 #[derive(Debug, Clone, Copy)]
 pub struct End<const N: usize, M> {
+    /// State at the end time.
     pub y: [f64; N],
+    /// Mode at the end time.
     pub mode: M,
+    /// Counts of the integration.
     pub counts: Counts,
 }
 
@@ -132,11 +141,20 @@ pub enum Failure<E> {
     /// The right-hand side, a guard or the observer failed.
     System(E),
     /// More than `max_steps` steps were attempted.
-    StepBudget { t: f64 },
+    StepBudget {
+        /// Time reached, in the system's time unit.
+        t: f64,
+    },
     /// The step fell below round-off of t.
-    StepTooSmall { t: f64 },
+    StepTooSmall {
+        /// Time at which the step fell below round-off.
+        t: f64,
+    },
     /// The mode kept switching at one instant (a guard that does not leave zero).
-    Chattering { t: f64 },
+    Chattering {
+        /// Time at which the mode chattered.
+        t: f64,
+    },
 }
 
 impl<E> From<E> for Failure<E> {
@@ -206,6 +224,7 @@ impl<const N: usize> DenseStep<'_, N> {
     pub fn start(&self) -> f64 {
         self.t_start
     }
+    /// End of the valid interval (the switch time when the step was cut).
     pub fn end(&self) -> f64 {
         self.t_end
     }
