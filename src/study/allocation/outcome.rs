@@ -13,14 +13,23 @@ use serde::Serialize;
 /// Everything an allocation run produces.
 #[derive(Debug, Serialize)]
 pub struct AllocationOutcome {
+    /// The allocator's design with its true-model verification (results.json `allocation.tolerances`, `constraints`, `verification`).
     pub verified: VerifiedAllocation,
+    /// The surrogate Pareto front of the study's `pareto` constraint (cost against the limit), when asked for.
     pub pareto: Option<ParetoFront>,
+    /// The allocator's optimum compared with other optimisers on the surrogate, when asked for.
     pub comparison: Option<MethodComparison>,
+    /// The grid search over tolerance combinations, when `grid_points` > 0.
     pub grid: Option<GridSearch>,
+    /// The tightest uniform design: every tolerance at its tightest choice, priced and judged on the surrogate.
     pub tightest_uniform: UniformDesign,
+    /// A surrogate refitted on the final verification samples, with its bound per constraint (a second opinion).
     pub refit: Vec<RefitCheck>,
+    /// Every true-model verification sample of every round.
     pub samples: Vec<VerificationSample>,
+    /// Each labelled batch of true-model evaluations with its counts (cache hits, computed, failed).
     pub evaluations: Vec<(String, BatchStats)>,
+    /// The surrogate fits' quality warnings, as text.
     pub fit_warnings: Vec<String>,
     /// The re-solve on surrogates refitted around the verified design.
     pub local_refit: LocalRefit,
@@ -30,6 +39,7 @@ pub struct AllocationOutcome {
     pub search: Search,
     /// Outputs the surrogates cannot fit, whose bounds the allocator sees widened.
     pub conservative_bounds: Vec<ConservativeBound>,
+    /// True-model points each speed's surrogates were fitted on.
     pub surrogate_points_per_speed: usize,
     /// Per speed, the surrogate's outputs (the order of `VerificationSample` values).
     pub speed_outputs: Vec<(f64, Vec<Output>)>,
@@ -68,11 +78,15 @@ pub struct AllocationOutcome {
 /// One true-model verification sample.
 #[derive(Debug, Clone, Serialize)]
 pub struct VerificationSample {
+    /// The verification round the sample belongs to (1 = the first).
     pub round: usize,
+    /// Operating speed of the sample, in rpm.
     pub speed_rpm: f64,
+    /// Values of the toleranced parameters, one per tolerance, in each key's unit.
     pub point: Vec<f64>,
     /// Values of the speed's outputs (surrogate output order).
     pub true_values: Vec<f64>,
+    /// The surrogate's values of the speed's outputs at the same point (same order as `true_values`).
     pub surrogate_values: Vec<f64>,
     /// A Monte Carlo part drawn from the declared distributions (probability constraints), not a
     /// vertex or Sobol point of the box.
@@ -84,9 +98,11 @@ pub struct VerificationSample {
 /// below a lower one's).
 #[derive(Debug, Clone, Serialize)]
 pub struct ConservativeBound {
+    /// Operating speed of the surrogate, in rpm.
     pub speed_rpm: f64,
     /// The cell's catalogue grades (empty without catalogues).
     pub grades: String,
+    /// The output's name.
     pub output: String,
     /// Estimated error / the output's range over the cell.
     pub relative_error: f64,
@@ -99,8 +115,11 @@ pub struct ConservativeBound {
 /// A surrogate refitted on the final verification samples, and its bound per constraint.
 #[derive(Debug, Clone, Serialize)]
 pub struct RefitCheck {
+    /// The constraint's name.
     pub constraint: String,
+    /// The refitted surrogate's bound of the constraint's output over the final box, in the output's unit.
     pub refit_bound: f64,
+    /// The constraint's limit, in the output's unit.
     pub limit: f64,
     /// σ(limit − refit bound): ≥ 0 when the refitted surrogate also meets the limit.
     pub margin: f64,
@@ -109,6 +128,7 @@ pub struct RefitCheck {
 /// Result of a grid search over tolerance combinations, judged on the surrogate.
 #[derive(Debug, Clone, Serialize)]
 pub struct GridSearch {
+    /// Options per tolerance (`grid_points`).
     pub points_per_parameter: u32,
     /// Combinations in the grid (saturating at `usize::MAX`).
     pub combinations: usize,
@@ -118,7 +138,9 @@ pub struct GridSearch {
     pub sampled: bool,
     /// Feasible combinations among those judged.
     pub feasible: usize,
+    /// Cost of the cheapest feasible combination (cost units); `None` when none is feasible.
     pub best_cost: Option<f64>,
+    /// Half-widths of that combination, per tolerance in each key's unit.
     pub best_half_widths: Option<Vec<f64>>,
 }
 
@@ -126,19 +148,26 @@ pub struct GridSearch {
 /// a tolerance with processes at the smallest t_min of its processes).
 #[derive(Debug, Clone, Serialize)]
 pub struct UniformDesign {
+    /// Total cost of the design (cost units).
     pub cost: f64,
+    /// Half-width of each tolerance, in its key's unit.
     pub half_widths: Vec<f64>,
+    /// Whether every limit holds on the surrogate bounds at this design.
     pub feasible_on_surrogate: bool,
 }
 
 /// How one constraint's bound moves when one tolerance alone spans its range (others at the optimum).
 #[derive(Debug, Clone, Serialize)]
 pub struct ToleranceSensitivity {
+    /// The constraint's name.
     pub constraint: String,
+    /// The tolerance's parameter key.
     pub parameter: String,
     /// Bound at the optimum, and with this tolerance at its tightest and loosest choice.
     pub at_optimum: f64,
+    /// Bound with this tolerance at its tightest choice (t_min or the dearest grade), in the output's unit.
     pub at_tightest: f64,
+    /// Bound with this tolerance at its loosest choice (t_max or the cheapest grade), in the output's unit.
     pub at_loosest: f64,
 }
 
@@ -155,43 +184,55 @@ pub struct OutputSample {
 /// Sobol indices (uniform parts) of one constraint's output over the allocated box, per tolerance.
 #[derive(Debug, Clone, Serialize)]
 pub struct VarianceShare {
+    /// The constraint's name.
     pub constraint: String,
+    /// First-order (main-effect) Sobol index of each tolerance, in tolerance order (shares of the variance, 0–1).
     pub main: Vec<f64>,
+    /// Total-effect Sobol index of each tolerance, in tolerance order (0–1).
     pub total: Vec<f64>,
 }
 
 /// A probability `p` of meeting a limit estimated from `n` samples, with its uncertainty.
 #[derive(Debug, Clone, Serialize)]
 pub struct ProbabilityEstimate {
+    /// The estimated probability `p` (0–1).
     pub value: f64,
     /// `√(p(1 − p)/n)` (surrogate, quasi-random: an upper bound) — `None` on the true model.
     pub standard_error: Option<f64>,
     /// Wilson 95 % interval (true model) — `None` on the surrogate.
     pub ci95: Option<(f64, f64)>,
+    /// Number of samples `n` behind the estimate.
     pub samples: usize,
 }
 
 /// One probability constraint's Monte Carlo on the true model at one design.
 #[derive(Debug, Clone, Serialize)]
 pub struct TrueProbability {
+    /// The constraint's name.
     pub constraint: String,
+    /// The verification round of the design (1 = the first).
     pub round: usize,
+    /// The share of the parts meeting the limit on the true model, with its Wilson interval.
     pub probability: ProbabilityEstimate,
     /// The level's quantile of the output over the parts, on the true model and on the surrogate
     /// (same parts, same estimator); their difference is the surrogate's error.
     pub true_quantile: f64,
+    /// The same quantile on the surrogate, in the output's unit.
     pub surrogate_quantile: f64,
 }
 
 /// Yield and capability of one constraint at one design.
 #[derive(Debug, Clone, Serialize)]
 pub struct ConstraintYield {
+    /// The constraint's name.
     pub constraint: String,
     /// `"allocated"` or `"loosest"` (every continuous tolerance at t_max).
     pub design: String,
     /// Surrogate estimate of the yield (= safe-volume ratio), uniform parts.
     pub yield_surrogate: f64,
+    /// Standard error of `yield_surrogate` (a fraction, like the yield).
     pub standard_error: f64,
+    /// Surrogate samples behind `yield_surrogate`.
     pub samples: usize,
     /// One-sided process capability against the limit.
     pub cpk: f64,
@@ -199,14 +240,18 @@ pub struct ConstraintYield {
     pub reliability_index: f64,
     /// Yield on the true model at the verification samples inside the box (allocated design only).
     pub yield_true: Option<f64>,
+    /// Wilson 95 % interval of `yield_true` (fractions).
     pub yield_true_ci95: Option<(f64, f64)>,
+    /// True-model samples behind `yield_true`.
     pub true_samples: Option<usize>,
 }
 
 /// One grade of one catalogue parameter, judged on the true model.
 #[derive(Debug, Clone, Serialize)]
 pub struct GradeAlternative {
+    /// The catalogue parameter's key.
     pub parameter: String,
+    /// The grade's name in its catalogue.
     pub grade: String,
     /// The grade's price (cost unit).
     pub cost: f64,
@@ -238,11 +283,13 @@ pub struct Judgement {
 /// One local step.
 #[derive(Debug, Clone, Serialize)]
 pub struct LocalStep {
+    /// The step's number (1 = the first local step).
     pub step: usize,
     /// The half-widths the trust box is centred on (the previous design).
     pub centre_half_widths: Vec<f64>,
     /// The trust box's half-width range per tolerance (a catalogue's is its grade's half-width).
     pub t_lower: Vec<f64>,
+    /// Upper ends of the trust box's half-width range per tolerance (see `t_lower`), in each key's unit.
     pub t_upper: Vec<f64>,
     /// True-model points the step's surrogates were fitted on, per speed.
     pub surrogate_points_per_speed: usize,
@@ -259,6 +306,7 @@ pub struct LocalStep {
 /// What the local refit did.
 #[derive(Debug, Clone, Serialize)]
 pub struct LocalRefit {
+    /// Every local step taken, in order.
     pub steps: Vec<LocalStep>,
     /// The first solve's verified cost.
     pub global_cost: Option<f64>,
@@ -270,6 +318,7 @@ pub struct LocalRefit {
     pub accepted: bool,
     /// The reported step (0: the first solve's design).
     pub reported_step: usize,
+    /// What the local refit did, in words, for the report.
     pub message: String,
 }
 
@@ -281,7 +330,9 @@ pub struct Candidate {
     pub grades: String,
     /// `"easiest"` (every continuous tolerance at t_min) or `"loosest"` (at t_max).
     pub design: &'static str,
+    /// Half-width of each tolerance at this design, in its key's unit.
     pub half_widths: Vec<f64>,
+    /// Total cost of the design (cost units).
     pub cost: f64,
     /// Every limit holds at its true-model samples.
     pub feasible: bool,
@@ -302,6 +353,7 @@ pub struct SearchStep {
     pub trust_factor: f64,
     /// What the step decided (`"shrink"`, `"recentre"`, `"stop: ..."`).
     pub verdict: String,
+    /// The step's trust box, fit and result (flattened into the step's object in results.json).
     #[serde(flatten)]
     pub step: LocalStep,
 }
@@ -311,12 +363,15 @@ pub struct SearchStep {
 pub struct Search {
     /// Whether it ran (only when the first solve gave no verified design).
     pub ran: bool,
+    /// Every screened design (easiest and loosest of each grade cell), judged on the true model.
     pub candidates: Vec<Candidate>,
+    /// Every trust-region step of the search, in order.
     pub steps: Vec<SearchStep>,
     /// Every grade cell's easiest design violates a limit on the true model.
     pub proven_infeasible: bool,
     /// The reported design's verified cost (`None` when the search found none).
     pub reported_cost: Option<f64>,
+    /// What the search did, in words, for the report.
     pub message: String,
 }
 
@@ -359,8 +414,11 @@ pub enum StricterVerdict {
 /// The cost of one binding limit made stricter (results.json `allocation.stricter_limits[]`).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct StricterLimit {
+    /// The constraint's name.
     pub constraint: String,
+    /// The unit of the constraint's output.
     pub unit: String,
+    /// Whether the limit is an upper or a lower one.
     pub bound: BoundSide,
     /// The user's limit.
     pub limit: f64,
@@ -368,6 +426,7 @@ pub struct StricterLimit {
     pub stricter_limit: f64,
     /// `stricter_share` (0.01: 1 %).
     pub stricter_share: f64,
+    /// What the re-solve says: priced, unreachable, not found on the surrogate or not priced.
     pub verdict: StricterVerdict,
     /// The surrogate optimum at the verified solve's limits (cost units).
     pub base_cost: Option<f64>,
@@ -419,6 +478,7 @@ pub struct DrawingOutcome {
 /// One tolerance of the rounded design.
 #[derive(Debug, Clone, Serialize)]
 pub struct Callout {
+    /// The tolerance's parameter key.
     pub parameter: String,
     /// The drawing's `label`, else a readable name made from the key.
     pub label: String,
@@ -443,6 +503,7 @@ pub struct Callout {
 pub struct DesignCheck {
     /// Every limit holds at every sample (worst case) or by its quantile (probability).
     pub holds: bool,
+    /// Every limit of the study at this design, in constraint order.
     pub limits: Vec<LimitCheck>,
     /// True-model samples (all speeds, Monte Carlo parts included).
     pub samples: usize,
@@ -451,10 +512,13 @@ pub struct DesignCheck {
 /// One limit at a checked design.
 #[derive(Debug, Clone, Serialize)]
 pub struct LimitCheck {
+    /// The constraint's name.
     pub constraint: String,
+    /// The constraint's limit, in the output's unit.
     pub limit: f64,
     /// The true worst value (or the quantile of a probability limit); `None` if not sampled.
     pub true_worst: Option<f64>,
+    /// Whether the limit holds at this design.
     pub holds: bool,
     /// By how much the true worst is past the limit [output unit] (0 when it holds).
     pub excess: f64,
@@ -463,9 +527,11 @@ pub struct LimitCheck {
 /// The current drawing priced and judged on the true model.
 #[derive(Debug, Clone, Serialize)]
 pub struct CurrentDrawing {
+    /// Every tolerance of the current drawing, in tolerance order.
     pub tolerances: Vec<CurrentTolerance>,
     /// Total cost of the current design (cost units).
     pub cost: f64,
+    /// The current design judged on the true model against the study's limits.
     pub check: DesignCheck,
     /// Current cost − allocated (verified) cost; `None` without a verified design.
     pub saving: Option<f64>,
@@ -474,12 +540,17 @@ pub struct CurrentDrawing {
 /// One tolerance of the current drawing.
 #[derive(Debug, Clone, Serialize)]
 pub struct CurrentTolerance {
+    /// The tolerance's parameter key.
     pub parameter: String,
+    /// The drawing's `label`, else a readable name made from the key.
     pub label: String,
     /// `false`: no `current` key, the allocated value stands in.
     pub from_drawing: bool,
+    /// The call-out as drawn, with its name (e.g. `Pinion mass 6.57 ± 0.17 kg`).
     pub callout: String,
+    /// The current half-width, in the key's unit.
     pub half_width: f64,
+    /// Cost of this tolerance at the current half-width (cost units).
     pub cost: f64,
 }
 
@@ -487,10 +558,13 @@ pub struct CurrentTolerance {
 /// model (results.json `allocation.alternative_prices`; built by [`super::alternative_prices`]).
 #[derive(Debug, Clone, Serialize)]
 pub struct PricedChoice {
+    /// The parameter's key.
     pub parameter: String,
     /// `"grade"` or `"process"`.
     pub kind: &'static str,
+    /// The grade's or process's name.
     pub choice: String,
+    /// Whether the allocation chose it.
     pub chosen: bool,
     /// The surrogate optimum's cost with this choice (`None`: not solved, or no optimum).
     pub surrogate_cost: Option<f64>,
