@@ -81,6 +81,7 @@ pub struct SmoothQuantile {
 }
 
 impl SmoothQuantile {
+    /// The estimator of the quantile at `level` (0–1) for `n` samples: kernel weights on the ranks around `level · n`.
     pub fn new(level: f64, n: usize) -> Self {
         let nf = n as f64;
         let h = (level * (1.0 - level) / nf).sqrt().max(0.5 / nf);
@@ -130,7 +131,9 @@ fn sort_order(y: &[f64], order: &mut Vec<usize>) {
 /// A probability constraint's evaluation on the surrogate: its parts and estimator.
 #[derive(Debug, Clone)]
 pub struct QuantileBound {
+    /// The constraint's target probability `P₀` of meeting the limit (0–1).
     pub probability: f64,
+    /// The smoothed quantile estimator at the constraint's level, for the surrogate parts.
     pub estimator: SmoothQuantile,
 }
 

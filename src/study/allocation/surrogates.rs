@@ -19,6 +19,7 @@ use crate::study::truth::{study_model, Batch};
 
 /// The surrogates of one speed, one per grade cell ([`GradeCells`]).
 pub struct SpeedSurrogate {
+    /// The true model and the operating speed the speed's points are evaluated at.
     pub ctx: EvalContext,
     /// The outputs, in surrogate output order.
     pub outputs: Vec<Output>,
@@ -26,6 +27,7 @@ pub struct SpeedSurrogate {
     pub cells: Vec<Surrogate>,
     /// Number of true-model points the surrogates were fitted on (every cell).
     pub design_size: usize,
+    /// The fits' quality warnings, as text.
     pub fit_warnings: Vec<String>,
     /// Whether an unfittable output gets a conservative bound ([`Self::fallback_margin`]); off on
     /// the search's trust boxes ([`super::search`]), where verification alone guards the answer.
@@ -135,6 +137,7 @@ pub(crate) fn surrogate_layout(study: &Study, alloc: &AllocationStudy) -> Surrog
 
 /// The fitted surrogates of an allocation (`SurrogateLayout`).
 pub struct AllocationSurrogates {
+    /// One entry per constrained speed, in speed order.
     pub speeds: Vec<SpeedSurrogate>,
     /// The grade cells every speed has a surrogate of.
     pub cells: GradeCells,
