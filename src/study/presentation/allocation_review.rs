@@ -29,7 +29,9 @@ use serde::Serialize;
 /// One tolerance as the review reads it.
 #[derive(Debug, Clone, Serialize)]
 pub struct ToleranceReview {
+    /// The tolerance's parameter key.
     pub parameter: String,
+    /// The key's unit.
     pub unit: String,
     /// The drawing call-out, e.g. `6.57 ± 0.1765 kg`, `0 ± 4.2 µm (grinding)` or `CN (5 … 20 µm)`.
     pub callout: String,
@@ -50,11 +52,15 @@ pub struct ToleranceReview {
 /// One constraint as the review reads it.
 #[derive(Debug, Clone, Serialize)]
 pub struct ConstraintReview {
+    /// The constraint's name.
     pub name: String,
+    /// The constrained output's name (empty when the constraint is not in the study).
     pub output: String,
+    /// The unit of the output and the limit.
     pub unit: String,
     /// Where the constraint is evaluated: `"1000 rpm"`, or the static equilibrium for modes.
     pub speed_label: String,
+    /// Whether the limit is an upper or a lower one.
     pub bound: BoundSide,
     /// The user's limit.
     pub limit: f64,
@@ -65,9 +71,13 @@ pub struct ConstraintReview {
     pub surrogate_shift: f64,
     /// The unused true margin of an active constraint (0 for an inactive one), output unit.
     pub margin_paid: f64,
+    /// The surrogate's bound of the output over the allocated box, in the output's unit.
     pub surrogate_bound: f64,
+    /// The true model's worst value over the verification samples, in the output's unit (`None` when not verified).
     pub true_worst: Option<f64>,
+    /// `σ (limit − true_worst)`, in the output's unit: ≥ 0 when the limit holds on the true model.
     pub true_margin: Option<f64>,
+    /// Whether the constraint is active (binding) at the surrogate optimum.
     pub active: bool,
     /// Cost of tightening the limit by one unit of its output (≥ 0); `None` without duals.
     pub tightening_cost_per_unit: Option<f64>,
@@ -81,7 +91,9 @@ pub struct ConstraintReview {
 /// The whole review of one allocation.
 #[derive(Debug, Clone, Serialize)]
 pub struct Review {
+    /// One review per tolerance, in tolerance order.
     pub tolerances: Vec<ToleranceReview>,
+    /// One review per constraint, in the allocator's constraint order.
     pub constraints: Vec<ConstraintReview>,
 }
 

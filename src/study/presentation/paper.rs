@@ -40,10 +40,15 @@ struct ClearanceStudy {
 /// One comparison row: ours, theirs and why they differ.
 #[derive(Debug, Clone, Serialize)]
 pub struct PaperRow {
+    /// What is compared, e.g. `Table 2: f1 (nominal)`.
     pub quantity: String,
+    /// Unit of `ours` and `theirs`.
     pub unit: String,
+    /// Our value.
     pub ours: f64,
+    /// The paper's value (`None` where the paper reports no number for it).
     pub theirs: Option<f64>,
+    /// Why the two differ, or what the comparison shows.
     pub why: String,
 }
 

@@ -19,8 +19,11 @@ use serde::Serialize;
 /// One bound moved to the edge of its output's physical range.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct RangeClip {
+    /// The output's name.
     pub output: String,
+    /// The output's unit.
     pub unit: String,
+    /// Speed of the row, in rpm (`None` for a speed-independent output such as a natural frequency).
     pub speed_rpm: Option<f64>,
     /// The deviation rate of a per-speed row (`None` for the speed sweep and the Campbell bands,
     /// which are at the widest box).
@@ -29,7 +32,9 @@ pub struct RangeClip {
     pub bound: &'static str,
     /// The surrogate's value before clipping.
     pub value: f64,
+    /// The edge of the physical range the value was moved to, in the output's unit.
     pub clipped_to: f64,
+    /// Why the output cannot pass that edge (e.g. a force that cannot be negative).
     pub reason: &'static str,
 }
 

@@ -25,8 +25,11 @@ pub const UNIFORM_EDGE_CPK: f64 = 0.577_350_269_189_625_8;
 /// What a true-model interval says about a probability target.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum TargetVerdict {
+    /// The whole 95 % interval is at or above the target.
     Meets,
+    /// The interval contains the target: the samples cannot tell.
     Consistent,
+    /// The whole interval is below the target.
     Below,
 }
 
@@ -42,6 +45,7 @@ impl TargetVerdict {
         }
     }
 
+    /// The verdict as the report and results.json write it.
     pub fn words(self) -> &'static str {
         match self {
             TargetVerdict::Meets => "meets the target",
