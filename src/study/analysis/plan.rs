@@ -15,11 +15,15 @@ use crate::study::truth::{study_model, Batch};
 /// The true-model evaluations of one speed: nominal, surrogate design, validation.
 #[derive(Debug, Clone)]
 pub struct SpeedPlan {
+    /// The true model (with the study's keys, kind and channels) at this speed.
     pub ctx: EvalContext,
     /// The same context at 100× tighter tolerances (the nominal's numerical resolution).
     pub tight_ctx: EvalContext,
+    /// The nominal point: each uncertain parameter at its nominal, in its key's unit.
     pub nominal: Vec<f64>,
+    /// The surrogate design's points over the widest box, in the keys' units.
     pub design: Vec<Vec<f64>>,
+    /// The validation points (empty without validation), in the keys' units.
     pub validation: Vec<Vec<f64>>,
 }
 
@@ -27,11 +31,17 @@ pub struct SpeedPlan {
 /// `run` agree point for point).
 #[derive(Debug, Clone)]
 pub struct StudyPlan {
+    /// The widest box of the uncertain parameters (the surrogate's fit box).
     pub bx: ParamBox,
+    /// The Chebyshev basis of the surrogates.
     pub basis: Basis,
+    /// The surrogate design over `bx` (its points are each speed's `design`).
     pub design: Design,
+    /// How the surrogates are fitted (quadrature or least squares).
     pub method: FitMethod,
+    /// What is computed at each point: modes only, or modes and the steady response.
     pub kind: EvalKind,
+    /// One plan per analysed speed, in study order.
     pub speeds: Vec<SpeedPlan>,
 }
 
