@@ -41,11 +41,15 @@ pub fn boxes(alloc: &AllocationStudy, centre: &[f64], t: &[f64]) -> (Vec<f64>, V
 /// One constraint of the allocation problem.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ConstraintDef {
+    /// Name in the tables (default `<output>_<bound>[_<speed>rpm]`).
     pub name: String,
     /// A metric or a natural frequency `f1_hz` … `f5_hz`.
     pub output: Output,
+    /// The output's unit (the limit's).
     pub unit: String,
+    /// Whether the bound must stay below (`upper`) or above (`lower`) the limit.
     pub bound: BoundSide,
+    /// The limit, in the output's unit.
     pub limit: f64,
     /// Speed \[rpm\]; `None` for natural frequencies (evaluated at the first speed's equilibrium).
     pub speed_rpm: Option<f64>,
@@ -57,6 +61,7 @@ pub struct ConstraintDef {
     /// several speeds share it (and move together on a Pareto front).
     #[serde(skip)]
     pub entry: usize,
+    /// Why this limit (shown in the report; empty when none was given).
     pub reason: String,
     /// A statistical constraint's target `P(output on the admissible side) ≥ probability`;
     /// `None` for the worst case.
@@ -66,22 +71,29 @@ pub struct ConstraintDef {
 /// The validated `[allocation]` section.
 #[derive(Debug, Clone, Serialize)]
 pub struct AllocationStudy {
+    /// The toleranced parameters, in study order.
     pub tolerances: Vec<Toleranced>,
     /// The gears whose tolerances buy one ISO 1328 class together (`class_of`,
     /// [`super::gear_class`]), pinion first.
     pub gear_classes: Vec<super::gear_class::GearClass>,
+    /// The constraints, one per (constraint entry, speed), in problem order.
     pub constraints: Vec<ConstraintDef>,
     /// (constraint name, limits from tight to loose).
     pub pareto: Option<(String, Vec<f64>)>,
+    /// Low-discrepancy true-model points per speed in each verification round (plus the box vertices).
     pub verification_points: u32,
+    /// Most solve-and-verify rounds.
     pub verification_rounds: u32,
+    /// Whether the derivative-free cross-check (Nelder–Mead from several starts) runs.
     pub compare_methods: bool,
     /// Re-solve on surrogates refitted around the verified design
     /// ([`crate::study::allocation::local_refit`]).
     pub local_refit: bool,
+    /// Points per parameter of the grid search (0: off).
     pub grid_points: u32,
     /// Most grid combinations judged (a larger grid is sampled).
     pub grid_budget: u32,
+    /// The allocation problem handed to the allocator (tolerances, costs, constraints).
     #[serde(skip)]
     pub problem: Problem,
 }
@@ -320,6 +332,7 @@ impl ModelVocabulary<'_> {
     }
 }
 
+/// Validates `[allocation]` against the model's parameters (or the command model's) and the study's speeds.
 pub fn validate_allocation(
     src: &Source,
     spec: &AllocationSpec,

@@ -43,8 +43,10 @@ pub const TABLE_HEADER: &str = "name,lower_um,upper_um,cost";
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CatalogueSpec {
+    /// Explicit grades: name, interval and price each.
     #[serde(default)]
     pub grades: Option<Vec<Grade>>,
+    /// An ISO 5753-1 radial clearance lookup (`bore_mm`), priced by `costs`.
     #[serde(default)]
     pub iso5753: Option<Spanned<Iso5753Spec>>,
     /// ISO 1328 classes of a gear's runout or flank TE share (`super::catalogue_iso1328`).
@@ -53,6 +55,7 @@ pub struct CatalogueSpec {
     /// Price per ISO 5753 group, e.g. `{ CN = 1.0, C3 = 1.0 }`.
     #[serde(default)]
     pub costs: Option<Spanned<BTreeMap<Spanned<String>, Spanned<f64>>>>,
+    /// A user table of grades (a CSV file, relative to the study file).
     #[serde(default)]
     pub table: Option<Spanned<String>>,
 }

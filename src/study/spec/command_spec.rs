@@ -17,10 +17,15 @@ pub const DEFAULT_TIMEOUT_S: f64 = 600.0;
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CommandParameterSpec {
+    /// The parameter's key, as the command receives it.
     pub key: Spanned<String>,
+    /// Value used when the parameter is not toleranced, in its unit.
     pub nominal: Spanned<f64>,
+    /// Lower end of the admissible range, in its unit: a tolerance box must stay inside it.
     pub min: Spanned<f64>,
+    /// Upper end of the admissible range, in its unit.
     pub max: Spanned<f64>,
+    /// The parameter's unit (for the report; default none).
     #[serde(default)]
     pub unit: Option<String>,
 }
@@ -29,12 +34,15 @@ pub struct CommandParameterSpec {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CommandOutputSpec {
+    /// The output's name, as the command prints it (letters, digits, `_`).
     pub name: Spanned<String>,
+    /// The output's unit (default none).
     #[serde(default)]
     pub unit: Option<String>,
     /// The output's physical range (e.g. a clearance ≥ 0), in its unit.
     #[serde(default)]
     pub lower_limit: Option<f64>,
+    /// Upper end of the output's physical range, in its unit (see `lower_limit`).
     #[serde(default)]
     pub upper_limit: Option<f64>,
 }
@@ -42,18 +50,26 @@ pub struct CommandOutputSpec {
 /// A command model's parameter.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct CommandParameter {
+    /// The parameter's key, as the command receives it.
     pub key: String,
+    /// The parameter's unit (empty when none was given).
     pub unit: String,
+    /// Value used when the parameter is not toleranced, in its unit.
     pub nominal: f64,
+    /// Lower end of the admissible range, in its unit.
     pub min: f64,
+    /// Upper end of the admissible range, in its unit.
     pub max: f64,
 }
 
 /// A command model's output.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct CommandOutput {
+    /// The output's name and unit (interned: one instance per name and unit).
     pub output: &'static ExternalOutput,
+    /// Lower end of the output's physical range, in its unit (`None`: unbounded).
     pub lower_limit: Option<f64>,
+    /// Upper end of the output's physical range, in its unit (`None`: unbounded).
     pub upper_limit: Option<f64>,
 }
 
@@ -66,6 +82,7 @@ pub struct CommandSpec {
     pub program: PathBuf,
     /// The study file's folder: the command's working directory.
     pub working_dir: PathBuf,
+    /// The model's version string: part of the cache identity (change it when the model's answers change).
     pub version: String,
     /// Per-evaluation time limit \[s\].
     pub timeout_s: f64,
@@ -73,7 +90,9 @@ pub struct CommandSpec {
     pub jobs: Option<usize>,
     /// Environment variables passed on (besides `PATH`), when set.
     pub env: Vec<String>,
+    /// The model's input parameters, in study order.
     pub parameters: Vec<CommandParameter>,
+    /// The model's outputs, in study order.
     pub outputs: Vec<CommandOutput>,
     /// Each argv entry that names an existing file (relative to the working directory): the
     /// entry and the SHA-256 of the file's content.
@@ -96,6 +115,7 @@ impl CommandSpec {
             .join(" ")
     }
 
+    /// The parameter named `key`, if the model has one.
     pub fn parameter(&self, key: &str) -> Option<&CommandParameter> {
         self.parameters.iter().find(|p| p.key == key)
     }
@@ -108,12 +128,19 @@ impl CommandSpec {
 
 /// The raw `[model]` keys of a command model, as the wire type holds them.
 pub struct CommandWire<'a> {
+    /// `command`: the argv.
     pub command: &'a Spanned<Vec<String>>,
+    /// `version`.
     pub version: Option<&'a Spanned<String>>,
+    /// `timeout_s`, in s.
     pub timeout_s: Option<&'a Spanned<f64>>,
+    /// `jobs`.
     pub jobs: Option<&'a Spanned<i64>>,
+    /// `env`.
     pub env: &'a [Spanned<String>],
+    /// `[[model.parameters]]`.
     pub parameters: &'a [CommandParameterSpec],
+    /// `[[model.outputs]]`.
     pub outputs: &'a [CommandOutputSpec],
 }
 

@@ -25,24 +25,38 @@ pub const MAX_LABEL: usize = 80;
 #[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Current {
+    /// A half-width, in the key's unit.
     HalfWidth(f64),
+    /// A catalogue grade's name.
     Grade(String),
+    /// A process's name.
     Process(String),
 }
 
 /// The drawing keys of one tolerance, validated.
 #[derive(Debug, Clone, Default, PartialEq, Serialize)]
 pub struct Drawing {
+    /// The drawing's name of the feature, e.g. `Pinion mass`.
     pub label: Option<String>,
+    /// The drawing precision of the half-width, in the key's unit.
     pub round_to: Option<f64>,
+    /// The tolerance on the current drawing.
     pub current: Option<Current>,
 }
 
 /// How the tolerance is bought, as far as the drawing keys care: a continuous range, the names of
 /// a catalogue's grades, or each process's name with its range.
 pub enum Bought<'a> {
-    Continuous { t_min: f64, t_max: f64 },
+    /// A continuous range of half-widths.
+    Continuous {
+        /// Smallest half-width, in the key's unit.
+        t_min: f64,
+        /// Largest half-width, in the key's unit.
+        t_max: f64,
+    },
+    /// The names of a catalogue's grades.
     Grades(Vec<&'a str>),
+    /// Each process's name with its half-width range (t_min, t_max), in the key's unit.
     Processes(Vec<(&'a str, f64, f64)>),
 }
 

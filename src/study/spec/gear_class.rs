@@ -48,7 +48,9 @@ pub struct GearClass {
 /// The class one gear's members hold in an allocation, as a drawing calls it up.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ChosenClass {
+    /// The gear: `"pinion"` or `"gear"`.
     pub gear: String,
+    /// The ISO 1328 class number its members hold.
     pub class: u32,
     /// The drawing's call-out, e.g. `"Pinion: ISO 1328-1 class 6"` (ISO 1328-2 when the class
     /// covers the runout only).

@@ -23,17 +23,28 @@ pub enum InputFileError {
     Io(String),
     /// Not a regular file (a FIFO, a device, a socket, a folder).
     #[error("cannot read: it is {kind}, not a regular file (geartol reads input from regular files only; a FIFO or a device such as /dev/stdin could block or never end)")]
-    NotRegular { kind: &'static str },
+    NotRegular {
+        /// What the path is instead (e.g. `a FIFO`, `a folder`).
+        kind: &'static str,
+    },
     /// Larger than the limit; `line` is the line holding the first byte past it.
     #[error("the file is larger than {limit} bytes, geartol's limit for {what} (the limit falls on its line {line})")]
     TooLarge {
+        /// The size limit, in bytes.
         limit: u64,
+        /// The file's role, e.g. `a study file` or `a grade table`.
         what: &'static str,
+        /// The line holding the first byte past the limit (1-based).
         line: usize,
     },
     /// Not UTF-8; `line` holds the first invalid byte.
     #[error("cannot read: not UTF-8 text (line {line}): {detail}")]
-    NotUtf8 { line: usize, detail: String },
+    NotUtf8 {
+        /// The line holding the first invalid byte (1-based).
+        line: usize,
+        /// The decoder's message.
+        detail: String,
+    },
 }
 
 impl InputFileError {

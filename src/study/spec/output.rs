@@ -11,6 +11,7 @@ use std::fmt;
 pub enum Output {
     /// The natural frequency of a mode, 1-based (`f1_hz` is mode 1), at most [`Output::MODES`].
     NaturalFrequency(u32),
+    /// A steady-window metric of the simulated response.
     Metric(Metric),
     /// An output of a command model, named by the study file's `[[model.outputs]]`.
     External(&'static ExternalOutput),
@@ -21,7 +22,9 @@ pub enum Output {
 /// allocated once per process.
 #[derive(Debug, PartialEq, Eq, Hash, serde::Serialize)]
 pub struct ExternalOutput {
+    /// The output's name, as the command prints it.
     pub name: &'static str,
+    /// The output's unit.
     pub unit: &'static str,
 }
 
@@ -81,6 +84,7 @@ impl Output {
         }
     }
 
+    /// The output's unit (`Hz` for a natural frequency).
     pub fn unit(&self) -> &'static str {
         match self {
             Output::NaturalFrequency(_) => "Hz",
@@ -106,6 +110,7 @@ impl Output {
         }
     }
 
+    /// Whether the output is a natural frequency (speed-independent, from the linearised modes).
     pub fn is_natural_frequency(&self) -> bool {
         matches!(self, Output::NaturalFrequency(_))
     }
@@ -145,8 +150,11 @@ impl Output {
 /// - clearances and backlash are signed gaps in the model (negative in contact) and keep no range.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct PhysicalRange {
+    /// Smallest physical value, in the output's unit (`None`: unbounded below).
     pub lower: Option<f64>,
+    /// Largest physical value, in the output's unit (`None`: unbounded above).
     pub upper: Option<f64>,
+    /// Why the output cannot leave the range, for the report.
     pub reason: &'static str,
 }
 

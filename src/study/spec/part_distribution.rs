@@ -37,7 +37,12 @@ pub enum PartDistribution {
     /// Every part in the box equally likely.
     Uniform,
     /// A normal process truncated to the tolerance: `σ = t/(3 cp)`, mean `nominal + mean_shift·t`.
-    Normal { cp: f64, mean_shift: f64 },
+    Normal {
+        /// Process capability Cp: `σ = t/(3 cp)`.
+        cp: f64,
+        /// Mean off the zone's centre, as a fraction of the half-width `t`.
+        mean_shift: f64,
+    },
 }
 
 impl PartDistribution {

@@ -52,7 +52,9 @@ pub const SCHEMA_VERSION: u32 = 1;
 /// A parameter override value: a number in the key's unit, or a switch's text.
 #[derive(Debug, Clone, PartialEq)]
 pub enum SetValue {
+    /// A number, in the key's unit (e.g. `half_backlash_um = 60`).
     Number(f64),
+    /// A switch's text (e.g. `support = "linear"`).
     Text(String),
 }
 
@@ -81,26 +83,37 @@ impl<'de> Deserialize<'de> for SetValue {
     }
 }
 
+/// The study file as written: every top-level key and table, before validation.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct StudyFile {
+    /// The schema version the file follows (must be [`SCHEMA_VERSION`]).
     pub schema_version: Spanned<u32>,
+    /// The study's name: the report folder's name and the tables' title.
     pub name: Spanned<String>,
+    /// A title for the report (default: the name).
     #[serde(default)]
     pub title: Option<String>,
+    /// A description for the report's introduction.
     #[serde(default)]
     pub description: Option<String>,
     /// Report folder; default `reports/<name>`.
     #[serde(default)]
     pub output_dir: Option<Spanned<String>>,
+    /// `[model]`: the gear model with its overrides, or a command model.
     pub model: ModelSection,
+    /// `[operating]`: the speeds.
     pub operating: OperatingSection,
+    /// `[simulation]`: integrator and window settings (default: the built-in ones).
     #[serde(default)]
     pub simulation: Option<Spanned<SimSettings>>,
+    /// `[[uncertain]]`: the parameters of the interval analyses and their boxes.
     #[serde(default)]
     pub uncertain: Vec<UncertainSpec>,
+    /// `[surrogate]`: order, basis, fit and validation of the Chebyshev surrogates.
     #[serde(default)]
     pub surrogate: SurrogateSpec,
+    /// `[analyses]`: which interval analyses run.
     #[serde(default)]
     pub analyses: AnalysesSpec,
     /// What to do when a point's simulation fails: stop (default) or exclude and report it.
@@ -115,7 +128,9 @@ pub struct StudyFile {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct AllocationSpec {
+    /// `[[allocation.tolerances]]`: the toleranced parameters with their costs.
     pub tolerances: Vec<ToleranceSpec>,
+    /// `[[allocation.constraints]]`: the limits on the outputs' bounds.
     pub constraints: Vec<ConstraintSpec>,
     /// Cost against one constraint's limit (≥ 10 points).
     #[serde(default)]
@@ -169,6 +184,7 @@ pub struct ToleranceSpec {
     /// Half-width range in the key's unit (continuous parameters).
     #[serde(default)]
     pub t_min: Option<Spanned<f64>>,
+    /// Upper end of the half-width range, in the key's unit (see `t_min`).
     #[serde(default)]
     pub t_max: Option<Spanned<f64>>,
     /// Cost model, e.g. `{ model = "power", a = 10, b = 50, k = 0.8 }` (see docs/study-files.md).
@@ -221,7 +237,9 @@ pub struct ToleranceSpec {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(untagged)]
 pub enum CurrentSpec {
+    /// A half-width, in the key's unit.
     HalfWidth(f64),
+    /// A catalogue grade's or a process's name.
     Name(String),
 }
 
@@ -261,7 +279,9 @@ pub struct ParetoSpec {
     pub constraint: Spanned<String>,
     /// Limits from tight to loose, in the output's unit.
     pub from: f64,
+    /// The loosest limit of the sweep, in the output's unit (see `from`).
     pub to: f64,
+    /// Number of limits in the sweep, evenly spaced from `from` to `to` (default 12, at least 3).
     #[serde(default = "default_pareto_points")]
     pub points: Spanned<u32>,
 }
@@ -270,11 +290,14 @@ fn default_pareto_points() -> Spanned<u32> {
     Spanned::new(0..0, 12)
 }
 
+/// What to do when a point's true-model evaluation fails.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, serde::Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum OnFailure {
+    /// Stop the run with the failing point's error (default).
     #[default]
     Fail,
+    /// Leave the point out of the fits and list it in the report.
     Exclude,
 }
 
@@ -284,23 +307,31 @@ pub enum OnFailure {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ModelSection {
+    /// The gear model's preset (`song2025`, `yi2019`, `song2025-table2`).
     #[serde(default)]
     pub preset: Option<Spanned<String>>,
+    /// Parameter overrides: any `geartol presets` key in its unit, or a switch's text.
     #[serde(default)]
     pub set: BTreeMap<Spanned<String>, Spanned<SetValue>>,
     /// A command model's argv (no shell), run in the study file's folder.
     #[serde(default)]
     pub command: Option<Spanned<Vec<String>>>,
+    /// A command model's version string: part of the cache identity (required with `command`).
     #[serde(default)]
     pub version: Option<Spanned<String>>,
+    /// A command model's time limit per evaluation, in s (default 600).
     #[serde(default)]
     pub timeout_s: Option<Spanned<f64>>,
+    /// A command model's evaluations at once (default: the thread count).
     #[serde(default)]
     pub jobs: Option<Spanned<i64>>,
+    /// Environment variables passed on to a command model besides `PATH` (when set).
     #[serde(default)]
     pub env: Vec<Spanned<String>>,
+    /// `[[model.parameters]]`: a command model's input parameters.
     #[serde(default)]
     pub parameters: Vec<super::command_spec::CommandParameterSpec>,
+    /// `[[model.outputs]]`: a command model's outputs.
     #[serde(default)]
     pub outputs: Vec<super::command_spec::CommandOutputSpec>,
 }
@@ -325,6 +356,7 @@ impl ModelSection {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct OperatingSection {
+    /// The operating speeds (pinion), in rpm.
     #[serde(default)]
     pub speeds_rpm: Option<Spanned<Vec<f64>>>,
     /// The operating speed range: `{ from, to, points }` (evenly spaced, ends included) or an
@@ -336,7 +368,16 @@ pub struct OperatingSection {
 /// `speed_range_rpm`: `{ from, to, points }` or a list of speeds \[rpm\].
 #[derive(Debug, Clone, PartialEq)]
 pub enum SpeedRangeSpec {
-    Grid { from: f64, to: f64, points: i64 },
+    /// `{ from, to, points }`: `points` evenly spaced speeds from `from` to `to` (ends included), in rpm.
+    Grid {
+        /// First speed, in rpm.
+        from: f64,
+        /// Last speed, in rpm.
+        to: f64,
+        /// Number of speeds, ends included.
+        points: i64,
+    },
+    /// An ascending list of speeds, in rpm.
     List(Vec<f64>),
 }
 
@@ -398,9 +439,11 @@ impl<'de> Deserialize<'de> for SpeedRangeSpec {
     }
 }
 
+/// `[[uncertain]]`: one uncertain parameter of the interval analyses and its boxes (one of `deviation_rates`, `interval`, `half_width`).
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct UncertainSpec {
+    /// Parameter key (its unit is in the name).
     pub parameter: Spanned<String>,
     /// Nominal in the key's unit (default: the model's value).
     #[serde(default)]
@@ -416,14 +459,18 @@ pub struct UncertainSpec {
     pub half_width: Option<Spanned<f64>>,
 }
 
+/// Which Chebyshev basis the surrogates use.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, serde::Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum BasisKind {
+    /// Every multi-index with each index at most the order (`(k+1)^m` terms).
     #[default]
     Tensor,
+    /// Multi-indices with index sum at most the order (fewer terms for many parameters).
     TotalDegree,
 }
 
+/// How the surrogate coefficients are fitted.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, serde::Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum FitKind {
@@ -434,12 +481,15 @@ pub enum FitKind {
     LeastSquares,
 }
 
+/// `[surrogate]`: the Chebyshev surrogates' order, basis, fit and validation.
 #[derive(Debug, Clone, Deserialize, serde::Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SurrogateSpec {
     /// Polynomial order k.
     pub order: Spanned<u32>,
+    /// Tensor (default) or total-degree basis.
     pub basis: BasisKind,
+    /// Collocation (default) or least squares.
     pub fit: FitKind,
     /// Least squares: points = oversampling × number of terms.
     pub oversampling: Spanned<f64>,
@@ -447,6 +497,7 @@ pub struct SurrogateSpec {
     pub validation: bool,
     /// Brute-force points per parameter in 1-D (≥ 9); for m ≤ 3, a 5^m grid plus `random_points`.
     pub brute_force_points: Spanned<u32>,
+    /// Random brute-force points added to the 5^m grid (m ≤ 3).
     pub random_points: u32,
     /// Relative fit error above which an output is flagged; also the target validated error of
     /// every interval row, as a fraction of the row's width.
@@ -474,13 +525,17 @@ impl Default for SurrogateSpec {
     }
 }
 
+/// `[analyses]`: which interval analyses run over the uncertain parameters' boxes.
 #[derive(Debug, Clone, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct AnalysesSpec {
+    /// `[analyses.natural_frequencies]`: bounds of the natural frequencies.
     #[serde(default)]
     pub natural_frequencies: Option<NaturalFrequenciesSpec>,
+    /// `[analyses.response_envelopes]`: pointwise bands of simulated channels.
     #[serde(default)]
     pub response_envelopes: Option<EnvelopesSpec>,
+    /// `[analyses.mean_value_intervals]`: bounds of steady-window metrics.
     #[serde(default)]
     pub mean_value_intervals: Option<MeanValuesSpec>,
     /// Campbell diagram over the operating speed range.
@@ -507,6 +562,7 @@ fn default_harmonics() -> Spanned<Vec<u32>> {
     Spanned::new(0..0, vec![1, 2, 3])
 }
 
+/// `[analyses.natural_frequencies]`: which modes to plot.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct NaturalFrequenciesSpec {
@@ -519,9 +575,11 @@ fn all_modes() -> Spanned<Vec<u32>> {
     Spanned::new(0..0, vec![1, 2, 3, 4, 5])
 }
 
+/// `[analyses.response_envelopes]`: the channels to band and their sampling.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct EnvelopesSpec {
+    /// Channel names with their units (e.g. `dte_um`; the list is in docs/study-files.md).
     pub channels: Spanned<Vec<String>>,
     /// Points per mesh period kept for the envelopes (divides the simulation's samples per period).
     #[serde(default = "default_envelope_samples")]
@@ -532,8 +590,10 @@ fn default_envelope_samples() -> Spanned<u32> {
     Spanned::new(0..0, 32)
 }
 
+/// `[analyses.mean_value_intervals]` or `[analyses.speed_sweep]`: the metrics to bound.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MeanValuesSpec {
+    /// Metric names with their units (e.g. `dte_rms_um`).
     pub metrics: Spanned<Vec<String>>,
 }

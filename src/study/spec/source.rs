@@ -9,9 +9,13 @@ use std::path::{Path, PathBuf};
 /// A study-file error: file, line (when known), key and what is wrong.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StudyError {
+    /// The study file as given.
     pub file: PathBuf,
+    /// The line of the problem (1-based), when known.
     pub line: Option<usize>,
+    /// The key at fault, as a dotted path (e.g. `allocation.constraints[0].limit`).
     pub key: String,
+    /// What is wrong, in words.
     pub message: String,
 }
 
@@ -143,7 +147,9 @@ fn contains_position(value: &toml::de::DeValue, at: usize) -> bool {
 
 /// Text of a study file and where it came from.
 pub struct Source<'a> {
+    /// The study file's path as given.
     pub path: &'a Path,
+    /// The study file's text.
     pub text: &'a str,
 }
 

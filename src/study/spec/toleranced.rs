@@ -12,11 +12,16 @@ use serde::Serialize;
 #[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ToleranceKind {
+    /// A continuous half-width `t` in `[t_min, t_max]` priced by a cost model.
     Continuous {
+        /// Smallest half-width, in the key's unit.
         t_min: f64,
+        /// Largest half-width, in the key's unit.
         t_max: f64,
+        /// Cost of a half-width `t` (cost units).
         cost: CostModel,
     },
+    /// Discrete grades, each with its interval and price.
     Catalogue(Catalogue),
     /// A continuous half-width made by one of several processes (each its own range and cost).
     Processes(Vec<Process>),
@@ -82,12 +87,17 @@ pub fn linked_with(tolerances: &[Toleranced], i: usize) -> Vec<usize> {
 /// A toleranced parameter.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Toleranced {
+    /// Parameter key (its unit is in the name).
     pub key: String,
+    /// The key's unit.
     pub unit: &'static str,
+    /// Nominal value, in the key's unit.
     pub nominal: f64,
+    /// How the tolerance is bought: a continuous range, a catalogue or a choice of processes.
     pub kind: ToleranceKind,
     /// The surrogate's box for this parameter (covers every admissible tolerance box) [key unit].
     pub box_lo: f64,
+    /// Upper end of the surrogate's box for this parameter (see `box_lo`), in the key's unit.
     pub box_hi: f64,
     /// How the parts scatter inside the tolerance (yields and probability constraints).
     pub distribution: PartDistribution,
@@ -104,11 +114,14 @@ pub struct Toleranced {
 /// models price `t`); the bound model maps it to the box (see [`boxes`](super::allocation::boxes)).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Zone {
+    /// Lower end of the zone, as a fraction of `t` (−1 ≤ lower ≤ 0).
     pub lower: f64,
+    /// Upper end of the zone, as a fraction of `t` (0 ≤ upper ≤ 1).
     pub upper: f64,
 }
 
 impl Zone {
+    /// The symmetric zone `± t`: `[−1, 1]`.
     pub const SYMMETRIC: Zone = Zone {
         lower: -1.0,
         upper: 1.0,
@@ -121,6 +134,7 @@ impl Zone {
     pub fn radius(&self) -> f64 {
         0.5 * (self.upper - self.lower)
     }
+    /// Whether the zone is the symmetric `± t`.
     pub fn is_symmetric(&self) -> bool {
         *self == Zone::SYMMETRIC
     }

@@ -18,12 +18,14 @@ use std::path::PathBuf;
 pub struct Uncertain {
     /// Parameter key (with its unit in the name).
     pub key: String,
+    /// The key's unit.
     pub unit: &'static str,
     /// Nominal value in the key's unit.
     pub nominal: f64,
     /// The analysis boxes, narrowest first: (lo, hi) in the key's unit, with their deviation rates
     /// (relative half-width; for explicit intervals, half-width / |nominal|).
     pub boxes: Vec<(f64, f64)>,
+    /// The deviation rate of each box (same order as `boxes`).
     pub rates: Vec<f64>,
 }
 
@@ -41,17 +43,23 @@ pub struct CampbellSettings {
 /// results.json's `study`.
 #[derive(Debug, Clone, Serialize)]
 pub struct Study {
+    /// Name, title, description and the input file (flattened into `study`).
     #[serde(flatten)]
     pub source: StudySource,
+    /// The model, its overrides, the speeds and the simulation settings (flattened into `study`).
     #[serde(flatten)]
     pub model: ModelSetup,
+    /// The `[surrogate]` settings (flattened into `study`).
     #[serde(flatten)]
     pub surrogate: SurrogateSettings,
     /// The interval analyses; `None` when the study lists no `[[uncertain]]` parameter.
     #[serde(flatten, serialize_with = "analyses_or_none")]
     pub analyses: Option<Analyses>,
+    /// What to do when a point's true-model evaluation fails.
     pub on_failure: OnFailure,
+    /// The report folder (`output_dir`, default `reports/<name>`).
     pub output_dir: PathBuf,
+    /// The tolerance allocation, when the study has an `[allocation]` table.
     pub allocation: Option<super::allocation::AllocationStudy>,
 }
 
@@ -59,9 +67,13 @@ pub struct Study {
 /// file that produced a report.
 #[derive(Debug, Clone, Serialize)]
 pub struct StudySource {
+    /// The study's name: the report folder's name.
     pub name: String,
+    /// The report's title (the name when none is given).
     pub title: String,
+    /// The report's description (empty when none is given).
     pub description: String,
+    /// Path of the study file as given.
     pub source_path: PathBuf,
     /// SHA-256 of the study text (hex): which input produced a report.
     pub source_sha256: String,
@@ -75,15 +87,19 @@ pub struct StudySource {
 /// simulation is integrated (`[simulation]`).
 #[derive(Debug, Clone, Serialize)]
 pub struct ModelSetup {
+    /// The gear model's preset name.
     pub preset: String,
     /// Overrides as given (for the report).
     pub overrides: Vec<(String, String)>,
+    /// The full parameter set after the preset and the overrides (SI units).
     #[serde(skip)]
     pub params: ModelParams,
+    /// Every operating speed the study runs at, ascending, in rpm.
     pub speeds_rpm: Vec<f64>,
     /// The operating speed range (ascending; every one is also in `speeds_rpm`), if given.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub speed_range_rpm: Option<Vec<f64>>,
+    /// The integrator and window settings (`[simulation]`).
     pub settings: SimSettings,
     /// A user's command model (`[model] command`), evaluated instead of the gear model; `params`
     /// then stay the default preset's and are never evaluated.
@@ -105,15 +121,25 @@ fn command_or_none<S: serde::Serializer>(
 /// the allocation its `order` (at most 4) and `warn_relative_error`.
 #[derive(Debug, Clone, Serialize)]
 pub struct SurrogateSettings {
+    /// Polynomial order k of the surrogates.
     pub order: u32,
+    /// Tensor or total-degree basis.
     pub basis: BasisKind,
+    /// Collocation or least squares.
     pub fit: FitKind,
+    /// Least squares: points = oversampling × number of terms.
     pub oversampling: f64,
+    /// Whether the surrogates are validated against true-model points.
     pub validation: bool,
+    /// Brute-force validation points per parameter in 1-D.
     pub brute_force_points: u32,
+    /// Random validation points added to the 5^m grid (m ≤ 3).
     pub random_points: u32,
+    /// Relative fit error above which an output is flagged; the target validated error of each interval row, as a fraction of its width.
     pub warn_relative_error: f64,
+    /// Most sub-boxes per interval row when its validation fails.
     pub max_pieces: u32,
+    /// Most true-model evaluations per speed for refits and subdivisions.
     pub refinement_budget: u32,
 }
 
@@ -121,11 +147,15 @@ pub struct SurrogateSettings {
 /// (`[analyses]`).
 #[derive(Debug, Clone, Serialize)]
 pub struct Analyses {
+    /// The uncertain parameters with their boxes, in study order.
     pub uncertain: Vec<Uncertain>,
+    /// The natural-frequency modes to plot (1-based); `None` without the analysis.
     pub natural_frequency_modes: Option<Vec<u32>>,
+    /// The channels banded by the response envelopes (empty without the analysis).
     pub envelope_channels: Vec<Channel>,
     /// Every how many simulation samples the envelopes keep one.
     pub envelope_stride: usize,
+    /// The metrics bounded by the mean-value intervals (empty without the analysis).
     pub mean_value_metrics: Vec<Metric>,
     /// `[analyses.campbell]`, if asked for.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -176,6 +206,7 @@ impl Analyses {
             .collect()
     }
 
+    /// The uncertain parameters' keys, in study order.
     pub fn keys(&self) -> Vec<String> {
         self.uncertain.iter().map(|u| u.key.clone()).collect()
     }

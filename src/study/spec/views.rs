@@ -11,7 +11,9 @@ use std::ops::Deref;
 /// `view.analyses`.
 #[derive(Debug, Clone, Copy)]
 pub struct AnalysisView<'a> {
+    /// The whole study.
     pub study: &'a Study,
+    /// The study's `[analyses]`.
     pub analyses: &'a Analyses,
 }
 
