@@ -21,10 +21,15 @@ pub enum SurrogateSizeError {
     /// The basis has more terms than the fits accept.
     #[error("a {basis} basis of order {order} in {parameters} parameters has {terms} terms: at most {max} (lower the order, or use basis = \"total-degree\" with fit = \"least-squares\")")]
     TooManyTerms {
+        /// Basis kind (`"tensor"` or `"total-degree"`).
         basis: &'static str,
+        /// Polynomial order asked for.
         order: usize,
+        /// Number of uncertain (or toleranced) parameters.
         parameters: usize,
+        /// Number of basis terms.
         terms: u128,
+        /// Most terms the fits accept.
         max: usize,
     },
     /// Collocation asked for with a basis it cannot use.
@@ -63,17 +68,29 @@ impl JobError {
 /// Why an analysis could not be completed.
 #[derive(Debug, Error)]
 pub enum AnalysisError {
+    /// A true-model evaluation failed at a named point.
     #[error(transparent)]
     Point(#[from] PointError),
+    /// The interval engine rejected a box, design or fit.
     #[error("surrogate: {0}")]
     Interval(#[from] crate::interval::IntervalError),
     /// An output (a constraint's, or an analysed metric) the model does not define at a point (bad
     /// input).
     #[error("output {output} is not defined for this model at {at}")]
-    OutputUndefined { output: Output, at: String },
+    OutputUndefined {
+        /// The output asked for.
+        output: Output,
+        /// The point, in words.
+        at: String,
+    },
     /// An envelope channel missing from a point's record (bad input).
     #[error("channel {channel} missing at {at}")]
-    ChannelMissing { channel: &'static str, at: String },
+    ChannelMissing {
+        /// The channel's name.
+        channel: &'static str,
+        /// The point, in words.
+        at: String,
+    },
     /// Collocation asked for with a basis it cannot use (bad input).
     #[error("{}", COLLOCATION_NEEDS_TENSOR)]
     CollocationNeedsTensor,
@@ -83,6 +100,7 @@ pub enum AnalysisError {
 }
 
 impl AnalysisError {
+    /// The class of the failure (bad input or numerical), which decides the exit code.
     pub fn kind(&self) -> ErrorKind {
         match self {
             AnalysisError::OutputUndefined { .. }
@@ -117,7 +135,9 @@ pub enum AllocationError {
     /// own error is the allocator's source.
     #[error("{during}: {source}")]
     Allocator {
+        /// Which solve: the first solve, a local refit step, a Pareto sweep, ...
         during: &'static str,
+        /// The allocator's own error.
         #[source]
         source: AllocError,
     },

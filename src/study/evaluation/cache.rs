@@ -86,15 +86,21 @@ pub enum CacheDirError {
     /// Something other than a folder is at the path, or in the way of creating it.
     #[error("cache folder {dir:?}: {at:?} is {kind}, not a folder: nothing could be cached there (give a folder, or --no-cache)")]
     NotAFolder {
+        /// The cache folder as given.
         dir: PathBuf,
+        /// The path in the way (the folder itself or one of its ancestors).
         at: PathBuf,
+        /// What is there instead (e.g. `a regular file`).
         kind: &'static str,
     },
     /// The path is on a kernel pseudo-file system (`/proc`, `/sys`, `/dev`).
     #[error("cache folder {dir:?} is under {root} (a kernel pseudo-file system, resolved: {resolved:?}): nothing could be cached there (give a folder on disk, or --no-cache)")]
     PseudoFileSystem {
+        /// The cache folder as given.
         dir: PathBuf,
+        /// The folder with its links resolved.
         resolved: PathBuf,
+        /// The pseudo-file system's root (`/proc`, `/sys` or `/dev`).
         root: &'static str,
     },
 }
@@ -249,7 +255,9 @@ fn read_entry(path: &Path) -> Result<Option<String>, String> {
 /// What happened on a lookup.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum Lookup<T> {
+    /// The stored value, checks passed.
     Hit(T),
+    /// No entry for the key.
     Miss,
     /// The entry exists but failed its checks (it will be overwritten).
     Corrupt(String),
@@ -311,6 +319,7 @@ impl Cache {
         self.stale_tmp_removed
     }
 
+    /// The cache folder.
     pub fn dir(&self) -> &Path {
         &self.dir
     }
@@ -408,6 +417,7 @@ impl Cache {
             .count()
     }
 
+    /// Whether the cache holds no entry.
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }

@@ -19,7 +19,9 @@ pub use crate::study::truth::record::{EvalError, EvalKind, PointRecord};
 /// Everything shared by the points of one batch: the true model and the operating condition.
 #[derive(Debug, Clone)]
 pub struct EvalContext {
+    /// The true model every point of the batch is evaluated on.
     pub model: Arc<dyn TrueModel>,
+    /// The operating condition: pinion speed, in rpm.
     pub speed_rpm: f64,
 }
 
@@ -27,9 +29,13 @@ pub struct EvalContext {
 #[derive(Debug, Error, Clone, PartialEq)]
 #[error("evaluation {index} at {} ({speed_rpm} rpm) failed: {message}", describe(.point))]
 pub struct PointError {
+    /// Position of the point in its batch (or plan).
     pub index: usize,
+    /// The point: a value per parameter key, in the key's unit.
     pub point: Vec<(String, f64)>,
+    /// Operating speed, in rpm.
     pub speed_rpm: f64,
+    /// The model's error, in words.
     pub message: String,
 }
 
@@ -42,6 +48,7 @@ fn describe(point: &[(String, f64)]) -> String {
 }
 
 impl EvalContext {
+    /// A context of `model` at `speed_rpm`.
     pub fn new(model: Arc<dyn TrueModel>, speed_rpm: f64) -> Self {
         Self { model, speed_rpm }
     }
@@ -80,12 +87,17 @@ impl EvalContext {
 /// Counts of how a batch was answered.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
 pub struct BatchStats {
+    /// Points in the batch.
     pub points: usize,
+    /// Points answered from the cache.
     pub cache_hits: usize,
+    /// Points computed on the true model.
     pub computed: usize,
     /// Points identical to an earlier one in the same batch (answered by it).
     pub duplicates: usize,
+    /// Cache entries that failed their checks and were recomputed.
     pub corrupt_entries_recomputed: usize,
+    /// Points whose evaluation failed.
     pub failed: usize,
 }
 

@@ -29,7 +29,9 @@ use thiserror::Error;
 /// Shard `index` of `count` (0 ≤ index < count).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 pub struct ShardSpec {
+    /// Which shard, 0-based.
     pub index: usize,
+    /// Number of shards.
     pub count: usize,
 }
 
@@ -47,20 +49,29 @@ pub enum ShardError {
     Spec(String),
     /// A parameter point could not be applied to the model (bad input).
     #[error("evaluation {index}: {error}")]
-    Point { index: usize, error: InvalidPoint },
+    Point {
+        /// Position of the evaluation in the plan.
+        index: usize,
+        /// Why the point could not be applied.
+        error: InvalidPoint,
+    },
     /// A simulation failed and the study says `on_failure = "fail"` (numerical failure). The other
     /// points of the shard were still evaluated and cached.
     #[error(
         "{failed} evaluation(s) of shard {shard} failed (the others are cached); first: {first}"
     )]
     Failed {
+        /// The shard.
         shard: ShardSpec,
+        /// Number of its evaluations that failed.
         failed: usize,
+        /// The first failure, naming its point.
         first: PointError,
     },
 }
 
 impl ShardError {
+    /// The class of the failure (bad input or numerical), which decides the exit code.
     pub fn kind(&self) -> ErrorKind {
         match self {
             ShardError::Spec(_) | ShardError::Point { .. } => ErrorKind::BadInput,
@@ -188,7 +199,9 @@ pub struct PlannedEval {
     pub index: usize,
     /// The shard it belongs to (`index mod shards`).
     pub shard: usize,
+    /// Operating speed, in rpm.
     pub speed_rpm: f64,
+    /// What is computed: modes only, or modes and the steady response.
     pub kind: super::evaluate::EvalKind,
     /// The point: a value per uncertain parameter key, in the key's unit.
     pub point: Vec<(String, f64)>,
@@ -251,6 +264,7 @@ pub fn cached(plan: &[Planned], cache: &Cache) -> Result<Vec<bool>, ShardError> 
 /// What one shard did.
 #[derive(Debug, Clone, Serialize)]
 pub struct ShardSummary {
+    /// The shard that ran.
     pub shard: ShardSpec,
     /// Evaluations in the whole plan.
     pub planned: usize,
