@@ -28,6 +28,7 @@ pub struct TrueModel<'a> {
 }
 
 impl<'a> TrueModel<'a> {
+    /// A true model evaluated through `cache` (if any), telling `progress`, failing or excluding points by `on_failure`.
     pub fn new(
         cache: Option<&'a Cache>,
         progress: &'a dyn Progress,

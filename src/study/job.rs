@@ -59,6 +59,7 @@ pub const CALIBRATION_TRANSIENT_S: f64 = 0.1;
 /// True-model evaluations at one speed.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SpeedLoad {
+    /// Operating speed, in rpm.
     pub speed_rpm: f64,
     /// Evaluations that simulate the response (the plan's share).
     pub response: u128,
@@ -81,6 +82,7 @@ pub struct SpeedLoad {
 /// The evaluations a study asks for.
 #[derive(Debug, Clone, PartialEq)]
 pub struct JobSize {
+    /// The evaluations at each speed, in study order.
     pub speeds: Vec<SpeedLoad>,
 }
 
@@ -170,6 +172,7 @@ impl JobSize {
 /// The measured cost of one evaluation at a speed.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Cost {
+    /// Operating speed, in rpm.
     pub speed_rpm: f64,
     /// Cost independent of the simulated time: equilibrium, modes, mesh-stiffness table \[s\].
     pub fixed_s: f64,
@@ -180,6 +183,7 @@ pub struct Cost {
 /// An estimate of a job's time.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Estimate {
+    /// The evaluations the job asks for.
     pub size: JobSize,
     /// Planned evaluations already in the cache (counted by entry presence, not verified).
     pub cached: u128,

@@ -16,18 +16,22 @@ use thiserror::Error;
 /// Why a run failed (the previous report folder, if any, is left as it was).
 #[derive(Debug, Error)]
 pub enum RunError {
+    /// An analysis could not be completed.
     #[error(transparent)]
     Analysis(#[from] AnalysisError),
+    /// The allocation could not be completed.
     #[error(transparent)]
     Allocation(#[from] AllocationError),
     /// The job could not be sized or timed before the run (`crate::study::job`).
     #[error(transparent)]
     Job(#[from] JobError),
+    /// The report folder could not be written.
     #[error("writing the report failed (previous report left intact): {0}")]
     Report(#[from] ReportError),
 }
 
 impl RunError {
+    /// The class of the failure (bad input, infeasible or numerical), which decides the exit code.
     pub fn kind(&self) -> ErrorKind {
         match self {
             RunError::Analysis(e) => e.kind(),
@@ -49,9 +53,13 @@ impl RunError {
 /// What a run produced.
 #[derive(Debug)]
 pub struct RunSummary {
+    /// What was written to the report folder.
     pub written: WrittenReport,
+    /// The analyses' results (`None` without `[analyses]`).
     pub analyses: Option<crate::study::analysis::AnalysisResults>,
+    /// The allocation's outcome (`None` without `[allocation]`).
     pub allocation: Option<AllocationOutcome>,
+    /// Number of flags (warnings and notes) in the report.
     pub flags: usize,
 }
 

@@ -46,6 +46,7 @@ const PROTOCOL: u32 = 1;
 /// A command model as evaluated in one batch: the validated command and the keys a point sets.
 #[derive(Debug, Clone)]
 pub struct CommandModel {
+    /// The validated command: argv, version, time limit, parameters and outputs.
     pub spec: Arc<CommandSpec>,
     /// The parameter keys a point assigns, in point order (each a declared parameter).
     pub keys: Vec<String>,
@@ -499,6 +500,7 @@ pub struct Slots {
 }
 
 impl Slots {
+    /// At most `jobs` evaluations at once (`None`: unlimited).
     pub fn new(jobs: Option<usize>) -> Self {
         Self {
             jobs,

@@ -28,13 +28,17 @@ pub const RESOLUTION_TIGHTENING: f64 = 100.0;
 /// settings, and what each record keeps.
 #[derive(Debug, Clone)]
 pub struct GearModel {
+    /// The model's parameters before a point's values are applied (SI units).
     pub base: ModelParams,
+    /// Integrator and window settings.
     pub settings: SimSettings,
     /// The parameter keys a point assigns, in point order.
     pub keys: Vec<String>,
+    /// What is computed: modes only, or modes and the steady response.
     pub kind: EvalKind,
     /// Channels to keep (response only), sampled every `series_stride`-th simulation sample.
     pub channels: Vec<Channel>,
+    /// Keep every `series_stride`-th simulation sample of `channels`.
     pub series_stride: usize,
 }
 

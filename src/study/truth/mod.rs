@@ -31,10 +31,13 @@ pub struct Condition {
 /// One parameter a point assigns: its key (unit suffix in the name), unit and admissible range.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ParameterInfo {
+    /// Parameter key (its unit is in the name).
     pub key: String,
+    /// The key's unit.
     pub unit: String,
     /// Admissible range in the key's unit (inclusive unless the model says otherwise).
     pub min: f64,
+    /// Upper end of the admissible range, in the key's unit (see `min`).
     pub max: f64,
 }
 
@@ -42,9 +45,13 @@ pub struct ParameterInfo {
 /// peak-to-peak value is ≥ 0), used to clamp nothing but to judge a bound's plausibility.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct OutputInfo {
+    /// Output name (with its unit for the gear model's, e.g. `dte_rms_um`).
     pub name: String,
+    /// The output's unit.
     pub unit: String,
+    /// Smallest physical value, in the output's unit (`None`: unbounded below).
     pub lower_limit: Option<f64>,
+    /// Largest physical value, in the output's unit (`None`: unbounded above).
     pub upper_limit: Option<f64>,
 }
 
@@ -93,9 +100,13 @@ pub trait TrueModel: Send + Sync + fmt::Debug {
 /// its records keep.
 #[derive(Debug, Clone)]
 pub struct Batch {
+    /// The parameter keys a point assigns, in point order.
     pub keys: Vec<String>,
+    /// What is computed: modes only, or modes and the steady response (the gear model).
     pub kind: EvalKind,
+    /// Channels each record keeps (response only; the gear model).
     pub channels: Vec<crate::simulate::series::Channel>,
+    /// Keep every `series_stride`-th simulation sample of those channels.
     pub series_stride: usize,
 }
 

@@ -31,14 +31,19 @@ pub enum EvalKind {
 /// The stored result of one point.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PointRecord {
+    /// Natural frequencies f1 … f5 at the static equilibrium, in Hz.
     pub natural_frequencies_hz: Vec<f64>,
     /// Metric values by name (response only); `None` where the metric does not apply.
     pub metrics: BTreeMap<String, Option<f64>>,
     /// Window start \[s\], sample spacing \[s\] and the kept channels.
     pub series_t0_s: f64,
+    /// Sample spacing of the kept series, in s.
     pub series_dt_s: f64,
+    /// The kept channels' samples by channel name, each in its channel's unit.
     pub series: BTreeMap<String, Vec<f64>>,
+    /// Largest residual force of the static equilibrium relative to the load scale.
     pub static_residual_rel: f64,
+    /// Right-hand side evaluations of the integration (a deterministic cost figure; 0 without a simulation).
     pub rhs_evaluations: u64,
 }
 
@@ -63,12 +68,16 @@ impl PointRecord {
 /// Why one point could not be computed (each message as its source gives it).
 #[derive(Debug, Error)]
 pub enum EvalError {
+    /// The model could not be built from the point's parameters.
     #[error(transparent)]
     Model(#[from] ModelError),
+    /// The simulation failed (diverged, step budget, implausible result).
     #[error(transparent)]
     Simulation(#[from] SimError),
+    /// A kept channel the model does not define (the channel's name).
     #[error("channel {0} is not defined for this model (e.g. ball gaps with linear supports)")]
     ChannelUndefined(&'static str),
+    /// The point's values could not be applied (unknown key, out of range).
     #[error(transparent)]
     Invalid(#[from] InvalidPoint),
     /// A command model's evaluation failed (see `crate::study::truth::command`).
