@@ -28,6 +28,7 @@ pub struct RateBand {
     /// Validated outer enclosure per rate (or empty for none), drawn as a lighter band.
     #[serde(default)]
     pub outer_lower: Vec<f64>,
+    /// Upper end of the outer enclosure per rate (see `outer_lower`).
     #[serde(default)]
     pub outer_upper: Vec<f64>,
     /// Whether each rate's bounds are verified (or empty: all are); the outer band is hatched

@@ -21,12 +21,16 @@ use crate::report::style::{color, Theme, INK};
 pub struct CampbellBand {
     /// Legend label, e.g. "f1".
     pub label: String,
+    /// Nominal natural frequency at each speed, in Hz.
     pub nominal: Vec<f64>,
+    /// Lower bound of the band at each speed, in Hz.
     pub lower: Vec<f64>,
+    /// Upper bound of the band at each speed, in Hz.
     pub upper: Vec<f64>,
     /// Validated outer enclosure (or empty).
     #[serde(default)]
     pub outer_lower: Vec<f64>,
+    /// Upper end of the outer enclosure at each speed, in Hz (see `outer_lower`).
     #[serde(default)]
     pub outer_upper: Vec<f64>,
 }
@@ -43,9 +47,13 @@ pub struct HarmonicLine {
 /// A crossing-speed interval of one band (index into `bands`) and one harmonic line.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CrossingMark {
+    /// Index of the band in `bands`.
     pub band: usize,
+    /// Label of the crossing, e.g. `f1 × 2`.
     pub label: String,
+    /// Lowest speed of the crossing interval, in rpm.
     pub speed_lower: f64,
+    /// Highest speed of the crossing interval, in rpm.
     pub speed_upper: f64,
     /// Nominal crossing speed and frequency (or none).
     #[serde(default)]
@@ -57,15 +65,21 @@ pub struct CrossingMark {
 /// Data of a Campbell diagram.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CampbellData {
+    /// Figure title.
     pub title: String,
+    /// Label of the speed axis.
     pub x_label: String,
+    /// Label of the frequency axis.
     pub y_label: String,
     /// Speeds of the bands (ascending).
     pub speeds: Vec<f64>,
     /// The operating range (shaded).
     pub operating: (f64, f64),
+    /// One band per mode.
     pub bands: Vec<CampbellBand>,
+    /// The mesh harmonic lines.
     pub harmonics: Vec<HarmonicLine>,
+    /// The crossing-speed intervals, drawn along their harmonic line.
     pub crossings: Vec<CrossingMark>,
 }
 
