@@ -33,8 +33,11 @@ const ISO5753_CSV: &str = include_str!("../../data/iso5753_deep_groove_radial_cl
 /// [`ISO5753_GROUPS`], its clearance `(min, max)` in µm, `None` where the table gives none.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ClearanceRow {
+    /// The row's bores are above this diameter, in mm.
     pub d_over_mm: f64,
+    /// The row's bores are at most this diameter, in mm.
     pub d_incl_mm: f64,
+    /// Clearance `(min, max)` of each group C2, CN, C3, C4, C5, in µm (`None` where the table gives none).
     pub groups: [Option<(f64, f64)>; 5],
 }
 

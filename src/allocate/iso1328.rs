@@ -42,15 +42,21 @@ const FACE_WIDTH_LIMITS_MM: [f64; 10] = [
 /// A gear outside the standard's ranges or a class it does not define.
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum Iso1328Error {
+    /// A class outside 0 … 12 (the class given).
     #[error("ISO 1328-1 defines classes 0 to 12, not {0}")]
     Class(u32),
+    /// A gear dimension outside the ranges the standard tabulates.
     #[error(
         "{quantity} {value} mm is outside the ISO 1328-1 ranges, which cover {lo} ≤ {quantity} ≤ {hi} mm"
     )]
     OutOfRange {
+        /// Which dimension: `module`, `reference diameter` or `face width`.
         quantity: &'static str,
+        /// The gear's value, in mm.
         value: f64,
+        /// Lower end of the standard's ranges, in mm.
         lo: f64,
+        /// Upper end of the standard's ranges, in mm.
         hi: f64,
     },
 }

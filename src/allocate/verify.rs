@@ -193,15 +193,20 @@ pub enum Depth {
 /// One question to a staged verifier: the design of `round` at `centre ± half_width`, to `depth`.
 #[derive(Debug, Clone, Copy)]
 pub struct Probe<'a> {
+    /// The verification round asking (1 = the first).
     pub round: usize,
+    /// The design's box centre per parameter, in each parameter's unit.
     pub centre: &'a [f64],
+    /// The design's half-width per parameter, in each parameter's unit.
     pub half_width: &'a [f64],
+    /// Screening points only, or the full sample set.
     pub depth: Depth,
 }
 
 /// A staged verifier's answer: the true worst value per constraint over the points evaluated.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrueWorst {
+    /// True worst value of each constraint's output over the points evaluated, in its unit (problem order).
     pub values: Vec<f64>,
     /// Whether the points were the design's full sample set.
     pub complete: bool,
