@@ -17,6 +17,8 @@
 //! Wu et al., Appl. Math. Model. 37 (2013) (Chebyshev interval method); Sainsot et al., J. Mech. Des.
 //! 126 (2004) (fillet foundation).
 
+#![warn(missing_docs)]
+
 pub mod allocate;
 pub mod error_kind;
 pub mod interval;

@@ -37,7 +37,8 @@ pub struct ClearanceRow {
     pub d_over_mm: f64,
     /// The row's bores are at most this diameter, in mm.
     pub d_incl_mm: f64,
-    /// Clearance `(min, max)` of each group C2, CN, C3, C4, C5, in µm (`None` where the table gives none).
+    /// Clearance `(min, max)` of each group C2, CN, C3, C4, C5, in µm (`None` where the table gives
+    /// none).
     pub groups: [Option<(f64, f64)>; 5],
 }
 

@@ -206,7 +206,8 @@ pub struct Probe<'a> {
 /// A staged verifier's answer: the true worst value per constraint over the points evaluated.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrueWorst {
-    /// True worst value of each constraint's output over the points evaluated, in its unit (problem order).
+    /// True worst value of each constraint's output over the points evaluated, in its unit (problem
+    /// order).
     pub values: Vec<f64>,
     /// Whether the points were the design's full sample set.
     pub complete: bool,

@@ -127,7 +127,8 @@ pub enum BoundStatus {
 }
 
 impl BoundStatus {
-    /// The snake_case name written to results.json and the report (`"verified"`, `"inflated"`, `"unverified"`, `"below_resolution"`).
+    /// The snake_case name written to results.json and the report (`"verified"`, `"inflated"`,
+    /// `"unverified"`, `"below_resolution"`).
     pub fn name(self) -> &'static str {
         match self {
             Self::Verified => "verified",

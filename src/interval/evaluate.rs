@@ -19,7 +19,8 @@ use super::error::{IntervalError, ModelError, Result};
 /// An observer of a long loop: told, as items finish (from worker threads, in completion order),
 /// how many of how many are done, under a label naming the stage.
 pub trait Progress: Sync {
-    /// Called after each finished item: `done` of `total` items under the stage named by `label` are finished.
+    /// Called after each finished item: `done` of `total` items under the stage named by `label`
+    /// are finished.
     fn update(&self, label: &str, done: usize, total: usize);
 }
 

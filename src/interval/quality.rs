@@ -121,7 +121,8 @@ pub enum FitWarning {
         threshold: f64,
         /// Which estimate `estimated_error` is (always leave-one-out here).
         estimate: ErrorSource,
-        /// Leave-one-out error ratio of order `k − 2` to order `k` (see `OutputQuality::order_gain`).
+        /// Leave-one-out error ratio of order `k − 2` to order `k` (see
+        /// `OutputQuality::order_gain`).
         order_gain: Option<f64>,
         /// What to do about it: raise the order or split the box.
         suggestion: Suggestion,

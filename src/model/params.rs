@@ -31,7 +31,9 @@ pub enum MeshGradient {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum MeshStiffnessModel {
-    /// Potential-energy stiffness from the tooth geometry (Hertz, bending, shear and axial-compression compliances and the fillet foundation), varying with the mesh position (docs/model.md §4).
+    /// Potential-energy stiffness from the tooth geometry (Hertz, bending, shear and
+    /// axial-compression compliances and the fillet foundation), varying with the mesh position
+    /// (docs/model.md §4).
     PotentialEnergy,
     /// Square wave between single- and double-contact stiffness (ROSS, Yi et al. 2019).
     SquareWave,

@@ -8,7 +8,8 @@ use crate::model::geometry::GeometryError;
 
 /// One recorded channel: name, unit and what it is.
 pub struct ChannelSpec {
-    /// Channel name with its unit (e.g. `dte_um`): the key of study-file output channels and of recorded series.
+    /// Channel name with its unit (e.g. `dte_um`): the key of study-file output channels and of
+    /// recorded series.
     pub name: &'static str,
     /// Unit of the recorded values.
     pub unit: &'static str,

@@ -28,7 +28,8 @@ pub struct TrueModel<'a> {
 }
 
 impl<'a> TrueModel<'a> {
-    /// A true model evaluated through `cache` (if any), telling `progress`, failing or excluding points by `on_failure`.
+    /// A true model evaluated through `cache` (if any), telling `progress`, failing or excluding
+    /// points by `on_failure`.
     pub fn new(
         cache: Option<&'a Cache>,
         progress: &'a dyn Progress,

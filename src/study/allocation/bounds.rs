@@ -49,7 +49,8 @@ struct ZoneWork {
 }
 
 impl<'a> SurrogateBounds<'a> {
-    /// The bound model of `alloc`'s constraints over `surrogates`; errors when the surrogate parts of the probability constraints cannot be drawn.
+    /// The bound model of `alloc`'s constraints over `surrogates`; errors when the surrogate parts
+    /// of the probability constraints cannot be drawn.
     pub fn new(
         alloc: &AllocationStudy,
         surrogates: &'a AllocationSurrogates,

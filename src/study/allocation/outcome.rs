@@ -13,21 +13,26 @@ use serde::Serialize;
 /// Everything an allocation run produces.
 #[derive(Debug, Serialize)]
 pub struct AllocationOutcome {
-    /// The allocator's design with its true-model verification (results.json `allocation.tolerances`, `constraints`, `verification`).
+    /// The allocator's design with its true-model verification (results.json
+    /// `allocation.tolerances`, `constraints`, `verification`).
     pub verified: VerifiedAllocation,
-    /// The surrogate Pareto front of the study's `pareto` constraint (cost against the limit), when asked for.
+    /// The surrogate Pareto front of the study's `pareto` constraint (cost against the limit), when
+    /// asked for.
     pub pareto: Option<ParetoFront>,
     /// The allocator's optimum compared with other optimisers on the surrogate, when asked for.
     pub comparison: Option<MethodComparison>,
     /// The grid search over tolerance combinations, when `grid_points` > 0.
     pub grid: Option<GridSearch>,
-    /// The tightest uniform design: every tolerance at its tightest choice, priced and judged on the surrogate.
+    /// The tightest uniform design: every tolerance at its tightest choice, priced and judged on
+    /// the surrogate.
     pub tightest_uniform: UniformDesign,
-    /// A surrogate refitted on the final verification samples, with its bound per constraint (a second opinion).
+    /// A surrogate refitted on the final verification samples, with its bound per constraint (a
+    /// second opinion).
     pub refit: Vec<RefitCheck>,
     /// Every true-model verification sample of every round.
     pub samples: Vec<VerificationSample>,
-    /// Each labelled batch of true-model evaluations with its counts (cache hits, computed, failed).
+    /// Each labelled batch of true-model evaluations with its counts (cache hits, computed,
+    /// failed).
     pub evaluations: Vec<(String, BatchStats)>,
     /// The surrogate fits' quality warnings, as text.
     pub fit_warnings: Vec<String>,
@@ -86,7 +91,8 @@ pub struct VerificationSample {
     pub point: Vec<f64>,
     /// Values of the speed's outputs (surrogate output order).
     pub true_values: Vec<f64>,
-    /// The surrogate's values of the speed's outputs at the same point (same order as `true_values`).
+    /// The surrogate's values of the speed's outputs at the same point (same order as
+    /// `true_values`).
     pub surrogate_values: Vec<f64>,
     /// A Monte Carlo part drawn from the declared distributions (probability constraints), not a
     /// vertex or Sobol point of the box.
@@ -117,7 +123,8 @@ pub struct ConservativeBound {
 pub struct RefitCheck {
     /// The constraint's name.
     pub constraint: String,
-    /// The refitted surrogate's bound of the constraint's output over the final box, in the output's unit.
+    /// The refitted surrogate's bound of the constraint's output over the final box, in the
+    /// output's unit.
     pub refit_bound: f64,
     /// The constraint's limit, in the output's unit.
     pub limit: f64,
@@ -165,9 +172,11 @@ pub struct ToleranceSensitivity {
     pub parameter: String,
     /// Bound at the optimum, and with this tolerance at its tightest and loosest choice.
     pub at_optimum: f64,
-    /// Bound with this tolerance at its tightest choice (t_min or the dearest grade), in the output's unit.
+    /// Bound with this tolerance at its tightest choice (t_min or the dearest grade), in the
+    /// output's unit.
     pub at_tightest: f64,
-    /// Bound with this tolerance at its loosest choice (t_max or the cheapest grade), in the output's unit.
+    /// Bound with this tolerance at its loosest choice (t_max or the cheapest grade), in the
+    /// output's unit.
     pub at_loosest: f64,
 }
 
@@ -186,7 +195,8 @@ pub struct OutputSample {
 pub struct VarianceShare {
     /// The constraint's name.
     pub constraint: String,
-    /// First-order (main-effect) Sobol index of each tolerance, in tolerance order (shares of the variance, 0–1).
+    /// First-order (main-effect) Sobol index of each tolerance, in tolerance order (shares of the
+    /// variance, 0–1).
     pub main: Vec<f64>,
     /// Total-effect Sobol index of each tolerance, in tolerance order (0–1).
     pub total: Vec<f64>,
@@ -289,7 +299,8 @@ pub struct LocalStep {
     pub centre_half_widths: Vec<f64>,
     /// The trust box's half-width range per tolerance (a catalogue's is its grade's half-width).
     pub t_lower: Vec<f64>,
-    /// Upper ends of the trust box's half-width range per tolerance (see `t_lower`), in each key's unit.
+    /// Upper ends of the trust box's half-width range per tolerance (see `t_lower`), in each key's
+    /// unit.
     pub t_upper: Vec<f64>,
     /// True-model points the step's surrogates were fitted on, per speed.
     pub surrogate_points_per_speed: usize,

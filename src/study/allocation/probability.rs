@@ -81,7 +81,8 @@ pub struct SmoothQuantile {
 }
 
 impl SmoothQuantile {
-    /// The estimator of the quantile at `level` (0–1) for `n` samples: kernel weights on the ranks around `level · n`.
+    /// The estimator of the quantile at `level` (0–1) for `n` samples: kernel weights on the ranks
+    /// around `level · n`.
     pub fn new(level: f64, n: usize) -> Self {
         let nf = n as f64;
         let h = (level * (1.0 - level) / nf).sqrt().max(0.5 / nf);

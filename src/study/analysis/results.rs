@@ -37,17 +37,20 @@ pub struct SpeedResults {
     pub speed_rpm: f64,
     /// Bound series of each natural frequency f1, f2, … versus deviation rate, in Hz.
     pub natural_frequencies: Vec<BoundSeries>,
-    /// Bound series of each steady-window metric (RMS, peak-to-peak, mean, …) versus deviation rate.
+    /// Bound series of each steady-window metric (RMS, peak-to-peak, mean, …) versus deviation
+    /// rate.
     pub mean_values: Vec<BoundSeries>,
     /// Pointwise envelopes of the study's output channels at the widest rate.
     pub envelopes: Vec<Envelope>,
-    /// Surrogate bounds beside the true model at the validation points, per output and rate (empty without validation).
+    /// Surrogate bounds beside the true model at the validation points, per output and rate (empty
+    /// without validation).
     pub validation: Vec<ValidationRow>,
     /// Sensitivity of each output at the widest rate: one-at-a-time ranges and Sobol effects.
     pub sensitivity: Vec<SensitivityRow>,
     /// The surrogate fits' quality warnings, as text.
     pub fit_warnings: Vec<String>,
-    /// True-model failures excluded from the fits (`on_failure = "exclude"`), each named by its point.
+    /// True-model failures excluded from the fits (`on_failure = "exclude"`), each named by its
+    /// point.
     pub excluded_points: Vec<String>,
     /// Counts of each batch of true-model evaluations at this speed (cache hits, computed, failed).
     pub evaluations: Vec<BatchStats>,

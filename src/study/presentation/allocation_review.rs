@@ -73,7 +73,8 @@ pub struct ConstraintReview {
     pub margin_paid: f64,
     /// The surrogate's bound of the output over the allocated box, in the output's unit.
     pub surrogate_bound: f64,
-    /// The true model's worst value over the verification samples, in the output's unit (`None` when not verified).
+    /// The true model's worst value over the verification samples, in the output's unit (`None`
+    /// when not verified).
     pub true_worst: Option<f64>,
     /// `σ (limit − true_worst)`, in the output's unit: ≥ 0 when the limit holds on the true model.
     pub true_margin: Option<f64>,

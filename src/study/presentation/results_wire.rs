@@ -48,48 +48,58 @@ pub struct ResultsFile<'a> {
     pub allocation: Option<AllocationJson<'a>>,
     /// The Campbell diagram's speeds, harmonics and crossings (when the study asks for it).
     pub campbell: Option<&'a CampbellResults>,
-    /// The speed sweep's rows: nominal value and bounds of each metric per speed (empty without a sweep).
+    /// The speed sweep's rows: nominal value and bounds of each metric per speed (empty without a
+    /// sweep).
     pub speed_sweep: &'a [SweepRow],
-    /// Our numbers beside the paper's (Song et al. 2025), row by row, with why they differ (empty when the paper reports nothing comparable).
+    /// Our numbers beside the paper's (Song et al. 2025), row by row, with why they differ (empty
+    /// when the paper reports nothing comparable).
     pub paper_comparison: &'a [PaperRow],
     /// Every flag of the report (warnings and notes), as text.
     pub flags: Vec<String>,
-    /// Every bound moved to the edge of its output's physical range, with the value before clipping.
+    /// Every bound moved to the edge of its output's physical range, with the value before
+    /// clipping.
     pub physical_range_clips: &'a [RangeClip],
 }
 
 /// results.json `"allocation"` (the required keys first).
 #[derive(Debug, Serialize)]
 pub struct AllocationJson<'a> {
-    /// The allocation's status: `optimal`, `unverified`, `infeasible`, `numerical_failure`, `iteration_limit`, `verified_local` or `unresolved`.
+    /// The allocation's status: `optimal`, `unverified`, `infeasible`, `numerical_failure`,
+    /// `iteration_limit`, `verified_local` or `unresolved`.
     pub status: &'static str,
     /// The verified design's cost; null when no verified design was found.
     pub total_cost: Option<f64>,
-    /// Cost of the reported design whatever the status (for an infeasible problem: the tightest design), in cost units.
+    /// Cost of the reported design whatever the status (for an infeasible problem: the tightest
+    /// design), in cost units.
     pub design_cost: f64,
     /// The allocator's detail (binding constraint values, solver status, ...).
     pub message: &'a str,
-    /// The limits that decide the design: the active constraints, or the culprits (most violated first) when infeasible.
+    /// The limits that decide the design: the active constraints, or the culprits (most violated
+    /// first) when infeasible.
     pub binding_constraints: Vec<String>,
-    /// Per tolerance, the allocated half-width and cost, its part distribution and the review's call-out.
+    /// Per tolerance, the allocated half-width and cost, its part distribution and the review's
+    /// call-out.
     pub tolerances: Vec<ToleranceJson<'a>>,
     /// Per constraint, its limit, the surrogate bound, the true worst value and the shadow price.
     pub constraints: Vec<ConstraintJson<'a>>,
     /// The true-model Monte Carlo of every probability constraint, every verification round.
     pub monte_carlo: &'a [TrueProbability],
-    /// The true-model verification of the reported design: samples, rounds, per-constraint record and history.
+    /// The true-model verification of the reported design: samples, rounds, per-constraint record
+    /// and history.
     pub verification: VerificationJson<'a>,
     /// The surrogate Pareto front of the study's `pareto` constraint (empty when not asked for).
     pub pareto: &'a [ParetoPoint],
     /// The constraint of that front (`None` when not asked for).
     pub pareto_constraint: Option<&'a str>,
-    /// Pairs of front points where the cost does not fall as the limit loosens (`None` without a front).
+    /// Pairs of front points where the cost does not fall as the limit loosens (`None` without a
+    /// front).
     pub pareto_monotone_violations: Option<&'a [MonotoneViolation]>,
     /// The surrogate Pareto front of every other active limit, over ±5 % of its limit.
     pub pareto_fronts: Vec<ParetoFrontJson<'a>>,
     /// The SCP optimum beside Nelder–Mead on the surrogate (`None` when not asked for).
     pub method_comparison: Option<&'a MethodComparison>,
-    /// The grid search over tolerance combinations on the surrogate (`None` when `grid_points` = 0).
+    /// The grid search over tolerance combinations on the surrogate (`None` when `grid_points` =
+    /// 0).
     pub grid_search: Option<&'a GridSearch>,
     /// Every tolerance at its tightest choice: its cost and whether it holds on the surrogate.
     pub tightest_uniform: &'a UniformDesign,
@@ -99,7 +109,8 @@ pub struct AllocationJson<'a> {
     pub sensitivity: &'a [ToleranceSensitivity],
     /// True-model points each speed's surrogates were fitted on.
     pub surrogate_points_per_speed: usize,
-    /// Every labelled batch of true-model evaluations with its counts (cache hits, computed, failed).
+    /// Every labelled batch of true-model evaluations with its counts (cache hits, computed,
+    /// failed).
     pub evaluations: Vec<BatchJson<'a>>,
     /// The surrogate fits' quality warnings, as text.
     pub fit_warnings: &'a [String],
@@ -107,7 +118,8 @@ pub struct AllocationJson<'a> {
     pub conservative_bounds: &'a [ConservativeBound],
     /// The re-solve on surrogates refitted around the verified design.
     pub local_refit: &'a LocalRefit,
-    /// The search from true-feasible designs (run only when the first solve found no verified design).
+    /// The search from true-feasible designs (run only when the first solve found no verified
+    /// design).
     pub search: &'a Search,
     /// Sobol main and total indices of each constrained output over the allocated box.
     pub variance_shares: &'a [VarianceShare],
@@ -115,16 +127,20 @@ pub struct AllocationJson<'a> {
     pub alternatives: &'a [GradeAlternative],
     /// The easiest design judged on the true model, when no verified design was found.
     pub easiest_design: Option<&'a Judgement>,
-    /// Yield, Cpk and reliability index of each constraint, at the allocated and the loosest design.
+    /// Yield, Cpk and reliability index of each constraint, at the allocated and the loosest
+    /// design.
     #[serde(rename = "yield")]
     pub yields: &'a [ConstraintYield],
-    /// The true-model out-of-limit rate of every yield row, in parts per million, with its 95 % interval.
+    /// The true-model out-of-limit rate of every yield row, in parts per million, with its 95 %
+    /// interval.
     pub out_of_limit_ppm: Vec<OutOfLimitJson<'a>>,
     /// Each probability limit's true-model share against its target, with the verdict in words.
     pub probability_verdicts: Vec<ProbabilityVerdictJson<'a>>,
-    /// The tolerances ordered by their largest total Sobol effect on an active constraint: which to control first.
+    /// The tolerances ordered by their largest total Sobol effect on an active constraint: which to
+    /// control first.
     pub priority_ranking: Vec<PriorityJson>,
-    /// The finite-difference check of the surrogate bounds' gradients, at the start and at the solution.
+    /// The finite-difference check of the surrogate bounds' gradients, at the start and at the
+    /// solution.
     pub gradient_check: Vec<GradientCheckJson<'a>>,
     /// The cost of each binding limit made stricter, by re-solving (`allocation/prices.rs`).
     pub stricter_limits: &'a [crate::study::allocation::StricterLimit],
@@ -159,6 +175,8 @@ pub struct ToleranceJson<'a> {
     pub no_effect: bool,
 }
 
+// Fields undocumented: they are to be defined once, from `ConstraintReview` (issue 24, D6).
+#[allow(missing_docs)]
 /// `allocation.constraints[]`.
 #[derive(Debug, Serialize)]
 pub struct ConstraintJson<'a> {
@@ -193,7 +211,8 @@ pub struct VerificationJson<'a> {
     pub samples: usize,
     /// True-model samples of the first round.
     pub samples_per_round: usize,
-    /// Final `max_j σ_j (v_j − L_j)/scale_j` (≤ 0: every limit holds); `None` if no design was verified.
+    /// Final `max_j σ_j (v_j − L_j)/scale_j` (≤ 0: every limit holds); `None` if no design was
+    /// verified.
     pub max_violation: Option<f64>,
     /// Whether the reported design meets every limit on the true model.
     pub passed: bool,
@@ -201,7 +220,8 @@ pub struct VerificationJson<'a> {
     pub rounds: usize,
     /// The round whose design is reported (1-based; 0 if none held).
     pub reported_round: usize,
-    /// Every active constraint of the reported design meets its limit within the tightness (no margin left unused).
+    /// Every active constraint of the reported design meets its limit within the tightness (no
+    /// margin left unused).
     pub converged: bool,
     /// Why verification did not pass, if it did not.
     pub message: &'a str,
@@ -280,9 +300,11 @@ pub struct ProbabilityVerdictJson<'a> {
     pub ci95: (f64, f64),
     /// True-model parts evaluated.
     pub parts: usize,
-    /// `"meets the target"`, `"consistent with the target"` or `"below the target"` (from the interval).
+    /// `"meets the target"`, `"consistent with the target"` or `"below the target"` (from the
+    /// interval).
     pub verdict: &'static str,
-    /// The target level's quantile of the output over the parts on the true model, in the output's unit.
+    /// The target level's quantile of the output over the parts on the true model, in the output's
+    /// unit.
     pub true_quantile: f64,
 }
 
@@ -293,7 +315,8 @@ pub struct PriorityJson {
     pub rank: usize,
     /// The tolerance's parameter key.
     pub parameter: String,
-    /// Its largest total Sobol index (0–1) over the active constraints (every constraint when none is active).
+    /// Its largest total Sobol index (0–1) over the active constraints (every constraint when none
+    /// is active).
     pub total_effect: f64,
     /// The constraint on which that effect is largest.
     pub on_constraint: String,
@@ -321,11 +344,13 @@ pub struct WorstGradientJson<'a> {
     pub constraint: Option<&'a str>,
     /// The tolerance's parameter key of the worst entry.
     pub parameter: Option<&'a str>,
-    /// The bound's derivative from the surrogate (mean of the two sides), in output unit per key unit.
+    /// The bound's derivative from the surrogate (mean of the two sides), in output unit per key
+    /// unit.
     pub analytic: f64,
     /// The central-difference derivative, in the same unit.
     pub finite_difference: f64,
-    /// Relative error `e_ji` of the two (`allocate::gradient_check` module docs): 0 when they agree up to the difference's round-off.
+    /// Relative error `e_ji` of the two (`allocate::gradient_check` module docs): 0 when they agree
+    /// up to the difference's round-off.
     pub relative_error: f64,
 }
 
@@ -341,11 +366,13 @@ pub struct DrawingJson<'a> {
     pub rounded_cost: Option<f64>,
     /// Rounded cost − allocated cost, in cost units (≥ 0).
     pub cost_of_rounding: Option<f64>,
-    /// The rounded design checked on the true model (`None` when rounding changed nothing or no design was verified).
+    /// The rounded design checked on the true model (`None` when rounding changed nothing or no
+    /// design was verified).
     pub rounded_check: Option<&'a crate::study::allocation::outcome::DesignCheck>,
     /// The rounded design holds on the true model (its own check, or the allocated design's when
     /// rounding changed nothing).
     pub rounded_verified: bool,
-    /// The current drawing priced and judged on the true model (`None` unless a tolerance has `current`).
+    /// The current drawing priced and judged on the true model (`None` unless a tolerance has
+    /// `current`).
     pub current: Option<&'a crate::study::allocation::outcome::CurrentDrawing>,
 }

@@ -80,7 +80,8 @@ pub struct AllocationStudy {
     pub constraints: Vec<ConstraintDef>,
     /// (constraint name, limits from tight to loose).
     pub pareto: Option<(String, Vec<f64>)>,
-    /// Low-discrepancy true-model points per speed in each verification round (plus the box vertices).
+    /// Low-discrepancy true-model points per speed in each verification round (plus the box
+    /// vertices).
     pub verification_points: u32,
     /// Most solve-and-verify rounds.
     pub verification_rounds: u32,
@@ -332,7 +333,8 @@ impl ModelVocabulary<'_> {
     }
 }
 
-/// Validates `[allocation]` against the model's parameters (or the command model's) and the study's speeds.
+/// Validates `[allocation]` against the model's parameters (or the command model's) and the study's
+/// speeds.
 pub fn validate_allocation(
     src: &Source,
     spec: &AllocationSpec,

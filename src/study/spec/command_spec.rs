@@ -82,7 +82,8 @@ pub struct CommandSpec {
     pub program: PathBuf,
     /// The study file's folder: the command's working directory.
     pub working_dir: PathBuf,
-    /// The model's version string: part of the cache identity (change it when the model's answers change).
+    /// The model's version string: part of the cache identity (change it when the model's answers
+    /// change).
     pub version: String,
     /// Per-evaluation time limit \[s\].
     pub timeout_s: f64,

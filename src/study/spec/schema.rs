@@ -368,7 +368,8 @@ pub struct OperatingSection {
 /// `speed_range_rpm`: `{ from, to, points }` or a list of speeds \[rpm\].
 #[derive(Debug, Clone, PartialEq)]
 pub enum SpeedRangeSpec {
-    /// `{ from, to, points }`: `points` evenly spaced speeds from `from` to `to` (ends included), in rpm.
+    /// `{ from, to, points }`: `points` evenly spaced speeds from `from` to `to` (ends included),
+    /// in rpm.
     Grid {
         /// First speed, in rpm.
         from: f64,
@@ -439,7 +440,8 @@ impl<'de> Deserialize<'de> for SpeedRangeSpec {
     }
 }
 
-/// `[[uncertain]]`: one uncertain parameter of the interval analyses and its boxes (one of `deviation_rates`, `interval`, `half_width`).
+/// `[[uncertain]]`: one uncertain parameter of the interval analyses and its boxes (one of
+/// `deviation_rates`, `interval`, `half_width`).
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct UncertainSpec {

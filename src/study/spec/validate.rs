@@ -135,7 +135,8 @@ pub struct SurrogateSettings {
     pub brute_force_points: u32,
     /// Random validation points added to the 5^m grid (m ≤ 3).
     pub random_points: u32,
-    /// Relative fit error above which an output is flagged; the target validated error of each interval row, as a fraction of its width.
+    /// Relative fit error above which an output is flagged; the target validated error of each
+    /// interval row, as a fraction of its width.
     pub warn_relative_error: f64,
     /// Most sub-boxes per interval row when its validation fails.
     pub max_pieces: u32,

@@ -43,7 +43,8 @@ pub struct PointRecord {
     pub series: BTreeMap<String, Vec<f64>>,
     /// Largest residual force of the static equilibrium relative to the load scale.
     pub static_residual_rel: f64,
-    /// Right-hand side evaluations of the integration (a deterministic cost figure; 0 without a simulation).
+    /// Right-hand side evaluations of the integration (a deterministic cost figure; 0 without a
+    /// simulation).
     pub rhs_evaluations: u64,
 }
 
