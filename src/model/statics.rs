@@ -52,7 +52,7 @@ pub struct Equilibrium {
     pub mesh_force: f64,
     /// Static half backlash b, in m.
     pub half_backlash: f64,
-    /// Static dynamic transmission error δ, in m.
+    /// Transmission error δ at equilibrium, in m.
     pub dte: f64,
     /// Static centre distance L, in m.
     pub centre_distance: f64,

@@ -191,7 +191,7 @@ impl SimError {
 /// Integration statistics.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
 pub struct SimStats {
-    /// Right-hand side evaluations (including those of switch searches).
+    /// Right-hand side evaluations of the integrator.
     pub rhs_evaluations: u32,
     /// Accepted integrator steps.
     pub accepted_steps: u32,

@@ -172,10 +172,10 @@ pub struct ToleranceSensitivity {
     pub parameter: String,
     /// Bound at the optimum, and with this tolerance at its tightest and loosest choice.
     pub at_optimum: f64,
-    /// Bound with this tolerance at its tightest choice (t_min or the dearest grade), in the
-    /// output's unit.
+    /// Bound with this tolerance at its smallest half-width (t_min, or the narrowest grade), in
+    /// the output's unit.
     pub at_tightest: f64,
-    /// Bound with this tolerance at its loosest choice (t_max or the cheapest grade), in the
+    /// Bound with this tolerance at its largest half-width (t_max, or the widest grade), in the
     /// output's unit.
     pub at_loosest: f64,
 }
