@@ -6,7 +6,7 @@
 //!
 //! ```text
 //! study file (TOML) ─► study::Study ─► model::GearBearing (physics) ─► simulate (time series + metrics)
-//!       ─► study::evaluate (rayon, cached) ─► interval::Surrogate (bounds, sensitivity)
+//!       ─► study::evaluation (rayon, cached) ─► interval::Surrogate (bounds, sensitivity)
 //!       ─► allocate (min cost s.t. interval bounds ≤ limits; clarabel) ─► report (JSON, SVG/PNG, HTML)
 //! ```
 //!
