@@ -37,7 +37,8 @@ pub struct StudyPlan {
     pub basis: Basis,
     /// The surrogate design over `bx` (its points are each speed's `design`).
     pub design: Design,
-    /// How the surrogates are fitted (quadrature or least squares).
+    /// How the surrogates are fitted (quadrature, least squares, or quadrature where the design
+    /// allows).
     pub method: FitMethod,
     /// What is computed at each point: modes only, or modes and the steady response.
     pub kind: EvalKind,

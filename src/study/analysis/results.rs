@@ -18,7 +18,8 @@ pub struct AnalysisResults {
     pub order: u32,
     /// Basis kind of the surrogates (`"tensor"` or `"total-degree"`).
     pub basis: &'static str,
-    /// How the surrogates were fitted (quadrature or least squares), as its debug name.
+    /// How the surrogates were fitted: `Auto`, `Quadrature` or `LeastSquares` (the fit method's
+    /// name).
     pub fit_method: String,
     /// The results at each analysed speed, in study order.
     pub speeds: Vec<SpeedResults>,

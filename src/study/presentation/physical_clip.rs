@@ -23,8 +23,7 @@ pub struct RangeClip {
     pub output: String,
     /// The output's unit.
     pub unit: String,
-    /// Speed of the row, in rpm (`None` for a speed-independent output such as a natural
-    /// frequency).
+    /// Speed of the row, in rpm (`None` for a Campbell band, which spans the range's speeds).
     pub speed_rpm: Option<f64>,
     /// The deviation rate of a per-speed row (`None` for the speed sweep and the Campbell bands,
     /// which are at the widest box).

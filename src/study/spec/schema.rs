@@ -89,12 +89,12 @@ impl<'de> Deserialize<'de> for SetValue {
 pub struct StudyFile {
     /// The schema version the file follows (must be [`SCHEMA_VERSION`]).
     pub schema_version: Spanned<u32>,
-    /// The study's name: the report folder's name and the tables' title.
+    /// The study's name: letters, digits, `-` and `_`; it names the report folder.
     pub name: Spanned<String>,
     /// A title for the report (default: the name).
     #[serde(default)]
     pub title: Option<String>,
-    /// A description for the report's introduction.
+    /// A description of the study (kept in results.json `study.description`).
     #[serde(default)]
     pub description: Option<String>,
     /// Report folder; default `reports/<name>`.

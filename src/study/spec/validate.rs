@@ -71,7 +71,7 @@ pub struct StudySource {
     pub name: String,
     /// The report's title (the name when none is given).
     pub title: String,
-    /// The report's description (empty when none is given).
+    /// The study's description (empty when none is given).
     pub description: String,
     /// Path of the study file as given.
     pub source_path: PathBuf,
