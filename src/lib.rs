@@ -6,7 +6,7 @@
 //!
 //! ```text
 //! study file (TOML) ─► study::Study ─► model::GearBearing (physics) ─► simulate (time series + metrics)
-//!       ─► study::evaluate (rayon, cached) ─► interval::Surrogate (bounds, sensitivity)
+//!       ─► study::evaluation (rayon, cached) ─► interval::Surrogate (bounds, sensitivity)
 //!       ─► allocate (min cost s.t. interval bounds ≤ limits; clarabel) ─► report (JSON, SVG/PNG, HTML)
 //! ```
 //!
@@ -16,6 +16,8 @@
 //! References: Song et al., Sci. Rep. 2025 (the seed paper); Yi et al., MSSP 132 (2019) 18–34;
 //! Wu et al., Appl. Math. Model. 37 (2013) (Chebyshev interval method); Sainsot et al., J. Mech. Des.
 //! 126 (2004) (fillet foundation).
+
+#![warn(missing_docs)]
 
 pub mod allocate;
 pub mod error_kind;
