@@ -20,7 +20,8 @@ use geartol::model::{GearBearing, Preset};
 use geartol::simulate::{simulate, SimSettings};
 use geartol::study::analysis::plan;
 use geartol::study::evaluation::cache::Cache;
-use geartol::study::evaluation::evaluate::{evaluate_points, PointRecord};
+use geartol::study::evaluation::evaluate::PointRecord;
+use geartol::study::evaluation::evaluator::Evaluator;
 use geartol::study::run::run_study;
 use geartol::study::Study;
 use std::hint::black_box;
@@ -124,7 +125,7 @@ fn paper_study(repo: &Path) {
     let cache = Cache::new(dir.join("cache"));
 
     let t = Instant::now();
-    let cold = run_study(&study, Some(&cache), &NoProgress);
+    let cold = run_study(&study, &Evaluator::new(Some(&cache), &NoProgress));
     let cold_s = t.elapsed().as_secs_f64();
     match &cold {
         Ok(s) => row(
@@ -142,7 +143,7 @@ fn paper_study(repo: &Path) {
         }
     }
     let warm = best_of(3, || {
-        run_study(&study, Some(&cache), &NoProgress).map(|_| ())
+        run_study(&study, &Evaluator::new(Some(&cache), &NoProgress)).map(|_| ())
     });
     row(
         "paper study Figs. 7–8, in-process run_study, warm cache",
@@ -153,7 +154,7 @@ fn paper_study(repo: &Path) {
     // The surrogate on the study's own design (records from the warm cache).
     let p = plan(&study).expect("plan");
     let sp = &p.speeds[0];
-    let (recs, _) = evaluate_points(&sp.ctx, &sp.design, Some(&cache), "", &NoProgress);
+    let (recs, _) = Evaluator::new(Some(&cache), &NoProgress).evaluate(&sp.ctx, &sp.design, "");
     let values: Vec<Vec<f64>> = recs
         .into_iter()
         .map(|r| outputs(&study, &r.expect("cached record")))
@@ -282,7 +283,7 @@ metrics = ["half_backlash_mean_um"]
                 .build()
                 .expect("pool");
             let t = best_of(2, || {
-                pool.install(|| evaluate_points(&sp.ctx, &sp.design, None, "", &NoProgress))
+                pool.install(|| Evaluator::new(None, &NoProgress).evaluate(&sp.ctx, &sp.design, ""))
             });
             times.push(t);
             row(

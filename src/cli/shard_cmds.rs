@@ -11,9 +11,10 @@
 //! [`ShardSpec::from_env`]). Without either option `eval` evaluates the whole plan, and refuses
 //! inside a job array. Tables and JSON go to stdout, messages and progress to stderr.
 
-use super::study_cmds::{announce_job, load, Bars, CacheArgs, JobArgs, JobPart};
+use super::study_cmds::{announce_job, load, print_warnings, Bars, CacheArgs, JobArgs, JobPart};
 use super::CliError;
 use geartol::study::evaluation::cache::Cache;
+use geartol::study::evaluation::evaluator::Evaluator;
 use geartol::study::evaluation::shard::{self, ShardError, ShardSpec};
 use geartol::study::plan::planned_evaluations;
 use geartol::study::spec::schema::OnFailure;
@@ -263,8 +264,10 @@ pub fn eval(
     let bars = Bars::new(cache_args.quiet);
     let plan = study_plan(&study)?;
     let stop_on_failure = study.on_failure == OnFailure::Fail;
-    let result = shard::eval_shard(&plan, stop_on_failure, spec, &cache, &bars);
+    let evaluator = Evaluator::new(Some(&cache), &bars);
+    let result = shard::eval_shard(&plan, stop_on_failure, spec, &evaluator);
     bars.finish();
+    print_warnings(&evaluator);
     let summary = result?;
     for f in &summary.failures {
         eprintln!("warning: excluded (on_failure = \"exclude\"): {f}");

@@ -4,8 +4,9 @@ use super::CliError;
 use geartol::interval::Progress;
 use geartol::report::{check_output_target, format_short, Cell, Table};
 use geartol::study::evaluation::cache::{nested, Cache};
+use geartol::study::evaluation::evaluator::Evaluator;
 use geartol::study::job::{estimate, JobSize};
-use geartol::study::run::run_study;
+use geartol::study::run::{run_study, RunSummary};
 use geartol::study::spec::limits::{CONFIRM_EVALUATIONS, NOTICE_WALL_S};
 use geartol::study::Study;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -313,6 +314,13 @@ fn print_table(t: &Table) {
     }
 }
 
+/// Prints the warnings the run's evaluator logged (the library never prints), one per line on stderr.
+pub fn print_warnings(evaluator: &Evaluator) {
+    for line in evaluator.log_snapshot().warning_lines() {
+        eprintln!("{line}");
+    }
+}
+
 fn run_loaded(
     study: Study,
     cache_args: &CacheArgs,
@@ -329,19 +337,13 @@ fn run_loaded(
         JobPart::Whole,
     )?;
     let bars = Bars::new(cache_args.quiet);
-    let result = run_study(&study, cache.as_ref(), &bars);
+    let evaluator = Evaluator::new(cache.as_ref(), &bars);
+    let result = run_study(&study, &evaluator);
     bars.finish();
+    print_warnings(&evaluator);
     let summary = result?;
     if json_out {
-        let v = serde_json::json!({
-            "study": study.source.name,
-            "report_dir": summary.written.dir,
-            "files": summary.written.files,
-            "flags": summary.flags,
-            "allocation_status": summary.allocation.as_ref().map(geartol::study::presentation::allocation_report::status_word),
-            "total_cost": summary.allocation.as_ref().and_then(|o| o.verified.allocation.total_cost),
-        });
-        println!("{}", serde_json::to_string_pretty(&v).expect("JSON"));
+        print_run_json(&study, &summary);
     } else if !cache_args.quiet {
         if let (Some(o), Some(a)) = (&summary.allocation, &study.allocation) {
             print_allocation(a, o);
@@ -357,22 +359,41 @@ fn run_loaded(
             }
         );
     }
-    if summary.allocation_failed() {
-        let o = summary.allocation.as_ref().expect("failed allocation");
-        let status = geartol::study::presentation::allocation_report::status_word(o);
-        // not proven infeasible: the search ran out without a verified design (exit 4, not 3)
-        let error = match status {
-            "unresolved" => CliError::numerical,
-            _ => CliError::infeasible,
-        };
-        return Err(error(format!(
-            "no verified tolerance design: allocation status {}: {}{} (report written to {})",
-            status,
-            o.verified.allocation.message,
-            geartol::study::presentation::allocation_report::true_model_verdict(o)
-                .map_or(String::new(), |t| format!("; {t}")),
-            summary.written.dir.display()
-        )));
+    allocation_failure(&summary).map_or(Ok(()), Err)
+}
+
+/// `run --json`: the report folder, its files, the flags and the allocation's status and cost.
+fn print_run_json(study: &Study, summary: &RunSummary) {
+    let v = serde_json::json!({
+        "study": study.source.name,
+        "report_dir": summary.written.dir,
+        "files": summary.written.files,
+        "flags": summary.flags,
+        "allocation_status": summary.allocation.as_ref().map(geartol::study::presentation::allocation_report::status_word),
+        "total_cost": summary.allocation.as_ref().and_then(|o| o.verified.allocation.total_cost),
+    });
+    println!("{}", serde_json::to_string_pretty(&v).expect("JSON"));
+}
+
+/// The error of a run whose allocation produced no verified design: exit 3 (infeasible), or 4 for
+/// an `unresolved` search (not proven infeasible); `None` otherwise.
+fn allocation_failure(summary: &RunSummary) -> Option<CliError> {
+    if !summary.allocation_failed() {
+        return None;
     }
-    Ok(())
+    let o = summary.allocation.as_ref().expect("failed allocation");
+    let status = geartol::study::presentation::allocation_report::status_word(o);
+    // not proven infeasible: the search ran out without a verified design (exit 4, not 3)
+    let error = match status {
+        "unresolved" => CliError::numerical,
+        _ => CliError::infeasible,
+    };
+    Some(error(format!(
+        "no verified tolerance design: allocation status {}: {}{} (report written to {})",
+        status,
+        o.verified.allocation.message,
+        geartol::study::presentation::allocation_report::true_model_verdict(o)
+            .map_or(String::new(), |t| format!("; {t}")),
+        summary.written.dir.display()
+    )))
 }

@@ -6,20 +6,18 @@
 //! for over a box ([`surrogate_design`]: basis, design, fitting method) with its point count
 //! ([`design_point_count`], counted without building the design).
 
-use crate::interval::{
-    fit, Basis, BasisKind, Design, FitMethod, FitSettings, ParamBox, Progress, Surrogate,
-};
+use crate::interval::{fit, Basis, BasisKind, Design, FitMethod, FitSettings, ParamBox, Surrogate};
 use crate::study::error::{AnalysisError, SurrogateSizeError};
-use crate::study::evaluation::cache::Cache;
-use crate::study::evaluation::evaluate::{evaluate_points, BatchStats, EvalContext, PointRecord};
+use crate::study::evaluation::evaluate::{BatchStats, EvalContext, PointRecord};
+use crate::study::evaluation::evaluator::Evaluator;
 use crate::study::spec::output::Output;
 use crate::study::spec::schema::{BasisKind as StudyBasis, FitKind, OnFailure};
 use crate::study::spec::validate::Study;
 
-/// The true model, evaluated batch by batch through the cache, keeping each batch's statistics.
+/// The true model, evaluated batch by batch through the run's [`Evaluator`], keeping this stage's
+/// batches' statistics (the evaluator logs the whole run's).
 pub struct TrueModel<'a> {
-    cache: Option<&'a Cache>,
-    progress: &'a dyn Progress,
+    evaluator: &'a Evaluator<'a>,
     on_failure: OnFailure,
     /// Every batch so far: its label (`"<speed> rpm: <stage>"`) and statistics.
     pub batches: Vec<(String, BatchStats)>,
@@ -28,14 +26,10 @@ pub struct TrueModel<'a> {
 }
 
 impl<'a> TrueModel<'a> {
-    pub fn new(
-        cache: Option<&'a Cache>,
-        progress: &'a dyn Progress,
-        on_failure: OnFailure,
-    ) -> Self {
+    /// A stage's view of `evaluator`, excluding failed points as `on_failure` says.
+    pub fn new(evaluator: &'a Evaluator<'a>, on_failure: OnFailure) -> Self {
         Self {
-            cache,
-            progress,
+            evaluator,
             on_failure,
             batches: Vec::new(),
             excluded: Vec::new(),
@@ -53,13 +47,14 @@ impl<'a> TrueModel<'a> {
         may_exclude: bool,
     ) -> Result<Vec<Option<PointRecord>>, AnalysisError> {
         let label = format!("{} rpm: {stage}", ctx.speed_rpm);
-        let (recs, stats) = evaluate_points(ctx, points, self.cache, &label, self.progress);
+        let (recs, stats) = self.evaluator.evaluate(ctx, points, &label);
         self.batches.push((label, stats));
         let exclude = may_exclude && self.on_failure == OnFailure::Exclude;
         recs.into_iter()
             .map(|r| match r {
                 Ok(rec) => Ok(Some(rec)),
                 Err(e) if exclude => {
+                    self.evaluator.exclude(e.to_string());
                     self.excluded.push(e.to_string());
                     Ok(None)
                 }

@@ -1,12 +1,11 @@
 //! The study runner: analyses → results → report folder, written atomically.
 
 use crate::error_kind::ErrorKind;
-use crate::interval::Progress;
 use crate::report::{check_output_target, write_report_folder, ReportError, WrittenReport};
 use crate::study::allocation::{run_allocation, AllocationOutcome};
 use crate::study::analysis::run_analyses;
 use crate::study::error::{AllocationError, AnalysisError, JobError};
-use crate::study::evaluation::cache::Cache;
+use crate::study::evaluation::evaluator::Evaluator;
 use crate::study::presentation::allocation_report;
 use crate::study::presentation::paper;
 use crate::study::presentation::report_build;
@@ -69,19 +68,15 @@ impl RunSummary {
 /// An infeasible or unverified allocation still writes a complete report that says so; the caller
 /// maps it to exit code 3. An `output_dir` that is not a replaceable geartol report
 /// ([`check_output_target`]) is refused before anything is computed.
-pub fn run_study(
-    study: &Study,
-    cache: Option<&Cache>,
-    progress: &dyn Progress,
-) -> Result<RunSummary, RunError> {
+pub fn run_study(study: &Study, evaluator: &Evaluator) -> Result<RunSummary, RunError> {
     check_output_target(&study.output_dir)?;
     let analyses = if study.analyses.is_none() {
         None
     } else {
-        Some(run_analyses(study, cache, progress)?)
+        Some(run_analyses(study, evaluator)?)
     };
     let allocation = match &study.allocation {
-        Some(a) => Some(run_allocation(study, a, cache, progress)?),
+        Some(a) => Some(run_allocation(study, a, evaluator)?),
         None => None,
     };
     let rows = study

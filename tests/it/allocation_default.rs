@@ -9,6 +9,7 @@ use geartol::study::allocation::{
     fit_surrogates, run_allocation, AllocationOutcome, AllocationSurrogates, SurrogateBounds,
 };
 use geartol::study::evaluation::cache::Cache;
+use geartol::study::evaluation::evaluator::Evaluator;
 use geartol::study::Study;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
@@ -37,8 +38,8 @@ fn outcome() -> &'static (Study, AllocationOutcome) {
     O.get_or_init(|| {
         let s = default_study();
         let a = s.allocation.clone().expect("default study allocates");
-        let o =
-            run_allocation(&s, &a, Some(cache()), &NoProgress).unwrap_or_else(|e| panic!("{e}"));
+        let o = run_allocation(&s, &a, &Evaluator::new(Some(cache()), &NoProgress))
+            .unwrap_or_else(|e| panic!("{e}"));
         (s, o)
     })
 }
@@ -50,7 +51,13 @@ fn surrogates() -> &'static AllocationSurrogates {
     S.get_or_init(|| {
         let (s, _) = outcome();
         let a = s.allocation.as_ref().unwrap();
-        fit_surrogates(s, a, Some(cache()), &NoProgress, &mut Vec::new()).unwrap()
+        fit_surrogates(
+            s,
+            a,
+            &Evaluator::new(Some(cache()), &NoProgress),
+            &mut Vec::new(),
+        )
+        .unwrap()
     })
 }
 
@@ -328,8 +335,8 @@ fn catalogue_outcome() -> &'static (Study, AllocationOutcome) {
         let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("studies/catalogue-iso5753.toml");
         let s = Study::load(&path).unwrap_or_else(|e| panic!("{e}"));
         let a = s.allocation.clone().unwrap();
-        let o =
-            run_allocation(&s, &a, Some(cache()), &NoProgress).unwrap_or_else(|e| panic!("{e}"));
+        let o = run_allocation(&s, &a, &Evaluator::new(Some(cache()), &NoProgress))
+            .unwrap_or_else(|e| panic!("{e}"));
         (s, o)
     })
 }
@@ -340,7 +347,13 @@ fn catalogue_surrogates_are_fitted_per_grade() {
     // (src/study/allocation/grade_cells.rs): the union 0–36 µm spans the contact-loss regime change.
     let (s, o) = catalogue_outcome();
     let a = s.allocation.as_ref().unwrap();
-    let sur = fit_surrogates(s, a, Some(cache()), &NoProgress, &mut Vec::new()).unwrap();
+    let sur = fit_surrogates(
+        s,
+        a,
+        &Evaluator::new(Some(cache()), &NoProgress),
+        &mut Vec::new(),
+    )
+    .unwrap();
     let geartol::study::spec::allocation::ToleranceKind::Catalogue(cat) = &a.tolerances[2].kind
     else {
         panic!("bearing clearance is a catalogue");
@@ -426,7 +439,13 @@ fn holds_loosened(s: &Study, o: &AllocationOutcome, factor: f64) -> (bool, Optio
     use geartol::study::allocation::alternatives::judge;
     use geartol::study::fitting::TrueModel;
     let a = s.allocation.as_ref().unwrap();
-    let sur = fit_surrogates(s, a, Some(cache()), &NoProgress, &mut Vec::new()).unwrap();
+    let sur = fit_surrogates(
+        s,
+        a,
+        &Evaluator::new(Some(cache()), &NoProgress),
+        &mut Vec::new(),
+    )
+    .unwrap();
     let centre: Vec<f64> = o
         .verified
         .allocation
@@ -445,11 +464,8 @@ fn holds_loosened(s: &Study, o: &AllocationOutcome, factor: f64) -> (bool, Optio
             None => r.half_width,
         })
         .collect();
-    let mut truth = TrueModel::new(
-        Some(cache()),
-        &NoProgress,
-        geartol::study::spec::schema::OnFailure::Fail,
-    );
+    let evaluator = Evaluator::new(Some(cache()), &NoProgress);
+    let mut truth = TrueModel::new(&evaluator, geartol::study::spec::schema::OnFailure::Fail);
     let j = judge(a, &sur, &centre, &t, "loosened", &mut truth).unwrap();
     (j.feasible, j.ruling_limit)
 }
@@ -517,7 +533,7 @@ fn the_local_refit_solves_in_a_trust_box_about_the_first_design() {
     );
     let off = Study::from_text(&path, &text).unwrap_or_else(|e| panic!("{e}"));
     let oa = off.allocation.clone().unwrap();
-    let oo = run_allocation(&off, &oa, Some(cache()), &NoProgress).unwrap();
+    let oo = run_allocation(&off, &oa, &Evaluator::new(Some(cache()), &NoProgress)).unwrap();
     assert!(oo.local_refit.steps.is_empty());
     assert_eq!(oo.verified.allocation.total_cost, l.global_cost);
 }

@@ -9,6 +9,7 @@ use geartol::interval::NoProgress;
 use geartol::study::allocation::drawing::checked_designs;
 use geartol::study::allocation::{run_allocation, AllocationOutcome};
 use geartol::study::evaluation::cache::Cache;
+use geartol::study::evaluation::evaluator::Evaluator;
 use geartol::study::spec::allocation::ToleranceKind;
 use geartol::study::spec::drawing::Current;
 use geartol::study::Study;
@@ -24,7 +25,7 @@ fn outcome() -> &'static (Study, AllocationOutcome) {
         let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("allocation_drawing-cache");
         let _ = std::fs::remove_dir_all(&dir);
         let a = s.allocation.clone().unwrap();
-        let o = run_allocation(&s, &a, Some(&Cache::new(dir)), &NoProgress)
+        let o = run_allocation(&s, &a, &Evaluator::new(Some(&Cache::new(dir)), &NoProgress))
             .unwrap_or_else(|e| panic!("{e}"));
         (s, o)
     })

@@ -6,6 +6,7 @@ use geartol::interval::NoProgress;
 use geartol::study::allocation::alternative_prices::priced_choices;
 use geartol::study::allocation::run_allocation;
 use geartol::study::evaluation::cache::Cache;
+use geartol::study::evaluation::evaluator::Evaluator;
 use geartol::study::spec::allocation::ToleranceKind;
 use geartol::study::Study;
 use std::path::{Path, PathBuf};
@@ -17,7 +18,7 @@ fn every_process_is_priced_and_the_chosen_one_wins() {
     let a = s.allocation.clone().unwrap();
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("allocation_prices-cache");
     let _ = std::fs::remove_dir_all(&dir);
-    let o = run_allocation(&s, &a, Some(&Cache::new(dir)), &NoProgress)
+    let o = run_allocation(&s, &a, &Evaluator::new(Some(&Cache::new(dir)), &NoProgress))
         .unwrap_or_else(|e| panic!("{e}"));
     assert!(o.verified.feasible, "{}", o.verified.allocation.message);
     let ToleranceKind::Processes(ps) = &a.tolerances[0].kind else {

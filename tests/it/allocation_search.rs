@@ -7,6 +7,7 @@ use crate::search_support::{grid_search, GridResult, TrueJudge};
 use geartol::interval::NoProgress;
 use geartol::study::allocation::{run_allocation, AllocationOutcome};
 use geartol::study::evaluation::cache::Cache;
+use geartol::study::evaluation::evaluator::Evaluator;
 use geartol::study::presentation::allocation_report::status_word;
 use geartol::study::spec::allocation::ToleranceKind;
 use geartol::study::Study;
@@ -33,7 +34,8 @@ fn cold_cache(name: &str) -> Cache {
 
 fn run(s: &Study, cache: &Cache) -> AllocationOutcome {
     let a = s.allocation.as_ref().expect("allocates");
-    run_allocation(s, a, Some(cache), &NoProgress).unwrap_or_else(|e| panic!("{e}"))
+    run_allocation(s, a, &Evaluator::new(Some(cache), &NoProgress))
+        .unwrap_or_else(|e| panic!("{e}"))
 }
 
 fn grid(s: &Study, cache: &Cache) -> GridResult {

@@ -12,7 +12,7 @@ use geartol::study::allocation::{
     fit_surrogates, run_allocation, AllocationOutcome, SurrogateBounds,
 };
 use geartol::study::evaluation::cache::Cache;
-use geartol::study::evaluation::evaluate::evaluate_points;
+use geartol::study::evaluation::evaluator::Evaluator;
 use geartol::study::spec::allocation::AllocationStudy;
 use geartol::study::spec::output::Output;
 use geartol::study::spec::part_distribution::{physical_parts, random_parts};
@@ -40,7 +40,8 @@ fn cache() -> &'static Cache {
 fn run(name: &str) -> (Study, AllocationOutcome) {
     let s = load(name);
     let a = s.allocation.clone().expect("the study allocates");
-    let o = run_allocation(&s, &a, Some(cache()), &NoProgress).unwrap_or_else(|e| panic!("{e}"));
+    let o = run_allocation(&s, &a, &Evaluator::new(Some(cache()), &NoProgress))
+        .unwrap_or_else(|e| panic!("{e}"));
     (s, o)
 }
 
@@ -107,8 +108,13 @@ fn probability_targets_hold_in_an_independent_true_model_monte_carlo() {
     let centre: Vec<f64> = a.tolerances.iter().map(|t| t.nominal).collect();
     let t = a.half_widths();
     let dists: Vec<_> = alloc.tolerances.iter().map(|t| t.distribution).collect();
-    let surrogates = fit_surrogates(s, alloc, Some(cache()), &NoProgress, &mut Vec::new())
-        .unwrap_or_else(|e| panic!("{e}"));
+    let surrogates = fit_surrogates(
+        s,
+        alloc,
+        &Evaluator::new(Some(cache()), &NoProgress),
+        &mut Vec::new(),
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
     let mut checked = 0;
     for sp in &surrogates.speeds {
         let here: Vec<_> = alloc
@@ -120,7 +126,7 @@ fn probability_targets_hold_in_an_independent_true_model_monte_carlo() {
             continue;
         }
         let parts = physical_parts(&centre, &t, &random_parts(&dists, 400, 20261218));
-        let (recs, _) = evaluate_points(&sp.ctx, &parts, Some(cache()), "", &NoProgress);
+        let (recs, _) = Evaluator::new(Some(cache()), &NoProgress).evaluate(&sp.ctx, &parts, "");
         let recs: Vec<_> = recs.into_iter().map(|r| r.unwrap()).collect();
         for c in here {
             let p0 = c.probability.unwrap();
@@ -344,8 +350,13 @@ fn the_summary_words_probability_limits_from_the_true_model_interval() {
 fn the_grid_cross_check_counts_only_designs_meeting_the_probability_targets() {
     let (s, o) = statistical();
     let alloc = s.allocation.as_ref().unwrap();
-    let surrogates = fit_surrogates(s, alloc, Some(cache()), &NoProgress, &mut Vec::new())
-        .unwrap_or_else(|e| panic!("{e}"));
+    let surrogates = fit_surrogates(
+        s,
+        alloc,
+        &Evaluator::new(Some(cache()), &NoProgress),
+        &mut Vec::new(),
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
     // A 7³ grid (the study's 5³ one is too coarse to tell the two studies apart) judged as the
     // study asks, and the same grid with every probability target dropped (the worst case).
     let fine = AllocationStudy {

@@ -7,6 +7,7 @@ use geartol::allocate::Status;
 use geartol::interval::NoProgress;
 use geartol::study::allocation::run_allocation;
 use geartol::study::evaluation::cache::Cache;
+use geartol::study::evaluation::evaluator::Evaluator;
 use geartol::study::Study;
 use std::path::{Path, PathBuf};
 
@@ -74,7 +75,8 @@ fn a_minus_only_backlash_is_allocated_inside_its_zone() {
         (a.tolerances[0].box_lo, a.tolerances[0].box_hi),
         (nominal - 12.0, nominal)
     );
-    let o = run_allocation(&s, &a, Some(&cache()), &NoProgress).unwrap_or_else(|e| panic!("{e}"));
+    let o = run_allocation(&s, &a, &Evaluator::new(Some(&cache()), &NoProgress))
+        .unwrap_or_else(|e| panic!("{e}"));
     let r = &o.verified.allocation;
     assert_eq!(r.status, Status::Optimal, "{}", r.message);
     assert!(o.verified.feasible, "{}", o.verified.verification.message);
@@ -129,7 +131,8 @@ fn the_symmetric_tolerance_cannot_meet_both_limits() {
     )
     .unwrap();
     let a = s.allocation.clone().unwrap();
-    let o = run_allocation(&s, &a, Some(&cache()), &NoProgress).unwrap_or_else(|e| panic!("{e}"));
+    let o = run_allocation(&s, &a, &Evaluator::new(Some(&cache()), &NoProgress))
+        .unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(o.verified.allocation.status, Status::Infeasible);
     let j = o.easiest_design.as_ref().expect("a true-model verdict");
     assert_eq!(j.ruling_limit.as_deref(), Some("max_backlash"));
@@ -189,7 +192,8 @@ fn a_minus_zone_with_normal_parts_and_a_probability_limit() {
         .replace("limit = 50.0", "limit = 50.0\nprobability = 0.99");
     let s = load("minus-normal.toml", &text).unwrap_or_else(|e| panic!("{e}"));
     let a = s.allocation.clone().unwrap();
-    let o = run_allocation(&s, &a, Some(&cache()), &NoProgress).unwrap_or_else(|e| panic!("{e}"));
+    let o = run_allocation(&s, &a, &Evaluator::new(Some(&cache()), &NoProgress))
+        .unwrap_or_else(|e| panic!("{e}"));
     let r = &o.verified.allocation;
     assert_eq!(r.status, Status::Optimal, "{}", r.message);
     assert!(o.verified.feasible, "{}", o.verified.verification.message);

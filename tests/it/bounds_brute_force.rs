@@ -9,7 +9,7 @@
 //!    evaluation cache in temporary folders) and its `results.json` is read as plain JSON
 //!    (`analyses.speeds[].natural_frequencies[]` and `.mean_values[]`), so the check does not depend on
 //!    the Rust structs of the analysis;
-//! 2. the true model (through the library's `evaluate_points`, the same contexts as `analysis::plan`)
+//! 2. the true model (through the library's `Evaluator::evaluate`, the same contexts as `analysis::plan`)
 //!    is evaluated on a uniform grid of [`GRID`] points per rate box, both ends included, and the
 //!    grid's minimum and maximum are taken as the true range of every scalar output (f1…f5 and each
 //!    mean-value metric) over that box;
@@ -29,7 +29,7 @@
 //!
 //! Cost (measured on 2 shared cores, release build): 4 × (7 rates × 121 + 1) = 3392 true-model
 //! points, of which about 1500 are distinct and not already cached by the studies' own runs (grids of
-//! rates in ratio 2 share points, which `evaluate_points` answers once); about 12 s of brute force
+//! rates in ratio 2 share points, which `Evaluator::evaluate` answers once); about 12 s of brute force
 //! with an empty cache, about 2 s with the cache filled
 //! (`$TMPDIR/geartol-bounds-brute-force-cache`, keyed like every geartol cache, so never stale).
 //!
@@ -46,7 +46,8 @@
 use geartol::interval::NoProgress;
 use geartol::study::analysis::{plan, SpeedPlan};
 use geartol::study::evaluation::cache::Cache;
-use geartol::study::evaluation::evaluate::{evaluate_points, BatchStats, PointRecord};
+use geartol::study::evaluation::evaluate::{BatchStats, PointRecord};
+use geartol::study::evaluation::evaluator::Evaluator;
 use geartol::study::spec::output::Output;
 use geartol::study::Study;
 use serde_json::Value;
@@ -313,7 +314,7 @@ fn evaluate_grids(study: &Study, sp: &SpeedPlan, cache: &Cache) -> (Vec<PointRec
     for &(lo, hi) in &u.boxes {
         points.extend(grid(lo, hi).into_iter().map(|x| vec![x]));
     }
-    let (recs, stats) = evaluate_points(&sp.ctx, &points, Some(cache), "", &NoProgress);
+    let (recs, stats) = Evaluator::new(Some(cache), &NoProgress).evaluate(&sp.ctx, &points, "");
     let recs = recs
         .into_iter()
         .map(|r| r.unwrap_or_else(|e| panic!("{}: {e}", study.source.name)))

@@ -3,6 +3,7 @@
 
 use geartol::interval::NoProgress;
 use geartol::study::analysis::{run_analyses, AnalysisResults, BoundSeries};
+use geartol::study::evaluation::evaluator::Evaluator;
 use geartol::study::Study;
 use std::path::PathBuf;
 use std::sync::OnceLock;
@@ -28,7 +29,8 @@ fn run(file: &str) -> &'static AnalysisResults {
             .join("studies")
             .join(file);
         let study = Study::load(&path).unwrap_or_else(|e| panic!("{e}"));
-        run_analyses(&study, None, &NoProgress).unwrap_or_else(|e| panic!("{file}: {e}"))
+        run_analyses(&study, &Evaluator::new(None, &NoProgress))
+            .unwrap_or_else(|e| panic!("{file}: {e}"))
     })
 }
 

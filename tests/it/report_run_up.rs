@@ -7,6 +7,7 @@ use geartol::interval::{BoundStatus, NoProgress};
 use geartol::report::{format_short, FigureKind, ReportBundle};
 use geartol::study::analysis::{run_analyses, AnalysisResults};
 use geartol::study::evaluation::cache::Cache;
+use geartol::study::evaluation::evaluator::Evaluator;
 use geartol::study::presentation::physical_clip::range_of;
 use geartol::study::presentation::report_build::bundle;
 use geartol::study::spec::output::Output;
@@ -24,7 +25,8 @@ fn run_up() -> &'static (Study, AnalysisResults, ReportBundle, Value) {
         let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("report_run_up-cache");
         let _ = std::fs::remove_dir_all(&dir);
         let cache = Cache::new(dir);
-        let r = run_analyses(&study, Some(&cache), &NoProgress).unwrap_or_else(|e| panic!("{e}"));
+        let r = run_analyses(&study, &Evaluator::new(Some(&cache), &NoProgress))
+            .unwrap_or_else(|e| panic!("{e}"));
         let b = bundle(&study, Some(&r), &[], None);
         let json = match &b.results_json {
             Some(geartol::report::ResultsJson::Value(v)) => v.clone(),

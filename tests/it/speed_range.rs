@@ -8,6 +8,7 @@ use geartol::interval::NoProgress;
 use geartol::study::analysis::run_analyses;
 use geartol::study::analysis::speed_range::{crossing_intervals, line_meets};
 use geartol::study::evaluation::evaluate::{EvalContext, EvalKind};
+use geartol::study::evaluation::evaluator::Evaluator;
 use geartol::study::truth::gear::GearModel;
 use geartol::study::Study;
 use std::path::Path;
@@ -263,7 +264,7 @@ metrics = ["mesh_force_max_n"]
 "#
     );
     let study = load(&text).unwrap();
-    let r = run_analyses(&study, None, &NoProgress).unwrap();
+    let r = run_analyses(&study, &Evaluator::new(None, &NoProgress)).unwrap();
     let campbell = r.campbell.as_ref().unwrap();
     assert!(!campbell.speed_dependent);
     assert_eq!(r.speed_sweep.len(), 3);

@@ -15,7 +15,8 @@ use geartol::interval::NoProgress;
 use geartol::study::allocation::grade_cells::GradeCells;
 use geartol::study::allocation::{planned, run_allocation, AllocationOutcome};
 use geartol::study::evaluation::cache::Cache;
-use geartol::study::evaluation::evaluate::{evaluate_points, EvalContext, EvalKind};
+use geartol::study::evaluation::evaluate::{EvalContext, EvalKind};
+use geartol::study::evaluation::evaluator::Evaluator;
 use geartol::study::job::JobSize;
 use geartol::study::presentation::allocation_report::chosen_classes;
 use geartol::study::presentation::allocation_review::review;
@@ -37,8 +38,8 @@ fn outcome() -> &'static (Study, AllocationOutcome) {
         let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("studies/gear-accuracy.toml");
         let s = Study::load(&path).unwrap_or_else(|e| panic!("{e}"));
         let a = s.allocation.clone().unwrap();
-        let o =
-            run_allocation(&s, &a, Some(cache()), &NoProgress).unwrap_or_else(|e| panic!("{e}"));
+        let o = run_allocation(&s, &a, &Evaluator::new(Some(cache()), &NoProgress))
+            .unwrap_or_else(|e| panic!("{e}"));
         (s, o)
     })
 }
@@ -130,7 +131,7 @@ fn true_worst(s: &Study, a: &AllocationStudy, bx: &[(f64, f64)]) -> Vec<f64> {
             };
             let ctx = EvalContext::new(study_model(s, batch), rpm);
             let (recs, _) =
-                evaluate_points(&ctx, &points, Some(cache()), "brute force", &NoProgress);
+                Evaluator::new(Some(cache()), &NoProgress).evaluate(&ctx, &points, "brute force");
             recs.into_iter()
                 .map(|r| r.unwrap_or_else(|e| panic!("{e}")))
                 .collect()

@@ -190,8 +190,7 @@ fn price_one(
         &stage,
         &centre,
         &t,
-        cx.cache,
-        cx.progress,
+        cx.evaluator,
     )
     .map_err(AllocationError::from)?;
     evaluations.extend(found.stats);

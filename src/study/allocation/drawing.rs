@@ -29,21 +29,19 @@ use super::outcome::{
 use super::surrogates::AllocationSurrogates;
 use super::verify::verify_design;
 use crate::allocate::{BoundSide, ToleranceResult, VerifiedAllocation};
-use crate::interval::Progress;
 use crate::study::error::AnalysisError;
-use crate::study::evaluation::cache::Cache;
 use crate::study::evaluation::evaluate::BatchStats;
+use crate::study::evaluation::evaluator::Evaluator;
 use crate::study::spec::allocation::{AllocationStudy, ToleranceKind, Toleranced};
 use crate::study::spec::drawing::Current;
 
 /// Where the stage's true model is: the study, its surrogates (the verification's cells and
-/// quantiles), the cache and the progress bar.
+/// quantiles) and the run's evaluator.
 pub(crate) struct DrawingContext<'a> {
     pub alloc: &'a AllocationStudy,
     pub surrogates: &'a AllocationSurrogates,
     pub bounds: &'a SurrogateBounds<'a>,
-    pub cache: Option<&'a Cache>,
-    pub progress: &'a dyn Progress,
+    pub evaluator: &'a Evaluator<'a>,
 }
 
 /// A design as the allocator's variables: (centre, half-width) per parameter.
@@ -217,8 +215,7 @@ fn check(
         stage,
         &centre,
         &t,
-        cx.cache,
-        cx.progress,
+        cx.evaluator,
     )?;
     evaluations.extend(found.stats);
     Ok(judged(cx.alloc, &found.worst, found.samples))

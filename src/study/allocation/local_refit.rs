@@ -30,10 +30,9 @@ use super::settings::SETTINGS;
 use super::surrogates::fit_surrogates;
 use super::verify::{verified_allocation, VerifiedRun};
 use crate::allocate::{AllocSettings, Allocation, Parameter, ParameterKind, Problem};
-use crate::interval::Progress;
 use crate::study::error::AllocationError;
-use crate::study::evaluation::cache::Cache;
 use crate::study::evaluation::evaluate::BatchStats;
+use crate::study::evaluation::evaluator::Evaluator;
 use crate::study::spec::allocation::{AllocationStudy, ToleranceKind};
 use crate::study::spec::validate::Study;
 
@@ -57,8 +56,7 @@ pub(crate) fn refine(
     alloc: &AllocationStudy,
     first: &VerifiedRun,
     settings: &AllocSettings,
-    cache: Option<&Cache>,
-    progress: &dyn Progress,
+    evaluator: &Evaluator,
     stats: &mut Vec<(String, BatchStats)>,
 ) -> Result<(LocalRefit, Option<VerifiedRun>), AllocationError> {
     if let Some(why) = not_refined(alloc, first) {
@@ -68,8 +66,7 @@ pub(crate) fn refine(
         study,
         alloc,
         settings,
-        cache,
-        progress,
+        evaluator,
         pad_unfittable: true,
     };
     let rho = SETTINGS.trust_factor;
@@ -163,8 +160,7 @@ pub(crate) struct StepContext<'a> {
     pub study: &'a Study,
     pub alloc: &'a AllocationStudy,
     pub settings: &'a AllocSettings,
-    pub cache: Option<&'a Cache>,
-    pub progress: &'a dyn Progress,
+    pub evaluator: &'a Evaluator<'a>,
     /// Whether the step's unfittable outputs get conservative bounds
     /// ([`super::allocation_run::SpeedSurrogate::fallback_margin`]).
     pub pad_unfittable: bool,
@@ -181,7 +177,7 @@ impl StepContext<'_> {
         stats: &mut Vec<(String, BatchStats)>,
     ) -> Result<(LocalStep, VerifiedRun), AllocationError> {
         let local = trust_study(self.alloc, centre, rho)?;
-        let mut surrogates = fit_surrogates(self.study, &local, self.cache, self.progress, stats)?;
+        let mut surrogates = fit_surrogates(self.study, &local, self.evaluator, stats)?;
         for s in &mut surrogates.speeds {
             s.pad_unfittable = self.pad_unfittable;
         }
@@ -191,7 +187,7 @@ impl StepContext<'_> {
             &surrogates,
             &bounds,
             self.settings,
-            (self.cache, self.progress),
+            self.evaluator,
             true,
         )?;
         stats.extend(run.stats.iter().cloned());

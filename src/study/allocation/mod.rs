@@ -63,9 +63,8 @@ pub use surrogates::{fit_surrogates, planned, AllocationSurrogates, SpeedSurroga
 pub use verify::verification_points;
 
 use crate::allocate::AllocSettings;
-use crate::interval::Progress;
 use crate::study::error::AllocationError;
-use crate::study::evaluation::cache::Cache;
+use crate::study::evaluation::evaluator::Evaluator;
 use crate::study::fitting::TrueModel;
 use crate::study::spec::allocation::AllocationStudy;
 use crate::study::spec::schema::OnFailure;
@@ -79,31 +78,22 @@ use verify::verified_allocation;
 pub fn run_allocation(
     study: &Study,
     alloc: &AllocationStudy,
-    cache: Option<&Cache>,
-    progress: &dyn Progress,
+    evaluator: &Evaluator,
 ) -> Result<AllocationOutcome, AllocationError> {
     let mut evaluations = Vec::new();
-    let surrogates = fit_surrogates(study, alloc, cache, progress, &mut evaluations)?;
+    let surrogates = fit_surrogates(study, alloc, evaluator, &mut evaluations)?;
     let bounds = SurrogateBounds::new(alloc, &surrogates)?;
     let settings = AllocSettings::default();
     // screened only when the local refit may replace its design (checked in full otherwise)
     let confirm = !local_refit::may_refine(alloc);
-    let first = verified_allocation(
-        alloc,
-        &surrogates,
-        &bounds,
-        &settings,
-        (cache, progress),
-        confirm,
-    )?;
+    let first = verified_allocation(alloc, &surrogates, &bounds, &settings, evaluator, confirm)?;
     evaluations.extend(first.stats.iter().cloned());
     let (search, local_refit, run) = search::search_or_refine(
         &local_refit::StepContext {
             study,
             alloc,
             settings: &settings,
-            cache,
-            progress,
+            evaluator,
             pad_unfittable: true,
         },
         &surrogates,
@@ -111,7 +101,7 @@ pub fn run_allocation(
         &mut evaluations,
     )?;
     let (verified, samples) = (run.verified, run.samples);
-    let mut true_model = TrueModel::new(cache, progress, OnFailure::Fail);
+    let mut true_model = TrueModel::new(evaluator, OnFailure::Fail);
     let (easiest_design, alternatives) =
         alternatives::judged_designs(alloc, &surrogates, &verified, &mut true_model)?;
     evaluations.append(&mut true_model.batches);
@@ -130,8 +120,7 @@ pub fn run_allocation(
         alloc,
         surrogates: &surrogates,
         bounds: &bounds,
-        cache,
-        progress,
+        evaluator,
     };
     let drawing = drawing::drawing_outcome(&cx, &verified, &mut evaluations)?;
     let alternative_prices = alternative_prices::priced_alternatives(

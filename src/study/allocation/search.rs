@@ -111,7 +111,7 @@ pub(crate) fn search_or_refine(
             surrogates,
             &bounds,
             ctx.settings,
-            (ctx.cache, ctx.progress),
+            ctx.evaluator,
             true,
         )?;
         stats.extend(run.stats.iter().cloned());
@@ -149,8 +149,7 @@ fn refine_first(
         ctx.alloc,
         first,
         ctx.settings,
-        ctx.cache,
-        ctx.progress,
+        ctx.evaluator,
         stats,
     )
 }
@@ -175,7 +174,7 @@ fn search(
     if let Some(why) = not_searched(ctx.alloc, first) {
         return Ok((Search::skipped(why), None));
     }
-    let mut true_model = TrueModel::new(ctx.cache, ctx.progress, OnFailure::Fail);
+    let mut true_model = TrueModel::new(ctx.evaluator, OnFailure::Fail);
     let (candidates, mut cells) = screen(ctx.alloc, surrogates, &mut true_model)?;
     stats.append(&mut true_model.batches);
     let proven_infeasible = cells.iter().all(|c| c.start.is_none());

@@ -6,10 +6,10 @@
 use super::grade_cells::GradeCells;
 use super::outcome::ConservativeBound;
 use super::settings::SETTINGS;
-use crate::interval::{Basis, Design, FitMethod, ParamBox, Progress, Surrogate};
+use crate::interval::{Basis, Design, FitMethod, ParamBox, Surrogate};
 use crate::study::error::AnalysisError;
-use crate::study::evaluation::cache::Cache;
 use crate::study::evaluation::evaluate::{BatchStats, EvalContext, EvalKind};
+use crate::study::evaluation::evaluator::Evaluator;
 use crate::study::fitting::{fit_answered, named, surrogate_design, TrueModel};
 use crate::study::spec::allocation::AllocationStudy;
 use crate::study::spec::output::Output;
@@ -243,12 +243,11 @@ pub fn planned(
 pub fn fit_surrogates(
     study: &Study,
     alloc: &AllocationStudy,
-    cache: Option<&Cache>,
-    progress: &dyn Progress,
+    evaluator: &Evaluator,
     stats: &mut Vec<(String, BatchStats)>,
 ) -> Result<AllocationSurrogates, AnalysisError> {
     let plan = surrogate_plan(study, alloc)?;
-    let mut true_model = TrueModel::new(cache, progress, OnFailure::Fail);
+    let mut true_model = TrueModel::new(evaluator, OnFailure::Fail);
     let mut out = Vec::new();
     for (ctx, outputs) in plan.speeds {
         let speed = ctx.speed_rpm;

@@ -25,10 +25,10 @@ use crate::allocate::{
     allocate_staged, AllocSettings, BoundSide, Depth, Probe, TrueWorst, VerifiedAllocation,
     VerifySettings,
 };
-use crate::interval::{Design, IntervalError, ParamBox, Progress};
+use crate::interval::{Design, IntervalError, ParamBox};
 use crate::study::error::{AllocationError, AnalysisError};
-use crate::study::evaluation::cache::Cache;
 use crate::study::evaluation::evaluate::BatchStats;
+use crate::study::evaluation::evaluator::Evaluator;
 use crate::study::fitting::TrueModel;
 use crate::study::spec::allocation::{boxes, AllocationStudy};
 use crate::study::spec::part_distribution::physical_parts;
@@ -48,8 +48,7 @@ struct Verifier<'a> {
     alloc: &'a AllocationStudy,
     surrogates: &'a AllocationSurrogates,
     bounds: &'a SurrogateBounds<'a>,
-    cache: Option<&'a Cache>,
-    progress: &'a dyn Progress,
+    evaluator: &'a Evaluator<'a>,
 }
 
 /// The allocator on the surrogate bounds, every round's optimum verified on the true model
@@ -60,15 +59,14 @@ pub(crate) fn verified_allocation(
     surrogates: &AllocationSurrogates,
     bounds: &SurrogateBounds,
     settings: &AllocSettings,
-    (cache, progress): (Option<&Cache>, &dyn Progress),
+    evaluator: &Evaluator,
     confirm: bool,
 ) -> Result<VerifiedRun, AllocationError> {
     let ctx = Verifier {
         alloc,
         surrogates,
         bounds,
-        cache,
-        progress,
+        evaluator,
     };
     let mut found = Found::default();
     let verifier = |probe: &Probe| -> Result<TrueWorst, AnalysisError> {
@@ -154,7 +152,7 @@ fn verify_round(
         &box_half_width,
         alloc.verification_points as usize,
     )?;
-    let mut true_model = TrueModel::new(ctx.cache, ctx.progress, OnFailure::Fail);
+    let mut true_model = TrueModel::new(ctx.evaluator, OnFailure::Fail);
     let mut round = Round {
         worst: alloc
             .constraints
@@ -436,15 +434,13 @@ pub(crate) fn verify_design(
     stage: &str,
     centre: &[f64],
     t: &[f64],
-    cache: Option<&Cache>,
-    progress: &dyn Progress,
+    evaluator: &Evaluator,
 ) -> Result<CheckedDesign, AnalysisError> {
     let ctx = Verifier {
         alloc,
         surrogates,
         bounds,
-        cache,
-        progress,
+        evaluator,
     };
     // round 0: outside the allocator's rounds (which count from 1); the full sample set
     let probe = Probe {

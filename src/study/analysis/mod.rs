@@ -41,8 +41,8 @@ pub use results::{
     SpeedResults, SweepRow, ValidationRow,
 };
 
-use crate::interval::{EnclosureSettings, Progress};
-use crate::study::evaluation::cache::Cache;
+use crate::interval::EnclosureSettings;
+use crate::study::evaluation::evaluator::Evaluator;
 use crate::study::fitting::TrueModel;
 use crate::study::spec::validate::Study;
 use crate::study::spec::views::AnalysisView;
@@ -55,15 +55,14 @@ use wide_fit::wide_fit;
 /// Runs every analysis of `study` (an error for a study without `[analyses]`).
 pub fn run_analyses(
     study: &Study,
-    cache: Option<&Cache>,
-    progress: &dyn Progress,
+    evaluator: &Evaluator,
 ) -> Result<AnalysisResults, AnalysisError> {
     let study = &plan::view(study)?;
     let plan = plan::plan_of(study)?;
     let speeds = plan
         .speeds
         .iter()
-        .map(|sp| speed_results(study, &plan, sp, cache, progress))
+        .map(|sp| speed_results(study, &plan, sp, evaluator))
         .collect::<Result<Vec<_>, _>>()?;
     let mut results = AnalysisResults {
         rates: study.analyses.uncertain[0].rates.clone(),
@@ -85,11 +84,10 @@ fn speed_results(
     study: &AnalysisView,
     plan: &StudyPlan,
     sp: &SpeedPlan,
-    cache: Option<&Cache>,
-    progress: &dyn Progress,
+    evaluator: &Evaluator,
 ) -> Result<SpeedResults, AnalysisError> {
     let speed = sp.ctx.speed_rpm;
-    let mut ev = TrueModel::new(cache, progress, study.on_failure);
+    let mut ev = TrueModel::new(evaluator, study.on_failure);
     let w = wide_fit(study, plan, sp, &mut ev)?;
     let settings = EnclosureSettings {
         tolerance: study.surrogate.warn_relative_error,

@@ -4,14 +4,15 @@
 //! ([`crate::study::truth::TrueModel`]). Its record holds the model's named outputs (for the gear
 //! model: the natural frequencies and, for a response evaluation, every metric and the requested
 //! time-series channels of the steady window). Results come back in input order, and each one is
-//! computed from its own inputs alone, so they are identical for any thread count.
+//! computed from its own inputs alone, so they are identical for any thread count. Stages evaluate
+//! through the run's [`super::evaluator::Evaluator`], which logs each batch and its warnings.
 
 use super::cache::{Cache, Lookup};
 use crate::interval::{parallel_map, Progress};
 use crate::study::truth::{Condition, InvalidPoint, TrueModel};
 use serde::Serialize;
 use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex, PoisonError};
 use thiserror::Error;
 
 pub use crate::study::truth::record::{EvalError, EvalKind, PointRecord};
@@ -92,15 +93,24 @@ pub struct BatchStats {
 /// A point's cache key, or why the point is invalid.
 type Prepared = Result<serde_json::Value, InvalidPoint>;
 
+/// One evaluated batch: results in input order, how they were answered, and the warnings raised
+/// (sorted, so they do not depend on the thread schedule).
+#[derive(Debug, Clone)]
+pub struct Batch {
+    pub results: Vec<Result<PointRecord, PointError>>,
+    pub stats: BatchStats,
+    pub warnings: Vec<String>,
+}
+
 /// Evaluates `points` (each a value per key of `ctx.keys`) in parallel, in input order
 /// ([`parallel_map`]), telling `progress` under `label` as distinct points finish.
-pub fn evaluate_points(
+pub fn evaluate_batch(
     ctx: &EvalContext,
     points: &[Vec<f64>],
     cache: Option<&Cache>,
     label: &str,
     progress: &dyn Progress,
-) -> (Vec<Result<PointRecord, PointError>>, BatchStats) {
+) -> Batch {
     let (unique, owner) = distinct_points(ctx, points);
     let counts = CacheCounts::default();
     let keys = ctx.keys();
@@ -126,7 +136,16 @@ pub fn evaluate_points(
         corrupt_entries_recomputed: counts.corrupt.into_inner(),
         failed: results.iter().filter(|r| r.is_err()).count(),
     };
-    (results, stats)
+    let mut warnings = counts
+        .warnings
+        .into_inner()
+        .unwrap_or_else(PoisonError::into_inner);
+    warnings.sort();
+    Batch {
+        results,
+        stats,
+        warnings,
+    }
 }
 
 /// The distinct points of a batch, each with its parameters and cache key built once (first
@@ -153,11 +172,12 @@ fn distinct_points(ctx: &EvalContext, points: &[Vec<f64>]) -> (Vec<(usize, Prepa
     (unique, owner)
 }
 
-/// Cache hits and corrupt entries of a batch, counted across threads.
+/// Cache hits and corrupt entries of a batch, counted across threads, and its warnings.
 #[derive(Default)]
 struct CacheCounts {
     hits: AtomicUsize,
     corrupt: AtomicUsize,
+    warnings: Mutex<Vec<String>>,
 }
 
 /// Where one distinct point sits: its batch, its keys, its index in the batch and its values.
@@ -208,10 +228,12 @@ fn answer(
     if let (Some(cache), Ok(rec)) = (cache, &rec) {
         // A failed cache write loses only time, never a result: report it and go on.
         if let Err(e) = cache.put(key, rec) {
-            eprintln!(
-                "warning: cannot write cache entry in {}: {e}",
-                cache.dir().display()
-            );
+            let warning = format!("cannot write cache entry in {}: {e}", cache.dir().display());
+            counts
+                .warnings
+                .lock()
+                .unwrap_or_else(PoisonError::into_inner)
+                .push(warning);
         }
     }
     rec

@@ -18,9 +18,9 @@
 //! holds all of them, so the assembled report is the one a single uninterrupted run writes.
 
 use super::cache::{Cache, Lookup};
-use super::evaluate::{evaluate_points, BatchStats, EvalContext, PointError, PointRecord};
+use super::evaluate::{BatchStats, EvalContext, PointError, PointRecord};
+use super::evaluator::Evaluator;
 use crate::error_kind::ErrorKind;
-use crate::interval::Progress;
 use crate::study::truth::InvalidPoint;
 use serde::Serialize;
 use std::fmt;
@@ -264,21 +264,9 @@ pub struct ShardSummary {
 /// identity, the speed and the keys) and the (plan index, point) pairs.
 type Group<'a> = (&'a EvalContext, serde_json::Value, Vec<(usize, Vec<f64>)>);
 
-/// Evaluates shard `shard` of the plan through `cache`.
-///
-/// Every point of the shard is attempted, in parallel within each context. Failed points are not
-/// cached. With `stop_on_failure` (a study's `on_failure = "fail"`) any failure makes the result an
-/// error (after all other points were stored); otherwise the failures are listed in the summary.
-/// `progress` is told as points finish.
-pub fn eval_shard(
-    plan: &[Planned],
-    stop_on_failure: bool,
-    shard: ShardSpec,
-    cache: &Cache,
-    progress: &dyn Progress,
-) -> Result<ShardSummary, ShardError> {
-    let planned = plan.len();
-    // Consecutive runs of the same context (the plan is ordered context by context).
+/// The shard's planned evaluations in consecutive runs of the same context (the plan is ordered
+/// context by context).
+fn groups(plan: &[Planned], shard: ShardSpec) -> Vec<Group<'_>> {
     let mut groups: Vec<Group> = Vec::new();
     for (i, (ctx, point)) in plan.iter().enumerate() {
         if !shard.owns(i) {
@@ -290,6 +278,23 @@ pub fn eval_shard(
             _ => groups.push((ctx, identity, vec![(i, point.clone())])),
         }
     }
+    groups
+}
+
+/// Evaluates shard `shard` of the plan through `evaluator` (and its cache, where the results go).
+///
+/// Every point of the shard is attempted, in parallel within each context. Failed points are not
+/// cached. With `stop_on_failure` (a study's `on_failure = "fail"`) any failure makes the result an
+/// error (after all other points were stored); otherwise the failures are listed in the summary.
+/// The evaluator's progress is told as points finish.
+pub fn eval_shard(
+    plan: &[Planned],
+    stop_on_failure: bool,
+    shard: ShardSpec,
+    evaluator: &Evaluator,
+) -> Result<ShardSummary, ShardError> {
+    let planned = plan.len();
+    let groups = groups(plan, shard);
     let mut stats = BatchStats::default();
     let mut failures = Vec::new();
     let mut first_failure = None;
@@ -305,7 +310,7 @@ pub fn eval_shard(
             format!("shard {shard}: {} rpm", ctx.speed_rpm)
         };
         let points: Vec<Vec<f64>> = pts.iter().map(|(_, p)| p.clone()).collect();
-        let (results, st) = evaluate_points(ctx, &points, Some(cache), &label, progress);
+        let (results, st) = evaluator.evaluate(ctx, &points, &label);
         stats.points += st.points;
         stats.cache_hits += st.cache_hits;
         stats.computed += st.computed;

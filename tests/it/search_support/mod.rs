@@ -21,7 +21,8 @@ use geartol::allocate::BoundSide;
 use geartol::interval::NoProgress;
 use geartol::study::allocation::verification_points;
 use geartol::study::evaluation::cache::Cache;
-use geartol::study::evaluation::evaluate::{evaluate_points, EvalContext, EvalKind};
+use geartol::study::evaluation::evaluate::{EvalContext, EvalKind};
+use geartol::study::evaluation::evaluator::Evaluator;
 use geartol::study::spec::allocation::{boxes, AllocationStudy, ToleranceKind};
 use geartol::study::spec::output::Output;
 use geartol::study::truth::{study_model, Batch};
@@ -127,7 +128,8 @@ impl<'a> TrueJudge<'a> {
         let pts = verification_points(&c, &h, self.sobol).expect("points");
         let mut values = Vec::new();
         for (ctx, outputs) in &self.speeds {
-            let (recs, _) = evaluate_points(ctx, &pts, Some(self.cache), "grid", &NoProgress);
+            let (recs, _) =
+                Evaluator::new(Some(self.cache), &NoProgress).evaluate(ctx, &pts, "grid");
             self.points += pts.len();
             let v: Vec<Vec<f64>> = recs
                 .into_iter()
