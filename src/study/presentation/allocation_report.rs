@@ -227,26 +227,13 @@ fn constraints_json<'a>(
         .map(|(j, (c, cr))| {
             let def = alloc.constraints.iter().find(|d| d.name == c.name);
             ConstraintJson {
-                name: &c.name,
+                review: cr,
                 output: def.map(|d| d.output),
-                unit: &c.unit,
                 speed_rpm: c.speed_rpm,
-                speed_label: &cr.speed_label,
-                bound: c.bound,
-                limit: cr.limit,
-                surrogate_limit: cr.surrogate_limit,
-                surrogate_shift: cr.surrogate_shift,
-                margin_paid: cr.margin_paid,
-                surrogate_bound: c.value,
-                true_worst: cr.true_worst,
-                true_margin: cr.true_margin,
-                active: c.active,
                 shadow_price: c.shadow_price,
                 shadow_price_degenerate: c.shadow_price_degenerate,
                 shadow_price_one_sided: c.shadow_price_one_sided,
-                tightening_cost_per_unit: cr.tightening_cost_per_unit,
                 reason: def.map(|d| d.reason.as_str()),
-                probability_target: def.and_then(|d| d.probability),
                 probability_surrogate: o.surrogate_probabilities.get(j).cloned().flatten(),
                 probability_true: reported_monte_carlo(o, &c.name),
             }

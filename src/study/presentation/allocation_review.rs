@@ -47,10 +47,14 @@ pub struct ToleranceReview {
     pub no_effect: bool,
 }
 
-/// One constraint as the review reads it.
+/// One constraint as the review reads it. Serialised flattened into results.json
+/// `allocation.constraints[]` (`results_wire::ConstraintJson`), which defines the fields the review
+/// does not hold; the output's display name and the stricter-limit price are not serialised there
+/// (the wire carries the output's key, and `allocation.stricter_limits` the prices).
 #[derive(Debug, Clone, Serialize)]
 pub struct ConstraintReview {
     pub name: String,
+    #[serde(skip)]
     pub output: String,
     pub unit: String,
     /// Where the constraint is evaluated: `"1000 rpm"`, or the static equilibrium for modes.
@@ -73,8 +77,10 @@ pub struct ConstraintReview {
     pub tightening_cost_per_unit: Option<f64>,
     /// The probability target of a statistical constraint (its bound and true worst are then
     /// quantiles of the output over the parts).
+    #[serde(rename = "probability_target")]
     pub probability: Option<f64>,
     /// The cost of this limit made 1 % stricter, by re-solving (active limits of a verified design).
+    #[serde(skip)]
     pub stricter: Option<StricterLimit>,
 }
 

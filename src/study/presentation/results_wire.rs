@@ -7,11 +7,12 @@
 //! The structs borrow the run's results; the builders are in `report_build` (top level) and
 //! `allocation_report` (`"allocation"`).
 
+use super::allocation_review::ConstraintReview;
 use super::paper::PaperRow;
 use super::physical_clip::RangeClip;
 use crate::allocate::{
-    BoundSide, MethodComparison, MonotoneViolation, OneSidedShadowPrice, ParetoPoint,
-    ToleranceResult, VerificationRound, VerifiedConstraint,
+    MethodComparison, MonotoneViolation, OneSidedShadowPrice, ParetoPoint, ToleranceResult,
+    VerificationRound, VerifiedConstraint,
 };
 use crate::study::allocation::outcome::{
     ConservativeBound, ConstraintYield, GradeAlternative, GridSearch, Judgement, LocalRefit,
@@ -108,29 +109,19 @@ pub struct ToleranceJson<'a> {
     pub no_effect: bool,
 }
 
-/// `allocation.constraints[]`.
+/// `allocation.constraints[]`: the review's fields (name, unit, speed label, bound, limits, margins,
+/// true worst, activity, tightening cost, probability target: defined once, in
+/// [`ConstraintReview`]) and the allocator's and the study's.
 #[derive(Debug, Serialize)]
 pub struct ConstraintJson<'a> {
-    pub name: &'a str,
+    #[serde(flatten)]
+    pub review: &'a ConstraintReview,
     pub output: Option<Output>,
-    pub unit: &'a str,
     pub speed_rpm: Option<f64>,
-    pub speed_label: &'a str,
-    pub bound: BoundSide,
-    pub limit: f64,
-    pub surrogate_limit: f64,
-    pub surrogate_shift: f64,
-    pub margin_paid: f64,
-    pub surrogate_bound: f64,
-    pub true_worst: Option<f64>,
-    pub true_margin: Option<f64>,
-    pub active: bool,
     pub shadow_price: Option<f64>,
     pub shadow_price_degenerate: bool,
     pub shadow_price_one_sided: Option<OneSidedShadowPrice>,
-    pub tightening_cost_per_unit: Option<f64>,
     pub reason: Option<&'a str>,
-    pub probability_target: Option<f64>,
     pub probability_surrogate: Option<ProbabilityEstimate>,
     pub probability_true: Option<&'a TrueProbability>,
 }
