@@ -25,3 +25,8 @@ pub mod report;
 pub mod simulate;
 pub mod study;
 pub mod temp_files;
+
+/// The README's Rust blocks (its library example), compiled and run as doctests.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeExamples;
