@@ -551,19 +551,8 @@ fn write_with(
     in_section(|| write_manifest(&tmp, &Manifest::planned(planned))).map_err(discard)?;
     hook(Step::PlannedManifest);
 
-    let mut written = Vec::new();
-    let mut entries = Vec::new();
-    let result = produce(&mut |name: &str, bytes: &[u8]| {
-        if !planned_set.contains(name) || written.iter().any(|w| w == name) {
-            return Err(ReportError::DuplicateName(name.to_string()));
-        }
-        in_section(|| write_file(&tmp, name, bytes))?;
-        entries.push(entry_for(name, bytes));
-        written.push(name.to_string());
-        hook(Step::FileWritten(name.to_string()));
-        Ok(())
-    });
-    result.map_err(discard)?;
+    let (written, entries) =
+        produce_files(&tmp, &planned_set, &mut produce, hook).map_err(discard)?;
     in_section(|| {
         write_manifest(&tmp, &Manifest::finished(entries))?;
         sync_dir(&tmp);
@@ -584,6 +573,29 @@ fn write_with(
         restored_previous,
         leftovers_removed,
     })
+}
+
+/// Runs `produce` into the temporary folder `tmp`: each file must be planned and written once. The
+/// names written, in order, and their manifest entries.
+fn produce_files(
+    tmp: &Path,
+    planned: &HashSet<String>,
+    produce: &mut Producer<'_>,
+    hook: &mut dyn FnMut(Step),
+) -> Result<(Vec<String>, Vec<manifest::Entry>), ReportError> {
+    let mut written: Vec<String> = Vec::new();
+    let mut entries = Vec::new();
+    produce(&mut |name: &str, bytes: &[u8]| {
+        if !planned.contains(name) || written.iter().any(|w| w == name) {
+            return Err(ReportError::DuplicateName(name.to_string()));
+        }
+        in_section(|| write_file(tmp, name, bytes))?;
+        entries.push(entry_for(name, bytes));
+        written.push(name.to_string());
+        hook(Step::FileWritten(name.to_string()));
+        Ok(())
+    })?;
+    Ok((written, entries))
 }
 
 /// Creates the temporary folder `tmp` and registers it for removal on SIGINT/SIGTERM until it is

@@ -87,24 +87,7 @@ pub fn xy_chart_with_y_area<'a, DB: DrawingBackend>(
     let tick_h = text_size(area, "0", &tick_style)?.1;
     let x_area = tick_h + desc_h + theme.px(30.0);
 
-    // As many x labels as fit side by side (plotters picks "nice" values up to this count).
-    let plot_w = area
-        .dim_in_pixel()
-        .0
-        .saturating_sub(y_area + theme.margin + theme.px(36.0));
-    let mut x_labels = 9;
-    while x_labels > 2 {
-        let step = x_span / x_labels as f64;
-        let mut widest = 0;
-        for i in 0..=x_labels {
-            let v = axes.x.start + step * i as f64;
-            widest = widest.max(text_size(area, &format_tick(v, x_span), &tick_style)?.0);
-        }
-        if (widest + theme.px(24.0)) * x_labels as u32 <= plot_w {
-            break;
-        }
-        x_labels -= 1;
-    }
+    let x_labels = x_label_count(area, theme, axes, y_area)?;
 
     let mut builder = ChartBuilder::on(area);
     builder
@@ -139,6 +122,36 @@ pub fn xy_chart_with_y_area<'a, DB: DrawingBackend>(
     }
     mesh.draw().map_err(draw_err)?;
     Ok(chart)
+}
+
+/// As many x labels as fit side by side in the plot (9 at most, 2 at least; plotters picks "nice"
+/// values up to this count), with a y label area `y_area` pixels wide.
+fn x_label_count<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    theme: &Theme,
+    axes: &Axes<'_>,
+    y_area: u32,
+) -> Result<usize, ReportError> {
+    let tick_style = theme.font(theme.tick);
+    let x_span = axes.x.end - axes.x.start;
+    let plot_w = area
+        .dim_in_pixel()
+        .0
+        .saturating_sub(y_area + theme.margin + theme.px(36.0));
+    let mut x_labels = 9;
+    while x_labels > 2 {
+        let step = x_span / x_labels as f64;
+        let mut widest = 0;
+        for i in 0..=x_labels {
+            let v = axes.x.start + step * i as f64;
+            widest = widest.max(text_size(area, &format_tick(v, x_span), &tick_style)?.0);
+        }
+        if (widest + theme.px(24.0)) * x_labels as u32 <= plot_w {
+            break;
+        }
+        x_labels -= 1;
+    }
+    Ok(x_labels)
 }
 
 /// Largest magnitude an axis may reach; beyond it plotters' tick search does not terminate

@@ -221,12 +221,7 @@ fn draw_panel<DB: DrawingBackend>(
     pt: &Theme,
     p: &HistogramPanel,
 ) -> Result<(), ReportError> {
-    let x_desc = with_unit(&p.output, &p.unit);
-    let y_desc = if p.unit.is_empty() {
-        "density".to_string()
-    } else {
-        format!("density [1/{}]", p.unit)
-    };
+    let (x_desc, y_desc) = axis_descriptions(p);
     let x = padded_range(
         p.values
             .iter()
@@ -250,17 +245,8 @@ fn draw_panel<DB: DrawingBackend>(
         .copied()
         .fold(0.0, f64::max);
 
-    let labels = [
-        format!("surrogate, {} parts", p.values.len()),
-        format!("true model, {} parts", p.true_values.len()),
-        "limit".to_string(),
-    ];
-    let shown: Vec<&str> = labels
-        .iter()
-        .enumerate()
-        .filter(|&(i, _)| i != 1 || truth.is_some())
-        .map(|(_, l)| l.as_str())
-        .collect();
+    let labels = legend_labels(p, truth.is_some());
+    let shown: Vec<&str> = labels.iter().map(String::as_str).collect();
     let occupied = occupied_points(&bins, &surrogate, truth.as_deref(), p.limit, top);
     let (y, pos) = legend_room(area, pt, &x, 0.0..top * 1.08, occupied, &shown)?;
 
@@ -286,6 +272,26 @@ fn draw_panel<DB: DrawingBackend>(
     .label(*shown.last().expect("the limit is always labelled"))
     .legend(legend_dashed(ACCENT, pt.px(2.5), pt));
     draw_legend(&mut chart, pt, pos)
+}
+
+/// The panel's axis descriptions: the output with its unit, and the density per unit.
+fn axis_descriptions(p: &HistogramPanel) -> (String, String) {
+    let y_desc = if p.unit.is_empty() {
+        "density".to_string()
+    } else {
+        format!("density [1/{}]", p.unit)
+    };
+    (with_unit(&p.output, &p.unit), y_desc)
+}
+
+/// The legend's entries: the surrogate's parts, the true model's (when it has any), the limit.
+fn legend_labels(p: &HistogramPanel, has_truth: bool) -> Vec<String> {
+    let mut labels = vec![format!("surrogate, {} parts", p.values.len())];
+    if has_truth {
+        labels.push(format!("true model, {} parts", p.true_values.len()));
+    }
+    labels.push("limit".to_string());
+    labels
 }
 
 /// Points the legend must not cover: the top corners and middle of every non-empty bar (of

@@ -82,19 +82,7 @@ pub fn draw_pareto<DB: DrawingBackend>(
     let front_label = data.front_label.as_deref().unwrap_or("Pareto front");
     let mut front = data.front.clone();
     front.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let mut labels = Vec::new();
-    if !data.dominated.is_empty() {
-        labels.push("Other designs");
-    }
-    if !front.is_empty() {
-        labels.push(front_label);
-    }
-    if let Some(c) = &data.chosen {
-        labels.push(c.label.as_str());
-    }
-    if !data.infeasible.is_empty() {
-        labels.push(INFEASIBLE_LABEL);
-    }
+    let labels = legend_labels(data, front_label);
     let pts = densify(&front, 10).into_iter().chain(data.all_points());
     let (y, legend_pos) = legend_room(area, &theme, &x, y, pts, &labels)?;
     let axes = Axes::numeric(&data.title, &data.x_label, &data.y_label, x, y);
@@ -131,6 +119,25 @@ pub fn draw_pareto<DB: DrawingBackend>(
     }
     draw_infeasible(&mut chart, &theme, &data.infeasible)?;
     draw_legend(&mut chart, &theme, legend_pos)
+}
+
+/// The legend's entries, in drawing order: the dominated designs, the front, the chosen design and
+/// the limits without a design, each when the figure has it.
+fn legend_labels<'a>(data: &'a ParetoData, front_label: &'a str) -> Vec<&'a str> {
+    let mut labels = Vec::new();
+    if !data.dominated.is_empty() {
+        labels.push("Other designs");
+    }
+    if !data.front.is_empty() {
+        labels.push(front_label);
+    }
+    if let Some(c) = &data.chosen {
+        labels.push(c.label.as_str());
+    }
+    if !data.infeasible.is_empty() {
+        labels.push(INFEASIBLE_LABEL);
+    }
+    labels
 }
 
 /// Legend label of the limits without a design.

@@ -95,6 +95,23 @@ fn r_squared_text(r2: f64) -> String {
     format!("R² = {}", format_sig(r2, sig))
 }
 
+/// A panel's note: its R² and largest absolute error (with the unit), where defined.
+fn panel_stats(p: &ValidationPanel) -> String {
+    let mut stats = Vec::new();
+    if let Some(r2) = p.r_squared() {
+        stats.push(r_squared_text(r2));
+    }
+    if let Some(e) = p.max_abs_error() {
+        let unit = if p.unit.is_empty() {
+            String::new()
+        } else {
+            format!(" {}", p.unit)
+        };
+        stats.push(format!("max |err| = {}{unit}", format_sig(e, 3)));
+    }
+    stats.join(", ")
+}
+
 /// Draw the validation panels under a common title.
 pub fn draw_validation<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
@@ -109,19 +126,7 @@ pub fn draw_validation<DB: DrawingBackend>(
     }
     for (p, cell) in data.panels.iter().zip(&cells) {
         let r = padded_range(p.truth.iter().chain(&p.surrogate).copied());
-        let mut stats = Vec::new();
-        if let Some(r2) = p.r_squared() {
-            stats.push(r_squared_text(r2));
-        }
-        if let Some(e) = p.max_abs_error() {
-            let unit = if p.unit.is_empty() {
-                String::new()
-            } else {
-                format!(" {}", p.unit)
-            };
-            stats.push(format!("max |err| = {}{unit}", format_sig(e, 3)));
-        }
-        let body = titled_panel(cell, &pt, &p.output, &stats.join(", "))?;
+        let body = titled_panel(cell, &pt, &p.output, &panel_stats(p))?;
         let x_desc = with_unit("True model", &p.unit);
         let y_desc = with_unit("Surrogate", &p.unit);
         let mut chart = xy_chart(

@@ -628,80 +628,89 @@ fn input_tables(study: &Study) -> Vec<KeyValueTable> {
 }
 
 fn study_inputs(study: &Study) -> KeyValueTable {
+    let mut rows = vec![
+        ("file".into(), Cell::from(file_text(study))),
+        (
+            "study file SHA-256".into(),
+            Cell::from(study.source.source_sha256.clone()),
+        ),
+        model_row(study),
+        (
+            "speeds [rpm]".into(),
+            Cell::from(
+                study
+                    .model
+                    .speeds_rpm
+                    .iter()
+                    .map(|s| s.to_string())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            ),
+        ),
+        (
+            "operating speed range [rpm]".into(),
+            Cell::from(speed_range_text(study)),
+        ),
+        (
+            "surrogate".into(),
+            Cell::from(format!(
+                "order {} {:?} basis, {:?} fit",
+                study.surrogate.order, study.surrogate.basis, study.surrogate.fit
+            )),
+        ),
+    ];
+    // The integrator's rows describe the gear model's simulation only.
+    if study.model.command.is_none() {
+        rows.extend(simulation_rows(study));
+    }
     KeyValueTable {
         caption: "Study".into(),
-        rows: vec![
-            ("file".into(), Cell::from(file_text(study))),
-            (
-                "study file SHA-256".into(),
-                Cell::from(study.source.source_sha256.clone()),
-            ),
-            match &study.model.command {
-                Some(spec) => (
-                    "model command".into(),
-                    Cell::from(format!(
-                        "{} (version {})",
-                        spec.command_line(),
-                        spec.version
-                    )),
-                ),
-                None => (
-                    "model preset".into(),
-                    Cell::from(study.model.preset.clone()),
-                ),
-            },
-            (
-                "speeds [rpm]".into(),
-                Cell::from(
-                    study
-                        .model
-                        .speeds_rpm
-                        .iter()
-                        .map(|s| s.to_string())
-                        .collect::<Vec<_>>()
-                        .join(", "),
-                ),
-            ),
-            (
-                "operating speed range [rpm]".into(),
-                Cell::from(speed_range_text(study)),
-            ),
-            (
-                "surrogate".into(),
-                Cell::from(format!(
-                    "order {} {:?} basis, {:?} fit",
-                    study.surrogate.order, study.surrogate.basis, study.surrogate.fit
-                )),
-            ),
-            (
-                "transient / window".into(),
-                Cell::from(format!(
-                    "{} s / {} revolution(s), {} samples per mesh period",
-                    study.model.settings.transient_s,
-                    study.model.settings.window_revolutions,
-                    study.model.settings.samples_per_mesh_period
-                )),
-            ),
-            (
-                "integrator".into(),
-                Cell::from(format!(
-                    "{} 5(4) with located mesh switches; rtol {:e}, atol {:e} µm \
-                     (velocities as v/ω_ref, ω_ref = {:e} rad/s)",
-                    integrator_name(study),
-                    study.model.settings.rtol,
-                    study.model.settings.atol,
-                    study.model.settings.velocity_ref_rad_s
-                )),
-            ),
-        ]
-        .into_iter()
-        // The integrator's rows describe the gear model's simulation only.
-        .filter(|(k, _)| {
-            study.model.command.is_none() || !(k == "transient / window" || k == "integrator")
-        })
-        .collect(),
+        rows,
         precision: 6,
     }
+}
+
+/// The study's model: its command (and version) or its preset.
+fn model_row(study: &Study) -> (String, Cell) {
+    match &study.model.command {
+        Some(spec) => (
+            "model command".into(),
+            Cell::from(format!(
+                "{} (version {})",
+                spec.command_line(),
+                spec.version
+            )),
+        ),
+        None => (
+            "model preset".into(),
+            Cell::from(study.model.preset.clone()),
+        ),
+    }
+}
+
+/// The gear model's simulation settings: transient and window, integrator and tolerances.
+fn simulation_rows(study: &Study) -> [(String, Cell); 2] {
+    let settings = &study.model.settings;
+    [
+        (
+            "transient / window".into(),
+            Cell::from(format!(
+                "{} s / {} revolution(s), {} samples per mesh period",
+                settings.transient_s, settings.window_revolutions, settings.samples_per_mesh_period
+            )),
+        ),
+        (
+            "integrator".into(),
+            Cell::from(format!(
+                "{} 5(4) with located mesh switches; rtol {:e}, atol {:e} µm \
+                 (velocities as v/ω_ref, ω_ref = {:e} rad/s)",
+                integrator_name(study),
+                settings.rtol,
+                settings.atol,
+                settings.velocity_ref_rad_s
+            )),
+        ),
+    ]
 }
 
 /// The study file, or what the embedded default study is a copy of.
@@ -980,9 +989,7 @@ fn model_paragraphs(study: &Study) -> Vec<String> {
 
 /// The gear model's paragraphs of the Method section.
 fn gear_paragraphs(study: &Study) -> Vec<String> {
-    use crate::model::params::{
-        InertiaScaling, MeshGradient, MeshPhase, MeshStiffnessModel, SupportModel,
-    };
+    use crate::model::params::{InertiaScaling, MeshGradient, MeshPhase, MeshStiffnessModel};
     let p = &study.model.params;
     let gradient = match p.mesh_gradient {
         MeshGradient::Full => "the full gradient of δ ∓ b (eq 10: the mesh direction, pressure angle and backlash follow the centre positions)",
@@ -993,26 +1000,7 @@ fn gear_paragraphs(study: &Study) -> Vec<String> {
         MeshStiffnessModel::SquareWave => format!("Mesh stiffness as a square wave (mesh_stiffness = square-wave) with amplitude ratio a = {} (single/double contact jump 2a·K), as ROSS models it.", p.square_wave_amplitude_ratio),
         MeshStiffnessModel::Constant => format!("Constant mesh stiffness (mesh_stiffness = constant) of {:.4e} N/m.", p.constant_mesh_stiffness),
     };
-    let support = match p.support {
-        SupportModel::HertzBall => {
-            let calibration = if study.model.preset.starts_with("song2025") && p.hertz_stiffness == 5e9 {
-                " (calibrated: Table 1's 2e8 gives ~230 µm mean backlash against the paper's ~84 µm)"
-            } else {
-                ""
-            };
-            format!(
-                "Deep-groove ball bearings with radial clearance and rotating cage (eq 12): {} balls, K_b = {:.3e} N/m^1.5{calibration}, radial clearance {:.2} µm (pinion) and {:.2} µm (gear).",
-                p.ball_count,
-                p.hertz_stiffness,
-                p.pinion_bearing_clearance * 1e6,
-                p.gear_bearing_clearance * 1e6
-            )
-        }
-        SupportModel::Linear => format!(
-            "Linear isotropic supports (support = linear): {:.3e} N/m (pinion) and {:.3e} N/m (gear) per axis, no bearing clearance.",
-            p.pinion_support_stiffness, p.gear_support_stiffness
-        ),
-    };
+    let support = support_text(study);
     let inertia = match p.inertia_scaling {
         InertiaScaling::Fixed => "polar inertias fixed",
         InertiaScaling::WithMass => "polar inertias scaled with the masses (J = m r_gyr²)",
@@ -1041,6 +1029,32 @@ fn gear_paragraphs(study: &Study) -> Vec<String> {
         support,
         format!("Preset '{}'.{overrides} Each simulation starts at the static equilibrium, discards a {} s transient and evaluates {} whole pinion-and-gear revolution(s), sampled {} times per mesh period ({} 5(4), rtol {:e}, atol {:e} µm).", study.model.preset, study.model.settings.transient_s, study.model.settings.window_revolutions, study.model.settings.samples_per_mesh_period, integrator_name(study), study.model.settings.rtol, study.model.settings.atol),
     ]
+}
+
+/// The Method text's supports: ball bearings (eq 12) with their clearance, or linear supports.
+fn support_text(study: &Study) -> String {
+    use crate::model::params::SupportModel;
+    let p = &study.model.params;
+    match p.support {
+        SupportModel::HertzBall => {
+            let calibration = if study.model.preset.starts_with("song2025") && p.hertz_stiffness == 5e9 {
+                " (calibrated: Table 1's 2e8 gives ~230 µm mean backlash against the paper's ~84 µm)"
+            } else {
+                ""
+            };
+            format!(
+                "Deep-groove ball bearings with radial clearance and rotating cage (eq 12): {} balls, K_b = {:.3e} N/m^1.5{calibration}, radial clearance {:.2} µm (pinion) and {:.2} µm (gear).",
+                p.ball_count,
+                p.hertz_stiffness,
+                p.pinion_bearing_clearance * 1e6,
+                p.gear_bearing_clearance * 1e6
+            )
+        }
+        SupportModel::Linear => format!(
+            "Linear isotropic supports (support = linear): {:.3e} N/m (pinion) and {:.3e} N/m (gear) per axis, no bearing clearance.",
+            p.pinion_support_stiffness, p.gear_support_stiffness
+        ),
+    }
 }
 
 /// The method and assumptions section.

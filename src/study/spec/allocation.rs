@@ -112,45 +112,8 @@ fn zone(
         (Some(s), Some(_)) => {
             return Err(src.error_at(&s.span(), &here("side"), "give side or deviation, not both"))
         }
-        (Some(s), None) => match s.get_ref().as_str() {
-            "both" => Zone::SYMMETRIC,
-            "plus" => Zone {
-                lower: 0.0,
-                upper: 1.0,
-            },
-            "minus" => Zone {
-                lower: -1.0,
-                upper: 0.0,
-            },
-            other => {
-                return Err(src.error_at(
-                    &s.span(),
-                    &here("side"),
-                    format!("unknown side '{other}' (\"both\", \"plus\" or \"minus\")"),
-                ))
-            }
-        },
-        (None, Some(d)) => {
-            let v = d.get_ref();
-            let ok = v.len() == 2
-                && v.iter().all(|x| x.is_finite())
-                && (-1.0..=0.0).contains(&v[0])
-                && (0.0..=1.0).contains(&v[1])
-                && v[0] < v[1];
-            if !ok {
-                return Err(src.error_at(
-                    &d.span(),
-                    &here("deviation"),
-                    format!(
-                        "{v:?} is not [lower, upper] with −1 ≤ lower ≤ 0 ≤ upper ≤ 1 and lower < upper (fractions of t: the box is [nominal + lower·t, nominal + upper·t])"
-                    ),
-                ));
-            }
-            Zone {
-                lower: v[0],
-                upper: v[1],
-            }
-        }
+        (Some(s), None) => side_zone(src, s, here)?,
+        (None, Some(d)) => deviation_zone(src, d, here)?,
     };
     if t.catalogue.is_some() {
         let span = t
@@ -166,6 +129,57 @@ fn zone(
         ));
     }
     Ok(zone)
+}
+
+/// The zone of `side = "both" | "plus" | "minus"`.
+fn side_zone(
+    src: &Source,
+    s: &toml::Spanned<String>,
+    here: &dyn Fn(&str) -> String,
+) -> Result<Zone, StudyError> {
+    match s.get_ref().as_str() {
+        "both" => Ok(Zone::SYMMETRIC),
+        "plus" => Ok(Zone {
+            lower: 0.0,
+            upper: 1.0,
+        }),
+        "minus" => Ok(Zone {
+            lower: -1.0,
+            upper: 0.0,
+        }),
+        other => Err(src.error_at(
+            &s.span(),
+            &here("side"),
+            format!("unknown side '{other}' (\"both\", \"plus\" or \"minus\")"),
+        )),
+    }
+}
+
+/// The zone of `deviation = [lower, upper]` (fractions of t, −1 ≤ lower ≤ 0 ≤ upper ≤ 1).
+fn deviation_zone(
+    src: &Source,
+    d: &toml::Spanned<Vec<f64>>,
+    here: &dyn Fn(&str) -> String,
+) -> Result<Zone, StudyError> {
+    let v = d.get_ref();
+    let ok = v.len() == 2
+        && v.iter().all(|x| x.is_finite())
+        && (-1.0..=0.0).contains(&v[0])
+        && (0.0..=1.0).contains(&v[1])
+        && v[0] < v[1];
+    if !ok {
+        return Err(src.error_at(
+            &d.span(),
+            &here("deviation"),
+            format!(
+                "{v:?} is not [lower, upper] with −1 ≤ lower ≤ 0 ≤ upper ≤ 1 and lower < upper (fractions of t: the box is [nominal + lower·t, nominal + upper·t])"
+            ),
+        ));
+    }
+    Ok(Zone {
+        lower: v[0],
+        upper: v[1],
+    })
 }
 
 /// The declared distribution of a tolerance's parts (`distribution`, `cp`, `mean_shift`).
@@ -499,28 +513,15 @@ fn toleranced(
             ));
         }
     };
-    // the surrogate's box spans the widest zone: [nominal + lower·t_max, nominal + upper·t_max]
     let tolerance_zone = zone(src, t, &here)?;
-    let (lo, hi) = match kind {
-        _ if tolerance_zone.is_symmetric() => (lo, hi),
-        ToleranceKind::Catalogue(_) => (lo, hi),
-        _ => {
-            let widest = 0.5 * (hi - lo);
-            (
-                nominal + tolerance_zone.lower * widest,
-                nominal + tolerance_zone.upper * widest,
-            )
-        }
-    };
-    for v in [lo, hi] {
-        ps.check(v).map_err(|e| {
-            src.error_at(
-                &t.parameter.span(),
-                &here("t_max"),
-                format!("the widest tolerance box of {key} leaves the allowed range: {e}"),
-            )
-        })?;
-    }
+    let (lo, hi) = zone_box(
+        src,
+        t,
+        &here,
+        ps,
+        (&kind, tolerance_zone, nominal),
+        (lo, hi),
+    )?;
     box_widths(src, t, &here, &kind, tolerance_zone, nominal, (lo, hi))?;
     Ok(Toleranced {
         key: key.clone(),
@@ -533,6 +534,41 @@ fn toleranced(
         drawing: super::drawing::drawing(src, t, &here, &bought(&kind))?,
         kind,
     })
+}
+
+/// The surrogate's box of a tolerance whose symmetric widest box is `(lo, hi)`: it spans the
+/// widest zone, `[nominal + lower·t_max, nominal + upper·t_max]` (a catalogue's box is its grades'),
+/// and must stay inside the parameter's allowed range.
+fn zone_box(
+    src: &Source,
+    t: &ToleranceSpec,
+    here: &dyn Fn(&str) -> String,
+    ps: &ParamSpec,
+    (kind, tolerance_zone, nominal): (&ToleranceKind, Zone, f64),
+    (lo, hi): (f64, f64),
+) -> Result<(f64, f64), StudyError> {
+    let (lo, hi) = match kind {
+        _ if tolerance_zone.is_symmetric() => (lo, hi),
+        ToleranceKind::Catalogue(_) => (lo, hi),
+        _ => {
+            let widest = 0.5 * (hi - lo);
+            (
+                nominal + tolerance_zone.lower * widest,
+                nominal + tolerance_zone.upper * widest,
+            )
+        }
+    };
+    let key = t.parameter.get_ref();
+    for v in [lo, hi] {
+        ps.check(v).map_err(|e| {
+            src.error_at(
+                &t.parameter.span(),
+                &here("t_max"),
+                format!("the widest tolerance box of {key} leaves the allowed range: {e}"),
+            )
+        })?;
+    }
+    Ok((lo, hi))
 }
 
 /// The surrogate is fitted over the widest box `(lo, hi)`, and the allocator may choose the
@@ -714,24 +750,7 @@ fn constraint_defs(
     model: &ModelVocabulary,
 ) -> Result<Vec<ConstraintDef>, StudyError> {
     let here = |k: &str| format!("allocation.constraints[{i}].{k}");
-    if let Some(n) = &c.name {
-        text_at_most(
-            src,
-            &c.output.span(),
-            &here("name"),
-            n,
-            limits::MAX_NAME_CHARS,
-        )?;
-    }
-    if let Some(r) = &c.reason {
-        text_at_most(
-            src,
-            &c.output.span(),
-            &here("reason"),
-            r,
-            limits::MAX_TEXT_CHARS,
-        )?;
-    }
+    texts_at_most(src, c, &here)?;
     let output = known_output(src, c, &here, model)?;
     let (bound, limit) = bound_and_limit(src, c, &here)?;
     let probability = probability_target(src, c, &here)?;
@@ -767,6 +786,33 @@ fn constraint_defs(
             probability,
         })
         .collect())
+}
+
+/// A constraint's `name` and `reason`, each within its length limit.
+fn texts_at_most(
+    src: &Source,
+    c: &ConstraintSpec,
+    here: &dyn Fn(&str) -> String,
+) -> Result<(), StudyError> {
+    if let Some(n) = &c.name {
+        text_at_most(
+            src,
+            &c.output.span(),
+            &here("name"),
+            n,
+            limits::MAX_NAME_CHARS,
+        )?;
+    }
+    if let Some(r) = &c.reason {
+        text_at_most(
+            src,
+            &c.output.span(),
+            &here("reason"),
+            r,
+            limits::MAX_TEXT_CHARS,
+        )?;
+    }
+    Ok(())
 }
 
 /// A constraint's side (`upper` or `lower`) and its finite limit.
@@ -952,9 +998,19 @@ fn constraint_speeds(
             .map(Some)
             .collect());
     }
-    let Some(sp) = &c.speeds_rpm else {
-        return Ok((0..speeds.len()).map(Some).collect());
-    };
+    match &c.speeds_rpm {
+        Some(sp) => listed_speeds(src, sp, here, speeds),
+        None => Ok((0..speeds.len()).map(Some).collect()),
+    }
+}
+
+/// The indices in `speeds` (operating.speeds_rpm) of a constraint's `speeds_rpm`, each listed once.
+fn listed_speeds(
+    src: &Source,
+    sp: &toml::Spanned<Vec<f64>>,
+    here: &dyn Fn(&str) -> String,
+    speeds: &[f64],
+) -> Result<Vec<Option<usize>>, StudyError> {
     at_most(
         src,
         &sp.span(),

@@ -137,22 +137,33 @@ pub fn expand(
         })
     };
     let grades = class_grades(src, iso, what, (teeth_of(params), params), key, price)?;
+    every_price_offered(src, iso, costs, &here)?;
+    Ok(Catalogue::new(grades))
+}
+
+/// Every class priced in `costs` is one of `iso1328.classes`.
+fn every_price_offered(
+    src: &Source,
+    iso: &Spanned<Iso1328Spec>,
+    costs: &Costs,
+    here: &dyn Fn(&str) -> String,
+) -> Result<(), StudyError> {
     let classes = &iso.get_ref().classes;
-    if let Some(name) = costs
+    match costs
         .get_ref()
         .keys()
         .find(|n| !classes.iter().any(|c| c.to_string() == n.get_ref().trim()))
     {
-        return Err(src.error_at(
+        Some(name) => Err(src.error_at(
             &name.span(),
             &here(&format!("costs.{}", name.get_ref())),
             format!(
                 "'{}' is priced but not a class in iso1328.classes {classes:?}",
                 name.get_ref()
             ),
-        ));
+        )),
+        None => Ok(()),
     }
-    Ok(Catalogue::new(grades))
 }
 
 /// The grade of every offered class for the deviation `what` of the gear with `teeth` teeth,

@@ -124,43 +124,59 @@ pub fn link_classes(
     }
     for (i, t) in specs.iter().enumerate() {
         let Some(gear) = &t.class_of else { continue };
-        let here = |k: &str| format!("allocation.tolerances[{i}].{k}");
-        let iso = t
-            .catalogue
-            .as_ref()
-            .and_then(|c| c.get_ref().iso1328.as_ref());
-        let Some(iso) = iso else {
-            return Err(src.error_at(
-                &gear.span(),
-                &here("class_of"),
-                "class_of links ISO 1328 classes: it needs catalogue = { iso1328 = { classes = [...] } }",
-            ));
-        };
-        let key = t.parameter.get_ref();
-        if !GEARS
-            .iter()
-            .any(|(g, prefix)| g == gear.get_ref() && key.starts_with(prefix))
-        {
-            return Err(src.error_at(
-                &gear.span(),
-                &here("class_of"),
-                format!(
-                    "'{}' is not the gear of {key}: class_of names the gear the key belongs to (\"pinion\" for pinion_* keys, \"gear\" for gear_* keys)",
-                    gear.get_ref()
-                ),
-            ));
-        }
-        let first = (0..i)
-            .find(|&k| specs[k].class_of.as_ref().map(|g| g.get_ref()) == Some(gear.get_ref()));
-        if let Some(k) = first {
-            same_classes(src, (&specs[k], k), (iso, i), gear.get_ref())?;
-        }
+        check_link(src, specs, i)?;
         if let ToleranceKind::Catalogue(cat) = &mut tolerances[i].kind {
             cat.link = Some(gear.get_ref().clone());
         }
     }
     priced_once(src, specs)?;
-    Ok(GEARS
+    Ok(gear_classes(specs))
+}
+
+/// Checks entry `i`'s `class_of`: an ISO 1328 catalogue, the gear its key belongs to, and the same
+/// classes as the gear's first linked entry.
+fn check_link(src: &Source, specs: &[ToleranceSpec], i: usize) -> Result<(), StudyError> {
+    let t = &specs[i];
+    let Some(gear) = &t.class_of else {
+        return Ok(());
+    };
+    let here = |k: &str| format!("allocation.tolerances[{i}].{k}");
+    let iso = t
+        .catalogue
+        .as_ref()
+        .and_then(|c| c.get_ref().iso1328.as_ref());
+    let Some(iso) = iso else {
+        return Err(src.error_at(
+            &gear.span(),
+            &here("class_of"),
+            "class_of links ISO 1328 classes: it needs catalogue = { iso1328 = { classes = [...] } }",
+        ));
+    };
+    let key = t.parameter.get_ref();
+    if !GEARS
+        .iter()
+        .any(|(g, prefix)| g == gear.get_ref() && key.starts_with(prefix))
+    {
+        return Err(src.error_at(
+            &gear.span(),
+            &here("class_of"),
+            format!(
+                "'{}' is not the gear of {key}: class_of names the gear the key belongs to (\"pinion\" for pinion_* keys, \"gear\" for gear_* keys)",
+                gear.get_ref()
+            ),
+        ));
+    }
+    let first =
+        (0..i).find(|&k| specs[k].class_of.as_ref().map(|g| g.get_ref()) == Some(gear.get_ref()));
+    match first {
+        Some(k) => same_classes(src, (&specs[k], k), (iso, i), gear.get_ref()),
+        None => Ok(()),
+    }
+}
+
+/// Each linked gear's classes (its first entry's) and member entries, pinion first.
+fn gear_classes(specs: &[ToleranceSpec]) -> Vec<GearClass> {
+    GEARS
         .iter()
         .filter_map(|(gear, _)| {
             let members: Vec<usize> = (0..specs.len())
@@ -183,7 +199,7 @@ pub fn link_classes(
                 members,
             })
         })
-        .collect())
+        .collect()
 }
 
 /// The grid search and the method comparison choose every catalogue on its own, so they would

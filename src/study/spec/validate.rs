@@ -782,6 +782,27 @@ fn surrogate_settings(
         sur.random_points as u128,
         limits::MAX_RANDOM_POINTS as u128,
     )?;
+    let (warn_relative_error, max_pieces, refinement_budget) = refinement_limits(src, sur)?;
+    Ok(SurrogateSettings {
+        order,
+        basis: sur.basis,
+        fit: sur.fit,
+        oversampling,
+        validation: sur.validation,
+        brute_force_points,
+        random_points: sur.random_points,
+        warn_relative_error,
+        max_pieces,
+        refinement_budget,
+    })
+}
+
+/// `[surrogate]`'s refinement limits, each within its range: the relative error that flags a fit,
+/// the most pieces of a subdivided box and the refinement's evaluation budget.
+fn refinement_limits(
+    src: &Source,
+    sur: &super::schema::SurrogateSpec,
+) -> Result<(f64, u32, u32), StudyError> {
     let warn_relative_error = checked(
         src,
         &sur.warn_relative_error,
@@ -803,18 +824,7 @@ fn surrogate_settings(
         |n| n <= limits::MAX_REFINEMENT_BUDGET,
         |n| format!("{n} evaluations: at most {}", limits::MAX_REFINEMENT_BUDGET),
     )?;
-    Ok(SurrogateSettings {
-        order,
-        basis: sur.basis,
-        fit: sur.fit,
-        oversampling,
-        validation: sur.validation,
-        brute_force_points,
-        random_points: sur.random_points,
-        warn_relative_error,
-        max_pieces,
-        refinement_budget,
-    })
+    Ok((warn_relative_error, max_pieces, refinement_budget))
 }
 
 /// The analyses asked for, over the uncertain parameters: `None` without any, and asking for an
@@ -907,24 +917,7 @@ fn uncertain_parameter(
         ));
     }
     let (boxes, rates) = parameter_boxes(src, u, key, nominal)?;
-    // Every box is a fit box of the surrogate: it must have a width in floating point.
-    for &(lo, hi) in &boxes {
-        super::limits::has_width(key, lo, hi).map_err(|m| {
-            let (span, what) = box_source(u);
-            src.error_at(&span, &format!("uncertain.{what}"), m)
-        })?;
-    }
-    // Every corner of the widest box must be a valid parameter value.
-    let (lo, hi) = *boxes.last().expect("non-empty");
-    for v in [lo, hi] {
-        spec.check(v).map_err(|e| {
-            src.error_at(
-                &u.parameter.span(),
-                "uncertain",
-                format!("the box of {key} leaves the allowed range: {e}"),
-            )
-        })?;
-    }
+    check_boxes(src, u, spec, &boxes)?;
     if seen.iter().any(|x| x.key == *key) {
         return Err(src.error_at(
             &u.parameter.span(),
@@ -939,6 +932,34 @@ fn uncertain_parameter(
         boxes,
         rates,
     })
+}
+
+/// An `[[uncertain]]` entry's boxes: each a fit box of the surrogate, so it must have a width in
+/// floating point, and every corner of the widest (the last) a valid parameter value.
+fn check_boxes(
+    src: &Source,
+    u: &super::schema::UncertainSpec,
+    spec: &ParamSpec,
+    boxes: &[(f64, f64)],
+) -> Result<(), StudyError> {
+    let key = u.parameter.get_ref();
+    for &(lo, hi) in boxes {
+        super::limits::has_width(key, lo, hi).map_err(|m| {
+            let (span, what) = box_source(u);
+            src.error_at(&span, &format!("uncertain.{what}"), m)
+        })?;
+    }
+    let (lo, hi) = *boxes.last().expect("non-empty");
+    for v in [lo, hi] {
+        spec.check(v).map_err(|e| {
+            src.error_at(
+                &u.parameter.span(),
+                "uncertain",
+                format!("the box of {key} leaves the allowed range: {e}"),
+            )
+        })?;
+    }
+    Ok(())
 }
 
 /// The span and key (under `uncertain.`) that define an `[[uncertain]]` entry's boxes.
