@@ -35,6 +35,7 @@ mod allocation_zones;
 mod bounds_brute_force;
 mod cli_model;
 mod cli_snapshots;
+mod cli_unresolved;
 mod evaluation_log;
 mod external_model;
 mod fuzz_study_files;
