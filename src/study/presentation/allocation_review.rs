@@ -49,12 +49,17 @@ pub struct ToleranceReview {
     pub no_effect: bool,
 }
 
-/// One constraint as the review reads it.
+/// One constraint as the review reads it. Serialised flattened into results.json
+/// `allocation.constraints[]` (`results_wire::ConstraintJson`), which defines the fields the review
+/// does not hold; the output's display name and the stricter-limit price are not serialised there
+/// (the wire carries the output's key, and `allocation.stricter_limits` the prices).
 #[derive(Debug, Clone, Serialize)]
 pub struct ConstraintReview {
     /// The constraint's name.
     pub name: String,
-    /// The constrained output's name (empty when the constraint is not in the study).
+    /// The constrained output's name (empty when the constraint is not in the study); not
+    /// serialised (the wire carries the output's key).
+    #[serde(skip)]
     pub output: String,
     /// The unit of the output and the limit.
     pub unit: String,
@@ -84,8 +89,10 @@ pub struct ConstraintReview {
     pub tightening_cost_per_unit: Option<f64>,
     /// The probability target of a statistical constraint (its bound and true worst are then
     /// quantiles of the output over the parts).
+    #[serde(rename = "probability_target")]
     pub probability: Option<f64>,
     /// The cost of this limit made 1 % stricter, by re-solving (active limits of a verified design).
+    #[serde(skip)]
     pub stricter: Option<StricterLimit>,
 }
 

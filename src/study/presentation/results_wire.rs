@@ -7,11 +7,12 @@
 //! The structs borrow the run's results; the builders are in `report_build` (top level) and
 //! `allocation_report` (`"allocation"`).
 
+use super::allocation_review::ConstraintReview;
 use super::paper::PaperRow;
 use super::physical_clip::RangeClip;
 use crate::allocate::{
-    BoundSide, MethodComparison, MonotoneViolation, OneSidedShadowPrice, ParetoPoint,
-    ToleranceResult, VerificationRound, VerifiedConstraint,
+    MethodComparison, MonotoneViolation, OneSidedShadowPrice, ParetoPoint, ToleranceResult,
+    VerificationRound, VerifiedConstraint,
 };
 use crate::study::allocation::outcome::{
     ConservativeBound, ConstraintYield, GradeAlternative, GridSearch, Judgement, LocalRefit,
@@ -175,32 +176,32 @@ pub struct ToleranceJson<'a> {
     pub no_effect: bool,
 }
 
-// Fields undocumented: they are to be defined once, from `ConstraintReview` (issue 24, D6).
-#[allow(missing_docs)]
-/// `allocation.constraints[]`.
+/// `allocation.constraints[]`: the review's fields (name, unit, speed label, bound, limits, margins,
+/// true worst, activity, tightening cost, probability target: defined once, in
+/// [`ConstraintReview`]) and the allocator's and the study's.
 #[derive(Debug, Serialize)]
 pub struct ConstraintJson<'a> {
-    pub name: &'a str,
+    /// The review's fields, written at this level (not nested).
+    #[serde(flatten)]
+    pub review: &'a ConstraintReview,
+    /// The constrained output's key (`null` when the constraint is not in the study).
     pub output: Option<Output>,
-    pub unit: &'a str,
+    /// The shaft speed the constraint is evaluated at, in rpm (`null` for modal outputs).
     pub speed_rpm: Option<f64>,
-    pub speed_label: &'a str,
-    pub bound: BoundSide,
-    pub limit: f64,
-    pub surrogate_limit: f64,
-    pub surrogate_shift: f64,
-    pub margin_paid: f64,
-    pub surrogate_bound: f64,
-    pub true_worst: Option<f64>,
-    pub true_margin: Option<f64>,
-    pub active: bool,
+    /// The limit's shadow price: cost per unit of the limit's key, from the surrogate problem's
+    /// multiplier (`null` when the constraint is inactive or the price is undefined).
     pub shadow_price: Option<f64>,
+    /// The multiplier is not unique: the shadow price is one valid dual, not `∂C*/∂L`, and the
+    /// one-sided derivatives are in `shadow_price_one_sided`.
     pub shadow_price_degenerate: bool,
+    /// One-sided derivatives of the optimal cost with respect to the limit (degenerate
+    /// constraints only).
     pub shadow_price_one_sided: Option<OneSidedShadowPrice>,
-    pub tightening_cost_per_unit: Option<f64>,
+    /// Why the shadow price is missing, in words (`null` when there is one).
     pub reason: Option<&'a str>,
-    pub probability_target: Option<f64>,
+    /// The probability of meeting the limit estimated on the surrogate (probability constraints).
     pub probability_surrogate: Option<ProbabilityEstimate>,
+    /// The probability measured on true-model parts, with its confidence interval.
     pub probability_true: Option<&'a TrueProbability>,
 }
 
