@@ -18,7 +18,9 @@
 //!   every catalogue grade (always), and the easiest design (only when no verified design is found);
 //!   and one verification round per design the drawing checks (the rounded design, the current one:
 //!   [`crate::study::allocation::drawing::checked_designs`]) and per grade or process priced
-//!   ([`crate::study::allocation::alternative_prices::priced_choices`]).
+//!   ([`crate::study::allocation::alternative_prices::priced_choices`]), and the worst-case
+//!   companion's rounds of a statistical study
+//!   ([`crate::study::allocation::worst_case_companion::rounds_at_most`]).
 //!
 //! Repeated points are answered once and cached points cost nothing, so the count is an upper bound.
 //!
@@ -550,6 +552,7 @@ fn add_allocation(
     // the drawing's checks and the priced grades / processes: one verification round each
     let drawing = crate::study::allocation::drawing::checked_designs(a)
         .saturating_add(crate::study::allocation::alternative_prices::priced_choices(a))
+        .saturating_add(crate::study::allocation::worst_case_companion::rounds_at_most(a))
         .saturating_mul(round);
     let verification = rounds
         .saturating_add(drawing)

@@ -27,7 +27,9 @@
 //!    easiest design judged on the true model ([`alternatives`]); the cost of each binding limit
 //!    made 1 % stricter, by re-solving ([`prices`]); the design rounded to the drawing's
 //!    precision and re-verified, and the current drawing priced and judged ([`drawing`]);
-//!    every grade and process priced by its cheapest verified design ([`alternative_prices`]).
+//!    every grade and process priced by its cheapest verified design ([`alternative_prices`]);
+//!    for a statistical study, the worst-case design beside it, verified on the true model
+//!    ([`worst_case_companion`]).
 //!
 //! Everything the stage produces is a value of [`outcome`], a leaf that imports no other file of the
 //! stage; [`run_allocation`] (this file) only sequences the steps.
@@ -49,6 +51,7 @@ pub mod search;
 pub mod settings;
 pub mod surrogates;
 pub mod verify;
+pub mod worst_case_companion;
 pub mod yields;
 
 pub use bounds::{design_boxes, SurrogateBounds};
@@ -141,6 +144,12 @@ pub fn run_allocation(
         &alternatives,
         &mut evaluations,
     )?;
+    let worst_case_companion = worst_case_companion::worst_case_companion(
+        &cx,
+        &settings,
+        verified.feasible.then_some(verified.allocation.design_cost),
+        &mut evaluations,
+    )?;
     let output_samples = output_samples(alloc, &bounds, &verified, &samples, &surrogates)?;
     Ok(AllocationOutcome {
         pareto: pareto(alloc, &bounds, &verified, &settings)?,
@@ -172,5 +181,6 @@ pub fn run_allocation(
         verified,
         drawing,
         alternative_prices,
+        worst_case_companion,
     })
 }

@@ -63,6 +63,9 @@ pub struct AllocationOutcome {
     pub drawing: DrawingOutcome,
     /// Every catalogue grade and process priced by its cheapest design verified on the true model.
     pub alternative_prices: Vec<PricedChoice>,
+    /// The worst-case design beside a statistical one (`None` without probability limits or with
+    /// `worst_case_companion = false`).
+    pub worst_case_companion: Option<WorstCaseCompanion>,
 }
 
 /// One true-model verification sample.
@@ -500,4 +503,27 @@ pub struct PricedChoice {
     pub breaks: Option<String>,
     /// Why the chosen one wins over this one, in words.
     pub why: String,
+}
+
+/// The worst-case design of a statistical study beside the statistical one
+/// ([`super::worst_case_companion`]): every probability limit asked of every part in the box, solved
+/// on the same surrogates and verified by the staged verification.
+#[derive(Debug, Serialize)]
+pub struct WorstCaseCompanion {
+    /// The allocator's design and its staged verification (`feasible`: its full sample set holds
+    /// every limit on the true model).
+    pub verified: VerifiedAllocation,
+    /// Its half-widths rounded to the tighter side (not verified again: their boxes lie inside the
+    /// verified one).
+    pub callouts: Vec<Callout>,
+    /// The statistical design's cost (cost units); `None` without a verified statistical design.
+    pub statistical_cost: Option<f64>,
+    /// `(C_wc − C_stat)/C_wc`: the share of the worst-case cost the probability targets save
+    /// (dimensionless); `None` unless both designs are verified.
+    pub saving_share: Option<f64>,
+    /// Its verification samples on the true model (every round's; the reported round's full set).
+    #[serde(skip)]
+    pub samples: Vec<VerificationSample>,
+    /// Its true-model batches (also in [`AllocationOutcome::evaluations`]).
+    pub evaluations: Vec<(String, BatchStats)>,
 }

@@ -56,6 +56,10 @@ pub struct AllocationSettings {
     /// Surrogate samples per design of the yields and of the worst-case constraints' output
     /// histograms (default 4096).
     pub yield_samples: usize,
+    /// Whether a study with a probability limit solves and verifies its worst-case design beside
+    /// the statistical one when its `allocation.worst_case_companion` key is absent (default true:
+    /// the comparison is what the statistics buy; [`crate::study::allocation::worst_case_companion`]).
+    pub worst_case_companion: bool,
 }
 
 /// The values every allocation run uses.
@@ -75,6 +79,7 @@ pub const SETTINGS: AllocationSettings = AllocationSettings {
     verification_batches: 4,
     screening_vertices_share: 0.25,
     yield_samples: 4096,
+    worst_case_companion: true,
 };
 
 impl Default for AllocationSettings {

@@ -138,6 +138,7 @@ pub fn json<'a>(
         // ---- drawing: call-outs, current drawing (allocation/drawing.rs), prices of the alternatives ----
         drawing: super::drawing_report::json(&o.drawing),
         alternative_prices: &o.alternative_prices,
+        worst_case_companion: super::companion_report::json(o),
     }
 }
 

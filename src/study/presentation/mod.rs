@@ -7,6 +7,7 @@
 
 pub mod allocation_report;
 pub mod allocation_review;
+pub mod companion_report;
 pub mod drawing_report;
 pub mod paper;
 pub mod physical_clip;

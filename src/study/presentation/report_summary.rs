@@ -317,11 +317,13 @@ pub fn summary(
         s.paragraphs.extend(gear_class_paragraph(a, o));
         s.paragraphs.extend(probability_paragraph(a, o));
         s.paragraphs.extend(super::drawing_report::paragraphs(o));
+        s.paragraphs.extend(super::companion_report::paragraph(o));
         if feasible(o) {
             s.tables.push(super::drawing_report::callout_table(a, o));
             s.tables.extend(binding_table(o, r));
         }
         s.tables.extend(super::drawing_report::current_table(o));
+        s.tables.extend(super::companion_report::table(o));
     }
     if let Some(r) = analyses {
         s.paragraphs

@@ -91,6 +91,8 @@ pub struct AllocationJson<'a> {
     pub drawing: DrawingJson<'a>,
     /// Every grade and process priced by its cheapest verified design.
     pub alternative_prices: &'a [crate::study::allocation::outcome::PricedChoice],
+    /// The worst-case design beside a statistical one; null without probability limits.
+    pub worst_case_companion: Option<WorstCaseCompanionJson<'a>>,
 }
 
 /// `allocation.tolerances[]`: the allocator's result, the declared part distribution and the
@@ -242,4 +244,32 @@ pub struct DrawingJson<'a> {
     /// rounding changed nothing).
     pub rounded_verified: bool,
     pub current: Option<&'a crate::study::allocation::outcome::CurrentDrawing>,
+}
+
+/// `allocation.worst_case_companion`: the worst-case design of a statistical study beside the
+/// statistical one (`crate::study::allocation::worst_case_companion`).
+#[derive(Debug, Serialize)]
+pub struct WorstCaseCompanionJson<'a> {
+    /// Its full sample set holds every limit on the true model.
+    pub verified: bool,
+    /// Its design cost (cost units).
+    pub design_cost: f64,
+    /// The statistical design's cost (cost units); null without a verified statistical design.
+    pub statistical_cost: Option<f64>,
+    /// `(worst-case − statistical)/worst-case cost` (dimensionless); null unless both verified.
+    pub saving_share: Option<f64>,
+    /// Its tolerances (key units).
+    pub tolerances: &'a [ToleranceResult],
+    /// Its half-widths rounded to the tighter side (not verified again).
+    pub callouts: &'a [crate::study::allocation::outcome::Callout],
+    /// Per limit, its staged verification's final record (output units).
+    pub constraints: &'a [VerifiedConstraint],
+    /// Verification rounds run.
+    pub verification_rounds: usize,
+    /// True-model samples of the reported round's full set.
+    pub verification_samples: usize,
+    /// True-model evaluations computed for the companion (cache hits not counted).
+    pub evaluations_computed: usize,
+    /// Why the verification did not pass, if it did not.
+    pub message: &'a str,
 }

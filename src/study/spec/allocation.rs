@@ -79,6 +79,9 @@ pub struct AllocationStudy {
     /// Re-solve on surrogates refitted around the verified design
     /// ([`crate::study::allocation::local_refit`]).
     pub local_refit: bool,
+    /// Solve and verify the worst-case design beside the statistical one
+    /// ([`crate::study::allocation::worst_case_companion`]): only with a probability limit.
+    pub worst_case_companion: bool,
     pub grid_points: u32,
     /// Most grid combinations judged (a larger grid is sampled).
     pub grid_budget: u32,
@@ -363,6 +366,7 @@ pub fn validate_allocation(
         None => None,
     };
     let search = search_settings(src, spec)?;
+    let worst_case_companion = worst_case_companion(src, spec, &constraints)?;
     Ok(AllocationStudy {
         tolerances,
         gear_classes,
@@ -372,6 +376,7 @@ pub fn validate_allocation(
         verification_rounds: search.verification_rounds,
         compare_methods: spec.compare_methods,
         local_refit: spec.local_refit,
+        worst_case_companion,
         grid_points: search.grid_points,
         grid_budget: search.grid_budget,
         problem,
@@ -1095,6 +1100,26 @@ struct SearchSettings {
 /// `verification_points` (10 up to [`limits::MAX_VERIFICATION_POINTS`]), `verification_rounds`
 /// (1..=20), `grid_points` (0 or 2..=20) and `grid_budget` (1 up to
 /// [`limits::MAX_GRID_SEARCH_POINTS`]).
+/// `allocation.worst_case_companion`: on by default for a study with a probability limit; asked
+/// for (`true`) without one, an error (there is no statistical design to set it beside).
+fn worst_case_companion(
+    src: &Source,
+    spec: &AllocationSpec,
+    constraints: &[ConstraintDef],
+) -> Result<bool, StudyError> {
+    let statistical = constraints.iter().any(|c| c.probability.is_some());
+    match &spec.worst_case_companion {
+        Some(k) if *k.get_ref() && !statistical => Err(src.error_at(
+            &k.span(),
+            "allocation.worst_case_companion",
+            "the study has no probability limit: the companion is the worst-case design beside a \
+             statistical one (give some constraint a `probability`, or drop the key)",
+        )),
+        Some(k) => Ok(*k.get_ref()),
+        None => Ok(statistical && crate::study::allocation::SETTINGS.worst_case_companion),
+    }
+}
+
 fn search_settings(src: &Source, spec: &AllocationSpec) -> Result<SearchSettings, StudyError> {
     let vp = *spec.verification_points.get_ref();
     at_most(

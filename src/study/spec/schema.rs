@@ -132,6 +132,10 @@ pub struct AllocationSpec {
     /// Re-solve on surrogates refitted around the verified design (trust-region steps).
     #[serde(default = "yes")]
     pub local_refit: bool,
+    /// Solve and verify the worst-case design beside a statistical one (default
+    /// [`crate::study::allocation::SETTINGS`]`.worst_case_companion`; needs a probability limit).
+    #[serde(default)]
+    pub worst_case_companion: Option<Spanned<bool>>,
     /// Points per parameter of the grid search reported beside the optimum (0: off).
     #[serde(default = "default_grid")]
     pub grid_points: Spanned<u32>,
