@@ -265,6 +265,12 @@ fn print_allocation(
             "NOT verified"
         }
     );
+    let words = geartol::study::presentation::drawing_report::cli_lines(o)
+        .into_iter()
+        .chain(geartol::study::presentation::companion_report::paragraph(o));
+    for line in words {
+        println!("{line}");
+    }
 }
 
 /// A table as aligned plain text: the caption, then the header and rows indented, numbers to the

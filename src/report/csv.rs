@@ -80,14 +80,18 @@ fn quote(field: &str) -> String {
     }
 }
 
-/// CSV of a table: header row, then rows; numbers in full precision, text quoted as needed.
+/// CSV of a table: header row, then rows; numbers in full precision without float noise
+/// ([`super::numfmt::clean_in_column`]: `50.00000000000001` → 50, a difference's `4.5e-13` beside
+/// values of 16 → 0), text quoted as needed.
 pub fn table_csv(table: &Table) -> String {
     let mut s = String::new();
     let line = |cells: Vec<String>| cells.join(",") + "\n";
     if !table.headers.is_empty() {
         s.push_str(&line(table.headers.iter().map(|h| quote(h)).collect()));
     }
-    for row in &table.rows {
+    let maxima = table.column_maxima();
+    for i in 0..table.rows.len() {
+        let row = table.clean_row(i, &maxima);
         s.push_str(&line(row.iter().map(|c| quote(&c.to_plain())).collect()));
     }
     s

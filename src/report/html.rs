@@ -192,6 +192,48 @@ fn default_precision() -> usize {
     4
 }
 
+impl Table {
+    /// The largest magnitude of each column's numbers: the scale below which a value of the
+    /// column is float noise ([`super::numfmt::clean_in_column`]).
+    pub fn column_maxima(&self) -> Vec<f64> {
+        let numbers: Vec<Vec<Option<f64>>> = self
+            .rows
+            .iter()
+            .map(|r| {
+                r.iter()
+                    .map(|c| match c {
+                        Cell::Number(x) => Some(*x),
+                        _ => None,
+                    })
+                    .collect()
+            })
+            .collect();
+        super::numfmt::column_maxima(numbers.iter().map(Vec::as_slice))
+    }
+
+    /// Row `i`'s cells with each number's float noise removed
+    /// ([`super::numfmt::clean_in_column`] against `maxima` from [`Table::column_maxima`]).
+    pub fn clean_row(&self, i: usize, maxima: &[f64]) -> Vec<Cell> {
+        self.rows[i]
+            .iter()
+            .enumerate()
+            .map(|(j, c)| match c {
+                Cell::Number(x) => Cell::Number(super::numfmt::clean_in_column(
+                    *x,
+                    maxima.get(j).copied().unwrap_or(0.0),
+                )),
+                other => other.clone(),
+            })
+            .collect()
+    }
+}
+
+/// Text for a table cell: escaped, with a line-break opportunity after each underscore of a key
+/// (`min_backlash_4000rpm` breaks at its underscores, never inside a word).
+fn breakable(s: &str) -> String {
+    escape(s).replace('_', "_<wbr>")
+}
+
 /// A figure for the page: caption and SVG markup (from [`render`](crate::report::render())).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FigureEmbed {
@@ -325,7 +367,7 @@ nav.toc { columns: 2; font-size: .85rem; }
 nav.toc ol { margin: .3rem 0; }
 table { border-collapse: collapse; margin: .4rem 0 1rem; font-size: .92rem; }
 caption { caption-side: top; text-align: left; font-weight: bold; padding: .3rem 0; }
-th, td { border: 1px solid var(--line); padding: .25rem .6rem; vertical-align: top; overflow-wrap: anywhere; }
+th, td { border: 1px solid var(--line); padding: .25rem .6rem; vertical-align: top; overflow-wrap: break-word; hyphens: manual; }
 th { background: #eceff3; text-align: left; min-width: 4.5em; }
 table.wide { font-size: .82rem; }
 table.wide th, table.wide td { padding: .2rem .35rem; }
@@ -661,7 +703,7 @@ fn table_html(h: &mut String, t: &Table) {
     if !t.headers.is_empty() {
         h.push_str("<thead><tr>");
         for c in &t.headers {
-            let _ = write!(h, "<th scope=\"col\">{}</th>", escape(c));
+            let _ = write!(h, "<th scope=\"col\">{}</th>", breakable(c));
         }
         h.push_str("</tr></thead>\n");
     }
@@ -673,12 +715,17 @@ fn table_html(h: &mut String, t: &Table) {
         .max()
         .unwrap_or(0)
         .max(t.headers.len());
-    for row in &t.rows {
+    let maxima = t.column_maxima();
+    for i in 0..t.rows.len() {
+        let row = t.clean_row(i, &maxima);
         h.push_str("<tr>");
         for j in 0..width {
             match row.get(j) {
                 Some(c) if c.is_numeric() => {
                     let _ = write!(h, "<td class=\"num\">{}</td>", c.to_html(t.precision));
+                }
+                Some(Cell::Text(s)) => {
+                    let _ = write!(h, "<td>{}</td>", breakable(s));
                 }
                 Some(c) => {
                     let _ = write!(h, "<td>{}</td>", c.to_html(t.precision));

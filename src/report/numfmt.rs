@@ -73,6 +73,57 @@ pub fn format_tick(v: f64, span: f64) -> String {
     }
 }
 
+/// Below this share of a table column's largest magnitude a value is the rounding residue of a
+/// difference of nearly equal numbers (`2560 − 2560 = 4.5e-13` Hz beside changes of 16 Hz; f64
+/// carries about 16 digits, and a bound or share is a few operations deep), not a result: tables
+/// show it as 0 ([`clean_in_column`]).
+pub const COLUMN_NOISE_SHARE: f64 = 1e-11;
+
+/// `x` with its float noise removed, for a table (HTML or its CSV): 0 when `|x|` is below
+/// [`COLUMN_NOISE_SHARE`] of its column's largest magnitude `column_max`; else the decimal of at
+/// most 15 significant digits when that is within the last few bits of `x` and has at most 12
+/// digits (`50.00000000000001` → 50, `0.30000000000000004` → 0.3); else `x` as it is
+/// (`0.17653003297363698` keeps all 17 digits: full precision).
+pub fn clean_in_column(x: f64, column_max: f64) -> f64 {
+    if !x.is_finite() {
+        return x;
+    }
+    if x.abs() < COLUMN_NOISE_SHARE * column_max {
+        return 0.0;
+    }
+    let rounded: f64 = format!("{x:.14e}").parse().unwrap_or(x);
+    let digits = significant_digits(rounded);
+    let close = (rounded - x).abs() <= 8.0 * f64::EPSILON * x.abs();
+    if close && digits <= 12 {
+        rounded
+    } else {
+        x
+    }
+}
+
+/// Significant digits of `x`'s shortest round-trip decimal.
+fn significant_digits(x: f64) -> usize {
+    let s = format!("{:e}", x.abs());
+    let mantissa = s.split('e').next().unwrap_or("");
+    mantissa.chars().filter(char::is_ascii_digit).count()
+}
+
+/// The largest finite magnitude of each column of numbers (0 for a column without any).
+pub fn column_maxima<'a>(rows: impl IntoIterator<Item = &'a [Option<f64>]>) -> Vec<f64> {
+    let mut out: Vec<f64> = Vec::new();
+    for row in rows {
+        if out.len() < row.len() {
+            out.resize(row.len(), 0.0);
+        }
+        for (m, v) in out.iter_mut().zip(row) {
+            if let Some(v) = v.filter(|v| v.is_finite()) {
+                *m = m.max(v.abs());
+            }
+        }
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -98,5 +149,19 @@ mod tests {
         assert_eq!(format_tick(-0.0, 1.0), "0");
         assert_eq!(format_tick(1.25, 0.5), "1.25");
         assert_eq!(format_tick(2.5e-6, 1e-5), "2.5e-6");
+    }
+
+    #[test]
+    fn float_noise_is_cleaned_and_full_precision_kept() {
+        assert_eq!(clean_in_column(50.00000000000001, 50.0), 50.0);
+        assert_eq!(clean_in_column(30.000000000000004, 30.0), 30.0);
+        assert_eq!(clean_in_column(0.1 + 0.2, 1.0), 0.3);
+        assert_eq!(clean_in_column(4.547473508864641e-13, 16.5), 0.0);
+        // a real value keeps every digit, and a small value in a column of small values stays
+        assert_eq!(clean_in_column(0.17653003297363698, 1.0), 0.17653003297363698);
+        assert_eq!(clean_in_column(4.5e-13, 1e-12), 4.5e-13);
+        assert_eq!(clean_in_column(-2.073e-8, 1e-5), -2.073e-8);
+        let rows = [vec![Some(1.0), None], vec![Some(-3.0), Some(2.0)]];
+        assert_eq!(column_maxima(rows.iter().map(|r| &r[..])), vec![3.0, 2.0]);
     }
 }

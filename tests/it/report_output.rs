@@ -205,19 +205,23 @@ fn raw_json_bytes_are_written_as_given() {
 }
 
 #[test]
-fn table_csv_quotes_text_and_keeps_full_precision() {
+fn table_csv_quotes_text_and_keeps_full_precision_without_float_noise() {
     let t = Table {
         caption: "x".into(),
         headers: vec!["name".into(), "value [N]".into()],
         rows: vec![
             vec!["a, \"quoted\"".into(), Cell::Number(0.1 + 0.2)],
             vec!["b".into(), Cell::Integer(3)],
+            vec!["c".into(), Cell::Number(0.17653003297363698)],
+            vec!["d".into(), Cell::Number(2560.0 - 2559.9999999999995)],
         ],
         precision: 2,
         note: None,
     };
+    // 0.1 + 0.2's last bit is noise (0.3); a real value keeps its 17 digits; a difference's
+    // residue far below the column's values is 0
     assert_eq!(
         table_csv(&t),
-        "name,value [N]\n\"a, \"\"quoted\"\"\",0.30000000000000004\nb,3\n"
+        "name,value [N]\n\"a, \"\"quoted\"\"\",0.3\nb,3\nc,0.17653003297363698\nd,0\n"
     );
 }

@@ -268,3 +268,36 @@ pub fn paragraphs(o: &AllocationOutcome) -> Vec<String> {
     }
     out
 }
+
+/// The command line's drawing block: a heading that says whether the drawn design was
+/// re-verified on the true model, then one `Label: value ± t unit` line per tolerance (empty
+/// without a verified design).
+pub fn cli_lines(o: &AllocationOutcome) -> Vec<String> {
+    let d = &o.drawing;
+    let (Some(cost), Some(extra)) = (d.rounded_cost, d.cost_of_rounding) else {
+        return Vec::new();
+    };
+    let verdict = match &d.rounded_check {
+        None => "rounding moved no half-width: it is the verified design".to_string(),
+        Some(c) if c.holds => format!(
+            "re-verified on the true model, {} samples: every limit met",
+            c.samples
+        ),
+        Some(c) => format!(
+            "checked on the true model, {} samples: it BREAKS {}",
+            c.samples,
+            broken(c)
+        ),
+    };
+    let mut out = vec![format!(
+        "On the drawing (rounded to the drawing precision, tighter side; {verdict}); drawn cost {} (rounding {}):",
+        format_short(cost, 6),
+        format_short(extra, 4)
+    )];
+    out.extend(
+        d.callouts
+            .iter()
+            .map(|c| format!("  {}: {}", c.label, c.drawn)),
+    );
+    out
+}
