@@ -388,6 +388,7 @@ footer { margin-top: 2.5rem; color: var(--muted); font-size: .8rem; border-top: 
 .table-wrap { overflow-x: auto; max-width: 100%; }
 .summary { border-left: 4px solid var(--accent); padding-left: 1rem; }
 @page { size: A4; margin: 14mm 12mm; }
+@page landscape { size: A4 landscape; margin: 12mm 12mm; }
 @media print {
   body { max-width: none; margin: 0; padding: 0; font-size: 9.5pt; line-height: 1.3; }
   nav { display: none; }
@@ -401,6 +402,8 @@ footer { margin-top: 2.5rem; color: var(--muted); font-size: .8rem; border-top: 
   td.num { white-space: nowrap; overflow-wrap: normal; }
   footer { break-before: avoid; page-break-before: avoid; }
   .table-wrap { overflow: visible; }
+  .print-landscape { page: landscape; }
+  th, td { hyphens: manual; overflow-wrap: break-word; }
   tr, figure, .flags { page-break-inside: avoid; break-inside: avoid; }
   figure { margin: .4rem 0 .8rem; }
   figure svg { width: auto; max-width: 100%; max-height: 118mm; }
@@ -615,7 +618,7 @@ fn inputs_html(h: &mut String, inputs: &[KeyValueTable]) {
             let _ = writeln!(
                 h,
                 "<tr><th scope=\"row\">{}</th><td{class}>{}</td></tr>",
-                escape(k),
+                breakable(k),
                 v.to_html(t.precision)
             );
         }
@@ -687,11 +690,15 @@ fn results_contents(h: &mut String, tables: &[Table]) {
 }
 
 /// Tables with more columns than this get the compact `wide` style (smaller type, tighter cells) so
-/// that they fit 1400 px screens and A4 pages without being cut.
+/// that they fit 1400 px screens, and print on A4 landscape pages (the `landscape` named page): a
+/// portrait page is too narrow for their words unbroken.
 const WIDE_TABLE_COLUMNS: usize = 8;
 
 fn table_html(h: &mut String, t: &Table) {
     let wide = t.headers.len() > WIDE_TABLE_COLUMNS;
+    if wide {
+        h.push_str("<div class=\"print-landscape\">\n");
+    }
     let _ = writeln!(
         h,
         "<div class=\"table-wrap\"><table{}>",
@@ -738,6 +745,9 @@ fn table_html(h: &mut String, t: &Table) {
     h.push_str("</tbody>\n</table></div>\n");
     if let Some(n) = &t.note {
         let _ = writeln!(h, "<p class=\"note\">{}</p>", escape(n));
+    }
+    if wide {
+        h.push_str("</div>\n");
     }
 }
 

@@ -158,7 +158,10 @@ mod tests {
         assert_eq!(clean_in_column(0.1 + 0.2, 1.0), 0.3);
         assert_eq!(clean_in_column(4.547473508864641e-13, 16.5), 0.0);
         // a real value keeps every digit, and a small value in a column of small values stays
-        assert_eq!(clean_in_column(0.17653003297363698, 1.0), 0.17653003297363698);
+        assert_eq!(
+            clean_in_column(0.17653003297363698, 1.0),
+            0.17653003297363698
+        );
         assert_eq!(clean_in_column(4.5e-13, 1e-12), 4.5e-13);
         assert_eq!(clean_in_column(-2.073e-8, 1e-5), -2.073e-8);
         let rows = [vec![Some(1.0), None], vec![Some(-3.0), Some(2.0)]];

@@ -399,3 +399,58 @@ fn the_grid_cross_check_counts_only_designs_meeting_the_probability_targets() {
     let cost = o.verified.allocation.total_cost.unwrap();
     assert!(cost <= best * (1.0 + 1e-9), "{cost} vs grid {best}");
 }
+
+#[test]
+fn the_worst_case_companion_is_verified_costs_more_and_holds_on_its_samples() {
+    let (s, o) = statistical();
+    let alloc = s.allocation.as_ref().unwrap();
+    let c = o
+        .worst_case_companion
+        .as_ref()
+        .expect("a statistical study has a worst-case companion");
+    assert!(c.verified.feasible, "{}", c.verified.verification.message);
+    let (wc, stat) = (
+        c.verified.allocation.design_cost,
+        o.verified.allocation.design_cost,
+    );
+    assert!(wc >= stat, "worst case {wc} vs statistical {stat}");
+    assert_eq!(c.statistical_cost, Some(stat));
+    let share = c.saving_share.expect("both verified");
+    assert!((share - (wc - stat) / wc).abs() < 1e-12, "{share}");
+    // its own stage, counted apart from the statistical design's
+    assert!(!c.evaluations.is_empty());
+    for (label, _) in &c.evaluations {
+        assert!(label.starts_with("worst-case companion, "), "{label}");
+        assert!(o.evaluations.iter().any(|(l, _)| l == label), "{label}");
+    }
+    // every limit is a worst-case one and holds at every sample of its reported round
+    let round = c.verified.verification.reported_round;
+    let full: Vec<_> = c.samples.iter().filter(|x| x.round == round).collect();
+    assert!(full.iter().all(|x| !x.monte_carlo_part));
+    for def in &alloc.constraints {
+        let rpm = s.model.speeds_rpm[def.speed];
+        let (_, outputs) = o
+            .speed_outputs
+            .iter()
+            .find(|(v, _)| *v == rpm)
+            .expect("a constrained speed");
+        let k = outputs.iter().position(|x| *x == def.output).unwrap();
+        let values: Vec<f64> = full
+            .iter()
+            .filter(|x| x.speed_rpm == rpm)
+            .map(|x| x.true_values[k])
+            .collect();
+        assert!(
+            values.len() >= alloc.verification_points as usize,
+            "{}: {} samples",
+            def.name,
+            values.len()
+        );
+        for v in values {
+            match def.bound {
+                BoundSide::Upper => assert!(v <= def.limit, "{}: {v} > {}", def.name, def.limit),
+                BoundSide::Lower => assert!(v >= def.limit, "{}: {v} < {}", def.name, def.limit),
+            }
+        }
+    }
+}

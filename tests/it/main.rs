@@ -82,3 +82,4 @@ mod study_gear_class;
 mod study_grade_tables;
 mod study_iso1328;
 mod study_processes;
+mod worst_case_companion_key;

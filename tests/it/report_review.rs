@@ -341,3 +341,105 @@ fn yields_are_reported_on_the_surrogate_and_checked_on_the_true_model() {
     assert_eq!(ranking.len(), a["tolerances"].as_array().unwrap().len());
     assert_eq!(ranking[0]["rank"], 1);
 }
+
+/// Whether a number as written carries float noise: a run of eight zeros or nines after its first
+/// significant digit (`50.00000000000001`, `0.30000000000000004`, `2.9999999999`).
+fn noisy_digits(text: &str) -> bool {
+    let digits: String = text
+        .chars()
+        .take_while(|c| *c != 'e' && *c != 'E' && *c != '×')
+        .filter(char::is_ascii_digit)
+        .skip_while(|c| *c == '0')
+        .collect();
+    digits.contains("00000000") || digits.contains("99999999")
+}
+
+#[test]
+fn the_report_tables_and_their_csvs_carry_no_float_noise() {
+    let (dir, _, html) = run();
+    let out = dir.join("reports/default");
+    // HTML: every number cell; a residue like 4.547×10^−13 beside values of order one is noise too
+    for cell in html.split("<td class=\"num\">").skip(1) {
+        let text = &cell[..cell.find("</td>").unwrap()];
+        assert!(!noisy_digits(text), "noisy cell {text}");
+        assert!(!text.contains("×10<sup>−1"), "a residue in a cell: {text}");
+    }
+    // every table CSV: no noisy digits, and no nonzero value below 1e-11 of its column's largest
+    let csvs: Vec<_> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "csv"))
+        .filter(|p| {
+            !p.file_name()
+                .unwrap()
+                .to_string_lossy()
+                .contains("envelope")
+        })
+        .collect();
+    assert!(csvs.len() >= 4, "{csvs:?}");
+    for p in csvs {
+        let text = std::fs::read_to_string(&p).unwrap();
+        let rows: Vec<Vec<&str>> = text
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').collect())
+            .collect();
+        let width = rows.iter().map(Vec::len).max().unwrap_or(0);
+        for j in 0..width {
+            let col: Vec<(&str, f64)> = rows
+                .iter()
+                .filter_map(|r| r.get(j).and_then(|t| Some((*t, t.parse::<f64>().ok()?))))
+                .collect();
+            let max = col.iter().map(|(_, x)| x.abs()).fold(0.0, f64::max);
+            for (t, x) in col {
+                assert!(!noisy_digits(t), "{}: noisy {t}", p.display());
+                assert!(
+                    x == 0.0 || x.abs() >= 1e-11 * max,
+                    "{}: {t} is a residue beside {max}",
+                    p.display()
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn wide_tables_print_on_landscape_pages_and_keys_break_between_words() {
+    let (_, _, html) = run();
+    assert!(html.contains("@page landscape { size: A4 landscape;"));
+    assert!(html.contains(".print-landscape { page: landscape; }"));
+    assert!(!html.contains("overflow-wrap: anywhere"), "mid-word breaks");
+    let mut wide = 0;
+    for t in html.split("<table").skip(1) {
+        let t = &t[..t.find("</table>").unwrap()];
+        if t.starts_with(" class=\"kv\"") {
+            continue; // the inputs' key/value tables (a hash may wrap anywhere)
+        }
+        let columns = t.matches("<th scope=\"col\">").count();
+        if t.starts_with(" class=\"wide\"") {
+            wide += 1;
+        } else {
+            assert!(
+                columns <= 8,
+                "{columns} columns on a portrait page: {}",
+                &t[..200.min(t.len())]
+            );
+        }
+        // a key breaks at its underscores: no unbreakable run longer than 24 characters in a cell
+        for cell in t
+            .split("<td>")
+            .skip(1)
+            .chain(t.split("<th scope=\"col\">").skip(1))
+        {
+            let text = &cell[..cell.find("</t").unwrap()];
+            for word in text.split([' ', '/']).flat_map(|w| w.split("<wbr>")) {
+                assert!(word.chars().count() <= 24, "unbreakable '{word}'");
+            }
+        }
+    }
+    assert!(wide >= 1);
+    assert_eq!(
+        html.matches("<div class=\"print-landscape\">").count(),
+        wide
+    );
+}

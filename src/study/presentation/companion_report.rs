@@ -90,7 +90,10 @@ pub fn table(o: &AllocationOutcome) -> Option<Table> {
         Cell::from("design cost [cost units]"),
         Cell::from(c.verified.allocation.design_cost),
         Cell::from(c.statistical_cost),
-        Cell::from(c.statistical_cost.map(|s| c.verified.allocation.design_cost / s)),
+        Cell::from(
+            c.statistical_cost
+                .map(|s| c.verified.allocation.design_cost / s),
+        ),
     ]);
     let verdict = if c.verified.feasible {
         "verified on the true model"
