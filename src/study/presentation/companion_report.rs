@@ -111,7 +111,8 @@ pub fn table(o: &AllocationOutcome) -> Option<Table> {
         .map(String::from)
         .to_vec(),
         rows,
-        precision: 4,
+        // five digits: the costs read as in the summary (151.93 vs 126.07)
+        precision: 5,
         note: Some("Worst case: every limit met by every part in the box nominal ± t; statistical: the study's probability targets over the declared part distributions. Both are solved on the same surrogates and verified on the true model; the call-outs are rounded to the tighter side.".into()),
     })
 }
