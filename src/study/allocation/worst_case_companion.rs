@@ -6,7 +6,7 @@
 //! the study with every `probability` dropped, solved on the **same** surrogates (no new fit: the
 //! fits cover every tolerance at `t_max`, so the worst case's scan bounds over the design's box come
 //! from the same polynomials) and verified by the allocator's own staged verification
-//! ([`super::verify::verified_allocation`], `confirm`: the reported design's full sample set — the
+//! (`verify::verified_allocation` with `confirm`: the reported design's full sample set — the
 //! 2^m box vertices, one surrogate extreme per limit and `verification_points` Sobol points at
 //! every constrained speed — holds every limit on the true model).
 //!
