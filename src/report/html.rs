@@ -192,6 +192,48 @@ fn default_precision() -> usize {
     4
 }
 
+impl Table {
+    /// The largest magnitude of each column's numbers: the scale below which a value of the
+    /// column is float noise ([`super::numfmt::clean_in_column`]).
+    pub fn column_maxima(&self) -> Vec<f64> {
+        let numbers: Vec<Vec<Option<f64>>> = self
+            .rows
+            .iter()
+            .map(|r| {
+                r.iter()
+                    .map(|c| match c {
+                        Cell::Number(x) => Some(*x),
+                        _ => None,
+                    })
+                    .collect()
+            })
+            .collect();
+        super::numfmt::column_maxima(numbers.iter().map(Vec::as_slice))
+    }
+
+    /// Row `i`'s cells with each number's float noise removed
+    /// ([`super::numfmt::clean_in_column`] against `maxima` from [`Table::column_maxima`]).
+    pub fn clean_row(&self, i: usize, maxima: &[f64]) -> Vec<Cell> {
+        self.rows[i]
+            .iter()
+            .enumerate()
+            .map(|(j, c)| match c {
+                Cell::Number(x) => Cell::Number(super::numfmt::clean_in_column(
+                    *x,
+                    maxima.get(j).copied().unwrap_or(0.0),
+                )),
+                other => other.clone(),
+            })
+            .collect()
+    }
+}
+
+/// Text for a table cell: escaped, with a line-break opportunity after each underscore of a key
+/// (`min_backlash_4000rpm` breaks at its underscores, never inside a word).
+fn breakable(s: &str) -> String {
+    escape(s).replace('_', "_<wbr>")
+}
+
 /// A figure for the page: caption and SVG markup (from [`render`](crate::report::render())).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FigureEmbed {
@@ -325,7 +367,7 @@ nav.toc { columns: 2; font-size: .85rem; }
 nav.toc ol { margin: .3rem 0; }
 table { border-collapse: collapse; margin: .4rem 0 1rem; font-size: .92rem; }
 caption { caption-side: top; text-align: left; font-weight: bold; padding: .3rem 0; }
-th, td { border: 1px solid var(--line); padding: .25rem .6rem; vertical-align: top; overflow-wrap: anywhere; }
+th, td { border: 1px solid var(--line); padding: .25rem .6rem; vertical-align: top; overflow-wrap: break-word; hyphens: manual; }
 th { background: #eceff3; text-align: left; min-width: 4.5em; }
 table.wide { font-size: .82rem; }
 table.wide th, table.wide td { padding: .2rem .35rem; }
@@ -346,6 +388,7 @@ footer { margin-top: 2.5rem; color: var(--muted); font-size: .8rem; border-top: 
 .table-wrap { overflow-x: auto; max-width: 100%; }
 .summary { border-left: 4px solid var(--accent); padding-left: 1rem; }
 @page { size: A4; margin: 14mm 12mm; }
+@page landscape { size: A4 landscape; margin: 12mm 12mm; }
 @media print {
   body { max-width: none; margin: 0; padding: 0; font-size: 9.5pt; line-height: 1.3; }
   nav { display: none; }
@@ -359,6 +402,8 @@ footer { margin-top: 2.5rem; color: var(--muted); font-size: .8rem; border-top: 
   td.num { white-space: nowrap; overflow-wrap: normal; }
   footer { break-before: avoid; page-break-before: avoid; }
   .table-wrap { overflow: visible; }
+  .print-landscape { page: landscape; }
+  th, td { hyphens: manual; overflow-wrap: break-word; }
   tr, figure, .flags { page-break-inside: avoid; break-inside: avoid; }
   figure { margin: .4rem 0 .8rem; }
   figure svg { width: auto; max-width: 100%; max-height: 118mm; }
@@ -573,7 +618,7 @@ fn inputs_html(h: &mut String, inputs: &[KeyValueTable]) {
             let _ = writeln!(
                 h,
                 "<tr><th scope=\"row\">{}</th><td{class}>{}</td></tr>",
-                escape(k),
+                breakable(k),
                 v.to_html(t.precision)
             );
         }
@@ -645,11 +690,15 @@ fn results_contents(h: &mut String, tables: &[Table]) {
 }
 
 /// Tables with more columns than this get the compact `wide` style (smaller type, tighter cells) so
-/// that they fit 1400 px screens and A4 pages without being cut.
+/// that they fit 1400 px screens, and print on A4 landscape pages (the `landscape` named page): a
+/// portrait page is too narrow for their words unbroken.
 const WIDE_TABLE_COLUMNS: usize = 8;
 
 fn table_html(h: &mut String, t: &Table) {
     let wide = t.headers.len() > WIDE_TABLE_COLUMNS;
+    if wide {
+        h.push_str("<div class=\"print-landscape\">\n");
+    }
     let _ = writeln!(
         h,
         "<div class=\"table-wrap\"><table{}>",
@@ -661,7 +710,7 @@ fn table_html(h: &mut String, t: &Table) {
     if !t.headers.is_empty() {
         h.push_str("<thead><tr>");
         for c in &t.headers {
-            let _ = write!(h, "<th scope=\"col\">{}</th>", escape(c));
+            let _ = write!(h, "<th scope=\"col\">{}</th>", breakable(c));
         }
         h.push_str("</tr></thead>\n");
     }
@@ -673,12 +722,17 @@ fn table_html(h: &mut String, t: &Table) {
         .max()
         .unwrap_or(0)
         .max(t.headers.len());
-    for row in &t.rows {
+    let maxima = t.column_maxima();
+    for i in 0..t.rows.len() {
+        let row = t.clean_row(i, &maxima);
         h.push_str("<tr>");
         for j in 0..width {
             match row.get(j) {
                 Some(c) if c.is_numeric() => {
                     let _ = write!(h, "<td class=\"num\">{}</td>", c.to_html(t.precision));
+                }
+                Some(Cell::Text(s)) => {
+                    let _ = write!(h, "<td>{}</td>", breakable(s));
                 }
                 Some(c) => {
                     let _ = write!(h, "<td>{}</td>", c.to_html(t.precision));
@@ -691,6 +745,9 @@ fn table_html(h: &mut String, t: &Table) {
     h.push_str("</tbody>\n</table></div>\n");
     if let Some(n) = &t.note {
         let _ = writeln!(h, "<p class=\"note\">{}</p>", escape(n));
+    }
+    if wide {
+        h.push_str("</div>\n");
     }
 }
 
