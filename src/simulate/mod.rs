@@ -18,6 +18,7 @@
 //! - The static equilibrium and every sample of the window are checked against physical bounds
 //!   ([`sanity`]): an absurd result is [`SimError::Implausible`], not data.
 
+pub mod heap;
 pub mod metrics;
 pub mod sanity;
 pub mod series;
@@ -319,11 +320,43 @@ impl SwitchedSystem<{ 2 * DOF }, 2> for GearSystem<'_> {
 
     #[inline]
     fn stage_times(&self, times: &[f64; 6]) {
+        // All six lanes, although the last two are both the step's end: a five-lane batch vectorises
+        // worse (measured: +12 % instructions in this function).
         let batch = self.model.excitations(times);
         for (cell, ex) in self.stage_excitations.iter().zip(batch) {
             cell.set(ex);
         }
         self.stage_times.set(*times);
+    }
+
+    #[inline]
+    fn stage_rhs(
+        &self,
+        stage: usize,
+        t: f64,
+        y: &[f64; 2 * DOF],
+        mode: MeshMode,
+        dy: &mut [f64; 2 * DOF],
+    ) -> Result<(), SimError> {
+        debug_assert_eq!(self.stage_times.get()[stage], t);
+        let ex = self.stage_excitations[stage].get();
+        self.model
+            .rhs_with(t, y, Some(mode), &ex, dy)
+            .map_err(|e| Self::failed(t, e))
+    }
+
+    #[inline]
+    fn last_stage_rhs_and_guards(
+        &self,
+        t: f64,
+        y: &[f64; 2 * DOF],
+        mode: MeshMode,
+        dy: &mut [f64; 2 * DOF],
+    ) -> Result<[(f64, f64); 2], SimError> {
+        let ex = self.stage_excitations[5].get();
+        self.model
+            .rhs_and_guards(t, y, mode, &ex, dy)
+            .map_err(|e| Self::failed(t, e))
     }
 
     fn next_mode(
@@ -386,6 +419,7 @@ impl Sampling {
 
 /// Simulates `model` from its static equilibrium and returns the steady-window response.
 pub fn simulate(model: &GearBearing, settings: &SimSettings) -> Result<Response, SimError> {
+    heap::keep_freed_memory();
     settings.validate()?;
     let eq = equilibrium(model)?;
     sanity::check_equilibrium(model, &eq)?;

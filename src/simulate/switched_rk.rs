@@ -86,6 +86,35 @@ pub trait SwitchedSystem<const N: usize, const G: usize> {
     #[inline(always)]
     fn stage_times(&self, _times: &[f64; 6]) {}
 
+    /// [`Self::rhs`] at announced stage `stage` (0–5: the index into the last [`Self::stage_times`],
+    /// whose entry `t` is), so that a system need not search its batch for `t`. The default calls
+    /// [`Self::rhs`].
+    #[inline(always)]
+    fn stage_rhs(
+        &self,
+        stage: usize,
+        t: f64,
+        y: &[f64; N],
+        mode: Self::Mode,
+        dy: &mut [f64; N],
+    ) -> Result<(), Self::Error> {
+        let _ = stage;
+        self.rhs(t, y, mode, dy)
+    }
+
+    /// [`Self::rhs_and_guards`] at the last announced stage (index 5 of [`Self::stage_times`],
+    /// time `t`). The default calls [`Self::rhs_and_guards`].
+    #[inline(always)]
+    fn last_stage_rhs_and_guards(
+        &self,
+        t: f64,
+        y: &[f64; N],
+        mode: Self::Mode,
+        dy: &mut [f64; N],
+    ) -> Result<[(f64, f64); G], Self::Error> {
+        self.rhs_and_guards(t, y, mode, dy)
+    }
+
     /// The mode that follows `mode` when guard `which` has crossed zero at (t, y).
     fn next_mode(
         &self,
@@ -521,17 +550,17 @@ where
     let times = [t_stage(1), t_stage(2), t_stage(3), t_stage(4), t_new, t_new];
     sys.stage_times(&times);
     stage!(1: 0);
-    sys.rhs(times[0], y1, mode, &mut k[1])?;
+    sys.stage_rhs(0, times[0], y1, mode, &mut k[1])?;
     stage!(2: 0 1);
-    sys.rhs(times[1], y1, mode, &mut k[2])?;
+    sys.stage_rhs(1, times[1], y1, mode, &mut k[2])?;
     stage!(3: 0 1 2);
-    sys.rhs(times[2], y1, mode, &mut k[3])?;
+    sys.stage_rhs(2, times[2], y1, mode, &mut k[3])?;
     stage!(4: 0 1 2 3);
-    sys.rhs(times[3], y1, mode, &mut k[4])?;
+    sys.stage_rhs(3, times[3], y1, mode, &mut k[4])?;
     stage!(5: 0 1 2 3 4);
-    sys.rhs(t_new, y1, mode, &mut k[5])?;
+    sys.stage_rhs(4, t_new, y1, mode, &mut k[5])?;
     stage!(6: 0 1 2 3 4 5);
-    sys.rhs_and_guards(t_new, y1, mode, &mut k[6])
+    sys.last_stage_rhs_and_guards(t_new, y1, mode, &mut k[6])
 }
 
 /// The error norm ‖e‖ = sqrt(1/N Σ (h (Σ_j e_j k_j)_i / (atol_i + rtol max(|y_i|, |y1_i|)))²) of a

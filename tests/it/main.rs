@@ -73,6 +73,7 @@ mod runner_failures;
 mod runner_resume;
 mod runner_shards;
 mod runner_slurm;
+mod simulate_heap;
 mod simulate_switches;
 mod speed_range;
 mod study_drawing;
