@@ -1,7 +1,8 @@
 //! Model benchmarks: wall time of single simulations (`cargo bench --bench model`).
 //!
 //! Prints a table against the model's speed targets: yi2019 at 1000 rpm, 0.3 s simulated ≤ 17 ms wall
-//! (1000× the Python ROSS package's 16.9 s on this machine kind); song2025 ≤ 20 ms CPU per simulated second.
+//! (1000× the Python ROSS package's 16.9 s on this machine kind); song2025 ≤ 15 ms CPU per
+//! simulated second at 1000 and 4000 rpm (issue 30; not reached, see docs/benchmarks.md).
 //!
 //! Each case is the best of [`REPS`] runs after a warm-up, in wall time and in the thread's CPU time
 //! (`CLOCK_THREAD_CPUTIME_ID`): on a machine shared with other jobs the CPU time is the steadier figure,

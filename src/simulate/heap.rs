@@ -2,13 +2,13 @@
 //! memory instead of handing it back to the kernel.
 //!
 //! A simulation allocates its window's samples (5120 × 12 f64 ≈ 0.5 MB for song2025) and its
-//! [`super::series::TimeSeries`] (19 channels ≈ 0.8 MB) and frees both when the caller drops the
+//! [`super::series::TimeSeries`] (the times and 18 channels ≈ 0.8 MB) and frees both when the caller drops the
 //! response. With glibc's defaults (`M_TRIM_THRESHOLD` 128 KiB, rising only to twice the largest
 //! freed `mmap` chunk) the heap top is returned to the kernel after every simulation, and the next
 //! one faults its ~250 pages back in, each zeroed by the kernel: 16,572 minor page faults for one
 //! run of `benches/model.rs` (63 simulations), about a tenth of its CPU time as system time
 //! (`/usr/bin/time`; `perf` shows the kernel's `post_alloc_hook` under `TimeSeries::push`). With
-//! [`keep_freed_memory`] the same run takes 463.
+//! [`keep_freed_memory`] the same run takes 464.
 //!
 //! The thresholds, per glibc's `mallopt(3)`: blocks up to [`MMAP_THRESHOLD_BYTES`] come from the
 //! heap (not a fresh `mmap` per allocation), and the heap is trimmed only when more than

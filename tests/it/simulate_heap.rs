@@ -31,7 +31,7 @@ fn a_repeated_simulation_faults_in_almost_no_fresh_pages() {
     let before = thread_minor_faults();
     let response = simulate(&model, &settings).unwrap();
     let faults = thread_minor_faults() - before;
-    // The window's buffers alone are 5120 samples × (12 + 19) f64 ≈ 310 pages of 4 KiB.
+    // The window's buffers alone are 5120 samples × (12 state + 19 series) f64 ≈ 310 pages of 4 KiB.
     assert_eq!(response.series.len(), 5120);
     assert!(
         faults < 60,
