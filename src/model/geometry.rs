@@ -56,6 +56,44 @@ pub fn involute(a: f64) -> f64 {
     a.tan() - a
 }
 
+/// Checks the basic dimensions of [`GearPair::new`] (tooth counts, module \[m\], standard pressure
+/// angle \[rad\], nominal centre distance \[m\]), naming the first bad one.
+fn check_dimensions(
+    z_p: f64,
+    z_g: f64,
+    module_m: f64,
+    alpha0_rad: f64,
+    centre_distance0_m: f64,
+) -> Result<(), GeometryError> {
+    let check = |name, value: f64, ok: bool, allowed| {
+        if ok && value.is_finite() {
+            Ok(())
+        } else {
+            Err(GeometryError::OutOfRange {
+                name,
+                value,
+                allowed,
+            })
+        }
+    };
+    check("pinion_teeth", z_p, z_p >= 8.0, ">= 8")?;
+    check("gear_teeth", z_g, z_g >= 8.0, ">= 8")?;
+    check("module_mm", module_m * 1e3, module_m > 0.0, "> 0")?;
+    check(
+        "pressure_angle_deg",
+        alpha0_rad.to_degrees(),
+        alpha0_rad > 0.0 && alpha0_rad < 0.7,
+        "0 < α0 < 40°",
+    )?;
+    check(
+        "centre_distance_mm",
+        centre_distance0_m * 1e3,
+        centre_distance0_m > 0.0,
+        "> 0",
+    )?;
+    Ok(())
+}
+
 /// Fixed geometry of a spur gear pair (standard teeth, no profile shift).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GearPair {
@@ -112,32 +150,7 @@ impl GearPair {
         alpha0_rad: f64,
         centre_distance0_m: f64,
     ) -> Result<Self, GeometryError> {
-        let check = |name, value: f64, ok: bool, allowed| {
-            if ok && value.is_finite() {
-                Ok(())
-            } else {
-                Err(GeometryError::OutOfRange {
-                    name,
-                    value,
-                    allowed,
-                })
-            }
-        };
-        check("pinion_teeth", z_p, z_p >= 8.0, ">= 8")?;
-        check("gear_teeth", z_g, z_g >= 8.0, ">= 8")?;
-        check("module_mm", module_m * 1e3, module_m > 0.0, "> 0")?;
-        check(
-            "pressure_angle_deg",
-            alpha0_rad.to_degrees(),
-            alpha0_rad > 0.0 && alpha0_rad < 0.7,
-            "0 < α0 < 40°",
-        )?;
-        check(
-            "centre_distance_mm",
-            centre_distance0_m * 1e3,
-            centre_distance0_m > 0.0,
-            "> 0",
-        )?;
+        check_dimensions(z_p, z_g, module_m, alpha0_rad, centre_distance0_m)?;
         let r_pp = module_m * z_p / 2.0;
         let r_pg = module_m * z_g / 2.0;
         let pair = Self {

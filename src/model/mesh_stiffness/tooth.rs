@@ -185,6 +185,22 @@ pub(super) struct ToothModel {
     shear_factor: f64,
 }
 
+/// Half tooth angle θ_f at the root \[rad\] under `rule`: α3 (the simplified tooth's own root), or
+/// Ma et al.'s cutter-based θ_f = (1/z)(π/2 + 2 tan α0 (h_a* − ρ*) + 2ρ*/cos α0),
+/// ρ* = c*/(1 − sin α0), h_a* = 1, c* = 0.25 (α0 the standard pressure angle \[rad\], z teeth).
+fn fillet_angle(rule: FilletAngleRule, alpha3: f64, alpha0: f64, z: f64) -> f64 {
+    match rule {
+        FilletAngleRule::Alpha3 => alpha3,
+        FilletAngleRule::MaCutter => {
+            let rho = 0.25 / (1.0 - alpha0.sin());
+            (std::f64::consts::FRAC_PI_2
+                + 2.0 * alpha0.tan() * (1.0 - rho)
+                + 2.0 * rho / alpha0.cos())
+                / z
+        }
+    }
+}
+
 impl ToothModel {
     /// Builds the tooth model of one gear; records a warning if h_f is clamped.
     pub(super) fn new(
@@ -211,18 +227,7 @@ impl ToothModel {
             RootSegmentForm::Consistent => d1 / r_b,
             RootSegmentForm::NotesScript => d1,
         };
-        let theta_f = match settings.fillet_angle {
-            FilletAngleRule::Alpha3 => alpha3,
-            FilletAngleRule::MaCutter => {
-                // Ma et al.: θ_f = (1/z)(π/2 + 2 tan α0 (h_a* − ρ*) + 2ρ*/cos α0),
-                // ρ* = c*/(1 − sin α0), h_a* = 1, c* = 0.25.
-                let rho = 0.25 / (1.0 - alpha0.sin());
-                (std::f64::consts::FRAC_PI_2
-                    + 2.0 * alpha0.tan() * (1.0 - rho)
-                    + 2.0 * rho / alpha0.cos())
-                    / z
-            }
-        };
+        let theta_f = fillet_angle(settings.fillet_angle, alpha3, alpha0, z);
         let h_f_raw = r_f / bore_radius;
         let (lo, hi) = SAINSOT_HF_RANGE;
         let h_f = h_f_raw.clamp(lo, hi);
