@@ -19,8 +19,11 @@
 //!    parameter (the one whose coefficients decay slowest), each half is refitted and validated;
 //!    the row's estimate is the union of the pieces'. This is the subinterval method of the
 //!    Chebyshev-interval literature (Wu et al. 2013, §5). It stops when every piece validates, when
-//!    `max_pieces` is reached, or when a piece's error is at the model's numerical resolution
-//!    (splitting cannot remove noise), and says which.
+//!    `max_pieces` is reached, or when a piece's error is at the model's numerical resolution and
+//!    splitting no longer reduces it (the two splits that made the piece left it above
+//!    [`SPLIT_GAIN`] of the error two splits up: noise does not shrink with the piece, a fit error
+//!    does; the resolution `r` alone is a systematic integrator error and does not stop a
+//!    refinement), and says which.
 //!
 //! **Estimate and outer enclosure.** On each piece `P` with fit `p_P`:
 //!
@@ -110,6 +113,13 @@ impl Default for EnclosureSettings {
 /// Widths at most this many numerical resolutions are reported as `below_resolution`.
 pub const RESOLUTION_WIDTHS: f64 = 2.0;
 
+/// Two splits whose worst quarter keeps more than this fraction of the error of the piece they
+/// split, at the numerical resolution, show noise: the refinement stops there
+/// ([`StopReason::Resolution`]). A fit error shrinks with the piece (by about 4 per two halvings at
+/// a kink — one halving alone can raise it by up to 1.35× as the kink's place in the piece moves —
+/// far more where the response is smooth); noise does not.
+pub const SPLIT_GAIN: f64 = 0.75;
+
 /// How far a row's bounds can be trusted.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -145,7 +155,8 @@ pub enum StopReason {
     Tolerance,
     /// `max_pieces` or `max_simulations` reached.
     Budget,
-    /// The worst piece's error is at the numerical resolution; splitting cannot remove noise.
+    /// The row's width is at the numerical resolution, or the worst piece's error is and two
+    /// splits did not reduce it (noise; see [`SPLIT_GAIN`]).
     Resolution,
     /// A refit was impossible (a failed design point under collocation).
     FitFailed,
@@ -532,25 +543,16 @@ where
         start: &Rc<Piece>,
         made: &mut Vec<Rc<Piece>>,
     ) -> Result<(OutputEnclosure, Vec<Rc<Piece>>), EncloseError<E>> {
-        let s = self.settings;
         let mut pieces = vec![Rc::clone(start)];
         let mut verdicts = vec![self.assess(start, o)?];
+        // each piece's ancestors' errors: the piece it was split from, and that piece's parent
+        let mut ancestors = vec![(f64::INFINITY, f64::INFINITY)];
         let res = self.resolution_of(o, &verdicts[0]);
         let stop = loop {
-            if !s.validate {
-                break StopReason::NoValidation;
+            if let Some(reason) = self.settled(&verdicts, res) {
+                break reason;
             }
-            let (elo, ehi) = union(&verdicts);
-            let width = ehi - elo;
-            if width <= RESOLUTION_WIDTHS * res {
-                break StopReason::Resolution;
-            }
-            let worst = (0..verdicts.len())
-                .max_by(|&a, &b| verdicts[a].error.total_cmp(&verdicts[b].error))
-                .expect("a piece");
-            if verdicts[worst].error <= s.tolerance * width {
-                break StopReason::Tolerance;
-            }
+            let worst = worst_piece(&verdicts);
             let piece = Rc::clone(&pieces[worst]);
             if !piece.own {
                 if self.over_budget(&[(&piece.lo, &piece.hi)], made)? {
@@ -565,24 +567,42 @@ where
                     None => break StopReason::FitFailed,
                 }
             }
-            if verdicts[worst].error <= RESOLUTION_WIDTHS * res {
+            if at_noise(verdicts[worst].error, ancestors[worst].1, res) {
                 break StopReason::Resolution;
             }
-            if pieces.len() >= s.max_pieces {
+            if pieces.len() >= self.settings.max_pieces {
                 break StopReason::Budget;
             }
             match self.split(o, &piece, made)? {
                 Split::Done([(a, va), (b, vb)]) => {
+                    let up = (verdicts[worst].error, ancestors[worst].0);
                     pieces[worst] = a;
                     verdicts[worst] = va;
+                    ancestors[worst] = up;
                     pieces.insert(worst + 1, b);
                     verdicts.insert(worst + 1, vb);
+                    ancestors.insert(worst + 1, up);
                 }
                 Split::Stopped(reason) => break reason,
             }
         };
         let (lo, hi) = (start.lo.clone(), start.hi.clone());
         Ok((self.summarise(o, &lo, &hi, &verdicts, stop), pieces))
+    }
+
+    /// The stop reason that holds without refining: validation off, the row's width at the
+    /// resolution, or every piece's error within the tolerance.
+    fn settled(&self, verdicts: &[Verdict], res: f64) -> Option<StopReason> {
+        if !self.settings.validate {
+            return Some(StopReason::NoValidation);
+        }
+        let (elo, ehi) = union(verdicts);
+        let width = ehi - elo;
+        if width <= RESOLUTION_WIDTHS * res {
+            return Some(StopReason::Resolution);
+        }
+        let worst = worst_piece(verdicts);
+        (verdicts[worst].error <= self.settings.tolerance * width).then_some(StopReason::Tolerance)
     }
 
     /// Splits `piece` in half along output `o`'s worst parameter (the one whose coefficients decay
@@ -714,6 +734,24 @@ fn status(
         _ if distinct == 0 => BoundStatus::Unverified,
         _ => BoundStatus::Inflated,
     }
+}
+
+/// The piece with the largest validated error.
+fn worst_piece(verdicts: &[Verdict]) -> usize {
+    (0..verdicts.len())
+        .max_by(|&a, &b| verdicts[a].error.total_cmp(&verdicts[b].error))
+        .expect("a piece")
+}
+
+/// Whether splitting a piece cannot help: its error `error` is at the numerical resolution `res`
+/// (within [`RESOLUTION_WIDTHS`] of it) and the two splits that made it did not cut the error of
+/// the piece two splits up, `grandparent`, to [`SPLIT_GAIN`] of it (a piece split fewer than twice
+/// is split again). Noise does not shrink with the piece; a fit error does, so `r` alone (a
+/// systematic integrator error, common to neighbouring points) does not stop a refinement whose
+/// splits still reduce the error. Two splits, not one: at a kink one halving can raise the error
+/// (the kink moves from near a piece's end to near its middle), two halvings cut it.
+fn at_noise(error: f64, grandparent: f64, res: f64) -> bool {
+    error <= RESOLUTION_WIDTHS * res && error > SPLIT_GAIN * grandparent
 }
 
 /// Distinct validation points over the pieces (a point on a shared face counts once).

@@ -221,3 +221,44 @@ fn the_budget_does_not_count_the_inherited_fits_validation() {
     let (used, refitted) = rough_rows(0, 9);
     assert!(!refitted && used == 0);
 }
+
+/// The enclosure of `f` over the row `[-1, 1]` (the wide box itself), order 4, with the numerical
+/// resolution `r`.
+fn row_at_resolution(f: impl Fn(&[f64]) -> f64 + Copy, r: f64) -> OutputEnclosure {
+    let wide = wide_fit(&f, &[-1.0], &[1.0], 4);
+    let rule = rule(4);
+    let settings = EnclosureSettings::default();
+    let mut enc = Encloser::new(names(1), 1, vec![r], batch(f), &rule, &settings);
+    enc.row(&wide, &[-1.0], &[1.0]).unwrap().outputs[0].clone()
+}
+
+#[test]
+fn a_fit_error_at_the_resolution_that_splitting_reduces_is_refined_to_the_tolerance() {
+    // a kink: the refit's error (a few % of the width 1.13) is below 2 r = 0.2, but it is a fit
+    // error, not noise: each split halves it, so the row is refined until it verifies
+    let kink = |p: &[f64]| (p[0] - 0.13).abs();
+    let e = row_at_resolution(kink, 0.1);
+    assert_eq!(e.stop, StopReason::Tolerance, "{e:?}");
+    assert_eq!(e.status, BoundStatus::Verified, "{e:?}");
+    assert!(e.pieces > 2, "{e:?}");
+    assert!(e.max_abs_error <= 0.01 * (e.upper - e.lower), "{e:?}");
+}
+
+#[test]
+fn noise_at_the_resolution_stops_the_refinement_before_the_pieces_run_out() {
+    // the same kink plus deterministic noise of amplitude 0.06: splitting cannot remove it, so
+    // the refinement stops once two splits have not cut the error to SPLIT_GAIN of it
+    let noisy = |p: &[f64]| {
+        let h = p[0].to_bits().wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 11;
+        (p[0] - 0.13).abs() + 0.12 * (h as f64 / (1u64 << 53) as f64 - 0.5)
+    };
+    let e = row_at_resolution(noisy, 0.1);
+    assert_eq!(e.stop, StopReason::Resolution, "{e:?}");
+    assert_eq!(e.status, BoundStatus::Inflated, "{e:?}");
+    // stopped by the noise test, not by running out of pieces
+    assert!(e.pieces < EnclosureSettings::default().max_pieces, "{e:?}");
+    assert!(
+        e.outer_lower <= e.true_lower && e.outer_upper >= e.true_upper,
+        "{e:?}"
+    );
+}
