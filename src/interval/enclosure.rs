@@ -45,7 +45,8 @@
 //! true-model points lie in the row or a piece has none (an error of 0 over 0 points shows
 //! nothing); `verified` when every piece's validated error is at most `tolerance × w`, with the
 //! row's [`Evidence`] (the rule-of-three statement of [`super::evidence`]); otherwise `inflated`
-//! (the budget ran out first: the outer bounds carry the larger error).
+//! (the budget, or noise at the resolution, stopped the refinement first: the outer bounds carry
+//! the larger error).
 //!
 //! **Budget.** `max_simulations` counts the true-model evaluations of refits and subdivisions: the
 //! design points of every new fit and the validation points evaluated for it. The validation of
@@ -649,28 +650,11 @@ where
         let width = upper - lower;
         let distinct = distinct_points(verdicts);
         let status = status(stop, width <= RESOLUTION_WIDTHS * res, distinct, verdicts);
-        let mut outer_lower = f64::INFINITY;
-        let mut outer_upper = f64::NEG_INFINITY;
-        let mut error_bound: f64 = 0.0;
-        let mut max_abs_error: f64 = 0.0;
         // Rounding of the values themselves: a few ulps.
         let rounding = 4.0 * f64::EPSILON * lower.abs().max(upper.abs());
-        for v in verdicts {
-            let eb = if status == BoundStatus::BelowResolution {
-                // The estimate is the observed range; the fits' residuals there measure the
-                // model's jitter (the resolution itself is a systematic discretisation error).
-                (s.safety_factor * v.error).max(rounding)
-            } else {
-                (s.safety_factor * v.error)
-                    .max(v.loo)
-                    .max(res)
-                    .max(rounding)
-            };
-            outer_lower = outer_lower.min(v.lo - eb);
-            outer_upper = outer_upper.max(v.hi + eb);
-            error_bound = error_bound.max(eb);
-            max_abs_error = max_abs_error.max(v.error);
-        }
+        let below = status == BoundStatus::BelowResolution;
+        let (outer_lower, outer_upper, error_bound, max_abs_error) =
+            outer(verdicts, s.safety_factor, below, res, rounding);
         let (mut true_lower, mut true_upper) = (f64::INFINITY, f64::NEG_INFINITY);
         for (_, v) in self.known_inside(lo, hi) {
             true_lower = true_lower.min(v[o]);
@@ -734,6 +718,34 @@ fn status(
         _ if distinct == 0 => BoundStatus::Unverified,
         _ => BoundStatus::Inflated,
     }
+}
+
+/// The outer enclosure over the pieces, the largest error bound and the largest validated error:
+/// each piece's estimate widened by `max(s · e, LOO, r, rounding)`, or by `max(s · e, rounding)`
+/// when the row is `below` the resolution (the estimate is then the observed range; the fits'
+/// residuals there measure the model's jitter, the resolution a systematic discretisation error).
+fn outer(
+    verdicts: &[Verdict],
+    safety: f64,
+    below: bool,
+    res: f64,
+    rounding: f64,
+) -> (f64, f64, f64, f64) {
+    let mut acc = (f64::INFINITY, f64::NEG_INFINITY, 0.0_f64, 0.0_f64);
+    for v in verdicts {
+        let eb = if below {
+            (safety * v.error).max(rounding)
+        } else {
+            (safety * v.error).max(v.loo).max(res).max(rounding)
+        };
+        acc = (
+            acc.0.min(v.lo - eb),
+            acc.1.max(v.hi + eb),
+            acc.2.max(eb),
+            acc.3.max(v.error),
+        );
+    }
+    acc
 }
 
 /// The piece with the largest validated error.
