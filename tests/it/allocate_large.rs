@@ -22,7 +22,10 @@ fn a_separable_problem_of_200_half_widths_is_solved_to_1e_6() {
             1e-6,
         );
         // the stop test bounds the cost's relative error (1e-11); the cost is flat at the optimum,
-        // so a half-width's error is of order its square root times the conditioning
+        // so a half-width's error is of order its square root times the conditioning. The KKT
+        // polish that brings the small closed forms to 1e-7 is not kept on this path: with the
+        // diagonal quasi-Newton curvature it does not converge in 12 Newton steps (measured from
+        // the loosest start: t0 off by 1.24e-7 relative, the message says why)
         let t = a.half_widths();
         for i in 0..t.len() {
             assert_rel(&format!("{start:?} t{i}"), t[i], t_star[i], 1e-4);
