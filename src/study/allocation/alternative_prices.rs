@@ -190,8 +190,8 @@ fn price_one(
         &stage,
         &centre,
         &t,
-        cx.cache,
-        cx.progress,
+        (cx.cache, cx.progress),
+        None,
     )
     .map_err(AllocationError::from)?;
     evaluations.extend(found.stats);

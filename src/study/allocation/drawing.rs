@@ -27,7 +27,7 @@ use super::outcome::{
     Callout, CurrentDrawing, CurrentTolerance, DesignCheck, DrawingOutcome, LimitCheck,
 };
 use super::surrogates::AllocationSurrogates;
-use super::verify::verify_design;
+use super::verify::{verify_design, Known};
 use crate::allocate::{BoundSide, ToleranceResult, VerifiedAllocation};
 use crate::interval::Progress;
 use crate::study::error::AnalysisError;
@@ -44,6 +44,9 @@ pub(crate) struct DrawingContext<'a> {
     pub bounds: &'a SurrogateBounds<'a>,
     pub cache: Option<&'a Cache>,
     pub progress: &'a dyn Progress,
+    /// What the allocation's verification evaluated: a design whose box lies inside the verified
+    /// one reuses its Sobol points there (`None`: every design has its own points).
+    pub known: Option<&'a Known>,
 }
 
 /// A design as the allocator's variables: (centre, half-width) per parameter.
@@ -199,6 +202,7 @@ fn judged(alloc: &AllocationStudy, worst: &[f64], samples: usize) -> DesignCheck
         holds: limits.iter().all(|l| l.holds),
         limits,
         samples,
+        complete: true,
     }
 }
 
@@ -217,11 +221,13 @@ fn check(
         stage,
         &centre,
         &t,
-        cx.cache,
-        cx.progress,
+        (cx.cache, cx.progress),
+        cx.known,
     )?;
     evaluations.extend(found.stats);
-    Ok(judged(cx.alloc, &found.worst, found.samples))
+    let mut checked = judged(cx.alloc, &found.worst, found.samples);
+    checked.complete = found.complete;
+    Ok(checked)
 }
 
 /// The current drawing's tolerances (see the module docs); `None` unless some tolerance has

@@ -110,7 +110,7 @@ pub fn run_allocation(
         first,
         &mut evaluations,
     )?;
-    let (verified, samples) = (run.verified, run.samples);
+    let (verified, samples, known) = (run.verified, run.samples, run.known);
     let mut true_model = TrueModel::new(cache, progress, OnFailure::Fail);
     let (easiest_design, alternatives) =
         alternatives::judged_designs(alloc, &surrogates, &verified, &mut true_model)?;
@@ -132,10 +132,11 @@ pub fn run_allocation(
         bounds: &bounds,
         cache,
         progress,
+        known: Some(&known),
     };
     let drawing = drawing::drawing_outcome(&cx, &verified, &mut evaluations)?;
     let alternative_prices = alternative_prices::priced_alternatives(
-        &cx,
+        &drawing::DrawingContext { known: None, ..cx },
         &settings,
         &verified,
         &alternatives,

@@ -381,6 +381,10 @@ pub struct StricterLimit {
     /// The easiest design's true worst value of this output (output unit; a quantile for a
     /// probability limit), when it was judged: the best any design achieves on its samples.
     pub easiest_true_worst: Option<f64>,
+    /// The easiest design's samples evaluated for this limit when its check stopped at the first
+    /// past the stricter limit (`None`: judged on every sample, or not judged): `easiest_true_worst`
+    /// is then the worst over those samples, a value every design reaches or passes.
+    pub easiest_samples: Option<usize>,
     /// The verdict in words, for the report.
     pub statement: String,
 }
@@ -446,6 +450,10 @@ pub struct DesignCheck {
     pub limits: Vec<LimitCheck>,
     /// True-model samples (all speeds, Monte Carlo parts included).
     pub samples: usize,
+    /// Whether its full sample set was evaluated: a check stops at the first batch that shows a
+    /// violation, so a broken limit's `excess` is then a lower bound (the true worst is at least as
+    /// far past).
+    pub complete: bool,
 }
 
 /// One limit at a checked design.

@@ -20,22 +20,28 @@
 //! When the stricter surrogate problem has no optimum, the limit may be unreachable. That is a
 //! verdict about the true model, so it is given only when the true model shows it: the *easiest*
 //! design (every tolerance at `t_min`, [`super::alternatives::easiest_design`]) is judged on the
-//! true model at its verification samples; every admissible box contains its box, so when its true
-//! worst value already violates the stricter limit, so does every design: **unreachable**, and the
-//! best achievable value (on those samples) is that worst value. Otherwise — the easiest design meets
-//! the stricter limit on the true model, the limit is a probability limit (a quantile is not
-//! monotone in the box), or there are several grade combinations (the easiest design of the chosen
-//! grades does not bound the others) — the report says only that the surrogate finds no design.
-//! The easiest design is judged at most once per run, and only when a stricter problem fails; the
-//! job-size bound counts it with the easiest design of a run without a verified design (the two
-//! never both run).
+//! true model at its verification samples; every admissible box contains its box, so one sample of
+//! it past the stricter limit is a part every design contains: **unreachable**. That check runs
+//! at the limit's speed only and stops at its first batch with such a point (`easiest_past`;
+//! [`first_violation_batch`](super::settings::AllocationSettings::first_violation_batch) points a
+//! batch, vertices first), so `easiest_true_worst` is then the worst over the samples evaluated
+//! (`easiest_samples` of them): a value every design reaches or passes, not the easiest design's
+//! own worst. Otherwise — the easiest design meets the stricter limit on all its samples, the limit
+//! is a probability limit (a quantile is not monotone in the box), or there are several grade
+//! combinations (the easiest design of the chosen grades does not bound the others) — the report
+//! says only that the surrogate finds no design. The job-size bound counts the easiest design's
+//! full set per speed with the easiest design of a run without a verified design (the two never
+//! both run); a stopped check evaluates fewer.
 
-use super::alternatives::{easiest_design, true_worst};
+use super::alternatives::{easiest_design, sobol_points, true_worst};
 use super::bounds::SurrogateBounds;
 use super::outcome::{StricterLimit, StricterVerdict};
 use super::settings::SETTINGS;
 use super::surrogates::AllocationSurrogates;
-use crate::allocate::{allocate_from, AllocSettings, Problem, Status, VerifiedAllocation};
+use super::verify::verification_points;
+use crate::allocate::{
+    allocate_from, AllocSettings, BoundSide, Problem, Status, VerifiedAllocation,
+};
 use crate::report::format_short;
 use crate::study::error::{AllocationError, AnalysisError};
 use crate::study::fitting::TrueModel;
@@ -69,6 +75,7 @@ pub(crate) fn stricter_limits(
     })?;
     let base_cost = base.total_cost.filter(|_| base.status == Status::Optimal);
     let mut easiest: Option<Vec<Option<f64>>> = None;
+    let mut seen = EasiestSeen::new();
     let mut out = Vec::new();
     for (j, c) in a.constraints.iter().enumerate().filter(|(_, c)| c.active) {
         let def = &ctx.alloc.constraints[j];
@@ -89,9 +96,18 @@ pub(crate) fn stricter_limits(
         let stricter_cost = s.total_cost.filter(|_| s.status == Status::Optimal);
         let judged = match (base_cost, stricter_cost) {
             (None, _) | (_, Some(_)) => None,
-            (Some(_), None) => Some(match &easiest {
-                Some(w) => w.clone(),
-                None => easiest.insert(easiest_worst(ctx, true_model)?).clone(),
+            (Some(_), None) if provable(ctx, j) => Some(easiest_past(
+                ctx,
+                j,
+                stricter_limit,
+                (true_model, &mut seen),
+            )?),
+            (Some(_), None) => Some(Judged {
+                worst: match &easiest {
+                    Some(w) => w.clone(),
+                    None => easiest.insert(easiest_worst(ctx, true_model)?).clone(),
+                }[j],
+                samples: None,
             }),
         };
         let surrogate_error = ctx
@@ -107,7 +123,7 @@ pub(crate) fn stricter_limits(
             stricter_limit,
             (base_cost, stricter_cost),
             surrogate_error,
-            judged.and_then(|w| w[j]),
+            judged,
         ));
     }
     Ok(out)
@@ -145,6 +161,80 @@ fn easiest_worst(
     Ok(true_worst(ctx.alloc, ctx.surrogates, &centre, &t, label, true_model)?.0)
 }
 
+/// Whether the true model can show limit `j` unreachable at the easiest design: a worst-case limit
+/// of a study with one grade cell (module docs).
+fn provable(ctx: &PriceContext<'_>, j: usize) -> bool {
+    ctx.alloc.constraints[j].probability.is_none() && ctx.surrogates.cells.len() == 1
+}
+
+/// What the easiest design's check found for one limit: its worst true value over the samples
+/// evaluated and, when the check stopped at its first point past the stricter limit
+/// ([`easiest_past`]), how many samples that took.
+struct Judged {
+    worst: Option<f64>,
+    samples: Option<usize>,
+}
+
+/// The easiest design's true outputs per (speed, index of its verification point), so that two
+/// limits at one speed share its evaluations.
+type EasiestSeen = std::collections::HashMap<(usize, usize), Vec<f64>>;
+
+/// The easiest design judged for worst-case limit `j` only: at the limit's speed, its verification
+/// points (vertices first: a response monotone in a parameter has its extremes there) in batches
+/// of [`first_violation_batch`](super::settings::AllocationSettings::first_violation_batch),
+/// stopping after the first batch with a point past `stricter_limit`. One such point suffices: it
+/// lies in the easiest box, which every admissible box contains, so no design meets the stricter
+/// limit there. Without one, every point is evaluated and the worst is the easiest design's own.
+fn easiest_past(
+    ctx: &PriceContext<'_>,
+    j: usize,
+    stricter_limit: f64,
+    (true_model, seen): (&mut TrueModel, &mut EasiestSeen),
+) -> Result<Judged, AnalysisError> {
+    let def = &ctx.alloc.constraints[j];
+    let (si, oi) = ctx.surrogates.site(j);
+    let sp = &ctx.surrogates.speeds[si];
+    let chosen: Vec<Option<String>> = ctx
+        .verified
+        .allocation
+        .tolerances
+        .iter()
+        .map(|t| t.grade.clone())
+        .collect();
+    let (centre, t): (Vec<f64>, Vec<f64>) = easiest_design(ctx.alloc, &chosen).into_iter().unzip();
+    let (centre, t) = crate::study::spec::allocation::boxes(ctx.alloc, &centre, &t);
+    let points = verification_points(&centre, &t, sobol_points(ctx.alloc))?;
+    let label = format!(
+        "easiest design, {} (stops at its first point past the stricter limit)",
+        def.name
+    );
+    let (mut worst, mut samples) = (None::<f64>, 0);
+    let size = SETTINGS.first_violation_batch.max(1);
+    for (b, batch) in points.chunks(size).enumerate() {
+        if !seen.contains_key(&(si, b * size)) {
+            let values = true_model.named_outputs(&sp.ctx, &label, batch, &sp.outputs)?;
+            for (i, vals) in values.into_iter().enumerate() {
+                seen.insert((si, b * size + i), vals);
+            }
+        }
+        for vals in (0..batch.len()).map(|i| &seen[&(si, b * size + i)]) {
+            let v = vals[oi];
+            worst = Some(worst.map_or(v, |w| match def.bound {
+                BoundSide::Upper => w.max(v),
+                BoundSide::Lower => w.min(v),
+            }));
+        }
+        samples += batch.len();
+        if worst.is_some_and(|w| def.bound.sign() * (w - stricter_limit) > 0.0) {
+            break;
+        }
+    }
+    Ok(Judged {
+        worst,
+        samples: Some(samples),
+    })
+}
+
 /// One limit's verdict and statement from its two costs and, when the stricter problem failed, the
 /// easiest design's true worst value.
 fn priced(
@@ -153,12 +243,14 @@ fn priced(
     stricter_limit: f64,
     (base_cost, stricter_cost): (Option<f64>, Option<f64>),
     surrogate_error: Option<f64>,
-    easiest_true_worst: Option<f64>,
+    judged: Option<Judged>,
 ) -> StricterLimit {
+    let easiest_true_worst = judged.as_ref().and_then(|e| e.worst);
+    let easiest_samples = judged.as_ref().and_then(|e| e.samples);
     let def = &ctx.alloc.constraints[j];
     let unit = def.unit.as_str();
     let violates = |w: f64| def.bound.sign() * (w - stricter_limit) > 0.0;
-    let provable = def.probability.is_none() && ctx.surrogates.cells.len() == 1;
+    let provable = provable(ctx, j);
     let price = base_cost.zip(stricter_cost).map(|(b, s)| s - b);
     let (verdict, statement) = match (base_cost, price, easiest_true_worst) {
         (None, _, _) => (
@@ -176,8 +268,11 @@ fn priced(
         (_, None, Some(w)) if provable && violates(w) => (
             StricterVerdict::Unreachable,
             format!(
-                "unreachable: the best achievable is {} {unit} (true model, every tolerance at t_min)",
-                format_short(w, 6)
+                "unreachable: every design reaches {} {unit} or worse (true model at {}, every tolerance at t_min: a part inside every design's box)",
+                format_short(w, 6),
+                easiest_samples.map_or("the easiest design's samples".into(), |n| format!(
+                    "{n} of the easiest design's samples, stopped at the first past the stricter limit"
+                )),
             ),
         ),
         (_, None, w) => (
@@ -204,6 +299,7 @@ fn priced(
         price,
         surrogate_error,
         easiest_true_worst,
+        easiest_samples,
         statement,
     }
 }

@@ -53,6 +53,11 @@ pub struct AllocationSettings {
     /// share of `verification_points` (default 0.25); otherwise (many tolerances: 1024 vertices for
     /// ten) it is the surrogate's extremes only, and the vertices join the full set.
     pub screening_vertices_share: f64,
+    /// Points per batch of a check that stops at its first violating point (the easiest design's
+    /// "unreachable" check of a stricter limit, [`crate::study::allocation::prices`]): default 2,
+    /// one point per core on two cores. A fixed number, not the thread count, so that the points
+    /// evaluated (and the results) do not depend on the machine.
+    pub first_violation_batch: usize,
     /// Surrogate samples per design of the yields and of the worst-case constraints' output
     /// histograms (default 4096).
     pub yield_samples: usize,
@@ -74,6 +79,7 @@ pub const SETTINGS: AllocationSettings = AllocationSettings {
     stricter_share: 0.01,
     verification_batches: 4,
     screening_vertices_share: 0.25,
+    first_violation_batch: 2,
     yield_samples: 4096,
 };
 

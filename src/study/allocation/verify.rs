@@ -41,6 +41,17 @@ pub(crate) struct VerifiedRun {
     pub samples: Vec<VerificationSample>,
     pub monte_carlo: Vec<TrueProbability>,
     pub stats: Vec<(String, BatchStats)>,
+    /// What the rounds evaluated, for a later check of a box inside the verified one.
+    pub known: Known,
+}
+
+/// The true-model values a run's verification rounds computed, and the parameter box (centre,
+/// half-widths) of the last design whose full set held: a box inside it reuses its Sobol points
+/// ([`nested_sobol`]).
+#[derive(Default)]
+pub(crate) struct Known {
+    evaluated: Evaluated,
+    full_box: Option<(Vec<f64>, Vec<f64>)>,
 }
 
 /// What a verification needs from the stage.
@@ -50,6 +61,8 @@ struct Verifier<'a> {
     bounds: &'a SurrogateBounds<'a>,
     cache: Option<&'a Cache>,
     progress: &'a dyn Progress,
+    /// The box whose Sobol points a box inside it reuses (`None`: its own points only).
+    outer: Option<&'a (Vec<f64>, Vec<f64>)>,
 }
 
 /// The allocator on the surrogate bounds, every round's optimum verified on the true model
@@ -69,6 +82,7 @@ pub(crate) fn verified_allocation(
         bounds,
         cache,
         progress,
+        outer: None,
     };
     let mut found = Found::default();
     let verifier = |probe: &Probe| -> Result<TrueWorst, AnalysisError> {
@@ -95,6 +109,10 @@ pub(crate) fn verified_allocation(
         samples: found.samples,
         monte_carlo: found.probabilities,
         stats: found.stats,
+        known: Known {
+            evaluated: found.evaluated,
+            full_box: found.full_box,
+        },
     })
 }
 
@@ -109,6 +127,7 @@ struct Found {
     probabilities: Vec<TrueProbability>,
     stats: Vec<(String, BatchStats)>,
     evaluated: Evaluated,
+    full_box: Option<(Vec<f64>, Vec<f64>)>,
 }
 
 impl Found {
@@ -120,6 +139,9 @@ impl Found {
         self.samples.extend(check.samples);
         self.probabilities.extend(check.probabilities);
         self.stats.extend(check.stats);
+        if probe.depth == Depth::Full && check.complete && check.held {
+            self.full_box = check.param_box;
+        }
         TrueWorst {
             values: check.worst,
             complete: check.complete,
@@ -134,6 +156,10 @@ struct RoundCheck {
     worst: Vec<f64>,
     /// Whether the points were the design's full sample set.
     complete: bool,
+    /// Whether no limit was broken at the points evaluated.
+    held: bool,
+    /// The design's parameter box (centre, half-widths).
+    param_box: Option<(Vec<f64>, Vec<f64>)>,
     samples: Vec<VerificationSample>,
     probabilities: Vec<TrueProbability>,
     stats: Vec<(String, BatchStats)>,
@@ -149,11 +175,11 @@ fn verify_round(
 ) -> Result<RoundCheck, AnalysisError> {
     let alloc = ctx.alloc;
     let (box_centre, box_half_width) = boxes(alloc, probe.centre, probe.half_width);
-    let sobol = sobol_points(
-        &box_centre,
-        &box_half_width,
-        alloc.verification_points as usize,
-    )?;
+    let n = alloc.verification_points as usize;
+    let sobol = match ctx.outer {
+        Some(outer) => nested_sobol(&box_centre, &box_half_width, outer, n)?,
+        None => sobol_points(&box_centre, &box_half_width, n)?,
+    };
     let mut true_model = TrueModel::new(ctx.cache, ctx.progress, OnFailure::Fail);
     let mut round = Round {
         worst: alloc
@@ -213,6 +239,8 @@ fn verify_round(
         complete = round.full_sets(ctx, &sobol, evaluated, &mut true_model)?;
     }
     Ok(RoundCheck {
+        held: !round.violated(alloc),
+        param_box: Some((box_centre, box_half_width)),
         worst: round.worst,
         complete,
         samples: round.samples,
@@ -410,6 +438,42 @@ fn sobol_points(centre: &[f64], t: &[f64], n: usize) -> Result<Vec<Vec<f64>>, In
         .collect())
 }
 
+/// `n` Sobol points of the box `centre ± t` that reuse those of an `outer` box containing it (the
+/// same unit points `u_k` mapped to both): the k-th point is the outer box's k-th, `c_o + t_o u_k`,
+/// when that lies inside this box, else this box's own, `c + t u_k`. The reused points are the
+/// outer set restricted to this box, evenly spread over it as a low-discrepancy set's points in a
+/// sub-box are (their count in any sub-box is its volume share of `n` to within the set's
+/// discrepancy); the others, scaled in from the outer box's shell, lie near this box's faces, where
+/// a response monotone in a parameter has its extremes. Its own points when `outer` does not
+/// contain the box (docs/allocation-method.md, "the drawn design's samples").
+fn nested_sobol(
+    centre: &[f64],
+    t: &[f64],
+    (outer_centre, outer_t): &(Vec<f64>, Vec<f64>),
+    n: usize,
+) -> Result<Vec<Vec<f64>>, IntervalError> {
+    let own = sobol_points(centre, t, n)?;
+    let inside = |p: &[f64], c: &[f64], h: &[f64]| {
+        p.iter()
+            .zip(c)
+            .zip(h)
+            .all(|((x, c), h)| (x - c).abs() <= *h)
+    };
+    let contained = (0..centre.len()).all(|l| {
+        centre[l] - t[l] >= outer_centre[l] - outer_t[l]
+            && centre[l] + t[l] <= outer_centre[l] + outer_t[l]
+    });
+    if !contained || outer_centre.len() != centre.len() {
+        return Ok(own);
+    }
+    let outer = sobol_points(outer_centre, outer_t, n)?;
+    Ok(own
+        .into_iter()
+        .zip(outer)
+        .map(|(p, q)| if inside(&q, centre, t) { q } else { p })
+        .collect())
+}
+
 /// Verification points of the box centre ± t: the 2^m vertices then `n` Sobol points (the full
 /// set without the surrogate's extremes, which depend on the surrogate).
 pub fn verification_points(
@@ -436,8 +500,8 @@ pub(crate) fn verify_design(
     stage: &str,
     centre: &[f64],
     t: &[f64],
-    cache: Option<&Cache>,
-    progress: &dyn Progress,
+    (cache, progress): (Option<&Cache>, &dyn Progress),
+    known: Option<&Known>,
 ) -> Result<CheckedDesign, AnalysisError> {
     let ctx = Verifier {
         alloc,
@@ -445,6 +509,7 @@ pub(crate) fn verify_design(
         bounds,
         cache,
         progress,
+        outer: known.and_then(|k| k.full_box.as_ref()),
     };
     // round 0: outside the allocator's rounds (which count from 1); the full sample set
     let probe = Probe {
@@ -453,8 +518,10 @@ pub(crate) fn verify_design(
         half_width: t,
         depth: Depth::Full,
     };
-    let check = verify_round(&ctx, &probe, &mut Evaluated::new())?;
+    let mut evaluated = known.map_or_else(Evaluated::new, |k| k.evaluated.clone());
+    let check = verify_round(&ctx, &probe, &mut evaluated)?;
     Ok(CheckedDesign {
+        complete: check.complete,
         worst: check.worst,
         samples: check.samples.len(),
         stats: check
@@ -468,6 +535,9 @@ pub(crate) fn verify_design(
 /// What [`verify_design`] found: per constraint the true value to compare with its limit, the
 /// number of true-model samples, and the batches' statistics.
 pub(crate) struct CheckedDesign {
+    /// Whether its full sample set was evaluated (a batch that shows a violation ends the check:
+    /// the worst values are then a bound, the true worst at least as bad).
+    pub complete: bool,
     pub worst: Vec<f64>,
     pub samples: usize,
     pub stats: Vec<(String, BatchStats)>,

@@ -190,8 +190,13 @@ fn check_words(what: &str, c: &DesignCheck) -> String {
         );
     }
     format!(
-        "{what} was checked on the true model ({} samples) and breaks {}",
+        "{what} was checked on the true model ({} samples{}) and breaks {}",
         c.samples,
+        if c.complete {
+            ""
+        } else {
+            "; the check stopped at its first batch with a violation, so each excess is a lower bound"
+        },
         broken(c)
     )
 }
@@ -203,10 +208,11 @@ fn broken(c: &DesignCheck) -> String {
         .filter(|l| !l.holds)
         .map(|l| {
             format!(
-                "{} (true worst {} vs limit {}, past by {})",
+                "{} (true worst {} vs limit {}, past by {}{})",
                 l.constraint,
                 l.true_worst.map_or("—".into(), |w| format_short(w, 6)),
                 format_short(l.limit, 6),
+                if c.complete { "" } else { "at least " },
                 format_short(l.excess, 3)
             )
         })
