@@ -188,7 +188,19 @@ fn a_stricter_limit_is_priced_by_re_solving_or_shown_unreachable_on_the_true_mod
     assert!(best > f5.stricter_limit && f5.price.is_none(), "{f5:?}");
     assert!(f5
         .statement
-        .starts_with("unreachable: the best achievable is"));
+        .starts_with("unreachable: every design reaches"));
+    // the check stops at its first batch past the stricter limit: one batch at one speed
+    assert_eq!(
+        f5.easiest_samples,
+        Some(geartol::study::allocation::SETTINGS.first_violation_batch)
+    );
+    let easiest: usize = o
+        .evaluations
+        .iter()
+        .filter(|(l, _)| l.contains("easiest design (cost of a stricter limit)"))
+        .map(|(_, b)| b.points)
+        .sum();
+    assert_eq!(Some(easiest), f5.easiest_samples);
     // The others are priced by a re-solve: the same surrogate problem, solved here from the default
     // start, at the verified limits and with the one limit 1 % stricter.
     let b = SurrogateBounds::new(a, surrogates()).unwrap();
@@ -734,4 +746,26 @@ fn the_default_allocation_spends_at_most_its_budget_and_its_job_size() {
         .filter(|x| x.round == reported && !x.monte_carlo_part)
         .count();
     assert!(full >= 2 * (8 + 200) - 2, "{full}");
+    // issue 30 item 1: every batch belongs to one stage of the spending ledger, and the local
+    // refit's row says what it bought (the cost change of the reported design)
+    let spent: usize = o.spending.iter().map(|st| st.evaluations).sum();
+    assert_eq!(spent, total, "{:?}", o.spending);
+    let refit = o
+        .spending
+        .iter()
+        .find(|st| st.stage.starts_with("local refit"))
+        .expect("a local refit row");
+    assert!(
+        refit.evaluations > 0 && refit.bought.contains("cost 151.931974 → 151.931261"),
+        "{refit:?}"
+    );
+    let prices = o
+        .spending
+        .iter()
+        .find(|st| st.stage == "cost of a stricter limit")
+        .expect("a prices row");
+    assert!(
+        prices.bought.contains("1 limit(s) shown unreachable"),
+        "{prices:?}"
+    );
 }

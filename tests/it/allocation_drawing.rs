@@ -139,6 +139,38 @@ fn the_current_drawing_reports_its_cost_verdict_and_saving() {
     assert!(text.contains("Pinion mass 6.57 ± 0.17 kg"), "{text}");
     assert!(text.contains("breaks min_backlash_1000rpm"), "{text}");
     assert!(text.contains("re-verified on the true model"), "{text}");
+    // issue 26: the current design's check stops at its first batch with a violation, so its
+    // excesses are lower bounds, and the words say so
+    if cur.check.complete {
+        assert!(!text.contains("past by at least"), "{text}");
+    } else {
+        assert!(text.contains("past by at least"), "{text}");
+        assert!(text.contains("each excess is a lower bound"), "{text}");
+    }
+}
+
+#[test]
+fn the_drawn_design_reuses_the_verified_sets_points_inside_its_box() {
+    // The drawn box lies inside the verified one: its full set takes the verified box's Sobol points
+    // that fall inside it and evaluates only the rest (verify::nested_sobol), and still counts the
+    // whole set (vertices, surrogate extremes, `verification_points` Sobol points per speed).
+    let (s, o) = outcome();
+    let alloc = s.allocation.as_ref().unwrap();
+    let check = o.drawing.rounded_check.as_ref().expect("rounding moved");
+    assert!(check.complete && check.holds);
+    let speeds = o.speed_outputs.len();
+    let per_speed = (1 << alloc.tolerances.len()) + alloc.verification_points as usize;
+    assert!(check.samples >= speeds * per_speed, "{}", check.samples);
+    let fresh_sobol: usize = o
+        .evaluations
+        .iter()
+        .filter(|(l, _)| l.contains("drawing: rounded design: Sobol"))
+        .map(|(_, b)| b.points)
+        .sum();
+    assert!(
+        fresh_sobol * 4 < speeds * alloc.verification_points as usize,
+        "{fresh_sobol} fresh Sobol points"
+    );
 }
 
 #[test]

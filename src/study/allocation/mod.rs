@@ -47,6 +47,7 @@ pub mod prices;
 pub mod probability;
 pub mod search;
 pub mod settings;
+pub mod spending;
 pub mod surrogates;
 pub mod verify;
 pub mod yields;
@@ -66,12 +67,14 @@ use crate::allocate::AllocSettings;
 use crate::interval::Progress;
 use crate::study::error::AllocationError;
 use crate::study::evaluation::cache::Cache;
+use crate::study::evaluation::evaluate::BatchStats;
 use crate::study::fitting::TrueModel;
 use crate::study::spec::allocation::AllocationStudy;
 use crate::study::spec::schema::OnFailure;
 use crate::study::spec::validate::Study;
 use comparisons::{active_fronts, cross_check, grid_search, pareto, uniform_tightest};
 use diagnostics::{gradient_checks, refit_check, tolerance_sensitivity, variance_shares};
+use outcome::StageSpend;
 use output_samples::{output_samples, surrogate_probabilities};
 use verify::verified_allocation;
 
@@ -83,95 +86,255 @@ pub fn run_allocation(
     progress: &dyn Progress,
 ) -> Result<AllocationOutcome, AllocationError> {
     let mut evaluations = Vec::new();
+    let mut ledger = Vec::new();
     let surrogates = fit_surrogates(study, alloc, cache, progress, &mut evaluations)?;
+    spending::record(
+        &mut ledger,
+        &evaluations,
+        0,
+        "surrogates over the whole box",
+        format!(
+            "bounds of every limit over the whole box ({} points per speed)",
+            surrogates.speeds.first().map_or(0, |s| s.design_size)
+        ),
+    );
     let bounds = SurrogateBounds::new(alloc, &surrogates)?;
     let settings = AllocSettings::default();
+    let found = solve_and_refine(
+        study,
+        alloc,
+        (&surrogates, &settings),
+        (cache, progress),
+        (&mut evaluations, &mut ledger),
+    )?;
+    let judged = judge_after(
+        alloc,
+        (&surrogates, &bounds, &settings),
+        &found.run,
+        (cache, progress),
+        (&mut evaluations, &mut ledger),
+    )?;
+    assemble(
+        study,
+        alloc,
+        (&surrogates, &bounds, &settings),
+        (found, judged),
+        (evaluations, ledger),
+    )
+}
+
+/// The verified run to report, with the search and local-refit records.
+struct Found {
+    search: outcome::Search,
+    local_refit: LocalRefit,
+    run: verify::VerifiedRun,
+}
+
+/// The first solve verified on the true model, then the local refit or the search
+/// ([`search::search_or_refine`]); each stage's evaluations recorded in the ledger.
+fn solve_and_refine(
+    study: &Study,
+    alloc: &AllocationStudy,
+    (surrogates, settings): (&AllocationSurrogates, &AllocSettings),
+    (cache, progress): (Option<&Cache>, &dyn Progress),
+    (evaluations, ledger): (&mut Vec<(String, BatchStats)>, &mut Vec<StageSpend>),
+) -> Result<Found, AllocationError> {
+    let bounds = SurrogateBounds::new(alloc, surrogates)?;
     // screened only when the local refit may replace its design (checked in full otherwise)
     let confirm = !local_refit::may_refine(alloc);
+    let mark = evaluations.len();
     let first = verified_allocation(
         alloc,
-        &surrogates,
+        surrogates,
         &bounds,
-        &settings,
+        settings,
         (cache, progress),
         confirm,
     )?;
     evaluations.extend(first.stats.iter().cloned());
+    let bought = spending::first_solve_bought(&first);
+    spending::record(
+        ledger,
+        evaluations,
+        mark,
+        "first solve: verification rounds",
+        bought,
+    );
+    let mark = evaluations.len();
     let (search, local_refit, run) = search::search_or_refine(
         &local_refit::StepContext {
             study,
             alloc,
-            settings: &settings,
+            settings,
             cache,
             progress,
             pad_unfittable: true,
         },
-        &surrogates,
+        surrogates,
         first,
-        &mut evaluations,
+        evaluations,
     )?;
-    let (verified, samples, known) = (run.verified, run.samples, run.known);
+    let bought = spending::refit_bought(&local_refit, &search, run.verified.allocation.total_cost);
+    spending::record(
+        ledger,
+        evaluations,
+        mark,
+        "local refit or search (surrogates and verification)",
+        bought,
+    );
+    Ok(Found {
+        search,
+        local_refit,
+        run,
+    })
+}
+
+/// What the stages after the allocation judge on the true model.
+struct Judged {
+    easiest_design: Option<Judgement>,
+    alternatives: Vec<GradeAlternative>,
+    stricter_limits: Vec<StricterLimit>,
+    drawing: outcome::DrawingOutcome,
+    alternative_prices: Vec<outcome::PricedChoice>,
+}
+
+/// The catalogue grades and the easiest design, the stricter-limit prices, the drawing and the
+/// alternatives' prices, each stage recorded in the ledger.
+fn judge_after(
+    alloc: &AllocationStudy,
+    (surrogates, bounds, settings): (&AllocationSurrogates, &SurrogateBounds, &AllocSettings),
+    run: &verify::VerifiedRun,
+    (cache, progress): (Option<&Cache>, &dyn Progress),
+    (evaluations, ledger): (&mut Vec<(String, BatchStats)>, &mut Vec<StageSpend>),
+) -> Result<Judged, AllocationError> {
+    let verified = &run.verified;
     let mut true_model = TrueModel::new(cache, progress, OnFailure::Fail);
+    let mark = evaluations.len();
     let (easiest_design, alternatives) =
-        alternatives::judged_designs(alloc, &surrogates, &verified, &mut true_model)?;
+        alternatives::judged_designs(alloc, surrogates, verified, &mut true_model)?;
     evaluations.append(&mut true_model.batches);
+    let bought = format!(
+        "{} catalogue grade(s) judged; {}",
+        alternatives.len(),
+        if easiest_design.is_some() {
+            "the easiest design judged (no verified design)"
+        } else {
+            "no easiest design needed"
+        }
+    );
+    spending::record(
+        ledger,
+        evaluations,
+        mark,
+        "catalogue grades and easiest design",
+        bought,
+    );
+    let mark = evaluations.len();
     let stricter_limits = prices::stricter_limits(
         &prices::PriceContext {
             alloc,
-            bounds: &bounds,
-            surrogates: &surrogates,
-            verified: &verified,
-            settings: &settings,
+            bounds,
+            surrogates,
+            verified,
+            settings,
         },
         &mut true_model,
     )?;
     evaluations.append(&mut true_model.batches);
+    let bought = spending::prices_bought(&stricter_limits);
+    spending::record(
+        ledger,
+        evaluations,
+        mark,
+        "cost of a stricter limit",
+        bought,
+    );
     let cx = drawing::DrawingContext {
         alloc,
-        surrogates: &surrogates,
-        bounds: &bounds,
+        surrogates,
+        bounds,
         cache,
         progress,
-        known: Some(&known),
+        known: Some(&run.known),
     };
-    let drawing = drawing::drawing_outcome(&cx, &verified, &mut evaluations)?;
+    let mark = evaluations.len();
+    let drawing = drawing::drawing_outcome(&cx, verified, evaluations)?;
+    let bought = spending::drawing_bought(&drawing);
+    spending::record(
+        ledger,
+        evaluations,
+        mark,
+        "drawing: the drawn and the current design",
+        bought,
+    );
+    let mark = evaluations.len();
     let alternative_prices = alternative_prices::priced_alternatives(
         &drawing::DrawingContext { known: None, ..cx },
-        &settings,
-        &verified,
-        &alternatives,
-        &mut evaluations,
-    )?;
-    let output_samples = output_samples(alloc, &bounds, &verified, &samples, &surrogates)?;
-    Ok(AllocationOutcome {
-        pareto: pareto(alloc, &bounds, &verified, &settings)?,
-        comparison: cross_check(alloc, &bounds, &settings),
-        grid: (alloc.grid_points > 0).then(|| grid_search(alloc, &bounds)),
-        tightest_uniform: uniform_tightest(alloc, &bounds),
-        // Second opinion: refit on the last round's samples over the final box.
-        refit: refit_check(study, alloc, &surrogates, &bounds, &samples, &verified)
-            .unwrap_or_default(),
-        evaluations,
-        fit_warnings: surrogates.fit_warnings(),
-        conservative_bounds: surrogates.conservative_bounds(),
-        local_refit,
-        stricter_limits,
-        search,
-        surrogate_points_per_speed: surrogates.speeds.first().map_or(0, |s| s.design_size),
-        speed_outputs: surrogates.speed_outputs(),
-        sensitivity: tolerance_sensitivity(alloc, &bounds, &verified),
-        variance_shares: variance_shares(alloc, &bounds, &verified),
-        active_fronts: active_fronts(alloc, &bounds, &verified, &settings),
-        easiest_design,
-        gradient_checks: gradient_checks(alloc, &bounds, &verified),
-        yields: yields::design_yields(alloc, &surrogates, &verified, &samples),
-        alternatives,
-        surrogate_probabilities: surrogate_probabilities(alloc, &output_samples),
-        output_samples,
-        monte_carlo: run.monte_carlo,
-        samples,
+        settings,
         verified,
+        &alternatives,
+        evaluations,
+    )?;
+    let bought = format!(
+        "{} grade or process choice(s) priced",
+        alternative_prices.len()
+    );
+    spending::record(
+        ledger,
+        evaluations,
+        mark,
+        "prices of the alternatives",
+        bought,
+    );
+    Ok(Judged {
+        easiest_design,
+        alternatives,
+        stricter_limits,
         drawing,
         alternative_prices,
+    })
+}
+
+/// The outcome from the verified run, the judged stages and the surrogate-side cross-checks.
+fn assemble(
+    study: &Study,
+    alloc: &AllocationStudy,
+    (surrogates, bounds, settings): (&AllocationSurrogates, &SurrogateBounds, &AllocSettings),
+    (found, judged): (Found, Judged),
+    (evaluations, spending): (Vec<(String, BatchStats)>, Vec<StageSpend>),
+) -> Result<AllocationOutcome, AllocationError> {
+    let (verified, samples) = (found.run.verified, found.run.samples);
+    let output_samples = output_samples(alloc, bounds, &verified, &samples, surrogates)?;
+    Ok(AllocationOutcome {
+        pareto: pareto(alloc, bounds, &verified, settings)?,
+        comparison: cross_check(alloc, bounds, settings),
+        grid: (alloc.grid_points > 0).then(|| grid_search(alloc, bounds)),
+        tightest_uniform: uniform_tightest(alloc, bounds),
+        // Second opinion: refit on the last round's samples over the final box.
+        refit: refit_check(study, alloc, surrogates, bounds, &samples, &verified)
+            .unwrap_or_default(),
+        evaluations,
+        spending,
+        fit_warnings: surrogates.fit_warnings(),
+        conservative_bounds: surrogates.conservative_bounds(),
+        local_refit: found.local_refit,
+        stricter_limits: judged.stricter_limits,
+        search: found.search,
+        surrogate_points_per_speed: surrogates.speeds.first().map_or(0, |s| s.design_size),
+        speed_outputs: surrogates.speed_outputs(),
+        sensitivity: tolerance_sensitivity(alloc, bounds, &verified),
+        variance_shares: variance_shares(alloc, bounds, &verified),
+        active_fronts: active_fronts(alloc, bounds, &verified, settings),
+        easiest_design: judged.easiest_design,
+        gradient_checks: gradient_checks(alloc, bounds, &verified),
+        yields: yields::design_yields(alloc, surrogates, &verified, &samples),
+        alternatives: judged.alternatives,
+        surrogate_probabilities: surrogate_probabilities(alloc, &output_samples),
+        output_samples,
+        monte_carlo: found.run.monte_carlo,
+        samples,
+        verified,
+        drawing: judged.drawing,
+        alternative_prices: judged.alternative_prices,
     })
 }

@@ -21,6 +21,8 @@ pub struct AllocationOutcome {
     pub refit: Vec<RefitCheck>,
     pub samples: Vec<VerificationSample>,
     pub evaluations: Vec<(String, BatchStats)>,
+    /// Per stage, the evaluations it spent and what they bought ([`super::spending`]).
+    pub spending: Vec<StageSpend>,
     pub fit_warnings: Vec<String>,
     /// The re-solve on surrogates refitted around the verified design.
     pub local_refit: LocalRefit,
@@ -337,6 +339,21 @@ impl Search {
     pub fn found(&self) -> bool {
         self.reported_cost.is_some()
     }
+}
+
+// ---- the evaluations as the budget (spending.rs) ----
+
+/// One stage of the allocation: the true-model evaluations it spent and what they bought
+/// (results.json `allocation.spending[]`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StageSpend {
+    pub stage: String,
+    /// True-model evaluations computed (cache hits and points seen before cost none).
+    pub evaluations: usize,
+    /// Points the stage's batches asked for (cache hits included).
+    pub points: usize,
+    /// What the stage bought, in words from its own result.
+    pub bought: String,
 }
 
 // ---- the cost of a stricter limit (prices.rs) ----

@@ -205,7 +205,7 @@ fn easiest_past(
     let (centre, t) = crate::study::spec::allocation::boxes(ctx.alloc, &centre, &t);
     let points = verification_points(&centre, &t, sobol_points(ctx.alloc))?;
     let label = format!(
-        "easiest design, {} (stops at its first point past the stricter limit)",
+        "easiest design (cost of a stricter limit), {}: stops at its first batch past the stricter limit",
         def.name
     );
     let (mut worst, mut samples) = (None::<f64>, 0);

@@ -552,3 +552,37 @@ pub fn round_points_at_most(m: usize, constraints: usize, verification_points: u
         .saturating_add(constraints as u128)
         .saturating_add(verification_points as u128)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_box_inside_the_verified_one_reuses_its_points_there() {
+        let outer = (vec![6.57, 50.0, 30.0], vec![0.1765, 6.597, 4.166]);
+        let (c, t) = (vec![6.57, 50.0, 30.0], vec![0.17, 6.5, 4.0]);
+        let own = sobol_points(&c, &t, 200).unwrap();
+        let theirs = sobol_points(&outer.0, &outer.1, 200).unwrap();
+        let nested = nested_sobol(&c, &t, &outer, 200).unwrap();
+        assert_eq!(nested.len(), 200);
+        let inside = |p: &[f64]| (0..3).all(|l| (p[l] - c[l]).abs() <= t[l]);
+        let mut reused = 0;
+        for ((p, mine), q) in nested.iter().zip(&own).zip(&theirs) {
+            assert!(inside(p), "{p:?} outside the box");
+            if inside(q) {
+                assert_eq!(p, q);
+                reused += 1;
+            } else {
+                assert_eq!(p, mine);
+            }
+        }
+        // the volume share (0.96 · 0.985 · 0.96 ≈ 0.91) of the verified set lies inside
+        assert!((170..200).contains(&reused), "{reused}");
+        // a box not inside the verified one has its own points only
+        let wider = vec![0.2, 6.5, 4.0];
+        assert_eq!(
+            nested_sobol(&c, &wider, &outer, 200).unwrap(),
+            sobol_points(&c, &wider, 200).unwrap()
+        );
+    }
+}

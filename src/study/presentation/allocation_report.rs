@@ -119,6 +119,7 @@ pub fn json<'a>(
             .iter()
             .map(|(l, s)| BatchJson { batch: l, stats: s })
             .collect(),
+        spending: &o.spending,
         fit_warnings: &o.fit_warnings,
         conservative_bounds: &o.conservative_bounds,
         local_refit: &o.local_refit,
@@ -945,7 +946,31 @@ pub fn tables(alloc: &AllocationStudy, o: &AllocationOutcome, r: &Review) -> Vec
     t.push(verification_table(o));
     t.extend(local_refit_table(alloc, o));
     t.push(comparison_table(o));
+    t.push(spending_table(o));
     t
+}
+
+/// The true-model evaluations by stage and what each bought (`allocation/spending.rs`).
+fn spending_table(o: &AllocationOutcome) -> Table {
+    let total: usize = o.spending.iter().map(|s| s.evaluations).sum();
+    Table {
+        caption: format!("True-model evaluations by stage, and what each bought: {total} in all"),
+        headers: ["stage", "evaluations", "points asked", "bought"].map(String::from).to_vec(),
+        rows: o
+            .spending
+            .iter()
+            .map(|s| {
+                vec![
+                    Cell::from(s.stage.clone()),
+                    Cell::from(s.evaluations),
+                    Cell::from(s.points),
+                    Cell::from(s.bought.clone()),
+                ]
+            })
+            .collect(),
+        precision: 6,
+        note: Some("Evaluations: simulations computed in this run (cache hits and points evaluated earlier in the run cost none); points asked: the points the stage's batches asked the cache or the model for. The batches themselves are in results.json allocation.evaluations.".into()),
+    }
 }
 
 /// The verification rounds on the true model.

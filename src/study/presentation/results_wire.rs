@@ -70,6 +70,8 @@ pub struct AllocationJson<'a> {
     pub sensitivity: &'a [ToleranceSensitivity],
     pub surrogate_points_per_speed: usize,
     pub evaluations: Vec<BatchJson<'a>>,
+    /// Per stage, the true-model evaluations it spent and what they bought (`allocation/spending.rs`).
+    pub spending: &'a [crate::study::allocation::outcome::StageSpend],
     pub fit_warnings: &'a [String],
     pub conservative_bounds: &'a [ConservativeBound],
     pub local_refit: &'a LocalRefit,
