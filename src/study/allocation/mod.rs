@@ -213,22 +213,9 @@ fn judge_after(
     let (easiest_design, alternatives) =
         alternatives::judged_designs(alloc, surrogates, verified, &mut true_model)?;
     evaluations.append(&mut true_model.batches);
-    let bought = format!(
-        "{} catalogue grade(s) judged; {}",
-        alternatives.len(),
-        if easiest_design.is_some() {
-            "the easiest design judged (no verified design)"
-        } else {
-            "no easiest design needed"
-        }
-    );
-    spending::record(
-        ledger,
-        evaluations,
-        mark,
-        "catalogue grades and easiest design",
-        bought,
-    );
+    let bought = spending::alternatives_bought(alternatives.len(), easiest_design.is_some());
+    let stage = "catalogue grades and easiest design";
+    spending::record(ledger, evaluations, mark, stage, bought);
     let mark = evaluations.len();
     let stricter_limits = prices::stricter_limits(
         &prices::PriceContext {
@@ -257,22 +244,42 @@ fn judge_after(
         progress,
         known: Some(&run.known),
     };
-    let mark = evaluations.len();
-    let drawing = drawing::drawing_outcome(&cx, verified, evaluations)?;
-    let bought = spending::drawing_bought(&drawing);
-    spending::record(
-        ledger,
-        evaluations,
-        mark,
-        "drawing: the drawn and the current design",
-        bought,
-    );
-    let mark = evaluations.len();
-    let alternative_prices = alternative_prices::priced_alternatives(
-        &drawing::DrawingContext { known: None, ..cx },
+    let (drawing, alternative_prices) = draw_and_price(
+        &cx,
         settings,
         verified,
         &alternatives,
+        (evaluations, ledger),
+    )?;
+    Ok(Judged {
+        easiest_design,
+        alternatives,
+        stricter_limits,
+        drawing,
+        alternative_prices,
+    })
+}
+
+/// The drawn and current designs ([`drawing`]) and the alternatives' prices
+/// ([`alternative_prices`]: their own samples, `known` not reused), each recorded in the ledger.
+fn draw_and_price(
+    cx: &drawing::DrawingContext,
+    settings: &AllocSettings,
+    verified: &crate::allocate::VerifiedAllocation,
+    alternatives: &[GradeAlternative],
+    (evaluations, ledger): (&mut Vec<(String, BatchStats)>, &mut Vec<StageSpend>),
+) -> Result<(outcome::DrawingOutcome, Vec<outcome::PricedChoice>), AllocationError> {
+    let mark = evaluations.len();
+    let drawing = drawing::drawing_outcome(cx, verified, evaluations)?;
+    let bought = spending::drawing_bought(&drawing);
+    let stage = "drawing: the drawn and the current design";
+    spending::record(ledger, evaluations, mark, stage, bought);
+    let mark = evaluations.len();
+    let alternative_prices = alternative_prices::priced_alternatives(
+        &drawing::DrawingContext { known: None, ..*cx },
+        settings,
+        verified,
+        alternatives,
         evaluations,
     )?;
     let bought = format!(
@@ -286,13 +293,7 @@ fn judge_after(
         "prices of the alternatives",
         bought,
     );
-    Ok(Judged {
-        easiest_design,
-        alternatives,
-        stricter_limits,
-        drawing,
-        alternative_prices,
-    })
+    Ok((drawing, alternative_prices))
 }
 
 /// The outcome from the verified run, the judged stages and the surrogate-side cross-checks.

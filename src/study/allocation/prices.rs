@@ -81,19 +81,8 @@ pub(crate) fn stricter_limits(
         let def = &ctx.alloc.constraints[j];
         let step = SETTINGS.stricter_share * def.limit.abs().max(f64::MIN_POSITIVE);
         let stricter_limit = def.limit - def.bound.sign() * step;
-        let p = solved
-            .with_limit_at(j, c.limit - def.bound.sign() * step)
-            .map_err(|e| AllocationError::Allocator {
-                during: "cost of a stricter limit",
-                source: e.into(),
-            })?;
-        let s = allocate_from(&p, ctx.bounds, ctx.settings, &start).map_err(|source| {
-            AllocationError::Allocator {
-                during: "cost of a stricter limit",
-                source,
-            }
-        })?;
-        let stricter_cost = s.total_cost.filter(|_| s.status == Status::Optimal);
+        let moved = c.limit - def.bound.sign() * step;
+        let stricter_cost = stricter_optimum(ctx, &solved, (j, moved), &start)?;
         let judged = match (base_cost, stricter_cost) {
             (None, _) | (_, Some(_)) => None,
             (Some(_), None) if provable(ctx, j) => Some(easiest_past(
@@ -127,6 +116,29 @@ pub(crate) fn stricter_limits(
         ));
     }
     Ok(out)
+}
+
+/// The surrogate optimum's cost (`None` without an optimum) of `solved` with limit `j` at `limit`,
+/// warm-started from `start`.
+fn stricter_optimum(
+    ctx: &PriceContext<'_>,
+    solved: &Problem,
+    (j, limit): (usize, f64),
+    start: &[f64],
+) -> Result<Option<f64>, AllocationError> {
+    let p = solved
+        .with_limit_at(j, limit)
+        .map_err(|e| AllocationError::Allocator {
+            during: "cost of a stricter limit",
+            source: e.into(),
+        })?;
+    let s = allocate_from(&p, ctx.bounds, ctx.settings, start).map_err(|source| {
+        AllocationError::Allocator {
+            during: "cost of a stricter limit",
+            source,
+        }
+    })?;
+    Ok(s.total_cost.filter(|_| s.status == Status::Optimal))
 }
 
 /// The study's problem with every limit at the value the verified solve used.
@@ -235,6 +247,18 @@ fn easiest_past(
     })
 }
 
+/// "unreachable: every design reaches W or worse (…)", with how many of the easiest design's
+/// samples showed it (`None`: all of them).
+fn unreachable_words(w: f64, unit: &str, samples: Option<usize>) -> String {
+    format!(
+        "unreachable: every design reaches {} {unit} or worse (true model at {}, every tolerance at t_min: a part inside every design's box)",
+        format_short(w, 6),
+        samples.map_or("the easiest design's samples".into(), |n| format!(
+            "{n} of the easiest design's samples, stopped at the first past the stricter limit"
+        )),
+    )
+}
+
 /// One limit's verdict and statement from its two costs and, when the stricter problem failed, the
 /// easiest design's true worst value.
 fn priced(
@@ -267,13 +291,7 @@ fn priced(
         ),
         (_, None, Some(w)) if provable && violates(w) => (
             StricterVerdict::Unreachable,
-            format!(
-                "unreachable: every design reaches {} {unit} or worse (true model at {}, every tolerance at t_min: a part inside every design's box)",
-                format_short(w, 6),
-                easiest_samples.map_or("the easiest design's samples".into(), |n| format!(
-                    "{n} of the easiest design's samples, stopped at the first past the stricter limit"
-                )),
-            ),
+            unreachable_words(w, unit, easiest_samples),
         ),
         (_, None, w) => (
             StricterVerdict::NotFoundOnSurrogate,

@@ -71,6 +71,18 @@ pub(crate) fn refit_bought(refit: &LocalRefit, search: &Search, reported: Option
     }
 }
 
+/// What judging the catalogue grades and (without a verified design) the easiest design bought.
+pub(crate) fn alternatives_bought(grades: usize, easiest: bool) -> String {
+    format!(
+        "{grades} catalogue grade(s) judged; {}",
+        if easiest {
+            "the easiest design judged (no verified design)"
+        } else {
+            "no easiest design needed"
+        }
+    )
+}
+
 /// What the stricter-limit prices bought: the verdicts shown on the true model.
 pub(crate) fn prices_bought(prices: &[StricterLimit]) -> String {
     let unreachable = prices

@@ -175,22 +175,13 @@ fn verify_round(
 ) -> Result<RoundCheck, AnalysisError> {
     let alloc = ctx.alloc;
     let (box_centre, box_half_width) = boxes(alloc, probe.centre, probe.half_width);
-    let n = alloc.verification_points as usize;
-    let sobol = match ctx.outer {
-        Some(outer) => nested_sobol(&box_centre, &box_half_width, outer, n)?,
-        None => sobol_points(&box_centre, &box_half_width, n)?,
-    };
+    let sobol = round_sobol(ctx, &box_centre, &box_half_width)?;
     let mut true_model = TrueModel::new(ctx.cache, ctx.progress, OnFailure::Fail);
-    let mut round = Round {
-        worst: alloc
-            .constraints
-            .iter()
-            .map(|c| nothing_seen(c.bound))
-            .collect(),
-        samples: Vec::new(),
-        probe: *probe,
-        cell: ctx.bounds.cell_of(&box_centre, &box_half_width),
-    };
+    let mut round = Round::new(
+        alloc,
+        probe,
+        ctx.bounds.cell_of(&box_centre, &box_half_width),
+    );
     // the surrogate's quantiles at the design (the allocator's own values)
     let quantiles = ctx.bounds.values(probe.centre, probe.half_width)?;
     let mut probabilities = Vec::new();
@@ -200,17 +191,13 @@ fn verify_round(
         let (worst_case, probability): (Vec<usize>, Vec<usize>) = here
             .iter()
             .partition(|&&j| alloc.constraints[j].probability.is_none());
-        let mut screen = if probe.depth == Depth::Full || screens_vertices(alloc) {
-            vertices(&box_centre, &box_half_width)
-        } else {
-            Vec::new()
-        };
-        for &j in &worst_case {
-            screen.push(
-                ctx.bounds
-                    .arg_extreme(j, round.cell, &box_centre, &box_half_width)?,
-            );
-        }
+        let screen = screening_points(
+            ctx,
+            probe,
+            &worst_case,
+            round.cell,
+            (&box_centre, &box_half_width),
+        )?;
         let name = "vertices and surrogate extremes";
         round.points(
             ctx,
@@ -225,14 +212,7 @@ fn verify_round(
             .map(|u| physical_parts(&box_centre, &box_half_width, &u))
             .unwrap_or_default();
         let on_parts = round.parts(ctx, si, &parts, evaluated, &mut true_model)?;
-        for &j in &probability {
-            let (c, oi) = (&alloc.constraints[j], ctx.surrogates.site(j).1);
-            let truth: Vec<f64> = on_parts.iter().map(|s| s.true_values[oi]).collect();
-            let sur: Vec<f64> = on_parts.iter().map(|s| s.surrogate_values[oi]).collect();
-            let record = true_probability(c, probe.round, &truth, &sur);
-            round.worst[j] = quantiles[j] + (record.true_quantile - record.surrogate_quantile);
-            probabilities.push(record);
-        }
+        probabilities.extend(round.quantiles(ctx, &probability, &on_parts, &quantiles));
         round.samples.extend(on_parts);
     }
     if probe.depth == Depth::Full {
@@ -249,6 +229,36 @@ fn verify_round(
     })
 }
 
+/// The Sobol points of a round's box `c ± t`: its own, or those nested in the verifier's `outer`
+/// box ([`nested_sobol`]).
+fn round_sobol(ctx: &Verifier, c: &[f64], t: &[f64]) -> Result<Vec<Vec<f64>>, IntervalError> {
+    let n = ctx.alloc.verification_points as usize;
+    match ctx.outer {
+        Some(outer) => nested_sobol(c, t, outer, n),
+        None => sobol_points(c, t, n),
+    }
+}
+
+/// A round's screening points at one speed: the box's vertices (full depth, or when they are few:
+/// [`screens_vertices`]) and the surrogate's extreme of each `worst_case` constraint.
+fn screening_points(
+    ctx: &Verifier,
+    probe: &Probe,
+    worst_case: &[usize],
+    cell: usize,
+    (c, t): (&[f64], &[f64]),
+) -> Result<Vec<Vec<f64>>, AnalysisError> {
+    let mut screen = if probe.depth == Depth::Full || screens_vertices(ctx.alloc) {
+        vertices(c, t)
+    } else {
+        Vec::new()
+    };
+    for &j in worst_case {
+        screen.push(ctx.bounds.arg_extreme(j, cell, c, t)?);
+    }
+    Ok(screen)
+}
+
 /// One round in progress: the worst values and the samples so far.
 struct Round<'p> {
     worst: Vec<f64>,
@@ -257,7 +267,21 @@ struct Round<'p> {
     cell: usize,
 }
 
-impl Round<'_> {
+impl<'p> Round<'p> {
+    /// A round of `probe` in grade cell `cell` before any sample.
+    fn new(alloc: &AllocationStudy, probe: &Probe<'p>, cell: usize) -> Self {
+        Round {
+            worst: alloc
+                .constraints
+                .iter()
+                .map(|c| nothing_seen(c.bound))
+                .collect(),
+            samples: Vec::new(),
+            probe: *probe,
+            cell,
+        }
+    }
+
     /// The true model at `points` of speed `si`, folded into the worst values of its
     /// `worst_case` constraints.
     #[allow(clippy::too_many_arguments)]
@@ -284,6 +308,27 @@ impl Round<'_> {
         }
         self.samples.extend(on_box);
         Ok(())
+    }
+
+    /// Each `probability` constraint's true-model record over the Monte Carlo samples `on_parts`,
+    /// its worst value the surrogate's quantile (`quantiles`) corrected by the true one.
+    fn quantiles(
+        &mut self,
+        ctx: &Verifier,
+        probability: &[usize],
+        on_parts: &[VerificationSample],
+        quantiles: &[f64],
+    ) -> Vec<TrueProbability> {
+        let mut records = Vec::new();
+        for &j in probability {
+            let (c, oi) = (&ctx.alloc.constraints[j], ctx.surrogates.site(j).1);
+            let truth: Vec<f64> = on_parts.iter().map(|s| s.true_values[oi]).collect();
+            let sur: Vec<f64> = on_parts.iter().map(|s| s.surrogate_values[oi]).collect();
+            let record = true_probability(c, self.probe.round, &truth, &sur);
+            self.worst[j] = quantiles[j] + (record.true_quantile - record.surrogate_quantile);
+            records.push(record);
+        }
+        records
     }
 
     /// The true model at the Monte Carlo `parts` of speed `si`.
