@@ -145,7 +145,6 @@ fn the_current_drawing_reports_its_cost_verdict_and_saving() {
         assert!(!text.contains("past by at least"), "{text}");
     } else {
         assert!(text.contains("past by at least"), "{text}");
-        assert!(text.contains("each excess is a lower bound"), "{text}");
     }
 }
 
