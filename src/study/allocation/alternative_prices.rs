@@ -191,6 +191,7 @@ fn price_one(
         &centre,
         &t,
         cx.evaluator,
+        None,
     )
     .map_err(AllocationError::from)?;
     evaluations.extend(found.stats);

@@ -49,6 +49,7 @@ pub mod prices;
 pub mod probability;
 pub mod search;
 pub mod settings;
+pub mod spending;
 pub mod surrogates;
 pub mod verify;
 pub mod worst_case_companion;
@@ -68,12 +69,14 @@ pub use verify::verification_points;
 use crate::allocate::AllocSettings;
 use crate::study::error::AllocationError;
 use crate::study::evaluation::evaluator::Evaluator;
+use crate::study::evaluation::evaluate::BatchStats;
 use crate::study::fitting::TrueModel;
 use crate::study::spec::allocation::AllocationStudy;
 use crate::study::spec::schema::OnFailure;
 use crate::study::spec::validate::Study;
 use comparisons::{active_fronts, cross_check, grid_search, pareto, uniform_tightest};
 use diagnostics::{gradient_checks, refit_check, tolerance_sensitivity, variance_shares};
+use outcome::StageSpend;
 use output_samples::{output_samples, surrogate_probabilities};
 use verify::verified_allocation;
 
@@ -84,92 +87,288 @@ pub fn run_allocation(
     evaluator: &Evaluator,
 ) -> Result<AllocationOutcome, AllocationError> {
     let mut evaluations = Vec::new();
+    let mut ledger = Vec::new();
     let surrogates = fit_surrogates(study, alloc, evaluator, &mut evaluations)?;
+    spending::record(
+        &mut ledger,
+        &evaluations,
+        0,
+        "surrogates over the whole box",
+        format!(
+            "bounds of every limit over the whole box ({} points per speed)",
+            surrogates.speeds.first().map_or(0, |s| s.design_size)
+        ),
+    );
     let bounds = SurrogateBounds::new(alloc, &surrogates)?;
     let settings = AllocSettings::default();
+    let found = solve_and_refine(
+        study,
+        alloc,
+        (&surrogates, &settings),
+        evaluator,
+        (&mut evaluations, &mut ledger),
+    )?;
+    let judged = judge_after(
+        alloc,
+        (&surrogates, &bounds, &settings),
+        &found.run,
+        evaluator,
+        (&mut evaluations, &mut ledger),
+    )?;
+    assemble(
+        study,
+        alloc,
+        (&surrogates, &bounds, &settings),
+        (found, judged),
+        (evaluations, ledger),
+    )
+}
+
+/// The verified run to report, with the search and local-refit records.
+struct Found {
+    search: outcome::Search,
+    local_refit: LocalRefit,
+    run: verify::VerifiedRun,
+}
+
+/// The first solve verified on the true model, then the local refit or the search
+/// ([`search::search_or_refine`]); each stage's evaluations recorded in the ledger.
+fn solve_and_refine(
+    study: &Study,
+    alloc: &AllocationStudy,
+    (surrogates, settings): (&AllocationSurrogates, &AllocSettings),
+    evaluator: &Evaluator,
+    (evaluations, ledger): (&mut Vec<(String, BatchStats)>, &mut Vec<StageSpend>),
+) -> Result<Found, AllocationError> {
+    let bounds = SurrogateBounds::new(alloc, surrogates)?;
     // screened only when the local refit may replace its design (checked in full otherwise)
     let confirm = !local_refit::may_refine(alloc);
-    let first = verified_allocation(alloc, &surrogates, &bounds, &settings, evaluator, confirm)?;
+    let mark = evaluations.len();
+    let first = verified_allocation(
+        alloc,
+        surrogates,
+        &bounds,
+        settings,
+        evaluator,
+        confirm,
+    )?;
     evaluations.extend(first.stats.iter().cloned());
+    let bought = spending::first_solve_bought(&first);
+    spending::record(
+        ledger,
+        evaluations,
+        mark,
+        "first solve: verification rounds",
+        bought,
+    );
+    let mark = evaluations.len();
     let (search, local_refit, run) = search::search_or_refine(
         &local_refit::StepContext {
             study,
             alloc,
-            settings: &settings,
+            settings,
             evaluator,
             pad_unfittable: true,
         },
-        &surrogates,
+        surrogates,
         first,
-        &mut evaluations,
+        evaluations,
     )?;
-    let (verified, samples) = (run.verified, run.samples);
+    let bought = spending::refit_bought(&local_refit, &search, run.verified.allocation.total_cost);
+    spending::record(
+        ledger,
+        evaluations,
+        mark,
+        "local refit or search (surrogates and verification)",
+        bought,
+    );
+    Ok(Found {
+        search,
+        local_refit,
+        run,
+    })
+}
+
+/// What the stages after the allocation judge on the true model.
+struct Judged {
+    easiest_design: Option<Judgement>,
+    alternatives: Vec<GradeAlternative>,
+    stricter_limits: Vec<StricterLimit>,
+    drawing: outcome::DrawingOutcome,
+    alternative_prices: Vec<outcome::PricedChoice>,
+    worst_case_companion: Option<outcome::WorstCaseCompanion>,
+}
+
+/// The catalogue grades and the easiest design, the stricter-limit prices, the drawing and the
+/// alternatives' prices, each stage recorded in the ledger.
+fn judge_after(
+    alloc: &AllocationStudy,
+    (surrogates, bounds, settings): (&AllocationSurrogates, &SurrogateBounds, &AllocSettings),
+    run: &verify::VerifiedRun,
+    evaluator: &Evaluator,
+    (evaluations, ledger): (&mut Vec<(String, BatchStats)>, &mut Vec<StageSpend>),
+) -> Result<Judged, AllocationError> {
+    let verified = &run.verified;
     let mut true_model = TrueModel::new(evaluator, OnFailure::Fail);
+    let mark = evaluations.len();
     let (easiest_design, alternatives) =
-        alternatives::judged_designs(alloc, &surrogates, &verified, &mut true_model)?;
+        alternatives::judged_designs(alloc, surrogates, verified, &mut true_model)?;
     evaluations.append(&mut true_model.batches);
+    let bought = spending::alternatives_bought(alternatives.len(), easiest_design.is_some());
+    let stage = "catalogue grades and easiest design";
+    spending::record(ledger, evaluations, mark, stage, bought);
+    let mark = evaluations.len();
     let stricter_limits = prices::stricter_limits(
         &prices::PriceContext {
             alloc,
-            bounds: &bounds,
-            surrogates: &surrogates,
-            verified: &verified,
-            settings: &settings,
+            bounds,
+            surrogates,
+            verified,
+            settings,
         },
         &mut true_model,
     )?;
     evaluations.append(&mut true_model.batches);
+    let bought = spending::prices_bought(&stricter_limits);
+    spending::record(
+        ledger,
+        evaluations,
+        mark,
+        "cost of a stricter limit",
+        bought,
+    );
     let cx = drawing::DrawingContext {
         alloc,
-        surrogates: &surrogates,
-        bounds: &bounds,
+        surrogates,
+        bounds,
         evaluator,
+        known: Some(&run.known),
     };
-    let drawing = drawing::drawing_outcome(&cx, &verified, &mut evaluations)?;
-    let alternative_prices = alternative_prices::priced_alternatives(
+    let (drawing, alternative_prices) = draw_and_price(
         &cx,
-        &settings,
-        &verified,
-        &alternatives,
-        &mut evaluations,
-    )?;
-    let worst_case_companion = worst_case_companion::worst_case_companion(
-        &cx,
-        &settings,
-        verified.feasible.then_some(verified.allocation.design_cost),
-        &mut evaluations,
-    )?;
-    let output_samples = output_samples(alloc, &bounds, &verified, &samples, &surrogates)?;
-    Ok(AllocationOutcome {
-        pareto: pareto(alloc, &bounds, &verified, &settings)?,
-        comparison: cross_check(alloc, &bounds, &settings),
-        grid: (alloc.grid_points > 0).then(|| grid_search(alloc, &bounds)),
-        tightest_uniform: uniform_tightest(alloc, &bounds),
-        // Second opinion: refit on the last round's samples over the final box.
-        refit: refit_check(study, alloc, &surrogates, &bounds, &samples, &verified)
-            .unwrap_or_default(),
-        evaluations,
-        fit_warnings: surrogates.fit_warnings(),
-        conservative_bounds: surrogates.conservative_bounds(),
-        local_refit,
-        stricter_limits,
-        search,
-        surrogate_points_per_speed: surrogates.speeds.first().map_or(0, |s| s.design_size),
-        speed_outputs: surrogates.speed_outputs(),
-        sensitivity: tolerance_sensitivity(alloc, &bounds, &verified),
-        variance_shares: variance_shares(alloc, &bounds, &verified),
-        active_fronts: active_fronts(alloc, &bounds, &verified, &settings),
-        easiest_design,
-        gradient_checks: gradient_checks(alloc, &bounds, &verified),
-        yields: yields::design_yields(alloc, &surrogates, &verified, &samples),
-        alternatives,
-        surrogate_probabilities: surrogate_probabilities(alloc, &output_samples),
-        output_samples,
-        monte_carlo: run.monte_carlo,
-        samples,
+        settings,
         verified,
+        &alternatives,
+        (evaluations, ledger),
+    )?;
+    let worst_case_companion = companion(&cx, settings, verified, (evaluations, ledger))?;
+    Ok(Judged {
+        easiest_design,
+        alternatives,
+        stricter_limits,
         drawing,
         alternative_prices,
         worst_case_companion,
+    })
+}
+
+/// The drawn and current designs ([`drawing`]) and the alternatives' prices
+/// ([`alternative_prices`]: their own samples, `known` not reused), each recorded in the ledger.
+fn draw_and_price(
+    cx: &drawing::DrawingContext,
+    settings: &AllocSettings,
+    verified: &crate::allocate::VerifiedAllocation,
+    alternatives: &[GradeAlternative],
+    (evaluations, ledger): (&mut Vec<(String, BatchStats)>, &mut Vec<StageSpend>),
+) -> Result<(outcome::DrawingOutcome, Vec<outcome::PricedChoice>), AllocationError> {
+    let mark = evaluations.len();
+    let drawing = drawing::drawing_outcome(cx, verified, evaluations)?;
+    let bought = spending::drawing_bought(&drawing);
+    let stage = "drawing: the drawn and the current design";
+    spending::record(ledger, evaluations, mark, stage, bought);
+    let mark = evaluations.len();
+    let alternative_prices = alternative_prices::priced_alternatives(
+        &drawing::DrawingContext { known: None, ..*cx },
+        settings,
+        verified,
+        alternatives,
+        evaluations,
+    )?;
+    let bought = format!(
+        "{} grade or process choice(s) priced",
+        alternative_prices.len()
+    );
+    spending::record(
+        ledger,
+        evaluations,
+        mark,
+        "prices of the alternatives",
+        bought,
+    );
+    Ok((drawing, alternative_prices))
+}
+
+/// The worst-case design beside a statistical one ([`worst_case_companion`]), recorded in the
+/// ledger when the study has one.
+fn companion(
+    cx: &drawing::DrawingContext,
+    settings: &AllocSettings,
+    verified: &crate::allocate::VerifiedAllocation,
+    (evaluations, ledger): (&mut Vec<(String, BatchStats)>, &mut Vec<StageSpend>),
+) -> Result<Option<outcome::WorstCaseCompanion>, AllocationError> {
+    let mark = evaluations.len();
+    let found = worst_case_companion::worst_case_companion(
+        cx,
+        settings,
+        verified.feasible.then_some(verified.allocation.design_cost),
+        evaluations,
+    )?;
+    if let Some(c) = &found {
+        let bought = format!(
+            "the worst-case design beside the statistical one: cost {} ({})",
+            crate::report::format_short(c.verified.allocation.design_cost, 6),
+            if c.verified.feasible {
+                "verified on the true model"
+            } else {
+                "not verified"
+            }
+        );
+        spending::record(ledger, evaluations, mark, worst_case_companion::STAGE, bought);
+    }
+    Ok(found)
+}
+
+/// The outcome from the verified run, the judged stages and the surrogate-side cross-checks.
+fn assemble(
+    study: &Study,
+    alloc: &AllocationStudy,
+    (surrogates, bounds, settings): (&AllocationSurrogates, &SurrogateBounds, &AllocSettings),
+    (found, judged): (Found, Judged),
+    (evaluations, spending): (Vec<(String, BatchStats)>, Vec<StageSpend>),
+) -> Result<AllocationOutcome, AllocationError> {
+    let (verified, samples) = (found.run.verified, found.run.samples);
+    let output_samples = output_samples(alloc, bounds, &verified, &samples, surrogates)?;
+    Ok(AllocationOutcome {
+        pareto: pareto(alloc, bounds, &verified, settings)?,
+        comparison: cross_check(alloc, bounds, settings),
+        grid: (alloc.grid_points > 0).then(|| grid_search(alloc, bounds)),
+        tightest_uniform: uniform_tightest(alloc, bounds),
+        // Second opinion: refit on the last round's samples over the final box.
+        refit: refit_check(study, alloc, surrogates, bounds, &samples, &verified)
+            .unwrap_or_default(),
+        evaluations,
+        spending,
+        fit_warnings: surrogates.fit_warnings(),
+        conservative_bounds: surrogates.conservative_bounds(),
+        local_refit: found.local_refit,
+        stricter_limits: judged.stricter_limits,
+        search: found.search,
+        surrogate_points_per_speed: surrogates.speeds.first().map_or(0, |s| s.design_size),
+        speed_outputs: surrogates.speed_outputs(),
+        sensitivity: tolerance_sensitivity(alloc, bounds, &verified),
+        variance_shares: variance_shares(alloc, bounds, &verified),
+        active_fronts: active_fronts(alloc, bounds, &verified, settings),
+        easiest_design: judged.easiest_design,
+        gradient_checks: gradient_checks(alloc, bounds, &verified),
+        yields: yields::design_yields(alloc, surrogates, &verified, &samples),
+        alternatives: judged.alternatives,
+        surrogate_probabilities: surrogate_probabilities(alloc, &output_samples),
+        output_samples,
+        monte_carlo: found.run.monte_carlo,
+        samples,
+        verified,
+        drawing: judged.drawing,
+        alternative_prices: judged.alternative_prices,
+        worst_case_companion: judged.worst_case_companion,
     })
 }

@@ -34,6 +34,8 @@ pub struct AllocationOutcome {
     /// Each labelled batch of true-model evaluations with its counts (cache hits, computed,
     /// failed).
     pub evaluations: Vec<(String, BatchStats)>,
+    /// Per stage, the evaluations it spent and what they bought ([`super::spending`]).
+    pub spending: Vec<StageSpend>,
     /// The surrogate fits' quality warnings, as text.
     pub fit_warnings: Vec<String>,
     /// The re-solve on surrogates refitted around the verified design.
@@ -408,6 +410,22 @@ impl Search {
     }
 }
 
+// ---- the evaluations as the budget (spending.rs) ----
+
+/// One stage of the allocation: the true-model evaluations it spent and what they bought
+/// (results.json `allocation.spending[]`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StageSpend {
+    /// The stage's name, as the report's evaluation table labels it.
+    pub stage: String,
+    /// True-model evaluations computed (cache hits and points seen before cost none).
+    pub evaluations: usize,
+    /// Points the stage's batches asked for (cache hits included).
+    pub points: usize,
+    /// What the stage bought, in words from its own result.
+    pub bought: String,
+}
+
 // ---- the cost of a stricter limit (prices.rs) ----
 
 /// What the re-solve says about a stricter limit.
@@ -454,6 +472,10 @@ pub struct StricterLimit {
     /// The easiest design's true worst value of this output (output unit; a quantile for a
     /// probability limit), when it was judged: the best any design achieves on its samples.
     pub easiest_true_worst: Option<f64>,
+    /// The easiest design's samples evaluated for this limit when its check stopped at the first
+    /// past the stricter limit (`None`: judged on every sample, or not judged): `easiest_true_worst`
+    /// is then the worst over those samples, a value every design reaches or passes.
+    pub easiest_samples: Option<usize>,
     /// The verdict in words, for the report.
     pub statement: String,
 }
@@ -521,6 +543,10 @@ pub struct DesignCheck {
     pub limits: Vec<LimitCheck>,
     /// True-model samples (all speeds, Monte Carlo parts included).
     pub samples: usize,
+    /// Whether its full sample set was evaluated: a check stops at the first batch that shows a
+    /// violation, so a broken limit's `excess` is then a lower bound (the true worst is at least as
+    /// far past).
+    pub complete: bool,
 }
 
 /// One limit at a checked design.

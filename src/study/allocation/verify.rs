@@ -41,6 +41,17 @@ pub(crate) struct VerifiedRun {
     pub samples: Vec<VerificationSample>,
     pub monte_carlo: Vec<TrueProbability>,
     pub stats: Vec<(String, BatchStats)>,
+    /// What the rounds evaluated, for a later check of a box inside the verified one.
+    pub known: Known,
+}
+
+/// The true-model values a run's verification rounds computed, and the parameter box (centre,
+/// half-widths) of the last design whose full set held: a box inside it reuses its Sobol points
+/// ([`nested_sobol`]).
+#[derive(Default)]
+pub(crate) struct Known {
+    evaluated: Evaluated,
+    full_box: Option<(Vec<f64>, Vec<f64>)>,
 }
 
 /// What a verification needs from the stage.
@@ -49,6 +60,8 @@ struct Verifier<'a> {
     surrogates: &'a AllocationSurrogates,
     bounds: &'a SurrogateBounds<'a>,
     evaluator: &'a Evaluator<'a>,
+    /// The box whose Sobol points a box inside it reuses (`None`: its own points only).
+    outer: Option<&'a (Vec<f64>, Vec<f64>)>,
 }
 
 /// The allocator on the surrogate bounds, every round's optimum verified on the true model
@@ -67,6 +80,7 @@ pub(crate) fn verified_allocation(
         surrogates,
         bounds,
         evaluator,
+        outer: None,
     };
     let mut found = Found::default();
     let verifier = |probe: &Probe| -> Result<TrueWorst, AnalysisError> {
@@ -93,6 +107,10 @@ pub(crate) fn verified_allocation(
         samples: found.samples,
         monte_carlo: found.probabilities,
         stats: found.stats,
+        known: Known {
+            evaluated: found.evaluated,
+            full_box: found.full_box,
+        },
     })
 }
 
@@ -107,6 +125,7 @@ struct Found {
     probabilities: Vec<TrueProbability>,
     stats: Vec<(String, BatchStats)>,
     evaluated: Evaluated,
+    full_box: Option<(Vec<f64>, Vec<f64>)>,
 }
 
 impl Found {
@@ -118,6 +137,9 @@ impl Found {
         self.samples.extend(check.samples);
         self.probabilities.extend(check.probabilities);
         self.stats.extend(check.stats);
+        if probe.depth == Depth::Full && check.complete && check.held {
+            self.full_box = check.param_box;
+        }
         TrueWorst {
             values: check.worst,
             complete: check.complete,
@@ -132,6 +154,10 @@ struct RoundCheck {
     worst: Vec<f64>,
     /// Whether the points were the design's full sample set.
     complete: bool,
+    /// Whether no limit was broken at the points evaluated.
+    held: bool,
+    /// The design's parameter box (centre, half-widths).
+    param_box: Option<(Vec<f64>, Vec<f64>)>,
     samples: Vec<VerificationSample>,
     probabilities: Vec<TrueProbability>,
     stats: Vec<(String, BatchStats)>,
@@ -147,22 +173,13 @@ fn verify_round(
 ) -> Result<RoundCheck, AnalysisError> {
     let alloc = ctx.alloc;
     let (box_centre, box_half_width) = boxes(alloc, probe.centre, probe.half_width);
-    let sobol = sobol_points(
-        &box_centre,
-        &box_half_width,
-        alloc.verification_points as usize,
-    )?;
+    let sobol = round_sobol(ctx, &box_centre, &box_half_width)?;
     let mut true_model = TrueModel::new(ctx.evaluator, OnFailure::Fail);
-    let mut round = Round {
-        worst: alloc
-            .constraints
-            .iter()
-            .map(|c| nothing_seen(c.bound))
-            .collect(),
-        samples: Vec::new(),
-        probe: *probe,
-        cell: ctx.bounds.cell_of(&box_centre, &box_half_width),
-    };
+    let mut round = Round::new(
+        alloc,
+        probe,
+        ctx.bounds.cell_of(&box_centre, &box_half_width),
+    );
     // the surrogate's quantiles at the design (the allocator's own values)
     let quantiles = ctx.bounds.values(probe.centre, probe.half_width)?;
     let mut probabilities = Vec::new();
@@ -172,17 +189,13 @@ fn verify_round(
         let (worst_case, probability): (Vec<usize>, Vec<usize>) = here
             .iter()
             .partition(|&&j| alloc.constraints[j].probability.is_none());
-        let mut screen = if probe.depth == Depth::Full || screens_vertices(alloc) {
-            vertices(&box_centre, &box_half_width)
-        } else {
-            Vec::new()
-        };
-        for &j in &worst_case {
-            screen.push(
-                ctx.bounds
-                    .arg_extreme(j, round.cell, &box_centre, &box_half_width)?,
-            );
-        }
+        let screen = screening_points(
+            ctx,
+            probe,
+            &worst_case,
+            round.cell,
+            (&box_centre, &box_half_width),
+        )?;
         let name = "vertices and surrogate extremes";
         round.points(
             ctx,
@@ -197,26 +210,51 @@ fn verify_round(
             .map(|u| physical_parts(&box_centre, &box_half_width, &u))
             .unwrap_or_default();
         let on_parts = round.parts(ctx, si, &parts, evaluated, &mut true_model)?;
-        for &j in &probability {
-            let (c, oi) = (&alloc.constraints[j], ctx.surrogates.site(j).1);
-            let truth: Vec<f64> = on_parts.iter().map(|s| s.true_values[oi]).collect();
-            let sur: Vec<f64> = on_parts.iter().map(|s| s.surrogate_values[oi]).collect();
-            let record = true_probability(c, probe.round, &truth, &sur);
-            round.worst[j] = quantiles[j] + (record.true_quantile - record.surrogate_quantile);
-            probabilities.push(record);
-        }
+        probabilities.extend(round.quantiles(ctx, &probability, &on_parts, &quantiles));
         round.samples.extend(on_parts);
     }
     if probe.depth == Depth::Full {
         complete = round.full_sets(ctx, &sobol, evaluated, &mut true_model)?;
     }
     Ok(RoundCheck {
+        held: !round.violated(alloc),
+        param_box: Some((box_centre, box_half_width)),
         worst: round.worst,
         complete,
         samples: round.samples,
         probabilities,
         stats: true_model.batches,
     })
+}
+
+/// The Sobol points of a round's box `c ± t`: its own, or those nested in the verifier's `outer`
+/// box ([`nested_sobol`]).
+fn round_sobol(ctx: &Verifier, c: &[f64], t: &[f64]) -> Result<Vec<Vec<f64>>, IntervalError> {
+    let n = ctx.alloc.verification_points as usize;
+    match ctx.outer {
+        Some(outer) => nested_sobol(c, t, outer, n),
+        None => sobol_points(c, t, n),
+    }
+}
+
+/// A round's screening points at one speed: the box's vertices (full depth, or when they are few:
+/// [`screens_vertices`]) and the surrogate's extreme of each `worst_case` constraint.
+fn screening_points(
+    ctx: &Verifier,
+    probe: &Probe,
+    worst_case: &[usize],
+    cell: usize,
+    (c, t): (&[f64], &[f64]),
+) -> Result<Vec<Vec<f64>>, AnalysisError> {
+    let mut screen = if probe.depth == Depth::Full || screens_vertices(ctx.alloc) {
+        vertices(c, t)
+    } else {
+        Vec::new()
+    };
+    for &j in worst_case {
+        screen.push(ctx.bounds.arg_extreme(j, cell, c, t)?);
+    }
+    Ok(screen)
 }
 
 /// One round in progress: the worst values and the samples so far.
@@ -227,7 +265,21 @@ struct Round<'p> {
     cell: usize,
 }
 
-impl Round<'_> {
+impl<'p> Round<'p> {
+    /// A round of `probe` in grade cell `cell` before any sample.
+    fn new(alloc: &AllocationStudy, probe: &Probe<'p>, cell: usize) -> Self {
+        Round {
+            worst: alloc
+                .constraints
+                .iter()
+                .map(|c| nothing_seen(c.bound))
+                .collect(),
+            samples: Vec::new(),
+            probe: *probe,
+            cell,
+        }
+    }
+
     /// The true model at `points` of speed `si`, folded into the worst values of its
     /// `worst_case` constraints.
     #[allow(clippy::too_many_arguments)]
@@ -254,6 +306,27 @@ impl Round<'_> {
         }
         self.samples.extend(on_box);
         Ok(())
+    }
+
+    /// Each `probability` constraint's true-model record over the Monte Carlo samples `on_parts`,
+    /// its worst value the surrogate's quantile (`quantiles`) corrected by the true one.
+    fn quantiles(
+        &mut self,
+        ctx: &Verifier,
+        probability: &[usize],
+        on_parts: &[VerificationSample],
+        quantiles: &[f64],
+    ) -> Vec<TrueProbability> {
+        let mut records = Vec::new();
+        for &j in probability {
+            let (c, oi) = (&ctx.alloc.constraints[j], ctx.surrogates.site(j).1);
+            let truth: Vec<f64> = on_parts.iter().map(|s| s.true_values[oi]).collect();
+            let sur: Vec<f64> = on_parts.iter().map(|s| s.surrogate_values[oi]).collect();
+            let record = true_probability(c, self.probe.round, &truth, &sur);
+            self.worst[j] = quantiles[j] + (record.true_quantile - record.surrogate_quantile);
+            records.push(record);
+        }
+        records
     }
 
     /// The true model at the Monte Carlo `parts` of speed `si`.
@@ -408,6 +481,42 @@ fn sobol_points(centre: &[f64], t: &[f64], n: usize) -> Result<Vec<Vec<f64>>, In
         .collect())
 }
 
+/// `n` Sobol points of the box `centre ± t` that reuse those of an `outer` box containing it (the
+/// same unit points `u_k` mapped to both): the k-th point is the outer box's k-th, `c_o + t_o u_k`,
+/// when that lies inside this box, else this box's own, `c + t u_k`. The reused points are the
+/// outer set restricted to this box, evenly spread over it as a low-discrepancy set's points in a
+/// sub-box are (their count in any sub-box is its volume share of `n` to within the set's
+/// discrepancy); the others, scaled in from the outer box's shell, lie near this box's faces, where
+/// a response monotone in a parameter has its extremes. Its own points when `outer` does not
+/// contain the box (docs/allocation-method.md, "the drawn design's samples").
+fn nested_sobol(
+    centre: &[f64],
+    t: &[f64],
+    (outer_centre, outer_t): &(Vec<f64>, Vec<f64>),
+    n: usize,
+) -> Result<Vec<Vec<f64>>, IntervalError> {
+    let own = sobol_points(centre, t, n)?;
+    let inside = |p: &[f64], c: &[f64], h: &[f64]| {
+        p.iter()
+            .zip(c)
+            .zip(h)
+            .all(|((x, c), h)| (x - c).abs() <= *h)
+    };
+    let contained = (0..centre.len()).all(|l| {
+        centre[l] - t[l] >= outer_centre[l] - outer_t[l]
+            && centre[l] + t[l] <= outer_centre[l] + outer_t[l]
+    });
+    if !contained || outer_centre.len() != centre.len() {
+        return Ok(own);
+    }
+    let outer = sobol_points(outer_centre, outer_t, n)?;
+    Ok(own
+        .into_iter()
+        .zip(outer)
+        .map(|(p, q)| if inside(&q, centre, t) { q } else { p })
+        .collect())
+}
+
 /// Verification points of the box centre ± t: the 2^m vertices then `n` Sobol points (the full
 /// set without the surrogate's extremes, which depend on the surrogate).
 pub fn verification_points(
@@ -435,12 +544,14 @@ pub(crate) fn verify_design(
     centre: &[f64],
     t: &[f64],
     evaluator: &Evaluator,
+    known: Option<&Known>,
 ) -> Result<CheckedDesign, AnalysisError> {
     let ctx = Verifier {
         alloc,
         surrogates,
         bounds,
         evaluator,
+        outer: known.and_then(|k| k.full_box.as_ref()),
     };
     // round 0: outside the allocator's rounds (which count from 1); the full sample set
     let probe = Probe {
@@ -449,8 +560,10 @@ pub(crate) fn verify_design(
         half_width: t,
         depth: Depth::Full,
     };
-    let check = verify_round(&ctx, &probe, &mut Evaluated::new())?;
+    let mut evaluated = known.map_or_else(Evaluated::new, |k| k.evaluated.clone());
+    let check = verify_round(&ctx, &probe, &mut evaluated)?;
     Ok(CheckedDesign {
+        complete: check.complete,
         worst: check.worst,
         samples: check.samples.len(),
         stats: check
@@ -464,6 +577,9 @@ pub(crate) fn verify_design(
 /// What [`verify_design`] found: per constraint the true value to compare with its limit, the
 /// number of true-model samples, and the batches' statistics.
 pub(crate) struct CheckedDesign {
+    /// Whether its full sample set was evaluated (a batch that shows a violation ends the check:
+    /// the worst values are then a bound, the true worst at least as bad).
+    pub complete: bool,
     pub worst: Vec<f64>,
     pub samples: usize,
     pub stats: Vec<(String, BatchStats)>,
@@ -477,4 +593,38 @@ pub fn round_points_at_most(m: usize, constraints: usize, verification_points: u
     (1u128 << m.min(100))
         .saturating_add(constraints as u128)
         .saturating_add(verification_points as u128)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_box_inside_the_verified_one_reuses_its_points_there() {
+        let outer = (vec![6.57, 50.0, 30.0], vec![0.1765, 6.597, 4.166]);
+        let (c, t) = (vec![6.57, 50.0, 30.0], vec![0.17, 6.5, 4.0]);
+        let own = sobol_points(&c, &t, 200).unwrap();
+        let theirs = sobol_points(&outer.0, &outer.1, 200).unwrap();
+        let nested = nested_sobol(&c, &t, &outer, 200).unwrap();
+        assert_eq!(nested.len(), 200);
+        let inside = |p: &[f64]| (0..3).all(|l| (p[l] - c[l]).abs() <= t[l]);
+        let mut reused = 0;
+        for ((p, mine), q) in nested.iter().zip(&own).zip(&theirs) {
+            assert!(inside(p), "{p:?} outside the box");
+            if inside(q) {
+                assert_eq!(p, q);
+                reused += 1;
+            } else {
+                assert_eq!(p, mine);
+            }
+        }
+        // the volume share (0.96 · 0.985 · 0.96 ≈ 0.91) of the verified set lies inside
+        assert!((170..200).contains(&reused), "{reused}");
+        // a box not inside the verified one has its own points only
+        let wider = vec![0.2, 6.5, 4.0];
+        assert_eq!(
+            nested_sobol(&c, &wider, &outer, 200).unwrap(),
+            sobol_points(&c, &wider, 200).unwrap()
+        );
+    }
 }

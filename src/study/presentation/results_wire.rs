@@ -113,6 +113,8 @@ pub struct AllocationJson<'a> {
     /// Every labelled batch of true-model evaluations with its counts (cache hits, computed,
     /// failed).
     pub evaluations: Vec<BatchJson<'a>>,
+    /// Per stage, the true-model evaluations it spent and what they bought (`allocation/spending.rs`).
+    pub spending: &'a [crate::study::allocation::outcome::StageSpend],
     /// The surrogate fits' quality warnings, as text.
     pub fit_warnings: &'a [String],
     /// Outputs the surrogates cannot fit, whose bounds the allocator saw widened.
