@@ -764,7 +764,7 @@ fn the_default_allocation_spends_at_most_its_budget_and_its_job_size() {
     assert!(full >= 2 * (8 + 200) - 2, "{full}");
     // issue 30 item 1: every batch belongs to one stage of the spending ledger, and the local
     // refit's row says what it bought (the cost change of the reported design)
-    let spent: usize = o.spending.iter().map(|st| st.evaluations).sum();
+    let spent: usize = o.spending.iter().map(|st| st.computed).sum();
     assert_eq!(spent, total, "{:?}", o.spending);
     let refit = o
         .spending
@@ -772,7 +772,7 @@ fn the_default_allocation_spends_at_most_its_budget_and_its_job_size() {
         .find(|st| st.stage.starts_with("local refit"))
         .expect("a local refit row");
     assert!(
-        refit.evaluations > 0 && refit.bought.contains("cost 151.931974 → 151.931261"),
+        refit.computed > 0 && refit.bought.contains("cost 151.931974 → 151.931261"),
         "{refit:?}"
     );
     let prices = o

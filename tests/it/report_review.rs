@@ -229,7 +229,7 @@ fn the_readme_quotes_the_cost_of_a_one_percent_stricter_limit() {
     // The summary's binding table says it in words, not with a linear extrapolation.
     let html = &run().2;
     assert!(
-        html.contains("unreachable: the best achievable is"),
+        html.contains("unreachable: every design reaches"),
         "summary"
     );
 }

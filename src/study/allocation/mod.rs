@@ -68,8 +68,8 @@ pub use verify::verification_points;
 
 use crate::allocate::AllocSettings;
 use crate::study::error::AllocationError;
-use crate::study::evaluation::evaluator::Evaluator;
 use crate::study::evaluation::evaluate::BatchStats;
+use crate::study::evaluation::evaluator::Evaluator;
 use crate::study::fitting::TrueModel;
 use crate::study::spec::allocation::AllocationStudy;
 use crate::study::spec::schema::OnFailure;
@@ -144,14 +144,7 @@ fn solve_and_refine(
     // screened only when the local refit may replace its design (checked in full otherwise)
     let confirm = !local_refit::may_refine(alloc);
     let mark = evaluations.len();
-    let first = verified_allocation(
-        alloc,
-        surrogates,
-        &bounds,
-        settings,
-        evaluator,
-        confirm,
-    )?;
+    let first = verified_allocation(alloc, surrogates, &bounds, settings, evaluator, confirm)?;
     evaluations.extend(first.stats.iter().cloned());
     let bought = spending::first_solve_bought(&first);
     spending::record(
@@ -323,7 +316,13 @@ fn companion(
                 "not verified"
             }
         );
-        spending::record(ledger, evaluations, mark, worst_case_companion::STAGE, bought);
+        spending::record(
+            ledger,
+            evaluations,
+            mark,
+            worst_case_companion::STAGE,
+            bought,
+        );
     }
     Ok(found)
 }

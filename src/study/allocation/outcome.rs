@@ -418,8 +418,9 @@ impl Search {
 pub struct StageSpend {
     /// The stage's name, as the report's evaluation table labels it.
     pub stage: String,
-    /// True-model evaluations computed (cache hits and points seen before cost none).
-    pub evaluations: usize,
+    /// True-model evaluations computed in this run (cache hits and points seen before cost none;
+    /// named like the batches' `computed`, so a warm rerun's zero is not a change of the model).
+    pub computed: usize,
     /// Points the stage's batches asked for (cache hits included).
     pub points: usize,
     /// What the stage bought, in words from its own result.

@@ -34,7 +34,7 @@ pub(crate) fn record(
     let (computed, points) = spent(evaluations, from);
     ledger.push(StageSpend {
         stage: stage.to_string(),
-        evaluations: computed,
+        computed,
         points,
         bought,
     });

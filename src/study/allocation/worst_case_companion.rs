@@ -65,14 +65,7 @@ pub(crate) fn worst_case_companion(
     }
     let wc = worst_case_study(cx.alloc);
     let bounds = SurrogateBounds::new(&wc, cx.surrogates)?;
-    let run = verified_allocation(
-        &wc,
-        cx.surrogates,
-        &bounds,
-        settings,
-        cx.evaluator,
-        true,
-    )?;
+    let run = verified_allocation(&wc, cx.surrogates, &bounds, settings, cx.evaluator, true)?;
     let stats: Vec<(String, BatchStats)> = run
         .stats
         .into_iter()

@@ -940,7 +940,7 @@ pub fn tables(alloc: &AllocationStudy, o: &AllocationOutcome, r: &Review) -> Vec
 
 /// The true-model evaluations by stage and what each bought (`allocation/spending.rs`).
 fn spending_table(o: &AllocationOutcome) -> Table {
-    let total: usize = o.spending.iter().map(|s| s.evaluations).sum();
+    let total: usize = o.spending.iter().map(|s| s.computed).sum();
     Table {
         caption: format!("True-model evaluations by stage, and what each bought: {total} in all"),
         headers: ["stage", "evaluations", "points asked", "bought"].map(String::from).to_vec(),
@@ -950,7 +950,7 @@ fn spending_table(o: &AllocationOutcome) -> Table {
             .map(|s| {
                 vec![
                     Cell::from(s.stage.clone()),
-                    Cell::from(s.evaluations),
+                    Cell::from(s.computed),
                     Cell::from(s.points),
                     Cell::from(s.bought.clone()),
                 ]
