@@ -195,39 +195,52 @@ fn price_one(
     )
     .map_err(AllocationError::from)?;
     evaluations.extend(found.stats);
-    let broken = cx
-        .alloc
+    priced.why = verdict(cx.alloc, &found.worst, a.design_cost, verified, priced);
+    Ok(())
+}
+
+/// Why choice `priced` wins or loses against the allocation's design `verified`: the limit its
+/// cheapest surrogate design (cost `cost`) breaks at the true-model worst values `worst`, or the
+/// cost difference; records the broken limit or the verified cost in `priced`.
+fn verdict(
+    alloc: &AllocationStudy,
+    worst: &[f64],
+    cost: f64,
+    verified: &VerifiedAllocation,
+    priced: &mut PricedChoice,
+) -> String {
+    let short = crate::report::format_short;
+    let broken = alloc
         .constraints
         .iter()
-        .zip(&found.worst)
+        .zip(worst)
         .find(|(c, &w)| match c.bound {
             BoundSide::Upper => w > c.limit,
             BoundSide::Lower => w < c.limit,
         });
     let chosen = verified.allocation.design_cost;
-    priced.why = match broken {
+    match broken {
         Some((c, w)) => {
             priced.breaks = Some(c.name.clone());
             format!(
                 "its cheapest surrogate design ({}) breaks {} on the true model (true worst {} vs limit {})",
-                crate::report::format_short(a.design_cost, 6),
+                short(cost, 6),
                 c.name,
-                crate::report::format_short(*w, 6),
-                crate::report::format_short(c.limit, 6)
+                short(*w, 6),
+                short(c.limit, 6)
             )
         }
         None => {
-            priced.verified_cost = Some(a.design_cost);
-            let d = a.design_cost - chosen;
+            priced.verified_cost = Some(cost);
+            let d = cost - chosen;
             if d >= 0.0 {
-                format!("costs {} more", crate::report::format_short(d, 4))
+                format!("costs {} more", short(d, 4))
             } else {
                 format!(
                     "cheaper by {}: the allocation's choice is not the cheapest verified one",
-                    crate::report::format_short(-d, 4)
+                    short(-d, 4)
                 )
             }
         }
-    };
-    Ok(())
+    }
 }

@@ -409,6 +409,19 @@ fn screened(
     })
 }
 
+/// A step whose design did not verify: the log trust radius halved, and the verdict (stop when the
+/// box is at its smallest).
+fn shrink(radius: &mut f64) -> (String, bool) {
+    *radius *= 0.5;
+    let stop = *radius < MIN_RADIUS;
+    let v = if stop {
+        "stop: not verified, and the trust box is at its smallest"
+    } else {
+        "shrink: not verified"
+    };
+    (v.to_string(), stop)
+}
+
 /// Trust-region steps in one cell from its screened start (module docs, step 2): the cheapest
 /// verified run found there.
 fn descend(
@@ -426,16 +439,7 @@ fn descend(
         let rho = radius.exp();
         let (record, run) = ctx.step(steps.len() + 1, &centre, rho, stats)?;
         let (verdict, stop) = match record.total_cost {
-            None => {
-                radius *= 0.5;
-                let stop = radius < MIN_RADIUS;
-                let v = if stop {
-                    "stop: not verified, and the trust box is at its smallest"
-                } else {
-                    "shrink: not verified"
-                };
-                (v.to_string(), stop)
-            }
+            None => shrink(&mut radius),
             Some(cost) => {
                 let gain = (centre_cost - cost) / centre_cost.abs().max(f64::MIN_POSITIVE);
                 let interior = record.at_trust_bound.is_empty();

@@ -99,26 +99,14 @@ pub fn json<'a>(
         pareto: o.pareto.as_ref().map_or(&[][..], |p| &p.points[..]),
         pareto_constraint: alloc.pareto.as_ref().map(|p| p.0.as_str()),
         pareto_monotone_violations: o.pareto.as_ref().map(|p| &p.violations[..]),
-        pareto_fronts: o
-            .active_fronts
-            .iter()
-            .map(|f| ParetoFrontJson {
-                constraint: &f.constraint,
-                points: &f.points,
-                verified: false,
-            })
-            .collect(),
+        pareto_fronts: fronts_json(o),
         method_comparison: o.comparison.as_ref(),
         grid_search: o.grid.as_ref(),
         tightest_uniform: &o.tightest_uniform,
         solver: solver_json(o),
         sensitivity: &o.sensitivity,
         surrogate_points_per_speed: o.surrogate_points_per_speed,
-        evaluations: o
-            .evaluations
-            .iter()
-            .map(|(l, s)| BatchJson { batch: l, stats: s })
-            .collect(),
+        evaluations: batches_json(o),
         spending: &o.spending,
         fit_warnings: &o.fit_warnings,
         conservative_bounds: &o.conservative_bounds,
@@ -141,6 +129,26 @@ pub fn json<'a>(
         alternative_prices: &o.alternative_prices,
         worst_case_companion: super::companion_report::json(o),
     }
+}
+
+/// results.json `allocation.pareto_fronts`: the surrogate front of every other active limit.
+fn fronts_json(o: &AllocationOutcome) -> Vec<ParetoFrontJson<'_>> {
+    o.active_fronts
+        .iter()
+        .map(|f| ParetoFrontJson {
+            constraint: &f.constraint,
+            points: &f.points,
+            verified: false,
+        })
+        .collect()
+}
+
+/// results.json `allocation.evaluations`: every labelled batch with its counts.
+fn batches_json(o: &AllocationOutcome) -> Vec<BatchJson<'_>> {
+    o.evaluations
+        .iter()
+        .map(|(l, s)| BatchJson { batch: l, stats: s })
+        .collect()
 }
 
 /// results.json `allocation.gear_classes`: each gear's ISO 1328 class of the verified design

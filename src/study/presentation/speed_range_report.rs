@@ -40,25 +40,7 @@ fn campbell_figure(r: &AnalysisResults, c: &CampbellResults) -> Figure {
             outer_upper: b.outer_upper.clone(),
         })
         .collect();
-    let crossings = c
-        .crossings
-        .iter()
-        .filter_map(|x| {
-            let band = c.bands.iter().position(|b| b.mode == x.mode)?;
-            let slope = x.harmonic as f64 * c.pinion_teeth / 60.0;
-            let mid = x
-                .nominal_rpm
-                .unwrap_or(0.5 * (x.speed_lower_rpm + x.speed_upper_rpm));
-            Some(CrossingMark {
-                band,
-                label: format!("f{} × {}", x.mode, x.harmonic),
-                speed_lower: x.speed_lower_rpm,
-                speed_upper: x.speed_upper_rpm,
-                nominal: x.nominal_rpm.map(|n| (n, n * slope)),
-                frequency: mid * slope,
-            })
-        })
-        .collect();
+    let crossings = crossing_marks(c);
     Figure::new(
         "campbell",
         format!(
@@ -87,6 +69,29 @@ fn campbell_figure(r: &AnalysisResults, c: &CampbellResults) -> Figure {
             crossings,
         }),
     )
+}
+
+/// The crossings of the Campbell diagram as marks on its bands: the speed interval, the nominal
+/// crossing and the frequency (Hz) at the nominal crossing speed (the interval's middle without one).
+fn crossing_marks(c: &CampbellResults) -> Vec<CrossingMark> {
+    c.crossings
+        .iter()
+        .filter_map(|x| {
+            let band = c.bands.iter().position(|b| b.mode == x.mode)?;
+            let slope = x.harmonic as f64 * c.pinion_teeth / 60.0;
+            let mid = x
+                .nominal_rpm
+                .unwrap_or(0.5 * (x.speed_lower_rpm + x.speed_upper_rpm));
+            Some(CrossingMark {
+                band,
+                label: format!("f{} × {}", x.mode, x.harmonic),
+                speed_lower: x.speed_lower_rpm,
+                speed_upper: x.speed_upper_rpm,
+                nominal: x.nominal_rpm.map(|n| (n, n * slope)),
+                frequency: mid * slope,
+            })
+        })
+        .collect()
 }
 
 /// The run-up figure of one sweep metric (`rows`: its speeds, not empty; `floor`: the lower edge
