@@ -851,17 +851,7 @@ fn push_best(list: &mut Vec<(f64, usize)>, cap: usize, v: f64, p: usize, larger:
 fn grid_dense(basis: &Basis, c: &[f64], ws: &mut BoundsWorkspace, total: usize) {
     let m = basis.dim();
     let k1 = basis.order() + 1;
-    let dense_len = k1.pow(m as u32);
-    ws.dense.clear();
-    ws.dense.resize(dense_len, 0.0);
-    for (t, &ct) in c.iter().enumerate() {
-        let idx = basis.multi_index(t);
-        let mut d = 0usize;
-        for &i in idx {
-            d = d * k1 + i as usize;
-        }
-        ws.dense[d] = ct;
-    }
+    fill_dense(basis, c, &mut ws.dense, k1);
     // shapes: (P, K, R) -> (P, G, R)
     let mut cur_is_dense = true;
     let mut pre = 1usize;
@@ -881,31 +871,7 @@ fn grid_dense(basis: &Basis, c: &[f64], ws: &mut BoundsWorkspace, total: usize) 
         dst.clear();
         dst.resize(new_len, 0.0);
         let vt = &ws.vtab[off * k1..(off + gl) * k1];
-        if rest == 1 {
-            // last axis: one dot product of length K per output entry
-            for a in 0..pre {
-                let inp = &src[a * k1..(a + 1) * k1];
-                let out = &mut dst[a * gl..(a + 1) * gl];
-                for (g, o) in out.iter_mut().enumerate() {
-                    let vrow = &vt[g * k1..(g + 1) * k1];
-                    *o = inp.iter().zip(vrow).map(|(x, v)| x * v).sum();
-                }
-            }
-        } else {
-            for a in 0..pre {
-                let blk = &src[a * k1 * rest..(a + 1) * k1 * rest];
-                for g in 0..gl {
-                    let vrow = &vt[g * k1..(g + 1) * k1];
-                    let out = &mut dst[(a * gl + g) * rest..(a * gl + g + 1) * rest];
-                    for (i, &vi) in vrow.iter().enumerate() {
-                        let inp = &blk[i * rest..(i + 1) * rest];
-                        for (o, &x) in out.iter_mut().zip(inp) {
-                            *o += vi * x;
-                        }
-                    }
-                }
-            }
-        }
+        contract_axis(src, dst, vt, Contraction { pre, gl, k1, rest });
         cur_is_dense = false;
         pre *= gl;
         off += gl;
@@ -914,6 +880,62 @@ fn grid_dense(basis: &Basis, c: &[f64], ws: &mut BoundsWorkspace, total: usize) 
     // Result is in buf_a if m is odd (dense->a, a->b, b->a ...), in buf_b if m is even.
     if m.is_multiple_of(2) {
         std::mem::swap(&mut ws.buf_a, &mut ws.buf_b);
+    }
+}
+
+/// Scatters the coefficients `c` into the dense `k1^m` tensor `dense` (row-major over the
+/// multi-index, zero where the basis has no term).
+fn fill_dense(basis: &Basis, c: &[f64], dense: &mut Vec<f64>, k1: usize) {
+    let dense_len = k1.pow(basis.dim() as u32);
+    dense.clear();
+    dense.resize(dense_len, 0.0);
+    for (t, &ct) in c.iter().enumerate() {
+        let idx = basis.multi_index(t);
+        let mut d = 0usize;
+        for &i in idx {
+            d = d * k1 + i as usize;
+        }
+        dense[d] = ct;
+    }
+}
+
+/// Shape of one contraction step of [`grid_dense`]: `(pre, k1, rest) -> (pre, gl, rest)`.
+#[derive(Clone, Copy)]
+struct Contraction {
+    pre: usize,
+    gl: usize,
+    k1: usize,
+    rest: usize,
+}
+
+/// Contracts one axis of `src` (shape `(pre, k1, rest)`) with the `gl × k1` value table `vt`
+/// into the zeroed `dst` (shape `(pre, gl, rest)`).
+fn contract_axis(src: &[f64], dst: &mut [f64], vt: &[f64], shape: Contraction) {
+    let Contraction { pre, gl, k1, rest } = shape;
+    if rest == 1 {
+        // last axis: one dot product of length K per output entry
+        for a in 0..pre {
+            let inp = &src[a * k1..(a + 1) * k1];
+            let out = &mut dst[a * gl..(a + 1) * gl];
+            for (g, o) in out.iter_mut().enumerate() {
+                let vrow = &vt[g * k1..(g + 1) * k1];
+                *o = inp.iter().zip(vrow).map(|(x, v)| x * v).sum();
+            }
+        }
+    } else {
+        for a in 0..pre {
+            let blk = &src[a * k1 * rest..(a + 1) * k1 * rest];
+            for g in 0..gl {
+                let vrow = &vt[g * k1..(g + 1) * k1];
+                let out = &mut dst[(a * gl + g) * rest..(a * gl + g + 1) * rest];
+                for (i, &vi) in vrow.iter().enumerate() {
+                    let inp = &blk[i * rest..(i + 1) * rest];
+                    for (o, &x) in out.iter_mut().zip(inp) {
+                        *o += vi * x;
+                    }
+                }
+            }
+        }
     }
 }
 
