@@ -149,47 +149,14 @@ pub fn fit(
         });
     }
     let f = values_matrix(design, values)?;
-    let method = match settings.method {
-        FitMethod::Auto => match design.kind() {
-            DesignKind::GaussChebyshev { nodes } if nodes > basis.order() => FitMethod::Quadrature,
-            _ => FitMethod::LeastSquares,
-        },
-        m => m,
-    };
+    let method = resolve_method(settings.method, design, basis);
     let (a, coef, hat) = run_method(method, design, basis, &f)?;
     let resid = &f - &a * &coef;
     let q = f.ncols();
-    let t = basis.len();
-    let mut coeffs = vec![0.0; q * t];
-    for o in 0..q {
-        for j in 0..t {
-            coeffs[o * t + j] = coef[(j, o)];
-        }
-    }
+    let coeffs = output_major(&coef, q, basis.len());
     let bx = design.param_box().clone();
     let mut quality = assess(basis, &coeffs, &f, &resid, &hat);
-    // For outputs above the threshold, the gain of the last two orders decides the suggestion.
-    let flagged: Vec<usize> = quality
-        .iter()
-        .filter(|qq| qq.loo_max.is_some() && exceeds(qq, settings.warn_relative_error))
-        .map(|qq| qq.output)
-        .collect();
-    if !flagged.is_empty() && basis.order() >= 2 {
-        let low = Basis::new(
-            basis.kind(),
-            basis.dim(),
-            basis.order().saturating_sub(2).max(1),
-        )?;
-        let fsub = f.select_columns(&flagged);
-        let (al, cl, hl) = run_method(method, design, &low, &fsub)?;
-        let rl = &fsub - &al * &cl;
-        for (j, &o) in flagged.iter().enumerate() {
-            let col: Vec<f64> = rl.column(j).iter().copied().collect();
-            if let (Some(el), Some(ek)) = (loo_max(&col, &hl), quality[o].loo_max) {
-                quality[o].order_gain = Some(if ek > 0.0 { el / ek } else { f64::INFINITY });
-            }
-        }
-    }
+    add_order_gains(method, design, basis, &f, settings, &mut quality)?;
     let warnings = warnings(&bx, basis, &quality, settings.warn_relative_error);
     Ok(Surrogate {
         bx,
@@ -200,6 +167,65 @@ pub fn fit(
         quality,
         warnings,
     })
+}
+
+/// The method `Auto` stands for: quadrature on a Gauss–Chebyshev design with more nodes than the
+/// order, least squares otherwise; any other method is itself.
+fn resolve_method(method: FitMethod, design: &Design, basis: &Basis) -> FitMethod {
+    match method {
+        FitMethod::Auto => match design.kind() {
+            DesignKind::GaussChebyshev { nodes } if nodes > basis.order() => FitMethod::Quadrature,
+            _ => FitMethod::LeastSquares,
+        },
+        m => m,
+    }
+}
+
+/// The `t × q` coefficient matrix `coef` laid out output-major: entry `o * t + j` is `coef[(j, o)]`.
+fn output_major(coef: &DMatrix<f64>, q: usize, t: usize) -> Vec<f64> {
+    let mut coeffs = vec![0.0; q * t];
+    for o in 0..q {
+        for j in 0..t {
+            coeffs[o * t + j] = coef[(j, o)];
+        }
+    }
+    coeffs
+}
+
+/// For outputs above the warning threshold, refits them two orders lower and records the gain
+/// of the last two orders (`order_gain` = lower-order LOO max / this order's LOO max), which
+/// decides the suggestion.
+fn add_order_gains(
+    method: FitMethod,
+    design: &Design,
+    basis: &Basis,
+    f: &DMatrix<f64>,
+    settings: &FitSettings,
+    quality: &mut [OutputQuality],
+) -> Result<()> {
+    let flagged: Vec<usize> = quality
+        .iter()
+        .filter(|qq| qq.loo_max.is_some() && exceeds(qq, settings.warn_relative_error))
+        .map(|qq| qq.output)
+        .collect();
+    if flagged.is_empty() || basis.order() < 2 {
+        return Ok(());
+    }
+    let low = Basis::new(
+        basis.kind(),
+        basis.dim(),
+        basis.order().saturating_sub(2).max(1),
+    )?;
+    let fsub = f.select_columns(&flagged);
+    let (al, cl, hl) = run_method(method, design, &low, &fsub)?;
+    let rl = &fsub - &al * &cl;
+    for (j, &o) in flagged.iter().enumerate() {
+        let col: Vec<f64> = rl.column(j).iter().copied().collect();
+        if let (Some(el), Some(ek)) = (loo_max(&col, &hl), quality[o].loo_max) {
+            quality[o].order_gain = Some(if ek > 0.0 { el / ek } else { f64::INFINITY });
+        }
+    }
+    Ok(())
 }
 
 /// Validates the values and packs them into an `N × q` matrix.
