@@ -148,6 +148,23 @@ impl Ord for Node {
     }
 }
 
+/// The inner and outer intervals from the two searches' `(outer, incumbent)` results: `max`
+/// from the search for the maximum, `neg_min` from the search for the maximum of the negated
+/// output (so its numbers are negated back).
+fn inner_and_outer(max: (f64, f64), neg_min: (f64, f64)) -> (Interval, Interval) {
+    let (hi_outer, hi_inner) = max;
+    let (lo_outer, lo_inner) = neg_min;
+    let inner = Interval {
+        lo: -lo_inner,
+        hi: hi_inner,
+    };
+    let outer = Interval {
+        lo: -lo_outer,
+        hi: hi_outer,
+    };
+    (inner, outer)
+}
+
 impl Surrogate {
     /// Certified bounds of one output over the sub-box `[lo, hi]` (physical; the fit box when
     /// `lo`/`hi` are its bounds): scan for the inner bound, then branch and bound on the exact
@@ -167,10 +184,8 @@ impl Surrogate {
         let (tol, rounding) = self.gap_tolerance(&c, &ext, settings.rel_tol);
         let ulo = ws.ulo.clone();
         let uhi = ws.uhi.clone();
-        let mut x_max = vec![0.0; self.dim()];
-        let mut x_min = vec![0.0; self.dim()];
-        self.bx.to_unit_into(&ext.argmax, &mut x_max);
-        self.bx.to_unit_into(&ext.argmin, &mut x_min);
+        let mut x_max = self.unit_of(&ext.argmax);
+        let mut x_min = self.unit_of(&ext.argmin);
         let (hi_outer, hi_inner, n_hi) = self.branch_and_bound(
             &c,
             &ulo,
@@ -194,14 +209,7 @@ impl Surrogate {
             settings.max_boxes,
             &mut ws,
         );
-        let inner = Interval {
-            lo: -lo_inner,
-            hi: hi_inner,
-        };
-        let outer = Interval {
-            lo: -lo_outer,
-            hi: hi_outer,
-        };
+        let (inner, outer) = inner_and_outer((hi_outer, hi_inner), (lo_outer, lo_inner));
         // judged on the returned numbers, not on the search's own bookkeeping
         let converged = outer.hi - inner.hi <= tol && inner.lo - outer.lo <= tol;
         Ok(CertifiedBounds {
@@ -235,6 +243,13 @@ impl Surrogate {
         let l1: f64 = c.iter().map(|v| v.abs()).sum();
         let rounding = 8.0 * (self.dim() * (k + 1) * (k + 1)) as f64 * f64::EPSILON * l1;
         ((rel_tol * scale).max(2.0 * rounding), rounding)
+    }
+
+    /// The physical point `k` in unit coordinates of the fit box.
+    fn unit_of(&self, k: &[f64]) -> Vec<f64> {
+        let mut x = vec![0.0; self.dim()];
+        self.bx.to_unit_into(k, &mut x);
+        x
     }
 
     /// The unit point `x` in physical coordinates, clamped to `[lo, hi]`.
