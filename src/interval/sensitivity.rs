@@ -21,6 +21,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::basis::Basis;
 use super::bounds::{BoundsWorkspace, Extremes, Interval, ScanSettings};
 use super::error::Result;
 use super::fit::Surrogate;
@@ -151,6 +152,34 @@ impl Surrogate {
     pub fn sensitivity(&self, output: usize, settings: &ScanSettings) -> Result<Sensitivity> {
         self.check_output(output)?;
         let m = self.dim();
+        let one_at_a_time = self.one_at_a_time(output, settings)?;
+        let widths: Vec<f64> = one_at_a_time.iter().map(Interval::width).collect();
+        let sum: f64 = widths.iter().sum();
+        let width_shares = widths
+            .iter()
+            .map(|w| if sum > 0.0 { w / sum } else { 0.0 })
+            .collect();
+        let mut ranking: Vec<usize> = (0..m).collect();
+        ranking.sort_by(|&a, &b| widths[b].total_cmp(&widths[a]).then(a.cmp(&b)));
+
+        let a = self.legendre_coefficients(output)?;
+        let (variance, main, total) = sobol_indices(&self.basis, &a, m);
+        Ok(Sensitivity {
+            output,
+            one_at_a_time,
+            widths,
+            width_shares,
+            ranking,
+            mean: a[0],
+            variance,
+            main,
+            total,
+        })
+    }
+
+    /// The range of one output along each parameter alone, the others at the box centre.
+    fn one_at_a_time(&self, output: usize, settings: &ScanSettings) -> Result<Vec<Interval>> {
+        let m = self.dim();
         let mut ws = BoundsWorkspace::new(&self.basis);
         let mut ext = Extremes::new(m);
         let centre = self.bx.centre().to_vec();
@@ -165,51 +194,39 @@ impl Surrogate {
             self.sub_box_extremes_into(output, &lo, &hi, settings, &mut ws, &mut ext)?;
             one_at_a_time.push(ext.interval());
         }
-        let widths: Vec<f64> = one_at_a_time.iter().map(Interval::width).collect();
-        let sum: f64 = widths.iter().sum();
-        let width_shares = widths
-            .iter()
-            .map(|w| if sum > 0.0 { w / sum } else { 0.0 })
-            .collect();
-        let mut ranking: Vec<usize> = (0..m).collect();
-        ranking.sort_by(|&a, &b| widths[b].total_cmp(&widths[a]).then(a.cmp(&b)));
+        Ok(one_at_a_time)
+    }
+}
 
-        let a = self.legendre_coefficients(output)?;
-        let mut variance = 0.0;
-        let mut main = vec![0.0; m];
-        let mut total = vec![0.0; m];
-        for (t, &at) in a.iter().enumerate().skip(1) {
-            let idx = self.basis.multi_index(t);
-            let norm: f64 = idx
-                .iter()
-                .map(|&j| 1.0 / (2 * j as usize + 1) as f64)
-                .product();
-            let v = at * at * norm;
-            variance += v;
-            let nz = idx.iter().filter(|&&j| j > 0).count();
-            for l in 0..m {
-                if idx[l] > 0 {
-                    total[l] += v;
-                    if nz == 1 {
-                        main[l] += v;
-                    }
+/// The variance and the main and total Sobol indices from the Legendre coefficients `a` of
+/// `basis`: term `t` contributes `a_t² · Π_l 1/(2 j_l + 1)` to the variance, to the total index
+/// of every parameter it involves and to the main index when it involves only one; `m` is the
+/// number of parameters.
+fn sobol_indices(basis: &Basis, a: &[f64], m: usize) -> (f64, Vec<f64>, Vec<f64>) {
+    let mut variance = 0.0;
+    let mut main = vec![0.0; m];
+    let mut total = vec![0.0; m];
+    for (t, &at) in a.iter().enumerate().skip(1) {
+        let idx = basis.multi_index(t);
+        let norm: f64 = idx
+            .iter()
+            .map(|&j| 1.0 / (2 * j as usize + 1) as f64)
+            .product();
+        let v = at * at * norm;
+        variance += v;
+        let nz = idx.iter().filter(|&&j| j > 0).count();
+        for l in 0..m {
+            if idx[l] > 0 {
+                total[l] += v;
+                if nz == 1 {
+                    main[l] += v;
                 }
             }
         }
-        if variance > 0.0 {
-            main.iter_mut().for_each(|s| *s /= variance);
-            total.iter_mut().for_each(|s| *s /= variance);
-        }
-        Ok(Sensitivity {
-            output,
-            one_at_a_time,
-            widths,
-            width_shares,
-            ranking,
-            mean: a[0],
-            variance,
-            main,
-            total,
-        })
     }
+    if variance > 0.0 {
+        main.iter_mut().for_each(|s| *s /= variance);
+        total.iter_mut().for_each(|s| *s /= variance);
+    }
+    (variance, main, total)
 }
