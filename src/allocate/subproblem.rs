@@ -143,14 +143,7 @@ fn solve_with_retry(
         (1e-8, 1e-8, tol.max_iter.max(400)),
     ];
     for (gap, feas, max_iter) in attempts {
-        let settings = DefaultSettings {
-            verbose: false,
-            tol_gap_abs: gap,
-            tol_gap_rel: gap,
-            tol_feas: feas,
-            max_iter,
-            ..DefaultSettings::default()
-        };
+        let settings = attempt_settings(gap, feas, max_iter);
         let mut solver =
             match DefaultSolver::new(&prog.p, &prog.q, &prog.a, &prog.b, &prog.cones, settings) {
                 Ok(s) => s,
@@ -170,25 +163,48 @@ fn solve_with_retry(
                 outcome.result = Ok(solution(sol));
                 return outcome;
             }
-            SolverStatus::AlmostSolved
-            | SolverStatus::MaxIterations
-            | SolverStatus::InsufficientProgress
-            | SolverStatus::NumericalError
-            | SolverStatus::MaxTime => outcome.result = Err(sol.status),
-            // the elastic subproblem is always feasible and bounded: these are numerical failures,
-            // not certificates about the allocation problem; do not retry
-            SolverStatus::PrimalInfeasible
-            | SolverStatus::DualInfeasible
-            | SolverStatus::AlmostPrimalInfeasible
-            | SolverStatus::AlmostDualInfeasible
-            | SolverStatus::Unsolved
-            | SolverStatus::CallbackTerminated => {
-                outcome.result = Err(sol.status);
+            status if worth_retrying(status) => outcome.result = Err(status),
+            status => {
+                outcome.result = Err(status);
                 return outcome;
             }
         }
     }
     outcome
+}
+
+/// Clarabel's settings for one attempt: quiet, absolute and relative gap tolerance `gap`,
+/// feasibility tolerance `feas`, at most `max_iter` iterations, clarabel's defaults otherwise.
+fn attempt_settings(gap: f64, feas: f64, max_iter: u32) -> DefaultSettings<f64> {
+    DefaultSettings {
+        verbose: false,
+        tol_gap_abs: gap,
+        tol_gap_rel: gap,
+        tol_feas: feas,
+        max_iter,
+        ..DefaultSettings::default()
+    }
+}
+
+/// Whether an attempt that ended with `status` (not `Solved`) is worth retrying at clarabel's
+/// defaults: yes when it stopped short of a certificate, no otherwise.
+fn worth_retrying(status: SolverStatus) -> bool {
+    match status {
+        SolverStatus::AlmostSolved
+        | SolverStatus::MaxIterations
+        | SolverStatus::InsufficientProgress
+        | SolverStatus::NumericalError
+        | SolverStatus::MaxTime => true,
+        // the elastic subproblem is always feasible and bounded: these are numerical failures,
+        // not certificates about the allocation problem; do not retry
+        SolverStatus::PrimalInfeasible
+        | SolverStatus::DualInfeasible
+        | SolverStatus::AlmostPrimalInfeasible
+        | SolverStatus::AlmostDualInfeasible
+        | SolverStatus::Unsolved
+        | SolverStatus::CallbackTerminated
+        | SolverStatus::Solved => false,
+    }
 }
 
 /// Adds the variables: `0..n` the relative half-widths `u = s/s⁰` (no direct objective term), then
