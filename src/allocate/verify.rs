@@ -633,21 +633,7 @@ fn report(
 ) -> VerifiedAllocation {
     let rounds = history.len();
     if let (None, Some(s)) = (&best, screened) {
-        return VerifiedAllocation {
-            feasible: false,
-            verification: Verification {
-                passed: false,
-                rounds,
-                max_violation: Some(s.max_violation),
-                constraints: s.record,
-                history,
-                message: format!("the design of round {} held at its screening points; its full sample set was not evaluated", s.round),
-                reported_round: s.round,
-                converged: s.converged,
-                screened: true,
-            },
-            allocation: s.allocation,
-        };
+        return screened_report(s, history);
     }
     let (allocation, record, max_violation, reported_round, converged, passed) = match best {
         Some(b) => {
@@ -685,6 +671,27 @@ fn report(
             screened: false,
         },
         feasible,
+    }
+}
+
+/// The report when no round held on its full sample set but round `s.round` held at its
+/// screening points: not feasible, not passed, flagged as screened.
+fn screened_report(s: Held, history: Vec<VerificationRound>) -> VerifiedAllocation {
+    let rounds = history.len();
+    VerifiedAllocation {
+        feasible: false,
+        verification: Verification {
+            passed: false,
+            rounds,
+            max_violation: Some(s.max_violation),
+            constraints: s.record,
+            history,
+            message: format!("the design of round {} held at its screening points; its full sample set was not evaluated", s.round),
+            reported_round: s.round,
+            converged: s.converged,
+            screened: true,
+        },
+        allocation: s.allocation,
     }
 }
 
