@@ -259,18 +259,11 @@ fn nelder_mead<M: BoundModel>(
         None => vec![1.0; n],
     };
     let pt = scp::evaluate(&ctx, &ev, &centre, &base_hw, &s)?;
-    let mut hw = base_hw.clone();
-    for (c, &i) in ctx.cont.iter().enumerate() {
-        hw[i] = ctx.t_max[c] * s[c];
-    }
+    let hw = half_widths_at(&ctx, &base_hw, &s);
     let nm_viol = pt.max_violation();
     Ok(MethodReport {
         method: "nelder_mead".into(),
-        status: if nm_viol <= settings.feasibility_tol.max(1e-6) {
-            "optimal".into()
-        } else {
-            "infeasible".into()
-        },
+        status: feasibility_status(nm_viol, settings),
         total_cost: grade_cost + ctx.cost(&s),
         max_violation: nm_viol,
         half_widths: hw,
@@ -279,6 +272,26 @@ fn nelder_mead<M: BoundModel>(
         time_s: t1.elapsed().as_secs_f64(),
         stopped_by_budget,
     })
+}
+
+/// The half-widths of the design whose continuous parameters sit at relative sizes `s`
+/// (`t_max · s`), the discrete ones at `base_hw`.
+fn half_widths_at(ctx: &ScpContext<'_>, base_hw: &[f64], s: &[f64]) -> Vec<f64> {
+    let mut hw = base_hw.to_vec();
+    for (c, &i) in ctx.cont.iter().enumerate() {
+        hw[i] = ctx.t_max[c] * s[c];
+    }
+    hw
+}
+
+/// `"optimal"` when the true-bound violation `viol` is within the feasibility tolerance (at least
+/// 1e-6), `"infeasible"` otherwise.
+fn feasibility_status(viol: f64, settings: &AllocSettings) -> String {
+    if viol <= settings.feasibility_tol.max(1e-6) {
+        "optimal".into()
+    } else {
+        "infeasible".into()
+    }
 }
 
 impl NelderMeadSettings {
