@@ -64,6 +64,18 @@ impl GradientCheck {
             .as_ref()
             .is_none_or(|w| w.relative_error <= tolerance)
     }
+
+    /// Makes the smooth entry `entry` the worst one when its error exceeds the current worst's
+    /// (or there is none yet).
+    fn keep_if_worse(&mut self, entry: GradientEntry) {
+        if self
+            .worst_smooth
+            .as_ref()
+            .is_none_or(|w| entry.relative_error > w.relative_error)
+        {
+            self.worst_smooth = Some(entry);
+        }
+    }
 }
 
 /// Tolerance above which an entry counts as wrong or non-smooth.
@@ -116,19 +128,13 @@ pub fn gradient_check<M: BoundModel>(
                 continue;
             }
             let relative_error = ((analytic - fd).abs() - round_off).max(0.0) / size;
-            if out
-                .worst_smooth
-                .as_ref()
-                .is_none_or(|w| relative_error > w.relative_error)
-            {
-                out.worst_smooth = Some(GradientEntry {
-                    constraint: j,
-                    parameter: i,
-                    analytic,
-                    finite_difference: fd,
-                    relative_error,
-                });
-            }
+            out.keep_if_worse(GradientEntry {
+                constraint: j,
+                parameter: i,
+                analytic,
+                finite_difference: fd,
+                relative_error,
+            });
         }
     }
     out
