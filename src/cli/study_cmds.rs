@@ -394,8 +394,14 @@ fn allocation_failure(summary: &RunSummary) -> Option<CliError> {
         "unresolved" => CliError::numerical,
         _ => CliError::infeasible,
     };
+    // the allocator's message is about the surrogate bounds: a verdict only where the true model
+    // showed it (proven infeasible), otherwise said as what the surrogate suggests
+    let surrogate = match status {
+        "unresolved" => "the surrogate bounds suggest (not shown on the true model): ",
+        _ => "",
+    };
     Some(error(format!(
-        "no verified tolerance design: allocation status {}: {}{} (report written to {})",
+        "no verified tolerance design: allocation status {}: {surrogate}{}{} (report written to {})",
         status,
         o.verified.allocation.message,
         geartol::study::presentation::allocation_report::true_model_verdict(o)

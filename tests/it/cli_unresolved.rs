@@ -25,6 +25,11 @@ fn a_search_without_proof_either_way_is_unresolved_and_exits_4() {
     assert!(!stderr.contains("panicked"), "{stderr}");
     assert!(stderr.contains("allocation status unresolved"), "{stderr}");
     assert!(stderr.contains("infeasibility is not proven"), "{stderr}");
+    // the allocator's "violated ... in all combinations" is the surrogate's claim, said as such
+    assert!(
+        stderr.contains("the surrogate bounds suggest (not shown on the true model): "),
+        "{stderr}"
+    );
     let summary: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(summary["allocation_status"], "unresolved");
     assert!(summary["total_cost"].is_null());
