@@ -39,6 +39,13 @@ fn a_search_without_proof_either_way_is_unresolved_and_exits_4() {
     let results = dir.join("reports/unresolved-search/results.json");
     let r: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(results).unwrap()).unwrap();
+    // the report's summary says the same in words
+    let html = std::fs::read_to_string(dir.join("reports/unresolved-search/report.html")).unwrap();
+    assert!(
+        html.contains("The surrogate bounds suggest (not shown on the true model): ")
+            && !html.contains("Limits at fault"),
+        "the summary states the surrogate's culprits as a verdict"
+    );
     let search = &r["allocation"]["search"];
     assert_eq!(search["ran"], true);
     assert_eq!(search["proven_infeasible"], false);

@@ -84,13 +84,21 @@ fn allocation_paragraph(a: &AllocationStudy, o: &AllocationOutcome, r: &Review) 
         }
         s => {
             let al = &o.verified.allocation;
+            // unresolved: the allocator's culprits are the surrogate's, not shown on the true model
+            let (claim, fault) = match s {
+                "unresolved" => (
+                    "The surrogate bounds suggest (not shown on the true model): ",
+                    "Limits the surrogate suggests",
+                ),
+                _ => ("", "Limits at fault"),
+            };
             format!(
-                "Allocation status {s}: no design is reported as feasible. {} {}",
+                "Allocation status {s}: no design is reported as feasible. {claim}{} {}",
                 al.message,
                 if al.binding_constraints.is_empty() {
                     String::new()
                 } else {
-                    format!("Limits at fault: {}.", al.binding_constraints.join(", "))
+                    format!("{fault}: {}.", al.binding_constraints.join(", "))
                 }
             )
         }
