@@ -211,6 +211,21 @@ fn judge_probabilities(
     Ok(())
 }
 
+/// The easiest design about `verified`'s catalogue grades ([`easiest_design`]), as (centres,
+/// half-widths).
+pub fn easiest_about(
+    alloc: &AllocationStudy,
+    verified: &VerifiedAllocation,
+) -> (Vec<f64>, Vec<f64>) {
+    let chosen: Vec<Option<String>> = verified
+        .allocation
+        .tolerances
+        .iter()
+        .map(|t| t.grade.clone())
+        .collect();
+    easiest_design(alloc, &chosen).into_iter().unzip()
+}
+
 /// The easiest design of the allocation: every continuous tolerance at `t_min` (a tolerance with
 /// processes at the smallest `t_min` of any process), every catalogue at its grade in `chosen` (else
 /// its first grade), as (centre, half-width) per parameter.
@@ -251,7 +266,7 @@ pub(crate) fn judged_designs(
     let easiest = if verified.feasible {
         None
     } else {
-        let (centre, t): (Vec<f64>, Vec<f64>) = easiest_design(alloc, &chosen).into_iter().unzip();
+        let (centre, t) = easiest_about(alloc, verified);
         Some(judge(
             alloc,
             surrogates,

@@ -33,7 +33,7 @@
 //! full set per speed with the easiest design of a run without a verified design (the two never
 //! both run); a stopped check evaluates fewer.
 
-use super::alternatives::{easiest_design, sobol_points, true_worst};
+use super::alternatives::{easiest_about, sobol_points, true_worst};
 use super::bounds::SurrogateBounds;
 use super::outcome::{StricterLimit, StricterVerdict};
 use super::settings::SETTINGS;
@@ -161,14 +161,7 @@ fn easiest_worst(
     ctx: &PriceContext<'_>,
     true_model: &mut TrueModel,
 ) -> Result<Vec<Option<f64>>, AnalysisError> {
-    let chosen: Vec<Option<String>> = ctx
-        .verified
-        .allocation
-        .tolerances
-        .iter()
-        .map(|t| t.grade.clone())
-        .collect();
-    let (centre, t): (Vec<f64>, Vec<f64>) = easiest_design(ctx.alloc, &chosen).into_iter().unzip();
+    let (centre, t) = easiest_about(ctx.alloc, ctx.verified);
     let label = "easiest design (cost of a stricter limit)";
     Ok(true_worst(ctx.alloc, ctx.surrogates, &centre, &t, label, true_model)?.0)
 }
@@ -206,14 +199,7 @@ fn easiest_past(
     let def = &ctx.alloc.constraints[j];
     let (si, oi) = ctx.surrogates.site(j);
     let sp = &ctx.surrogates.speeds[si];
-    let chosen: Vec<Option<String>> = ctx
-        .verified
-        .allocation
-        .tolerances
-        .iter()
-        .map(|t| t.grade.clone())
-        .collect();
-    let (centre, t): (Vec<f64>, Vec<f64>) = easiest_design(ctx.alloc, &chosen).into_iter().unzip();
+    let (centre, t) = easiest_about(ctx.alloc, ctx.verified);
     let (centre, t) = crate::study::spec::allocation::boxes(ctx.alloc, &centre, &t);
     let points = verification_points(&centre, &t, sobol_points(ctx.alloc))?;
     let label = format!(
