@@ -11,10 +11,11 @@
 //!   rows that fail their validation (an upper bound: most rows validate at once);
 //! - allocation: per speed that carries a constraint, the allocation surrogate's design; then at most
 //!   `verification_rounds` × (2^m vertices + one surrogate extreme per constraint +
-//!   `verification_points`) true-model points per such speed for the verification
+//!   `verification_points` + the Monte Carlo parts of the speed's probability constraints,
+//!   [`monte_carlo_parts`]) true-model points per such speed for the verification
 //!   ([`round_points_at_most`]; an upper bound: a round's screening that fails skips its Sobol
 //!   points, and the allocator stops at the first verified round),
-//!   and (2^m + `verification_points`/4) points per judged design ([`crate::study::allocation::alternatives`]):
+//!   and (2^m + `verification_points`/4 + the Monte Carlo parts) points per judged design ([`crate::study::allocation::alternatives`]):
 //!   every catalogue grade (always), and the easiest design (only when no verified design is found);
 //!   and one verification round per design the drawing checks (the rounded design, the current one:
 //!   [`crate::study::allocation::drawing::checked_designs`]) and per grade or process priced
@@ -41,6 +42,7 @@ use crate::model::GearBearing;
 use crate::simulate::{Sampling, SimSettings};
 use crate::study::allocation::alternatives::{evaluations_per_design, grades};
 use crate::study::allocation::grade_cells::GradeCells;
+use crate::study::allocation::probability::true_part_count;
 use crate::study::allocation::settings::SETTINGS;
 use crate::study::allocation::surrogates::surrogate_layout;
 use crate::study::allocation::verify::round_points_at_most;
@@ -523,7 +525,9 @@ fn add_analyses(study: &Study, a: &Analyses, speeds: &mut [SpeedLoad]) -> Result
 /// The allocation's evaluations at each constrained speed: one surrogate design per grade cell
 /// (`crate::study::allocation::grade_cells`); at most, the verification rounds, the judged grades, the easiest design
 /// (and the drawing's checks of the rounded and the current design, one round each) and the local refit's steps (`crate::study::allocation::local_refit`: per step, one design and its rounds) or the
-/// search's screening and steps (`crate::study::allocation::search`), whichever is larger.
+/// search's screening and steps (`crate::study::allocation::search`), whichever is larger
+/// ([`verification_at_most`]), each check of a design with the Monte Carlo parts of the speed's
+/// probability constraints ([`monte_carlo_parts`]).
 fn add_allocation(
     study: &Study,
     a: &AllocationStudy,
@@ -533,37 +537,6 @@ fn add_allocation(
     let cells = GradeCells::new(a).len() as u128;
     let per_cell = design_point_count(study, m)?;
     let design = per_cell.saturating_mul(cells);
-    let round = round_points_at_most(m, a.constraints.len(), a.verification_points);
-    let rounds = (a.verification_rounds as u128).saturating_mul(round);
-    // Every catalogue grade is judged once after the verified optimum; the easiest design only
-    // when no verified design is found, or for the cost of a stricter limit
-    // (`crate::study::allocation::prices`) after a verified one: never both (in the maximum, not
-    // in one round).
-    let judged = grades(a).saturating_mul(evaluations_per_design(a));
-    // The local refit follows a verified first solve, the search (`crate::study::allocation::search`) one without:
-    // at most one of them runs. The search screens every cell's easiest and loosest design.
-    let step = per_cell.saturating_add(rounds);
-    let local = if a.local_refit {
-        let refit = (SETTINGS.max_local_steps as u128).saturating_mul(step);
-        let screening = cells.saturating_mul(2 * evaluations_per_design(a));
-        let search = (SETTINGS.max_search_steps as u128)
-            .saturating_mul(step)
-            .saturating_add(screening);
-        refit.max(search)
-    } else {
-        0
-    };
-    // the drawing's checks and the priced grades / processes: one verification round each
-    let drawing = crate::study::allocation::drawing::checked_designs(a)
-        .saturating_add(crate::study::allocation::alternative_prices::priced_choices(a))
-        .saturating_add(crate::study::allocation::worst_case_companion::rounds_at_most(a))
-        .saturating_mul(round);
-    let verification = rounds
-        .saturating_add(drawing)
-        .saturating_add(judged)
-        .saturating_add(evaluations_per_design(a))
-        .saturating_add(local);
-    let round = round.saturating_add(judged);
     for (s, outputs) in surrogate_layout(study, a).speeds {
         let speed = study.model.speeds_rpm[s];
         let Some(l) = speeds.iter_mut().find(|l| l.speed_rpm == speed) else {
@@ -575,9 +548,74 @@ fn add_allocation(
         } else {
             l.response = l.response.saturating_add(design);
         }
+        let (verification, round) =
+            verification_at_most(a, (cells, per_cell), monte_carlo_parts(a, s));
         l.verification = l.verification.saturating_add(verification);
         l.verification_round = l.verification_round.saturating_add(round);
         l.verification_modal = modal_only;
     }
     Ok(())
+}
+
+/// The true-model Monte Carlo parts one check of a design evaluates at the study's speed index
+/// `speed` (0 without a probability constraint there): what the verification draws
+/// ([`crate::study::allocation::probability::true_part_count`]), in every round, screening or full,
+/// and in every judged design.
+pub fn monte_carlo_parts(a: &AllocationStudy, speed: usize) -> u128 {
+    let here: Vec<usize> = (0..a.constraints.len())
+        .filter(|&j| a.constraints[j].speed == speed)
+        .collect();
+    true_part_count(a, &here).map_or(0, |n| n as u128)
+}
+
+/// At most this many verification evaluations at one constrained speed over the run, and those of
+/// one round with the judged grades (the expected share); `(cells, per_cell)`: the grade cells and
+/// the surrogate design of each; `parts`: the Monte Carlo parts of one check of a design
+/// ([`monte_carlo_parts`]; the worst-case companion has none).
+fn verification_at_most(
+    a: &AllocationStudy,
+    (cells, per_cell): (u128, u128),
+    parts: u128,
+) -> (u128, u128) {
+    let box_points = round_points_at_most(
+        a.tolerances.len(),
+        a.constraints.len(),
+        a.verification_points,
+    );
+    let round = box_points.saturating_add(parts);
+    let rounds = (a.verification_rounds as u128).saturating_mul(round);
+    let per_design = evaluations_per_design(a).saturating_add(parts);
+    // Every catalogue grade is judged once after the verified optimum; the easiest design only
+    // when no verified design is found, or for the cost of a stricter limit
+    // (`crate::study::allocation::prices`) after a verified one: never both (in the maximum, not
+    // in one round).
+    let judged = grades(a).saturating_mul(per_design);
+    // The local refit follows a verified first solve, the search (`crate::study::allocation::search`) one without:
+    // at most one of them runs. The search screens every cell's easiest and loosest design.
+    let step = per_cell.saturating_add(rounds);
+    let local = if a.local_refit {
+        let refit = (SETTINGS.max_local_steps as u128).saturating_mul(step);
+        let screening = cells.saturating_mul(2u128.saturating_mul(per_design));
+        let search = (SETTINGS.max_search_steps as u128)
+            .saturating_mul(step)
+            .saturating_add(screening);
+        refit.max(search)
+    } else {
+        0
+    };
+    // the drawing's checks and the priced grades / processes: one verification round each; the
+    // worst-case companion's rounds, without Monte Carlo parts
+    let drawing = crate::study::allocation::drawing::checked_designs(a)
+        .saturating_add(crate::study::allocation::alternative_prices::priced_choices(a))
+        .saturating_mul(round)
+        .saturating_add(
+            crate::study::allocation::worst_case_companion::rounds_at_most(a)
+                .saturating_mul(box_points),
+        );
+    let verification = rounds
+        .saturating_add(drawing)
+        .saturating_add(judged)
+        .saturating_add(per_design)
+        .saturating_add(local);
+    (verification, round.saturating_add(judged))
 }

@@ -465,3 +465,36 @@ fn the_worst_case_companion_is_verified_costs_more_and_holds_on_its_samples() {
         }
     }
 }
+
+/// Issue 23 item 6: what the run evaluates stays within what `check` announces, and every Monte
+/// Carlo batch is the parts the job size counts at its speed
+/// ([`geartol::study::job::monte_carlo_parts`]).
+#[test]
+fn the_run_stays_within_the_announced_job_size_monte_carlo_parts_included() {
+    use geartol::study::job::{monte_carlo_parts, JobSize};
+    let (s, o) = statistical();
+    let a = s.allocation.as_ref().unwrap();
+    let size = JobSize::of(s).unwrap();
+    let points: usize = o.evaluations.iter().map(|(_, b)| b.points).sum();
+    assert!(
+        points as u128 <= size.total(),
+        "{points} > {}",
+        size.total()
+    );
+    let mut batches = 0;
+    for (label, b) in &o.evaluations {
+        if !label.ends_with("Monte Carlo parts") {
+            continue;
+        }
+        let speed = s
+            .model
+            .speeds_rpm
+            .iter()
+            .position(|v| label.starts_with(&format!("{v} rpm:")))
+            .unwrap_or_else(|| panic!("{label}: no speed"));
+        assert_eq!(b.points as u128, monte_carlo_parts(a, speed), "{label}");
+        batches += 1;
+    }
+    // the reported design's full check and the drawn design's, at both speeds
+    assert!(batches >= 4, "{batches} Monte Carlo batches");
+}

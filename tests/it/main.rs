@@ -52,6 +52,7 @@ mod interval_properties;
 mod interval_quality;
 mod interval_sensitivity;
 mod interval_subbox;
+mod job_counts;
 mod mesh_stiffness;
 mod model_geometry;
 mod model_modes;

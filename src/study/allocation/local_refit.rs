@@ -28,7 +28,7 @@ use super::bounds::SurrogateBounds;
 use super::outcome::{LocalRefit, LocalStep};
 use super::settings::SETTINGS;
 use super::surrogates::fit_surrogates;
-use super::verify::{verified_allocation, VerifiedRun};
+use super::verify::{verified_again, verified_allocation, VerifiedRun};
 use crate::allocate::{AllocSettings, Allocation, Parameter, ParameterKind, Problem};
 use crate::study::error::AllocationError;
 use crate::study::evaluation::evaluate::BatchStats;
@@ -79,7 +79,8 @@ pub(crate) fn refine(
     );
     let mut reported: Option<(usize, VerifiedRun)> = None;
     for step in 1..=SETTINGS.max_local_steps {
-        let (record, run) = ctx.step(step, &TrustCentre::of(&centre), rho, stats)?;
+        let trust = (&TrustCentre::of(&centre), rho);
+        let (record, run) = ctx.step(step, trust, global_cost, stats)?;
         let verdict = judge(step, &record, &run, global_cost);
         steps.push(record);
         match verdict {
@@ -168,12 +169,13 @@ pub(crate) struct StepContext<'a> {
 
 impl StepContext<'_> {
     /// One local step about `centre` with trust ratio `rho` (half-widths from `t*/ρ` to `ρ t*`):
-    /// surrogates fitted on its trust box, the verified re-solve.
+    /// surrogates fitted on its trust box, the verified re-solve ([`Self::verified_step`]: with
+    /// `worth_below`, checked in full only when it can replace a design of that cost).
     pub fn step(
         &self,
         step: usize,
-        centre: &TrustCentre,
-        rho: f64,
+        (centre, rho): (&TrustCentre, f64),
+        worth_below: Option<f64>,
         stats: &mut Vec<(String, BatchStats)>,
     ) -> Result<(LocalStep, VerifiedRun), AllocationError> {
         let local = trust_study(self.alloc, centre, rho)?;
@@ -182,14 +184,7 @@ impl StepContext<'_> {
             s.pad_unfittable = self.pad_unfittable;
         }
         let bounds = SurrogateBounds::new(&local, &surrogates)?;
-        let run = verified_allocation(
-            &local,
-            &surrogates,
-            &bounds,
-            self.settings,
-            self.evaluator,
-            true,
-        )?;
+        let run = self.verified_step(&local, &surrogates, &bounds, worth_below)?;
         stats.extend(run.stats.iter().cloned());
         let a = &run.verified.allocation;
         let record = LocalStep {
@@ -207,6 +202,48 @@ impl StepContext<'_> {
     }
 }
 
+impl StepContext<'_> {
+    /// A step's verified re-solve on its trust box `local`. With `worth_below` (the cost of the
+    /// design the step may replace), the rounds are screened first; a screened design inside its
+    /// trust box that costs at least `worth_below` cannot be reported (the refit reports only a
+    /// cheaper one, [`judge`]), so its full set is not bought. Otherwise the design is checked in
+    /// full by the same rounds again, reusing the screening's true values
+    /// ([`super::verify::verified_again`]: only the full set is new); its result is the one a
+    /// checked solve gives.
+    fn verified_step(
+        &self,
+        local: &AllocationStudy,
+        surrogates: &super::surrogates::AllocationSurrogates,
+        bounds: &SurrogateBounds,
+        worth_below: Option<f64>,
+    ) -> Result<VerifiedRun, AllocationError> {
+        let (settings, evaluator) = (self.settings, self.evaluator);
+        let Some(ceiling) = worth_below else {
+            return verified_allocation(local, surrogates, bounds, settings, evaluator, true);
+        };
+        let screened = verified_allocation(local, surrogates, bounds, settings, evaluator, false)?;
+        let a = &screened.verified.allocation;
+        let dearer = a.total_cost.is_some_and(|c| c >= ceiling);
+        if screened.verified.verification.screened
+            && dearer
+            && on_trust_bounds(self.alloc, local, a).is_empty()
+        {
+            return Ok(screened);
+        }
+        let mut run = verified_again(
+            local,
+            surrogates,
+            bounds,
+            settings,
+            evaluator,
+            &screened.known,
+        )?;
+        // the screening's batches were bought too
+        run.stats = screened.stats.into_iter().chain(run.stats).collect();
+        Ok(run)
+    }
+}
+
 /// What one step's result decides.
 enum Verdict {
     /// Its optimum is on a trust bound: the next step is centred there.
@@ -218,6 +255,15 @@ enum Verdict {
 /// The verdict on a step: unverified → stop; on a trust bound → recentre; inside its trust box →
 /// report it when cheaper than the first solve's `global_cost`.
 fn judge(step: usize, record: &LocalStep, run: &VerifiedRun, global_cost: Option<f64>) -> Verdict {
+    let v = &run.verified;
+    if !v.feasible && v.verification.screened && record.at_trust_bound.is_empty() {
+        // [`StepContext::verified_step`] did not check it in full: it cannot be cheaper
+        let cost = v.allocation.total_cost.unwrap_or(f64::NAN);
+        return Verdict::Stop {
+            text: format!("step {step}: a local optimum inside its trust box at {cost:.6} on its screening, not cheaper than the first solve's design (so not checked in full); that design stands"),
+            accept: false,
+        };
+    }
     let Some(cost) = record.total_cost else {
         return Verdict::Stop {
             text: format!(

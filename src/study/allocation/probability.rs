@@ -41,7 +41,9 @@
 //! estimated as `q(t) + (q̂_true − q̂_sur)` — the paired difference of the two models' quantile
 //! estimates on the *same* parts, so the sampling noise of `n` parts largely cancels and the shift
 //! measures the surrogate's error. A constraint whose true quantile misses the limit is tightened and
-//! re-solved, as for the worst case ([`crate::allocate::allocate_verified`]).
+//! re-solved, as for the worst case ([`crate::allocate::allocate_verified`]). The parts are
+//! evaluated at a solve's first round and at every full check; the screenings between reuse the
+//! shift last measured (`super::verify`), so the reported design's Monte Carlo is always its own.
 
 use super::outcome::{ProbabilityEstimate, TrueProbability};
 use crate::allocate::BoundSide;
@@ -265,20 +267,25 @@ pub fn surrogate_probability(c: &ConstraintDef, y: &[f64]) -> ProbabilityEstimat
     }
 }
 
-/// The true-model Monte Carlo parts of one speed (standardised), drawn once per study.
+/// How many true-model Monte Carlo parts one speed's check of a design evaluates: the
+/// [`true_sample_size`] of the highest target among `constraints_here` (`None` without a
+/// probability constraint there). [`true_model_parts`] draws this many, and the job size counts
+/// them ([`crate::study::job`]).
+pub fn true_part_count(alloc: &AllocationStudy, constraints_here: &[usize]) -> Option<usize> {
+    max_probability(constraints_here.iter().map(|&j| &alloc.constraints[j])).map(true_sample_size)
+}
+
+/// The true-model Monte Carlo parts of one speed (standardised), drawn once per study:
+/// [`true_part_count`] of them.
 pub fn true_model_parts(
     alloc: &AllocationStudy,
     constraints_here: &[usize],
     speed_rpm: f64,
 ) -> Option<Vec<Vec<f64>>> {
-    let p = max_probability(constraints_here.iter().map(|&j| &alloc.constraints[j]))?;
+    let n = true_part_count(alloc, constraints_here)?;
     // the seed names the speed, so two speeds draw different parts and a rerun the same ones
     let seed = 0x6765_6172_746f_6c00 ^ speed_rpm.to_bits();
-    Some(random_parts(
-        &distributions(alloc),
-        true_sample_size(p),
-        seed,
-    ))
+    Some(random_parts(&distributions(alloc), n, seed))
 }
 
 /// The Monte Carlo record of constraint `c` from true and surrogate values at the same parts.

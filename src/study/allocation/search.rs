@@ -83,7 +83,8 @@ fn not_searched(alloc: &AllocationStudy, first: &VerifiedRun) -> Option<&'static
 /// The first solve's design refined by the local refit, or — when it is not verified — the search:
 /// the search's record, the local refit's and the run to report. A first solve that was only
 /// screened (its design is to be replaced by the local refit's) is refined first; when the refit
-/// does not replace it, it is solved again with its designs checked in full.
+/// does not replace it, it is solved again with its designs checked in full, reusing the first
+/// solve's true values (`verify::verified_again`: only the full set of its screened design is new).
 pub(crate) fn search_or_refine(
     ctx: &StepContext,
     surrogates: &AllocationSurrogates,
@@ -106,13 +107,14 @@ pub(crate) fn search_or_refine(
     // held at its screening, so none was asked for its full set)
     let first = if screened {
         let bounds = super::bounds::SurrogateBounds::new(ctx.alloc, surrogates)?;
-        let run = super::verify::verified_allocation(
+        // the same rounds as the first solve's: only its screened design's full set is new
+        let run = super::verify::verified_again(
             ctx.alloc,
             surrogates,
             &bounds,
             ctx.settings,
             ctx.evaluator,
-            true,
+            &first.known,
         )?;
         stats.extend(run.stats.iter().cloned());
         run
@@ -437,7 +439,7 @@ fn descend(
     let mut best: Option<VerifiedRun> = None;
     while steps.len() < SETTINGS.max_search_steps {
         let rho = radius.exp();
-        let (record, run) = ctx.step(steps.len() + 1, &centre, rho, stats)?;
+        let (record, run) = ctx.step(steps.len() + 1, (&centre, rho), None, stats)?;
         let (verdict, stop) = match record.total_cost {
             None => shrink(&mut radius),
             Some(cost) => {

@@ -4,9 +4,10 @@
 //! - **screening** ([`Depth::Screen`]): the 2^m box vertices (when they are few:
 //!   [`screening_vertices_share`](super::settings::AllocationSettings::screening_vertices_share))
 //!   and, per worst-case constraint, the point where the surrogate's extreme over the box lies
-//!   ([`SurrogateBounds::arg_extreme`]), and the Monte Carlo parts of each probability constraint. Its worst values drive the allocator's
-//!   tightening and loosening;
-//! - **the full sample set** ([`Depth::Full`]): the screening points and `verification_points`
+//!   ([`SurrogateBounds::arg_extreme`]), and — at a solve's first round — the Monte Carlo parts
+//!   of each probability constraint; a later screening reuses the quantile shift last measured
+//!   (`Round::probability_check`). Its worst values drive the allocator's tightening and loosening;
+//! - **the full sample set** ([`Depth::Full`]): the screening points, the Monte Carlo parts and `verification_points`
 //!   Sobol points of the box ([`verification_points`]), the Sobol points in
 //!   [`verification_batches`](super::settings::AllocationSettings::verification_batches) batches; a
 //!   batch that shows a violation ends the round (the rest cannot make it hold).
@@ -75,43 +76,103 @@ pub(crate) fn verified_allocation(
     evaluator: &Evaluator,
     confirm: bool,
 ) -> Result<VerifiedRun, AllocationError> {
-    let ctx = Verifier {
+    let solve = Solve {
         alloc,
         surrogates,
         bounds,
-        evaluator,
-        outer: None,
-    };
-    let mut found = Found::default();
-    let verifier = |probe: &Probe| -> Result<TrueWorst, AnalysisError> {
-        let check = verify_round(&ctx, probe, &mut found.evaluated)?;
-        Ok(found.record(probe, check))
-    };
-    let verified = allocate_staged(
-        &alloc.problem,
-        bounds,
-        verifier,
         settings,
-        &VerifySettings {
-            max_rounds: alloc.verification_rounds as usize,
-            confirm,
-            ..VerifySettings::default()
-        },
-    )
-    .map_err(|source| AllocationError::Allocator {
-        during: "allocation",
-        source,
-    })?;
-    Ok(VerifiedRun {
-        verified,
-        samples: found.samples,
-        monte_carlo: found.probabilities,
-        stats: found.stats,
-        known: Known {
-            evaluated: found.evaluated,
-            full_box: found.full_box,
-        },
-    })
+        evaluator,
+    };
+    solve.verified(confirm, Evaluated::new())
+}
+
+/// [`verified_allocation`] checked in full (`confirm`), reusing the true values an `earlier` solve
+/// of the same study on the same surrogates computed: its rounds repeat the earlier solve's (the
+/// same designs, the same screening points and Monte Carlo parts), so only the points the earlier
+/// solve did not evaluate — the full set of a design it only screened — are bought. The values are
+/// the same true-model values, so the result is the one a fresh solve gives.
+pub(crate) fn verified_again(
+    alloc: &AllocationStudy,
+    surrogates: &AllocationSurrogates,
+    bounds: &SurrogateBounds,
+    settings: &AllocSettings,
+    evaluator: &Evaluator,
+    earlier: &Known,
+) -> Result<VerifiedRun, AllocationError> {
+    let solve = Solve {
+        alloc,
+        surrogates,
+        bounds,
+        settings,
+        evaluator,
+    };
+    solve.verified(true, earlier.evaluated.clone())
+}
+
+/// One verified solve's inputs ([`verified_allocation`], [`verified_again`]).
+struct Solve<'a> {
+    alloc: &'a AllocationStudy,
+    surrogates: &'a AllocationSurrogates,
+    bounds: &'a SurrogateBounds<'a>,
+    settings: &'a AllocSettings,
+    evaluator: &'a Evaluator<'a>,
+}
+
+impl Solve<'_> {
+    /// The staged allocation verified round by round, the points in `evaluated` not bought again.
+    fn verified(
+        &self,
+        confirm: bool,
+        evaluated: Evaluated,
+    ) -> Result<VerifiedRun, AllocationError> {
+        let Solve {
+            alloc,
+            surrogates,
+            bounds,
+            settings,
+            evaluator,
+        } = *self;
+        let ctx = Verifier {
+            alloc,
+            surrogates,
+            bounds,
+            evaluator,
+            outer: None,
+        };
+        let mut found = Found {
+            evaluated,
+            ..Found::default()
+        };
+        let verifier = |probe: &Probe| -> Result<TrueWorst, AnalysisError> {
+            let check = verify_round(&ctx, probe, &mut found.evaluated, &mut found.shifts)?;
+            Ok(found.record(probe, check))
+        };
+        let verified = allocate_staged(
+            &alloc.problem,
+            bounds,
+            verifier,
+            settings,
+            &VerifySettings {
+                max_rounds: alloc.verification_rounds as usize,
+                confirm,
+                ..VerifySettings::default()
+            },
+        )
+        .map_err(|source| AllocationError::Allocator {
+            during: "allocation",
+            source,
+        })?;
+        Ok(VerifiedRun {
+            verified,
+            samples: found.samples,
+            monte_carlo: found.probabilities,
+            stats: found.stats,
+            known: Known {
+                evaluated: found.evaluated,
+                full_box: found.full_box,
+            },
+        })
+    }
 }
 
 /// Every point the verification has evaluated in this run, per speed: its true outputs.
@@ -125,6 +186,7 @@ struct Found {
     probabilities: Vec<TrueProbability>,
     stats: Vec<(String, BatchStats)>,
     evaluated: Evaluated,
+    shifts: Shifts,
     full_box: Option<(Vec<f64>, Vec<f64>)>,
 }
 
@@ -164,12 +226,13 @@ struct RoundCheck {
 }
 
 /// One verification round of `probe` (module docs): per speed, the true model at the box's
-/// screening points and Monte Carlo parts, and (full depth, until a violation shows) its Sobol
-/// points.
+/// screening points and (unless a screening reuses the `shifts` measured earlier) its Monte Carlo
+/// parts, and (full depth, until a violation shows) its Sobol points.
 fn verify_round(
     ctx: &Verifier,
     probe: &Probe,
     evaluated: &mut Evaluated,
+    shifts: &mut Shifts,
 ) -> Result<RoundCheck, AnalysisError> {
     let alloc = ctx.alloc;
     let (box_centre, box_half_width) = boxes(alloc, probe.centre, probe.half_width);
@@ -184,34 +247,15 @@ fn verify_round(
     let quantiles = ctx.bounds.values(probe.centre, probe.half_width)?;
     let mut probabilities = Vec::new();
     let mut complete = probe.depth == Depth::Full || sobol.is_empty();
+    let bx = (box_centre.as_slice(), box_half_width.as_slice());
     for si in 0..ctx.surrogates.speeds.len() {
-        let here = ctx.surrogates.constraints_at(si);
-        let (worst_case, probability): (Vec<usize>, Vec<usize>) = here
-            .iter()
-            .partition(|&&j| alloc.constraints[j].probability.is_none());
-        let screen = screening_points(
-            ctx,
-            probe,
-            &worst_case,
-            round.cell,
-            (&box_centre, &box_half_width),
-        )?;
-        let name = "vertices and surrogate extremes";
-        round.points(
-            ctx,
+        let mut at = AtSpeed {
             si,
-            &worst_case,
-            &screen,
-            name,
-            evaluated,
-            &mut true_model,
-        )?;
-        let parts = true_model_parts(alloc, &here, ctx.surrogates.speeds[si].ctx.speed_rpm)
-            .map(|u| physical_parts(&box_centre, &box_half_width, &u))
-            .unwrap_or_default();
-        let on_parts = round.parts(ctx, si, &parts, evaluated, &mut true_model)?;
-        probabilities.extend(round.quantiles(ctx, &probability, &on_parts, &quantiles));
-        round.samples.extend(on_parts);
+            evaluated: &mut *evaluated,
+            true_model: &mut true_model,
+        };
+        round.screen(ctx, &mut at, bx)?;
+        probabilities.extend(round.probability_check(ctx, &mut at, bx, &quantiles, shifts)?);
     }
     if probe.depth == Depth::Full {
         complete = round.full_sets(ctx, &sobol, evaluated, &mut true_model)?;
@@ -225,6 +269,18 @@ fn verify_round(
         probabilities,
         stats: true_model.batches,
     })
+}
+
+/// Per probability constraint (index into the study's constraints), the true model's quantile
+/// minus the surrogate's over the Monte Carlo parts of the solve's last design that measured it
+/// ([`Round::probability_check`]).
+type Shifts = HashMap<usize, f64>;
+
+/// One speed of a round: its index, the run's evaluated points and the round's true model.
+struct AtSpeed<'e, 'm, 't> {
+    si: usize,
+    evaluated: &'e mut Evaluated,
+    true_model: &'t mut TrueModel<'m>,
 }
 
 /// The Sobol points of a round's box `c ± t`: its own, or those nested in the verifier's `outer`
@@ -308,14 +364,80 @@ impl<'p> Round<'p> {
         Ok(())
     }
 
+    /// The screening points of the box `c ± t` at one speed (vertices and surrogate extremes),
+    /// folded into the worst values of its worst-case constraints.
+    fn screen(
+        &mut self,
+        ctx: &Verifier,
+        at: &mut AtSpeed,
+        (c, t): (&[f64], &[f64]),
+    ) -> Result<(), AnalysisError> {
+        let worst_case: Vec<usize> = ctx
+            .surrogates
+            .constraints_at(at.si)
+            .into_iter()
+            .filter(|&j| ctx.alloc.constraints[j].probability.is_none())
+            .collect();
+        let screen = screening_points(ctx, &self.probe, &worst_case, self.cell, (c, t))?;
+        let name = "vertices and surrogate extremes";
+        self.points(
+            ctx,
+            at.si,
+            &worst_case,
+            &screen,
+            name,
+            at.evaluated,
+            at.true_model,
+        )
+    }
+
+    /// The probability constraints at one speed: a full check, or a screening before any shift
+    /// of them was measured, evaluates the true model at the Monte Carlo parts of the box `c ± t`
+    /// and measures each constraint's shift (its records returned); a later screening reuses the
+    /// shifts measured (no evaluation: the shift is the surrogate's error at the quantile, which
+    /// moves little between the rounds' nearby designs, and a full check measures it again at the
+    /// design it reports).
+    fn probability_check(
+        &mut self,
+        ctx: &Verifier,
+        at: &mut AtSpeed,
+        (c, t): (&[f64], &[f64]),
+        quantiles: &[f64],
+        shifts: &mut Shifts,
+    ) -> Result<Vec<TrueProbability>, AnalysisError> {
+        let here = ctx.surrogates.constraints_at(at.si);
+        let probability: Vec<usize> = here
+            .iter()
+            .copied()
+            .filter(|&j| ctx.alloc.constraints[j].probability.is_some())
+            .collect();
+        let measured = probability.iter().all(|j| shifts.contains_key(j));
+        if self.probe.depth == Depth::Screen && measured {
+            for &j in &probability {
+                self.worst[j] = quantiles[j] + shifts[&j];
+            }
+            return Ok(Vec::new());
+        }
+        let speed_rpm = ctx.surrogates.speeds[at.si].ctx.speed_rpm;
+        let parts = true_model_parts(ctx.alloc, &here, speed_rpm)
+            .map(|u| physical_parts(c, t, &u))
+            .unwrap_or_default();
+        let on_parts = self.parts(ctx, at.si, &parts, at.evaluated, at.true_model)?;
+        let records = self.quantiles(ctx, &probability, &on_parts, quantiles, shifts);
+        self.samples.extend(on_parts);
+        Ok(records)
+    }
+
     /// Each `probability` constraint's true-model record over the Monte Carlo samples `on_parts`,
-    /// its worst value the surrogate's quantile (`quantiles`) corrected by the true one.
+    /// its worst value the surrogate's quantile (`quantiles`) corrected by the true one; the
+    /// correction is kept in `shifts`.
     fn quantiles(
         &mut self,
         ctx: &Verifier,
         probability: &[usize],
         on_parts: &[VerificationSample],
         quantiles: &[f64],
+        shifts: &mut Shifts,
     ) -> Vec<TrueProbability> {
         let mut records = Vec::new();
         for &j in probability {
@@ -323,7 +445,9 @@ impl<'p> Round<'p> {
             let truth: Vec<f64> = on_parts.iter().map(|s| s.true_values[oi]).collect();
             let sur: Vec<f64> = on_parts.iter().map(|s| s.surrogate_values[oi]).collect();
             let record = true_probability(c, self.probe.round, &truth, &sur);
-            self.worst[j] = quantiles[j] + (record.true_quantile - record.surrogate_quantile);
+            let shift = record.true_quantile - record.surrogate_quantile;
+            self.worst[j] = quantiles[j] + shift;
+            shifts.insert(j, shift);
             records.push(record);
         }
         records
@@ -561,7 +685,7 @@ pub(crate) fn verify_design(
         depth: Depth::Full,
     };
     let mut evaluated = known.map_or_else(Evaluated::new, |k| k.evaluated.clone());
-    let check = verify_round(&ctx, &probe, &mut evaluated)?;
+    let check = verify_round(&ctx, &probe, &mut evaluated, &mut Shifts::new())?;
     Ok(CheckedDesign {
         complete: check.complete,
         worst: check.worst,
