@@ -74,7 +74,7 @@ fn norm(v: impl Iterator<Item = f64>) -> f64 {
 
 /// Whether the gradient jump of one constraint between two points a log-step `step` apart is a kink
 /// (module docs).
-fn is_kink(a_from: &[f64], a_to: &[f64], step: f64) -> bool {
+pub(crate) fn is_kink(a_from: &[f64], a_to: &[f64], step: f64) -> bool {
     let jump = norm(a_from.iter().zip(a_to).map(|(x, y)| y - x));
     let size = norm(a_from.iter().copied()).max(norm(a_to.iter().copied()));
     size > 0.0 && jump > KINK_MIN_JUMP.max(KINK_CURVATURE * step) * size

@@ -124,6 +124,7 @@ pub mod grade_tables;
 pub mod gradient_check;
 pub mod iso1328;
 mod iterate;
+mod kkt_pieces;
 mod pareto;
 mod polish;
 mod problem;

@@ -61,7 +61,7 @@ use super::bundle::{self, Bundle, CutRow};
 use super::curvature::QuasiNewton;
 use super::error::AllocError;
 use super::iterate::Point;
-use super::polish::{polish, PolishTolerances};
+use super::polish::{polish, Curvature, Optimum, PolishTolerances};
 use super::result::{IterationRecord, Status};
 pub(crate) use super::scp_context::ScpContext;
 use super::settings::AllocSettings;
@@ -191,7 +191,7 @@ pub(crate) fn run<M: BoundModel>(
         };
         let pred = st.predict(&region, &step);
         if st.stop_test(iter, &step, &pred) {
-            st.polish();
+            st.polish(&region, &step.sol);
             return Ok(st.finish());
         }
         let trial = st.try_step(&region, step.sol, &pred)?;
@@ -422,16 +422,14 @@ impl<'r, M: BoundModel> ScpState<'r, M> {
         }
     }
 
-    /// At an optimal stop, the KKT polish of the iterate and its multipliers (module `polish`);
-    /// the message says whether it was kept. Not for kinked constraints (their rows are a bundle).
-    fn polish(&mut self) {
+    /// At an optimal stop, the KKT polish of the iterate and its multipliers (module `polish`)
+    /// with the final subproblem `sol` in `region` (whose bundle cuts name a kink's branches); the
+    /// message says whether it was kept.
+    fn polish(&mut self, region: &Region, sol: &SubproblemSolution) {
         let Some(duals) = self.out.duals.as_ref() else {
             return;
         };
-        if self.out.status != Status::Optimal
-            || duals.len() != self.cur.h.len()
-            || !self.bundle.kinked().is_empty()
-        {
+        if self.out.status != Status::Optimal || duals.len() != self.cur.h.len() {
             return;
         }
         let tol = PolishTolerances {
@@ -439,10 +437,25 @@ impl<'r, M: BoundModel> ScpState<'r, M> {
             feasibility: self.settings.feasibility_tol,
             active: self.settings.active_tol,
         };
+        let opt = Optimum {
+            point: &self.cur,
+            duals,
+            cuts: &region.cuts,
+            cut_duals: &sol.cut_duals,
+            kinked: &self.bundle.kinked(),
+        };
         let eval = |s: &[f64]| self.at.point(s);
-        match polish(self.ctx, &eval, &self.qn, &self.cur, duals, &tol) {
+        match polish(self.ctx, &eval, &self.qn, &opt, &tol) {
             Ok(p) => {
-                self.out.message += &format!(" and {} KKT Newton steps", p.steps);
+                self.out.message += &match p.curvature {
+                    Curvature::QuasiNewton => format!(" and {} KKT Newton steps", p.steps),
+                    Curvature::Differenced => format!(
+                        " and {} KKT Newton steps with the {} ({} bound evaluations)",
+                        p.steps,
+                        p.curvature.name(),
+                        p.evaluations
+                    ),
+                };
                 self.cur = p.point;
                 self.out.duals = Some(p.duals);
             }

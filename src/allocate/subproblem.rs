@@ -78,8 +78,11 @@ pub(crate) struct SubproblemData<'a> {
 pub(crate) struct SubproblemSolution {
     /// Scaled half-widths.
     pub s: Vec<f64>,
-    /// Duals `z_j` of the linearised rows.
+    /// Duals `z_j` of the linearised rows (a kinked constraint's with its cuts' added).
     pub duals: Vec<f64>,
+    /// Duals of the bundle cuts, one per row of `SubproblemData::cuts`, in its order (cost
+    /// units; included in their constraint's `duals` entry).
+    pub cut_duals: Vec<f64>,
 }
 
 /// Outcome of one subproblem solve (including any retry).
@@ -353,9 +356,18 @@ impl DualRows {
             .iter()
             .map(|r| r.map_or(0.0, |r| scale * sol.z[r].max(0.0)))
             .collect();
-        for &(j, r) in &self.cuts {
-            duals[j] += scale * sol.z[r].max(0.0);
+        let cut_duals: Vec<f64> = self
+            .cuts
+            .iter()
+            .map(|&(_, r)| scale * sol.z[r].max(0.0))
+            .collect();
+        for (&(j, _), z) in self.cuts.iter().zip(&cut_duals) {
+            duals[j] += z;
         }
-        SubproblemSolution { s, duals }
+        SubproblemSolution {
+            s,
+            duals,
+            cut_duals,
+        }
     }
 }

@@ -1,12 +1,14 @@
 //! Large problems: past 64 continuous half-widths the SCP's quasi-Newton curvature is diagonal (so
 //! clarabel's `P` stays sparse); a separable problem of 200 half-widths with a closed-form optimum
-//! (`tests/allocate_support`) must still be solved to 1e-6 from the default and the tightest start.
+//! (`tests/allocate_support`) must still be solved from the default and the tightest start, its cost
+//! and half-widths to 1e-7 relative: the KKT polish (`src/allocate/polish.rs`) is kept there with
+//! the differenced curvature, where the diagonal quasi-Newton estimate does not converge.
 
 use crate::allocate_support::*;
 use geartol::allocate::*;
 
 #[test]
-fn a_separable_problem_of_200_half_widths_is_solved_to_1e_6() {
+fn a_separable_problem_of_200_half_widths_is_solved_to_1e_7() {
     let (p, bound, t_star, c_star) = separable_squares(200);
     for start in [Start::Loosest, Start::Tightest] {
         let settings = AllocSettings {
@@ -19,16 +21,20 @@ fn a_separable_problem_of_200_half_widths_is_solved_to_1e_6() {
             &format!("{start:?} cost"),
             a.total_cost.unwrap(),
             c_star,
-            1e-6,
+            1e-7,
         );
-        // the stop test bounds the cost's relative error (1e-11); the cost is flat at the optimum,
-        // so a half-width's error is of order its square root times the conditioning. The KKT
-        // polish that brings the small closed forms to 1e-7 is not kept on this path: with the
-        // diagonal quasi-Newton curvature it does not converge in 12 Newton steps (measured from
-        // the loosest start: t0 off by 1.24e-7 relative, the message says why)
+        // the SCP's stop test bounds the cost's relative error (1e-11) and leaves the half-widths
+        // near its square root (t0 was 1.24e-7 off with the quasi-Newton polish not kept); the
+        // Newton steps on the KKT system with the differenced curvature finish them
+        assert!(
+            a.message
+                .contains("KKT Newton steps with the differenced curvature"),
+            "{start:?}: {}",
+            a.message
+        );
         let t = a.half_widths();
         for i in 0..t.len() {
-            assert_rel(&format!("{start:?} t{i}"), t[i], t_star[i], 1e-4);
+            assert_rel(&format!("{start:?} t{i}"), t[i], t_star[i], 1e-7);
         }
         let sp = a.constraints[0].shadow_price.unwrap();
         // ∂C*/∂L: C* ∝ L^(−1/2) here (t ∝ √L), so ∂C*/∂L = −C*/(2L)

@@ -2,7 +2,8 @@
 //! the kink `g₁ = g₂`. The linearisation of `g` at a point sees one branch only, so a plain SCP
 //! zig-zags across the kink (and was seen to stop "optimal" 10 % above the optimum from the
 //! tightest start); the safeguard (a bundle of both branches' gradients) must reach the true
-//! optimum from every start and name the constraint as non-smooth. Smooth problems report none.
+//! optimum from every start and name the constraint as non-smooth, and the KKT polish on the kink's
+//! two branches must bring cost and half-widths to 1e-7 of the optimum. Smooth problems report none.
 
 use crate::allocate_support::*;
 use geartol::allocate::*;
@@ -103,15 +104,28 @@ fn check_from_every_start(f: Shape) {
         let a = allocate(&problem(), &kinked(f), &settings).unwrap();
         let what = format!("k = {}, {start:?}", f.k);
         assert_eq!(a.status, Status::Optimal, "{what}: {}", a.message);
+        // the KKT polish on both branches of the kink (src/allocate/kkt_pieces.rs) puts the
+        // half-widths, not only the cost, at the optimum. Not from the tightest start on planes:
+        // there the SCP's last subproblem holds one branch, the polish is not kept (the message
+        // says why) and the SCP's point stands (measured: t2 3.2e-7 off after a one-branch
+        // polish that the stationarity test now rejects)
+        let polished = !(f.k == 0.0 && start == Start::Tightest);
+        let tol = if polished { 1e-7 } else { 1e-4 };
         assert_rel(
             &format!("{what}: cost"),
             a.total_cost.unwrap(),
             c_star,
-            1e-6,
+            if polished { 1e-7 } else { 1e-6 },
+        );
+        assert_eq!(
+            a.message.contains("KKT Newton steps"),
+            polished,
+            "{what}: {}",
+            a.message
         );
         let t = a.half_widths();
         for (i, want) in [tau, tau, sigma].into_iter().enumerate() {
-            assert_rel(&format!("{what}: t{i}"), t[i], want, 1e-4);
+            assert_rel(&format!("{what}: t{i}"), t[i], want, tol);
         }
         assert_eq!(
             a.nonsmooth_constraints,
