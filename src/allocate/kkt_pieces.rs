@@ -213,6 +213,62 @@ impl Probe<'_> {
     }
 }
 
+impl Probe<'_> {
+    /// Another branch of kinked constraint `j` at `at`, for a constraint whose last subproblem
+    /// holds no cut of one: its gradient at the first probe `s ± r s_i e_i` along a free
+    /// half-width `i` whose gradient is a kink away from `at`'s own (`r` from [`PROBE_MIN`],
+    /// growing 8× up to [`PROBE_MAX`]; probes outside the ranges are skipped). At most
+    /// `2 |free|` evaluations per radius.
+    pub fn other_branch(&self, at: &Point, j: usize, free: &[usize]) -> Result<Vec<f64>, String> {
+        let mut r = PROBE_MIN;
+        while r <= PROBE_MAX {
+            for &i in free {
+                for sign in [1.0, -1.0] {
+                    let mut y = at.s.clone();
+                    y[i] *= 1.0 + sign * r;
+                    if y[i] <= self.s_min[i] || y[i] >= 1.0 {
+                        continue;
+                    }
+                    let p = self.point(&y)?;
+                    if is_kink(&at.a[j], &p.a[j], 0.0) {
+                        return Ok(p.a[j].clone());
+                    }
+                }
+            }
+            r *= 8.0;
+        }
+        Err(format!(
+            "constraint {j} showed a kink, the last subproblem has no cut of another branch of it \
+             and no probe up to {PROBE_MAX} relative reached one"
+        ))
+    }
+}
+
+/// `pieces` with constraint `j`'s one piece split into two anchored ones: its branch at `at` and
+/// the `found` branch, each with half its multiplier (Newton's first step puts the multipliers
+/// right: the system is linear in them).
+pub(crate) fn with_branch(pieces: Vec<Piece>, at: &Point, j: usize, found: Vec<f64>) -> Vec<Piece> {
+    let mut out = Vec::with_capacity(pieces.len() + 1);
+    for p in pieces {
+        if p.constraint != j {
+            out.push(p);
+            continue;
+        }
+        let dual = 0.5 * p.dual;
+        out.push(Piece {
+            constraint: j,
+            anchor: Some(at.a[j].clone()),
+            dual,
+        });
+        out.push(Piece {
+            constraint: j,
+            anchor: Some(found.clone()),
+            dual,
+        });
+    }
+    out
+}
+
 /// A probe that reached its branch.
 pub(crate) struct Branch {
     /// The bound model at the probe point `s + D`.

@@ -46,7 +46,9 @@
 //! (module `kkt_pieces`), with the constraint's multiplier the sum of its branches'. Its
 //! curvature is the differenced one only: the quasi-Newton `B` leaves the gradient jumps across
 //! kinks out and is no branch's curvature. A constraint that showed a kink during the solve but
-//! has no bundle cut in the last subproblem is not polished (its other branch is unknown there).
+//! has no bundle cut in the last subproblem has its other branch found by probing along the free
+//! half-widths (`Probe::other_branch` in module `kkt_pieces`); where no probe reaches one, it is
+//! not polished.
 //!
 //! Reference: Nocedal & Wright, *Numerical Optimization*, 2nd ed. (2006), §18.1 (Newton's method on
 //! the KKT system of equality-constrained problems).
@@ -59,7 +61,7 @@ use super::bundle::{is_kink, CutRow};
 use super::curvature::{Hessian, QuasiNewton};
 use super::iterate::Point;
 pub(crate) use super::kkt_pieces::Eval;
-use super::kkt_pieces::{active_pieces, others, Piece, PieceValues, Probe};
+use super::kkt_pieces::{active_pieces, others, with_branch, Piece, PieceValues, Probe};
 use super::kkt_pieces::{CURVATURE_PROBE, PROBE_MIN};
 use super::scp_context::ScpContext;
 
@@ -144,19 +146,26 @@ pub(crate) fn polish(
     if free.is_empty() || pieces.len() > free.len() {
         return Err("no free half-width to polish".into());
     }
-    let unknown_branch =
-        |j: usize| opt.kinked.contains(&j) && !opt.cuts.iter().any(|c| c.constraint == j);
-    if let Some(p) = pieces.iter().find(|p| unknown_branch(p.constraint)) {
-        return Err(format!(
-            "constraint {} showed a kink but the last subproblem has no cut of another branch of it",
-            p.constraint
-        ));
-    }
     let probe = Probe {
         eval,
         s_min: &ctx.s_min,
         evaluations: Cell::new(0),
     };
+    let unknown_branch =
+        |j: usize| opt.kinked.contains(&j) && !opt.cuts.iter().any(|c| c.constraint == j);
+    let mut pieces = pieces;
+    let unknown: Vec<usize> = pieces
+        .iter()
+        .map(|p| p.constraint)
+        .filter(|&j| unknown_branch(j))
+        .collect();
+    for j in unknown {
+        let found = probe.other_branch(start, j, &free)?;
+        pieces = with_branch(pieces, start, j, found);
+    }
+    if pieces.len() > free.len() {
+        return Err("more active branches than free half-widths".into());
+    }
     let newton = Newton {
         ctx,
         probe: &probe,

@@ -105,21 +105,13 @@ fn check_from_every_start(f: Shape) {
         let what = format!("k = {}, {start:?}", f.k);
         assert_eq!(a.status, Status::Optimal, "{what}: {}", a.message);
         // the KKT polish on both branches of the kink (src/allocate/kkt_pieces.rs) puts the
-        // half-widths, not only the cost, at the optimum. Not from the tightest start on planes:
-        // there the SCP's last subproblem holds one branch, the polish is not kept (the message
-        // says why) and the SCP's point stands (measured: t2 3.2e-7 off after a one-branch
-        // polish that the stationarity test now rejects)
-        let polished = !(f.k == 0.0 && start == Start::Tightest);
-        let tol = if polished { 1e-7 } else { 1e-4 };
-        assert_rel(
-            &format!("{what}: cost"),
-            a.total_cost.unwrap(),
-            c_star,
-            if polished { 1e-7 } else { 1e-6 },
-        );
-        assert_eq!(
+        // half-widths, not only the cost, at the optimum, from every start: where the SCP's last
+        // subproblem holds one branch only (planes from the tightest start), the other is found
+        // by probing along the half-widths
+        let tol = 1e-7;
+        assert_rel(&format!("{what}: cost"), a.total_cost.unwrap(), c_star, tol);
+        assert!(
             a.message.contains("KKT Newton steps"),
-            polished,
             "{what}: {}",
             a.message
         );
