@@ -556,7 +556,7 @@ impl MeshStiffness {
 
     /// k_m \[N/m\] on `piece`, continued smoothly past its ends: equal to [`Self::stiffness`] wherever
     /// [`Self::piece_at`] gives `piece`. An integrator holds the piece over a step (`simulate::switched_rk`).
-    #[inline]
+    #[inline(always)]
     pub fn stiffness_on(&self, piece: MeshPiece, phase_rad: f64, centre_distance_m: f64) -> f64 {
         match self {
             Self::PotentialEnergy(t) => {

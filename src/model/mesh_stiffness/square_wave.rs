@@ -105,7 +105,7 @@ impl SquareWave {
     }
 
     /// k_m on the double-contact piece (`multi_pair`) or the single-contact piece at L.
-    #[inline]
+    #[inline(always)]
     pub fn stiffness_on_piece(&self, multi_pair: bool, centre_distance_m: f64) -> f64 {
         self.level(self.contact_ratio(centre_distance_m), multi_pair)
     }

@@ -125,7 +125,7 @@ impl MeshStiffnessTable {
     /// k_m on the given piece of mesh period `period` (φ/θ_m − period is the position in the period),
     /// continued linearly by one table interval past the piece's ends, so that an integrator holding
     /// the piece over a step sees a smooth function (see `simulate::switched_rk`).
-    #[inline]
+    #[inline(always)]
     pub fn stiffness_on_piece(
         &self,
         period: f64,
