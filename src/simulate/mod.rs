@@ -570,23 +570,29 @@ fn window_series(
     n_transient: usize,
     dt: f64,
 ) -> Result<TimeSeries, SimError> {
+    /// Samples whose excitations are evaluated together (the last chunk's spare lanes are unused).
+    const CHUNK: usize = 8;
     let mut series = TimeSeries::with_capacity(samples.len());
-    for (i, y) in samples.iter().enumerate() {
-        let t = (n_transient + i) as f64 * dt;
-        // One pass over y = [q; v] (a chained iterator over q and v was not unrolled).
-        if y.iter().any(|x| !x.is_finite()) {
-            return Err(SimError::Diverged {
-                t_s: t,
-                reason: "the state became non-finite".into(),
-            });
+    for (c, chunk) in samples.chunks(CHUNK).enumerate() {
+        let times: [f64; CHUNK] =
+            std::array::from_fn(|j| (n_transient + c * CHUNK + j) as f64 * dt);
+        let excitations = model.excitations(&times);
+        for ((y, &t), ex) in chunk.iter().zip(&times).zip(&excitations) {
+            // One pass over y = [q; v] (a chained iterator over q and v was not unrolled).
+            if y.iter().any(|x| !x.is_finite()) {
+                return Err(SimError::Diverged {
+                    t_s: t,
+                    reason: "the state became non-finite".into(),
+                });
+            }
+            let (q, v) = split_state(y);
+            series
+                .push_with(model, ex, t, q, v)
+                .map_err(|e| SimError::Diverged {
+                    t_s: t,
+                    reason: e.to_string(),
+                })?;
         }
-        let (q, v) = split_state(y);
-        series
-            .push(model, t, q, v)
-            .map_err(|e| SimError::Diverged {
-                t_s: t,
-                reason: e.to_string(),
-            })?;
     }
     Ok(series)
 }

@@ -3,7 +3,7 @@
 //! Channel names (with units) are a contract: study files choose envelopes by these names and the CSV
 //! export writes them as column headers.
 
-use crate::model::dynamics::{Contact, GearBearing, DOF};
+use crate::model::dynamics::{Contact, Excitation, GearBearing, DOF};
 use crate::model::geometry::GeometryError;
 
 /// One recorded channel: name, unit and what it is.
@@ -137,9 +137,22 @@ impl TimeSeries {
         q: &[f64; DOF],
         v: &[f64; DOF],
     ) -> Result<(), GeometryError> {
-        let ms = model.mesh_state(t, q, v, None, true)?;
+        self.push_with(model, &model.excitation(t), t, q, v)
+    }
+
+    /// As [`Self::push`], with the time-only excitations `ex` at t given (bit-identical:
+    /// [`GearBearing::excitations`] evaluates them for several samples in one vectorised pass).
+    pub fn push_with(
+        &mut self,
+        model: &GearBearing,
+        ex: &Excitation,
+        t: f64,
+        q: &[f64; DOF],
+        v: &[f64; DOF],
+    ) -> Result<(), GeometryError> {
+        let ms = model.mesh_state_in(t, q, v, None, ex.te, None)?;
         let eps = model.pair.contact_ratio(ms.kin.centre_distance_m)?;
-        let (cage_p, cage_g) = model.cages(t);
+        let (cage_p, cage_g) = ex.cages;
         let (sp, sg) = (&model.pinion_support, &model.gear_support);
         let [(fpx, fpy), (fgx, fgy)] = model.support_elastic_forces((cage_p, cage_g), q);
         let row = [
@@ -190,5 +203,34 @@ impl TimeSeries {
             s.push('\n');
         }
         s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::Preset;
+
+    #[test]
+    fn batched_excitations_give_the_rows_of_single_pushes_bit_for_bit() {
+        let model = GearBearing::new(&Preset::Song2025.params(), 4000.0).unwrap();
+        let times: [f64; 8] = std::array::from_fn(|j| 0.0123 + j as f64 * 3.7e-5);
+        let excitations = model.excitations(&times);
+        let (mut single, mut batched) = (TimeSeries::default(), TimeSeries::default());
+        single.values = vec![Vec::new(); Channel::COUNT];
+        batched.values = vec![Vec::new(); Channel::COUNT];
+        for (j, (&t, ex)) in times.iter().zip(&excitations).enumerate() {
+            // Journals past the clearance (30 µm) so that the bearing forces are not zero.
+            let s = j as f64;
+            let q = [40e-6, -45e-6 + s * 1e-6, 1e-5, -38e-6, 42e-6, -2e-5];
+            let v = [1e-3, -2e-3, 0.1, 3e-3, s * 1e-3, -0.2];
+            single.push(&model, t, &q, &v).unwrap();
+            batched.push_with(&model, ex, t, &q, &v).unwrap();
+        }
+        let bits = |s: &TimeSeries| -> Vec<u64> {
+            s.values.iter().flatten().map(|x| x.to_bits()).collect()
+        };
+        assert_eq!(bits(&single), bits(&batched));
+        assert!(single.channel(Channel::PinionBearingForce)[0] > 0.0);
     }
 }
