@@ -13,17 +13,6 @@
 //!
 //! The linearised stiffness used for natural frequencies is the analytic tangent
 //! ∂F_b/∂(x, y) = (3/2) K_b Σ_k max(δ_k, 0)^{1/2} n_k n_kᵀ, n_k = (cos θ_k, sin θ_k).
-//!
-//! **Antipodal pairs.** With an even ball count, ball k + N_b/2 sits opposite ball k: n_{k+N_b/2} = −n_k
-//! (built so, exactly). With p_k = x cos θ_k + y sin θ_k and δ0 ≥ 0, at most one ball of the pair is
-//! loaded, and the pair contributes
-//!
-//! ```text
-//! max(p_k − δ0, 0)^{3/2} n_k + max(−p_k − δ0, 0)^{3/2} (−n_k) = sgn(p_k) max(|p_k| − δ0, 0)^{3/2} n_k
-//! ```
-//!
-//! so the Hertz sums run over the first N_b/2 balls: half the square roots, the same force up to
-//! the order of the additions (float rounding).
 
 use super::trig;
 
@@ -38,11 +27,8 @@ pub struct BallBearing {
     pub balls: usize,
     /// Signed cage angular speed ω_c \[rad/s\] (negative for the clockwise gear).
     pub cage_speed: f64,
-    /// (cos, sin) of each ball's offset 2π k/N_b from ball 1 (shared: models are cloned per point);
-    /// with an even ball count the second half is the first negated, exactly.
+    /// (cos, sin) of each ball's offset 2π k/N_b from ball 1 (shared: models are cloned per point).
     offsets: std::sync::Arc<[(f64, f64)]>,
-    /// Even ball count and δ0 ≥ 0: the Hertz sums run over antipodal pairs (module docs).
-    antipodal: bool,
 }
 
 impl BallBearing {
@@ -56,37 +42,17 @@ impl BallBearing {
         shaft_speed: f64,
     ) -> Self {
         let pitch = std::f64::consts::TAU / balls as f64;
-        let even = balls % 2 == 0;
-        let half = if even { balls / 2 } else { balls };
-        let first: Vec<(f64, f64)> = (0..half)
-            .map(|k| {
-                let (s, c) = (pitch * k as f64).sin_cos();
-                (c, s)
-            })
-            .collect();
-        let opposite = first.iter().map(|&(c, s)| (-c, -s));
-        let offsets = if even {
-            first.iter().copied().chain(opposite).collect()
-        } else {
-            first.into()
-        };
         Self {
             hertz_stiffness,
             clearance,
             balls,
             cage_speed: shaft_speed * inner_radius / (inner_radius + outer_radius),
-            offsets,
-            antipodal: even && balls > 0 && clearance >= 0.0,
-        }
-    }
-
-    /// The ball offsets the Hertz sums run over: the first half of antipodal pairs, else all.
-    #[inline(always)]
-    fn summed_offsets(&self) -> &[(f64, f64)] {
-        if self.antipodal {
-            &self.offsets[..self.balls / 2]
-        } else {
-            &self.offsets
+            offsets: (0..balls)
+                .map(|k| {
+                    let (s, c) = (pitch * k as f64).sin_cos();
+                    (c, s)
+                })
+                .collect(),
         }
     }
 
@@ -129,10 +95,13 @@ impl BallBearing {
         let a = x * c1 + y * s1;
         let b = y * c1 - x * s1;
         let (mut fa, mut fb) = (0.0, 0.0);
-        for &(ck, sk) in self.summed_offsets() {
-            let f = ball_load(self.antipodal, a * ck + b * sk, self.clearance);
-            fa += f * ck;
-            fb += f * sk;
+        for &(ck, sk) in self.offsets.iter() {
+            let d = a * ck + b * sk - self.clearance;
+            if d > 0.0 {
+                let f = d * d.sqrt();
+                fa += f * ck;
+                fb += f * sk;
+            }
         }
         let k = self.hertz_stiffness;
         (k * (c1 * fa - s1 * fb), k * (s1 * fa + c1 * fb))
@@ -140,7 +109,7 @@ impl BallBearing {
 
     /// Whether [`hertz_force_pair`] can evaluate `self` and `other` in one loop (the same balls).
     pub fn pairs_with(&self, other: &BallBearing) -> bool {
-        self.offsets == other.offsets && self.antipodal == other.antipodal
+        self.offsets == other.offsets
     }
 
     /// Tangent stiffness ∂F_b/∂(x, y) \[N/m\] as [[kxx, kxy], [kyx, kyy]].
@@ -208,8 +177,9 @@ impl BallBearing {
 /// (cos, sin) `cages` and journal displacements `xy` of each: the ball offsets are loaded once and
 /// the two square roots of a ball share one instruction.
 ///
-/// Each lane performs the operations of [`BallBearing::hertz_force_from`] in the same order (an
-/// unloaded ball adds an exact zero), so the forces are bit-identical to two separate calls.
+/// Each lane performs the operations of [`BallBearing::hertz_force_from`] in the same order, with the
+/// test `δ_k > 0` replaced by max(δ_k, 0) (an unloaded ball adds an exact zero), so the forces are
+/// bit-identical to two separate calls.
 #[inline(always)]
 pub fn hertz_force_pair(
     bearings: [&BallBearing; 2],
@@ -224,10 +194,10 @@ pub fn hertz_force_pair(
     let b = lanes.map(|l| y[l] * c1[l] - x[l] * s1[l]);
     let clearance = bearings.map(|br| br.clearance);
     let (mut fa, mut fb) = ([0.0; 2], [0.0; 2]);
-    let antipodal = bearings[0].antipodal;
-    for &(ck, sk) in bearings[0].summed_offsets() {
+    for &(ck, sk) in bearings[0].offsets.iter() {
         for l in lanes {
-            let f = ball_load(antipodal, a[l] * ck + b[l] * sk, clearance[l]);
+            let d = (a[l] * ck + b[l] * sk - clearance[l]).max(0.0);
+            let f = d * d.sqrt();
             fa[l] += f * ck;
             fb[l] += f * sk;
         }
@@ -239,19 +209,6 @@ pub fn hertz_force_pair(
             k * (s1[l] * fa[l] + c1[l] * fb[l]),
         )
     })
-}
-
-/// Hertz load factor of a ball at projection p = a c_k + b s_k \[m\] with clearance δ0 \[m\], in
-/// m^{3/2}: max(p − δ0, 0)^{3/2}, or for an antipodal pair sgn(p) max(|p| − δ0, 0)^{3/2} (module docs).
-#[inline(always)]
-fn ball_load(antipodal: bool, p: f64, clearance: f64) -> f64 {
-    if antipodal {
-        let d = (p.abs() - clearance).max(0.0);
-        (d * d.sqrt()).copysign(p)
-    } else {
-        let d = (p - clearance).max(0.0);
-        d * d.sqrt()
-    }
 }
 
 /// The support of one gear.
@@ -444,43 +401,5 @@ mod tests {
             }
         }
         assert!((fx - b.hertz_force(t, x, y).0).abs() < 1e-9 * fx.abs().max(1.0));
-    }
-
-    /// Σ over every ball, each at its own angle θ_k = θ_1 + 2π(k − 1)/N_b (no pairing, no cage frame).
-    fn direct_sum(b: &BallBearing, t: f64, x: f64, y: f64) -> (f64, f64) {
-        let (mut fx, mut fy) = (0.0, 0.0);
-        for k in 0..b.balls {
-            let th = b.cage_angle(t) + std::f64::consts::TAU * k as f64 / b.balls as f64;
-            let d = x * th.cos() + y * th.sin() - b.clearance;
-            if d > 0.0 {
-                fx += b.hertz_stiffness * d.powf(1.5) * th.cos();
-                fy += b.hertz_stiffness * d.powf(1.5) * th.sin();
-            }
-        }
-        (fx, fy)
-    }
-
-    #[test]
-    fn antipodal_pairs_give_the_all_ball_sum() {
-        for balls in [8, 9, 10, 11, 12] {
-            let b = BallBearing::new(5e9, 20e-6, balls, 0.010, 0.0235, 104.72);
-            assert_eq!(b.antipodal, balls % 2 == 0);
-            let mut loaded = 0;
-            for i in 0..400 {
-                let t = i as f64 * 0.7e-3;
-                let r = 5e-6 + 0.2e-6 * i as f64;
-                let (x, y) = (r * (1.7 * i as f64).cos(), r * (1.7 * i as f64).sin());
-                let want = direct_sum(&b, t, x, y);
-                let got = b.hertz_force(t, x, y);
-                let scale = want.0.hypot(want.1);
-                loaded += usize::from(scale > 0.0);
-                // The sums differ only in the order of the additions and the angles' rounding.
-                assert!(
-                    (got.0 - want.0).hypot(got.1 - want.1) <= 1e-12 * scale,
-                    "{balls} balls, t {t}: {got:?} against {want:?}"
-                );
-            }
-            assert!(loaded > 250, "{balls} balls: only {loaded} loaded journals");
-        }
     }
 }
