@@ -79,11 +79,20 @@ pub fn format_tick(v: f64, span: f64) -> String {
 /// show it as 0 ([`clean_in_column`]).
 pub const COLUMN_NOISE_SHARE: f64 = 1e-11;
 
+/// A run of this many nines or zeros inside a number's shortest decimal, after its first
+/// significant digit, marks the digits from the run on as noise: they change the value by less
+/// than 10⁻⁷ of it (`0.2999999999935009` kg, a half-width the optimiser returned at its bound
+/// `t_max = 0.3` to 2·10⁻¹¹; `50.00000000000001`, the last bit of a sum). No result of the tool is
+/// known to 10⁻⁷ relative (verification tolerances, quadrature and integrator errors are larger),
+/// so [`clean_in_column`] rounds such a number before the run ([`round_before_noise_run`]).
+pub const NOISE_RUN: usize = 8;
+
 /// `x` with its float noise removed, for a table (HTML or its CSV): 0 when `|x|` is below
 /// [`COLUMN_NOISE_SHARE`] of its column's largest magnitude `column_max`; else the decimal of at
 /// most 15 significant digits when that is within the last few bits of `x` and has at most 12
-/// digits (`50.00000000000001` → 50, `0.30000000000000004` → 0.3); else `x` as it is
-/// (`0.17653003297363698` keeps all 17 digits: full precision).
+/// digits (`50.00000000000001` → 50, `0.30000000000000004` → 0.3); else, when its decimal carries
+/// a run of [`NOISE_RUN`] nines or zeros, `x` rounded before the run (`0.2999999999935009` → 0.3);
+/// else `x` as it is (`0.17653003297363698` keeps all 17 digits: full precision).
 pub fn clean_in_column(x: f64, column_max: f64) -> f64 {
     if !x.is_finite() {
         return x;
@@ -97,15 +106,36 @@ pub fn clean_in_column(x: f64, column_max: f64) -> f64 {
     if close && digits <= 12 {
         rounded
     } else {
-        x
+        round_before_noise_run(x)
     }
+}
+
+/// `x` rounded to the significant digits before the first run of [`NOISE_RUN`] nines or zeros in
+/// its shortest decimal (`0.2999999999935009` → 0.3, `123.000000004` → 123); `x` itself when it has
+/// no such run or is an integer (an integer below 2⁵³ is exact: a count, never noise).
+pub fn round_before_noise_run(x: f64) -> f64 {
+    if !x.is_finite() || x.fract() == 0.0 {
+        return x;
+    }
+    let digits = mantissa_digits(x);
+    let runs = ["0", "9"].map(|d| digits.find(&d.repeat(NOISE_RUN)));
+    let Some(at) = runs.into_iter().flatten().min() else {
+        return x;
+    };
+    let keep = at.max(1);
+    format!("{:.*e}", keep - 1, x).parse().unwrap_or(x)
+}
+
+/// The digits of `x`'s shortest round-trip decimal mantissa (`0.25` → `25`).
+fn mantissa_digits(x: f64) -> String {
+    let s = format!("{:e}", x.abs());
+    let mantissa = s.split('e').next().unwrap_or("");
+    mantissa.chars().filter(char::is_ascii_digit).collect()
 }
 
 /// Significant digits of `x`'s shortest round-trip decimal.
 fn significant_digits(x: f64) -> usize {
-    let s = format!("{:e}", x.abs());
-    let mantissa = s.split('e').next().unwrap_or("");
-    mantissa.chars().filter(char::is_ascii_digit).count()
+    mantissa_digits(x).len()
 }
 
 /// The largest finite magnitude of each column of numbers (0 for a column without any).
@@ -164,6 +194,16 @@ mod tests {
         );
         assert_eq!(clean_in_column(4.5e-13, 1e-12), 4.5e-13);
         assert_eq!(clean_in_column(-2.073e-8, 1e-5), -2.073e-8);
+        // an optimiser's answer at its bound, and a run of zeros: rounded before the run
+        assert_eq!(clean_in_column(0.2999999999935009, 12.0), 0.3);
+        assert_eq!(clean_in_column(-0.2999999999935009, 12.0), -0.3);
+        assert_eq!(round_before_noise_run(123.000000004), 123.0);
+        assert_eq!(round_before_noise_run(0.9999999991), 1.0);
+        assert_eq!(round_before_noise_run(1.29999999991), 1.3);
+        // seven nines are not a run; integers (counts) stay
+        assert_eq!(round_before_noise_run(0.2999999912), 0.2999999912);
+        assert_eq!(round_before_noise_run(1000000001.0), 1000000001.0);
+        assert_eq!(round_before_noise_run(26.66666666681109), 26.66666666681109);
         let rows = [vec![Some(1.0), None], vec![Some(-3.0), Some(2.0)]];
         assert_eq!(column_maxima(rows.iter().map(|r| &r[..])), vec![3.0, 2.0]);
     }

@@ -15,7 +15,8 @@
 //!   ([`round_points_at_most`]; an upper bound: a round's screening that fails skips its Sobol
 //!   points, and the allocator stops at the first verified round),
 //!   and (2^m + `verification_points`/4) points per judged design ([`crate::study::allocation::alternatives`]):
-//!   every catalogue grade (always), and the easiest design (only when no verified design is found);
+//!   every catalogue grade (always), and the easiest design (only when no verified design is found)
+//!   or, for the cost of a stricter limit, the easiest design of every grade combination;
 //!   and one verification round per design the drawing checks (the rounded design, the current one:
 //!   [`crate::study::allocation::drawing::checked_designs`]) and per grade or process priced
 //!   ([`crate::study::allocation::alternative_prices::priced_choices`]), and the worst-case
@@ -537,8 +538,8 @@ fn add_allocation(
     let rounds = (a.verification_rounds as u128).saturating_mul(round);
     // Every catalogue grade is judged once after the verified optimum; the easiest design only
     // when no verified design is found, or for the cost of a stricter limit
-    // (`crate::study::allocation::prices`) after a verified one: never both (in the maximum, not
-    // in one round).
+    // (`crate::study::allocation::prices`: the easiest design of every grade cell) after a verified
+    // one: never both (in the maximum, not in one round).
     let judged = grades(a).saturating_mul(evaluations_per_design(a));
     // The local refit follows a verified first solve, the search (`crate::study::allocation::search`) one without:
     // at most one of them runs. The search screens every cell's easiest and loosest design.
@@ -561,7 +562,7 @@ fn add_allocation(
     let verification = rounds
         .saturating_add(drawing)
         .saturating_add(judged)
-        .saturating_add(evaluations_per_design(a))
+        .saturating_add(cells.saturating_mul(evaluations_per_design(a)))
         .saturating_add(local);
     let round = round.saturating_add(judged);
     for (s, outputs) in surrogate_layout(study, a).speeds {

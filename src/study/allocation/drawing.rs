@@ -205,7 +205,7 @@ fn judged(alloc: &AllocationStudy, worst: &[f64], samples: usize) -> DesignCheck
 }
 
 /// One design checked on the true model; its batches are appended to `evaluations`.
-fn check(
+pub(crate) fn check(
     cx: &DrawingContext,
     stage: &str,
     design: &[(f64, f64)],
@@ -289,6 +289,22 @@ fn current_of(p: &Toleranced, r: &ToleranceResult) -> (CurrentTolerance, (f64, f
     (tolerance, box_)
 }
 
+/// The design the call-outs draw: each tolerance's centre with its rounded half-width.
+pub(crate) fn rounded_design(design: &[ToleranceResult], callouts: &[Callout]) -> Design {
+    design
+        .iter()
+        .zip(callouts)
+        .map(|(r, c)| (r.nominal, c.half_width))
+        .collect()
+}
+
+/// Whether rounding moved any half-width of `callouts`.
+pub fn rounding_changed(callouts: &[Callout]) -> bool {
+    callouts
+        .iter()
+        .any(|c| c.half_width != c.allocated_half_width)
+}
+
 /// The rounded call-outs re-verified and the current drawing judged (see the module docs); the
 /// true-model batches are appended to `evaluations`.
 pub(crate) fn drawing_outcome(
@@ -298,9 +314,7 @@ pub(crate) fn drawing_outcome(
 ) -> Result<DrawingOutcome, AnalysisError> {
     let a = &verified.allocation;
     let callouts = rounded_callouts(cx.alloc, &a.tolerances);
-    let rounding_changed = callouts
-        .iter()
-        .any(|c| c.half_width != c.allocated_half_width);
+    let rounding_changed = rounding_changed(&callouts);
     // a design's cost: the allocated one plus each tolerance's change
     let priced = |costs: Vec<f64>| {
         a.design_cost
@@ -316,12 +330,7 @@ pub(crate) fn drawing_outcome(
         rounded_cost = Some(cost);
         cost_of_rounding = Some(cost - a.design_cost);
         if rounding_changed {
-            let design: Vec<(f64, f64)> = a
-                .tolerances
-                .iter()
-                .zip(&callouts)
-                .map(|(r, c)| (r.nominal, c.half_width))
-                .collect();
+            let design = rounded_design(&a.tolerances, &callouts);
             rounded_check = Some(check(cx, "drawing: rounded design", &design, evaluations)?);
         }
     }

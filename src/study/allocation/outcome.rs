@@ -625,9 +625,11 @@ pub struct WorstCaseCompanion {
     /// The allocator's design and its staged verification (`feasible`: its full sample set holds
     /// every limit on the true model).
     pub verified: VerifiedAllocation,
-    /// Its half-widths rounded to the tighter side (not verified again: their boxes lie inside the
-    /// verified one).
+    /// Its half-widths rounded to the tighter side (their box lies inside the verified one).
     pub callouts: Vec<Callout>,
+    /// The rounded call-outs' design checked on the true model against the worst-case limits
+    /// (`None` without a verified companion or when rounding moved no half-width).
+    pub rounded_check: Option<DesignCheck>,
     /// The statistical design's cost (cost units); `None` without a verified statistical design.
     pub statistical_cost: Option<f64>,
     /// `(C_wc − C_stat)/C_wc`: the share of the worst-case cost the probability targets save

@@ -26,14 +26,20 @@
 //! [`first_violation_batch`](super::settings::AllocationSettings::first_violation_batch) points a
 //! batch, vertices first), so `easiest_true_worst` is then the worst over the samples evaluated
 //! (`easiest_samples` of them): a value every design reaches or passes, not the easiest design's
-//! own worst. Otherwise — the easiest design meets the stricter limit on all its samples, the limit
-//! is a probability limit (a quantile is not monotone in the box), or there are several grade
-//! combinations (the easiest design of the chosen grades does not bound the others) — the report
-//! says only that the surrogate finds no design. The job-size bound counts the easiest design's
-//! full set per speed with the easiest design of a run without a verified design (the two never
+//! own worst. With several grade combinations (grade cells) the easiest design of the chosen grades
+//! does not bound the others, so the easiest design of **every** combination (every continuous
+//! tolerance at `t_min`, the catalogues at that combination's grades) is judged on its full set at
+//! the limit's speed, without stopping: its worst `W_c` is what the best design of combination `c`
+//! can achieve on those samples (every design of `c` contains that box), and the limit is
+//! unreachable when every `W_c` is past the stricter limit — "unreachable: the best achievable is
+//! `min_c W_c`" (upper limit; `max_c` for a lower one), each combination's `W_c` listed. Otherwise —
+//! the easiest design meets the stricter limit on all its samples (in some combination), or the
+//! limit is a probability limit (a quantile is not monotone in the box) — the report says only that
+//! the surrogate finds no design. The job-size bound counts the easiest design's full set per speed
+//! and grade combination with the easiest design of a run without a verified design (the two never
 //! both run); a stopped check evaluates fewer.
 
-use super::alternatives::{easiest_about, sobol_points, true_worst};
+use super::alternatives::{easiest_about, easiest_design, sobol_points, true_worst};
 use super::bounds::SurrogateBounds;
 use super::outcome::{StricterLimit, StricterVerdict};
 use super::settings::SETTINGS;
@@ -85,6 +91,9 @@ pub(crate) fn stricter_limits(
         let stricter_cost = stricter_optimum(ctx, &solved, (j, moved), &start)?;
         let judged = match (base_cost, stricter_cost) {
             (None, _) | (_, Some(_)) => None,
+            (Some(_), None) if provable(ctx, j) && ctx.surrogates.cells.len() > 1 => {
+                Some(cells_worst(ctx, j, (true_model, &mut seen))?)
+            }
             (Some(_), None) if provable(ctx, j) => Some(easiest_past(
                 ctx,
                 j,
@@ -97,6 +106,7 @@ pub(crate) fn stricter_limits(
                     None => easiest.insert(easiest_worst(ctx, true_model)?).clone(),
                 }[j],
                 samples: None,
+                per_cell: Vec::new(),
             }),
         };
         let surrogate_error = ctx
@@ -166,23 +176,102 @@ fn easiest_worst(
     Ok(true_worst(ctx.alloc, ctx.surrogates, &centre, &t, label, true_model)?.0)
 }
 
-/// Whether the true model can show limit `j` unreachable at the easiest design: a worst-case limit
-/// of a study with one grade cell (module docs).
+/// Whether the true model can show limit `j` unreachable at the easiest design(s): a worst-case
+/// limit (module docs).
 fn provable(ctx: &PriceContext<'_>, j: usize) -> bool {
-    ctx.alloc.constraints[j].probability.is_none() && ctx.surrogates.cells.len() == 1
+    ctx.alloc.constraints[j].probability.is_none()
 }
 
 /// What the easiest design's check found for one limit: its worst true value over the samples
 /// evaluated and, when the check stopped at its first point past the stricter limit
-/// ([`easiest_past`]), how many samples that took.
+/// ([`easiest_past`]), how many samples that took. With several grade combinations
+/// ([`cells_worst`]): the best of the combinations' worst values, and each combination's
+/// (label, worst).
 struct Judged {
     worst: Option<f64>,
     samples: Option<usize>,
+    per_cell: Vec<(String, f64)>,
 }
 
-/// The easiest design's true outputs per (speed, index of its verification point), so that two
-/// limits at one speed share its evaluations.
-type EasiestSeen = std::collections::HashMap<(usize, usize), Vec<f64>>;
+/// The easiest designs' true outputs per (grade cell, speed, index of its verification point), so
+/// that two limits at one speed share their evaluations.
+type EasiestSeen = std::collections::HashMap<(usize, usize, usize), Vec<f64>>;
+
+/// Limit `j`'s worst true value over `points` at its speed (grade cell `cell`'s easiest design),
+/// in batches of [`first_violation_batch`](super::settings::AllocationSettings::first_violation_batch),
+/// stopping after the first batch past `stop` (`None`: every batch); with the samples evaluated.
+fn worst_over(
+    ctx: &PriceContext<'_>,
+    (j, cell): (usize, usize),
+    (points, label, stop): (&[Vec<f64>], &str, Option<f64>),
+    (true_model, seen): (&mut TrueModel, &mut EasiestSeen),
+) -> Result<(Option<f64>, usize), AnalysisError> {
+    let def = &ctx.alloc.constraints[j];
+    let (si, oi) = ctx.surrogates.site(j);
+    let sp = &ctx.surrogates.speeds[si];
+    let (mut worst, mut samples) = (None::<f64>, 0);
+    let size = SETTINGS.first_violation_batch.max(1);
+    for (b, batch) in points.chunks(size).enumerate() {
+        if !seen.contains_key(&(cell, si, b * size)) {
+            let values = true_model.named_outputs(&sp.ctx, label, batch, &sp.outputs)?;
+            for (i, vals) in values.into_iter().enumerate() {
+                seen.insert((cell, si, b * size + i), vals);
+            }
+        }
+        for vals in (0..batch.len()).map(|i| &seen[&(cell, si, b * size + i)]) {
+            let v = vals[oi];
+            worst = Some(worst.map_or(v, |w| match def.bound {
+                BoundSide::Upper => w.max(v),
+                BoundSide::Lower => w.min(v),
+            }));
+        }
+        samples += batch.len();
+        let past = |w: f64| stop.is_some_and(|l| def.bound.sign() * (w - l) > 0.0);
+        if worst.is_some_and(past) {
+            break;
+        }
+    }
+    Ok((worst, samples))
+}
+
+/// Limit `j` at the easiest design of every grade combination, on its full set at the limit's
+/// speed (module docs): each combination's worst and the best of them.
+fn cells_worst(
+    ctx: &PriceContext<'_>,
+    j: usize,
+    (true_model, seen): (&mut TrueModel, &mut EasiestSeen),
+) -> Result<Judged, AnalysisError> {
+    let def = &ctx.alloc.constraints[j];
+    let cells = &ctx.surrogates.cells;
+    let mut per_cell = Vec::new();
+    for cell in 0..cells.len() {
+        let design = easiest_design(ctx.alloc, &cells.grade_names(cell));
+        let (centre, t): (Vec<f64>, Vec<f64>) = design.into_iter().unzip();
+        let (centre, t) = crate::study::spec::allocation::boxes(ctx.alloc, &centre, &t);
+        let points = verification_points(&centre, &t, sobol_points(ctx.alloc))?;
+        let label = format!(
+            "easiest design of each grade combination (cost of a stricter limit), {}, {}",
+            def.name,
+            cells.label(cell)
+        );
+        let (worst, _) = worst_over(
+            ctx,
+            (j, cell),
+            (&points, &label, None),
+            (&mut *true_model, &mut *seen),
+        )?;
+        per_cell.extend(worst.map(|w| (cells.label(cell), w)));
+    }
+    let best = per_cell.iter().map(|(_, w)| *w).reduce(|a, b| match def.bound {
+        BoundSide::Upper => a.min(b),
+        BoundSide::Lower => a.max(b),
+    });
+    Ok(Judged {
+        worst: best.filter(|_| per_cell.len() == cells.len()),
+        samples: None,
+        per_cell,
+    })
+}
 
 /// The easiest design judged for worst-case limit `j` only: at the limit's speed, its verification
 /// points (vertices first: a response monotone in a parameter has its extremes there) in batches
@@ -196,40 +285,23 @@ fn easiest_past(
     stricter_limit: f64,
     (true_model, seen): (&mut TrueModel, &mut EasiestSeen),
 ) -> Result<Judged, AnalysisError> {
-    let def = &ctx.alloc.constraints[j];
-    let (si, oi) = ctx.surrogates.site(j);
-    let sp = &ctx.surrogates.speeds[si];
     let (centre, t) = easiest_about(ctx.alloc, ctx.verified);
     let (centre, t) = crate::study::spec::allocation::boxes(ctx.alloc, &centre, &t);
     let points = verification_points(&centre, &t, sobol_points(ctx.alloc))?;
     let label = format!(
         "easiest design (cost of a stricter limit), {}: stops at its first batch past the stricter limit",
-        def.name
+        ctx.alloc.constraints[j].name
     );
-    let (mut worst, mut samples) = (None::<f64>, 0);
-    let size = SETTINGS.first_violation_batch.max(1);
-    for (b, batch) in points.chunks(size).enumerate() {
-        if !seen.contains_key(&(si, b * size)) {
-            let values = true_model.named_outputs(&sp.ctx, &label, batch, &sp.outputs)?;
-            for (i, vals) in values.into_iter().enumerate() {
-                seen.insert((si, b * size + i), vals);
-            }
-        }
-        for vals in (0..batch.len()).map(|i| &seen[&(si, b * size + i)]) {
-            let v = vals[oi];
-            worst = Some(worst.map_or(v, |w| match def.bound {
-                BoundSide::Upper => w.max(v),
-                BoundSide::Lower => w.min(v),
-            }));
-        }
-        samples += batch.len();
-        if worst.is_some_and(|w| def.bound.sign() * (w - stricter_limit) > 0.0) {
-            break;
-        }
-    }
+    let (worst, samples) = worst_over(
+        ctx,
+        (j, 0),
+        (&points, &label, Some(stricter_limit)),
+        (true_model, seen),
+    )?;
     Ok(Judged {
         worst,
         samples: Some(samples),
+        per_cell: Vec::new(),
     })
 }
 
@@ -242,6 +314,25 @@ fn unreachable_words(w: f64, unit: &str, samples: Option<usize>) -> String {
         samples.map_or("the easiest design's samples".into(), |n| format!(
             "{n} of the easiest design's samples, stopped at the first past the stricter limit"
         )),
+    )
+}
+
+/// "unreachable: the best achievable is W …", with each grade combination's best achievable
+/// (its easiest design's true worst on its full set).
+fn unreachable_in_cells(w: f64, unit: &str, per_cell: &[(String, f64)]) -> String {
+    let each: Vec<String> = per_cell
+        .iter()
+        .map(|(label, v)| {
+            format!(
+                "{label}: the best achievable is {} {unit}",
+                format_short(*v, 6)
+            )
+        })
+        .collect();
+    format!(
+        "unreachable: the best achievable is {} {unit} (true model at the easiest design of every grade combination, every tolerance at t_min, on its full sample set at the limit's speed: a box inside every design of that combination; {})",
+        format_short(w, 6),
+        each.join("; ")
     )
 }
 
@@ -277,7 +368,10 @@ fn priced(
         ),
         (_, None, Some(w)) if provable && violates(w) => (
             StricterVerdict::Unreachable,
-            unreachable_words(w, unit, easiest_samples),
+            match judged.as_ref().map(|e| e.per_cell.as_slice()) {
+                Some(cells) if !cells.is_empty() => unreachable_in_cells(w, unit, cells),
+                _ => unreachable_words(w, unit, easiest_samples),
+            },
         ),
         (_, None, w) => (
             StricterVerdict::NotFoundOnSurrogate,

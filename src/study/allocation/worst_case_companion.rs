@@ -13,14 +13,18 @@
 //! The saving of the probability targets is `(C_wc − C_stat) / C_wc`, the share of the worst-case
 //! cost that the statistical design does not pay, given only when both designs are verified. The
 //! companion's call-outs are its half-widths rounded to the tighter side
-//! ([`super::drawing::rounded_callouts`]); their boxes lie inside the verified box, and they are not
-//! verified again.
+//! ([`super::drawing::rounded_callouts`]); their box lies inside the verified box, and it is
+//! verified again as the main design's rounded call-outs are (`drawing::check`: one verification
+//! round of the worst-case study — the rounded box's 2^m vertices, one surrogate extreme per limit
+//! and `verification_points` Sobol points at every constrained speed, the Sobol points of the
+//! companion's verified box reused where they lie inside the rounded one). No check runs when the
+//! companion is not verified or rounding moved no half-width (its own verification then holds).
 //!
 //! True-model evaluations: its own stage ("worst-case companion, …" batches), at most
-//! [`rounds_at_most`] verification rounds; points the statistical run already evaluated are cache
-//! hits.
+//! [`rounds_at_most`] verification rounds (the allocator's rounds and the rounded design's check);
+//! points the statistical run already evaluated are cache hits.
 
-use super::drawing::{rounded_callouts, DrawingContext};
+use super::drawing::{check, rounded_callouts, rounded_design, rounding_changed, DrawingContext};
 use super::outcome::WorstCaseCompanion;
 use super::verify::verified_allocation;
 use super::SurrogateBounds;
@@ -32,15 +36,19 @@ use crate::study::spec::allocation::AllocationStudy;
 /// The prefix of the companion's batch labels (its stage in the evaluation table).
 pub const STAGE: &str = "worst-case companion";
 
-/// Verification rounds the companion runs at most: the study's `verification_rounds` when it has a
-/// companion ([`AllocationStudy::worst_case_companion`]), else none.
+/// Verification rounds the companion runs at most: the study's `verification_rounds` and the
+/// rounded call-outs' check when it has a companion ([`AllocationStudy::worst_case_companion`]),
+/// else none.
 pub fn rounds_at_most(alloc: &AllocationStudy) -> u128 {
     if alloc.worst_case_companion {
-        u128::from(alloc.verification_rounds)
+        u128::from(alloc.verification_rounds) + 1
     } else {
         0
     }
 }
+
+/// The batch label prefix of the companion's rounded call-outs' check.
+pub const ROUNDED_STAGE: &str = "worst-case companion, rounded call-outs";
 
 /// The study with every probability limit asked of every part in the box.
 pub fn worst_case_study(alloc: &AllocationStudy) -> AllocationStudy {
@@ -66,19 +74,33 @@ pub(crate) fn worst_case_companion(
     let wc = worst_case_study(cx.alloc);
     let bounds = SurrogateBounds::new(&wc, cx.surrogates)?;
     let run = verified_allocation(&wc, cx.surrogates, &bounds, settings, cx.evaluator, true)?;
-    let stats: Vec<(String, BatchStats)> = run
+    let mut stats: Vec<(String, BatchStats)> = run
         .stats
         .into_iter()
         .map(|(label, s)| (format!("{STAGE}, {label}"), s))
         .collect();
-    evaluations.extend(stats.iter().cloned());
     let verified = run.verified;
+    let callouts = rounded_callouts(cx.alloc, &verified.allocation.tolerances);
+    let rounded_check = if verified.feasible && rounding_changed(&callouts) {
+        let wcx = DrawingContext {
+            alloc: &wc,
+            bounds: &bounds,
+            known: Some(&run.known),
+            ..*cx
+        };
+        let design = rounded_design(&verified.allocation.tolerances, &callouts);
+        Some(check(&wcx, ROUNDED_STAGE, &design, &mut stats)?)
+    } else {
+        None
+    };
+    evaluations.extend(stats.iter().cloned());
     let cost = verified.allocation.design_cost;
     let saving_share = statistical_cost
         .filter(|_| verified.feasible && cost > 0.0)
         .map(|s| (cost - s) / cost);
     Ok(Some(WorstCaseCompanion {
-        callouts: rounded_callouts(cx.alloc, &verified.allocation.tolerances),
+        callouts,
+        rounded_check,
         statistical_cost,
         saving_share,
         samples: run.samples,

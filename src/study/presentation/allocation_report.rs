@@ -751,7 +751,7 @@ pub fn tolerance_table(alloc: &AllocationStudy, o: &AllocationOutcome, r: &Revie
                     Cell::from(x.process.clone()),
                     Cell::from(x.cost),
                     Cell::from(tr.variable_cost),
-                    Cell::from(tr.variable_cost_share * 100.0),
+                    share_cell(tr.variable_cost_share * 100.0),
                     Cell::from(tr.marginal_cost_per_unit),
                     Cell::from(x.t_min),
                     Cell::from(x.t_max),
@@ -898,6 +898,19 @@ fn tightening_table(alloc: &AllocationStudy, o: &AllocationOutcome, r: &Review) 
     })
 }
 
+/// The reporting resolution of a share in percent: a nonzero share below it is shown as
+/// `< 0.01` (a Sobol share of 4·10⁻⁹ % is the surrogate's residue, not a contribution).
+pub const SHARE_RESOLUTION_PCT: f64 = 0.01;
+
+/// A share in percent as a table cell: the number, or `< 0.01` below [`SHARE_RESOLUTION_PCT`].
+pub fn share_cell(pct: f64) -> Cell {
+    if pct != 0.0 && pct.abs() < SHARE_RESOLUTION_PCT {
+        Cell::from(format!("< {SHARE_RESOLUTION_PCT}"))
+    } else {
+        Cell::from(pct)
+    }
+}
+
 /// Variance shares (Sobol total effects) of each tolerance in each constrained output over the
 /// allocated box.
 fn variance_share_table(alloc: &AllocationStudy, o: &AllocationOutcome) -> Option<Table> {
@@ -918,14 +931,14 @@ fn variance_share_table(alloc: &AllocationStudy, o: &AllocationOutcome) -> Optio
             .map(|v| {
                 let mut row = vec![Cell::from(v.constraint.clone())];
                 for (m, t) in v.main.iter().zip(&v.total) {
-                    row.push(Cell::from(m * 100.0));
-                    row.push(Cell::from(t * 100.0));
+                    row.push(share_cell(m * 100.0));
+                    row.push(share_cell(t * 100.0));
                 }
                 row
             })
             .collect(),
         precision: 3,
-        note: Some("Main effect: the share of the output's variance explained by that tolerance alone; total effect: including its interactions. Computed exactly from the surrogate re-expanded on the allocated box.".into()),
+        note: Some(format!("Main effect: the share of the output's variance explained by that tolerance alone; total effect: including its interactions. Computed exactly from the surrogate re-expanded on the allocated box. A share below {SHARE_RESOLUTION_PCT} % (the table's resolution; the surrogate's own error is larger) reads \"< {SHARE_RESOLUTION_PCT}\".")),
     })
 }
 

@@ -23,6 +23,20 @@ pub fn computed(c: &WorstCaseCompanion) -> usize {
     c.evaluations.iter().map(|(_, s)| s.computed).sum()
 }
 
+/// Whether the companion's rounded call-outs hold on the true model: their own check, or the
+/// companion's verification when rounding moved no half-width.
+pub fn rounded_verified(c: &WorstCaseCompanion) -> bool {
+    c.verified.feasible && c.rounded_check.as_ref().is_none_or(|r| r.holds)
+}
+
+/// What the summary says of the companion's rounded call-outs on the true model.
+fn rounded_words(c: &WorstCaseCompanion) -> String {
+    match &c.rounded_check {
+        None => "rounding moved no half-width, so its call-outs are the verified design".into(),
+        Some(r) => super::drawing_report::check_words("the rounded call-outs' design", r),
+    }
+}
+
 /// results.json `allocation.worst_case_companion` (null without a companion).
 pub fn json(o: &AllocationOutcome) -> Option<WorstCaseCompanionJson<'_>> {
     let c = o.worst_case_companion.as_ref()?;
@@ -34,6 +48,8 @@ pub fn json(o: &AllocationOutcome) -> Option<WorstCaseCompanionJson<'_>> {
         saving_share: c.saving_share,
         tolerances: &v.allocation.tolerances,
         callouts: &c.callouts,
+        rounded_check: c.rounded_check.as_ref(),
+        rounded_verified: rounded_verified(c),
         constraints: &v.verification.constraints,
         verification_rounds: v.verification.rounds,
         verification_samples: reported_samples(c),
@@ -63,10 +79,11 @@ pub fn paragraph(o: &AllocationOutcome) -> Option<String> {
         _ => format!("worst case {cost} (the statistical design is not verified: no saving)"),
     };
     Some(format!(
-        "Beside the statistical design, the worst-case design of the same study (every limit for every part in the box, solved on the same surrogates): {comparison}. Its call-outs: {}. It was verified on the true model ({} samples, {} evaluations computed for it); its call-outs are rounded to the tighter side and not verified again.",
+        "Beside the statistical design, the worst-case design of the same study (every limit for every part in the box, solved on the same surrogates): {comparison}. Its call-outs (rounded to the tighter side): {}. It was verified on the true model ({} samples, {} evaluations computed for it, its rounded call-outs' check included); {}.",
         callouts.join("; "),
         reported_samples(c),
-        computed(c)
+        computed(c),
+        rounded_words(c)
     ))
 }
 
@@ -95,10 +112,10 @@ pub fn table(o: &AllocationOutcome) -> Option<Table> {
                 .map(|s| c.verified.allocation.design_cost / s),
         ),
     ]);
-    let verdict = if c.verified.feasible {
-        "verified on the true model"
-    } else {
-        "not verified"
+    let verdict = match (c.verified.feasible, rounded_verified(c)) {
+        (true, true) => "verified on the true model, its rounded call-outs too",
+        (true, false) => "verified on the true model; its rounded call-outs break a limit",
+        (false, _) => "not verified",
     };
     Some(Table {
         caption: format!("The worst-case design ({verdict}) beside the statistical one"),
@@ -113,6 +130,6 @@ pub fn table(o: &AllocationOutcome) -> Option<Table> {
         rows,
         // five digits: the costs read as in the summary (151.93 vs 126.07)
         precision: 5,
-        note: Some("Worst case: every limit met by every part in the box nominal ± t; statistical: the study's probability targets over the declared part distributions. Both are solved on the same surrogates and verified on the true model; the call-outs are rounded to the tighter side.".into()),
+        note: Some("Worst case: every limit met by every part in the box nominal ± t; statistical: the study's probability targets over the declared part distributions. Both are solved on the same surrogates and verified on the true model; the call-outs are rounded to the tighter side and each drawn design is verified again on the true model (one verification round of its own limits).".into()),
     })
 }

@@ -182,7 +182,7 @@ fn rounding_words(d: &DrawingOutcome) -> String {
 /// "`what` re-verified on the true model (N samples): every limit is met (…)" or the limits it
 /// breaks. A probability limit is met by its corrected quantile, not at every part, so the words do
 /// not say "holds" of it.
-fn check_words(what: &str, c: &DesignCheck) -> String {
+pub(super) fn check_words(what: &str, c: &DesignCheck) -> String {
     if c.holds {
         return format!(
             "{what} was re-verified on the true model ({} samples): every limit is met (a worst-case limit at every sample, a probability limit by its corrected quantile over the Monte Carlo parts)",

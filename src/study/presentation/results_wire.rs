@@ -396,8 +396,14 @@ pub struct WorstCaseCompanionJson<'a> {
     pub saving_share: Option<f64>,
     /// Its tolerances (key units).
     pub tolerances: &'a [ToleranceResult],
-    /// Its half-widths rounded to the tighter side (not verified again).
+    /// Its half-widths rounded to the tighter side (re-verified: `rounded_check`).
     pub callouts: &'a [crate::study::allocation::outcome::Callout],
+    /// The rounded call-outs' design checked on the true model against the worst-case limits
+    /// (null without a verified companion or when rounding moved no half-width).
+    pub rounded_check: Option<&'a crate::study::allocation::outcome::DesignCheck>,
+    /// The rounded call-outs hold on the true model (their own check, or the companion's
+    /// verification when rounding moved no half-width).
+    pub rounded_verified: bool,
     /// Per limit, its staged verification's final record (output units).
     pub constraints: &'a [VerifiedConstraint],
     /// Verification rounds run.
