@@ -66,6 +66,8 @@ mod report_output_safety;
 mod report_png_text;
 mod report_review;
 mod report_run_up;
+mod report_shipped;
+mod report_unreachable;
 mod results_keys;
 mod results_regression;
 mod runner_cache;

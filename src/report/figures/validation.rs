@@ -95,19 +95,43 @@ fn r_squared_text(r2: f64) -> String {
     format!("R² = {}", format_sig(r2, sig))
 }
 
-/// A panel's note: its R² and largest absolute error (with the unit), where defined.
+/// Below this share of an output's magnitude a spread or an error is the model's numerical
+/// resolution (rounding through the static equilibrium and the eigensolver: a natural frequency
+/// of 500 Hz comes back to about 10⁻¹² Hz), not a quantity: a panel whose true values spread less
+/// than this reads "constant", not an R² of noise (0.54 over a spread of 10⁻¹² Hz), and an error
+/// below it reads "< 1e-9 rel." instead of `1.59e-12 Hz`.
+pub const RESOLUTION_SHARE: f64 = 1e-9;
+
+/// A panel's note: its R² and largest absolute error (with the unit), where defined; at the
+/// model's resolution ([`RESOLUTION_SHARE`]) it says so instead.
 fn panel_stats(p: &ValidationPanel) -> String {
+    let scale = p
+        .truth
+        .iter()
+        .chain(&p.surrogate)
+        .fold(0.0f64, |m, v| m.max(v.abs()));
+    let floor = RESOLUTION_SHARE * scale;
+    let (lo, hi) = p
+        .truth
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(*v), b.max(*v)));
     let mut stats = Vec::new();
-    if let Some(r2) = p.r_squared() {
+    if scale > 0.0 && hi - lo <= floor {
+        stats.push("constant (spread < 1e-9 rel.)".to_string());
+    } else if let Some(r2) = p.r_squared() {
         stats.push(r_squared_text(r2));
     }
-    if let Some(e) = p.max_abs_error() {
-        let unit = if p.unit.is_empty() {
-            String::new()
-        } else {
-            format!(" {}", p.unit)
-        };
-        stats.push(format!("max |err| = {}{unit}", format_sig(e, 3)));
+    match p.max_abs_error() {
+        Some(e) if scale > 0.0 && e <= floor => stats.push("max |err| < 1e-9 rel.".into()),
+        Some(e) => {
+            let unit = if p.unit.is_empty() {
+                String::new()
+            } else {
+                format!(" {}", p.unit)
+            };
+            stats.push(format!("max |err| = {}{unit}", format_sig(e, 3)));
+        }
+        None => {}
     }
     stats.join(", ")
 }
@@ -168,4 +192,32 @@ pub fn draw_validation<DB: DrawingBackend>(
         draw_legend(&mut chart, &pt, SeriesLabelPosition::UpperLeft)?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn panel(truth: Vec<f64>, surrogate: Vec<f64>) -> ValidationPanel {
+        ValidationPanel {
+            output: "f1_hz".into(),
+            unit: "Hz".into(),
+            truth,
+            surrogate,
+        }
+    }
+
+    #[test]
+    fn an_output_constant_to_the_models_resolution_reads_constant_not_an_r2_of_noise() {
+        let truth = vec![500.0, 500.0 + 1e-12, 500.0 - 1e-12];
+        let surrogate = vec![500.0 + 1.5e-12, 500.0, 500.0];
+        assert_eq!(
+            panel_stats(&panel(truth, surrogate)),
+            "constant (spread < 1e-9 rel.), max |err| < 1e-9 rel."
+        );
+        // a real spread and a real error keep their numbers
+        let s = panel_stats(&panel(vec![400.0, 450.0, 500.0], vec![401.0, 450.0, 499.5]));
+        assert!(s.starts_with("R² = "), "{s}");
+        assert!(s.ends_with("max |err| = 1.00 Hz"), "{s}");
+    }
 }

@@ -599,8 +599,10 @@ pub fn flags(o: &AllocationOutcome) -> Vec<Flag> {
     }
     for r in o.refit.iter().filter(|r| r.margin < 0.0) {
         f.push(Flag::warning(format!(
-            "{}: the verification samples meet the limit, but a surrogate refitted on them bounds it at {:.6} against the limit {:.6}",
-            r.constraint, r.refit_bound, r.limit
+            "{}: the verification samples meet the limit, but a surrogate refitted on them bounds it at {} against the limit {} (a surrogate estimate, not a true-model violation)",
+            r.constraint,
+            format_short(r.refit_bound, 6),
+            format_short(r.limit, 6)
         )));
     }
     for w in &o.fit_warnings {

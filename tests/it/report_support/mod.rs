@@ -329,3 +329,5 @@ pub fn histogram() -> HistogramData {
         ],
     }
 }
+
+pub mod shipped;
