@@ -55,7 +55,11 @@ fn element_texts<'a>(markup: &'a str, open: &str, close: &str) -> Vec<&'a str> {
 
 /// Noise in one CSV: noisy digits anywhere; a nonzero value below 1e-11 of its column's largest.
 fn csv_noise(name: &str, text: &str) -> Vec<String> {
-    let rows: Vec<Vec<&str>> = text.lines().skip(1).map(|l| l.split(',').collect()).collect();
+    let rows: Vec<Vec<&str>> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
     let width = rows.iter().map(Vec::len).max().unwrap_or(0);
     let mut found = Vec::new();
     for j in 0..width {
@@ -82,7 +86,15 @@ fn html_noise(text: &str) -> Vec<String> {
         }
     }
     let opens = [
-        "<p>", "<p ", "<td>", "<td ", "<li>", "<th>", "<th ", "<caption>", "<text ",
+        "<p>",
+        "<p ",
+        "<td>",
+        "<td ",
+        "<li>",
+        "<th>",
+        "<th ",
+        "<caption>",
+        "<text ",
     ];
     let prose: Vec<&str> = opens
         .iter()

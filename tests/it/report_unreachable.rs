@@ -49,14 +49,15 @@ fn f5_at_vertices(s: &Study, a: &AllocationStudy, grade: usize) -> Vec<f64> {
 
 #[test]
 fn a_limit_out_of_reach_in_every_grade_reads_unreachable_with_the_best_achievable_per_grade() {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/it/data/unreachable-grades.toml");
+    let path =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/it/data/unreachable-grades.toml");
     let mut s = Study::load(&path).unwrap_or_else(|e| panic!("{e}"));
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("report_unreachable");
     let _ = std::fs::remove_dir_all(&dir);
     s.output_dir = dir.join("report");
     let cache = Cache::new(dir.join("cache"));
-    let summary = run_study(&s, &Evaluator::new(Some(&cache), &NoProgress))
-        .unwrap_or_else(|e| panic!("{e}"));
+    let summary =
+        run_study(&s, &Evaluator::new(Some(&cache), &NoProgress)).unwrap_or_else(|e| panic!("{e}"));
     let o = summary.allocation.as_ref().unwrap();
     assert!(o.verified.feasible, "{}", o.verified.allocation.message);
     let a = s.allocation.as_ref().unwrap();
@@ -77,7 +78,10 @@ fn a_limit_out_of_reach_in_every_grade_reads_unreachable_with_the_best_achievabl
             "bearing_clearance_um {}: the best achievable is ",
             grade.name
         );
-        let at = p.statement.find(&words).unwrap_or_else(|| panic!("{words} in {}", p.statement));
+        let at = p
+            .statement
+            .find(&words)
+            .unwrap_or_else(|| panic!("{words} in {}", p.statement));
         let x: f64 = p.statement[at + words.len()..]
             .split(' ')
             .next()
@@ -86,18 +90,37 @@ fn a_limit_out_of_reach_in_every_grade_reads_unreachable_with_the_best_achievabl
             .unwrap();
         // X is past the stricter limit, and the true model's own f5 at the easiest box's vertices
         // (a subset of the samples X is the worst of) is at most X and past the stricter limit too
-        assert!(x > p.stricter_limit, "{}: {x} vs {}", grade.name, p.stricter_limit);
+        assert!(
+            x > p.stricter_limit,
+            "{}: {x} vs {}",
+            grade.name,
+            p.stricter_limit
+        );
         let vertices = f5_at_vertices(&s, a, g);
         let worst = vertices.iter().cloned().fold(f64::MIN, f64::max);
-        assert!(worst <= x * (1.0 + 1e-5), "{}: vertices {worst} > {x}", grade.name);
+        assert!(
+            worst <= x * (1.0 + 1e-5),
+            "{}: vertices {worst} > {x}",
+            grade.name
+        );
         assert!(worst > p.stricter_limit, "{}: {worst}", grade.name);
         // the summary says it per combination, in the report's numbers
-        let shown = format!("{}: the best achievable is {} Hz", grade.name, format_short(x, 6));
+        let shown = format!(
+            "{}: the best achievable is {} Hz",
+            grade.name,
+            format_short(x, 6)
+        );
         assert!(summary_html.contains(&shown), "{shown} not in the summary");
         best = best.min(x);
     }
-    let head = format!("unreachable: the best achievable is {} Hz", format_short(best, 6));
+    let head = format!(
+        "unreachable: the best achievable is {} Hz",
+        format_short(best, 6)
+    );
     assert!(p.statement.starts_with(&head), "{}", p.statement);
     assert!(summary_html.contains(&head), "{head} not in the summary");
-    assert_eq!(p.easiest_true_worst.map(|w| format_short(w, 6)), Some(format_short(best, 6)));
+    assert_eq!(
+        p.easiest_true_worst.map(|w| format_short(w, 6)),
+        Some(format_short(best, 6))
+    );
 }

@@ -114,7 +114,9 @@ fn panel_stats(p: &ValidationPanel) -> String {
     let (lo, hi) = p
         .truth
         .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(*v), b.max(*v)));
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+            (a.min(*v), b.max(*v))
+        });
     let mut stats = Vec::new();
     if scale > 0.0 && hi - lo <= floor {
         stats.push("constant (spread < 1e-9 rel.)".to_string());

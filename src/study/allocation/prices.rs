@@ -91,23 +91,12 @@ pub(crate) fn stricter_limits(
         let stricter_cost = stricter_optimum(ctx, &solved, (j, moved), &start)?;
         let judged = match (base_cost, stricter_cost) {
             (None, _) | (_, Some(_)) => None,
-            (Some(_), None) if provable(ctx, j) && ctx.surrogates.cells.len() > 1 => {
-                Some(cells_worst(ctx, j, (true_model, &mut seen))?)
-            }
-            (Some(_), None) if provable(ctx, j) => Some(easiest_past(
+            (Some(_), None) => Some(judge_unsolved(
                 ctx,
-                j,
-                stricter_limit,
-                (true_model, &mut seen),
+                (j, stricter_limit),
+                true_model,
+                (&mut easiest, &mut seen),
             )?),
-            (Some(_), None) => Some(Judged {
-                worst: match &easiest {
-                    Some(w) => w.clone(),
-                    None => easiest.insert(easiest_worst(ctx, true_model)?).clone(),
-                }[j],
-                samples: None,
-                per_cell: Vec::new(),
-            }),
         };
         let surrogate_error = ctx
             .verified
@@ -126,6 +115,33 @@ pub(crate) fn stricter_limits(
         ));
     }
     Ok(out)
+}
+
+/// The true model's word on limit `j` when its stricter problem has no surrogate optimum: the
+/// easiest design of every grade combination ([`cells_worst`]), the easiest design stopped at its
+/// first sample past the stricter limit ([`easiest_past`]), or, for a probability limit, the
+/// easiest design's quantile (`easiest`: every limit's, computed once).
+fn judge_unsolved(
+    ctx: &PriceContext<'_>,
+    (j, stricter_limit): (usize, f64),
+    true_model: &mut TrueModel,
+    (easiest, seen): (&mut Option<Vec<Option<f64>>>, &mut EasiestSeen),
+) -> Result<Judged, AnalysisError> {
+    if provable(ctx, j) && ctx.surrogates.cells.len() > 1 {
+        return cells_worst(ctx, j, (true_model, seen));
+    }
+    if provable(ctx, j) {
+        return easiest_past(ctx, j, stricter_limit, (true_model, seen));
+    }
+    let worst = match easiest {
+        Some(w) => w[j],
+        None => easiest.insert(easiest_worst(ctx, true_model)?)[j],
+    };
+    Ok(Judged {
+        worst,
+        samples: None,
+        per_cell: Vec::new(),
+    })
 }
 
 /// The surrogate optimum's cost (`None` without an optimum) of `solved` with limit `j` at `limit`,
@@ -262,10 +278,13 @@ fn cells_worst(
         )?;
         per_cell.extend(worst.map(|w| (cells.label(cell), w)));
     }
-    let best = per_cell.iter().map(|(_, w)| *w).reduce(|a, b| match def.bound {
-        BoundSide::Upper => a.min(b),
-        BoundSide::Lower => a.max(b),
-    });
+    let best = per_cell
+        .iter()
+        .map(|(_, w)| *w)
+        .reduce(|a, b| match def.bound {
+            BoundSide::Upper => a.min(b),
+            BoundSide::Lower => a.max(b),
+        });
     Ok(Judged {
         worst: best.filter(|_| per_cell.len() == cells.len()),
         samples: None,
@@ -336,6 +355,18 @@ fn unreachable_in_cells(w: f64, unit: &str, per_cell: &[(String, f64)]) -> Strin
     )
 }
 
+/// "no design found on the surrogate (true model, every tolerance at t_min: W); not shown
+/// unreachable on the true model".
+fn not_found_words(w: Option<f64>, unit: &str) -> String {
+    format!(
+        "no design found on the surrogate{}; not shown unreachable on the true model",
+        w.map_or(String::new(), |w| format!(
+            " (true model, every tolerance at t_min: {} {unit})",
+            format_short(w, 6)
+        ))
+    )
+}
+
 /// One limit's verdict and statement from its two costs and, when the stricter problem failed, the
 /// easiest design's true worst value.
 fn priced(
@@ -373,16 +404,7 @@ fn priced(
                 _ => unreachable_words(w, unit, easiest_samples),
             },
         ),
-        (_, None, w) => (
-            StricterVerdict::NotFoundOnSurrogate,
-            format!(
-                "no design found on the surrogate{}; not shown unreachable on the true model",
-                w.map_or(String::new(), |w| format!(
-                    " (true model, every tolerance at t_min: {} {unit})",
-                    format_short(w, 6)
-                ))
-            ),
-        ),
+        (_, None, w) => (StricterVerdict::NotFoundOnSurrogate, not_found_words(w, unit)),
     };
     StricterLimit {
         constraint: def.name.clone(),
