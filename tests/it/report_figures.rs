@@ -571,3 +571,29 @@ fn histogram_nan_names_the_panel() {
     let e = render(&Figure::new("h", "", FigureKind::Histogram(d))).unwrap_err();
     assert!(e.to_string().contains("max_dte_p2p_4000rpm limit"), "{e}");
 }
+
+#[test]
+fn a_validation_panel_at_the_models_resolution_reads_constant_not_an_r2_of_noise() {
+    // f1 over a box it does not depend on: true values and surrogate agree to 1e-12 Hz
+    let d = ValidationData {
+        title: "Surrogate vs true model".into(),
+        panels: vec![ValidationPanel {
+            output: "f1_hz".into(),
+            unit: "Hz".into(),
+            truth: vec![430.0, 430.0 + 1e-12, 430.0 - 1e-12, 430.0],
+            surrogate: vec![430.0 + 1.5e-12, 430.0, 430.0, 430.0 - 1e-12],
+        }],
+    };
+    let t = texts(&parse(
+        &render_svg(&FigureKind::Validation(d), (1200, 800)).unwrap(),
+    ));
+    assert!(
+        t.iter()
+            .any(|s| s == "constant (spread < 1e-9 rel.), max |err| < 1e-9 rel."),
+        "{t:?}"
+    );
+    assert!(
+        !t.iter().any(|s| s.contains("e-12") || s.starts_with("R²")),
+        "{t:?}"
+    );
+}

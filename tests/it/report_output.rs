@@ -225,3 +225,26 @@ fn table_csv_quotes_text_and_keeps_full_precision_without_float_noise() {
         "name,value [N]\n\"a, \"\"quoted\"\"\",0.3\nb,3\nc,0.17653003297363698\nd,0\n"
     );
 }
+
+#[test]
+fn table_csv_rounds_a_value_before_a_run_of_eight_nines_or_zeros() {
+    // the optimiser's half-width at its bound t_max = 0.3 kg (catalogue-iso5753), a sum's last bit,
+    // and a real value with seven nines, which stays
+    let t = Table {
+        caption: "x".into(),
+        headers: vec!["name".into(), "± half-width [kg]".into()],
+        rows: vec![
+            vec!["a".into(), Cell::Number(0.2999999999935009)],
+            vec!["b".into(), Cell::Number(6.9869061390995855)],
+            vec!["c".into(), Cell::Number(123.000000004)],
+            vec!["d".into(), Cell::Number(0.2999999912)],
+        ],
+        precision: 5,
+        note: None,
+    };
+    assert_eq!(
+        table_csv(&t),
+        "name,± half-width [kg]\na,0.3\nb,6.9869061390995855\nc,123\nd,0.2999999912\n"
+    );
+    assert_eq!(numfmt::round_before_noise_run(1000000001.0), 1000000001.0);
+}

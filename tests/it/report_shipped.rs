@@ -261,6 +261,30 @@ fn check_figures(r: &ShippedReport, outside: &mut Vec<String>) -> usize {
     checked
 }
 
+/// The variance-share tables (Sobol indices in %): a share is 0, at least the reporting
+/// resolution 0.01 %, or reads "< 0.01" (the catalogue study's backlash share of f1 is 4e-9 %).
+#[test]
+fn shipped_variance_shares_below_the_resolution_read_below_it() {
+    let mut below = 0;
+    for r in shipped_reports() {
+        for (name, text) in r
+            .files
+            .iter()
+            .filter(|(n, _)| n.contains("contribution_of_each"))
+        {
+            for cell in text.lines().skip(1).flat_map(|l| l.split(',').skip(1)) {
+                if cell == "< 0.01" {
+                    below += 1;
+                    continue;
+                }
+                let v: f64 = cell.parse().unwrap_or_else(|_| panic!("{name}: {cell}"));
+                assert!(v == 0.0 || v.abs() >= 0.01, "{}: {name}: {cell} %", r.file);
+            }
+        }
+    }
+    assert!(below > 0, "no share below the resolution in any study");
+}
+
 #[test]
 fn no_shipped_estimate_or_outer_bound_leaves_its_physical_range() {
     let mut outside = Vec::new();
