@@ -103,11 +103,7 @@ pub fn clean_in_column(x: f64, column_max: f64) -> f64 {
     let rounded: f64 = format!("{x:.14e}").parse().unwrap_or(x);
     let digits = significant_digits(rounded);
     let close = (rounded - x).abs() <= 8.0 * f64::EPSILON * x.abs();
-    if close && digits <= 12 {
-        rounded
-    } else {
-        round_before_noise_run(x)
-    }
+    round_before_noise_run(if close && digits <= 12 { rounded } else { x })
 }
 
 /// `x` rounded to the significant digits before the first run of [`NOISE_RUN`] nines or zeros in
