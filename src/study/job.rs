@@ -16,7 +16,8 @@
 //!   ([`round_points_at_most`]; an upper bound: a round's screening that fails skips its Sobol
 //!   points, and the allocator stops at the first verified round),
 //!   and (2^m + `verification_points`/4 + the Monte Carlo parts) points per judged design ([`crate::study::allocation::alternatives`]):
-//!   every catalogue grade (always), and the easiest design (only when no verified design is found);
+//!   every catalogue grade (always), and the easiest design (only when no verified design is found)
+//!   or, for the cost of a stricter limit, the easiest design of every grade combination;
 //!   and one verification round per design the drawing checks (the rounded design, the current one:
 //!   [`crate::study::allocation::drawing::checked_designs`]) and per grade or process priced
 //!   ([`crate::study::allocation::alternative_prices::priced_choices`]), and the worst-case
@@ -587,8 +588,8 @@ fn verification_at_most(
     let per_design = evaluations_per_design(a).saturating_add(parts);
     // Every catalogue grade is judged once after the verified optimum; the easiest design only
     // when no verified design is found, or for the cost of a stricter limit
-    // (`crate::study::allocation::prices`) after a verified one: never both (in the maximum, not
-    // in one round).
+    // (`crate::study::allocation::prices`: the easiest design of every grade cell) after a verified
+    // one: never both (in the maximum, not in one round).
     let judged = grades(a).saturating_mul(per_design);
     // The local refit follows a verified first solve, the search (`crate::study::allocation::search`) one without:
     // at most one of them runs. The search screens every cell's easiest and loosest design.
@@ -615,7 +616,7 @@ fn verification_at_most(
     let verification = rounds
         .saturating_add(drawing)
         .saturating_add(judged)
-        .saturating_add(per_design)
+        .saturating_add(cells.saturating_mul(per_design))
         .saturating_add(local);
     (verification, round.saturating_add(judged))
 }
