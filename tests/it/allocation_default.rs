@@ -14,34 +14,18 @@ use geartol::study::Study;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
-fn default_study() -> Study {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("studies/default.toml");
-    Study::load(&path).unwrap_or_else(|e| panic!("{e}"))
-}
-
-/// One evaluation cache per test binary, emptied when first opened (so every run starts cold and only
-/// the last run's folder is left): the default allocation fills it and everything after reads the same
+/// The default study's evaluation cache ([`crate::study_support::cache`]), emptied when first
+/// opened, so the default allocation starts cold: it fills it and everything after reads the same
 /// true-model evaluations from it instead of simulating them again. A failed or missed cache read
 /// only costs time (the point is simulated), never changes a result.
 fn cache() -> &'static Cache {
-    static C: OnceLock<Cache> = OnceLock::new();
-    C.get_or_init(|| {
-        let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("allocation_default-cache");
-        let _ = std::fs::remove_dir_all(&dir);
-        Cache::new(dir)
-    })
+    crate::study_support::cache("default.toml")
 }
 
-/// The default allocation, run once per test binary (with a cold [`cache`]).
+/// The default allocation, run once per test binary (with a cold [`cache`]) and shared with the
+/// other modules that read it ([`crate::study_support::allocation`]).
 fn outcome() -> &'static (Study, AllocationOutcome) {
-    static O: OnceLock<(Study, AllocationOutcome)> = OnceLock::new();
-    O.get_or_init(|| {
-        let s = default_study();
-        let a = s.allocation.clone().expect("default study allocates");
-        let o = run_allocation(&s, &a, &Evaluator::new(Some(cache()), &NoProgress))
-            .unwrap_or_else(|e| panic!("{e}"));
-        (s, o)
-    })
+    crate::study_support::allocation("default.toml")
 }
 
 /// The default allocation's surrogates, fitted once per test binary to the design evaluations that

@@ -27,7 +27,7 @@ fn load(name: &str) -> Study {
     Study::load(&path).unwrap_or_else(|e| panic!("{e}"))
 }
 
-/// One cold cache per test binary (both studies share the surrogate design points).
+/// One cold cache per test binary, for the statistical study's runs.
 fn cache() -> &'static Cache {
     static C: OnceLock<Cache> = OnceLock::new();
     C.get_or_init(|| {
@@ -56,7 +56,7 @@ fn statistical_default_is_optimal_verified_and_cheaper_than_the_worst_case() {
     let a = &o.verified.allocation;
     assert_eq!(a.status, Status::Optimal, "{}", a.message);
     assert!(o.verified.feasible, "{}", o.verified.verification.message);
-    let (_, worst_case) = run("default.toml");
+    let (_, worst_case) = crate::study_support::allocation("default.toml");
     let wc = &worst_case.verified.allocation;
     let (cost, wc_cost) = (a.total_cost.unwrap(), wc.total_cost.unwrap());
     assert!(cost < wc_cost, "statistical {cost} vs worst case {wc_cost}");

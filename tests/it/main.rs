@@ -10,6 +10,7 @@ mod report_support;
 mod results_support;
 mod runner_support;
 mod search_support;
+mod study_support;
 
 mod allocate_catalogue;
 mod allocate_compare;
