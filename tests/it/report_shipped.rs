@@ -3,7 +3,9 @@
 //! `50.00000000000001`, a residue `4.5e-13` beside values of order one), and no estimate or outer
 //! bound outside its output's physical range, in results.json or in any figure's data.
 
-use crate::report_support::shipped::{shipped_reports, ShippedReport};
+use crate::report_support::shipped::{
+    not_scanned, shipped_reports, shipped_study_files, ShippedReport, NOT_SCANNED,
+};
 use geartol::report::FigureKind;
 use geartol::study::presentation::physical_clip::range_of;
 use geartol::study::spec::output::{Output, PhysicalRange};
@@ -134,6 +136,22 @@ fn noise_in(r: &ShippedReport) -> Vec<String> {
         }
     }
     found
+}
+
+#[test]
+fn every_shipped_study_is_scanned_or_named_with_a_reason() {
+    let files = shipped_study_files();
+    for (name, why) in NOT_SCANNED {
+        assert!(
+            files
+                .iter()
+                .any(|p| p.file_name().unwrap().to_string_lossy() == name),
+            "{name} ({why}) is not in studies/"
+        );
+    }
+    let scanned = files.iter().filter(|p| !not_scanned(p)).count();
+    assert_eq!(scanned + NOT_SCANNED.len(), files.len());
+    assert!(scanned >= 10, "{scanned} studies scanned");
 }
 
 #[test]

@@ -47,8 +47,10 @@ pub fn rounds_at_most(alloc: &AllocationStudy) -> u128 {
     }
 }
 
-/// The batch label prefix of the companion's rounded call-outs' check.
-pub const ROUNDED_STAGE: &str = "worst-case companion, rounded call-outs";
+/// The stage of the companion's rounded call-outs' check inside the companion's own ([`STAGE`]):
+/// its batches read "worst-case companion, <rpm> rpm: rounded call-outs: …", like the companion's
+/// other batches.
+pub const ROUNDED_STAGE: &str = "rounded call-outs";
 
 /// The study with every probability limit asked of every part in the box.
 pub fn worst_case_study(alloc: &AllocationStudy) -> AllocationStudy {
@@ -89,7 +91,14 @@ pub(crate) fn worst_case_companion(
             ..*cx
         };
         let design = rounded_design(&verified.allocation.tolerances, &callouts);
-        Some(check(&wcx, ROUNDED_STAGE, &design, &mut stats)?)
+        let mut rounded = Vec::new();
+        let checked = check(&wcx, ROUNDED_STAGE, &design, &mut rounded)?;
+        stats.extend(
+            rounded
+                .into_iter()
+                .map(|(label, s)| (format!("{STAGE}, {label}"), s)),
+        );
+        Some(checked)
     } else {
         None
     };

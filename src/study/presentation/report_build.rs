@@ -9,6 +9,7 @@ use super::report_summary::{embedded_copy_of, status_mark};
 use super::results_wire::{ResultsFile, SCHEMA_VERSION};
 use super::{allocation_report, allocation_review, report_summary};
 use crate::interval::BoundStatus;
+use crate::report::figures::validation::RESOLUTION_SHARE;
 use crate::report::numfmt::format_short;
 use crate::report::{
     envelope_csv, generated_at_text, BoundsVsRateData, Cell, Comparison, ComparisonRow, CsvFile,
@@ -18,7 +19,7 @@ use crate::report::{
 };
 use crate::study::allocation::AllocationOutcome;
 use crate::study::allocation::SETTINGS;
-use crate::study::analysis::{AnalysisResults, BoundSeries, Envelope, SpeedResults};
+use crate::study::analysis::{AnalysisResults, BoundSeries, Envelope, SpeedResults, ValidationRow};
 use crate::study::spec::allocation::{AllocationStudy, ToleranceKind};
 use crate::study::spec::output::{output_label, Output};
 use crate::study::spec::validate::{Analyses, Study};
@@ -511,8 +512,8 @@ fn validation_table(study: &Study, sp: &SpeedResults) -> Table {
                     Cell::from(v.surrogate_upper),
                     Cell::from(v.true_lower),
                     Cell::from(v.true_upper),
-                    Cell::from(v.max_abs_error),
-                    Cell::from(v.error_fraction_of_width * 100.0),
+                    error_cell(v),
+                    error_share_cell(v),
                     Cell::from(v.points),
                     Cell::from(v.pieces),
                     Cell::from(status_mark(v.status)),
@@ -521,7 +522,39 @@ fn validation_table(study: &Study, sp: &SpeedResults) -> Table {
             })
             .collect(),
         precision: 6,
-        note: Some(format!("Each row is checked at true-model points inside its own box: a grid (or corners and face centres) and a Latin hypercube of 10 points per parameter, the nominal, the fits' arg-extremes and any point computed for a discarded fit. Verified when the largest error is within {tol:.1} % of the row's width at no fewer than {min} distinct points; a verified row's evidence is what it says: no error above {tol:.1} % of the width at its N true-model points, so by the rule of three, with 95 % confidence the share of the box where the error exceeds it is below 3/N (last column; results.json: validation[].evidence). Between the points nothing is proven. {} refinement evaluations at this speed.", sp.refinement_evaluations, tol = study.surrogate.warn_relative_error * 100.0, min = crate::interval::MIN_VERIFIED_POINTS)),
+        note: Some(format!("Each row is checked at true-model points inside its own box: a grid (or corners and face centres) and a Latin hypercube of 10 points per parameter, the nominal, the fits' arg-extremes and any point computed for a discarded fit. Verified when the largest error is within {tol:.1} % of the row's width at no fewer than {min} distinct points; a verified row's evidence is what it says: no error above {tol:.1} % of the width at its N true-model points, so by the rule of three, with 95 % confidence the share of the box where the error exceeds it is below 3/N (last column; results.json: validation[].evidence). Between the points nothing is proven. An error at the model's resolution (at most 1e-9 of the row's magnitude) reads \"< 1e-9 rel.\", and its share of a width that is itself at that resolution \"— (constant)\". {} refinement evaluations at this speed.", sp.refinement_evaluations, tol = study.surrogate.warn_relative_error * 100.0, min = crate::interval::MIN_VERIFIED_POINTS)),
+    }
+}
+
+/// The resolution floor of a validation row: [`RESOLUTION_SHARE`] of its largest magnitude (the
+/// rule of the validation figures' panels), or `None` for a row of zeros.
+fn resolution_floor(v: &ValidationRow) -> Option<f64> {
+    let scale = [
+        v.true_lower,
+        v.true_upper,
+        v.surrogate_lower,
+        v.surrogate_upper,
+    ]
+    .iter()
+    .fold(0.0f64, |m, x| m.max(x.abs()));
+    (scale > 0.0).then_some(RESOLUTION_SHARE * scale)
+}
+
+/// A validation row's largest error, or "< 1e-9 rel." where it is at the model's resolution
+/// (round-off such as `1.48×10⁻¹²` Hz on a frequency of 620 Hz is not an error of the fit).
+fn error_cell(v: &ValidationRow) -> Cell {
+    match resolution_floor(v) {
+        Some(floor) if v.max_abs_error <= floor => Cell::from("< 1e-9 rel."),
+        _ => Cell::from(v.max_abs_error),
+    }
+}
+
+/// A validation row's largest error as a share of its true width, or "— (constant)" where that
+/// width is at the model's resolution (a share of round-off says nothing).
+fn error_share_cell(v: &ValidationRow) -> Cell {
+    match resolution_floor(v) {
+        Some(floor) if v.true_upper - v.true_lower <= floor => Cell::from("— (constant)"),
+        _ => Cell::from(v.error_fraction_of_width * 100.0),
     }
 }
 

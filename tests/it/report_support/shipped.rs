@@ -1,4 +1,5 @@
-//! Every shipped study (`studies/*.toml`) run once per test process, in process as `geartol run`
+//! Every shipped study (`studies/*.toml`) but the slow ones of [`NOT_SCANNED`] run once per test
+//! process, in process as `geartol run`
 //! runs it (`run_study`: analyses, allocation, report folder), all in one fresh folder sharing one
 //! evaluation cache: [`shipped_reports`] hands the same reports to every test that reads them
 //! ([`report_shipped`](crate::report_shipped)).
@@ -33,8 +34,46 @@ fn studies_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("studies")
 }
 
-/// Every study of `studies/`, by file name, run on the first call (later calls, from any test
-/// thread, wait for it and share it).
+/// Shipped studies not run by the scan, each with the reason: they are too slow for the test
+/// suite's time (their allocations are tested in their own modules; their reports are not scanned).
+pub const NOT_SCANNED: [(&str, &str); 4] = [
+    (
+        "ten-tolerances.toml",
+        "ten tolerances: the surrogate design alone is 4004 true-model evaluations",
+    ),
+    (
+        "search-dte-3000-4500.toml",
+        "the true-feasible search (tests/it/allocation_search.rs runs it)",
+    ),
+    (
+        "search-dte-three-speeds.toml",
+        "the true-feasible search (tests/it/allocation_search.rs runs it)",
+    ),
+    (
+        "search-infeasible.toml",
+        "the true-feasible search (tests/it/allocation_search.rs and cli_unresolved.rs run it)",
+    ),
+];
+
+/// Every `.toml` of `studies/`, sorted by file name.
+pub fn shipped_study_files() -> Vec<PathBuf> {
+    let mut paths: Vec<PathBuf> = std::fs::read_dir(studies_dir())
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    paths.sort();
+    paths
+}
+
+/// Is this study file in [`NOT_SCANNED`]?
+pub fn not_scanned(path: &Path) -> bool {
+    let name = path.file_name().unwrap().to_string_lossy();
+    NOT_SCANNED.iter().any(|(n, _)| *n == name)
+}
+
+/// Every study of `studies/` but [`NOT_SCANNED`], by file name, run on the first call (later
+/// calls, from any test thread, wait for it and share it).
 pub fn shipped_reports() -> &'static [ShippedReport] {
     static R: OnceLock<Vec<ShippedReport>> = OnceLock::new();
     R.get_or_init(|| {
@@ -42,13 +81,11 @@ pub fn shipped_reports() -> &'static [ShippedReport] {
             .join(format!("report-shipped-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&root);
         let cache = Cache::new(root.join("cache"));
-        let mut paths: Vec<PathBuf> = std::fs::read_dir(studies_dir())
-            .unwrap()
-            .map(|e| e.unwrap().path())
-            .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        let out = shipped_study_files()
+            .iter()
+            .filter(|p| !not_scanned(p))
+            .map(|p| run_one(p, &root, &cache))
             .collect();
-        paths.sort();
-        let out = paths.iter().map(|p| run_one(p, &root, &cache)).collect();
         let _ = std::fs::remove_dir_all(&root);
         out
     })
