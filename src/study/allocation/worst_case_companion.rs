@@ -48,7 +48,7 @@ pub fn rounds_at_most(alloc: &AllocationStudy) -> u128 {
 }
 
 /// The stage of the companion's rounded call-outs' check inside the companion's own ([`STAGE`]):
-/// its batches read "worst-case companion, <rpm> rpm: rounded call-outs: …", like the companion's
+/// its batches read `"worst-case companion, <rpm> rpm: rounded call-outs: …"`, like the companion's
 /// other batches.
 pub const ROUNDED_STAGE: &str = "rounded call-outs";
 
