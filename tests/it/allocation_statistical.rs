@@ -498,3 +498,21 @@ fn the_run_stays_within_the_announced_job_size_monte_carlo_parts_included() {
     // the reported design's full check and the drawn design's, at both speeds
     assert!(batches >= 4, "{batches} Monte Carlo batches");
 }
+
+#[test]
+fn the_method_documents_quote_the_statistical_defaults_spending_and_cost() {
+    // docs/allocation-method.md §4.1: "… — N in all, at cost C (before: …". The points every stage
+    // asked for are what a cold run computes (cache hits included, so a warm cache changes nothing).
+    let (_, o) = statistical();
+    let points: usize = o.spending.iter().map(|s| s.points).sum();
+    let cost = o.verified.allocation.total_cost.unwrap();
+    let doc = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/allocation-method.md"),
+    )
+    .unwrap();
+    let quoted = format!("— {points} in all, at cost {cost:.6}");
+    assert!(
+        doc.replace('\n', " ").contains(&quoted),
+        "docs/allocation-method.md does not quote '{quoted}'"
+    );
+}

@@ -2,6 +2,7 @@
 //! each limit costs in its own unit, every constrained output in the validation figures, the tables
 //! as CSV, the input's hash and the command that reproduces it.
 
+use crate::report_support::noisy_digits;
 use crate::runner_support::*;
 use serde_json::Value;
 use std::sync::OnceLock;
@@ -340,18 +341,6 @@ fn yields_are_reported_on_the_surrogate_and_checked_on_the_true_model() {
     let ranking = a["priority_ranking"].as_array().unwrap();
     assert_eq!(ranking.len(), a["tolerances"].as_array().unwrap().len());
     assert_eq!(ranking[0]["rank"], 1);
-}
-
-/// Whether a number as written carries float noise: a run of eight zeros or nines after its first
-/// significant digit (`50.00000000000001`, `0.30000000000000004`, `2.9999999999`).
-fn noisy_digits(text: &str) -> bool {
-    let digits: String = text
-        .chars()
-        .take_while(|c| *c != 'e' && *c != 'E' && *c != '×')
-        .filter(char::is_ascii_digit)
-        .skip_while(|c| *c == '0')
-        .collect();
-    digits.contains("00000000") || digits.contains("99999999")
 }
 
 #[test]

@@ -3,6 +3,7 @@
 //! `50.00000000000001`, a residue `4.5e-13` beside values of order one), and no estimate or outer
 //! bound outside its output's physical range, in results.json or in any figure's data.
 
+use crate::report_support::noisy_digits;
 use crate::report_support::shipped::{
     not_scanned, shipped_reports, shipped_study_files, ShippedReport, NOT_SCANNED,
 };
@@ -10,18 +11,6 @@ use geartol::report::FigureKind;
 use geartol::study::presentation::physical_clip::range_of;
 use geartol::study::spec::output::{Output, PhysicalRange};
 use serde_json::Value;
-
-/// Whether a number as written carries float noise: a run of eight zeros or nines after its first
-/// significant digit (the rule of `report::numfmt::NOISE_RUN`).
-fn noisy_digits(text: &str) -> bool {
-    let digits: String = text
-        .chars()
-        .take_while(|c| *c != 'e' && *c != 'E' && *c != '×')
-        .filter(char::is_ascii_digit)
-        .skip_while(|c| *c == '0')
-        .collect();
-    digits.contains("00000000") || digits.contains("99999999")
-}
 
 /// Whether a number as written is a residue of float rounding in a label: an exponent of −10 or
 /// below (`max |err| = 1.59e-12 Hz` on a 500 Hz frequency; no label of a figure means 10⁻¹⁰).

@@ -217,13 +217,19 @@ pub fn easiest_about(
     alloc: &AllocationStudy,
     verified: &VerifiedAllocation,
 ) -> (Vec<f64>, Vec<f64>) {
-    let chosen: Vec<Option<String>> = verified
+    easiest_design(alloc, &chosen_grades(verified))
+        .into_iter()
+        .unzip()
+}
+
+/// The catalogue grade `verified` chose for each tolerance (`None` for a continuous one).
+fn chosen_grades(verified: &VerifiedAllocation) -> Vec<Option<String>> {
+    verified
         .allocation
         .tolerances
         .iter()
         .map(|t| t.grade.clone())
-        .collect();
-    easiest_design(alloc, &chosen).into_iter().unzip()
+        .collect()
 }
 
 /// The easiest design of the allocation: every continuous tolerance at `t_min` (a tolerance with
@@ -257,12 +263,7 @@ pub(crate) fn judged_designs(
     verified: &VerifiedAllocation,
     true_model: &mut TrueModel,
 ) -> Result<(Option<Judgement>, Vec<GradeAlternative>), AnalysisError> {
-    let chosen: Vec<Option<String>> = verified
-        .allocation
-        .tolerances
-        .iter()
-        .map(|t| t.grade.clone())
-        .collect();
+    let chosen = chosen_grades(verified);
     let easiest = if verified.feasible {
         None
     } else {

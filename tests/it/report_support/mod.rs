@@ -330,4 +330,17 @@ pub fn histogram() -> HistogramData {
     }
 }
 
+/// Whether a number as written carries float noise: a run of eight zeros or nines after its first
+/// significant digit (`50.00000000000001`, `0.30000000000000004`, `2.9999999999`; the rule of
+/// `report::numfmt::NOISE_RUN`).
+pub fn noisy_digits(text: &str) -> bool {
+    let digits: String = text
+        .chars()
+        .take_while(|c| *c != 'e' && *c != 'E' && *c != '×')
+        .filter(char::is_ascii_digit)
+        .skip_while(|c| *c == '0')
+        .collect();
+    digits.contains("00000000") || digits.contains("99999999")
+}
+
 pub mod shipped;
